@@ -1,0 +1,100 @@
+//! §6 joint-space equation of motion M(q) q̈ + h(q, q̇) + g(q) = τ, as the
+//! interface controllers and the simulation's model-vs-physics checks use.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::ModelError;
+
+/// A mechanism whose joint-space dynamics M(q) q̈ + h(q, q̇) + g(q) = τ can be
+/// evaluated. The model is immutable; scratch space lives in `Data`, made once
+/// by [`Dynamics::make_data`] and reused for every call (no allocation per call).
+///
+/// Slices are joint-space vectors of length [`Dynamics::dof`]: q [rad or m],
+/// q̇ [rad/s or m/s]; outputs in N·m (revolute) or N (prismatic).
+pub trait Dynamics {
+    /// Per-call workspace.
+    type Data;
+    /// Number of joints n.
+    fn dof(&self) -> usize;
+    /// A fresh workspace for this model.
+    fn make_data(&self) -> Self::Data;
+    /// Writes the n×n inertia matrix M(q) into `m`.
+    fn mass_matrix_into(&self, data: &mut Self::Data, q: &[f64], m: &mut DMatrix<f64>);
+    /// Writes h(q, q̇) + g(q) (Coriolis, centrifugal and gravity torques) into `out`.
+    fn bias_into(&self, data: &mut Self::Data, q: &[f64], qd: &[f64], out: &mut DVector<f64>);
+}
+
+/// Reusable buffers for [`forward_dynamics`]: q̈ = M⁻¹(τ − h − g) by Cholesky.
+#[derive(Debug, Clone)]
+pub struct ForwardDynamicsWork {
+    m: DMatrix<f64>,
+    rhs: DVector<f64>,
+}
+
+impl ForwardDynamicsWork {
+    /// Buffers for an n-joint model.
+    pub fn new(n: usize) -> Self {
+        ForwardDynamicsWork { m: DMatrix::zeros(n, n), rhs: DVector::zeros(n) }
+    }
+}
+
+/// §6 forward dynamics q̈ = M(q)⁻¹ (τ − h(q, q̇) − g(q)) via an in-place
+/// Cholesky factorisation of M; writes q̈ into `qdd`.
+pub fn forward_dynamics<D: Dynamics>(
+    model: &D,
+    data: &mut D::Data,
+    work: &mut ForwardDynamicsWork,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), ModelError> {
+    let n = model.dof();
+    model.mass_matrix_into(data, q, &mut work.m);
+    model.bias_into(data, q, qd, &mut work.rhs);
+    for i in 0..n {
+        work.rhs[i] = tau[i] - work.rhs[i];
+    }
+    cholesky_solve_in_place(&mut work.m, &mut work.rhs).ok_or(ModelError::Singular("M(q)"))?;
+    qdd.copy_from_slice(work.rhs.as_slice());
+    Ok(())
+}
+
+/// Solves A x = b for symmetric positive definite A in place (A is overwritten
+/// by its Cholesky factor, b by x). `None` when A is not positive definite.
+pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Option<()> {
+    let n = a.nrows();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[(i, k)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[(k, i)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    Some(())
+}

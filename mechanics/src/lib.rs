@@ -1,0 +1,18 @@
+//! # mechanics — analytic robot mechanics
+//!
+//! The textbook (Nagai & Dobashi, *Robot Mechanics*, chapters 1–9) as a library on
+//! nalgebra only: no physics engine, no GPU. Conventions are those of
+//! `shared/SPEC.md` and are stated once, in [`conventions`].
+//!
+//! Shape: an immutable model (a mechanism's parameters) and, where a computation
+//! needs scratch space, a reusable workspace created once by the model
+//! ([`dynamics::Dynamics::make_data`]); per-call functions allocate nothing.
+
+pub mod arms;
+pub mod control;
+pub mod conventions;
+pub mod dynamics;
+pub mod error;
+pub mod trajectory;
+
+pub use error::ModelError;

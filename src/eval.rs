@@ -1,0 +1,1 @@
+//! `mechlab eval` — placeholder until the kinematics work lands.
