@@ -1,1 +1,196 @@
-fn main() {}
+//! `mechlab` — the command line: parses arguments, calls the crates, prints.
+//!
+//! With no arguments it runs every scene of the catalog (`scenes/catalog/`)
+//! headless and writes `out/<scene>/{frames/, log.csv, summary.json}` plus
+//! `out/report.md`. Exit status: 0 when every check passed, 1 when a check
+//! failed, 2 on bad input or an error.
+
+mod eval;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use scenes::runner::FrameRenderer;
+use scenes::{RunOptions, Scene, SceneSummary};
+
+#[derive(Parser)]
+#[command(name = "mechlab", version, about = "Robot-mechanics testbed: analytic models driving a rapier simulation, rendered headless")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run scenes (default: the whole catalog) and write frames, logs and summaries.
+    Run(RunArgs),
+    /// Run scenes without frames and fail (exit 1) if any check fails (for CI).
+    Check(RunArgs),
+    /// List the catalog scenes.
+    List,
+    /// Evaluate a model at given joint values and print JSON.
+    Eval(eval::EvalArgs),
+}
+
+#[derive(clap::Args, Default)]
+struct RunArgs {
+    /// Scene files (TOML); default: every scene in the catalog.
+    files: Vec<PathBuf>,
+    /// Output root folder.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Skip rendering frames (no GPU adapter needed).
+    #[arg(long)]
+    no_frames: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    quiet_mesa_runtime_dir_warning();
+    let result = match cli.command {
+        None => run(&RunArgs { out: "out".into(), ..RunArgs::default() }, true),
+        Some(Command::Run(args)) => run(&args, !args.no_frames),
+        Some(Command::Check(args)) => run(&args, false),
+        Some(Command::List) => list().map(|()| true),
+        Some(Command::Eval(args)) => match eval::run(&args) {
+            Ok(json) => {
+                println!("{}", serde_json::to_string_pretty(&json).expect("JSON value serialises"));
+                Ok(true)
+            }
+            Err(e) => {
+                eprintln!("mechlab eval: error: {e:#}");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("mechlab: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn scene_files(files: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    if !files.is_empty() {
+        return Ok(files.to_vec());
+    }
+    let local = Path::new("scenes/catalog");
+    let dir = if local.is_dir() { local.to_path_buf() } else { scenes::catalog::default_dir() };
+    let files = scenes::catalog::scene_files(&dir).with_context(|| format!("reading the catalog {}", dir.display()))?;
+    anyhow::ensure!(!files.is_empty(), "the catalog {} holds no *.toml scene", dir.display());
+    Ok(files)
+}
+
+fn list() -> Result<()> {
+    for f in scene_files(&[])? {
+        let s = Scene::load(&f)?;
+        println!("{:<28} {}", s.name, s.description);
+    }
+    Ok(())
+}
+
+/// Runs the scenes; Ok(true) when all checks pass.
+fn run(args: &RunArgs, frames: bool) -> Result<bool> {
+    let files = scene_files(&args.files)?;
+    // Load and validate every scene before running any: bad input fails fast.
+    let scenes: Vec<Scene> = files.iter().map(|f| Scene::load(f)).collect::<Result<_, _>>()?;
+    let opts = RunOptions { out: args.out.clone(), frames };
+    let mut renderer = FrameRenderer::default();
+    let tty = std::io::stderr().is_terminal();
+    let mut rows = Vec::new();
+    let mut all_pass = true;
+    for scene in &scenes {
+        let started = Instant::now();
+        let bar = tty.then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {percent:>3}% {elapsed}")
+                    .expect("valid template"),
+            );
+            b.set_message(scene.name.clone());
+            b
+        });
+        if !tty {
+            eprintln!("running {} ({})", scene.name, scene.path.display());
+        }
+        let summary = scenes::run_scene(scene, &opts, &mut renderer, &mut |f| {
+            if let Some(b) = &bar {
+                b.set_position((f * 1000.0) as u64);
+            }
+        })?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        let secs = started.elapsed().as_secs_f64();
+        print_summary(&summary, secs);
+        all_pass &= summary.passed;
+        rows.push((summary, secs));
+    }
+    write_report(&args.out, &rows)?;
+    Ok(all_pass)
+}
+
+fn print_summary(s: &SceneSummary, secs: f64) {
+    let verdict = if s.passed { "PASS" } else { "FAIL" };
+    println!(
+        "{verdict} {} — {:.2} s simulated in {secs:.2} s, {} frames → {}",
+        s.scene,
+        s.duration,
+        s.frames,
+        s.out_dir.display()
+    );
+    for c in &s.checks {
+        println!(
+            "    {} {:<20} {:.3e} (≤ {:.3e})",
+            if c.pass { "ok  " } else { "FAIL" },
+            c.name,
+            c.value,
+            c.threshold
+        );
+    }
+}
+
+/// `out/report.md`: one row per scene with its verdict and timing.
+fn write_report(out: &Path, rows: &[(SceneSummary, f64)]) -> Result<()> {
+    let mut md = String::from("# mechlab run report\n\n| scene | verdict | residual RMS | tracking max [rad] | replay max [rad] | frames | wall [s] |\n|---|---|---|---|---|---|---|\n");
+    for (s, secs) in rows {
+        md.push_str(&format!(
+            "| {} | {} | {:.3e} | {:.3e} | {:.3e} | {} | {:.2} |\n",
+            s.scene,
+            if s.passed { "pass" } else { "FAIL" },
+            s.metrics.residual_rms,
+            s.metrics.tracking_error_max,
+            s.metrics.replay_error_max,
+            s.frames,
+            secs
+        ));
+    }
+    scenes::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
+    Ok(())
+}
+
+/// Mesa's EGL prints "XDG_RUNTIME_DIR is invalid or not set" on headless
+/// machines; give it a private runtime folder when the session has none.
+fn quiet_mesa_runtime_dir_warning() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = std::env::temp_dir().join("mechlab-xdg-runtime");
+        if std::fs::create_dir_all(&dir).is_ok()
+            && std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).is_ok()
+        {
+            // Single-threaded at this point: no other thread reads the environment.
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    }
+}

@@ -1,1 +1,17 @@
-//! scenes
+//! # scenes — scene files, the catalog and the runner
+//!
+//! A scene is a TOML file ([`scene::Scene`]): mechanism, initial state,
+//! reference, controller, simulation rates, outputs and **checks**. The
+//! [`runner`] wires the three other crates together — `mechanics` controls,
+//! `sim` simulates, `renders` draws — and writes `out/<scene>/` atomically.
+
+pub mod catalog;
+pub mod draw;
+pub mod error;
+pub mod output;
+pub mod runner;
+pub mod scene;
+
+pub use error::SceneError;
+pub use runner::{run_scene, RunOptions, SceneSummary};
+pub use scene::Scene;

@@ -1,0 +1,62 @@
+//! Typed errors of scene loading and running; each names the file and field.
+
+use std::path::PathBuf;
+use thiserror::Error;
+
+/// Why a scene could not be loaded or run.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// TOML syntax error or a key that is unknown / of the wrong type
+    /// (the message carries line and column).
+    #[error("{path}: {message}")]
+    Parse {
+        /// The scene file.
+        path: PathBuf,
+        /// toml's message, with line/column and the offending key.
+        message: String,
+    },
+    /// A value breaks a rule, e.g. `mechanism.m2 = -1: must be a finite number > 0`.
+    #[error("{path}: {field} = {value}: {rule}")]
+    Invalid {
+        /// The scene file.
+        path: PathBuf,
+        /// Dotted field path, e.g. `mechanism.m2`.
+        field: String,
+        /// The value as written.
+        value: String,
+        /// The rule broken, phrased as the fix.
+        rule: String,
+    },
+    /// The simulation failed (diverged, refused the model, …).
+    #[error("{scene}: simulation: {source}")]
+    Sim {
+        /// Scene name.
+        scene: String,
+        /// The simulation error.
+        source: sim::SimError,
+    },
+    /// The analytic model failed (e.g. a singular inertia matrix).
+    #[error("{scene}: model: {source}")]
+    Model {
+        /// Scene name.
+        scene: String,
+        /// The model error.
+        source: mechanics::ModelError,
+    },
+    /// Rendering failed (no adapter, size too large, …).
+    #[error("{scene}: rendering: {source}")]
+    Render {
+        /// Scene name.
+        scene: String,
+        /// The renderer's error.
+        source: renders::RenderError,
+    },
+}

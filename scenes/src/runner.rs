@@ -1,0 +1,297 @@
+//! Runs one scene: the closed loop sense → control → actuate → step → log,
+//! with the model-vs-physics figures of SPEC, frames and checks.
+//!
+//! Per control tick: read q, q̇ from the engine's joints; sample the
+//! reference; computed torque from the analytic model; apply τ for
+//! `steps_per_tick` physics steps, taking the one-step residual of each; step
+//! the analytic replay; log one CSV row; render a frame when due.
+//!
+//! The replay (SPEC "Model vs physics" (2)) is the analytic model run through
+//! the same closed loop — same controller, same reference, same initial state,
+//! integrated by the engine's own semi-implicit Euler scheme at the same dt.
+//! (Feeding the physics run's torques to the model open-loop would measure the
+//! open-loop instability of an arm under gravity, not model fidelity.)
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use mechanics::control::ComputedTorque;
+use mechanics::dynamics::{forward_dynamics, ForwardDynamicsWork};
+use mechanics::trajectory::{JointReference, QuinticPath};
+use nalgebra::{Isometry3, Point3};
+use renders::{Camera, Renderer, RendererOptions};
+use serde::Serialize;
+use sim::{ArmSpec, ArmWorld, OneStepResidual, StepOptions};
+
+use crate::draw;
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic, Staging};
+use crate::scene::Scene;
+
+/// How to run a scene.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Root output folder; the scene writes `<out>/<scene name>/`.
+    pub out: PathBuf,
+    /// Render PNG frames (needs a wgpu adapter).
+    pub frames: bool,
+}
+
+/// One check of the summary: the figure, its threshold and the verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckResult {
+    /// Check name as in the scene's `[checks]` table.
+    pub name: String,
+    /// Measured figure.
+    pub value: f64,
+    /// Threshold (the check passes when value ≤ threshold).
+    pub threshold: f64,
+    /// Verdict.
+    pub pass: bool,
+}
+
+/// Figures of one run (`summary.json` → `metrics`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Metrics {
+    /// RMS of the relative one-step residual over all physics steps.
+    pub residual_rms: f64,
+    /// Largest relative one-step residual.
+    pub residual_max: f64,
+    /// RMS over ticks of max over joints |q_ref − q| [rad].
+    pub tracking_error_rms: f64,
+    /// Max over ticks of max over joints |q_ref − q| [rad].
+    pub tracking_error_max: f64,
+    /// RMS over ticks of max over joints |q_sim − q_model| of the closed-loop replay [rad].
+    pub replay_error_rms: f64,
+    /// Max over ticks of max over joints |q_sim − q_model| [rad].
+    pub replay_error_max: f64,
+    /// Max over ticks of the hand-position distance sim vs replay [m].
+    pub replay_hand_error_max: f64,
+}
+
+/// `summary.json` of one scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneSummary {
+    /// Scene name.
+    pub scene: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Physics steps taken.
+    pub physics_steps: usize,
+    /// Control ticks taken.
+    pub control_ticks: usize,
+    /// PNG frames written.
+    pub frames: usize,
+    /// The figures.
+    pub metrics: Metrics,
+    /// Every check of the scene.
+    pub checks: Vec<CheckResult>,
+    /// True when every check passed.
+    pub passed: bool,
+    /// Where the outputs are (not serialised: the summary is deterministic).
+    #[serde(skip)]
+    pub out_dir: PathBuf,
+}
+
+/// A renderer reused across scenes, re-created only when the image size changes.
+#[derive(Default)]
+pub struct FrameRenderer {
+    renderer: Option<(Renderer, (u32, u32))>,
+}
+
+impl FrameRenderer {
+    /// The renderer for a `width`×`height` image.
+    pub fn get(&mut self, width: u32, height: u32) -> Result<&mut Renderer, renders::RenderError> {
+        let fits = self.renderer.as_ref().is_some_and(|(_, size)| *size == (width, height));
+        if !fits {
+            let opts = RendererOptions { width, height, msaa: 4, background: renders::Color::WHITE };
+            self.renderer = Some((Renderer::new(opts)?, (width, height)));
+        }
+        Ok(&mut self.renderer.as_mut().expect("just created").0)
+    }
+}
+
+/// Runs `scene`, writes `<out>/<name>/{log.csv, summary.json, frames/}` and
+/// returns the summary. `progress` is called with the fraction done (0..=1).
+pub fn run_scene(
+    scene: &Scene,
+    opts: &RunOptions,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SceneSummary, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let model_err = |source| SceneError::Model { scene: name.clone(), source };
+    let render_err = |source| SceneError::Render { scene: name.clone(), source };
+
+    let arm = scene.planar_rr()?;
+    let n = scene.dof();
+    let radius = scene.mechanism.link_radius;
+    let spec = ArmSpec::planar_rr(&arm, radius);
+    let q0 = scene.initial.q.clone();
+    let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
+    let dt = scene.simulation.dt;
+    let mut world =
+        ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
+    let path = QuinticPath::new(scene.reference.waypoints.clone(), scene.reference.segment_time).map_err(model_err)?;
+    let mut controller =
+        ComputedTorque::new(scene.controller.kp.clone(), scene.controller.kv.clone()).map_err(model_err)?;
+    let mut replay_controller = controller.clone();
+
+    fs_create(&opts.out)?;
+    let want_frames = opts.frames && scene.output.frame_rate > 0.0;
+    let staging = Staging::new(&opts.out, &name, want_frames)?;
+    let log_path = staging.dir.join("log.csv");
+    let log_file = std::fs::File::create(&log_path).map_err(io_err(&log_path))?;
+    let mut log = std::io::BufWriter::new(log_file);
+    let mut header = String::from("t");
+    for prefix in ["q", "qd", "tau", "qref", "qmodel"] {
+        for i in 1..=n {
+            let _ = write!(header, ",{prefix}{i}");
+        }
+    }
+    header.push_str(",residual,residual_abs\n");
+    log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
+
+    let camera = Camera::planar_xy(Point3::origin(), 1.15 * (arm.l1 + arm.l2));
+    let lengths = [arm.l1, arm.l2];
+    let steps_per_tick = scene.steps_per_tick();
+    let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
+    let frame_every = if want_frames {
+        ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1)
+    } else {
+        usize::MAX
+    };
+
+    let mut data = ();
+    let mut residual = OneStepResidual::new(&arm);
+    let mut replay_work = ForwardDynamicsWork::new(n);
+    let (mut q, mut qd, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut q_model, mut qd_model, mut qdd_model) = (q0.clone(), qd0.clone(), vec![0.0; n]);
+    let (mut tau, mut tau_model) = (vec![0.0; n], vec![0.0; n]);
+    let mut reference = JointReference::zeros(n);
+    let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
+    let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut frames_written = 0usize;
+    let mut row = String::with_capacity(256);
+
+    for tick in 0..=ticks {
+        let t = tick as f64 * steps_per_tick as f64 * dt;
+        world.joint_positions(&mut q);
+        world.joint_velocities(&mut qd);
+        path.sample_into(t, &mut reference);
+
+        // Figures of the state at the start of the tick (sim, reference, replay).
+        let mut track = 0.0f64;
+        let mut replay = 0.0f64;
+        for i in 0..n {
+            track = track.max((reference.q[i] - q[i]).abs());
+            replay = replay.max((q_model[i] - q[i]).abs());
+        }
+        track_sum2 += track * track;
+        track_max = track_max.max(track);
+        replay_sum2 += replay * replay;
+        replay_max = replay_max.max(replay);
+        let hand_sim = arm.hand_position(&[q[0], q[1]]);
+        let hand_model = arm.hand_position(&[q_model[0], q_model[1]]);
+        hand_max = hand_max.max((hand_sim - hand_model).norm());
+
+        if want_frames && tick % frame_every == 0 {
+            let ghost_frames = arm.frames(&[q_model[0], q_model[1]]);
+            let ghost = [ghost_frames.link1, ghost_frames.link2];
+            let body: Vec<Isometry3<f64>> = world.link_poses();
+            let list = draw::planar_arm(&body, Some(&ghost), &lengths, radius);
+            let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
+            let img = renderer.render(&list, &camera).map_err(render_err)?;
+            let p = staging.dir.join("frames").join(format!("{frames_written:06}.png"));
+            renders::save_png_atomic(&img, &p).map_err(render_err)?;
+            frames_written += 1;
+        }
+        if tick == ticks {
+            break;
+        }
+
+        controller.torque(&arm, &mut data, &q, &qd, &reference, &mut tau);
+        replay_controller.torque(&arm, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
+        let mut tick_residual = (0.0f64, 0.0f64);
+        for _ in 0..steps_per_tick {
+            world.joint_positions(&mut q);
+            world.joint_velocities(&mut qd);
+            world.step(&tau).map_err(sim_err)?;
+            world.joint_velocities(&mut qd_next);
+            let r = residual.sample(&arm, &q, &qd, &tau, &qd_next, dt).map_err(model_err)?;
+            res_sum2 += r.relative * r.relative;
+            res_max = res_max.max(r.relative);
+            res_count += 1;
+            if r.relative >= tick_residual.0 {
+                tick_residual = (r.relative, r.absolute);
+            }
+            // Replay: semi-implicit Euler, like the engine.
+            forward_dynamics(&arm, &mut data, &mut replay_work, &q_model, &qd_model, &tau_model, &mut qdd_model)
+                .map_err(model_err)?;
+            for i in 0..n {
+                qd_model[i] += dt * qdd_model[i];
+                q_model[i] += dt * qd_model[i];
+            }
+        }
+
+        row.clear();
+        let _ = write!(row, "{t}");
+        for v in [&q, &qd, &tau, &reference.q, &q_model] {
+            for x in v.iter() {
+                let _ = write!(row, ",{x}");
+            }
+        }
+        let _ = writeln!(row, ",{},{}", tick_residual.0, tick_residual.1);
+        log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
+        if tick % 50 == 0 {
+            progress(tick as f64 / ticks as f64);
+        }
+    }
+    log.flush().map_err(io_err(&log_path))?;
+    drop(log);
+    progress(1.0);
+
+    let samples = (ticks + 1) as f64;
+    let metrics = Metrics {
+        residual_rms: (res_sum2 / res_count.max(1) as f64).sqrt(),
+        residual_max: res_max,
+        tracking_error_rms: (track_sum2 / samples).sqrt(),
+        tracking_error_max: track_max,
+        replay_error_rms: (replay_sum2 / samples).sqrt(),
+        replay_error_max: replay_max,
+        replay_hand_error_max: hand_max,
+    };
+    let c = &scene.checks;
+    let checks: Vec<CheckResult> = [
+        ("max_residual_rms", c.max_residual_rms, metrics.residual_rms),
+        ("max_residual", c.max_residual, metrics.residual_max),
+        ("max_tracking_error", c.max_tracking_error, metrics.tracking_error_max),
+        ("max_replay_error", c.max_replay_error, metrics.replay_error_max),
+    ]
+    .into_iter()
+    .filter_map(|(name, threshold, value)| {
+        threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: value <= threshold })
+    })
+    .collect();
+    let mut summary = SceneSummary {
+        scene: name.clone(),
+        duration: ticks as f64 * steps_per_tick as f64 * dt,
+        physics_steps: res_count,
+        control_ticks: ticks,
+        frames: frames_written,
+        passed: checks.iter().all(|c| c.pass),
+        metrics,
+        checks,
+        out_dir: PathBuf::new(),
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    summary.out_dir = staging.commit()?;
+    Ok(summary)
+}
+
+fn fs_create(dir: &Path) -> Result<(), SceneError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))
+}
