@@ -28,6 +28,8 @@
 //! # Ok::<(), RenderError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod camera;
 mod error;
 mod gpu;

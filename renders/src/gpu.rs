@@ -1,0 +1,451 @@
+//! The off-screen wgpu renderer.
+
+use crate::camera::Camera;
+use crate::mesh::{FrameMesh, Lod, Vertex};
+use crate::scene::{Color, DrawList};
+use crate::RenderError;
+use image::RgbaImage;
+
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Settings fixed for the lifetime of a [`Renderer`].
+#[derive(Clone, Copy, Debug)]
+pub struct RendererOptions {
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+    /// MSAA sample count: 4 (default) or 1 (no anti-aliasing).
+    pub msaa: u32,
+    /// Background colour (sRGB; alpha 0 gives a transparent background).
+    pub background: Color,
+}
+
+impl Default for RendererOptions {
+    /// 1280×720, 4× MSAA, white background.
+    fn default() -> Self {
+        RendererOptions { width: 1280, height: 720, msaa: 4, background: Color::WHITE }
+    }
+}
+
+impl RendererOptions {
+    /// Default options (4× MSAA, white) at `width`×`height` px.
+    pub fn with_size(width: u32, height: u32) -> Self {
+        RendererOptions { width, height, ..Default::default() }
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Globals {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    forward: [f32; 4],
+    key: [f32; 4],
+    fill: [f32; 4],
+    params: [f32; 4],
+}
+
+/// An off-screen renderer: one wgpu device, queue and set of pipelines and
+/// targets of a fixed size, reused for many frames.
+pub struct Renderer {
+    _instance: wgpu::Instance,
+    adapter: wgpu::Adapter,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    solid_pipeline: wgpu::RenderPipeline,
+    ghost_pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    uniforms: wgpu::Buffer,
+    msaa_view: Option<wgpu::TextureView>,
+    resolve_tex: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_bpr: u32,
+    vertex_buf: Option<wgpu::Buffer>,
+    index_buf: Option<wgpu::Buffer>,
+    frame: FrameMesh,
+    opts: RendererOptions,
+    triangles: usize,
+}
+
+fn make_buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+}
+
+impl Renderer {
+    /// Creates the device and all GPU resources for frames of
+    /// `opts.width`×`opts.height` px.
+    ///
+    /// The wgpu instance honours `WGPU_BACKEND` (`gl`, `vulkan`, …) and the
+    /// other `WGPU_*` variables; CPU adapters (llvmpipe, lavapipe) are accepted.
+    /// Errors: [`RenderError::NoAdapter`] (with install hints),
+    /// [`RenderError::SizeTooLarge`] past the adapter's texture/buffer limits,
+    /// [`RenderError::InvalidOptions`] for a zero size or an MSAA count other
+    /// than 1 or 4, [`RenderError::Device`] if device creation fails.
+    pub fn new(opts: RendererOptions) -> Result<Renderer, RenderError> {
+        if opts.width == 0 || opts.height == 0 {
+            return Err(RenderError::InvalidOptions(format!("image size {}x{} has a zero side", opts.width, opts.height)));
+        }
+        if opts.msaa != 1 && opts.msaa != 4 {
+            return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
+        }
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
+        if desc.backends.is_empty() {
+            // e.g. `WGPU_BACKEND=` (set but empty, or unknown names): use the defaults.
+            desc.backends = wgpu::Backends::default();
+        }
+        let backends = format!("{:?}", desc.backends);
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::NoAdapter { backends: backends.clone(), detail: e.to_string() })?;
+
+        let limits = adapter.limits();
+        let max_dim = limits.max_texture_dimension_2d;
+        if opts.width > max_dim || opts.height > max_dim {
+            return Err(RenderError::SizeTooLarge {
+                width: opts.width,
+                height: opts.height,
+                limit: format!("max_texture_dimension_2d = {max_dim}"),
+            });
+        }
+        let padded_bpr = (opts.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback_size = padded_bpr as u64 * opts.height as u64;
+        if readback_size > limits.max_buffer_size {
+            return Err(RenderError::SizeTooLarge {
+                width: opts.width,
+                height: opts.height,
+                limit: format!("max_buffer_size = {} bytes (read-back needs {readback_size})", limits.max_buffer_size),
+            });
+        }
+        if opts.msaa > 1 {
+            let f = adapter.get_texture_format_features(COLOR_FORMAT).flags;
+            let d = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
+            if !f.sample_count_supported(opts.msaa) || !d.sample_count_supported(opts.msaa) {
+                return Err(RenderError::InvalidOptions(format!("adapter does not support {}x MSAA", opts.msaa)));
+            }
+        }
+
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("renders"),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("renders shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let uniforms = make_buffer(
+            &device,
+            "globals",
+            std::mem::size_of::<Globals>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &bgl,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("renders"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let vbl = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attrs,
+        })];
+        let make_pipeline = |ghost: bool| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(if ghost { "ghost" } else { "solid" }),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(if ghost { "vs_ghost" } else { "vs_solid" }),
+                    compilation_options: Default::default(),
+                    buffers: &vbl,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(!ghost),
+                    depth_compare: Some(if ghost { wgpu::CompareFunction::LessEqual } else { wgpu::CompareFunction::Less }),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState { count: opts.msaa, ..Default::default() },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(if ghost { "fs_ghost" } else { "fs_solid" }),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: Some(if ghost { wgpu::BlendState::ALPHA_BLENDING } else { wgpu::BlendState::REPLACE }),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let solid_pipeline = make_pipeline(false);
+        let ghost_pipeline = make_pipeline(true);
+
+        let size = wgpu::Extent3d { width: opts.width, height: opts.height, depth_or_array_layers: 1 };
+        let tex = |label: &str, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let resolve_tex = tex(
+            "color",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let resolve_view = resolve_tex.create_view(&Default::default());
+        let msaa_view = (opts.msaa > 1).then(|| {
+            tex("color msaa", COLOR_FORMAT, opts.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default())
+        });
+        let depth_view =
+            tex("depth", DEPTH_FORMAT, opts.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        let readback = make_buffer(
+            &device,
+            "readback",
+            readback_size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+
+        Ok(Renderer {
+            _instance: instance,
+            adapter,
+            device,
+            queue,
+            solid_pipeline,
+            ghost_pipeline,
+            bind_group,
+            uniforms,
+            msaa_view,
+            resolve_tex,
+            resolve_view,
+            depth_view,
+            readback,
+            padded_bpr,
+            vertex_buf: None,
+            index_buf: None,
+            frame: FrameMesh::default(),
+            opts,
+            triangles: 0,
+        })
+    }
+
+    /// Adapter name, backend and device type, e.g. `"llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu)"`.
+    pub fn adapter_summary(&self) -> String {
+        let i = self.adapter.get_info();
+        format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    }
+
+    /// The options this renderer was created with.
+    pub fn options(&self) -> &RendererOptions {
+        &self.opts
+    }
+
+    /// Image size (width, height) in px.
+    pub fn size(&self) -> (u32, u32) {
+        (self.opts.width, self.opts.height)
+    }
+
+    /// Number of triangles tessellated for the last rendered frame.
+    pub fn last_triangle_count(&self) -> usize {
+        self.triangles
+    }
+
+    /// Renders `list` seen by `camera` and reads the frame back as an sRGB
+    /// RGBA8 image (`width`×`height`, row 0 at the top). Solids are drawn
+    /// first, then ghosts in list order. The depth range is fitted to the
+    /// list's bounding sphere, so nothing in the list is clipped by near/far
+    /// planes (except what lies behind a perspective camera).
+    pub fn render(&mut self, list: &DrawList, camera: &Camera) -> Result<RgbaImage, RenderError> {
+        let (w, h) = (self.opts.width, self.opts.height);
+        self.frame.build(list, &Lod { camera, height_px: h });
+        let mesh = &self.frame.mesh;
+        self.triangles = mesh.indices.len() / 3;
+
+        let scope_oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let scope_val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+
+        // Geometry upload (buffers grow to the next power of two and are reused).
+        let vbytes: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let ibytes: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        for (buf, bytes, usage, label) in [
+            (&mut self.vertex_buf, vbytes, wgpu::BufferUsages::VERTEX, "vertices"),
+            (&mut self.index_buf, ibytes, wgpu::BufferUsages::INDEX, "indices"),
+        ] {
+            let need = (bytes.len() as u64).max(1024).next_power_of_two();
+            if buf.as_ref().is_none_or(|b| b.size() < bytes.len() as u64) {
+                *buf = Some(make_buffer(&self.device, label, need, usage | wgpu::BufferUsages::COPY_DST));
+            }
+            if !bytes.is_empty() {
+                self.queue.write_buffer(buf.as_ref().unwrap(), 0, bytes);
+            }
+        }
+
+        // Camera, depth range and lights.
+        let basis = camera.basis();
+        let (near, far, ghost_offset) = match list.bounding_sphere() {
+            Some((c, r)) => {
+                let dc = camera.to_view(&c).z;
+                let hh = camera.half_height_at(dc);
+                let margin = r * 0.01 + 1e-3 * hh + 1e-6;
+                let far = dc + r + margin;
+                let near = if camera.is_perspective() { (dc - r - margin).max(far * 1e-5) } else { dc - r - margin };
+                (near, far.max(near + 1e-6), 1e-3 * hh)
+            }
+            None => (0.1, 100.0, 0.0),
+        };
+        let vp = camera.view_proj(w, h, near, far).cast::<f32>();
+        let back = -basis.forward;
+        let dir = |x: f64, y: f64, z: f64| (basis.right * x + basis.up * y + back * z).normalize().cast::<f32>();
+        let (key, fill) = (dir(-0.35, 0.55, 0.75), dir(0.6, -0.25, 0.5));
+        let globals = Globals {
+            view_proj: vp.into(),
+            eye: [
+                camera.eye.x as f32,
+                camera.eye.y as f32,
+                camera.eye.z as f32,
+                if camera.is_perspective() { 1.0 } else { 0.0 },
+            ],
+            forward: [basis.forward.x as f32, basis.forward.y as f32, basis.forward.z as f32, ghost_offset as f32],
+            key: [key.x, key.y, key.z, 0.70],
+            fill: [fill.x, fill.y, fill.z, 0.25],
+            params: [0.22, 0.18, 48.0, 0.0],
+        };
+        self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&globals));
+
+        let bg = self.opts.background.to_linear();
+        let clear = wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 };
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        {
+            let (view, resolve_target) = match &self.msaa_view {
+                Some(m) => (m, Some(&self.resolve_view)),
+                None => (&self.resolve_view, None),
+            };
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: if self.msaa_view.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let total = mesh.indices.len() as u32;
+            let solid = self.frame.solid_indices;
+            if total > 0 {
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_vertex_buffer(0, self.vertex_buf.as_ref().unwrap().slice(..));
+                pass.set_index_buffer(self.index_buf.as_ref().unwrap().slice(..), wgpu::IndexFormat::Uint32);
+                if solid > 0 {
+                    pass.set_pipeline(&self.solid_pipeline);
+                    pass.draw_indexed(0..solid, 0, 0..1);
+                }
+                if total > solid {
+                    pass.set_pipeline(&self.ghost_pipeline);
+                    pass.draw_indexed(solid..total, 0, 0..1);
+                }
+            }
+        }
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve_tex,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_bpr), rows_per_image: Some(h) },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.queue.submit(Some(enc.finish()));
+        let val_err = pollster::block_on(scope_val.pop());
+        let oom_err = pollster::block_on(scope_oom.pop());
+        if let Some(e) = val_err.or(oom_err) {
+            return Err(RenderError::Device(e.to_string()));
+        }
+
+        // Read back.
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        match rx.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(RenderError::Readback(e.to_string())),
+            Err(_) => return Err(RenderError::Readback("buffer map did not complete".into())),
+        }
+        let mut out = Vec::with_capacity((w * h * 4) as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
+            let row = (w * 4) as usize;
+            for y in 0..h as usize {
+                let start = y * self.padded_bpr as usize;
+                out.extend_from_slice(&data[start..start + row]);
+            }
+        }
+        self.readback.unmap();
+        RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("image buffer size mismatch".into()))
+    }
+}

@@ -1,0 +1,291 @@
+//! CPU tessellation of [`Shape`]s into one indexed triangle list per frame.
+//!
+//! Triangles are wound counter-clockwise seen from outside (outward normals),
+//! so the GPU can cull back faces.
+
+use crate::camera::Camera;
+use crate::scene::{Shape, Style};
+use nalgebra::{Point3, Vector3};
+use std::f64::consts::PI;
+
+/// GPU vertex: world position (m), unit outward normal, linear RGBA colour.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct Vertex {
+    pub pos: [f32; 3],
+    pub normal: [f32; 3],
+    pub color: [f32; 4],
+}
+
+/// Indexed triangles.
+#[derive(Default)]
+pub(crate) struct Mesh {
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+}
+
+/// Level of detail: segment count around a round shape of `radius` at `center`,
+/// chosen so that polygon edges are ~4 px long on screen (8..=64).
+pub(crate) struct Lod<'a> {
+    pub camera: &'a Camera,
+    pub height_px: u32,
+}
+
+impl Lod<'_> {
+    fn segments(&self, center: &Point3<f64>, radius: f64) -> usize {
+        let depth = self.camera.to_view(center).z;
+        let hh = self.camera.half_height_at(depth);
+        let r_px = radius.abs() / hh * self.height_px as f64 * 0.5;
+        let n = (2.0 * PI * r_px / 4.0).ceil();
+        if n.is_finite() { (n as usize).clamp(8, 64) / 4 * 4 } else { 8 }
+    }
+}
+
+fn v3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// Unit vectors (u, v) with u × v = w, for unit w.
+fn perp_basis(w: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let alt = if w.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let u = w.cross(&alt).normalize();
+    let v = w.cross(&u);
+    (u, v)
+}
+
+impl Mesh {
+    pub fn clear(&mut self) {
+        self.vertices.clear();
+        self.indices.clear();
+    }
+
+    fn vert(&mut self, p: Vector3<f64>, n: Vector3<f64>, color: [f32; 4]) -> u32 {
+        let i = self.vertices.len() as u32;
+        self.vertices.push(Vertex { pos: v3(&p), normal: v3(&n), color });
+        i
+    }
+
+    /// Connects `rings` consecutive rings of `seg + 1` vertices each (the last
+    /// duplicates the first), starting at vertex `base`, ring k+1 being further
+    /// along the axis w than ring k and θ running counter-clockwise about w.
+    fn stitch(&mut self, base: u32, rings: usize, seg: usize) {
+        let stride = (seg + 1) as u32;
+        for k in 0..rings.saturating_sub(1) as u32 {
+            for j in 0..seg as u32 {
+                let a = base + k * stride + j;
+                let b = a + 1;
+                let c = a + stride + 1;
+                let d = a + stride;
+                self.indices.extend_from_slice(&[a, b, c, a, c, d]);
+            }
+        }
+    }
+
+    /// Appends a shape tessellated for `lod`, coloured with linear RGBA `color`.
+    pub fn add_shape(&mut self, shape: &Shape, color: [f32; 4], lod: &Lod) {
+        match shape {
+            Shape::Capsule { a, b, radius } => self.capsule(a, b, *radius, color, lod),
+            Shape::Sphere { center, radius } => self.capsule(center, center, *radius, color, lod),
+            Shape::Cylinder { a, b, radius } => self.cylinder(a, b, *radius, color, lod),
+            Shape::Cone { base, apex, radius } => self.cone(base, apex, *radius, color, lod),
+            Shape::Cuboid { pose, half_extents } => {
+                let rot = pose.rotation.to_rotation_matrix();
+                let c = pose.translation.vector;
+                let h = half_extents.abs();
+                let axes = [rot.matrix().column(0).into_owned(), rot.matrix().column(1).into_owned(), rot.matrix().column(2).into_owned()];
+                for i in 0..3 {
+                    for sign in [1.0, -1.0] {
+                        let n = axes[i] * sign;
+                        // Tangents s, t with s × t = n.
+                        let (s, hs) = (axes[(i + 1) % 3] * sign, h[(i + 1) % 3]);
+                        let (t, ht) = (axes[(i + 2) % 3], h[(i + 2) % 3]);
+                        let fc = c + n * h[i];
+                        let base = self.vertices.len() as u32;
+                        for (ds, dt) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                            self.vert(fc + s * (ds * hs) + t * (dt * ht), n, color);
+                        }
+                        self.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+                    }
+                }
+            }
+        }
+    }
+
+    fn capsule(&mut self, a: &Point3<f64>, b: &Point3<f64>, radius: f64, color: [f32; 4], lod: &Lod) {
+        let r = radius.abs();
+        let ab = b - a;
+        let len = ab.norm();
+        let sphere = len < 1e-12 || !len.is_finite();
+        let w = if sphere { Vector3::z() } else { ab / len };
+        let (u, v) = perp_basis(&w);
+        let seg = lod.segments(&nalgebra::center(a, b), r);
+        let quarter = (seg / 4).max(2);
+        let base = self.vertices.len() as u32;
+        let mut rings = 0;
+        // Lower hemisphere around a (φ from -π/2 to 0), then upper around b (0 to π/2).
+        let halves: &[(Point3<f64>, f64)] = if sphere { &[(*a, -0.5 * PI)] } else { &[(*a, -0.5 * PI), (*b, 0.0)] };
+        let nrings_half = if sphere { 2 * quarter } else { quarter };
+        for &(c, phi0) in halves {
+            let span = if sphere { PI } else { 0.5 * PI };
+            for i in 0..=nrings_half {
+                let phi = phi0 + span * i as f64 / nrings_half as f64;
+                let (sp, cp) = phi.sin_cos();
+                for j in 0..=seg {
+                    let th = 2.0 * PI * j as f64 / seg as f64;
+                    let (st, ct) = th.sin_cos();
+                    let n = (u * ct + v * st) * cp + w * sp;
+                    self.vert(c.coords + n * r, n, color);
+                }
+                rings += 1;
+            }
+        }
+        self.stitch(base, rings, seg);
+    }
+
+    fn cone(&mut self, a: &Point3<f64>, b: &Point3<f64>, radius: f64, color: [f32; 4], lod: &Lod) {
+        let r = radius.abs();
+        let ab = b - a;
+        let h = ab.norm();
+        if !(h > 1e-12 && h.is_finite()) {
+            return;
+        }
+        let w = ab / h;
+        let (u, v) = perp_basis(&w);
+        let seg = lod.segments(a, r);
+        let ring = |j: usize| {
+            let th = 2.0 * PI * j as f64 / seg as f64;
+            let (st, ct) = th.sin_cos();
+            u * ct + v * st
+        };
+        // Side: base ring, then a ring of apex copies (each with its own normal).
+        let base = self.vertices.len() as u32;
+        for (c, rr) in [(a, r), (b, 0.0)] {
+            for j in 0..=seg {
+                let rho = ring(j);
+                let n = (rho * h + w * r).normalize();
+                self.vert(c.coords + rho * rr, n, color);
+            }
+        }
+        self.stitch(base, 2, seg);
+        self.disc(a, -w, r, seg, &ring, color, true);
+    }
+
+    /// Flat disc at `c` with normal `n` (= -w when `flip`, +w otherwise).
+    fn disc(&mut self, c: &Point3<f64>, n: Vector3<f64>, r: f64, seg: usize, ring: &dyn Fn(usize) -> Vector3<f64>, color: [f32; 4], flip: bool) {
+        let centre = self.vert(c.coords, n, color);
+        let first = self.vertices.len() as u32;
+        for j in 0..seg {
+            self.vert(c.coords + ring(j) * r, n, color);
+        }
+        for j in 0..seg as u32 {
+            let p = first + j;
+            let q = first + (j + 1) % seg as u32;
+            if flip {
+                self.indices.extend_from_slice(&[centre, q, p]);
+            } else {
+                self.indices.extend_from_slice(&[centre, p, q]);
+            }
+        }
+    }
+
+    fn cylinder(&mut self, a: &Point3<f64>, b: &Point3<f64>, radius: f64, color: [f32; 4], lod: &Lod) {
+        let r = radius.abs();
+        let ab = b - a;
+        let len = ab.norm();
+        if !(len > 1e-12 && len.is_finite()) {
+            return;
+        }
+        let w = ab / len;
+        let (u, v) = perp_basis(&w);
+        let seg = lod.segments(&nalgebra::center(a, b), r);
+        let ring = |j: usize| {
+            let th = 2.0 * PI * j as f64 / seg as f64;
+            let (st, ct) = th.sin_cos();
+            u * ct + v * st
+        };
+        // Side.
+        let base = self.vertices.len() as u32;
+        for c in [a, b] {
+            for j in 0..=seg {
+                let n = ring(j);
+                self.vert(c.coords + n * r, n, color);
+            }
+        }
+        self.stitch(base, 2, seg);
+        // Caps.
+        self.disc(a, -w, r, seg, &ring, color, true);
+        self.disc(b, w, r, seg, &ring, color, false);
+    }
+}
+
+/// Per-frame geometry: solids first, then ghosts, in one mesh.
+#[derive(Default)]
+pub(crate) struct FrameMesh {
+    pub mesh: Mesh,
+    /// Index count of the solid part (ghost indices follow).
+    pub solid_indices: u32,
+}
+
+impl FrameMesh {
+    pub fn build(&mut self, list: &crate::scene::DrawList, lod: &Lod) {
+        self.mesh.clear();
+        for pass in [Style::Solid, Style::Ghost] {
+            for it in list.items.iter().filter(|it| it.material.style == pass) {
+                let mut c = it.material.color.to_linear();
+                if pass == Style::Ghost {
+                    c[3] = c[3].min(Style::GHOST_MAX_ALPHA);
+                } else {
+                    c[3] = 1.0;
+                }
+                self.mesh.add_shape(&it.shape, c, lod);
+            }
+            if pass == Style::Solid {
+                self.solid_indices = self.mesh.indices.len() as u32;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Isometry3, UnitQuaternion};
+
+    fn check_winding(m: &Mesh) {
+        let mut good = 0;
+        for t in m.indices.chunks(3) {
+            let p: Vec<Vector3<f32>> = t.iter().map(|&i| Vector3::from(m.vertices[i as usize].pos)).collect();
+            let n: Vector3<f32> = t.iter().map(|&i| Vector3::from(m.vertices[i as usize].normal)).sum();
+            let g = (p[1] - p[0]).cross(&(p[2] - p[0]));
+            if g.norm() < 1e-9 {
+                continue; // degenerate (pole) triangle
+            }
+            assert!(g.dot(&n) > 0.0, "triangle wound inwards");
+            good += 1;
+        }
+        assert!(good > 0);
+    }
+
+    #[test]
+    fn all_shapes_wound_outwards() {
+        let cam = Camera::planar_xy(Point3::origin(), 1.0);
+        let lod = Lod { camera: &cam, height_px: 720 };
+        let pose = Isometry3::from_parts(
+            nalgebra::Translation3::new(0.1, 0.2, 0.3),
+            UnitQuaternion::from_euler_angles(0.3, -0.5, 1.1),
+        );
+        let shapes = [
+            Shape::Capsule { a: Point3::new(0.0, 0.0, 0.0), b: Point3::new(0.5, 0.3, -0.2), radius: 0.1 },
+            Shape::Sphere { center: Point3::new(0.1, 0.0, 0.0), radius: 0.2 },
+            Shape::Cylinder { a: Point3::new(0.0, 0.0, 0.0), b: Point3::new(0.0, 0.0, 0.1), radius: 0.2 },
+            Shape::Cylinder { a: Point3::new(1.0, 0.0, 0.0), b: Point3::new(0.0, 0.0, 0.1), radius: 0.2 },
+            Shape::Cuboid { pose, half_extents: Vector3::new(0.1, 0.2, 0.3) },
+            Shape::Cone { base: Point3::new(0.2, 0.1, 0.0), apex: Point3::new(-0.3, 0.4, 0.5), radius: 0.1 },
+        ];
+        for s in &shapes {
+            let mut m = Mesh::default();
+            m.add_shape(s, [1.0; 4], &lod);
+            check_winding(&m);
+        }
+    }
+}

@@ -1,0 +1,34 @@
+//! Atomic PNG output.
+
+use crate::RenderError;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::{ImageEncoder, RgbaImage};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes `img` as an RGBA PNG to `path` atomically: the data go to a
+/// temporary file in the same directory (`.<name>.tmp<pid>`), which is flushed
+/// (not fsynced: this guards against crashes of the process, not of the OS)
+/// and then renamed over `path`, so readers never see a half-written file.
+/// The directory must exist. Uses fast compression (frames are many).
+pub fn save_png_atomic(img: &RgbaImage, path: &Path) -> Result<(), RenderError> {
+    let io = |source| RenderError::Io { path: path.to_path_buf(), source };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")))?;
+    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(io)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+        PngEncoder::new_with_quality(&mut w, CompressionType::Fast, FilterType::Adaptive)
+            .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
+            .map_err(RenderError::Encode)?;
+        w.flush().map_err(io)?;
+        drop(w);
+        std::fs::rename(&tmp, path).map_err(io)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

@@ -1,0 +1,87 @@
+// mechlab renders: lit solids and translucent ghosts. All colours linear.
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    // xyz: eye position (m); w: 1 for perspective, 0 for orthographic.
+    eye: vec4<f32>,
+    // xyz: unit view direction; w: ghost offset towards the camera (m).
+    forward: vec4<f32>,
+    // xyz: unit direction towards the key light; w: key intensity.
+    key: vec4<f32>,
+    // xyz: unit direction towards the fill light; w: fill intensity.
+    fill: vec4<f32>,
+    // x: ambient, y: specular strength, z: shininess.
+    params: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> g: Globals;
+
+struct VsIn {
+    @location(0) pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+fn to_eye(world: vec3<f32>) -> vec3<f32> {
+    if (g.eye.w > 0.5) {
+        return normalize(g.eye.xyz - world);
+    }
+    return -g.forward.xyz;
+}
+
+@vertex
+fn vs_solid(v: VsIn) -> VsOut {
+    var o: VsOut;
+    o.clip = g.view_proj * vec4<f32>(v.pos, 1.0);
+    o.world = v.pos;
+    o.normal = v.normal;
+    o.color = v.color;
+    return o;
+}
+
+@vertex
+fn vs_ghost(v: VsIn) -> VsOut {
+    var o: VsOut;
+    let p = v.pos + to_eye(v.pos) * g.forward.w;
+    o.clip = g.view_proj * vec4<f32>(p, 1.0);
+    o.world = p;
+    o.normal = v.normal;
+    o.color = v.color;
+    return o;
+}
+
+fn shade(base: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
+    let dk = max(dot(n, g.key.xyz), 0.0);
+    let df = max(dot(n, g.fill.xyz), 0.0);
+    // Soft "hemisphere" ambient: slightly brighter for surfaces facing the camera.
+    let amb = g.params.x * (0.75 + 0.25 * max(dot(n, e), 0.0));
+    let h = normalize(g.key.xyz + e);
+    let spec = g.params.y * pow(max(dot(n, h), 0.0), g.params.z) * step(0.0, dot(n, g.key.xyz));
+    return base * (amb + g.key.w * dk + g.fill.w * df) + vec3<f32>(spec);
+}
+
+@fragment
+fn fs_solid(i: VsOut) -> @location(0) vec4<f32> {
+    let n = normalize(i.normal);
+    let e = to_eye(i.world);
+    return vec4<f32>(shade(i.color.rgb, n, e), 1.0);
+}
+
+@fragment
+fn fs_ghost(i: VsOut) -> @location(0) vec4<f32> {
+    let n = normalize(i.normal);
+    let e = to_eye(i.world);
+    let ndv = clamp(abs(dot(n, e)), 0.0, 1.0);
+    let rim = pow(1.0 - ndv, 3.0);
+    let lit = shade(i.color.rgb, n, e);
+    let col = mix(lit, i.color.rgb * 0.35, rim);
+    let a = mix(i.color.a, max(i.color.a, 0.8), rim);
+    return vec4<f32>(col, a);
+}
