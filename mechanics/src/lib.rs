@@ -12,7 +12,11 @@ pub mod arms;
 pub mod control;
 pub mod conventions;
 pub mod dynamics;
+pub mod energy;
 pub mod error;
+pub mod friction;
+pub mod inertia;
+pub mod integrate;
 pub mod trajectory;
 
 pub use error::ModelError;
