@@ -128,7 +128,7 @@ pub fn run_scene(
     let arm = scene.planar_rr()?;
     let n = scene.dof();
     let radius = scene.mechanism.link_radius;
-    let spec = ArmSpec::planar_rr(&arm, radius);
+    let spec = ArmSpec::planar_rr(&scene.engine_planar_rr()?, radius);
     let q0 = scene.initial.q.clone();
     let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
     let dt = scene.simulation.dt;

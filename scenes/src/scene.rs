@@ -49,23 +49,23 @@ pub struct Mechanism {
     /// Builtin name; supported: `planar_rr`.
     pub builtin: String,
     /// Link 1 length [m].
-    pub l1: Option<f64>,
+    l1: Option<f64>,
     /// Link 2 length [m].
-    pub l2: Option<f64>,
+    l2: Option<f64>,
     /// Link 1 mass [kg].
-    pub m1: Option<f64>,
+    m1: Option<f64>,
     /// Link 2 mass [kg].
-    pub m2: Option<f64>,
+    m2: Option<f64>,
     /// Joint 1 to link-1 COM [m].
-    pub lg1: Option<f64>,
+    lg1: Option<f64>,
     /// Joint 2 to link-2 COM [m].
-    pub lg2: Option<f64>,
+    lg2: Option<f64>,
     /// Link 1 inertia about its COM around z [kg·m²].
-    pub i1: Option<f64>,
+    i1: Option<f64>,
     /// Link 2 inertia about its COM around z [kg·m²].
-    pub i2: Option<f64>,
+    i2: Option<f64>,
     /// Gravity along −y [m/s²] (0: horizontal plane).
-    pub gravity: Option<f64>,
+    gravity: Option<f64>,
     /// Capsule radius used for drawing and collision [m].
     #[serde(default = "default_link_radius")]
     pub link_radius: f64,
@@ -123,6 +123,51 @@ pub struct Simulation {
     /// rapier substeps per physics step (1 keeps model and engine consistent).
     #[serde(default = "one")]
     pub substeps: usize,
+    /// Parameters of the *simulated* mechanism that differ from the analytic
+    /// model in `[mechanism]` (model mismatch studies; the residual must then
+    /// show a floor). Same keys as `[mechanism]`'s parameters.
+    #[serde(default)]
+    pub engine: ArmOverrides,
+}
+
+/// Planar RR parameter overrides (SI units); absent keys keep their value.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmOverrides {
+    /// Link 1 length [m].
+    pub l1: Option<f64>,
+    /// Link 2 length [m].
+    pub l2: Option<f64>,
+    /// Link 1 mass [kg].
+    pub m1: Option<f64>,
+    /// Link 2 mass [kg].
+    pub m2: Option<f64>,
+    /// Joint 1 to link-1 COM [m].
+    pub lg1: Option<f64>,
+    /// Joint 2 to link-2 COM [m].
+    pub lg2: Option<f64>,
+    /// Link 1 inertia about its COM around z [kg·m²].
+    pub i1: Option<f64>,
+    /// Link 2 inertia about its COM around z [kg·m²].
+    pub i2: Option<f64>,
+    /// Gravity along −y [m/s²].
+    pub gravity: Option<f64>,
+}
+
+impl ArmOverrides {
+    fn apply(&self, d: PlanarRr) -> PlanarRr {
+        PlanarRr {
+            l1: self.l1.unwrap_or(d.l1),
+            l2: self.l2.unwrap_or(d.l2),
+            m1: self.m1.unwrap_or(d.m1),
+            m2: self.m2.unwrap_or(d.m2),
+            lg1: self.lg1.unwrap_or(d.lg1),
+            lg2: self.lg2.unwrap_or(d.lg2),
+            i1: self.i1.unwrap_or(d.i1),
+            i2: self.i2.unwrap_or(d.i2),
+            gravity: self.gravity.unwrap_or(d.gravity),
+        }
+    }
 }
 
 fn one() -> usize {
@@ -197,24 +242,39 @@ impl Scene {
     /// The analytic arm: the builtin with the file's overrides, checked.
     pub fn planar_rr(&self) -> Result<PlanarRr, SceneError> {
         let m = &self.mechanism;
-        let d = PlanarRr::default();
-        let arm = PlanarRr {
-            l1: m.l1.unwrap_or(d.l1),
-            l2: m.l2.unwrap_or(d.l2),
-            m1: m.m1.unwrap_or(d.m1),
-            m2: m.m2.unwrap_or(d.m2),
-            lg1: m.lg1.unwrap_or(d.lg1),
-            lg2: m.lg2.unwrap_or(d.lg2),
-            i1: m.i1.unwrap_or(d.i1),
-            i2: m.i2.unwrap_or(d.i2),
-            gravity: m.gravity.unwrap_or(d.gravity),
+        let overrides = ArmOverrides {
+            l1: m.l1,
+            l2: m.l2,
+            m1: m.m1,
+            m2: m.m2,
+            lg1: m.lg1,
+            lg2: m.lg2,
+            i1: m.i1,
+            i2: m.i2,
+            gravity: m.gravity,
         };
+        self.checked(overrides.apply(PlanarRr::default()), "mechanism")
+    }
+
+    /// The simulated arm: the analytic arm with `[simulation.engine]` applied.
+    pub fn engine_planar_rr(&self) -> Result<PlanarRr, SceneError> {
+        self.checked(self.simulation.engine.apply(self.planar_rr()?), "simulation.engine")
+    }
+
+    fn checked(&self, arm: PlanarRr, table: &str) -> Result<PlanarRr, SceneError> {
         PlanarRr::new(arm).map_err(|e| match e {
-            ModelError::InvalidParameter { name, value, rule } => {
-                self.invalid(&format!("mechanism.{name}"), value, rule)
-            }
-            other => self.invalid("mechanism", &m.builtin, other.to_string()),
+            ModelError::InvalidParameter { name, value, rule } => self.invalid(&format!("{table}.{name}"), value, rule),
+            other => self.invalid(table, &self.mechanism.builtin, other.to_string()),
         })
+    }
+
+    /// A copy with the physics step and control rate set to `dt` (one step per
+    /// tick) — for convergence studies.
+    pub fn with_dt(&self, dt: f64) -> Scene {
+        let mut s = self.clone();
+        s.simulation.dt = dt;
+        s.simulation.control_rate = 1.0 / dt;
+        s
     }
 
     /// Number of joints of the mechanism.
@@ -257,7 +317,7 @@ impl Scene {
                 "unknown mechanism; available: planar_rr",
             ));
         }
-        self.planar_rr()?;
+        self.engine_planar_rr()?;
         self.check_positive("mechanism.link_radius", self.mechanism.link_radius)?;
         let n = self.dof();
         self.check_vec("initial.q", &self.initial.q, n)?;
