@@ -1,6 +1,33 @@
 //! Cameras: look-at pose plus orthographic or perspective projection.
 
+use crate::scene::Bounds;
 use nalgebra::{Matrix4, Point3, Vector3};
+
+/// Named view directions for a world with +z up (robot base frame Σ0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// From −y looking along +y: x right, z up.
+    Front,
+    /// From +z looking down: x right, y up (the plane of a planar arm).
+    Top,
+    /// From +x looking along −x: y right, z up.
+    Side,
+    /// From direction (1, −1, 1) (isometric): x towards the lower right-front,
+    /// y towards the upper right-back, z up.
+    Iso,
+}
+
+impl View {
+    /// (unit direction from the target towards the eye, image up direction), world frame.
+    pub fn directions(self) -> (Vector3<f64>, Vector3<f64>) {
+        match self {
+            View::Front => (-Vector3::y(), Vector3::z()),
+            View::Top => (Vector3::z(), Vector3::y()),
+            View::Side => (Vector3::x(), Vector3::z()),
+            View::Iso => (Vector3::new(1.0, -1.0, 1.0).normalize(), Vector3::z()),
+        }
+    }
+}
 
 /// Projection of a [`Camera`].
 #[derive(Clone, Copy, Debug)]
@@ -64,6 +91,80 @@ impl Camera {
     /// vertical field of view `fovy_rad`.
     pub fn perspective_z_up(eye: Point3<f64>, target: Point3<f64>, fovy_rad: f64) -> Camera {
         Camera { eye, target, up: Vector3::z(), projection: Projection::Perspective { fovy_rad } }
+    }
+
+    /// Camera for the named `view` with `projection`, looking at the origin
+    /// from 10 m (use [`Camera::fit_bounds`] to frame something).
+    pub fn named(view: View, projection: Projection) -> Camera {
+        let (back, up) = view.directions();
+        Camera { eye: Point3::from(back * 10.0), target: Point3::origin(), up, projection }
+    }
+
+    /// Orthographic camera for `view` framing `bounds` (m) in a
+    /// `width`×`height` image with a 10 % margin.
+    pub fn ortho_view(view: View, bounds: &Bounds, width: u32, height: u32) -> Camera {
+        Camera::named(view, Projection::Orthographic { half_height: 1.0 }).fit_bounds(bounds, width, height, 0.1)
+    }
+
+    /// Perspective camera for `view` (vertical field of view `fovy_rad`)
+    /// framing `bounds` (m) in a `width`×`height` image with a 10 % margin.
+    pub fn perspective_view(view: View, bounds: &Bounds, width: u32, height: u32, fovy_rad: f64) -> Camera {
+        Camera::named(view, Projection::Perspective { fovy_rad }).fit_bounds(bounds, width, height, 0.1)
+    }
+
+    /// Auto-framing: the same view direction, up vector and projection kind,
+    /// moved (and, for orthographic cameras, zoomed) so that all of `bounds`
+    /// fits a `width`×`height` image with a relative `margin` (0.1 = 10 %)
+    /// on each side. Orthographic: the projected box is centred exactly and
+    /// fills the tighter image dimension. Perspective: the bounding sphere of
+    /// the box fits the narrower field of view. Empty bounds frame the unit
+    /// cube around the origin.
+    pub fn fit_bounds(&self, bounds: &Bounds, width: u32, height: u32, margin: f64) -> Camera {
+        let bounds = if bounds.is_empty() {
+            Bounds::new(Point3::new(-0.5, -0.5, -0.5), Point3::new(0.5, 0.5, 0.5))
+        } else {
+            *bounds
+        };
+        let b = self.basis();
+        let aspect = width as f64 / height.max(1) as f64;
+        let m = 1.0 + margin.max(0.0);
+        let c = bounds.center();
+        let r = bounds.radius().max(1e-9);
+        match self.projection {
+            Projection::Orthographic { .. } => {
+                let (mut r0, mut r1, mut u0, mut u1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+                for p in bounds.corners() {
+                    let (x, y) = ((p - c).dot(&b.right), (p - c).dot(&b.up));
+                    r0 = r0.min(x);
+                    r1 = r1.max(x);
+                    u0 = u0.min(y);
+                    u1 = u1.max(y);
+                }
+                let target = c + b.right * (0.5 * (r0 + r1)) + b.up * (0.5 * (u0 + u1));
+                let half_height = ((u1 - u0) * 0.5).max((r1 - r0) * 0.5 / aspect).max(1e-9) * m;
+                let dist = (10.0 * r).max(1.0);
+                Camera { eye: target - b.forward * dist, target, up: self.up, projection: Projection::Orthographic { half_height } }
+            }
+            Projection::Perspective { fovy_rad } => {
+                let half_y = (fovy_rad * 0.5).clamp(1e-3, 1.5);
+                let half_x = (half_y.tan() * aspect).atan();
+                let half = half_y.min(half_x);
+                // Sphere fit, but never wider than the box itself needs: a
+                // tighter distance from the box corners' projected extent.
+                let mut dist = r * m / half.sin();
+                let (tx, ty) = (half_x.tan(), half_y.tan());
+                let need = bounds.corners().iter().fold(0.0f64, |acc, p| {
+                    let d = p - c;
+                    let (x, y, z) = (d.dot(&b.right).abs(), d.dot(&b.up).abs(), d.dot(&b.forward));
+                    // Distance at which this corner just fits: z + D >= x*m/tx and y*m/ty.
+                    acc.max(x * m / tx - z).max(y * m / ty - z)
+                });
+                if need > 0.0 && need < dist {
+                    dist = need.max(r * 1.05);
+                }
+                Camera { eye: c - b.forward * dist, target: c, up: self.up, projection: self.projection }
+            }
+        }
     }
 
     pub(crate) fn basis(&self) -> Basis {

@@ -45,7 +45,14 @@ pub enum RenderError {
         #[source]
         source: std::io::Error,
     },
-    /// PNG encoding failed.
-    #[error("PNG encoding failed: {0}")]
+    /// Image (PNG or GIF) encoding failed.
+    #[error("image encoding failed: {0}")]
     Encode(#[source] image::ImageError),
+    /// An animation could not be assembled (no frames, mismatched frame
+    /// sizes, bad fps, unreadable frame file).
+    #[error("animation: {0}")]
+    Animation(String),
+    /// The frame-encoding worker thread of a [`FrameSink`](crate::FrameSink) panicked.
+    #[error("frame encoding worker failed: {0}")]
+    Worker(String),
 }

@@ -3,6 +3,7 @@
 use crate::camera::Camera;
 use crate::mesh::{FrameMesh, Lod, Vertex};
 use crate::scene::{Color, DrawList};
+use crate::text::{draw_placed, PlacedLabel};
 use crate::RenderError;
 use image::RgbaImage;
 
@@ -62,7 +63,10 @@ pub struct Renderer {
     resolve_tex: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    /// Two read-back buffers, so frame N can be mapped while N+1 renders.
+    slots: [wgpu::Buffer; 2],
+    in_flight: Option<InFlight>,
+    next_index: u64,
     padded_bpr: u32,
     vertex_buf: Option<wgpu::Buffer>,
     index_buf: Option<wgpu::Buffer>,
@@ -245,12 +249,9 @@ impl Renderer {
         });
         let depth_view =
             tex("depth", DEPTH_FORMAT, opts.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
-        let readback = make_buffer(
-            &device,
-            "readback",
-            readback_size,
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        );
+        let slots = [0, 1].map(|_| {
+            make_buffer(&device, "readback", readback_size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST)
+        });
 
         Ok(Renderer {
             _instance: instance,
@@ -265,7 +266,9 @@ impl Renderer {
             resolve_tex,
             resolve_view,
             depth_view,
-            readback,
+            slots,
+            in_flight: None,
+            next_index: 0,
             padded_bpr,
             vertex_buf: None,
             index_buf: None,
@@ -297,11 +300,53 @@ impl Renderer {
     }
 
     /// Renders `list` seen by `camera` and reads the frame back as an sRGB
-    /// RGBA8 image (`width`×`height`, row 0 at the top). Solids are drawn
-    /// first, then ghosts in list order. The depth range is fitted to the
-    /// list's bounding sphere, so nothing in the list is clipped by near/far
-    /// planes (except what lies behind a perspective camera).
+    /// RGBA8 image (`width`×`height`, row 0 at the top), with the list's
+    /// [`Label`](crate::Label)s composited on top. Solids are drawn first,
+    /// then ghosts in list order. The depth range is fitted to the list's
+    /// bounding sphere, so nothing in the list is clipped by near/far planes
+    /// (except what lies behind a perspective camera). Blocks until the
+    /// frame is read back; see [`Renderer::render_pipelined`] for overlap.
+    /// A frame left in flight by `render_pipelined` stays in flight.
     pub fn render(&mut self, list: &DrawList, camera: &Camera) -> Result<RgbaImage, RenderError> {
+        let slot = self.free_slot();
+        let f = self.submit(list, camera, slot, u64::MAX)?;
+        Ok(self.read(f)?.into_image())
+    }
+
+    /// Pipelined rendering: submits `list` seen by `camera` as frame number
+    /// `self.frames_submitted()` and returns immediately with the *previous*
+    /// pipelined frame (if any), read back once the GPU finished it — so the
+    /// read-back (and, with [`FrameSink`](crate::FrameSink), encoding) of
+    /// frame N overlaps with rendering frame N+1. At most one frame stays in
+    /// flight between calls; [`Renderer::flush`] retrieves it.
+    pub fn render_pipelined(&mut self, list: &DrawList, camera: &Camera) -> Result<Option<Frame>, RenderError> {
+        let slot = self.free_slot();
+        let index = self.next_index;
+        self.next_index += 1;
+        let f = self.submit(list, camera, slot, index)?;
+        let prev = self.in_flight.replace(f);
+        prev.map(|p| self.read(p)).transpose()
+    }
+
+    /// The frame still in flight from [`Renderer::render_pipelined`], read
+    /// back (`None` when there is none).
+    pub fn flush(&mut self) -> Result<Option<Frame>, RenderError> {
+        self.in_flight.take().map(|p| self.read(p)).transpose()
+    }
+
+    /// Number of frames submitted through [`Renderer::render_pipelined`] so far.
+    pub fn frames_submitted(&self) -> u64 {
+        self.next_index
+    }
+
+    fn free_slot(&self) -> usize {
+        match &self.in_flight {
+            Some(f) => 1 - f.slot,
+            None => 0,
+        }
+    }
+
+    fn submit(&mut self, list: &DrawList, camera: &Camera, slot: usize, index: u64) -> Result<InFlight, RenderError> {
         let (w, h) = (self.opts.width, self.opts.height);
         self.frame.build(list, &Lod { camera, height_px: h });
         let mesh = &self.frame.mesh;
@@ -410,42 +455,89 @@ impl Renderer {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.slots[slot],
                 layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_bpr), rows_per_image: Some(h) },
             },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
-        self.queue.submit(Some(enc.finish()));
+        let submission = self.queue.submit(Some(enc.finish()));
         let val_err = pollster::block_on(scope_val.pop());
         let oom_err = pollster::block_on(scope_oom.pop());
         if let Some(e) = val_err.or(oom_err) {
             return Err(RenderError::Device(e.to_string()));
         }
-
-        // Read back.
-        let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
+        self.slots[slot].slice(..).map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
+        Ok(InFlight { slot, submission, rx, labels: crate::text::place_labels(&list.labels, camera, w, h), index })
+
+    }
+
+    fn read(&mut self, f: InFlight) -> Result<Frame, RenderError> {
+        let (w, h) = (self.opts.width, self.opts.height);
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait { submission_index: Some(f.submission), timeout: None })
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        match rx.try_recv() {
+        let buf = &self.slots[f.slot];
+        match f.rx.try_recv() {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(RenderError::Readback(e.to_string())),
             Err(_) => return Err(RenderError::Readback("buffer map did not complete".into())),
         }
-        let mut out = Vec::with_capacity((w * h * 4) as usize);
-        {
+        let row = (w * 4) as usize;
+        let out = {
+            let slice = buf.slice(..);
             let data = slice.get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
-            let row = (w * 4) as usize;
-            for y in 0..h as usize {
-                let start = y * self.padded_bpr as usize;
-                out.extend_from_slice(&data[start..start + row]);
+            if self.padded_bpr as usize == row {
+                data[..row * h as usize].to_vec()
+            } else {
+                let mut out = Vec::with_capacity(row * h as usize);
+                for y in 0..h as usize {
+                    let start = y * self.padded_bpr as usize;
+                    out.extend_from_slice(&data[start..start + row]);
+                }
+                out
             }
-        }
-        self.readback.unmap();
-        RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("image buffer size mismatch".into()))
+        };
+        buf.unmap();
+        let image = RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("image buffer size mismatch".into()))?;
+        Ok(Frame { image, labels: f.labels, index: f.index })
+    }
+}
+
+/// A frame submitted to the GPU, not yet read back.
+struct InFlight {
+    slot: usize,
+    submission: wgpu::SubmissionIndex,
+    rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+    labels: Vec<PlacedLabel>,
+    index: u64,
+}
+
+/// A rendered, read-back frame whose text labels are not drawn yet (so that
+/// the compositing can run on another thread); [`Frame::into_image`] draws them.
+pub struct Frame {
+    image: RgbaImage,
+    labels: Vec<PlacedLabel>,
+    index: u64,
+}
+
+impl Frame {
+    /// Frame number (0, 1, … in [`Renderer::render_pipelined`] order).
+    pub fn index(&self) -> u64 {
+        self.index
+    }
+
+    /// The rendered pixels without labels.
+    pub fn raw_image(&self) -> &RgbaImage {
+        &self.image
+    }
+
+    /// The final image: rendered pixels with the labels composited.
+    pub fn into_image(self) -> RgbaImage {
+        let mut img = self.image;
+        draw_placed(&mut img, &self.labels);
+        img
     }
 }

@@ -12,7 +12,17 @@
 //!   correct sRGB handling (colours in, pixels out, are sRGB).
 //! * [`Style::Ghost`] items are drawn translucent over the solids (depth-tested,
 //!   not depth-writing) with a darker fresnel rim, for "model over physics body".
-//! * [`save_png_atomic`] writes PNGs via a temporary file and a rename.
+//! * [`save_png_atomic`] writes PNGs via a temporary file and a rename;
+//!   [`FrameSink`] pipelines many frames (read-back of frame N overlaps
+//!   rendering N+1; PNG encoding on a worker thread).
+//! * Text [`Label`]s (titles, time stamps, frame names; screen-space or
+//!   anchored at a 3-D point) are composited with the bundled DejaVu Sans
+//!   font ([`font_bytes`]) — no system fonts.
+//! * [`plot`]: time series, model-vs-physics overlays, log-scale errors and
+//!   bar charts as PNG or SVG (plotters, same font and [`Color::PALETTE`]).
+//! * [`save_gif_atomic`]: animated GIFs from frames.
+//! * Cameras: [`View`] (front, top, side, iso) and auto-framing
+//!   ([`Camera::fit_bounds`]).
 //!
 //! Units: metres and radians at the boundary (`f64` nalgebra types); the GPU
 //! works in `f32`. All positions are in one world frame of the caller's choice.
@@ -31,19 +41,27 @@
 #![warn(missing_docs)]
 
 mod camera;
+pub mod demo;
 mod error;
+mod gif;
 mod gpu;
 mod mesh;
+pub mod plot;
 mod png;
 mod scene;
+mod sink;
+mod text;
 
 pub use nalgebra::{Isometry3, Point3, Vector3};
 
-pub use camera::{Camera, Projection};
+pub use camera::{Camera, Projection, View};
 pub use error::RenderError;
-pub use gpu::{Renderer, RendererOptions};
-pub use png::save_png_atomic;
-pub use scene::{Color, DrawItem, DrawList, Material, Shape, Style};
+pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
+pub use gpu::{Frame, Renderer, RendererOptions};
+pub use png::{encode_png, save_png_atomic};
+pub use scene::{Anchor, Bounds, Color, DrawItem, DrawList, Label, LabelPos, Material, Shape, Style};
+pub use sink::FrameSink;
+pub use text::{draw_label, draw_text, font_bytes, text_size, TextBox, FONT_FAMILY};
 
 /// Re-export of the `image` crate version used for [`Renderer::render`]'s output.
 pub use image;

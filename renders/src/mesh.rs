@@ -88,6 +88,28 @@ impl Mesh {
             Shape::Sphere { center, radius } => self.capsule(center, center, *radius, color, lod),
             Shape::Cylinder { a, b, radius } => self.cylinder(a, b, *radius, color, lod),
             Shape::Cone { base, apex, radius } => self.cone(base, apex, *radius, color, lod),
+            Shape::Polyline { points, radius } => self.polyline(points, *radius, color, lod),
+            Shape::TriMesh { vertices, indices } => {
+                for t in indices {
+                    let Some(p) = t.iter().map(|&i| vertices.get(i as usize).map(|p| p.coords)).collect::<Option<Vec<_>>>() else {
+                        continue;
+                    };
+                    let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+                    let len = n.norm();
+                    if !(len > 1e-300 && len.is_finite()) {
+                        continue;
+                    }
+                    let n = n / len;
+                    // Both sides, each with its own outward normal.
+                    for (order, nn) in [([0usize, 1, 2], n), ([0, 2, 1], -n)] {
+                        let base = self.vertices.len() as u32;
+                        for k in order {
+                            self.vert(p[k], nn, color);
+                        }
+                        self.indices.extend_from_slice(&[base, base + 1, base + 2]);
+                    }
+                }
+            }
             Shape::Cuboid { pose, half_extents } => {
                 let rot = pose.rotation.to_rotation_matrix();
                 let c = pose.translation.vector;
@@ -140,6 +162,60 @@ impl Mesh {
             }
         }
         self.stitch(base, rings, seg);
+    }
+
+    /// Tube through `points`: runs of segments that turn by less than ~40° at
+    /// each vertex are swept as one smooth tube (parallel-transported rings);
+    /// sharper corners and both ends get a ball.
+    fn polyline(&mut self, points: &[Point3<f64>], radius: f64, color: [f32; 4], lod: &Lod) {
+        let r = radius.abs();
+        let mut pts: Vec<Point3<f64>> = Vec::with_capacity(points.len());
+        for p in points.iter().filter(|p| p.coords.iter().all(|v| v.is_finite())) {
+            if pts.last().is_none_or(|q| (p - q).norm() > 1e-12) {
+                pts.push(*p);
+            }
+        }
+        if pts.is_empty() || !(r > 0.0 && r.is_finite()) {
+            return;
+        }
+        if pts.len() == 1 {
+            self.capsule(&pts[0], &pts[0], r, color, lod);
+            return;
+        }
+        let seg = lod.segments(&pts[0], r).max(8);
+        let dirs: Vec<Vector3<f64>> = pts.windows(2).map(|w| (w[1] - w[0]).normalize()).collect();
+        let mut start = 0; // first point of the current run
+        while start + 1 < pts.len() {
+            // Extend the run while the turn at point `end` is gentle.
+            let mut end = start + 1;
+            while end + 1 < pts.len() && dirs[end - 1].dot(&dirs[end]) > 0.77 {
+                end += 1;
+            }
+            let base = self.vertices.len() as u32;
+            let (mut u, _) = perp_basis(&dirs[start]);
+            for i in start..=end {
+                let t = if i == start {
+                    dirs[start]
+                } else if i == end {
+                    dirs[end - 1]
+                } else {
+                    (dirs[i - 1] + dirs[i]).normalize()
+                };
+                u = (u - t * u.dot(&t)).normalize();
+                let v = t.cross(&u);
+                for j in 0..=seg {
+                    let th = 2.0 * PI * j as f64 / seg as f64;
+                    let (st, ct) = th.sin_cos();
+                    let n = u * ct + v * st;
+                    self.vert(pts[i].coords + n * r, n, color);
+                }
+            }
+            self.stitch(base, end - start + 1, seg);
+            self.capsule(&pts[start], &pts[start], r, color, lod);
+            start = end;
+        }
+        let last = pts[pts.len() - 1];
+        self.capsule(&last, &last, r, color, lod);
     }
 
     fn cone(&mut self, a: &Point3<f64>, b: &Point3<f64>, radius: f64, color: [f32; 4], lod: &Lod) {

@@ -1,4 +1,4 @@
-//! Atomic PNG output.
+//! Atomic file output (PNG frames, and any bytes: SVG plots, GIFs).
 
 use crate::RenderError;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -6,12 +6,15 @@ use image::{ImageEncoder, RgbaImage};
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `img` as an RGBA PNG to `path` atomically: the data go to a
-/// temporary file in the same directory (`.<name>.tmp<pid>`), which is flushed
-/// (not fsynced: this guards against crashes of the process, not of the OS)
-/// and then renamed over `path`, so readers never see a half-written file.
-/// The directory must exist. Uses fast compression (frames are many).
-pub fn save_png_atomic(img: &RgbaImage, path: &Path) -> Result<(), RenderError> {
+/// Writes a file atomically: `write` fills a buffered temporary file in the
+/// same directory (`.<name>.tmp<pid>`), which is flushed (not fsynced: this
+/// guards against crashes of the process, not of the OS) and renamed over
+/// `path`, so readers never see a half-written file. On error the temporary
+/// file is removed and `path` is untouched.
+pub(crate) fn write_atomic<E: From<RenderError>>(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> Result<(), E>,
+) -> Result<(), E> {
     let io = |source| RenderError::Io { path: path.to_path_buf(), source };
     let name = path
         .file_name()
@@ -20,15 +23,31 @@ pub fn save_png_atomic(img: &RgbaImage, path: &Path) -> Result<(), RenderError> 
     let result = (|| {
         let file = std::fs::File::create(&tmp).map_err(io)?;
         let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-        PngEncoder::new_with_quality(&mut w, CompressionType::Fast, FilterType::Adaptive)
-            .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
-            .map_err(RenderError::Encode)?;
+        write(&mut w)?;
         w.flush().map_err(io)?;
         drop(w);
-        std::fs::rename(&tmp, path).map_err(io)
+        std::fs::rename(&tmp, path).map_err(io)?;
+        Ok(())
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Encodes `img` as an RGBA PNG into `out` with fast compression and
+/// adaptive filtering (the settings [`save_png_atomic`] uses).
+pub fn encode_png(img: &RgbaImage, out: &mut dyn Write) -> Result<(), RenderError> {
+    PngEncoder::new_with_quality(out, CompressionType::Fast, FilterType::Adaptive)
+        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
+        .map_err(RenderError::Encode)
+}
+
+/// Writes `img` as an RGBA PNG to `path` atomically: the data go to a
+/// temporary file in the same directory (`.<name>.tmp<pid>`), which is flushed
+/// (not fsynced: this guards against crashes of the process, not of the OS)
+/// and then renamed over `path`, so readers never see a half-written file.
+/// The directory must exist. Uses fast compression (frames are many).
+pub fn save_png_atomic(img: &RgbaImage, path: &Path) -> Result<(), RenderError> {
+    write_atomic(path, |w| encode_png(img, w))
 }

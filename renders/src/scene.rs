@@ -39,6 +39,27 @@ impl Color {
     /// Orange.
     pub const ORANGE: Color = Color::rgb(1.0, 0.55, 0.1);
 
+    /// The mechlab palette (Tableau-10 order: blue, orange, green, red, purple,
+    /// brown, pink, grey, olive, cyan), shared by frames and plots so that
+    /// "controller 2" or "link 2" has the same colour everywhere.
+    pub const PALETTE: [Color; 10] = [
+        Color::rgb(0x1f as f32 / 255.0, 0x77 as f32 / 255.0, 0xb4 as f32 / 255.0),
+        Color::rgb(0xff as f32 / 255.0, 0x7f as f32 / 255.0, 0x0e as f32 / 255.0),
+        Color::rgb(0x2c as f32 / 255.0, 0xa0 as f32 / 255.0, 0x2c as f32 / 255.0),
+        Color::rgb(0xd6 as f32 / 255.0, 0x27 as f32 / 255.0, 0x28 as f32 / 255.0),
+        Color::rgb(0x94 as f32 / 255.0, 0x67 as f32 / 255.0, 0xbd as f32 / 255.0),
+        Color::rgb(0x8c as f32 / 255.0, 0x56 as f32 / 255.0, 0x4b as f32 / 255.0),
+        Color::rgb(0xe3 as f32 / 255.0, 0x77 as f32 / 255.0, 0xc2 as f32 / 255.0),
+        Color::rgb(0x7f as f32 / 255.0, 0x7f as f32 / 255.0, 0x7f as f32 / 255.0),
+        Color::rgb(0xbc as f32 / 255.0, 0xbd as f32 / 255.0, 0x22 as f32 / 255.0),
+        Color::rgb(0x17 as f32 / 255.0, 0xbe as f32 / 255.0, 0xcf as f32 / 255.0),
+    ];
+
+    /// Colour `i` of [`Color::PALETTE`] (wrapping around).
+    pub const fn palette(i: usize) -> Color {
+        Color::PALETTE[i % Color::PALETTE.len()]
+    }
+
     /// Opaque colour from sRGB components in `0..=1`.
     pub const fn rgb(r: f32, g: f32, b: f32) -> Color {
         Color { r, g, b, a: 1.0 }
@@ -180,6 +201,24 @@ pub enum Shape {
         /// Radius, m.
         radius: f64,
     },
+    /// Polyline with width (trails, wires): a smooth tube of `radius` through
+    /// `points` (world frame, m) with round ends. Fewer than two distinct
+    /// points draw nothing (one point: a ball).
+    Polyline {
+        /// Vertices in order, m.
+        points: Vec<Point3<f64>>,
+        /// Tube radius (half the line width), m.
+        radius: f64,
+    },
+    /// Triangle mesh in world coordinates (e.g. parry's `to_trimesh` output
+    /// transformed to the world frame), flat-shaded. Triangles are
+    /// double-sided, so the winding does not matter.
+    TriMesh {
+        /// Vertex positions, m.
+        vertices: Vec<Point3<f64>>,
+        /// Triangles as indices into `vertices` (out-of-range ones are skipped).
+        indices: Vec<[u32; 3]>,
+    },
 }
 
 impl Shape {
@@ -196,7 +235,207 @@ impl Shape {
                 (nalgebra::center(base, apex), (apex - base).norm() * 0.5 + radius.abs())
             }
             Shape::Sphere { center, radius } => (*center, radius.abs()),
+            Shape::Polyline { points, radius } => {
+                let b = Bounds::of_points(points.iter());
+                (b.center(), b.radius() + radius.abs())
+            }
+            Shape::TriMesh { vertices, .. } => {
+                let b = Bounds::of_points(vertices.iter());
+                (b.center(), b.radius())
+            }
         }
+    }
+}
+
+/// Axis-aligned bounding box in the world frame (m). An empty box has
+/// `min > max` (see [`Bounds::EMPTY`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Smallest x, y, z, m.
+    pub min: Point3<f64>,
+    /// Largest x, y, z, m.
+    pub max: Point3<f64>,
+}
+
+impl Bounds {
+    /// The empty box (grows from nothing under [`Bounds::include`]).
+    pub const EMPTY: Bounds = Bounds {
+        min: Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY),
+        max: Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+    };
+
+    /// Box with corners `min` and `max` (m).
+    pub fn new(min: Point3<f64>, max: Point3<f64>) -> Bounds {
+        Bounds { min, max }
+    }
+
+    /// Smallest box holding all finite `points` (empty if none).
+    pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Point3<f64>>) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for p in points {
+            b.include(p);
+        }
+        b
+    }
+
+    /// Grows the box to hold point `p` (non-finite points are ignored).
+    pub fn include(&mut self, p: &Point3<f64>) {
+        if p.coords.iter().all(|v| v.is_finite()) {
+            self.min = self.min.inf(p);
+            self.max = self.max.sup(p);
+        }
+    }
+
+    /// Grows the box to hold the ball of `radius` around `c`.
+    pub fn include_ball(&mut self, c: &Point3<f64>, radius: f64) {
+        if c.coords.iter().all(|v| v.is_finite()) && radius.is_finite() {
+            let r = Vector3::repeat(radius.abs());
+            self.min = self.min.inf(&(c - r));
+            self.max = self.max.sup(&(c + r));
+        }
+    }
+
+    /// Union of two boxes.
+    pub fn union(&self, o: &Bounds) -> Bounds {
+        Bounds { min: self.min.inf(&o.min), max: self.max.sup(&o.max) }
+    }
+
+    /// True when the box holds no point.
+    pub fn is_empty(&self) -> bool {
+        !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
+    }
+
+    /// Centre, m (origin when empty).
+    pub fn center(&self) -> Point3<f64> {
+        if self.is_empty() { Point3::origin() } else { nalgebra::center(&self.min, &self.max) }
+    }
+
+    /// Half the diagonal, m (0 when empty).
+    pub fn radius(&self) -> f64 {
+        if self.is_empty() { 0.0 } else { (self.max - self.min).norm() * 0.5 }
+    }
+
+    /// The eight corners (min/max combinations).
+    pub fn corners(&self) -> [Point3<f64>; 8] {
+        let (a, b) = (self.min, self.max);
+        std::array::from_fn(|i| {
+            Point3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z })
+        })
+    }
+}
+
+/// Where a [`Label`] is placed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LabelPos {
+    /// Screen position in pixels (x right, y down, origin at the top-left
+    /// image corner).
+    Screen {
+        /// x, px.
+        x: f64,
+        /// y, px.
+        y: f64,
+    },
+    /// Position relative to the image size: `(fx * width, fy * height)` px
+    /// plus `offset_px` (x right, y down) — e.g. `fx = 0.5, fy = 0` is the
+    /// middle of the top edge whatever the image size.
+    Relative {
+        /// Fraction of the image width, `0..=1`.
+        fx: f64,
+        /// Fraction of the image height, `0..=1`.
+        fy: f64,
+        /// Extra offset, px.
+        offset_px: (f64, f64),
+    },
+    /// World point (m), projected with the frame's camera; the label is then
+    /// shifted by `offset_px` (x right, y down, px). Labels behind a
+    /// perspective camera are not drawn.
+    World {
+        /// Anchor point, world frame, m.
+        point: Point3<f64>,
+        /// Screen offset from the projected point, px.
+        offset_px: (f64, f64),
+    },
+}
+
+/// Which point of the text's bounding box sits at the label position.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Anchor {
+    /// Top-left corner.
+    #[default]
+    TopLeft,
+    /// Middle of the top edge (titles).
+    TopCenter,
+    /// Top-right corner (time stamps).
+    TopRight,
+    /// Middle of the left edge (labels to the right of a point).
+    CenterLeft,
+    /// Centre.
+    Center,
+    /// Bottom-left corner.
+    BottomLeft,
+    /// Middle of the bottom edge.
+    BottomCenter,
+    /// Bottom-right corner.
+    BottomRight,
+}
+
+impl Anchor {
+    /// Fractions (fx, fy) of the box width/height from its top-left corner to the anchor.
+    pub fn fractions(self) -> (f64, f64) {
+        match self {
+            Anchor::TopLeft => (0.0, 0.0),
+            Anchor::TopCenter => (0.5, 0.0),
+            Anchor::TopRight => (1.0, 0.0),
+            Anchor::CenterLeft => (0.0, 0.5),
+            Anchor::Center => (0.5, 0.5),
+            Anchor::BottomLeft => (0.0, 1.0),
+            Anchor::BottomCenter => (0.5, 1.0),
+            Anchor::BottomRight => (1.0, 1.0),
+        }
+    }
+}
+
+/// A text label drawn over the rendered frame (always on top, not depth
+/// tested), with the bundled DejaVu Sans font.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    /// The text (one line; `\n` starts a new line).
+    pub text: String,
+    /// Screen or world placement.
+    pub pos: LabelPos,
+    /// Which point of the text box sits at `pos`.
+    pub anchor: Anchor,
+    /// Font size (line height of the em box), px.
+    pub size_px: f32,
+    /// Text colour (sRGB, alpha = opacity).
+    pub color: Color,
+    /// Optional box behind the text (e.g. semi-transparent white for
+    /// legibility over geometry), padded by `size_px / 5`.
+    pub background: Option<Color>,
+}
+
+impl Label {
+    /// Black label `text` of `size_px` at `pos`, top-left anchored, no box.
+    pub fn new(text: impl Into<String>, pos: LabelPos, size_px: f32) -> Label {
+        Label { text: text.into(), pos, anchor: Anchor::TopLeft, size_px, color: Color::BLACK, background: None }
+    }
+
+    /// The same label with anchor `anchor`.
+    pub fn anchored(mut self, anchor: Anchor) -> Label {
+        self.anchor = anchor;
+        self
+    }
+
+    /// The same label in colour `color`.
+    pub fn colored(mut self, color: Color) -> Label {
+        self.color = color;
+        self
+    }
+
+    /// The same label over a box of colour `bg`.
+    pub fn with_background(mut self, bg: Color) -> Label {
+        self.background = Some(bg);
+        self
     }
 }
 
@@ -210,11 +449,13 @@ pub struct DrawItem {
 }
 
 /// Everything to draw in one frame, in order (order only matters among ghosts,
-/// which are blended in list order).
+/// which are blended in list order), plus text labels drawn on top.
 #[derive(Clone, Debug, Default)]
 pub struct DrawList {
     /// The items.
     pub items: Vec<DrawItem>,
+    /// Text drawn over the image after rendering, in order.
+    pub labels: Vec<Label>,
 }
 
 impl DrawList {
@@ -223,19 +464,101 @@ impl DrawList {
         DrawList::default()
     }
 
-    /// Removes all items (keeps the allocation).
+    /// Removes all items and labels (keeps the allocations).
     pub fn clear(&mut self) {
         self.items.clear();
+        self.labels.clear();
     }
 
-    /// Number of items.
+    /// Number of items (labels not counted).
     pub fn len(&self) -> usize {
         self.items.len()
     }
 
-    /// True when there is nothing to draw.
+    /// True when there are no items and no labels.
     pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
+        self.items.is_empty() && self.labels.is_empty()
+    }
+
+    /// Appends a text label.
+    pub fn label(&mut self, label: Label) -> &mut Self {
+        self.labels.push(label);
+        self
+    }
+
+    /// Appends a title: `text` at `size_px`, centred at the top of the image
+    /// (`y = 0.6 * size_px` below the top edge).
+    pub fn title(&mut self, text: impl Into<String>, size_px: f32) -> &mut Self {
+        self.label(Label {
+            text: text.into(),
+            pos: LabelPos::Relative { fx: 0.5, fy: 0.0, offset_px: (0.0, 0.6 * size_px as f64) },
+            anchor: Anchor::TopCenter,
+            size_px,
+            color: Color::BLACK,
+            background: None,
+        })
+    }
+
+    /// Appends a time stamp `t = 1.234 s` (3 decimals) in the top-right
+    /// corner, `size_px` high, in dark grey.
+    pub fn time_stamp(&mut self, t_s: f64, size_px: f32) -> &mut Self {
+        let m = 0.6 * size_px as f64;
+        self.label(Label {
+            text: format!("t = {t_s:.3} s"),
+            pos: LabelPos::Relative { fx: 1.0, fy: 0.0, offset_px: (-m, m) },
+            anchor: Anchor::TopRight,
+            size_px,
+            color: Color::DARK_GREY,
+            background: None,
+        })
+    }
+
+    /// Appends a label `text` anchored at world point `point` (m), drawn to
+    /// the right of and slightly above it (frame names such as "Σ0").
+    pub fn label_at(&mut self, point: Point3<f64>, text: impl Into<String>, size_px: f32) -> &mut Self {
+        let o = 0.3 * size_px as f64;
+        self.label(Label {
+            text: text.into(),
+            pos: LabelPos::World { point, offset_px: (o, -o) },
+            anchor: Anchor::BottomLeft,
+            size_px,
+            color: Color::BLACK,
+            background: None,
+        })
+    }
+
+    /// Appends a polyline tube through `points` of line `radius` (m) (trails, wires).
+    pub fn polyline(&mut self, points: Vec<Point3<f64>>, radius: f64, material: Material) -> &mut Self {
+        self.push(Shape::Polyline { points, radius }, material)
+    }
+
+    /// Appends a triangle mesh (world coordinates, m).
+    pub fn trimesh(&mut self, vertices: Vec<Point3<f64>>, indices: Vec<[u32; 3]>, material: Material) -> &mut Self {
+        self.push(Shape::TriMesh { vertices, indices }, material)
+    }
+
+    /// Appends a floor: a thin slab in the x-y plane of frame `pose` (its
+    /// top face at the frame's origin, normal = the frame's +z), a square of
+    /// half side `half_size` (m), with grid lines every `spacing` m of width
+    /// `spacing / 40` in `line` colour, the slab in `fill` colour.
+    /// `spacing <= 0` draws no grid.
+    pub fn floor_grid(&mut self, pose: &Isometry3<f64>, half_size: f64, spacing: f64, fill: Color, line: Color) -> &mut Self {
+        let h = half_size.abs();
+        let t = (h * 0.005).max(1e-4);
+        let slab = pose * Isometry3::translation(0.0, 0.0, -t);
+        self.cuboid(slab, Vector3::new(h, h, t), Material::solid(fill));
+        if spacing > 0.0 && spacing.is_finite() {
+            let n = (h / spacing).floor() as i64;
+            let w = spacing / 80.0;
+            for i in -n..=n {
+                let c = i as f64 * spacing;
+                for (x, y, hx, hy) in [(c, 0.0, w, h), (0.0, c, h, w)] {
+                    let p = pose * Isometry3::translation(x, y, w * 0.5);
+                    self.cuboid(p, Vector3::new(hx, hy, w * 0.5), Material::solid(line));
+                }
+            }
+        }
+        self
     }
 
     /// Appends `shape` drawn with `material`.
@@ -302,10 +625,22 @@ impl DrawList {
         self
     }
 
-    /// Appends all items of `other`.
+    /// Appends all items and labels of `other`.
     pub fn extend_from(&mut self, other: &DrawList) -> &mut Self {
         self.items.extend_from_slice(&other.items);
+        self.labels.extend_from_slice(&other.labels);
         self
+    }
+
+    /// Axis-aligned bounds of all items (from their bounding spheres; labels
+    /// not included), world frame, m. Empty when there are no items.
+    pub fn bounds(&self) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for it in &self.items {
+            let (c, r) = it.shape.bounding_sphere();
+            b.include_ball(&c, r);
+        }
+        b
     }
 
     /// Bounding sphere (centre, radius) of all items, or `None` when empty.

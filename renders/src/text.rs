@@ -1,0 +1,211 @@
+//! Text: the bundled DejaVu Sans font, layout and CPU compositing of labels
+//! into RGBA images (after read-back).
+
+use crate::camera::Camera;
+use crate::scene::{Anchor, Color, Label, LabelPos};
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
+use image::RgbaImage;
+use std::sync::OnceLock;
+
+static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Name under which the bundled font is known (also the SVG `font-family` of plots).
+pub const FONT_FAMILY: &str = "DejaVu Sans";
+
+/// The bundled font file (DejaVu Sans 2.37, TrueType; licence in
+/// `renders/assets/DejaVu-LICENSE.txt`: Bitstream Vera licence, free to use
+/// and redistribute).
+pub fn font_bytes() -> &'static [u8] {
+    FONT_BYTES
+}
+
+pub(crate) fn font() -> &'static FontRef<'static> {
+    static FONT: OnceLock<FontRef<'static>> = OnceLock::new();
+    FONT.get_or_init(|| FontRef::try_from_slice(FONT_BYTES).expect("bundled DejaVuSans.ttf parses"))
+}
+
+/// A text box in pixels: left, top, right, bottom (x right, y down, origin at
+/// the image's top-left corner). May extend past the image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextBox {
+    /// Left edge, px.
+    pub x0: f64,
+    /// Top edge, px.
+    pub y0: f64,
+    /// Right edge, px.
+    pub x1: f64,
+    /// Bottom edge, px.
+    pub y1: f64,
+}
+
+impl TextBox {
+    /// Width, px.
+    pub fn width(&self) -> f64 {
+        self.x1 - self.x0
+    }
+    /// Height, px.
+    pub fn height(&self) -> f64 {
+        self.y1 - self.y0
+    }
+}
+
+/// Size (width, height) in px of `text` set at `size_px` (height of one line
+/// = ascent + descent; lines separated by `\n` add the font's line gap).
+pub fn text_size(text: &str, size_px: f32) -> (f64, f64) {
+    let f = font().as_scaled(PxScale::from(size_px.max(0.0)));
+    let line_h = (f.ascent() - f.descent()) as f64;
+    let mut w = 0.0f64;
+    let mut n = 0;
+    for line in text.split('\n') {
+        n += 1;
+        w = w.max(line_width(&f, line) as f64);
+    }
+    let gap = f.line_gap() as f64;
+    (w, n as f64 * line_h + (n - 1) as f64 * gap)
+}
+
+fn line_width<F: Font, S: ScaleFont<F>>(f: &S, line: &str) -> f32 {
+    let mut x = 0.0;
+    let mut prev = None;
+    for c in line.chars() {
+        let id = f.glyph_id(c);
+        if let Some(p) = prev {
+            x += f.kern(p, id);
+        }
+        x += f.h_advance(id);
+        prev = Some(id);
+    }
+    x
+}
+
+/// Alpha-blends colour `c` with coverage `cov` (0..=1) over pixel (x, y),
+/// in sRGB space; pixels outside the image are ignored.
+fn blend(img: &mut RgbaImage, x: i64, y: i64, c: [f32; 4], cov: f32) {
+    if x < 0 || y < 0 || x >= img.width() as i64 || y >= img.height() as i64 {
+        return;
+    }
+    let a = (c[3] * cov).clamp(0.0, 1.0);
+    if a <= 0.0 {
+        return;
+    }
+    let p = img.get_pixel_mut(x as u32, y as u32);
+    let da = p.0[3] as f32 / 255.0;
+    let oa = a + da * (1.0 - a);
+    for i in 0..3 {
+        let d = p.0[i] as f32 / 255.0;
+        let o = if oa > 0.0 { (c[i] * a + d * da * (1.0 - a)) / oa } else { 0.0 };
+        p.0[i] = (o * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+    }
+    p.0[3] = (oa * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
+}
+
+/// Draws `text` into `img` with the bundled font: the point `anchor` of the
+/// text box is placed at pixel position (`x`, `y`) (x right, y down). Glyphs
+/// are anti-aliased and alpha-blended (colour `color`, sRGB, alpha =
+/// opacity); `background`, if given, fills the box padded by `size_px / 5`
+/// first. Returns the text box (without padding). Parts outside the image
+/// are clipped.
+pub fn draw_text(
+    img: &mut RgbaImage,
+    text: &str,
+    x: f64,
+    y: f64,
+    anchor: Anchor,
+    size_px: f32,
+    color: Color,
+    background: Option<Color>,
+) -> TextBox {
+    let (w, h) = text_size(text, size_px);
+    let (fx, fy) = anchor.fractions();
+    let x0 = (x - fx * w).round();
+    let y0 = (y - fy * h).round();
+    let tb = TextBox { x0, y0, x1: x0 + w, y1: y0 + h };
+    if !(x0.is_finite() && y0.is_finite()) || size_px <= 0.0 {
+        return tb;
+    }
+    if let Some(bg) = background {
+        let pad = (size_px / 5.0) as f64;
+        let c = [bg.r, bg.g, bg.b, bg.a];
+        let (bx0, by0) = ((x0 - pad).floor() as i64, (y0 - pad).floor() as i64);
+        let (bx1, by1) = ((tb.x1 + pad).ceil() as i64, (tb.y1 + pad).ceil() as i64);
+        for py in by0.max(0)..by1.min(img.height() as i64) {
+            for px in bx0.max(0)..bx1.min(img.width() as i64) {
+                blend(img, px, py, c, 1.0);
+            }
+        }
+    }
+    let scale = PxScale::from(size_px);
+    let f = font().as_scaled(scale);
+    let c = [color.r, color.g, color.b, color.a];
+    let line_step = (f.ascent() - f.descent() + f.line_gap()) as f64;
+    for (li, line) in text.split('\n').enumerate() {
+        let lw = line_width(&f, line) as f64;
+        // Lines are aligned within the box like the anchor (left/centre/right).
+        let lx = x0 + fx * (w - lw);
+        let baseline = y0 + li as f64 * line_step + f.ascent() as f64;
+        let mut pen = 0.0f32;
+        let mut prev = None;
+        for ch in line.chars() {
+            let id = f.glyph_id(ch);
+            if let Some(p) = prev {
+                pen += f.kern(p, id);
+            }
+            let glyph = id.with_scale_and_position(scale, ab_glyph::point(lx as f32 + pen, baseline as f32));
+            pen += f.h_advance(id);
+            prev = Some(id);
+            if let Some(og) = font().outline_glyph(glyph) {
+                let b = og.px_bounds();
+                let (gx, gy) = (b.min.x.floor() as i64, b.min.y.floor() as i64);
+                og.draw(|dx, dy, cov| blend(img, gx + dx as i64, gy + dy as i64, c, cov));
+            }
+        }
+    }
+    tb
+}
+
+/// Pixel position of a label for an image `w`×`h` seen by `camera`, or
+/// `None` when it is behind a perspective camera or not finite.
+pub(crate) fn label_position(label: &Label, camera: &Camera, w: u32, h: u32) -> Option<(f64, f64)> {
+    let (x, y) = match label.pos {
+        LabelPos::Screen { x, y } => (x, y),
+        LabelPos::Relative { fx, fy, offset_px } => (fx * w as f64 + offset_px.0, fy * h as f64 + offset_px.1),
+        LabelPos::World { point, offset_px } => {
+            if camera.is_perspective() && camera.to_view(&point).z <= 0.0 {
+                return None;
+            }
+            let (px, py) = camera.project(&point, w, h);
+            (px + offset_px.0, py + offset_px.1)
+        }
+    };
+    (x.is_finite() && y.is_finite()).then_some((x, y))
+}
+
+/// A label with its resolved pixel position (computed at submit time, drawn
+/// after read-back, possibly on another thread).
+#[derive(Clone, Debug)]
+pub(crate) struct PlacedLabel {
+    pub label: Label,
+    pub x: f64,
+    pub y: f64,
+}
+
+pub(crate) fn place_labels(labels: &[Label], camera: &Camera, w: u32, h: u32) -> Vec<PlacedLabel> {
+    labels
+        .iter()
+        .filter_map(|l| label_position(l, camera, w, h).map(|(x, y)| PlacedLabel { label: l.clone(), x, y }))
+        .collect()
+}
+
+pub(crate) fn draw_placed(img: &mut RgbaImage, labels: &[PlacedLabel]) {
+    for p in labels {
+        let l = &p.label;
+        draw_text(img, &l.text, p.x, p.y, l.anchor, l.size_px, l.color, l.background);
+    }
+}
+
+/// Draws `label` into `img` (an image rendered with `camera`), returning its
+/// text box, or `None` when the label is not drawn (behind the camera).
+pub fn draw_label(img: &mut RgbaImage, label: &Label, camera: &Camera) -> Option<TextBox> {
+    let (x, y) = label_position(label, camera, img.width(), img.height())?;
+    Some(draw_text(img, &label.text, x, y, label.anchor, label.size_px, label.color, label.background))
+}
