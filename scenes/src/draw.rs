@@ -12,8 +12,8 @@ const LINK_COLORS: [Color; 3] = [
 ];
 const JOINT_COLOR: Color = Color { r: 0.22, g: 0.22, b: 0.25, a: 1.0 };
 const BASE_COLOR: Color = Color { r: 0.55, g: 0.55, b: 0.58, a: 1.0 };
-/// The analytic model's ghost: translucent green-grey.
-pub const GHOST_COLOR: Color = Color { r: 0.25, g: 0.75, b: 0.45, a: 0.35 };
+/// The analytic model's ghost: translucent light grey with a darker rim.
+pub const GHOST_COLOR: Color = Color { r: 0.62, g: 0.66, b: 0.72, a: 0.28 };
 
 /// Colour of link `i` (0-based) of the physics body.
 pub fn link_color(i: usize) -> Color {
@@ -29,6 +29,45 @@ fn solid(color: Color) -> Material {
 /// analytic model's link frames `ghost` drawn translucent over it.
 pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, lengths: &[f64], radius: f64) -> DrawList {
     let mut list = DrawList::default();
+    arm_bodies(&mut list, links, ghost, lengths, radius);
+    list
+}
+
+/// A full frame: [`planar_arm`] plus the Σ0 and Σe triads (x red, y green,
+/// z blue, towards the viewer), the scene title and the simulated time [s].
+pub fn planar_arm_frame(
+    links: &[Isometry3<f64>],
+    ghost: &[Isometry3<f64>],
+    lengths: &[f64],
+    radius: f64,
+    title: &str,
+    time: f64,
+) -> DrawList {
+    let mut list = planar_arm(links, Some(ghost), lengths, radius);
+    let triad = 3.0 * radius;
+    let lift = Isometry3::translation(0.0, 0.0, 2.0 * radius);
+    list.triad(&lift, 1.6 * triad, 0.12 * triad, Style::Solid);
+    list.label_at(Point3::new(0.9 * triad, -1.4 * triad, 0.0), "Σ0", 16.0);
+    if let (Some(last), Some(&l)) = (links.last(), lengths.last()) {
+        let hand = lift * last * Isometry3::translation(l, 0.0, 0.0);
+        list.triad(&hand, triad, 0.12 * triad, Style::Solid);
+        let p = hand * Point3::new(0.4 * triad, 0.9 * triad, 0.0);
+        list.label_at(p, "Σe", 16.0);
+    }
+    list.title(title, 20.0);
+    list.time_stamp(time, 16.0);
+    list.label(renders::Label {
+        text: "solid: physics (rapier)   ghost: analytic model".into(),
+        pos: renders::LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (10.0, -10.0) },
+        anchor: renders::Anchor::BottomLeft,
+        size_px: 14.0,
+        color: Color::DARK_GREY,
+        background: None,
+    });
+    list
+}
+
+fn arm_bodies(list: &mut DrawList, links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, lengths: &[f64], radius: f64) {
     list.items.push(DrawItem {
         shape: Shape::Cuboid {
             pose: Isometry3::translation(0.0, 0.0, -3.0 * radius),
@@ -63,5 +102,4 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
             });
         }
     }
-    list
 }

@@ -201,7 +201,7 @@ pub fn run_scene(
             let ghost_frames = arm.frames(&[q_model[0], q_model[1]]);
             let ghost = [ghost_frames.link1, ghost_frames.link2];
             let body: Vec<Isometry3<f64>> = world.link_poses();
-            let list = draw::planar_arm(&body, Some(&ghost), &lengths, radius);
+            let list = draw::planar_arm_frame(&body, &ghost, &lengths, radius, &scene.name, t);
             let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
             let img = renderer.render(&list, &camera).map_err(render_err)?;
             let p = staging.dir.join("frames").join(format!("{frames_written:06}.png"));
