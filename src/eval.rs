@@ -1,13 +1,168 @@
-//! `mechlab eval` — placeholder until the kinematics work lands.
+//! `mechlab eval MODEL --q Q [--qd QD] [--qdd QDD] [--what LIST]`: evaluates
+//! kinematic quantities of a model at one configuration and returns them as
+//! one JSON object (keys = the requested names). Parsing and JSON only; the
+//! mechanics live in the `mechanics` crate.
+
+use anyhow::{bail, Context, Result};
+use mechanics::chain::{builtins, Data, Model};
+use mechanics::kinematics::jacobian::jacobian;
+use mechanics::kinematics::singularity::manipulability_at;
+use mechanics::transforms::Transform;
+use serde_json::{json, Map, Value};
+
+/// Quantities `--what` accepts now.
+pub const WHAT: &[&str] = &["fk", "frames", "jacobian", "jacobian_hand", "ik", "manipulability"];
+
+/// Quantities that arrive with the dynamics issue.
+const DYNAMICS_WHAT: &[&str] = &["rne", "inertia", "gravity", "coriolis"];
 
 /// Arguments of `mechlab eval`.
-#[derive(clap::Args)]
+#[derive(clap::Args, Debug, Clone)]
 pub struct EvalArgs {
-    /// Model name.
+    /// Builtin model name (one_link, planar_pp, planar_rp, planar_rr, spatial_rrr,
+    /// planar_rrr, puma560, panda) or a path to a `.urdf` file.
     pub model: String,
+    /// Joint positions q, comma-separated [rad or m], one per joint.
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: String,
+    /// Joint velocities q̇, comma-separated [rad/s or m/s] (dynamics quantities).
+    #[arg(long, allow_hyphen_values = true)]
+    pub qd: Option<String>,
+    /// Joint accelerations q̈, comma-separated [rad/s² or m/s²] (dynamics quantities).
+    #[arg(long, allow_hyphen_values = true)]
+    pub qdd: Option<String>,
+    /// Comma-separated quantities: fk, frames, jacobian, jacobian_hand, ik, manipulability.
+    #[arg(long, default_value = "fk")]
+    pub what: String,
 }
 
-/// Evaluates the model (not implemented yet).
-pub fn run(_args: &EvalArgs) -> anyhow::Result<serde_json::Value> {
-    anyhow::bail!("eval is not implemented yet")
+/// Loads a builtin by name, or a model file by path (`.urdf`).
+fn load_model(spec: &str) -> Result<Model> {
+    if let Some(m) = builtins::by_name(spec) {
+        return Ok(m);
+    }
+    let lower = spec.to_ascii_lowercase();
+    if lower.ends_with(".urdf") {
+        return mechanics::urdf::from_urdf_file(spec).with_context(|| format!("MODEL `{spec}`"));
+    }
+    if lower.ends_with(".toml") {
+        bail!("MODEL `{spec}`: TOML model files are not supported yet; use a builtin name or a .urdf file");
+    }
+    bail!("MODEL `{spec}` is neither a builtin ({}) nor a .urdf path", builtins::BUILTIN_NAMES.join(", "))
+}
+
+/// Parses a comma-separated list of finite numbers with exactly `n` entries.
+fn parse_vector(flag: &str, text: &str, n: usize) -> Result<Vec<f64>> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|s| {
+            let s = s.trim();
+            let v: f64 = s.parse().with_context(|| format!("{flag}: `{s}` is not a number"))?;
+            if !v.is_finite() {
+                bail!("{flag}: `{s}` is not a finite number");
+            }
+            Ok(v)
+        })
+        .collect::<Result<_>>()?;
+    if values.len() != n {
+        bail!("{flag} has {} entries, the model has {n} joints", values.len());
+    }
+    Ok(values)
+}
+
+fn matrix4(t: &Transform) -> Value {
+    let h = t.to_homogeneous();
+    Value::from((0..4).map(|r| (0..4).map(|c| h[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
+}
+
+/// A 6×n matrix as nested rows.
+fn rows<J: std::ops::Index<(usize, usize), Output = f64>>(j: &J, ncols: usize) -> Value {
+    Value::from((0..6).map(|r| (0..ncols).map(|c| j[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
+}
+
+/// Runs `mechlab eval`: the JSON object with one key per `--what` entry, or
+/// an error naming the bad input (the caller prints it on stderr, exit 2).
+pub fn run(args: &EvalArgs) -> Result<Value> {
+    let model = load_model(&args.model)?;
+    let n = model.dof();
+    let q = parse_vector("--q", &args.q, n)?;
+    // q̇ and q̈ are checked now so that bad input fails early, whatever is asked.
+    let _qd = args.qd.as_deref().map(|s| parse_vector("--qd", s, n)).transpose()?;
+    let _qdd = args.qdd.as_deref().map(|s| parse_vector("--qdd", s, n)).transpose()?;
+    let what: Vec<&str> = args.what.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    if what.is_empty() {
+        bail!("--what is empty; choose from {}", WHAT.join(", "));
+    }
+    let mut data = Data::new(&model);
+    let mut out = Map::new();
+    for &w in &what {
+        let value = match w {
+            "fk" => matrix4(&model.fkine(&q)?),
+            "frames" => {
+                mechanics::kinematics::fk_all(&model, &mut data, &q)?;
+                Value::from(data.frames.iter().map(matrix4).collect::<Vec<_>>())
+            }
+            "jacobian" => rows(jacobian(&model, &mut data, &q)?, n),
+            "jacobian_hand" => rows(&model.jacobe(&q)?, n),
+            "ik" => {
+                let target = model.fkine(&q)?;
+                let (_, sols) = mechanics::ik::solve_all(&model, &target).context("ik")?;
+                json!(sols)
+            }
+            "manipulability" => json!(manipulability_at(&model, &mut data, &q)?),
+            d if DYNAMICS_WHAT.contains(&d) => {
+                bail!("--what {d}: dynamics quantities are not available yet (they arrive with the dynamics issue)")
+            }
+            other => bail!("--what: unknown quantity `{other}`; choose from {}", WHAT.join(", ")),
+        };
+        out.insert(w.to_string(), value);
+    }
+    Ok(Value::Object(out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(model: &str, q: &str, what: &str) -> EvalArgs {
+        EvalArgs { model: model.into(), q: q.into(), qd: None, qdd: None, what: what.into() }
+    }
+
+    #[test]
+    fn eval_puma560_fk_jacobian_ik_manipulability() {
+        let v = run(&args("puma560", "0.1,0.7,-2.5,0.3,0.6,-0.2", "fk,frames,jacobian,jacobian_hand,ik,manipulability"))
+            .unwrap();
+        let fk = &v["fk"];
+        assert_eq!(fk.as_array().unwrap().len(), 4);
+        assert_eq!(fk[3], json!([0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(v["frames"].as_array().unwrap().len(), 7);
+        assert_eq!(v["jacobian"].as_array().unwrap().len(), 6);
+        assert_eq!(v["jacobian"][0].as_array().unwrap().len(), 6);
+        assert_eq!(v["jacobian_hand"].as_array().unwrap().len(), 6);
+        assert_eq!(v["ik"].as_array().unwrap().len(), 8);
+        assert!(v["manipulability"].as_f64().unwrap() > 0.0);
+    }
+
+    #[test]
+    fn eval_planar_rr_manipulability_is_l1_l2_sin_q2() {
+        let v = run(&args("planar_rr", "0.3,0.9", "manipulability,ik")).unwrap();
+        assert!((v["manipulability"].as_f64().unwrap() - 0.4 * 0.3 * 0.9f64.sin()).abs() < 1e-12);
+        assert_eq!(v["ik"].as_array().unwrap().len(), 2);
+        let v = run(&args("panda", "0,-0.3,0,-2.2,0,2.0,0.7853981633974483", "ik")).unwrap();
+        assert_eq!(v["ik"].as_array().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn eval_rejects_bad_input_by_name() {
+        for (m, q, w, needle) in [
+            ("puma560", "0,0,0", "fk", "--q has 3 entries"),
+            ("puma560", "0,0,0,0,0,NaN", "fk", "finite"),
+            ("puma560", "0,0,0,0,0,x", "fk", "not a number"),
+            ("nosuch", "0", "fk", "MODEL `nosuch`"),
+            ("planar_rr", "0,0", "bogus", "unknown quantity `bogus`"),
+        ] {
+            let e = format!("{:#}", run(&args(m, q, w)).unwrap_err());
+            assert!(e.contains(needle), "{e}");
+        }
+    }
 }

@@ -9,14 +9,20 @@
 //! ([`dynamics::Dynamics::make_data`]); per-call functions allocate nothing.
 
 pub mod arms;
+pub mod chain;
 pub mod control;
 pub mod conventions;
 pub mod dynamics;
 pub mod energy;
 pub mod error;
 pub mod friction;
+pub mod ik;
 pub mod inertia;
 pub mod integrate;
+pub mod kinematics;
+pub mod statics;
 pub mod trajectory;
+pub mod transforms;
+pub mod urdf;
 
 pub use error::ModelError;

@@ -8,6 +8,9 @@
 //! the textbook default; set it to 0 for a horizontal plane).
 //!
 //! Hand position: x = L1 c1 + L2 c12, y = L1 s1 + L2 s12.
+//!
+//! The same arm as a general chain: [`crate::chain::builtins::planar_rr_from`];
+//! its closed-form IK (both elbow branches): [`crate::ik::closed_form::planar_rr`].
 
 use nalgebra::{Isometry3, Matrix2, Translation3, UnitQuaternion, Vector2, Vector3};
 

@@ -1,0 +1,223 @@
+//! §3.1 joint and link descriptions of a serial chain: joint type, placement
+//! (standard DH, modified DH or a general origin + axis), offset, limits,
+//! friction and the inertial parameters of the link the joint moves.
+
+use nalgebra::{Matrix3, Unit, Vector3};
+
+use crate::transforms::Transform;
+
+/// Joint type (§3.1): the joint variable q is an angle [rad] or a displacement [m].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the joint axis; q in rad.
+    Revolute,
+    /// Translation along the joint axis; q in m.
+    Prismatic,
+}
+
+/// Where a joint sits relative to the previous link frame Σ_{i−1}, and which
+/// frame Σ_i it produces (§3.1). The joint variable (q_i + offset) is added to
+/// θ (revolute) or d (prismatic) in the DH forms, or applied about/along
+/// `axis` after `origin` in the general form.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Placement {
+    /// Standard (distal) DH, A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i); the joint
+    /// axis is z_{i−1}. Lengths in m, angles in rad.
+    StandardDh {
+        /// Link length a_i [m].
+        a: f64,
+        /// Link twist α_i [rad].
+        alpha: f64,
+        /// Link offset d_i [m] (constant part for a prismatic joint).
+        d: f64,
+        /// Joint angle θ_i [rad] (constant part for a revolute joint).
+        theta: f64,
+    },
+    /// Modified (proximal, Craig) DH, A_i = Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i) Tz(d_i);
+    /// the joint axis is z_i.
+    ModifiedDh {
+        /// Previous link length a_{i−1} [m].
+        a: f64,
+        /// Previous link twist α_{i−1} [rad].
+        alpha: f64,
+        /// Link offset d_i [m] (constant part for a prismatic joint).
+        d: f64,
+        /// Joint angle θ_i [rad] (constant part for a revolute joint).
+        theta: f64,
+    },
+    /// General placement (as URDF): A_i = origin · Rot(axis, q) or
+    /// origin · Trans(axis · q); `axis` is a unit vector in the joint frame
+    /// (= Σ_i's axes).
+    Origin {
+        /// Fixed transform from Σ_{i−1} to the joint frame.
+        origin: Transform,
+        /// Joint axis in the joint frame (unit).
+        axis: Unit<Vector3<f64>>,
+    },
+}
+
+impl Placement {
+    /// Standard DH row (a [m], α [rad], d [m], θ [rad]).
+    pub fn standard_dh(a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        Placement::StandardDh { a, alpha, d, theta }
+    }
+
+    /// Modified DH row (a_{i−1} [m], α_{i−1} [rad], d_i [m], θ_i [rad]).
+    pub fn modified_dh(a: f64, alpha: f64, d: f64, theta: f64) -> Self {
+        Placement::ModifiedDh { a, alpha, d, theta }
+    }
+
+    /// General origin transform + axis (normalised here).
+    pub fn origin_axis(origin: Transform, axis: Vector3<f64>) -> Self {
+        Placement::Origin { origin, axis: Unit::new_normalize(axis) }
+    }
+}
+
+/// Joint limits (§3, SPEC conventions); ±∞ where a joint has none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lowest q [rad or m].
+    pub lower: f64,
+    /// Highest q [rad or m].
+    pub upper: f64,
+    /// Largest |q̇| [rad/s or m/s].
+    pub velocity: f64,
+    /// Largest |τ| [N·m or N].
+    pub effort: f64,
+}
+
+impl Default for Limits {
+    /// No limits.
+    fn default() -> Self {
+        Limits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, velocity: f64::INFINITY, effort: f64::INFINITY }
+    }
+}
+
+impl Limits {
+    /// Position limits only [rad or m].
+    pub fn position(lower: f64, upper: f64) -> Self {
+        Limits { lower, upper, ..Limits::default() }
+    }
+
+    /// Whether `q` lies in [lower, upper] up to `tol`.
+    pub fn contains(&self, q: f64, tol: f64) -> bool {
+        q >= self.lower - tol && q <= self.upper + tol
+    }
+}
+
+/// §6 joint friction τ_f = b q̇ + f_c sign(q̇).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Friction {
+    /// Viscous coefficient b [N·m·s/rad or N·s/m].
+    pub viscous: f64,
+    /// Coulomb friction magnitude f_c [N·m or N].
+    pub coulomb: f64,
+}
+
+/// §6.1 inertial parameters of one link, in its link frame Σ_i: mass, centre of
+/// mass, and the inertia tensor about the COM in Σ_i's axes. Any symmetric
+/// positive semi-definite tensor is accepted (lumped rotor inertias included).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertial {
+    /// Mass m [kg] (≥ 0).
+    pub mass: f64,
+    /// Centre of mass in Σ_i [m].
+    pub com: Vector3<f64>,
+    /// Inertia about the COM, Σ_i axes [kg·m²] (symmetric PSD).
+    pub inertia: Matrix3<f64>,
+}
+
+impl Default for Inertial {
+    /// A massless link.
+    fn default() -> Self {
+        Inertial { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }
+    }
+}
+
+impl Inertial {
+    /// Mass [kg], COM in Σ_i [m], inertia about the COM [kg·m²].
+    pub fn new(mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) -> Self {
+        Inertial { mass, com, inertia }
+    }
+
+    /// Diagonal inertia (Ixx, Iyy, Izz) about the COM [kg·m²].
+    pub fn diagonal(mass: f64, com: Vector3<f64>, ixx: f64, iyy: f64, izz: f64) -> Self {
+        Inertial { mass, com, inertia: Matrix3::from_diagonal(&Vector3::new(ixx, iyy, izz)) }
+    }
+}
+
+/// One joint of a serial chain and the link it moves (§3.1): joint i moves
+/// link i, whose frame Σ_i it produces from Σ_{i−1}.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Joint name (used in error messages and printouts).
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// DH row or general origin + axis.
+    pub placement: Placement,
+    /// Offset added to q: θ_i (or d_i) = constant + offset + q_i [rad or m].
+    pub offset: f64,
+    /// Position, velocity and effort limits.
+    pub limits: Limits,
+    /// Viscous and Coulomb friction.
+    pub friction: Friction,
+    /// Inertial parameters of link i in Σ_i.
+    pub inertial: Inertial,
+}
+
+impl Joint {
+    /// A revolute joint with no offset, limits, friction or mass.
+    pub fn revolute(name: impl Into<String>, placement: Placement) -> Self {
+        Joint::new(name, JointKind::Revolute, placement)
+    }
+
+    /// A prismatic joint with no offset, limits, friction or mass.
+    pub fn prismatic(name: impl Into<String>, placement: Placement) -> Self {
+        Joint::new(name, JointKind::Prismatic, placement)
+    }
+
+    /// A joint of the given kind with no offset, limits, friction or mass.
+    pub fn new(name: impl Into<String>, kind: JointKind, placement: Placement) -> Self {
+        Joint {
+            name: name.into(),
+            kind,
+            placement,
+            offset: 0.0,
+            limits: Limits::default(),
+            friction: Friction::default(),
+            inertial: Inertial::default(),
+        }
+    }
+
+    /// Sets the joint offset [rad or m].
+    pub fn with_offset(mut self, offset: f64) -> Self {
+        self.offset = offset;
+        self
+    }
+
+    /// Sets the position limits [rad or m].
+    pub fn with_position_limits(mut self, lower: f64, upper: f64) -> Self {
+        self.limits.lower = lower;
+        self.limits.upper = upper;
+        self
+    }
+
+    /// Sets all limits.
+    pub fn with_limits(mut self, limits: Limits) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// Sets the friction coefficients.
+    pub fn with_friction(mut self, friction: Friction) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// Sets the inertial parameters of the link this joint moves.
+    pub fn with_inertial(mut self, inertial: Inertial) -> Self {
+        self.inertial = inertial;
+        self
+    }
+}
