@@ -390,6 +390,19 @@ fn save_with(
     Ok(())
 }
 
+/// Axis tick text: plain decimals for moderate magnitudes, `1e-7` style
+/// scientific notation for very small or large ones (log axes).
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && !(1e-3..1e4).contains(&a) {
+        format!("{v:.0e}")
+    } else {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" { "0".into() } else { s.to_string() }
+    }
+}
+
 fn font(size: u32) -> FontDesc<'static> {
     (FONT_FAMILY, size as f64).into_font()
 }
@@ -413,6 +426,7 @@ where
         .configure_mesh()
         .x_desc(axis_label(&p.x_label, &p.x_unit))
         .y_desc(axis_label(&p.y_label, &p.y_unit))
+        .y_label_formatter(&|v: &f64| tick_label(*v))
         .label_style(font(px(16.0)))
         .axis_desc_style(font(px(19.0)))
         .bold_line_style(RGBColor(205, 205, 205))

@@ -51,6 +51,16 @@ pub enum SceneError {
         /// The model error.
         source: mechanics::ModelError,
     },
+    /// A plot could not be drawn (e.g. a NaN series).
+    #[error("{scene}: plot {plot}: {source}")]
+    Plot {
+        /// Scene name.
+        scene: String,
+        /// Plot file name.
+        plot: String,
+        /// The plotting error.
+        source: renders::plot::PlotError,
+    },
     /// Rendering failed (no adapter, size too large, …).
     #[error("{scene}: rendering: {source}")]
     Render {

@@ -175,6 +175,7 @@ pub fn run_scene(
     let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row = String::with_capacity(256);
+    let mut series = Series::with_capacity(n, ticks + 1);
 
     for tick in 0..=ticks {
         let t = tick as f64 * steps_per_tick as f64 * dt;
@@ -196,6 +197,8 @@ pub fn run_scene(
         let hand_sim = arm.hand_position(&[q[0], q[1]]);
         let hand_model = arm.hand_position(&[q_model[0], q_model[1]]);
         hand_max = hand_max.max((hand_sim - hand_model).norm());
+
+        series.push(t, &q, &q_model, &reference.q, track);
 
         if want_frames && tick % frame_every == 0 {
             let ghost_frames = arm.frames(&[q_model[0], q_model[1]]);
@@ -244,6 +247,7 @@ pub fn run_scene(
             }
         }
         let _ = writeln!(row, ",{},{}", tick_residual.0, tick_residual.1);
+        series.residual.push(tick_residual.0);
         log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
         if tick % 50 == 0 {
             progress(tick as f64 / ticks as f64);
@@ -252,6 +256,8 @@ pub fn run_scene(
     log.flush().map_err(io_err(&log_path))?;
     drop(log);
     progress(1.0);
+
+    write_plots(&series, &staging.dir.join("plots"), &name)?;
 
     let samples = (ticks + 1) as f64;
     let metrics = Metrics {
@@ -290,6 +296,75 @@ pub fn run_scene(
     write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
     summary.out_dir = staging.commit()?;
     Ok(summary)
+}
+
+/// Time series kept for the plots (capacity reserved up front: no allocation per tick).
+struct Series {
+    t: Vec<f64>,
+    q: Vec<Vec<f64>>,
+    q_model: Vec<Vec<f64>>,
+    q_ref: Vec<Vec<f64>>,
+    tracking: Vec<f64>,
+    residual: Vec<f64>,
+}
+
+impl Series {
+    fn with_capacity(n: usize, len: usize) -> Series {
+        let per_joint = || (0..n).map(|_| Vec::with_capacity(len)).collect();
+        Series {
+            t: Vec::with_capacity(len),
+            q: per_joint(),
+            q_model: per_joint(),
+            q_ref: per_joint(),
+            tracking: Vec::with_capacity(len),
+            residual: Vec::with_capacity(len),
+        }
+    }
+
+    fn push(&mut self, t: f64, q: &[f64], q_model: &[f64], q_ref: &[f64], tracking: f64) {
+        self.t.push(t);
+        for i in 0..q.len() {
+            self.q[i].push(q[i]);
+            self.q_model[i].push(q_model[i]);
+            self.q_ref[i].push(q_ref[i]);
+        }
+        self.tracking.push(tracking);
+    }
+}
+
+/// `plots/`: joints (physics solid, model dashed, reference light grey),
+/// the one-step residual and the tracking error, each as PNG and SVG.
+fn write_plots(s: &Series, dir: &Path, scene: &str) -> Result<(), SceneError> {
+    use renders::plot::{LinePlot, Series as PlotSeries};
+    fs_create(dir)?;
+    let floor = |v: &[f64]| v.iter().map(|x| x.abs().max(1e-16)).collect::<Vec<f64>>();
+    let mut joints = LinePlot::new(format!("{scene}: joint angles"), ("time", "s"), ("q", "rad"));
+    // References first (light grey), so physics (solid) and model (dashed) stay visible on top.
+    for i in 0..s.q.len() {
+        joints = joints.series(
+            PlotSeries::new(format!("q{} reference", i + 1), s.t.clone(), s.q_ref[i].clone())
+                .color(renders::Color::LIGHT_GREY),
+        );
+    }
+    for i in 0..s.q.len() {
+        joints = joints.overlay(&format!("q{}", i + 1), &s.t, &s.q[i], &s.q_model[i], i);
+    }
+    let steps = &s.t[..s.residual.len()];
+    let residual = LinePlot::new(format!("{scene}: one-step residual, model vs physics"), ("time", "s"), ("relative residual", "1"))
+        .error("‖q̈_sim − q̈_model‖ / (‖q̈_model‖ + ‖M⁻¹g‖)", steps, &floor(&s.residual), true);
+    let tracking = LinePlot::new(format!("{scene}: tracking error"), ("time", "s"), ("max |q_ref − q|", "rad"))
+        .error("max over joints |q_ref − q|", &s.t, &floor(&s.tracking), true);
+    for (file, plot) in [("joints", &joints), ("residual", &residual), ("tracking_error", &tracking)] {
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("{file}.{ext}"));
+            plot.save(&path).map_err(|source| SceneError::Plot {
+                scene: scene.into(),
+                plot: format!("{file}.{ext}"),
+                source,
+            })?;
+        }
+    }
+    Ok(())
 }
 
 fn fs_create(dir: &Path) -> Result<(), SceneError> {
