@@ -20,7 +20,8 @@ const DYNAMICS_WHAT: &[&str] = &["rne", "inertia", "gravity", "coriolis"];
 #[derive(clap::Args, Debug, Clone)]
 pub struct EvalArgs {
     /// Builtin model name (one_link, planar_pp, planar_rp, planar_rr, spatial_rrr,
-    /// planar_rrr, puma560, panda) or a path to a `.urdf` file.
+    /// planar_rrr, puma560, panda) or a path to a `.urdf` or TOML DH model file
+    /// (see `scenes/models/puma560.toml`).
     pub model: String,
     /// Joint positions q, comma-separated [rad or m], one per joint.
     #[arg(long, allow_hyphen_values = true)]
@@ -36,7 +37,7 @@ pub struct EvalArgs {
     pub what: String,
 }
 
-/// Loads a builtin by name, or a model file by path (`.urdf`).
+/// Loads a builtin by name, or a model file by path (`.urdf`, `.toml`).
 fn load_model(spec: &str) -> Result<Model> {
     if let Some(m) = builtins::by_name(spec) {
         return Ok(m);
@@ -46,9 +47,9 @@ fn load_model(spec: &str) -> Result<Model> {
         return mechanics::urdf::from_urdf_file(spec).with_context(|| format!("MODEL `{spec}`"));
     }
     if lower.ends_with(".toml") {
-        bail!("MODEL `{spec}`: TOML model files are not supported yet; use a builtin name or a .urdf file");
+        return scenes::model_file::load_model(std::path::Path::new(spec)).with_context(|| format!("MODEL `{spec}`"));
     }
-    bail!("MODEL `{spec}` is neither a builtin ({}) nor a .urdf path", builtins::BUILTIN_NAMES.join(", "))
+    bail!("MODEL `{spec}` is neither a builtin ({}) nor a .urdf or .toml path", builtins::BUILTIN_NAMES.join(", "))
 }
 
 /// Parses a comma-separated list of finite numbers with exactly `n` entries.

@@ -8,6 +8,7 @@
 pub mod catalog;
 pub mod draw;
 pub mod error;
+pub mod model_file;
 pub mod output;
 pub mod runner;
 pub mod scene;
