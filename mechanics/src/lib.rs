@@ -8,10 +8,13 @@
 //! needs scratch space, a reusable workspace created once by the model
 //! ([`dynamics::Dynamics::make_data`]); per-call functions allocate nothing.
 
+pub mod aba;
 pub mod arms;
 pub mod chain;
 pub mod control;
 pub mod conventions;
+pub mod coriolis;
+pub mod crba;
 pub mod dynamics;
 pub mod energy;
 pub mod error;
@@ -20,6 +23,7 @@ pub mod ik;
 pub mod inertia;
 pub mod integrate;
 pub mod kinematics;
+pub mod newton_euler;
 pub mod statics;
 pub mod trajectory;
 pub mod transforms;

@@ -1,0 +1,49 @@
+//! §6.4.2 inertia matrix M(q) of any serial chain by the composite-rigid-body
+//! algorithm (Walker–Orin method 3, Featherstone's CRBA), in reference-frame
+//! (world) coordinates.
+//!
+//! The kinetic energy is T = ½ Σ_i v_iᵀ I_i v_i with the spatial velocity of
+//! link i v_i = Σ_{j≤i} S_j q̇_j (S_j the motion subspace of joint j in
+//! reference axes, about the reference origin), so
+//! M_jk = S_jᵀ Ic_k S_k for j ≤ k, where Ic_k = Σ_{i≥k} I_i is the composite
+//! inertia of links k…n — in world coordinates a plain sum, no transforms.
+//! One outward pass (poses, S_j, link inertias about the reference origin),
+//! one inward pass (composite inertias, F_k = Ic_k S_k, M_jk = S_j · F_k).
+//! The unit-vector method of §6.4.2 is
+//! [`crate::newton_euler::mass_matrix_unit_vector`]; both agree to rounding.
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use crate::chain::Model;
+use crate::error::ModelError;
+use crate::newton_euler::DynamicsData;
+
+/// §6.4.2 inertia matrix M(q) [kg·m² (revolute–revolute), kg·m, kg] by the
+/// composite-rigid-body algorithm, written into the n×n matrix `m` (symmetric
+/// positive definite for a valid chain). Allocation-free; errors on wrong
+/// lengths of `q`, `m` or the workspace.
+pub fn crba(model: &Model, data: &mut DynamicsData, q: &[f64], m: &mut DMatrix<f64>) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("mass matrix rows", m.nrows()), ("mass matrix columns", m.ncols())])?;
+    data.world_pass(q);
+    let n = data.world.len();
+    let world = &data.world[..n];
+    let mut mass = 0.0;
+    let mut h = Vector3::zeros();
+    let mut io = Matrix3::zeros();
+    for k in (0..n).rev() {
+        let wk = &world[k];
+        // Composite inertia of links k…n about the reference origin.
+        mass += wk.mass;
+        h += wk.h;
+        io += wk.io;
+        // F_k = Ic_k S_k = [m s_lin − h × s_ang; I_O s_ang + h × s_lin].
+        let f_lin = wk.s_lin * mass - h.cross(&wk.s_ang);
+        let f_ang = io * wk.s_ang + h.cross(&wk.s_lin);
+        for (j, wj) in world[..=k].iter().enumerate() {
+            let v = wj.s_lin.dot(&f_lin) + wj.s_ang.dot(&f_ang);
+            m[(j, k)] = v;
+            m[(k, j)] = v;
+        }
+    }
+    Ok(())
+}

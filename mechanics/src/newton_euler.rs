@@ -1,0 +1,733 @@
+//! §6.2.2, §6.4 recursive Newton–Euler inverse dynamics of any serial chain
+//! [`Model`] (revolute or prismatic joints; standard DH, modified DH or
+//! origin + axis placement): τ = RNEA(q, q̇, q̈) with gravity, an optional base
+//! acceleration and an optional hand wrench; h(q, q̇), g(q) and the §6.4.2
+//! unit-vector inertia matrix as special cases; the workspace
+//! [`DynamicsData`] that every chapter-6 algorithm of a chain shares; the
+//! joint friction term of a chain; `impl Dynamics` and `impl PotentialEnergy`
+//! for [`Model`], so that controllers, integrators and the simulation can use
+//! any chain.
+//!
+//! # Frames
+//! Each link i gets a *joint frame* F_i fixed to link i whose z axis is joint
+//! i's axis (through its origin for a revolute joint); F_0 is the reference
+//! frame (the model's base transform is folded into F_1's placement). The
+//! placement of F_i in F_{i−1} is a constant transform C_i followed by the
+//! joint motion Rz(q_i) or Tz(q_i); the link frame is Σ_i = F_i E_i with a
+//! constant E_i (for modified DH, E_i = I and F_i = Σ_i; for standard DH,
+//! F_i = Σ_{i−1} Rz(θ_i) Tz(d_i), the frame in which link i's joint turns).
+//! The constants C_i, E_i and the inertial parameters in F_i are compiled once,
+//! when the workspace is made ([`DynamicsData::new`]); a call then costs one
+//! `sin_cos` and a few fixed-size 3×3 operations per joint, allocation-free.
+//!
+//! # The algorithm (§6.4, Luh–Walker–Paul form)
+//! Outward pass, link by link (F_i axes): ω_i = Rᵀω_{i−1} + z q̇_i,
+//! ω̇_i = Rᵀω̇_{i−1} + (Rᵀω_{i−1}) × z q̇_i + z q̈_i (revolute),
+//! p̈_i = Rᵀ(p̈_{i−1} + ω̇_{i−1} × p + ω_{i−1} × (ω_{i−1} × p))
+//! [+ 2 ω_i × z q̇_i + z q̈_i, prismatic], COM acceleration
+//! p̈_ci = p̈_i + ω̇_i × c_i + ω_i × (ω_i × c_i), Newton F_i = m_i p̈_ci and
+//! Euler N_i = I_i ω̇_i + ω_i × I_i ω_i (§6.1). Gravity enters as an upward
+//! acceleration of the base, p̈_0 = a_base − g. Inward pass:
+//! f_i = F_i + R f_{i+1}, n_i = N_i + c_i × F_i + R n_{i+1} + p × R f_{i+1},
+//! τ_i = zᵀ n_i (revolute) or zᵀ f_i (prismatic).
+//!
+//! # External hand wrench (sign convention)
+//! [`ExternalLoads::hand_wrench`] = `[f; n]` is the wrench that the
+//! **environment applies to the hand**, at the hand frame origin, reference
+//! axes (force in N, moment in N·m). It enters the last link with a minus sign,
+//! so that at rest RNEA(q, 0, 0) − g(q) = −Jᵀ `[f; n]`. The wrench the hand
+//! *exerts* is −`[f; n]`, and the static torque that produces it is
+//! Jᵀ(−`[f; n]`), as in [`crate::statics::hand_wrench_torques`] (§5.2).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+
+use crate::chain::{JointKind, Model, Placement};
+use crate::dynamics::Dynamics;
+use crate::energy::PotentialEnergy;
+use crate::error::ModelError;
+use crate::friction::{JointFriction, WithFriction};
+use crate::transforms::Transform;
+
+/// Constant part C_i of the placement of F_i in F_{i−1}.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Place {
+    /// DH form C = Tx(a) Rx(α) Rz(θ0) Tz(d0) (both DH conventions reduce to
+    /// it); for a revolute joint θ = θ0 + q, for a prismatic one d = d0 + q
+    /// (cos/sin θ0 precomputed).
+    Dh { ca: f64, sa: f64, a: f64, theta0: f64, ct: f64, st: f64, d0: f64 },
+    /// General rotation and translation of C (origin + axis placements, a base transform).
+    General { rc: Matrix3<f64>, pc: Vector3<f64> },
+}
+
+/// Constants of link i compiled from the model (joint frame F_i).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LinkConst {
+    /// Prismatic joint (else revolute).
+    pub(crate) prismatic: bool,
+    /// C_i: F_i before the joint motion, in F_{i−1}.
+    pub(crate) place: Place,
+    /// Link mass [kg].
+    pub(crate) mass: f64,
+    /// Centre of mass in F_i [m].
+    pub(crate) com: Vector3<f64>,
+    /// Inertia about the COM, F_i axes [kg·m²].
+    pub(crate) inertia_com: Matrix3<f64>,
+}
+
+impl LinkConst {
+    /// Placement of F_i in F_{i−1} for joint variable q: (rotation, origin).
+    #[inline(always)]
+    pub(crate) fn relative(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        match self.place {
+            Place::Dh { ca, sa, a, theta0, ct, st, d0 } => {
+                let ((s, c), d) = if self.prismatic { ((st, ct), d0 + q) } else { ((theta0 + q).sin_cos(), d0) };
+                // Rx(α) Rz(θ), origin Tx(a) Rx(α) (0, 0, d).
+                let r = Matrix3::new(c, -s, 0.0, ca * s, ca * c, -sa, sa * s, sa * c, ca);
+                (r, Vector3::new(a, -sa * d, ca * d))
+            }
+            Place::General { rc, pc } => {
+                if self.prismatic {
+                    (rc, pc + rc.column(2) * q)
+                } else {
+                    let (s, c) = q.sin_cos();
+                    let x = rc.column(0).into_owned();
+                    let y = rc.column(1).into_owned();
+                    let mut r = rc;
+                    r.set_column(0, &(x * c + y * s));
+                    r.set_column(1, &(y * c - x * s));
+                    (r, pc)
+                }
+            }
+        }
+    }
+}
+
+/// RNEA per-link buffers (F_i axes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct RneaLink {
+    /// Rotation of F_i in F_{i−1}.
+    pub(crate) r: Matrix3<f64>,
+    /// Origin of F_i in F_{i−1} [m].
+    pub(crate) p: Vector3<f64>,
+    /// Inertial force F_i = m p̈_c [N].
+    pub(crate) f: Vector3<f64>,
+    /// Inertial moment about F_i's origin, N_i + c × F_i [N·m].
+    pub(crate) n: Vector3<f64>,
+}
+
+/// World-frame per-link quantities (reference axes, about the reference
+/// origin) shared by CRBA, ABA, the Coriolis matrix and the potential energy.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct WorldLink {
+    /// Rotation of F_i in the reference frame.
+    pub(crate) rot: Matrix3<f64>,
+    /// Origin of F_i in the reference frame [m].
+    pub(crate) pos: Vector3<f64>,
+    /// Motion subspace S_i, linear part (velocity of the body point at the reference origin per unit q̇).
+    pub(crate) s_lin: Vector3<f64>,
+    /// Motion subspace S_i, angular part.
+    pub(crate) s_ang: Vector3<f64>,
+    /// Mass [kg].
+    pub(crate) mass: f64,
+    /// First moment m c (c = COM in the reference frame) [kg·m].
+    pub(crate) h: Vector3<f64>,
+    /// Rotational inertia about the reference origin, reference axes [kg·m²].
+    pub(crate) io: Matrix3<f64>,
+}
+
+/// A 6×6 symmetric spatial (articulated) inertia in blocks, `[lin; ang]` order:
+/// force = `[A x_lin + B x_ang; Bᵀ x_lin + C x_ang]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct SpatialInertia {
+    pub(crate) a: Matrix3<f64>,
+    pub(crate) b: Matrix3<f64>,
+    pub(crate) c: Matrix3<f64>,
+}
+
+/// ABA per-link buffers (reference axes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct AbaLink {
+    pub(crate) c_lin: Vector3<f64>,
+    pub(crate) c_ang: Vector3<f64>,
+    pub(crate) ia: SpatialInertia,
+    pub(crate) pa_lin: Vector3<f64>,
+    pub(crate) pa_ang: Vector3<f64>,
+    pub(crate) u_lin: Vector3<f64>,
+    pub(crate) u_ang: Vector3<f64>,
+    pub(crate) d_inv: f64,
+    pub(crate) u: f64,
+}
+
+/// §6 workspace of the chapter-6 algorithms of one chain [`Model`]
+/// (Pinocchio's `Data`): the joint-frame constants compiled from the model
+/// (see the module doc) and every per-call buffer (fixed-size 3-vectors and
+/// 3×3 matrices per link). Make it once with [`DynamicsData::new`] (or
+/// [`Dynamics::make_data`]) **for the model you will call with**, then reuse
+/// it: RNEA, CRBA, ABA and the Coriolis matrix allocate nothing. Entry checks
+/// compare the degrees of freedom only, so do not share a workspace between
+/// models of the same size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicsData {
+    pub(crate) links: Vec<LinkConst>,
+    /// Hand frame Σe in F_n.
+    pub(crate) hand_in_last: Transform,
+    pub(crate) gravity: Vector3<f64>,
+    pub(crate) rnea: Vec<RneaLink>,
+    pub(crate) world: Vec<WorldLink>,
+    pub(crate) aba: Vec<AbaLink>,
+    /// Zero joint vector (q̇ = 0 or q̈ = 0 inputs).
+    pub(crate) zeros: Vec<f64>,
+    /// Joint-space scratch vectors.
+    pub(crate) scratch: Vec<f64>,
+    pub(crate) scratch2: Vec<f64>,
+    /// Coriolis-matrix scratch: spatial velocity and Ṡ per link.
+    pub(crate) vel: Vec<Vector6<f64>>,
+    pub(crate) sdot: Vec<Vector6<f64>>,
+}
+
+/// Rotation whose third column is the unit vector `k` (right-handed, exact for ±x, ±y, ±z).
+fn frame_with_z(k: &Vector3<f64>) -> Matrix3<f64> {
+    let a = if k.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let u = (a - k * a.dot(k)).normalize();
+    let w = k.cross(&u);
+    Matrix3::from_columns(&[u, w, *k])
+}
+
+impl DynamicsData {
+    /// Compiles the joint-frame constants of `model` and sizes every buffer.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        let mut links = Vec::with_capacity(n);
+        // E_{i−1}: link frame Σ_{i−1} in F_{i−1}; for i = 1 the base (Σ0 in the
+        // reference frame). `e_dh` = Some((a, α)) when E_{i−1} = Tx(a) Rx(α).
+        let mut e_prev = *model.base();
+        let mut e_dh = (e_prev == Transform::identity()).then_some((0.0, 0.0));
+        for joint in model.joints() {
+            let prismatic = joint.kind == JointKind::Prismatic;
+            let off = joint.offset;
+            let (t0, d0) = if prismatic { (0.0, off) } else { (off, 0.0) };
+            // B: F_i (before the joint motion) in Σ_{i−1}; E: Σ_i in F_i;
+            // `b_dh` = Some((α, a, θ0, d0)) when B = Rx(α) Tx(a) Rz(θ0) Tz(d0).
+            let (b, b_dh, e, next_e_dh) = match joint.placement {
+                Placement::StandardDh { a, alpha, d, theta } => (
+                    Transform::rz(theta + t0) * Transform::tz(d + d0),
+                    Some((0.0, 0.0, theta + t0, d + d0)),
+                    Transform::tx(a) * Transform::rx(alpha),
+                    Some((a, alpha)),
+                ),
+                Placement::ModifiedDh { a, alpha, d, theta } => (
+                    Transform::rx(alpha) * Transform::tx(a) * Transform::rz(theta + t0) * Transform::tz(d + d0),
+                    Some((alpha, a, theta + t0, d + d0)),
+                    Transform::identity(),
+                    Some((0.0, 0.0)),
+                ),
+                Placement::Origin { origin, axis } => {
+                    let q = frame_with_z(&axis.into_inner());
+                    let motion = if prismatic { Transform::tz(off) } else { Transform::rz(off) };
+                    (origin * Transform::rotation(q) * motion, None, Transform::rotation(q.transpose()), None)
+                }
+            };
+            let place = match (e_dh, b_dh) {
+                // Tx(a1) Rx(α1) Rx(α2) Tx(a2) Rz Tz = Tx(a1 + a2) Rx(α1 + α2) Rz Tz.
+                (Some((a1, al1)), Some((al2, a2, theta0, d0))) => {
+                    let (sa, ca) = (al1 + al2).sin_cos();
+                    let (st, ct) = theta0.sin_cos();
+                    Place::Dh { ca, sa, a: a1 + a2, theta0, ct, st, d0 }
+                }
+                _ => {
+                    let c = e_prev * b;
+                    Place::General { rc: c.rot, pc: c.pos }
+                }
+            };
+            let inertial = &joint.inertial;
+            links.push(LinkConst {
+                prismatic,
+                place,
+                mass: inertial.mass,
+                com: e.transform_point(&inertial.com),
+                inertia_com: e.rot * inertial.inertia * e.rot.transpose(),
+            });
+            e_prev = e;
+            e_dh = next_e_dh;
+        }
+        DynamicsData {
+            links,
+            hand_in_last: e_prev * *model.tool(),
+            gravity: *model.gravity(),
+            rnea: vec![RneaLink::default(); n],
+            world: vec![WorldLink::default(); n],
+            aba: vec![AbaLink::default(); n],
+            zeros: vec![0.0; n],
+            scratch: vec![0.0; n],
+            scratch2: vec![0.0; n],
+            vel: vec![Vector6::zeros(); n],
+            sdot: vec![Vector6::zeros(); n],
+        }
+    }
+
+    /// Number of joints n this workspace was made for.
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Entry check: workspace and every joint vector have the model's n entries.
+    pub(crate) fn check(&self, model: &Model, vectors: &[(&'static str, usize)]) -> Result<(), ModelError> {
+        let n = model.dof();
+        if self.dof() != n {
+            return Err(ModelError::WrongLength { what: "dynamics data (make it with DynamicsData::new(model))", got: self.dof(), expected: n });
+        }
+        for &(what, got) in vectors {
+            if got != n {
+                return Err(ModelError::WrongLength { what, got, expected: n });
+            }
+        }
+        Ok(())
+    }
+
+    /// Outward kinematics in the reference frame: pose of every F_i, motion
+    /// subspaces S_i and the spatial inertia of every link about the
+    /// reference origin (`self.world`).
+    #[inline]
+    pub(crate) fn world_pass(&mut self, q: &[f64]) {
+        let mut rot = Matrix3::identity();
+        let mut pos = Vector3::zeros();
+        for ((lc, wl), &qi) in self.links.iter().zip(self.world.iter_mut()).zip(q) {
+            let (r, p) = lc.relative(qi);
+            pos += rot * p;
+            rot *= r;
+            let z = rot.column(2).into_owned();
+            if lc.prismatic {
+                wl.s_lin = z;
+                wl.s_ang = Vector3::zeros();
+            } else {
+                wl.s_lin = pos.cross(&z);
+                wl.s_ang = z;
+            }
+            let c = rot * lc.com + pos;
+            let m = lc.mass;
+            let h = c * m;
+            // I_O = R I_c Rᵀ + m (|c|² 1 − c cᵀ), symmetric: 6 entries.
+            let t = rot * lc.inertia_com;
+            let row = |a: usize, b: usize| {
+                t[(a, 0)] * rot[(b, 0)] + t[(a, 1)] * rot[(b, 1)] + t[(a, 2)] * rot[(b, 2)]
+            };
+            let cc = h.dot(&c);
+            let xx = row(0, 0) + cc - h.x * c.x;
+            let yy = row(1, 1) + cc - h.y * c.y;
+            let zz = row(2, 2) + cc - h.z * c.z;
+            let xy = row(0, 1) - h.x * c.y;
+            let xz = row(0, 2) - h.x * c.z;
+            let yz = row(1, 2) - h.y * c.z;
+            wl.rot = rot;
+            wl.pos = pos;
+            wl.mass = m;
+            wl.h = h;
+            wl.io = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        }
+    }
+
+    /// Hand frame Σe in the reference frame from the world pass (call `world_pass` first).
+    pub(crate) fn hand_from_world(&self) -> Transform {
+        let last = self.world.last().expect("at least one joint");
+        Transform::new(last.rot, last.pos) * self.hand_in_last
+    }
+}
+
+/// What acts on the chain besides the joint torques (§6.4): gravity, the
+/// acceleration of the base and a wrench on the hand. Used by [`rnea_with`]
+/// and [`crate::aba::aba_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalLoads {
+    /// Gravitational acceleration, reference axes [m/s²] (the model's by default).
+    pub gravity: Vector3<f64>,
+    /// Acceleration of the base (the reference frame, at rest at this instant)
+    /// `[a; α]`: linear acceleration of its origin [m/s²] and angular
+    /// acceleration [rad/s²], reference axes. Zero for a fixed base.
+    pub base_acceleration: Vector6<f64>,
+    /// Wrench `[f; n]` the environment applies to the hand, at the hand frame
+    /// origin, reference axes `[N; N·m]` (see the module doc for the sign).
+    pub hand_wrench: Vector6<f64>,
+}
+
+impl ExternalLoads {
+    /// The model's gravity, fixed base, no hand wrench.
+    pub fn of(model: &Model) -> Self {
+        ExternalLoads { gravity: *model.gravity(), base_acceleration: Vector6::zeros(), hand_wrench: Vector6::zeros() }
+    }
+
+    /// Nothing at all: no gravity, fixed base, no hand wrench.
+    pub fn none() -> Self {
+        ExternalLoads { gravity: Vector3::zeros(), base_acceleration: Vector6::zeros(), hand_wrench: Vector6::zeros() }
+    }
+
+    /// Sets the hand wrench `[f; n]` applied **to** the hand (hand origin, reference axes) `[N; N·m]`.
+    pub fn with_hand_wrench(mut self, wrench: Vector6<f64>) -> Self {
+        self.hand_wrench = wrench;
+        self
+    }
+
+    /// Sets the base acceleration `[a; α]` (reference axes) `[m/s²; rad/s²]`.
+    pub fn with_base_acceleration(mut self, acceleration: Vector6<f64>) -> Self {
+        self.base_acceleration = acceleration;
+        self
+    }
+
+    /// Sets gravity (reference axes) [m/s²].
+    pub fn with_gravity(mut self, gravity: Vector3<f64>) -> Self {
+        self.gravity = gravity;
+        self
+    }
+}
+
+/// The RNEA itself, no checks. `a0` = base linear acceleration − g, `wd0` =
+/// base angular acceleration (reference axes); `wrench` applied to the hand.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn rnea_core(
+    data: &mut DynamicsData,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    a0: Vector3<f64>,
+    wd0: Vector3<f64>,
+    wrench: Option<&Vector6<f64>>,
+    tau: &mut [f64],
+) {
+    let n = data.links.len();
+    let (links, work) = (&data.links[..n], &mut data.rnea[..n]);
+    let (q, qd, qdd, tau) = (&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
+    // Outward pass: ω, ω̇, p̈ of each F_i origin; inertial force and moment.
+    let mut w = Vector3::zeros();
+    let mut wd = wd0;
+    let mut a = a0;
+    for i in 0..n {
+        let lc = &links[i];
+        let (r, p) = lc.relative(q[i]);
+        let ap = a + wd.cross(&p) + w.cross(&w.cross(&p));
+        let mut wi = r.tr_mul(&w);
+        let mut wdi = r.tr_mul(&wd);
+        let mut ai = r.tr_mul(&ap);
+        let (v, acc) = (qd[i], qdd[i]);
+        if lc.prismatic {
+            // + 2 ω × (z ḋ) + z d̈, with ω × z = (ω_y, −ω_x, 0).
+            ai.x += 2.0 * wi.y * v;
+            ai.y -= 2.0 * wi.x * v;
+            ai.z += acc;
+        } else {
+            // ω̇ += ω × (z q̇) + z q̈, then ω += z q̇.
+            wdi.x += wi.y * v;
+            wdi.y -= wi.x * v;
+            wdi.z += acc;
+            wi.z += v;
+        }
+        let c = &lc.com;
+        let ac = ai + wdi.cross(c) + wi.cross(&wi.cross(c));
+        let f = ac * lc.mass;
+        let nn = lc.inertia_com * wdi + wi.cross(&(lc.inertia_com * wi)) + c.cross(&f);
+        let lw = &mut work[i];
+        lw.r = r;
+        lw.p = p;
+        lw.f = f;
+        lw.n = nn;
+        w = wi;
+        wd = wdi;
+        a = ai;
+    }
+    // Inward pass: f, n that link i−1 exerts on link i, in F_i; child's carried in (f, nn).
+    let (mut f, mut nn) = (Vector3::zeros(), Vector3::zeros());
+    if let Some(wrench) = wrench {
+        let mut rot = Matrix3::identity();
+        for lw in work.iter() {
+            rot *= lw.r;
+        }
+        let fe = rot.tr_mul(&wrench.fixed_rows::<3>(0).into_owned());
+        let ne = rot.tr_mul(&wrench.fixed_rows::<3>(3).into_owned()) + data.hand_in_last.pos.cross(&fe);
+        f = -fe;
+        nn = -ne;
+    }
+    for i in (0..n).rev() {
+        let lw = &work[i];
+        let fi = lw.f + f;
+        let ni = lw.n + nn;
+        tau[i] = if links[i].prismatic { fi.z } else { ni.z };
+        f = lw.r * fi;
+        nn = lw.r * ni + lw.p.cross(&f);
+    }
+}
+
+/// §6.4 inverse dynamics τ = M(q) q̈ + h(q, q̇) + g(q) [N·m or N] by the
+/// recursive Newton–Euler algorithm, with the model's gravity and a fixed base;
+/// writes τ into `tau`. q [rad or m], q̇ [rad/s or m/s], q̈ [rad/s² or m/s²].
+/// Allocation-free; errors on wrong lengths.
+pub fn rnea(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len()), ("tau", tau.len())])?;
+    let a0 = -data.gravity;
+    rnea_core(data, q, qd, qdd, a0, Vector3::zeros(), None, tau);
+    Ok(())
+}
+
+/// §6.4 inverse dynamics with explicit [`ExternalLoads`]: gravity, base
+/// acceleration (the base at rest at this instant) and a wrench applied to the
+/// hand: τ = M q̈ + h + g − Jᵀ `[f; n]` (+ the base-acceleration terms).
+pub fn rnea_with(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    loads: &ExternalLoads,
+    tau: &mut [f64],
+) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len()), ("tau", tau.len())])?;
+    let a0 = loads.base_acceleration.fixed_rows::<3>(0) - loads.gravity;
+    let wd0 = loads.base_acceleration.fixed_rows::<3>(3).into_owned();
+    let wrench = (loads.hand_wrench != Vector6::zeros()).then_some(&loads.hand_wrench);
+    rnea_core(data, q, qd, qdd, a0, wd0, wrench, tau);
+    Ok(())
+}
+
+/// §6.4 bias torques h(q, q̇) + g(q) [N·m or N] (RNEA with q̈ = 0): the
+/// torque that keeps the joints from accelerating.
+pub fn bias_torques(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &[f64],
+    qd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("tau", tau.len())])?;
+    let zeros = std::mem::take(&mut data.zeros);
+    let a0 = -data.gravity;
+    rnea_core(data, q, qd, &zeros, a0, Vector3::zeros(), None, tau);
+    data.zeros = zeros;
+    Ok(())
+}
+
+/// §6.3–§6.4 Coriolis and centrifugal torques h(q, q̇) = C(q, q̇) q̇ [N·m or N]
+/// (RNEA with q̈ = 0 and no gravity).
+pub fn coriolis_centrifugal_torques(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &[f64],
+    qd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("tau", tau.len())])?;
+    let zeros = std::mem::take(&mut data.zeros);
+    rnea_core(data, q, qd, &zeros, Vector3::zeros(), Vector3::zeros(), None, tau);
+    data.zeros = zeros;
+    Ok(())
+}
+
+/// §6.3–§6.4 gravity term g(q) = ∂V/∂q [N·m or N]: the torque that holds the
+/// arm still (RNEA with q̇ = q̈ = 0).
+pub fn gravity_term(model: &Model, data: &mut DynamicsData, q: &[f64], tau: &mut [f64]) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("tau", tau.len())])?;
+    let zeros = std::mem::take(&mut data.zeros);
+    let a0 = -data.gravity;
+    rnea_core(data, q, &zeros, &zeros, a0, Vector3::zeros(), None, tau);
+    data.zeros = zeros;
+    Ok(())
+}
+
+/// §6.4.2 inertia matrix M(q) by the unit-vector method: column i =
+/// RNEA(q, 0, e_i) without gravity [kg·m², kg·m or kg]. n RNEA calls; see
+/// [`crate::crba::crba`] for the faster composite-rigid-body algorithm.
+/// Writes the n×n matrix `m`; allocation-free.
+pub fn mass_matrix_unit_vector(
+    model: &Model,
+    data: &mut DynamicsData,
+    q: &[f64],
+    m: &mut DMatrix<f64>,
+) -> Result<(), ModelError> {
+    data.check(model, &[("q", q.len()), ("mass matrix rows", m.nrows()), ("mass matrix columns", m.ncols())])?;
+    let n = model.dof();
+    let zeros = std::mem::take(&mut data.zeros);
+    let mut unit = std::mem::take(&mut data.scratch);
+    let mut col = std::mem::take(&mut data.scratch2);
+    for i in 0..n {
+        unit.fill(0.0);
+        unit[i] = 1.0;
+        rnea_core(data, q, &zeros, &unit, Vector3::zeros(), Vector3::zeros(), None, &mut col);
+        m.column_mut(i).copy_from_slice(&col);
+    }
+    data.zeros = zeros;
+    data.scratch = unit;
+    data.scratch2 = col;
+    Ok(())
+}
+
+/// §6.3 potential energy of a chain V(q) = −Σ_i m_i gᵀ p_ci, in J (p_ci the
+/// centre of mass of link i in the reference frame; zero at the reference
+/// origin's height), so that g(q) = ∂V/∂q.
+pub fn potential_energy(model: &Model, data: &mut DynamicsData, q: &[f64]) -> Result<f64, ModelError> {
+    data.check(model, &[("q", q.len())])?;
+    let mut first_moment = Vector3::zeros();
+    let mut rot = Matrix3::identity();
+    let mut pos = Vector3::zeros();
+    for (lc, &qi) in data.links.iter().zip(q) {
+        let (r, p) = lc.relative(qi);
+        pos += rot * p;
+        rot *= r;
+        first_moment += (rot * lc.com + pos) * lc.mass;
+    }
+    Ok(-data.gravity.dot(&first_moment))
+}
+
+/// §6 the friction of every joint of `model` (its [`crate::chain::Friction`]
+/// viscous b and Coulomb f_c) in the form of [`crate::friction`], with smooth
+/// Coulomb velocity scale `smoothing_velocity` [rad/s or m/s] (> 0).
+pub fn joint_frictions(model: &Model, smoothing_velocity: f64) -> Result<Vec<JointFriction>, ModelError> {
+    model
+        .joints()
+        .iter()
+        .map(|j| JointFriction::new(j.friction.viscous, j.friction.coulomb, smoothing_velocity))
+        .collect()
+}
+
+/// §6 friction torques of a chain's joints, smooth form
+/// τ_f,i = b_i q̇_i + f_c,i tanh(q̇_i / v_s) [N·m or N] (the torque friction
+/// resists motion with: M q̈ + h + g + τ_f = τ), written into `out`.
+pub fn friction_torques(
+    model: &Model,
+    qd: &[f64],
+    smoothing_velocity: f64,
+    out: &mut [f64],
+) -> Result<(), ModelError> {
+    model.check_q("qd", qd)?;
+    model.check_q("out", out)?;
+    crate::error::positive("smoothing_velocity", smoothing_velocity)?;
+    for ((o, j), &v) in out.iter_mut().zip(model.joints()).zip(qd) {
+        let f = JointFriction { viscous: j.friction.viscous, coulomb: j.friction.coulomb, smoothing_velocity };
+        *o = f.torque(v);
+    }
+    Ok(())
+}
+
+/// §6 the chain with its joint friction in the equation of motion,
+/// M q̈ + h + g + τ_f(q̇) = τ, as a [`Dynamics`] model (for the integrators,
+/// controllers and model-vs-physics checks). `smoothing_velocity` as in
+/// [`joint_frictions`].
+pub fn with_joint_friction(model: &Model, smoothing_velocity: f64) -> Result<WithFriction<Model>, ModelError> {
+    WithFriction::new(model.clone(), joint_frictions(model, smoothing_velocity)?)
+}
+
+/// §6 joint-space dynamics of any chain: M(q) by the composite-rigid-body
+/// algorithm ([`crate::crba::crba`]), h + g by RNEA with q̈ = 0
+/// ([`bias_torques`]). The trait has no error path: these methods **panic**
+/// when a slice or the workspace does not have the model's n entries (the
+/// checked functions return the error instead).
+impl Dynamics for Model {
+    type Data = DynamicsData;
+
+    fn dof(&self) -> usize {
+        Model::dof(self)
+    }
+
+    fn make_data(&self) -> DynamicsData {
+        DynamicsData::new(self)
+    }
+
+    fn mass_matrix_into(&self, data: &mut DynamicsData, q: &[f64], m: &mut DMatrix<f64>) {
+        if let Err(e) = crate::crba::crba(self, data, q, m) {
+            panic!("{}: mass_matrix_into: {e}", self.name());
+        }
+    }
+
+    fn bias_into(&self, data: &mut DynamicsData, q: &[f64], qd: &[f64], out: &mut DVector<f64>) {
+        if let Err(e) = bias_torques(self, data, q, qd, out.as_mut_slice()) {
+            panic!("{}: bias_into: {e}", self.name());
+        }
+    }
+}
+
+/// §6.3 V(q) of a chain ([`potential_energy`]); panics on a wrong length of q.
+impl PotentialEnergy for Model {
+    fn potential_energy_at(&self, data: &mut DynamicsData, q: &[f64]) -> f64 {
+        match potential_energy(self, data, q) {
+            Ok(v) => v,
+            Err(e) => panic!("{}: potential_energy_at: {e}", self.name()),
+        }
+    }
+}
+
+impl Model {
+    /// §6.4 inverse dynamics τ = RNEA(q, q̇, q̈) with the model's gravity
+    /// (teaching form of [`rnea`]; allocates a workspace).
+    pub fn rne(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<DVector<f64>, ModelError> {
+        let mut data = DynamicsData::new(self);
+        let mut tau = DVector::zeros(Model::dof(self));
+        rnea(self, &mut data, q, qd, qdd, tau.as_mut_slice())?;
+        Ok(tau)
+    }
+
+    /// §6.4 inertia matrix M(q) (teaching form of [`crate::crba::crba`]).
+    pub fn inertia(&self, q: &[f64]) -> Result<DMatrix<f64>, ModelError> {
+        let n = Model::dof(self);
+        let mut data = DynamicsData::new(self);
+        let mut m = DMatrix::zeros(n, n);
+        crate::crba::crba(self, &mut data, q, &mut m)?;
+        Ok(m)
+    }
+
+    /// §6.3 gravity term g(q), the torque that holds the arm still (teaching
+    /// form of [`gravity_term`]).
+    pub fn gravload(&self, q: &[f64]) -> Result<DVector<f64>, ModelError> {
+        let mut data = DynamicsData::new(self);
+        let mut tau = DVector::zeros(Model::dof(self));
+        gravity_term(self, &mut data, q, tau.as_mut_slice())?;
+        Ok(tau)
+    }
+
+    /// §6.3 Coriolis matrix C(q, q̇) with C q̇ = h and Ṁ − 2C skew-symmetric
+    /// (teaching form of [`crate::coriolis::coriolis_matrix`]).
+    pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>, ModelError> {
+        let n = Model::dof(self);
+        let mut data = DynamicsData::new(self);
+        let mut c = DMatrix::zeros(n, n);
+        crate::coriolis::coriolis_matrix(self, &mut data, q, qd, &mut c)?;
+        Ok(c)
+    }
+
+    /// §6 forward dynamics q̈ for joint torques τ by the articulated-body
+    /// algorithm (teaching form of [`crate::aba::aba`]).
+    pub fn accel(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<DVector<f64>, ModelError> {
+        let mut data = DynamicsData::new(self);
+        let mut qdd = DVector::zeros(Model::dof(self));
+        crate::aba::aba(self, &mut data, q, qd, tau, qdd.as_mut_slice())?;
+        Ok(qdd)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::builtins::{panda, puma560};
+    use crate::kinematics::fk_all;
+
+    /// Σ_i = F_i E_i must equal the chain's own forward kinematics.
+    #[test]
+    fn joint_frames_reproduce_chain_fk() {
+        for model in [puma560(), panda()] {
+            let q: Vec<f64> = (0..model.dof()).map(|i| 0.3 + 0.4 * i as f64).collect();
+            let mut data = DynamicsData::new(&model);
+            data.world_pass(&q);
+            let mut kin = model.create_data();
+            fk_all(&model, &mut kin, &q).unwrap();
+            let hand = data.hand_from_world();
+            assert!(hand.max_abs_diff(&kin.hand) < 1e-13, "{}", model.name());
+            for i in 0..model.dof() {
+                // joint axis of F_i is z_i = joint axis i of the chain
+                let z = data.world[i].rot.column(2).into_owned();
+                assert!((z - kin.joint_axes[i]).norm() < 1e-13, "{} axis {i}", model.name());
+            }
+        }
+    }
+}
