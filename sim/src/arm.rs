@@ -9,8 +9,9 @@
 use mechanics::arms::PlanarRr;
 use nalgebra::{Isometry3, Matrix3, Point3, SymmetricEigen, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
+use rapier3d_f64::utils::OrthonormalBasis;
 
-use crate::convert::{mat_to_glam, pose_from_glam, pose_to_glam, rot_to_glam, vec_from_glam, vec_to_glam};
+use crate::convert::{mat_to_glam, pose_from_glam, pose_to_glam, vec_from_glam, vec_to_glam};
 use crate::error::SimError;
 
 /// Kind of a one-DOF joint.
@@ -31,6 +32,10 @@ pub struct LinkSpec {
     pub placement: Isometry3<f64>,
     /// Joint axis, unit, in this link's frame (positive q turns/moves about/along it).
     pub axis: Unit<Vector3<f64>>,
+    /// A point on the joint axis, in this link's frame [m] (the origin for
+    /// modified DH and URDF placements; for standard DH the joint sits on
+    /// z_{i−1}, i.e. at Σ_{i−1}'s origin seen from Σ_i).
+    pub anchor: Point3<f64>,
     /// Link mass [kg]; must be > 0 for the engine.
     pub mass: f64,
     /// Centre of mass in this link's frame [m].
@@ -42,7 +47,53 @@ pub struct LinkSpec {
     pub capsule: (Point3<f64>, Point3<f64>, f64),
 }
 
-/// A serial arm for the engine: gravity, base pose and links from base to hand.
+/// Collision shape of the hand (end effector), attached to link n at the hand
+/// frame Σe. It carries no mass (the model's link n inertial already holds the
+/// hand's mass).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HandShape {
+    /// A ball of this radius [m] centred at Σe's origin.
+    Ball {
+        /// Radius [m].
+        radius: f64,
+    },
+    /// A capsule along Σe's z axis, centred at Σe's origin.
+    Capsule {
+        /// Half length of the segment [m].
+        half_length: f64,
+        /// Radius [m].
+        radius: f64,
+    },
+}
+
+/// Surface material of a collider: Coulomb friction coefficient μ and
+/// restitution e (rapier combines two colliders' values by their average).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Coulomb friction coefficient μ (≥ 0).
+    pub friction: f64,
+    /// Coefficient of restitution e ∈ [0, 1].
+    pub restitution: f64,
+}
+
+impl Default for Material {
+    /// μ = 0.5, e = 0 (rapier's defaults).
+    fn default() -> Self {
+        Material { friction: 0.5, restitution: 0.0 }
+    }
+}
+
+/// The hand collider: shape and material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandSpec {
+    /// Shape, placed at the hand frame Σe.
+    pub shape: HandShape,
+    /// Material.
+    pub material: Material,
+}
+
+/// A serial arm for the engine: gravity, base pose, links from base to hand,
+/// the hand frame and an optional hand collider.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmSpec {
     /// Gravitational acceleration in Σ0 [m/s²].
@@ -51,6 +102,10 @@ pub struct ArmSpec {
     pub base: Isometry3<f64>,
     /// Links 1…n.
     pub links: Vec<LinkSpec>,
+    /// Pose of the hand frame Σe in Σn (the model's tool transform).
+    pub tool: Isometry3<f64>,
+    /// Hand collider (read by the force sensor), if any.
+    pub hand: Option<HandSpec>,
 }
 
 impl ArmSpec {
@@ -66,6 +121,7 @@ impl ArmSpec {
             joint: JointKind::Revolute,
             placement,
             axis: Vector3::z_axis(),
+            anchor: Point3::origin(),
             mass: m,
             com: Vector3::new(lg, 0.0, 0.0),
             inertia: Matrix3::from_diagonal(&Vector3::new(1e-3 * i, i, i)),
@@ -78,6 +134,8 @@ impl ArmSpec {
                 link(Isometry3::identity(), arm.l1, arm.m1, arm.lg1, arm.i1),
                 link(Isometry3::translation(arm.l1, 0.0, 0.0), arm.l2, arm.m2, arm.lg2, arm.i2),
             ],
+            tool: Isometry3::translation(arm.l2, 0.0, 0.0),
+            hand: None,
         }
     }
 
@@ -106,7 +164,7 @@ impl Default for StepOptions {
 
 /// Checks that an inertia tensor is a physical rigid body: symmetric, positive
 /// principal moments, triangle inequality I_a + I_b ≥ I_c.
-fn check_realisable(link: usize, spec: &LinkSpec) -> Result<(), SimError> {
+pub(crate) fn check_realisable(link: usize, spec: &LinkSpec) -> Result<(), SimError> {
     let bad = |reason: String| Err(SimError::UnrealisableBody { link, reason });
     if !(spec.mass.is_finite() && spec.mass > 0.0) {
         return bad(format!("mass = {}: the engine needs a mass > 0", spec.mass));
@@ -127,7 +185,15 @@ fn check_realisable(link: usize, spec: &LinkSpec) -> Result<(), SimError> {
     Ok(())
 }
 
-/// A rapier world holding one serial arm as a reduced-coordinate multibody.
+/// Handle of an environment object added to an [`ArmWorld`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObjectId(pub(crate) RigidBodyHandle, pub(crate) ColliderHandle);
+
+/// A rapier world holding one serial arm as a reduced-coordinate multibody,
+/// its optional hand collider and a static/dynamic environment.
+///
+/// Contact settings for force sensing (notes/rapier-0.36.md §5): friction model
+/// Coulomb (friction impulses are written back), contact recycling off, CCD off.
 pub struct ArmWorld {
     world: PhysicsWorld,
     kinds: Vec<JointKind>,
@@ -139,6 +205,14 @@ pub struct ArmWorld {
     dof_index: Vec<usize>,
     /// Joint axes in the child link's frame (glam).
     axes: Vec<Vector>,
+    /// Joint anchors in the child link's frame (glam).
+    anchors: Vec<Vector>,
+    /// Hand frame Σe in Σn.
+    tool: Isometry3<f64>,
+    /// The hand collider, if any.
+    hand: Option<ColliderHandle>,
+    /// Torques applied in the last step [N·m or N].
+    applied: Vec<f64>,
     time: f64,
 }
 
@@ -148,6 +222,9 @@ impl ArmWorld {
     /// initial state (q0, q̇0) set through the joint coordinates.
     pub fn new(spec: &ArmSpec, opts: StepOptions, q0: &[f64], qd0: &[f64]) -> Result<ArmWorld, SimError> {
         let n = spec.dof();
+        if n == 0 {
+            return Err(SimError::WrongLength { what: "links", got: 0, expected: 1 });
+        }
         if q0.len() != n {
             return Err(SimError::WrongLength { what: "q0", got: q0.len(), expected: n });
         }
@@ -162,6 +239,9 @@ impl ArmWorld {
         }
         for (i, l) in spec.links.iter().enumerate() {
             check_realisable(i + 1, l)?;
+            if (l.axis.norm() - 1.0).abs() > 1e-9 {
+                return Err(SimError::InvalidOption { name: "link axis norm", value: l.axis.norm(), rule: "must be 1" });
+            }
         }
 
         let mut world = PhysicsWorld::new();
@@ -171,11 +251,13 @@ impl ArmWorld {
         p.num_solver_iterations = opts.substeps;
         p.max_ccd_substeps = 0;
         p.contact_recycling = false;
+        p.friction_model = FrictionModel::Coulomb;
 
         let base = world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(&spec.base)));
         let mut links = Vec::with_capacity(n);
         let mut joints = Vec::with_capacity(n);
         let mut axes = Vec::with_capacity(n);
+        let mut anchors = Vec::with_capacity(n);
         let mut parent = base;
         let mut parent_pose = spec.base;
         for (i, l) in spec.links.iter().enumerate() {
@@ -188,15 +270,18 @@ impl ArmWorld {
                     .can_sleep(false),
             );
             let (a, b, r) = l.capsule;
-            world.insert_collider(
-                ColliderBuilder::capsule_from_endpoints(vec_to_glam(&a.coords), vec_to_glam(&b.coords), r)
-                    .density(0.0),
-                Some(body),
-            );
-            // The free DoF of a rapier joint is its frame's local X: rotate X onto the axis.
+            if r > 0.0 {
+                world.insert_collider(
+                    ColliderBuilder::capsule_from_endpoints(vec_to_glam(&a.coords), vec_to_glam(&b.coords), r)
+                        .density(0.0),
+                    Some(body),
+                );
+            }
+            // The free DoF of a rapier joint is its frame's local X: rotate X
+            // onto the axis, at a point of the axis (the anchor).
             let to_axis = UnitQuaternion::rotation_between(&Vector3::x(), &l.axis)
                 .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
-            let frame2 = Isometry3::from_parts(nalgebra::Translation3::identity(), to_axis);
+            let frame2 = Isometry3::from_parts(nalgebra::Translation3::from(l.anchor.coords), to_axis);
             let frame1 = l.placement * frame2;
             let locked = match l.joint {
                 JointKind::Revolute => JointAxesMask::LOCKED_REVOLUTE_AXES,
@@ -213,10 +298,24 @@ impl ArmWorld {
                 .ok_or(SimError::JointRejected { joint: i + 1, reason: "loop or second parent" })?;
             links.push(body);
             joints.push(h);
-            axes.push(rot_to_glam(&UnitQuaternion::identity()) * vec_to_glam(&l.axis));
+            axes.push(vec_to_glam(&l.axis));
+            anchors.push(vec_to_glam(&l.anchor.coords));
             parent = body;
             parent_pose = pose;
         }
+        let hand = spec.hand.map(|hs| {
+            let b = match hs.shape {
+                HandShape::Ball { radius } => ColliderBuilder::ball(radius),
+                HandShape::Capsule { half_length, radius } => ColliderBuilder::capsule_z(half_length, radius),
+            };
+            world.insert_collider(
+                b.position(pose_to_glam(&spec.tool))
+                    .density(0.0)
+                    .friction(hs.material.friction)
+                    .restitution(hs.material.restitution),
+                Some(parent),
+            )
+        });
 
         let mut arm = ArmWorld {
             world,
@@ -225,32 +324,51 @@ impl ArmWorld {
             joints,
             dof_index: Vec::with_capacity(n),
             axes,
+            anchors,
+            tool: spec.tool,
+            hand,
+            applied: vec![0.0; n],
             time: 0.0,
         };
-        arm.init_multibody(q0, qd0);
+        arm.init_multibody();
+        arm.set_state(q0, qd0)?;
         Ok(arm)
     }
 
-    fn init_multibody(&mut self, q0: &[f64], qd0: &[f64]) {
+    fn init_multibody(&mut self) {
         let bodies = &self.world.bodies;
-        {
-            let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint 1 exists");
-            mb.forward_kinematics(bodies, true);
-            mb.damping_mut().fill(0.0);
-            mb.set_self_contacts_enabled(false);
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint 1 exists");
+        mb.forward_kinematics(bodies, true);
+        mb.damping_mut().fill(0.0);
+        mb.set_self_contacts_enabled(false);
+        for &h in &self.joints {
+            let (mb, id) = self.world.multibody_joints.get(h).expect("joint exists");
+            self.dof_index.push(mb.link(id).expect("link exists").assembly_id());
+        }
+    }
+
+    /// Sets the joint state (q [rad or m], q̇ [rad/s or m/s]) through the joint
+    /// coordinates and re-poses every link (the engine has no pose setter for
+    /// links; notes/rapier-0.36.md §2).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
+        let n = self.dof();
+        if q.len() != n {
+            return Err(SimError::WrongLength { what: "q", got: q.len(), expected: n });
+        }
+        if qd.len() != n {
+            return Err(SimError::WrongLength { what: "qd", got: qd.len(), expected: n });
         }
         for (i, &h) in self.joints.iter().enumerate() {
             let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint exists");
             let link = mb.link_mut(id).expect("link exists");
-            let dq = q0[i] - coord(self.kinds[i], link.joint());
+            let dq = q[i] - coord(self.kinds[i], link.joint());
             link.joint.apply_displacement(&[dq]);
-            let a = mb.link(id).expect("link exists").assembly_id();
-            mb.generalized_velocity_mut()[a] = qd0[i];
-            self.dof_index.push(a);
+            mb.generalized_velocity_mut()[self.dof_index[i]] = qd[i];
         }
         let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint 1 exists");
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
+        Ok(())
     }
 
     /// Number of joints.
@@ -266,6 +384,11 @@ impl ArmWorld {
     /// Physics time step [s].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
+    }
+
+    /// Joint kinds, joint 1…n.
+    pub fn joint_kinds(&self) -> &[JointKind] {
+        &self.kinds
     }
 
     /// Writes the joint coordinates q (after the last step) into `q`.
@@ -286,14 +409,29 @@ impl ArmWorld {
         }
     }
 
+    /// The joint torques/forces applied during the last step [N·m or N].
+    pub fn applied_torques(&self) -> &[f64] {
+        &self.applied
+    }
+
     /// Pose of each link frame in the world (final after the last step).
     pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
         self.links.iter().map(|&h| pose_from_glam(self.world.bodies[h].position())).collect()
     }
 
+    /// Pose of link `link`'s frame (0-based index) in the world.
+    pub fn link_pose(&self, link: usize) -> Isometry3<f64> {
+        pose_from_glam(self.world.bodies[self.links[link]].position())
+    }
+
+    /// Pose of the hand frame Σe in the world.
+    pub fn hand_pose(&self) -> Isometry3<f64> {
+        self.link_pose(self.dof() - 1) * self.tool
+    }
+
     /// Applies joint torques/forces `tau` (N·m for revolute, N for prismatic)
     /// as equal and opposite pairs on each joint's two bodies, held constant
-    /// over one physics step, and advances the world by dt.
+    /// over one physics step, and advances the world by dt. Allocation-free.
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         let n = self.dof();
         if tau.len() != n {
@@ -306,7 +444,8 @@ impl ArmWorld {
         }
         for i in 0..n {
             let child = self.links[i];
-            let axis = *self.world.bodies[child].rotation() * self.axes[i];
+            let pose = *self.world.bodies[child].position();
+            let axis = pose.rotation * self.axes[i];
             match self.kinds[i] {
                 JointKind::Revolute => {
                     self.world.bodies[child].add_torque(axis * tau[i], true);
@@ -315,7 +454,8 @@ impl ArmWorld {
                     }
                 }
                 JointKind::Prismatic => {
-                    let at = self.world.bodies[child].translation();
+                    // The same world point on both bodies: a pure generalised force.
+                    let at = pose.transform_point(self.anchors[i]);
                     self.world.bodies[child].add_force_at_point(axis * tau[i], at, true);
                     if i > 0 {
                         self.world.bodies[self.links[i - 1]].add_force_at_point(-axis * tau[i], at, true);
@@ -323,6 +463,7 @@ impl ArmWorld {
                 }
             }
         }
+        self.applied.copy_from_slice(tau);
         self.world.step();
         self.time += self.dt();
         let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint 1 exists");
@@ -336,6 +477,89 @@ impl ArmWorld {
     pub fn link_point(&self, link: usize, p: &Point3<f64>) -> Point3<f64> {
         let pose = self.world.bodies[self.links[link]].position();
         Point3::from(vec_from_glam(pose.transform_point(vec_to_glam(&p.coords))))
+    }
+
+    /// Adds a fixed box (wall, table) of half extents `half` [m] at `pose`
+    /// (world frame) with material `mat`.
+    pub fn add_static_box(&mut self, pose: &Isometry3<f64>, half: &Vector3<f64>, mat: Material) -> ObjectId {
+        let b = self.world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(pose)));
+        let c = self.world.insert_collider(
+            ColliderBuilder::cuboid(half.x, half.y, half.z).friction(mat.friction).restitution(mat.restitution),
+            Some(b),
+        );
+        ObjectId(b, c)
+    }
+
+    /// Adds a dynamic box of half extents `half` [m] and mass `mass` [kg]
+    /// (uniform density) at `pose` (world frame) with material `mat`.
+    pub fn add_dynamic_box(
+        &mut self,
+        pose: &Isometry3<f64>,
+        half: &Vector3<f64>,
+        mass: f64,
+        mat: Material,
+    ) -> Result<ObjectId, SimError> {
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(SimError::InvalidOption { name: "object mass", value: mass, rule: "must be > 0" });
+        }
+        let b = self.world.insert_body(RigidBodyBuilder::dynamic().pose(pose_to_glam(pose)).can_sleep(false));
+        let c = self.world.insert_collider(
+            ColliderBuilder::cuboid(half.x, half.y, half.z)
+                .mass(mass)
+                .friction(mat.friction)
+                .restitution(mat.restitution),
+            Some(b),
+        );
+        Ok(ObjectId(b, c))
+    }
+
+    /// Pose of an environment object in the world.
+    pub fn object_pose(&self, id: ObjectId) -> Isometry3<f64> {
+        pose_from_glam(self.world.bodies[id.0].position())
+    }
+
+    /// §5 contact wrench the hand collider exerts **on the environment**,
+    /// summed over all its contacts in the last step (normal + friction
+    /// impulses / dt), as (f [N], m [N·m]) about the hand frame's origin,
+    /// expressed in the hand frame Σe. With τ = Jᵀ f at rest, this f is the
+    /// statics force: f = J⁻ᵀ(τ − g). Zero without a hand collider or contact.
+    /// Allocation-free.
+    pub fn hand_contact_wrench(&self) -> nalgebra::Vector6<f64> {
+        let mut out = nalgebra::Vector6::zeros();
+        let Some(hand) = self.hand else { return out };
+        let dt = self.dt();
+        let hand_pose = self.hand_pose();
+        let o = vec_to_glam(&hand_pose.translation.vector);
+        let (mut f, mut m) = (Vector::ZERO, Vector::ZERO);
+        for pair in self.world.narrow_phase.contact_pairs_with(hand) {
+            let hand_is_1 = pair.collider1 == hand;
+            for man in pair.solver_manifolds() {
+                let d1 = -man.data.normal;
+                let t1 = d1.orthonormal_vector();
+                let t2 = d1.cross(t1);
+                for sc in man.data.solver_contacts.iter() {
+                    let c = &man.points[sc.contact_indices()[0] as usize].data;
+                    let imp1 = d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
+                    // Force ON the environment BY the hand = −(impulse on the hand)/dt.
+                    let on_env = if hand_is_1 { -imp1 } else { imp1 } / dt;
+                    let (p1, p2) = man.data.solver_contact_world_points(sc, &self.world.bodies);
+                    let p = (p1 + p2) * 0.5;
+                    f += on_env;
+                    m += (p - o).cross(on_env);
+                }
+            }
+        }
+        let r = hand_pose.rotation.inverse();
+        let fl = r * vec_from_glam(f);
+        let ml = r * vec_from_glam(m);
+        out.fixed_rows_mut::<3>(0).copy_from(&fl);
+        out.fixed_rows_mut::<3>(3).copy_from(&ml);
+        out
+    }
+
+    /// The underlying rapier world (read-only), for drawing and diagnostics.
+    pub fn physics(&self) -> &PhysicsWorld {
+        &self.world
     }
 }
 

@@ -49,4 +49,12 @@ pub enum SimError {
         /// What went non-finite.
         what: String,
     },
+    /// The analytic model refused a call or a rebuild.
+    #[error("{what}: {reason}")]
+    Model {
+        /// Which operation.
+        what: &'static str,
+        /// The model's error message.
+        reason: String,
+    },
 }

@@ -6,15 +6,36 @@
 //! no sleeping), joint torques applied as equal and opposite pairs on the two
 //! bodies of each joint, and joint coordinates read back after each step.
 //!
+//! - [`builder`]: any serial `chain::Model` → [`ArmSpec`] (with logged
+//!   adjustments for links the engine cannot represent).
+//! - [`arm`]: the world ([`ArmWorld`]): arm, hand collider, environment, contact wrench.
+//! - [`actuators`], [`sensors`], [`safety`], [`rig`]: the SPEC §1 hardware chain
+//!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
+//!   control tick over physics steps).
+//! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
+//!
 //! glam types (rapier's API) appear only inside this crate: its public API
-//! speaks nalgebra, like `mechanics`. [`residual`] holds the model-vs-physics
-//! figures (SPEC "Model vs physics").
+//! speaks nalgebra, like `mechanics`.
 
+#![warn(missing_docs)]
+
+pub mod actuators;
 pub mod arm;
+pub mod builder;
 mod convert;
 pub mod error;
+pub mod replay;
 pub mod residual;
+pub mod rig;
+pub mod safety;
+pub mod sensors;
 
-pub use arm::{ArmSpec, ArmWorld, JointKind, LinkSpec, StepOptions};
+pub use actuators::{Actuator, ActuatorBank, Dac, Driver, DriverMode};
+pub use arm::{ArmSpec, ArmWorld, HandShape, HandSpec, JointKind, LinkSpec, Material, ObjectId, StepOptions};
+pub use builder::{realisable_model, AdjustedField, Adjustment, BuildOptions, BuiltArm};
 pub use error::SimError;
+pub use replay::{EnergyLedger, Replay, ReplaySummary};
 pub use residual::OneStepResidual;
+pub use rig::{Readings, Rig};
+pub use safety::{Maintenance, SafetyLimits, StopCause, StopEvent};
+pub use sensors::{Adc, Encoder, ForceSensor, JointSensors, Rng, VelocitySource};

@@ -1,0 +1,39 @@
+//! One 1 kHz control tick of the Puma 560 (adjusted): physics step (1 substep)
+//! + encoders + noisy force sensor + computed-torque controller
+//! (mechanics::control::ComputedTorque), free and pressing a wall; plus the
+//! bare engine step for the overhead ratio.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+
+#[path = "../tests/common/puma.rs"]
+mod puma;
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("step_ct");
+    for (id, wall) in [("puma560_free", false), ("puma560_wall", true)] {
+        let mut p = puma::puma_ct(wall);
+        for _ in 0..300 {
+            p.tick();
+        }
+        g.bench_function(id, |b| b.iter(|| p.tick()));
+    }
+    g.finish();
+    // The engine's own step with the same (held) torque, for the tick overhead.
+    let mut g = c.benchmark_group("step_engine");
+    for (id, wall) in [("puma560_free", false), ("puma560_wall", true)] {
+        let mut p = puma::puma_ct(wall);
+        for _ in 0..300 {
+            p.tick();
+        }
+        let tau = p.tau.clone();
+        g.bench_function(id, |b| b.iter(|| p.rig.world.step(&tau).unwrap()));
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,175 @@
+//! §1 the simulated controller hardware around an [`ArmWorld`]: a control
+//! tick (e.g. 1 kHz) over one or more physics steps; per physics step the
+//! drivers' inner loops turn the held (D/A-converted) command into joint
+//! torques; at the end of the tick the encoders, the force sensor and the
+//! maintenance monitor are read. The controller sees only
+//! [`Rig::readings`], never engine internals. Allocation-free per tick.
+
+use nalgebra::Vector6;
+
+use crate::actuators::ActuatorBank;
+use crate::arm::ArmWorld;
+use crate::error::SimError;
+use crate::safety::{Maintenance, Observation, StopEvent};
+use crate::sensors::{ForceSensor, JointSensors};
+
+/// What the controller may read after a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Readings {
+    /// Time at the end of the tick [s].
+    pub time: f64,
+    /// Measured joint variables [rad or m] (encoder-quantised where fitted).
+    pub q: Vec<f64>,
+    /// Measured joint velocities [rad/s or m/s].
+    pub qd: Vec<f64>,
+    /// Pulse-counter values.
+    pub counts: Vec<i64>,
+    /// Hand wrench [f; m] in Σe (after the A/D), zero without a force sensor.
+    pub wrench: Vector6<f64>,
+    /// Whether the driver outputs are live (false after an abnormal stop).
+    pub drives_on: bool,
+}
+
+/// The arm plus its hardware chain.
+pub struct Rig {
+    /// The physics world (tests and drawing may look; controllers must not).
+    pub world: ArmWorld,
+    /// Actuators (D/A + drivers).
+    pub actuators: ActuatorBank,
+    /// Joint sensors.
+    pub sensors: JointSensors,
+    /// Hand force sensor, if fitted.
+    pub force_sensor: Option<ForceSensor>,
+    /// Maintenance monitor, if fitted.
+    pub maintenance: Option<Maintenance>,
+    steps_per_tick: usize,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    tau: Vec<f64>,
+    readings: Readings,
+    events: Vec<StopEvent>,
+}
+
+impl Rig {
+    /// A rig running `steps_per_tick` physics steps per control tick; the
+    /// sensors are read once at construction.
+    pub fn new(
+        world: ArmWorld,
+        actuators: ActuatorBank,
+        sensors: JointSensors,
+        force_sensor: Option<ForceSensor>,
+        maintenance: Option<Maintenance>,
+        steps_per_tick: usize,
+    ) -> Result<Rig, SimError> {
+        let n = world.dof();
+        if actuators.len() != n {
+            return Err(SimError::WrongLength { what: "actuators", got: actuators.len(), expected: n });
+        }
+        if sensors.encoders.len() != n {
+            return Err(SimError::WrongLength { what: "encoders", got: sensors.encoders.len(), expected: n });
+        }
+        if steps_per_tick == 0 {
+            return Err(SimError::InvalidOption { name: "steps_per_tick", value: 0.0, rule: "must be ≥ 1" });
+        }
+        let mut rig = Rig {
+            world,
+            actuators,
+            sensors,
+            force_sensor,
+            maintenance,
+            steps_per_tick,
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            tau: vec![0.0; n],
+            readings: Readings {
+                time: 0.0,
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                counts: vec![0; n],
+                wrench: Vector6::zeros(),
+                drives_on: true,
+            },
+            events: Vec::with_capacity(4),
+        };
+        rig.sense(0.0);
+        Ok(rig)
+    }
+
+    /// A rig with ideal torque actuators and exact sensors, one step per tick.
+    pub fn ideal(world: ArmWorld) -> Rig {
+        let n = world.dof();
+        Rig::new(world, ActuatorBank::ideal(n), JointSensors::exact(n), Some(ForceSensor::ideal()), None, 1)
+            .expect("consistent sizes")
+    }
+
+    /// Control period [s] (physics dt × steps per tick).
+    pub fn tick_period(&self) -> f64 {
+        self.world.dt() * self.steps_per_tick as f64
+    }
+
+    /// The sensor readings after the last tick.
+    pub fn readings(&self) -> &Readings {
+        &self.readings
+    }
+
+    /// Abnormal-stop events so far.
+    pub fn events(&self) -> &[StopEvent] {
+        &self.events
+    }
+
+    /// One control tick: the command (driver input units, see
+    /// [`crate::actuators`]) goes through the D/A and is held while the
+    /// drivers run for each physics step; then sensors and the maintenance
+    /// monitor are read (`reference` = q_d for the tracking-error limit).
+    /// Returns the stop event if one fired in this tick.
+    pub fn tick(&mut self, command: &[f64], reference: Option<&[f64]>) -> Result<Option<StopEvent>, SimError> {
+        let n = self.world.dof();
+        if command.len() != n {
+            return Err(SimError::WrongLength { what: "command", got: command.len(), expected: n });
+        }
+        self.actuators.latch(command);
+        let dt = self.world.dt();
+        for _ in 0..self.steps_per_tick {
+            self.world.joint_positions(&mut self.q);
+            self.world.joint_velocities(&mut self.qd);
+            self.actuators.drive(&self.q, &self.qd, dt, &mut self.tau);
+            self.world.step(&self.tau)?;
+        }
+        let period = self.tick_period();
+        self.sense(period);
+        let mut fired = None;
+        if let Some(m) = self.maintenance.as_mut() {
+            let r = &self.readings;
+            let o = Observation {
+                time: r.time,
+                q: &r.q,
+                qd: &r.qd,
+                effort: self.actuators.demanded(),
+                hand_force: r.wrench.fixed_rows::<3>(0).norm(),
+                reference,
+            };
+            if let Some(ev) = m.check(&o) {
+                self.actuators.set_enabled(false);
+                self.readings.drives_on = false;
+                self.events.push(ev);
+                fired = Some(ev);
+            }
+        }
+        Ok(fired)
+    }
+
+    fn sense(&mut self, period: f64) {
+        self.world.joint_positions(&mut self.q);
+        self.world.joint_velocities(&mut self.qd);
+        self.sensors.read(&self.q, &self.qd, period);
+        let r = &mut self.readings;
+        r.time = self.world.time();
+        r.q.copy_from_slice(self.sensors.q());
+        r.qd.copy_from_slice(self.sensors.qd());
+        r.counts.copy_from_slice(self.sensors.counts());
+        if let Some(fs) = self.force_sensor.as_mut() {
+            r.wrench = *fs.read(&self.world.hand_contact_wrench());
+        }
+        r.drives_on = self.actuators.enabled();
+    }
+}

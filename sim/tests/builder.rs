@@ -1,0 +1,86 @@
+//! `ArmSpec::from_model`: placements (standard DH, modified DH, origin + axis)
+//! reproduce the model's link frames, Puma 560 is adjusted with a logged note
+//! (or refused in strict mode), and a prismatic joint moves by the analytic amount.
+
+mod common;
+
+use mechanics::chain::builtins;
+use mechanics::kinematics::fk_all;
+use sim::{AdjustedField, ArmSpec, ArmWorld, BuildOptions, StepOptions};
+
+#[test]
+fn engine_link_frames_match_model_fk() {
+    for name in ["planar_pp", "planar_rp", "planar_rr", "spatial_rrr", "planar_rrr", "puma560", "panda"] {
+        let m = builtins::by_name(name).unwrap();
+        let b = ArmSpec::from_model(&m, &BuildOptions::default()).unwrap();
+        let n = m.dof();
+        let mut rng = sim::Rng::new(3);
+        let q: Vec<f64> = (0..n).map(|_| rng.uniform() - 0.5).collect();
+        let w = ArmWorld::new(&b.spec, StepOptions::default(), &q, &vec![0.0; n]).unwrap();
+        let mut d = b.model.create_data();
+        fk_all(&b.model, &mut d, &q).unwrap();
+        let mut err: f64 = 0.0;
+        for (i, pose) in w.link_poses().iter().enumerate() {
+            let t = d.frames[i + 1].to_isometry();
+            err = err.max((pose.translation.vector - t.translation.vector).norm());
+            err = err.max(pose.rotation.angle_to(&t.rotation));
+        }
+        let he = (w.hand_pose().translation.vector - d.hand.pos).norm();
+        eprintln!("{name}: max link-frame error engine vs fk_all {err:.2e}, hand {he:.2e}");
+        assert!(err < 1e-12 && he < 1e-12, "{name}: frames differ by {err:.3e} / hand {he:.3e}");
+    }
+}
+
+#[test]
+fn puma560_is_adjusted_with_a_note_and_refused_in_strict_mode() {
+    let m = builtins::puma560();
+    let b = ArmSpec::from_model(&m, &BuildOptions::default()).unwrap();
+    for a in &b.adjustments {
+        eprintln!("puma560 adjustment: {a}");
+    }
+    let links: Vec<usize> = b.adjustments.iter().map(|a| a.link).collect();
+    assert!(links.iter().all(|&l| l == 1 || l == 3), "only links 1 and 3 change: {links:?}");
+    assert!(b.adjustments.iter().any(|a| a.link == 1 && a.field == AdjustedField::Mass));
+    assert!(b.adjustments.iter().any(|a| a.link == 3 && a.field == AdjustedField::PrincipalMoment));
+    // Link 3 raised just enough: its new moments satisfy the triangle inequality with equality.
+    let e = b.model.joints()[2].inertial.inertia.symmetric_eigenvalues();
+    let mut e: Vec<f64> = e.iter().copied().collect();
+    e.sort_by(f64::total_cmp);
+    assert!((e[0] + e[1] - e[2]).abs() < 1e-12, "{e:?}");
+    // Untouched links are bit-identical.
+    for i in [1, 3, 4, 5] {
+        assert_eq!(b.model.joints()[i].inertial, m.joints()[i].inertial, "link {}", i + 1);
+    }
+    let err = ArmSpec::from_model(&m, &BuildOptions { strict: true, ..BuildOptions::default() }).unwrap_err();
+    eprintln!("strict: {err}");
+    assert!(err.to_string().starts_with("link 1:"), "{err}");
+    // A realisable model is not touched.
+    let s = ArmSpec::from_model(&builtins::panda(), &BuildOptions { strict: true, ..BuildOptions::default() }).unwrap();
+    assert!(s.adjustments.is_empty());
+    assert_eq!(s.model, builtins::panda());
+}
+
+#[test]
+fn prismatic_joint_moves_by_the_analytic_amount() {
+    // planar_pp, vertical plane: g(q) = (0, m2 g) holds joint 2; a force F on
+    // joint 1 accelerates both links: q̈1 = F / (m1 + m2).
+    let b = common::built("planar_pp");
+    let m1 = b.model.joints()[0].inertial.mass;
+    let m2 = b.model.joints()[1].inertial.mass;
+    let g = b.model.gravity().norm();
+    let (f, dt, steps) = (3.0, 1e-3, 1000usize);
+    let mut w = ArmWorld::new(&b.spec, StepOptions { dt, substeps: 1 }, &[0.1, 0.2], &[0.0, 0.0]).unwrap();
+    for _ in 0..steps {
+        w.step(&[f, m2 * g]).unwrap();
+    }
+    let mut q = [0.0; 2];
+    w.joint_positions(&mut q);
+    let a = f / (m1 + m2);
+    // Semi-implicit Euler: Δq = a dt² N(N+1)/2; the continuous ½ a T² differs by O(dt).
+    let discrete = a * dt * dt * (steps * (steps + 1)) as f64 / 2.0;
+    let continuous = 0.5 * a * (steps as f64 * dt).powi(2);
+    eprintln!("prismatic: Δq1 = {:.9} m, analytic (symplectic Euler) {discrete:.9}, ½aT² {continuous:.9}; Δq2 = {:.2e}", q[0] - 0.1, q[1] - 0.2);
+    assert!((q[0] - 0.1 - discrete).abs() < 1e-9 * discrete);
+    assert!((q[0] - 0.1 - continuous).abs() < 2e-3 * continuous);
+    assert!((q[1] - 0.2).abs() < 1e-9);
+}

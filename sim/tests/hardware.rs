@@ -1,0 +1,130 @@
+//! SPEC §1 hardware chain: encoder quantisation, D/A saturation, driver
+//! types, and the abnormal stop on each limit (the arm stays sane afterwards).
+
+mod common;
+
+use common::built;
+use sim::{
+    Actuator, ActuatorBank, ArmWorld, Dac, Driver, DriverMode, Encoder, JointSensors, Maintenance, Rig, SafetyLimits,
+    StepOptions, StopCause, VelocitySource,
+};
+
+fn rr_world(q0: &[f64]) -> ArmWorld {
+    ArmWorld::new(&built("planar_rr").spec, StepOptions::default(), q0, &[0.0, 0.0]).unwrap()
+}
+
+#[test]
+fn encoder_reports_the_floor_quantised_angle() {
+    let enc = Encoder::new(500, 4, 100.0).unwrap();
+    let delta = enc.resolution();
+    assert!((delta - std::f64::consts::TAU / (500.0 * 4.0 * 100.0)).abs() < 1e-18);
+    let sensors = JointSensors::new(vec![Some(enc), Some(enc)], VelocitySource::Difference);
+    let mut rig = Rig::new(rr_world(&[0.7, -1.1]), ActuatorBank::ideal(2), sensors, None, None, 1).unwrap();
+    let mut q = [0.0; 2];
+    let mut prev = [0.0; 2];
+    prev.copy_from_slice(&rig.readings().q);
+    for _ in 0..500 {
+        rig.tick(&[0.0, 0.0], None).unwrap();
+        rig.world.joint_positions(&mut q);
+        let r = rig.readings();
+        for i in 0..2 {
+            assert_eq!(r.q[i].to_bits(), ((q[i] / delta).floor() * delta).to_bits());
+            assert_eq!(r.counts[i], (q[i] / delta).floor() as i64);
+            assert!(r.q[i] <= q[i] && q[i] - r.q[i] < delta);
+            assert!((r.qd[i] - (r.q[i] - prev[i]) / 1e-3).abs() < 1e-9);
+        }
+        prev.copy_from_slice(&r.q);
+    }
+}
+
+#[test]
+fn dac_quantises_and_saturates() {
+    let d = Dac::new(8, 5.0).unwrap();
+    assert_eq!(d.convert(100.0), d.max_output());
+    assert!(d.max_output() <= 5.0 && d.max_output() > 5.0 - 2.0 * d.lsb());
+    assert_eq!(d.convert(-100.0), -5.0);
+    for &u in &[1.23, -0.456, 3.999] {
+        assert!((d.convert(u) - u).abs() <= d.lsb() / 2.0 + 1e-15);
+    }
+    // In the chain: a torque-type driver behind a ±2 N·m D/A applies at most 2 N·m.
+    let dac = Dac::new(12, 2.0).unwrap();
+    let act = Actuator { dac: Some(dac), driver: Driver::new(DriverMode::Torque { gain: 1.0 }, 50.0).unwrap() };
+    let mut rig = Rig::new(rr_world(&[0.0, 0.0]), ActuatorBank::new(vec![act; 2]), JointSensors::exact(2), None, None, 1).unwrap();
+    rig.tick(&[100.0, -100.0], None).unwrap();
+    assert_eq!(rig.world.applied_torques(), &[dac.max_output(), -2.0]);
+    assert!(Dac::new(0, 1.0).is_err() && Dac::new(8, 0.0).is_err());
+}
+
+#[test]
+fn position_and_velocity_drivers_close_their_inner_loops() {
+    let b = built("planar_rr");
+    // Position type, PD inner loop: static deflection u − q = g(q)/kp.
+    // Gains per joint: the light link 2 needs kd·dt/M22 well below 2 at 1 kHz.
+    let kp = [400.0, 100.0];
+    let pd = |kp: f64, kd: f64| Actuator { dac: None, driver: Driver::new(DriverMode::Position { kp, kd }, 100.0).unwrap() };
+    let bank = ActuatorBank::new(vec![pd(kp[0], 30.0), pd(kp[1], 3.0)]);
+    let mut rig = Rig::new(rr_world(&[0.0, 0.0]), bank, JointSensors::exact(2), None, None, 1).unwrap();
+    let u = [0.4, 0.3];
+    for _ in 0..4000 {
+        rig.tick(&u, None).unwrap();
+    }
+    let q = rig.readings().q.clone();
+    let g = common::gravity(&b.model, &q);
+    eprintln!("position driver: q {q:?} q̇ {:?} applied {:?} g {g:?}", rig.readings().qd, rig.world.applied_torques());
+    for i in 0..2 {
+        assert!((u[i] - q[i] - g[i] / kp[i]).abs() < 1e-6, "joint {}: {} vs {}", i + 1, u[i] - q[i], g[i] / kp[i]);
+    }
+    // Velocity type, PI inner loop: tracks the commanded speed against gravity.
+    let act = Actuator { dac: None, driver: Driver::new(DriverMode::Velocity { kv: 20.0, ki: 400.0 }, 200.0).unwrap() };
+    let mut rig = Rig::new(rr_world(&[0.0, 0.0]), ActuatorBank::new(vec![act; 2]), JointSensors::exact(2), None, None, 1).unwrap();
+    for _ in 0..1000 {
+        rig.tick(&[0.5, 0.0], None).unwrap();
+    }
+    let qd = &rig.readings().qd;
+    eprintln!("velocity driver after 1 s: q̇ = {qd:?} (command 0.5, 0)");
+    assert!((qd[0] - 0.5).abs() < 2e-2 && qd[1].abs() < 2e-2, "{qd:?}");
+}
+
+/// Runs the RR rig until the stop fires (≤ 2 s), checks the cause, then 2 s
+/// more with the drives cut: zero torque and a sane (finite, bounded) state.
+fn stop_case(limits: SafetyLimits, command: [f64; 2], reference: Option<[f64; 2]>, q0: [f64; 2]) -> StopCause {
+    let maint = Maintenance::new(limits, 2).unwrap();
+    let act = Actuator { dac: None, driver: Driver::new(DriverMode::Torque { gain: 1.0 }, 1000.0).unwrap() };
+    let mut rig =
+        Rig::new(rr_world(&q0), ActuatorBank::new(vec![act; 2]), JointSensors::exact(2), None, Some(maint), 1).unwrap();
+    let mut cause = None;
+    for _ in 0..2000 {
+        if let Some(ev) = rig.tick(&command, reference.as_ref().map(|r| &r[..])).unwrap() {
+            eprintln!("{ev}");
+            cause = Some(ev.cause);
+            break;
+        }
+    }
+    let cause = cause.expect("the abnormal stop did not fire");
+    assert!(!rig.readings().drives_on);
+    for _ in 0..2000 {
+        rig.tick(&command, None).unwrap();
+        assert_eq!(rig.world.applied_torques(), &[0.0, 0.0], "driver output not cut");
+    }
+    let r = rig.readings();
+    assert!(r.q.iter().chain(&r.qd).all(|v| v.is_finite()) && r.qd.iter().all(|v| v.abs() < 30.0), "{r:?}");
+    assert_eq!(rig.events().len(), 1);
+    cause
+}
+
+#[test]
+fn abnormal_stop_fires_on_each_limit() {
+    let none = SafetyLimits::none(2);
+    let mut l = none.clone();
+    l.position[0] = (0.5, 2.0);
+    assert!(matches!(stop_case(l, [0.0, 0.0], None, [0.7, -1.1]), StopCause::Position { joint: 1, .. }));
+    let mut l = none.clone();
+    l.velocity[1] = 1.0;
+    assert!(matches!(stop_case(l, [0.0, 0.0], None, [0.7, -1.1]), StopCause::Velocity { joint: 2, .. }));
+    let mut l = none.clone();
+    l.effort[0] = 20.0;
+    assert!(matches!(stop_case(l, [50.0, 0.0], None, [0.7, -1.1]), StopCause::Effort { joint: 1, .. }));
+    let mut l = none.clone();
+    l.tracking_error[0] = 0.1;
+    assert!(matches!(stop_case(l, [0.0, 0.0], Some([0.7, -1.1]), [0.7, -1.1]), StopCause::TrackingError { joint: 1, .. }));
+}
