@@ -10,11 +10,21 @@ use mechanics::kinematics::singularity::manipulability_at;
 use mechanics::transforms::Transform;
 use serde_json::{json, Map, Value};
 
-/// Quantities `--what` accepts now.
-pub const WHAT: &[&str] = &["fk", "frames", "jacobian", "jacobian_hand", "ik", "manipulability"];
-
-/// Quantities that arrive with the dynamics issue.
-const DYNAMICS_WHAT: &[&str] = &["rne", "inertia", "gravity", "coriolis"];
+/// Quantities `--what` accepts.
+pub const WHAT: &[&str] = &[
+    "fk",
+    "frames",
+    "jacobian",
+    "jacobian_hand",
+    "ik",
+    "manipulability",
+    "rne",
+    "inertia",
+    "gravity",
+    "coriolis",
+    "fd",
+    "energy",
+];
 
 /// Arguments of `mechlab eval`.
 #[derive(clap::Args, Debug, Clone)]
@@ -32,7 +42,14 @@ pub struct EvalArgs {
     /// Joint accelerations q̈, comma-separated [rad/s² or m/s²] (dynamics quantities).
     #[arg(long, allow_hyphen_values = true)]
     pub qdd: Option<String>,
-    /// Comma-separated quantities: fk, frames, jacobian, jacobian_hand, ik, manipulability.
+    /// Joint torques/forces τ, comma-separated [N·m or N] (for `fd`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub tau: Option<String>,
+    /// Comma-separated quantities: fk, frames, jacobian, jacobian_hand, ik,
+    /// manipulability, rne (τ for q, q̇, q̈ with gravity), inertia (M(q), n×n rows),
+    /// gravity (g(q), the torque that holds the arm still), coriolis (C(q, q̇) q̇),
+    /// fd (q̈ for --tau, by the articulated-body algorithm), energy (kinetic,
+    /// potential, total [J]). Missing --qd/--qdd default to zeros.
     #[arg(long, default_value = "fk")]
     pub what: String,
 }
@@ -88,8 +105,9 @@ pub fn run(args: &EvalArgs) -> Result<Value> {
     let n = model.dof();
     let q = parse_vector("--q", &args.q, n)?;
     // q̇ and q̈ are checked now so that bad input fails early, whatever is asked.
-    let _qd = args.qd.as_deref().map(|s| parse_vector("--qd", s, n)).transpose()?;
-    let _qdd = args.qdd.as_deref().map(|s| parse_vector("--qdd", s, n)).transpose()?;
+    let qd = args.qd.as_deref().map(|s| parse_vector("--qd", s, n)).transpose()?.unwrap_or_else(|| vec![0.0; n]);
+    let qdd = args.qdd.as_deref().map(|s| parse_vector("--qdd", s, n)).transpose()?.unwrap_or_else(|| vec![0.0; n]);
+    let tau = args.tau.as_deref().map(|s| parse_vector("--tau", s, n)).transpose()?;
     let what: Vec<&str> = args.what.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
     if what.is_empty() {
         bail!("--what is empty; choose from {}", WHAT.join(", "));
@@ -111,8 +129,24 @@ pub fn run(args: &EvalArgs) -> Result<Value> {
                 json!(sols)
             }
             "manipulability" => json!(manipulability_at(&model, &mut data, &q)?),
-            d if DYNAMICS_WHAT.contains(&d) => {
-                bail!("--what {d}: dynamics quantities are not available yet (they arrive with the dynamics issue)")
+            "rne" => json!(model.rne(&q, &qd, &qdd)?.as_slice()),
+            "inertia" => {
+                let m = model.inertia(&q)?;
+                Value::from((0..n).map(|r| (0..n).map(|c| m[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
+            }
+            "gravity" => json!(model.gravload(&q)?.as_slice()),
+            "coriolis" => json!((model.coriolis(&q, &qd)? * nalgebra::DVector::from_column_slice(&qd)).as_slice()),
+            "fd" => {
+                let tau = tau.as_deref().context("--what fd needs --tau (one torque per joint)")?;
+                json!(model.accel(&q, &qd, tau)?.as_slice())
+            }
+            "energy" => {
+                use mechanics::dynamics::Dynamics;
+                let mut dd = model.make_data();
+                let mut work = mechanics::energy::EnergyWork::new(n);
+                let kinetic = mechanics::energy::kinetic_energy(&model, &mut dd, &mut work, &q, &qd)?;
+                let potential = mechanics::newton_euler::potential_energy(&model, &mut dd, &q)?;
+                json!({ "kinetic": kinetic, "potential": potential, "total": kinetic + potential })
             }
             other => bail!("--what: unknown quantity `{other}`; choose from {}", WHAT.join(", ")),
         };
@@ -126,7 +160,7 @@ mod tests {
     use super::*;
 
     fn args(model: &str, q: &str, what: &str) -> EvalArgs {
-        EvalArgs { model: model.into(), q: q.into(), qd: None, qdd: None, what: what.into() }
+        EvalArgs { model: model.into(), q: q.into(), qd: None, qdd: None, tau: None, what: what.into() }
     }
 
     #[test]
@@ -151,6 +185,33 @@ mod tests {
         assert_eq!(v["ik"].as_array().unwrap().len(), 2);
         let v = run(&args("panda", "0,-0.3,0,-2.2,0,2.0,0.7853981633974483", "ik")).unwrap();
         assert_eq!(v["ik"].as_array().unwrap().len(), 1);
+    }
+
+    #[test]
+    fn eval_dynamics_of_planar_rr_equal_the_lagrange_closed_forms() {
+        let arm = mechanics::arms::PlanarRr::default();
+        let (q, qd, qdd) = ([0.3, -0.8], [1.1, -0.4], [0.5, 2.0]);
+        let mut a = args("planar_rr", "0.3,-0.8", "rne,inertia,gravity,coriolis,fd,energy");
+        a.qd = Some("1.1,-0.4".into());
+        a.qdd = Some("0.5,2.0".into());
+        let m = arm.mass_matrix(&q);
+        let (h, g) = (arm.coriolis_centrifugal(&q, &qd), arm.gravity_torque(&q));
+        let tau = m * nalgebra::Vector2::from(qdd) + h + g;
+        a.tau = Some(format!("{},{}", tau[0], tau[1]));
+        let v = run(&a).unwrap();
+        let close = |x: &Value, y: f64| (x.as_f64().unwrap() - y).abs() <= 1e-12 * (1.0 + y.abs());
+        for i in 0..2 {
+            assert!(close(&v["rne"][i], tau[i]), "rne {v}");
+            assert!(close(&v["gravity"][i], g[i]));
+            assert!(close(&v["coriolis"][i], h[i]));
+            assert!((v["fd"][i].as_f64().unwrap() - qdd[i]).abs() < 1e-9, "fd {v}");
+            for j in 0..2 {
+                assert!(close(&v["inertia"][i][j], m[(i, j)]));
+            }
+        }
+        assert!(close(&v["energy"]["kinetic"], arm.kinetic_energy(&q, &qd)));
+        let e = format!("{:#}", run(&args("planar_rr", "0,0", "fd")).unwrap_err());
+        assert!(e.contains("--tau"), "{e}");
     }
 
     #[test]
