@@ -24,36 +24,67 @@ fn solid(color: Color) -> Material {
     Material { color, style: Style::Solid }
 }
 
+/// One drawn link: its frame's pose in the world, its capsule (end points in
+/// the link frame [m]) and its joint (anchor point and unit axis, link frame).
+#[derive(Debug, Clone, Copy)]
+pub struct LinkShape {
+    /// Capsule start point, link frame [m].
+    pub a: Point3<f64>,
+    /// Capsule end point, link frame [m].
+    pub b: Point3<f64>,
+    /// Joint anchor, link frame [m].
+    pub joint_anchor: Point3<f64>,
+    /// Joint axis (unit), link frame.
+    pub joint_axis: Vector3<f64>,
+}
+
 /// Draw list of a planar arm whose link frames are `links` (x along the link,
 /// joint axis z) with lengths `lengths` and capsule radius `radius`, plus the
 /// analytic model's link frames `ghost` drawn translucent over it.
 pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, lengths: &[f64], radius: f64) -> DrawList {
+    let shapes: Vec<LinkShape> = lengths
+        .iter()
+        .map(|&l| LinkShape {
+            a: Point3::origin(),
+            b: Point3::new(l, 0.0, 0.0),
+            joint_anchor: Point3::origin(),
+            joint_axis: Vector3::z(),
+        })
+        .collect();
     let mut list = DrawList::default();
-    arm_bodies(&mut list, links, ghost, lengths, radius);
+    arm_bodies(&mut list, &Isometry3::identity(), links, ghost, &shapes, radius, Vector3::z());
     list
 }
 
-/// A full frame: [`planar_arm`] plus the Σ0 and Σe triads (x red, y green,
-/// z blue, towards the viewer), the scene title and the simulated time [s].
-pub fn planar_arm_frame(
+/// A full frame of any serial arm: base block, link capsules and joint discs
+/// of the physics body (`links`: engine link poses), the analytic model's
+/// link poses `ghost` translucent over it, the Σ0 (`base`) and Σe (`hand`)
+/// triads (x red, y green, z blue), the title and the simulated time [s].
+/// `toward_viewer` lifts the ghost and triads off the body by 2 radii (the
+/// unit direction to the camera in planar views; zero for spatial views).
+#[allow(clippy::too_many_arguments)]
+pub fn arm_frame(
+    base: &Isometry3<f64>,
     links: &[Isometry3<f64>],
     ghost: &[Isometry3<f64>],
-    lengths: &[f64],
+    shapes: &[LinkShape],
+    hand: &Isometry3<f64>,
     radius: f64,
+    toward_viewer: Vector3<f64>,
     title: &str,
     time: f64,
 ) -> DrawList {
-    let mut list = planar_arm(links, Some(ghost), lengths, radius);
+    let mut list = DrawList::default();
+    arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer);
     let triad = 3.0 * radius;
-    let lift = Isometry3::translation(0.0, 0.0, 2.0 * radius);
-    list.triad(&lift, 1.6 * triad, 0.12 * triad, Style::Solid);
-    list.label_at(Point3::new(0.9 * triad, -1.4 * triad, 0.0), "Σ0", 16.0);
-    if let (Some(last), Some(&l)) = (links.last(), lengths.last()) {
-        let hand = lift * last * Isometry3::translation(l, 0.0, 0.0);
-        list.triad(&hand, triad, 0.12 * triad, Style::Solid);
-        let p = hand * Point3::new(0.4 * triad, 0.9 * triad, 0.0);
-        list.label_at(p, "Σe", 16.0);
-    }
+    let v = toward_viewer * 2.0 * radius;
+    let lift = Isometry3::translation(v.x, v.y, v.z);
+    let sigma0 = lift * base;
+    list.triad(&sigma0, 1.6 * triad, 0.12 * triad, Style::Solid);
+    list.label_at(sigma0 * Point3::new(0.9 * triad, -1.4 * triad, 0.0), "Σ0", 16.0);
+    let sigma_e = lift * hand;
+    list.triad(&sigma_e, triad, 0.12 * triad, Style::Solid);
+    list.label_at(sigma_e * Point3::new(0.4 * triad, 0.9 * triad, 0.0), "Σe", 16.0);
     list.title(title, 20.0);
     list.time_stamp(time, 16.0);
     list.label(renders::Label {
@@ -67,37 +98,39 @@ pub fn planar_arm_frame(
     list
 }
 
-fn arm_bodies(list: &mut DrawList, links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, lengths: &[f64], radius: f64) {
+fn arm_bodies(
+    list: &mut DrawList,
+    base: &Isometry3<f64>,
+    links: &[Isometry3<f64>],
+    ghost: Option<&[Isometry3<f64>]>,
+    shapes: &[LinkShape],
+    radius: f64,
+    toward_viewer: Vector3<f64>,
+) {
     list.items.push(DrawItem {
         shape: Shape::Cuboid {
-            pose: Isometry3::translation(0.0, 0.0, -3.0 * radius),
+            pose: base * Isometry3::translation(0.0, 0.0, -3.0 * radius),
             half_extents: Vector3::new(2.4 * radius, 2.4 * radius, radius),
         },
         material: solid(BASE_COLOR),
     });
-    let capsule = |pose: &Isometry3<f64>, l: f64| Shape::Capsule {
-        a: pose * Point3::origin(),
-        b: pose * Point3::new(l, 0.0, 0.0),
-        radius,
-    };
-    for (i, (pose, &l)) in links.iter().zip(lengths).enumerate() {
-        list.items.push(DrawItem { shape: capsule(pose, l), material: solid(link_color(i)) });
-        let c = pose * Point3::origin();
+    for (i, (pose, s)) in links.iter().zip(shapes).enumerate() {
         list.items.push(DrawItem {
-            shape: Shape::Cylinder {
-                a: c - Vector3::z() * 1.2 * radius,
-                b: c + Vector3::z() * 1.2 * radius,
-                radius: 0.6 * radius,
-            },
+            shape: Shape::Capsule { a: pose * s.a, b: pose * s.b, radius },
+            material: solid(link_color(i)),
+        });
+        let c = pose * s.joint_anchor;
+        let axis = pose * s.joint_axis;
+        list.items.push(DrawItem {
+            shape: Shape::Cylinder { a: c - axis * 0.8 * radius, b: c + axis * 0.8 * radius, radius: 1.25 * radius },
             material: solid(JOINT_COLOR),
         });
     }
     if let Some(ghost) = ghost {
-        for (pose, &l) in ghost.iter().zip(lengths) {
-            let Shape::Capsule { a, b, .. } = capsule(pose, l) else { unreachable!() };
-            let z = Vector3::z() * 2.0 * radius; // in front of the body, facing the camera
+        let lift = toward_viewer * 2.0 * radius; // in front of the body in planar views
+        for (pose, s) in ghost.iter().zip(shapes) {
             list.items.push(DrawItem {
-                shape: Shape::Capsule { a: a + z, b: b + z, radius: 1.15 * radius },
+                shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: 1.15 * radius },
                 material: Material { color: GHOST_COLOR, style: Style::Ghost },
             });
         }

@@ -16,12 +16,16 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+use mechanics::chain::{Data, Model};
+use mechanics::ModelError;
 use mechanics::control::ComputedTorque;
-use mechanics::dynamics::{forward_dynamics, ForwardDynamicsWork};
+use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
+use mechanics::kinematics::fk_all;
 use mechanics::trajectory::{JointReference, QuinticPath};
-use nalgebra::{Isometry3, Point3};
-use renders::{Camera, Renderer, RendererOptions};
+use nalgebra::{Isometry3, Point3, Vector3};
+use renders::{Bounds, Camera, Renderer, RendererOptions, View};
 use serde::Serialize;
+use sim::builder::{realisable_model, BuildOptions};
 use sim::{ArmSpec, ArmWorld, OneStepResidual, StepOptions};
 
 use crate::draw;
@@ -85,6 +89,9 @@ pub struct SceneSummary {
     pub frames: usize,
     /// The figures.
     pub metrics: Metrics,
+    /// Changes made to the model so the engine can represent it (applied to
+    /// the analytic side too), e.g. Puma 560 link 1's zero mass.
+    pub adjustments: Vec<String>,
     /// Every check of the scene.
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
@@ -122,13 +129,17 @@ pub fn run_scene(
 ) -> Result<SceneSummary, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
-    let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
 
-    let arm = scene.planar_rr()?;
-    let n = scene.dof();
+    let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let radius = scene.mechanism.link_radius;
-    let spec = ArmSpec::planar_rr(&scene.engine_planar_rr()?, radius);
+    let build = BuildOptions { link_radius: radius, ..BuildOptions::default() };
+    // Engine side: the (possibly mismatched) simulated arm, made realisable.
+    let built = ArmSpec::from_model(&scene.engine_model()?, &build).map_err(sim_err)?;
+    let spec = built.spec;
+    // Analytic side: the scene's model with the same realisability changes.
+    let (model, adjustments) = realisable_model(&scene.model()?, &build).map_err(sim_err)?;
+    let n = model.dof();
     let q0 = scene.initial.q.clone();
     let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
     let dt = scene.simulation.dt;
@@ -154,8 +165,12 @@ pub fn run_scene(
     header.push_str(",residual,residual_abs\n");
     log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
 
-    let camera = Camera::planar_xy(Point3::origin(), 1.15 * (arm.l1 + arm.l2));
-    let lengths = [arm.l1, arm.l2];
+    let view = FrameView::new(&spec, &model, &path, scene.output.width, scene.output.height).map_err(model_err)?;
+    let shapes: Vec<draw::LinkShape> = spec
+        .links
+        .iter()
+        .map(|l| draw::LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+        .collect();
     let steps_per_tick = scene.steps_per_tick();
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
     let frame_every = if want_frames {
@@ -164,8 +179,9 @@ pub fn run_scene(
         usize::MAX
     };
 
-    let mut data = ();
-    let mut residual = OneStepResidual::new(&arm);
+    let mut data = model.make_data();
+    let mut kin = Data::new(&model);
+    let mut residual = OneStepResidual::new(&model);
     let mut replay_work = ForwardDynamicsWork::new(n);
     let (mut q, mut qd, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model, mut qdd_model) = (q0.clone(), qd0.clone(), vec![0.0; n]);
@@ -194,19 +210,30 @@ pub fn run_scene(
         track_max = track_max.max(track);
         replay_sum2 += replay * replay;
         replay_max = replay_max.max(replay);
-        let hand_sim = arm.hand_position(&[q[0], q[1]]);
-        let hand_model = arm.hand_position(&[q_model[0], q_model[1]]);
+        let hand_sim = model.fkine(&q).map_err(model_err)?.pos;
+        let hand_model = model.fkine(&q_model).map_err(model_err)?.pos;
         hand_max = hand_max.max((hand_sim - hand_model).norm());
 
         series.push(t, &q, &q_model, &reference.q, track);
 
         if want_frames && tick % frame_every == 0 {
-            let ghost_frames = arm.frames(&[q_model[0], q_model[1]]);
-            let ghost = [ghost_frames.link1, ghost_frames.link2];
+            fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
+            let ghost: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
             let body: Vec<Isometry3<f64>> = world.link_poses();
-            let list = draw::planar_arm_frame(&body, &ghost, &lengths, radius, &scene.name, t);
+            let list = draw::arm_frame(
+                &spec.base,
+                &body,
+                &ghost,
+                &shapes,
+                &world.hand_pose(),
+                radius,
+                view.toward_viewer,
+                &scene.name,
+                t,
+            );
+            let camera = &view.camera;
             let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
-            let img = renderer.render(&list, &camera).map_err(render_err)?;
+            let img = renderer.render(&list, camera).map_err(render_err)?;
             let p = staging.dir.join("frames").join(format!("{frames_written:06}.png"));
             renders::save_png_atomic(&img, &p).map_err(render_err)?;
             frames_written += 1;
@@ -215,15 +242,15 @@ pub fn run_scene(
             break;
         }
 
-        controller.torque(&arm, &mut data, &q, &qd, &reference, &mut tau);
-        replay_controller.torque(&arm, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
+        controller.torque(&model, &mut data, &q, &qd, &reference, &mut tau);
+        replay_controller.torque(&model, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
         let mut tick_residual = (0.0f64, 0.0f64);
         for _ in 0..steps_per_tick {
             world.joint_positions(&mut q);
             world.joint_velocities(&mut qd);
             world.step(&tau).map_err(sim_err)?;
             world.joint_velocities(&mut qd_next);
-            let r = residual.sample(&arm, &q, &qd, &tau, &qd_next, dt).map_err(model_err)?;
+            let r = residual.sample(&model, &q, &qd, &tau, &qd_next, dt).map_err(model_err)?;
             res_sum2 += r.relative * r.relative;
             res_max = res_max.max(r.relative);
             res_count += 1;
@@ -231,7 +258,7 @@ pub fn run_scene(
                 tick_residual = (r.relative, r.absolute);
             }
             // Replay: semi-implicit Euler, like the engine.
-            forward_dynamics(&arm, &mut data, &mut replay_work, &q_model, &qd_model, &tau_model, &mut qdd_model)
+            forward_dynamics(&model, &mut data, &mut replay_work, &q_model, &qd_model, &tau_model, &mut qdd_model)
                 .map_err(model_err)?;
             for i in 0..n {
                 qd_model[i] += dt * qdd_model[i];
@@ -289,6 +316,7 @@ pub fn run_scene(
         frames: frames_written,
         passed: checks.iter().all(|c| c.pass),
         metrics,
+        adjustments: adjustments.iter().map(ToString::to_string).collect(),
         checks,
         out_dir: PathBuf::new(),
     };
@@ -296,6 +324,44 @@ pub fn run_scene(
     write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
     summary.out_dir = staging.commit()?;
     Ok(summary)
+}
+
+/// The camera of a scene's frames: an orthographic textbook view of the x–y
+/// plane for planar arms (every joint axis along z), an isometric perspective
+/// view fitted to the arm's reach otherwise.
+struct FrameView {
+    camera: Camera,
+    toward_viewer: Vector3<f64>,
+}
+
+impl FrameView {
+    /// `path` is sampled to frame every link origin the motion visits.
+    fn new(spec: &ArmSpec, model: &Model, path: &QuinticPath, width: u32, height: u32) -> Result<FrameView, ModelError> {
+        let mut pose = spec.base;
+        let mut planar = true;
+        for l in &spec.links {
+            pose *= l.placement;
+            let axis = pose.rotation * *l.axis;
+            planar &= axis.x.abs() < 1e-9 && axis.y.abs() < 1e-9 && (pose * l.anchor).z.abs() < 1e-9;
+        }
+        let mut data = Data::new(model);
+        let mut r = JointReference::zeros(model.dof());
+        let mut points = Vec::new();
+        for k in 0..=50 {
+            path.sample_into(path.duration() * k as f64 / 50.0, &mut r);
+            fk_all(model, &mut data, &r.q)?;
+            points.extend(data.frames.iter().map(|f| Point3::from(f.pos)));
+            points.push(Point3::from(data.hand.pos));
+        }
+        let motion = Bounds::of_points(&points);
+        let o = spec.base * Point3::origin();
+        if planar {
+            let reach = points.iter().map(|p| (p - o).norm()).fold(0.0f64, f64::max).max(0.05);
+            return Ok(FrameView { camera: Camera::planar_xy(o, 1.15 * reach), toward_viewer: Vector3::z() });
+        }
+        let camera = Camera::perspective_view(View::Iso, &motion, width, height, 40f64.to_radians());
+        Ok(FrameView { camera, toward_viewer: Vector3::zeros() })
+    }
 }
 
 /// Time series kept for the plots (capacity reserved up front: no allocation per tick).

@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use mechanics::arms::PlanarRr;
+use mechanics::chain::{builtins, Model};
 use mechanics::ModelError;
 use serde::Deserialize;
 
@@ -42,33 +43,52 @@ pub struct Scene {
     pub path: PathBuf,
 }
 
-/// `[mechanism]`: a builtin with optional parameter overrides (SI units).
+/// `[mechanism]`: a builtin (with parameter overrides for `planar_rr`) or a
+/// model file (TOML DH table or URDF, path relative to the scene file).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mechanism {
-    /// Builtin name; supported: `planar_rr`.
-    pub builtin: String,
-    /// Link 1 length [m].
+    /// Builtin name (`mechanics::chain::builtins::BUILTIN_NAMES`, e.g. `planar_rr`, `puma560`).
+    pub builtin: Option<String>,
+    /// Model file: `.toml` (DH table, `scenes::model_file`) or `.urdf`.
+    pub file: Option<PathBuf>,
+    /// Link 1 length [m] (planar_rr only).
     l1: Option<f64>,
-    /// Link 2 length [m].
+    /// Link 2 length [m] (planar_rr only).
     l2: Option<f64>,
-    /// Link 1 mass [kg].
+    /// Link 1 mass [kg] (planar_rr only).
     m1: Option<f64>,
-    /// Link 2 mass [kg].
+    /// Link 2 mass [kg] (planar_rr only).
     m2: Option<f64>,
-    /// Joint 1 to link-1 COM [m].
+    /// Joint 1 to link-1 COM [m] (planar_rr only).
     lg1: Option<f64>,
-    /// Joint 2 to link-2 COM [m].
+    /// Joint 2 to link-2 COM [m] (planar_rr only).
     lg2: Option<f64>,
-    /// Link 1 inertia about its COM around z [kg·m²].
+    /// Link 1 inertia about its COM around z [kg·m²] (planar_rr only).
     i1: Option<f64>,
-    /// Link 2 inertia about its COM around z [kg·m²].
+    /// Link 2 inertia about its COM around z [kg·m²] (planar_rr only).
     i2: Option<f64>,
-    /// Gravity along −y [m/s²] (0: horizontal plane).
+    /// Gravity along −y [m/s²] (planar_rr only; 0: horizontal plane).
     gravity: Option<f64>,
     /// Capsule radius used for drawing and collision [m].
     #[serde(default = "default_link_radius")]
     pub link_radius: f64,
+}
+
+impl Mechanism {
+    fn overrides(&self) -> ArmOverrides {
+        ArmOverrides {
+            l1: self.l1,
+            l2: self.l2,
+            m1: self.m1,
+            m2: self.m2,
+            lg1: self.lg1,
+            lg2: self.lg2,
+            i1: self.i1,
+            i2: self.i2,
+            gravity: self.gravity,
+        }
+    }
 }
 
 fn default_link_radius() -> f64 {
@@ -155,6 +175,10 @@ pub struct ArmOverrides {
 }
 
 impl ArmOverrides {
+    fn is_empty(&self) -> bool {
+        [self.l1, self.l2, self.m1, self.m2, self.lg1, self.lg2, self.i1, self.i2, self.gravity].iter().all(Option::is_none)
+    }
+
     fn apply(&self, d: PlanarRr) -> PlanarRr {
         PlanarRr {
             l1: self.l1.unwrap_or(d.l1),
@@ -239,24 +263,17 @@ impl Scene {
         SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
     }
 
-    /// The analytic arm: the builtin with the file's overrides, checked.
-    pub fn planar_rr(&self) -> Result<PlanarRr, SceneError> {
-        let m = &self.mechanism;
-        let overrides = ArmOverrides {
-            l1: m.l1,
-            l2: m.l2,
-            m1: m.m1,
-            m2: m.m2,
-            lg1: m.lg1,
-            lg2: m.lg2,
-            i1: m.i1,
-            i2: m.i2,
-            gravity: m.gravity,
-        };
-        self.checked(overrides.apply(PlanarRr::default()), "mechanism")
+    /// True when the mechanism is the builtin planar RR arm (closed forms, overrides).
+    pub fn is_planar_rr(&self) -> bool {
+        self.mechanism.builtin.as_deref() == Some("planar_rr")
     }
 
-    /// The simulated arm: the analytic arm with `[simulation.engine]` applied.
+    /// The planar RR arm with the file's overrides, checked (planar_rr only).
+    pub fn planar_rr(&self) -> Result<PlanarRr, SceneError> {
+        self.checked(self.mechanism.overrides().apply(PlanarRr::default()), "mechanism")
+    }
+
+    /// The simulated RR arm: [`Scene::planar_rr`] with `[simulation.engine]` applied.
     pub fn engine_planar_rr(&self) -> Result<PlanarRr, SceneError> {
         self.checked(self.simulation.engine.apply(self.planar_rr()?), "simulation.engine")
     }
@@ -264,8 +281,66 @@ impl Scene {
     fn checked(&self, arm: PlanarRr, table: &str) -> Result<PlanarRr, SceneError> {
         PlanarRr::new(arm).map_err(|e| match e {
             ModelError::InvalidParameter { name, value, rule } => self.invalid(&format!("{table}.{name}"), value, rule),
-            other => self.invalid(table, &self.mechanism.builtin, other.to_string()),
+            other => self.invalid(table, "planar_rr", other.to_string()),
         })
+    }
+
+    /// The analytic chain model of `[mechanism]`.
+    pub fn model(&self) -> Result<Model, SceneError> {
+        let m = &self.mechanism;
+        match (&m.builtin, &m.file) {
+            (Some(_), Some(_)) => Err(self.invalid("mechanism", "builtin and file", "give one of `builtin` or `file`")),
+            (None, None) => Err(self.invalid("mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf\"`")),
+            (Some(name), None) => {
+                if name == "planar_rr" {
+                    return Ok(builtins::planar_rr_from(&self.planar_rr()?));
+                }
+                if !m.overrides().is_empty() {
+                    return Err(self.invalid("mechanism", name, "parameter overrides (l1, m2, …) apply to planar_rr only"));
+                }
+                builtins::by_name(name).ok_or_else(|| {
+                    self.invalid(
+                        "mechanism.builtin",
+                        format!("{name:?}"),
+                        format!("unknown mechanism; available: {}", builtins::BUILTIN_NAMES.join(", ")),
+                    )
+                })
+            }
+            (None, Some(file)) => {
+                let path = self.path.parent().unwrap_or(Path::new(".")).join(file);
+                if !m.overrides().is_empty() {
+                    return Err(self.invalid("mechanism", file.display(), "parameter overrides apply to planar_rr only"));
+                }
+                match path.extension().and_then(|e| e.to_str()) {
+                    Some("toml") => crate::model_file::load_model(&path),
+                    Some("urdf") => mechanics::urdf::from_urdf_file(&path)
+                        .map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string())),
+                    _ => Err(self.invalid("mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
+                }
+            }
+        }
+    }
+
+    /// The model the engine simulates: [`Scene::model`], or for planar_rr the
+    /// arm with `[simulation.engine]` overrides (model-mismatch studies).
+    pub fn engine_model(&self) -> Result<Model, SceneError> {
+        if self.is_planar_rr() {
+            return Ok(builtins::planar_rr_from(&self.engine_planar_rr()?));
+        }
+        if !self.simulation.engine.is_empty() {
+            return Err(self.invalid("simulation.engine", "overrides", "apply to planar_rr only"));
+        }
+        self.model()
+    }
+
+    /// Number of joints of the mechanism.
+    pub fn dof(&self) -> Result<usize, SceneError> {
+        Ok(self.model()?.dof())
+    }
+
+    /// Physics steps per control tick.
+    pub fn steps_per_tick(&self) -> usize {
+        (1.0 / (self.simulation.control_rate * self.simulation.dt)).round() as usize
     }
 
     /// A copy with the physics step and control rate set to `dt` (one step per
@@ -275,16 +350,6 @@ impl Scene {
         s.simulation.dt = dt;
         s.simulation.control_rate = 1.0 / dt;
         s
-    }
-
-    /// Number of joints of the mechanism.
-    pub fn dof(&self) -> usize {
-        2
-    }
-
-    /// Physics steps per control tick.
-    pub fn steps_per_tick(&self) -> usize {
-        (1.0 / (self.simulation.control_rate * self.simulation.dt)).round() as usize
     }
 
     fn check_vec(&self, field: &str, v: &[f64], n: usize) -> Result<(), SceneError> {
@@ -310,16 +375,8 @@ impl Scene {
         if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
             return Err(self.invalid("name", format!("{:?}", self.name), "use letters, digits, '_' or '-' only"));
         }
-        if self.mechanism.builtin != "planar_rr" {
-            return Err(self.invalid(
-                "mechanism.builtin",
-                format!("{:?}", self.mechanism.builtin),
-                "unknown mechanism; available: planar_rr",
-            ));
-        }
-        self.engine_planar_rr()?;
+        let n = self.engine_model()?.dof();
         self.check_positive("mechanism.link_radius", self.mechanism.link_radius)?;
-        let n = self.dof();
         self.check_vec("initial.q", &self.initial.q, n)?;
         if let Some(qd) = &self.initial.qd {
             self.check_vec("initial.qd", qd, n)?;
