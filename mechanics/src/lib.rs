@@ -24,6 +24,7 @@ pub mod inertia;
 pub mod integrate;
 pub mod kinematics;
 pub mod newton_euler;
+pub mod redundancy;
 pub mod statics;
 pub mod trajectory;
 pub mod transforms;
