@@ -19,15 +19,18 @@ pub mod dynamics;
 pub mod energy;
 pub mod error;
 pub mod friction;
+pub mod hand;
 pub mod ik;
 pub mod inertia;
 pub mod integrate;
 pub mod kinematics;
 pub mod newton_euler;
+pub mod parallel;
 pub mod redundancy;
 pub mod statics;
 pub mod trajectory;
 pub mod transforms;
 pub mod urdf;
+pub mod wire;
 
 pub use error::ModelError;
