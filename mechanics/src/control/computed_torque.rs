@@ -1,0 +1,308 @@
+//! §9 (c) dynamic control from the equation of motion: a linearisation
+//! compensator (M̂, ĥ, ĝ and friction τ̂_f of the controller's own model) plus
+//! a servo compensator, in joint space ([`JointComputedTorque`], and the
+//! generic legacy [`ComputedTorque`]) and in task space (resolved
+//! acceleration with J̇ q̇, [`ResolvedAcceleration`]).
+
+use nalgebra::{DMatrix, DVector, Vector6};
+
+use super::{
+    check_joint_gains, check_out, check_task_gains, hand_error, task_param, task_values, CommandKind, ControlError,
+    ControlModel, Controller, Param, Reference, SensedState, TaskSpace,
+};
+use crate::chain::Model;
+use crate::dynamics::Dynamics;
+use crate::error::ModelError;
+use crate::trajectory::JointReference;
+
+/// §9 (c) computed-torque control in joint space: linearisation compensator
+/// plus servo compensator,
+/// τ = M̂(q) (q̈_d + K_v (q̇_d − q̇) + K_p (q_d − q)) + ĥ(q, q̇) + ĝ(q),
+/// where M̂, ĥ, ĝ come from the controller's own model (which may differ from
+/// the simulated mechanism). With an exact model the closed loop is
+/// ë + K_v ė + K_p e = 0 for e = q_d − q.
+#[derive(Debug, Clone)]
+pub struct ComputedTorque {
+    /// Position gains K_p per joint [1/s²].
+    pub kp: Vec<f64>,
+    /// Velocity gains K_v per joint [1/s].
+    pub kv: Vec<f64>,
+    m: DMatrix<f64>,
+    bias: DVector<f64>,
+}
+
+impl ComputedTorque {
+    /// Gains per joint; all must be finite and ≥ 0, one per joint.
+    pub fn new(kp: Vec<f64>, kv: Vec<f64>) -> Result<Self, ModelError> {
+        if kv.len() != kp.len() {
+            return Err(ModelError::WrongLength { what: "kv", got: kv.len(), expected: kp.len() });
+        }
+        for &k in kp.iter().chain(&kv) {
+            crate::error::non_negative("gain", k)?;
+        }
+        let n = kp.len();
+        Ok(ComputedTorque { kp, kv, m: DMatrix::zeros(n, n), bias: DVector::zeros(n) })
+    }
+
+    /// Gains for a critically damped error response with natural frequency
+    /// ω [rad/s] on every one of n joints: K_p = ω², K_v = 2ω.
+    pub fn critically_damped(n: usize, omega: f64) -> Result<Self, ModelError> {
+        crate::error::positive("omega", omega)?;
+        Self::new(vec![omega * omega; n], vec![2.0 * omega; n])
+    }
+
+    /// Writes τ for the sensed state (q, q̇) and reference `r` into `tau`
+    /// (no allocation). Panics if lengths differ from the model's dof.
+    pub fn torque<D: Dynamics>(
+        &mut self,
+        model: &D,
+        data: &mut D::Data,
+        q: &[f64],
+        qd: &[f64],
+        r: &JointReference,
+        tau: &mut [f64],
+    ) {
+        let n = model.dof();
+        assert!(q.len() == n && qd.len() == n && tau.len() == n && self.kp.len() == n, "length mismatch");
+        model.mass_matrix_into(data, q, &mut self.m);
+        model.bias_into(data, q, qd, &mut self.bias);
+        for i in 0..n {
+            let mut s = self.bias[i];
+            for j in 0..n {
+                let a = r.qdd[j] + self.kv[j] * (r.qd[j] - qd[j]) + self.kp[j] * (r.q[j] - q[j]);
+                s += self.m[(i, j)] * a;
+            }
+            tau[i] = s;
+        }
+    }
+}
+
+/// Which joint velocity the friction compensation τ̂_f(q̇) is evaluated at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionCompensation {
+    /// No friction compensation.
+    Off,
+    /// At the sensed velocity estimate q̇ (cancels friction when the estimate
+    /// is good; noisy velocity makes the Coulomb term chatter).
+    Sensed,
+    /// At the reference velocity q̇_d (feed-forward; robust to velocity noise).
+    Reference,
+}
+
+impl FrictionCompensation {
+    fn as_f64(self) -> f64 {
+        match self {
+            FrictionCompensation::Off => 0.0,
+            FrictionCompensation::Sensed => 1.0,
+            FrictionCompensation::Reference => 2.0,
+        }
+    }
+}
+
+/// §9 (c) computed-torque control in joint space, the linearisation
+/// compensator plus servo compensator of the textbook:
+///
+/// τ = M̂(q) (q̈_d + K_v (q̇_d − q̇) + K_p (q_d − q)) + ĥ(q, q̇) + ĝ(q) + τ̂_f,
+///
+/// with M̂, ĥ, ĝ from the controller's own [`ControlModel`] (which may differ
+/// from the simulated mechanism: then the closed loop is only approximately
+/// ë + K_v ė + K_p e = 0) and τ̂_f = b q̇ + f_c tanh(q̇ / v_s) of the model's
+/// joint friction ([`FrictionCompensation`]). Reads `reference.joint`;
+/// outputs torques. The [`Controller`] form of [`ComputedTorque`].
+#[derive(Debug, Clone)]
+pub struct JointComputedTorque {
+    /// Position gains K_p per joint [1/s²].
+    pub kp: Vec<f64>,
+    /// Velocity gains K_v per joint [1/s].
+    pub kv: Vec<f64>,
+    /// Friction compensation.
+    pub friction: FrictionCompensation,
+    cm: ControlModel,
+}
+
+impl JointComputedTorque {
+    /// Gains per joint (finite, ≥ 0, one per joint of `model`), no friction compensation.
+    pub fn new(model: Model, kp: Vec<f64>, kv: Vec<f64>) -> Result<Self, ModelError> {
+        let n = model.dof();
+        check_joint_gains("kp", &kp, n)?;
+        check_joint_gains("kv", &kv, n)?;
+        Ok(JointComputedTorque { kp, kv, friction: FrictionCompensation::Off, cm: ControlModel::new(model) })
+    }
+
+    /// Critically damped error dynamics of natural frequency ω [rad/s] on
+    /// every joint: K_p = ω², K_v = 2ω.
+    pub fn critically_damped(model: Model, omega: f64) -> Result<Self, ModelError> {
+        crate::error::positive("omega", omega)?;
+        let n = model.dof();
+        Self::new(model, vec![omega * omega; n], vec![2.0 * omega; n])
+    }
+
+    /// With friction compensation `f`.
+    pub fn with_friction(mut self, f: FrictionCompensation) -> Self {
+        self.friction = f;
+        self
+    }
+
+    /// The controller's model.
+    pub fn control_model(&self) -> &ControlModel {
+        &self.cm
+    }
+}
+
+impl Controller for JointComputedTorque {
+    fn name(&self) -> &'static str {
+        "computed_torque"
+    }
+
+    fn params(&self) -> Vec<Param> {
+        vec![
+            Param::new("kp", &self.kp, "1/s²"),
+            Param::new("kv", &self.kv, "1/s"),
+            Param::new("friction_compensation (0 off, 1 sensed, 2 reference)", &[self.friction.as_f64()], "-"),
+        ]
+    }
+
+    fn command_kind(&self) -> CommandKind {
+        CommandKind::Torque
+    }
+
+    fn dof(&self) -> usize {
+        self.cm.dof()
+    }
+
+    fn reset(&mut self) {}
+
+    fn update(&mut self, _dt: f64, s: &SensedState, r: &Reference, out: &mut [f64]) -> Result<(), ControlError> {
+        let n = self.cm.dof();
+        s.check(n)?;
+        check_out(n, out)?;
+        let jr = &r.joint;
+        if jr.q.len() != n || jr.qd.len() != n || jr.qdd.len() != n {
+            return Err(ModelError::WrongLength { what: "reference.joint", got: jr.q.len(), expected: n }.into());
+        }
+        self.cm.mass_and_bias(&s.q, &s.qd)?;
+        for i in 0..n {
+            self.cm.qdd[i] = jr.qdd[i] + self.kv[i] * (jr.qd[i] - s.qd[i]) + self.kp[i] * (jr.q[i] - s.q[i]);
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut t = self.cm.bias[i];
+            for j in 0..n {
+                t += self.cm.m[(i, j)] * self.cm.qdd[j];
+            }
+            t += match self.friction {
+                FrictionCompensation::Off => 0.0,
+                FrictionCompensation::Sensed => self.cm.friction(i, s.qd[i]),
+                FrictionCompensation::Reference => self.cm.friction(i, jr.qd[i]),
+            };
+            *o = t;
+        }
+        Ok(())
+    }
+}
+
+/// §9 (c) computed torque in task space (resolved acceleration control):
+/// the servo compensator acts on the hand,
+///
+/// ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e,  e = [p_d − p; rotation_vector(R_d Rᵀ)],
+/// q̈* = J⁺ (ẍ* − J̇ q̇)  (damped pseudo-inverse over the task rows),
+/// τ = M̂(q) q̈* + ĥ(q, q̇) + ĝ(q) + τ̂_f(q̇),
+///
+/// so that with an exact model ë + K_v ė + K_p e = 0 in every task row. For
+/// m < n a null-space term (I − J⁺J)(−k_null q̇) damps self-motion. Reads
+/// `reference.hand`; outputs torques. Task gains are `Vector6` diagonals
+/// ([`TaskSpace`] conventions).
+#[derive(Debug, Clone)]
+pub struct ResolvedAcceleration {
+    /// Task position gains K_p [1/s²].
+    pub kp: Vector6<f64>,
+    /// Task velocity gains K_v [1/s].
+    pub kv: Vector6<f64>,
+    /// Null-space velocity damping k_null [1/s] (only when m < n).
+    pub k_null: f64,
+    /// Damping λ of the pseudo-inverse [m] (small: 1e-4 by default).
+    pub lambda: f64,
+    /// Friction compensation at the sensed q̇.
+    pub friction_compensation: bool,
+    task: TaskSpace,
+    cm: ControlModel,
+}
+
+impl ResolvedAcceleration {
+    /// Task gains (finite, ≥ 0) on the rows of `task`.
+    pub fn new(model: Model, task: TaskSpace, kp: Vector6<f64>, kv: Vector6<f64>) -> Result<Self, ModelError> {
+        check_task_gains("kp", &kp)?;
+        check_task_gains("kv", &kv)?;
+        Ok(ResolvedAcceleration { kp, kv, k_null: 10.0, lambda: 1e-4, friction_compensation: false, task, cm: ControlModel::new(model) })
+    }
+
+    /// Critically damped task error dynamics of natural frequency ω [rad/s].
+    pub fn critically_damped(model: Model, task: TaskSpace, omega: f64) -> Result<Self, ModelError> {
+        crate::error::positive("omega", omega)?;
+        Self::new(model, task, Vector6::repeat(omega * omega), Vector6::repeat(2.0 * omega))
+    }
+
+    /// The task rows.
+    pub fn task(&self) -> &TaskSpace {
+        &self.task
+    }
+}
+
+impl Controller for ResolvedAcceleration {
+    fn name(&self) -> &'static str {
+        "resolved_acceleration"
+    }
+
+    fn params(&self) -> Vec<Param> {
+        vec![
+            task_param(&self.task),
+            Param { name: "kp", values: task_values(&self.task, &self.kp), unit: "1/s²" },
+            Param { name: "kv", values: task_values(&self.task, &self.kv), unit: "1/s" },
+            Param::new("k_null", &[self.k_null], "1/s"),
+            Param::new("lambda", &[self.lambda], "m"),
+            Param::new("friction_compensation", &[self.friction_compensation as u8 as f64], "bool"),
+        ]
+    }
+
+    fn command_kind(&self) -> CommandKind {
+        CommandKind::Torque
+    }
+
+    fn dof(&self) -> usize {
+        self.cm.dof()
+    }
+
+    fn reset(&mut self) {}
+
+    fn update(&mut self, _dt: f64, s: &SensedState, r: &Reference, out: &mut [f64]) -> Result<(), ControlError> {
+        let n = self.cm.dof();
+        s.check(n)?;
+        check_out(n, out)?;
+        let jdqd = self.cm.jacobian_dot(&s.q, &s.qd)?;
+        let e = hand_error(&self.cm.kinematics().hand, &r.hand, self.task.has_orientation());
+        let xd = self.cm.hand_velocity(&s.qd);
+        let h = &r.hand;
+        let mut b = Vector6::zeros();
+        for k in 0..6 {
+            b[k] = h.acceleration[k] + self.kv[k] * (h.velocity[k] - xd[k]) + self.kp[k] * e[k] - jdqd[k];
+        }
+        self.cm.resolve(&self.task, &b, self.lambda, self.k_null, &s.qd)?;
+        self.cm.mass_and_bias(&s.q, &s.qd)?;
+        apply_inverse_dynamics(&self.cm, self.friction_compensation, &s.qd, out);
+        Ok(())
+    }
+}
+
+/// out = M̂ q̈* + ĥ + ĝ (+ τ̂_f(q̇)), q̈* in `cm.qdd` (mass and bias already evaluated).
+pub(crate) fn apply_inverse_dynamics(cm: &ControlModel, friction: bool, qd: &[f64], out: &mut [f64]) {
+    let n = out.len();
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut t = cm.bias[i];
+        for j in 0..n {
+            t += cm.m[(i, j)] * cm.qdd[j];
+        }
+        if friction {
+            t += cm.friction(i, qd[i]);
+        }
+        *o = t;
+    }
+}
