@@ -64,7 +64,16 @@ pub fn forward_dynamics<D: Dynamics>(
 /// by its Cholesky factor, b by x). `None` when A is not positive definite.
 pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Option<()> {
     let n = a.nrows();
-    for j in 0..n {
+    cholesky_factor_block(a, n)?;
+    cholesky_solve_block(a, n, b);
+    Some(())
+}
+
+/// In-place Cholesky factorisation A = L Lᵀ of the top-left m×m block of `a`
+/// (lower triangle read and overwritten by L; the rest untouched). `None`
+/// when that block is not positive definite. No allocation.
+pub fn cholesky_factor_block(a: &mut DMatrix<f64>, m: usize) -> Option<()> {
+    for j in 0..m {
         let mut d = a[(j, j)];
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
@@ -74,7 +83,7 @@ pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Op
         }
         let d = d.sqrt();
         a[(j, j)] = d;
-        for i in j + 1..n {
+        for i in j + 1..m {
             let mut s = a[(i, j)];
             for k in 0..j {
                 s -= a[(i, k)] * a[(j, k)];
@@ -82,19 +91,24 @@ pub fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> Op
             a[(i, j)] = s / d;
         }
     }
-    for i in 0..n {
+    Some(())
+}
+
+/// Solves L Lᵀ y = b in place (b's first m entries become y) with the factor
+/// L from [`cholesky_factor_block`].
+pub fn cholesky_solve_block(l: &DMatrix<f64>, m: usize, b: &mut DVector<f64>) {
+    for i in 0..m {
         let mut s = b[i];
         for k in 0..i {
-            s -= a[(i, k)] * b[k];
+            s -= l[(i, k)] * b[k];
         }
-        b[i] = s / a[(i, i)];
+        b[i] = s / l[(i, i)];
     }
-    for i in (0..n).rev() {
+    for i in (0..m).rev() {
         let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[(k, i)] * b[k];
+        for k in i + 1..m {
+            s -= l[(k, i)] * b[k];
         }
-        b[i] = s / a[(i, i)];
+        b[i] = s / l[(i, i)];
     }
-    Some(())
 }

@@ -81,6 +81,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
 use thiserror::Error;
 
 use crate::chain::{Data, Model};
+use crate::dynamics::{cholesky_factor_block, cholesky_solve_block};
 use crate::error::ModelError;
 use crate::friction::JointFriction;
 use crate::newton_euler::DynamicsData;
@@ -471,8 +472,8 @@ impl TaskSolver {
             self.a[(a, a)] += lambda * lambda;
             self.y[a] = b[ra];
         }
-        cholesky_factor(&mut self.a, m).ok_or(ModelError::Singular("task Jacobian J Jᵀ (singular pose)"))?;
-        cholesky_solve(&self.a, m, &mut self.y);
+        cholesky_factor_block(&mut self.a, m).ok_or(ModelError::Singular("task Jacobian J Jᵀ (singular pose)"))?;
+        cholesky_solve_block(&self.a, m, &mut self.y);
         let null = k_null != 0.0 && m < n;
         if null {
             // y2 = (J Jᵀ)⁻¹ J q̇ for the projection J⁺ J q̇.
@@ -483,7 +484,7 @@ impl TaskSolver {
                 }
                 self.y2[a] = s;
             }
-            cholesky_solve(&self.a, m, &mut self.y2);
+            cholesky_solve_block(&self.a, m, &mut self.y2);
         }
         for (k, o) in out.iter_mut().enumerate().take(n) {
             let mut s = 0.0;
@@ -500,47 +501,6 @@ impl TaskSolver {
             *o = s;
         }
         Ok(())
-    }
-}
-
-/// In-place Cholesky of the top-left m×m block (lower triangle used).
-fn cholesky_factor(a: &mut DMatrix<f64>, m: usize) -> Option<()> {
-    for j in 0..m {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if !(d > 0.0) {
-            return None;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..m {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    Some(())
-}
-
-/// Solves L Lᵀ y = y in place with the factor from [`cholesky_factor`].
-fn cholesky_solve(l: &DMatrix<f64>, m: usize, y: &mut DVector<f64>) {
-    for i in 0..m {
-        let mut s = y[i];
-        for k in 0..i {
-            s -= l[(i, k)] * y[k];
-        }
-        y[i] = s / l[(i, i)];
-    }
-    for i in (0..m).rev() {
-        let mut s = y[i];
-        for k in i + 1..m {
-            s -= l[(k, i)] * y[k];
-        }
-        y[i] = s / l[(i, i)];
     }
 }
 
