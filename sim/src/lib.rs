@@ -12,6 +12,8 @@
 //! - [`actuators`], [`sensors`], [`safety`], [`rig`]: the SPEC §1 hardware chain
 //!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
 //!   control tick over physics steps).
+//! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints) and its circle loop.
+//! - [`wire`]: §7.3 wire-driven body (unilateral wire forces) and its figure-eight loop.
 //! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
 //!
 //! glam types (rapier's API) appear only inside this crate: its public API
@@ -24,6 +26,8 @@ pub mod arm;
 pub mod builder;
 mod convert;
 pub mod error;
+pub mod parallel;
+pub mod wire;
 pub mod replay;
 pub mod residual;
 pub mod rig;

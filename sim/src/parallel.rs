@@ -1,0 +1,503 @@
+//! §7.1 physics twin of the 3-RRR planar parallel-link mechanism
+//! ([`mechanics::parallel::Parallel3Rrr`]) and its closed loop.
+//!
+//! # Topology (notes/rapier-0.36.md §4)
+//! One reduced-coordinate multibody rooted on the fixed base (world frame = Σ0,
+//! plane x–y, z the plane normal): three chains base → proximal link i →
+//! distal link i (revolute joints about z at Bᵢ and Eᵢ), and the plate hung on
+//! chain 0 by a third revolute joint at C₀. Chains 1 and 2 are closed on the
+//! plate by two impulse joints locking only the in-plane translations
+//! (`LIN_X | LIN_Y`, frames with z along the plane normal), so the closure is
+//! not redundant with the revolute constraints. Every multibody joint axis is
+//! along z, so the tree — plate included — cannot leave the plane; the
+//! out-of-plane pose of the plate is nevertheless reported by
+//! [`ParallelWorld::plate_out_of_plane`].
+//!
+//! # Bodies and coordinates
+//! Proximal link i: frame at Bᵢ, x along the link; its joint coordinate is the
+//! active angle θᵢ (from the x-axis of Σ0, as in `mechanics`). Distal link i:
+//! frame at Eᵢ, x along the link, coordinate αᵢ (elbow angle relative to the
+//! proximal link). Plate: frame at its centre (= COM), coordinate relative to
+//! distal link 0. Mass properties are set exactly from the analytic model
+//! (m, lg, I about z; the out-of-plane moments, which do not act on planar
+//! motion, are positive placeholders), colliders none, multibody damping zero,
+//! no sleeping. Active torques are applied as pure torques on the proximal
+//! links (their parent is the fixed base).
+//!
+//! # Closed loop (§7.1 + §9)
+//! [`CircleReference`] gives the plate pose, velocity and acceleration; the
+//! controller computes θ_d = IK(pose_d) on fixed branches, θ̇_d = J⁻¹ ẋ_d and
+//! τ = [feedforward] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
+//! none ([`Feedforward::None`], IK + PD) or the closed-chain inverse dynamics
+//! `mechanics::parallel::inverse_dynamics` (computed torque).
+
+use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use rapier3d_f64::prelude::*;
+
+use crate::convert::vec_to_glam;
+use crate::error::SimError;
+
+/// Engine settings of the 3-RRR twin (§7.1). The closure drift falls about
+/// 4× per halving of the substep (notes/rapier-0.36.md §2, five-bar).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelOptions {
+    /// Physics (and control) time step [s].
+    pub dt: f64,
+    /// rapier substeps per step (`num_solver_iterations`), ≥ 1.
+    pub substeps: usize,
+}
+
+impl Default for ParallelOptions {
+    /// dt = 1 ms, 2 substeps.
+    fn default() -> Self {
+        ParallelOptions { dt: 1e-3, substeps: 2 }
+    }
+}
+
+/// Everything a renderer needs to draw the 3-RRR at one instant, in world
+/// (Σ0) coordinates [m, rad]. Segment i of `proximal` is Bᵢ → Eᵢ, of `distal`
+/// Eᵢ → tip of distal link i (which coincides with Cᵢ up to the closure gap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelDrawState {
+    /// Base (active) joints Bᵢ.
+    pub base_joints: [Vector2<f64>; 3],
+    /// Elbows Eᵢ (measured, from the physics bodies).
+    pub elbows: [Vector2<f64>; 3],
+    /// Tips of the distal links (measured).
+    pub distal_tips: [Vector2<f64>; 3],
+    /// Plate joints Cᵢ = p + R(φ) pᵢ on the measured plate (the plate triangle).
+    pub plate_joints: [Vector2<f64>; 3],
+    /// Measured plate pose.
+    pub plate: PlanarPose,
+}
+
+/// A rapier world holding the 3-RRR (module doc).
+pub struct ParallelWorld {
+    model: Parallel3Rrr,
+    world: PhysicsWorld,
+    proximal: [RigidBodyHandle; 3],
+    distal: [RigidBodyHandle; 3],
+    plate: RigidBodyHandle,
+    /// Joint handles: proximal, distal (per arm), then the plate joint.
+    joints: [MultibodyJointHandle; 7],
+    dof: [usize; 7],
+    time: f64,
+    plate_phi: f64,
+}
+
+fn revolute_z(anchor1: Vector3<f64>, anchor2: Vector3<f64>) -> GenericJoint {
+    // Free DoF = joint frame's local X; rotate X onto z.
+    let r = Rotation::from_rotation_arc(Vector::X, Vector::Z);
+    GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        .local_frame1(Pose::from_parts(vec_to_glam(&anchor1), r))
+        .local_frame2(Pose::from_parts(vec_to_glam(&anchor2), r))
+        .contacts_enabled(false)
+        .build()
+}
+
+fn planar_mp(com_x: f64, mass: f64, izz: f64) -> MassProperties {
+    // Out-of-plane moments: positive placeholders satisfying the triangle inequality.
+    MassProperties::new(Vector::new(com_x, 0.0, 0.0), mass, Vector::new(0.5 * izz, 0.5 * izz + 1e-12, izz))
+}
+
+fn v3(v: &Vector2<f64>) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, 0.0)
+}
+
+impl ParallelWorld {
+    /// Builds the twin of `model` with the plate at `pose` (velocity `pose_dot`
+    /// [m/s, m/s, rad/s]) on sub-arm `branches`. Errors: invalid options,
+    /// massless links (the engine needs m > 0), an unreachable pose, or the
+    /// engine refusing a joint.
+    pub fn new(
+        model: &Parallel3Rrr,
+        opts: ParallelOptions,
+        pose: &PlanarPose,
+        pose_dot: &Vector3<f64>,
+        branches: Branches,
+    ) -> Result<ParallelWorld, SimError> {
+        if !(opts.dt.is_finite() && opts.dt > 0.0) {
+            return Err(SimError::InvalidOption { name: "dt", value: opts.dt, rule: "must be > 0" });
+        }
+        if opts.substeps == 0 {
+            return Err(SimError::InvalidOption { name: "substeps", value: 0.0, rule: "must be ≥ 1" });
+        }
+        for (i, a) in model.arms().iter().enumerate() {
+            for (m, inertia, k) in [(a.m1, a.i1, 2 * i + 1), (a.m2, a.i2, 2 * i + 2)] {
+                if !(m > 0.0 && inertia > 0.0) {
+                    return Err(SimError::UnrealisableBody {
+                        link: k,
+                        reason: format!("mass {m} kg, inertia {inertia} kg·m²: the engine needs both > 0"),
+                    });
+                }
+            }
+        }
+        let state = model
+            .state_from_plate(pose, pose_dot, branches)
+            .map_err(|e| SimError::Model { what: "3-RRR initial state", reason: e.to_string() })?;
+
+        let mut world = PhysicsWorld::new();
+        let g = model.gravity();
+        world.gravity = Vector::new(g.x, g.y, 0.0);
+        let p = &mut world.integration_parameters;
+        p.dt = opts.dt;
+        p.num_solver_iterations = opts.substeps;
+        p.max_ccd_substeps = 0;
+
+        let base = world.insert_body(RigidBodyBuilder::fixed());
+        let arms = *model.arms();
+        let dynamic = |mp: MassProperties| RigidBodyBuilder::dynamic().additional_mass_properties(mp).can_sleep(false);
+        let mut proximal = [base; 3];
+        let mut distal = [base; 3];
+        let rejected = |j: usize| SimError::JointRejected { joint: j, reason: "loop or second parent" };
+        let mut joints = Vec::with_capacity(7);
+        for (i, a) in arms.iter().enumerate() {
+            proximal[i] = world.insert_body(dynamic(planar_mp(a.lg1, a.m1, a.i1)));
+            distal[i] = world.insert_body(dynamic(planar_mp(a.lg2, a.m2, a.i2)));
+            joints.push(
+                world
+                    .multibody_joints
+                    .insert(base, proximal[i], revolute_z(v3(&a.base), Vector3::zeros()), true)
+                    .ok_or(rejected(2 * i + 1))?,
+            );
+            joints.push(
+                world
+                    .multibody_joints
+                    .insert(proximal[i], distal[i], revolute_z(Vector3::new(a.l1, 0.0, 0.0), Vector3::zeros()), true)
+                    .ok_or(rejected(2 * i + 2))?,
+            );
+        }
+        let ip = model.plate_inertia();
+        let plate = world.insert_body(dynamic(MassProperties::new(
+            Vector::ZERO,
+            model.plate_mass(),
+            Vector::new(0.5 * ip, 0.5 * ip + 1e-12, ip),
+        )));
+        joints.push(
+            world
+                .multibody_joints
+                .insert(distal[0], plate, revolute_z(Vector3::new(arms[0].l2, 0.0, 0.0), v3(&arms[0].plate_point)), true)
+                .ok_or(rejected(7))?,
+        );
+        for i in 1..3 {
+            let closure = GenericJointBuilder::new(JointAxesMask::LIN_X | JointAxesMask::LIN_Y)
+                .local_frame1(Pose::from_translation(Vector::new(arms[i].l2, 0.0, 0.0)))
+                .local_frame2(Pose::from_translation(vec_to_glam(&v3(&arms[i].plate_point))))
+                .contacts_enabled(false)
+                .build();
+            world.impulse_joints.insert(distal[i], plate, closure, true);
+        }
+        let joints: [MultibodyJointHandle; 7] = joints.try_into().expect("7 joints");
+        {
+            let (mb, _) = world.multibody_joints.get_mut(joints[0]).expect("joint exists");
+            mb.forward_kinematics(&world.bodies, true);
+            mb.damping_mut().fill(0.0);
+            mb.set_self_contacts_enabled(false);
+        }
+        let mut dof = [0; 7];
+        for (k, &h) in joints.iter().enumerate() {
+            let (mb, id) = world.multibody_joints.get(h).expect("joint exists");
+            dof[k] = mb.link(id).expect("link exists").assembly_id();
+        }
+        let mut pw = ParallelWorld {
+            model: model.clone(),
+            world,
+            proximal,
+            distal,
+            plate,
+            joints,
+            dof,
+            time: 0.0,
+            plate_phi: pose.phi,
+        };
+        // Joint coordinates and rates: θᵢ, αᵢ, and the plate's relative angle.
+        let (q, qd) = (state.q, state.qd);
+        let mut qj = [0.0; 7];
+        let mut qdj = [0.0; 7];
+        for i in 0..3 {
+            qj[2 * i] = q[2 * i];
+            qj[2 * i + 1] = q[2 * i + 1];
+            qdj[2 * i] = qd[2 * i];
+            qdj[2 * i + 1] = qd[2 * i + 1];
+        }
+        qj[6] = q[8] - q[0] - q[1];
+        qdj[6] = qd[8] - qd[0] - qd[1];
+        for k in 0..7 {
+            let (mb, id) = pw.world.multibody_joints.get_mut(pw.joints[k]).expect("joint exists");
+            let link = mb.link_mut(id).expect("link exists");
+            let dq = qj[k] - link.joint().coords()[3];
+            link.joint.apply_displacement(&[dq]);
+            mb.generalized_velocity_mut()[pw.dof[k]] = qdj[k];
+        }
+        let (mb, _) = pw.world.multibody_joints.get_mut(pw.joints[0]).expect("joint exists");
+        mb.forward_kinematics(&pw.world.bodies, false);
+        mb.update_rigid_bodies(&mut pw.world.bodies, true);
+        Ok(pw)
+    }
+
+    /// The analytic model this twin was built from.
+    pub fn model(&self) -> &Parallel3Rrr {
+        &self.model
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Physics step [s].
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    fn coord(&self, k: usize) -> f64 {
+        let (mb, id) = self.world.multibody_joints.get(self.joints[k]).expect("joint exists");
+        mb.link(id).expect("link exists").joint().coords()[3]
+    }
+
+    fn rate(&self, k: usize) -> f64 {
+        let (mb, _) = self.world.multibody_joints.get(self.joints[k]).expect("joint exists");
+        mb.generalized_velocity()[self.dof[k]]
+    }
+
+    /// Measured active angles θᵢ [rad] (unwrapped joint coordinates, Σ0 x-axis reference).
+    pub fn active_angles(&self) -> [f64; 3] {
+        [self.coord(0), self.coord(2), self.coord(4)]
+    }
+
+    /// Measured active rates θ̇ᵢ [rad/s] (generalised velocities, final after the step).
+    pub fn active_rates(&self) -> [f64; 3] {
+        [self.rate(0), self.rate(2), self.rate(4)]
+    }
+
+    /// Measured elbow angles αᵢ [rad].
+    pub fn elbow_angles(&self) -> [f64; 3] {
+        [self.coord(1), self.coord(3), self.coord(5)]
+    }
+
+    fn body_point(&self, h: RigidBodyHandle, local: Vector3<f64>) -> Vector2<f64> {
+        let p = self.world.bodies[h].position().transform_point(vec_to_glam(&local));
+        Vector2::new(p.x, p.y)
+    }
+
+    /// Measured plate pose (x, y, φ) in Σ0 [m, m, rad]; φ unwrapped continuously
+    /// from the initial pose.
+    pub fn plate_pose(&self) -> PlanarPose {
+        let p = self.world.bodies[self.plate].position();
+        let xa = p.rotation * Vector::X;
+        PlanarPose::new(p.translation.x, p.translation.y, self.plate_phi + mechanics::parallel::wrap_angle(xa.y.atan2(xa.x) - self.plate_phi))
+    }
+
+    /// Out-of-plane deviation of the plate: (|z| [m], tilt of its normal from z [rad]).
+    pub fn plate_out_of_plane(&self) -> (f64, f64) {
+        let p = self.world.bodies[self.plate].position();
+        let n = p.rotation * Vector::Z;
+        (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
+    }
+
+    /// Loop-closure error [m]: max over the two impulse-closed sub-arms (1, 2)
+    /// of the distance between the distal-link tip and its plate joint Cᵢ (world).
+    /// (Sub-arm 0 carries the plate in the tree and is closed exactly.)
+    pub fn closure_error(&self) -> f64 {
+        let arms = self.model.arms();
+        (1..3)
+            .map(|i| {
+                let tip = self.world.bodies[self.distal[i]].position().transform_point(Vector::new(arms[i].l2, 0.0, 0.0));
+                let c = self.world.bodies[self.plate].position().transform_point(vec_to_glam(&v3(&arms[i].plate_point)));
+                (tip - c).length()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Drawable state in world coordinates (see [`ParallelDrawState`]).
+    pub fn draw_state(&self) -> ParallelDrawState {
+        let arms = self.model.arms();
+        let plate = self.plate_pose();
+        ParallelDrawState {
+            base_joints: arms.map(|a| a.base),
+            elbows: [0, 1, 2].map(|i| self.body_point(self.distal[i], Vector3::zeros())),
+            distal_tips: [0, 1, 2].map(|i| self.body_point(self.distal[i], Vector3::new(arms[i].l2, 0.0, 0.0))),
+            plate_joints: self.model.plate_joints(&plate),
+            plate,
+        }
+    }
+
+    /// One physics step with active torques τ [N·m] about +z on the three base
+    /// joints (pure torques on the proximal links; the base is fixed). Errors
+    /// if the state becomes non-finite.
+    pub fn step(&mut self, tau: &[f64; 3]) -> Result<(), SimError> {
+        for (i, &h) in self.proximal.iter().enumerate() {
+            let b = &mut self.world.bodies[h];
+            b.reset_forces(false);
+            b.reset_torques(false);
+            b.add_torque(Vector::Z * tau[i], true);
+        }
+        self.world.step();
+        self.time += self.dt();
+        self.plate_phi = self.plate_pose().phi;
+        let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint exists");
+        if mb.generalized_velocity().iter().any(|v| !v.is_finite()) {
+            return Err(SimError::Diverged { time: self.time, what: "3-RRR joint velocity is not finite".into() });
+        }
+        Ok(())
+    }
+
+    /// The underlying rapier world (read-only).
+    pub fn physics(&self) -> &PhysicsWorld {
+        &self.world
+    }
+}
+
+/// Plate reference: a circle of radius `radius` [m] about `centre` (Σ0), at
+/// angular rate `omega` [rad/s], starting at angle 0 (centre + (r, 0)), with the
+/// plate angle held at `phi` [rad].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircleReference {
+    /// Circle centre [m].
+    pub centre: Vector2<f64>,
+    /// Radius [m].
+    pub radius: f64,
+    /// Angular rate [rad/s].
+    pub omega: f64,
+    /// Plate angle [rad].
+    pub phi: f64,
+}
+
+impl CircleReference {
+    /// Pose, velocity and acceleration of the plate at time t [s].
+    pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
+        let (s, c) = (self.omega * t).sin_cos();
+        let (r, w) = (self.radius, self.omega);
+        (
+            PlanarPose::new(self.centre.x + r * c, self.centre.y + r * s, self.phi),
+            Vector3::new(-r * w * s, r * w * c, 0.0),
+            Vector3::new(-r * w * w * c, -r * w * w * s, 0.0),
+        )
+    }
+}
+
+/// Feedforward of the 3-RRR controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feedforward {
+    /// IK + active-joint PD only.
+    None,
+    /// Computed torque: `inverse_dynamics` of the closed chain along the reference, plus PD.
+    InverseDynamics,
+}
+
+/// Active-joint PD gains and feedforward of the 3-RRR controller (§9 a/c).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelGains {
+    /// Proportional gain [N·m/rad].
+    pub kp: f64,
+    /// Derivative gain [N·m·s/rad].
+    pub kd: f64,
+    /// Feedforward.
+    pub feedforward: Feedforward,
+}
+
+/// One logged tick of [`run_circle`] (all at the end of the step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelSample {
+    /// Time [s].
+    pub t: f64,
+    /// Reference plate pose.
+    pub reference: PlanarPose,
+    /// Measured plate pose.
+    pub plate: PlanarPose,
+    /// Analytic FK (tracking mode) of the measured active angles — the model's ghost.
+    pub fk: PlanarPose,
+    /// Measured active angles [rad].
+    pub theta: [f64; 3],
+    /// Commanded torques [N·m].
+    pub tau: [f64; 3],
+    /// Loop-closure error [m].
+    pub closure: f64,
+}
+
+/// Summary of a closed-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParallelRun {
+    /// Every tick.
+    pub samples: Vec<ParallelSample>,
+    /// Max loop-closure error [m].
+    pub max_closure: f64,
+    /// Max plate position tracking error |p − p_d| [m].
+    pub max_tracking: f64,
+    /// Max plate angle tracking error [rad].
+    pub max_tracking_phi: f64,
+    /// Max |p_measured − p_FK(θ_measured)| [m].
+    pub max_fk_gap: f64,
+    /// Max out-of-plane deviation of the plate: (|z| [m], tilt [rad]).
+    pub max_out_of_plane: (f64, f64),
+    /// Wall-clock time of the run [s].
+    pub wall_s: f64,
+}
+
+/// Runs the closed loop (module doc) for `duration` [s] at one control tick
+/// per physics step, starting on the reference at t = 0 on `branches`.
+pub fn run_circle(
+    model: &Parallel3Rrr,
+    opts: ParallelOptions,
+    reference: &CircleReference,
+    branches: Branches,
+    gains: ParallelGains,
+    duration: f64,
+) -> Result<ParallelRun, SimError> {
+    let model_err = |what: &'static str| move |e: mechanics::parallel::ParallelError| SimError::Model { what, reason: e.to_string() };
+    let (p0, v0, _) = reference.at(0.0);
+    let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
+    let n = (duration / opts.dt).round() as usize;
+    let mut samples = Vec::with_capacity(n);
+    let mut run = ParallelRun {
+        samples: Vec::new(),
+        max_closure: 0.0,
+        max_tracking: 0.0,
+        max_tracking_phi: 0.0,
+        max_fk_gap: 0.0,
+        max_out_of_plane: (0.0, 0.0),
+        wall_s: 0.0,
+    };
+    let start = std::time::Instant::now();
+    let mut fk_prev = p0;
+    let mut theta_prev = model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?;
+    for k in 0..n {
+        let t = k as f64 * opts.dt;
+        let (pd, vd, ad) = reference.at(t);
+        let mut theta_d = model.ik(&pd, branches).map_err(model_err("3-RRR IK"))?;
+        for i in 0..3 {
+            // Keep the IK angle on the same turn as the measured (unwrapped) angle.
+            theta_d[i] = theta_prev[i] + mechanics::parallel::wrap_angle(theta_d[i] - theta_prev[i]);
+        }
+        theta_prev = theta_d;
+        let vr = model.velocity_relation(&theta_d, &pd);
+        let b_inv = Matrix3::from_diagonal(&vr.b.diagonal().map(|d| 1.0 / d));
+        let thd_d = b_inv * vr.a * vd;
+        let ff = match gains.feedforward {
+            Feedforward::None => Vector3::zeros(),
+            Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, branches).map_err(model_err("3-RRR inverse dynamics"))?,
+        };
+        let th = w.active_angles();
+        let thd = w.active_rates();
+        let tau: [f64; 3] =
+            [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
+        w.step(&tau)?;
+        let (pr, _, _) = reference.at(t + opts.dt);
+        let plate = w.plate_pose();
+        let theta = w.active_angles();
+        let fk = model.fk_tracking(&theta, &fk_prev).map_err(model_err("3-RRR FK of the measured angles"))?;
+        fk_prev = fk;
+        let closure = w.closure_error();
+        let oop = w.plate_out_of_plane();
+        run.max_closure = run.max_closure.max(closure);
+        run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
+        run.max_tracking_phi = run.max_tracking_phi.max((plate.phi - pr.phi).abs());
+        run.max_fk_gap = run.max_fk_gap.max((plate.position() - fk.position()).norm());
+        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        samples.push(ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, closure });
+    }
+    run.wall_s = start.elapsed().as_secs_f64();
+    run.samples = samples;
+    Ok(run)
+}

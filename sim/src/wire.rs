@@ -1,0 +1,333 @@
+//! §7.3 physics twin of a planar wire-driven body
+//! ([`mechanics::wire::WireMechanism`]) and its closed loop.
+//!
+//! # Model in the engine
+//! One dynamic rigid body in the world x–y plane (Σ0 = world, z the plane
+//! normal), frame at its centre of mass, mass and in-plane inertia I_zz set
+//! exactly from the model (no collider; out-of-plane moments are positive
+//! placeholders), motion locked to the plane with rapier's locked axes
+//! (translation z, rotations x and y), no damping, no sleeping, in-plane
+//! gravity from the model. Wire i is a **unilateral** force, re-applied every
+//! step (notes/rapier-0.36.md §6): tension max(tᵢ, 0) [N] along the *current*
+//! direction uᵢ = (Aᵢ − Pᵢ)/|Aᵢ − Pᵢ| from its attachment point Pᵢ to its anchor
+//! Aᵢ, applied at Pᵢ — a wire can pull, never push. The force is held over the
+//! step (zero-order hold).
+//!
+//! # Closed loop (§7.3 + §9)
+//! Commanded plate acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ)
+//! (x = (x, y, φ)); the wrench the wires must supply is M a − w_g with
+//! M = diag(m, m, I), and the tensions come from the model's tension
+//! distribution `tensions(pose, w_ext = w_g − M a, objective)` at the measured
+//! pose (every tension in [t_min, t_max]). The reference is checked before the
+//! run: every sampled pose with its feedforward wrench must be wrench-feasible,
+//! else the run is refused with the model's message naming the pose.
+
+use mechanics::parallel::PlanarPose;
+use mechanics::wire::{TensionObjective, WireMechanism};
+use nalgebra::{Vector2, Vector3};
+use rapier3d_f64::prelude::*;
+
+use crate::error::SimError;
+
+/// Everything a renderer needs to draw the wire mechanism at one instant, in
+/// world (Σ0) coordinates: wire i is the segment attachments[i] → anchors[i],
+/// to be coloured by tensions[i].
+#[derive(Debug, Clone, PartialEq)]
+pub struct WireDrawState {
+    /// Anchors Aᵢ [m].
+    pub anchors: Vec<Vector2<f64>>,
+    /// Attachment points Pᵢ on the measured body [m].
+    pub attachments: Vec<Vector2<f64>>,
+    /// Tensions applied during the last step [N] (≥ 0).
+    pub tensions: Vec<f64>,
+    /// Measured body pose.
+    pub pose: PlanarPose,
+}
+
+/// A rapier world holding the wire-driven body (module doc).
+pub struct WireWorld {
+    model: WireMechanism,
+    world: PhysicsWorld,
+    body: RigidBodyHandle,
+    applied: Vec<f64>,
+    time: f64,
+    phi: f64,
+}
+
+impl WireWorld {
+    /// Builds the twin of `model` with the body at `pose` and velocity
+    /// `pose_dot` [m/s, m/s, rad/s], physics step `dt` [s] (one substep: a
+    /// free body needs no more).
+    pub fn new(model: &WireMechanism, dt: f64, pose: &PlanarPose, pose_dot: &Vector3<f64>) -> Result<WireWorld, SimError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SimError::InvalidOption { name: "dt", value: dt, rule: "must be > 0" });
+        }
+        let mut world = PhysicsWorld::new();
+        let g = model.gravity();
+        world.gravity = Vector::new(g.x, g.y, 0.0);
+        world.integration_parameters.dt = dt;
+        world.integration_parameters.num_solver_iterations = 1;
+        world.integration_parameters.max_ccd_substeps = 0;
+        let i = model.inertia();
+        let mp = MassProperties::new(Vector::ZERO, model.mass(), Vector::new(0.5 * i, 0.5 * i + 1e-12, i));
+        let body = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(pose.x, pose.y, 0.0))
+                .rotation(Vector::new(0.0, 0.0, pose.phi))
+                .linvel(Vector::new(pose_dot[0], pose_dot[1], 0.0))
+                .angvel(Vector::new(0.0, 0.0, pose_dot[2]))
+                .additional_mass_properties(mp)
+                .locked_axes(LockedAxes::TRANSLATION_LOCKED_Z | LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Y)
+                .allow_fast_rotation(true)
+                .can_sleep(false),
+        );
+        Ok(WireWorld { model: model.clone(), world, body, applied: vec![0.0; model.num_wires()], time: 0.0, phi: pose.phi })
+    }
+
+    /// The analytic model this twin was built from.
+    pub fn model(&self) -> &WireMechanism {
+        &self.model
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Physics step [s].
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    /// Measured body pose (x, y, φ) in Σ0 [m, m, rad], φ unwrapped continuously.
+    pub fn pose(&self) -> PlanarPose {
+        let p = self.world.bodies[self.body].position();
+        let xa = p.rotation * Vector::X;
+        PlanarPose::new(p.translation.x, p.translation.y, self.phi + mechanics::parallel::wrap_angle(xa.y.atan2(xa.x) - self.phi))
+    }
+
+    /// Measured body velocity (ẋ, ẏ, φ̇) [m/s, m/s, rad/s].
+    pub fn velocity(&self) -> Vector3<f64> {
+        let b = &self.world.bodies[self.body];
+        Vector3::new(b.linvel().x, b.linvel().y, b.angvel().z)
+    }
+
+    /// Out-of-plane deviation: (|z| [m], tilt of the body normal from z [rad]).
+    pub fn out_of_plane(&self) -> (f64, f64) {
+        let p = self.world.bodies[self.body].position();
+        let n = p.rotation * Vector::Z;
+        (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
+    }
+
+    /// Attachment points Pᵢ of the measured body in Σ0 [m].
+    pub fn attachments(&self) -> Vec<Vector2<f64>> {
+        let p = self.world.bodies[self.body].position();
+        self.model
+            .wires()
+            .iter()
+            .map(|w| {
+                let q = p.transform_point(Vector::new(w.attachment.x, w.attachment.y, 0.0));
+                Vector2::new(q.x, q.y)
+            })
+            .collect()
+    }
+
+    /// Current wire lengths |Aᵢ − Pᵢ| [m] of the simulated body.
+    pub fn wire_lengths(&self) -> Vec<f64> {
+        self.attachments().iter().zip(self.model.wires()).map(|(p, w)| (w.anchor - p).norm()).collect()
+    }
+
+    /// Tensions applied during the last step [N] (each ≥ 0).
+    pub fn applied_tensions(&self) -> &[f64] {
+        &self.applied
+    }
+
+    /// Drawable state in world coordinates (see [`WireDrawState`]).
+    pub fn draw_state(&self) -> WireDrawState {
+        WireDrawState {
+            anchors: self.model.wires().iter().map(|w| w.anchor).collect(),
+            attachments: self.attachments(),
+            tensions: self.applied.clone(),
+            pose: self.pose(),
+        }
+    }
+
+    /// One physics step with commanded tensions [N], one per wire. Each wire
+    /// applies max(tᵢ, 0) along its current direction (never a push); the
+    /// applied values are returned by [`Self::applied_tensions`].
+    pub fn step(&mut self, tensions: &[f64]) -> Result<(), SimError> {
+        let m = self.model.num_wires();
+        if tensions.len() != m {
+            return Err(SimError::WrongLength { what: "tensions", got: tensions.len(), expected: m });
+        }
+        let att = self.attachments();
+        let b = &mut self.world.bodies[self.body];
+        let com = b.position().translation;
+        b.reset_forces(false);
+        b.reset_torques(false);
+        for (i, w) in self.model.wires().iter().enumerate() {
+            let d = w.anchor - att[i];
+            let u = d / d.norm();
+            let t = if tensions[i].is_finite() { tensions[i].max(0.0) } else { 0.0 };
+            self.applied[i] = t;
+            // Force at the COM plus its moment about the COM, computed here from
+            // the current pose (add_force_at_point would use the body's cached
+            // world COM, stale before the first step).
+            let f = Vector::new(u.x * t, u.y * t, 0.0);
+            let r = Vector::new(att[i].x - com.x, att[i].y - com.y, 0.0);
+            b.add_force(f, true);
+            b.add_torque(r.cross(f), true);
+        }
+        self.world.step();
+        self.time += self.dt();
+        self.phi = self.pose().phi;
+        let v = self.velocity();
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(SimError::Diverged { time: self.time, what: "wire body velocity is not finite".into() });
+        }
+        Ok(())
+    }
+}
+
+/// Figure-eight (lemniscate of Gerono) reference of the body:
+/// x = cₓ + a sin ωt, y = c_y + b sin 2ωt, φ = φ₀ [m, rad].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureEight {
+    /// Centre [m].
+    pub centre: Vector2<f64>,
+    /// Half width a [m].
+    pub a: f64,
+    /// Half height b [m].
+    pub b: f64,
+    /// Angular rate ω [rad/s] (period 2π/ω).
+    pub omega: f64,
+    /// Body angle φ₀ [rad].
+    pub phi: f64,
+}
+
+impl FigureEight {
+    /// Pose, velocity and acceleration at time t [s].
+    pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
+        let w = self.omega;
+        let (s1, c1) = (w * t).sin_cos();
+        let (s2, c2) = (2.0 * w * t).sin_cos();
+        (
+            PlanarPose::new(self.centre.x + self.a * s1, self.centre.y + self.b * s2, self.phi),
+            Vector3::new(self.a * w * c1, 2.0 * self.b * w * c2, 0.0),
+            Vector3::new(-self.a * w * w * s1, -4.0 * self.b * w * w * s2, 0.0),
+        )
+    }
+}
+
+/// Pose PD gains and tension objective of the wire controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WireGains {
+    /// Proportional gain on (x, y, φ) [s⁻²] (a commanded acceleration per unit error).
+    pub kp: f64,
+    /// Derivative gain [s⁻¹].
+    pub kd: f64,
+    /// Tension distribution objective.
+    pub objective: TensionObjective,
+}
+
+/// One logged tick of [`run_figure_eight`] (state at the end of the step).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WireSample {
+    /// Time [s].
+    pub t: f64,
+    /// Reference pose.
+    pub reference: PlanarPose,
+    /// Measured pose.
+    pub pose: PlanarPose,
+    /// Commanded tensions [N].
+    pub commanded: Vec<f64>,
+    /// Applied tensions [N] (max(commanded, 0)).
+    pub applied: Vec<f64>,
+    /// Simulated wire lengths [m].
+    pub lengths: Vec<f64>,
+}
+
+/// Summary of a wire closed-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WireRun {
+    /// Every tick.
+    pub samples: Vec<WireSample>,
+    /// Smallest commanded tension over the run [N].
+    pub min_commanded: f64,
+    /// Smallest applied tension over the run [N].
+    pub min_applied: f64,
+    /// Max position tracking error [m].
+    pub max_tracking: f64,
+    /// Max angle tracking error [rad].
+    pub max_tracking_phi: f64,
+    /// Max out-of-plane deviation (|z| [m], tilt [rad]).
+    pub max_out_of_plane: (f64, f64),
+}
+
+/// Refuses a reference that leaves the wrench-feasible workspace: every tick's
+/// pose with its feedforward wrench w_g − M ẍ_d must admit tensions in
+/// [t_min, t_max]. The error ([`SimError::Model`]) carries the model's message,
+/// which names the pose, and the time of the first offending tick.
+pub fn check_reference(model: &WireMechanism, reference: &FigureEight, dt: f64, duration: f64) -> Result<(), SimError> {
+    let n = (duration / dt).round() as usize;
+    for k in 0..=n {
+        let t = k as f64 * dt;
+        let (p, _, a) = reference.at(t);
+        let w = feedforward_wrench(model, &a);
+        if let Err(e) = model.tensions(&p, &w, TensionObjective::MinNorm) {
+            return Err(SimError::Model { what: "wire reference refused before the run", reason: format!("at t = {t:.3} s: {e}") });
+        }
+    }
+    Ok(())
+}
+
+fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64> {
+    let m = Vector3::new(model.mass(), model.mass(), model.inertia());
+    model.gravity_wrench() - m.component_mul(acc)
+}
+
+/// Runs the closed loop (module doc) for `duration` [s], one control tick per
+/// physics step of `dt` [s], starting on the reference at t = 0. The reference
+/// is checked first ([`check_reference`]).
+pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64) -> Result<WireRun, SimError> {
+    check_reference(model, reference, dt, duration)?;
+    let (p0, v0, _) = reference.at(0.0);
+    let mut w = WireWorld::new(model, dt, &p0, &v0)?;
+    let n = (duration / dt).round() as usize;
+    let mut run = WireRun {
+        samples: Vec::with_capacity(n),
+        min_commanded: f64::INFINITY,
+        min_applied: f64::INFINITY,
+        max_tracking: 0.0,
+        max_tracking_phi: 0.0,
+        max_out_of_plane: (0.0, 0.0),
+    };
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let (pd, vd, ad) = reference.at(t);
+        let pose = w.pose();
+        let vel = w.velocity();
+        let acc = ad + gains.kp * (pd.to_vector() - pose.to_vector()) + gains.kd * (vd - vel);
+        let tens = model
+            .tensions(&pose, &feedforward_wrench(model, &acc), gains.objective)
+            .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
+        w.step(&tens.t)?;
+        let (pr, _, _) = reference.at(t + dt);
+        let pose = w.pose();
+        let oop = w.out_of_plane();
+        run.min_commanded = tens.t.iter().copied().fold(run.min_commanded, f64::min);
+        run.min_applied = w.applied_tensions().iter().copied().fold(run.min_applied, f64::min);
+        run.max_tracking = run.max_tracking.max((pose.position() - pr.position()).norm());
+        run.max_tracking_phi = run.max_tracking_phi.max((pose.phi - pr.phi).abs());
+        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        run.samples.push(WireSample {
+            t: t + dt,
+            reference: pr,
+            pose,
+            commanded: tens.t,
+            applied: w.applied_tensions().to_vec(),
+            lengths: w.wire_lengths(),
+        });
+    }
+    Ok(run)
+}
