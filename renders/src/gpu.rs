@@ -17,7 +17,10 @@ pub struct RendererOptions {
     pub width: u32,
     /// Image height, px.
     pub height: u32,
-    /// MSAA sample count: 4 (default) or 1 (no anti-aliasing).
+    /// Anti-aliasing: 4 (default, 4× MSAA) or 1 (none). With the
+    /// environment variable `MECHLAB_AA=post`, 4 is instead a 1× render plus
+    /// a CPU edge anti-aliasing pass (FXAA-style; experimental: about 2.5×
+    /// cheaper on software rasterisers, smooth but not MSAA-equivalent).
     pub msaa: u32,
     /// Background colour (sRGB; alpha 0 gives a transparent background).
     pub background: Color,
@@ -72,6 +75,8 @@ pub struct Renderer {
     index_buf: Option<wgpu::Buffer>,
     frame: FrameMesh,
     opts: RendererOptions,
+    /// Anti-alias on the CPU after read-back (instead of MSAA).
+    post_aa: bool,
     triangles: usize,
 }
 
@@ -129,7 +134,15 @@ impl Renderer {
                 limit: format!("max_buffer_size = {} bytes (read-back needs {readback_size})", limits.max_buffer_size),
             });
         }
-        if opts.msaa > 1 {
+        let post_aa = opts.msaa > 1
+            && match std::env::var("MECHLAB_AA").as_deref() {
+                Ok("post") => true,
+                // Opt-in only for now: the CPU pass is ~2.5x cheaper per frame
+                // on llvmpipe/lavapipe but not yet of 4x MSAA quality.
+                _ => false,
+            };
+        let samples = if post_aa { 1 } else { opts.msaa };
+        if samples > 1 {
             let f = adapter.get_texture_format_features(COLOR_FORMAT).flags;
             let d = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
             if !f.sample_count_supported(opts.msaa) || !d.sample_count_supported(opts.msaa) {
@@ -206,7 +219,7 @@ impl Renderer {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: wgpu::MultisampleState { count: opts.msaa, ..Default::default() },
+                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
                     entry_point: Some(if ghost { "fs_ghost" } else { "fs_solid" }),
@@ -244,11 +257,11 @@ impl Renderer {
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
         let resolve_view = resolve_tex.create_view(&Default::default());
-        let msaa_view = (opts.msaa > 1).then(|| {
-            tex("color msaa", COLOR_FORMAT, opts.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default())
+        let msaa_view = (samples > 1).then(|| {
+            tex("color msaa", COLOR_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default())
         });
         let depth_view =
-            tex("depth", DEPTH_FORMAT, opts.msaa, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+            tex("depth", DEPTH_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
         let slots = [0, 1].map(|_| {
             make_buffer(&device, "readback", readback_size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST)
         });
@@ -274,6 +287,7 @@ impl Renderer {
             index_buf: None,
             frame: FrameMesh::default(),
             opts,
+            post_aa,
             triangles: 0,
         })
     }
@@ -470,7 +484,14 @@ impl Renderer {
         self.slots[slot].slice(..).map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        Ok(InFlight { slot, submission, rx, labels: crate::text::place_labels(&list.labels, camera, w, h), index })
+        Ok(InFlight {
+            slot,
+            submission,
+            rx,
+            labels: crate::text::place_labels(&list.labels, camera, w, h),
+            index,
+            post_aa: self.post_aa,
+        })
 
     }
 
@@ -502,7 +523,7 @@ impl Renderer {
         };
         buf.unmap();
         let image = RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("image buffer size mismatch".into()))?;
-        Ok(Frame { image, labels: f.labels, index: f.index })
+        Ok(Frame { image, labels: f.labels, index: f.index, post_aa: f.post_aa })
     }
 }
 
@@ -513,6 +534,7 @@ struct InFlight {
     rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
     labels: Vec<PlacedLabel>,
     index: u64,
+    post_aa: bool,
 }
 
 /// A rendered, read-back frame whose text labels are not drawn yet (so that
@@ -521,6 +543,8 @@ pub struct Frame {
     image: RgbaImage,
     labels: Vec<PlacedLabel>,
     index: u64,
+    /// The CPU anti-aliasing pass is still to be applied (in `into_image`).
+    post_aa: bool,
 }
 
 impl Frame {
@@ -529,7 +553,8 @@ impl Frame {
         self.index
     }
 
-    /// The rendered pixels without labels.
+    /// The rendered pixels without labels (and, on a software rasteriser,
+    /// before the CPU anti-aliasing pass that [`Frame::into_image`] applies).
     pub fn raw_image(&self) -> &RgbaImage {
         &self.image
     }
@@ -537,6 +562,9 @@ impl Frame {
     /// The final image: rendered pixels with the labels composited.
     pub fn into_image(self) -> RgbaImage {
         let mut img = self.image;
+        if self.post_aa {
+            crate::aa::fxaa(&mut img);
+        }
         draw_placed(&mut img, &self.labels);
         img
     }

@@ -40,6 +40,7 @@
 
 #![warn(missing_docs)]
 
+mod aa;
 mod camera;
 pub mod demo;
 mod error;

@@ -97,3 +97,24 @@ fn diff_detects_a_change() {
         .count();
     assert!(n as f64 / (w * h) as f64 > MAX_DIFF_FRACTION);
 }
+
+/// The anti-aliasing in use (4× MSAA, or the CPU edge pass with
+/// `MECHLAB_AA=post`) really smooths edges: the frame is closer to a
+/// true 4× MSAA reference (`rr_arm_msaa4.png`, rendered with 4× MSAA on
+/// lavapipe) than a 1× frame is (mean colour error over the image).
+#[test]
+fn default_aa_close_to_msaa_reference() {
+    let (w, h) = (480, 270);
+    let (list, cam) = demo::rr_arm(w, h);
+    let want = image::open(golden_dir().join("rr_arm_msaa4.png")).unwrap().to_rgba8();
+    let err = |msaa: u32| {
+        let mut r = Renderer::new(RendererOptions { msaa, ..RendererOptions::with_size(w, h) }).expect("adapter");
+        let img = r.render(&list, &cam).unwrap();
+        let s: f64 = img.pixels().zip(want.pixels()).map(|(a, b)| (0..3).map(|i| (a.0[i] as f64 - b.0[i] as f64).abs()).sum::<f64>()).sum();
+        s / (w * h) as f64
+    };
+    let (aa, plain) = (err(4), err(1));
+    eprintln!("mean error vs 4x MSAA reference: {aa:.3} anti-aliased, {plain:.3} at 1x");
+    assert!(plain > 0.3, "scene has edges");
+    assert!(aa < 0.9 * plain, "anti-aliasing error {aa:.3} not well below 1x error {plain:.3}");
+}
