@@ -34,6 +34,23 @@ enum Command {
     List,
     /// Evaluate a model at given joint values and print JSON.
     Eval(eval::EvalArgs),
+    /// Run one contact scene with several controllers; write a comparison table, plots and frame strips.
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// Contact scene file (TOML, with a [task]).
+    scene: PathBuf,
+    /// Controllers to compare, comma-separated (e.g. force,hybrid,impedance,stiffness,restoring_force).
+    #[arg(long, value_delimiter = ',', required = true)]
+    controllers: Vec<String>,
+    /// Output root folder; the comparison goes to <out>/<scene>/compare/.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Skip the frame strips (no GPU adapter needed).
+    #[arg(long)]
+    no_frames: bool,
 }
 
 #[derive(clap::Args, Default)]
@@ -56,6 +73,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => run(&args, !args.no_frames),
         Some(Command::Check(args)) => run(&args, false),
         Some(Command::List) => list().map(|()| true),
+        Some(Command::Compare(args)) => compare(&args),
         Some(Command::Eval(args)) => match eval::run(&args) {
             Ok(json) => {
                 println!("{}", serde_json::to_string_pretty(&json).expect("JSON value serialises"));
@@ -137,6 +155,16 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
     Ok(all_pass)
 }
 
+/// `mechlab compare`: prints the Markdown table and where the files are.
+fn compare(args: &CompareArgs) -> Result<bool> {
+    let scene = Scene::load(&args.scene)?;
+    let mut renderer = FrameRenderer::default();
+    let (table, dir) = scenes::compare::compare(&scene, &args.controllers, &args.out, !args.no_frames, &mut renderer, &mut |_, _| {})?;
+    print!("{}", scenes::compare::table_md(&table));
+    println!("→ {}", dir.display());
+    Ok(true)
+}
+
 fn print_summary(s: &SceneSummary, secs: f64) {
     let verdict = if s.passed { "PASS" } else { "FAIL" };
     println!(
@@ -160,17 +188,26 @@ fn print_summary(s: &SceneSummary, secs: f64) {
 /// `out/report.md`: one row per scene with its verdict and timing.
 fn write_report(out: &Path, rows: &[(SceneSummary, f64)]) -> Result<()> {
     let mut md = String::from("# mechlab run report\n\n| scene | verdict | residual RMS | tracking max [rad] | replay max [rad] | frames | wall [s] |\n|---|---|---|---|---|---|---|\n");
+    let mut contact = String::new();
     for (s, secs) in rows {
-        md.push_str(&format!(
-            "| {} | {} | {:.3e} | {:.3e} | {:.3e} | {} | {:.2} |\n",
-            s.scene,
-            if s.passed { "pass" } else { "FAIL" },
-            s.metrics.residual_rms,
-            s.metrics.tracking_error_max,
-            s.metrics.replay_error_max,
-            s.frames,
-            secs
-        ));
+        let verdict = if s.passed { "pass" } else { "FAIL" };
+        if s.contact.is_none() {
+            let m = &s.metrics;
+            md.push_str(&format!(
+                "| {} | {} | {:.3e} | {:.3e} | {:.3e} | {} | {:.2} |\n",
+                s.scene, verdict, m.residual_rms, m.tracking_error_max, m.replay_error_max, s.frames, secs
+            ));
+        }
+        if let Some(c) = &s.contact {
+            contact.push_str(&format!(
+                "| {} | {} | {} | {} | {:.4} | {:.4} | {:.3e} | {} | {} | {:.2} |\n",
+                s.scene, verdict, c.task, c.controller, c.force_rms_error, c.force_steady_error, c.tangential_max, c.abnormal_stops, s.frames, secs
+            ));
+        }
+    }
+    if !contact.is_empty() {
+        md.push_str("\n## Contact tasks (§9)\n\n| scene | verdict | task | controller | force RMS err [N] | steady force err [N] | tangential max [m] | abnormal stops | frames | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        md.push_str(&contact);
     }
     scenes::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
     Ok(())

@@ -44,3 +44,30 @@ fn list_shows_the_catalog() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("rr_computed_torque"));
 }
+
+#[test]
+fn no_gpu_adapter_exits_2_with_the_packages_to_install_and_writes_no_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("rr.toml");
+    std::fs::write(&scene, catalog_text()).unwrap();
+    // A backend that does not exist on Linux leaves wgpu with no adapter at all.
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["run", scene.to_str().unwrap(), "--out", "o"])
+        .env("WGPU_BACKEND", "dx12")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(!dir.path().join("o/rr_computed_torque").exists());
+    assert!(!dir.path().join("o/rr_computed_torque.partial").exists());
+    // Without frames the same scene needs no adapter.
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["check", scene.to_str().unwrap(), "--out", "o"])
+        .env("WGPU_BACKEND", "dx12")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}

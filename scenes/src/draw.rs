@@ -74,6 +74,24 @@ pub fn arm_frame(
     title: &str,
     time: f64,
 ) -> DrawList {
+    arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, "solid: physics (rapier)   ghost: analytic model")
+}
+
+/// [`arm_frame`] with another legend line (bottom left), e.g. for frames
+/// without a ghost.
+#[allow(clippy::too_many_arguments)]
+pub fn arm_frame_with_legend(
+    base: &Isometry3<f64>,
+    links: &[Isometry3<f64>],
+    ghost: &[Isometry3<f64>],
+    shapes: &[LinkShape],
+    hand: &Isometry3<f64>,
+    radius: f64,
+    toward_viewer: Vector3<f64>,
+    title: &str,
+    time: f64,
+    legend: &str,
+) -> DrawList {
     let mut list = DrawList::default();
     arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer);
     let triad = 3.0 * radius;
@@ -88,7 +106,7 @@ pub fn arm_frame(
     list.title(title, 20.0);
     list.time_stamp(time, 16.0);
     list.label(renders::Label {
-        text: "solid: physics (rapier)   ghost: analytic model".into(),
+        text: legend.into(),
         pos: renders::LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (10.0, -10.0) },
         anchor: renders::Anchor::BottomLeft,
         size_px: 14.0,

@@ -4,8 +4,13 @@
 //! reference, controller, simulation rates, outputs and **checks**. The
 //! [`runner`] wires the three other crates together — `mechanics` controls,
 //! `sim` simulates, `renders` draws — and writes `out/<scene>/` atomically.
+//! A scene with a `[task]` is a §9 contact task ([`contact`]: press, slide,
+//! guarded move, with environment boxes, a hand collider, a force sensor and
+//! abnormal-stop limits); [`compare`] runs one task with several controllers.
 
 pub mod catalog;
+pub mod compare;
+pub mod contact;
 pub mod draw;
 pub mod error;
 pub mod model_file;

@@ -56,7 +56,7 @@ pub struct CheckResult {
 }
 
 /// Figures of one run (`summary.json` → `metrics`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Metrics {
     /// RMS of the relative one-step residual over all physics steps.
     pub residual_rms: f64,
@@ -74,6 +74,13 @@ pub struct Metrics {
     pub replay_hand_error_max: f64,
 }
 
+impl Metrics {
+    /// True for the all-zero value a contact run carries (not serialised).
+    pub fn is_unset(&self) -> bool {
+        *self == Metrics::default()
+    }
+}
+
 /// `summary.json` of one scene.
 #[derive(Debug, Clone, Serialize)]
 pub struct SceneSummary {
@@ -87,8 +94,13 @@ pub struct SceneSummary {
     pub control_ticks: usize,
     /// PNG frames written.
     pub frames: usize,
-    /// The figures.
+    /// The figures of a joint-space run (all zero and not serialised for
+    /// contact tasks, whose figures are in `contact`).
+    #[serde(skip_serializing_if = "Metrics::is_unset")]
     pub metrics: Metrics,
+    /// The §9 figures of a contact task (absent for joint-space runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<crate::contact::ContactFigures>,
     /// Changes made to the model so the engine can represent it (applied to
     /// the analytic side too), e.g. Puma 560 link 1's zero mass.
     pub adjustments: Vec<String>,
@@ -121,12 +133,17 @@ impl FrameRenderer {
 
 /// Runs `scene`, writes `<out>/<name>/{log.csv, summary.json, frames/}` and
 /// returns the summary. `progress` is called with the fraction done (0..=1).
+/// A scene with a `[task]` is a §9 contact task, run by
+/// [`crate::contact::run_contact_scene`]; the others are joint-space runs.
 pub fn run_scene(
     scene: &Scene,
     opts: &RunOptions,
     frames: &mut FrameRenderer,
     progress: &mut dyn FnMut(f64),
 ) -> Result<SceneSummary, SceneError> {
+    if scene.task.is_some() {
+        return crate::contact::run_contact_scene(scene, opts, frames, progress);
+    }
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
@@ -145,9 +162,11 @@ pub fn run_scene(
     let dt = scene.simulation.dt;
     let mut world =
         ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
-    let path = QuinticPath::new(scene.reference.waypoints.clone(), scene.reference.segment_time).map_err(model_err)?;
+    let jref = scene.joint_reference()?;
+    let path = QuinticPath::new(jref.waypoints.clone(), jref.segment_time).map_err(model_err)?;
+    let gains = |g: &Option<Vec<f64>>| g.clone().unwrap_or_default();
     let mut controller =
-        ComputedTorque::new(scene.controller.kp.clone(), scene.controller.kv.clone()).map_err(model_err)?;
+        ComputedTorque::new(gains(&scene.controller.kp), gains(&scene.controller.kv)).map_err(model_err)?;
     let mut replay_controller = controller.clone();
 
     fs_create(&opts.out)?;
@@ -316,6 +335,7 @@ pub fn run_scene(
         frames: frames_written,
         passed: checks.iter().all(|c| c.pass),
         metrics,
+        contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
         checks,
         out_dir: PathBuf::new(),

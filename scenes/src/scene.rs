@@ -26,10 +26,29 @@ pub struct Scene {
     pub mechanism: Mechanism,
     /// Initial joint state.
     pub initial: Initial,
-    /// The joint reference the controller tracks.
-    pub reference: Reference,
+    /// The joint reference the controller tracks (joint-space scenes; a
+    /// contact scene takes its references from `[task]` instead).
+    #[serde(default)]
+    pub reference: Option<Reference>,
     /// The controller and its gains.
     pub controller: Controller,
+    /// §9 fixed environment boxes (walls, tables); contact scenes.
+    #[serde(default)]
+    pub environment: Environment,
+    /// Hand collider (read by the force sensor); contact scenes.
+    #[serde(default)]
+    pub hand: Option<Hand>,
+    /// §1 hand force sensor with an optional A/D converter; contact scenes
+    /// (absent: an ideal sensor).
+    #[serde(default)]
+    pub force_sensor: Option<ForceSensorSpec>,
+    /// §1 abnormal-stop limits of the maintenance function (absent: none).
+    #[serde(default)]
+    pub safety: Option<Safety>,
+    /// §9 contact task (press / slide / guarded); when present the scene is
+    /// run by [`crate::contact`] instead of the joint-space runner.
+    #[serde(default)]
+    pub task: Option<Task>,
     /// Duration and rates.
     pub simulation: Simulation,
     /// Frames and image size.
@@ -118,16 +137,301 @@ pub struct Reference {
     pub segment_time: f64,
 }
 
-/// `[controller]`.
+/// `[controller]`: the law by name and its gains.
+///
+/// Joint-space scenes: `kind = "computed_torque"` with `kp`, `kv` per joint.
+/// Contact scenes (§9 (a)–(g)): `kind` = one of [`crate::contact::CONTACT_CONTROLLERS`]
+/// (`force`, `hybrid`, `impedance`, `stiffness`, `restoring_force`,
+/// `ik_joint_pd`, `resolved_acceleration`); gains come from the mechanism's
+/// named preset ([`crate::contact::preset`]), overridden key by key by the
+/// per-controller table `[controller.<kind>]`. Tables for other controllers
+/// may be present too: `mechlab compare` uses them.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Controller {
-    /// Law; supported: `computed_torque` (§9 (c)).
+    /// Law: `computed_torque` (joint space) or a contact-task controller.
     pub kind: String,
-    /// Position gains per joint [1/s²].
-    pub kp: Vec<f64>,
-    /// Velocity gains per joint [1/s].
-    pub kv: Vec<f64>,
+    /// Position gains per joint [1/s²] (joint-space `computed_torque`).
+    #[serde(default)]
+    pub kp: Option<Vec<f64>>,
+    /// Velocity gains per joint [1/s] (joint-space `computed_torque`).
+    #[serde(default)]
+    pub kv: Option<Vec<f64>>,
+    /// Named gain preset of the mechanism the tables start from; only
+    /// `"default"` (the builtin preset of `planar_rr` / `puma560`).
+    #[serde(default)]
+    pub preset: Option<String>,
+    /// `[controller.force]` gains of §9 (d).
+    #[serde(default)]
+    pub force: Option<ForceTable>,
+    /// `[controller.hybrid]` gains of §9 (e).
+    #[serde(default)]
+    pub hybrid: Option<HybridTable>,
+    /// `[controller.impedance]` gains of §9 (f).
+    #[serde(default)]
+    pub impedance: Option<ImpedanceTable>,
+    /// `[controller.stiffness]` gains of §9 (g).
+    #[serde(default)]
+    pub stiffness: Option<StiffnessTable>,
+    /// `[controller.restoring_force]` gains of §9 (b).
+    #[serde(default)]
+    pub restoring_force: Option<RestoringTable>,
+    /// `[controller.ik_joint_pd]` gains of §9 (a).
+    #[serde(default)]
+    pub ik_joint_pd: Option<IkJointPdTable>,
+    /// `[controller.resolved_acceleration]` gains of §9 (c), task space.
+    #[serde(default)]
+    pub resolved_acceleration: Option<ResolvedTable>,
+}
+
+// Gain tables. "Task" vectors have one entry per task row (planar arms
+// (x, y); spatial arms (x, y, z, rx, ry, rz) — force control on spatial arms
+// uses (x, y, z)) or a single entry for all rows; "joint" vectors one entry
+// per joint or a single entry for all. Absent keys keep the preset's value.
+
+/// `[controller.force]` (§9 (d), `mechanics::control::ForceControl`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceTable {
+    /// P gain on the force error K_f [-] (task).
+    pub kf: Option<Vec<f64>>,
+    /// I gain K_i [1/s] (task).
+    pub ki: Option<Vec<f64>>,
+    /// Hand damping D_x [N·s/m; N·m·s/rad] (task).
+    pub dx: Option<Vec<f64>>,
+    /// Joint damping K_v [N·m·s/rad] (joint).
+    pub kv: Option<Vec<f64>>,
+    /// Anti-windup bound [N·s].
+    pub integral_limit: Option<f64>,
+    /// Low-pass cut-off of the force reading [Hz].
+    pub filter_hz: Option<f64>,
+}
+
+/// `[controller.hybrid]` (§9 (e), `mechanics::control::HybridControl`; the
+/// normal row of `[task]` is force-controlled, the others position-controlled).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HybridTable {
+    /// Position gains K_p [1/s²] (task).
+    pub kp: Option<Vec<f64>>,
+    /// Velocity gains K_v [1/s] (task).
+    pub kv: Option<Vec<f64>>,
+    /// Force P gain K_f [-] (task).
+    pub kf: Option<Vec<f64>>,
+    /// Force I gain K_i [1/s] (task).
+    pub ki: Option<Vec<f64>>,
+    /// Force-row velocity damping D_f [1/s] (task).
+    pub df: Option<Vec<f64>>,
+    /// Anti-windup bound [N·s].
+    pub integral_limit: Option<f64>,
+    /// Low-pass cut-off of the force reading [Hz].
+    pub filter_hz: Option<f64>,
+}
+
+/// `[controller.impedance]` (§9 (f), `mechanics::control::ImpedanceControl`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImpedanceTable {
+    /// Target inertia M_d [kg; kg·m²] (task, > 0).
+    pub md: Option<Vec<f64>>,
+    /// Target damping D_d [N·s/m; N·m·s/rad] (task).
+    pub dd: Option<Vec<f64>>,
+    /// Target stiffness K_d [N/m; N·m/rad] (task).
+    pub kd: Option<Vec<f64>>,
+    /// Low-pass cut-off of the force reading [Hz].
+    pub filter_hz: Option<f64>,
+}
+
+/// `[controller.stiffness]` (§9 (g), `mechanics::control::StiffnessControl`, diagonal K).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessTable {
+    /// Hand stiffness K [N/m; N·m/rad] (task, diagonal).
+    pub k: Option<Vec<f64>>,
+    /// Joint damping D [N·m·s/rad] (joint).
+    pub d: Option<Vec<f64>>,
+}
+
+/// `[controller.restoring_force]` (§9 (b), `mechanics::control::RestoringForce`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestoringTable {
+    /// Task stiffness K_p [N/m; N·m/rad] (task).
+    pub kp: Option<Vec<f64>>,
+    /// Joint damping K_v [N·m·s/rad] (joint).
+    pub kv: Option<Vec<f64>>,
+    /// Add ĝ(q) (default true).
+    pub gravity_compensation: Option<bool>,
+}
+
+/// `[controller.ik_joint_pd]` (§9 (a), `mechanics::control::IkJointPd`, IK of the hand reference).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IkJointPdTable {
+    /// Joint stiffness K_p [N·m/rad] (joint).
+    pub kp: Option<Vec<f64>>,
+    /// Joint damping K_d [N·m·s/rad] (joint).
+    pub kd: Option<Vec<f64>>,
+}
+
+/// `[controller.resolved_acceleration]` (§9 (c) task space, `mechanics::control::ResolvedAcceleration`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResolvedTable {
+    /// Position gains K_p [1/s²] (task).
+    pub kp: Option<Vec<f64>>,
+    /// Velocity gains K_v [1/s] (task).
+    pub kv: Option<Vec<f64>>,
+}
+
+/// `[environment]`: fixed boxes, `[[environment.box]]` entries.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    /// The boxes (walls, tables).
+    #[serde(default, rename = "box")]
+    pub boxes: Vec<EnvBox>,
+}
+
+/// One fixed box of the environment, in Σ0.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvBox {
+    /// Name (referred to by `task.surface`).
+    pub name: String,
+    /// Centre in Σ0 [m].
+    pub position: [f64; 3],
+    /// Orientation as roll, pitch, yaw (Rz(yaw) Ry(pitch) Rx(roll)) [rad]; default 0.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+    /// Full edge lengths along the box's x, y, z [m].
+    pub size: [f64; 3],
+    /// Coulomb friction μ (rapier averages the hand's and the box's μ) [-]; default 0.5.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+    /// Restitution e ∈ [0, 1]; default 0.
+    #[serde(default)]
+    pub restitution: f64,
+}
+
+fn default_friction() -> f64 {
+    0.5
+}
+
+/// `[hand]`: the hand collider at Σe.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hand {
+    /// Shape; supported: `"ball"` (centred at Σe).
+    #[serde(default = "default_hand_shape")]
+    pub shape: String,
+    /// Ball radius [m] (make it larger than `mechanism.link_radius` so the ball, not a link, touches).
+    pub radius: f64,
+    /// Coulomb friction μ [-]; default 0.5.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+    /// Restitution e ∈ [0, 1]; default 0.
+    #[serde(default)]
+    pub restitution: f64,
+}
+
+fn default_hand_shape() -> String {
+    "ball".into()
+}
+
+/// `[force_sensor]`: §1 six-axis sensor at Σe through an A/D converter.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSensorSpec {
+    /// A/D bits of the force channels (with `range`; absent: no quantisation).
+    pub bits: Option<u32>,
+    /// ± full-scale range of the force channels [N].
+    pub range: Option<f64>,
+    /// Gaussian noise standard deviation of the force channels [N]; default 0.
+    #[serde(default)]
+    pub noise_std: f64,
+    /// ± full-scale range of the moment channels [N·m] (same bits; absent: exact moments).
+    pub moment_range: Option<f64>,
+    /// Noise seed (deterministic); default 1.
+    #[serde(default = "one_u64")]
+    pub seed: u64,
+}
+
+fn one_u64() -> u64 {
+    1
+}
+
+/// `[safety]`: §1 abnormal-stop limits; exceeding one cuts the drivers and
+/// ends a contact run (the event is logged in `summary.json`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Safety {
+    /// Largest hand force ‖f‖ [N].
+    pub hand_force: Option<f64>,
+    /// Largest |τ| demanded per joint [N·m] (one per joint).
+    pub effort: Option<Vec<f64>>,
+    /// Largest |q̇| per joint [rad/s] (one per joint).
+    pub velocity: Option<Vec<f64>>,
+}
+
+/// `[task]`: a §9 contact task against the surface of an environment box.
+///
+/// The surface is the face of box `surface` whose outward normal is `normal`
+/// (an axis of Σ0: ±x, ±y or ±z). The hand presses along −normal; the
+/// normal force F_n = −normal · f (f: force the hand exerts, Σ0) is positive
+/// when pressing. Kinds:
+/// * `press`: hand reference moves in `approach_time` to touch the surface,
+///   then holds; the force reference ramps to `force` from `force_start`
+///   over `force_ramp`.
+/// * `slide`: as press, then after `press_time` slides `length` along
+///   `direction` at `speed` (trapezoid with `accel`), keeping the force.
+/// * `guarded`: moves along −normal at `approach_speed` until the sensed
+///   normal force reaches `threshold`, then holds there and ramps the force
+///   (`mechanics::trajectory::GuardedMove`).
+///
+/// Position-type controllers (stiffness, restoring force, impedance) are
+/// given a reference penetration `press_depth` beyond the touching point;
+/// absent, it is `force` / (their normal stiffness), so each is asked for
+/// the same force by its own means.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    /// `press`, `slide` or `guarded`.
+    pub kind: String,
+    /// Name of the environment box whose face is pressed.
+    pub surface: String,
+    /// Outward unit normal of that face in Σ0 (±x, ±y or ±z).
+    pub normal: [f64; 3],
+    /// Desired normal force F_d [N] (> 0).
+    pub force: f64,
+    /// Approach duration (press, slide) [s]; default 0.3.
+    pub approach_time: Option<f64>,
+    /// Start of the force ramp (press, slide) [s]; default `approach_time`.
+    pub force_start: Option<f64>,
+    /// Force ramp duration [s]; default 0.3.
+    pub force_ramp: Option<f64>,
+    /// Reference penetration for position-type controllers [m].
+    pub press_depth: Option<f64>,
+    /// Slide: time in contact before sliding, from the force start [s]; default 0.5.
+    pub press_time: Option<f64>,
+    /// Slide: unit direction along the surface (Σ0).
+    pub direction: Option<[f64; 3]>,
+    /// Slide: length of the line [m].
+    pub length: Option<f64>,
+    /// Slide: path speed [m/s].
+    pub speed: Option<f64>,
+    /// Slide: path acceleration [m/s²]; default 1.
+    pub accel: Option<f64>,
+    /// Guarded: approach speed [m/s].
+    pub approach_speed: Option<f64>,
+    /// Guarded: approach acceleration [m/s²]; default 1.
+    pub approach_accel: Option<f64>,
+    /// Guarded: longest travel [m]; default 0.1.
+    pub max_travel: Option<f64>,
+    /// Guarded: contact threshold on the sensed normal force [N]; default 1.
+    pub threshold: Option<f64>,
+    /// Window at the end of the run over which `force_steady_error` is taken [s]; default 0.25.
+    pub steady_window: Option<f64>,
 }
 
 /// `[simulation]`: duration and rates.
@@ -241,6 +545,22 @@ pub struct Checks {
     pub max_tracking_error: Option<f64>,
     /// Upper bound on max |q_sim − q_model| of the analytic replay [rad].
     pub max_replay_error: Option<f64>,
+    /// Contact: upper bound on the RMS normal-force error from first contact [N].
+    pub max_force_error_rms: Option<f64>,
+    /// Contact: upper bound on max |F_n − F_d| over the final `task.steady_window` [N].
+    pub max_force_steady_error: Option<f64>,
+    /// Contact: upper bound on the peak normal-force overshoot over F_d [N].
+    pub max_force_overshoot: Option<f64>,
+    /// Contact: upper bound on the max tangential tracking error [m].
+    pub max_tangential_error: Option<f64>,
+    /// Contact: upper bound on the RMS tangential tracking error [m].
+    pub max_tangential_rms: Option<f64>,
+    /// Contact: upper bound on the impact peak force [N].
+    pub max_impact_peak: Option<f64>,
+    /// Contact: upper bound on the time out of contact after first contact [s].
+    pub max_time_out_of_contact: Option<f64>,
+    /// Contact: upper bound on the number of abnormal stops.
+    pub max_abnormal_stops: Option<f64>,
 }
 
 impl Scene {
@@ -352,7 +672,7 @@ impl Scene {
         s
     }
 
-    fn check_vec(&self, field: &str, v: &[f64], n: usize) -> Result<(), SceneError> {
+    pub(crate) fn check_vec(&self, field: &str, v: &[f64], n: usize) -> Result<(), SceneError> {
         if v.len() != n {
             return Err(self.invalid(field, format!("{v:?}"), format!("needs {n} entries, one per joint")));
         }
@@ -362,12 +682,172 @@ impl Scene {
         Ok(())
     }
 
-    fn check_positive(&self, field: &str, v: f64) -> Result<(), SceneError> {
+    pub(crate) fn check_positive(&self, field: &str, v: f64) -> Result<(), SceneError> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
             Err(self.invalid(field, v, "must be a finite number > 0"))
         }
+    }
+
+    /// The joint reference (joint-space scenes; validated present).
+    pub fn joint_reference(&self) -> Result<&Reference, SceneError> {
+        self.reference.as_ref().ok_or_else(|| self.invalid("reference", "missing", "a scene without [task] needs [reference]"))
+    }
+
+    /// Joint-space scene rules: quintic reference, computed torque with kp/kv, no contact tables.
+    fn validate_joint_space(&self, n: usize) -> Result<(), SceneError> {
+        for (field, present) in [
+            ("environment", !self.environment.boxes.is_empty()),
+            ("hand", self.hand.is_some()),
+            ("force_sensor", self.force_sensor.is_some()),
+            ("safety", self.safety.is_some()),
+        ] {
+            if present {
+                return Err(self.invalid(field, "given", "applies to contact scenes only (add a [task])"));
+            }
+        }
+        let c = &self.checks;
+        for (field, v) in [
+            ("checks.max_force_error_rms", c.max_force_error_rms),
+            ("checks.max_force_steady_error", c.max_force_steady_error),
+            ("checks.max_force_overshoot", c.max_force_overshoot),
+            ("checks.max_tangential_error", c.max_tangential_error),
+            ("checks.max_tangential_rms", c.max_tangential_rms),
+            ("checks.max_impact_peak", c.max_impact_peak),
+            ("checks.max_time_out_of_contact", c.max_time_out_of_contact),
+            ("checks.max_abnormal_stops", c.max_abnormal_stops),
+        ] {
+            if v.is_some() {
+                return Err(self.invalid(field, v.unwrap_or(0.0), "applies to contact scenes only (add a [task])"));
+            }
+        }
+        let reference = self.joint_reference()?;
+        if reference.kind != "quintic" {
+            return Err(self.invalid("reference.kind", format!("{:?}", reference.kind), "supported: \"quintic\""));
+        }
+        if reference.waypoints.is_empty() {
+            return Err(self.invalid("reference.waypoints", "[]", "needs at least one waypoint"));
+        }
+        for (i, w) in reference.waypoints.iter().enumerate() {
+            self.check_vec(&format!("reference.waypoints[{i}]"), w, n)?;
+        }
+        self.check_positive("reference.segment_time", reference.segment_time)?;
+        if self.controller.kind != "computed_torque" {
+            return Err(self.invalid(
+                "controller.kind",
+                format!("{:?}", self.controller.kind),
+                "supported without [task]: \"computed_torque\" (contact controllers need a [task])",
+            ));
+        }
+        for (field, gains) in [("controller.kp", &self.controller.kp), ("controller.kv", &self.controller.kv)] {
+            let gains = gains.as_ref().ok_or_else(|| self.invalid(field, "missing", "computed_torque needs kp and kv per joint"))?;
+            self.check_vec(field, gains, n)?;
+            if let Some(k) = gains.iter().find(|k| **k < 0.0) {
+                return Err(self.invalid(field, k, "gains must be >= 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Contact scene rules (§9): environment, hand, task geometry, controller gains.
+    fn validate_contact(&self, n: usize) -> Result<(), SceneError> {
+        if self.reference.is_some() {
+            return Err(self.invalid("reference", "given", "a contact scene takes its references from [task]; remove [reference]"));
+        }
+        let c = &self.checks;
+        for (field, v) in [
+            ("checks.max_residual_rms", c.max_residual_rms),
+            ("checks.max_residual", c.max_residual),
+            ("checks.max_tracking_error", c.max_tracking_error),
+            ("checks.max_replay_error", c.max_replay_error),
+        ] {
+            if v.is_some() {
+                return Err(self.invalid(field, v.unwrap_or(0.0), "applies to joint-space scenes only (without [task])"));
+            }
+        }
+        if self.controller.kp.is_some() || self.controller.kv.is_some() {
+            return Err(self.invalid("controller.kp/kv", "given", "contact controllers take gains from [controller.<kind>] tables"));
+        }
+        if let Some(p) = &self.controller.preset {
+            if p != "default" {
+                return Err(self.invalid("controller.preset", format!("{p:?}"), "supported: \"default\""));
+            }
+        }
+        for (i, b) in self.environment.boxes.iter().enumerate() {
+            let f = |k: &str| format!("environment.box[{i}].{k}");
+            if b.name.is_empty() {
+                return Err(self.invalid(&f("name"), "\"\"", "give every box a name"));
+            }
+            if self.environment.boxes[..i].iter().any(|o| o.name == b.name) {
+                return Err(self.invalid(&f("name"), &b.name, "box names must be unique"));
+            }
+            for (k, v) in b.position.iter().chain(&b.rpy).enumerate() {
+                if !v.is_finite() {
+                    return Err(self.invalid(&f(if k < 3 { "position" } else { "rpy" }), v, "must be finite"));
+                }
+            }
+            for v in b.size {
+                self.check_positive(&f("size"), v)?;
+            }
+            if !(b.friction.is_finite() && b.friction >= 0.0) {
+                return Err(self.invalid(&f("friction"), b.friction, "must be >= 0"));
+            }
+            if !(0.0..=1.0).contains(&b.restitution) {
+                return Err(self.invalid(&f("restitution"), b.restitution, "must be in [0, 1]"));
+            }
+        }
+        let hand = self.hand.as_ref().ok_or_else(|| self.invalid("hand", "missing", "a contact scene needs [hand] (shape = \"ball\", radius)"))?;
+        if hand.shape != "ball" {
+            return Err(self.invalid("hand.shape", format!("{:?}", hand.shape), "supported: \"ball\""));
+        }
+        self.check_positive("hand.radius", hand.radius)?;
+        if !(hand.friction.is_finite() && hand.friction >= 0.0) {
+            return Err(self.invalid("hand.friction", hand.friction, "must be >= 0"));
+        }
+        if !(0.0..=1.0).contains(&hand.restitution) {
+            return Err(self.invalid("hand.restitution", hand.restitution, "must be in [0, 1]"));
+        }
+        if let Some(fs) = &self.force_sensor {
+            if fs.bits.is_some() != fs.range.is_some() {
+                return Err(self.invalid("force_sensor.bits/range", "one of them", "give both bits and range, or neither"));
+            }
+            if let Some(b) = fs.bits {
+                if !(2..=32).contains(&b) {
+                    return Err(self.invalid("force_sensor.bits", b, "must be in 2..=32"));
+                }
+            }
+            if let Some(r) = fs.range {
+                self.check_positive("force_sensor.range", r)?;
+            }
+            if let Some(r) = fs.moment_range {
+                self.check_positive("force_sensor.moment_range", r)?;
+            }
+            if !(fs.noise_std.is_finite() && fs.noise_std >= 0.0) {
+                return Err(self.invalid("force_sensor.noise_std", fs.noise_std, "must be >= 0"));
+            }
+        }
+        if let Some(sf) = &self.safety {
+            if let Some(f) = sf.hand_force {
+                self.check_positive("safety.hand_force", f)?;
+            }
+            for (field, v) in [("safety.effort", &sf.effort), ("safety.velocity", &sf.velocity)] {
+                if let Some(v) = v {
+                    self.check_vec(field, v, n)?;
+                    if let Some(x) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
+                        return Err(self.invalid(field, x, "limits must be > 0"));
+                    }
+                }
+            }
+        }
+        crate::contact::validate_task(self)?;
+        Ok(())
+    }
+
+    /// A validation error naming this scene's file, the dotted `field`, the
+    /// offending `value` and the `rule` (for checks made outside this module).
+    pub fn error(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
+        self.invalid(field, value, rule)
     }
 
     /// Checks every rule the types cannot express.
@@ -381,28 +861,10 @@ impl Scene {
         if let Some(qd) = &self.initial.qd {
             self.check_vec("initial.qd", qd, n)?;
         }
-        if self.reference.kind != "quintic" {
-            return Err(self.invalid("reference.kind", format!("{:?}", self.reference.kind), "supported: \"quintic\""));
-        }
-        if self.reference.waypoints.is_empty() {
-            return Err(self.invalid("reference.waypoints", "[]", "needs at least one waypoint"));
-        }
-        for (i, w) in self.reference.waypoints.iter().enumerate() {
-            self.check_vec(&format!("reference.waypoints[{i}]"), w, n)?;
-        }
-        self.check_positive("reference.segment_time", self.reference.segment_time)?;
-        if self.controller.kind != "computed_torque" {
-            return Err(self.invalid(
-                "controller.kind",
-                format!("{:?}", self.controller.kind),
-                "supported: \"computed_torque\"",
-            ));
-        }
-        for (field, gains) in [("controller.kp", &self.controller.kp), ("controller.kv", &self.controller.kv)] {
-            self.check_vec(field, gains, n)?;
-            if let Some(k) = gains.iter().find(|k| **k < 0.0) {
-                return Err(self.invalid(field, k, "gains must be >= 0"));
-            }
+        if self.task.is_some() {
+            self.validate_contact(n)?;
+        } else {
+            self.validate_joint_space(n)?;
         }
         let s = &self.simulation;
         self.check_positive("simulation.duration", s.duration)?;
@@ -432,6 +894,14 @@ impl Scene {
             ("checks.max_residual", c.max_residual),
             ("checks.max_tracking_error", c.max_tracking_error),
             ("checks.max_replay_error", c.max_replay_error),
+            ("checks.max_force_error_rms", c.max_force_error_rms),
+            ("checks.max_force_steady_error", c.max_force_steady_error),
+            ("checks.max_force_overshoot", c.max_force_overshoot),
+            ("checks.max_tangential_error", c.max_tangential_error),
+            ("checks.max_tangential_rms", c.max_tangential_rms),
+            ("checks.max_impact_peak", c.max_impact_peak),
+            ("checks.max_time_out_of_contact", c.max_time_out_of_contact),
+            ("checks.max_abnormal_stops", c.max_abnormal_stops),
         ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v >= 0.0) {
@@ -468,6 +938,19 @@ mod tests {
         let text = GOOD.replace("m2 = 1.5", "m2 = -1.0");
         let e = Scene::parse(&text, Path::new("rr.toml")).unwrap_err().to_string();
         assert!(e.contains("mechanism.m2 = -1") && e.contains("> 0"), "{e}");
+    }
+
+    #[test]
+    fn joint_space_scene_rejects_contact_tables_and_contact_scene_parses() {
+        let text = GOOD.replace("[simulation]", "[hand]\nradius = 0.03\n\n[simulation]");
+        let e = Scene::parse(&text, Path::new("rr.toml")).unwrap_err().to_string();
+        assert!(e.contains("rr.toml") && e.contains("hand") && e.contains("[task]"), "{e}");
+        let press = include_str!("../catalog/rr_press_wall.toml");
+        let s = Scene::parse(press, Path::new("press.toml")).unwrap();
+        assert_eq!(s.task.as_ref().unwrap().kind, "press");
+        let text = press.replace("kind = \"force\"", "kind = \"forse\"");
+        let e = Scene::parse(&text, Path::new("press.toml")).unwrap_err().to_string();
+        assert!(e.contains("controller.kind") && e.contains("hybrid"), "{e}");
     }
 
     #[test]

@@ -1,0 +1,1097 @@
+//! §9 contact tasks on the physics twin: a scene with a `[task]` (press a
+//! wall, slide along a table, guarded move then hold) run with one of the
+//! chapter's controllers, seeing only the sensors (encoder q, q̇, the force
+//! sensor through its A/D) of a [`sim::Rig`] with the maintenance function.
+//!
+//! One pipeline per control tick (sense → reference → control → actuate →
+//! step → log):
+//! 1. **sense**: [`sim::Readings`] → [`SensedState`]; the sensor wrench (Σe
+//!    axes) is turned into Σ0 axes with the controller-side FK of the sensed q;
+//! 2. **reference**: the task's hand path / guarded move and force profile
+//!    ([`TaskReference`]);
+//! 3. **control**: `Controller::update`;
+//! 4. **actuate + step**: [`sim::Rig::tick`] (drivers, physics steps,
+//!    sensors, abnormal-stop check);
+//! 5. **log**: one `log.csv` row (see [`LOG_COLUMNS`]).
+//!
+//! A run ends at `simulation.duration`, or at the tick at which the
+//! maintenance function cuts the drivers (the event is in `summary.json`).
+//!
+//! Sign conventions (from `mechanics::control`): the wrench is the one the
+//! hand exerts on the environment, Σ0 axes; with the surface's outward
+//! normal n the normal force is F_n = −n · f (positive when pressing) and the
+//! force reference is F_d = −F n. The tangential error is the distance from
+//! the hand to its reference projected on the surface, ‖(I − n nᵀ)(p_d − p)‖.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use mechanics::chain::{Data, Model};
+use mechanics::control::metrics::{contact_metrics, ContactMetrics, ContactSeries, ContactThresholds};
+use mechanics::control::{
+    Controller, ForceControl, ForceGains, HybridControl, HybridGains, IkJointPd, ImpedanceControl, ImpedanceGains,
+    JointSource, Reference, ResolvedAcceleration, RestoringForce, SensedState, StiffnessControl, TaskSpace,
+};
+use mechanics::kinematics::fk_all;
+use mechanics::trajectory::{ForceProfile, GuardedMove, HandPath, Timing};
+use mechanics::transforms::{rot_from_rpy, Rpy, Transform};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
+use renders::{Bounds, Camera, Color, DrawList, Material as DrawMaterial, Style, View};
+use serde::Serialize;
+use sim::builder::{realisable_model, BuildOptions};
+use sim::sensors::Adc;
+use sim::{
+    ActuatorBank, ArmSpec, ArmWorld, ForceSensor, HandShape, HandSpec, JointSensors, Maintenance, Material, Rig,
+    SafetyLimits, StepOptions,
+};
+
+use crate::draw;
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic, Staging};
+use crate::runner::{CheckResult, FrameRenderer, RunOptions, SceneSummary};
+use crate::scene::{
+    ForceTable, HybridTable, IkJointPdTable, ImpedanceTable, ResolvedTable, RestoringTable, Scene, StiffnessTable, Task,
+};
+
+/// Controllers a contact scene may name in `controller.kind` (and `compare --controllers`).
+pub const CONTACT_CONTROLLERS: [&str; 7] =
+    ["force", "hybrid", "impedance", "stiffness", "restoring_force", "ik_joint_pd", "resolved_acceleration"];
+
+/// Columns of a contact scene's `log.csv` (per joint i = 1…n: q_i, qd_i, tau_i).
+pub const LOG_COLUMNS: &str = "t [s]; q1..qn [rad]; qd1..qdn [rad/s]; tau1..taun [N·m] (applied over [t, t+dt)); \
+hand_x,y,z [m] (physics, Σ0); fx,fy,fz [N], mx,my,mz [N·m] (sensor, hand on environment, Σ0 axes); \
+fn, fn_ref [N] (normal force, positive pressing); tangential_error [m]; drives_on (1/0)";
+
+/// Colours of the runs in overlaid plots (one per controller, cycling).
+pub const RUN_COLORS: [Color; 7] = [
+    Color { r: 0.16, g: 0.40, b: 0.72, a: 1.0 },
+    Color { r: 0.90, g: 0.50, b: 0.12, a: 1.0 },
+    Color { r: 0.20, g: 0.60, b: 0.35, a: 1.0 },
+    Color { r: 0.80, g: 0.15, b: 0.20, a: 1.0 },
+    Color { r: 0.55, g: 0.35, b: 0.70, a: 1.0 },
+    Color { r: 0.10, g: 0.65, b: 0.70, a: 1.0 },
+    Color { r: 0.50, g: 0.40, b: 0.20, a: 1.0 },
+];
+
+/// Time logged after an abnormal stop before a run ends [s] (shows the cut drivers).
+pub const STOP_COAST: f64 = 0.05;
+
+/// Default reference penetration of controllers without a normal stiffness [m].
+const DEFAULT_PRESS_DEPTH: f64 = 0.005;
+
+// ---------------------------------------------------------------------------
+// Presets and controller construction.
+// ---------------------------------------------------------------------------
+
+/// The named gain preset `"default"` of a mechanism for one contact
+/// controller, as the table it would be written in (task vectors per task
+/// row, see [`task_space`]); `None` for a mechanism without presets (then
+/// the scene's table must give every key). Presets exist for `planar_rr`
+/// (vertical plane, rows x, y) and `puma560` (rows x, y, z, rx, ry, rz;
+/// force control x, y, z). Puma wrist gains are small: its wrist inertias
+/// (~4e-5 kg·m²) need D·dt/I < 2 at 1 kHz.
+pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
+    let v = |x: &[f64]| Some(x.to_vec());
+    match (mechanism, kind) {
+        ("planar_rr", "force") => Some(Preset::Force(ForceTable {
+            kf: v(&[0.2]),
+            ki: v(&[20.0]),
+            dx: v(&[150.0]),
+            kv: v(&[0.5, 0.2]),
+            integral_limit: Some(10.0),
+            filter_hz: None,
+        })),
+        ("planar_rr", "hybrid") => Some(Preset::Hybrid(HybridTable {
+            kp: v(&[6400.0]),
+            kv: v(&[160.0]),
+            kf: v(&[0.2]),
+            ki: v(&[30.0]),
+            df: v(&[200.0]),
+            integral_limit: Some(2.0),
+            filter_hz: None,
+        })),
+        ("planar_rr", "impedance") => {
+            Some(Preset::Impedance(ImpedanceTable { md: v(&[2.0]), dd: v(&[150.0]), kd: v(&[500.0]), filter_hz: None }))
+        }
+        ("planar_rr", "stiffness") => Some(Preset::Stiffness(StiffnessTable { k: v(&[1000.0]), d: v(&[3.0, 1.5]) })),
+        ("planar_rr", "restoring_force") => {
+            Some(Preset::Restoring(RestoringTable { kp: v(&[1000.0]), kv: v(&[3.0, 1.5]), gravity_compensation: Some(true) }))
+        }
+        ("planar_rr", "ik_joint_pd") => Some(Preset::IkJointPd(IkJointPdTable { kp: v(&[200.0, 100.0]), kd: v(&[20.0, 8.0]) })),
+        ("planar_rr", "resolved_acceleration") => Some(Preset::Resolved(ResolvedTable { kp: v(&[400.0]), kv: v(&[40.0]) })),
+        ("puma560", "force") => Some(Preset::Force(ForceTable {
+            kf: v(&[0.2]),
+            ki: v(&[15.0]),
+            dx: v(&[50.0]),
+            kv: v(&[2.0, 2.0, 1.0, 0.02, 0.01, 0.002]),
+            integral_limit: Some(10.0),
+            filter_hz: None,
+        })),
+        ("puma560", "hybrid") => Some(Preset::Hybrid(HybridTable {
+            kp: v(&[6400.0]),
+            kv: v(&[160.0]),
+            kf: v(&[0.2]),
+            ki: v(&[15.0]),
+            df: v(&[100.0]),
+            integral_limit: Some(2.0),
+            filter_hz: None,
+        })),
+        ("puma560", "impedance") => Some(Preset::Impedance(ImpedanceTable {
+            md: v(&[2.0, 2.0, 2.0, 0.02, 0.02, 0.02]),
+            dd: v(&[100.0, 100.0, 100.0, 0.6, 0.6, 0.6]),
+            kd: v(&[500.0, 500.0, 500.0, 5.0, 5.0, 5.0]),
+            filter_hz: None,
+        })),
+        ("puma560", "stiffness") => Some(Preset::Stiffness(StiffnessTable {
+            k: v(&[2000.0, 2000.0, 2000.0, 2.0, 2.0, 2.0]),
+            d: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
+        })),
+        ("puma560", "restoring_force") => Some(Preset::Restoring(RestoringTable {
+            kp: v(&[2000.0, 2000.0, 2000.0, 2.0, 2.0, 2.0]),
+            kv: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
+            gravity_compensation: Some(true),
+        })),
+        ("puma560", "ik_joint_pd") => Some(Preset::IkJointPd(IkJointPdTable {
+            kp: v(&[300.0, 300.0, 150.0, 1.0, 1.0, 0.5]),
+            kd: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
+        })),
+        ("puma560", "resolved_acceleration") => Some(Preset::Resolved(ResolvedTable { kp: v(&[400.0]), kv: v(&[40.0]) })),
+        _ => None,
+    }
+}
+
+/// A gain preset: the table of one controller kind.
+#[derive(Debug, Clone)]
+pub enum Preset {
+    /// §9 (d).
+    Force(ForceTable),
+    /// §9 (e).
+    Hybrid(HybridTable),
+    /// §9 (f).
+    Impedance(ImpedanceTable),
+    /// §9 (g).
+    Stiffness(StiffnessTable),
+    /// §9 (b).
+    Restoring(RestoringTable),
+    /// §9 (a).
+    IkJointPd(IkJointPdTable),
+    /// §9 (c), task space.
+    Resolved(ResolvedTable),
+}
+
+/// The task rows a contact controller acts on: planar arms (x, y); spatial
+/// arms with 6 joints the full pose (force control: position only, the hand
+/// ball's force has no moment about its centre); other spatial arms (x, y, z).
+pub fn task_space(kind: &str, planar: bool, n: usize) -> TaskSpace {
+    if planar {
+        TaskSpace::planar()
+    } else if n >= 6 && kind != "force" {
+        TaskSpace::pose()
+    } else {
+        TaskSpace::position()
+    }
+}
+
+/// A controller built for a contact task, with the figures the task needs.
+pub struct BuiltController {
+    /// The law.
+    pub controller: Box<dyn Controller>,
+    /// Its stiffness along the surface normal [N/m] (stiffness, restoring
+    /// force, impedance): the reference penetration is F_d / this.
+    pub normal_stiffness: Option<f64>,
+}
+
+/// Builds contact controller `kind` for `scene` on the controller's model
+/// `model`, with the surface normal along task row `normal_row`: the
+/// mechanism's preset merged with `[controller.<kind>]` (scene keys win).
+/// Errors name `controller.<kind>.<key>`.
+pub fn build_controller(
+    scene: &Scene,
+    kind: &str,
+    model: &Model,
+    planar: bool,
+    normal_row: usize,
+) -> Result<BuiltController, SceneError> {
+    let n = model.dof();
+    let task = task_space(kind, planar, n);
+    let mech = scene.mechanism.builtin.as_deref().unwrap_or("");
+    let pre = preset(mech, kind);
+    let c = &scene.controller;
+    let field = |k: &str| format!("controller.{kind}.{k}");
+    let missing = |k: &str| scene.error(&field(k), "missing", format!("no preset for mechanism {mech:?}: give {k}"));
+    // Task vector: 1 entry (all rows) or one per task row.
+    let tv = |k: &str, v: &Option<Vec<f64>>| -> Result<Vector6<f64>, SceneError> {
+        let v = v.as_ref().ok_or_else(|| missing(k))?;
+        let m = task.dim();
+        if v.len() != 1 && v.len() != m {
+            return Err(scene.error(&field(k), format!("{v:?}"), format!("needs 1 or {m} entries (task rows {:?})", task.selected())));
+        }
+        let mut out = Vector6::zeros();
+        for (a, &r) in task.selected().iter().enumerate() {
+            let x = if v.len() == 1 { v[0] } else { v[a] };
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(scene.error(&field(k), x, "gains must be finite and >= 0"));
+            }
+            out[r] = x;
+        }
+        Ok(out)
+    };
+    let jv = |k: &str, v: &Option<Vec<f64>>| -> Result<Vec<f64>, SceneError> {
+        let v = v.as_ref().ok_or_else(|| missing(k))?;
+        if v.len() != 1 && v.len() != n {
+            return Err(scene.error(&field(k), format!("{v:?}"), format!("needs 1 or {n} entries (one per joint)")));
+        }
+        if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+            return Err(scene.error(&field(k), x, "gains must be finite and >= 0"));
+        }
+        Ok(if v.len() == 1 { vec![v[0]; n] } else { v.clone() })
+    };
+    let model_err = |e: mechanics::ModelError| scene.error(&format!("controller.{kind}"), "gains", e.to_string());
+    let m = model.clone();
+    let built = match kind {
+        "force" => {
+            let s = c.force.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Force(p)) => p, _ => ForceTable::default() };
+            let gains = ForceGains {
+                kf: tv("kf", &s.kf.or(p.kf))?,
+                ki: tv("ki", &s.ki.or(p.ki))?,
+                dx: tv("dx", &s.dx.or(p.dx))?,
+                kv: jv("kv", &s.kv.or(p.kv))?,
+                integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
+                filter_hz: s.filter_hz.or(p.filter_hz),
+            };
+            BuiltController { controller: Box::new(ForceControl::new(m, task, gains).map_err(model_err)?), normal_stiffness: None }
+        }
+        "hybrid" => {
+            let s = c.hybrid.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Hybrid(p)) => p, _ => HybridTable::default() };
+            let gains = HybridGains {
+                kp: tv("kp", &s.kp.or(p.kp))?,
+                kv: tv("kv", &s.kv.or(p.kv))?,
+                kf: tv("kf", &s.kf.or(p.kf))?,
+                ki: tv("ki", &s.ki.or(p.ki))?,
+                df: tv("df", &s.df.or(p.df))?,
+                integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
+                filter_hz: s.filter_hz.or(p.filter_hz),
+            };
+            let mut rows = [true; 6];
+            rows[normal_row] = false;
+            let ctrl = HybridControl::new(m, task, Matrix3::identity(), rows, gains).map_err(model_err)?;
+            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
+        }
+        "impedance" => {
+            let s = c.impedance.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Impedance(p)) => p, _ => ImpedanceTable::default() };
+            let gains = ImpedanceGains {
+                md: tv("md", &s.md.or(p.md))?,
+                dd: tv("dd", &s.dd.or(p.dd))?,
+                kd: tv("kd", &s.kd.or(p.kd))?,
+                filter_hz: s.filter_hz.or(p.filter_hz),
+            };
+            let kn = gains.kd[normal_row];
+            BuiltController {
+                controller: Box::new(ImpedanceControl::new(m, task, gains).map_err(model_err)?),
+                normal_stiffness: Some(kn),
+            }
+        }
+        "stiffness" => {
+            let s = c.stiffness.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Stiffness(p)) => p, _ => StiffnessTable::default() };
+            let k = tv("k", &s.k.or(p.k))?;
+            let d = jv("d", &s.d.or(p.d))?;
+            BuiltController {
+                controller: Box::new(StiffnessControl::diagonal(m, task, k, d).map_err(model_err)?),
+                normal_stiffness: Some(k[normal_row]),
+            }
+        }
+        "restoring_force" => {
+            let s = c.restoring_force.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Restoring(p)) => p, _ => RestoringTable::default() };
+            let kp = tv("kp", &s.kp.or(p.kp))?;
+            let kv = jv("kv", &s.kv.or(p.kv))?;
+            let g = s.gravity_compensation.or(p.gravity_compensation).unwrap_or(true);
+            let ctrl = RestoringForce::new(m, task, kp, kv).map_err(model_err)?.with_gravity_compensation(g);
+            BuiltController { controller: Box::new(ctrl), normal_stiffness: Some(kp[normal_row]) }
+        }
+        "ik_joint_pd" => {
+            let s = c.ik_joint_pd.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::IkJointPd(p)) => p, _ => IkJointPdTable::default() };
+            let source = JointSource::HandIk { task, iterations: 1, lambda: 1e-3 };
+            let ctrl = IkJointPd::new(m, source, jv("kp", &s.kp.or(p.kp))?, jv("kd", &s.kd.or(p.kd))?).map_err(model_err)?;
+            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
+        }
+        "resolved_acceleration" => {
+            let s = c.resolved_acceleration.clone().unwrap_or_default();
+            let p = match pre { Some(Preset::Resolved(p)) => p, _ => ResolvedTable::default() };
+            let ctrl = ResolvedAcceleration::new(m, task, tv("kp", &s.kp.or(p.kp))?, tv("kv", &s.kv.or(p.kv))?)
+                .map_err(model_err)?;
+            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
+        }
+        other => {
+            return Err(scene.error(
+                "controller.kind",
+                format!("{other:?}"),
+                format!("contact controllers: {}", CONTACT_CONTROLLERS.join(", ")),
+            ))
+        }
+    };
+    Ok(built)
+}
+
+/// Whether every joint axis of `model` at `q` is parallel to Σ0's z (a planar arm in the x–y plane).
+fn is_planar(model: &Model, q: &[f64]) -> Result<bool, mechanics::ModelError> {
+    let mut d = Data::new(model);
+    fk_all(model, &mut d, q)?;
+    Ok(d.joint_axes.iter().all(|a| a.x.abs() < 1e-9 && a.y.abs() < 1e-9))
+}
+
+/// Index (0, 1, 2) of the Σ0 axis the (axis-aligned, unit) normal lies on.
+fn normal_axis(n: &[f64; 3]) -> Option<usize> {
+    let nz: Vec<usize> = (0..3).filter(|&k| n[k] != 0.0).collect();
+    (nz.len() == 1 && n[nz[0]].abs() == 1.0).then(|| nz[0])
+}
+
+/// `[task]` rules (called by [`Scene::validate`]): kind, surface, normal,
+/// kind-specific keys, and the controller named in `controller.kind` plus
+/// every per-controller table present must build.
+pub fn validate_task(scene: &Scene) -> Result<(), SceneError> {
+    let t = scene.task.as_ref().expect("contact scene");
+    if !["press", "slide", "guarded"].contains(&t.kind.as_str()) {
+        return Err(scene.error("task.kind", format!("{:?}", t.kind), "supported: \"press\", \"slide\", \"guarded\""));
+    }
+    if !scene.environment.boxes.iter().any(|b| b.name == t.surface) {
+        let names: Vec<&str> = scene.environment.boxes.iter().map(|b| b.name.as_str()).collect();
+        return Err(scene.error("task.surface", format!("{:?}", t.surface), format!("no such [[environment.box]]; boxes: {names:?}")));
+    }
+    let axis = normal_axis(&t.normal)
+        .ok_or_else(|| scene.error("task.normal", format!("{:?}", t.normal), "must be a unit axis of Σ0: ±x, ±y or ±z"))?;
+    scene.check_positive("task.force", t.force)?;
+    for (k, v) in [
+        ("task.approach_time", t.approach_time),
+        ("task.force_ramp", t.force_ramp),
+        ("task.length", t.length),
+        ("task.speed", t.speed),
+        ("task.accel", t.accel),
+        ("task.approach_speed", t.approach_speed),
+        ("task.approach_accel", t.approach_accel),
+        ("task.max_travel", t.max_travel),
+        ("task.threshold", t.threshold),
+        ("task.steady_window", t.steady_window),
+    ] {
+        if let Some(v) = v {
+            scene.check_positive(k, v)?;
+        }
+    }
+    for (k, v) in [("task.force_start", t.force_start), ("task.press_depth", t.press_depth), ("task.press_time", t.press_time)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(scene.error(k, v, "must be >= 0"));
+            }
+        }
+    }
+    if t.kind == "slide" {
+        let d = t.direction.ok_or_else(|| scene.error("task.direction", "missing", "a slide needs a unit direction along the surface"))?;
+        let dv = Vector3::from(d);
+        if (dv.norm() - 1.0).abs() > 1e-6 || dv.dot(&Vector3::from(t.normal)).abs() > 1e-6 {
+            return Err(scene.error("task.direction", format!("{d:?}"), "must be a unit vector perpendicular to task.normal"));
+        }
+        if t.length.is_none() || t.speed.is_none() {
+            return Err(scene.error("task.length/speed", "missing", "a slide needs length [m] and speed [m/s]"));
+        }
+    }
+    if t.kind == "guarded" && t.approach_speed.is_none() {
+        return Err(scene.error("task.approach_speed", "missing", "a guarded move needs approach_speed [m/s]"));
+    }
+    let model = scene.model()?;
+    let planar = is_planar(&model, &scene.initial.q).map_err(|e| scene.error("initial.q", format!("{:?}", scene.initial.q), e.to_string()))?;
+    if planar && axis == 2 {
+        return Err(scene.error("task.normal", format!("{:?}", t.normal), "a planar (x–y) arm needs a normal along ±x or ±y"));
+    }
+    let c = &scene.controller;
+    let mut kinds = vec![c.kind.clone()];
+    for (k, present) in [
+        ("force", c.force.is_some()),
+        ("hybrid", c.hybrid.is_some()),
+        ("impedance", c.impedance.is_some()),
+        ("stiffness", c.stiffness.is_some()),
+        ("restoring_force", c.restoring_force.is_some()),
+        ("ik_joint_pd", c.ik_joint_pd.is_some()),
+        ("resolved_acceleration", c.resolved_acceleration.is_some()),
+    ] {
+        if present {
+            kinds.push(k.into());
+        }
+    }
+    for k in &kinds {
+        build_controller(scene, k, &model, planar, axis)?;
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// The task reference.
+// ---------------------------------------------------------------------------
+
+/// The hand and force reference of a contact task (Σ0).
+pub enum TaskReference {
+    /// Press / slide: a hand path (lines and holds) and a force ramp.
+    Path {
+        /// Hand path.
+        path: HandPath,
+        /// Force reference (hand on the environment).
+        force: ForceProfile,
+    },
+    /// Guarded move: approach until contact, then hold and ramp the force.
+    Guarded(GuardedMove),
+}
+
+impl TaskReference {
+    /// Writes the hand and force parts of `r` at time `t` [s] given the
+    /// sensed wrench (Σ0, for the guarded move's switch).
+    pub fn update(&mut self, t: f64, wrench: Option<&Vector6<f64>>, r: &mut Reference) {
+        match self {
+            TaskReference::Path { path, force } => {
+                path.sample_into(t, &mut r.hand);
+                r.force = force.sample(t);
+            }
+            TaskReference::Guarded(g) => {
+                g.update(t, wrench, r);
+            }
+        }
+    }
+}
+
+/// The geometry of a contact task, in Σ0.
+#[derive(Debug, Clone, Copy)]
+pub struct TaskGeometry {
+    /// Outward unit normal n of the pressed face.
+    pub normal: Vector3<f64>,
+    /// Σ0 axis of n (0, 1, 2) = the force row of the task.
+    pub axis: usize,
+    /// A point of the face [m].
+    pub surface_point: Vector3<f64>,
+    /// Hand start pose (FK of `initial.q`).
+    pub start: Transform,
+    /// Hand centre position that just touches the face, straight along −n from the start [m].
+    pub touch: Vector3<f64>,
+}
+
+impl TaskGeometry {
+    /// Geometry of `task` for a hand ball of radius `radius` starting at `start`.
+    pub fn new(scene: &Scene, task: &Task, start: Transform, radius: f64) -> TaskGeometry {
+        let b = scene.environment.boxes.iter().find(|b| b.name == task.surface).expect("validated surface");
+        let n = Vector3::from(task.normal);
+        let rot = box_rotation(&b.rpy);
+        let local = rot.transpose() * n;
+        let half = Vector3::from(b.size) * 0.5;
+        let offset: f64 = (0..3).map(|i| local[i].abs() * half[i]).sum();
+        let surface_point = Vector3::from(b.position) + n * offset;
+        let height = n.dot(&(start.pos - surface_point));
+        let touch = start.pos - n * (height - radius);
+        TaskGeometry { normal: n, axis: normal_axis(&task.normal).expect("validated normal"), surface_point, start, touch }
+    }
+
+    /// Normal force F_n = −n · f [N] of a wrench f (hand on the environment, Σ0).
+    pub fn normal_force(&self, w: &Vector6<f64>) -> f64 {
+        -self.normal.dot(&Vector3::new(w[0], w[1], w[2]))
+    }
+
+    /// ‖(I − n nᵀ)(p_d − p)‖ [m].
+    pub fn tangential_error(&self, p_ref: &Vector3<f64>, p: &Vector3<f64>) -> f64 {
+        let e = p_ref - p;
+        (e - self.normal * self.normal.dot(&e)).norm()
+    }
+}
+
+fn box_rotation(rpy: &[f64; 3]) -> Matrix3<f64> {
+    rot_from_rpy(Rpy { roll: rpy[0], pitch: rpy[1], yaw: rpy[2] })
+}
+
+/// The task's reference for a controller whose reference penetration is
+/// `depth` [m] (beyond the touching point along −n).
+pub fn task_reference(task: &Task, g: &TaskGeometry, depth: f64) -> Result<TaskReference, mechanics::ModelError> {
+    let n = g.normal;
+    let rot = g.start.rot;
+    let approach = task.approach_time.unwrap_or(0.3);
+    let force_start = task.force_start.unwrap_or(approach);
+    let ramp = task.force_ramp.unwrap_or(0.3);
+    let f = -n * task.force;
+    let force = ForceProfile { target: Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0), start: force_start, ramp };
+    let pressed = Transform::new(rot, g.touch - n * depth);
+    match task.kind.as_str() {
+        "press" => {
+            let path = HandPath::starting_at(&g.start).line_to(&pressed, Timing::Quintic(approach))?;
+            Ok(TaskReference::Path { path, force })
+        }
+        "slide" => {
+            let slide_start = force_start + task.press_time.unwrap_or(0.5);
+            let dir = Vector3::from(task.direction.expect("validated"));
+            let end = Transform::new(rot, pressed.pos + dir * task.length.expect("validated"));
+            let timing = Timing::Trapezoid { v_max: task.speed.expect("validated"), a_max: task.accel.unwrap_or(1.0) };
+            let path = HandPath::starting_at(&g.start)
+                .line_to(&pressed, Timing::Quintic(approach))?
+                .hold((slide_start - approach).max(0.0))?
+                .line_to(&end, timing)?;
+            Ok(TaskReference::Path { path, force })
+        }
+        _ => {
+            let mut gm = GuardedMove::new(
+                &g.start,
+                -n,
+                task.approach_speed.expect("validated"),
+                task.approach_accel.unwrap_or(1.0),
+                task.max_travel.unwrap_or(0.1),
+                task.threshold.unwrap_or(1.0),
+            )?;
+            gm.press_depth = depth;
+            gm.hold_force = task.force;
+            gm.force_ramp = ramp;
+            Ok(TaskReference::Guarded(gm))
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The run.
+// ---------------------------------------------------------------------------
+
+/// An abnormal stop as written to `summary.json`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StopRecord {
+    /// Time of the stop [s].
+    pub time: f64,
+    /// Cause, as the maintenance function words it.
+    pub cause: String,
+}
+
+/// A controller parameter as written to `summary.json` / compare tables.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ParamRecord {
+    /// Name.
+    pub name: String,
+    /// Values.
+    pub values: Vec<f64>,
+    /// Unit.
+    pub unit: String,
+}
+
+/// §9 figures of one contact run (`summary.json` → `contact`), the issue-7
+/// metrics ([`ContactMetrics`]) plus the steady force error.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ContactFigures {
+    /// Task kind.
+    pub task: String,
+    /// Controller name (`mechanics::control::Controller::name`).
+    pub controller: String,
+    /// Its gains and options.
+    pub params: Vec<ParamRecord>,
+    /// Final normal-force target F_d [N].
+    pub force_target: f64,
+    /// Reference penetration given to the controller [m].
+    pub press_depth: f64,
+    /// RMS normal-force error from first contact [N].
+    pub force_rms_error: f64,
+    /// max |F_n − F_d| over the final steady window [N].
+    pub force_steady_error: f64,
+    /// Mean F_n over the final steady window [N].
+    pub force_steady_mean: f64,
+    /// Peak overshoot over F_d [N].
+    pub force_overshoot: f64,
+    /// 2 % settling time from first contact [s] (null: never settled).
+    pub settling_time: Option<f64>,
+    /// RMS tangential error [m].
+    pub tangential_rms: f64,
+    /// Max tangential error [m].
+    pub tangential_max: f64,
+    /// Largest normal force within 0.1 s of first contact [N].
+    pub impact_peak: Option<f64>,
+    /// First contact time [s].
+    pub first_contact: Option<f64>,
+    /// Time out of contact after first contact [s].
+    pub time_out_of_contact: f64,
+    /// ∫ τᵀτ dt [N²·m²·s].
+    pub effort: f64,
+    /// Number of abnormal stops.
+    pub abnormal_stops: usize,
+    /// The stops (time, cause).
+    pub stop_events: Vec<StopRecord>,
+    /// True when the run ended before `simulation.duration` (abnormal stop).
+    pub ended_early: bool,
+}
+
+/// Logged series of a contact run (one entry per control tick).
+#[derive(Debug, Clone, Default)]
+pub struct ContactLog {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Joint angles, n per tick, row-major [rad].
+    pub q: Vec<f64>,
+    /// Joint rates as sensed, n per tick [rad/s].
+    pub qd: Vec<f64>,
+    /// Applied torques, n per tick [N·m].
+    pub tau: Vec<f64>,
+    /// Physics hand position (Σ0) [m].
+    pub hand: Vec<Vector3<f64>>,
+    /// Hand reference position (Σ0) [m].
+    pub hand_ref: Vec<Vector3<f64>>,
+    /// Sensed wrench (hand on environment, Σ0).
+    pub wrench: Vec<Vector6<f64>>,
+    /// Normal force [N].
+    pub fn_: Vec<f64>,
+    /// Normal force reference [N].
+    pub fn_ref: Vec<f64>,
+    /// Tangential error [m].
+    pub tangential: Vec<f64>,
+    /// Drivers cut (after the tick).
+    pub stopped: Vec<bool>,
+}
+
+/// Result of [`simulate`].
+pub struct ContactRun {
+    /// The figures.
+    pub figures: ContactFigures,
+    /// The series.
+    pub log: ContactLog,
+    /// Number of joints.
+    pub n: usize,
+    /// Physics steps taken.
+    pub physics_steps: usize,
+    /// Control ticks taken.
+    pub ticks: usize,
+    /// Model changes for the engine.
+    pub adjustments: Vec<String>,
+    /// Task geometry.
+    pub geometry: TaskGeometry,
+}
+
+/// What a frame needs besides the state: the fixed scene parts.
+pub struct FrameContext<'a> {
+    spec: &'a ArmSpec,
+    shapes: Vec<draw::LinkShape>,
+    boxes: Vec<(Isometry3<f64>, Vector3<f64>)>,
+    camera: Camera,
+    toward_viewer: Vector3<f64>,
+    radius: f64,
+    hand_radius: f64,
+    title: String,
+}
+
+impl FrameContext<'_> {
+    /// Draw list of the current state: arm (physics body), environment
+    /// boxes, hand ball, contact-force arrow (the environment's reaction on
+    /// the hand, −f, 1 cm per N, so it points out of the surface).
+    fn draw(&self, world: &ArmWorld, wrench0: &Vector6<f64>, t: f64) -> DrawList {
+        let body = world.link_poses();
+        let mut list =
+            draw::arm_frame_with_legend(
+                &self.spec.base,
+                &body,
+                &[],
+                &self.shapes,
+                &world.hand_pose(),
+                self.radius,
+                self.toward_viewer,
+                &self.title,
+                t,
+                "physics (rapier)   red arrow: contact force on the hand (1 cm/N)",
+            );
+        // Spatial views look through the boxes (translucent) so a hand behind a wall stays visible.
+        let wall = if self.toward_viewer == Vector3::zeros() {
+            DrawMaterial { color: Color { r: 0.78, g: 0.74, b: 0.66, a: 0.35 }, style: Style::Ghost }
+        } else {
+            DrawMaterial { color: Color { r: 0.78, g: 0.74, b: 0.66, a: 1.0 }, style: Style::Solid }
+        };
+        for (pose, half) in &self.boxes {
+            list.cuboid(*pose, *half, wall);
+        }
+        let hand = world.hand_pose();
+        let c = Point3::from(hand.translation.vector);
+        list.sphere(c, self.hand_radius, DrawMaterial { color: Color { r: 0.35, g: 0.35, b: 0.4, a: 1.0 }, style: Style::Solid });
+        let f = self.spec.base.rotation * Vector3::new(wrench0[0], wrench0[1], wrench0[2]);
+        if f.norm() > 0.2 {
+            let lift = self.toward_viewer * 2.0 * self.hand_radius;
+            list.arrow(c + lift, c + lift - f * 0.01, 0.004, DrawMaterial { color: Color { r: 0.85, g: 0.1, b: 0.1, a: 1.0 }, style: Style::Solid });
+        }
+        list
+    }
+}
+
+/// Runs the contact task of `scene` with controller `kind` (gains: the
+/// preset merged with `[controller.<kind>]`). `frame` is called at the ticks `frame_at`
+/// selects with the draw list and time, for rendering.
+pub fn simulate(
+    scene: &Scene,
+    kind: &str,
+    frame_at: &dyn Fn(usize, usize) -> bool,
+    frame: &mut dyn FnMut(&FrameContext, DrawList, f64) -> Result<(), SceneError>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ContactRun, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let model_err = |source| SceneError::Model { scene: name.clone(), source };
+    let task = scene.task.as_ref().expect("contact scene");
+    let hand = scene.hand.as_ref().expect("validated hand");
+    let hand_spec = HandSpec {
+        shape: HandShape::Ball { radius: hand.radius },
+        material: Material { friction: hand.friction, restitution: hand.restitution },
+    };
+    let build = BuildOptions { link_radius: scene.mechanism.link_radius, hand: Some(hand_spec), ..BuildOptions::default() };
+    let built = ArmSpec::from_model(&scene.engine_model()?, &build).map_err(sim_err)?;
+    let spec = built.spec;
+    let (model, adjustments) = realisable_model(&scene.model()?, &build).map_err(sim_err)?;
+    let n = model.dof();
+    let q0 = scene.initial.q.clone();
+    let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
+    let dt = scene.simulation.dt;
+    let mut world = ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
+    let mut boxes = Vec::new();
+    for b in &scene.environment.boxes {
+        let rot = UnitQuaternion::from_matrix(&box_rotation(&b.rpy));
+        let pose = spec.base * Isometry3::from_parts(Translation3::from(Vector3::from(b.position)), rot);
+        let half = Vector3::from(b.size) * 0.5;
+        world.add_static_box(&pose, &half, Material { friction: b.friction, restitution: b.restitution });
+        boxes.push((pose, half));
+    }
+    let force_sensor = match &scene.force_sensor {
+        None => ForceSensor::ideal(),
+        Some(fs) => {
+            let adc = |range: Option<f64>, noise: f64| -> Result<Option<Adc>, SceneError> {
+                match (fs.bits, range) {
+                    (Some(bits), Some(r)) => Ok(Some(Adc::new(bits, r, noise).map_err(sim_err)?)),
+                    _ => Ok(None),
+                }
+            };
+            ForceSensor::new(adc(fs.range, fs.noise_std)?, adc(fs.moment_range, 0.0)?, fs.seed)
+        }
+    };
+    let maintenance = match &scene.safety {
+        None => None,
+        Some(s) => {
+            let mut lim = SafetyLimits::none(n);
+            if let Some(f) = s.hand_force {
+                lim.hand_force = f;
+            }
+            if let Some(e) = &s.effort {
+                lim.effort = e.clone();
+            }
+            if let Some(v) = &s.velocity {
+                lim.velocity = v.clone();
+            }
+            Some(Maintenance::new(lim, n).map_err(sim_err)?)
+        }
+    };
+    let steps_per_tick = scene.steps_per_tick();
+    let mut rig = Rig::new(world, ActuatorBank::ideal(n), JointSensors::exact(n), Some(force_sensor), maintenance, steps_per_tick)
+        .map_err(sim_err)?;
+    let period = rig.tick_period();
+
+    let planar = is_planar(&model, &q0).map_err(model_err)?;
+    let start = model.fkine(&q0).map_err(model_err)?;
+    let geometry = TaskGeometry::new(scene, task, start, hand.radius);
+    let BuiltController { controller: mut ctrl, normal_stiffness } = build_controller(scene, kind, &model, planar, geometry.axis)?;
+    let depth = task.press_depth.unwrap_or(match normal_stiffness {
+        Some(k) if k > 0.0 => task.force / k,
+        _ => DEFAULT_PRESS_DEPTH,
+    });
+    let mut reference_gen = task_reference(task, &geometry, depth).map_err(model_err)?;
+    ctrl.reset();
+
+    let fctx = frame_context(scene, kind, &spec, &model, &q0, &geometry, boxes, planar).map_err(model_err)?;
+
+    let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
+    let mut log = ContactLog::default();
+    let mut sensed = SensedState::new(n);
+    let mut reference = Reference::zeros(n);
+    let mut kin = Data::new(&model);
+    let mut u = vec![0.0; n];
+    let mut physics_steps = 0usize;
+    let mut ended_early = false;
+    let mut ticks_taken = 0usize;
+    let mut coast_until: Option<usize> = None;
+    let base_inv = spec.base.inverse();
+    for tick in 0..=ticks {
+        // 1. sense
+        let r = rig.readings();
+        let t = tick as f64 * period;
+        sensed.t = t;
+        sensed.q.copy_from_slice(&r.q);
+        sensed.qd.copy_from_slice(&r.qd);
+        fk_all(&model, &mut kin, &sensed.q).map_err(model_err)?;
+        let r_0e = kin.hand.rot;
+        sensed.set_wrench_from_hand_axes(&r_0e, &r.wrench);
+        let w0 = sensed.wrench.expect("just set");
+        // 2. reference
+        reference_gen.update(t, Some(&w0), &mut reference);
+        if frame_at(tick, ticks) {
+            let list = fctx.draw(&rig.world, &w0, t);
+            frame(&fctx, list, t)?;
+        }
+        if tick == ticks || coast_until.is_some_and(|k| tick >= k) {
+            break;
+        }
+        let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
+        // 3. control, 4. actuate + step
+        ctrl.update(period, &sensed, &reference, &mut u)
+            .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
+        let fired = rig.tick(&u, None).map_err(sim_err)?;
+        physics_steps += steps_per_tick;
+        ticks_taken += 1;
+        // 5. log: the state at t and the torque applied over [t, t + period).
+        log.t.push(t);
+        log.q.extend_from_slice(&sensed.q);
+        log.qd.extend_from_slice(&sensed.qd);
+        log.tau.extend_from_slice(rig.world.applied_torques());
+        log.hand.push(p_true);
+        log.hand_ref.push(reference.hand.position);
+        log.wrench.push(w0);
+        log.fn_.push(geometry.normal_force(&w0));
+        log.fn_ref.push(geometry.normal_force(&reference.force));
+        log.tangential.push(geometry.tangential_error(&reference.hand.position, &p_true));
+        log.stopped.push(!rig.readings().drives_on);
+        if fired.is_some() {
+            // Drivers cut: log a short coast (τ = 0), then end the run.
+            ended_early = true;
+            coast_until = Some(tick + (STOP_COAST / period).round().max(1.0) as usize);
+        }
+        if tick % 100 == 0 {
+            progress(tick as f64 / ticks.max(1) as f64);
+        }
+    }
+    progress(1.0);
+    let figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
+    Ok(ContactRun { figures, log, n, physics_steps, ticks: ticks_taken, adjustments: adjustments.iter().map(ToString::to_string).collect(), geometry })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn figures(
+    task: &Task,
+    kind: &str,
+    ctrl: &dyn Controller,
+    depth: f64,
+    log: &ContactLog,
+    n: usize,
+    events: &[sim::StopEvent],
+    ended_early: bool,
+) -> ContactFigures {
+    let series = ContactSeries {
+        t: &log.t,
+        normal_force: &log.fn_,
+        normal_force_ref: &log.fn_ref,
+        tangential_error: &log.tangential,
+        tau: &log.tau,
+        n,
+        stopped: &log.stopped,
+    };
+    let m: ContactMetrics = contact_metrics(&series, &ContactThresholds::default());
+    let t_end = log.t.last().copied().unwrap_or(0.0);
+    let window = task.steady_window.unwrap_or(0.25);
+    let tail: Vec<f64> = log.t.iter().zip(&log.fn_).filter(|(t, _)| **t >= t_end - window).map(|(_, f)| *f).collect();
+    let steady_err = tail.iter().fold(0.0f64, |a, f| a.max((f - task.force).abs()));
+    let steady_mean = if tail.is_empty() { 0.0 } else { tail.iter().sum::<f64>() / tail.len() as f64 };
+    let _ = kind;
+    ContactFigures {
+        task: task.kind.clone(),
+        controller: ctrl.name().into(),
+        params: ctrl.params().into_iter().map(|p| ParamRecord { name: p.name.into(), values: p.values, unit: p.unit.into() }).collect(),
+        force_target: task.force,
+        press_depth: depth,
+        force_rms_error: m.force_rms_error,
+        force_steady_error: steady_err,
+        force_steady_mean: steady_mean,
+        force_overshoot: m.force_overshoot,
+        settling_time: m.settling_time,
+        tangential_rms: m.tangential_rms,
+        tangential_max: m.tangential_max,
+        impact_peak: m.impact_peak,
+        first_contact: m.first_contact,
+        time_out_of_contact: m.time_out_of_contact,
+        effort: m.effort,
+        abnormal_stops: m.abnormal_stops,
+        stop_events: events.iter().map(|e| StopRecord { time: e.time, cause: e.to_string() }).collect(),
+        ended_early,
+    }
+}
+
+/// Camera and fixed draw parts: planar arms an orthographic x–y view framing
+/// the reach and the touch point; spatial arms an isometric perspective view
+/// of the arm at q0 and the task's working area.
+#[allow(clippy::too_many_arguments)]
+fn frame_context<'a>(
+    scene: &Scene,
+    kind: &str,
+    spec: &'a ArmSpec,
+    model: &Model,
+    q0: &[f64],
+    g: &TaskGeometry,
+    boxes: Vec<(Isometry3<f64>, Vector3<f64>)>,
+    planar: bool,
+) -> Result<FrameContext<'a>, mechanics::ModelError> {
+    let shapes: Vec<draw::LinkShape> = spec
+        .links
+        .iter()
+        .map(|l| draw::LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+        .collect();
+    let mut d = Data::new(model);
+    fk_all(model, &mut d, q0)?;
+    let mut points: Vec<Point3<f64>> = d.frames.iter().map(|f| spec.base * Point3::from(f.pos)).collect();
+    points.push(spec.base * Point3::from(g.touch));
+    if let Some(task) = &scene.task {
+        if let (Some(dir), Some(len)) = (task.direction, task.length) {
+            points.push(spec.base * Point3::from(g.touch + Vector3::from(dir) * len));
+        }
+    }
+    let o = spec.base * Point3::origin();
+    let (camera, toward) = if planar {
+        let reach = points.iter().map(|p| (p - o).norm()).fold(0.0f64, f64::max).max(0.05);
+        (Camera::planar_xy(o, 1.15 * reach), Vector3::z())
+    } else {
+        let b = Bounds::of_points(&points);
+        (Camera::perspective_view(View::Iso, &b, scene.output.width, scene.output.height, 40f64.to_radians()), Vector3::zeros())
+    };
+    let hand_radius = scene.hand.as_ref().map_or(0.02, |h| h.radius);
+    let title = format!("{} — {kind}", scene.name);
+    Ok(FrameContext { spec, shapes, boxes, camera, toward_viewer: toward, radius: scene.mechanism.link_radius, hand_radius, title })
+}
+
+impl FrameContext<'_> {
+    /// The camera of the frames.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+}
+
+/// Runs a contact scene with its `controller.kind` and writes
+/// `<out>/<name>/{log.csv, summary.json, plots/, frames/}` (called by
+/// [`crate::run_scene`] when the scene has a `[task]`).
+pub fn run_contact_scene(
+    scene: &Scene,
+    opts: &RunOptions,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SceneSummary, SceneError> {
+    let name = scene.name.clone();
+    let render_err = |source| SceneError::Render { scene: name.clone(), source };
+    std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
+    let want_frames = opts.frames && scene.output.frame_rate > 0.0;
+    let staging = Staging::new(&opts.out, &name, want_frames)?;
+    let frame_every = if want_frames {
+        ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1)
+    } else {
+        usize::MAX
+    };
+    let mut written = 0usize;
+    let frames_dir = staging.dir.join("frames");
+    let (w, h) = (scene.output.width, scene.output.height);
+    let run = simulate(
+        scene,
+        &scene.controller.kind,
+        &|tick, _| want_frames && tick % frame_every == 0,
+        &mut |ctx, list, _t| {
+            let renderer = frames.get(w, h).map_err(render_err)?;
+            let img = renderer.render(&list, ctx.camera()).map_err(render_err)?;
+            renders::save_png_atomic(&img, &frames_dir.join(format!("{written:06}.png"))).map_err(render_err)?;
+            written += 1;
+            Ok(())
+        },
+        progress,
+    )?;
+    write_log(&run, &staging.dir.join("log.csv"))?;
+    write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, "")?;
+    let checks = checks(scene, &run.figures);
+    let mut summary = SceneSummary {
+        scene: name.clone(),
+        duration: run.log.t.last().copied().unwrap_or(0.0),
+        physics_steps: run.physics_steps,
+        control_ticks: run.ticks,
+        frames: written,
+        metrics: Default::default(),
+        contact: Some(run.figures.clone()),
+        adjustments: run.adjustments.clone(),
+        passed: checks.iter().all(|c| c.pass),
+        checks,
+        out_dir: PathBuf::new(),
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    summary.out_dir = staging.commit()?;
+    Ok(summary)
+}
+
+/// The scene's contact `[checks]` against the run's figures (value ≤ threshold passes).
+pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
+    let c = &scene.checks;
+    [
+        ("max_force_error_rms", c.max_force_error_rms, f.force_rms_error),
+        ("max_force_steady_error", c.max_force_steady_error, f.force_steady_error),
+        ("max_force_overshoot", c.max_force_overshoot, f.force_overshoot),
+        ("max_tangential_error", c.max_tangential_error, f.tangential_max),
+        ("max_tangential_rms", c.max_tangential_rms, f.tangential_rms),
+        ("max_impact_peak", c.max_impact_peak, f.impact_peak.unwrap_or(0.0)),
+        ("max_time_out_of_contact", c.max_time_out_of_contact, f.time_out_of_contact),
+        ("max_abnormal_stops", c.max_abnormal_stops, f.abnormal_stops as f64),
+    ]
+    .into_iter()
+    .filter_map(|(name, threshold, value)| {
+        threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: value <= threshold })
+    })
+    .collect()
+}
+
+fn write_log(run: &ContactRun, path: &Path) -> Result<(), SceneError> {
+    let n = run.n;
+    let mut s = String::from("t");
+    for p in ["q", "qd", "tau"] {
+        for i in 1..=n {
+            let _ = write!(s, ",{p}{i}");
+        }
+    }
+    s.push_str(",hand_x,hand_y,hand_z,fx,fy,fz,mx,my,mz,fn,fn_ref,tangential_error,drives_on\n");
+    let l = &run.log;
+    let file = std::fs::File::create(path).map_err(io_err(path))?;
+    let mut out = std::io::BufWriter::new(file);
+    out.write_all(s.as_bytes()).map_err(io_err(path))?;
+    let mut row = String::with_capacity(512);
+    for k in 0..l.t.len() {
+        row.clear();
+        let _ = write!(row, "{}", l.t[k]);
+        for v in [&l.q, &l.qd, &l.tau] {
+            for x in &v[k * n..(k + 1) * n] {
+                let _ = write!(row, ",{x}");
+            }
+        }
+        let p = l.hand[k];
+        let w = l.wrench[k];
+        let _ = writeln!(
+            row,
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            p.x, p.y, p.z, w[0], w[1], w[2], w[3], w[4], w[5], l.fn_[k], l.fn_ref[k], l.tangential[k], (!l.stopped[k]) as u8
+        );
+        out.write_all(row.as_bytes()).map_err(io_err(path))?;
+    }
+    out.flush().map_err(io_err(path))
+}
+
+/// `plots/` (or a compare folder): `force_vs_time` (F_n of each run, and
+/// the reference of the first, dashed) and `tracking_error` (tangential
+/// error of each run), PNG and SVG. `suffix` is appended to the titles.
+pub fn write_plots(runs: &[(&str, &ContactLog)], dir: &Path, scene: &str, suffix: &str) -> Result<(), SceneError> {
+    use renders::plot::{LinePlot, Series as PlotSeries};
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let mut force = LinePlot::new(format!("{scene}: normal force{suffix}"), ("time", "s"), ("F_n", "N"));
+    if let Some((_, l)) = runs.first() {
+        force = force.series(PlotSeries::new("F_d (reference)", l.t.clone(), l.fn_ref.clone()).color(Color::DARK_GREY).dashed());
+    }
+    let mut track = LinePlot::new(format!("{scene}: tangential tracking error{suffix}"), ("time", "s"), ("‖(I − nnᵀ)(p_d − p)‖", "m"));
+    for (i, (name, l)) in runs.iter().enumerate() {
+        force = force.series(PlotSeries::new(format!("F_n {name}"), l.t.clone(), l.fn_.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
+        track = track.series(PlotSeries::new(name.to_string(), l.t.clone(), l.tangential.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
+    }
+    for (file, plot) in [("force_vs_time", &force), ("tracking_error", &track)] {
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("{file}.{ext}"));
+            plot.save(&path).map_err(|source| SceneError::Plot { scene: scene.into(), plot: format!("{file}.{ext}"), source })?;
+        }
+    }
+    Ok(())
+}
