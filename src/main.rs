@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use scenes::catalog::AnyScene;
 use scenes::runner::FrameRenderer;
 use scenes::{RunOptions, Scene, SceneSummary};
 
@@ -108,8 +109,8 @@ fn scene_files(files: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 fn list() -> Result<()> {
     for f in scene_files(&[])? {
-        let s = Scene::load(&f)?;
-        println!("{:<28} {}", s.name, s.description);
+        let s = AnyScene::load(&f)?;
+        println!("{:<28} {}", s.name(), s.description());
     }
     Ok(())
 }
@@ -118,14 +119,27 @@ fn list() -> Result<()> {
 fn run(args: &RunArgs, frames: bool) -> Result<bool> {
     let files = scene_files(&args.files)?;
     // Load and validate every scene before running any: bad input fails fast.
-    let scenes: Vec<Scene> = files.iter().map(|f| Scene::load(f)).collect::<Result<_, _>>()?;
+    let scenes: Vec<AnyScene> = files.iter().map(|f| AnyScene::load(f)).collect::<Result<_, _>>()?;
     let opts = RunOptions { out: args.out.clone(), frames };
     let mut renderer = FrameRenderer::default();
     let tty = std::io::stderr().is_terminal();
     let mut rows = Vec::new();
+    let mut ch7_rows = Vec::new();
     let mut all_pass = true;
-    for scene in &scenes {
+    for any in &scenes {
         let started = Instant::now();
+        let scene = match any {
+            AnyScene::Arm(s) => s,
+            AnyScene::Chapter7(s) => {
+                eprintln!("running {} ({})", s.name, s.path.display());
+                let summary = scenes::chapter7::run_chapter7(s, &args.out, frames, &mut renderer)?;
+                let secs = started.elapsed().as_secs_f64();
+                print_checks(&summary.scene, summary.passed, summary.duration, summary.frames, &summary.out_dir, &summary.checks, secs);
+                all_pass &= summary.passed;
+                ch7_rows.push((summary, secs));
+                continue;
+            }
+        };
         let bar = tty.then(|| {
             let b = indicatif::ProgressBar::new(1000);
             b.set_style(
@@ -151,7 +165,7 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
         all_pass &= summary.passed;
         rows.push((summary, secs));
     }
-    write_report(&args.out, &rows)?;
+    write_report(&args.out, &rows, &ch7_rows)?;
     Ok(all_pass)
 }
 
@@ -166,17 +180,24 @@ fn compare(args: &CompareArgs) -> Result<bool> {
 }
 
 fn print_summary(s: &SceneSummary, secs: f64) {
-    let verdict = if s.passed { "PASS" } else { "FAIL" };
-    println!(
-        "{verdict} {} — {:.2} s simulated in {secs:.2} s, {} frames → {}",
-        s.scene,
-        s.duration,
-        s.frames,
-        s.out_dir.display()
-    );
-    for c in &s.checks {
+    print_checks(&s.scene, s.passed, s.duration, s.frames, &s.out_dir, &s.checks, secs);
+}
+
+/// The verdict line of one scene and one line per check.
+fn print_checks(
+    scene: &str,
+    passed: bool,
+    duration: f64,
+    frames: usize,
+    out_dir: &Path,
+    checks: &[scenes::runner::CheckResult],
+    secs: f64,
+) {
+    let verdict = if passed { "PASS" } else { "FAIL" };
+    println!("{verdict} {scene} — {duration:.2} s simulated in {secs:.2} s, {frames} frames → {}", out_dir.display());
+    for c in checks {
         println!(
-            "    {} {:<20} {:.3e} (≤ {:.3e})",
+            "    {} {:<22} {:.3e} (limit {:.3e})",
             if c.pass { "ok  " } else { "FAIL" },
             c.name,
             c.value,
@@ -186,7 +207,7 @@ fn print_summary(s: &SceneSummary, secs: f64) {
 }
 
 /// `out/report.md`: one row per scene with its verdict and timing.
-fn write_report(out: &Path, rows: &[(SceneSummary, f64)]) -> Result<()> {
+fn write_report(out: &Path, rows: &[(SceneSummary, f64)], ch7: &[(scenes::chapter7::Chapter7Summary, f64)]) -> Result<()> {
     let mut md = String::from("# mechlab run report\n\n| scene | verdict | residual RMS | tracking max [rad] | replay max [rad] | frames | wall [s] |\n|---|---|---|---|---|---|---|\n");
     let mut contact = String::new();
     for (s, secs) in rows {
@@ -208,6 +229,20 @@ fn write_report(out: &Path, rows: &[(SceneSummary, f64)]) -> Result<()> {
     if !contact.is_empty() {
         md.push_str("\n## Contact tasks (§9)\n\n| scene | verdict | task | controller | force RMS err [N] | steady force err [N] | tangential max [m] | abnormal stops | frames | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|\n");
         md.push_str(&contact);
+    }
+    if !ch7.is_empty() {
+        md.push_str("\n## Parallel and wire mechanisms (§7)\n\n| scene | verdict | figures | frames | wall [s] |\n|---|---|---|---|---|\n");
+        for (s, secs) in ch7 {
+            let figures: Vec<String> = s.metrics.iter().map(|(k, v)| format!("{k} = {v:.3e}")).collect();
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {:.2} |\n",
+                s.scene,
+                if s.passed { "pass" } else { "FAIL" },
+                figures.join(", "),
+                s.frames,
+                secs
+            ));
+        }
     }
     scenes::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
     Ok(())

@@ -20,3 +20,49 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
     files.sort();
     Ok(files)
 }
+
+/// Any catalog entry: a serial-arm scene ([`crate::Scene`]) or a chapter-7
+/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key).
+#[derive(Debug, Clone)]
+pub enum AnyScene {
+    /// Serial arm (joint-space or contact task).
+    Arm(crate::Scene),
+    /// 3-RRR parallel link or wire-driven body.
+    Chapter7(crate::chapter7::Chapter7Scene),
+}
+
+impl AnyScene {
+    /// Reads and validates a scene file of either kind.
+    pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
+            crate::chapter7::Chapter7Scene::load(path).map(AnyScene::Chapter7)
+        } else {
+            crate::Scene::parse(&text, path).map(AnyScene::Arm)
+        }
+    }
+
+    /// Scene name.
+    pub fn name(&self) -> &str {
+        match self {
+            AnyScene::Arm(s) => &s.name,
+            AnyScene::Chapter7(s) => &s.name,
+        }
+    }
+
+    /// One-line description.
+    pub fn description(&self) -> &str {
+        match self {
+            AnyScene::Arm(s) => &s.description,
+            AnyScene::Chapter7(s) => &s.description,
+        }
+    }
+
+    /// The file it came from.
+    pub fn path(&self) -> &Path {
+        match self {
+            AnyScene::Arm(s) => &s.path,
+            AnyScene::Chapter7(s) => &s.path,
+        }
+    }
+}

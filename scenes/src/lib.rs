@@ -9,6 +9,7 @@
 //! abnormal-stop limits); [`compare`] runs one task with several controllers.
 
 pub mod catalog;
+pub mod chapter7;
 pub mod compare;
 pub mod contact;
 pub mod draw;

@@ -1,0 +1,431 @@
+//! §7 scenes: the 3-RRR parallel link following a circle and the 4-wire body
+//! following a figure-eight, closed loop on their rapier twins (`sim::parallel`,
+//! `sim::wire`), with frames (physics body solid, the analytic model as a
+//! ghost: the plate at the analytic FK of the *measured* active angles), a log,
+//! plots and checks. Scene files name `structure = "parallel_3rrr" |
+//! "wire_planar_4"` at the top level (see `scenes/catalog/parallel_3rrr_circle.toml`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use mechanics::parallel::{parallel_3rrr, Branches, Parallel3Rrr, PlanarPose};
+use mechanics::wire::{wire_planar_4, TensionObjective, WireMechanism};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use renders::{Camera, Color, DrawList, Material, Style};
+use serde::Deserialize;
+use sim::parallel::{run_circle, CircleReference, Feedforward, ParallelGains, ParallelOptions};
+use sim::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
+
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic, Staging};
+use crate::runner::{CheckResult, FrameRenderer};
+use crate::scene::Output;
+
+/// Which chapter-7 structure a scene runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Structure {
+    /// §7.1 3-RRR planar parallel link (`mechanics::parallel::parallel_3rrr`).
+    #[serde(rename = "parallel_3rrr")]
+    Parallel3rrr,
+    /// §7.3 planar body on four wires (`mechanics::wire::wire_planar_4`).
+    #[serde(rename = "wire_planar_4")]
+    WirePlanar4,
+}
+
+/// A chapter-7 scene file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Chapter7Scene {
+    /// Scene name (output folder `out/<name>/`).
+    pub name: String,
+    /// One line for `mechlab list`.
+    #[serde(default)]
+    pub description: String,
+    /// The structure.
+    pub structure: Structure,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Physics and control step [s].
+    pub dt: f64,
+    /// Plate/body reference: centre (x, y) [m], size [m] (circle radius, or
+    /// figure-eight half-widths a, b), frequency [Hz].
+    pub reference: PathSpec,
+    /// Feedback gains.
+    pub gains: Gains,
+    /// Frames.
+    #[serde(default)]
+    pub output: Output,
+    /// Thresholds.
+    #[serde(default)]
+    pub checks: Chapter7Checks,
+    /// The file it was read from.
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// `[reference]` of a chapter-7 scene.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSpec {
+    /// Centre of the path in Σ0 [m].
+    pub centre: [f64; 2],
+    /// Circle radius (3-RRR) [m].
+    pub radius: Option<f64>,
+    /// Figure-eight half-width along x (wire) [m].
+    pub a: Option<f64>,
+    /// Figure-eight half-height along y (wire) [m].
+    pub b: Option<f64>,
+    /// Repetition frequency [Hz].
+    pub frequency_hz: f64,
+}
+
+/// `[gains]` of a chapter-7 scene.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    /// Proportional gain (3-RRR: active-joint PD [N·m/rad]; wire: pose [1/s²]).
+    pub kp: f64,
+    /// Derivative gain (3-RRR [N·m·s/rad]; wire [1/s]).
+    pub kd: f64,
+    /// 3-RRR: add the closed-chain inverse dynamics as feedforward (computed torque).
+    #[serde(default)]
+    pub inverse_dynamics: bool,
+    /// Wire: target pretension t₀ [N] of the tension distribution (none: minimum norm).
+    pub pretension: Option<f64>,
+    /// 3-RRR: rapier substeps (closure accuracy; 2 by default).
+    #[serde(default = "two")]
+    pub substeps: usize,
+}
+
+fn two() -> usize {
+    2
+}
+
+/// `[checks]` of a chapter-7 scene: each present threshold is a pass/fail line.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Chapter7Checks {
+    /// Max plate/body position tracking error [m].
+    pub max_tracking_error: Option<f64>,
+    /// 3-RRR: max loop-closure drift [m].
+    pub max_closure_drift: Option<f64>,
+    /// 3-RRR: max gap between the measured plate and the analytic FK of the measured angles [m].
+    pub max_fk_gap: Option<f64>,
+    /// Wire: lowest allowed commanded tension [N] (usually t_min).
+    pub min_tension: Option<f64>,
+}
+
+/// Summary of a chapter-7 run (`summary.json`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Chapter7Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Frames written.
+    pub frames: usize,
+    /// Named figures of the run.
+    pub metrics: std::collections::BTreeMap<String, f64>,
+    /// Every check.
+    pub checks: Vec<CheckResult>,
+    /// True when every check passed.
+    pub passed: bool,
+    /// Output folder (not serialised).
+    #[serde(skip)]
+    pub out_dir: PathBuf,
+}
+
+impl Chapter7Scene {
+    /// True when `text` is a chapter-7 scene (it has a top-level `structure` key).
+    pub fn is_chapter7(text: &str) -> bool {
+        text.parse::<toml::Table>().is_ok_and(|t| t.contains_key("structure"))
+    }
+
+    /// Reads and validates a chapter-7 scene file.
+    pub fn load(path: &Path) -> Result<Chapter7Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let mut s: Chapter7Scene = toml::from_str(&text)
+            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        s.path = path.into();
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
+        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+    }
+
+    fn validate(&self) -> Result<(), SceneError> {
+        let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
+        pos("duration", self.duration)?;
+        pos("dt", self.dt)?;
+        pos("reference.frequency_hz", self.reference.frequency_hz)?;
+        match self.structure {
+            Structure::Parallel3rrr => pos("reference.radius", self.reference.radius.unwrap_or(f64::NAN))?,
+            Structure::WirePlanar4 => {
+                pos("reference.a", self.reference.a.unwrap_or(f64::NAN))?;
+                pos("reference.b", self.reference.b.unwrap_or(f64::NAN))?;
+            }
+        }
+        if self.gains.substeps == 0 {
+            return Err(self.invalid("gains.substeps", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// A plate-frame triangle (corners in Σ0) as three capsules.
+fn triangle(list: &mut DrawList, c: &[Vector2<f64>; 3], z: f64, r: f64, mat: Material) {
+    for i in 0..3 {
+        let (a, b) = (c[i], c[(i + 1) % 3]);
+        list.capsule(Point3::new(a.x, a.y, z), Point3::new(b.x, b.y, z), r, mat);
+    }
+}
+
+fn p3(v: &Vector2<f64>, z: f64) -> Point3<f64> {
+    Point3::new(v.x, v.y, z)
+}
+
+/// Frame of the 3-RRR: sub-arms from the measured active angles and plate,
+/// the plate at the analytic FK of those angles as a ghost, the reference trail.
+fn parallel_frame(model: &Parallel3Rrr, theta: &[f64; 3], plate: &PlanarPose, fk: &PlanarPose, trail: &[Point3<f64>]) -> DrawList {
+    let r = 0.008;
+    let mut list = DrawList::default();
+    let joint = Material::solid(Color::DARK_GREY);
+    let elbows = model.elbows(theta);
+    let tips = model.plate_joints(plate);
+    for (i, arm) in model.arms().iter().enumerate() {
+        let c = crate::draw::link_color(i);
+        list.capsule(p3(&arm.base, 0.0), p3(&elbows[i], 0.0), r, Material::solid(c));
+        list.capsule(p3(&elbows[i], 0.0), p3(&tips[i], 0.0), r, Material::solid(c));
+        list.cuboid(Isometry3::translation(arm.base.x, arm.base.y, -2.0 * r), Vector3::new(2.5 * r, 2.5 * r, r), Material::solid(Color::GREY));
+        for p in [arm.base, elbows[i], tips[i]] {
+            list.cylinder(p3(&p, -0.8 * r), p3(&p, 0.8 * r), 1.3 * r, joint);
+        }
+    }
+    triangle(&mut list, &tips, 0.0, r, Material::solid(Color::rgb(0.35, 0.35, 0.4)));
+    let ghost = model.plate_joints(fk);
+    triangle(&mut list, &ghost, 2.0 * r, 1.3 * r, Material { color: crate::draw::GHOST_COLOR, style: Style::Ghost });
+    if trail.len() > 1 {
+        list.polyline(trail.to_vec(), 0.25 * r, Material::solid(Color::rgb(0.8, 0.2, 0.2)));
+    }
+    list
+}
+
+/// Colour of a wire by tension: blue at t_lo, red at t_hi.
+fn tension_color(t: f64, lo: f64, hi: f64) -> Color {
+    let s = ((t - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0) as f32;
+    Color::rgb(0.15 + 0.75 * s, 0.3 * (1.0 - s) + 0.1, 0.85 * (1.0 - s) + 0.1)
+}
+
+/// Frame of the wire body: frame anchors, wires coloured by tension, the body.
+fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, tensions: &[f64], trail: &[Point3<f64>]) -> DrawList {
+    let mut list = DrawList::default();
+    let (lo, hi) = model.tension_bounds();
+    let body: Vec<Vector2<f64>> = model.wires().iter().map(|w| pose.transform_point(&w.attachment)).collect();
+    for (i, w) in model.wires().iter().enumerate() {
+        list.sphere(p3(&w.anchor, 0.0), 0.015, Material::solid(Color::DARK_GREY));
+        list.capsule(p3(&w.anchor, 0.0), p3(&body[i], 0.0), 0.004, Material::solid(tension_color(tensions[i], lo, hi)));
+    }
+    let half = model.wires().iter().map(|w| w.attachment.abs().max()).fold(0.0f64, f64::max).max(0.01);
+    let rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.phi);
+    list.cuboid(
+        Isometry3::from_parts(nalgebra::Translation3::new(pose.x, pose.y, -0.01), rot),
+        Vector3::new(half, half, 0.01),
+        Material::solid(Color::rgb(0.16, 0.40, 0.72)),
+    );
+    let rrot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), reference.phi);
+    list.cuboid(
+        Isometry3::from_parts(nalgebra::Translation3::new(reference.x, reference.y, 0.02), rrot),
+        Vector3::new(1.05 * half, 1.05 * half, 0.012),
+        Material { color: crate::draw::GHOST_COLOR, style: Style::Ghost },
+    );
+    if trail.len() > 1 {
+        list.polyline(trail.to_vec(), 0.002, Material::solid(Color::rgb(0.8, 0.2, 0.2)));
+    }
+    list
+}
+
+fn check(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
+    threshold.map(|threshold| CheckResult {
+        name: name.into(),
+        value,
+        threshold,
+        pass: if upper { value <= threshold } else { value >= threshold },
+    })
+}
+
+/// Runs a chapter-7 scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
+pub fn run_chapter7(
+    scene: &Chapter7Scene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+) -> Result<Chapter7Summary, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let render_err = |source| SceneError::Render { scene: name.clone(), source };
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let want_frames = with_frames && scene.output.frame_rate > 0.0;
+    let staging = Staging::new(out, &name, want_frames)?;
+    let omega = 2.0 * std::f64::consts::PI * scene.reference.frequency_hz;
+    let c = Vector2::from(scene.reference.centre);
+    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
+    let (w, h) = (scene.output.width, scene.output.height);
+    let mut metrics = std::collections::BTreeMap::new();
+    let mut checks = Vec::new();
+    let mut csv = String::new();
+    let mut n_frames = 0;
+    let mut series: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut t_axis = Vec::new();
+
+    match scene.structure {
+        Structure::Parallel3rrr => {
+            let model = parallel_3rrr();
+            let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
+            let p0 = reference.at(0.0).0;
+            let branches = *Branches::ALL
+                .iter()
+                .filter_map(|b| model.ik(&p0, *b).ok().map(|th| (b, model.singularity(&th, &p0))))
+                .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
+                .map(|(b, _)| b)
+                .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))?;
+            let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
+            let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
+            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
+            let run = run_circle(&model, opts, &reference, branches, gains, scene.duration).map_err(sim_err)?;
+            csv.push_str("t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n");
+            let camera = Camera::planar_xy(Point3::origin(), 0.42);
+            let mut trail = Vec::new();
+            let (mut err, mut clos) = (Vec::new(), Vec::new());
+            for (k, s) in run.samples.iter().enumerate() {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi,
+                    s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure
+                );
+                t_axis.push(s.t);
+                err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
+                clos.push(s.closure.max(1e-16));
+                if k % 20 == 0 {
+                    trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
+                }
+                if want_frames && k % every == 0 {
+                    let mut list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
+                    list.title(&name, 20.0);
+                    list.time_stamp(s.t, 16.0);
+                    let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
+                    renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png")))
+                        .map_err(render_err)?;
+                    n_frames += 1;
+                }
+            }
+            series.push(("plate position error [m]".into(), err));
+            series.push(("loop-closure error [m]".into(), clos));
+            metrics.insert("max_tracking_error_m".into(), run.max_tracking);
+            metrics.insert("max_closure_drift_m".into(), run.max_closure);
+            metrics.insert("max_fk_gap_m".into(), run.max_fk_gap);
+            metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
+            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(check("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
+            checks.extend(check("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
+        }
+        Structure::WirePlanar4 => {
+            let model = wire_planar_4();
+            let reference = FigureEight {
+                centre: c,
+                a: scene.reference.a.unwrap_or(0.0),
+                b: scene.reference.b.unwrap_or(0.0),
+                omega,
+                phi: 0.0,
+            };
+            check_reference(&model, &reference, scene.dt, scene.duration).map_err(sim_err)?;
+            let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
+            let gains = WireGains { kp: scene.gains.kp, kd: scene.gains.kd, objective };
+            let run = run_figure_eight(&model, &reference, gains, scene.dt, scene.duration).map_err(sim_err)?;
+            let m = model.num_wires();
+            csv.push_str("t,x_ref,y_ref,x,y,phi");
+            for i in 1..=m {
+                let _ = write!(csv, ",t{i},length{i}");
+            }
+            csv.push('\n');
+            let camera = Camera::planar_xy(Point3::origin(), 0.6);
+            let mut trail = Vec::new();
+            let mut err = Vec::new();
+            let mut tens: Vec<Vec<f64>> = vec![Vec::new(); m];
+            for (k, s) in run.samples.iter().enumerate() {
+                let _ = write!(csv, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
+                for i in 0..m {
+                    let _ = write!(csv, ",{},{}", s.applied[i], s.lengths[i]);
+                    tens[i].push(s.applied[i]);
+                }
+                csv.push('\n');
+                t_axis.push(s.t);
+                err.push((s.pose.position() - s.reference.position()).norm().max(1e-16));
+                if k % 20 == 0 {
+                    trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
+                }
+                if want_frames && k % every == 0 {
+                    let mut list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
+                    list.title(&name, 20.0);
+                    list.time_stamp(s.t, 16.0);
+                    let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
+                    renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png")))
+                        .map_err(render_err)?;
+                    n_frames += 1;
+                }
+            }
+            series.push(("body position error [m]".into(), err));
+            for (i, t) in tens.into_iter().enumerate() {
+                series.push((format!("tension {} [N]", i + 1), t));
+            }
+            metrics.insert("max_tracking_error_m".into(), run.max_tracking);
+            metrics.insert("min_commanded_tension_n".into(), run.min_commanded);
+            metrics.insert("min_applied_tension_n".into(), run.min_applied);
+            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(check("min_tension", run.min_commanded, scene.checks.min_tension, false));
+        }
+    }
+
+    let log_path = staging.dir.join("log.csv");
+    std::fs::write(&log_path, csv).map_err(io_err(&log_path))?;
+    write_plots(&staging.dir.join("plots"), &name, &t_axis, &series)?;
+    let passed = checks.iter().all(|c| c.pass);
+    let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
+    let mut json_summary = summary.clone();
+    // The real-time factor depends on the machine: keep summary.json deterministic.
+    json_summary.metrics.remove("real_time_factor");
+    let json = serde_json::to_string_pretty(&json_summary).expect("summary serialises");
+    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    summary.out_dir = staging.commit()?;
+    Ok(summary)
+}
+
+fn write_plots(dir: &Path, scene: &str, t: &[f64], series: &[(String, Vec<f64>)]) -> Result<(), SceneError> {
+    use renders::plot::{LinePlot, Series};
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let plot_err = |plot: &str| {
+        let plot = plot.to_string();
+        move |source| SceneError::Plot { scene: scene.into(), plot, source }
+    };
+    let (errors, rest): (Vec<_>, Vec<_>) = series.iter().partition(|(n, _)| n.ends_with("[m]"));
+    let mut p = LinePlot::new(format!("{scene}: errors"), ("time", "s"), ("error", "m"));
+    for (n, v) in &errors {
+        p = p.error(n, t, v, true);
+    }
+    for ext in ["png", "svg"] {
+        p.save(&dir.join(format!("errors.{ext}"))).map_err(plot_err("errors"))?;
+    }
+    if !rest.is_empty() {
+        let mut p = LinePlot::new(format!("{scene}: wire tensions"), ("time", "s"), ("tension", "N"));
+        for (i, (n, v)) in rest.iter().enumerate() {
+            p = p.series(Series::new(n.as_str(), t.to_vec(), v.clone()).color(Color::palette(i)));
+        }
+        for ext in ["png", "svg"] {
+            p.save(&dir.join(format!("tensions.{ext}"))).map_err(plot_err("tensions"))?;
+        }
+    }
+    Ok(())
+}
