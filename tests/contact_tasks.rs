@@ -66,9 +66,10 @@ fn hybrid_keeps_5n_within_5_percent_while_tracking_line_within_2mm_planar_rr_and
         let slide_start = t.force_start.unwrap() + t.press_time.unwrap();
         let l = &r.log;
         // The friction force reverses when sliding starts (stiction held
-        // the hand against its x reference): the normal force dips for
-        // ~0.1 s while the force integrator catches up (the law's task-space
-        // coupling Λ⁻¹ has no friction compensation); judged from then on.
+        // the hand against its x reference). The hybrid law cancels the
+        // measured force along the position directions, but one tick late, so
+        // the normal force still dips briefly (RR 0.49 N for < 30 ms, Puma
+        // 1.09 N settling within 0.15 s); judged from then on.
         let (mut f_worst, mut dip) = (0.0f64, 0.0f64);
         for k in 0..l.t.len() {
             if l.t[k] >= slide_start {

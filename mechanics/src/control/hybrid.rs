@@ -77,6 +77,11 @@ pub struct HybridControl {
     pub lambda: f64,
     /// Null-space velocity damping [1/s] (m < n).
     pub k_null: f64,
+    /// Cancel the measured contact force along the position-controlled
+    /// directions (e.g. sliding friction): F_cmdᵗ += S Fᵗ, so that a tangential
+    /// force does not leak into the force directions through the arm's
+    /// task-space inertia coupling. Default on.
+    pub compensate_contact_forces: bool,
     task: TaskSpace,
     cm: ControlModel,
     jt: Matrix6xX<f64>,
@@ -116,6 +121,7 @@ impl HybridControl {
             position_rows,
             lambda: 1e-4,
             k_null: 10.0,
+            compensate_contact_forces: true,
             task,
             cm: ControlModel::new(model),
             jt: Matrix6xX::zeros(n),
@@ -189,7 +195,14 @@ impl Controller for HybridControl {
         }
         let pos = self.position_rows;
         let force_rows = self.task.selected().iter().copied().filter(|&k| !pos[k]);
-        let cmd = pi_force(force_rows, dt, &fd, &f, &g.kf, &g.ki, g.integral_limit, &mut self.integral);
+        let mut cmd = pi_force(force_rows, dt, &fd, &f, &g.kf, &g.ki, g.integral_limit, &mut self.integral);
+        if self.compensate_contact_forces {
+            for &k in self.task.selected() {
+                if pos[k] {
+                    cmd[k] += f[k];
+                }
+            }
+        }
         self.cm.resolve_with(&self.jt, &self.task, &b, self.lambda, self.k_null, &s.qd)?;
         self.cm.mass_and_bias(&s.q, &s.qd)?;
         apply_inverse_dynamics(&self.cm, false, &s.qd, out);
