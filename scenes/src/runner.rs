@@ -19,7 +19,8 @@ use std::path::{Path, PathBuf};
 use mechanics::chain::{Data, Model};
 use mechanics::ModelError;
 use mechanics::control::ComputedTorque;
-use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
+use mechanics::dynamics::Dynamics;
+use mechanics::integrate::{semi_implicit_euler_step, IntegratorWork};
 use mechanics::kinematics::fk_all;
 use mechanics::trajectory::{JointReference, QuinticPath};
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -201,9 +202,9 @@ pub fn run_scene(
     let mut data = model.make_data();
     let mut kin = Data::new(&model);
     let mut residual = OneStepResidual::new(&model);
-    let mut replay_work = ForwardDynamicsWork::new(n);
+    let mut replay_work = IntegratorWork::new(n);
     let (mut q, mut qd, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut q_model, mut qd_model, mut qdd_model) = (q0.clone(), qd0.clone(), vec![0.0; n]);
+    let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
     let (mut tau, mut tau_model) = (vec![0.0; n], vec![0.0; n]);
     let mut reference = JointReference::zeros(n);
     let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
@@ -277,12 +278,8 @@ pub fn run_scene(
                 tick_residual = (r.relative, r.absolute);
             }
             // Replay: semi-implicit Euler, like the engine.
-            forward_dynamics(&model, &mut data, &mut replay_work, &q_model, &qd_model, &tau_model, &mut qdd_model)
+            semi_implicit_euler_step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
                 .map_err(model_err)?;
-            for i in 0..n {
-                qd_model[i] += dt * qdd_model[i];
-                q_model[i] += dt * qd_model[i];
-            }
         }
 
         row.clear();
