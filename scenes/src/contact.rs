@@ -647,6 +647,26 @@ pub struct ContactLog {
     pub stopped: Vec<bool>,
 }
 
+impl ContactLog {
+    /// An empty log with room for `ticks` ticks of an `n`-joint arm, so the
+    /// control loop never reallocates.
+    pub fn with_capacity(n: usize, ticks: usize) -> ContactLog {
+        ContactLog {
+            t: Vec::with_capacity(ticks),
+            q: Vec::with_capacity(n * ticks),
+            qd: Vec::with_capacity(n * ticks),
+            tau: Vec::with_capacity(n * ticks),
+            hand: Vec::with_capacity(ticks),
+            hand_ref: Vec::with_capacity(ticks),
+            wrench: Vec::with_capacity(ticks),
+            fn_: Vec::with_capacity(ticks),
+            fn_ref: Vec::with_capacity(ticks),
+            tangential: Vec::with_capacity(ticks),
+            stopped: Vec::with_capacity(ticks),
+        }
+    }
+}
+
 /// Result of [`simulate`].
 pub struct ContactRun {
     /// The figures.
@@ -800,7 +820,7 @@ pub fn simulate(
     let fctx = frame_context(scene, kind, &spec, &model, &q0, &geometry, boxes, planar).map_err(model_err)?;
 
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
-    let mut log = ContactLog::default();
+    let mut log = ContactLog::with_capacity(n, ticks + 1);
     let mut sensed = SensedState::new(n);
     let mut reference = Reference::zeros(n);
     let mut kin = Data::new(&model);
