@@ -247,6 +247,27 @@ fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, 
     list
 }
 
+/// Adds the title and time stamp, renders `list` and writes it as the next
+/// `frames/NNNNNN.png` under `dir`.
+#[allow(clippy::too_many_arguments)]
+fn save_frame(
+    frames: &mut FrameRenderer,
+    mut list: DrawList,
+    camera: &Camera,
+    (w, h): (u32, u32),
+    title: &str,
+    t: f64,
+    dir: &Path,
+    count: &mut usize,
+) -> Result<(), renders::RenderError> {
+    list.title(title, 20.0);
+    list.time_stamp(t, 16.0);
+    let img = frames.get(w, h)?.render(&list, camera)?;
+    renders::save_png_atomic(&img, &dir.join("frames").join(format!("{count:06}.png")))?;
+    *count += 1;
+    Ok(())
+}
+
 fn check(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
     threshold.map(|threshold| CheckResult {
         name: name.into(),
@@ -313,13 +334,8 @@ pub fn run_chapter7(
                     trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
                 }
                 if want_frames && k % every == 0 {
-                    let mut list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
-                    list.title(&name, 20.0);
-                    list.time_stamp(s.t, 16.0);
-                    let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
-                    renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png")))
-                        .map_err(render_err)?;
-                    n_frames += 1;
+                    let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
+                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                 }
             }
             series.push(("plate position error [m]".into(), err));
@@ -368,13 +384,8 @@ pub fn run_chapter7(
                     trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
                 }
                 if want_frames && k % every == 0 {
-                    let mut list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
-                    list.title(&name, 20.0);
-                    list.time_stamp(s.t, 16.0);
-                    let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
-                    renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png")))
-                        .map_err(render_err)?;
-                    n_frames += 1;
+                    let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
+                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                 }
             }
             series.push(("body position error [m]".into(), err));
