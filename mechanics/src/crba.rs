@@ -12,7 +12,7 @@
 //! The unit-vector method of §6.4.2 is
 //! [`crate::newton_euler::mass_matrix_unit_vector`]; both agree to rounding.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 use crate::chain::Model;
 use crate::error::ModelError;
@@ -27,22 +27,41 @@ pub fn crba(model: &Model, data: &mut DynamicsData, q: &[f64], m: &mut DMatrix<f
     data.world_pass(q);
     let n = data.world.len();
     let world = &data.world[..n];
+    let out = m.as_mut_slice();
     let mut mass = 0.0;
     let mut h = Vector3::zeros();
-    let mut io = Matrix3::zeros();
+    // Composite rotational inertia about the reference origin, symmetric:
+    // [xx, yy, zz, xy, xz, yz].
+    let mut io = [0.0; 6];
     for k in (0..n).rev() {
         let wk = &world[k];
         // Composite inertia of links k…n about the reference origin.
         mass += wk.mass;
         h += wk.h;
-        io += wk.io;
+        let wi = &wk.io;
+        io[0] += wi[(0, 0)];
+        io[1] += wi[(1, 1)];
+        io[2] += wi[(2, 2)];
+        io[3] += wi[(0, 1)];
+        io[4] += wi[(0, 2)];
+        io[5] += wi[(1, 2)];
         // F_k = Ic_k S_k = [m s_lin − h × s_ang; I_O s_ang + h × s_lin].
-        let f_lin = wk.s_lin * mass - h.cross(&wk.s_ang);
-        let f_ang = io * wk.s_ang + h.cross(&wk.s_lin);
-        for (j, wj) in world[..=k].iter().enumerate() {
-            let v = wj.s_lin.dot(&f_lin) + wj.s_ang.dot(&f_ang);
-            m[(j, k)] = v;
-            m[(k, j)] = v;
+        let (sl, sa) = (&wk.s_lin, &wk.s_ang);
+        let f_lin = sl * mass - h.cross(sa);
+        let f_ang = Vector3::new(
+            io[0] * sa.x + io[3] * sa.y + io[4] * sa.z,
+            io[3] * sa.x + io[1] * sa.y + io[5] * sa.z,
+            io[4] * sa.x + io[5] * sa.y + io[2] * sa.z,
+        ) + h.cross(sl);
+        let column = &mut out[k * n..k * n + k + 1];
+        for (mjk, wj) in column.iter_mut().zip(world) {
+            *mjk = wj.s_lin.dot(&f_lin) + wj.s_ang.dot(&f_ang);
+        }
+    }
+    // Lower triangle from the upper one.
+    for k in 0..n {
+        for j in 0..k {
+            out[k + j * n] = out[j + k * n];
         }
     }
     Ok(())

@@ -72,6 +72,9 @@ pub(crate) struct LinkConst {
     pub(crate) com: Vector3<f64>,
     /// Inertia about the COM, F_i axes [kg·m²].
     pub(crate) inertia_com: Matrix3<f64>,
+    /// `inertia_com` is diagonal (principal axes along F_i): R I Rᵀ costs 9
+    /// multiplications less.
+    pub(crate) diagonal_inertia: bool,
 }
 
 impl LinkConst {
@@ -240,13 +243,15 @@ impl DynamicsData {
                 }
             };
             let inertial = &joint.inertial;
-            links.push(LinkConst {
-                prismatic,
-                place,
-                mass: inertial.mass,
-                com: e.transform_point(&inertial.com),
-                inertia_com: e.rot * inertial.inertia * e.rot.transpose(),
-            });
+            let mut inertia_com = e.rot * inertial.inertia * e.rot.transpose();
+            // Off-diagonal entries at rounding level (a diagonal tensor turned
+            // by α = ±π/2, cos α ≈ 6e-17) are zeros: principal axes along F_i.
+            let scale = inertia_com.diagonal().amax();
+            let diagonal_inertia = (0..3).all(|r| (0..3).all(|c| r == c || inertia_com[(r, c)].abs() <= 1e-15 * scale));
+            if diagonal_inertia {
+                inertia_com = Matrix3::from_diagonal(&inertia_com.diagonal());
+            }
+            links.push(LinkConst { prismatic, place, mass: inertial.mass, com: e.transform_point(&inertial.com), inertia_com, diagonal_inertia });
             e_prev = e;
             e_dh = next_e_dh;
         }
@@ -292,9 +297,25 @@ impl DynamicsData {
         let mut rot = Matrix3::identity();
         let mut pos = Vector3::zeros();
         for ((lc, wl), &qi) in self.links.iter().zip(self.world.iter_mut()).zip(q) {
-            let (r, p) = lc.relative(qi);
-            pos += rot * p;
-            rot *= r;
+            match lc.place {
+                Place::Dh { ca, sa, a, theta0, ct, st, d0 } => {
+                    // rot ← rot Rx(α) Rz(θ), pos ← pos + rot Tx(a) Rx(α) (0, 0, d),
+                    // column by column (x, y, z the columns of the old rot).
+                    let ((s, c), d) = if lc.prismatic { ((st, ct), d0 + qi) } else { ((theta0 + qi).sin_cos(), d0) };
+                    let x = rot.column(0).into_owned();
+                    let y = rot.column(1).into_owned();
+                    let z = rot.column(2).into_owned();
+                    let w = y * ca + z * sa;
+                    let z_new = z * ca - y * sa;
+                    pos += x * a + z_new * d;
+                    rot = Matrix3::from_columns(&[x * c + w * s, w * c - x * s, z_new]);
+                }
+                Place::General { .. } => {
+                    let (r, p) = lc.relative(qi);
+                    pos += rot * p;
+                    rot *= r;
+                }
+            }
             let z = rot.column(2).into_owned();
             if lc.prismatic {
                 wl.s_lin = z;
@@ -307,7 +328,12 @@ impl DynamicsData {
             let m = lc.mass;
             let h = c * m;
             // I_O = R I_c Rᵀ + m (|c|² 1 − c cᵀ), symmetric: 6 entries.
-            let t = rot * lc.inertia_com;
+            let t = if lc.diagonal_inertia {
+                let i = &lc.inertia_com;
+                Matrix3::from_columns(&[rot.column(0) * i[(0, 0)], rot.column(1) * i[(1, 1)], rot.column(2) * i[(2, 2)]])
+            } else {
+                rot * lc.inertia_com
+            };
             let row = |a: usize, b: usize| {
                 t[(a, 0)] * rot[(b, 0)] + t[(a, 1)] * rot[(b, 1)] + t[(a, 2)] * rot[(b, 2)]
             };
