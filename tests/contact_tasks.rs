@@ -54,8 +54,8 @@ fn force_control_presses_wall_at_10n_within_2_percent_planar_rr_and_puma560() {
     }
 }
 
-/// Stick-to-slip transition excluded from the 5 % force band [s].
-const TRANSITION: f64 = 0.15;
+/// Stick-to-slip friction reversal excluded from the 5 % force band [s] (bounded separately).
+const TRANSITION: f64 = 0.015;
 
 #[test]
 fn hybrid_keeps_5n_within_5_percent_while_tracking_line_within_2mm_planar_rr_and_puma560() {
@@ -65,11 +65,12 @@ fn hybrid_keeps_5n_within_5_percent_while_tracking_line_within_2mm_planar_rr_and
         let t = scene.task.as_ref().unwrap();
         let slide_start = t.force_start.unwrap() + t.press_time.unwrap();
         let l = &r.log;
-        // The friction force reverses when sliding starts (stiction held
-        // the hand against its x reference). The hybrid law cancels the
-        // measured force along the position directions, but one tick late, so
-        // the normal force still dips briefly (RR 0.49 N for < 30 ms, Puma
-        // 1.09 N settling within 0.15 s); judged from then on.
+        // The friction force reverses when sliding starts (the contact sat at
+        // the slip limit against the x correction of the press phase). The
+        // hybrid law cancels the measured friction wrench — force and its
+        // moment about the hand origin — but one tick late, so on RR the
+        // normal force dips by ≤ 0.5 N for < 15 ms while the friction flips
+        // (Puma: no dip); judged in the 5 % band from then on.
         let (mut f_worst, mut dip) = (0.0f64, 0.0f64);
         for k in 0..l.t.len() {
             if l.t[k] >= slide_start {
@@ -85,6 +86,7 @@ fn hybrid_keeps_5n_within_5_percent_while_tracking_line_within_2mm_planar_rr_and
             r.figures.tangential_max, r.figures.tangential_rms
         );
         assert!(f_worst <= 0.25, "{file}: normal force off by {f_worst} N while sliding");
+        assert!(dip <= 0.5, "{file}: slide-start dip {dip} N");
         assert!(r.figures.tangential_max <= 2e-3, "{file}: tangential error {}", r.figures.tangential_max);
         assert!((travelled - 0.2).abs() < 2e-3, "{file}: travelled {travelled} m");
     }

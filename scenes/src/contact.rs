@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 use mechanics::chain::{Data, Model};
 use mechanics::control::metrics::{contact_metrics, ContactMetrics, ContactSeries, ContactThresholds};
 use mechanics::control::{
-    Controller, ForceControl, ForceGains, HybridControl, HybridGains, IkJointPd, ImpedanceControl, ImpedanceGains,
+    Controller, ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD, HybridControl, HybridGains, IkJointPd, ImpedanceControl, ImpedanceGains,
     JointSource, Reference, ResolvedAcceleration, RestoringForce, SensedState, StiffnessControl, TaskSpace,
 };
 use mechanics::kinematics::fk_all;
@@ -100,6 +100,7 @@ pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
             dx: v(&[150.0]),
             kv: v(&[0.5, 0.2]),
             integral_limit: Some(10.0),
+            contact_threshold: None,
             filter_hz: None,
         })),
         ("planar_rr", "hybrid") => Some(Preset::Hybrid(HybridTable {
@@ -109,6 +110,7 @@ pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
             ki: v(&[30.0]),
             df: v(&[200.0]),
             integral_limit: Some(2.0),
+            contact_threshold: None,
             filter_hz: None,
         })),
         ("planar_rr", "impedance") => {
@@ -126,6 +128,7 @@ pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
             dx: v(&[50.0]),
             kv: v(&[2.0, 2.0, 1.0, 0.02, 0.01, 0.002]),
             integral_limit: Some(10.0),
+            contact_threshold: None,
             filter_hz: None,
         })),
         ("puma560", "hybrid") => Some(Preset::Hybrid(HybridTable {
@@ -135,6 +138,7 @@ pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
             ki: v(&[15.0]),
             df: v(&[100.0]),
             integral_limit: Some(2.0),
+            contact_threshold: None,
             filter_hz: None,
         })),
         ("puma560", "impedance") => Some(Preset::Impedance(ImpedanceTable {
@@ -259,6 +263,7 @@ pub fn build_controller(
                 dx: tv("dx", &s.dx.or(p.dx))?,
                 kv: jv("kv", &s.kv.or(p.kv))?,
                 integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
+                contact_threshold: s.contact_threshold.or(p.contact_threshold).unwrap_or(DEFAULT_CONTACT_THRESHOLD),
                 filter_hz: s.filter_hz.or(p.filter_hz),
             };
             BuiltController { controller: Box::new(ForceControl::new(m, task, gains).map_err(model_err)?), normal_stiffness: None }
@@ -273,6 +278,7 @@ pub fn build_controller(
                 ki: tv("ki", &s.ki.or(p.ki))?,
                 df: tv("df", &s.df.or(p.df))?,
                 integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
+                contact_threshold: s.contact_threshold.or(p.contact_threshold).unwrap_or(DEFAULT_CONTACT_THRESHOLD),
                 filter_hz: s.filter_hz.or(p.filter_hz),
             };
             let mut rows = [true; 6];

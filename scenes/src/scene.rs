@@ -203,6 +203,8 @@ pub struct ForceTable {
     pub kv: Option<Vec<f64>>,
     /// Anti-windup bound [N·s].
     pub integral_limit: Option<f64>,
+    /// Contact gate of the force integral [N] (integrate only while |F| ≥ it).
+    pub contact_threshold: Option<f64>,
     /// Low-pass cut-off of the force reading [Hz].
     pub filter_hz: Option<f64>,
 }
@@ -224,6 +226,8 @@ pub struct HybridTable {
     pub df: Option<Vec<f64>>,
     /// Anti-windup bound [N·s].
     pub integral_limit: Option<f64>,
+    /// Contact gate of the force integral [N] (integrate only while |F| ≥ it).
+    pub contact_threshold: Option<f64>,
     /// Low-pass cut-off of the force reading [Hz].
     pub filter_hz: Option<f64>,
 }

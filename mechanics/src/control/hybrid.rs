@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Matrix6xX, Vector3, Vector6};
 
 use super::computed_torque::apply_inverse_dynamics;
-use super::force::pi_force;
+use super::force::{pi_force, DEFAULT_CONTACT_THRESHOLD};
 use super::{
     add_jt, check_out, check_task_gains, hand_error, task_param, task_values, wrench_of, CommandKind, ControlError,
     ControlModel, Controller, Param, Reference, SensedState, TaskSpace, WrenchFilter,
@@ -29,6 +29,10 @@ pub struct HybridGains {
     pub df: Vector6<f64>,
     /// Anti-windup bound of the force integral [N·s].
     pub integral_limit: f64,
+    /// Contact gate of the force integral [N]: a force row integrates only
+    /// while the sensed force along it is at least this (no windup before
+    /// contact; 0 = always).
+    pub contact_threshold: f64,
     /// Low-pass cut-off of the force reading [Hz] (`None` = raw).
     pub filter_hz: Option<f64>,
 }
@@ -44,6 +48,7 @@ impl HybridGains {
             ki: Vector6::repeat(ki),
             df: Vector6::repeat(df),
             integral_limit: 10.0,
+            contact_threshold: DEFAULT_CONTACT_THRESHOLD,
             filter_hz: None,
         }
     }
@@ -78,9 +83,12 @@ pub struct HybridControl {
     /// Null-space velocity damping [1/s] (m < n).
     pub k_null: f64,
     /// Cancel the measured contact force along the position-controlled
-    /// directions (e.g. sliding friction): F_cmdᵗ += S Fᵗ, so that a tangential
+    /// directions **while the reference moves along them** (sliding
+    /// friction): F_cmdᵗ += S Fᵗ on rows with v_dᵗ ≠ 0, so that a tangential
     /// force does not leak into the force directions through the arm's
-    /// task-space inertia coupling. Default on.
+    /// task-space inertia coupling. Rows at rest are not compensated: there
+    /// static friction holds the hand, and cancelling it would act as an
+    /// integrator that drives the contact to the slip limit. Default on.
     pub compensate_contact_forces: bool,
     task: TaskSpace,
     cm: ControlModel,
@@ -109,6 +117,7 @@ impl HybridControl {
             check_task_gains(name, g)?;
         }
         crate::error::non_negative("integral_limit", gains.integral_limit)?;
+        crate::error::non_negative("contact_threshold", gains.contact_threshold)?;
         let err = (frame.transpose() * frame - Matrix3::identity()).abs().max();
         if !(err < 1e-9) || frame.determinant() < 0.0 {
             return Err(ModelError::InvalidParameter { name: "task frame".into(), value: err, rule: "must be a rotation matrix" });
@@ -148,6 +157,7 @@ impl Controller for HybridControl {
             Param { name: "ki", values: task_values(t, &g.ki), unit: "1/s" },
             Param { name: "df", values: task_values(t, &g.df), unit: "1/s" },
             Param::new("integral_limit", &[g.integral_limit], "N·s"),
+            Param::new("contact_threshold", &[g.contact_threshold], "N"),
             Param::new("filter_hz", &[g.filter_hz.unwrap_or(0.0)], "Hz (0 = off)"),
         ]
     }
@@ -195,7 +205,7 @@ impl Controller for HybridControl {
         }
         let pos = self.position_rows;
         let force_rows = self.task.selected().iter().copied().filter(|&k| !pos[k]);
-        let mut cmd = pi_force(force_rows, dt, &fd, &f, &g.kf, &g.ki, g.integral_limit, &mut self.integral);
+        let mut cmd = pi_force(force_rows, dt, &fd, &f, &g.kf, &g.ki, g.integral_limit, g.contact_threshold, &mut self.integral);
         if self.compensate_contact_forces {
             for &k in self.task.selected() {
                 if pos[k] {
@@ -207,6 +217,16 @@ impl Controller for HybridControl {
         self.cm.mass_and_bias(&s.q, &s.qd)?;
         apply_inverse_dynamics(&self.cm, false, &s.qd, out);
         add_jt(&self.jt, &self.task, &cmd, out);
+        if self.compensate_contact_forces {
+            // Rows outside the task (e.g. the moment of the friction force
+            // about the hand origin for a planar arm) are cancelled too.
+            let selected = self.task.selected();
+            for k in (0..6).filter(|k| !selected.contains(k)) {
+                for (i, t) in out.iter_mut().enumerate() {
+                    *t += self.jt[(k, i)] * f[k];
+                }
+            }
+        }
         Ok(())
     }
 }

@@ -68,7 +68,7 @@ mod restoring_force;
 mod stiffness;
 
 pub use computed_torque::{ComputedTorque, FrictionCompensation, JointComputedTorque, ResolvedAcceleration};
-pub use force::{ForceControl, ForceGains};
+pub use force::{ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD};
 pub use hybrid::{HybridControl, HybridGains};
 pub use impedance::{ImpedanceControl, ImpedanceGains};
 pub use joint_pd::{IkJointPd, JointSource};
