@@ -542,7 +542,9 @@ fn controllers_report_name_params_and_allocate_nothing_per_tick() {
 #[test]
 fn force_integral_resets() {
     let model = planar_rr();
-    let mut c = ForceControl::new(model, TaskSpace::planar(), ForceGains::uniform(2, 0.0, 10.0, 0.0)).unwrap();
+    // No contact gate: the integral runs on the zero reading.
+    let gains = ForceGains { contact_threshold: 0.0, ..ForceGains::uniform(2, 0.0, 10.0, 0.0) };
+    let mut c = ForceControl::new(model, TaskSpace::planar(), gains).unwrap();
     let mut s = SensedState::new(2);
     s.q.copy_from_slice(&[0.3, 0.9]);
     s.wrench = Some(Vector6::zeros());

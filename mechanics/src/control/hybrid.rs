@@ -2,15 +2,17 @@
 //! matrix S in a task frame: position-controlled directions follow the hand
 //! reference, force-controlled directions the desired force.
 
-use nalgebra::{Matrix3, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
 
 use super::computed_torque::apply_inverse_dynamics;
 use super::force::{pi_force, DEFAULT_CONTACT_THRESHOLD};
 use super::{
-    add_jt, check_out, check_task_gains, hand_error, task_param, task_values, wrench_of, CommandKind, ControlError,
+    check_out, check_task_gains, hand_error, task_param, task_values, wrench_of, CommandKind, ControlError,
     ControlModel, Controller, Param, Reference, SensedState, TaskSpace, WrenchFilter,
 };
 use crate::chain::Model;
+use crate::dynamics::cholesky_solve_in_place;
+
 use crate::error::ModelError;
 use crate::kinematics::jacobian::rotate_rows;
 
@@ -95,6 +97,9 @@ pub struct HybridControl {
     jt: Matrix6xX<f64>,
     integral: Vector6<f64>,
     filter: WrenchFilter,
+    /// Scratch for the decoupling solve M̂ u = Jᵀ (F_cmd − F).
+    m_work: DMatrix<f64>,
+    u: DVector<f64>,
 }
 
 fn rot6(r: &Matrix3<f64>, v: &Vector6<f64>) -> Vector6<f64> {
@@ -135,6 +140,8 @@ impl HybridControl {
             cm: ControlModel::new(model),
             jt: Matrix6xX::zeros(n),
             integral: Vector6::zeros(),
+            m_work: DMatrix::zeros(n, n),
+            u: DVector::zeros(n),
         })
     }
 }
@@ -212,20 +219,42 @@ impl Controller for HybridControl {
                     cmd[k] += f[k];
                 }
             }
-        }
-        self.cm.resolve_with(&self.jt, &self.task, &b, self.lambda, self.k_null, &s.qd)?;
-        self.cm.mass_and_bias(&s.q, &s.qd)?;
-        apply_inverse_dynamics(&self.cm, false, &s.qd, out);
-        add_jt(&self.jt, &self.task, &cmd, out);
-        if self.compensate_contact_forces {
             // Rows outside the task (e.g. the moment of the friction force
             // about the hand origin for a planar arm) are cancelled too.
-            let selected = self.task.selected();
-            for k in (0..6).filter(|k| !selected.contains(k)) {
-                for (i, t) in out.iter_mut().enumerate() {
-                    *t += self.jt[(k, i)] * f[k];
-                }
+            for k in (0..6).filter(|k| !self.task.contains(*k)) {
+                cmd[k] = f[k];
             }
+        }
+        // Decoupling (operational-space form): the net force along the force
+        // rows, command minus sensed contact, accelerates the hand by
+        // Λ⁻¹ (F_cmd − F) = J M̂⁻¹ Jᵀ (F_cmd − F), which the task-space
+        // inertia couples into the position rows; taken off their
+        // acceleration they track exactly b — in free flight (F = 0) the
+        // force command would otherwise drag them off their line. The
+        // position rows' contact forces are left out: the compensation above
+        // already cancels them.
+        self.cm.mass_and_bias(&s.q, &s.qd)?;
+        let mut net = Vector6::zeros();
+        for &k in self.task.selected() {
+            if !pos[k] {
+                net[k] = cmd[k] - f[k];
+            }
+        }
+        for (i, u) in self.u.iter_mut().enumerate() {
+            *u = self.jt.column(i).dot(&net);
+        }
+        self.m_work.copy_from(&self.cm.m);
+        cholesky_solve_in_place(&mut self.m_work, &mut self.u).ok_or(ModelError::Singular("M̂(q)"))?;
+        let drag = &self.jt * &self.u;
+        for &k in self.task.selected() {
+            if pos[k] {
+                b[k] -= drag[k];
+            }
+        }
+        self.cm.resolve_with(&self.jt, &self.task, &b, self.lambda, self.k_null, &s.qd)?;
+        apply_inverse_dynamics(&self.cm, false, &s.qd, out);
+        for (i, t) in out.iter_mut().enumerate() {
+            *t += self.jt.column(i).dot(&cmd);
         }
         Ok(())
     }
