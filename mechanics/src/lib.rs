@@ -9,6 +9,7 @@
 //! ([`dynamics::Dynamics::make_data`]); per-call functions allocate nothing.
 
 pub mod aba;
+pub mod actuation;
 pub mod arms;
 pub mod chain;
 pub mod control;

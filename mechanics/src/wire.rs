@@ -251,7 +251,7 @@ impl WireMechanism {
     }
 
     /// m = 4: t_p, n and the λ interval; None when W is rank-deficient.
-    fn line4(&self, pose: &PlanarPose, w_ext: &Vector3<f64>) -> Option<(Vector4<f64>, Vector4<f64>)> {
+    pub(crate) fn line4(&self, pose: &PlanarPose, w_ext: &Vector3<f64>) -> Option<(Vector4<f64>, Vector4<f64>)> {
         let w = self.structure4(pose);
         let mut n = Vector4::zeros();
         for i in 0..4 {
