@@ -14,6 +14,7 @@
 //!   control tick over physics steps).
 //! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints) and its circle loop.
 //! - [`wire`]: §7.3 wire-driven body (unilateral wire forces) and its figure-eight loop.
+//! - [`actuation`]: §8.2 actuation redundancy: 3-RRR with actuated elbows (internal force, preload against a backlash band), wire-body stiffness by a small push.
 //! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
 //!
 //! glam types (rapier's API) appear only inside this crate: its public API
@@ -21,6 +22,7 @@
 
 #![warn(missing_docs)]
 
+pub mod actuation;
 pub mod actuators;
 pub mod arm;
 pub mod builder;

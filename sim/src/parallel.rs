@@ -343,6 +343,38 @@ impl ParallelWorld {
         Ok(())
     }
 
+    /// Measured elbow rates α̇ᵢ [rad/s] (generalised velocities, final after the step).
+    pub fn elbow_rates(&self) -> [f64; 3] {
+        [self.rate(1), self.rate(3), self.rate(5)]
+    }
+
+    /// §8.2 one physics step with all six joints actuated: torques τ [N·m] about
+    /// +z in the order (θ₀, α₀, θ₁, α₁, θ₂, α₂) of
+    /// `mechanics::actuation::Torques6`. Base joint i: a pure torque on proximal
+    /// link i (the base is fixed); elbow joint i: +τ on distal link i and −τ on
+    /// proximal link i (an exact generalised force on αᵢ alone,
+    /// notes/rapier-0.36.md §2). The plate joints stay passive. Errors if the
+    /// state becomes non-finite.
+    pub fn step_all_joints(&mut self, tau: &[f64; 6]) -> Result<(), SimError> {
+        for i in 0..3 {
+            for h in [self.proximal[i], self.distal[i]] {
+                let b = &mut self.world.bodies[h];
+                b.reset_forces(false);
+                b.reset_torques(false);
+            }
+            self.world.bodies[self.proximal[i]].add_torque(Vector::Z * (tau[2 * i] - tau[2 * i + 1]), true);
+            self.world.bodies[self.distal[i]].add_torque(Vector::Z * tau[2 * i + 1], true);
+        }
+        self.world.step();
+        self.time += self.dt();
+        self.plate_phi = self.plate_pose().phi;
+        let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint exists");
+        if mb.generalized_velocity().iter().any(|v| !v.is_finite()) {
+            return Err(SimError::Diverged { time: self.time, what: "3-RRR joint velocity is not finite".into() });
+        }
+        Ok(())
+    }
+
     /// The underlying rapier world (read-only).
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world

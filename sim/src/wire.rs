@@ -84,6 +84,29 @@ impl WireWorld {
         Ok(WireWorld { model: model.clone(), world, body, applied: vec![0.0; model.num_wires()], time: 0.0, phi: pose.phi })
     }
 
+    /// §8.2 viscous damping of the body (rapier's implicit linear and angular
+    /// damping rates [1/s], velocity scaled by 1/(1 + dt·rate) each step) — for
+    /// settling to an equilibrium in a stiffness measurement; it changes no
+    /// equilibrium. Zero by default (the §7.3 twin is undamped).
+    pub fn set_damping(&mut self, linear: f64, angular: f64) {
+        let b = &mut self.world.bodies[self.body];
+        b.set_linear_damping(linear);
+        b.set_angular_damping(angular);
+    }
+
+    /// §8.2 holds (`true`) or frees the body's rotation about z (rapier locked
+    /// axes; the in-plane lock stays), e.g. to measure the translation block of
+    /// the stiffness where the rotation alone is unstable at fixed tensions.
+    pub fn hold_rotation(&mut self, hold: bool) {
+        let mut axes = LockedAxes::TRANSLATION_LOCKED_Z | LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Y;
+        if hold {
+            axes |= LockedAxes::ROTATION_LOCKED_Z;
+        }
+        let b = &mut self.world.bodies[self.body];
+        b.set_angvel(Vector::ZERO, true);
+        b.set_locked_axes(axes, true);
+    }
+
     /// The analytic model this twin was built from.
     pub fn model(&self) -> &WireMechanism {
         &self.model
@@ -156,6 +179,13 @@ impl WireWorld {
     /// applies max(tᵢ, 0) along its current direction (never a push); the
     /// applied values are returned by [`Self::applied_tensions`].
     pub fn step(&mut self, tensions: &[f64]) -> Result<(), SimError> {
+        self.step_with_wrench(tensions, &Vector3::zeros())
+    }
+
+    /// §8.2 one physics step with commanded tensions (as [`Self::step`]) plus an
+    /// external wrench `push` = (fₓ [N], f_y [N], n [N·m]) on the body, about its
+    /// centre of mass, Σ0 axes (a known small push for a stiffness measurement).
+    pub fn step_with_wrench(&mut self, tensions: &[f64], push: &Vector3<f64>) -> Result<(), SimError> {
         let m = self.model.num_wires();
         if tensions.len() != m {
             return Err(SimError::WrongLength { what: "tensions", got: tensions.len(), expected: m });
@@ -178,6 +208,8 @@ impl WireWorld {
             b.add_force(f, true);
             b.add_torque(r.cross(f), true);
         }
+        b.add_force(Vector::new(push[0], push[1], 0.0), true);
+        b.add_torque(Vector::new(0.0, 0.0, push[2]), true);
         self.world.step();
         self.time += self.dt();
         self.phi = self.pose().phi;
