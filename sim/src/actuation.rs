@@ -116,7 +116,8 @@ pub struct RedundantSample {
     pub applied: [f64; 6],
     /// Internal-force coordinates λ [N·m].
     pub lambda: [f64; 3],
-    /// Motor minus link angle at the backlash joint [rad] (0 without backlash).
+    /// Motor minus link angle e = θ_m − θ_l at the backlash joint after the step
+    /// [rad] (teeth apart while |e| ≤ b; 0 without backlash).
     pub backlash_gap: f64,
 }
 
@@ -278,12 +279,14 @@ pub fn run_circle_redundant(
                 Transmission { p: b, theta_m: tl + s * b.band + c / b.stiffness, omega_m: wl }
             });
             applied[b.joint] = tr.advance(commanded[b.joint], tl, wl, dt);
-            gap = tr.theta_m - (tl + wl * dt);
+        }
+        w.step_all_joints(&applied)?;
+        if let (Some(b), Some(tr)) = (backlash, trans.as_ref()) {
+            gap = tr.theta_m - link_coord(&w, b.joint).0;
             if t >= settle && gap.abs() <= b.band {
                 run.ticks_apart += 1;
             }
         }
-        w.step_all_joints(&applied)?;
         // Log.
         let (pr, _, _) = reference.at(t + dt);
         let plate = w.plate_pose();

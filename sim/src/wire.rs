@@ -190,13 +190,16 @@ impl WireWorld {
         if tensions.len() != m {
             return Err(SimError::WrongLength { what: "tensions", got: tensions.len(), expected: m });
         }
-        let att = self.attachments();
         let b = &mut self.world.bodies[self.body];
-        let com = b.position().translation;
+        let pose = *b.position();
+        let com = pose.translation;
         b.reset_forces(false);
         b.reset_torques(false);
         for (i, w) in self.model.wires().iter().enumerate() {
-            let d = w.anchor - att[i];
+            // Attachment point Pᵢ (as `attachments()`, without allocating per step).
+            let q = pose.transform_point(Vector::new(w.attachment.x, w.attachment.y, 0.0));
+            let att_i = Vector2::new(q.x, q.y);
+            let d = w.anchor - att_i;
             let u = d / d.norm();
             let t = if tensions[i].is_finite() { tensions[i].max(0.0) } else { 0.0 };
             self.applied[i] = t;
@@ -204,7 +207,7 @@ impl WireWorld {
             // the current pose (add_force_at_point would use the body's cached
             // world COM, stale before the first step).
             let f = Vector::new(u.x * t, u.y * t, 0.0);
-            let r = Vector::new(att[i].x - com.x, att[i].y - com.y, 0.0);
+            let r = Vector::new(att_i.x - com.x, att_i.y - com.y, 0.0);
             b.add_force(f, true);
             b.add_torque(r.cross(f), true);
         }
