@@ -51,3 +51,19 @@ fn wire_scene_outside_the_workspace_is_refused_naming_the_pose() {
     assert!(err.contains("pose") && err.contains("outside"), "{err}");
     assert!(!out.path().join("wire_planar_4_figure_eight").exists());
 }
+
+#[test]
+fn parallel_3rrr_preload_scene_removes_the_backlash_band() {
+    // §8.2: the preloaded run keeps the backlash joint's torque of one sign
+    // (checks pass) and tracks better than the same run without preload.
+    let scene = catalog("parallel_3rrr_preload.toml");
+    let out = tempfile::tempdir().unwrap();
+    let start = std::time::Instant::now();
+    let s = run(&scene, out.path());
+    eprintln!("3-RRR preload ({:.2} s wall): {:?}", start.elapsed().as_secs_f64(), s.metrics);
+    assert!(s.passed, "{:?}", s.checks);
+    assert_eq!(s.metrics["backlash_ticks_teeth_apart"], 0.0);
+    assert!(s.metrics["backlash_sign_changes_no_preload"] > 0.0);
+    assert!(s.metrics["max_tracking_error_no_preload_m"] > 2.0 * s.metrics["max_tracking_error_m"]);
+    assert!(s.metrics["max_internal_wrench_residual"] < 1e-12);
+}

@@ -3,7 +3,10 @@
 //! `sim::wire`), with frames (physics body solid, the analytic model as a
 //! ghost: the plate at the analytic FK of the *measured* active angles), a log,
 //! plots and checks. Scene files name `structure = "parallel_3rrr" |
-//! "wire_planar_4"` at the top level (see `scenes/catalog/parallel_3rrr_circle.toml`).
+//! "wire_planar_4" | "parallel_3rrr_redundant"` at the top level (see
+//! `scenes/catalog/parallel_3rrr_circle.toml`; the last is §8.2, the 3-RRR with
+//! actuated elbows and a preloaded backlash joint,
+//! `scenes/catalog/parallel_3rrr_preload.toml`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -13,6 +16,7 @@ use mechanics::wire::{wire_planar_4, TensionObjective, WireMechanism};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
+use sim::actuation::{run_circle_redundant, Backlash, InternalForce, TaskGains};
 use sim::parallel::{run_circle, CircleReference, Feedforward, ParallelGains, ParallelOptions};
 use sim::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
 
@@ -31,6 +35,45 @@ pub enum Structure {
     /// §7.3 planar body on four wires (`mechanics::wire::wire_planar_4`).
     #[serde(rename = "wire_planar_4")]
     WirePlanar4,
+    /// §8.2 the 3-RRR with its elbows actuated too (six actuators,
+    /// `sim::actuation`): minimum-norm actuation plus an internal force that
+    /// preloads a joint with a backlash band (`[actuation]`).
+    #[serde(rename = "parallel_3rrr_redundant")]
+    Parallel3rrrRedundant,
+}
+
+/// `[actuation]` of a `parallel_3rrr_redundant` scene (§8.2): a backlash band on
+/// the base joint of sub-arm 1 (θ₁) and the preload that removes it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuationSpec {
+    /// Half-width b of the backlash dead band at θ₁ [rad] (0: rigid transmission).
+    #[serde(default)]
+    pub backlash_band: f64,
+    /// Mesh stiffness of the transmission [N·m/rad].
+    #[serde(default = "mesh_stiffness")]
+    pub mesh_stiffness: f64,
+    /// Mesh damping [N·m·s/rad].
+    #[serde(default = "mesh_damping")]
+    pub mesh_damping: f64,
+    /// Motor inertia reflected to the joint [kg·m²].
+    #[serde(default = "motor_inertia")]
+    pub motor_inertia: f64,
+    /// Preload: minimum θ₁ torque [N·m] kept positive by the internal force (none: minimum norm only).
+    pub preload_min_torque: Option<f64>,
+    /// Also run without preload and report its tracking error (`max_tracking_error_no_preload_m`).
+    #[serde(default)]
+    pub compare_without_preload: bool,
+}
+
+fn mesh_stiffness() -> f64 {
+    200.0
+}
+fn mesh_damping() -> f64 {
+    0.45
+}
+fn motor_inertia() -> f64 {
+    1e-3
 }
 
 /// A chapter-7 scene file.
@@ -53,6 +96,8 @@ pub struct Chapter7Scene {
     pub reference: PathSpec,
     /// Feedback gains.
     pub gains: Gains,
+    /// §8.2 actuation redundancy settings (`parallel_3rrr_redundant` only).
+    pub actuation: Option<ActuationSpec>,
     /// Frames.
     #[serde(default)]
     pub output: Output,
@@ -114,6 +159,8 @@ pub struct Chapter7Checks {
     pub max_fk_gap: Option<f64>,
     /// Wire: lowest allowed commanded tension [N] (usually t_min).
     pub min_tension: Option<f64>,
+    /// Redundant 3-RRR: most allowed sign changes of the commanded torque at the backlash joint.
+    pub max_backlash_sign_changes: Option<f64>,
 }
 
 /// Summary of a chapter-7 run (`summary.json`).
@@ -162,10 +209,26 @@ impl Chapter7Scene {
         pos("dt", self.dt)?;
         pos("reference.frequency_hz", self.reference.frequency_hz)?;
         match self.structure {
-            Structure::Parallel3rrr => pos("reference.radius", self.reference.radius.unwrap_or(f64::NAN))?,
+            Structure::Parallel3rrr | Structure::Parallel3rrrRedundant => pos("reference.radius", self.reference.radius.unwrap_or(f64::NAN))?,
             Structure::WirePlanar4 => {
                 pos("reference.a", self.reference.a.unwrap_or(f64::NAN))?;
                 pos("reference.b", self.reference.b.unwrap_or(f64::NAN))?;
+            }
+        }
+        if let Some(a) = &self.actuation {
+            if self.structure != Structure::Parallel3rrrRedundant {
+                return Err(self.invalid("actuation", "[actuation]", "only for structure = \"parallel_3rrr_redundant\""));
+            }
+            if !(a.backlash_band.is_finite() && a.backlash_band >= 0.0) {
+                return Err(self.invalid("actuation.backlash_band", a.backlash_band, "must be >= 0"));
+            }
+            pos("actuation.mesh_stiffness", a.mesh_stiffness)?;
+            pos("actuation.motor_inertia", a.motor_inertia)?;
+            if !(a.mesh_damping.is_finite() && a.mesh_damping >= 0.0) {
+                return Err(self.invalid("actuation.mesh_damping", a.mesh_damping, "must be >= 0"));
+            }
+            if let Some(t) = a.preload_min_torque {
+                pos("actuation.preload_min_torque", t)?;
             }
         }
         if self.gains.substeps == 0 {
@@ -347,6 +410,80 @@ pub fn run_chapter7(
             checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
             checks.extend(check("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
             checks.extend(check("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
+        }
+        Structure::Parallel3rrrRedundant => {
+            let model = parallel_3rrr();
+            let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
+            let p0 = reference.at(0.0).0;
+            let branches = *Branches::ALL
+                .iter()
+                .filter_map(|b| model.ik(&p0, *b).ok().map(|th| (b, model.singularity(&th, &p0))))
+                .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
+                .map(|(b, _)| b)
+                .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))?;
+            let spec = scene.actuation.clone().unwrap_or(ActuationSpec {
+                backlash_band: 0.0,
+                mesh_stiffness: mesh_stiffness(),
+                mesh_damping: mesh_damping(),
+                motor_inertia: motor_inertia(),
+                preload_min_torque: None,
+                compare_without_preload: false,
+            });
+            const JOINT: usize = mechanics::actuation::base_joint(0);
+            let backlash = Backlash {
+                joint: JOINT,
+                band: spec.backlash_band,
+                stiffness: spec.mesh_stiffness,
+                damping: spec.mesh_damping,
+                motor_inertia: spec.motor_inertia,
+                substeps: 10,
+            };
+            let internal = spec.preload_min_torque.map_or(InternalForce::None, |t| InternalForce::Preload { joint: JOINT, sign: 1.0, min_torque: t });
+            let gains = TaskGains { kp: scene.gains.kp, kd: scene.gains.kd };
+            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
+            let settle = 1.0f64.min(0.25 * scene.duration);
+            let run = run_circle_redundant(&model, opts, &reference, branches, gains, internal, Some(backlash), scene.duration, settle).map_err(sim_err)?;
+            if spec.compare_without_preload {
+                let loose = run_circle_redundant(&model, opts, &reference, branches, gains, InternalForce::None, Some(backlash), scene.duration, settle)
+                    .map_err(sim_err)?;
+                metrics.insert("max_tracking_error_no_preload_m".into(), loose.max_tracking);
+                metrics.insert("backlash_sign_changes_no_preload".into(), loose.sign_changes as f64);
+            }
+            csv.push_str("t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau_theta1,tau_alpha1,tau_theta2,tau_alpha2,tau_theta3,tau_alpha3,tau_link_theta1,backlash_gap\n");
+            let camera = Camera::planar_xy(Point3::origin(), 0.42);
+            let mut trail = Vec::new();
+            let (mut err, mut clos) = (Vec::new(), Vec::new());
+            for (k, s) in run.samples.iter().enumerate() {
+                let _ = write!(
+                    csv,
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]
+                );
+                for v in s.commanded {
+                    let _ = write!(csv, ",{v}");
+                }
+                let _ = writeln!(csv, ",{},{}", s.applied[JOINT], s.backlash_gap);
+                t_axis.push(s.t);
+                err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
+                clos.push((s.plate.position() - s.fk.position()).norm().max(1e-16));
+                if k % 20 == 0 {
+                    trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
+                }
+                if want_frames && k % every == 0 {
+                    let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
+                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                }
+            }
+            series.push(("plate position error [m]".into(), err));
+            series.push(("plate vs FK of measured angles [m]".into(), clos));
+            metrics.insert("max_tracking_error_m".into(), run.max_tracking);
+            metrics.insert("max_closure_drift_m".into(), run.max_closure);
+            metrics.insert("max_internal_wrench_residual".into(), run.max_wrench_residual);
+            metrics.insert("backlash_sign_changes".into(), run.sign_changes as f64);
+            metrics.insert("backlash_ticks_teeth_apart".into(), run.ticks_apart as f64);
+            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(check("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
+            checks.extend(check("max_backlash_sign_changes", run.sign_changes as f64, scene.checks.max_backlash_sign_changes, true));
         }
         Structure::WirePlanar4 => {
             let model = wire_planar_4();

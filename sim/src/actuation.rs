@@ -110,6 +110,10 @@ pub struct RedundantSample {
     pub reference: PlanarPose,
     /// Measured plate pose (engine body).
     pub plate: PlanarPose,
+    /// Measured active (base) angles θᵢ [rad] after the step.
+    pub theta: [f64; 3],
+    /// Analytic FK (tracking mode) of `theta` — the model's ghost.
+    pub fk: PlanarPose,
     /// Commanded torques τ = W⁺w + Nλ [N·m] (order of `Torques6`).
     pub commanded: [f64; 6],
     /// Torques the links received [N·m] (= commanded except at a backlash joint).
@@ -245,8 +249,12 @@ pub fn run_circle_redundant(
         // Sense.
         let theta = w.active_angles();
         let thd = w.active_rates();
-        let xh = model.fk_tracking(&theta, &fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?;
-        fk_prev = xh;
+        // The FK of these angles was computed after the previous step.
+        let xh = if k == 0 {
+            model.fk_tracking(&theta, &fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?
+        } else {
+            fk_prev
+        };
         let jac = model.jacobian(&theta, &xh).map_err(|e| model_err("3-RRR Jacobian")(e.to_string()))?;
         let xdh = jac * Vector3::from(thd);
         // Control.
@@ -290,6 +298,9 @@ pub fn run_circle_redundant(
         // Log.
         let (pr, _, _) = reference.at(t + dt);
         let plate = w.plate_pose();
+        let theta_after = w.active_angles();
+        let fk_after = model.fk_tracking(&theta_after, &xh).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?;
+        fk_prev = fk_after;
         run.max_closure = run.max_closure.max(w.closure_error());
         if t >= settle {
             run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
@@ -304,6 +315,8 @@ pub fn run_circle_redundant(
             t: t + dt,
             reference: pr,
             plate,
+            theta: theta_after,
+            fk: fk_after,
             commanded,
             applied,
             lambda: lambda.into(),
