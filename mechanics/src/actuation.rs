@@ -190,8 +190,8 @@ impl RedundantActuation {
         let mut order = [0usize, 1, 2, 3, 4, 5];
         order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]).then(a.cmp(&b)));
         let mut n0 = SMatrix::<f64, 6, 3>::zeros();
-        for k in 0..3 {
-            n0.set_column(k, &eig.eigenvectors.column(order[k]));
+        for (k, &o) in order.iter().take(3).enumerate() {
+            n0.set_column(k, &eig.eigenvectors.column(o));
         }
         let n1 = n0 - w_pinv * (w * n0);
         let mut n = n1.qr().q();
@@ -257,6 +257,9 @@ impl Parallel3Rrr {
     /// `pose_ddot` at (pose, pose_dot) on `branches`, where w = T_θᵀ τₐ is the
     /// plate-space generalised force of [`Parallel3Rrr::inverse_dynamics`]
     /// (τₐ its base-only solution) and λ the internal-force coordinates.
+    /// Because w is obtained through the base-only map T_θ, this errors at a
+    /// type-2 singularity of the base-actuated mechanism even though W itself
+    /// may keep rank 3 there (the elbows can hold the plate).
     pub fn inverse_dynamics_redundant(
         &self,
         pose: &PlanarPose,
@@ -340,6 +343,7 @@ mod tests {
     fn internal_forces_produce_no_plate_wrench() {
         let model = parallel_3rrr();
         let mut worst: f64 = 0.0;
+        let mut worst_abs: f64 = 0.0;
         let mut count = 0;
         for pose in poses() {
             for br in Branches::ALL {
@@ -347,13 +351,15 @@ mod tests {
                 count += 1;
                 let wn = map.w * map.n;
                 worst = worst.max(wn.abs().max() / map.w.abs().max());
+                worst_abs = worst_abs.max(wn.abs().max());
                 let ntn = map.n.transpose() * map.n;
                 assert!((ntn - Matrix3::identity()).abs().max() < 1e-13, "NᵀN = {ntn}");
                 let wwp = map.w * map.w_pinv;
                 assert!((wwp - Matrix3::identity()).abs().max() < 1e-12);
             }
         }
-        println!("|W N|max / |W|max over {count} configurations: {worst:.2e}");
+        println!("|W N|max / |W|max over {count} configurations: {worst:.2e} (|W N|max absolute {worst_abs:.2e})");
+        assert!(worst_abs <= 1e-12, "{worst_abs}");
         assert!(count >= 30);
         assert!(worst <= 1e-12, "{worst}");
     }

@@ -147,7 +147,7 @@ pub struct RedundantRun {
 
 fn link_coord(w: &ParallelWorld, joint: usize) -> (f64, f64) {
     let i = joint / 2;
-    if joint % 2 == 0 {
+    if joint.is_multiple_of(2) {
         (w.active_angles()[i], w.active_rates()[i])
     } else {
         (w.elbow_angles()[i], w.elbow_rates()[i])
