@@ -178,3 +178,35 @@ fn measured_wire_stiffness_rises_with_pretension_and_matches_analytic() {
     // Side-midpoint wires: the full 3 × 3 stiffness.
     stiffness_study("side-midpoint body, full", &side_midpoint_body(), &pose, false);
 }
+
+#[test]
+fn wire_pretension_leaves_body_motion_unchanged() {
+    // The wire body's internal force is the pretension λ n (W n = 0): the
+    // figure-eight closed loop at two pretension levels moves the body the same.
+    use sim::wire::{run_figure_eight, FigureEight, WireGains};
+    let model = wire_planar_4();
+    let (t_min, _) = model.tension_bounds();
+    let r = FigureEight { centre: Vector2::zeros(), a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 };
+    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, 1e-3, 8.0).unwrap();
+    let (lo, hi) = (run(10.0), run(40.0));
+    let mut dp: f64 = 0.0;
+    let mut dphi: f64 = 0.0;
+    let mut dt_min = f64::INFINITY;
+    for (a, b) in lo.samples.iter().zip(&hi.samples) {
+        dp = dp.max((a.pose.position() - b.pose.position()).norm());
+        dphi = dphi.max((a.pose.phi - b.pose.phi).abs());
+        let mean = |t: &[f64]| t.iter().sum::<f64>() / t.len() as f64;
+        dt_min = dt_min.min(mean(&b.commanded) - mean(&a.commanded));
+        for s in [a, b] {
+            assert!(s.commanded.iter().all(|&t| t >= t_min), "commanded below t_min at {}", s.t);
+            assert!(s.applied.iter().all(|&t| t >= 0.0), "a wire pushed");
+        }
+    }
+    println!(
+        "wire figure-eight 8 s, pretension 10 N vs 40 N: mean tension higher by ≥ {dt_min:.2} N, body difference {dp:.3e} m / {dphi:.3e} rad; \
+         tracking {:.3e} / {:.3e} m; min commanded {:.3} / {:.3} N",
+        lo.max_tracking, hi.max_tracking, lo.min_commanded, hi.min_commanded
+    );
+    assert!(dt_min > 10.0, "the two runs do not differ in pretension");
+    assert!(dp <= 1e-4 && dphi * 0.05 <= 1e-4, "body moved differently: {dp} m / {dphi} rad");
+}
