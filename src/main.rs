@@ -125,6 +125,7 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
     let tty = std::io::stderr().is_terminal();
     let mut rows = Vec::new();
     let mut ch7_rows = Vec::new();
+    let mut red_rows = Vec::new();
     let mut all_pass = true;
     for any in &scenes {
         let started = Instant::now();
@@ -137,6 +138,15 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
                 print_checks(&summary.scene, summary.passed, summary.duration, summary.frames, &summary.out_dir, &summary.checks, secs);
                 all_pass &= summary.passed;
                 ch7_rows.push((summary, secs));
+                continue;
+            }
+            AnyScene::Redundancy(s) => {
+                eprintln!("running {} ({})", s.name, s.path.display());
+                let summary = scenes::redundancy::run_redundancy(s, &args.out, frames, &mut renderer)?;
+                let secs = started.elapsed().as_secs_f64();
+                print_checks(&summary.scene, summary.passed, summary.duration, summary.frames, &summary.out_dir, &summary.checks, secs);
+                all_pass &= summary.passed;
+                red_rows.push((summary, secs));
                 continue;
             }
         };
@@ -165,7 +175,7 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
         all_pass &= summary.passed;
         rows.push((summary, secs));
     }
-    write_report(&args.out, &rows, &ch7_rows)?;
+    write_report(&args.out, &rows, &ch7_rows, &red_rows)?;
     Ok(all_pass)
 }
 
@@ -207,7 +217,12 @@ fn print_checks(
 }
 
 /// `out/report.md`: one row per scene with its verdict and timing.
-fn write_report(out: &Path, rows: &[(SceneSummary, f64)], ch7: &[(scenes::chapter7::Chapter7Summary, f64)]) -> Result<()> {
+fn write_report(
+    out: &Path,
+    rows: &[(SceneSummary, f64)],
+    ch7: &[(scenes::chapter7::Chapter7Summary, f64)],
+    red: &[(scenes::redundancy::RedundancySummary, f64)],
+) -> Result<()> {
     let mut md = String::from("# mechlab run report\n\n| scene | verdict | residual RMS | tracking max [rad] | replay max [rad] | frames | wall [s] |\n|---|---|---|---|---|---|---|\n");
     let mut contact = String::new();
     for (s, secs) in rows {
@@ -242,6 +257,24 @@ fn write_report(out: &Path, rows: &[(SceneSummary, f64)], ch7: &[(scenes::chapte
                 s.frames,
                 secs
             ));
+        }
+    }
+    if !red.is_empty() {
+        md.push_str("\n## Redundancy resolutions (§8)\n\n| scene | verdict | variant | min joint margin [%] | min manipulability | max hand error [m] | min obstacle distance [m] | wall [s] |\n|---|---|---|---|---|---|---|---|\n");
+        for (s, secs) in red {
+            for r in &s.table.rows {
+                md.push_str(&format!(
+                    "| {} | {} | {} | {:.2} | {:.4e} | {:.3e} | {} | {:.2} |\n",
+                    s.scene,
+                    if s.passed { "pass" } else { "FAIL" },
+                    r.variant,
+                    100.0 * r.min_joint_margin,
+                    r.min_manipulability,
+                    r.max_hand_error,
+                    r.min_obstacle_distance.map_or("—".to_string(), |d| format!("{d:.4}")),
+                    secs
+                ));
+            }
         }
     }
     scenes::output::write_atomic(&out.join("report.md"), md.as_bytes())?;

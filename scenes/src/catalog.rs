@@ -21,21 +21,27 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
     Ok(files)
 }
 
-/// Any catalog entry: a serial-arm scene ([`crate::Scene`]) or a chapter-7
-/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key).
+/// Any catalog entry: a serial-arm scene ([`crate::Scene`]), a chapter-7
+/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key)
+/// or a §8 redundancy scene ([`crate::redundancy::RedundancyScene`]).
 #[derive(Debug, Clone)]
 pub enum AnyScene {
     /// Serial arm (joint-space or contact task).
     Arm(crate::Scene),
     /// 3-RRR parallel link or wire-driven body.
     Chapter7(crate::chapter7::Chapter7Scene),
+    /// §8 redundancy resolutions side by side ([`crate::redundancy::RedundancyScene`],
+    /// top-level `[redundancy]` table).
+    Redundancy(crate::redundancy::RedundancyScene),
 }
 
 impl AnyScene {
     /// Reads and validates a scene file of either kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
-        if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
+        if crate::redundancy::RedundancyScene::is_redundancy(&text) {
+            crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
+        } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
             crate::chapter7::Chapter7Scene::load(path).map(AnyScene::Chapter7)
         } else {
             crate::Scene::parse(&text, path).map(AnyScene::Arm)
@@ -47,6 +53,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.name,
             AnyScene::Chapter7(s) => &s.name,
+            AnyScene::Redundancy(s) => &s.name,
         }
     }
 
@@ -55,6 +62,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.description,
             AnyScene::Chapter7(s) => &s.description,
+            AnyScene::Redundancy(s) => &s.description,
         }
     }
 
@@ -63,6 +71,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.path,
             AnyScene::Chapter7(s) => &s.path,
+            AnyScene::Redundancy(s) => &s.path,
         }
     }
 }

@@ -90,10 +90,7 @@ pub fn compare(
             &mut |f| progress(kind, f),
         )?;
         if strips {
-            let mut strip = RgbaImage::from_pixel(w * STRIP_FRAMES as u32, h, Rgba([255, 255, 255, 255]));
-            for (k, tile) in tiles.iter().enumerate() {
-                imageops::replace(&mut strip, tile, (k as u32 * w) as i64, 0);
-            }
+            let strip = tile_grid(std::slice::from_ref(&tiles), w, h);
             let p = stage.join(format!("strip_{kind}.png"));
             renders::save_png_atomic(&strip, &p).map_err(render_err)?;
         }
@@ -113,6 +110,32 @@ pub fn compare(
     }
     std::fs::rename(&stage, &final_dir).map_err(io_err(&final_dir))?;
     Ok((table, final_dir))
+}
+
+/// A white image of `rows` of `w`×`h` tiles side by side (row r, column k at
+/// (k w, r h) px; short rows leave white space): the frame strips of
+/// `compare` (one row) and of the §8 redundancy scenes (a row per variant).
+pub fn tile_grid(rows: &[Vec<RgbaImage>], w: u32, h: u32) -> RgbaImage {
+    let cols = rows.iter().map(Vec::len).max().unwrap_or(0).max(1) as u32;
+    let mut grid = RgbaImage::from_pixel(w * cols, h * rows.len().max(1) as u32, Rgba([255, 255, 255, 255]));
+    for (r, row) in rows.iter().enumerate() {
+        for (k, tile) in row.iter().enumerate() {
+            imageops::replace(&mut grid, tile, (k as u32 * w) as i64, (r as u32 * h) as i64);
+        }
+    }
+    grid
+}
+
+/// A Markdown table: the header row `columns`, the separator, one line per
+/// entry of `rows` (cells as given).
+pub fn markdown_table(columns: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| {} |", columns.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(columns.len()));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
 }
 
 /// Column headers (with units) and the row values of the table.
@@ -149,13 +172,8 @@ fn cells(r: &ContactFigures) -> Vec<String> {
 
 /// `table.md`: a Markdown table, one row per controller.
 pub fn table_md(t: &CompareTable) -> String {
-    let mut s = format!("# {} — {} at F_d = {} N: controller comparison\n\n", t.scene, t.task, t.force_target);
-    let _ = writeln!(s, "| {} |", COLUMNS.join(" | "));
-    let _ = writeln!(s, "|{}", "---|".repeat(COLUMNS.len()));
-    for r in &t.rows {
-        let _ = writeln!(s, "| {} |", cells(r).join(" | "));
-    }
-    s
+    let rows: Vec<Vec<String>> = t.rows.iter().map(cells).collect();
+    format!("# {} — {} at F_d = {} N: controller comparison\n\n", t.scene, t.task, t.force_target) + &markdown_table(&COLUMNS, &rows)
 }
 
 /// `table.csv`: the same figures, full precision, one row per controller.

@@ -7,6 +7,8 @@
 //! A scene with a `[task]` is a §9 contact task ([`contact`]: press, slide,
 //! guarded move, with environment boxes, a hand collider, a force sensor and
 //! abnormal-stop limits); [`compare`] runs one task with several controllers.
+//! A scene with a `[redundancy]` table runs one hand task on a redundant arm
+//! with several §8 redundancy resolutions side by side ([`redundancy`]).
 
 pub mod catalog;
 pub mod chapter7;
@@ -16,6 +18,7 @@ pub mod draw;
 pub mod error;
 pub mod model_file;
 pub mod output;
+pub mod redundancy;
 pub mod runner;
 pub mod scene;
 

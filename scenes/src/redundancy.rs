@@ -1,0 +1,1201 @@
+//! §8 redundancy scenes (issue 9 items 2 and 4): one hand task, several
+//! redundancy resolutions side by side, each driving the rapier twin of a
+//! redundant arm in closed loop.
+//!
+//! A scene file with a top-level `[redundancy]` table names the arm
+//! (`planar_rrr` on the 2-D hand position, SPEC §8 "3-DOF planar arm on a 2-D
+//! task"; `panda` on the 6-D hand pose, "7-DOF arm on a 6-D task"), the hand
+//! task (a line, optionally with a rotation, or a circle, timed by a quintic
+//! blend), the variants to compare and their objective gains, the simulation
+//! settings and the checks (see `scenes/catalog/planar_rrr_redundancy.toml`).
+//!
+//! Every variant runs the same §8.2 resolved-acceleration law of
+//! [`mechanics::redundancy::ResolvedAcceleration`]:
+//! q̈ = J⁺(ẍ_d + K_d ė + K_p e − J̇q̇) + (I − J⁺J)(z − k_v q̇),
+//! τ = M(q)q̈ + h + g (RNEA), applied to the simulated arm; only the
+//! null-space term z = k ∇H differs ([`Variant`]):
+//! none (z = 0, the minimum-norm resolution), joint-limit avoidance, the
+//! manipulability gradient, or the distance from an obstacle point.
+//!
+//! Per control tick the state at the start of the tick is logged: hand
+//! position error ‖p_d − p‖ [m] (and orientation error ‖rotvec(R_d Rᵀ)‖ [rad]
+//! for the 6-D task), the smallest joint margin (distance to the nearer limit
+//! as a fraction of the range; negative beyond a limit — the twin has no limit
+//! stops, so an overrun shows as a negative margin), the task manipulability
+//! w = √det(J_t J_tᵀ) and the obstacle distance [m] (nearest link-skeleton
+//! point, as [`mechanics::redundancy::nearest_link_point`]). The control loop
+//! allocates nothing: logs and the link poses of the frames to draw are
+//! reserved up front; frames are rendered after the simulation.
+//!
+//! Outputs under `<out>/<scene>/` (staged, renamed when complete):
+//! `<variant>/log.csv` and `<variant>/frames/NNNNNN.png`; `strip.png` (one
+//! row per variant, [`RedundancyOutput::strip_frames`] instants, each panel
+//! labelled with the variant and the time); `plots/{joint_margin,
+//! manipulability, hand_error, obstacle_distance}.{png,svg}` (one line per
+//! variant); `table.{md,csv,json}` (a row of [`VariantFigures`] per variant);
+//! `summary.json` (figures and checks; the checks gate the exit status).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use mechanics::chain::{builtins, Model};
+use mechanics::redundancy::{
+    nearest_link_point, pose_error, JointLimitCriterion, PinvOptions, ResolvedAcceleration, Secondary,
+};
+use mechanics::transforms::{rot_from_angle_axis, Transform};
+use nalgebra::{Isometry3, Point3, SVector, Unit, Vector3, Vector6};
+use renders::image::RgbaImage;
+use renders::{Bounds, Camera, Color, DrawList, Material, View};
+use serde::{Deserialize, Serialize};
+use sim::builder::{BuildOptions, BuiltArm};
+use sim::{ArmSpec, ArmWorld, StepOptions};
+
+use crate::contact::RUN_COLORS;
+use crate::draw::{self, LinkShape};
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic, Staging};
+use crate::runner::{CheckResult, FrameRenderer};
+
+/// Names a scene may list in `redundancy.variants`, in the order of [`Variant`].
+pub const VARIANT_NAMES: [&str; 4] = ["none", "joint_limits", "manipulability", "obstacle"];
+
+/// Arms a redundancy scene may name in `arm.builtin`.
+pub const REDUNDANCY_ARMS: [&str; 2] = ["planar_rrr", "panda"];
+
+/// §8.1 one redundancy resolution: which secondary objective H(q) the null
+/// space maximises (z = k ∇H; the task part is the same for all).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// z = 0: the minimum-norm (plain pseudo-inverse) resolution.
+    None,
+    /// Joint-limit avoidance ([`mechanics::redundancy::joint_limit_barrier`]
+    /// or [`mechanics::redundancy::joint_centering`]).
+    JointLimits,
+    /// Manipulability maximisation ([`mechanics::redundancy::manipulability_gradient`]).
+    Manipulability,
+    /// Obstacle avoidance ([`mechanics::redundancy::obstacle_distance_gradient`]).
+    Obstacle,
+}
+
+impl Variant {
+    /// The variant called `name` (one of [`VARIANT_NAMES`]).
+    pub fn from_name(name: &str) -> Option<Variant> {
+        Some(match name {
+            "none" => Variant::None,
+            "joint_limits" => Variant::JointLimits,
+            "manipulability" => Variant::Manipulability,
+            "obstacle" => Variant::Obstacle,
+            _ => return None,
+        })
+    }
+
+    /// Its scene-file name.
+    pub fn name(self) -> &'static str {
+        VARIANT_NAMES[self as usize]
+    }
+}
+
+/// A redundancy scene file (top-level `[redundancy]` table).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundancyScene {
+    /// Scene name (output folder `<out>/<name>/`).
+    pub name: String,
+    /// One line for `mechlab list`.
+    #[serde(default)]
+    pub description: String,
+    /// The redundant arm and its start.
+    pub arm: RedundantArm,
+    /// The hand task (same for every variant).
+    pub task: HandTask,
+    /// The variants and the law's gains.
+    pub redundancy: Resolution,
+    /// Rates and duration.
+    pub simulation: RedundancySimulation,
+    /// Frames and the strip.
+    #[serde(default)]
+    pub output: RedundancyOutput,
+    /// Thresholds (pass/fail lines).
+    #[serde(default)]
+    pub checks: RedundancyChecks,
+    /// The file it was read from.
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// `[arm]`: which redundant arm, its joint limits and start configuration.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundantArm {
+    /// Builtin name: `planar_rrr` (task = hand x, y in the arm's plane, rows
+    /// [v_x, v_y]) or `panda` (task = the full hand pose, rows [v; ω]).
+    pub builtin: String,
+    /// Start configuration q(0) [rad]; the arm starts at rest.
+    pub q0: Vec<f64>,
+    /// Joint position limits [lower, upper] [rad], one per joint, replacing
+    /// the builtin's (`planar_rrr` has none; the joint-margin figures and the
+    /// joint-limit objective need them). Absent: the builtin's limits.
+    pub limits: Option<Vec<[f64; 2]>>,
+    /// Capsule radius of the drawn (and simulated) links [m].
+    #[serde(default = "default_link_radius")]
+    pub link_radius: f64,
+}
+
+fn default_link_radius() -> f64 {
+    0.02
+}
+
+/// Shape of the hand path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskKind {
+    /// Straight line p(s) = p₀ + s Δp with the orientation turned by s·r
+    /// (rotation vector r about base axes), s = quintic(t / move_time).
+    Line,
+    /// One turn about the centre p₀ + c (c = `centre_offset`) in the plane
+    /// normal to `normal`, phase 2π·quintic(t / move_time), orientation held.
+    Circle,
+}
+
+/// `[task]`: the hand task, relative to the start hand pose T_e(q₀) (Σ0 axes).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandTask {
+    /// Line or circle.
+    pub kind: TaskKind,
+    /// Line: hand displacement Δp over the move [m], Σ0.
+    pub displacement: Option<[f64; 3]>,
+    /// Line: orientation change as a rotation vector r [rad] about Σ0 axes
+    /// (R_d = Rot(s r) R₀; ignored by planar tasks). Default zero.
+    pub rotation: Option<[f64; 3]>,
+    /// Circle: centre relative to the start hand point [m], Σ0.
+    pub centre_offset: Option<[f64; 3]>,
+    /// Circle: plane normal (Σ0; default z, the plane of a planar arm).
+    pub normal: Option<[f64; 3]>,
+    /// Duration of the move [s]; after it the hand holds the final pose.
+    pub move_time: f64,
+}
+
+/// `[redundancy]`: the variants and the resolved-acceleration gains.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Variants to run, by name (see [`VARIANT_NAMES`]), in display order.
+    pub variants: Vec<String>,
+    /// Task position gain K_p [1/s²].
+    pub kp: f64,
+    /// Task velocity gain K_d [1/s].
+    pub kd: f64,
+    /// Null-space joint-velocity damping k_v [1/s] (every variant).
+    pub null_damping: f64,
+    /// Gain of the joint-limit gradient (gives rad/s²).
+    #[serde(default)]
+    pub joint_limit_gain: f64,
+    /// `barrier` (Zghal et al., default) or `centering` (Liégeois).
+    #[serde(default = "default_criterion")]
+    pub joint_limit_criterion: String,
+    /// Gain of the manipulability gradient ∇w.
+    #[serde(default)]
+    pub manipulability_gain: f64,
+    /// Obstacle point, Σ0 [m] (its distance is logged for every variant).
+    pub obstacle: Option<[f64; 3]>,
+    /// Gain of the obstacle-distance gradient ∇d [1/(m·s²)·m].
+    #[serde(default)]
+    pub obstacle_gain: f64,
+    /// σ_min below which the pseudo-inverse is damped (0: never), m/rad.
+    #[serde(default = "default_damping_threshold")]
+    pub damping_threshold: f64,
+    /// Damping λ reached at σ_min = 0, m/rad.
+    #[serde(default = "default_max_damping")]
+    pub max_damping: f64,
+}
+
+fn default_criterion() -> String {
+    "barrier".into()
+}
+fn default_damping_threshold() -> f64 {
+    PinvOptions::default().damping_threshold
+}
+fn default_max_damping() -> f64 {
+    PinvOptions::default().max_damping
+}
+
+/// `[simulation]`: one control tick per physics step.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundancySimulation {
+    /// Simulated time [s] (≥ the move time; the rest is a hold).
+    pub duration: f64,
+    /// Physics and control step [s].
+    pub dt: f64,
+    /// rapier substeps per step.
+    #[serde(default = "one")]
+    pub substeps: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// `[output]`: per-variant frames and the strip.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundancyOutput {
+    /// Frames per second of simulated time per variant (0: none, strip only).
+    #[serde(default = "default_frame_rate")]
+    pub frame_rate: f64,
+    /// Frame width [px] (strip panels are half of it).
+    #[serde(default = "default_width")]
+    pub width: u32,
+    /// Frame height [px].
+    #[serde(default = "default_height")]
+    pub height: u32,
+    /// Instants per strip row (evenly spaced over the move, ≥ 2).
+    #[serde(default = "default_strip_frames")]
+    pub strip_frames: usize,
+}
+
+fn default_frame_rate() -> f64 {
+    5.0
+}
+fn default_width() -> u32 {
+    480
+}
+fn default_height() -> u32 {
+    360
+}
+fn default_strip_frames() -> usize {
+    4
+}
+
+impl Default for RedundancyOutput {
+    fn default() -> Self {
+        RedundancyOutput {
+            frame_rate: default_frame_rate(),
+            width: default_width(),
+            height: default_height(),
+            strip_frames: default_strip_frames(),
+        }
+    }
+}
+
+/// `[checks]`: each present threshold is a pass/fail line in `summary.json`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RedundancyChecks {
+    /// Upper bound on every variant's max hand position error [m].
+    pub max_hand_error: Option<f64>,
+    /// Upper bound on every variant's max hand orientation error [rad] (6-D tasks).
+    pub max_orientation_error: Option<f64>,
+    /// Lower bound on the `joint_limits` variant's min joint margin (fraction of range).
+    pub min_joint_margin: Option<f64>,
+    /// Upper bound on the `none` variant's min joint margin: the task must
+    /// drive the plain resolution to (or past) a limit for the comparison to mean something.
+    pub max_none_joint_margin: Option<f64>,
+    /// Lower bound on min w(`manipulability`) / min w(`none`) along the task.
+    pub min_manipulability_ratio: Option<f64>,
+    /// Lower bound on the `obstacle` variant's min obstacle distance [m].
+    pub min_obstacle_distance: Option<f64>,
+}
+
+/// Figures of one variant's run (a row of `table.*`).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct VariantFigures {
+    /// Variant name.
+    pub variant: String,
+    /// Smallest joint margin over joints and time, fraction of the range
+    /// (negative: beyond a limit).
+    pub min_joint_margin: f64,
+    /// The joint (1-based) where it occurred.
+    pub min_margin_joint: usize,
+    /// Its time [s].
+    pub min_margin_time: f64,
+    /// Smallest task manipulability w along the run (m² for the planar task;
+    /// product of singular values of the 6×7 Jacobian for the pose task).
+    pub min_manipulability: f64,
+    /// Largest hand position error ‖p_d − p‖ [m].
+    pub max_hand_error: f64,
+    /// RMS hand position error [m].
+    pub rms_hand_error: f64,
+    /// Largest hand orientation error [rad] (6-D tasks only).
+    pub max_orientation_error: Option<f64>,
+    /// Smallest obstacle distance [m] (scenes with an obstacle point).
+    pub min_obstacle_distance: Option<f64>,
+    /// Effort ∫ τᵀτ dt [N²m²s].
+    pub effort: f64,
+}
+
+/// `table.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RedundancyTable {
+    /// Scene name.
+    pub scene: String,
+    /// Arm.
+    pub arm: String,
+    /// Task rows ([v_x, v_y] or [v; ω]).
+    pub task_rows: Vec<usize>,
+    /// One row per variant, in the scene's order.
+    pub rows: Vec<VariantFigures>,
+}
+
+/// `summary.json` of a redundancy scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct RedundancySummary {
+    /// Scene name.
+    pub scene: String,
+    /// Simulated time per variant [s].
+    pub duration: f64,
+    /// Frames written (all variants).
+    pub frames: usize,
+    /// The comparison.
+    pub table: RedundancyTable,
+    /// Model changes the engine needed (applied to the analytic side too).
+    pub adjustments: Vec<String>,
+    /// Every check.
+    pub checks: Vec<CheckResult>,
+    /// True when every check passed.
+    pub passed: bool,
+    /// Output folder (not serialised).
+    #[serde(skip)]
+    pub out_dir: PathBuf,
+}
+
+impl RedundancyScene {
+    /// True when `text` is a redundancy scene (it has a top-level `[redundancy]` table).
+    pub fn is_redundancy(text: &str) -> bool {
+        text.parse::<toml::Table>().is_ok_and(|t| t.get("redundancy").is_some_and(|v| v.is_table()))
+    }
+
+    /// Reads and validates a redundancy scene file.
+    pub fn load(path: &Path) -> Result<RedundancyScene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        RedundancyScene::parse(&text, path)
+    }
+
+    /// Parses and validates scene text (`path` names it in errors).
+    pub fn parse(text: &str, path: &Path) -> Result<RedundancyScene, SceneError> {
+        let mut s: RedundancyScene = toml::from_str(text)
+            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        s.path = path.into();
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
+        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+    }
+
+    /// The variants, parsed (validated at load).
+    pub fn variants(&self) -> Vec<Variant> {
+        self.redundancy.variants.iter().filter_map(|v| Variant::from_name(v)).collect()
+    }
+
+    /// The arm model: the builtin with the scene's joint limits.
+    pub fn model(&self) -> Result<Model, SceneError> {
+        let base = builtins::by_name(&self.arm.builtin).ok_or_else(|| {
+            self.invalid("arm.builtin", format!("{:?}", self.arm.builtin), format!("one of: {}", REDUNDANCY_ARMS.join(", ")))
+        })?;
+        let Some(limits) = &self.arm.limits else { return Ok(base) };
+        let mut b = Model::builder(base.name()).gravity(*base.gravity()).base(*base.base()).tool(*base.tool());
+        for (j, l) in base.joints().iter().zip(limits) {
+            b = b.joint(j.clone().with_position_limits(l[0], l[1]));
+        }
+        b.build().map_err(|e| self.invalid("arm.limits", format!("{limits:?}"), e.to_string()))
+    }
+
+    fn criterion(&self) -> JointLimitCriterion {
+        if self.redundancy.joint_limit_criterion == "centering" {
+            JointLimitCriterion::Centering
+        } else {
+            JointLimitCriterion::Barrier
+        }
+    }
+
+    /// The secondary objectives of `variant` (§8.1).
+    pub fn secondary(&self, variant: Variant) -> Secondary {
+        let r = &self.redundancy;
+        let mut s = Secondary::none();
+        match variant {
+            Variant::None => {}
+            Variant::JointLimits => s = s.with_joint_limits(r.joint_limit_gain, self.criterion()),
+            Variant::Manipulability => s = s.with_manipulability(r.manipulability_gain),
+            Variant::Obstacle => {
+                if let Some(p) = r.obstacle {
+                    s = s.with_obstacle(Vector3::from(p), r.obstacle_gain);
+                }
+            }
+        }
+        s
+    }
+
+    fn validate(&self) -> Result<(), SceneError> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(self.invalid(f, v, "must be a finite number > 0"))
+            }
+        };
+        let non_neg = |f: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(self.invalid(f, v, "must be a finite number >= 0"))
+            }
+        };
+        if !REDUNDANCY_ARMS.contains(&self.arm.builtin.as_str()) {
+            return Err(self.invalid(
+                "arm.builtin",
+                format!("{:?}", self.arm.builtin),
+                format!("a redundant builtin: one of {}", REDUNDANCY_ARMS.join(", ")),
+            ));
+        }
+        let n = builtins::by_name(&self.arm.builtin).expect("listed builtin").dof();
+        if self.arm.q0.len() != n || self.arm.q0.iter().any(|v| !v.is_finite()) {
+            return Err(self.invalid("arm.q0", format!("{:?}", self.arm.q0), format!("{n} finite joint values [rad]")));
+        }
+        if let Some(l) = &self.arm.limits {
+            if l.len() != n {
+                return Err(self.invalid("arm.limits", format!("{l:?}"), format!("{n} pairs [lower, upper] [rad]")));
+            }
+            for (i, p) in l.iter().enumerate() {
+                if !(p[0].is_finite() && p[1].is_finite() && p[0] < p[1]) {
+                    return Err(self.invalid(&format!("arm.limits[{i}]"), format!("{p:?}"), "finite lower < upper [rad]"));
+                }
+            }
+        }
+        non_neg("arm.link_radius", self.arm.link_radius)?;
+        let model = self.model()?;
+        for (i, (j, &q)) in model.joints().iter().zip(&self.arm.q0).enumerate() {
+            if q < j.limits.lower || q > j.limits.upper {
+                return Err(self.invalid(
+                    &format!("arm.q0[{i}]"),
+                    q,
+                    format!("must lie within the joint limits [{}, {}]", j.limits.lower, j.limits.upper),
+                ));
+            }
+        }
+        // Task.
+        let t = &self.task;
+        pos("task.move_time", t.move_time)?;
+        let finite3 = |f: &str, v: &Option<[f64; 3]>| match v {
+            Some(a) if a.iter().any(|x| !x.is_finite()) => Err(self.invalid(f, format!("{a:?}"), "three finite numbers")),
+            _ => Ok(()),
+        };
+        finite3("task.displacement", &t.displacement)?;
+        finite3("task.rotation", &t.rotation)?;
+        finite3("task.centre_offset", &t.centre_offset)?;
+        finite3("task.normal", &t.normal)?;
+        match t.kind {
+            TaskKind::Line => {
+                if t.displacement.is_none() && t.rotation.is_none() {
+                    return Err(self.invalid("task.displacement", "missing", "a line needs a displacement [m] (and/or a rotation [rad])"));
+                }
+                if t.centre_offset.is_some() || t.normal.is_some() {
+                    return Err(self.invalid("task.centre_offset", "set", "only for kind = \"circle\""));
+                }
+            }
+            TaskKind::Circle => {
+                let c = t.centre_offset.ok_or_else(|| self.invalid("task.centre_offset", "missing", "a circle needs its centre relative to the start hand point [m]"))?;
+                let nrm = Vector3::from(t.normal.unwrap_or([0.0, 0.0, 1.0]));
+                if nrm.norm() < 1e-9 {
+                    return Err(self.invalid("task.normal", format!("{:?}", t.normal), "a non-zero plane normal"));
+                }
+                if Vector3::from(c).cross(&nrm.normalize()).norm() < 1e-6 {
+                    return Err(self.invalid("task.centre_offset", format!("{c:?}"), "must have a component in the circle's plane (radius > 0)"));
+                }
+                if t.displacement.is_some() || t.rotation.is_some() {
+                    return Err(self.invalid("task.displacement", "set", "only for kind = \"line\""));
+                }
+            }
+        }
+        // Resolution.
+        let r = &self.redundancy;
+        if r.variants.is_empty() {
+            return Err(self.invalid("redundancy.variants", "[]", format!("name one or more of: {}", VARIANT_NAMES.join(", "))));
+        }
+        for (i, v) in r.variants.iter().enumerate() {
+            let field = format!("redundancy.variants[{i}]");
+            if Variant::from_name(v).is_none() {
+                return Err(self.invalid(&field, format!("{v:?}"), format!("unknown variant; one of: {}", VARIANT_NAMES.join(", "))));
+            }
+            if r.variants[..i].contains(v) {
+                return Err(self.invalid(&field, format!("{v:?}"), "listed twice"));
+            }
+        }
+        pos("redundancy.kp", r.kp)?;
+        non_neg("redundancy.kd", r.kd)?;
+        non_neg("redundancy.null_damping", r.null_damping)?;
+        non_neg("redundancy.damping_threshold", r.damping_threshold)?;
+        non_neg("redundancy.max_damping", r.max_damping)?;
+        if !["barrier", "centering"].contains(&r.joint_limit_criterion.as_str()) {
+            return Err(self.invalid("redundancy.joint_limit_criterion", format!("{:?}", r.joint_limit_criterion), "\"barrier\" or \"centering\""));
+        }
+        finite3("redundancy.obstacle", &r.obstacle)?;
+        let vs = self.variants();
+        if vs.contains(&Variant::JointLimits) {
+            pos("redundancy.joint_limit_gain", r.joint_limit_gain)?;
+            if model.joints().iter().any(|j| !(j.limits.lower.is_finite() && j.limits.upper.is_finite())) {
+                return Err(self.invalid("arm.limits", "missing", "the joint_limits variant needs finite limits on every joint"));
+            }
+        }
+        if vs.contains(&Variant::Manipulability) {
+            pos("redundancy.manipulability_gain", r.manipulability_gain)?;
+        }
+        if vs.contains(&Variant::Obstacle) {
+            if r.obstacle.is_none() {
+                return Err(self.invalid("redundancy.obstacle", "missing", "the obstacle variant needs an obstacle point [x, y, z] [m]"));
+            }
+            pos("redundancy.obstacle_gain", r.obstacle_gain)?;
+        }
+        // Simulation and output.
+        pos("simulation.duration", self.simulation.duration)?;
+        pos("simulation.dt", self.simulation.dt)?;
+        if self.simulation.substeps == 0 {
+            return Err(self.invalid("simulation.substeps", 0, "must be >= 1"));
+        }
+        if self.simulation.duration < t.move_time {
+            return Err(self.invalid("simulation.duration", self.simulation.duration, format!("must cover task.move_time = {}", t.move_time)));
+        }
+        non_neg("output.frame_rate", self.output.frame_rate)?;
+        if self.output.width < 32 || self.output.height < 32 {
+            return Err(self.invalid("output.width", format!("{}x{}", self.output.width, self.output.height), "at least 32x32 px"));
+        }
+        if self.output.strip_frames < 2 {
+            return Err(self.invalid("output.strip_frames", self.output.strip_frames, "must be >= 2"));
+        }
+        // Checks must refer to variants that run.
+        let c = &self.checks;
+        for (field, set, needs) in [
+            ("checks.min_joint_margin", c.min_joint_margin.is_some(), Variant::JointLimits),
+            ("checks.max_none_joint_margin", c.max_none_joint_margin.is_some(), Variant::None),
+            ("checks.min_manipulability_ratio", c.min_manipulability_ratio.is_some(), Variant::Manipulability),
+            ("checks.min_manipulability_ratio", c.min_manipulability_ratio.is_some(), Variant::None),
+            ("checks.min_obstacle_distance", c.min_obstacle_distance.is_some(), Variant::Obstacle),
+        ] {
+            if set && !vs.contains(&needs) {
+                return Err(self.invalid(field, "set", format!("needs the {:?} variant in redundancy.variants", needs.name())));
+            }
+        }
+        if c.max_orientation_error.is_some() && self.arm.builtin != "panda" {
+            return Err(self.invalid("checks.max_orientation_error", "set", "only for a 6-D (pose) task"));
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The hand task.
+// ---------------------------------------------------------------------------
+
+/// Quintic blend s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on [0, 1] with ds/dτ, d²s/dτ²
+/// (rest to rest; held at 1 after τ = 1).
+fn quintic(tau: f64) -> (f64, f64, f64) {
+    if tau >= 1.0 {
+        return (1.0, 0.0, 0.0);
+    }
+    let t = tau.max(0.0);
+    let t2 = t * t;
+    (t2 * t * (10.0 - 15.0 * t + 6.0 * t2), 30.0 * t2 * (1.0 - t) * (1.0 - t), 60.0 * t - 180.0 * t2 + 120.0 * t2 * t)
+}
+
+/// The hand task compiled against the start pose: desired pose, twist and
+/// its derivative at any t (Σ0 axes, rows [v; ω]). Allocation-free.
+#[derive(Debug, Clone, Copy)]
+pub struct TaskPath {
+    start: Transform,
+    kind: TaskKind,
+    /// Line Δp or circle centre offset [m].
+    vector: Vector3<f64>,
+    /// Line rotation vector [rad] or circle unit normal.
+    axis: Vector3<f64>,
+    move_time: f64,
+}
+
+impl TaskPath {
+    /// The task of `task` starting at hand pose `start`.
+    pub fn new(task: &HandTask, start: Transform) -> TaskPath {
+        let (vector, axis) = match task.kind {
+            TaskKind::Line => (
+                Vector3::from(task.displacement.unwrap_or([0.0; 3])),
+                Vector3::from(task.rotation.unwrap_or([0.0; 3])),
+            ),
+            TaskKind::Circle => (
+                Vector3::from(task.centre_offset.unwrap_or([0.0; 3])),
+                Vector3::from(task.normal.unwrap_or([0.0, 0.0, 1.0])).normalize(),
+            ),
+        };
+        TaskPath { start, kind: task.kind, vector, axis, move_time: task.move_time }
+    }
+
+    /// Desired hand pose T_d(t), twist ẋ_d [m/s; rad/s] and its rate ẍ_d.
+    pub fn sample(&self, t: f64) -> (Transform, Vector6<f64>, Vector6<f64>) {
+        let (s, ds, dds) = quintic(t / self.move_time);
+        let (ds, dds) = (ds / self.move_time, dds / (self.move_time * self.move_time));
+        match self.kind {
+            TaskKind::Line => {
+                let p = self.start.pos + self.vector * s;
+                let angle = self.axis.norm();
+                let rot = if angle > 0.0 {
+                    rot_from_angle_axis(&Unit::new_normalize(self.axis), angle * s) * self.start.rot
+                } else {
+                    self.start.rot
+                };
+                let v = self.vector * ds;
+                let w = self.axis * ds;
+                let a = self.vector * dds;
+                let wd = self.axis * dds;
+                (Transform::new(rot, p), Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z), Vector6::new(a.x, a.y, a.z, wd.x, wd.y, wd.z))
+            }
+            TaskKind::Circle => {
+                let tau = std::f64::consts::TAU;
+                let (phi, dphi, ddphi) = (tau * s, tau * ds, tau * dds);
+                let n = Unit::new_unchecked(self.axis);
+                let c = self.start.pos + self.vector;
+                let r = rot_from_angle_axis(&n, phi) * (self.start.pos - c);
+                let nr = self.axis.cross(&r);
+                let v = nr * dphi;
+                let a = nr * ddphi + self.axis.cross(&nr) * (dphi * dphi);
+                (Transform::new(self.start.rot, c + r), Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0), Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0))
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// One variant in the sim.
+// ---------------------------------------------------------------------------
+
+/// Smallest joint margin at q: min over joints of
+/// min(q − lower, upper − q) / (upper − lower) (negative beyond a limit), and
+/// the joint (0-based). Joints without finite limits are skipped (margin +∞).
+pub fn joint_margin(model: &Model, q: &[f64]) -> (f64, usize) {
+    let mut best = (f64::INFINITY, 0);
+    for (i, (j, &qi)) in model.joints().iter().zip(q).enumerate() {
+        let (lo, hi) = (j.limits.lower, j.limits.upper);
+        if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+            continue;
+        }
+        let m = (qi - lo).min(hi - qi) / (hi - lo);
+        if m < best.0 {
+            best = (m, i);
+        }
+    }
+    best
+}
+
+/// Per-tick series of one variant (reserved up front).
+#[derive(Debug, Clone)]
+pub struct VariantLog {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Min joint margin (fraction of range).
+    pub margin: Vec<f64>,
+    /// Task manipulability w.
+    pub manipulability: Vec<f64>,
+    /// Hand position error [m].
+    pub hand_error: Vec<f64>,
+    /// Hand orientation error [rad] (6-D tasks; empty otherwise).
+    pub orientation_error: Vec<f64>,
+    /// Obstacle distance [m] (empty without an obstacle).
+    pub obstacle: Vec<f64>,
+    /// Joint positions, velocities and torques, n each per tick, flattened.
+    pub joints: Vec<f64>,
+}
+
+/// What one variant's run produced.
+#[derive(Debug, Clone)]
+pub struct VariantRun {
+    /// The variant.
+    pub variant: Variant,
+    /// Its figures.
+    pub figures: VariantFigures,
+    /// Its series.
+    pub log: VariantLog,
+    /// Ticks at which link poses were recorded (frames and strip), ascending.
+    pub recorded_ticks: Vec<usize>,
+    /// Link poses (engine, world) at those ticks, n per tick, flattened.
+    pub poses: Vec<Isometry3<f64>>,
+    /// Hand pose (engine) at those ticks.
+    pub hands: Vec<Isometry3<f64>>,
+}
+
+/// Runs one variant of `scene` on the twin `built` (M task rows, N joints)
+/// for `ticks` control ticks, recording link poses at `record` (ascending).
+fn simulate<const M: usize, const N: usize>(
+    scene: &RedundancyScene,
+    built: &BuiltArm,
+    rows: [usize; M],
+    variant: Variant,
+    ticks: usize,
+    record: &[usize],
+) -> Result<VariantRun, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let model_err = |source| SceneError::Model { scene: name.clone(), source };
+    let model = &built.model;
+    let r = &scene.redundancy;
+    let dt = scene.simulation.dt;
+    let mut q0 = [0.0; N];
+    q0.copy_from_slice(&scene.arm.q0);
+    let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &[0.0; N])
+        .map_err(sim_err)?;
+    let mut ctrl = ResolvedAcceleration::<M, N>::new(model, rows, r.kp, r.kd, r.null_damping)
+        .map_err(model_err)?
+        .with_secondary(scene.secondary(variant))
+        .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
+    let path = TaskPath::new(&scene.task, model.fkine(&q0).map_err(model_err)?);
+    let obstacle = r.obstacle.map(Vector3::from);
+    let six = M == 6;
+
+    let len = ticks + 1;
+    let mut log = VariantLog {
+        t: Vec::with_capacity(len),
+        margin: Vec::with_capacity(len),
+        manipulability: Vec::with_capacity(len),
+        hand_error: Vec::with_capacity(len),
+        orientation_error: Vec::with_capacity(if six { len } else { 0 }),
+        obstacle: Vec::with_capacity(if obstacle.is_some() { len } else { 0 }),
+        joints: Vec::with_capacity(len * 3 * N),
+    };
+    let mut poses = Vec::with_capacity(record.len() * N);
+    let mut hands = Vec::with_capacity(record.len());
+    let (mut q, mut qd) = ([0.0; N], [0.0; N]);
+    let mut tau = [0.0; N];
+    let mut next_record = 0;
+    let mut fig = VariantFigures {
+        variant: variant.name().into(),
+        min_joint_margin: f64::INFINITY,
+        min_margin_joint: 0,
+        min_margin_time: 0.0,
+        min_manipulability: f64::INFINITY,
+        max_hand_error: 0.0,
+        rms_hand_error: 0.0,
+        max_orientation_error: six.then_some(0.0),
+        min_obstacle_distance: obstacle.map(|_| f64::INFINITY),
+        effort: 0.0,
+    };
+    let mut err_sum2 = 0.0;
+
+    // The loop: sense → control → log → actuate/step. Allocation-free.
+    for tick in 0..=ticks {
+        let t = tick as f64 * dt;
+        world.joint_positions(&mut q);
+        world.joint_velocities(&mut qd);
+        let (desired, xd6, xdd6) = path.sample(t);
+        let xd = SVector::<f64, M>::from_fn(|i, _| xd6[rows[i]]);
+        let xdd = SVector::<f64, M>::from_fn(|i, _| xdd6[rows[i]]);
+        let out = ctrl.tick(model, &q, &qd, &desired, &xd, &xdd).map_err(model_err)?;
+        tau.copy_from_slice(out.tau.as_slice());
+        // Figures of the state at the start of the tick.
+        let e = pose_error(&desired, &ctrl.data.hand);
+        let hand_err = if six { e.fixed_rows::<3>(0).norm() } else { (e.x * e.x + e.y * e.y).sqrt() };
+        let (margin, joint) = joint_margin(model, &q);
+        let w = ctrl.secondary_state.manipulability;
+        log.t.push(t);
+        log.margin.push(margin);
+        log.manipulability.push(w);
+        log.hand_error.push(hand_err);
+        if six {
+            let re = e.fixed_rows::<3>(3).norm();
+            log.orientation_error.push(re);
+            fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
+        }
+        if let Some(p) = obstacle {
+            let d = match ctrl.secondary_state.obstacle {
+                Some(lp) => lp.distance,
+                None => nearest_link_point(model, &ctrl.data, &p).distance,
+            };
+            log.obstacle.push(d);
+            fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));
+        }
+        log.joints.extend_from_slice(&q);
+        log.joints.extend_from_slice(&qd);
+        log.joints.extend_from_slice(&tau);
+        if margin < fig.min_joint_margin {
+            fig.min_joint_margin = margin;
+            fig.min_margin_joint = joint + 1;
+            fig.min_margin_time = t;
+        }
+        fig.min_manipulability = fig.min_manipulability.min(w);
+        fig.max_hand_error = fig.max_hand_error.max(hand_err);
+        err_sum2 += hand_err * hand_err;
+        if record.get(next_record) == Some(&tick) {
+            for i in 0..N {
+                poses.push(world.link_pose(i));
+            }
+            hands.push(world.hand_pose());
+            next_record += 1;
+        }
+        if tick == ticks {
+            break;
+        }
+        world.step(&tau).map_err(sim_err)?;
+        fig.effort += tau.iter().map(|x| x * x).sum::<f64>() * dt;
+    }
+    fig.rms_hand_error = (err_sum2 / len as f64).sqrt();
+    Ok(VariantRun { variant, figures: fig, log, recorded_ticks: record.to_vec(), poses, hands })
+}
+
+// ---------------------------------------------------------------------------
+// The scene run.
+// ---------------------------------------------------------------------------
+
+/// Runs every variant of `scene` and writes `<out>/<name>/` (see the module
+/// docs). `with_frames`: render per-variant frames and the strip (needs a
+/// wgpu adapter). Returns the summary; its checks gate the exit status.
+pub fn run_redundancy(
+    scene: &RedundancyScene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+) -> Result<RedundancySummary, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let render_err = |source| SceneError::Render { scene: name.clone(), source };
+    let build = BuildOptions { link_radius: scene.arm.link_radius, ..BuildOptions::default() };
+    let built = ArmSpec::from_model(&scene.model()?, &build).map_err(sim_err)?;
+    let dt = scene.simulation.dt;
+    let ticks = (scene.simulation.duration / dt).round() as usize;
+    let move_ticks = ((scene.task.move_time / dt).round() as usize).min(ticks);
+    let want_frames = with_frames && scene.output.frame_rate > 0.0;
+    let frame_every =
+        if want_frames { ((1.0 / (scene.output.frame_rate * dt)).round() as usize).max(1) } else { usize::MAX };
+    let sf = scene.output.strip_frames;
+    let strip_ticks: Vec<usize> = (0..sf).map(|k| k * move_ticks / (sf - 1)).collect();
+    let mut record: Vec<usize> = (0..=ticks).filter(|k| k % frame_every == 0).collect();
+    if with_frames {
+        record.extend(&strip_ticks);
+    }
+    record.sort_unstable();
+    record.dedup();
+
+    let planar = scene.arm.builtin == "planar_rrr";
+    let rows: Vec<usize> = if planar { vec![0, 1] } else { (0..6).collect() };
+    let mut runs = Vec::new();
+    for v in scene.variants() {
+        let run = if planar {
+            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record)?
+        } else {
+            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record)?
+        };
+        runs.push(run);
+    }
+
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let staging = Staging::new(out, &name, false)?;
+    let n = built.model.dof();
+    for run in &runs {
+        let dir = staging.dir.join(run.variant.name());
+        std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        write_atomic(&dir.join("log.csv"), log_csv(&run.log, n).as_bytes())?;
+    }
+
+    // Frames and the strip, from the recorded engine poses.
+    let mut n_frames = 0;
+    if with_frames {
+        let shapes: Vec<LinkShape> = built
+            .spec
+            .links
+            .iter()
+            .map(|l| LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+            .collect();
+        let path = TaskPath::new(&scene.task, built.model.fkine(&scene.arm.q0).map_err(|source| SceneError::Model { scene: name.clone(), source })?);
+        let trail: Vec<Point3<f64>> = (0..=60)
+            .map(|k| Point3::from(path.sample(scene.task.move_time * k as f64 / 60.0).0.pos))
+            .collect();
+        let art = FrameArt { spec: &built.spec, shapes: &shapes, planar, trail: &trail, obstacle: scene.redundancy.obstacle, radius: scene.arm.link_radius };
+        let (w, h) = (scene.output.width, scene.output.height);
+        let (tw, th) = ((w / 2).max(16), (h / 2).max(16));
+        let camera_full = art.camera(&runs, w, h);
+        let camera_tile = art.camera(&runs, tw, th);
+        // Two passes, one image size each (the renderer is rebuilt on a size change).
+        for run in runs.iter().filter(|_| want_frames) {
+            let dir = staging.dir.join(run.variant.name()).join("frames");
+            std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+            let title = format!("{} — {}", scene.name, run.variant.name());
+            for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, &k)| k % frame_every == 0) {
+                let list = art.frame(run, slot, &title, tick as f64 * dt, 1.0);
+                let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera_full).map_err(render_err)?;
+                renders::save_png_atomic(&img, &dir.join(format!("{:06}.png", tick / frame_every))).map_err(render_err)?;
+                n_frames += 1;
+            }
+        }
+        let mut grid: Vec<Vec<RgbaImage>> = Vec::new();
+        for run in &runs {
+            let mut row = Vec::new();
+            for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, k)| strip_ticks.contains(k)) {
+                let list = art.frame(run, slot, run.variant.name(), tick as f64 * dt, 0.6);
+                row.push(frames.get(tw, th).map_err(render_err)?.render(&list, &camera_tile).map_err(render_err)?);
+            }
+            grid.push(row);
+        }
+        let strip = crate::compare::tile_grid(&grid, tw, th);
+        renders::save_png_atomic(&strip, &staging.dir.join("strip.png")).map_err(render_err)?;
+    }
+
+    let table = RedundancyTable {
+        scene: name.clone(),
+        arm: scene.arm.builtin.clone(),
+        task_rows: rows,
+        rows: runs.iter().map(|r| r.figures.clone()).collect(),
+    };
+    write_plots(scene, &runs, &staging.dir.join("plots"))?;
+    let json = serde_json::to_string_pretty(&table).expect("table serialises");
+    write_atomic(&staging.dir.join("table.json"), format!("{json}\n").as_bytes())?;
+    write_atomic(&staging.dir.join("table.csv"), table_csv(&table).as_bytes())?;
+    write_atomic(&staging.dir.join("table.md"), table_md(&table).as_bytes())?;
+    let checks = checks(scene, &table);
+    let passed = checks.iter().all(|c| c.pass);
+    let mut summary = RedundancySummary {
+        scene: name,
+        duration: ticks as f64 * dt,
+        frames: n_frames,
+        table,
+        adjustments: built.adjustments.iter().map(ToString::to_string).collect(),
+        checks,
+        passed,
+        out_dir: PathBuf::new(),
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    summary.out_dir = staging.commit()?;
+    Ok(summary)
+}
+
+/// `log.csv` of one variant: t [s]; q1..qn [rad]; qd1..qdn [rad/s];
+/// tau1..taun [N·m] (applied over [t, t+dt)); hand_error [m];
+/// orientation_error [rad] (6-D tasks); min_joint_margin [fraction of range];
+/// manipulability; obstacle_distance [m] (with an obstacle).
+fn log_csv(log: &VariantLog, n: usize) -> String {
+    let six = !log.orientation_error.is_empty();
+    let obst = !log.obstacle.is_empty();
+    let mut s = String::from("t");
+    for p in ["q", "qd", "tau"] {
+        for i in 1..=n {
+            let _ = write!(s, ",{p}{i}");
+        }
+    }
+    s.push_str(",hand_error");
+    if six {
+        s.push_str(",orientation_error");
+    }
+    s.push_str(",min_joint_margin,manipulability");
+    if obst {
+        s.push_str(",obstacle_distance");
+    }
+    s.push('\n');
+    for k in 0..log.t.len() {
+        let _ = write!(s, "{}", log.t[k]);
+        for x in &log.joints[k * 3 * n..(k + 1) * 3 * n] {
+            let _ = write!(s, ",{x}");
+        }
+        let _ = write!(s, ",{}", log.hand_error[k]);
+        if six {
+            let _ = write!(s, ",{}", log.orientation_error[k]);
+        }
+        let _ = write!(s, ",{},{}", log.margin[k], log.manipulability[k]);
+        if obst {
+            let _ = write!(s, ",{}", log.obstacle[k]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// What the frames draw besides the arm.
+struct FrameArt<'a> {
+    spec: &'a ArmSpec,
+    shapes: &'a [LinkShape],
+    planar: bool,
+    trail: &'a [Point3<f64>],
+    obstacle: Option<[f64; 3]>,
+    radius: f64,
+}
+
+impl FrameArt<'_> {
+    /// Orthographic x–y view (planar) or an isometric perspective view,
+    /// fitted to every recorded link origin of every variant.
+    fn camera(&self, runs: &[VariantRun], w: u32, h: u32) -> Camera {
+        let mut b = Bounds::of_points(self.trail);
+        b.include(&(self.spec.base * Point3::origin()));
+        for run in runs {
+            for (pose, shape) in run.poses.iter().zip(self.shapes.iter().cycle()) {
+                b.include_ball(&(pose * shape.b), self.radius);
+                b.include_ball(&(pose * shape.a), self.radius);
+            }
+        }
+        if let Some(o) = self.obstacle {
+            b.include_ball(&Point3::from(o), 0.03);
+        }
+        if self.planar {
+            Camera::planar_xy(b.center(), 1.0).fit_bounds(&b, w, h, 0.08)
+        } else {
+            Camera::perspective_view(View::Iso, &b, w, h, 40f64.to_radians())
+        }
+    }
+
+    /// The arm of `run` at its recorded slot, the hand path (red), the
+    /// obstacle point (a sphere) and the labels; `scale` sizes the text.
+    fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: f64, scale: f32) -> DrawList {
+        let n = self.shapes.len();
+        let links = &run.poses[slot * n..(slot + 1) * n];
+        let toward = if self.planar { Vector3::z() } else { Vector3::zeros() };
+        let legend = format!("{}: min joint margin {:.1} %", run.variant.name(), 100.0 * run.log.margin[run.recorded_ticks[slot]]);
+        let mut list = draw::arm_frame_with_legend(
+            &self.spec.base,
+            links,
+            &[],
+            self.shapes,
+            &run.hands[slot],
+            self.radius,
+            toward,
+            title,
+            t,
+            &legend,
+        );
+        if scale != 1.0 {
+            for l in list.labels.iter_mut() {
+                l.size_px *= scale;
+            }
+        }
+        list.polyline(self.trail.to_vec(), 0.2 * self.radius, Material::solid(Color::rgb(0.8, 0.2, 0.2)));
+        if let Some(o) = self.obstacle {
+            list.sphere(Point3::from(o), 1.5 * self.radius, Material::solid(Color::rgb(0.85, 0.1, 0.1)));
+        }
+        list
+    }
+}
+
+/// Overlaid plots, one line per variant: min joint margin [%] (with the
+/// 5 % line of the check when set), manipulability, hand error (log) and
+/// obstacle distance [m].
+fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Result<(), SceneError> {
+    use renders::plot::{LinePlot, Series};
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let name = &scene.name;
+    let color = |i: usize| RUN_COLORS[i % RUN_COLORS.len()];
+    let mut margin = LinePlot::new(format!("{name}: smallest joint margin"), ("time", "s"), ("min over joints of distance to limit / range", "%"));
+    let mut manip = LinePlot::new(format!("{name}: manipulability"), ("time", "s"), ("w = √det(J Jᵀ)", "1"));
+    let mut err = LinePlot::new(format!("{name}: hand position error"), ("time", "s"), ("‖p_d − p‖", "m")).log_y(true);
+    let mut obst = LinePlot::new(format!("{name}: obstacle distance"), ("time", "s"), ("nearest link point to obstacle", "m"));
+    if let (Some(th), Some(first)) = (scene.checks.min_joint_margin, runs.first()) {
+        let t = &first.log.t;
+        let ends = vec![t[0], t[t.len() - 1]];
+        margin = margin.series(Series::new(format!("{:.0} % (check)", 100.0 * th), ends, vec![100.0 * th; 2]).color(Color::DARK_GREY).dashed());
+    }
+    for (i, r) in runs.iter().enumerate() {
+        let v = r.variant.name();
+        let t = r.log.t.clone();
+        margin = margin.series(Series::new(v, t.clone(), r.log.margin.iter().map(|m| 100.0 * m).collect()).color(color(i)));
+        manip = manip.series(Series::new(v, t.clone(), r.log.manipulability.clone()).color(color(i)));
+        err = err.series(Series::new(v, t.clone(), r.log.hand_error.iter().map(|e| e.max(1e-12)).collect()).color(color(i)));
+        if !r.log.obstacle.is_empty() {
+            obst = obst.series(Series::new(v, t, r.log.obstacle.clone()).color(color(i)));
+        }
+    }
+    let mut plots = vec![("joint_margin", margin), ("manipulability", manip), ("hand_error", err)];
+    if scene.redundancy.obstacle.is_some() {
+        plots.push(("obstacle_distance", obst));
+    }
+    for (file, plot) in &plots {
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("{file}.{ext}"));
+            plot.save(&path).map_err(|source| SceneError::Plot { scene: name.clone(), plot: format!("{file}.{ext}"), source })?;
+        }
+    }
+    Ok(())
+}
+
+/// Column headers (with units) of `table.md`.
+const COLUMNS: [&str; 8] = [
+    "variant",
+    "min joint margin [%] (joint, t [s])",
+    "min manipulability",
+    "max hand error [m]",
+    "RMS hand error [m]",
+    "max orientation error [rad]",
+    "min obstacle distance [m]",
+    "effort ∫τᵀτ dt [N²m²s]",
+];
+
+/// `table.md`: one row per variant.
+pub fn table_md(t: &RedundancyTable) -> String {
+    let opt = |v: Option<f64>, p: usize| v.map_or("—".to_string(), |x| format!("{x:.p$}"));
+    let rows: Vec<Vec<String>> = t
+        .rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.variant.clone(),
+                format!("{:.2} (q{}, {:.3})", 100.0 * r.min_joint_margin, r.min_margin_joint, r.min_margin_time),
+                format!("{:.5}", r.min_manipulability),
+                format!("{:.3e}", r.max_hand_error),
+                format!("{:.3e}", r.rms_hand_error),
+                r.max_orientation_error.map_or("—".into(), |x| format!("{x:.3e}")),
+                opt(r.min_obstacle_distance, 4),
+                format!("{:.4e}", r.effort),
+            ]
+        })
+        .collect();
+    let title = format!("# {} — {} on rows {:?}: redundancy resolutions (§8)\n\n", t.scene, t.arm, t.task_rows);
+    title + &crate::compare::markdown_table(&COLUMNS, &rows)
+}
+
+/// `table.csv`: the same figures, full precision.
+pub fn table_csv(t: &RedundancyTable) -> String {
+    let mut s = String::from("variant,min_joint_margin,min_margin_joint,min_margin_time_s,min_manipulability,max_hand_error_m,rms_hand_error_m,max_orientation_error_rad,min_obstacle_distance_m,effort_N2m2s\n");
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in &t.rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            r.variant,
+            r.min_joint_margin,
+            r.min_margin_joint,
+            r.min_margin_time,
+            r.min_manipulability,
+            r.max_hand_error,
+            r.rms_hand_error,
+            o(r.max_orientation_error),
+            o(r.min_obstacle_distance),
+            r.effort
+        );
+    }
+    s
+}
+
+/// The scene's checks against the table.
+pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> {
+    let row = |v: Variant| t.rows.iter().find(|r| r.variant == v.name());
+    let c = &scene.checks;
+    let mut out = Vec::new();
+    let mut push = |name: String, value: f64, threshold: f64, upper: bool| {
+        let pass = if upper { value <= threshold } else { value >= threshold };
+        out.push(CheckResult { name, value, threshold, pass });
+    };
+    if let Some(th) = c.max_hand_error {
+        for r in &t.rows {
+            push(format!("max_hand_error[{}]", r.variant), r.max_hand_error, th, true);
+        }
+    }
+    if let Some(th) = c.max_orientation_error {
+        for r in &t.rows {
+            push(format!("max_orientation_error[{}]", r.variant), r.max_orientation_error.unwrap_or(f64::NAN), th, true);
+        }
+    }
+    if let (Some(th), Some(r)) = (c.min_joint_margin, row(Variant::JointLimits)) {
+        push("min_joint_margin[joint_limits]".into(), r.min_joint_margin, th, false);
+    }
+    if let (Some(th), Some(r)) = (c.max_none_joint_margin, row(Variant::None)) {
+        push("max_none_joint_margin[none]".into(), r.min_joint_margin, th, true);
+    }
+    if let (Some(th), Some(m), Some(n)) = (c.min_manipulability_ratio, row(Variant::Manipulability), row(Variant::None)) {
+        push("min_manipulability_ratio".into(), m.min_manipulability / n.min_manipulability, th, false);
+    }
+    if let (Some(th), Some(r)) = (c.min_obstacle_distance, row(Variant::Obstacle)) {
+        push("min_obstacle_distance[obstacle]".into(), r.min_obstacle_distance.unwrap_or(f64::NAN), th, false);
+    }
+    out
+}
