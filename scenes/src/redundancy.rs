@@ -1030,14 +1030,15 @@ impl FrameArt<'_> {
             b.include_ball(&Point3::from(o), 0.03);
         }
         if self.planar {
-            Camera::planar_xy(b.center(), 1.0).fit_bounds(&b, w, h, 0.08)
+            Camera::planar_xy(b.center(), 1.0).fit_bounds(&b, w, h, 0.15)
         } else {
             Camera::perspective_view(View::Iso, &b, w, h, 40f64.to_radians())
         }
     }
 
     /// The arm of `run` at its recorded slot, the hand path (red), the
-    /// obstacle point (a sphere) and the labels; `scale` sizes the text.
+    /// obstacle point (a small red sphere: a point, its size means nothing —
+/// distances are to the link skeleton) and the labels; `scale` sizes the text.
     fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: f64, scale: f32) -> DrawList {
         let n = self.shapes.len();
         let links = &run.poses[slot * n..(slot + 1) * n];
@@ -1062,7 +1063,7 @@ impl FrameArt<'_> {
         }
         list.polyline(self.trail.to_vec(), 0.2 * self.radius, Material::solid(Color::rgb(0.8, 0.2, 0.2)));
         if let Some(o) = self.obstacle {
-            list.sphere(Point3::from(o), 1.5 * self.radius, Material::solid(Color::rgb(0.85, 0.1, 0.1)));
+            list.sphere(Point3::from(o), 0.6 * self.radius, Material::solid(Color::rgb(0.85, 0.1, 0.1)));
         }
         list
     }
