@@ -1,0 +1,113 @@
+//! §8 redundancy scenes end to end (issue 9 items 2 and 4), no frames: the
+//! catalog's `planar_rrr_redundancy` scene runs its four resolutions on the
+//! rapier twin in closed loop, and the produced metrics show the issue's test
+//! lines — joint-limit avoidance keeps every joint ≥ 5 % of its range from
+//! its limit where the plain (none) resolution goes below it, the
+//! manipulability objective raises the minimum manipulability, the obstacle
+//! objective raises the clearance, the hand error stays bounded for all —
+//! and two runs write byte-identical logs. The Panda scene shows the same on
+//! the 6-D pose task. Bad input is refused by field.
+
+use std::path::{Path, PathBuf};
+
+use scenes::catalog::AnyScene;
+use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures};
+use scenes::runner::FrameRenderer;
+use scenes::SceneError;
+
+fn catalog_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(name)
+}
+
+fn run(scene: &RedundancyScene, out: &Path) -> RedundancySummary {
+    run_redundancy(scene, out, false, &mut FrameRenderer::default()).unwrap()
+}
+
+fn row<'a>(s: &'a RedundancySummary, variant: &str) -> &'a VariantFigures {
+    s.table.rows.iter().find(|r| r.variant == variant).unwrap()
+}
+
+#[test]
+fn planar_rrr_redundancy_scene_shows_each_objective_and_is_deterministic() {
+    let AnyScene::Redundancy(scene) = AnyScene::load(&catalog_path("planar_rrr_redundancy.toml")).unwrap() else {
+        panic!("the catalog scene must load as a redundancy scene");
+    };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = run(&scene, a.path());
+    for r in &s.table.rows {
+        eprintln!("{r:?}");
+    }
+    assert!(s.passed, "{:#?}", s.checks);
+    let (none, limits, manip, obst) =
+        (row(&s, "none"), row(&s, "joint_limits"), row(&s, "manipulability"), row(&s, "obstacle"));
+    // Joint limits: none goes below 5 % of the range (here past the limit), the objective keeps ≥ 5 %.
+    assert!(none.min_joint_margin < 0.05, "none: {}", none.min_joint_margin);
+    assert!(limits.min_joint_margin >= 0.05, "joint_limits: {}", limits.min_joint_margin);
+    // Manipulability: its minimum along the task is raised.
+    assert!(manip.min_manipulability > 1.1 * none.min_manipulability, "{} vs {}", manip.min_manipulability, none.min_manipulability);
+    // Obstacle: the clearance is raised.
+    let (d_none, d_obst) = (none.min_obstacle_distance.unwrap(), obst.min_obstacle_distance.unwrap());
+    assert!(d_obst > d_none + 0.02, "{d_obst} vs {d_none}");
+    // The hand follows the task for every resolution.
+    for r in &s.table.rows {
+        assert!(r.max_hand_error <= 2e-3, "{}: {}", r.variant, r.max_hand_error);
+    }
+    // Outputs and determinism.
+    let dir = a.path().join("planar_rrr_redundancy");
+    for f in ["table.md", "table.csv", "table.json", "summary.json", "plots/joint_margin.svg", "plots/manipulability.png", "plots/hand_error.png", "plots/obstacle_distance.svg"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    run(&scene, b.path());
+    let read = |d: &Path, f: &str| std::fs::read(d.join("planar_rrr_redundancy").join(f)).unwrap();
+    for v in ["none", "joint_limits", "manipulability", "obstacle"] {
+        let f = format!("{v}/log.csv");
+        assert_eq!(read(a.path(), &f), read(b.path(), &f), "{f} differs between runs");
+    }
+    assert_eq!(read(a.path(), "table.json"), read(b.path(), "table.json"));
+}
+
+#[test]
+fn panda_redundancy_scene_keeps_q7_off_its_limit_on_the_6d_task() {
+    let scene = RedundancyScene::load(&catalog_path("panda_redundancy.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let s = run(&scene, out.path());
+    for r in &s.table.rows {
+        eprintln!("{r:?}");
+    }
+    assert!(s.passed, "{:#?}", s.checks);
+    let (none, limits, obst) = (row(&s, "none"), row(&s, "joint_limits"), row(&s, "obstacle"));
+    assert!(none.min_joint_margin < 0.0 && none.min_margin_joint == 7, "none must overrun q7's limit: {none:?}");
+    assert!(limits.min_joint_margin >= 0.05, "joint_limits: {}", limits.min_joint_margin);
+    assert!(obst.min_obstacle_distance.unwrap() > none.min_obstacle_distance.unwrap() + 0.02);
+    for r in &s.table.rows {
+        assert!(r.max_hand_error <= 2e-3 && r.max_orientation_error.unwrap() <= 5e-3, "{r:?}");
+    }
+}
+
+#[test]
+fn unknown_variant_is_refused_naming_the_field() {
+    let text = std::fs::read_to_string(catalog_path("planar_rrr_redundancy.toml"))
+        .unwrap()
+        .replace("\"manipulability\", \"obstacle\"]", "\"manipulabilty\", \"obstacle\"]");
+    let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
+    match &err {
+        SceneError::Invalid { field, value, .. } => {
+            assert_eq!(field, "redundancy.variants[2]");
+            assert!(value.contains("manipulabilty"));
+        }
+        e => panic!("expected Invalid, got {e}"),
+    }
+    assert!(err.to_string().contains("joint_limits"), "the message lists the known variants: {err}");
+}
+
+#[test]
+fn joint_limit_variant_without_limits_is_refused() {
+    let text: String = std::fs::read_to_string(catalog_path("planar_rrr_redundancy.toml"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("limits ="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
+    assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "arm.limits"), "{err}");
+}
