@@ -311,8 +311,8 @@ pub struct VariantFigures {
     pub min_margin_joint: usize,
     /// Its time [s].
     pub min_margin_time: f64,
-    /// Smallest task manipulability w along the run (m² for the planar task;
-    /// product of singular values of the 6×7 Jacobian for the pose task).
+    /// Smallest task manipulability w = σ₁⋯σ_m along the run (m² for the
+    /// planar position task; m³ for the 6×7 pose Jacobian, rows [v; ω]).
     pub min_manipulability: f64,
     /// Largest hand position error ‖p_d − p‖ [m].
     pub max_hand_error: f64,
@@ -914,9 +914,9 @@ pub fn run_redundancy(
         for run in runs.iter().filter(|_| want_frames) {
             let dir = staging.dir.join(run.variant.name()).join("frames");
             std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-            let title = format!("{} — {}", scene.name, run.variant.name());
+            let title = run.variant.name();
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, &k)| k % frame_every == 0) {
-                let list = art.frame(run, slot, &title, tick as f64 * dt, 1.0);
+                let list = art.frame(run, slot, title, tick as f64 * dt, 1.0);
                 let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera_full).map_err(render_err)?;
                 renders::save_png_atomic(&img, &dir.join(format!("{:06}.png", tick / frame_every))).map_err(render_err)?;
                 n_frames += 1;
@@ -1078,7 +1078,9 @@ fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Resu
     let name = &scene.name;
     let color = |i: usize| RUN_COLORS[i % RUN_COLORS.len()];
     let mut margin = LinePlot::new(format!("{name}: smallest joint margin"), ("time", "s"), ("min over joints of distance to limit / range", "%"));
-    let mut manip = LinePlot::new(format!("{name}: manipulability"), ("time", "s"), ("w = √det(J Jᵀ)", "1"));
+    // w = σ₁⋯σ_m: m² for the planar position task, m³ for rows [v; ω].
+    let w_unit = if scene.arm.builtin == "planar_rrr" { "m²" } else { "m³" };
+    let mut manip = LinePlot::new(format!("{name}: task manipulability"), ("time", "s"), ("w = √det(J_t J_tᵀ)", w_unit));
     let mut err = LinePlot::new(format!("{name}: hand position error"), ("time", "s"), ("‖p_d − p‖", "m")).log_y(true);
     let mut obst = LinePlot::new(format!("{name}: obstacle distance"), ("time", "s"), ("nearest link point to obstacle", "m"));
     if let (Some(th), Some(first)) = (scene.checks.min_joint_margin, runs.first()) {
