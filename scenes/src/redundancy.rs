@@ -1202,3 +1202,64 @@ pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn task(kind: TaskKind) -> HandTask {
+        HandTask {
+            kind,
+            displacement: (kind == TaskKind::Line).then_some([0.1, -0.2, 0.05]),
+            rotation: (kind == TaskKind::Line).then_some([0.0, 0.3, -0.6]),
+            centre_offset: (kind == TaskKind::Circle).then_some([0.05, 0.0, 0.0]),
+            normal: (kind == TaskKind::Circle).then_some([0.0, 0.0, 1.0]),
+            move_time: 1.5,
+        }
+    }
+
+    /// Twist and its rate match central differences of the sampled pose, and
+    /// the path ends where it should (line: start + Δp, Rot(r) R₀; circle: back at the start).
+    #[test]
+    fn task_path_twist_matches_finite_differences_and_ends_right() {
+        let start = Transform::new(rot_from_angle_axis(&Vector3::x_axis(), 0.4), Vector3::new(0.3, 0.2, 0.5));
+        for kind in [TaskKind::Line, TaskKind::Circle] {
+            let path = TaskPath::new(&task(kind), start);
+            let h = 1e-6;
+            for &t in &[0.2, 0.75, 1.3] {
+                let (p_m, v_m, _) = path.sample(t - h);
+                let (_, v_0, a_0) = path.sample(t);
+                let (p_p, v_p, _) = path.sample(t + h);
+                let v_fd = (p_p.pos - p_m.pos) / (2.0 * h);
+                let w_fd = rotation_vector_of(&(p_p.rot * p_m.rot.transpose())) / (2.0 * h);
+                let a_fd = (v_p - v_m) / (2.0 * h);
+                assert!((v_fd - v_0.fixed_rows::<3>(0)).norm() < 1e-6, "{kind:?} v at {t}");
+                assert!((w_fd - v_0.fixed_rows::<3>(3)).norm() < 1e-6, "{kind:?} ω at {t}");
+                assert!((a_fd - a_0).norm() < 1e-4, "{kind:?} a at {t}");
+            }
+            let (end, v_end, _) = path.sample(1.5);
+            assert!(v_end.norm() < 1e-12);
+            let expect = match kind {
+                TaskKind::Line => Vector3::new(0.4, 0.0, 0.55),
+                TaskKind::Circle => start.pos,
+            };
+            assert!((end.pos - expect).norm() < 1e-12, "{kind:?} ends at {:?}", end.pos);
+        }
+    }
+
+    fn rotation_vector_of(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
+        mechanics::transforms::rotation_vector(r)
+    }
+
+    #[test]
+    fn joint_margin_is_a_signed_fraction_of_the_range() {
+        let mut b = Model::builder("m");
+        for j in builtins::planar_rrr().joints() {
+            b = b.joint(j.clone().with_position_limits(-1.0, 1.0));
+        }
+        let m = b.build().unwrap();
+        assert_eq!(joint_margin(&m, &[0.0, 0.5, 0.0]), (0.25, 1));
+        let (beyond, joint) = joint_margin(&m, &[0.0, 0.0, -1.2]);
+        assert!((beyond + 0.1).abs() < 1e-12 && joint == 2, "{beyond} at {joint}");
+    }
+}
