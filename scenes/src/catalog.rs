@@ -36,7 +36,7 @@ pub enum AnyScene {
 }
 
 impl AnyScene {
-    /// Reads and validates a scene file of either kind.
+    /// Reads and validates a scene file of any kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
         if crate::redundancy::RedundancyScene::is_redundancy(&text) {
