@@ -67,6 +67,32 @@ fn planar_rrr_redundancy_scene_shows_each_objective_and_is_deterministic() {
 }
 
 #[test]
+fn planar_rrr_redundancy_frames_and_strip_have_a_row_per_variant() {
+    let scene = RedundancyScene::load(&catalog_path("planar_rrr_redundancy.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let s = run_redundancy(&scene, out.path(), true, &mut FrameRenderer::default()).unwrap();
+    let dir = out.path().join("planar_rrr_redundancy");
+    // 2.5 s at 5 frames/s: t = 0, 0.2, …, 2.4 → 13 frames per variant.
+    assert_eq!(s.frames, 4 * 13);
+    for v in ["none", "joint_limits", "manipulability", "obstacle"] {
+        assert_eq!(std::fs::read_dir(dir.join(v).join("frames")).unwrap().count(), 13, "{v}");
+    }
+    let strip = renders::image::open(dir.join("strip.png")).unwrap().to_rgba8();
+    let (tw, th) = (scene.output.width / 2, scene.output.height / 2);
+    assert_eq!(strip.dimensions(), (4 * tw, 4 * th));
+    // Every panel shows something (the arm), not a blank tile.
+    for r in 0..4 {
+        for c in 0..4 {
+            let inked = (0..th)
+                .flat_map(|y| (0..tw).map(move |x| (x, y)))
+                .filter(|&(x, y)| strip.get_pixel(c * tw + x, r * th + y).0[..3].iter().any(|&v| v < 200))
+                .count();
+            assert!(inked > 500, "panel ({r}, {c}) nearly blank: {inked} px");
+        }
+    }
+}
+
+#[test]
 fn panda_redundancy_scene_keeps_q7_off_its_limit_on_the_6d_task() {
     let scene = RedundancyScene::load(&catalog_path("panda_redundancy.toml")).unwrap();
     let out = tempfile::tempdir().unwrap();
