@@ -11,9 +11,37 @@
 use std::path::{Path, PathBuf};
 
 use scenes::catalog::AnyScene;
-use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures};
+use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures, VariantLoop};
 use scenes::runner::FrameRenderer;
 use scenes::SceneError;
+
+/// Counts this thread's heap allocations (tests run on several threads).
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 fn catalog_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(name)
@@ -107,6 +135,42 @@ fn panda_redundancy_scene_keeps_q7_off_its_limit_on_the_6d_task() {
     assert!(obst.min_obstacle_distance.unwrap() > none.min_obstacle_distance.unwrap() + 0.02);
     for r in &s.table.rows {
         assert!(r.max_hand_error <= 2e-3 && r.max_orientation_error.unwrap() <= 5e-3, "{r:?}");
+    }
+}
+
+#[test]
+fn control_and_log_stage_allocates_nothing_per_tick() {
+    // The per-tick stage of every variant (law, figures, log rows) within its
+    // reserved rows. (rapier's own step is outside this stage: measured at
+    // about 8–16 small allocations per multibody step in rapier 0.36.1.)
+    for file in ["planar_rrr_redundancy.toml", "panda_redundancy.toml"] {
+        let scene = RedundancyScene::load(&catalog_path(file)).unwrap();
+        let model = scene.model().unwrap();
+        for v in scene.variants() {
+            let ticks = 500;
+            let used = if model.dof() == 3 {
+                let mut lp = VariantLoop::<2, 3>::new(&scene, &model, [0, 1], v, ticks).unwrap();
+                let mut q: [f64; 3] = scene.arm.q0.clone().try_into().unwrap();
+                let qd = [0.1; 3];
+                let before = allocations();
+                for k in 0..=ticks {
+                    lp.tick(&model, k as f64 * 1e-3, &q, &qd).unwrap();
+                    q.iter_mut().for_each(|x| *x += 1e-4);
+                }
+                allocations() - before
+            } else {
+                let mut lp = VariantLoop::<6, 7>::new(&scene, &model, [0, 1, 2, 3, 4, 5], v, ticks).unwrap();
+                let mut q: [f64; 7] = scene.arm.q0.clone().try_into().unwrap();
+                let qd = [0.1; 7];
+                let before = allocations();
+                for k in 0..=ticks {
+                    lp.tick(&model, k as f64 * 1e-3, &q, &qd).unwrap();
+                    q.iter_mut().for_each(|x| *x += 1e-4);
+                }
+                allocations() - before
+            };
+            assert_eq!(used, 0, "{file} {v:?}: {used} allocations in {ticks} ticks");
+        }
     }
 }
 

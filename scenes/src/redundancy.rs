@@ -23,9 +23,11 @@
 //! as a fraction of the range; negative beyond a limit — the twin has no limit
 //! stops, so an overrun shows as a negative margin), the task manipulability
 //! w = √det(J_t J_tᵀ) and the obstacle distance [m] (nearest link-skeleton
-//! point, as [`mechanics::redundancy::nearest_link_point`]). The control loop
-//! allocates nothing: logs and the link poses of the frames to draw are
-//! reserved up front; frames are rendered after the simulation.
+//! point, as [`mechanics::redundancy::nearest_link_point`]). The per-tick
+//! control-and-log stage ([`VariantLoop::tick`]) allocates nothing (tested):
+//! series and the link poses of the frames to draw are reserved up front and
+//! frames are rendered after the simulation. (rapier's own multibody step does
+//! allocate a few small buffers per step.)
 //!
 //! Outputs under `<out>/<scene>/` (staged, renamed when complete):
 //! `<variant>/log.csv` and `<variant>/frames/NNNNNN.png`; `strip.png` (one
@@ -721,8 +723,133 @@ pub struct VariantRun {
     pub hands: Vec<Isometry3<f64>>,
 }
 
+/// The control-and-log stage of one variant's closed loop (M task rows, N
+/// joints): at each tick, from the sensed (q, q̇), the resolved-acceleration
+/// torque and one row of figures. Buffers are reserved for a given number of
+/// ticks at construction; [`VariantLoop::tick`] allocates nothing within them.
+#[derive(Debug, Clone)]
+pub struct VariantLoop<const M: usize, const N: usize> {
+    /// The variant.
+    pub variant: Variant,
+    /// The §8.2 law with the variant's secondary objectives.
+    pub controller: ResolvedAcceleration<M, N>,
+    /// The hand task.
+    pub path: TaskPath,
+    /// Task rows of [v; ω].
+    pub rows: [usize; M],
+    /// Obstacle point, Σ0 [m] (distance logged when set).
+    pub obstacle: Option<Vector3<f64>>,
+    /// Series so far.
+    pub log: VariantLog,
+    /// Figures so far (RMS hand error filled by [`VariantLoop::finish`]).
+    pub figures: VariantFigures,
+    /// The torque of the last tick [N·m].
+    pub tau: [f64; N],
+    err_sum2: f64,
+}
+
+impl<const M: usize, const N: usize> VariantLoop<M, N> {
+    /// The loop of `variant` of `scene` on `model` (the engine's realisable
+    /// parameters), hand task from FK(q₀), series reserved for `ticks` + 1 rows.
+    pub fn new(scene: &RedundancyScene, model: &Model, rows: [usize; M], variant: Variant, ticks: usize) -> Result<Self, SceneError> {
+        let model_err = |source| SceneError::Model { scene: scene.name.clone(), source };
+        let r = &scene.redundancy;
+        let controller = ResolvedAcceleration::<M, N>::new(model, rows, r.kp, r.kd, r.null_damping)
+            .map_err(model_err)?
+            .with_secondary(scene.secondary(variant))
+            .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
+        let path = TaskPath::new(&scene.task, model.fkine(&scene.arm.q0).map_err(model_err)?);
+        let obstacle = r.obstacle.map(Vector3::from);
+        let six = M == 6;
+        let len = ticks + 1;
+        let log = VariantLog {
+            t: Vec::with_capacity(len),
+            margin: Vec::with_capacity(len),
+            manipulability: Vec::with_capacity(len),
+            hand_error: Vec::with_capacity(len),
+            orientation_error: Vec::with_capacity(if six { len } else { 0 }),
+            obstacle: Vec::with_capacity(if obstacle.is_some() { len } else { 0 }),
+            joints: Vec::with_capacity(len * 3 * N),
+        };
+        let figures = VariantFigures {
+            variant: variant.name().into(),
+            min_joint_margin: f64::INFINITY,
+            min_margin_joint: 0,
+            min_margin_time: 0.0,
+            min_manipulability: f64::INFINITY,
+            max_hand_error: 0.0,
+            rms_hand_error: 0.0,
+            max_orientation_error: six.then_some(0.0),
+            min_obstacle_distance: obstacle.map(|_| f64::INFINITY),
+            effort: 0.0,
+        };
+        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], err_sum2: 0.0 })
+    }
+
+    /// One tick at time `t` [s] from the sensed state (q, q̇): the torque τ
+    /// (also in `self.tau`, to apply over [t, t + dt)) and a logged row of
+    /// figures of that state. Allocation-free while within the reserved rows.
+    pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
+        let rows = self.rows;
+        let (desired, xd6, xdd6) = self.path.sample(t);
+        let xd = SVector::<f64, M>::from_fn(|i, _| xd6[rows[i]]);
+        let xdd = SVector::<f64, M>::from_fn(|i, _| xdd6[rows[i]]);
+        let out = self.controller.tick(model, q, qd, &desired, &xd, &xdd)?;
+        self.tau.copy_from_slice(out.tau.as_slice());
+        let ctrl = &self.controller;
+        let (log, fig) = (&mut self.log, &mut self.figures);
+        let six = M == 6;
+        let e = pose_error(&desired, &ctrl.data.hand);
+        let hand_err = if six { e.fixed_rows::<3>(0).norm() } else { (e.x * e.x + e.y * e.y).sqrt() };
+        let (margin, joint) = joint_margin(model, q);
+        let w = ctrl.secondary_state.manipulability;
+        log.t.push(t);
+        log.margin.push(margin);
+        log.manipulability.push(w);
+        log.hand_error.push(hand_err);
+        if six {
+            let re = e.fixed_rows::<3>(3).norm();
+            log.orientation_error.push(re);
+            fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
+        }
+        if let Some(p) = self.obstacle {
+            let d = match ctrl.secondary_state.obstacle {
+                Some(lp) => lp.distance,
+                None => nearest_link_point(model, &ctrl.data, &p).distance,
+            };
+            log.obstacle.push(d);
+            fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));
+        }
+        log.joints.extend_from_slice(q);
+        log.joints.extend_from_slice(qd);
+        log.joints.extend_from_slice(&self.tau);
+        if margin < fig.min_joint_margin {
+            fig.min_joint_margin = margin;
+            fig.min_margin_joint = joint + 1;
+            fig.min_margin_time = t;
+        }
+        fig.min_manipulability = fig.min_manipulability.min(w);
+        fig.max_hand_error = fig.max_hand_error.max(hand_err);
+        self.err_sum2 += hand_err * hand_err;
+        Ok(&self.tau)
+    }
+
+    /// Adds the effort of applying the last τ for `dt` [s] (∫ τᵀτ dt).
+    pub fn add_effort(&mut self, dt: f64) {
+        self.figures.effort += self.tau.iter().map(|x| x * x).sum::<f64>() * dt;
+    }
+
+    /// The figures (RMS over the logged rows filled in) and the series.
+    pub fn finish(mut self) -> (VariantFigures, VariantLog) {
+        self.figures.rms_hand_error = (self.err_sum2 / self.log.t.len().max(1) as f64).sqrt();
+        (self.figures, self.log)
+    }
+}
+
 /// Runs one variant of `scene` on the twin `built` (M task rows, N joints)
 /// for `ticks` control ticks, recording link poses at `record` (ascending).
+/// One pipeline per tick: sense (q, q̇) → [`VariantLoop::tick`] (control, log)
+/// → record poses when due → actuate and step.
 fn simulate<const M: usize, const N: usize>(
     scene: &RedundancyScene,
     built: &BuiltArm,
@@ -735,92 +862,21 @@ fn simulate<const M: usize, const N: usize>(
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let model = &built.model;
-    let r = &scene.redundancy;
     let dt = scene.simulation.dt;
     let mut q0 = [0.0; N];
     q0.copy_from_slice(&scene.arm.q0);
     let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &[0.0; N])
         .map_err(sim_err)?;
-    let mut ctrl = ResolvedAcceleration::<M, N>::new(model, rows, r.kp, r.kd, r.null_damping)
-        .map_err(model_err)?
-        .with_secondary(scene.secondary(variant))
-        .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
-    let path = TaskPath::new(&scene.task, model.fkine(&q0).map_err(model_err)?);
-    let obstacle = r.obstacle.map(Vector3::from);
-    let six = M == 6;
-
-    let len = ticks + 1;
-    let mut log = VariantLog {
-        t: Vec::with_capacity(len),
-        margin: Vec::with_capacity(len),
-        manipulability: Vec::with_capacity(len),
-        hand_error: Vec::with_capacity(len),
-        orientation_error: Vec::with_capacity(if six { len } else { 0 }),
-        obstacle: Vec::with_capacity(if obstacle.is_some() { len } else { 0 }),
-        joints: Vec::with_capacity(len * 3 * N),
-    };
+    let mut lp = VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?;
     let mut poses = Vec::with_capacity(record.len() * N);
     let mut hands = Vec::with_capacity(record.len());
     let (mut q, mut qd) = ([0.0; N], [0.0; N]);
-    let mut tau = [0.0; N];
     let mut next_record = 0;
-    let mut fig = VariantFigures {
-        variant: variant.name().into(),
-        min_joint_margin: f64::INFINITY,
-        min_margin_joint: 0,
-        min_margin_time: 0.0,
-        min_manipulability: f64::INFINITY,
-        max_hand_error: 0.0,
-        rms_hand_error: 0.0,
-        max_orientation_error: six.then_some(0.0),
-        min_obstacle_distance: obstacle.map(|_| f64::INFINITY),
-        effort: 0.0,
-    };
-    let mut err_sum2 = 0.0;
-
-    // The loop: sense → control → log → actuate/step. Allocation-free.
     for tick in 0..=ticks {
         let t = tick as f64 * dt;
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
-        let (desired, xd6, xdd6) = path.sample(t);
-        let xd = SVector::<f64, M>::from_fn(|i, _| xd6[rows[i]]);
-        let xdd = SVector::<f64, M>::from_fn(|i, _| xdd6[rows[i]]);
-        let out = ctrl.tick(model, &q, &qd, &desired, &xd, &xdd).map_err(model_err)?;
-        tau.copy_from_slice(out.tau.as_slice());
-        // Figures of the state at the start of the tick.
-        let e = pose_error(&desired, &ctrl.data.hand);
-        let hand_err = if six { e.fixed_rows::<3>(0).norm() } else { (e.x * e.x + e.y * e.y).sqrt() };
-        let (margin, joint) = joint_margin(model, &q);
-        let w = ctrl.secondary_state.manipulability;
-        log.t.push(t);
-        log.margin.push(margin);
-        log.manipulability.push(w);
-        log.hand_error.push(hand_err);
-        if six {
-            let re = e.fixed_rows::<3>(3).norm();
-            log.orientation_error.push(re);
-            fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
-        }
-        if let Some(p) = obstacle {
-            let d = match ctrl.secondary_state.obstacle {
-                Some(lp) => lp.distance,
-                None => nearest_link_point(model, &ctrl.data, &p).distance,
-            };
-            log.obstacle.push(d);
-            fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));
-        }
-        log.joints.extend_from_slice(&q);
-        log.joints.extend_from_slice(&qd);
-        log.joints.extend_from_slice(&tau);
-        if margin < fig.min_joint_margin {
-            fig.min_joint_margin = margin;
-            fig.min_margin_joint = joint + 1;
-            fig.min_margin_time = t;
-        }
-        fig.min_manipulability = fig.min_manipulability.min(w);
-        fig.max_hand_error = fig.max_hand_error.max(hand_err);
-        err_sum2 += hand_err * hand_err;
+        lp.tick(model, t, &q, &qd).map_err(model_err)?;
         if record.get(next_record) == Some(&tick) {
             for i in 0..N {
                 poses.push(world.link_pose(i));
@@ -831,11 +887,11 @@ fn simulate<const M: usize, const N: usize>(
         if tick == ticks {
             break;
         }
-        world.step(&tau).map_err(sim_err)?;
-        fig.effort += tau.iter().map(|x| x * x).sum::<f64>() * dt;
+        world.step(&lp.tau).map_err(sim_err)?;
+        lp.add_effort(dt);
     }
-    fig.rms_hand_error = (err_sum2 / len as f64).sqrt();
-    Ok(VariantRun { variant, figures: fig, log, recorded_ticks: record.to_vec(), poses, hands })
+    let (figures, log) = lp.finish();
+    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), poses, hands })
 }
 
 // ---------------------------------------------------------------------------
