@@ -1,0 +1,203 @@
+//! §8 redundancy scenes end to end (issue 9 items 2 and 4), no frames: the
+//! catalog's `planar_rrr_redundancy` scene runs its four resolutions on the
+//! rapier twin in closed loop, and the produced metrics show the issue's test
+//! lines — joint-limit avoidance keeps every joint ≥ 5 % of its range from
+//! its limit where the plain (none) resolution goes below it, the
+//! manipulability objective raises the minimum manipulability, the obstacle
+//! objective raises the clearance, the hand error stays bounded for all —
+//! and two runs write byte-identical logs. The Panda scene shows the same on
+//! the 6-D pose task. Bad input is refused by field.
+
+use std::path::{Path, PathBuf};
+
+use scenes::catalog::AnyScene;
+use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures, VariantLoop};
+use scenes::runner::FrameRenderer;
+use scenes::SceneError;
+
+/// Counts this thread's heap allocations (tests run on several threads).
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+fn catalog_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(name)
+}
+
+fn run(scene: &RedundancyScene, out: &Path) -> RedundancySummary {
+    run_redundancy(scene, out, false, &mut FrameRenderer::default()).unwrap()
+}
+
+fn row<'a>(s: &'a RedundancySummary, variant: &str) -> &'a VariantFigures {
+    s.table.rows.iter().find(|r| r.variant == variant).unwrap()
+}
+
+#[test]
+fn planar_rrr_redundancy_scene_shows_each_objective_and_is_deterministic() {
+    let AnyScene::Redundancy(scene) = AnyScene::load(&catalog_path("planar_rrr_redundancy.toml")).unwrap() else {
+        panic!("the catalog scene must load as a redundancy scene");
+    };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = run(&scene, a.path());
+    for r in &s.table.rows {
+        eprintln!("{r:?}");
+    }
+    assert!(s.passed, "{:#?}", s.checks);
+    let (none, limits, manip, obst) =
+        (row(&s, "none"), row(&s, "joint_limits"), row(&s, "manipulability"), row(&s, "obstacle"));
+    // Joint limits: none goes below 5 % of the range (here past the limit), the objective keeps ≥ 5 %.
+    assert!(none.min_joint_margin < 0.05, "none: {}", none.min_joint_margin);
+    assert!(limits.min_joint_margin >= 0.05, "joint_limits: {}", limits.min_joint_margin);
+    // Manipulability: its minimum along the task is raised.
+    assert!(manip.min_manipulability > 1.1 * none.min_manipulability, "{} vs {}", manip.min_manipulability, none.min_manipulability);
+    // Obstacle: the clearance is raised.
+    let (d_none, d_obst) = (none.min_obstacle_distance.unwrap(), obst.min_obstacle_distance.unwrap());
+    assert!(d_obst > d_none + 0.02, "{d_obst} vs {d_none}");
+    // The hand follows the task for every resolution.
+    for r in &s.table.rows {
+        assert!(r.max_hand_error <= 2e-3, "{}: {}", r.variant, r.max_hand_error);
+    }
+    // Outputs and determinism.
+    let dir = a.path().join("planar_rrr_redundancy");
+    for f in ["table.md", "table.csv", "table.json", "summary.json", "plots/joint_margin.svg", "plots/manipulability.png", "plots/hand_error.png", "plots/obstacle_distance.svg"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    run(&scene, b.path());
+    let read = |d: &Path, f: &str| std::fs::read(d.join("planar_rrr_redundancy").join(f)).unwrap();
+    for v in ["none", "joint_limits", "manipulability", "obstacle"] {
+        let f = format!("{v}/log.csv");
+        assert_eq!(read(a.path(), &f), read(b.path(), &f), "{f} differs between runs");
+    }
+    assert_eq!(read(a.path(), "table.json"), read(b.path(), "table.json"));
+}
+
+#[test]
+fn planar_rrr_redundancy_frames_and_strip_have_a_row_per_variant() {
+    let scene = RedundancyScene::load(&catalog_path("planar_rrr_redundancy.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let s = run_redundancy(&scene, out.path(), true, &mut FrameRenderer::default()).unwrap();
+    let dir = out.path().join("planar_rrr_redundancy");
+    // 2.5 s at 5 frames/s: t = 0, 0.2, …, 2.4 → 13 frames per variant.
+    assert_eq!(s.frames, 4 * 13);
+    for v in ["none", "joint_limits", "manipulability", "obstacle"] {
+        assert_eq!(std::fs::read_dir(dir.join(v).join("frames")).unwrap().count(), 13, "{v}");
+    }
+    let strip = renders::image::open(dir.join("strip.png")).unwrap().to_rgba8();
+    let (tw, th) = (scene.output.width / 2, scene.output.height / 2);
+    assert_eq!(strip.dimensions(), (4 * tw, 4 * th));
+    // Every panel shows something (the arm), not a blank tile.
+    for r in 0..4 {
+        for c in 0..4 {
+            let inked = (0..th)
+                .flat_map(|y| (0..tw).map(move |x| (x, y)))
+                .filter(|&(x, y)| strip.get_pixel(c * tw + x, r * th + y).0[..3].iter().any(|&v| v < 200))
+                .count();
+            assert!(inked > 500, "panel ({r}, {c}) nearly blank: {inked} px");
+        }
+    }
+}
+
+#[test]
+fn panda_redundancy_scene_keeps_q7_off_its_limit_on_the_6d_task() {
+    let scene = RedundancyScene::load(&catalog_path("panda_redundancy.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let s = run(&scene, out.path());
+    for r in &s.table.rows {
+        eprintln!("{r:?}");
+    }
+    assert!(s.passed, "{:#?}", s.checks);
+    let (none, limits, obst) = (row(&s, "none"), row(&s, "joint_limits"), row(&s, "obstacle"));
+    assert!(none.min_joint_margin < 0.0 && none.min_margin_joint == 7, "none must overrun q7's limit: {none:?}");
+    assert!(limits.min_joint_margin >= 0.05, "joint_limits: {}", limits.min_joint_margin);
+    assert!(obst.min_obstacle_distance.unwrap() > none.min_obstacle_distance.unwrap() + 0.02);
+    for r in &s.table.rows {
+        assert!(r.max_hand_error <= 2e-3 && r.max_orientation_error.unwrap() <= 5e-3, "{r:?}");
+    }
+}
+
+#[test]
+fn control_and_log_stage_allocates_nothing_per_tick() {
+    // The per-tick stage of every variant (law, figures, log rows) within its
+    // reserved rows. (rapier's own step is outside this stage: measured at
+    // about 8–16 small allocations per multibody step in rapier 0.36.1.)
+    for file in ["planar_rrr_redundancy.toml", "panda_redundancy.toml"] {
+        let scene = RedundancyScene::load(&catalog_path(file)).unwrap();
+        let model = scene.model().unwrap();
+        for v in scene.variants() {
+            let ticks = 500;
+            let used = if model.dof() == 3 {
+                let mut lp = VariantLoop::<2, 3>::new(&scene, &model, [0, 1], v, ticks).unwrap();
+                let mut q: [f64; 3] = scene.arm.q0.clone().try_into().unwrap();
+                let qd = [0.1; 3];
+                let before = allocations();
+                for k in 0..=ticks {
+                    lp.tick(&model, k as f64 * 1e-3, &q, &qd).unwrap();
+                    q.iter_mut().for_each(|x| *x += 1e-4);
+                }
+                allocations() - before
+            } else {
+                let mut lp = VariantLoop::<6, 7>::new(&scene, &model, [0, 1, 2, 3, 4, 5], v, ticks).unwrap();
+                let mut q: [f64; 7] = scene.arm.q0.clone().try_into().unwrap();
+                let qd = [0.1; 7];
+                let before = allocations();
+                for k in 0..=ticks {
+                    lp.tick(&model, k as f64 * 1e-3, &q, &qd).unwrap();
+                    q.iter_mut().for_each(|x| *x += 1e-4);
+                }
+                allocations() - before
+            };
+            assert_eq!(used, 0, "{file} {v:?}: {used} allocations in {ticks} ticks");
+        }
+    }
+}
+
+#[test]
+fn unknown_variant_is_refused_naming_the_field() {
+    let text = std::fs::read_to_string(catalog_path("planar_rrr_redundancy.toml"))
+        .unwrap()
+        .replace("\"manipulability\", \"obstacle\"]", "\"manipulabilty\", \"obstacle\"]");
+    let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
+    match &err {
+        SceneError::Invalid { field, value, .. } => {
+            assert_eq!(field, "redundancy.variants[2]");
+            assert!(value.contains("manipulabilty"));
+        }
+        e => panic!("expected Invalid, got {e}"),
+    }
+    assert!(err.to_string().contains("joint_limits"), "the message lists the known variants: {err}");
+}
+
+#[test]
+fn joint_limit_variant_without_limits_is_refused() {
+    let text: String = std::fs::read_to_string(catalog_path("planar_rrr_redundancy.toml"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("limits ="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
+    assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "arm.limits"), "{err}");
+}
