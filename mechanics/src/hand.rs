@@ -21,6 +21,20 @@
 //! second-order cones of a spatial hand). f_min is the minimum squeeze margin,
 //! f_max the fingers' strength; a wrench outside the set they allow is reported
 //! as [`HandError::Infeasible`].
+//!
+//! With two contacts null(G) is one-dimensional (the internal force e), so the
+//! same problem also has an exact, allocation-free solution:
+//! [`TwoFingerHand::grasp_forces_exact`] writes every balancing f as
+//! f_p + λ e and clamps λ to the interval the cones allow — the per-tick solver
+//! of a grasp controller (`sim::hand`). [`TwoFingerHand::grasp_forces_best_effort`]
+//! gives the forces a hand applies when that interval is empty.
+//!
+//! # Round fingertips
+//! A physical fingertip is a ball of radius ρ centred at the finger's FK point.
+//! [`TwoFingerHand::grasp_from_tips`] builds the grasp from measured tip centres
+//! (normal from tip centre to object centre, contact on the rim), and
+//! [`RrFinger::jacobian_at`] maps a contact force at the off-tip contact point
+//! to joint torques.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -54,6 +68,20 @@ impl RrFinger {
         let (s1, c1) = q[0].sin_cos();
         let (s12, c12) = (q[0] + q[1]).sin_cos();
         Matrix2::new(-self.l1 * s1 - self.l2 * s12, -self.l2 * s12, self.l1 * c1 + self.l2 * c12, self.l2 * c12)
+    }
+    /// Elbow (joint 2) position in Σ0 [m] for joint angles q [rad].
+    pub fn elbow(&self, q: &[f64; 2]) -> Vector2<f64> {
+        self.base + self.l1 * Vector2::new(q[0].cos(), q[0].sin())
+    }
+    /// Jacobian (2 × 2, §4/§5) of a point `p` (Σ0 [m]) fixed on the distal link:
+    /// ṗ = J q̇, and a force f applied at p needs the joint torques τ = Jᵀ f.
+    /// Column j is e_z × (p − joint j). At p = [`Self::fk`] it equals [`Self::jacobian`];
+    /// with a round fingertip the contact point sits off the link tip and this is
+    /// the Jacobian the contact force maps through.
+    pub fn jacobian_at(&self, q: &[f64; 2], p: &Vector2<f64>) -> Matrix2<f64> {
+        let r1 = p - self.base;
+        let r2 = p - self.elbow(q);
+        Matrix2::new(-r1.y, -r2.y, r1.x, r2.x)
     }
     /// Closed-form IK (§3) of the fingertip to `tip`, elbow on the given side of
     /// base → tip. `None` when out of reach.
@@ -380,5 +408,145 @@ impl TwoFingerHand {
             internal: forces.dot(&self.internal_force(grasp)),
             torques,
         })
+    }
+
+    /// A grasp of the disk centred at `centre` [m] read from the fingertip
+    /// positions `tips` [m] of round fingertips of radius `tip_radius` [m]
+    /// (`tips[k]` = [`RrFinger::fk`] of `finger_q[k]`, the centre of fingertip k):
+    /// normal nₖ = (centre − tipₖ)/|centre − tipₖ| (into the object), contact point
+    /// cₖ = centre − r nₖ on the rim (r = object radius). The grasp a controller
+    /// sees when it measures the object and its fingers; `tip_radius` only
+    /// documents the geometry (the contact lies at tipₖ + tip_radius · nₖ when they touch).
+    pub fn grasp_from_tips(&self, centre: Vector2<f64>, tips: &[Vector2<f64>; 2], finger_q: [[f64; 2]; 2], tip_radius: f64) -> Grasp {
+        let _ = tip_radius;
+        let contact = |k: usize| {
+            let d = centre - tips[k];
+            let n = d / d.norm();
+            Contact { point: centre - self.object.radius * n, normal: n }
+        };
+        Grasp { object_centre: centre, contacts: [contact(0), contact(1)], finger_q }
+    }
+
+    /// Contact bases E = blockdiag([n₀ t₀], [n₁ t₁]) (f = E x, x = [f_n0, f_t0, f_n1, f_t1]).
+    fn contact_bases(grasp: &Grasp) -> Matrix4<f64> {
+        let mut e = Matrix4::zeros();
+        for k in 0..2 {
+            let c = &grasp.contacts[k];
+            let t = c.tangent();
+            e[(2 * k, 2 * k)] = c.normal.x;
+            e[(2 * k + 1, 2 * k)] = c.normal.y;
+            e[(2 * k, 2 * k + 1)] = t.x;
+            e[(2 * k + 1, 2 * k + 1)] = t.y;
+        }
+        e
+    }
+
+    /// The solver problem of [`Self::grasp_forces`] reduced to its one free
+    /// parameter: every f with G f = −w_ext is f = f_p + λ e, f_p the minimum-norm
+    /// solution (f_p ⊥ e), e the unit internal force ([`Self::internal_force`]),
+    /// λ the internal (squeezing) force [N]. Returns (f_p, e, λ_lo, λ_hi): the
+    /// cones and normal bounds hold exactly for λ ∈ [λ_lo, λ_hi] (empty when
+    /// λ_lo > λ_hi). Allocation-free. Errors if G has rank < 3 (coincident contacts).
+    pub fn internal_force_interval(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<(Vector4<f64>, Vector4<f64>, f64, f64), HandError> {
+        let g = self.grasp_matrix(grasp);
+        let ggt_inv = (g * g.transpose())
+            .try_inverse()
+            .ok_or_else(|| HandError::Solver("grasp matrix has rank < 3 (coincident contacts)".into()))?;
+        let fp = g.transpose() * (ggt_inv * (-w_ext));
+        let e = self.internal_force(grasp);
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        // Constraint a·f ≤ b on f(λ) = f_p + λ e → λ (a·e) ≤ b − a·f_p.
+        let mut bound = |a: Vector4<f64>, b: f64| {
+            let (ae, slack) = (a.dot(&e), b - a.dot(&fp));
+            if ae.abs() < 1e-12 {
+                if slack < -1e-9 {
+                    lo = f64::INFINITY;
+                    hi = f64::NEG_INFINITY;
+                }
+            } else if ae > 0.0 {
+                hi = hi.min(slack / ae);
+            } else {
+                lo = lo.max(slack / ae);
+            }
+        };
+        for k in 0..2 {
+            let c = &grasp.contacts[k];
+            let (n, t) = (c.normal, c.tangent());
+            let row = |v: Vector2<f64>| {
+                let mut a = Vector4::zeros();
+                a[2 * k] = v.x;
+                a[2 * k + 1] = v.y;
+                a
+            };
+            bound(row(-n), -self.min_normal_force);
+            if self.max_normal_force.is_finite() {
+                bound(row(n), self.max_normal_force);
+            }
+            bound(row(t - self.mu * n), 0.0);
+            bound(row(-t - self.mu * n), 0.0);
+        }
+        Ok((fp, e, lo, hi))
+    }
+
+    fn forces_from(&self, grasp: &Grasp, forces: Vector4<f64>) -> GraspForces {
+        let e = Self::contact_bases(grasp);
+        let x = e.transpose() * forces;
+        GraspForces {
+            forces,
+            normal: [x[0], x[2]],
+            tangential: [x[1], x[3]],
+            internal: forces.dot(&self.internal_force(grasp)),
+            torques: self.hand_jacobian(grasp).transpose() * forces,
+        }
+    }
+
+    /// §7.2 grasp-force solver, exact and allocation-free: the same problem as
+    /// [`Self::grasp_forces`] (minimum ½|f|² with G f = −w_ext, every force in its
+    /// cone, f_min ≤ f_n ≤ f_max), solved on the one-dimensional null space of G
+    /// ([`Self::internal_force_interval`]): λ* = clamp(0, λ_lo, λ_hi). This is the
+    /// per-tick controller's solver; it agrees with the `clarabel` one to its
+    /// tolerance (mechanics tests). An empty interval is [`HandError::Infeasible`].
+    pub fn grasp_forces_exact(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<GraspForces, HandError> {
+        self.validate()?;
+        let (fp, e, lo, hi) = self.internal_force_interval(grasp, w_ext)?;
+        if lo > hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
+            return Err(HandError::Infeasible {
+                wrench: [w_ext[0], w_ext[1], w_ext[2]],
+                mu: self.mu,
+                f_min: self.min_normal_force,
+                f_max: self.max_normal_force,
+                status: format!("empty internal-force interval [{lo:.4}, {hi:.4}] N (no force in the cones balances it)"),
+            });
+        }
+        let lambda = 0.0f64.max(lo).min(hi.max(lo));
+        Ok(self.forces_from(grasp, fp + lambda * e))
+    }
+
+    /// Best-effort contact forces when [`Self::grasp_forces_exact`] finds the
+    /// wrench infeasible (and the exact solution otherwise): the internal force
+    /// halfway between the conflicting bounds, λ = (λ_lo + λ_hi)/2, then each contact
+    /// force clipped into its normal bounds and friction cone. These forces do
+    /// **not** balance w_ext (G f ≠ −w_ext): what a hand can do when the cones
+    /// cannot hold the object, which then slips. Allocation-free.
+    pub fn grasp_forces_best_effort(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<GraspForces, HandError> {
+        match self.grasp_forces_exact(grasp, w_ext) {
+            Err(HandError::Infeasible { .. }) => {}
+            other => return other,
+        }
+        let (fp, e, lo, hi) = self.internal_force_interval(grasp, w_ext)?;
+        let lambda = if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else if lo.is_finite() { lo } else { hi };
+        let f = fp + if lambda.is_finite() { lambda } else { 0.0 } * e;
+        let mut out = Vector4::zeros();
+        for k in 0..2 {
+            let c = &grasp.contacts[k];
+            let fk = Vector2::new(f[2 * k], f[2 * k + 1]);
+            let fnk = fk.dot(&c.normal).clamp(self.min_normal_force, self.max_normal_force);
+            let lim = self.mu * fnk;
+            let ftk = fk.dot(&c.tangent()).clamp(-lim, lim);
+            let v = fnk * c.normal + ftk * c.tangent();
+            out[2 * k] = v.x;
+            out[2 * k + 1] = v.y;
+        }
+        Ok(self.forces_from(grasp, out))
     }
 }
