@@ -427,6 +427,21 @@ impl TwoFingerHand {
         Grasp { object_centre: centre, contacts: [contact(0), contact(1)], finger_q }
     }
 
+    /// §5 finger joint torques that apply the contact forces f (on the object,
+    /// [`GraspForces::forces`] layout) at the grasp's contact points:
+    /// τₖ = Jₖ(cₖ)ᵀ fₖ with [`RrFinger::jacobian_at`] — the contact points need not be
+    /// the FK points (round fingertips). Order: finger 0 q1, q2, finger 1 q1, q2 [N·m].
+    pub fn contact_torques(&self, grasp: &Grasp, f: &Vector4<f64>) -> Vector4<f64> {
+        let mut tau = Vector4::zeros();
+        for k in 0..2 {
+            let j = self.fingers[k].jacobian_at(&grasp.finger_q[k], &grasp.contacts[k].point);
+            let t = j.transpose() * Vector2::new(f[2 * k], f[2 * k + 1]);
+            tau[2 * k] = t.x;
+            tau[2 * k + 1] = t.y;
+        }
+        tau
+    }
+
     /// Contact bases E = blockdiag([n₀ t₀], [n₁ t₁]) (f = E x, x = [f_n0, f_t0, f_n1, f_t1]).
     fn contact_bases(grasp: &Grasp) -> Matrix4<f64> {
         let mut e = Matrix4::zeros();
@@ -527,13 +542,13 @@ impl TwoFingerHand {
     /// halfway between the conflicting bounds, λ = (λ_lo + λ_hi)/2, then each contact
     /// force clipped into its normal bounds and friction cone. These forces do
     /// **not** balance w_ext (G f ≠ −w_ext): what a hand can do when the cones
-    /// cannot hold the object, which then slips. Allocation-free.
+    /// cannot hold the object, which then slips. Allocation-free (no error is
+    /// built for an infeasible wrench; only a rank-deficient G is an error).
     pub fn grasp_forces_best_effort(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<GraspForces, HandError> {
-        match self.grasp_forces_exact(grasp, w_ext) {
-            Err(HandError::Infeasible { .. }) => {}
-            other => return other,
-        }
         let (fp, e, lo, hi) = self.internal_force_interval(grasp, w_ext)?;
+        if lo <= hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
+            return Ok(self.forces_from(grasp, fp + 0.0f64.max(lo).min(hi.max(lo)) * e));
+        }
         let lambda = if lo.is_finite() && hi.is_finite() { 0.5 * (lo + hi) } else if lo.is_finite() { lo } else { hi };
         let f = fp + if lambda.is_finite() { lambda } else { 0.0 } * e;
         let mut out = Vector4::zeros();

@@ -12,6 +12,7 @@
 //! - [`actuators`], [`sensors`], [`safety`], [`rig`]: the SPEC §1 hardware chain
 //!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
 //!   control tick over physics steps).
+//! - [`hand`]: §7.2 two-finger hand twin (two finger multibodies, object on Coulomb contacts) and its grasp-and-lift loop.
 //! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints) and its circle loop.
 //! - [`wire`]: §7.3 wire-driven body (unilateral wire forces) and its figure-eight loop.
 //! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
@@ -26,6 +27,7 @@ pub mod arm;
 pub mod builder;
 mod convert;
 pub mod error;
+pub mod hand;
 pub mod parallel;
 pub mod wire;
 pub mod replay;

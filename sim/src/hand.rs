@@ -1,0 +1,970 @@
+//! §7.2 physics twin of the planar two-finger hand
+//! ([`mechanics::hand::TwoFingerHand`]) and its grasp-and-lift closed loop.
+//!
+//! # Model in the engine
+//! World frame = Σ0 of the hand, plane x–y vertical (gravity from the model,
+//! (0, −9.81)), z the plane normal.
+//! - **Fingers**: two reduced-coordinate multibodies, finger k rooted on its own
+//!   fixed base body at `fingers[k].base`; revolute joints about z (joint 1 at the
+//!   base, joint 2 at l1 along link 1), so q1 is the angle of link 1 from +x and q2
+//!   the angle of link 2 relative to link 1, as in `mechanics`. Links are uniform
+//!   rods of the masses in [`HandOptions::link_masses`] (COM at l/2,
+//!   I = m l²/12; out-of-plane moments positive placeholders), set exactly as
+//!   additional mass properties; multibody damping zeroed, no sleeping, no self
+//!   contacts. Joint torques are applied as equal and opposite torque pairs
+//!   (+τ₂ on link 2, −τ₂ on link 1, +τ₁ on link 1; the base is fixed), cleared
+//!   and re-applied every step (notes/rapier-0.36.md §2).
+//! - **Fingertips**: a ball collider of radius ρ = [`HandOptions::tip_radius`]
+//!   (density 0) centred at the end of link 2, i.e. at the model's FK point
+//!   [`mechanics::hand::RrFinger::fk`]; it touches the object at tip + ρ n.
+//! - **Object**: a dynamic body with the model's disk mass and inertia about z
+//!   (out-of-plane moments positive placeholders); its collider is a ball of the
+//!   disk radius (density 0), whose z = 0 section is the disk. It is kept in the
+//!   plane by an impulse joint to the ground that locks translation z and the
+//!   rotations about x and y (free: x, y, φ). **Not** by `locked_axes`: in rapier
+//!   3d-f64 0.36.1 a multibody link's contact against a body with locked
+//!   rotations (or a fixed body) loses its friction — measured: a fingertip
+//!   commanded to push (1 N normal, 0.3 N tangential, μ = 0.8) slides 13 mm in
+//!   40 ms at f_t/f_n ≈ 0.02, independent of substeps, PGS iterations, warm start
+//!   and `friction_in_bias_pass`; with the joint guide it sticks. The guide's
+//!   residual out-of-plane motion is reported ([`HandWorld::object_out_of_plane`]).
+//! - **Friction**: Coulomb, μ = model μ on fingertips and object (combine rule
+//!   average of equal values = μ); restitution 0.
+//! - **Pedestal**: a fixed box under the object at the start (its top at
+//!   y = centre − r), touching only the object (collision groups); the object
+//!   rests on it until the fingers take its weight.
+//!
+//! # Integration settings (stated because the force read-back depends on them)
+//! `dt` = [`HandOptions::dt`] (1 ms) with [`HandOptions::substeps`] substeps,
+//! `friction_model = Coulomb` (the default simplified model writes no
+//! per-contact tangent impulse), `contact_recycling = false` (recycled
+//! contacts keep frozen points and normals), CCD off (`max_ccd_substeps = 0`),
+//! default contact softness. Contact force on the object from fingertip k =
+//! (Σ over the solver contacts of normal and tangent impulses) / dt — rapier
+//! ≥ 0.35.2 stores step-total impulses (notes §5).
+//!
+//! # Closed loop (§7.2 + §9 d/e): close → squeeze → lift → hold
+//! See [`run_lift`]. In contact the fingers are force-controlled:
+//! τₖ = Jₖ(cₖ)ᵀ f_cmd,ₖ + g(qₖ) + M(qₖ) Jₖ⁻¹ a_cmd + h(qₖ, q̇ₖ) − Jₖᵀ B (ṗₖ − v_obj(pₖ)),
+//! with f_cmd = f_p + λ_cmd e from [`TwoFingerHand::internal_force_interval`]
+//! for the measured grasp and the external wrench w = m g + f_load − M a_cmd
+//! (gravity, known load, inertial term of the object's commanded
+//! acceleration a_cmd = a_ref + Kp (x_ref − x) + Kd (ẋ_ref − ẋ)); λ_cmd is the
+//! solver's internal force (squeeze at f_min) plus an integral correction on
+//! the **measured** internal force, clamped to the cone interval. The per-tick
+//! loop allocates nothing.
+
+use mechanics::arms::PlanarRr;
+use mechanics::hand::{Grasp, HandError, TwoFingerHand};
+use mechanics::parallel::{wrap_angle, Branch, PlanarPose};
+use mechanics::trajectory::quintic_blend;
+use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
+use rapier3d_f64::prelude::*;
+use rapier3d_f64::utils::OrthonormalBasis;
+
+use crate::error::SimError;
+
+/// Engine settings and the physical parts the analytic hand model does not
+/// carry (link masses, fingertip size) of the twin (§7.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandOptions {
+    /// Physics (and control) time step [s].
+    pub dt: f64,
+    /// rapier substeps per step (`num_solver_iterations`), ≥ 1.
+    pub substeps: usize,
+    /// Fingertip ball radius ρ [m].
+    pub tip_radius: f64,
+    /// Masses of link 1 and link 2 of each finger [kg] (uniform rods).
+    pub link_masses: [f64; 2],
+}
+
+impl Default for HandOptions {
+    /// dt = 1 ms, 4 substeps, ρ = 5 mm, links 30 g and 20 g.
+    fn default() -> Self {
+        HandOptions { dt: 1e-3, substeps: 4, tip_radius: 0.005, link_masses: [0.03, 0.02] }
+    }
+}
+
+impl HandOptions {
+    /// The analytic dynamics of finger k (§6.3 [`PlanarRr`], base at its origin):
+    /// lengths from the model, uniform-rod links of [`Self::link_masses`], gravity
+    /// magnitude −g_y of the model.
+    pub fn finger_dynamics(&self, model: &TwoFingerHand, k: usize) -> PlanarRr {
+        let f = &model.fingers[k];
+        let [m1, m2] = self.link_masses;
+        PlanarRr {
+            l1: f.l1,
+            l2: f.l2,
+            m1,
+            m2,
+            lg1: 0.5 * f.l1,
+            lg2: 0.5 * f.l2,
+            i1: m1 * f.l1 * f.l1 / 12.0,
+            i2: m2 * f.l2 * f.l2 / 12.0,
+            gravity: -model.gravity.y,
+        }
+    }
+}
+
+/// One fingertip contact read back from the engine (§7.2 conventions: force
+/// **on the object by finger k**, Σ0, normal nₖ from the tip centre into the object).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactReading {
+    /// Contact force on the object, in-plane components [N].
+    pub force: Vector2<f64>,
+    /// Out-of-plane component of that force [N] (0 for an exactly planar contact).
+    pub force_z: f64,
+    /// Normal component f_n = f · n [N] (> 0 pushes into the object).
+    pub normal: f64,
+    /// Tangential component f_t = f · t, t = e_z × n [N].
+    pub tangential: f64,
+    /// Whether the solver used at least one contact point with this fingertip in the last step.
+    pub active: bool,
+}
+
+/// A rapier world holding the two-finger hand, its object and the pedestal (module doc).
+pub struct HandWorld {
+    model: TwoFingerHand,
+    opts: HandOptions,
+    world: PhysicsWorld,
+    links: [[RigidBodyHandle; 2]; 2],
+    joints: [[MultibodyJointHandle; 2]; 2],
+    dof: [[usize; 2]; 2],
+    tips: [ColliderHandle; 2],
+    object: RigidBodyHandle,
+    object_collider: ColliderHandle,
+    pedestal_collider: Option<ColliderHandle>,
+    time: f64,
+    phi: f64,
+}
+
+fn revolute_z(anchor1: Vector, anchor2: Vector) -> GenericJoint {
+    // Free DoF = joint frame's local X; rotate X onto z.
+    let r = Rotation::from_rotation_arc(Vector::X, Vector::Z);
+    GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        .local_frame1(Pose::from_parts(anchor1, r))
+        .local_frame2(Pose::from_parts(anchor2, r))
+        .contacts_enabled(false)
+        .build()
+}
+
+fn rod_mp(l: f64, m: f64) -> MassProperties {
+    let izz = m * l * l / 12.0;
+    // Out-of-plane moments: positive placeholders satisfying the triangle inequality.
+    MassProperties::new(Vector::new(0.5 * l, 0.0, 0.0), m, Vector::new(0.5 * izz, 0.5 * izz + 1e-12, izz))
+}
+
+const OBJECT_GROUP: Group = Group::GROUP_1;
+const TIP_GROUP: Group = Group::GROUP_2;
+const PEDESTAL_GROUP: Group = Group::GROUP_3;
+
+impl HandWorld {
+    /// Builds the twin of `model` with the object centre at `object_centre` [m]
+    /// (at rest, φ = 0), the fingers at joint angles `finger_q` [rad] at rest, and
+    /// a pedestal under the object when `pedestal` is true. Errors: invalid
+    /// options or model, in-plane gravity with an x component (the finger
+    /// dynamics is the textbook −y form), the engine refusing a joint.
+    pub fn new(
+        model: &TwoFingerHand,
+        opts: HandOptions,
+        object_centre: Vector2<f64>,
+        finger_q: [[f64; 2]; 2],
+        pedestal: bool,
+    ) -> Result<HandWorld, SimError> {
+        if !(opts.dt.is_finite() && opts.dt > 0.0) {
+            return Err(SimError::InvalidOption { name: "dt", value: opts.dt, rule: "must be > 0" });
+        }
+        if opts.substeps == 0 {
+            return Err(SimError::InvalidOption { name: "substeps", value: 0.0, rule: "must be ≥ 1" });
+        }
+        if !(opts.tip_radius.is_finite() && opts.tip_radius > 0.0) {
+            return Err(SimError::InvalidOption { name: "tip_radius", value: opts.tip_radius, rule: "must be > 0" });
+        }
+        for (i, &m) in opts.link_masses.iter().enumerate() {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(SimError::UnrealisableBody { link: i + 1, reason: format!("finger link mass {m} kg: the engine needs m > 0") });
+            }
+        }
+        if model.gravity.x != 0.0 {
+            return Err(SimError::InvalidOption { name: "gravity x", value: model.gravity.x, rule: "the hand twin needs gravity along −y (or none)" });
+        }
+        model.validate().map_err(|e| SimError::Model { what: "two-finger hand", reason: e.to_string() })?;
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(model.gravity.x, model.gravity.y, 0.0);
+        let p = &mut world.integration_parameters;
+        p.dt = opts.dt;
+        p.num_solver_iterations = opts.substeps;
+        p.max_ccd_substeps = 0;
+        p.contact_recycling = false;
+        p.friction_model = FrictionModel::Coulomb;
+
+        let rejected = |j: usize| SimError::JointRejected { joint: j, reason: "loop or second parent" };
+        let mut links = [[RigidBodyHandle::invalid(); 2]; 2];
+        let mut joints = Vec::with_capacity(4);
+        let mut tips = [ColliderHandle::invalid(); 2];
+        for (k, f) in model.fingers.iter().enumerate() {
+            let base = world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(f.base.x, f.base.y, 0.0)));
+            let dynamic = |mp: MassProperties| RigidBodyBuilder::dynamic().additional_mass_properties(mp).can_sleep(false);
+            let l1 = world.insert_body(dynamic(rod_mp(f.l1, opts.link_masses[0])));
+            let l2 = world.insert_body(dynamic(rod_mp(f.l2, opts.link_masses[1])));
+            tips[k] = world.insert_collider(
+                ColliderBuilder::ball(opts.tip_radius)
+                    .translation(Vector::new(f.l2, 0.0, 0.0))
+                    .density(0.0)
+                    .friction(model.mu)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(TIP_GROUP, OBJECT_GROUP, InteractionTestMode::And)),
+                Some(l2),
+            );
+            let j1 = world.multibody_joints.insert(base, l1, revolute_z(Vector::ZERO, Vector::ZERO), true).ok_or(rejected(2 * k + 1))?;
+            let j2 = world
+                .multibody_joints
+                .insert(l1, l2, revolute_z(Vector::new(f.l1, 0.0, 0.0), Vector::ZERO), true)
+                .ok_or(rejected(2 * k + 2))?;
+            links[k] = [l1, l2];
+            joints.push([j1, j2]);
+        }
+        let joints: [[MultibodyJointHandle; 2]; 2] = [joints[0], joints[1]];
+        let ob = &model.object;
+        let object = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(object_centre.x, object_centre.y, 0.0))
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    ob.mass,
+                    Vector::new(0.5 * ob.inertia, 0.5 * ob.inertia + 1e-12, ob.inertia),
+                ))
+                .can_sleep(false),
+        );
+        // Planar guide (module doc): an impulse joint to the ground locking z and
+        // the rotations about x and y — not `locked_axes`, with which rapier's
+        // multibody contacts lose their friction.
+        let ground = world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(object_centre.x, object_centre.y, 0.0)));
+        let guide = GenericJointBuilder::new(JointAxesMask::LIN_Z | JointAxesMask::ANG_X | JointAxesMask::ANG_Y)
+            .contacts_enabled(false)
+            .build();
+        world.impulse_joints.insert(ground, object, guide, true);
+        let object_collider = world.insert_collider(
+            ColliderBuilder::ball(ob.radius)
+                .density(0.0)
+                .friction(model.mu)
+                .restitution(0.0)
+                .collision_groups(InteractionGroups::new(OBJECT_GROUP, TIP_GROUP | PEDESTAL_GROUP, InteractionTestMode::And)),
+            Some(object),
+        );
+        let pedestal_collider = pedestal.then(|| {
+            let (hw, hh) = (0.5 * ob.radius, 0.02);
+            let top = object_centre.y - ob.radius;
+            let body = world.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(object_centre.x, top - hh, 0.0)));
+            world.insert_collider(
+                ColliderBuilder::cuboid(hw, hh, 0.02)
+                    .friction(model.mu)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(PEDESTAL_GROUP, OBJECT_GROUP, InteractionTestMode::And)),
+                Some(body),
+            )
+        });
+        let mut dof = [[0; 2]; 2];
+        for k in 0..2 {
+            let (mb, _) = world.multibody_joints.get_mut(joints[k][0]).expect("joint exists");
+            mb.forward_kinematics(&world.bodies, true);
+            mb.damping_mut().fill(0.0);
+            mb.set_self_contacts_enabled(false);
+            for j in 0..2 {
+                let (mb, id) = world.multibody_joints.get_mut(joints[k][j]).expect("joint exists");
+                let link = mb.link_mut(id).expect("link exists");
+                let dq = finger_q[k][j] - link.joint().coords()[3];
+                link.joint.apply_displacement(&[dq]);
+                dof[k][j] = mb.link(id).expect("link exists").assembly_id();
+                mb.generalized_velocity_mut()[dof[k][j]] = 0.0;
+            }
+            let (mb, _) = world.multibody_joints.get_mut(joints[k][0]).expect("joint exists");
+            mb.forward_kinematics(&world.bodies, false);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+        Ok(HandWorld {
+            model: model.clone(),
+            opts,
+            world,
+            links,
+            joints,
+            dof,
+            tips,
+            object,
+            object_collider,
+            pedestal_collider,
+            time: 0.0,
+            phi: 0.0,
+        })
+    }
+
+    /// The analytic model this twin was built from.
+    pub fn model(&self) -> &TwoFingerHand {
+        &self.model
+    }
+
+    /// The options it was built with.
+    pub fn options(&self) -> &HandOptions {
+        &self.opts
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Physics step [s].
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    /// Measured joint angles of finger k, [q1, q2] [rad] (unwrapped joint coordinates).
+    pub fn finger_q(&self, k: usize) -> [f64; 2] {
+        [0, 1].map(|j| {
+            let (mb, id) = self.world.multibody_joints.get(self.joints[k][j]).expect("joint exists");
+            mb.link(id).expect("link exists").joint().coords()[3]
+        })
+    }
+
+    /// Measured joint rates of finger k [rad/s] (generalised velocities, final after the step).
+    pub fn finger_qd(&self, k: usize) -> [f64; 2] {
+        let (mb, _) = self.world.multibody_joints.get(self.joints[k][0]).expect("joint exists");
+        let v = mb.generalized_velocity();
+        [v[self.dof[k][0]], v[self.dof[k][1]]]
+    }
+
+    /// Fingertip (ball) centres from the engine's link-2 poses, Σ0 [m].
+    pub fn tip_centres(&self) -> [Vector2<f64>; 2] {
+        [0, 1].map(|k| {
+            let p = self.world.bodies[self.links[k][1]].position().transform_point(Vector::new(self.model.fingers[k].l2, 0.0, 0.0));
+            Vector2::new(p.x, p.y)
+        })
+    }
+
+    /// Elbow positions (joint 2) from the engine's link-2 poses, Σ0 [m].
+    pub fn elbows(&self) -> [Vector2<f64>; 2] {
+        [0, 1].map(|k| {
+            let p = self.world.bodies[self.links[k][1]].position().translation;
+            Vector2::new(p.x, p.y)
+        })
+    }
+
+    /// Measured object pose (x, y, φ) [m, m, rad], φ unwrapped continuously.
+    pub fn object_pose(&self) -> PlanarPose {
+        let p = self.world.bodies[self.object].position();
+        let xa = p.rotation * Vector::X;
+        PlanarPose::new(p.translation.x, p.translation.y, self.phi + wrap_angle(xa.y.atan2(xa.x) - self.phi))
+    }
+
+    /// Measured object velocity (ẋ, ẏ, φ̇) [m/s, m/s, rad/s].
+    pub fn object_velocity(&self) -> Vector3<f64> {
+        let b = &self.world.bodies[self.object];
+        Vector3::new(b.linvel().x, b.linvel().y, b.angvel().z)
+    }
+
+    /// Out-of-plane deviation of the object: (|z| [m], tilt of its z axis [rad]).
+    pub fn object_out_of_plane(&self) -> (f64, f64) {
+        let p = self.world.bodies[self.object].position();
+        let n = p.rotation * Vector::Z;
+        (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
+    }
+
+    /// Force on the object from collider `other` over the last step [N] (Σ0, 3D)
+    /// and whether any solver contact was active. Allocation-free.
+    fn force_on_object(&self, other: ColliderHandle) -> (Vector, bool) {
+        let Some(pair) = self.world.narrow_phase.contact_pair(self.object_collider, other) else { return (Vector::ZERO, false) };
+        let object_is_1 = pair.collider1 == self.object_collider;
+        let mut imp1 = Vector::ZERO;
+        let mut active = false;
+        for man in pair.solver_manifolds() {
+            // Body 1 receives impulse·(−n) + t1·λt.x + t2·λt.y (notes §5; tangent
+            // basis = orthonormal_vector of −n, as in the solver).
+            let d1 = -man.data.normal;
+            let t1 = d1.orthonormal_vector();
+            let t2 = d1.cross(t1);
+            for sc in man.data.solver_contacts.iter() {
+                let c = &man.points[sc.contact_indices()[0] as usize].data;
+                imp1 += d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
+                active = true;
+            }
+        }
+        let on_object = if object_is_1 { imp1 } else { -imp1 };
+        (on_object / self.dt(), active)
+    }
+
+    /// Contact forces of both fingertips on the object over the last step
+    /// (impulses / dt), decomposed along the current geometric normal
+    /// nₖ = (object centre − tip centre)/|·| and tangent e_z × nₖ. Allocation-free.
+    pub fn contact_forces(&self) -> [ContactReading; 2] {
+        let o = self.object_pose().position();
+        let tips = self.tip_centres();
+        [0, 1].map(|k| {
+            let (f, active) = self.force_on_object(self.tips[k]);
+            let d = o - tips[k];
+            let n = d / d.norm();
+            let t = Vector2::new(-n.y, n.x);
+            let fp = Vector2::new(f.x, f.y);
+            ContactReading { force: fp, force_z: f.z, normal: fp.dot(&n), tangential: fp.dot(&t), active }
+        })
+    }
+
+    /// Force of the pedestal on the object over the last step [N] (zero without a pedestal).
+    pub fn pedestal_force(&self) -> Vector2<f64> {
+        match self.pedestal_collider {
+            Some(c) => {
+                let (f, _) = self.force_on_object(c);
+                Vector2::new(f.x, f.y)
+            }
+            None => Vector2::zeros(),
+        }
+    }
+
+    /// One physics step with finger joint torques `tau` = [finger 0 q1, q2,
+    /// finger 1 q1, q2] [N·m] (torque pairs, module doc) and an external force
+    /// `load` [N] on the object at its centre, both held over the step and
+    /// cleared before the next. Errors if the state becomes non-finite.
+    pub fn step(&mut self, tau: &Vector4<f64>, load: &Vector2<f64>) -> Result<(), SimError> {
+        for k in 0..2 {
+            let [l1, l2] = self.links[k];
+            let (t1, t2) = (tau[2 * k], tau[2 * k + 1]);
+            let b = &mut self.world.bodies[l1];
+            b.reset_forces(false);
+            b.reset_torques(false);
+            b.add_torque(Vector::Z * (t1 - t2), true);
+            let b = &mut self.world.bodies[l2];
+            b.reset_forces(false);
+            b.reset_torques(false);
+            b.add_torque(Vector::Z * t2, true);
+        }
+        let b = &mut self.world.bodies[self.object];
+        b.reset_forces(false);
+        b.reset_torques(false);
+        b.add_force(Vector::new(load.x, load.y, 0.0), true);
+        self.world.step();
+        self.time += self.dt();
+        self.phi = self.object_pose().phi;
+        let v = self.object_velocity();
+        let finite = v.iter().all(|x| x.is_finite()) && (0..2).all(|k| self.finger_qd(k).iter().all(|x| x.is_finite()));
+        if !finite {
+            return Err(SimError::Diverged { time: self.time, what: "hand or object velocity is not finite".into() });
+        }
+        Ok(())
+    }
+
+    /// The underlying rapier world (read-only).
+    pub fn physics(&self) -> &PhysicsWorld {
+        &self.world
+    }
+}
+
+/// The grasp-and-lift plan of [`run_lift`] (§7.2): times [s], distances [m], forces [N].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiftPlan {
+    /// Object centre resting on the pedestal at t = 0 [m].
+    pub object_start: Vector2<f64>,
+    /// Gap between each open fingertip and the object surface at t = 0 [m].
+    pub open_gap: f64,
+    /// Duration of the close phase (fingertips approach on a quintic, position control) [s].
+    pub close_time: f64,
+    /// Normal force with which the close phase ends pressing [N].
+    pub touch_force: f64,
+    /// Duration of the squeeze phase (force control; normal force ramps from
+    /// `touch_force` to `squeeze_force` and the fingers take over the weight) [s].
+    pub squeeze_time: f64,
+    /// Regulated squeeze: the minimum normal force f_min of the grasp-force
+    /// solver during lift and hold [N] (sets the internal force).
+    pub squeeze_force: f64,
+    /// Lift height along +y [m].
+    pub lift_height: f64,
+    /// Duration of the lift (quintic rest-to-rest) [s].
+    pub lift_time: f64,
+    /// Duration of the hold [s].
+    pub hold_time: f64,
+}
+
+impl Default for LiftPlan {
+    /// Object at (0, 0.07) m on the pedestal, tips 15 mm open, close 0.6 s
+    /// ending at 0.3 N, squeeze 0.5 s to 2 N, lift 5 cm in 1.5 s, hold 5.5 s.
+    fn default() -> Self {
+        LiftPlan {
+            object_start: Vector2::new(0.0, 0.07),
+            open_gap: 0.015,
+            close_time: 0.6,
+            touch_force: 0.3,
+            squeeze_time: 0.5,
+            squeeze_force: 2.0,
+            lift_height: 0.05,
+            lift_time: 1.5,
+            hold_time: 5.5,
+        }
+    }
+}
+
+impl LiftPlan {
+    /// Start of the lift [s].
+    pub fn lift_start(&self) -> f64 {
+        self.close_time + self.squeeze_time
+    }
+    /// Start of the hold [s].
+    pub fn hold_start(&self) -> f64 {
+        self.lift_start() + self.lift_time
+    }
+    /// Total duration [s].
+    pub fn duration(&self) -> f64 {
+        self.hold_start() + self.hold_time
+    }
+    /// Phase at time t [s].
+    pub fn phase(&self, t: f64) -> HandPhase {
+        if t < self.close_time {
+            HandPhase::Close
+        } else if t < self.lift_start() {
+            HandPhase::Squeeze
+        } else if t < self.hold_start() {
+            HandPhase::Lift
+        } else {
+            HandPhase::Hold
+        }
+    }
+    /// Object reference (position [m], velocity [m/s], acceleration [m/s²]) at
+    /// time t, lifting from `from` (the measured centre at the lift start).
+    pub fn object_reference(&self, t: f64, from: &Vector2<f64>) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
+        let tau = ((t - self.lift_start()) / self.lift_time).clamp(0.0, 1.0);
+        let (s, ds, dds) = if t <= self.lift_start() { (0.0, 0.0, 0.0) } else { quintic_blend(tau) };
+        let h = self.lift_height;
+        (
+            from + Vector2::new(0.0, h * s),
+            Vector2::new(0.0, h * ds / self.lift_time),
+            Vector2::new(0.0, h * dds / (self.lift_time * self.lift_time)),
+        )
+    }
+}
+
+/// Phase of the grasp-and-lift loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandPhase {
+    /// Fingertips approach the object (Cartesian PD on the tips + g(q)).
+    Close,
+    /// Force control; the squeeze and the carried share of the weight ramp up.
+    Squeeze,
+    /// Force control with the object on its quintic lift reference.
+    Lift,
+    /// Force control holding the object at the top.
+    Hold,
+}
+
+impl HandPhase {
+    /// Index for logs: close 0, squeeze 1, lift 2, hold 3.
+    pub fn index(self) -> u8 {
+        self as u8
+    }
+}
+
+/// Gains of the grasp controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandGains {
+    /// Close phase: fingertip position stiffness [N/m].
+    pub tip_kp: f64,
+    /// Close phase: fingertip damping [N·s/m].
+    pub tip_kd: f64,
+    /// Object position loop: commanded acceleration per metre of error [1/s²].
+    pub object_kp: f64,
+    /// Object velocity loop [1/s].
+    pub object_kd: f64,
+    /// Object orientation loop [1/s²].
+    pub rotation_kp: f64,
+    /// Object angular-rate loop [1/s].
+    pub rotation_kd: f64,
+    /// Damping of the fingertip velocity relative to the object's material
+    /// point under it, B [N·s/m] (damps finger motion the object does not share).
+    pub contact_damping: f64,
+    /// Integral gain of the internal-force loop on the measured internal force [1/s].
+    pub internal_ki: f64,
+}
+
+impl Default for HandGains {
+    /// Tips 400 N/m, 4 N·s/m; object 400/s², 40/s; rotation 400/s², 40/s;
+    /// contact damping 2 N·s/m; internal force ki 20/s.
+    fn default() -> Self {
+        HandGains {
+            tip_kp: 400.0,
+            tip_kd: 4.0,
+            object_kp: 400.0,
+            object_kd: 40.0,
+            rotation_kp: 400.0,
+            rotation_kd: 40.0,
+            contact_damping: 2.0,
+            internal_ki: 20.0,
+        }
+    }
+}
+
+/// An external force on the object's centre from time `start` [s] on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalLoad {
+    /// Onset [s].
+    pub start: f64,
+    /// Force [N], Σ0.
+    pub force: Vector2<f64>,
+    /// Whether the controller knows it (adds it to the external wrench it asks the solver to resist).
+    pub known: bool,
+}
+
+/// One logged tick of [`run_lift`]. Commands and predictions are those of the
+/// tick (evaluated at the step start); measurements are read after the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandSample {
+    /// Time at the end of the step [s].
+    pub t: f64,
+    /// Phase of the tick.
+    pub phase: HandPhase,
+    /// Object reference pose (x, y, φ).
+    pub reference: PlanarPose,
+    /// Measured object pose.
+    pub object: PlanarPose,
+    /// Measured finger joint angles [[q1, q2]; 2] [rad].
+    pub q: [[f64; 2]; 2],
+    /// Measured fingertip centres [m].
+    pub tips: [Vector2<f64>; 2],
+    /// Contact points cₖ on the rim (from the measured grasp) [m].
+    pub contacts: [Vector2<f64>; 2],
+    /// Contact normals nₖ (into the object).
+    pub normals: [Vector2<f64>; 2],
+    /// Measured contact forces on the object [N] (Σ0).
+    pub measured: [Vector2<f64>; 2],
+    /// Measured normal components [N].
+    pub measured_normal: [f64; 2],
+    /// Measured tangential components [N].
+    pub measured_tangential: [f64; 2],
+    /// Analytic grasp forces for the tick's grasp and wrench
+    /// ([`TwoFingerHand::grasp_forces_exact`]); NaN when infeasible or not in force control [N].
+    pub predicted: [Vector2<f64>; 2],
+    /// Predicted normal components [N] (NaN as above).
+    pub predicted_normal: [f64; 2],
+    /// Predicted tangential components [N] (NaN as above).
+    pub predicted_tangential: [f64; 2],
+    /// Commanded contact forces (prediction + internal-force correction, or best effort) [N].
+    pub commanded: [Vector2<f64>; 2],
+    /// Desired internal force λ* (solver) [N].
+    pub internal_desired: f64,
+    /// Measured internal force f_meas · e [N].
+    pub internal_measured: f64,
+    /// Joint torques applied [N·m].
+    pub tau: Vector4<f64>,
+    /// Force of the pedestal on the object [N].
+    pub pedestal: Vector2<f64>,
+    /// Slip since the lift start [m]: max over k of the displacement of the
+    /// object's material point that was at contact k, relative to fingertip k's centre
+    /// (0 before the lift).
+    pub slip: f64,
+    /// Whether the grasp-force problem of the tick was feasible.
+    pub feasible: bool,
+}
+
+/// Result of a grasp-and-lift run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandRun {
+    /// Every tick.
+    pub samples: Vec<HandSample>,
+    /// Object rise at the end relative to its start [m].
+    pub lift: f64,
+    /// Max slip over lift and hold [m] (see [`HandSample::slip`]).
+    pub max_slip: f64,
+    /// Slip accumulated during the hold alone [m] (max over the hold of the
+    /// slip measure re-based at the hold start).
+    pub max_slip_hold: f64,
+    /// Smallest cone margin μ f_n − |f_t| over the hold ticks and both contacts [N]
+    /// (≥ 0: every measured force inside its cone).
+    pub min_cone_margin: f64,
+    /// Smallest measured normal force over the hold [N].
+    pub min_normal_hold: f64,
+    /// Max over hold ticks and contacts of |f_meas − f_pred| / |f_pred|.
+    pub max_prediction_error: f64,
+    /// Max |position − reference| over lift and hold [m].
+    pub max_tracking: f64,
+    /// Max out-of-plane deviation of the object: (|z| [m], tilt [rad]).
+    pub max_out_of_plane: (f64, f64),
+    /// Number of force-control ticks whose grasp-force problem was infeasible.
+    pub infeasible_ticks: usize,
+    /// The solver's error at the first infeasible tick, with its time [s].
+    pub first_infeasible: Option<(f64, HandError)>,
+    /// Wall-clock time of the run [s].
+    pub wall_s: f64,
+}
+
+/// The model's nominal grasp for an object centred at `centre`: antipodal on
+/// the horizontal (contacts at 180° and 0°), fingertip ball centres ρ outside the
+/// rim, elbows outside ([`Branch::Plus`], [`Branch::Minus`]) — the ghost of the
+/// frames. Errors when a fingertip cannot reach.
+pub fn nominal_grasp_round_tips(model: &TwoFingerHand, centre: Vector2<f64>, tip_radius: f64) -> Result<Grasp, HandError> {
+    let mut big = model.clone();
+    big.object.radius += tip_radius;
+    let g = big.grasp_disk(centre, [std::f64::consts::PI, 0.0], [Branch::Plus, Branch::Minus])?;
+    let tips = [g.contacts[0].point, g.contacts[1].point];
+    Ok(model.grasp_from_tips(centre, &tips, g.finger_q, tip_radius))
+}
+
+/// Runs the grasp-and-lift closed loop (module doc) with one control tick per
+/// physics step:
+/// 1. **close** ([`LiftPlan::close_time`]): fingertip targets move on a
+///    quintic from `open_gap` outside the object to `touch_force / tip_kp` inside
+///    its surface, τ = Jᵀ(Kp (p_d − p) + Kd (ṗ_d − ṗ)) + g(q);
+/// 2. **squeeze**: force control (module doc) with f_min ramping from
+///    `touch_force` to `squeeze_force` and the carried share s of the weight
+///    ramping 0 → 1 (w = s m g), no object position loop (the pedestal holds it);
+/// 3. **lift**: the object follows a quintic `lift_height` up from where it was
+///    at the lift start, w = m g + load − M a_cmd;
+/// 4. **hold** for `hold_time`.
+///
+/// When the wrench is infeasible the fingers apply
+/// [`TwoFingerHand::grasp_forces_best_effort`] and the tick is counted; the first
+/// solver error is kept. `load` is applied to the object in the engine (and
+/// known to the controller if `load.known`).
+pub fn run_lift(
+    model: &TwoFingerHand,
+    opts: HandOptions,
+    plan: &LiftPlan,
+    gains: HandGains,
+    load: Option<ExternalLoad>,
+) -> Result<HandRun, SimError> {
+    let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
+    let rho = opts.tip_radius;
+    let r = model.object.radius;
+    let o0 = plan.object_start;
+    let reach = r + rho;
+    let open_tips = [o0 - Vector2::new(reach + plan.open_gap, 0.0), o0 + Vector2::new(reach + plan.open_gap, 0.0)];
+    let preload = plan.touch_force / gains.tip_kp;
+    let touch_tips = [o0 - Vector2::new(reach - preload, 0.0), o0 + Vector2::new(reach - preload, 0.0)];
+    let elbows = [Branch::Plus, Branch::Minus];
+    let mut q0 = [[0.0; 2]; 2];
+    for k in 0..2 {
+        q0[k] = model.fingers[k]
+            .ik(&open_tips[k], elbows[k])
+            .ok_or(HandError::Unreachable { finger: k, x: open_tips[k].x, y: open_tips[k].y })
+            .map_err(model_err("open fingertip pose"))?;
+    }
+    // The top of the lift must be reachable too (checked before the run).
+    nominal_grasp_round_tips(model, o0 + Vector2::new(0.0, plan.lift_height), rho).map_err(model_err("lift target"))?;
+    let mut w = HandWorld::new(model, opts, o0, q0, true)?;
+    let dyn_k = [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)];
+    let dt = opts.dt;
+    let n = (plan.duration() / dt).round() as usize;
+    let m = model.object.mass;
+    let inertia = model.object.inertia;
+    let mut ctl = model.clone();
+    let mut run = HandRun {
+        samples: Vec::with_capacity(n),
+        lift: 0.0,
+        max_slip: 0.0,
+        max_slip_hold: 0.0,
+        min_cone_margin: f64::INFINITY,
+        min_normal_hold: f64::INFINITY,
+        max_prediction_error: 0.0,
+        max_tracking: 0.0,
+        max_out_of_plane: (0.0, 0.0),
+        infeasible_ticks: 0,
+        first_infeasible: None,
+        wall_s: 0.0,
+    };
+    let start = std::time::Instant::now();
+    let mut lift_from = o0;
+    let mut phi_ref = 0.0;
+    let mut lambda_i = 0.0;
+    let mut squeezing = false;
+    let mut last_measured = [Vector2::zeros(); 2];
+    // Slip bookkeeping: object-frame points at the contacts and tip centres at the lift (and hold) start.
+    let mut slip_ref: Option<SlipRef> = None;
+    let mut slip_hold_ref: Option<SlipRef> = None;
+    let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let phase = plan.phase(t);
+        // ---- sense
+        let pose = w.object_pose();
+        let o = pose.position();
+        let vel = w.object_velocity();
+        let tips = w.tip_centres();
+        let q = [w.finger_q(0), w.finger_q(1)];
+        let qd = [w.finger_qd(0), w.finger_qd(1)];
+        let grasp = model.grasp_from_tips(o, &tips, q, rho);
+        if phase == HandPhase::Squeeze && !squeezing {
+            // The object is held where the fingers found it; the lift starts from there.
+            squeezing = true;
+            lift_from = o;
+            phi_ref = pose.phi;
+        }
+        let (o_ref, v_ref, a_ref) = match phase {
+            HandPhase::Close => (o0, Vector2::zeros(), Vector2::zeros()),
+            _ => plan.object_reference(t, &lift_from),
+        };
+        let loaded = load.filter(|l| t >= l.start);
+        let f_load = loaded.map_or(Vector2::zeros(), |l| l.force);
+        let f_known = loaded.filter(|l| l.known).map_or(Vector2::zeros(), |l| l.force);
+        // ---- control
+        let mut tau = Vector4::zeros();
+        let mut predicted = [nan2; 2];
+        let mut commanded = [Vector2::zeros(); 2];
+        let mut internal_desired = f64::NAN;
+        let mut feasible = true;
+        let e_int = model.internal_force(&grasp);
+        let internal_measured = Vector4::new(last_measured[0].x, last_measured[0].y, last_measured[1].x, last_measured[1].y).dot(&e_int);
+        match phase {
+            HandPhase::Close => {
+                let s = quintic_blend(t / plan.close_time);
+                for f in 0..2 {
+                    let pd = open_tips[f] + (touch_tips[f] - open_tips[f]) * s.0;
+                    let vd = (touch_tips[f] - open_tips[f]) * (s.1 / plan.close_time);
+                    let j = model.fingers[f].jacobian(&q[f]);
+                    let v = j * Vector2::new(qd[f][0], qd[f][1]);
+                    let force = gains.tip_kp * (pd - tips[f]) + gains.tip_kd * (vd - v);
+                    let tf = j.transpose() * force + dyn_k[f].gravity_torque(&q[f]);
+                    tau[2 * f] = tf.x;
+                    tau[2 * f + 1] = tf.y;
+                }
+            }
+            _ => {
+                // External wrench on the object the fingers must balance (G f + w = 0).
+                // Squeeze: f_min and the carried share s of the weight ramp up (the
+                // pedestal carries the rest); lift and hold: s = 1. The object pose
+                // loop runs in both (the force-controlled fingers alone leave the
+                // object's pose neutral).
+                let s = if phase == HandPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
+                ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
+                let a_cmd = a_ref + gains.object_kp * (o_ref - o) + gains.object_kd * (v_ref - vel.xy());
+                let alpha_cmd = gains.rotation_kp * (phi_ref - pose.phi) - gains.rotation_kd * vel.z;
+                let g = model.gravity_wrench() * s;
+                let w_ext = Vector3::new(g.x + f_known.x - m * a_cmd.x, g.y + f_known.y - m * a_cmd.y, -inertia * alpha_cmd);
+                let (fp, e, lo, hi) = ctl.internal_force_interval(&grasp, &w_ext).map_err(model_err("grasp forces"))?;
+                let f_cmd = if lo <= hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
+                    let lambda_star = 0.0f64.max(lo).min(hi.max(lo));
+                    let f_pred = fp + lambda_star * e;
+                    predicted = [Vector2::new(f_pred[0], f_pred[1]), Vector2::new(f_pred[2], f_pred[3])];
+                    internal_desired = lambda_star;
+                    lambda_i = (lambda_i + gains.internal_ki * (lambda_star - internal_measured) * dt).clamp(-plan.squeeze_force, plan.squeeze_force);
+                    let lambda_cmd = (lambda_star + lambda_i).max(lo).min(hi.max(lo));
+                    fp + lambda_cmd * e
+                } else {
+                    feasible = false;
+                    run.infeasible_ticks += 1;
+                    if run.first_infeasible.is_none() {
+                        // One allocation, at the first infeasible tick only: the solver's verdict.
+                        if let Err(err) = ctl.grasp_forces_exact(&grasp, &w_ext) {
+                            run.first_infeasible = Some((t, err));
+                        }
+                    }
+                    ctl.grasp_forces_best_effort(&grasp, &w_ext).map_err(model_err("best-effort grasp forces"))?.forces
+                };
+                commanded = [Vector2::new(f_cmd[0], f_cmd[1]), Vector2::new(f_cmd[2], f_cmd[3])];
+                let tc = model.contact_torques(&grasp, &f_cmd);
+                for f in 0..2 {
+                    let j = model.fingers[f].jacobian(&q[f]);
+                    let qdv = Vector2::new(qd[f][0], qd[f][1]);
+                    let v_tip = j * qdv;
+                    let rel = tips[f] - o;
+                    let v_obj = vel.xy() + vel.z * Vector2::new(-rel.y, rel.x);
+                    let damping = j.transpose() * (-gains.contact_damping * (v_tip - v_obj));
+                    // Fingertip acceleration if it moved with the object's commanded motion.
+                    let a_tip = a_cmd + alpha_cmd * Vector2::new(-rel.y, rel.x) - vel.z * vel.z * rel;
+                    let qdd_ff = solve2(&j, &a_tip).unwrap_or_else(Vector2::zeros);
+                    let tf = Vector2::new(tc[2 * f], tc[2 * f + 1])
+                        + dyn_k[f].gravity_torque(&q[f])
+                        + dyn_k[f].mass_matrix(&q[f]) * qdd_ff
+                        + dyn_k[f].coriolis_centrifugal(&q[f], &qd[f])
+                        + damping;
+                    tau[2 * f] = tf.x;
+                    tau[2 * f + 1] = tf.y;
+                }
+            }
+        }
+        // ---- actuate, step
+        w.step(&tau, &f_load)?;
+        // ---- log
+        let readings = w.contact_forces();
+        let pose = w.object_pose();
+        let o = pose.position();
+        let tips = w.tip_centres();
+        let q = [w.finger_q(0), w.finger_q(1)];
+        let g_after = model.grasp_from_tips(o, &tips, q, rho);
+        last_measured = [readings[0].force, readings[1].force];
+        let rot = Matrix2::new(pose.phi.cos(), -pose.phi.sin(), pose.phi.sin(), pose.phi.cos());
+        // Object-frame coordinates of the contact points and their offsets from the tip centres.
+        let snapshot = || -> SlipRef {
+            let inv = rot.transpose();
+            let u = [0, 1].map(|f| inv * (g_after.contacts[f].point - o));
+            ([0, 1].map(|f| u[f]), [0, 1].map(|f| g_after.contacts[f].point - tips[f]))
+        };
+        let mut slip = 0.0;
+        if phase == HandPhase::Lift || phase == HandPhase::Hold {
+            if slip_ref.is_none() {
+                slip_ref = Some(snapshot());
+            }
+            slip = slip_measure(slip_ref.as_ref().expect("set"), &o, &rot, &tips);
+            run.max_slip = run.max_slip.max(slip);
+            run.max_tracking = run.max_tracking.max((o - plan.object_reference(t + dt, &lift_from).0).norm());
+        }
+        if phase == HandPhase::Hold {
+            if slip_hold_ref.is_none() {
+                slip_hold_ref = Some(snapshot());
+            }
+            run.max_slip_hold = run.max_slip_hold.max(slip_measure(slip_hold_ref.as_ref().expect("set"), &o, &rot, &tips));
+            for f in 0..2 {
+                let rd = &readings[f];
+                run.min_cone_margin = run.min_cone_margin.min(model.mu * rd.normal - rd.tangential.abs());
+                run.min_normal_hold = run.min_normal_hold.min(rd.normal);
+                if feasible {
+                    let pn = predicted[f].norm();
+                    run.max_prediction_error = run.max_prediction_error.max((rd.force - predicted[f]).norm() / pn.max(1e-12));
+                }
+            }
+        }
+        let oop = w.object_out_of_plane();
+        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        let decompose = |v: &Vector2<f64>, f: usize| (v.dot(&g_after.contacts[f].normal), v.dot(&g_after.contacts[f].tangent()));
+        let pn = [0, 1].map(|f| if feasible && predicted[f].x.is_finite() { decompose(&predicted[f], f) } else { (f64::NAN, f64::NAN) });
+        run.samples.push(HandSample {
+            t: t + dt,
+            phase,
+            reference: PlanarPose::new(o_ref.x, o_ref.y, phi_ref),
+            object: pose,
+            q,
+            tips,
+            contacts: [g_after.contacts[0].point, g_after.contacts[1].point],
+            normals: [g_after.contacts[0].normal, g_after.contacts[1].normal],
+            measured: last_measured,
+            measured_normal: [readings[0].normal, readings[1].normal],
+            measured_tangential: [readings[0].tangential, readings[1].tangential],
+            predicted,
+            predicted_normal: [pn[0].0, pn[1].0],
+            predicted_tangential: [pn[0].1, pn[1].1],
+            commanded,
+            internal_desired,
+            internal_measured,
+            tau,
+            pedestal: w.pedestal_force(),
+            slip,
+            feasible,
+        });
+    }
+    run.lift = w.object_pose().y - o0.y;
+    run.wall_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// Slip reference: object-frame contact points u_k and offsets d_k = P_k − b_k at the reference instant.
+type SlipRef = ([Vector2<f64>; 2], [Vector2<f64>; 2]);
+
+/// Slip measure [m]: max over k of |(P_k − b_k) − d_k|, P_k = o + R(φ) u_k the
+/// object's material point that was at contact k at the reference instant, b_k
+/// the tip centre now — relative sliding (or rolling) of object and fingertip.
+fn slip_measure(r: &SlipRef, o: &Vector2<f64>, rot: &Matrix2<f64>, tips: &[Vector2<f64>; 2]) -> f64 {
+    (0..2).map(|k| ((o + rot * r.0[k] - tips[k]) - r.1[k]).norm()).fold(0.0, f64::max)
+}
+
+/// Solves the 2 × 2 system J x = b; None when J is singular.
+fn solve2(j: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
+    let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    Some(Vector2::new((j[(1, 1)] * b.x - j[(0, 1)] * b.y) / det, (-j[(1, 0)] * b.x + j[(0, 0)] * b.y) / det))
+}

@@ -1,0 +1,127 @@
+//! §7.2 two-finger hand, physics twin in closed loop (issue 8, hand part):
+//! the object is closed on, squeezed, lifted 5 cm and held for 5 s with slip
+//! ≤ 1 mm; every measured contact force lies in its friction cone; the
+//! analytic grasp forces predict the measured ones within 10 %; a wrench
+//! beyond the cones is infeasible for the solver and makes the object slip in
+//! the sim; runs are deterministic.
+//!
+//! Metrics (see `sim::hand::HandRun`): slip = max over the contacts of the
+//! displacement of the object's material point at the contact relative to the
+//! fingertip centre; cone margin = μ f_n − |f_t| of the measured force (impulses /
+//! dt); prediction error = |f_meas − f_pred| / |f_pred| per contact and tick,
+//! f_pred the exact grasp-force solution for the tick's measured grasp and
+//! wrench (equal to `clarabel`'s to 5e-8 N, mechanics/tests/hand_control.rs).
+
+use mechanics::hand::{two_finger_hand, HandError};
+use nalgebra::Vector2;
+use sim::hand::{run_lift, ExternalLoad, HandGains, HandOptions, HandPhase, HandRun, LiftPlan};
+
+fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> HandRun {
+    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load).unwrap()
+}
+
+fn hold_samples(run: &HandRun) -> impl Iterator<Item = &sim::hand::HandSample> {
+    run.samples.iter().filter(|s| s.phase == HandPhase::Hold)
+}
+
+#[test]
+fn object_lifted_and_held_5s_with_slip_below_1mm_hand() {
+    let plan = LiftPlan::default();
+    let run = lift(None, &plan);
+    let held = hold_samples(&run).count() as f64 * HandOptions::default().dt;
+    let top: Vec<f64> = hold_samples(&run).map(|s| s.object.y).collect();
+    let drift = top.iter().fold(0.0f64, |a, y| a.max((y - top[0]).abs()));
+    eprintln!(
+        "lift {:.2} mm, hold {held:.2} s: slip during hold {:.3e} m (lift + hold {:.3e} m), height drift {drift:.2e} m, tracking {:.2e} m, out of plane {:?}",
+        run.lift * 1e3,
+        run.max_slip_hold,
+        run.max_slip,
+        run.max_tracking,
+        run.max_out_of_plane
+    );
+    assert!(run.lift > 0.049 && run.lift < 0.051, "lift {} m", run.lift);
+    assert!(held >= 5.0, "held {held} s");
+    assert!(run.max_slip_hold <= 1e-3, "slip during the hold {} m", run.max_slip_hold);
+    assert!(drift <= 1e-3, "object height drift {drift} m");
+    assert!(run.max_out_of_plane.0 < 1e-9);
+    assert_eq!(run.infeasible_ticks, 0);
+}
+
+#[test]
+fn measured_contact_forces_inside_friction_cones_hand() {
+    let run = lift(None, &LiftPlan::default());
+    let mu = two_finger_hand().mu;
+    // Tolerance: 1e-9 N (round-off of impulse / dt); every hold tick, both contacts.
+    let mut n = 0;
+    for s in hold_samples(&run) {
+        for k in 0..2 {
+            let (fnk, ftk) = (s.measured_normal[k], s.measured_tangential[k]);
+            assert!(fnk > 0.0 && ftk.abs() <= mu * fnk + 1e-9, "t = {}: contact {k} f_n {fnk} f_t {ftk}", s.t);
+            n += 1;
+        }
+    }
+    eprintln!("{n} hold readings in the cones; smallest margin μ f_n − |f_t| = {:.4} N, smallest f_n {:.4} N", run.min_cone_margin, run.min_normal_hold);
+    assert!(run.min_cone_margin > 0.0);
+}
+
+#[test]
+fn grasp_forces_predict_measured_within_10_percent_hand() {
+    let plan = LiftPlan::default();
+    let run = lift(None, &plan);
+    eprintln!("max |f_meas − f_pred| / |f_pred| over the hold: {:.3e}", run.max_prediction_error);
+    assert!(run.max_prediction_error <= 0.10, "{}", run.max_prediction_error);
+    // The clarabel solver on the last measured grasp predicts the last measured forces too.
+    let mut model = two_finger_hand();
+    model.min_normal_force = plan.squeeze_force;
+    let s = run.samples.last().unwrap();
+    let g = model.grasp_from_tips(s.object.position(), &s.tips, s.q, HandOptions::default().tip_radius);
+    let pred = model.grasp_forces(&g, &model.gravity_wrench()).unwrap();
+    for k in 0..2 {
+        let p = Vector2::new(pred.forces[2 * k], pred.forces[2 * k + 1]);
+        let err = (s.measured[k] - p).norm() / p.norm();
+        eprintln!("contact {k}: measured {:?} N, clarabel {:?} N, error {err:.3e}", s.measured[k].as_slice(), p.as_slice());
+        assert!(err <= 0.10);
+    }
+}
+
+#[test]
+fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
+    // A 40 N downward pull from 1 s into the hold: beyond 2 μ f_max = 32 N. The
+    // controller knows it, the solver refuses it, the fingers apply best-effort
+    // forces (f_n ≤ f_max, in the cones) and the object slips out.
+    let mut plan = LiftPlan::default();
+    let onset = plan.hold_start() + 1.0;
+    plan.hold_time = 1.03;
+    let load = ExternalLoad { start: onset, force: Vector2::new(0.0, -40.0), known: true };
+    let run = lift(Some(load), &plan);
+    let (t, err) = run.first_infeasible.clone().expect("the solver refuses the pulled wrench");
+    assert!(matches!(err, HandError::Infeasible { .. }), "{err}");
+    assert!((t - onset).abs() < 1e-9, "first infeasible at {t} s, load at {onset} s");
+    // clarabel agrees on the grasp of that tick.
+    let mut model = two_finger_hand();
+    model.min_normal_force = plan.squeeze_force;
+    let before = run.samples.iter().rev().find(|s| s.t <= t + 1e-9).unwrap();
+    let g = model.grasp_from_tips(before.object.position(), &before.tips, before.q, HandOptions::default().tip_radius);
+    let HandError::Infeasible { wrench, .. } = err else { unreachable!() };
+    let w = nalgebra::Vector3::from(wrench);
+    assert!(matches!(model.grasp_forces(&g, &w), Err(HandError::Infeasible { .. })));
+    let slip_before = run.samples.iter().filter(|s| s.t <= onset).map(|s| s.slip).fold(0.0, f64::max);
+    let slip_end = run.samples.last().unwrap().slip;
+    let cones_ok = run.samples.iter().filter(|s| !s.feasible).all(|s| {
+        (0..2).all(|k| s.measured_tangential[k].abs() <= 0.8 * s.measured_normal[k] + 1e-6)
+    });
+    eprintln!("infeasible: {err}\n  {} ticks; slip {slip_before:.2e} m before the pull, {slip_end:.3e} m 30 ms after; measured forces stay in the cones: {cones_ok}", run.infeasible_ticks);
+    assert!(run.infeasible_ticks >= 25);
+    assert!(slip_end > 5e-3, "slip {slip_end} m");
+    assert!(cones_ok);
+}
+
+#[test]
+fn hand_run_is_deterministic_hand() {
+    let mut plan = LiftPlan::default();
+    plan.hold_time = 0.5;
+    let (a, b) = (lift(None, &plan), lift(None, &plan));
+    // Bit-identical logs (Debug text compares NaN entries too, which == would not).
+    assert_eq!(format!("{:?}", a.samples), format!("{:?}", b.samples));
+    assert_eq!(a.samples.len(), 3100);
+}
