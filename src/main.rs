@@ -130,9 +130,13 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
         let started = Instant::now();
         let scene = match any {
             AnyScene::Arm(s) => s,
-            AnyScene::Chapter7(s) => {
-                eprintln!("running {} ({})", s.name, s.path.display());
-                let summary = scenes::chapter7::run_chapter7(s, &args.out, frames, &mut renderer)?;
+            AnyScene::Chapter7(_) | AnyScene::Hand(_) => {
+                eprintln!("running {} ({})", any.name(), any.path().display());
+                let summary = match any {
+                    AnyScene::Hand(s) => scenes::hand::run_hand(s, &args.out, frames, &mut renderer)?,
+                    AnyScene::Chapter7(s) => scenes::chapter7::run_chapter7(s, &args.out, frames, &mut renderer)?,
+                    AnyScene::Arm(_) => unreachable!("arm scenes are matched above"),
+                };
                 let secs = started.elapsed().as_secs_f64();
                 print_checks(&summary.scene, summary.passed, summary.duration, summary.frames, &summary.out_dir, &summary.checks, secs);
                 all_pass &= summary.passed;

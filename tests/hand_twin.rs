@@ -125,3 +125,34 @@ fn hand_run_is_deterministic_hand() {
     assert_eq!(format!("{:?}", a.samples), format!("{:?}", b.samples));
     assert_eq!(a.samples.len(), 3100);
 }
+
+#[test]
+fn hand_catalog_scene_passes_its_checks_and_is_deterministic_hand() {
+    use scenes::catalog::AnyScene;
+    use scenes::runner::FrameRenderer;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/hand_two_finger_lift.toml");
+    let AnyScene::Hand(scene) = AnyScene::load(&path).unwrap() else { panic!("not a hand scene") };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = scenes::hand::run_hand(&scene, a.path(), false, &mut FrameRenderer::default()).unwrap();
+    eprintln!("hand scene: {:?}", s.metrics);
+    assert!(s.passed, "{:?}", s.checks);
+    assert_eq!(s.checks.len(), 4);
+    scenes::hand::run_hand(&scene, b.path(), false, &mut FrameRenderer::default()).unwrap();
+    let read = |d: &std::path::Path, f: &str| std::fs::read(d.join("hand_two_finger_lift").join(f)).unwrap();
+    assert_eq!(read(a.path(), "summary.json"), read(b.path(), "summary.json"));
+    assert_eq!(read(a.path(), "log.csv"), read(b.path(), "log.csv"));
+    for p in ["contact_forces.png", "contact_forces.svg", "slip.png", "slip.svg"] {
+        assert!(a.path().join("hand_two_finger_lift/plots").join(p).is_file(), "{p}");
+    }
+}
+
+#[test]
+fn hand_scene_with_a_bad_field_is_refused_naming_it_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/hand_two_finger_lift.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("lift_time = 1.5", "lift_time = -1.5");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let err = scenes::catalog::AnyScene::load(&bad).unwrap_err().to_string();
+    assert!(err.contains("plan.lift_time"), "{err}");
+}

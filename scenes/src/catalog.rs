@@ -22,20 +22,25 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
 }
 
 /// Any catalog entry: a serial-arm scene ([`crate::Scene`]) or a chapter-7
-/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key).
+/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key;
+/// [`crate::hand::HandScene`] for `structure = "hand_two_finger"`).
 #[derive(Debug, Clone)]
 pub enum AnyScene {
     /// Serial arm (joint-space or contact task).
     Arm(crate::Scene),
     /// 3-RRR parallel link or wire-driven body.
     Chapter7(crate::chapter7::Chapter7Scene),
+    /// §7.2 two-finger hand (`structure = "hand_two_finger"`).
+    Hand(crate::hand::HandScene),
 }
 
 impl AnyScene {
     /// Reads and validates a scene file of either kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
-        if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
+        if crate::hand::HandScene::is_hand(&text) {
+            crate::hand::HandScene::load(path).map(AnyScene::Hand)
+        } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
             crate::chapter7::Chapter7Scene::load(path).map(AnyScene::Chapter7)
         } else {
             crate::Scene::parse(&text, path).map(AnyScene::Arm)
@@ -47,6 +52,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.name,
             AnyScene::Chapter7(s) => &s.name,
+            AnyScene::Hand(s) => &s.name,
         }
     }
 
@@ -55,6 +61,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.description,
             AnyScene::Chapter7(s) => &s.description,
+            AnyScene::Hand(s) => &s.description,
         }
     }
 
@@ -63,6 +70,7 @@ impl AnyScene {
         match self {
             AnyScene::Arm(s) => &s.path,
             AnyScene::Chapter7(s) => &s.path,
+            AnyScene::Hand(s) => &s.path,
         }
     }
 }

@@ -14,6 +14,7 @@ pub mod compare;
 pub mod contact;
 pub mod draw;
 pub mod error;
+pub mod hand;
 pub mod model_file;
 pub mod output;
 pub mod runner;

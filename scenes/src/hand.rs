@@ -1,0 +1,485 @@
+//! §7.2 scene: the two-finger hand closes on a disk resting on a pedestal,
+//! squeezes it, lifts it and holds it, closed loop on its rapier twin
+//! (`sim::hand::run_lift`). Frames show the physics bodies (fingers, fingertip
+//! balls, the object with a mark for its rotation, the pedestal), the model's
+//! ghost (the object at its reference and the fingers at the analytic IK of
+//! the nominal grasp of that reference), the measured contact forces as arrows
+//! pointing at the contacts and the friction cones as translucent wedges.
+//! Plots: measured vs predicted normal and tangential force per contact, slip
+//! and tracking error. Scene files name `structure = "hand_two_finger"` at the
+//! top level (see `scenes/catalog/hand_two_finger_lift.toml`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use mechanics::hand::{two_finger_hand, TwoFingerHand};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use renders::{Camera, Color, DrawList, Material, Style};
+use serde::Deserialize;
+use sim::hand::{nominal_grasp_round_tips, run_lift, ExternalLoad, HandGains, HandOptions, HandSample, LiftPlan};
+
+use crate::chapter7::Chapter7Summary;
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic, Staging};
+use crate::runner::{CheckResult, FrameRenderer};
+use crate::scene::Output;
+
+/// The `structure` value of a hand scene.
+pub const STRUCTURE: &str = "hand_two_finger";
+
+/// A two-finger hand scene file (§7.2). Every table but `[plan]` is optional
+/// (defaults: [`LiftPlan`], [`HandGains`], [`HandOptions`] defaults and the
+/// builtin `two_finger_hand`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandScene {
+    /// Scene name (output folder `out/<name>/`).
+    pub name: String,
+    /// One line for `mechlab list`.
+    #[serde(default)]
+    pub description: String,
+    /// Must be `"hand_two_finger"`.
+    pub structure: String,
+    /// Physics and control step [s].
+    pub dt: f64,
+    /// rapier substeps per step.
+    #[serde(default = "four")]
+    pub substeps: usize,
+    /// The grasp-and-lift plan.
+    pub plan: PlanSpec,
+    /// Controller gains.
+    #[serde(default)]
+    pub gains: GainsSpec,
+    /// Physical parts of the twin and model overrides.
+    #[serde(default)]
+    pub hand: HandSpec,
+    /// An optional external force on the object.
+    pub load: Option<LoadSpec>,
+    /// Frames.
+    #[serde(default)]
+    pub output: Output,
+    /// Thresholds.
+    #[serde(default)]
+    pub checks: HandChecks,
+    /// The file it was read from.
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+fn four() -> usize {
+    4
+}
+
+/// `[plan]`: see [`LiftPlan`] (times [s], lengths [m], forces [N]).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanSpec {
+    /// Object centre on the pedestal at t = 0 [m].
+    pub object_start: [f64; 2],
+    /// Open fingertip gap to the object surface [m].
+    pub open_gap: f64,
+    /// Close phase [s].
+    pub close_time: f64,
+    /// Normal force at the end of the close phase [N].
+    pub touch_force: f64,
+    /// Squeeze phase [s].
+    pub squeeze_time: f64,
+    /// Regulated squeeze (f_min of the grasp-force solver) [N].
+    pub squeeze_force: f64,
+    /// Lift height [m].
+    pub lift_height: f64,
+    /// Lift duration [s].
+    pub lift_time: f64,
+    /// Hold duration [s].
+    pub hold_time: f64,
+}
+
+/// `[gains]`: any subset of [`HandGains`] (names as its fields).
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainsSpec {
+    /// [N/m].
+    pub tip_kp: Option<f64>,
+    /// [N·s/m].
+    pub tip_kd: Option<f64>,
+    /// [1/s²].
+    pub object_kp: Option<f64>,
+    /// [1/s].
+    pub object_kd: Option<f64>,
+    /// [1/s²].
+    pub rotation_kp: Option<f64>,
+    /// [1/s].
+    pub rotation_kd: Option<f64>,
+    /// [N·s/m].
+    pub contact_damping: Option<f64>,
+    /// [1/s].
+    pub internal_ki: Option<f64>,
+}
+
+/// `[hand]`: fingertip radius and link masses of the twin, and overrides of the
+/// builtin model's friction coefficient and finger strength.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandSpec {
+    /// Fingertip ball radius [m].
+    pub tip_radius: Option<f64>,
+    /// Finger link masses [kg].
+    pub link_masses: Option<[f64; 2]>,
+    /// Coulomb μ (model and engine).
+    pub mu: Option<f64>,
+    /// Finger strength f_max [N].
+    pub max_normal_force: Option<f64>,
+}
+
+/// `[load]`: an external force on the object from `start` on.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Onset [s].
+    pub start: f64,
+    /// Force (x, y) [N].
+    pub force: [f64; 2],
+    /// Whether the controller knows it (default true).
+    #[serde(default = "yes")]
+    pub known: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[checks]` of a hand scene: each present threshold is a pass/fail line.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandChecks {
+    /// Max slip during the hold [m].
+    pub max_slip: Option<f64>,
+    /// Lowest allowed cone margin μ f_n − |f_t| over the hold [N] (0: inside the cones).
+    pub min_cone_margin: Option<f64>,
+    /// Max |f_meas − f_pred| / |f_pred| over the hold.
+    pub max_prediction_error: Option<f64>,
+    /// Lowest allowed lift [m].
+    pub min_lift: Option<f64>,
+}
+
+impl HandScene {
+    /// True when `text` is a hand scene (top-level `structure = "hand_two_finger"`).
+    pub fn is_hand(text: &str) -> bool {
+        text.parse::<toml::Table>().is_ok_and(|t| t.get("structure").and_then(|v| v.as_str()) == Some(STRUCTURE))
+    }
+
+    /// Reads and validates a hand scene file.
+    pub fn load(path: &Path) -> Result<HandScene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let mut s: HandScene = toml::from_str(&text)
+            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        s.path = path.into();
+        s.validate()?;
+        Ok(s)
+    }
+
+    fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
+        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+    }
+
+    fn validate(&self) -> Result<(), SceneError> {
+        if self.structure != STRUCTURE {
+            return Err(self.invalid("structure", &self.structure, "must be \"hand_two_finger\""));
+        }
+        let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
+        let p = &self.plan;
+        pos("dt", self.dt)?;
+        for (f, v) in [
+            ("plan.open_gap", p.open_gap),
+            ("plan.close_time", p.close_time),
+            ("plan.touch_force", p.touch_force),
+            ("plan.squeeze_time", p.squeeze_time),
+            ("plan.squeeze_force", p.squeeze_force),
+            ("plan.lift_height", p.lift_height),
+            ("plan.lift_time", p.lift_time),
+            ("plan.hold_time", p.hold_time),
+        ] {
+            pos(f, v)?;
+        }
+        if self.substeps == 0 {
+            return Err(self.invalid("substeps", 0, "must be >= 1"));
+        }
+        Ok(())
+    }
+
+    /// The analytic model of the scene: the builtin with the `[hand]` overrides.
+    pub fn model(&self) -> TwoFingerHand {
+        let mut m = two_finger_hand();
+        if let Some(mu) = self.hand.mu {
+            m.mu = mu;
+        }
+        if let Some(f) = self.hand.max_normal_force {
+            m.max_normal_force = f;
+        }
+        m
+    }
+
+    /// Twin options of the scene.
+    pub fn options(&self) -> HandOptions {
+        let d = HandOptions::default();
+        HandOptions {
+            dt: self.dt,
+            substeps: self.substeps,
+            tip_radius: self.hand.tip_radius.unwrap_or(d.tip_radius),
+            link_masses: self.hand.link_masses.unwrap_or(d.link_masses),
+        }
+    }
+
+    /// The lift plan of the scene.
+    pub fn lift_plan(&self) -> LiftPlan {
+        let p = &self.plan;
+        LiftPlan {
+            object_start: Vector2::from(p.object_start),
+            open_gap: p.open_gap,
+            close_time: p.close_time,
+            touch_force: p.touch_force,
+            squeeze_time: p.squeeze_time,
+            squeeze_force: p.squeeze_force,
+            lift_height: p.lift_height,
+            lift_time: p.lift_time,
+            hold_time: p.hold_time,
+        }
+    }
+
+    /// Controller gains of the scene.
+    pub fn hand_gains(&self) -> HandGains {
+        let d = HandGains::default();
+        let g = &self.gains;
+        HandGains {
+            tip_kp: g.tip_kp.unwrap_or(d.tip_kp),
+            tip_kd: g.tip_kd.unwrap_or(d.tip_kd),
+            object_kp: g.object_kp.unwrap_or(d.object_kp),
+            object_kd: g.object_kd.unwrap_or(d.object_kd),
+            rotation_kp: g.rotation_kp.unwrap_or(d.rotation_kp),
+            rotation_kd: g.rotation_kd.unwrap_or(d.rotation_kd),
+            contact_damping: g.contact_damping.unwrap_or(d.contact_damping),
+            internal_ki: g.internal_ki.unwrap_or(d.internal_ki),
+        }
+    }
+}
+
+fn p3(v: &Vector2<f64>, z: f64) -> Point3<f64> {
+    Point3::new(v.x, v.y, z)
+}
+
+const FORCE_SCALE: f64 = 0.008; // m of arrow per N
+const CONE_LENGTH: f64 = 0.03; // m
+
+/// One frame: pedestal, fingers and object from the physics, the model's
+/// ghost, contact-force arrows (tail outside, tip at the contact, pointing
+/// along the force on the object) and friction-cone wedges.
+fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: &Vector2<f64>, ghost: Option<&mechanics::hand::Grasp>) -> DrawList {
+    let mut list = DrawList::default();
+    let r_link = 0.004;
+    let rho = opts.tip_radius;
+    let r = model.object.radius;
+    // Pedestal (as built by the twin: half-width r/2, 4 cm tall, top at start.y − r).
+    let top = start.y - r;
+    list.cuboid(Isometry3::translation(start.x, top - 0.02, -0.01), Vector3::new(0.5 * r, 0.02, 0.01), Material::solid(Color::GREY));
+    // Fingers from the measured joint angles.
+    for (k, f) in model.fingers.iter().enumerate() {
+        let elbow = f.elbow(&s.q[k]);
+        let tip = s.tips[k];
+        let c = crate::draw::link_color(k);
+        list.cuboid(Isometry3::translation(f.base.x, f.base.y - 0.008, -0.008), Vector3::new(0.01, 0.008, 0.006), Material::solid(Color::DARK_GREY));
+        list.capsule(p3(&f.base, 0.0), p3(&elbow, 0.0), r_link, Material::solid(c));
+        list.capsule(p3(&elbow, 0.0), p3(&tip, 0.0), r_link, Material::solid(c));
+        for p in [f.base, elbow] {
+            list.cylinder(p3(&p, -0.8 * r_link), p3(&p, 0.8 * r_link), 1.3 * r_link, Material::solid(Color::DARK_GREY));
+        }
+        list.sphere(p3(&tip, 0.0), rho, Material::solid(Color::rgb(0.3, 0.3, 0.33)));
+    }
+    // Object (disk) and a radius mark showing its rotation.
+    let o = s.object.position();
+    list.cylinder(p3(&o, -0.006), p3(&o, 0.006), r, Material::solid(Color::rgb(0.85, 0.75, 0.35)));
+    let mark = o + 0.8 * r * Vector2::new(s.object.phi.cos(), s.object.phi.sin());
+    list.capsule(p3(&o, 0.007), p3(&mark, 0.007), 0.0015, Material::solid(Color::rgb(0.4, 0.3, 0.1)));
+    // The model's ghost: object at its reference, fingers at the analytic IK of that grasp.
+    let ghost_mat = Material { color: crate::draw::GHOST_COLOR, style: Style::Ghost };
+    let oref = s.reference.position();
+    list.cylinder(p3(&oref, 0.008), p3(&oref, 0.014), 1.02 * r, ghost_mat);
+    if let Some(g) = ghost {
+        for (k, f) in model.fingers.iter().enumerate() {
+            let elbow = f.elbow(&g.finger_q[k]);
+            let tip = f.fk(&g.finger_q[k]);
+            list.capsule(p3(&f.base, 0.012), p3(&elbow, 0.012), 1.3 * r_link, ghost_mat);
+            list.capsule(p3(&elbow, 0.012), p3(&tip, 0.012), 1.3 * r_link, ghost_mat);
+        }
+    }
+    // Friction cones (wedges opening outward from each contact) and force arrows.
+    let z = 0.02;
+    for k in 0..2 {
+        let c = s.contacts[k];
+        let n = s.normals[k];
+        let t = Vector2::new(-n.y, n.x);
+        let mu = model.mu;
+        let edge = |sgn: f64| c - CONE_LENGTH * (n + sgn * mu * t) / (1.0 + mu * mu).sqrt();
+        let cone_color = Color { r: 0.2, g: 0.55, b: 0.9, a: 0.3 };
+        list.trimesh(vec![p3(&c, z), p3(&edge(1.0), z), p3(&edge(-1.0), z)], vec![[0, 1, 2], [0, 2, 1]], Material { color: cone_color, style: Style::Ghost });
+        list.polyline(vec![p3(&edge(1.0), z), p3(&c, z), p3(&edge(-1.0), z)], 0.0006, Material::solid(Color::rgb(0.15, 0.4, 0.75)));
+        let f = s.measured[k];
+        if f.norm() > 1e-6 {
+            let tail = c - FORCE_SCALE * f;
+            list.arrow(p3(&tail, z + 0.002), p3(&c, z + 0.002), 0.0012, Material::solid(Color::rgb(0.85, 0.15, 0.15)));
+        }
+        if s.predicted[k].x.is_finite() {
+            let tail = c - FORCE_SCALE * s.predicted[k];
+            list.polyline(vec![p3(&tail, z + 0.004), p3(&c, z + 0.004)], 0.0005, Material::solid(Color::rgb(0.1, 0.1, 0.1)));
+        }
+    }
+    list
+}
+
+fn check(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
+    threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: if upper { value <= threshold } else { value >= threshold } })
+}
+
+/// Runs a hand scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
+pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+    let name = scene.name.clone();
+    let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let render_err = |source| SceneError::Render { scene: name.clone(), source };
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let want_frames = with_frames && scene.output.frame_rate > 0.0;
+    let staging = Staging::new(out, &name, want_frames)?;
+    let model = scene.model();
+    let opts = scene.options();
+    let plan = scene.lift_plan();
+    let load = scene.load.map(|l| ExternalLoad { start: l.start, force: Vector2::from(l.force), known: l.known });
+    let run = run_lift(&model, opts, &plan, scene.hand_gains(), load).map_err(sim_err)?;
+
+    let mut csv = String::from(
+        "t,phase,x_ref,y_ref,x,y,phi,fn0,ft0,fn1,ft1,fn0_pred,ft0_pred,fn1_pred,ft1_pred,internal,internal_desired,slip,tau00,tau01,tau10,tau11,feasible\n",
+    );
+    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
+    let (w, h) = (scene.output.width, scene.output.height);
+    let camera = Camera::planar_xy(Point3::new(0.0, plan.object_start.y + 0.5 * plan.lift_height - 0.01, 0.0), 0.1);
+    let mut n_frames = 0;
+    let n = run.samples.len();
+    let mut t_axis = Vec::with_capacity(n);
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 10];
+    for (k, s) in run.samples.iter().enumerate() {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.t,
+            s.phase.index(),
+            s.reference.x,
+            s.reference.y,
+            s.object.x,
+            s.object.y,
+            s.object.phi,
+            s.measured_normal[0],
+            s.measured_tangential[0],
+            s.measured_normal[1],
+            s.measured_tangential[1],
+            s.predicted_normal[0],
+            s.predicted_tangential[0],
+            s.predicted_normal[1],
+            s.predicted_tangential[1],
+            s.internal_measured,
+            s.internal_desired,
+            s.slip,
+            s.tau[0],
+            s.tau[1],
+            s.tau[2],
+            s.tau[3],
+            u8::from(s.feasible)
+        );
+        t_axis.push(s.t);
+        let vals = [
+            s.measured_normal[0],
+            s.predicted_normal[0],
+            s.measured_tangential[0],
+            s.predicted_tangential[0],
+            s.measured_normal[1],
+            s.predicted_normal[1],
+            s.measured_tangential[1],
+            s.predicted_tangential[1],
+            s.slip.max(1e-16),
+            (s.object.position() - s.reference.position()).norm().max(1e-16),
+        ];
+        for (c, v) in cols.iter_mut().zip(vals) {
+            c.push(v);
+        }
+        if want_frames && k % every == 0 {
+            let ghost = nominal_grasp_round_tips(&model, s.reference.position(), opts.tip_radius).ok();
+            let mut list = hand_frame(&model, &opts, s, &plan.object_start, ghost.as_ref());
+            list.title(&name, 20.0);
+            list.time_stamp(s.t, 16.0);
+            let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
+            renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png"))).map_err(render_err)?;
+            n_frames += 1;
+        }
+    }
+    let log_path = staging.dir.join("log.csv");
+    std::fs::write(&log_path, csv).map_err(io_err(&log_path))?;
+    write_plots(&staging.dir.join("plots"), &name, &t_axis, &cols)?;
+
+    let mut metrics = std::collections::BTreeMap::new();
+    metrics.insert("lift_m".to_string(), run.lift);
+    metrics.insert("max_slip_hold_m".to_string(), run.max_slip_hold);
+    metrics.insert("max_slip_lift_and_hold_m".to_string(), run.max_slip);
+    metrics.insert("min_cone_margin_n".to_string(), run.min_cone_margin);
+    metrics.insert("min_normal_force_hold_n".to_string(), run.min_normal_hold);
+    metrics.insert("max_prediction_error".to_string(), run.max_prediction_error);
+    metrics.insert("max_tracking_error_m".to_string(), run.max_tracking);
+    metrics.insert("infeasible_ticks".to_string(), run.infeasible_ticks as f64);
+    metrics.insert("real_time_factor".to_string(), plan.duration() / run.wall_s.max(1e-9));
+    let c = &scene.checks;
+    let checks: Vec<CheckResult> = [
+        check("max_slip", run.max_slip_hold, c.max_slip, true),
+        check("min_cone_margin", run.min_cone_margin, c.min_cone_margin, false),
+        check("max_prediction_error", run.max_prediction_error, c.max_prediction_error, true),
+        check("min_lift", run.lift, c.min_lift, false),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let passed = checks.iter().all(|c| c.pass);
+    let mut summary = Chapter7Summary { scene: name, duration: plan.duration(), frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
+    let mut json_summary = summary.clone();
+    // The real-time factor depends on the machine: keep summary.json deterministic.
+    json_summary.metrics.remove("real_time_factor");
+    let json = serde_json::to_string_pretty(&json_summary).expect("summary serialises");
+    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    summary.out_dir = staging.commit()?;
+    Ok(summary)
+}
+
+/// `plots/contact_forces.{png,svg}` (measured solid, predicted dashed, per
+/// contact) and `plots/slip.{png,svg}` (slip and tracking error, log scale).
+fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<(), SceneError> {
+    use renders::plot::{LinePlot, Series};
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let plot_err = |plot: &str| {
+        let plot = plot.to_string();
+        move |source| SceneError::Plot { scene: scene.into(), plot, source }
+    };
+    let names = ["f_n contact 0", "f_t contact 0", "f_n contact 1", "f_t contact 1"];
+    let mut p = LinePlot::new(format!("{scene}: contact forces, measured (solid) vs predicted (dashed)"), ("time", "s"), ("force", "N"));
+    for (i, nm) in names.iter().enumerate() {
+        let c = Color::palette(i);
+        p = p.series(Series::new(format!("{nm} measured"), t.to_vec(), cols[2 * i].clone()).color(c));
+        // The prediction exists only for force-control ticks with a feasible wrench.
+        let (tp, yp): (Vec<f64>, Vec<f64>) = t.iter().zip(&cols[2 * i + 1]).filter(|(_, y)| y.is_finite()).map(|(a, b)| (*a, *b)).unzip();
+        if !tp.is_empty() {
+            p = p.series(Series::new(format!("{nm} predicted"), tp, yp).color(c).dashed());
+        }
+    }
+    for ext in ["png", "svg"] {
+        p.save(&dir.join(format!("contact_forces.{ext}"))).map_err(plot_err("contact_forces"))?;
+    }
+    let p = LinePlot::new(format!("{scene}: slip and tracking"), ("time", "s"), ("error", "m"))
+        .error("slip since the lift start [m]", t, &cols[8], true)
+        .error("object position error [m]", t, &cols[9], true);
+    for ext in ["png", "svg"] {
+        p.save(&dir.join(format!("slip.{ext}"))).map_err(plot_err("slip"))?;
+    }
+    Ok(())
+}
