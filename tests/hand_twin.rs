@@ -32,16 +32,19 @@ fn object_lifted_and_held_5s_with_slip_below_1mm_hand() {
     let top: Vec<f64> = hold_samples(&run).map(|s| s.object.y).collect();
     let drift = top.iter().fold(0.0f64, |a, y| a.max((y - top[0]).abs()));
     eprintln!(
-        "lift {:.2} mm, hold {held:.2} s: slip during hold {:.3e} m (lift + hold {:.3e} m), height drift {drift:.2e} m, tracking {:.2e} m, out of plane {:?}",
+        "lift {:.2} mm, hold {held:.2} s: slip during hold {:.3e} m (lift + hold {:.3e} m), sliding during hold {:.3e} m (lift + hold {:.3e} m), height drift {drift:.2e} m, tracking {:.2e} m, out of plane {:?}",
         run.lift * 1e3,
         run.max_slip_hold,
         run.max_slip,
+        run.max_sliding_hold,
+        run.max_sliding,
         run.max_tracking,
         run.max_out_of_plane
     );
     assert!(run.lift > 0.049 && run.lift < 0.051, "lift {} m", run.lift);
     assert!(held >= 5.0, "held {held} s");
     assert!(run.max_slip_hold <= 1e-3, "slip during the hold {} m", run.max_slip_hold);
+    assert!(run.max_sliding_hold <= 1e-3, "sliding during the hold {} m", run.max_sliding_hold);
     assert!(drift <= 1e-3, "object height drift {drift} m");
     assert!(run.max_out_of_plane.0 < 1e-9);
     assert_eq!(run.infeasible_ticks, 0);
@@ -91,7 +94,7 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
     // forces (f_n ≤ f_max, in the cones) and the object slips out.
     let mut plan = LiftPlan::default();
     let onset = plan.hold_start() + 1.0;
-    plan.hold_time = 1.03;
+    plan.hold_time = 1.05;
     let load = ExternalLoad { start: onset, force: Vector2::new(0.0, -40.0), known: true };
     let run = lift(Some(load), &plan);
     let (t, err) = run.first_infeasible.clone().expect("the solver refuses the pulled wrench");
@@ -105,14 +108,22 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
     let HandError::Infeasible { wrench, .. } = err else { unreachable!() };
     let w = nalgebra::Vector3::from(wrench);
     assert!(matches!(model.grasp_forces(&g, &w), Err(HandError::Infeasible { .. })));
-    let slip_before = run.samples.iter().filter(|s| s.t <= onset).map(|s| s.slip).fold(0.0, f64::max);
-    let slip_end = run.samples.last().unwrap().slip;
+    let at_onset = run.samples.iter().rev().find(|s| s.t <= onset + 1e-9).unwrap();
+    let end = run.samples.last().unwrap();
+    let (slip_before, slip_end) = (at_onset.slip, end.slip);
+    // Sliding at the contacts after the onset, and the object's drop relative to the fingertips.
+    let sliding_after = end.sliding - at_onset.sliding;
+    let mid = |s: &sim::hand::HandSample| s.object.position() - 0.5 * (s.tips[0] + s.tips[1]);
+    let drop = (mid(at_onset) - mid(end)).y;
     let cones_ok = run.samples.iter().filter(|s| !s.feasible).all(|s| {
         (0..2).all(|k| s.measured_tangential[k].abs() <= 0.8 * s.measured_normal[k] + 1e-6)
     });
-    eprintln!("infeasible: {err}\n  {} ticks; slip {slip_before:.2e} m before the pull, {slip_end:.3e} m 30 ms after; measured forces stay in the cones: {cones_ok}", run.infeasible_ticks);
-    assert!(run.infeasible_ticks >= 25);
-    assert!(slip_end > 5e-3, "slip {slip_end} m");
+    eprintln!(
+        "infeasible: {err}\n  {} ticks; in the 50 ms after the pull: sliding {sliding_after:.3e} m, object drop relative to the fingertips {drop:.3e} m (slip measure {slip_before:.2e} → {slip_end:.2e} m); measured forces stay in the cones: {cones_ok}",
+        run.infeasible_ticks
+    );
+    assert!(run.infeasible_ticks >= 45);
+    assert!(sliding_after > 5e-3 && drop > 5e-3, "sliding {sliding_after} m, drop {drop} m");
     assert!(cones_ok);
 }
 

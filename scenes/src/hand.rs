@@ -425,6 +425,8 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     metrics.insert("lift_m".to_string(), run.lift);
     metrics.insert("max_slip_hold_m".to_string(), run.max_slip_hold);
     metrics.insert("max_slip_lift_and_hold_m".to_string(), run.max_slip);
+    metrics.insert("max_sliding_hold_m".to_string(), run.max_sliding_hold);
+    metrics.insert("max_sliding_lift_and_hold_m".to_string(), run.max_sliding);
     metrics.insert("min_cone_margin_n".to_string(), run.min_cone_margin);
     metrics.insert("min_normal_force_hold_n".to_string(), run.min_normal_hold);
     metrics.insert("max_prediction_error".to_string(), run.max_prediction_error);

@@ -114,7 +114,7 @@ pub struct ContactReading {
     pub force: Vector2<f64>,
     /// Out-of-plane component of that force [N] (0 for an exactly planar contact).
     pub force_z: f64,
-    /// Normal component f_n = f · n [N] (> 0 pushes into the object).
+    /// Normal component f_n = f · n [N] (> 0 pushes into the object), n the solver's contact normal.
     pub normal: f64,
     /// Tangential component f_t = f · t, t = e_z × n [N].
     pub tangential: f64,
@@ -370,14 +370,18 @@ impl HandWorld {
         (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
     }
 
-    /// Force on the object from collider `other` over the last step [N] (Σ0, 3D)
-    /// and whether any solver contact was active. Allocation-free.
-    fn force_on_object(&self, other: ColliderHandle) -> (Vector, bool) {
-        let Some(pair) = self.world.narrow_phase.contact_pair(self.object_collider, other) else { return (Vector::ZERO, false) };
+    /// Force on the object from collider `other` over the last step [N] (Σ0, 3D),
+    /// the solver's contact normal into the object (zero when none) and whether
+    /// any solver contact was active. Allocation-free.
+    fn force_on_object(&self, other: ColliderHandle) -> (Vector, Vector, bool) {
+        let Some(pair) = self.world.narrow_phase.contact_pair(self.object_collider, other) else { return (Vector::ZERO, Vector::ZERO, false) };
         let object_is_1 = pair.collider1 == self.object_collider;
         let mut imp1 = Vector::ZERO;
+        let mut normal_into_object = Vector::ZERO;
         let mut active = false;
         for man in pair.solver_manifolds() {
+            // manifold normal: from collider 1 to collider 2; body 2 is pushed along it.
+            normal_into_object = if object_is_1 { -man.data.normal } else { man.data.normal };
             // Body 1 receives impulse·(−n) + t1·λt.x + t2·λt.y (notes §5; tangent
             // basis = orthonormal_vector of −n, as in the solver).
             let d1 = -man.data.normal;
@@ -390,19 +394,21 @@ impl HandWorld {
             }
         }
         let on_object = if object_is_1 { imp1 } else { -imp1 };
-        (on_object / self.dt(), active)
+        (on_object / self.dt(), normal_into_object, active)
     }
 
     /// Contact forces of both fingertips on the object over the last step
-    /// (impulses / dt), decomposed along the current geometric normal
-    /// nₖ = (object centre − tip centre)/|·| and tangent e_z × nₖ. Allocation-free.
+    /// (impulses / dt), decomposed along the normal the solver used in that
+    /// step (the manifold normal, into the object; without an active contact the
+    /// current geometric normal (object centre − tip centre)/|·|) and the
+    /// tangent e_z × n. Allocation-free.
     pub fn contact_forces(&self) -> [ContactReading; 2] {
         let o = self.object_pose().position();
         let tips = self.tip_centres();
         [0, 1].map(|k| {
-            let (f, active) = self.force_on_object(self.tips[k]);
+            let (f, ns, active) = self.force_on_object(self.tips[k]);
             let d = o - tips[k];
-            let n = d / d.norm();
+            let n = if active && ns.x.hypot(ns.y) > 0.5 { Vector2::new(ns.x, ns.y).normalize() } else { d / d.norm() };
             let t = Vector2::new(-n.y, n.x);
             let fp = Vector2::new(f.x, f.y);
             ContactReading { force: fp, force_z: f.z, normal: fp.dot(&n), tangential: fp.dot(&t), active }
@@ -413,7 +419,7 @@ impl HandWorld {
     pub fn pedestal_force(&self) -> Vector2<f64> {
         match self.pedestal_collider {
             Some(c) => {
-                let (f, _) = self.force_on_object(c);
+                let (f, _, _) = self.force_on_object(c);
                 Vector2::new(f.x, f.y)
             }
             None => Vector2::zeros(),
@@ -657,6 +663,10 @@ pub struct HandSample {
     /// object's material point that was at contact k, relative to fingertip k's centre
     /// (0 before the lift).
     pub slip: f64,
+    /// Sliding since the lift start [m]: max over k of |∫ (v_finger(cₖ) − v_object(cₖ)) · tₖ dt|,
+    /// the accumulated relative tangential velocity of the two material points
+    /// at contact k — slip proper, without the rolling that [`Self::slip`] includes.
+    pub sliding: f64,
     /// Whether the grasp-force problem of the tick was feasible.
     pub feasible: bool,
 }
@@ -673,6 +683,10 @@ pub struct HandRun {
     /// Slip accumulated during the hold alone [m] (max over the hold of the
     /// slip measure re-based at the hold start).
     pub max_slip_hold: f64,
+    /// Max sliding over lift and hold [m] (see [`HandSample::sliding`]).
+    pub max_sliding: f64,
+    /// Max sliding accumulated during the hold alone [m].
+    pub max_sliding_hold: f64,
     /// Smallest cone margin μ f_n − |f_t| over the hold ticks and both contacts [N]
     /// (≥ 0: every measured force inside its cone).
     pub min_cone_margin: f64,
@@ -757,6 +771,8 @@ pub fn run_lift(
         lift: 0.0,
         max_slip: 0.0,
         max_slip_hold: 0.0,
+        max_sliding: 0.0,
+        max_sliding_hold: 0.0,
         min_cone_margin: f64::INFINITY,
         min_normal_hold: f64::INFINITY,
         max_prediction_error: 0.0,
@@ -776,6 +792,9 @@ pub fn run_lift(
     let mut slip_ref: Option<SlipRef> = None;
     let mut slip_hold_ref: Option<SlipRef> = None;
     let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    // Signed sliding per contact since the lift start and since the hold start [m].
+    let mut sliding = [0.0f64; 2];
+    let mut sliding_hold = [0.0f64; 2];
     for k in 0..n {
         let t = k as f64 * dt;
         let phase = plan.phase(t);
@@ -894,7 +913,26 @@ pub fn run_lift(
             ([0, 1].map(|f| u[f]), [0, 1].map(|f| g_after.contacts[f].point - tips[f]))
         };
         let mut slip = 0.0;
-        if phase == HandPhase::Lift || phase == HandPhase::Hold {
+        let lifting = phase == HandPhase::Lift || phase == HandPhase::Hold;
+        if lifting {
+            let vel = w.object_velocity();
+            for f in 0..2 {
+                let qdf = w.finger_qd(f);
+                let c = g_after.contacts[f].point;
+                let rb = c - tips[f];
+                let ro = c - o;
+                let v_finger = model.fingers[f].jacobian(&q[f]) * Vector2::new(qdf[0], qdf[1]) + (qdf[0] + qdf[1]) * Vector2::new(-rb.y, rb.x);
+                let v_object = vel.xy() + vel.z * Vector2::new(-ro.y, ro.x);
+                let v_t = (v_finger - v_object).dot(&g_after.contacts[f].tangent()) * dt;
+                sliding[f] += v_t;
+                if phase == HandPhase::Hold {
+                    sliding_hold[f] += v_t;
+                }
+            }
+            run.max_sliding = run.max_sliding.max(sliding[0].abs().max(sliding[1].abs()));
+            run.max_sliding_hold = run.max_sliding_hold.max(sliding_hold[0].abs().max(sliding_hold[1].abs()));
+        }
+        if lifting {
             if slip_ref.is_none() {
                 slip_ref = Some(snapshot());
             }
@@ -942,6 +980,7 @@ pub fn run_lift(
             tau,
             pedestal: w.pedestal_force(),
             slip,
+            sliding: sliding[0].abs().max(sliding[1].abs()),
             feasible,
         });
     }
