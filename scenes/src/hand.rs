@@ -354,7 +354,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     let run = run_lift(&model, opts, &plan, scene.hand_gains(), load).map_err(sim_err)?;
 
     let mut csv = String::from(
-        "t,phase,x_ref,y_ref,x,y,phi,fn0,ft0,fn1,ft1,fn0_pred,ft0_pred,fn1_pred,ft1_pred,internal,internal_desired,slip,tau00,tau01,tau10,tau11,feasible\n",
+        "t,phase,x_ref,y_ref,x,y,phi,fn0,ft0,fn1,ft1,fn0_pred,ft0_pred,fn1_pred,ft1_pred,internal,internal_desired,slip,sliding,tau00,tau01,tau10,tau11,feasible\n",
     );
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
@@ -362,11 +362,11 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     let mut n_frames = 0;
     let n = run.samples.len();
     let mut t_axis = Vec::with_capacity(n);
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 10];
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 11];
     for (k, s) in run.samples.iter().enumerate() {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t,
             s.phase.index(),
             s.reference.x,
@@ -385,6 +385,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
             s.internal_measured,
             s.internal_desired,
             s.slip,
+            s.sliding,
             s.tau[0],
             s.tau[1],
             s.tau[2],
@@ -402,6 +403,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
             s.measured_tangential[1],
             s.predicted_tangential[1],
             s.slip.max(1e-16),
+            s.sliding.max(1e-16),
             (s.object.position() - s.reference.position()).norm().max(1e-16),
         ];
         for (c, v) in cols.iter_mut().zip(vals) {
@@ -455,7 +457,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
 }
 
 /// `plots/contact_forces.{png,svg}` (measured solid, predicted dashed, per
-/// contact) and `plots/slip.{png,svg}` (slip and tracking error, log scale).
+/// contact) and `plots/slip.{png,svg}` (slip, sliding and tracking error, log scale).
 fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
@@ -478,8 +480,9 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<
         p.save(&dir.join(format!("contact_forces.{ext}"))).map_err(plot_err("contact_forces"))?;
     }
     let p = LinePlot::new(format!("{scene}: slip and tracking"), ("time", "s"), ("error", "m"))
-        .error("slip since the lift start [m]", t, &cols[8], true)
-        .error("object position error [m]", t, &cols[9], true);
+        .error("slip since the lift start (material point vs fingertip) [m]", t, &cols[8], true)
+        .error("sliding at the contacts since the lift start [m]", t, &cols[9], true)
+        .error("object position error [m]", t, &cols[10], true);
     for ext in ["png", "svg"] {
         p.save(&dir.join(format!("slip.{ext}"))).map_err(plot_err("slip"))?;
     }
