@@ -77,7 +77,7 @@ fn grasp_forces_predict_measured_within_10_percent_hand() {
     let mut model = two_finger_hand();
     model.min_normal_force = plan.squeeze_force;
     let s = run.samples.last().unwrap();
-    let g = model.grasp_from_tips(s.object.position(), &s.tips, s.q, HandOptions::default().tip_radius);
+    let g = model.grasp_from_tips(s.object.position(), &s.tips, s.q);
     let pred = model.grasp_forces(&g, &model.gravity_wrench()).unwrap();
     for k in 0..2 {
         let p = Vector2::new(pred.forces[2 * k], pred.forces[2 * k + 1]);
@@ -104,7 +104,7 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
     let mut model = two_finger_hand();
     model.min_normal_force = plan.squeeze_force;
     let before = run.samples.iter().rev().find(|s| s.t <= t + 1e-9).unwrap();
-    let g = model.grasp_from_tips(before.object.position(), &before.tips, before.q, HandOptions::default().tip_radius);
+    let g = model.grasp_from_tips(before.object.position(), &before.tips, before.q);
     let HandError::Infeasible { wrench, .. } = err else { unreachable!() };
     let w = nalgebra::Vector3::from(wrench);
     assert!(matches!(model.grasp_forces(&g, &w), Err(HandError::Infeasible { .. })));

@@ -410,15 +410,13 @@ impl TwoFingerHand {
         })
     }
 
-    /// A grasp of the disk centred at `centre` [m] read from the fingertip
-    /// positions `tips` [m] of round fingertips of radius `tip_radius` [m]
-    /// (`tips[k]` = [`RrFinger::fk`] of `finger_q[k]`, the centre of fingertip k):
+    /// A grasp of the disk centred at `centre` [m] read from the centres `tips`
+    /// [m] of round fingertips (`tips[k]` = [`RrFinger::fk`] of `finger_q[k]`):
     /// normal nₖ = (centre − tipₖ)/|centre − tipₖ| (into the object), contact point
-    /// cₖ = centre − r nₖ on the rim (r = object radius). The grasp a controller
-    /// sees when it measures the object and its fingers; `tip_radius` only
-    /// documents the geometry (the contact lies at tipₖ + tip_radius · nₖ when they touch).
-    pub fn grasp_from_tips(&self, centre: Vector2<f64>, tips: &[Vector2<f64>; 2], finger_q: [[f64; 2]; 2], tip_radius: f64) -> Grasp {
-        let _ = tip_radius;
+    /// cₖ = centre − r nₖ on the rim (r = object radius; a touching fingertip of
+    /// radius ρ has its centre at cₖ − ρ nₖ). The grasp a controller sees when it
+    /// measures the object and its fingers.
+    pub fn grasp_from_tips(&self, centre: Vector2<f64>, tips: &[Vector2<f64>; 2], finger_q: [[f64; 2]; 2]) -> Grasp {
         let contact = |k: usize| {
             let d = centre - tips[k];
             let n = d / d.norm();

@@ -85,7 +85,7 @@ fn grasp_from_round_tips_puts_contacts_on_the_rim_hand() {
     let rho = 0.005;
     let o = Vector2::new(0.004, 0.09);
     let tips = [o + Vector2::new(-(hand.object.radius + rho), 0.002), o + Vector2::new(hand.object.radius + rho, -0.001)];
-    let g = hand.grasp_from_tips(o, &tips, [[0.0; 2]; 2], rho);
+    let g = hand.grasp_from_tips(o, &tips, [[0.0; 2]; 2]);
     for k in 0..2 {
         let c = g.contacts[k];
         assert!(((c.point - o).norm() - hand.object.radius).abs() < 1e-15);

@@ -52,7 +52,8 @@
 //! acceleration a_cmd = a_ref + Kp (x_ref − x) + Kd (ẋ_ref − ẋ)); λ_cmd is the
 //! solver's internal force (squeeze at f_min) plus an integral correction on
 //! the **measured** internal force, clamped to the cone interval. The per-tick
-//! loop allocates nothing.
+//! loop allocates nothing (except once, to keep the solver's error at the
+//! first infeasible tick).
 
 use mechanics::arms::PlanarRr;
 use mechanics::hand::{Grasp, HandError, TwoFingerHand};
@@ -715,7 +716,7 @@ pub fn nominal_grasp_round_tips(model: &TwoFingerHand, centre: Vector2<f64>, tip
     big.object.radius += tip_radius;
     let g = big.grasp_disk(centre, [std::f64::consts::PI, 0.0], [Branch::Plus, Branch::Minus])?;
     let tips = [g.contacts[0].point, g.contacts[1].point];
-    Ok(model.grasp_from_tips(centre, &tips, g.finger_q, tip_radius))
+    Ok(model.grasp_from_tips(centre, &tips, g.finger_q))
 }
 
 /// Runs the grasp-and-lift closed loop (module doc) with one control tick per
@@ -805,7 +806,7 @@ pub fn run_lift(
         let tips = w.tip_centres();
         let q = [w.finger_q(0), w.finger_q(1)];
         let qd = [w.finger_qd(0), w.finger_qd(1)];
-        let grasp = model.grasp_from_tips(o, &tips, q, rho);
+        let grasp = model.grasp_from_tips(o, &tips, q);
         if phase == HandPhase::Squeeze && !squeezing {
             // The object is held where the fingers found it; the lift starts from there.
             squeezing = true;
@@ -903,7 +904,7 @@ pub fn run_lift(
         let o = pose.position();
         let tips = w.tip_centres();
         let q = [w.finger_q(0), w.finger_q(1)];
-        let g_after = model.grasp_from_tips(o, &tips, q, rho);
+        let g_after = model.grasp_from_tips(o, &tips, q);
         last_measured = [readings[0].force, readings[1].force];
         let rot = Matrix2::new(pose.phi.cos(), -pose.phi.sin(), pose.phi.sin(), pose.phi.cos());
         // Object-frame coordinates of the contact points and their offsets from the tip centres.

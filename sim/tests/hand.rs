@@ -30,7 +30,7 @@ fn contact_statics_and_sticking_friction_hand() {
     for step in 0..500 {
         let tips = w.tip_centres();
         let q = [w.finger_q(0), w.finger_q(1)];
-        let g = model.grasp_from_tips(w.object_pose().position(), &tips, q, opts.tip_radius);
+        let g = model.grasp_from_tips(w.object_pose().position(), &tips, q);
         let mut f = Vector4::zeros();
         for k in 0..2 {
             let c = g.contacts[k];
