@@ -22,8 +22,9 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
 }
 
 /// Any catalog entry: a serial-arm scene ([`crate::Scene`]), a chapter-7
-/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key)
-/// or a §8 redundancy scene ([`crate::redundancy::RedundancyScene`]).
+/// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key;
+/// [`crate::hand::HandScene`] for `structure = "hand_two_finger"`) or a §8
+/// redundancy scene ([`crate::redundancy::RedundancyScene`]).
 #[derive(Debug, Clone)]
 pub enum AnyScene {
     /// Serial arm (joint-space or contact task).
@@ -33,6 +34,8 @@ pub enum AnyScene {
     /// §8 redundancy resolutions side by side ([`crate::redundancy::RedundancyScene`],
     /// top-level `[redundancy]` table).
     Redundancy(crate::redundancy::RedundancyScene),
+    /// §7.2 two-finger hand (`structure = "hand_two_finger"`).
+    Hand(crate::hand::HandScene),
 }
 
 impl AnyScene {
@@ -41,6 +44,8 @@ impl AnyScene {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
         if crate::redundancy::RedundancyScene::is_redundancy(&text) {
             crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
+        } else if crate::hand::HandScene::is_hand(&text) {
+            crate::hand::HandScene::load(path).map(AnyScene::Hand)
         } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
             crate::chapter7::Chapter7Scene::load(path).map(AnyScene::Chapter7)
         } else {
@@ -54,6 +59,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.name,
             AnyScene::Chapter7(s) => &s.name,
             AnyScene::Redundancy(s) => &s.name,
+            AnyScene::Hand(s) => &s.name,
         }
     }
 
@@ -63,6 +69,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.description,
             AnyScene::Chapter7(s) => &s.description,
             AnyScene::Redundancy(s) => &s.description,
+            AnyScene::Hand(s) => &s.description,
         }
     }
 
@@ -72,6 +79,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.path,
             AnyScene::Chapter7(s) => &s.path,
             AnyScene::Redundancy(s) => &s.path,
+            AnyScene::Hand(s) => &s.path,
         }
     }
 }
