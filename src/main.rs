@@ -136,7 +136,7 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
                 let summary = match any {
                     AnyScene::Hand(s) => scenes::hand::run_hand(s, &args.out, frames, &mut renderer)?,
                     AnyScene::Chapter7(s) => scenes::chapter7::run_chapter7(s, &args.out, frames, &mut renderer)?,
-                    AnyScene::Arm(_) => unreachable!("arm scenes are matched above"),
+                    AnyScene::Arm(_) | AnyScene::Redundancy(_) => unreachable!("matched by their own arms"),
                 };
                 let secs = started.elapsed().as_secs_f64();
                 print_checks(&summary.scene, summary.passed, summary.duration, summary.frames, &summary.out_dir, &summary.checks, secs);
