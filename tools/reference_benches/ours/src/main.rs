@@ -1,0 +1,145 @@
+//! Times the same calls as `cargo bench -p mechanics --bench dynamics`,
+//! `--bench kinematics` and `cargo bench -p sim --bench step` (same ids, same
+//! states), but like the reference benches: `reps` samples of many calls, wall
+//! clock and this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), median / min / max.
+//! usage: mechlab-ref-ours [reps]
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use mechanics::aba::aba;
+use mechanics::chain::builtins::{panda, puma560, PANDA_QR, PUMA560_QN};
+use mechanics::chain::{Data, Model};
+use mechanics::crba::crba;
+use mechanics::dynamics::{forward_dynamics, ForwardDynamicsWork};
+use mechanics::kinematics::{fk_all, fk_hand, jacobian};
+use mechanics::newton_euler::{rnea, DynamicsData};
+use nalgebra::DMatrix;
+
+#[path = "../../../../sim/tests/common/puma.rs"]
+#[allow(dead_code)]
+mod puma;
+
+fn thread_cpu_ns() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.sec as f64 * 1e9 + ts.nsec as f64
+}
+
+fn state(model: &Model) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut u = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let q = model.joints().iter().map(|j| j.limits.lower + (j.limits.upper - j.limits.lower) * u()).collect();
+    let n = model.dof();
+    let qd = (0..n).map(|_| 2.0 * u() - 1.0).collect();
+    let qdd = (0..n).map(|_| 2.0 * u() - 1.0).collect();
+    (q, qd, qdd)
+}
+
+fn med(v: &[f64]) -> f64 {
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+/// `reps` samples of `iters` calls; prints ns per call (or µs for `us`).
+fn time(id: &str, iters: usize, reps: usize, us: bool, mut f: impl FnMut()) {
+    for _ in 0..iters / 4 + 1 {
+        f();
+    }
+    let (mut w, mut c) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let c0 = thread_cpu_ns();
+        let t0 = Instant::now();
+        for _ in 0..iters {
+            f();
+        }
+        let dt = t0.elapsed().as_nanos() as f64;
+        let dc = thread_cpu_ns() - c0;
+        w.push(dt / iters as f64);
+        c.push(dc / iters as f64);
+    }
+    w.sort_by(f64::total_cmp);
+    c.sort_by(f64::total_cmp);
+    let k = if us { 1e-3 } else { 1.0 };
+    let unit = if us { "us" } else { "ns" };
+    println!(
+        "{id:<30} wall median {:9.3} {unit} [min {:9.3}, max {:9.3}]   cpu median {:9.3} [min {:9.3}]  ({reps} samples)",
+        med(&w) * k,
+        w[0] * k,
+        w[reps - 1] * k,
+        med(&c) * k,
+        c[0] * k
+    );
+}
+
+fn main() {
+    let reps: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(15);
+    let it = 200_000;
+    let arms = [("puma560", puma560(), PUMA560_QN.to_vec()), ("panda", panda(), PANDA_QR.to_vec())];
+    for (name, m, qn) in &arms {
+        let n = m.dof();
+        let (q, qd, qdd) = state(m);
+        let mut data = DynamicsData::new(m);
+        let mut tau = vec![0.0; n];
+        time(&format!("rnea/{name}"), it, reps, false, || {
+            rnea(m, &mut data, black_box(&q), black_box(&qd), black_box(&qdd), &mut tau).unwrap();
+            black_box(&tau);
+        });
+        let mut mm = DMatrix::zeros(n, n);
+        time(&format!("crba/{name}"), it, reps, false, || {
+            crba(m, &mut data, black_box(&q), &mut mm).unwrap();
+            black_box(&mm);
+        });
+        rnea(m, &mut data, &q, &qd, &qdd, &mut tau).unwrap();
+        let mut out = vec![0.0; n];
+        time(&format!("aba/{name}"), it, reps, false, || {
+            aba(m, &mut data, black_box(&q), black_box(&qd), black_box(&tau), &mut out).unwrap();
+            black_box(&out);
+        });
+        let mut work = ForwardDynamicsWork::new(n);
+        time(&format!("minv_cholesky/{name}"), it, reps, false, || {
+            forward_dynamics(m, &mut data, &mut work, black_box(&q), black_box(&qd), black_box(&tau), &mut out).unwrap();
+            black_box(&out);
+        });
+        time(&format!("fk/{name}"), it, reps, false, || {
+            black_box(fk_hand(black_box(m), black_box(qn)).unwrap());
+        });
+        let mut kd = Data::new(m);
+        time(&format!("fk_all/{name}"), it, reps, false, || {
+            fk_all(black_box(m), &mut kd, black_box(qn)).unwrap();
+            black_box(&kd.hand);
+        });
+        time(&format!("jacobian/{name}"), it, reps, false, || {
+            black_box(jacobian(black_box(m), &mut kd, black_box(qn)).unwrap());
+        });
+    }
+    for (id, wall) in [("step_ct/puma560_free", false), ("step_ct/puma560_wall", true)] {
+        let mut p = puma::puma_ct(wall);
+        for _ in 0..300 {
+            p.tick();
+        }
+        time(id, 5000, reps, true, || p.tick());
+    }
+    for (id, wall) in [("step_engine/puma560_free", false), ("step_engine/puma560_wall", true)] {
+        let mut p = puma::puma_ct(wall);
+        for _ in 0..300 {
+            p.tick();
+        }
+        let tau = p.tau.clone();
+        time(id, 1000, reps, true, || p.rig.world.step(&tau).unwrap());
+    }
+}
