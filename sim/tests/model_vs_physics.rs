@@ -99,13 +99,13 @@ fn gravity_compensation_holds_every_arm_still() {
 }
 
 /// Energy lost (fraction of E0 − E_min) by the RR arm swinging freely for 5 s.
-fn rr_swing_loss(dt: f64) -> f64 {
+fn rr_swing_loss(dt: f64, substeps: usize) -> f64 {
     use mechanics::dynamics::Dynamics;
     use mechanics::energy::{total_energy, EnergyWork};
     let b = built("planar_rr");
     let m = &b.model;
     let (q0, qd0) = (vec![0.8, -0.4], vec![0.0, 0.0]);
-    let mut w = ArmWorld::new(&b.spec, StepOptions { dt, substeps: 1 }, &q0, &qd0).unwrap();
+    let mut w = ArmWorld::new(&b.spec, StepOptions { dt, substeps }, &q0, &qd0).unwrap();
     let mut data = m.make_data();
     let mut ew = EnergyWork::new(2);
     let e0 = total_energy(m, &mut data, &mut ew, &q0, &qd0).unwrap();
@@ -123,19 +123,23 @@ fn rr_swing_loss(dt: f64) -> f64 {
 }
 
 /// rapier's multibody step treats the Coriolis/centrifugal term linearly
-/// implicitly (M̃ = M + dt·∂h/∂q̇ terms), which dissipates energy at O(dt):
-/// the RR arm loses ≈ 11 % in 5 s at the scenes' 1 ms. The SPEC bound
-/// (≤ 0.1 %) is met at dt = 20 µs; the 1 ms figure is printed and guarded
-/// against regressions.
+/// implicitly (M̃ = M + dt·∂h/∂q̇ terms), which dissipates energy at
+/// O(physics step): the RR arm loses ≈ 11.5 % in 5 s at 1 ms with 1 substep
+/// (the model-vs-physics scenes), 2.1 % with 4, 0.54 % with 10 and 0.083 %
+/// with 50 substeps (20 µs physics step inside the 1 kHz tick, 0.44 s wall
+/// for 5 s) — the SPEC bound (≤ 0.1 %) needs the 20 µs physics step. MuJoCo's
+/// Euler loses 2.5 % on the same swing at 1 ms (RK4: 0 %;
+/// tools/reference_benches). The loss is printed and guarded.
 #[test]
 fn passive_swing_rr_keeps_energy() {
-    let coarse = rr_swing_loss(1e-3);
-    let fine = rr_swing_loss(2e-5);
+    let loss: Vec<f64> = [1, 4, 50].iter().map(|&n| rr_swing_loss(1e-3, n)).collect();
     eprintln!(
-        "RR passive swing 5 s, 1 substep: energy loss {:.3} % at dt = 1 ms (scenes), {:.4} % at dt = 20 µs",
-        coarse * 100.0,
-        fine * 100.0
+        "RR passive swing 5 s at a 1 ms step: energy loss {:.3} % (1 substep), {:.3} % (4), {:.4} % (50 substeps = 20 µs)",
+        loss[0] * 100.0,
+        loss[1] * 100.0,
+        loss[2] * 100.0
     );
-    assert!(fine.abs() <= 1e-3, "energy loss {fine:.3e} at 20 µs");
-    assert!(coarse > 0.0 && coarse < 0.15, "energy loss at 1 ms {coarse:.3e} (known ≈ 0.115)");
+    assert!(loss[2].abs() <= 1e-3, "energy loss {:.3e} with 50 substeps", loss[2]);
+    assert!(loss[0] > loss[1] && loss[1] > loss[2], "loss must fall with the physics step: {loss:?}");
+    assert!(loss[0] > 0.0 && loss[0] < 0.15, "energy loss at 1 ms, 1 substep {:.3e} (known ≈ 0.115)", loss[0]);
 }
