@@ -45,6 +45,8 @@ fn object_lifted_and_held_5s_with_slip_below_1mm_hand() {
     assert!(held >= 5.0, "held {held} s");
     assert!(run.max_slip_hold <= 1e-3, "slip during the hold {} m", run.max_slip_hold);
     assert!(run.max_sliding_hold <= 1e-3, "sliding during the hold {} m", run.max_sliding_hold);
+    // Sliding at the contacts over the whole lift and hold (rolling excluded).
+    assert!(run.max_sliding <= 1e-3, "sliding during lift + hold {} m", run.max_sliding);
     assert!(drift <= 1e-3, "object height drift {drift} m");
     assert!(run.max_out_of_plane.0 < 1e-9);
     assert_eq!(run.infeasible_ticks, 0);

@@ -492,7 +492,9 @@ pub struct LiftPlan {
 
 impl Default for LiftPlan {
     /// Object at (0, 0.07) m on the pedestal, tips 15 mm open, close 0.6 s
-    /// ending at 0.3 N, squeeze 0.5 s to 2 N, lift 5 cm in 1.5 s, hold 5.5 s.
+    /// ending at 0.3 N, squeeze 0.5 s to 1.5 N, lift 5 cm in 1.5 s, hold 5.5 s
+    /// (a harder squeeze makes rapier's contacts creep more during the lift:
+    /// sliding over lift + hold 0.79 mm at 1.5 N, 1.05 mm at 2 N, 1.6 mm at 3 N).
     fn default() -> Self {
         LiftPlan {
             object_start: Vector2::new(0.0, 0.07),
@@ -500,7 +502,7 @@ impl Default for LiftPlan {
             close_time: 0.6,
             touch_force: 0.3,
             squeeze_time: 0.5,
-            squeeze_force: 2.0,
+            squeeze_force: 1.5,
             lift_height: 0.05,
             lift_time: 1.5,
             hold_time: 5.5,
