@@ -41,7 +41,7 @@ pub enum AnyScene {
 impl AnyScene {
     /// Reads and validates a scene file of any kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let text = crate::error::read_text(path)?;
         if crate::redundancy::RedundancyScene::is_redundancy(&text) {
             crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
         } else if crate::hand::HandScene::is_hand(&text) {

@@ -191,16 +191,15 @@ impl Chapter7Scene {
 
     /// Reads and validates a chapter-7 scene file.
     pub fn load(path: &Path) -> Result<Chapter7Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
-        let mut s: Chapter7Scene = toml::from_str(&text)
-            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        let text = crate::error::read_text(path)?;
+        let mut s: Chapter7Scene = crate::error::parse_toml(&text, path)?;
         s.path = path.into();
         s.validate()?;
         Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
-        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+        SceneError::invalid(&self.path, field, value, rule)
     }
 
     fn validate(&self) -> Result<(), SceneError> {

@@ -1,6 +1,6 @@
 //! Typed errors of scene loading and running; each names the file and field.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Why a scene could not be loaded or run.
@@ -69,4 +69,23 @@ pub enum SceneError {
         /// The renderer's error.
         source: renders::RenderError,
     },
+}
+
+impl SceneError {
+    /// [`SceneError::Invalid`] for `field` of the file `path`: `value` as
+    /// written and the rule it breaks, phrased as the fix.
+    pub fn invalid(path: &Path, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
+        SceneError::Invalid { path: path.into(), field: field.into(), value: value.to_string(), rule: rule.into() }
+    }
+}
+
+/// Reads the text file `path` ([`SceneError::Io`] naming it).
+pub fn read_text(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })
+}
+
+/// Parses TOML `text` (from `path`) into `T`; syntax errors, unknown keys
+/// and wrong types become [`SceneError::Parse`] with toml's line, column and key.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
+    toml::from_str(text).map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })
 }

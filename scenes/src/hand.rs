@@ -170,16 +170,15 @@ impl HandScene {
 
     /// Reads and validates a hand scene file.
     pub fn load(path: &Path) -> Result<HandScene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
-        let mut s: HandScene = toml::from_str(&text)
-            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        let text = crate::error::read_text(path)?;
+        let mut s: HandScene = crate::error::parse_toml(&text, path)?;
         s.path = path.into();
         s.validate()?;
         Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
-        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+        SceneError::invalid(&self.path, field, value, rule)
     }
 
     fn validate(&self) -> Result<(), SceneError> {

@@ -109,20 +109,14 @@ impl Pose {
 
 /// Reads a TOML model file into a chain [`Model`].
 pub fn load_model(path: &Path) -> Result<Model, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+    let text = crate::error::read_text(path)?;
     parse_model(&text, path)
 }
 
 /// Parses TOML model text (`path` is used in messages).
 pub fn parse_model(text: &str, path: &Path) -> Result<Model, SceneError> {
-    let file: ModelFile = toml::from_str(text)
-        .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
-    let invalid = |field: String, value: String, rule: &str| SceneError::Invalid {
-        path: path.into(),
-        field,
-        value,
-        rule: rule.into(),
-    };
+    let file: ModelFile = crate::error::parse_toml(text, path)?;
+    let invalid = |field: String, value: String, rule: &str| SceneError::invalid(path, &field, value, rule);
     if file.joints.is_empty() {
         return Err(invalid("joints".into(), "[]".into(), "a model needs at least one [[joints]] row"));
     }

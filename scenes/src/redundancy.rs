@@ -371,21 +371,20 @@ impl RedundancyScene {
 
     /// Reads and validates a redundancy scene file.
     pub fn load(path: &Path) -> Result<RedundancyScene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let text = crate::error::read_text(path)?;
         RedundancyScene::parse(&text, path)
     }
 
     /// Parses and validates scene text (`path` names it in errors).
     pub fn parse(text: &str, path: &Path) -> Result<RedundancyScene, SceneError> {
-        let mut s: RedundancyScene = toml::from_str(text)
-            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        let mut s: RedundancyScene = crate::error::parse_toml(text, path)?;
         s.path = path.into();
         s.validate()?;
         Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
-        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+        SceneError::invalid(&self.path, field, value, rule)
     }
 
     /// The variants, parsed (validated at load).

@@ -570,21 +570,20 @@ pub struct Checks {
 impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let text = crate::error::read_text(path)?;
         Scene::parse(&text, path)
     }
 
     /// Parses and validates scene text; `path` is used in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let mut scene: Scene = toml::from_str(text)
-            .map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })?;
+        let mut scene: Scene = crate::error::parse_toml(text, path)?;
         scene.path = path.into();
         scene.validate()?;
         Ok(scene)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
-        SceneError::Invalid { path: self.path.clone(), field: field.into(), value: value.to_string(), rule: rule.into() }
+        SceneError::invalid(&self.path, field, value, rule)
     }
 
     /// True when the mechanism is the builtin planar RR arm (closed forms, overrides).
