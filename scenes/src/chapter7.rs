@@ -312,6 +312,18 @@ fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, 
 /// Adds the title and time stamp, renders `list` and writes it as the next
 /// `frames/NNNNNN.png` under `dir`.
 #[allow(clippy::too_many_arguments)]
+/// §7.1 the branch combination whose IK of the start pose `p0` lies
+/// farthest from both singularity types (min of the two distances); an error
+/// naming `reference.centre` when no branch reaches it.
+fn start_branches(scene: &Chapter7Scene, model: &Parallel3Rrr, p0: &PlanarPose) -> Result<Branches, SceneError> {
+    Branches::ALL
+        .iter()
+        .filter_map(|b| model.ik(p0, *b).ok().map(|th| (*b, model.singularity(&th, p0))))
+        .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
+        .map(|(b, _)| b)
+        .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))
+}
+
 fn save_frame(
     frames: &mut FrameRenderer,
     mut list: DrawList,
@@ -367,13 +379,7 @@ pub fn run_chapter7(
         Structure::Parallel3rrr => {
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
-            let p0 = reference.at(0.0).0;
-            let branches = *Branches::ALL
-                .iter()
-                .filter_map(|b| model.ik(&p0, *b).ok().map(|th| (b, model.singularity(&th, &p0))))
-                .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
-                .map(|(b, _)| b)
-                .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))?;
+            let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
             let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
@@ -413,13 +419,7 @@ pub fn run_chapter7(
         Structure::Parallel3rrrRedundant => {
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
-            let p0 = reference.at(0.0).0;
-            let branches = *Branches::ALL
-                .iter()
-                .filter_map(|b| model.ik(&p0, *b).ok().map(|th| (b, model.singularity(&th, &p0))))
-                .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
-                .map(|(b, _)| b)
-                .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))?;
+            let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
             let spec = scene.actuation.clone().unwrap_or(ActuationSpec {
                 backlash_band: 0.0,
                 mesh_stiffness: mesh_stiffness(),
