@@ -43,6 +43,35 @@ fn wire_figure_eight_scene_keeps_tensions_above_t_min() {
 }
 
 #[test]
+fn wire_scene_exports_the_wrench_feasible_workspace_as_data_and_image() {
+    // §7.3: the grid of tension margins (φ = 0, gravity) as CSV and PNG; the
+    // figure-eight the scene tracks lies inside it, the frame's edge does not.
+    let scene = catalog("wire_planar_4_figure_eight.toml");
+    let out = tempfile::tempdir().unwrap();
+    let s = run(&scene, out.path());
+    let dir = out.path().join("wire_planar_4_figure_eight");
+    let csv = std::fs::read_to_string(dir.join("workspace.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 91 * 91);
+    let cell = |x: f64, y: f64| rows.iter().min_by(|a, b| ((a[0] - x).hypot(a[1] - y)).total_cmp(&(b[0] - x).hypot(b[1] - y))).unwrap();
+    let r = &scene.reference;
+    let (c, a, b) = (r.centre, r.a.unwrap(), r.b.unwrap());
+    for k in 0..16 {
+        let u = k as f64 / 16.0 * std::f64::consts::TAU;
+        let (x, y) = (c[0] + a * u.sin(), c[1] + b * (2.0 * u).sin());
+        assert!(cell(x, y)[4] == 1.0, "reference point ({x}, {y}) outside the exported workspace");
+    }
+    let infeasible = rows.iter().filter(|r| r[4] == 0.0).count();
+    assert!(infeasible > 0 && infeasible < rows.len() / 2, "{infeasible} infeasible cells");
+    assert!((s.metrics["workspace_feasible_fraction"] - (1.0 - infeasible as f64 / rows.len() as f64)).abs() < 1e-12);
+    let img = renders::image::open(dir.join("workspace.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (364, 364));
+    let black = img.pixels().filter(|p| p.0 == [0, 0, 0, 255]).count();
+    let red = img.pixels().filter(|p| p.0 == [245, 190, 190, 255]).count();
+    assert!(black > 100 && red > 0, "path pixels {black}, infeasible pixels {red}");
+}
+
+#[test]
 fn wire_scene_outside_the_workspace_is_refused_naming_the_pose() {
     let mut scene = catalog("wire_planar_4_figure_eight.toml");
     scene.reference.centre = [0.40, 0.38];
