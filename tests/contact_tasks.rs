@@ -89,6 +89,17 @@ fn hybrid_keeps_5n_within_5_percent_while_tracking_line_within_2mm_planar_rr_and
         assert!(dip <= 0.5, "{file}: slide-start dip {dip} N");
         assert!(r.figures.tangential_max <= 2e-3, "{file}: tangential error {}", r.figures.tangential_max);
         assert!((travelled - 0.2).abs() < 2e-3, "{file}: travelled {travelled} m");
+        // §6.3 energy bookkeeping with contacts: Coulomb friction takes about
+        // μ F_n L out of the arm (more: the ball hand also turns as it slides),
+        // and E − E0 − W_τ − W_c closes to 2 % of it.
+        let f = &r.figures;
+        let coulomb = 0.3 * 5.0 * 0.2;
+        println!(
+            "{file}: contact work {:.4} J (μ F_n L = {coulomb:.3} J), torque work {:.4} J, energy drift max {:.2e} J",
+            f.contact_work, f.torque_work, f.energy_drift_max
+        );
+        assert!((0.95..1.2).contains(&(-f.contact_work / coulomb)), "{file}: contact work {} J", f.contact_work);
+        assert!(f.energy_drift_max <= 0.02 * f.contact_work.abs(), "{file}: drift {} J", f.energy_drift_max);
     }
 }
 

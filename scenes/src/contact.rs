@@ -33,6 +33,8 @@ use mechanics::control::{
     Controller, ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD, HybridControl, HybridGains, IkJointPd, ImpedanceControl, ImpedanceGains,
     JointSource, Reference, ResolvedAcceleration, RestoringForce, SensedState, StiffnessControl, TaskSpace,
 };
+use mechanics::dynamics::Dynamics;
+use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::kinematics::fk_all;
 use mechanics::trajectory::{ForceProfile, GuardedMove, HandPath, Timing};
 use mechanics::transforms::{rot_from_rpy, Rpy, Transform};
@@ -624,6 +626,14 @@ pub struct ContactFigures {
     pub stop_events: Vec<StopRecord>,
     /// True when the run ended before `simulation.duration` (abnormal stop).
     pub ended_early: bool,
+    /// §6.3 work of the joint torques over the run [J] (`sim::Work`).
+    pub torque_work: f64,
+    /// §6.3 work of the contact forces on the hand over the run [J]
+    /// (negative: friction and contact damping dissipate).
+    pub contact_work: f64,
+    /// §6.3 largest |E − E0 − W_τ − W_c| over ticks [J]: the energy the
+    /// engine's integration made or lost (E = T + V of the simulated arm).
+    pub energy_drift_max: f64,
 }
 
 /// Logged series of a contact run (one entry per control tick).
@@ -651,6 +661,12 @@ pub struct ContactLog {
     pub tangential: Vec<f64>,
     /// Drivers cut (after the tick).
     pub stopped: Vec<bool>,
+    /// E = T + V of the simulated arm [J].
+    pub energy: Vec<f64>,
+    /// Work of the joint torques since t = 0 [J].
+    pub torque_work: Vec<f64>,
+    /// Work of the contact forces since t = 0 [J].
+    pub contact_work: Vec<f64>,
 }
 
 impl ContactLog {
@@ -669,6 +685,9 @@ impl ContactLog {
             fn_ref: Vec::with_capacity(ticks),
             tangential: Vec::with_capacity(ticks),
             stopped: Vec::with_capacity(ticks),
+            energy: Vec::with_capacity(ticks),
+            torque_work: Vec::with_capacity(ticks),
+            contact_work: Vec::with_capacity(ticks),
         }
     }
 }
@@ -836,6 +855,9 @@ pub fn simulate(
     let mut ticks_taken = 0usize;
     let mut coast_until: Option<usize> = None;
     let base_inv = spec.base.inverse();
+    let (mut q_true, mut qd_true) = (vec![0.0; n], vec![0.0; n]);
+    let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(n));
+    let (mut energy0, mut drift_max) = (None, 0.0f64);
     for tick in 0..=ticks {
         // 1. sense
         let r = rig.readings();
@@ -857,6 +879,12 @@ pub fn simulate(
             break;
         }
         let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
+        rig.world.joint_positions(&mut q_true);
+        rig.world.joint_velocities(&mut qd_true);
+        let energy = total_energy(&model, &mut energy_data, &mut energy_work, &q_true, &qd_true).map_err(model_err)?;
+        let work = rig.work();
+        let e0 = *energy0.get_or_insert(energy);
+        drift_max = drift_max.max((energy - e0 - work.torque - work.contact).abs());
         // 3. control, 4. actuate + step
         ctrl.update(period, &sensed, &reference, &mut u)
             .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
@@ -875,6 +903,9 @@ pub fn simulate(
         log.fn_ref.push(geometry.normal_force(&reference.force));
         log.tangential.push(geometry.tangential_error(&reference.hand.position, &p_true));
         log.stopped.push(!rig.readings().drives_on);
+        log.energy.push(energy);
+        log.torque_work.push(work.torque);
+        log.contact_work.push(work.contact);
         if fired.is_some() {
             // Drivers cut: log a short coast (τ = 0), then end the run.
             ended_early = true;
@@ -885,7 +916,8 @@ pub fn simulate(
         }
     }
     progress(1.0);
-    let figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
+    let mut figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
+    (figures.torque_work, figures.contact_work, figures.energy_drift_max) = (rig.work().torque, rig.work().contact, drift_max);
     Ok(ContactRun { figures, log, n, physics_steps, ticks: ticks_taken, adjustments: adjustments.iter().map(ToString::to_string).collect(), geometry })
 }
 
@@ -936,6 +968,9 @@ fn figures(
         abnormal_stops: m.abnormal_stops,
         stop_events: events.iter().map(|e| StopRecord { time: e.time, cause: e.to_string() }).collect(),
         ended_early,
+        torque_work: 0.0,
+        contact_work: 0.0,
+        energy_drift_max: 0.0,
     }
 }
 
@@ -1072,7 +1107,7 @@ fn write_log(run: &ContactRun, path: &Path) -> Result<(), SceneError> {
             let _ = write!(s, ",{p}{i}");
         }
     }
-    s.push_str(",hand_x,hand_y,hand_z,fx,fy,fz,mx,my,mz,fn,fn_ref,tangential_error,drives_on\n");
+    s.push_str(",hand_x,hand_y,hand_z,fx,fy,fz,mx,my,mz,fn,fn_ref,tangential_error,drives_on,energy,torque_work,contact_work\n");
     let l = &run.log;
     let file = std::fs::File::create(path).map_err(io_err(path))?;
     let mut out = std::io::BufWriter::new(file);
@@ -1090,8 +1125,23 @@ fn write_log(run: &ContactRun, path: &Path) -> Result<(), SceneError> {
         let w = l.wrench[k];
         let _ = writeln!(
             row,
-            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.x, p.y, p.z, w[0], w[1], w[2], w[3], w[4], w[5], l.fn_[k], l.fn_ref[k], l.tangential[k], (!l.stopped[k]) as u8
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            p.x,
+            p.y,
+            p.z,
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            w[4],
+            w[5],
+            l.fn_[k],
+            l.fn_ref[k],
+            l.tangential[k],
+            (!l.stopped[k]) as u8,
+            l.energy[k],
+            l.torque_work[k],
+            l.contact_work[k]
         );
         out.write_all(row.as_bytes()).map_err(io_err(path))?;
     }

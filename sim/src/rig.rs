@@ -30,6 +30,21 @@ pub struct Readings {
     pub drives_on: bool,
 }
 
+/// §6.3 work done on the arm since the rig was built, summed per physics
+/// step: by the joint torques, W_τ = Σ τ·Δq, and by the contacts on the hand,
+/// W_c = −Σ (f·Δp + m·Δθ) with (f, m) the hand's contact wrench on the
+/// environment (about the hand origin, Σe) and (Δp, Δθ) the hand's
+/// displacement and small rotation over the step, in Σe [J]. With the arm's
+/// E = T + V, E − E0 − W_τ − W_c is the integration drift.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Work {
+    /// Work of the applied joint torques/forces [J].
+    pub torque: f64,
+    /// Work of the contact forces on the hand collider [J] (negative when
+    /// friction dissipates).
+    pub contact: f64,
+}
+
 /// The arm plus its hardware chain.
 pub struct Rig {
     /// The physics world (tests and drawing may look; controllers must not).
@@ -46,6 +61,8 @@ pub struct Rig {
     q: Vec<f64>,
     qd: Vec<f64>,
     tau: Vec<f64>,
+    q_after: Vec<f64>,
+    work: Work,
     readings: Readings,
     events: Vec<StopEvent>,
 }
@@ -81,6 +98,8 @@ impl Rig {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             tau: vec![0.0; n],
+            q_after: vec![0.0; n],
+            work: Work::default(),
             readings: Readings {
                 time: 0.0,
                 q: vec![0.0; n],
@@ -133,7 +152,9 @@ impl Rig {
             self.world.joint_positions(&mut self.q);
             self.world.joint_velocities(&mut self.qd);
             self.actuators.drive(&self.q, &self.qd, dt, &mut self.tau);
+            let hand_before = self.world.hand_pose();
             self.world.step(&self.tau)?;
+            self.meter_work(&hand_before);
         }
         let period = self.tick_period();
         self.sense(period);
@@ -156,6 +177,27 @@ impl Rig {
             }
         }
         Ok(fired)
+    }
+
+    /// Work done on the arm so far ([`Work`]).
+    pub fn work(&self) -> Work {
+        self.work
+    }
+
+    /// Adds the last physics step's torque and contact work.
+    fn meter_work(&mut self, hand_before: &nalgebra::Isometry3<f64>) {
+        self.world.joint_positions(&mut self.q_after);
+        let applied = self.world.applied_torques();
+        for i in 0..self.q.len() {
+            self.work.torque += applied[i] * (self.q_after[i] - self.q[i]);
+        }
+        let w = self.world.hand_contact_wrench();
+        if w != Vector6::zeros() {
+            let after = self.world.hand_pose();
+            let dp = after.rotation.inverse() * (after.translation.vector - hand_before.translation.vector);
+            let dtheta = (hand_before.rotation.inverse() * after.rotation).scaled_axis();
+            self.work.contact -= w.fixed_rows::<3>(0).dot(&dp) + w.fixed_rows::<3>(3).dot(&dtheta);
+        }
     }
 
     fn sense(&mut self, period: f64) {
