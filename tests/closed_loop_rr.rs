@@ -1,7 +1,9 @@
 //! The slice end to end (without frames): the catalog's computed-torque scene
 //! tracks its quintic within 1e-3 rad, model and physics agree (the one-step
-//! residual is ≤ 1e-2 at 1 ms and shrinks linearly with dt), and a +1 % mass
-//! error in the simulated arm leaves a floor that does not shrink.
+//! residual is ≤ 1e-2 at 1 ms and shrinks linearly with dt, so does the
+//! energy drift E − E0 − W), a +1 % mass error in the simulated arm leaves a
+//! floor that does not shrink, and a free swing at the scene's physics step
+//! keeps its energy to 0.1 %.
 
 use std::path::Path;
 
@@ -29,10 +31,16 @@ fn computed_torque_tracks_quintic_rr_within_1e_3() {
 #[test]
 fn residual_along_computed_torque_run_shrinks_linearly_with_dt() {
     let base = catalog_scene();
-    let r: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| run(&base.with_dt(dt)).metrics.residual_rms).collect();
+    let runs: Vec<SceneSummary> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| run(&base.with_dt(dt))).collect();
+    let r: Vec<f64> = runs.iter().map(|s| s.metrics.residual_rms).collect();
     eprintln!("RMS one-step residual (relative) at dt = 1, 0.5, 0.25 ms: {r:?}");
     assert!(r[0] <= 1e-2, "{r:?}");
     assert!(r[0] / r[1] >= 1.8 && r[1] / r[2] >= 1.8, "not linear in dt: {r:?}");
+    // §6.3 bookkeeping: E − E0 − W is the engine's integration error, O(dt) too.
+    let e: Vec<f64> = runs.iter().map(|s| s.metrics.energy_drift_max).collect();
+    eprintln!("energy drift max |E − E0 − W| at dt = 1, 0.5, 0.25 ms: {e:?} J (peak kinetic {:.3} J)", runs[0].metrics.kinetic_energy_max);
+    assert!(e[0] / e[1] >= 1.8 && e[1] / e[2] >= 1.8, "energy drift not linear in dt: {e:?}");
+    assert!(e[0] < 0.05 * runs[0].metrics.kinetic_energy_max, "{e:?}");
 }
 
 #[test]
@@ -57,4 +65,35 @@ fn same_scene_gives_byte_identical_log_and_summary() {
     }
     assert_eq!(read(a.path(), "log.csv"), read(b.path(), "log.csv"));
     assert_eq!(read(a.path(), "summary.json"), read(b.path(), "summary.json"));
+}
+
+/// SPEC "Model vs physics": the RR arm swinging freely for 5 s loses ≤ 0.1 %
+/// of its energy at the physics step the catalog's RR scene uses (20 µs,
+/// 1 substep, inside the 1 kHz control tick; rapier's semi-implicit Coriolis
+/// term dissipates at O(dt): ≈ 11.5 % at 1 ms, see sim/tests/model_vs_physics.rs).
+/// Energy is measured from the hanging rest pose.
+#[test]
+fn passive_swing_at_the_scenes_physics_step_keeps_energy() {
+    use mechanics::dynamics::Dynamics;
+    use mechanics::energy::{total_energy, EnergyWork};
+    use sim::builder::{realisable_model, BuildOptions};
+    let scene = catalog_scene();
+    let build = BuildOptions { link_radius: scene.mechanism.link_radius, ..BuildOptions::default() };
+    let spec = sim::ArmSpec::from_model(&scene.engine_model().unwrap(), &build).unwrap().spec;
+    let (model, _) = realisable_model(&scene.model().unwrap(), &build).unwrap();
+    let (dt, substeps) = (scene.simulation.dt, scene.simulation.substeps);
+    let (q0, qd0) = ([0.8, -0.4], [0.0, 0.0]);
+    let mut world = sim::ArmWorld::new(&spec, sim::StepOptions { dt, substeps }, &q0, &qd0).unwrap();
+    let (mut data, mut ew) = (model.make_data(), EnergyWork::new(2));
+    let e0 = total_energy(&model, &mut data, &mut ew, &q0, &qd0).unwrap();
+    let e_rest = total_energy(&model, &mut data, &mut ew, &[-std::f64::consts::FRAC_PI_2, 0.0], &[0.0; 2]).unwrap();
+    for _ in 0..(5.0 / dt).round() as usize {
+        world.step(&[0.0, 0.0]).unwrap();
+    }
+    let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);
+    world.joint_positions(&mut q);
+    world.joint_velocities(&mut qd);
+    let loss = (e0 - total_energy(&model, &mut data, &mut ew, &q, &qd).unwrap()) / (e0 - e_rest);
+    eprintln!("RR passive swing 5 s at the scene's dt = {dt:e} s, {substeps} substep(s): energy loss {:.4} %", loss * 100.0);
+    assert!(loss.abs() <= 1e-3, "energy loss {loss:.3e}");
 }

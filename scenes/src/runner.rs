@@ -8,9 +8,14 @@
 //!
 //! The replay (SPEC "Model vs physics" (2)) is the analytic model run through
 //! the same closed loop — same controller, same reference, same initial state,
-//! integrated by the engine's own semi-implicit Euler scheme at the same dt.
-//! (Feeding the physics run's torques to the model open-loop would measure the
-//! open-loop instability of an arm under gravity, not model fidelity.)
+//! at the same dt — twice: integrated by the engine's own semi-implicit Euler
+//! scheme (`qmodel` columns) and by RK4 (`qrk4` columns). (Feeding the physics
+//! run's torques to the model open-loop would measure the open-loop
+//! instability of an arm under gravity, not model fidelity.)
+//!
+//! Energy bookkeeping (§6.3): each tick logs E = T + V of the simulated state,
+//! the work W = Σ τ·Δq the joint torques did, and the drift E − E0 − W, which
+//! is the engine's integration error (no contacts in a joint-space scene).
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -20,14 +25,15 @@ use mechanics::chain::{Data, Model};
 use mechanics::ModelError;
 use mechanics::control::ComputedTorque;
 use mechanics::dynamics::Dynamics;
-use mechanics::integrate::{semi_implicit_euler_step, IntegratorWork};
+use mechanics::energy::PotentialEnergy;
+use mechanics::integrate::{Integrator, IntegratorWork};
 use mechanics::kinematics::fk_all;
 use mechanics::trajectory::{JointReference, QuinticPath};
 use nalgebra::{Isometry3, Point3, Vector3};
 use renders::{Bounds, Camera, Renderer, RendererOptions, View};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
-use sim::{ArmSpec, ArmWorld, OneStepResidual, StepOptions};
+use sim::{ArmSpec, ArmWorld, EnergyLedger, OneStepResidual, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
@@ -73,6 +79,16 @@ pub struct Metrics {
     pub replay_error_max: f64,
     /// Max over ticks of the hand-position distance sim vs replay [m].
     pub replay_hand_error_max: f64,
+    /// Max over ticks of max over joints |q_sim − q_model| of the same
+    /// closed-loop replay integrated by RK4 [rad].
+    pub replay_rk4_error_max: f64,
+    /// Max over ticks of the hand-position distance sim vs RK4 replay [m].
+    pub replay_rk4_hand_error_max: f64,
+    /// §6.3 largest |E − E0 − W| over ticks [J]: total energy of the
+    /// simulated arm against the work its joint torques did.
+    pub energy_drift_max: f64,
+    /// Largest kinetic energy over ticks [J] (the scale of `energy_drift_max`).
+    pub kinetic_energy_max: f64,
 }
 
 impl Metrics {
@@ -169,6 +185,7 @@ pub fn run_scene(
     let mut controller =
         ComputedTorque::new(gains(&scene.controller.kp), gains(&scene.controller.kv)).map_err(model_err)?;
     let mut replay_controller = controller.clone();
+    let mut rk4_controller = controller.clone();
 
     fs_create(&opts.out)?;
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
@@ -177,12 +194,12 @@ pub fn run_scene(
     let log_file = std::fs::File::create(&log_path).map_err(io_err(&log_path))?;
     let mut log = std::io::BufWriter::new(log_file);
     let mut header = String::from("t");
-    for prefix in ["q", "qd", "tau", "qref", "qmodel"] {
+    for prefix in ["q", "qd", "tau", "qref", "qmodel", "qrk4"] {
         for i in 1..=n {
             let _ = write!(header, ",{prefix}{i}");
         }
     }
-    header.push_str(",residual,residual_abs\n");
+    header.push_str(",residual,residual_abs,energy,work,energy_drift\n");
     log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
 
     let view = FrameView::new(&spec, &model, &path, scene.output.width, scene.output.height).map_err(model_err)?;
@@ -203,12 +220,16 @@ pub fn run_scene(
     let mut kin = Data::new(&model);
     let mut residual = OneStepResidual::new(&model);
     let mut replay_work = IntegratorWork::new(n);
-    let (mut q, mut qd, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut q, mut qd, mut q_next, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
-    let (mut tau, mut tau_model) = (vec![0.0; n], vec![0.0; n]);
+    let (mut q_rk4, mut qd_rk4) = (q0.clone(), qd0.clone());
+    let (mut tau, mut tau_model, mut tau_rk4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut energy = EnergyLedger::new(&model, &q0, &qd0).map_err(sim_err)?;
+    let (mut energy_now, mut drift_max, mut kinetic_max) = (energy.initial_energy(), 0.0f64, 0.0f64);
     let mut reference = JointReference::zeros(n);
     let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
     let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row = String::with_capacity(256);
     let mut series = Series::with_capacity(n, ticks + 1);
@@ -220,19 +241,23 @@ pub fn run_scene(
         path.sample_into(t, &mut reference);
 
         // Figures of the state at the start of the tick (sim, reference, replay).
-        let mut track = 0.0f64;
-        let mut replay = 0.0f64;
+        let (mut track, mut replay, mut rk4) = (0.0f64, 0.0f64, 0.0f64);
         for i in 0..n {
             track = track.max((reference.q[i] - q[i]).abs());
             replay = replay.max((q_model[i] - q[i]).abs());
+            rk4 = rk4.max((q_rk4[i] - q[i]).abs());
         }
         track_sum2 += track * track;
         track_max = track_max.max(track);
         replay_sum2 += replay * replay;
         replay_max = replay_max.max(replay);
+        rk4_max = rk4_max.max(rk4);
         let hand_sim = model.fkine(&q).map_err(model_err)?.pos;
         let hand_model = model.fkine(&q_model).map_err(model_err)?.pos;
+        let hand_rk4 = model.fkine(&q_rk4).map_err(model_err)?.pos;
         hand_max = hand_max.max((hand_sim - hand_model).norm());
+        rk4_hand_max = rk4_hand_max.max((hand_sim - hand_rk4).norm());
+        kinetic_max = kinetic_max.max(energy_now - model.potential_energy_at(&mut data, &q));
 
         series.push(t, &q, &q_model, &reference.q, track);
 
@@ -264,6 +289,7 @@ pub fn run_scene(
 
         controller.torque(&model, &mut data, &q, &qd, &reference, &mut tau);
         replay_controller.torque(&model, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
+        rk4_controller.torque(&model, &mut data, &q_rk4, &qd_rk4, &reference, &mut tau_rk4);
         let mut tick_residual = (0.0f64, 0.0f64);
         for _ in 0..steps_per_tick {
             world.joint_positions(&mut q);
@@ -277,19 +303,28 @@ pub fn run_scene(
             if r.relative >= tick_residual.0 {
                 tick_residual = (r.relative, r.absolute);
             }
-            // Replay: semi-implicit Euler, like the engine.
-            semi_implicit_euler_step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
+            // Replays: semi-implicit Euler like the engine, and RK4.
+            Integrator::SemiImplicitEuler
+                .step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
                 .map_err(model_err)?;
+            Integrator::Rk4
+                .step(&model, &mut data, &mut replay_work, dt, &mut q_rk4, &mut qd_rk4, &tau_rk4)
+                .map_err(model_err)?;
+            world.joint_positions(&mut q_next);
+            let drift = energy.record(&model, &tau, &q_next, &qd_next).map_err(sim_err)?;
+            drift_max = drift_max.max(drift.abs());
+            energy_now = drift + energy.initial_energy() + energy.work();
         }
 
         row.clear();
         let _ = write!(row, "{t}");
-        for v in [&q, &qd, &tau, &reference.q, &q_model] {
+        for v in [&q, &qd, &tau, &reference.q, &q_model, &q_rk4] {
             for x in v.iter() {
                 let _ = write!(row, ",{x}");
             }
         }
-        let _ = writeln!(row, ",{},{}", tick_residual.0, tick_residual.1);
+        let (w, e0) = (energy.work(), energy.initial_energy());
+        let _ = writeln!(row, ",{},{},{energy_now},{w},{}", tick_residual.0, tick_residual.1, energy_now - e0 - w);
         series.residual.push(tick_residual.0);
         log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
         if tick % 50 == 0 {
@@ -311,6 +346,10 @@ pub fn run_scene(
         replay_error_rms: (replay_sum2 / samples).sqrt(),
         replay_error_max: replay_max,
         replay_hand_error_max: hand_max,
+        replay_rk4_error_max: rk4_max,
+        replay_rk4_hand_error_max: rk4_hand_max,
+        energy_drift_max: drift_max,
+        kinetic_energy_max: kinetic_max,
     };
     let c = &scene.checks;
     let checks: Vec<CheckResult> = [
@@ -318,6 +357,7 @@ pub fn run_scene(
         ("max_residual", c.max_residual, metrics.residual_max),
         ("max_tracking_error", c.max_tracking_error, metrics.tracking_error_max),
         ("max_replay_error", c.max_replay_error, metrics.replay_error_max),
+        ("max_energy_drift", c.max_energy_drift, metrics.energy_drift_max),
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| {

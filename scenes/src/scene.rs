@@ -549,6 +549,9 @@ pub struct Checks {
     pub max_tracking_error: Option<f64>,
     /// Upper bound on max |q_sim − q_model| of the analytic replay [rad].
     pub max_replay_error: Option<f64>,
+    /// Upper bound on the §6.3 energy drift max |E − E0 − W| of the simulated
+    /// arm [J] (joint-space scenes).
+    pub max_energy_drift: Option<f64>,
     /// Contact: upper bound on the RMS normal-force error from first contact [N].
     pub max_force_error_rms: Option<f64>,
     /// Contact: upper bound on max |F_n − F_d| over the final `task.steady_window` [N].
@@ -764,6 +767,7 @@ impl Scene {
             ("checks.max_residual", c.max_residual),
             ("checks.max_tracking_error", c.max_tracking_error),
             ("checks.max_replay_error", c.max_replay_error),
+            ("checks.max_energy_drift", c.max_energy_drift),
         ] {
             if v.is_some() {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to joint-space scenes only (without [task])"));
@@ -897,6 +901,7 @@ impl Scene {
             ("checks.max_residual", c.max_residual),
             ("checks.max_tracking_error", c.max_tracking_error),
             ("checks.max_replay_error", c.max_replay_error),
+            ("checks.max_energy_drift", c.max_energy_drift),
             ("checks.max_force_error_rms", c.max_force_error_rms),
             ("checks.max_force_steady_error", c.max_force_steady_error),
             ("checks.max_force_overshoot", c.max_force_overshoot),
@@ -926,7 +931,9 @@ mod tests {
     fn catalog_scene_parses() {
         let s = Scene::parse(GOOD, Path::new("rr.toml")).unwrap();
         assert_eq!(s.name, "rr_computed_torque");
-        assert_eq!(s.steps_per_tick(), 1);
+        // 1 kHz control over 20 µs physics steps.
+        assert_eq!(s.steps_per_tick(), 50);
+        assert_eq!(s.with_dt(1e-3).steps_per_tick(), 1);
     }
 
     #[test]

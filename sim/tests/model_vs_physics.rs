@@ -127,7 +127,9 @@ fn rr_swing_loss(dt: f64, substeps: usize) -> f64 {
 /// O(physics step): the RR arm loses ≈ 11.5 % in 5 s at 1 ms with 1 substep
 /// (the model-vs-physics scenes), 2.1 % with 4, 0.54 % with 10 and 0.083 %
 /// with 50 substeps (20 µs physics step inside the 1 kHz tick, 0.44 s wall
-/// for 5 s) — the SPEC bound (≤ 0.1 %) needs the 20 µs physics step. MuJoCo's
+/// for 5 s) — the SPEC bound (≤ 0.1 %) needs the 20 µs physics step, which
+/// the catalog's `rr_computed_torque` uses (1 substep, 50 steps per 1 kHz
+/// tick; checked at the scene's settings in tests/closed_loop_rr.rs). MuJoCo's
 /// Euler loses 2.5 % on the same swing at 1 ms (RK4: 0 %;
 /// tools/reference_benches). The loss is printed and guarded.
 #[test]
