@@ -1,8 +1,9 @@
 //! CPU post-process anti-aliasing (FXAA 3.11 "quality"-style edge search with
 //! sub-pixel blending, blended in linear light), an opt-in replacement of 4×
 //! MSAA (`MECHLAB_AA=post`) for software rasterisers (llvmpipe / lavapipe),
-//! where 4× MSAA costs 4–6× the fill of a 1× frame plus a ~20 ms resolve at
-//! 1280×720, while this pass costs a few ms on the CPU (and runs on the
+//! where a 1280×720 4× MSAA frame costs about 3× a 1× one (21 vs 7 ms for
+//! the demo Puma 560, ~7 ms of it the clear and resolve of the samples;
+//! `examples/frame_profile.rs`), while this pass costs a few ms on the CPU (and runs on the
 //! encoding thread with [`FrameSink`](crate::FrameSink)).
 
 use image::RgbaImage;

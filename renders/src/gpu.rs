@@ -7,7 +7,14 @@ use crate::text::{draw_placed, PlacedLabel};
 use crate::RenderError;
 use image::RgbaImage;
 
-const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The colour targets store sRGB-encoded bytes in a plain `Rgba8Unorm`
+/// texture: lighting is computed in linear light and the fragment shaders
+/// encode (`shader.wgsl`, `encode_srgb`). An `Rgba8UnormSrgb` target would
+/// convert every sample on every write, blend and MSAA resolve, which costs
+/// software rasterisers ~4 ms of a ~24 ms 1280×720 4× MSAA frame; the price
+/// is that the ghosts' alpha blending and the MSAA resolve average encoded
+/// values (as most real-time renderers' 8-bit targets do).
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Settings fixed for the lifetime of a [`Renderer`].
@@ -417,8 +424,9 @@ impl Renderer {
         };
         self.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&globals));
 
-        let bg = self.opts.background.to_linear();
-        let clear = wgpu::Color { r: bg[0] as f64, g: bg[1] as f64, b: bg[2] as f64, a: bg[3] as f64 };
+        // The target holds sRGB-encoded values (see COLOR_FORMAT).
+        let bg = self.opts.background;
+        let clear = wgpu::Color { r: bg.r as f64, g: bg.g as f64, b: bg.b as f64, a: bg.a.clamp(0.0, 1.0) as f64 };
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
             let (view, resolve_target) = match &self.msaa_view {

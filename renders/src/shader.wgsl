@@ -1,4 +1,6 @@
-// mechlab renders: lit solids and translucent ghosts. All colours linear.
+// mechlab renders: lit solids and translucent ghosts. Vertex colours and
+// lighting are linear; the fragment shaders write sRGB-encoded values (the
+// colour target is plain Rgba8Unorm, see COLOR_FORMAT in gpu.rs).
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -67,11 +69,19 @@ fn shade(base: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
     return base * (amb + g.key.w * dk + g.fill.w * df) + vec3<f32>(spec);
 }
 
+// Linear → sRGB transfer function (IEC 61966-2-1), per channel.
+fn encode_srgb(c: vec3<f32>) -> vec3<f32> {
+    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+    let lo = x * 12.92;
+    let hi = 1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, x <= vec3<f32>(0.0031308));
+}
+
 @fragment
 fn fs_solid(i: VsOut) -> @location(0) vec4<f32> {
     let n = normalize(i.normal);
     let e = to_eye(i.world);
-    return vec4<f32>(shade(i.color.rgb, n, e), 1.0);
+    return vec4<f32>(encode_srgb(shade(i.color.rgb, n, e)), 1.0);
 }
 
 @fragment
@@ -83,5 +93,5 @@ fn fs_ghost(i: VsOut) -> @location(0) vec4<f32> {
     let lit = shade(i.color.rgb, n, e);
     let col = mix(lit, i.color.rgb * 0.35, rim);
     let a = mix(i.color.a, max(i.color.a, 0.8), rim);
-    return vec4<f32>(col, a);
+    return vec4<f32>(encode_srgb(col), a);
 }
