@@ -1,7 +1,7 @@
 //! One 1 kHz control tick of the Puma 560 (adjusted): physics step (1 substep)
 //! + encoders + noisy force sensor + computed-torque controller
 //! (mechanics::control::ComputedTorque), free and pressing a wall; plus the
-//! bare engine step for the overhead ratio.
+//! bare engine step in the same closed-loop state for the overhead ratio.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -18,15 +18,29 @@ fn bench(c: &mut Criterion) {
         g.bench_function(id, |b| b.iter(|| p.tick()));
     }
     g.finish();
-    // The engine's own step with the same (held) torque, for the tick overhead.
+    // The engine's own step in the same closed-loop state, for the tick
+    // overhead: each iteration runs one untimed tick (which keeps the loop,
+    // and the hand on the wall, as in step_ct) and times one more physics
+    // step under that tick's torque. (Stepping with one torque held for the
+    // whole measurement lets the arm drift off the wall, which is cheaper.)
     let mut g = c.benchmark_group("step_engine");
     for (id, wall) in [("puma560_free", false), ("puma560_wall", true)] {
         let mut p = puma::puma_ct(wall);
         for _ in 0..300 {
             p.tick();
         }
-        let tau = p.tau.clone();
-        g.bench_function(id, |b| b.iter(|| p.rig.world.step(&tau).unwrap()));
+        g.bench_function(id, |b| {
+            b.iter_custom(|iters| {
+                let mut timed = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    p.tick();
+                    let t0 = std::time::Instant::now();
+                    p.rig.world.step(&p.tau).unwrap();
+                    timed += t0.elapsed();
+                }
+                timed
+            })
+        });
     }
     g.finish();
 }
