@@ -1,7 +1,8 @@
 //! Criterion benches (issue 6): `frame/puma560_720p` = render + read-back of
 //! one 1280×720 4×MSAA frame of the demo Puma 560 (ghost, triads, arrow,
 //! 600-point trail, floor grid, labels; ≈ 20 k triangles); `png/720p` = PNG
-//! encoding of one such frame (in memory). After them, the sustained rate of
+//! encoding of one such frame (in memory); `frame/puma560_720p_shadow` = the
+//! same frame with the optional soft ground shadow. After them, the sustained rate of
 //! 100 frames through a [`FrameSink`] (rendering overlapped with read-back
 //! and PNG encoding on a worker thread) is printed as `sustained: … fps`.
 //!
@@ -23,6 +24,14 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) % scenes.len();
             r.render(&scenes[i].0, &scenes[i].1).unwrap()
+        })
+    });
+    // The same frames with the (optional) soft ground shadow, for its cost.
+    let shadowed: Vec<(DrawList, Camera)> = (0..16).map(|i| demo::puma560_with_shadow(i as f64 * 0.1, w, h)).collect();
+    c.benchmark_group("frame").sample_size(20).measurement_time(Duration::from_secs(4)).bench_function("puma560_720p_shadow", |b| {
+        b.iter(|| {
+            i = (i + 1) % shadowed.len();
+            r.render(&shadowed[i].0, &shadowed[i].1).unwrap()
         })
     });
     let mut buf = Vec::with_capacity(1 << 20);

@@ -139,3 +139,11 @@ pub fn puma560(t: f64, width: u32, height: u32) -> (DrawList, Camera) {
     list.floor_grid(&Isometry3::identity(), 0.8, 0.2, Color::rgb(0.93, 0.93, 0.93), Color::rgb(0.72, 0.72, 0.72));
     (list, cam)
 }
+
+/// [`puma560`] with the soft ground shadow on its floor (opacity 0.25).
+pub fn puma560_with_shadow(t: f64, width: u32, height: u32) -> (DrawList, Camera) {
+    let (mut list, cam) = puma560(t, width, height);
+    // Lifted above the floor grid's lines (spacing / 80 = 2.5 mm high).
+    list.ground_shadow(&Isometry3::identity(), 0.25, 0.2 / 80.0 * 1.5);
+    (list, cam)
+}

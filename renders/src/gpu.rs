@@ -66,6 +66,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     solid_pipeline: wgpu::RenderPipeline,
+    shadow_pipeline: wgpu::RenderPipeline,
     ghost_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
@@ -203,46 +204,57 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &attrs,
         })];
-        let make_pipeline = |ghost: bool| {
+        // Shadows: dst·(1 − α) on colour, destination alpha kept.
+        let darken = wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::Zero,
+                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::Zero,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+        };
+        let make_pipeline = |label: &str, vs: &str, fs: &str, cull: Option<wgpu::Face>, depth_write: bool, blend: wgpu::BlendState| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(if ghost { "ghost" } else { "solid" }),
+                label: Some(label),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
-                    entry_point: Some(if ghost { "vs_ghost" } else { "vs_solid" }),
+                    entry_point: Some(vs),
                     compilation_options: Default::default(),
                     buffers: &vbl,
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: Some(wgpu::Face::Back),
+                    cull_mode: cull,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(!ghost),
-                    depth_compare: Some(if ghost { wgpu::CompareFunction::LessEqual } else { wgpu::CompareFunction::Less }),
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(if depth_write { wgpu::CompareFunction::Less } else { wgpu::CompareFunction::LessEqual }),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
                 multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
-                    entry_point: Some(if ghost { "fs_ghost" } else { "fs_solid" }),
+                    entry_point: Some(fs),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend: Some(if ghost { wgpu::BlendState::ALPHA_BLENDING } else { wgpu::BlendState::REPLACE }),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
+                    targets: &[Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL })],
                 }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        let solid_pipeline = make_pipeline(false);
-        let ghost_pipeline = make_pipeline(true);
+        let back = Some(wgpu::Face::Back);
+        let solid_pipeline = make_pipeline("solid", "vs_solid", "fs_solid", back, true, wgpu::BlendState::REPLACE);
+        let shadow_pipeline = make_pipeline("shadow", "vs_solid", "fs_shadow", None, false, darken);
+        let ghost_pipeline = make_pipeline("ghost", "vs_ghost", "fs_ghost", back, false, wgpu::BlendState::ALPHA_BLENDING);
 
         let size = wgpu::Extent3d { width: opts.width, height: opts.height, depth_or_array_layers: 1 };
         let tex = |label: &str, format, samples, usage| {
@@ -279,6 +291,7 @@ impl Renderer {
             device,
             queue,
             solid_pipeline,
+            shadow_pipeline,
             ghost_pipeline,
             bind_group,
             uniforms,
@@ -454,18 +467,18 @@ impl Renderer {
                 multiview_mask: None,
             });
             let total = mesh.indices.len() as u32;
-            let solid = self.frame.solid_indices;
+            let (solid, shadow_end) = (self.frame.solid_indices, self.frame.shadow_end);
             if total > 0 {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, self.vertex_buf.as_ref().unwrap().slice(..));
                 pass.set_index_buffer(self.index_buf.as_ref().unwrap().slice(..), wgpu::IndexFormat::Uint32);
-                if solid > 0 {
-                    pass.set_pipeline(&self.solid_pipeline);
-                    pass.draw_indexed(0..solid, 0, 0..1);
-                }
-                if total > solid {
-                    pass.set_pipeline(&self.ghost_pipeline);
-                    pass.draw_indexed(solid..total, 0, 0..1);
+                for (pipeline, range) in
+                    [(&self.solid_pipeline, 0..solid), (&self.shadow_pipeline, solid..shadow_end), (&self.ghost_pipeline, shadow_end..total)]
+                {
+                    if !range.is_empty() {
+                        pass.set_pipeline(pipeline);
+                        pass.draw_indexed(range, 0, 0..1);
+                    }
                 }
             }
         }

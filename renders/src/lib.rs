@@ -9,9 +9,12 @@
 //! * Works on any wgpu adapter, including CPU rasterisers (Mesa llvmpipe over
 //!   GL, lavapipe over Vulkan). `WGPU_BACKEND=gl|vulkan` selects the backend.
 //! * 4× MSAA, Lambert key + fill + ambient lighting with a small specular term,
-//!   correct sRGB handling (colours in, pixels out, are sRGB).
+//!   lighting in linear light, colours in and pixels out sRGB (ghost blending
+//!   and the MSAA resolve average encoded values, see `gpu.rs`).
 //! * [`Style::Ghost`] items are drawn translucent over the solids (depth-tested,
 //!   not depth-writing) with a darker fresnel rim, for "model over physics body".
+//! * Optional soft ground shadow ([`DrawList::ground_shadow`], [`GroundShadow`]):
+//!   soft blobs under the solids on a floor plane.
 //! * [`save_png_atomic`] writes PNGs via a temporary file and a rename;
 //!   [`FrameSink`] pipelines many frames (read-back of frame N overlaps
 //!   rendering N+1; PNG encoding on a worker thread).
@@ -60,7 +63,7 @@ pub use error::RenderError;
 pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
 pub use gpu::{Frame, Renderer, RendererOptions};
 pub use png::{encode_png, save_png_atomic};
-pub use scene::{Anchor, Bounds, Color, DrawItem, DrawList, Label, LabelPos, Material, Shape, Style};
+pub use scene::{Anchor, Bounds, Color, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
 pub use sink::FrameSink;
 pub use text::{draw_label, draw_text, font_bytes, text_size, TextBox, FONT_FAMILY};
 

@@ -4,7 +4,7 @@
 //! so the GPU can cull back faces.
 
 use crate::camera::Camera;
-use crate::scene::{Shape, Style};
+use crate::scene::{GroundShadow, Shape, Style};
 use nalgebra::{Point3, Vector3};
 use std::f64::consts::PI;
 
@@ -294,12 +294,15 @@ impl Mesh {
     }
 }
 
-/// Per-frame geometry: solids first, then ghosts, in one mesh.
+/// Per-frame geometry in one mesh: solids, then the ground-shadow blobs,
+/// then ghosts.
 #[derive(Default)]
 pub(crate) struct FrameMesh {
     pub mesh: Mesh,
-    /// Index count of the solid part (ghost indices follow).
+    /// Index count of the solid part (shadow indices follow).
     pub solid_indices: u32,
+    /// Index count of solids and shadows together (ghost indices follow).
+    pub shadow_end: u32,
 }
 
 impl FrameMesh {
@@ -317,6 +320,76 @@ impl FrameMesh {
             }
             if pass == Style::Solid {
                 self.solid_indices = self.mesh.indices.len() as u32;
+                if let Some(sh) = &list.shadow {
+                    let casters = || list.items.iter().filter(|it| it.material.style == Style::Solid).filter_map(|it| sh.caster(&it.shape));
+                    let thickest = casters().fold(0.0f64, |m, (_, _, r)| m.max(r));
+                    for (a, b, r) in casters().filter(|c| c.2 >= GroundShadow::THIN * thickest) {
+                        self.mesh.shadow_blob(sh, &a, &b, r, lod);
+                    }
+                }
+                self.shadow_end = self.mesh.indices.len() as u32;
+            }
+        }
+    }
+}
+
+impl Mesh {
+    /// The soft blob ([`GroundShadow`]) a caster with axis a→b (a = b for a
+    /// round one) and radius `r` throws on the shadow plane: a stadium along
+    /// the projected axis with round ends, or a disc. Vertex colour: red =
+    /// falloff parameter (1 on the axis, 0 on the rim; the shader smooths it),
+    /// alpha = the blob's opacity there.
+    fn shadow_blob(&mut self, sh: &GroundShadow, a: &Point3<f64>, b: &Point3<f64>, r: f64, lod: &Lod) {
+        let n = sh.plane.rotation * Vector3::z();
+        let (pa, pb) = match (sh.blob(a, r), sh.blob(b, r)) {
+            (None, None) => return,
+            (Some(x), None) | (None, Some(x)) => (x, x),
+            (Some(x), Some(y)) => (x, y),
+        };
+        let vert = |m: &mut Mesh, p: Vector3<f64>, t: f32, alpha: f32| m.vert(p, n, [t, 0.0, 0.0, alpha]);
+        let d = pb.0 - pa.0;
+        let len = d.norm();
+        if len <= 1e-6 * (pa.1 + pb.1) {
+            // Axis along the normal (or a round caster): a disc per distinct
+            // end — a standing cylinder gets its tight contact shadow and the
+            // faint wide one of its top.
+            let (u, v) = perp_basis(&n);
+            let ends: &[(Point3<f64>, f64, f32)] = if pa == pb { &[pa] } else { &[pa, pb] };
+            for &(c, w, alpha) in ends {
+                let seg = lod.segments(&c, w);
+                let centre = vert(self, c.coords, 1.0, alpha);
+                let first = self.vertices.len() as u32;
+                for j in 0..seg {
+                    let th = 2.0 * PI * j as f64 / seg as f64;
+                    vert(self, c.coords + (u * th.cos() + v * th.sin()) * w, 0.0, alpha);
+                }
+                for j in 0..seg as u32 {
+                    self.indices.extend_from_slice(&[centre, first + j, first + (j + 1) % seg as u32]);
+                }
+            }
+            return;
+        }
+        let u = d / len;
+        let side = n.cross(&u);
+        let (ca, wa, aa) = pa;
+        let (cb, wb, ab) = pb;
+        let a0 = vert(self, ca.coords, 1.0, aa);
+        let ap = vert(self, ca.coords + side * wa, 0.0, aa);
+        let am = vert(self, ca.coords - side * wa, 0.0, aa);
+        let b0 = vert(self, cb.coords, 1.0, ab);
+        let bp = vert(self, cb.coords + side * wb, 0.0, ab);
+        let bm = vert(self, cb.coords - side * wb, 0.0, ab);
+        self.indices.extend_from_slice(&[am, bm, b0, am, b0, a0, a0, b0, bp, a0, bp, ap]);
+        // Round ends: half fans from +side over ∓u to −side.
+        for (c0, c, w, alpha, out) in [(a0, ca, wa, aa, -u), (b0, cb, wb, ab, u)] {
+            let half = (lod.segments(&c, w) / 2).max(4);
+            let first = self.vertices.len() as u32;
+            for k in 0..=half {
+                let th = PI * k as f64 / half as f64;
+                vert(self, c.coords + (side * th.cos() + out * th.sin()) * w, 0.0, alpha);
+            }
+            for k in 0..half as u32 {
+                self.indices.extend_from_slice(&[c0, first + k, first + k + 1]);
             }
         }
     }

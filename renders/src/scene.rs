@@ -448,6 +448,83 @@ pub struct DrawItem {
     pub material: Material,
 }
 
+/// Soft ground shadow (issue 6 "Look"): every solid casts a soft blob onto
+/// a plane, as under a large overhead light — the contact shadows that make
+/// a robot stand on its floor. Capsules and cylinders cast a soft stadium
+/// along their projected axis, spheres, cones and boxes a soft disc; the
+/// blob widens and fades with the caster's height h above the plane
+/// (half-width w = 1.5 r + h/2, opacity ∝ 1.5 r / w, flat over the inner
+/// 25 % of w and smoothly falling to 0 at w). Polylines, triangle meshes,
+/// ghosts and boxes whose top is at or below the blobs' lift (the floor
+/// itself) cast none.
+/// Casters thinner than a quarter of the thickest one cast none either.
+/// Shadows darken what is drawn on the plane (multiplicatively, so
+/// overlapping blobs deepen like real penumbrae) and never the casters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundShadow {
+    /// The plane: its origin and z axis (the up normal), world frame.
+    pub plane: Isometry3<f64>,
+    /// Darkening under a caster touching the plane, `0..=1`.
+    pub opacity: f32,
+    /// Height above the plane the blobs are drawn at, m: above anything
+    /// drawn on the plane ([`DrawList::floor_grid`] lines stand spacing/80 high).
+    pub lift: f64,
+}
+
+impl GroundShadow {
+    /// Half-width of the blob under a caster of radius r touching the plane, in r.
+    const SPREAD: f64 = 1.5;
+    /// Casters thinner than this fraction of the thickest one (triad axes,
+    /// arrows, wires) cast no shadow: theirs would be invisible at this
+    /// softness, and each blob is a blended fill of the floor.
+    pub(crate) const THIN: f64 = 0.25;
+
+    /// Where a caster point `p` of radius `r` lands: its projection on the
+    /// plane (lifted by `lift`), the penumbra half-width and the opacity
+    /// there; `None` when the point is so high its blob has faded out.
+    pub(crate) fn footprint(&self, p: &Point3<f64>, r: f64) -> Option<(Point3<f64>, f64)> {
+        self.blob(p, r).map(|(q, w, _)| (q, w))
+    }
+
+    /// [`GroundShadow::footprint`] with the blob's opacity.
+    pub(crate) fn blob(&self, p: &Point3<f64>, r: f64) -> Option<(Point3<f64>, f64, f32)> {
+        let n = self.plane.rotation * Vector3::z();
+        let h = n.dot(&(p - Point3::from(self.plane.translation.vector))).max(0.0);
+        let w = Self::SPREAD * r + 0.5 * h;
+        let alpha = self.opacity * (Self::SPREAD * r / w.max(1e-12)) as f32;
+        if !(alpha >= 0.01 && r > 0.0) {
+            return None;
+        }
+        Some((p - n * (n.dot(&(p - Point3::from(self.plane.translation.vector))) - self.lift), w, alpha))
+    }
+
+    /// The blob a solid `shape` casts: the (projected) axis end points with
+    /// their heights above the plane, and the caster's radius; `None` for
+    /// shapes that cast no shadow.
+    pub(crate) fn caster(&self, shape: &Shape) -> Option<(Point3<f64>, Point3<f64>, f64)> {
+        let n = self.plane.rotation * Vector3::z();
+        let height = |p: &Point3<f64>| n.dot(&(p - Point3::from(self.plane.translation.vector)));
+        match shape {
+            Shape::Capsule { a, b, radius } | Shape::Cylinder { a, b, radius } => Some((*a, *b, radius.abs())),
+            Shape::Cone { base, apex, radius } => Some((*base, *apex, radius.abs() * 0.6)),
+            Shape::Sphere { center, radius } => Some((*center, *center, radius.abs())),
+            Shape::Cuboid { pose, half_extents } => {
+                // Half-extent of the box along n; a box whose top is at or
+                // below the shadow's lift is the floor (slab or grid line).
+                let r = pose.rotation.to_rotation_matrix();
+                let along_n = (0..3).map(|k| (r.matrix().column(k).dot(&n) * half_extents[k]).abs()).sum::<f64>();
+                let c = Point3::from(pose.translation.vector);
+                if height(&c) + along_n <= self.lift {
+                    return None;
+                }
+                let across = (0..3).map(|k| half_extents[k].abs() * (1.0 - r.matrix().column(k).dot(&n).powi(2)).sqrt()).fold(0.0, f64::max);
+                Some((c, c, across))
+            }
+            Shape::Polyline { .. } | Shape::TriMesh { .. } => None,
+        }
+    }
+}
+
 /// Everything to draw in one frame, in order (order only matters among ghosts,
 /// which are blended in list order), plus text labels drawn on top.
 #[derive(Clone, Debug, Default)]
@@ -456,6 +533,8 @@ pub struct DrawList {
     pub items: Vec<DrawItem>,
     /// Text drawn over the image after rendering, in order.
     pub labels: Vec<Label>,
+    /// Soft ground shadow of the solids, if any ([`DrawList::ground_shadow`]).
+    pub shadow: Option<GroundShadow>,
 }
 
 impl DrawList {
@@ -464,10 +543,11 @@ impl DrawList {
         DrawList::default()
     }
 
-    /// Removes all items and labels (keeps the allocations).
+    /// Removes all items and labels and the shadow (keeps the allocations).
     pub fn clear(&mut self) {
         self.items.clear();
         self.labels.clear();
+        self.shadow = None;
     }
 
     /// Number of items (labels not counted).
@@ -558,6 +638,15 @@ impl DrawList {
                 }
             }
         }
+        self
+    }
+
+    /// Turns on the soft ground shadow ([`GroundShadow`]) on the plane
+    /// `plane` (origin and up normal z) with darkening `opacity` (0..=1, e.g.
+    /// 0.35), drawn `lift` m above it (≥ the height of anything drawn on the
+    /// plane, e.g. spacing/80 of a [`DrawList::floor_grid`] on it).
+    pub fn ground_shadow(&mut self, plane: &Isometry3<f64>, opacity: f32, lift: f64) -> &mut Self {
+        self.shadow = Some(GroundShadow { plane: *plane, opacity: opacity.clamp(0.0, 1.0), lift: lift.max(0.0) });
         self
     }
 
@@ -654,6 +743,18 @@ impl DrawList {
             }
             lo = lo.inf(&(c.coords - Vector3::repeat(r)));
             hi = hi.sup(&(c.coords + Vector3::repeat(r)));
+        }
+        // The shadow blobs on the plane (so the depth range keeps them).
+        if let Some(sh) = &self.shadow {
+            for it in self.items.iter().filter(|it| it.material.style == Style::Solid) {
+                let Some((a, b, r)) = sh.caster(&it.shape) else { continue };
+                for (p, w) in sh.footprint(&a, r).into_iter().chain(sh.footprint(&b, r)) {
+                    if p.coords.iter().all(|v| v.is_finite()) && w.is_finite() {
+                        lo = lo.inf(&(p.coords - Vector3::repeat(w)));
+                        hi = hi.sup(&(p.coords + Vector3::repeat(w)));
+                    }
+                }
+            }
         }
         if lo.x > hi.x {
             return None;

@@ -72,9 +72,13 @@ fn shade(base: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
 // Linear → sRGB transfer function (IEC 61966-2-1), per channel.
 fn encode_srgb(c: vec3<f32>) -> vec3<f32> {
     let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
-    let lo = x * 12.92;
-    let hi = 1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055;
-    return select(hi, lo, x <= vec3<f32>(0.0031308));
+    // x^(1/2.4) fitted by three square roots (x^1/2, x^1/4, x^1/8): within
+    // 0.4/255 of the exact curve, cheaper than pow on a CPU rasteriser.
+    let s1 = sqrt(x);
+    let s2 = sqrt(s1);
+    let s3 = sqrt(s2);
+    let hi = 0.585122381 * s1 + 0.783140355 * s2 - 0.368262736 * s3;
+    return select(hi, x * 12.92, x <= vec3<f32>(0.0031308));
 }
 
 @fragment
@@ -94,4 +98,14 @@ fn fs_ghost(i: VsOut) -> @location(0) vec4<f32> {
     let col = mix(lit, i.color.rgb * 0.35, rim);
     let a = mix(i.color.a, max(i.color.a, 0.8), rim);
     return vec4<f32>(encode_srgb(col), a);
+}
+
+// Ground-shadow blobs: colour.r is the falloff parameter (1 on the caster's
+// axis, 0 on the rim), colour.a the blob's opacity. The pipeline blends
+// dst * (1 - alpha): a multiplicative darkening of the floor.
+@fragment
+fn fs_shadow(i: VsOut) -> @location(0) vec4<f32> {
+    // Flat over the inner 25 % of the half-width, smooth fall-off outside.
+    let t = clamp(i.color.r / 0.75, 0.0, 1.0);
+    return vec4<f32>(0.0, 0.0, 0.0, i.color.a * t * t * (3.0 - 2.0 * t));
 }

@@ -329,3 +329,44 @@ fn frame_sink_writes_all_frames_in_order() {
     assert!(matches!(sink.finish(), Err(RenderError::Io { .. })));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Top view of a sphere (r = 0.1 m) at `height` over a light floor, with or
+/// without the soft ground shadow (opacity 0.5).
+fn sphere_over_floor(r: &mut Renderer, height: f64, shadow: bool) -> image::RgbaImage {
+    let floor = Color::rgb(0.9, 0.9, 0.9);
+    let mut list = DrawList::new();
+    list.floor_grid(&Isometry3::identity(), 1.0, 0.0, floor, floor);
+    list.sphere(Point3::new(0.0, 0.0, height), 0.1, Material::solid(Color::palette(0)));
+    if shadow {
+        list.ground_shadow(&Isometry3::identity(), 0.5, 1e-3);
+    }
+    r.render(&list, &Camera::planar_xy(Point3::origin(), 1.0)).unwrap()
+}
+
+#[test]
+fn ground_shadow_darkens_the_floor_around_a_caster_softly_and_fades_with_height() {
+    let (w, h) = (240, 240);
+    let mut r = renderer(w, h);
+    let cam = Camera::planar_xy(Point3::origin(), 1.0);
+    let at = |img: &image::RgbaImage, d: f64| {
+        let (x, y) = cam.project(&Point3::new(d, 0.0, 0.0), w, h);
+        img.get_pixel(x.round() as u32, y.round() as u32).0[0] as i32
+    };
+    let plain = sphere_over_floor(&mut r, 0.3, false);
+    let low = sphere_over_floor(&mut r, 0.3, true);
+    let high = sphere_over_floor(&mut r, 0.6, true);
+    let floor = at(&plain, 0.8);
+    // Without a shadow the floor next to the sphere is plain floor.
+    assert!((at(&plain, 0.13) - floor).abs() <= 1, "{} vs {floor}", at(&plain, 0.13));
+    // With it: dark near the caster, lighter further out, none beyond the
+    // penumbra (half-width 1.5 r + h/2 = 0.3 m at h = 0.3 m).
+    let (near, mid, out) = (at(&low, 0.13), at(&low, 0.25), at(&low, 0.4));
+    eprintln!("floor {floor}, shadow at 0.13 / 0.25 / 0.4 m: {near} / {mid} / {out}; caster at 0.6 m: {}", at(&high, 0.13));
+    assert!(near + 30 < floor && near < mid && mid + 3 <= floor, "profile {near} {mid} vs {floor}");
+    assert!((out - floor).abs() <= 1, "shadow beyond its penumbra: {out} vs {floor}");
+    // A higher caster throws a fainter shadow.
+    assert!(at(&high, 0.13) > near + 5, "high {} vs low {near}", at(&high, 0.13));
+    // The caster itself is never darkened.
+    let (cx, cy) = cam.project(&Point3::new(0.0, 0.0, 0.3), w, h);
+    assert_eq!(plain.get_pixel(cx as u32, cy as u32), low.get_pixel(cx as u32, cy as u32));
+}

@@ -77,6 +77,8 @@ fn golden_scenes() {
     check("rr_arm", &r.render(&list, &cam).unwrap());
     let (list, cam) = demo::puma560(1.0, w, h);
     check("puma560", &r.render(&list, &cam).unwrap());
+    let (list, cam) = demo::puma560_with_shadow(1.0, w, h);
+    check("puma560_shadow", &r.render(&list, &cam).unwrap());
 }
 
 #[test]
