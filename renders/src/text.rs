@@ -189,11 +189,48 @@ pub(crate) struct PlacedLabel {
     pub y: f64,
 }
 
+/// Resolves the labels' pixel positions; a top-centred label (a title) that
+/// would run into a top-left or top-right one (a time stamp) on its row is
+/// shifted sideways clear of it, or, when the row is too narrow, moved down
+/// below it.
 pub(crate) fn place_labels(labels: &[Label], camera: &Camera, w: u32, h: u32) -> Vec<PlacedLabel> {
-    labels
+    let mut placed: Vec<PlacedLabel> = labels
         .iter()
         .filter_map(|l| label_position(l, camera, w, h).map(|(x, y)| PlacedLabel { label: l.clone(), x, y }))
-        .collect()
+        .collect();
+    let header = |p: &PlacedLabel| matches!(p.label.pos, LabelPos::Relative { fy, .. } if fy == 0.0);
+    for i in 0..placed.len() {
+        if !(header(&placed[i]) && placed[i].label.anchor == Anchor::TopCenter) {
+            continue;
+        }
+        let (tw, th) = text_size(&placed[i].label.text, placed[i].label.size_px);
+        let gap = 0.5 * placed[i].label.size_px as f64;
+        let (ty0, ty1) = (placed[i].y, placed[i].y + th);
+        // Free span on the title's row between the corner labels it meets.
+        let (mut lo, mut hi, mut below) = (0.0f64, w as f64, ty0);
+        for (j, p) in placed.iter().enumerate() {
+            if j == i || !header(p) || !matches!(p.label.anchor, Anchor::TopLeft | Anchor::TopRight) {
+                continue;
+            }
+            let (pw, ph) = text_size(&p.label.text, p.label.size_px);
+            if p.y >= ty1 || p.y + ph <= ty0 {
+                continue;
+            }
+            below = below.max(p.y + ph + 0.25 * gap);
+            if p.label.anchor == Anchor::TopLeft {
+                lo = lo.max(p.x + pw + gap);
+            } else {
+                hi = hi.min(p.x - pw - gap);
+            }
+        }
+        let x = placed[i].x;
+        if hi - lo >= tw {
+            placed[i].x = x.clamp(lo + 0.5 * tw, hi - 0.5 * tw);
+        } else {
+            placed[i].y = below;
+        }
+    }
+    placed
 }
 
 pub(crate) fn draw_placed(img: &mut RgbaImage, labels: &[PlacedLabel]) {
@@ -208,4 +245,50 @@ pub(crate) fn draw_placed(img: &mut RgbaImage, labels: &[PlacedLabel]) {
 pub fn draw_label(img: &mut RgbaImage, label: &Label, camera: &Camera) -> Option<TextBox> {
     let (x, y) = label_position(label, camera, img.width(), img.height())?;
     Some(draw_text(img, &label.text, x, y, label.anchor, label.size_px, label.color, label.background))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::DrawList;
+    use nalgebra::Point3;
+
+    fn boxes(list: &DrawList, w: u32) -> Vec<(f64, f64, f64, f64)> {
+        let cam = Camera::planar_xy(Point3::origin(), 1.0);
+        place_labels(&list.labels, &cam, w, 200)
+            .iter()
+            .map(|p| {
+                let (tw, th) = text_size(&p.label.text, p.label.size_px);
+                let x0 = match p.label.anchor {
+                    Anchor::TopCenter => p.x - 0.5 * tw,
+                    Anchor::TopRight => p.x - tw,
+                    _ => p.x,
+                };
+                (x0, p.y, x0 + tw, p.y + th)
+            })
+            .collect()
+    }
+
+    fn overlap(a: &(f64, f64, f64, f64), b: &(f64, f64, f64, f64)) -> bool {
+        a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+    }
+
+    #[test]
+    fn title_keeps_clear_of_the_time_stamp() {
+        let mut list = DrawList::new();
+        list.title("RR arm: physics (solid) vs model (ghost)", 20.0);
+        list.time_stamp(1.25, 16.0);
+        // Wide image: the title stays centred on the first row.
+        let wide = boxes(&list, 1280);
+        assert!(!overlap(&wide[0], &wide[1]));
+        assert!(((wide[0].0 + wide[0].2) * 0.5 - 640.0).abs() < 1e-9 && wide[0].1 == 12.0);
+        // 480 px: centred it would run into the stamp; shifted left, same row.
+        let mid = boxes(&list, 480);
+        assert!(!overlap(&mid[0], &mid[1]), "{mid:?}");
+        assert!(mid[0].1 == 12.0 && mid[0].0 >= 0.0, "{mid:?}");
+        // 320 px: no room on the row; moved below the stamp.
+        let narrow = boxes(&list, 320);
+        assert!(!overlap(&narrow[0], &narrow[1]), "{narrow:?}");
+        assert!(narrow[0].1 >= narrow[1].3, "{narrow:?}");
+    }
 }
