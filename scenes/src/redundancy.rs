@@ -1070,8 +1070,9 @@ struct FrameArt<'a> {
 }
 
 impl FrameArt<'_> {
-    /// Orthographic x–y view (planar) or an isometric perspective view,
-    /// fitted to every recorded link origin of every variant.
+    /// Orthographic x–y view (planar, with headroom for the title and the
+    /// legend) or an isometric perspective view, fitted to every recorded
+    /// link origin of every variant.
     fn camera(&self, runs: &[VariantRun], w: u32, h: u32) -> Camera {
         let mut b = Bounds::of_points(self.trail);
         b.include(&(self.spec.base * Point3::origin()));
@@ -1085,6 +1086,10 @@ impl FrameArt<'_> {
             b.include_ball(&Point3::from(o), 0.03);
         }
         if self.planar {
+            // Headroom for the title above the arm and the legend below it.
+            let span = (b.max.y - b.min.y).max((b.max.x - b.min.x) * h as f64 / w as f64);
+            b.max.y += 0.14 * span;
+            b.min.y -= 0.08 * span;
             Camera::planar_xy(b.center(), 1.0).fit_bounds(&b, w, h, 0.15)
         } else {
             Camera::perspective_view(View::Iso, &b, w, h, 40f64.to_radians())
