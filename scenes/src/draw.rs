@@ -61,7 +61,8 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
 /// link poses `ghost` translucent over it, the Σ0 (`base`) and Σe (`hand`)
 /// triads (x red, y green, z blue), the title and the simulated time [s].
 /// `toward_viewer` lifts the ghost and triads off the body by 2 radii (the
-/// unit direction to the camera in planar views; zero for spatial views).
+/// unit direction to the camera in planar views; zero for spatial views,
+/// which also get a floor grid with soft ground shadows, see [`floor`]).
 #[allow(clippy::too_many_arguments)]
 pub fn arm_frame(
     base: &Isometry3<f64>,
@@ -94,6 +95,9 @@ pub fn arm_frame_with_legend(
 ) -> DrawList {
     let mut list = DrawList::default();
     arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer);
+    if toward_viewer == Vector3::zeros() {
+        floor(&mut list, base, shapes, radius);
+    }
     let triad = 3.0 * radius;
     let v = toward_viewer * 2.0 * radius;
     let lift = Isometry3::translation(v.x, v.y, v.z);
@@ -114,6 +118,28 @@ pub fn arm_frame_with_legend(
         background: None,
     });
     list
+}
+
+/// Floor of a spatial view: a grid on the horizontal plane (world z up) at
+/// the bottom of the base block, reaching the arm's length (the sum of
+/// its link capsules, so the floor is the same in every frame of a scene)
+/// with a 1-2-5 spacing of about a quarter of that, and the soft ground
+/// shadow of the solids on it.
+pub fn floor(list: &mut DrawList, base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64) {
+    let length: f64 = shapes.iter().map(|s| (s.b - s.a).norm()).sum::<f64>().max(10.0 * radius);
+    let spacing = nice_step(0.3 * length);
+    let half = (length / spacing).ceil() * spacing;
+    let o = base * Point3::new(0.0, 0.0, -4.0 * radius);
+    let plane = Isometry3::translation(o.x, o.y, o.z);
+    list.floor_grid(&plane, half, spacing, Color::rgb(0.95, 0.95, 0.95), Color::rgb(0.85, 0.85, 0.86));
+    // Lifted above the grid lines (spacing / 80 high).
+    list.ground_shadow(&plane, 0.25, spacing / 80.0 * 1.5);
+}
+
+/// The 1-2-5 series value (…, 0.1, 0.2, 0.5, 1, 2, …) nearest below `x` > 0.
+fn nice_step(x: f64) -> f64 {
+    let p = 10f64.powf(x.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&v| v <= x).unwrap_or(p)
 }
 
 fn arm_bodies(
