@@ -29,6 +29,7 @@ pub mod newton_euler;
 pub mod parallel;
 pub mod redundancy;
 pub mod statics;
+pub mod stl;
 pub mod trajectory;
 pub mod transforms;
 pub mod urdf;

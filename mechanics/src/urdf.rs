@@ -6,14 +6,22 @@
 //!
 //! The root link's frame is the reference frame (base = identity); links fixed
 //! to the root carry no dynamics and their inertials are dropped.
+//!
+//! Each link's `<collision>` shapes (box, cylinder, capsule, sphere, and STL
+//! meshes, binary or ASCII, with their scale) become its
+//! [`LinkGeometry`](crate::chain::LinkGeometry) in the link frame; those of
+//! fixed child links move into the parent with the fixed transform. Mesh
+//! files are found relative to the URDF file (`file://` accepted); a
+//! `package://` path, a mesh read from a string, or a non-STL mesh is an error
+//! that names the link and file.
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 use thiserror::Error;
 
-use crate::chain::{Friction, Inertial, Joint, JointKind, Limits, Model, Placement};
+use crate::chain::{Friction, Geometry, Inertial, Joint, JointKind, Limits, LinkGeometry, Model, Placement};
 use crate::error::ModelError;
 use crate::transforms::{rot_from_rpy, Rpy, Transform};
 
@@ -66,6 +74,16 @@ pub enum UrdfError {
         /// Its URDF type.
         kind: String,
     },
+    /// A `<collision>` mesh could not be read.
+    #[error("link `{link}`: collision mesh `{file}`: {reason}")]
+    Mesh {
+        /// The link.
+        link: String,
+        /// The mesh file name as written in the URDF.
+        file: String,
+        /// Why, and what to do.
+        reason: String,
+    },
     /// The chain's parameters are invalid (the error names the joint and field).
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -78,14 +96,67 @@ pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
         .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
-    from_robot(&robot)
+    build(&robot, Some(path.parent().unwrap_or(Path::new("."))))
 }
 
-/// Parses URDF text and builds its serial chain.
+/// Parses URDF text and builds its serial chain (meshes cannot be resolved:
+/// use [`from_urdf_file`] for a URDF with mesh collisions).
 pub fn from_urdf_str(text: &str) -> Result<Model, UrdfError> {
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| UrdfError::Parse { source_name: "<string>".into(), message: e.to_string() })?;
     from_robot(&robot)
+}
+
+/// The `<collision>` shapes of `link` in its frame; meshes are read relative
+/// to `dir` (the URDF file's folder).
+fn link_geometry(link: &urdf_rs::Link, dir: Option<&Path>) -> Result<Vec<LinkGeometry>, UrdfError> {
+    let mut out = Vec::with_capacity(link.collision.len());
+    for c in &link.collision {
+        let geometry = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => Geometry::Box { size: Vector3::from(size.0) },
+            urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder { radius: *radius, length: *length },
+            urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule { radius: *radius, length: *length },
+            urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: *radius },
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let err = |reason: String| UrdfError::Mesh { link: link.name.clone(), file: filename.clone(), reason };
+                if filename.starts_with("package://") {
+                    return Err(err("package:// paths cannot be resolved here: give the path relative to the URDF file".into()));
+                }
+                let Some(dir) = dir else {
+                    return Err(err("a URDF read from a string has no folder to find meshes in: read it from its file".into()));
+                };
+                let rel = filename.strip_prefix("file://").unwrap_or(filename);
+                if !rel.to_ascii_lowercase().ends_with(".stl") {
+                    return Err(err("only STL meshes are read: convert it to STL or give primitive <collision> shapes".into()));
+                }
+                let bytes = std::fs::read(dir.join(rel)).map_err(|e| err(format!("cannot read {}: {e}", dir.join(rel).display())))?;
+                let (mut vertices, triangles) = crate::stl::parse(&bytes).map_err(|e| err(e.to_string()))?;
+                let k = scale.map(|v| Vector3::from(v.0)).unwrap_or(Vector3::repeat(1.0));
+                for v in &mut vertices {
+                    *v = Point3::from(v.coords.component_mul(&k));
+                }
+                Geometry::Mesh { vertices, triangles }
+            }
+        };
+        let bad = |name: &str, v: f64| -> Result<(), UrdfError> {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(ModelError::InvalidParameter { name: format!("link {} collision {name}", link.name), value: v, rule: "must be > 0" }.into())
+            }
+        };
+        match &geometry {
+            Geometry::Box { size } => size.iter().try_for_each(|&v| bad("box size", v))?,
+            Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
+                bad("radius", *radius)?;
+                bad("length", *length)?;
+            }
+            Geometry::Sphere { radius } => bad("radius", *radius)?,
+            Geometry::Mesh { .. } => {}
+        }
+        out.push(LinkGeometry { origin: pose(&c.origin), geometry });
+    }
+    Ok(out)
 }
 
 fn pose(p: &urdf_rs::Pose) -> Transform {
@@ -121,9 +192,15 @@ fn limit_or_inf(v: f64) -> f64 {
     }
 }
 
-#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(n > 0)` also rejects NaN
-/// Builds the serial chain of a parsed URDF robot (see the module doc for the rules).
+/// Builds the serial chain of a parsed URDF robot (see the module doc for
+/// the rules; mesh collisions cannot be resolved without the file's folder:
+/// use [`from_urdf_file`]).
 pub fn from_robot(robot: &urdf_rs::Robot) -> Result<Model, UrdfError> {
+    build(robot, None)
+}
+
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(n > 0)` also rejects NaN
+fn build(robot: &urdf_rs::Robot, dir: Option<&Path>) -> Result<Model, UrdfError> {
     let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut parent_joint: HashMap<&str, Vec<usize>> = HashMap::new();
     let mut child_joints: HashMap<&str, Vec<usize>> = HashMap::new();
@@ -184,6 +261,9 @@ pub fn from_robot(robot: &urdf_rs::Robot) -> Result<Model, UrdfError> {
                 pending = origin;
                 if let Some(last) = joints.last_mut() {
                     last.inertial = merge_inertial(&last.inertial, &pending, &link_inertial(child));
+                    for g in link_geometry(child, dir)? {
+                        last.geometry.push(LinkGeometry { origin: pending * g.origin, geometry: g.geometry });
+                    }
                 }
             }
             Some(kind) => {
@@ -211,7 +291,8 @@ pub fn from_robot(robot: &urdf_rs::Robot) -> Result<Model, UrdfError> {
                     Joint::new(uj.name.clone(), kind, Placement::origin_axis(origin, axis))
                         .with_limits(limits)
                         .with_friction(friction)
-                        .with_inertial(link_inertial(child)),
+                        .with_inertial(link_inertial(child))
+                        .with_geometry(link_geometry(child, dir)?),
                 );
                 pending = Transform::identity();
             }

@@ -109,3 +109,77 @@ fn branching_trees_closed_loops_and_unsupported_joints_are_refused() {
     assert!(matches!(from_urdf_str(&fl), Err(UrdfError::UnsupportedJoint { ref joint, .. }) if joint == "j1"));
     assert!(matches!(from_urdf_str("<robot"), Err(UrdfError::Parse { .. })));
 }
+
+/// Binary STL bytes of the given triangles.
+fn stl(tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+    for t in tris {
+        b.extend_from_slice(&[0u8; 12]);
+        t.iter().flatten().for_each(|c| b.extend_from_slice(&c.to_le_bytes()));
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
+#[test]
+fn collision_shapes_become_link_geometry_and_fixed_children_move_into_the_parent() {
+    use mechanics::chain::Geometry;
+    use nalgebra::{Point3, Vector3};
+    let dir = std::env::temp_dir().join(format!("mechlab-urdf-geometry-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(dir.join("meshes/tri.stl"), stl(&[[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]])).unwrap();
+    let collision = |xyz: &str, rpy: &str, geometry: &str| {
+        format!(r#"<collision><origin xyz="{xyz}" rpy="{rpy}"/><geometry>{geometry}</geometry></collision>"#)
+    };
+    let link = |name: &str, shapes: &[String]| {
+        format!(
+            r#"<link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>{}</link>"#,
+            shapes.concat()
+        )
+    };
+    let text = format!(
+        r#"<robot name="g">{}{}{}{}{}{}{}</robot>"#,
+        link("base", &[collision("0 0 0", "0 0 0", r#"<box size="1 1 1"/>"#)]),
+        link("a", &[
+            collision("0.2 0 0", "0 0 0", r#"<box size="0.4 0.05 0.1"/>"#),
+            collision("0 0 0", "1.5707963267948966 0 0", r#"<cylinder radius="0.03" length="0.08"/>"#),
+        ]),
+        link("b", &[collision("0 0 0.1", "0 0 0", r#"<mesh filename="meshes/tri.stl" scale="2 2 2"/>"#)]),
+        link("c", &[collision("0 0 0", "0 0 0", r#"<sphere radius="0.04"/>"#)]),
+        joint("q1", "revolute", "base", "a", 0.0),
+        joint("f1", "fixed", "a", "b", 0.4),
+        joint("q2", "revolute", "b", "c", 0.1),
+    );
+    let path = dir.join("g.urdf");
+    std::fs::write(&path, &text).unwrap();
+    let m = from_urdf_file(&path).unwrap();
+    // The root's box has no link to go to; link 1 holds a's box and cylinder and b's mesh (moved by f1).
+    let g1 = &m.joints()[0].geometry;
+    assert_eq!(g1.len(), 3);
+    assert_eq!(g1[0].geometry, Geometry::Box { size: Vector3::new(0.4, 0.05, 0.1) });
+    assert!((g1[0].origin.pos - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-15);
+    assert_eq!(g1[1].geometry, Geometry::Cylinder { radius: 0.03, length: 0.08 });
+    // rpy = (π/2, 0, 0): the cylinder's z axis lies along −y of the link frame.
+    assert!((g1[1].origin.rot * Vector3::z() - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
+    let Geometry::Mesh { vertices, triangles } = &g1[2].geometry else { panic!("{:?}", g1[2]) };
+    assert_eq!(triangles, &vec![[0, 1, 2]]);
+    assert_eq!(vertices[1], Point3::new(2.0, 0.0, 0.0), "scale applied");
+    assert!((g1[2].origin.pos - Vector3::new(0.4, 0.0, 0.1)).norm() < 1e-15, "fixed transform folded in");
+    assert_eq!(m.joints()[1].geometry[0].geometry, Geometry::Sphere { radius: 0.04 });
+
+    // Meshes that cannot be read are refused with the link and file named.
+    for (file, why) in [("package://arm/meshes/tri.stl", "package://"), ("meshes/tri.dae", "only STL"), ("meshes/missing.stl", "cannot read")] {
+        let bad = text.replace("meshes/tri.stl", file);
+        std::fs::write(&path, &bad).unwrap();
+        let e = from_urdf_file(&path).unwrap_err();
+        assert!(matches!(e, UrdfError::Mesh { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains("link `b`") && msg.contains(file) && msg.contains(why), "{msg}");
+    }
+    let e = from_urdf_str(&text).unwrap_err().to_string();
+    assert!(e.contains("from its file"), "{e}");
+    let e = from_urdf_str(&text.replace(r#"<sphere radius="0.04"/>"#, r#"<sphere radius="-1"/>"#).replace(r#"<mesh filename="meshes/tri.stl" scale="2 2 2"/>"#, r#"<sphere radius="0.1"/>"#)).unwrap_err().to_string();
+    assert!(e.contains("link c collision radius"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -2,7 +2,7 @@
 //! (standard DH, modified DH or a general origin + axis), offset, limits,
 //! friction and the inertial parameters of the link the joint moves.
 
-use nalgebra::{Matrix3, Unit, Vector3};
+use nalgebra::{Matrix3, Point3, Unit, Vector3};
 
 use crate::transforms::Transform;
 
@@ -146,6 +146,55 @@ impl Inertial {
     }
 }
 
+/// Shape of a link's collision/drawing geometry (URDF `<collision>`
+/// conventions), in its own frame [`LinkGeometry::origin`], metres.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Box with full side lengths along the frame's x, y, z [m], centred.
+    Box {
+        /// Side lengths [m].
+        size: Vector3<f64>,
+    },
+    /// Cylinder along the frame's z axis, centred [m].
+    Cylinder {
+        /// Radius [m].
+        radius: f64,
+        /// Length along z [m].
+        length: f64,
+    },
+    /// Capsule along z: a cylinder of `length` with hemispherical ends [m], centred.
+    Capsule {
+        /// Radius [m].
+        radius: f64,
+        /// Length of the cylindrical part along z [m].
+        length: f64,
+    },
+    /// Sphere at the frame's origin [m].
+    Sphere {
+        /// Radius [m].
+        radius: f64,
+    },
+    /// Triangle mesh (vertices in the frame [m], triangles as vertex indices).
+    Mesh {
+        /// Vertices [m].
+        vertices: Vec<Point3<f64>>,
+        /// Triangles (indices into `vertices`).
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// One piece of a link's collision/drawing geometry: a [`Geometry`] placed
+/// at `origin` in the link frame Σ_i. Not used by the dynamics (that is
+/// [`Inertial`]); the simulation builds its colliders and the frames draw
+/// the link from it, falling back to a capsule along the link when a link has none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkGeometry {
+    /// Pose of the shape's frame in Σ_i.
+    pub origin: Transform,
+    /// The shape.
+    pub geometry: Geometry,
+}
+
 /// One joint of a serial chain and the link it moves (§3.1): joint i moves
 /// link i, whose frame Σ_i it produces from Σ_{i−1}.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,6 +213,9 @@ pub struct Joint {
     pub friction: Friction,
     /// Inertial parameters of link i in Σ_i.
     pub inertial: Inertial,
+    /// Collision/drawing geometry of link i in Σ_i (empty: a capsule along
+    /// the link is used).
+    pub geometry: Vec<LinkGeometry>,
 }
 
 impl Joint {
@@ -187,6 +239,7 @@ impl Joint {
             limits: Limits::default(),
             friction: Friction::default(),
             inertial: Inertial::default(),
+            geometry: Vec::new(),
         }
     }
 
@@ -218,6 +271,12 @@ impl Joint {
     /// Sets the inertial parameters of the link this joint moves.
     pub fn with_inertial(mut self, inertial: Inertial) -> Self {
         self.inertial = inertial;
+        self
+    }
+
+    /// Sets the collision/drawing geometry of the link this joint moves.
+    pub fn with_geometry(mut self, geometry: Vec<LinkGeometry>) -> Self {
+        self.geometry = geometry;
         self
     }
 }
