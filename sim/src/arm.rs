@@ -7,6 +7,7 @@
 //! frame equals `placement` in link i−1's frame.
 
 use mechanics::arms::PlanarRr;
+use mechanics::chain::{Geometry, LinkGeometry};
 use nalgebra::{Isometry3, Matrix3, Point3, SymmetricEigen, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 use rapier3d_f64::utils::OrthonormalBasis;
@@ -43,8 +44,12 @@ pub struct LinkSpec {
     /// Inertia tensor about the COM, this link's frame axes [kg·m²]; must be
     /// physically realisable (positive principal moments, triangle inequality).
     pub inertia: Matrix3<f64>,
-    /// Collision/drawing capsule (end points in this link's frame [m], radius [m]).
+    /// Collision/drawing capsule (end points in this link's frame [m], radius
+    /// [m]), used when `geometry` is empty.
     pub capsule: (Point3<f64>, Point3<f64>, f64),
+    /// The model's collision/drawing shapes in this link's frame (URDF
+    /// `<collision>`); when given they replace the capsule.
+    pub geometry: Vec<LinkGeometry>,
 }
 
 /// Collision shape of the hand (end effector), attached to link n at the hand
@@ -126,6 +131,7 @@ impl ArmSpec {
             com: Vector3::new(lg, 0.0, 0.0),
             inertia: Matrix3::from_diagonal(&Vector3::new(1e-3 * i, i, i)),
             capsule: (Point3::origin(), Point3::new(l, 0.0, 0.0), radius),
+            geometry: Vec::new(),
         };
         ArmSpec {
             gravity: Vector3::new(0.0, -arm.gravity, 0.0),
@@ -270,7 +276,11 @@ impl ArmWorld {
                     .can_sleep(false),
             );
             let (a, b, r) = l.capsule;
-            if r > 0.0 {
+            if !l.geometry.is_empty() {
+                for g in &l.geometry {
+                    world.insert_collider(collider(g).map_err(|reason| SimError::Geometry { link: i + 1, reason })?, Some(body));
+                }
+            } else if r > 0.0 {
                 world.insert_collider(
                     ColliderBuilder::capsule_from_endpoints(vec_to_glam(&a.coords), vec_to_glam(&b.coords), r)
                         .density(0.0),
@@ -561,6 +571,26 @@ impl ArmWorld {
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world
     }
+}
+
+/// A massless collider for one piece of link geometry, placed in the link
+/// frame (parry's cylinder runs along y, the model's along z).
+fn collider(g: &LinkGeometry) -> Result<ColliderBuilder, String> {
+    let mut pose = g.origin.to_isometry();
+    let builder = match &g.geometry {
+        Geometry::Box { size } => ColliderBuilder::cuboid(0.5 * size.x, 0.5 * size.y, 0.5 * size.z),
+        Geometry::Cylinder { radius, length } => {
+            pose *= UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            ColliderBuilder::cylinder(0.5 * length, *radius)
+        }
+        Geometry::Capsule { radius, length } => ColliderBuilder::capsule_z(0.5 * length, *radius),
+        Geometry::Sphere { radius } => ColliderBuilder::ball(*radius),
+        Geometry::Mesh { vertices, triangles } => {
+            let v = vertices.iter().map(|p| vec_to_glam(&p.coords)).collect();
+            ColliderBuilder::trimesh(v, triangles.clone()).map_err(|e| format!("triangle mesh: {e}"))?
+        }
+    };
+    Ok(builder.position(pose_to_glam(&pose)).density(0.0))
 }
 
 /// The joint coordinate of a one-DOF rapier joint (unwrapped angle, or displacement).

@@ -265,6 +265,7 @@ impl ArmSpec {
                 com: j.inertial.com,
                 inertia: j.inertial.inertia,
                 capsule: (start, end, opts.link_radius),
+                geometry: j.geometry.clone(),
             });
         }
         let tool = iso(adjusted.tool());

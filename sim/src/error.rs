@@ -5,6 +5,14 @@ use thiserror::Error;
 /// Why a simulation could not be built or continued.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// A link's collision geometry cannot be built in the engine.
+    #[error("link {link} geometry: {reason}")]
+    Geometry {
+        /// Link index (1-based).
+        link: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// The model cannot be represented as a rigid body in the engine.
     #[error("link {link}: {reason}")]
     UnrealisableBody {

@@ -1,12 +1,14 @@
 //! `ArmSpec::from_model`: placements (standard DH, modified DH, origin + axis)
 //! reproduce the model's link frames, Puma 560 is adjusted with a logged note
-//! (or refused in strict mode), and a prismatic joint moves by the analytic amount.
+//! (or refused in strict mode), a prismatic joint moves by the analytic amount,
+//! and a URDF box link collides as that box (not the default capsule).
 
 mod common;
 
 use mechanics::chain::builtins;
 use mechanics::kinematics::fk_all;
-use sim::{AdjustedField, ArmSpec, ArmWorld, BuildOptions, StepOptions};
+use nalgebra::{Isometry3, Vector3};
+use sim::{AdjustedField, ArmSpec, ArmWorld, BuildOptions, Material, StepOptions};
 
 #[test]
 fn engine_link_frames_match_model_fk() {
@@ -83,4 +85,58 @@ fn prismatic_joint_moves_by_the_analytic_amount() {
     assert!((q[0] - 0.1 - discrete).abs() < 1e-9 * discrete);
     assert!((q[0] - 0.1 - continuous).abs() < 2e-3 * continuous);
     assert!((q[1] - 0.2).abs() < 1e-9);
+}
+
+/// A one-link arm (joint about y, gravity −z) whose link is the URDF box
+/// 0.4 × 0.04 × 0.1 m (centred 0.2 m along x), or, without `<collision>`, the
+/// default 2 cm capsule along it (to the tool 0.4 m out), dropped onto a table whose top is 0.1 m
+/// below the joint; returns the angle it comes to rest at [rad].
+fn rest_angle_on_table(with_box: bool) -> f64 {
+    let collision = if with_box {
+        r#"<collision><origin xyz="0.2 0 0" rpy="0 0 0"/><geometry><box size="0.4 0.04 0.1"/></geometry></collision>"#
+    } else {
+        ""
+    };
+    let urdf = format!(
+        r#"<robot name="bar"><link name="base"/><link name="bar"><inertial><origin xyz="0.2 0 0" rpy="0 0 0"/><mass value="1"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.014" iyz="0" izz="0.014"/></inertial>{collision}</link><joint name="q1" type="continuous"><parent link="base"/><child link="bar"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/></joint><link name="tip"/><joint name="tool" type="fixed"><parent link="bar"/><child link="tip"/><origin xyz="0.4 0 0" rpy="0 0 0"/></joint></robot>"#
+    );
+    let model = mechanics::urdf::from_urdf_str(&urdf).unwrap();
+    let b = ArmSpec::from_model(&model, &BuildOptions::default()).unwrap();
+    assert_eq!(b.spec.links[0].geometry.len(), usize::from(with_box));
+    let mut w = ArmWorld::new(&b.spec, StepOptions::default(), &[0.0], &[0.0]).unwrap();
+    let table = Material { friction: 0.5, restitution: 0.0 };
+    w.add_static_box(&Isometry3::translation(0.5, 0.0, -0.15), &Vector3::new(0.5, 0.3, 0.05), table);
+    for _ in 0..3000 {
+        w.step(&[0.0]).unwrap();
+    }
+    let mut q = [0.0];
+    w.joint_positions(&mut q);
+    q[0]
+}
+
+#[test]
+fn urdf_box_link_collides_as_a_box() {
+    // Rotating by θ about y lowers the box's far bottom corner (0.4, −0.05) to
+    // z = −0.4 sin θ − 0.05 cos θ: it rests where that is −0.1. A capsule of
+    // radius r along the link rests at 0.4 sin θ = 0.1 − r.
+    let solve = |f: &dyn Fn(f64) -> f64| {
+        let (mut lo, mut hi) = (0.0f64, 0.5f64);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 { lo = mid } else { hi = mid }
+        }
+        lo
+    };
+    let box_theta = solve(&|t: f64| 0.4 * t.sin() + 0.05 * t.cos() - 0.1);
+    let capsule_theta = solve(&|t: f64| 0.4 * t.sin() + 0.02 - 0.1);
+    let (with_box, capsule) = (rest_angle_on_table(true), rest_angle_on_table(false));
+    eprintln!(
+        "rest angle: box link {:.3}° (analytic {:.3}°), capsule link {:.3}° (analytic {:.3}°)",
+        with_box.to_degrees(),
+        box_theta.to_degrees(),
+        capsule.to_degrees(),
+        capsule_theta.to_degrees()
+    );
+    assert!((with_box - box_theta).abs() < 0.2f64.to_radians(), "box link rests at {with_box}, expected {box_theta}");
+    assert!((capsule - capsule_theta).abs() < 0.2f64.to_radians(), "capsule link rests at {capsule}, expected {capsule_theta}");
 }
