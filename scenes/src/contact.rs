@@ -991,7 +991,7 @@ fn frame_context<'a>(
     let shapes: Vec<draw::LinkShape> = spec
         .links
         .iter()
-        .map(|l| draw::LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+        .map(draw::LinkShape::of)
         .collect();
     let mut d = Data::new(model);
     fk_all(model, &mut d, q0)?;

@@ -1,6 +1,7 @@
 //! What a frame shows, as a `renders` draw list: base block, link capsules and
 //! joint discs of the physics body, and the analytic model as a ghost.
 
+use mechanics::chain::{Geometry, LinkGeometry};
 use nalgebra::{Isometry3, Point3, Vector3};
 use renders::{Color, DrawItem, DrawList, Material, Shape, Style};
 
@@ -24,9 +25,10 @@ fn solid(color: Color) -> Material {
     Material { color, style: Style::Solid }
 }
 
-/// One drawn link: its frame's pose in the world, its capsule (end points in
-/// the link frame [m]) and its joint (anchor point and unit axis, link frame).
-#[derive(Debug, Clone, Copy)]
+/// One drawn link: its capsule (end points in the link frame [m]) or, when
+/// the model gives them, its collision shapes, and its joint (anchor point
+/// and unit axis, link frame).
+#[derive(Debug, Clone)]
 pub struct LinkShape {
     /// Capsule start point, link frame [m].
     pub a: Point3<f64>,
@@ -36,6 +38,36 @@ pub struct LinkShape {
     pub joint_anchor: Point3<f64>,
     /// Joint axis (unit), link frame.
     pub joint_axis: Vector3<f64>,
+    /// The model's shapes in the link frame (drawn instead of the capsule).
+    pub geometry: Vec<LinkGeometry>,
+}
+
+impl LinkShape {
+    /// The drawing of an engine link: its capsule or geometry, and its joint.
+    pub fn of(l: &sim::LinkSpec) -> LinkShape {
+        LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis, geometry: l.geometry.clone() }
+    }
+}
+
+/// The draw shape of one piece of link geometry for a link frame at `pose`.
+fn geometry_shape(pose: &Isometry3<f64>, g: &LinkGeometry) -> Shape {
+    let p = pose * g.origin.to_isometry();
+    let along_z = |half: f64| (p * Point3::new(0.0, 0.0, -half), p * Point3::new(0.0, 0.0, half));
+    match &g.geometry {
+        Geometry::Box { size } => Shape::Cuboid { pose: p, half_extents: size * 0.5 },
+        Geometry::Cylinder { radius, length } => {
+            let (a, b) = along_z(0.5 * length);
+            Shape::Cylinder { a, b, radius: *radius }
+        }
+        Geometry::Capsule { radius, length } => {
+            let (a, b) = along_z(0.5 * length);
+            Shape::Capsule { a, b, radius: *radius }
+        }
+        Geometry::Sphere { radius } => Shape::Sphere { center: p * Point3::origin(), radius: *radius },
+        Geometry::Mesh { vertices, triangles } => {
+            Shape::TriMesh { vertices: vertices.iter().map(|v| p * v).collect(), indices: triangles.clone() }
+        }
+    }
 }
 
 /// Draw list of a planar arm whose link frames are `links` (x along the link,
@@ -49,6 +81,7 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
             b: Point3::new(l, 0.0, 0.0),
             joint_anchor: Point3::origin(),
             joint_axis: Vector3::z(),
+            geometry: Vec::new(),
         })
         .collect();
     let mut list = DrawList::default();
@@ -159,10 +192,12 @@ fn arm_bodies(
         material: solid(BASE_COLOR),
     });
     for (i, (pose, s)) in links.iter().zip(shapes).enumerate() {
-        list.items.push(DrawItem {
-            shape: Shape::Capsule { a: pose * s.a, b: pose * s.b, radius },
-            material: solid(link_color(i)),
-        });
+        if s.geometry.is_empty() {
+            list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a, b: pose * s.b, radius }, material: solid(link_color(i)) });
+        }
+        for g in &s.geometry {
+            list.items.push(DrawItem { shape: geometry_shape(pose, g), material: solid(link_color(i)) });
+        }
         let c = pose * s.joint_anchor;
         let axis = pose * s.joint_axis;
         list.items.push(DrawItem {
@@ -172,11 +207,47 @@ fn arm_bodies(
     }
     if let Some(ghost) = ghost {
         let lift = toward_viewer * 2.0 * radius; // in front of the body in planar views
+        let material = Material { color: GHOST_COLOR, style: Style::Ghost };
         for (pose, s) in ghost.iter().zip(shapes) {
-            list.items.push(DrawItem {
-                shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: 1.15 * radius },
-                material: Material { color: GHOST_COLOR, style: Style::Ghost },
-            });
+            if s.geometry.is_empty() {
+                list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: 1.15 * radius }, material });
+            }
+            let lifted = Isometry3::translation(lift.x, lift.y, lift.z) * pose;
+            for g in &s.geometry {
+                list.items.push(DrawItem { shape: geometry_shape(&lifted, g), material });
+            }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mechanics::transforms::Transform;
+    use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn links_with_model_geometry_are_drawn_as_their_shapes() {
+        let boxed = LinkGeometry { origin: Transform::from_xyz_rpy(Vector3::new(0.2, 0.0, 0.0), mechanics::transforms::Rpy::new(0.0, 0.0, 0.0)), geometry: Geometry::Box { size: Vector3::new(0.4, 0.04, 0.1) } };
+        let cylinder = LinkGeometry { origin: Transform::identity(), geometry: Geometry::Cylinder { radius: 0.03, length: 0.08 } };
+        let shape = LinkShape {
+            a: Point3::origin(),
+            b: Point3::new(0.4, 0.0, 0.0),
+            joint_anchor: Point3::origin(),
+            joint_axis: Vector3::y(),
+            geometry: vec![boxed, cylinder],
+        };
+        let pose = Isometry3::from_parts(nalgebra::Translation3::new(1.0, 0.0, 0.5), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5));
+        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", 0.0);
+        let of = |style: Style| list.items.iter().filter(move |it| it.material.style == style).map(|it| &it.shape);
+        // The body: the box at pose · (0.2, 0, 0) with half extents, the cylinder along the link's z; no capsule.
+        let boxes: Vec<_> = of(Style::Solid).filter_map(|s| if let Shape::Cuboid { pose: p, half_extents } = s { Some((p, half_extents)) } else { None }).collect();
+        let want = pose * Point3::new(0.2, 0.0, 0.0);
+        assert!(boxes.iter().any(|(p, h)| (p.translation.vector - want.coords).norm() < 1e-12 && (*h - Vector3::new(0.2, 0.02, 0.05)).norm() < 1e-12), "{boxes:?}");
+        let cyl = of(Style::Solid).find_map(|s| if let Shape::Cylinder { a, b, radius } = s { (*radius == 0.03).then_some((*a, *b)) } else { None }).expect("cylinder");
+        assert!(((cyl.1 - cyl.0) - pose.rotation * Vector3::new(0.0, 0.0, 0.08)).norm() < 1e-12);
+        assert!(!of(Style::Solid).any(|s| matches!(s, Shape::Capsule { .. })), "capsule drawn despite geometry");
+        // The ghost repeats the shapes (translucent).
+        assert_eq!(of(Style::Ghost).filter(|s| matches!(s, Shape::Cuboid { .. })).count(), 1);
     }
 }

@@ -954,7 +954,7 @@ pub fn run_redundancy(
             .spec
             .links
             .iter()
-            .map(|l| LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+            .map(LinkShape::of)
             .collect();
         let path = TaskPath::new(&scene.task, built.model.fkine(&scene.arm.q0).map_err(|source| SceneError::Model { scene: name.clone(), source })?);
         let trail: Vec<Point3<f64>> = (0..=60)

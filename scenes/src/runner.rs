@@ -206,7 +206,7 @@ pub fn run_scene(
     let shapes: Vec<draw::LinkShape> = spec
         .links
         .iter()
-        .map(|l| draw::LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis })
+        .map(draw::LinkShape::of)
         .collect();
     let steps_per_tick = scene.steps_per_tick();
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
