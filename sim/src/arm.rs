@@ -492,12 +492,7 @@ impl ArmWorld {
     /// Adds a fixed box (wall, table) of half extents `half` [m] at `pose`
     /// (world frame) with material `mat`.
     pub fn add_static_box(&mut self, pose: &Isometry3<f64>, half: &Vector3<f64>, mat: Material) -> ObjectId {
-        let b = self.world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(pose)));
-        let c = self.world.insert_collider(
-            ColliderBuilder::cuboid(half.x, half.y, half.z).friction(mat.friction).restitution(mat.restitution),
-            Some(b),
-        );
-        ObjectId(b, c)
+        self.add_static(pose, &Geometry::Box { size: half * 2.0 }, mat).expect("a box always builds")
     }
 
     /// Adds a dynamic box of half extents `half` [m] and mass `mass` [kg]
@@ -509,17 +504,33 @@ impl ArmWorld {
         mass: f64,
         mat: Material,
     ) -> Result<ObjectId, SimError> {
+        self.add_dynamic(pose, &Geometry::Box { size: half * 2.0 }, mass, mat)
+    }
+
+    /// Adds a fixed environment object of shape `shape` (box, cylinder along
+    /// its z, capsule, sphere or triangle mesh, as for link geometry) at
+    /// `pose` (world frame) with material `mat`. Errors on a mesh the engine
+    /// cannot build.
+    pub fn add_static(&mut self, pose: &Isometry3<f64>, shape: &Geometry, mat: Material) -> Result<ObjectId, SimError> {
+        let collider = object_collider(shape, mat)?;
+        let b = self.world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(pose)));
+        let c = self.world.insert_collider(collider, Some(b));
+        Ok(ObjectId(b, c))
+    }
+
+    /// Adds a dynamic environment object of shape `shape` and mass `mass`
+    /// [kg] (uniform density: the engine computes COM and inertia from the
+    /// shape) at `pose` (world frame) with material `mat`.
+    pub fn add_dynamic(&mut self, pose: &Isometry3<f64>, shape: &Geometry, mass: f64, mat: Material) -> Result<ObjectId, SimError> {
         if !(mass.is_finite() && mass > 0.0) {
             return Err(SimError::InvalidOption { name: "object mass", value: mass, rule: "must be > 0" });
         }
+        if matches!(shape, Geometry::Mesh { .. }) {
+            return Err(SimError::InvalidObject { reason: "a dynamic object needs a solid shape (box, cylinder, capsule, sphere), not a mesh".into() });
+        }
+        let collider = object_collider(shape, mat)?.mass(mass);
         let b = self.world.insert_body(RigidBodyBuilder::dynamic().pose(pose_to_glam(pose)).can_sleep(false));
-        let c = self.world.insert_collider(
-            ColliderBuilder::cuboid(half.x, half.y, half.z)
-                .mass(mass)
-                .friction(mat.friction)
-                .restitution(mat.restitution),
-            Some(b),
-        );
+        let c = self.world.insert_collider(collider, Some(b));
         Ok(ObjectId(b, c))
     }
 
@@ -591,6 +602,23 @@ fn collider(g: &LinkGeometry) -> Result<ColliderBuilder, String> {
         }
     };
     Ok(builder.position(pose_to_glam(&pose)).density(0.0))
+}
+
+/// The collider of an environment object of `shape` (centred on its body) with material `mat`.
+fn object_collider(shape: &Geometry, mat: Material) -> Result<ColliderBuilder, SimError> {
+    let g = LinkGeometry { origin: mechanics::transforms::Transform::identity(), geometry: shape.clone() };
+    for (what, v) in match shape {
+        Geometry::Box { size } => vec![("box size", size.min())],
+        Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => vec![("radius", *radius), ("length", *length)],
+        Geometry::Sphere { radius } => vec![("radius", *radius)],
+        Geometry::Mesh { .. } => vec![],
+    } {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimError::InvalidOption { name: what, value: v, rule: "object dimensions must be > 0" });
+        }
+    }
+    let builder = collider(&g).map_err(|reason| SimError::InvalidObject { reason })?;
+    Ok(builder.friction(mat.friction).restitution(mat.restitution))
 }
 
 /// The joint coordinate of a one-DOF rapier joint (unwrapped angle, or displacement).

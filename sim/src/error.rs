@@ -5,6 +5,12 @@ use thiserror::Error;
 /// Why a simulation could not be built or continued.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// An environment object cannot be built in the engine.
+    #[error("environment object: {reason}")]
+    InvalidObject {
+        /// What is wrong.
+        reason: String,
+    },
     /// A link's collision geometry cannot be built in the engine.
     #[error("link {link} geometry: {reason}")]
     Geometry {
