@@ -49,7 +49,7 @@ pub struct EvalArgs {
     /// manipulability, rne (τ for q, q̇, q̈ with gravity), inertia (M(q), n×n rows),
     /// gravity (g(q), the torque that holds the arm still), coriolis (C(q, q̇) q̇),
     /// fd (q̈ for --tau, by the articulated-body algorithm), energy (kinetic,
-    /// potential, total [J]). Missing --qd/--qdd default to zeros.
+    /// potential, total \[J\]). Missing --qd/--qdd default to zeros.
     #[arg(long, default_value = "fk")]
     pub what: String,
 }

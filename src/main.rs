@@ -41,12 +41,12 @@ enum Command {
 
 #[derive(clap::Args)]
 struct CompareArgs {
-    /// Contact scene file (TOML, with a [task]).
+    /// Contact scene file (TOML, with a `[task]`).
     scene: PathBuf,
     /// Controllers to compare, comma-separated (e.g. force,hybrid,impedance,stiffness,restoring_force).
     #[arg(long, value_delimiter = ',', required = true)]
     controllers: Vec<String>,
-    /// Output root folder; the comparison goes to <out>/<scene>/compare/.
+    /// Output root folder; the comparison goes to `<out>/<scene>/compare/`.
     #[arg(long, default_value = "out")]
     out: PathBuf,
     /// Skip the frame strips (no GPU adapter needed).

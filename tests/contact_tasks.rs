@@ -32,8 +32,8 @@ fn run(scene: &Scene, kind: &str) -> ContactRun {
     simulate(scene, kind, &|_, _| false, &mut |_, _, _| Ok(()), &mut |_| {}).unwrap()
 }
 
-/// Reference penetration along −n at the last sample: −n · (p_d − p) [m],
-/// and the normal force there [N].
+/// Reference penetration along −n at the last sample: −n · (p_d − p) \[m\],
+/// and the normal force there \[N\].
 fn final_penetration_and_force(r: &ContactRun) -> (f64, f64) {
     let k = r.log.t.len() - 1;
     let n: Vector3<f64> = r.geometry.normal;
@@ -54,7 +54,7 @@ fn force_control_presses_wall_at_10n_within_2_percent_planar_rr_and_puma560() {
     }
 }
 
-/// Stick-to-slip friction reversal excluded from the 5 % force band [s] (bounded separately).
+/// Stick-to-slip friction reversal excluded from the 5 % force band \[s\] (bounded separately).
 const TRANSITION: f64 = 0.015;
 
 #[test]

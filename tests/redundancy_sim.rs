@@ -19,7 +19,7 @@ fn with_limits(model: &Model, limit: f64) -> Model {
 }
 
 /// Runs `seconds` of null-space motion at 1 kHz; returns (largest joint
-/// displacement [rad], largest hand drift [m]).
+/// displacement \[rad\], largest hand drift \[m\]).
 fn null_space_run<const M: usize, const N: usize>(
     model: &Model,
     rows: [usize; M],

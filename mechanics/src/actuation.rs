@@ -23,7 +23,7 @@
 //!
 //! f = W τ,  W = T_actᵀ (3 × 6),  τᵀ δq_act = fᵀ δx for every δx,
 //!
-//! where f = (fₓ [N], f_y [N], n [N·m]) about the plate centre in Σ0 axes is the
+//! where f = (fₓ \[N\], f_y \[N\], n [N·m]) about the plate centre in Σ0 axes is the
 //! wrench the plate exerts on its environment in statics (the same convention
 //! as [`Parallel3Rrr::actuator_torques`]; the three base columns of W are that
 //! method's T_θᵀ = J⁻¹ᵀ, J = A⁻¹B), and in dynamics the plate-space generalised
@@ -130,9 +130,9 @@ pub struct RedundantActuation {
     pub w: SMatrix<f64, 3, 6>,
     /// W⁺ = Wᵀ(WWᵀ)⁻¹ (6 × 3): minimum-norm torques per unit wrench.
     pub w_pinv: SMatrix<f64, 6, 3>,
-    /// N (6 × 3): orthonormal columns with W N = 0 (internal-force directions) [dimensionless].
+    /// N (6 × 3): orthonormal columns with W N = 0 (internal-force directions) \[dimensionless\].
     pub n: SMatrix<f64, 6, 3>,
-    /// Elbow angles αᵢ [rad] of the configuration (relative to the proximal link).
+    /// Elbow angles αᵢ \[rad\] of the configuration (relative to the proximal link).
     pub elbow_angles: [f64; 3],
 }
 
@@ -148,7 +148,7 @@ fn unit(a: f64) -> Vector2<f64> {
 }
 
 impl RedundantActuation {
-    /// The map at active angles θ [rad] and plate pose (x, y, φ) (a closed
+    /// The map at active angles θ \[rad\] and plate pose (x, y, φ) (a closed
     /// configuration, e.g. IK or FK output, or measured angles with their FK).
     /// Errors: a sub-arm at a serial singularity (Jᵢ singular) or W of rank < 3.
     pub fn new(model: &Parallel3Rrr, theta: &[f64; 3], pose: &PlanarPose) -> Result<Self, ActuationError> {
@@ -287,7 +287,7 @@ pub fn plate_force_of_base_torques(map: &RedundantActuation, tau_a: &Vector3<f64
 
 impl WireMechanism {
     /// §8.2 internal force of a 4-wire body at `pose`: (t_p, n) with t_p = −W⁺ w_ext
-    /// the minimum-norm tensions [N] (may be negative: not yet feasible) and n the
+    /// the minimum-norm tensions \[N\] (may be negative: not yet feasible) and n the
     /// unit null vector of the structure matrix (W n = 0), signed so that Σ nᵢ > 0
     /// (for an all-positive n, adding λ n with λ > 0 is pretension). Every
     /// solution of W t = −w_ext is t_p + λ n. Errors for m ≠ 4 or rank W < 3.
@@ -300,7 +300,7 @@ impl WireMechanism {
     }
 
     /// §8.2 stiffness K [N/m, N/rad; N·m/m, N·m/rad] of the body at `pose` with
-    /// the wire tensions `t` [N] held fixed (force-controlled wires, module doc):
+    /// the wire tensions `t` \[N\] held fixed (force-controlled wires, module doc):
     /// K = −∂(W(x) t)/∂x = Σ (tᵢ/Lᵢ) Eᵢᵀ(I − uᵢuᵢᵀ)Eᵢ + diag(0, 0, Σ tᵢ rᵢ·uᵢ),
     /// x = (x, y, φ). A small push δw on the body (Σ0 axes, about its centre)
     /// moves it by δx ≈ K⁻¹ δw. Gravity is constant and adds nothing.

@@ -8,12 +8,12 @@ use crate::arms::PlanarRr;
 use crate::dynamics::Dynamics;
 use crate::error::ModelError;
 
-/// A mechanism whose potential energy V(q) [J] can be evaluated (gravity;
+/// A mechanism whose potential energy V(q) \[J\] can be evaluated (gravity;
 /// springs, if a model has them). Its zero is the model's choice (the builtin
 /// planar arms: height y = 0 of Σ0); only differences matter. Then
 /// g(q) = ∂V/∂q, the gravity term of [`Dynamics::bias_into`].
 pub trait PotentialEnergy: Dynamics {
-    /// V(q) [J] for joint positions `q` (length [`Dynamics::dof`]), using the
+    /// V(q) \[J\] for joint positions `q` (length [`Dynamics::dof`]), using the
     /// model's workspace for any kinematics it needs.
     fn potential_energy_at(&self, data: &mut Self::Data, q: &[f64]) -> f64;
 }
@@ -40,7 +40,7 @@ fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), Mode
     }
 }
 
-/// §6.3 kinetic energy T = ½ q̇ᵀ M(q) q̇ [J] of any [`Dynamics`] model.
+/// §6.3 kinetic energy T = ½ q̇ᵀ M(q) q̇ \[J\] of any [`Dynamics`] model.
 /// Errors when q, q̇ or the workspace do not have the model's dof.
 pub fn kinetic_energy<D: Dynamics>(
     model: &D,
@@ -66,7 +66,7 @@ pub fn kinetic_energy<D: Dynamics>(
     Ok(0.5 * t)
 }
 
-/// §6.3 total mechanical energy E = T + V [J] of a model with a potential.
+/// §6.3 total mechanical energy E = T + V \[J\] of a model with a potential.
 pub fn total_energy<D: PotentialEnergy>(
     model: &D,
     data: &mut D::Data,
@@ -78,7 +78,7 @@ pub fn total_energy<D: PotentialEnergy>(
     Ok(t + model.potential_energy_at(data, q))
 }
 
-/// §6.3 mechanical power the joint torques put in, P = τᵀ q̇ [W]
+/// §6.3 mechanical power the joint torques put in, P = τᵀ q̇ \[W\]
 /// (N·m · rad/s for revolute joints, N · m/s for prismatic ones).
 /// Panics if the lengths differ.
 pub fn power(tau: &[f64], qd: &[f64]) -> f64 {

@@ -67,8 +67,8 @@ impl JointFriction {
     }
 }
 
-/// Writes the smooth friction torques of every joint, out[i] =
-/// `friction[i].torque(qd[i])`. Panics if the lengths differ.
+/// Writes the smooth friction torques of every joint, `out[i] =
+/// friction[i].torque(qd[i])`. Panics if the lengths differ.
 pub fn friction_torques_into(friction: &[JointFriction], qd: &[f64], out: &mut [f64]) {
     assert!(friction.len() == qd.len() && out.len() == qd.len(), "friction_torques_into: length mismatch");
     for ((o, f), v) in out.iter_mut().zip(friction).zip(qd) {

@@ -6,7 +6,7 @@
 //! # Conventions
 //! Everything in the x–y plane of Σ0 (the hand's base frame). Contact k (k = 0, 1)
 //! is a point contact with Coulomb friction at cₖ with unit normal nₖ pointing
-//! **into** the object and tangent tₖ = e_z × nₖ. The contact force fₖ [N] is the
+//! **into** the object and tangent tₖ = e_z × nₖ. The contact force fₖ \[N\] is the
 //! force finger k applies on the object, fₖ = f_nₖ nₖ + f_tₖ tₖ, stacked as
 //! f = [f₀ₓ, f₀ᵧ, f₁ₓ, f₁ᵧ] (Σ0 axes). The object wrench they produce about the
 //! object centre o is G f with G = [I₂ I₂; (c₀ − o)×· (c₁ − o)×·] (3 × 4, rows
@@ -48,16 +48,16 @@ use crate::parallel::Branch;
 /// One planar RR finger: base in Σ0 and two link lengths (§7.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RrFinger {
-    /// Base joint position in Σ0 [m].
+    /// Base joint position in Σ0 \[m\].
     pub base: Vector2<f64>,
-    /// Proximal link length [m].
+    /// Proximal link length \[m\].
     pub l1: f64,
-    /// Distal link length (to the fingertip) [m].
+    /// Distal link length (to the fingertip) \[m\].
     pub l2: f64,
 }
 
 impl RrFinger {
-    /// Fingertip position in Σ0 [m] for joint angles q = (q1 absolute from x, q2 relative) [rad].
+    /// Fingertip position in Σ0 \[m\] for joint angles q = (q1 absolute from x, q2 relative) \[rad\].
     pub fn fk(&self, q: &[f64; 2]) -> Vector2<f64> {
         let (s1, c1) = q[0].sin_cos();
         let (s12, c12) = (q[0] + q[1]).sin_cos();
@@ -69,11 +69,11 @@ impl RrFinger {
         let (s12, c12) = (q[0] + q[1]).sin_cos();
         Matrix2::new(-self.l1 * s1 - self.l2 * s12, -self.l2 * s12, self.l1 * c1 + self.l2 * c12, self.l2 * c12)
     }
-    /// Elbow (joint 2) position in Σ0 [m] for joint angles q [rad].
+    /// Elbow (joint 2) position in Σ0 \[m\] for joint angles q \[rad\].
     pub fn elbow(&self, q: &[f64; 2]) -> Vector2<f64> {
         self.base + self.l1 * Vector2::new(q[0].cos(), q[0].sin())
     }
-    /// Jacobian (2 × 2, §4/§5) of a point `p` (Σ0 [m]) fixed on the distal link:
+    /// Jacobian (2 × 2, §4/§5) of a point `p` (Σ0 \[m\]) fixed on the distal link:
     /// ṗ = J q̇, and a force f applied at p needs the joint torques τ = Jᵀ f.
     /// Column j is e_z × (p − joint j). At p = [`Self::fk`] it equals [`Self::jacobian`];
     /// with a round fingertip the contact point sits off the link tip and this is
@@ -99,12 +99,12 @@ impl RrFinger {
     }
 }
 
-/// A rigid disk object (§7.2): radius [m], mass [kg], inertia about its centre [kg·m²].
+/// A rigid disk object (§7.2): radius \[m\], mass \[kg\], inertia about its centre [kg·m²].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiskObject {
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
     /// Inertia about the centre, around z [kg·m²].
     pub inertia: f64,
@@ -118,9 +118,9 @@ pub struct TwoFingerHand {
     pub fingers: [RrFinger; 2],
     /// Coulomb friction coefficient μ at both contacts.
     pub mu: f64,
-    /// Minimum normal force (squeeze margin) f_min [N].
+    /// Minimum normal force (squeeze margin) f_min \[N\].
     pub min_normal_force: f64,
-    /// Maximum normal force per finger f_max [N] (`f64::INFINITY` for none).
+    /// Maximum normal force per finger f_max \[N\] (`f64::INFINITY` for none).
     pub max_normal_force: f64,
     /// The grasped object.
     pub object: DiskObject,
@@ -149,13 +149,13 @@ pub fn two_finger_hand() -> TwoFingerHand {
     }
 }
 
-/// Object centre [m] of the builtin nominal grasp.
+/// Object centre \[m\] of the builtin nominal grasp.
 pub const HAND_NOMINAL_CENTRE: [f64; 2] = [0.0, 0.10];
 
-/// A contact (§7.2): point in Σ0 [m] and unit normal into the object.
+/// A contact (§7.2): point in Σ0 \[m\] and unit normal into the object.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
-    /// Contact point in Σ0 [m].
+    /// Contact point in Σ0 \[m\].
     pub point: Vector2<f64>,
     /// Unit normal, pointing into the object.
     pub normal: Vector2<f64>,
@@ -172,11 +172,11 @@ impl Contact {
 /// angles that put the fingertips on them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grasp {
-    /// Object centre o in Σ0 [m] (wrench reference point).
+    /// Object centre o in Σ0 \[m\] (wrench reference point).
     pub object_centre: Vector2<f64>,
     /// Contacts of finger 0 and finger 1.
     pub contacts: [Contact; 2],
-    /// Finger joint angles [[q1, q2] finger 0, [q1, q2] finger 1] [rad].
+    /// Finger joint angles [[q1, q2] finger 0, [q1, q2] finger 1] \[rad\].
     pub finger_q: [[f64; 2]; 2],
 }
 
@@ -188,9 +188,9 @@ pub enum HandError {
     Unreachable {
         /// Finger index.
         finger: usize,
-        /// Contact x [m].
+        /// Contact x \[m\].
         x: f64,
-        /// Contact y [m].
+        /// Contact y \[m\].
         y: f64,
     },
     /// No contact forces inside the friction cones (with f_min ≤ f_n ≤ f_max) resist the wrench.
@@ -200,9 +200,9 @@ pub enum HandError {
         wrench: [f64; 3],
         /// Friction coefficient.
         mu: f64,
-        /// Squeeze margin [N].
+        /// Squeeze margin \[N\].
         f_min: f64,
-        /// Finger strength [N].
+        /// Finger strength \[N\].
         f_max: f64,
         /// Solver verdict.
         status: String,
@@ -218,13 +218,13 @@ pub enum HandError {
 /// Result of the grasp-force solver (§7.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraspForces {
-    /// Contact forces f = [f₀ₓ, f₀ᵧ, f₁ₓ, f₁ᵧ] on the object, Σ0 axes [N].
+    /// Contact forces f = [f₀ₓ, f₀ᵧ, f₁ₓ, f₁ᵧ] on the object, Σ0 axes \[N\].
     pub forces: Vector4<f64>,
-    /// Normal components f_nₖ [N].
+    /// Normal components f_nₖ \[N\].
     pub normal: [f64; 2],
-    /// Tangential components f_tₖ along tₖ [N].
+    /// Tangential components f_tₖ along tₖ \[N\].
     pub tangential: [f64; 2],
-    /// Component of f along the unit internal-force direction of [`TwoFingerHand::internal_force`] [N].
+    /// Component of f along the unit internal-force direction of [`TwoFingerHand::internal_force`] \[N\].
     pub internal: f64,
     /// Finger joint torques τ = J_hᵀ f [N·m] (finger 0 q1, q2, finger 1 q1, q2).
     pub torques: Vector4<f64>,
@@ -257,8 +257,8 @@ impl TwoFingerHand {
         Vector3::new(f.x, f.y, 0.0)
     }
 
-    /// A grasp of the disk centred at `centre` [m], finger k touching it at polar
-    /// angle `angles[k]` [rad] on its rim (normal towards the centre), elbows on
+    /// A grasp of the disk centred at `centre` \[m\], finger k touching it at polar
+    /// angle `angles[k]` \[rad\] on its rim (normal towards the centre), elbows on
     /// `elbows[k]`. Errors if a fingertip is out of reach.
     pub fn grasp_disk(&self, centre: Vector2<f64>, angles: [f64; 2], elbows: [Branch; 2]) -> Result<Grasp, HandError> {
         let mut contacts = [Contact { point: centre, normal: Vector2::x() }; 2];
@@ -410,8 +410,8 @@ impl TwoFingerHand {
         })
     }
 
-    /// A grasp of the disk centred at `centre` [m] read from the centres `tips`
-    /// [m] of round fingertips (`tips[k]` = [`RrFinger::fk`] of `finger_q[k]`):
+    /// A grasp of the disk centred at `centre` \[m\] read from the centres `tips`
+    /// \[m\] of round fingertips (`tips[k]` = [`RrFinger::fk`] of `finger_q[k]`):
     /// normal nₖ = (centre − tipₖ)/|centre − tipₖ| (into the object), contact point
     /// cₖ = centre − r nₖ on the rim (r = object radius; a touching fingertip of
     /// radius ρ has its centre at cₖ − ρ nₖ). The grasp a controller sees when it
@@ -457,7 +457,7 @@ impl TwoFingerHand {
     /// The solver problem of [`Self::grasp_forces`] reduced to its one free
     /// parameter: every f with G f = −w_ext is f = f_p + λ e, f_p the minimum-norm
     /// solution (f_p ⊥ e), e the unit internal force ([`Self::internal_force`]),
-    /// λ the internal (squeezing) force [N]. Returns (f_p, e, λ_lo, λ_hi): the
+    /// λ the internal (squeezing) force \[N\]. Returns (f_p, e, λ_lo, λ_hi): the
     /// cones and normal bounds hold exactly for λ ∈ [λ_lo, λ_hi] (empty when
     /// λ_lo > λ_hi). Allocation-free. Errors if G has rank < 3 (coincident contacts).
     pub fn internal_force_interval(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<(Vector4<f64>, Vector4<f64>, f64, f64), HandError> {

@@ -17,8 +17,8 @@ use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::error::{finite, non_negative, ModelError};
 
-/// §6.1 moment of inertia of a uniform thin rod of mass `mass` [kg] and length
-/// `length` [m] about an axis through its centre, perpendicular to the rod:
+/// §6.1 moment of inertia of a uniform thin rod of mass `mass` \[kg\] and length
+/// `length` \[m\] about an axis through its centre, perpendicular to the rod:
 /// I = m L² / 12 [kg·m²].
 pub fn rod_inertia_centre(mass: f64, length: f64) -> f64 {
     mass * length * length / 12.0
@@ -32,7 +32,7 @@ pub fn rod_inertia_end(mass: f64, length: f64) -> f64 {
 }
 
 /// §6.1 inertia tensor of a solid uniform box (cuboid) about its centre, axes
-/// along its edges. `size` = full edge lengths (a, b, c) along (x, y, z) [m]:
+/// along its edges. `size` = full edge lengths (a, b, c) along (x, y, z) \[m\]:
 /// diag(m(b² + c²), m(a² + c²), m(a² + b²)) / 12 [kg·m²].
 pub fn box_inertia(mass: f64, size: Vector3<f64>) -> Matrix3<f64> {
     let (a2, b2, c2) = (size.x * size.x, size.y * size.y, size.z * size.z);
@@ -40,7 +40,7 @@ pub fn box_inertia(mass: f64, size: Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// §6.1 inertia tensor of a solid uniform circular cylinder of radius
-/// `radius` and length `length` [m] about its centre, its axis along z:
+/// `radius` and length `length` \[m\] about its centre, its axis along z:
 /// I_zz = m r²/2 (about the axis), I_xx = I_yy = m(3r² + L²)/12 (transverse)
 /// [kg·m²]. As r → 0 the transverse moment is the rod's m L²/12.
 pub fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> Matrix3<f64> {
@@ -49,15 +49,15 @@ pub fn cylinder_inertia(mass: f64, radius: f64, length: f64) -> Matrix3<f64> {
     Matrix3::from_diagonal(&Vector3::new(transverse, transverse, 0.5 * mass * r2))
 }
 
-/// §6.1 inertia tensor of a solid uniform sphere of radius `radius` [m] about
+/// §6.1 inertia tensor of a solid uniform sphere of radius `radius` \[m\] about
 /// its centre: (2/5) m r² E [kg·m²] (any axes).
 pub fn sphere_inertia(mass: f64, radius: f64) -> Matrix3<f64> {
     Matrix3::identity() * (0.4 * mass * radius * radius)
 }
 
 /// §6.1 parallel-axis theorem, full tensor: the inertia about a point O of a
-/// body of mass `mass` [kg] whose inertia about its centre of mass G is
-/// `inertia_com`, with `r` the vector from O to G [m] (the sign of r does not
+/// body of mass `mass` \[kg\] whose inertia about its centre of mass G is
+/// `inertia_com`, with `r` the vector from O to G \[m\] (the sign of r does not
 /// matter), all in the same axes:
 /// I_O = I_G + m (|r|² E − r rᵀ) [kg·m²].
 pub fn parallel_axis(inertia_com: &Matrix3<f64>, mass: f64, r: &Vector3<f64>) -> Matrix3<f64> {
@@ -66,12 +66,12 @@ pub fn parallel_axis(inertia_com: &Matrix3<f64>, mass: f64, r: &Vector3<f64>) ->
 
 /// §6.1 the parallel-axis theorem read backwards: the inertia about the centre
 /// of mass G from the inertia `inertia_o` about a point O, with `r` the vector
-/// from O to G [m]: I_G = I_O − m (|r|² E − r rᵀ) [kg·m²].
+/// from O to G \[m\]: I_G = I_O − m (|r|² E − r rᵀ) [kg·m²].
 pub fn parallel_axis_to_com(inertia_o: &Matrix3<f64>, mass: f64, r: &Vector3<f64>) -> Matrix3<f64> {
     inertia_o - point_mass_inertia(mass, r)
 }
 
-/// §6.1 inertia of a point mass `mass` [kg] at `r` [m] about the origin:
+/// §6.1 inertia of a point mass `mass` \[kg\] at `r` \[m\] about the origin:
 /// m (|r|² E − r rᵀ) [kg·m²] — the term the parallel-axis theorem adds.
 pub fn point_mass_inertia(mass: f64, r: &Vector3<f64>) -> Matrix3<f64> {
     (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * mass
@@ -91,7 +91,7 @@ pub fn rotate_inertia(rot: &Matrix3<f64>, inertia_b: &Matrix3<f64>) -> Matrix3<f
 pub enum InertiaViolation {
     /// The mass is not finite and > 0 (a physical body has positive mass).
     NonPositiveMass {
-        /// The offending mass [kg].
+        /// The offending mass \[kg\].
         mass: f64,
     },
     /// An entry of the tensor is NaN or infinite.
@@ -153,7 +153,7 @@ fn symmetrised(i: &Matrix3<f64>) -> Matrix3<f64> {
 /// (its largest absolute entry).
 pub const REALISABILITY_RELATIVE_TOLERANCE: f64 = 1e-9;
 
-/// §6.1 checks that `mass` [kg] and `inertia` (about the centre of mass, any
+/// §6.1 checks that `mass` \[kg\] and `inertia` (about the centre of mass, any
 /// axes) [kg·m²] describe a physical rigid body: mass > 0, finite entries,
 /// symmetric, positive semi-definite, and principal moments satisfying the
 /// triangle inequality. Each comparison allows
@@ -199,7 +199,7 @@ pub fn is_physically_realisable(mass: f64, inertia: &Matrix3<f64>) -> bool {
 }
 
 /// §6.2.1 Newton's equation of one rigid body: the net external force
-/// f = m a_G [N] needed for the centre-of-mass acceleration `a_com` [m/s²]
+/// f = m a_G \[N\] needed for the centre-of-mass acceleration `a_com` [m/s²]
 /// (any inertial-frame axes; with gravity g the applied force is m (a_G − g)).
 pub fn newton_force(mass: f64, a_com: &Vector3<f64>) -> Vector3<f64> {
     a_com * mass
@@ -219,9 +219,9 @@ pub fn euler_moment(inertia_com: &Matrix3<f64>, omega: &Vector3<f64>, omega_dot:
 /// of mass in the link frame Σi, inertia tensor about the COM in Σi's axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidBodyInertia {
-    /// Mass m [kg] (≥ 0; 0 for a massless link or a lumped rotor inertia).
+    /// Mass m \[kg\] (≥ 0; 0 for a massless link or a lumped rotor inertia).
     pub mass: f64,
-    /// Centre of mass in the link frame Σi [m].
+    /// Centre of mass in the link frame Σi \[m\].
     pub com: Vector3<f64>,
     /// Inertia tensor about the centre of mass, Σi's axes [kg·m²] (symmetric PSD).
     pub inertia: Matrix3<f64>,
@@ -261,7 +261,7 @@ impl RigidBodyInertia {
         RigidBodyInertia { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }
     }
 
-    /// A point mass `mass` [kg] at `com` [m] (zero tensor about the COM).
+    /// A point mass `mass` \[kg\] at `com` \[m\] (zero tensor about the COM).
     pub fn point_mass(mass: f64, com: Vector3<f64>) -> Self {
         RigidBodyInertia { mass, com, inertia: Matrix3::zeros() }
     }
@@ -283,7 +283,7 @@ impl RigidBodyInertia {
         check_physically_realisable(self.mass, &self.inertia)
     }
 
-    /// §6.1 the tensor about the link-frame point `point` [m], Σi's axes, by the
+    /// §6.1 the tensor about the link-frame point `point` \[m\], Σi's axes, by the
     /// parallel-axis theorem (r = com − point) [kg·m²].
     pub fn inertia_about(&self, point: &Vector3<f64>) -> Matrix3<f64> {
         parallel_axis(&self.inertia, self.mass, &(self.com - point))
@@ -307,7 +307,7 @@ impl RigidBodyInertia {
         RigidBodyInertia { mass, com, inertia }
     }
 
-    /// §6.3 kinetic energy ½ m |v_G|² + ½ ωᵀ I ω [J] for the COM velocity
+    /// §6.3 kinetic energy ½ m |v_G|² + ½ ωᵀ I ω \[J\] for the COM velocity
     /// `v_com` [m/s] and angular velocity `omega` [rad/s], both in the axes of
     /// the frame the tensor is expressed in.
     pub fn kinetic_energy(&self, v_com: &Vector3<f64>, omega: &Vector3<f64>) -> f64 {

@@ -3,7 +3,7 @@
 //! analytic model): classical Runge–Kutta 4 and semi-implicit (symplectic)
 //! Euler, over any [`Dynamics`] model.
 //!
-//! The state is (q, q̇), advanced in place by one step of length h [s]. q̈ comes
+//! The state is (q, q̇), advanced in place by one step of length h \[s\]. q̈ comes
 //! from [`dynamics::forward_dynamics`](crate::dynamics::forward_dynamics)
 //! (Cholesky of M). All scratch space lives in an [`IntegratorWork`] made once;
 //! a step allocates nothing.
@@ -56,7 +56,7 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// One step of length `h` [s] with torque `tau` held constant over the step.
+    /// One step of length `h` \[s\] with torque `tau` held constant over the step.
     #[allow(clippy::too_many_arguments)]
     pub fn step<D: Dynamics>(
         self,
@@ -91,7 +91,7 @@ fn check_entry<D: Dynamics>(model: &D, work: &IntegratorWork, q: &[f64], qd: &[f
     Ok(n)
 }
 
-/// Semi-implicit (symplectic) Euler step of length `h` [s], torque `tau`
+/// Semi-implicit (symplectic) Euler step of length `h` \[s\], torque `tau`
 /// constant over the step, advancing (q, q̇) in place:
 /// q̇ₖ₊₁ = q̇ₖ + h q̈(qₖ, q̇ₖ, τ), qₖ₊₁ = qₖ + h q̇ₖ₊₁ (rapier's scheme).
 /// Errors on wrong lengths or a singular M(q).
@@ -115,7 +115,7 @@ pub fn semi_implicit_euler_step<D: Dynamics>(
     Ok(())
 }
 
-/// Classical RK4 step of length `h` [s] with torque `tau` held constant over
+/// Classical RK4 step of length `h` \[s\] with torque `tau` held constant over
 /// the step (zero-order hold, as a digital controller applies it), advancing
 /// (q, q̇) in place. Errors on wrong lengths or a singular M(q).
 pub fn rk4_step<D: Dynamics>(
@@ -132,7 +132,7 @@ pub fn rk4_step<D: Dynamics>(
     rk4_core(model, data, work, 0.0, h, q, qd, &mut |_, _, _, out: &mut [f64]| out.copy_from_slice(tau))
 }
 
-/// Classical RK4 step of length `h` [s] from time `t` [s] with a torque law
+/// Classical RK4 step of length `h` \[s\] from time `t` \[s\] with a torque law
 /// τ(t, q, q̇) evaluated at every stage: `tau_fn(t, q, qd, tau_out)` writes τ
 /// into `tau_out` (length dof). Advances (q, q̇) in place; errors on wrong
 /// lengths or a singular M(q).

@@ -66,9 +66,9 @@ pub(crate) struct LinkConst {
     pub(crate) prismatic: bool,
     /// C_i: F_i before the joint motion, in F_{i−1}.
     pub(crate) place: Place,
-    /// Link mass [kg].
+    /// Link mass \[kg\].
     pub(crate) mass: f64,
-    /// Centre of mass in F_i [m].
+    /// Centre of mass in F_i \[m\].
     pub(crate) com: Vector3<f64>,
     /// Inertia about the COM, F_i axes [kg·m²].
     pub(crate) inertia_com: Matrix3<f64>,
@@ -110,9 +110,9 @@ impl LinkConst {
 pub(crate) struct RneaLink {
     /// Rotation of F_i in F_{i−1}.
     pub(crate) r: Matrix3<f64>,
-    /// Origin of F_i in F_{i−1} [m].
+    /// Origin of F_i in F_{i−1} \[m\].
     pub(crate) p: Vector3<f64>,
-    /// Inertial force F_i = m p̈_c [N].
+    /// Inertial force F_i = m p̈_c \[N\].
     pub(crate) f: Vector3<f64>,
     /// Inertial moment about F_i's origin, N_i + c × F_i [N·m].
     pub(crate) n: Vector3<f64>,
@@ -124,13 +124,13 @@ pub(crate) struct RneaLink {
 pub(crate) struct WorldLink {
     /// Rotation of F_i in the reference frame.
     pub(crate) rot: Matrix3<f64>,
-    /// Origin of F_i in the reference frame [m].
+    /// Origin of F_i in the reference frame \[m\].
     pub(crate) pos: Vector3<f64>,
     /// Motion subspace S_i, linear part (velocity of the body point at the reference origin per unit q̇).
     pub(crate) s_lin: Vector3<f64>,
     /// Motion subspace S_i, angular part.
     pub(crate) s_ang: Vector3<f64>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub(crate) mass: f64,
     /// First moment m c (c = COM in the reference frame) [kg·m].
     pub(crate) h: Vector3<f64>,

@@ -10,8 +10,8 @@
 //! a distal link of length L2 to the passive plate joint Cᵢ = p + R(φ) pᵢ, where
 //! pᵢ lies in the plate frame on a circle of radius Rp (default at the same
 //! angles as the base joints). The plate pose is [`PlanarPose`] (x, y, φ): the
-//! position p of the plate centre (which is also its centre of mass) in Σ0 [m]
-//! and its angle φ [rad] from the x-axis of Σ0. θᵢ is measured from the x-axis
+//! position p of the plate centre (which is also its centre of mass) in Σ0 \[m\]
+//! and its angle φ \[rad\] from the x-axis of Σ0. θᵢ is measured from the x-axis
 //! of Σ0 (absolute angle of the proximal link), not from the radial direction.
 //!
 //! # Branches
@@ -57,25 +57,25 @@ use thiserror::Error;
 
 use crate::error::{non_negative, positive, ModelError};
 
-/// Closure residual [m] below which a forward-kinematics root is accepted as an
+/// Closure residual \[m\] below which a forward-kinematics root is accepted as an
 /// assembly mode (max over sub-arms of | |Cᵢ − Eᵢ| − L2 |).
 pub const FK_CLOSURE_TOL: f64 = 1e-10;
 
-/// A planar rigid-body pose (x, y, φ) in Σ0: position [m] of the body's
-/// reference point and angle [rad] of its frame from the x-axis of Σ0. Shared by
+/// A planar rigid-body pose (x, y, φ) in Σ0: position \[m\] of the body's
+/// reference point and angle \[rad\] of its frame from the x-axis of Σ0. Shared by
 /// the 3-RRR plate (§7.1), the grasped object (§7.2) and the wire-driven body (§7.3).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlanarPose {
-    /// x of the reference point in Σ0 [m].
+    /// x of the reference point in Σ0 \[m\].
     pub x: f64,
-    /// y of the reference point in Σ0 [m].
+    /// y of the reference point in Σ0 \[m\].
     pub y: f64,
-    /// Orientation [rad], counter-clockwise from the x-axis of Σ0.
+    /// Orientation \[rad\], counter-clockwise from the x-axis of Σ0.
     pub phi: f64,
 }
 
 impl PlanarPose {
-    /// A pose from x [m], y [m], φ [rad].
+    /// A pose from x \[m\], y \[m\], φ \[rad\].
     pub const fn new(x: f64, y: f64, phi: f64) -> Self {
         Self { x, y, phi }
     }
@@ -87,7 +87,7 @@ impl PlanarPose {
     pub fn from_vector(v: &Vector3<f64>) -> Self {
         Self::new(v[0], v[1], v[2])
     }
-    /// Position (x, y) [m].
+    /// Position (x, y) \[m\].
     pub fn position(&self) -> Vector2<f64> {
         Vector2::new(self.x, self.y)
     }
@@ -95,12 +95,12 @@ impl PlanarPose {
     pub fn rotate(&self, v: &Vector2<f64>) -> Vector2<f64> {
         rot(self.phi, v)
     }
-    /// A body-frame point expressed in Σ0: p + R(φ) v [m].
+    /// A body-frame point expressed in Σ0: p + R(φ) v \[m\].
     pub fn transform_point(&self, v: &Vector2<f64>) -> Vector2<f64> {
         self.position() + self.rotate(v)
     }
-    /// Distance between two poses: sqrt(Δx² + Δy² + (ℓ Δφ)²) [m], Δφ wrapped to
-    /// (−π, π], `length` ℓ [m] converting angle to length (e.g. Rp).
+    /// Distance between two poses: sqrt(Δx² + Δy² + (ℓ Δφ)²) \[m\], Δφ wrapped to
+    /// (−π, π], `length` ℓ \[m\] converting angle to length (e.g. Rp).
     pub fn distance(&self, other: &PlanarPose, length: f64) -> f64 {
         let dphi = wrap_angle(self.phi - other.phi);
         ((self.x - other.x).powi(2) + (self.y - other.y).powi(2) + (length * dphi).powi(2)).sqrt()
@@ -113,7 +113,7 @@ impl std::fmt::Display for PlanarPose {
     }
 }
 
-/// Wraps an angle [rad] to (−π, π].
+/// Wraps an angle \[rad\] to (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut r = a.rem_euclid(two_pi);
@@ -191,30 +191,30 @@ impl Branches {
 /// parameters of its two moving links (uniform planar links, SPEC's RR notation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SubArm {
-    /// Active (base) joint Bᵢ in Σ0 [m].
+    /// Active (base) joint Bᵢ in Σ0 \[m\].
     pub base: Vector2<f64>,
-    /// Plate joint pᵢ in the plate frame [m].
+    /// Plate joint pᵢ in the plate frame \[m\].
     pub plate_point: Vector2<f64>,
-    /// Proximal link length L1 (Bᵢ → Eᵢ) [m].
+    /// Proximal link length L1 (Bᵢ → Eᵢ) \[m\].
     pub l1: f64,
-    /// Distal link length L2 (Eᵢ → Cᵢ) [m].
+    /// Distal link length L2 (Eᵢ → Cᵢ) \[m\].
     pub l2: f64,
-    /// Proximal link mass m1 [kg].
+    /// Proximal link mass m1 \[kg\].
     pub m1: f64,
-    /// Proximal COM distance lg1 from Bᵢ along the link [m].
+    /// Proximal COM distance lg1 from Bᵢ along the link \[m\].
     pub lg1: f64,
     /// Proximal inertia I1 about its COM, around z [kg·m²].
     pub i1: f64,
-    /// Distal link mass m2 [kg].
+    /// Distal link mass m2 \[kg\].
     pub m2: f64,
-    /// Distal COM distance lg2 from Eᵢ along the link [m].
+    /// Distal COM distance lg2 from Eᵢ along the link \[m\].
     pub lg2: f64,
     /// Distal inertia I2 about its COM, around z [kg·m²].
     pub i2: f64,
 }
 
 impl SubArm {
-    /// Elbow Eᵢ [m] for active angle θ [rad].
+    /// Elbow Eᵢ \[m\] for active angle θ \[rad\].
     pub fn elbow(&self, theta: f64) -> Vector2<f64> {
         self.base + self.l1 * unit(theta)
     }
@@ -231,13 +231,13 @@ pub struct Parallel3Rrr {
     char_length: f64,
 }
 
-/// Defaults of [`parallel_3rrr`]: base radius Rb [m].
+/// Defaults of [`parallel_3rrr`]: base radius Rb \[m\].
 pub const PARALLEL_3RRR_RB: f64 = 0.30;
-/// Defaults of [`parallel_3rrr`]: plate radius Rp [m].
+/// Defaults of [`parallel_3rrr`]: plate radius Rp \[m\].
 pub const PARALLEL_3RRR_RP: f64 = 0.10;
-/// Defaults of [`parallel_3rrr`]: proximal link length L1 [m].
+/// Defaults of [`parallel_3rrr`]: proximal link length L1 \[m\].
 pub const PARALLEL_3RRR_L1: f64 = 0.20;
-/// Defaults of [`parallel_3rrr`]: distal link length L2 [m].
+/// Defaults of [`parallel_3rrr`]: distal link length L2 \[m\].
 pub const PARALLEL_3RRR_L2: f64 = 0.20;
 
 /// Builtin `parallel_3rrr` (SPEC reference mechanisms): Rb = 0.30 m,
@@ -289,34 +289,34 @@ impl Parallel3RrrBuilder {
             gravity: Vector2::zeros(),
         }
     }
-    /// Base radius Rb [m].
+    /// Base radius Rb \[m\].
     pub fn base_radius(mut self, rb: f64) -> Self {
         self.rb = rb;
         self
     }
-    /// Plate radius Rp [m].
+    /// Plate radius Rp \[m\].
     pub fn plate_radius(mut self, rp: f64) -> Self {
         self.rp = rp;
         self
     }
-    /// Angle [rad] added to 90°/210°/330° for the plate joints in the plate frame.
+    /// Angle \[rad\] added to 90°/210°/330° for the plate joints in the plate frame.
     pub fn plate_joint_offset(mut self, offset: f64) -> Self {
         self.plate_offset = offset;
         self
     }
-    /// Link lengths L1 (proximal), L2 (distal) [m].
+    /// Link lengths L1 (proximal), L2 (distal) \[m\].
     pub fn link_lengths(mut self, l1: f64, l2: f64) -> Self {
         self.l1 = l1;
         self.l2 = l2;
         self
     }
-    /// Uniform-link masses m1 (proximal), m2 (distal) [kg] (lg = L/2, I = mL²/12).
+    /// Uniform-link masses m1 (proximal), m2 (distal) \[kg\] (lg = L/2, I = mL²/12).
     pub fn link_masses(mut self, m1: f64, m2: f64) -> Self {
         self.m1 = m1;
         self.m2 = m2;
         self
     }
-    /// Plate mass [kg] and inertia about its centre [kg·m²] (`None`: disk m Rp²/2).
+    /// Plate mass \[kg\] and inertia about its centre [kg·m²] (`None`: disk m Rp²/2).
     pub fn plate(mut self, mass: f64, inertia: Option<f64>) -> Self {
         self.plate_mass = mass;
         self.plate_inertia = inertia;
@@ -367,17 +367,17 @@ pub enum ParallelError {
         arm: usize,
         /// Requested plate pose.
         pose: PlanarPose,
-        /// |Cᵢ − Bᵢ| [m].
+        /// |Cᵢ − Bᵢ| \[m\].
         distance: f64,
-        /// |L1 − L2| [m].
+        /// |L1 − L2| \[m\].
         min: f64,
-        /// L1 + L2 [m].
+        /// L1 + L2 \[m\].
         max: f64,
     },
     /// No assembly mode exists for these active angles.
     #[error("no assembly mode for active angles θ = {theta:?} rad: the plate cannot close the three loops")]
     NoAssembly {
-        /// The active angles [rad].
+        /// The active angles \[rad\].
         theta: [f64; 3],
     },
     /// Type-2 (parallel / direct-kinematic) singularity: A is singular.
@@ -427,7 +427,7 @@ impl AssemblyModes {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-    /// The mode nearest `pose` in [`PlanarPose::distance`] with length ℓ [m].
+    /// The mode nearest `pose` in [`PlanarPose::distance`] with length ℓ \[m\].
     pub fn nearest(&self, pose: &PlanarPose, length: f64) -> Option<PlanarPose> {
         self.as_slice()
             .iter()
@@ -448,7 +448,7 @@ impl AssemblyModes {
 pub struct VelocityRelation {
     /// A (3 × 3): row i = [cᵢₓ, cᵢᵧ, cᵢ · (e_z × R pᵢ)], cᵢ = Cᵢ − Eᵢ [m, m, m²].
     pub a: Matrix3<f64>,
-    /// B (3 × 3, diagonal): bᵢᵢ = cᵢ · (e_z × L1 uᵢ) [m²].
+    /// B (3 × 3, diagonal): bᵢᵢ = cᵢ · (e_z × L1 uᵢ) \[m²\].
     pub b: Matrix3<f64>,
 }
 
@@ -506,7 +506,7 @@ impl Default for Baumgarte {
 
 /// Full coordinates of the closed chain: q = [θ₀, α₀, θ₁, α₁, θ₂, α₂, x, y, φ]
 /// (θᵢ active angle from the x-axis of Σ0, αᵢ elbow angle relative to the proximal
-/// link [rad]; plate pose [m, m, rad]) and their rates q̇.
+/// link \[rad\]; plate pose [m, m, rad]) and their rates q̇.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedChainState {
     /// Coordinates q.
@@ -520,7 +520,7 @@ impl ClosedChainState {
     pub fn plate_pose(&self) -> PlanarPose {
         PlanarPose::new(self.q[6], self.q[7], self.q[8])
     }
-    /// Active angles (θ₀, θ₁, θ₂) [rad].
+    /// Active angles (θ₀, θ₁, θ₂) \[rad\].
     pub fn active_angles(&self) -> [f64; 3] {
         [self.q[0], self.q[2], self.q[4]]
     }
@@ -531,7 +531,7 @@ impl ClosedChainState {
 pub struct ClosedChainAccel {
     /// q̈ in the order of [`ClosedChainState::q`].
     pub qdd: SVector<f64, 9>,
-    /// Constraint forces λ = [λ₀; λ₁; λ₂] [N]: λᵢ is the force the plate exerts on
+    /// Constraint forces λ = [λ₀; λ₁; λ₂] \[N\]: λᵢ is the force the plate exerts on
     /// the tip of sub-arm i (Σ0 axes); the plate receives −λᵢ at Cᵢ.
     pub lambda: SVector<f64, 6>,
 }
@@ -541,7 +541,7 @@ impl Parallel3Rrr {
     pub fn arms(&self) -> &[SubArm; 3] {
         &self.arms
     }
-    /// Plate mass [kg].
+    /// Plate mass \[kg\].
     pub fn plate_mass(&self) -> f64 {
         self.plate_mass
     }
@@ -553,22 +553,22 @@ impl Parallel3Rrr {
     pub fn gravity(&self) -> Vector2<f64> {
         self.gravity
     }
-    /// Characteristic length [m] (Rp) used to compare angles with lengths.
+    /// Characteristic length \[m\] (Rp) used to compare angles with lengths.
     pub fn char_length(&self) -> f64 {
         self.char_length
     }
 
-    /// Plate joints Cᵢ = p + R(φ) pᵢ in Σ0 [m].
+    /// Plate joints Cᵢ = p + R(φ) pᵢ in Σ0 \[m\].
     pub fn plate_joints(&self, pose: &PlanarPose) -> [Vector2<f64>; 3] {
         self.arms.map(|a| pose.transform_point(&a.plate_point))
     }
 
-    /// Elbows Eᵢ in Σ0 [m] for active angles θ [rad].
+    /// Elbows Eᵢ in Σ0 \[m\] for active angles θ \[rad\].
     pub fn elbows(&self, theta: &[f64; 3]) -> [Vector2<f64>; 3] {
         [self.arms[0].elbow(theta[0]), self.arms[1].elbow(theta[1]), self.arms[2].elbow(theta[2])]
     }
 
-    /// §7.1 IK: active angles θ [rad] placing the plate at `pose` with the given
+    /// §7.1 IK: active angles θ \[rad\] placing the plate at `pose` with the given
     /// sub-arm branches. Allocation-free closed form.
     #[allow(clippy::needless_range_loop)] // i indexes arms, branches and θ alike
     pub fn ik(&self, pose: &PlanarPose, branches: Branches) -> Result<[f64; 3], ParallelError> {
@@ -621,7 +621,7 @@ impl Parallel3Rrr {
         Branches(b)
     }
 
-    /// Loop-closure residual [m]: maxᵢ | |Cᵢ − Eᵢ| − L2 |.
+    /// Loop-closure residual \[m\]: maxᵢ | |Cᵢ − Eᵢ| − L2 |.
     pub fn closure_residual(&self, theta: &[f64; 3], pose: &PlanarPose) -> f64 {
         let c = self.plate_joints(pose);
         let e = self.elbows(theta);
@@ -674,7 +674,7 @@ impl Parallel3Rrr {
         true
     }
 
-    /// §7.1 FK: every real assembly mode (plate pose) for active angles θ [rad],
+    /// §7.1 FK: every real assembly mode (plate pose) for active angles θ \[rad\],
     /// by the degree-4 trigonometric eliminant (module doc). Each returned pose
     /// closes the loops within [`FK_CLOSURE_TOL`].
     pub fn fk_all(&self, theta: &[f64; 3]) -> AssemblyModes {
@@ -851,7 +851,7 @@ impl Parallel3Rrr {
     }
 
     /// §7.1 statics τₐ = Jᵀ f = Bᵀ A⁻ᵀ f: active-joint torques [N·m] that balance
-    /// a plate wrench f = (fₓ [N], f_y [N], n [N·m]) exerted by the plate on its
+    /// a plate wrench f = (fₓ \[N\], f_y \[N\], n [N·m]) exerted by the plate on its
     /// environment at the plate centre (Σ0 axes); by virtual work τₐᵀθ̇ₐ = fᵀẋ.
     pub fn actuator_torques(&self, theta: &[f64; 3], pose: &PlanarPose, wrench: &Vector3<f64>) -> Result<Vector3<f64>, ParallelError> {
         let vr = self.velocity_relation(theta, pose);
@@ -897,7 +897,7 @@ impl Parallel3Rrr {
         Ok(ClosedChainState { q, qd })
     }
 
-    /// Closure constraint Φ(q) = [E₀ + L2 u(θ₀+α₀) − C₀; …] [m] (zero when closed).
+    /// Closure constraint Φ(q) = [E₀ + L2 u(θ₀+α₀) − C₀; …] \[m\] (zero when closed).
     pub fn constraint(&self, q: &SVector<f64, 9>) -> SVector<f64, 6> {
         let pose = PlanarPose::new(q[6], q[7], q[8]);
         let mut phi = SVector::<f64, 6>::zeros();

@@ -2,7 +2,7 @@
 //! torques for a wrench at any point of any link, wrench transfer on one rigid
 //! body, gravity torques g(q), and the force ellipsoid.
 //!
-//! A wrench is F = [f; n] (force [N], moment [N·m]), ordered like the twist
+//! A wrench is F = [f; n] (force \[N\], moment [N·m]), ordered like the twist
 //! [v; ω] it does work with: power = fᵀv + nᵀω.
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Matrix6xX, RawStorage, Vector3, Vector6};
@@ -38,7 +38,7 @@ pub fn jacobian_transpose_mul(j: &Matrix6xX<f64>, wrench: &Vector6<f64>, tau: &m
 }
 
 /// §5.2 joint torques that balance a wrench [f; n] exerted at a point fixed on
-/// link `link` (0 = base … n; `point` in Σ_link [m]), reference axes:
+/// link `link` (0 = base … n; `point` in Σ_link \[m\]), reference axes:
 /// τ = J_pointᵀ F. Runs forward kinematics; `jac` is a 6×n scratch buffer.
 #[allow(clippy::too_many_arguments)]
 pub fn point_wrench_torques(
@@ -70,7 +70,7 @@ pub fn transfer_wrench(a_t_b: &Transform, wrench_b: &Vector6<f64>) -> Vector6<f6
 }
 
 /// §5.3 the same force applied at another point, same axes: the moment about
-/// the new point is n_Q = n_P + (p_P − p_Q) × f, `r_pq` = p_Q − p_P [m].
+/// the new point is n_Q = n_P + (p_P − p_Q) × f, `r_pq` = p_Q − p_P \[m\].
 pub fn shift_wrench(wrench_p: &Vector6<f64>, r_pq: &Vector3<f64>) -> Vector6<f64> {
     let f = wrench_p.fixed_rows::<3>(0).into_owned();
     let n = wrench_p.fixed_rows::<3>(3) - r_pq.cross(&f);

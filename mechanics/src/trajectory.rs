@@ -57,7 +57,7 @@ pub struct QuinticPath {
 
 impl QuinticPath {
     /// Checks that there is at least one waypoint, that all have the same length,
-    /// all entries are finite, and `segment_time` > 0 [s].
+    /// all entries are finite, and `segment_time` > 0 \[s\].
     pub fn new(waypoints: Vec<Vec<f64>>, segment_time: f64) -> Result<Self, ModelError> {
         let n = waypoints.first().map(Vec::len).ok_or(ModelError::WrongLength {
             what: "waypoints",
@@ -81,12 +81,12 @@ impl QuinticPath {
         self.waypoints[0].len()
     }
 
-    /// Time at which the last waypoint is reached [s].
+    /// Time at which the last waypoint is reached \[s\].
     pub fn duration(&self) -> f64 {
         self.segment_time * (self.waypoints.len() - 1) as f64
     }
 
-    /// Samples the reference at time `t` [s] into `out` (no allocation).
+    /// Samples the reference at time `t` \[s\] into `out` (no allocation).
     pub fn sample_into(&self, t: f64, out: &mut JointReference) {
         let segments = self.waypoints.len() - 1;
         let (k, tau) = if segments == 0 || t <= 0.0 {
@@ -121,7 +121,7 @@ impl QuinticPath {
 /// e = [p_d − p; rotation_vector(R_d Rᵀ)] ([`crate::control::hand_error`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandReference {
-    /// Desired hand position p_d [m].
+    /// Desired hand position p_d \[m\].
     pub position: Vector3<f64>,
     /// Desired hand orientation R_d (Σe axes in Σ0).
     pub rotation: Matrix3<f64>,
@@ -184,7 +184,7 @@ pub enum TimeScaling {
     /// Quintic s = 10τ³ − 15τ⁴ + 6τ⁵, τ = t / T ([`quintic_blend`]); peak
     /// ṡ = 1.875 / T, peak |s̈| = 5.7735 / T².
     Quintic {
-        /// Duration T [s].
+        /// Duration T \[s\].
         duration: f64,
     },
     /// Trapezoidal velocity: constant acceleration `accel` to the cruise rate
@@ -195,15 +195,15 @@ pub enum TimeScaling {
         rate: f64,
         /// Acceleration s̈_max [1/s²].
         accel: f64,
-        /// Acceleration time t_a [s].
+        /// Acceleration time t_a \[s\].
         t_acc: f64,
-        /// Total duration T [s].
+        /// Total duration T \[s\].
         duration: f64,
     },
 }
 
 impl TimeScaling {
-    /// Quintic scaling of `duration` > 0 [s].
+    /// Quintic scaling of `duration` > 0 \[s\].
     pub fn quintic(duration: f64) -> Result<Self, ModelError> {
         crate::error::positive("duration", duration)?;
         Ok(TimeScaling::Quintic { duration })
@@ -235,14 +235,14 @@ impl TimeScaling {
         }
     }
 
-    /// Duration T [s].
+    /// Duration T \[s\].
     pub fn duration(&self) -> f64 {
         match *self {
             TimeScaling::Quintic { duration } | TimeScaling::Trapezoid { duration, .. } => duration,
         }
     }
 
-    /// (s, ṡ, s̈) at time `t` [s] after the start; s = 0 before, 1 after.
+    /// (s, ṡ, s̈) at time `t` \[s\] after the start; s = 0 before, 1 after.
     #[inline]
     pub fn sample(&self, t: f64) -> (f64, f64, f64) {
         match *self {
@@ -302,7 +302,7 @@ fn check_pair(from: &[f64], to: &[f64]) -> Result<(), ModelError> {
 }
 
 impl JointMove {
-    /// Quintic rest-to-rest move of `duration` > 0 [s].
+    /// Quintic rest-to-rest move of `duration` > 0 \[s\].
     pub fn quintic(from: Vec<f64>, to: Vec<f64>, duration: f64) -> Result<Self, ModelError> {
         check_pair(&from, &to)?;
         Ok(JointMove { from, to, start: 0.0, scaling: TimeScaling::quintic(duration)? })
@@ -339,7 +339,7 @@ impl JointMove {
         Ok(JointMove { from, to, start: 0.0, scaling })
     }
 
-    /// The same move starting at `start` [s] instead of 0.
+    /// The same move starting at `start` \[s\] instead of 0.
     pub fn starting_at(mut self, start: f64) -> Self {
         self.start = start;
         self
@@ -350,7 +350,7 @@ impl JointMove {
         self.from.len()
     }
 
-    /// Time at which the move ends [s].
+    /// Time at which the move ends \[s\].
     pub fn end_time(&self) -> f64 {
         self.start + self.scaling.duration()
     }
@@ -360,7 +360,7 @@ impl JointMove {
         &self.scaling
     }
 
-    /// Samples the move at time `t` [s] into `out` (no allocation).
+    /// Samples the move at time `t` \[s\] into `out` (no allocation).
     pub fn sample_into(&self, t: f64, out: &mut JointReference) {
         let (s, ds, dds) = self.scaling.sample(t - self.start);
         for i in 0..self.from.len() {
@@ -380,7 +380,7 @@ impl JointMove {
 /// shortest trapezoid for a path-speed limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Timing {
-    /// Quintic rest-to-rest of the given duration [s].
+    /// Quintic rest-to-rest of the given duration \[s\].
     Quintic(f64),
     /// Trapezoid with path speed ≤ `v_max` and path acceleration ≤ `a_max`
     /// along the segment's length [m/s, m/s²]; a pure rotation (zero length)
@@ -409,37 +409,37 @@ pub enum HandSegment {
     /// about one fixed axis: R(s) = R0 Rot(k, s φ), R0ᵀ R1 = Rot(k, φ)
     /// (k in Σ(R0) axes), so ω = R0 k φ ṡ.
     Line {
-        /// Start position [m].
+        /// Start position \[m\].
         p0: Vector3<f64>,
-        /// End position [m].
+        /// End position \[m\].
         p1: Vector3<f64>,
         /// Start orientation.
         r0: Matrix3<f64>,
         /// Rotation axis k in R0's axes (unit).
         axis: Vector3<f64>,
-        /// Rotation angle φ ∈ [0, π] [rad].
+        /// Rotation angle φ ∈ [0, π] \[rad\].
         angle: f64,
     },
     /// Circular arc about `center` in the plane spanned by the unit vectors
     /// `u` (centre → start) and `w` (start direction of travel), radius r:
     /// p(θ) = c + r (cos θ u + sin θ w), θ = s · sweep; orientation constant.
     Circle {
-        /// Centre c [m].
+        /// Centre c \[m\].
         center: Vector3<f64>,
         /// Unit vector from the centre to the start point.
         u: Vector3<f64>,
         /// Unit vector along the start direction of travel (⊥ u).
         w: Vector3<f64>,
-        /// Radius r [m].
+        /// Radius r \[m\].
         radius: f64,
-        /// Swept angle [rad] (> 0; the sense is given by `w`).
+        /// Swept angle \[rad\] (> 0; the sense is given by `w`).
         sweep: f64,
         /// Constant orientation.
         rotation: Matrix3<f64>,
     },
     /// Hold a pose at rest.
     Hold {
-        /// Held position [m].
+        /// Held position \[m\].
         position: Vector3<f64>,
         /// Held orientation.
         rotation: Matrix3<f64>,
@@ -559,7 +559,7 @@ impl HandPath {
     }
 
     /// Appends a circular arc from the current end position about `center`
-    /// [m], turning by `sweep` [rad] (≠ 0) right-handedly about `normal`
+    /// \[m\], turning by `sweep` \[rad\] (≠ 0) right-handedly about `normal`
     /// (a negative sweep turns the other way); the orientation stays the
     /// current one. `normal` must be non-zero and the start point must not lie
     /// on the axis through `center` along `normal`.
@@ -587,7 +587,7 @@ impl HandPath {
         ))
     }
 
-    /// Appends a hold of the current end pose for `duration` ≥ 0 [s].
+    /// Appends a hold of the current end pose for `duration` ≥ 0 \[s\].
     pub fn hold(self, duration: f64) -> Result<Self, ModelError> {
         crate::error::non_negative("hold duration", duration)?;
         let from = self.end_pose();
@@ -599,17 +599,17 @@ impl HandPath {
         Ok(self.push(scaling, HandSegment::Hold { position: from.pos, rotation: from.rot }))
     }
 
-    /// The segments with their start times [s].
+    /// The segments with their start times \[s\].
     pub fn segments(&self) -> impl Iterator<Item = (f64, &HandSegment)> {
         self.segments.iter().map(|(t, _, s)| (*t, s))
     }
 
-    /// Time at which the last segment ends [s].
+    /// Time at which the last segment ends \[s\].
     pub fn duration(&self) -> f64 {
         self.end
     }
 
-    /// Samples the path at time `t` [s] into `out` (no allocation).
+    /// Samples the path at time `t` \[s\] into `out` (no allocation).
     pub fn sample_into(&self, t: f64, out: &mut HandReference) {
         if self.segments.is_empty() || t < 0.0 {
             *out = HandReference::hold(&self.start_pose);
@@ -633,14 +633,14 @@ impl HandPath {
 pub struct ForceProfile {
     /// Final wrench [N; N·m].
     pub target: Vector6<f64>,
-    /// Ramp start [s].
+    /// Ramp start \[s\].
     pub start: f64,
-    /// Ramp duration [s] (0 = step).
+    /// Ramp duration \[s\] (0 = step).
     pub ramp: f64,
 }
 
 impl ForceProfile {
-    /// The wrench at time `t` [s].
+    /// The wrench at time `t` \[s\].
     pub fn sample(&self, t: f64) -> Vector6<f64> {
         let tt = t - self.start;
         if tt < 0.0 {
@@ -658,30 +658,30 @@ impl ForceProfile {
 pub enum GuardPhase {
     /// Moving along the approach direction, no contact yet.
     Approach,
-    /// Contact detected at time `t` [s] with the reference at `position` [m]:
+    /// Contact detected at time `t` \[s\] with the reference at `position` \[m\]:
     /// the reference now holds there (plus the press depth) and ramps the force.
     Contact {
-        /// Time of the switch [s].
+        /// Time of the switch \[s\].
         t: f64,
-        /// Reference position latched at the switch [m].
+        /// Reference position latched at the switch \[m\].
         position: Vector3<f64>,
     },
     /// Travelled `max_travel` without contact: holding at the end of travel.
     Missed {
-        /// Time at which the travel ended [s].
+        /// Time at which the travel ended \[s\].
         t: f64,
     },
 }
 
 /// §9 guarded move (move until contact, then hold): the hand reference
 /// approaches from `start` along the unit direction `d` with a trapezoidal
-/// speed profile (`speed` [m/s], `accel` [m/s²]) for at most `max_travel` [m].
+/// speed profile (`speed` [m/s], `accel` [m/s²]) for at most `max_travel` \[m\].
 /// At the first tick at which the sensed force along d, fᵀd (the force the
-/// hand exerts on the environment, Σ0), reaches `threshold` [N], it
+/// hand exerts on the environment, Σ0), reaches `threshold` \[N\], it
 /// **switches**: the hand reference holds the position it had at that tick,
-/// moved by `press_depth` [m] along d (a reference penetration for impedance
+/// moved by `press_depth` \[m\] along d (a reference penetration for impedance
 /// or stiffness control; 0 to hold), and the force reference ramps from 0 to
-/// `hold_force` · d [N] over `force_ramp` [s] (for force or hybrid control).
+/// `hold_force` · d \[N\] over `force_ramp` \[s\] (for force or hybrid control).
 /// Orientation stays `rotation`. Stateful: [`GuardedMove::reset`] restarts it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GuardedMove {
@@ -690,13 +690,13 @@ pub struct GuardedMove {
     direction: Vector3<f64>,
     travel: TimeScaling,
     max_travel: f64,
-    /// Contact threshold on fᵀd [N] (> 0).
+    /// Contact threshold on fᵀd \[N\] (> 0).
     pub threshold: f64,
-    /// Hold position offset along d after contact [m].
+    /// Hold position offset along d after contact \[m\].
     pub press_depth: f64,
-    /// Force held along d after contact [N].
+    /// Force held along d after contact \[N\].
     pub hold_force: f64,
-    /// Duration of the force ramp after contact [s].
+    /// Duration of the force ramp after contact \[s\].
     pub force_ramp: f64,
     phase: GuardPhase,
 }
@@ -704,8 +704,8 @@ pub struct GuardedMove {
 impl GuardedMove {
     /// A guarded move from `start` (pose: position and the held orientation)
     /// along `direction` (non-zero; normalised) at `speed` [m/s] with
-    /// acceleration `accel` [m/s²] for at most `max_travel` [m], switching when
-    /// fᵀd ≥ `threshold` [N]. Press depth, hold force and ramp start at 0;
+    /// acceleration `accel` [m/s²] for at most `max_travel` \[m\], switching when
+    /// fᵀd ≥ `threshold` \[N\]. Press depth, hold force and ramp start at 0;
     /// set the public fields to change them.
     pub fn new(
         start: &Transform,
@@ -748,7 +748,7 @@ impl GuardedMove {
         self.phase = GuardPhase::Approach;
     }
 
-    /// One tick at time `t` [s] with the sensed wrench `wrench` (hand on the
+    /// One tick at time `t` \[s\] with the sensed wrench `wrench` (hand on the
     /// environment, Σ0; `None` = no sensor, never switches): first checks the
     /// contact condition fᵀd ≥ threshold (switching at this tick), then writes
     /// the hand and force parts of `out` (the joint part is left alone).

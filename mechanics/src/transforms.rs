@@ -13,36 +13,36 @@ use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
 /// as gimbal-locked and the first angle of the coupled pair is set to 0.
 pub const GIMBAL_LOCK_EPS: f64 = 1e-12;
 
-/// §2.2 rotation by `angle` [rad] about the x axis, Rx(θ).
+/// §2.2 rotation by `angle` \[rad\] about the x axis, Rx(θ).
 pub fn rot_x(angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
-/// §2.2 rotation by `angle` [rad] about the y axis, Ry(θ).
+/// §2.2 rotation by `angle` \[rad\] about the y axis, Ry(θ).
 pub fn rot_y(angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
 
-/// §2.2 rotation by `angle` [rad] about the z axis, Rz(θ).
+/// §2.2 rotation by `angle` \[rad\] about the z axis, Rz(θ).
 pub fn rot_z(angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// Skew-symmetric matrix [v]× with [v]× w = v × w.
+/// Skew-symmetric matrix \[v\]× with \[v\]× w = v × w.
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
 /// §2.3 homogeneous transform ᴬT_B = [R t; 0 1]: rotation `rot` (columns are
-/// Σ_B's axes in Σ_A) and translation `pos` (Σ_B's origin in Σ_A) [m].
+/// Σ_B's axes in Σ_A) and translation `pos` (Σ_B's origin in Σ_A) \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
     /// Rotation ᴬR_B.
     pub rot: Matrix3<f64>,
-    /// Translation ᴬp_B [m].
+    /// Translation ᴬp_B \[m\].
     pub pos: Vector3<f64>,
 }
 
@@ -58,12 +58,12 @@ impl Transform {
         Transform { rot: Matrix3::identity(), pos: Vector3::zeros() }
     }
 
-    /// A transform from its rotation and translation [m].
+    /// A transform from its rotation and translation \[m\].
     pub fn new(rot: Matrix3<f64>, pos: Vector3<f64>) -> Self {
         Transform { rot, pos }
     }
 
-    /// Pure translation by (x, y, z) [m].
+    /// Pure translation by (x, y, z) \[m\].
     pub fn translation(x: f64, y: f64, z: f64) -> Self {
         Transform { rot: Matrix3::identity(), pos: Vector3::new(x, y, z) }
     }
@@ -88,18 +88,18 @@ impl Transform {
         Transform::rotation(rot_z(angle))
     }
 
-    /// Translation along x by `a` [m] (the DH Tx(a)).
+    /// Translation along x by `a` \[m\] (the DH Tx(a)).
     pub fn tx(a: f64) -> Self {
         Transform::translation(a, 0.0, 0.0)
     }
 
-    /// Translation along z by `d` [m] (the DH Tz(d)).
+    /// Translation along z by `d` \[m\] (the DH Tz(d)).
     pub fn tz(d: f64) -> Self {
         Transform::translation(0.0, 0.0, d)
     }
 
-    /// URDF-style origin: translation `xyz` [m] then rotation from RPY angles
-    /// (R = Rz(yaw) Ry(pitch) Rx(roll)) [rad].
+    /// URDF-style origin: translation `xyz` \[m\] then rotation from RPY angles
+    /// (R = Rz(yaw) Ry(pitch) Rx(roll)) \[rad\].
     pub fn from_xyz_rpy(xyz: Vector3<f64>, rpy: Rpy) -> Self {
         Transform { rot: rot_from_rpy(rpy), pos: xyz }
     }
@@ -124,7 +124,7 @@ impl Transform {
         Transform { rot: m.fixed_view::<3, 3>(0, 0).into_owned(), pos: m.fixed_view::<3, 1>(0, 3).into_owned() }
     }
 
-    /// §2.3 point transformation p_A = R p_B + t [m].
+    /// §2.3 point transformation p_A = R p_B + t \[m\].
     pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rot * p + self.pos
     }
@@ -168,19 +168,19 @@ impl Mul<&Transform> for &Transform {
     }
 }
 
-/// §2.4 roll-pitch-yaw angles [rad]: R = Rz(yaw) Ry(pitch) Rx(roll).
+/// §2.4 roll-pitch-yaw angles \[rad\]: R = Rz(yaw) Ry(pitch) Rx(roll).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Rpy {
-    /// Rotation about x (applied first, innermost) [rad].
+    /// Rotation about x (applied first, innermost) \[rad\].
     pub roll: f64,
-    /// Rotation about y [rad], in [−π/2, π/2] when produced by [`rpy_from_rot`].
+    /// Rotation about y \[rad\], in [−π/2, π/2] when produced by [`rpy_from_rot`].
     pub pitch: f64,
-    /// Rotation about z (outermost) [rad].
+    /// Rotation about z (outermost) \[rad\].
     pub yaw: f64,
 }
 
 impl Rpy {
-    /// RPY angles (roll, pitch, yaw) [rad].
+    /// RPY angles (roll, pitch, yaw) \[rad\].
     pub fn new(roll: f64, pitch: f64, yaw: f64) -> Self {
         Rpy { roll, pitch, yaw }
     }
@@ -218,19 +218,19 @@ pub fn rpy_from_rot(r: &Matrix3<f64>) -> Rpy {
     Rpy { roll: r[(2, 1)].atan2(r[(2, 2)]), pitch, yaw: r[(1, 0)].atan2(r[(0, 0)]) }
 }
 
-/// §2.4 Z-Y-Z Euler angles [rad]: R = Rz(φ) Ry(θ) Rz(ψ).
+/// §2.4 Z-Y-Z Euler angles \[rad\]: R = Rz(φ) Ry(θ) Rz(ψ).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EulerZyz {
-    /// First rotation about z (outermost) [rad].
+    /// First rotation about z (outermost) \[rad\].
     pub phi: f64,
-    /// Rotation about the new y [rad], in [0, π] when produced by [`zyz_from_rot`].
+    /// Rotation about the new y \[rad\], in [0, π] when produced by [`zyz_from_rot`].
     pub theta: f64,
-    /// Last rotation about z [rad].
+    /// Last rotation about z \[rad\].
     pub psi: f64,
 }
 
 impl EulerZyz {
-    /// Z-Y-Z angles (φ, θ, ψ) [rad].
+    /// Z-Y-Z angles (φ, θ, ψ) \[rad\].
     pub fn new(phi: f64, theta: f64, psi: f64) -> Self {
         EulerZyz { phi, theta, psi }
     }
@@ -254,14 +254,14 @@ pub fn zyz_from_rot(r: &Matrix3<f64>) -> EulerZyz {
     EulerZyz { phi: r[(1, 2)].atan2(r[(0, 2)]), theta, psi: r[(2, 1)].atan2(-r[(2, 0)]) }
 }
 
-/// §2.2 rotation by `angle` [rad] about the unit `axis` (Rodrigues' formula).
+/// §2.2 rotation by `angle` \[rad\] about the unit `axis` (Rodrigues' formula).
 pub fn rot_from_angle_axis(axis: &Unit<Vector3<f64>>, angle: f64) -> Matrix3<f64> {
     let k = axis.as_ref();
     let (s, c) = angle.sin_cos();
     Matrix3::identity() * c + skew(k) * s + k * k.transpose() * (1.0 - c)
 }
 
-/// §2.2 unit axis and angle ∈ [0, π] [rad] of a rotation; `None` for the identity
+/// §2.2 unit axis and angle ∈ [0, π] \[rad\] of a rotation; `None` for the identity
 /// (any axis). Robust near 0 and π (computed through a unit quaternion).
 pub fn angle_axis_from_rot(r: &Matrix3<f64>) -> Option<(Unit<Vector3<f64>>, f64)> {
     let v = rotation_vector(r);
@@ -273,7 +273,7 @@ pub fn angle_axis_from_rot(r: &Matrix3<f64>) -> Option<(Unit<Vector3<f64>>, f64)
     }
 }
 
-/// Rotation vector (axis · angle, angle ∈ [0, π]) of `r` [rad], zero for the
+/// Rotation vector (axis · angle, angle ∈ [0, π]) of `r` \[rad\], zero for the
 /// identity: the orientation error used by numerical IK. Accurate for small
 /// and near-π angles (quaternion by Shepperd's method, angle = 2 atan2(|v|, w)).
 pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
@@ -290,7 +290,7 @@ pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
     v * (2.0 * s.atan2(w) / s)
 }
 
-/// Wraps an angle into (−π, π] [rad].
+/// Wraps an angle into (−π, π] \[rad\].
 pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let mut w = a.rem_euclid(two_pi);

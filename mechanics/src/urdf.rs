@@ -9,7 +9,7 @@
 //!
 //! Each link's `<collision>` shapes (box, cylinder, capsule, sphere, and STL
 //! meshes, binary or ASCII, with their scale) become its
-//! [`LinkGeometry`](crate::chain::LinkGeometry) in the link frame; those of
+//! [`crate::chain::LinkGeometry`] in the link frame; those of
 //! fixed child links move into the parent with the fixed transform. Mesh
 //! files are found relative to the URDF file (`file://` accepted); a
 //! `package://` path, a mesh read from a string, or a non-STL mesh is an error

@@ -25,7 +25,7 @@
 //! no iteration. For m ≠ 4 the same QP is solved by `clarabel`.
 //!
 //! The **tension margin** is max over solutions of minᵢ min(tᵢ − t_min, t_max − tᵢ)
-//! [N]: ≥ 0 ⇔ wrench-feasible. For m = 4 it is the maximum of a concave
+//! \[N\]: ≥ 0 ⇔ wrench-feasible. For m = 4 it is the maximum of a concave
 //! piecewise-linear function of λ, found exactly at the crossings of its pieces.
 
 use clarabel::algebra::CscMatrix;
@@ -37,12 +37,12 @@ use crate::conventions::STANDARD_GRAVITY;
 use crate::error::{positive, ModelError};
 use crate::parallel::PlanarPose;
 
-/// One wire: fixed anchor in Σ0 and attachment point in the body frame [m].
+/// One wire: fixed anchor in Σ0 and attachment point in the body frame \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wire {
-    /// Anchor Aᵢ on the frame, Σ0 [m].
+    /// Anchor Aᵢ on the frame, Σ0 \[m\].
     pub anchor: Vector2<f64>,
-    /// Attachment bᵢ on the body, body frame [m].
+    /// Attachment bᵢ on the body, body frame \[m\].
     pub attachment: Vector2<f64>,
 }
 
@@ -63,7 +63,7 @@ pub struct WireMechanism {
 pub enum TensionObjective {
     /// Minimise |t|² (the smallest tensions that hold the body).
     MinNorm,
-    /// Minimise |t − t₀·1|² (tensions as close as possible to a pretension t₀ [N]).
+    /// Minimise |t − t₀·1|² (tensions as close as possible to a pretension t₀ \[N\]).
     Pretension(f64),
 }
 
@@ -77,11 +77,11 @@ pub enum WireError {
         pose: PlanarPose,
         /// External wrench on the body [N, N, N·m].
         wrench: [f64; 3],
-        /// Lower tension bound [N].
+        /// Lower tension bound \[N\].
         t_min: f64,
-        /// Upper tension bound [N].
+        /// Upper tension bound \[N\].
         t_max: f64,
-        /// Tension margin (negative) [N].
+        /// Tension margin (negative) \[N\].
         margin: f64,
     },
     /// The structure matrix has rank < 3 at this pose (the wires cannot produce every wrench direction).
@@ -106,31 +106,31 @@ pub enum WireError {
 /// A tension distribution (§7.3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tensions {
-    /// Tensions tᵢ [N], one per wire.
+    /// Tensions tᵢ \[N\], one per wire.
     pub t: Vec<f64>,
-    /// Tension margin [N] at the returned tensions: minᵢ min(tᵢ − t_min, t_max − tᵢ).
+    /// Tension margin \[N\] at the returned tensions: minᵢ min(tᵢ − t_min, t_max − tᵢ).
     pub margin: f64,
 }
 
 /// The wrench-feasible workspace over an x–y grid at fixed φ (§7.3), as data:
-/// tension margins [N] (≥ 0 feasible; NaN where W is degenerate). Row-major:
+/// tension margins \[N\] (≥ 0 feasible; NaN where W is degenerate). Row-major:
 /// index = iy · nx + ix.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorkspaceGrid {
-    /// Grid x values [m].
+    /// Grid x values \[m\].
     pub x: Vec<f64>,
-    /// Grid y values [m].
+    /// Grid y values \[m\].
     pub y: Vec<f64>,
-    /// Body orientation φ [rad] of every cell.
+    /// Body orientation φ \[rad\] of every cell.
     pub phi: f64,
     /// External wrench [N, N, N·m] of the evaluation.
     pub wrench: [f64; 3],
-    /// Tension margin per cell [N].
+    /// Tension margin per cell \[N\].
     pub margin: Vec<f64>,
 }
 
 impl WorkspaceGrid {
-    /// Margin [N] of cell (ix, iy).
+    /// Margin \[N\] of cell (ix, iy).
     pub fn margin_at(&self, ix: usize, iy: usize) -> f64 {
         self.margin[iy * self.x.len() + ix]
     }
@@ -179,9 +179,9 @@ pub fn wire_planar_4() -> WireMechanism {
 }
 
 impl WireMechanism {
-    /// A wire mechanism from its wires (m ≥ 3), body mass [kg] and inertia about
+    /// A wire mechanism from its wires (m ≥ 3), body mass \[kg\] and inertia about
     /// its centre [kg·m²], in-plane gravity [m/s²] and tension bounds
-    /// 0 < t_min ≤ t_max [N] (`f64::INFINITY` for no upper bound).
+    /// 0 < t_min ≤ t_max \[N\] (`f64::INFINITY` for no upper bound).
     pub fn new(wires: Vec<Wire>, mass: f64, inertia: f64, gravity: Vector2<f64>, t_min: f64, t_max: f64) -> Result<Self, ModelError> {
         if wires.len() < 3 {
             return Err(ModelError::WrongLength { what: "wires", got: wires.len(), expected: 3 });
@@ -202,7 +202,7 @@ impl WireMechanism {
     pub fn num_wires(&self) -> usize {
         self.wires.len()
     }
-    /// Body mass [kg].
+    /// Body mass \[kg\].
     pub fn mass(&self) -> f64 {
         self.mass
     }
@@ -214,7 +214,7 @@ impl WireMechanism {
     pub fn gravity(&self) -> Vector2<f64> {
         self.gravity
     }
-    /// Tension bounds (t_min, t_max) [N].
+    /// Tension bounds (t_min, t_max) \[N\].
     pub fn tension_bounds(&self) -> (f64, f64) {
         (self.t_min, self.t_max)
     }
@@ -223,12 +223,12 @@ impl WireMechanism {
         Vector3::new(self.mass * self.gravity.x, self.mass * self.gravity.y, 0.0)
     }
 
-    /// Attachment points Pᵢ in Σ0 [m].
+    /// Attachment points Pᵢ in Σ0 \[m\].
     pub fn attachment_points(&self, pose: &PlanarPose) -> Vec<Vector2<f64>> {
         self.wires.iter().map(|w| pose.transform_point(&w.attachment)).collect()
     }
 
-    /// Wire lengths lᵢ = |Aᵢ − Pᵢ| [m] (the inverse kinematics of a wire mechanism).
+    /// Wire lengths lᵢ = |Aᵢ − Pᵢ| \[m\] (the inverse kinematics of a wire mechanism).
     pub fn wire_lengths(&self, pose: &PlanarPose) -> Vec<f64> {
         self.wires.iter().map(|w| (w.anchor - pose.transform_point(&w.attachment)).norm()).collect()
     }
@@ -302,7 +302,7 @@ impl WireMechanism {
         best
     }
 
-    /// §7.3 tension margin [N] at `pose` for external wrench `w_ext` (module doc):
+    /// §7.3 tension margin \[N\] at `pose` for external wrench `w_ext` (module doc):
     /// ≥ 0 ⇔ the pose is wrench-feasible; +∞ when t_max = ∞ and the null space
     /// of W is all-positive (any wrench held with enough pretension).
     pub fn tension_margin(&self, pose: &PlanarPose, w_ext: &Vector3<f64>) -> Result<f64, WireError> {
@@ -379,8 +379,8 @@ impl WireMechanism {
     }
 
     /// §7.3 wrench-feasible workspace: tension margin over an nx × ny grid of
-    /// x ∈ [x_range.0, x_range.1], y ∈ [y_range.0, y_range.1] [m] at orientation φ
-    /// [rad] for external wrench `w_ext`.
+    /// x ∈ [x_range.0, x_range.1], y ∈ [y_range.0, y_range.1] \[m\] at orientation φ
+    /// \[rad\] for external wrench `w_ext`.
     pub fn workspace(&self, x_range: (f64, f64), y_range: (f64, f64), nx: usize, ny: usize, phi: f64, w_ext: &Vector3<f64>) -> WorkspaceGrid {
         let lin = |r: (f64, f64), n: usize| -> Vec<f64> {
             (0..n).map(|i| if n == 1 { r.0 } else { r.0 + (r.1 - r.0) * i as f64 / (n - 1) as f64 }).collect()
@@ -479,7 +479,7 @@ impl WireMechanism {
         (rows, b)
     }
 
-    /// §7.3 tension margin [N] for any m by `clarabel`: the LP max s s.t.
+    /// §7.3 tension margin \[N\] for any m by `clarabel`: the LP max s s.t.
     /// W t = −w_ext, t − t_min ≥ s, t_max − t ≥ s (s capped at 10⁶ N, reported as
     /// +∞, when t_max = ∞). [`Self::tension_margin`] uses it for m ≠ 4.
     pub fn tension_margin_clarabel(&self, pose: &PlanarPose, w_ext: &Vector3<f64>) -> Result<f64, WireError> {

@@ -49,7 +49,7 @@ enum Env {
     Free,
     /// Spring wall: surface point, outward unit normal (into free space), stiffness [N/m].
     Wall { point: Vector3<f64>, normal: Vector3<f64>, k: f64 },
-    /// Constant force the environment applies to the hand [N].
+    /// Constant force the environment applies to the hand \[N\].
     Push(Vector3<f64>),
 }
 
@@ -64,7 +64,7 @@ struct PlantData {
 }
 
 impl Plant {
-    /// Force the environment applies to the hand at (q, q̇) [N], Σ0.
+    /// Force the environment applies to the hand at (q, q̇) \[N\], Σ0.
     fn env_force(&self, k: &mut Data, q: &[f64]) -> Vector3<f64> {
         match self.env {
             Env::Free => Vector3::zeros(),

@@ -120,7 +120,7 @@ struct RunStats {
     min_manip: f64,
     /// Largest task error norm [m / rad].
     max_error: f64,
-    /// Smallest obstacle distance [m] (∞ without obstacle).
+    /// Smallest obstacle distance \[m\] (∞ without obstacle).
     min_obstacle: f64,
 }
 
@@ -134,7 +134,7 @@ fn margin(model: &Model, q: &[f64]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Drives the hand along a straight line from its start pose by `delta` [m]
+/// Drives the hand along a straight line from its start pose by `delta` \[m\]
 /// (orientation held) in `t_end` s with resolved rate at 1 kHz (explicit
 /// Euler on the analytic kinematics), recording [`RunStats`].
 fn run_line<const M: usize, const N: usize>(

@@ -179,7 +179,7 @@ pub struct LinePlot {
     pub title: String,
     /// x axis quantity, e.g. `"time"`.
     pub x_label: String,
-    /// x unit, e.g. `"s"` (shown as `time [s]`; empty: no brackets).
+    /// x unit, e.g. `"s"` (shown as `time \[s\]`; empty: no brackets).
     pub x_unit: String,
     /// y axis quantity, e.g. `"joint angle q1"`.
     pub y_label: String,

@@ -47,7 +47,7 @@ pub enum Structure {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuationSpec {
-    /// Half-width b of the backlash dead band at θ₁ [rad] (0: rigid transmission).
+    /// Half-width b of the backlash dead band at θ₁ \[rad\] (0: rigid transmission).
     #[serde(default)]
     pub backlash_band: f64,
     /// Mesh stiffness of the transmission [N·m/rad].
@@ -87,12 +87,12 @@ pub struct Chapter7Scene {
     pub description: String,
     /// The structure.
     pub structure: Structure,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Physics and control step [s].
+    /// Physics and control step \[s\].
     pub dt: f64,
-    /// Plate/body reference: centre (x, y) [m], size [m] (circle radius, or
-    /// figure-eight half-widths a, b), frequency [Hz].
+    /// Plate/body reference: centre (x, y) \[m\], size \[m\] (circle radius, or
+    /// figure-eight half-widths a, b), frequency \[Hz\].
     pub reference: PathSpec,
     /// Feedback gains.
     pub gains: Gains,
@@ -113,15 +113,15 @@ pub struct Chapter7Scene {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathSpec {
-    /// Centre of the path in Σ0 [m].
+    /// Centre of the path in Σ0 \[m\].
     pub centre: [f64; 2],
-    /// Circle radius (3-RRR) [m].
+    /// Circle radius (3-RRR) \[m\].
     pub radius: Option<f64>,
-    /// Figure-eight half-width along x (wire) [m].
+    /// Figure-eight half-width along x (wire) \[m\].
     pub a: Option<f64>,
-    /// Figure-eight half-height along y (wire) [m].
+    /// Figure-eight half-height along y (wire) \[m\].
     pub b: Option<f64>,
-    /// Repetition frequency [Hz].
+    /// Repetition frequency \[Hz\].
     pub frequency_hz: f64,
 }
 
@@ -136,7 +136,7 @@ pub struct Gains {
     /// 3-RRR: add the closed-chain inverse dynamics as feedforward (computed torque).
     #[serde(default)]
     pub inverse_dynamics: bool,
-    /// Wire: target pretension t₀ [N] of the tension distribution (none: minimum norm).
+    /// Wire: target pretension t₀ \[N\] of the tension distribution (none: minimum norm).
     pub pretension: Option<f64>,
     /// 3-RRR: rapier substeps (closure accuracy; 2 by default).
     #[serde(default = "two")]
@@ -151,13 +151,13 @@ fn two() -> usize {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Chapter7Checks {
-    /// Max plate/body position tracking error [m].
+    /// Max plate/body position tracking error \[m\].
     pub max_tracking_error: Option<f64>,
-    /// 3-RRR: max loop-closure drift [m].
+    /// 3-RRR: max loop-closure drift \[m\].
     pub max_closure_drift: Option<f64>,
-    /// 3-RRR: max gap between the measured plate and the analytic FK of the measured angles [m].
+    /// 3-RRR: max gap between the measured plate and the analytic FK of the measured angles \[m\].
     pub max_fk_gap: Option<f64>,
-    /// Wire: lowest allowed commanded tension [N] (usually t_min).
+    /// Wire: lowest allowed commanded tension \[N\] (usually t_min).
     pub min_tension: Option<f64>,
     /// Redundant 3-RRR: most allowed sign changes of the commanded torque at the backlash joint.
     pub max_backlash_sign_changes: Option<f64>,
@@ -168,7 +168,7 @@ pub struct Chapter7Checks {
 pub struct Chapter7Summary {
     /// Scene name.
     pub scene: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
     /// Frames written.
     pub frames: usize,
@@ -324,7 +324,7 @@ fn start_branches(scene: &Chapter7Scene, model: &Parallel3Rrr, p0: &PlanarPose) 
         .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))
 }
 
-/// Extent of the exported wire workspace grid, both axes [m] (inside the 1 m frame).
+/// Extent of the exported wire workspace grid, both axes \[m\] (inside the 1 m frame).
 const WORKSPACE_RANGE: (f64, f64) = (-0.45, 0.45);
 /// Cells per axis of the exported wire workspace grid.
 const WORKSPACE_CELLS: usize = 91;
@@ -334,7 +334,7 @@ const WORKSPACE_CELL_PX: u32 = 4;
 /// §7.3 image of a wrench-feasible workspace grid: feasible cells green,
 /// darker with the tension margin (relative to the largest margin),
 /// infeasible cells light red, degenerate (NaN) cells white, +y up, with the
-/// reference path `path` [m] in black.
+/// reference path `path` \[m\] in black.
 fn workspace_image(grid: &mechanics::wire::WorkspaceGrid, path: &[Vector2<f64>]) -> renders::image::RgbaImage {
     let (nx, ny) = (grid.x.len(), grid.y.len());
     let px = WORKSPACE_CELL_PX;

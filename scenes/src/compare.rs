@@ -32,7 +32,7 @@ pub struct CompareTable {
     pub scene: String,
     /// Task kind.
     pub task: String,
-    /// Normal-force target F_d [N].
+    /// Normal-force target F_d \[N\].
     pub force_target: f64,
     /// One row per controller, in the order asked.
     pub rows: Vec<ContactFigures>,

@@ -76,10 +76,10 @@ pub const RUN_COLORS: [Color; 7] = [
     Color { r: 0.50, g: 0.40, b: 0.20, a: 1.0 },
 ];
 
-/// Time logged after an abnormal stop before a run ends [s] (shows the cut drivers).
+/// Time logged after an abnormal stop before a run ends \[s\] (shows the cut drivers).
 pub const STOP_COAST: f64 = 0.05;
 
-/// Default reference penetration of controllers without a normal stiffness [m].
+/// Default reference penetration of controllers without a normal stiffness \[m\].
 const DEFAULT_PRESS_DEPTH: f64 = 0.005;
 
 // ---------------------------------------------------------------------------
@@ -455,7 +455,7 @@ pub enum TaskReference {
 }
 
 impl TaskReference {
-    /// Writes the hand and force parts of `r` at time `t` [s] given the
+    /// Writes the hand and force parts of `r` at time `t` \[s\] given the
     /// sensed wrench (Σ0, for the guarded move's switch).
     pub fn update(&mut self, t: f64, wrench: Option<&Vector6<f64>>, r: &mut Reference) {
         match self {
@@ -477,11 +477,11 @@ pub struct TaskGeometry {
     pub normal: Vector3<f64>,
     /// Σ0 axis of n (0, 1, 2) = the force row of the task.
     pub axis: usize,
-    /// A point of the face [m].
+    /// A point of the face \[m\].
     pub surface_point: Vector3<f64>,
     /// Hand start pose (FK of `initial.q`).
     pub start: Transform,
-    /// Hand centre position that just touches the face, straight along −n from the start [m].
+    /// Hand centre position that just touches the face, straight along −n from the start \[m\].
     pub touch: Vector3<f64>,
 }
 
@@ -500,12 +500,12 @@ impl TaskGeometry {
         TaskGeometry { normal: n, axis: normal_axis(&task.normal).expect("validated normal"), surface_point, start, touch }
     }
 
-    /// Normal force F_n = −n · f [N] of a wrench f (hand on the environment, Σ0).
+    /// Normal force F_n = −n · f \[N\] of a wrench f (hand on the environment, Σ0).
     pub fn normal_force(&self, w: &Vector6<f64>) -> f64 {
         -self.normal.dot(&Vector3::new(w[0], w[1], w[2]))
     }
 
-    /// ‖(I − n nᵀ)(p_d − p)‖ [m].
+    /// ‖(I − n nᵀ)(p_d − p)‖ \[m\].
     pub fn tangential_error(&self, p_ref: &Vector3<f64>, p: &Vector3<f64>) -> f64 {
         let e = p_ref - p;
         (e - self.normal * self.normal.dot(&e)).norm()
@@ -517,7 +517,7 @@ fn box_rotation(rpy: &[f64; 3]) -> Matrix3<f64> {
 }
 
 /// The task's reference for a controller whose reference penetration is
-/// `depth` [m] (beyond the touching point along −n).
+/// `depth` \[m\] (beyond the touching point along −n).
 pub fn task_reference(task: &Task, g: &TaskGeometry, depth: f64) -> Result<TaskReference, mechanics::ModelError> {
     let n = g.normal;
     let rot = g.start.rot;
@@ -567,7 +567,7 @@ pub fn task_reference(task: &Task, g: &TaskGeometry, depth: f64) -> Result<TaskR
 /// An abnormal stop as written to `summary.json`.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct StopRecord {
-    /// Time of the stop [s].
+    /// Time of the stop \[s\].
     pub time: f64,
     /// Cause, as the maintenance function words it.
     pub cause: String,
@@ -594,29 +594,29 @@ pub struct ContactFigures {
     pub controller: String,
     /// Its gains and options.
     pub params: Vec<ParamRecord>,
-    /// Final normal-force target F_d [N].
+    /// Final normal-force target F_d \[N\].
     pub force_target: f64,
-    /// Reference penetration given to the controller [m].
+    /// Reference penetration given to the controller \[m\].
     pub press_depth: f64,
-    /// RMS normal-force error from first contact [N].
+    /// RMS normal-force error from first contact \[N\].
     pub force_rms_error: f64,
-    /// max |F_n − F_d| over the final steady window [N].
+    /// max |F_n − F_d| over the final steady window \[N\].
     pub force_steady_error: f64,
-    /// Mean F_n over the final steady window [N].
+    /// Mean F_n over the final steady window \[N\].
     pub force_steady_mean: f64,
-    /// Peak overshoot over F_d [N].
+    /// Peak overshoot over F_d \[N\].
     pub force_overshoot: f64,
-    /// 2 % settling time from first contact [s] (null: never settled).
+    /// 2 % settling time from first contact \[s\] (null: never settled).
     pub settling_time: Option<f64>,
-    /// RMS tangential error [m].
+    /// RMS tangential error \[m\].
     pub tangential_rms: f64,
-    /// Max tangential error [m].
+    /// Max tangential error \[m\].
     pub tangential_max: f64,
-    /// Largest normal force within 0.1 s of first contact [N].
+    /// Largest normal force within 0.1 s of first contact \[N\].
     pub impact_peak: Option<f64>,
-    /// First contact time [s].
+    /// First contact time \[s\].
     pub first_contact: Option<f64>,
-    /// Time out of contact after first contact [s].
+    /// Time out of contact after first contact \[s\].
     pub time_out_of_contact: f64,
     /// ∫ τᵀτ dt [N²·m²·s].
     pub effort: f64,
@@ -626,12 +626,12 @@ pub struct ContactFigures {
     pub stop_events: Vec<StopRecord>,
     /// True when the run ended before `simulation.duration` (abnormal stop).
     pub ended_early: bool,
-    /// §6.3 work of the joint torques over the run [J] (`sim::Work`).
+    /// §6.3 work of the joint torques over the run \[J\] (`sim::Work`).
     pub torque_work: f64,
-    /// §6.3 work of the contact forces on the hand over the run [J]
+    /// §6.3 work of the contact forces on the hand over the run \[J\]
     /// (negative: friction and contact damping dissipate).
     pub contact_work: f64,
-    /// §6.3 largest |E − E0 − W_τ − W_c| over ticks [J]: the energy the
+    /// §6.3 largest |E − E0 − W_τ − W_c| over ticks \[J\]: the energy the
     /// engine's integration made or lost (E = T + V of the simulated arm).
     pub energy_drift_max: f64,
 }
@@ -639,33 +639,33 @@ pub struct ContactFigures {
 /// Logged series of a contact run (one entry per control tick).
 #[derive(Debug, Clone, Default)]
 pub struct ContactLog {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Joint angles, n per tick, row-major [rad].
+    /// Joint angles, n per tick, row-major \[rad\].
     pub q: Vec<f64>,
     /// Joint rates as sensed, n per tick [rad/s].
     pub qd: Vec<f64>,
     /// Applied torques, n per tick [N·m].
     pub tau: Vec<f64>,
-    /// Physics hand position (Σ0) [m].
+    /// Physics hand position (Σ0) \[m\].
     pub hand: Vec<Vector3<f64>>,
-    /// Hand reference position (Σ0) [m].
+    /// Hand reference position (Σ0) \[m\].
     pub hand_ref: Vec<Vector3<f64>>,
     /// Sensed wrench (hand on environment, Σ0).
     pub wrench: Vec<Vector6<f64>>,
-    /// Normal force [N].
+    /// Normal force \[N\].
     pub fn_: Vec<f64>,
-    /// Normal force reference [N].
+    /// Normal force reference \[N\].
     pub fn_ref: Vec<f64>,
-    /// Tangential error [m].
+    /// Tangential error \[m\].
     pub tangential: Vec<f64>,
     /// Drivers cut (after the tick).
     pub stopped: Vec<bool>,
-    /// E = T + V of the simulated arm [J].
+    /// E = T + V of the simulated arm \[J\].
     pub energy: Vec<f64>,
-    /// Work of the joint torques since t = 0 [J].
+    /// Work of the joint torques since t = 0 \[J\].
     pub torque_work: Vec<f64>,
-    /// Work of the contact forces since t = 0 [J].
+    /// Work of the contact forces since t = 0 \[J\].
     pub contact_work: Vec<f64>,
 }
 

@@ -25,16 +25,16 @@ fn solid(color: Color) -> Material {
     Material { color, style: Style::Solid }
 }
 
-/// One drawn link: its capsule (end points in the link frame [m]) or, when
+/// One drawn link: its capsule (end points in the link frame \[m\]) or, when
 /// the model gives them, its collision shapes, and its joint (anchor point
 /// and unit axis, link frame).
 #[derive(Debug, Clone)]
 pub struct LinkShape {
-    /// Capsule start point, link frame [m].
+    /// Capsule start point, link frame \[m\].
     pub a: Point3<f64>,
-    /// Capsule end point, link frame [m].
+    /// Capsule end point, link frame \[m\].
     pub b: Point3<f64>,
-    /// Joint anchor, link frame [m].
+    /// Joint anchor, link frame \[m\].
     pub joint_anchor: Point3<f64>,
     /// Joint axis (unit), link frame.
     pub joint_axis: Vector3<f64>,
@@ -92,7 +92,7 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
 /// A full frame of any serial arm: base block, link capsules and joint discs
 /// of the physics body (`links`: engine link poses), the analytic model's
 /// link poses `ghost` translucent over it, the Σ0 (`base`) and Σe (`hand`)
-/// triads (x red, y green, z blue), the title and the simulated time [s].
+/// triads (x red, y green, z blue), the title and the simulated time \[s\].
 /// `toward_viewer` lifts the ghost and triads off the body by 2 radii (the
 /// unit direction to the camera in planar views; zero for spatial views,
 /// which also get a floor grid with soft ground shadows, see [`floor`]).

@@ -40,7 +40,7 @@ pub struct HandScene {
     pub description: String,
     /// Must be `"hand_two_finger"`.
     pub structure: String,
-    /// Physics and control step [s].
+    /// Physics and control step \[s\].
     pub dt: f64,
     /// rapier substeps per step.
     #[serde(default = "four")]
@@ -70,27 +70,27 @@ fn four() -> usize {
     4
 }
 
-/// `[plan]`: see [`LiftPlan`] (times [s], lengths [m], forces [N]).
+/// `[plan]`: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanSpec {
-    /// Object centre on the pedestal at t = 0 [m].
+    /// Object centre on the pedestal at t = 0 \[m\].
     pub object_start: [f64; 2],
-    /// Open fingertip gap to the object surface [m].
+    /// Open fingertip gap to the object surface \[m\].
     pub open_gap: f64,
-    /// Close phase [s].
+    /// Close phase \[s\].
     pub close_time: f64,
-    /// Normal force at the end of the close phase [N].
+    /// Normal force at the end of the close phase \[N\].
     pub touch_force: f64,
-    /// Squeeze phase [s].
+    /// Squeeze phase \[s\].
     pub squeeze_time: f64,
-    /// Regulated squeeze (f_min of the grasp-force solver) [N].
+    /// Regulated squeeze (f_min of the grasp-force solver) \[N\].
     pub squeeze_force: f64,
-    /// Lift height [m].
+    /// Lift height \[m\].
     pub lift_height: f64,
-    /// Lift duration [s].
+    /// Lift duration \[s\].
     pub lift_time: f64,
-    /// Hold duration [s].
+    /// Hold duration \[s\].
     pub hold_time: f64,
 }
 
@@ -121,13 +121,13 @@ pub struct GainsSpec {
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandSpec {
-    /// Fingertip ball radius [m].
+    /// Fingertip ball radius \[m\].
     pub tip_radius: Option<f64>,
-    /// Finger link masses [kg].
+    /// Finger link masses \[kg\].
     pub link_masses: Option<[f64; 2]>,
     /// Coulomb μ (model and engine).
     pub mu: Option<f64>,
-    /// Finger strength f_max [N].
+    /// Finger strength f_max \[N\].
     pub max_normal_force: Option<f64>,
 }
 
@@ -135,9 +135,9 @@ pub struct HandSpec {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
-    /// Onset [s].
+    /// Onset \[s\].
     pub start: f64,
-    /// Force (x, y) [N].
+    /// Force (x, y) \[N\].
     pub force: [f64; 2],
     /// Whether the controller knows it (default true).
     #[serde(default = "yes")]
@@ -152,13 +152,13 @@ fn yes() -> bool {
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandChecks {
-    /// Max slip during the hold [m].
+    /// Max slip during the hold \[m\].
     pub max_slip: Option<f64>,
-    /// Lowest allowed cone margin μ f_n − |f_t| over the hold [N] (0: inside the cones).
+    /// Lowest allowed cone margin μ f_n − |f_t| over the hold \[N\] (0: inside the cones).
     pub min_cone_margin: Option<f64>,
     /// Max |f_meas − f_pred| / |f_pred| over the hold.
     pub max_prediction_error: Option<f64>,
-    /// Lowest allowed lift [m].
+    /// Lowest allowed lift \[m\].
     pub min_lift: Option<f64>,
 }
 

@@ -18,11 +18,11 @@
 //! manipulability gradient, or the distance from an obstacle point.
 //!
 //! Per control tick the state at the start of the tick is logged: hand
-//! position error ‖p_d − p‖ [m] (and orientation error ‖rotvec(R_d Rᵀ)‖ [rad]
+//! position error ‖p_d − p‖ \[m\] (and orientation error ‖rotvec(R_d Rᵀ)‖ \[rad\]
 //! for the 6-D task), the smallest joint margin (distance to the nearer limit
 //! as a fraction of the range; negative beyond a limit — the twin has no limit
 //! stops, so an overrun shows as a negative margin), the task manipulability
-//! w = √det(J_t J_tᵀ) and the obstacle distance [m] (nearest link-skeleton
+//! w = √det(J_t J_tᵀ) and the obstacle distance \[m\] (nearest link-skeleton
 //! point, as [`mechanics::redundancy::nearest_link_point`]). The per-tick
 //! control-and-log stage ([`VariantLoop::tick`]) allocates nothing (tested):
 //! series and the link poses of the frames to draw are reserved up front and
@@ -133,13 +133,13 @@ pub struct RedundantArm {
     /// Builtin name: `planar_rrr` (task = hand x, y in the arm's plane, rows
     /// [v_x, v_y]) or `panda` (task = the full hand pose, rows [v; ω]).
     pub builtin: String,
-    /// Start configuration q(0) [rad]; the arm starts at rest.
+    /// Start configuration q(0) \[rad\]; the arm starts at rest.
     pub q0: Vec<f64>,
-    /// Joint position limits [lower, upper] [rad], one per joint, replacing
+    /// Joint position limits [lower, upper] \[rad\], one per joint, replacing
     /// the builtin's (`planar_rrr` has none; the joint-margin figures and the
     /// joint-limit objective need them). Absent: the builtin's limits.
     pub limits: Option<Vec<[f64; 2]>>,
-    /// Capsule radius of the drawn (and simulated) links [m].
+    /// Capsule radius of the drawn (and simulated) links \[m\].
     #[serde(default = "default_link_radius")]
     pub link_radius: f64,
 }
@@ -166,16 +166,16 @@ pub enum TaskKind {
 pub struct HandTask {
     /// Line or circle.
     pub kind: TaskKind,
-    /// Line: hand displacement Δp over the move [m], Σ0.
+    /// Line: hand displacement Δp over the move \[m\], Σ0.
     pub displacement: Option<[f64; 3]>,
-    /// Line: orientation change as a rotation vector r [rad] about Σ0 axes
+    /// Line: orientation change as a rotation vector r \[rad\] about Σ0 axes
     /// (R_d = Rot(s r) R₀; ignored by planar tasks). Default zero.
     pub rotation: Option<[f64; 3]>,
-    /// Circle: centre relative to the start hand point [m], Σ0.
+    /// Circle: centre relative to the start hand point \[m\], Σ0.
     pub centre_offset: Option<[f64; 3]>,
     /// Circle: plane normal (Σ0; default z, the plane of a planar arm).
     pub normal: Option<[f64; 3]>,
-    /// Duration of the move [s]; after it the hand holds the final pose.
+    /// Duration of the move \[s\]; after it the hand holds the final pose.
     pub move_time: f64,
 }
 
@@ -200,7 +200,7 @@ pub struct Resolution {
     /// Gain of the manipulability gradient ∇w.
     #[serde(default)]
     pub manipulability_gain: f64,
-    /// Obstacle point, Σ0 [m] (its distance is logged for every variant).
+    /// Obstacle point, Σ0 \[m\] (its distance is logged for every variant).
     pub obstacle: Option<[f64; 3]>,
     /// Gain of the obstacle-distance gradient ∇d [1/(m·s²)·m].
     #[serde(default)]
@@ -227,9 +227,9 @@ fn default_max_damping() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancySimulation {
-    /// Simulated time [s] (≥ the move time; the rest is a hold).
+    /// Simulated time \[s\] (≥ the move time; the rest is a hold).
     pub duration: f64,
-    /// Physics and control step [s].
+    /// Physics and control step \[s\].
     pub dt: f64,
     /// rapier substeps per step.
     #[serde(default = "one")]
@@ -247,10 +247,10 @@ pub struct RedundancyOutput {
     /// Frames per second of simulated time per variant (0: none, strip only).
     #[serde(default = "default_frame_rate")]
     pub frame_rate: f64,
-    /// Frame width [px] (strip panels are half of it).
+    /// Frame width \[px\] (strip panels are half of it).
     #[serde(default = "default_width")]
     pub width: u32,
-    /// Frame height [px].
+    /// Frame height \[px\].
     #[serde(default = "default_height")]
     pub height: u32,
     /// Instants per strip row (evenly spaced over the move, ≥ 2).
@@ -286,9 +286,9 @@ impl Default for RedundancyOutput {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancyChecks {
-    /// Upper bound on every variant's max hand position error [m].
+    /// Upper bound on every variant's max hand position error \[m\].
     pub max_hand_error: Option<f64>,
-    /// Upper bound on every variant's max hand orientation error [rad] (6-D tasks).
+    /// Upper bound on every variant's max hand orientation error \[rad\] (6-D tasks).
     pub max_orientation_error: Option<f64>,
     /// Lower bound on the `joint_limits` variant's min joint margin (fraction of range).
     pub min_joint_margin: Option<f64>,
@@ -297,7 +297,7 @@ pub struct RedundancyChecks {
     pub max_none_joint_margin: Option<f64>,
     /// Lower bound on min w(`manipulability`) / min w(`none`) along the task.
     pub min_manipulability_ratio: Option<f64>,
-    /// Lower bound on the `obstacle` variant's min obstacle distance [m].
+    /// Lower bound on the `obstacle` variant's min obstacle distance \[m\].
     pub min_obstacle_distance: Option<f64>,
 }
 
@@ -311,20 +311,20 @@ pub struct VariantFigures {
     pub min_joint_margin: f64,
     /// The joint (1-based) where it occurred.
     pub min_margin_joint: usize,
-    /// Its time [s].
+    /// Its time \[s\].
     pub min_margin_time: f64,
     /// Smallest task manipulability w = σ₁⋯σ_m along the run (m² for the
     /// planar position task; m³ for the 6×7 pose Jacobian, rows [v; ω]).
     pub min_manipulability: f64,
-    /// Largest hand position error ‖p_d − p‖ [m].
+    /// Largest hand position error ‖p_d − p‖ \[m\].
     pub max_hand_error: f64,
-    /// RMS hand position error [m].
+    /// RMS hand position error \[m\].
     pub rms_hand_error: f64,
-    /// Largest hand orientation error [rad] (6-D tasks only).
+    /// Largest hand orientation error \[rad\] (6-D tasks only).
     pub max_orientation_error: Option<f64>,
-    /// Smallest obstacle distance [m] (scenes with an obstacle point).
+    /// Smallest obstacle distance \[m\] (scenes with an obstacle point).
     pub min_obstacle_distance: Option<f64>,
-    /// Effort ∫ τᵀτ dt [N²m²s].
+    /// Effort ∫ τᵀτ dt \[N²m²s\].
     pub effort: f64,
 }
 
@@ -346,7 +346,7 @@ pub struct RedundancyTable {
 pub struct RedundancySummary {
     /// Scene name.
     pub scene: String,
-    /// Simulated time per variant [s].
+    /// Simulated time per variant \[s\].
     pub duration: f64,
     /// Frames written (all variants).
     pub frames: usize,
@@ -607,9 +607,9 @@ fn quintic(tau: f64) -> (f64, f64, f64) {
 pub struct TaskPath {
     start: Transform,
     kind: TaskKind,
-    /// Line Δp or circle centre offset [m].
+    /// Line Δp or circle centre offset \[m\].
     vector: Vector3<f64>,
-    /// Line rotation vector [rad] or circle unit normal.
+    /// Line rotation vector \[rad\] or circle unit normal.
     axis: Vector3<f64>,
     move_time: f64,
 }
@@ -689,17 +689,17 @@ pub fn joint_margin(model: &Model, q: &[f64]) -> (f64, usize) {
 /// Per-tick series of one variant (reserved up front).
 #[derive(Debug, Clone)]
 pub struct VariantLog {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
     /// Min joint margin (fraction of range).
     pub margin: Vec<f64>,
     /// Task manipulability w.
     pub manipulability: Vec<f64>,
-    /// Hand position error [m].
+    /// Hand position error \[m\].
     pub hand_error: Vec<f64>,
-    /// Hand orientation error [rad] (6-D tasks; empty otherwise).
+    /// Hand orientation error \[rad\] (6-D tasks; empty otherwise).
     pub orientation_error: Vec<f64>,
-    /// Obstacle distance [m] (empty without an obstacle).
+    /// Obstacle distance \[m\] (empty without an obstacle).
     pub obstacle: Vec<f64>,
     /// Joint positions, velocities and torques, n each per tick, flattened.
     pub joints: Vec<f64>,
@@ -736,7 +736,7 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub path: TaskPath,
     /// Task rows of [v; ω].
     pub rows: [usize; M],
-    /// Obstacle point, Σ0 [m] (distance logged when set).
+    /// Obstacle point, Σ0 \[m\] (distance logged when set).
     pub obstacle: Option<Vector3<f64>>,
     /// Series so far.
     pub log: VariantLog,
@@ -785,7 +785,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], err_sum2: 0.0 })
     }
 
-    /// One tick at time `t` [s] from the sensed state (q, q̇): the torque τ
+    /// One tick at time `t` \[s\] from the sensed state (q, q̇): the torque τ
     /// (also in `self.tau`, to apply over [t, t + dt)) and a logged row of
     /// figures of that state. Allocation-free while within the reserved rows.
     pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
@@ -833,7 +833,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         Ok(&self.tau)
     }
 
-    /// Adds the effort of applying the last τ for `dt` [s] (∫ τᵀτ dt).
+    /// Adds the effort of applying the last τ for `dt` \[s\] (∫ τᵀτ dt).
     pub fn add_effort(&mut self, dt: f64) {
         self.figures.effort += self.tau.iter().map(|x| x * x).sum::<f64>() * dt;
     }
@@ -1019,10 +1019,10 @@ pub fn run_redundancy(
     Ok(summary)
 }
 
-/// `log.csv` of one variant: t [s]; q1..qn [rad]; qd1..qdn [rad/s];
-/// tau1..taun [N·m] (applied over [t, t+dt)); hand_error [m];
-/// orientation_error [rad] (6-D tasks); min_joint_margin [fraction of range];
-/// manipulability; obstacle_distance [m] (with an obstacle).
+/// `log.csv` of one variant: t \[s\]; q1..qn \[rad\]; qd1..qdn [rad/s];
+/// tau1..taun [N·m] (applied over [t, t+dt)); hand_error \[m\];
+/// orientation_error \[rad\] (6-D tasks); min_joint_margin [fraction of range];
+/// manipulability; obstacle_distance \[m\] (with an obstacle).
 fn log_csv(log: &VariantLog, n: usize) -> String {
     let six = !log.orientation_error.is_empty();
     let obst = !log.obstacle.is_empty();
@@ -1131,7 +1131,7 @@ impl FrameArt<'_> {
 
 /// Overlaid plots, one line per variant: min joint margin [%] (with the
 /// 5 % line of the check when set), manipulability, hand error (log) and
-/// obstacle distance [m].
+/// obstacle distance \[m\].
 fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;

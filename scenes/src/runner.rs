@@ -69,25 +69,25 @@ pub struct Metrics {
     pub residual_rms: f64,
     /// Largest relative one-step residual.
     pub residual_max: f64,
-    /// RMS over ticks of max over joints |q_ref − q| [rad].
+    /// RMS over ticks of max over joints |q_ref − q| \[rad\].
     pub tracking_error_rms: f64,
-    /// Max over ticks of max over joints |q_ref − q| [rad].
+    /// Max over ticks of max over joints |q_ref − q| \[rad\].
     pub tracking_error_max: f64,
-    /// RMS over ticks of max over joints |q_sim − q_model| of the closed-loop replay [rad].
+    /// RMS over ticks of max over joints |q_sim − q_model| of the closed-loop replay \[rad\].
     pub replay_error_rms: f64,
-    /// Max over ticks of max over joints |q_sim − q_model| [rad].
+    /// Max over ticks of max over joints |q_sim − q_model| \[rad\].
     pub replay_error_max: f64,
-    /// Max over ticks of the hand-position distance sim vs replay [m].
+    /// Max over ticks of the hand-position distance sim vs replay \[m\].
     pub replay_hand_error_max: f64,
     /// Max over ticks of max over joints |q_sim − q_model| of the same
-    /// closed-loop replay integrated by RK4 [rad].
+    /// closed-loop replay integrated by RK4 \[rad\].
     pub replay_rk4_error_max: f64,
-    /// Max over ticks of the hand-position distance sim vs RK4 replay [m].
+    /// Max over ticks of the hand-position distance sim vs RK4 replay \[m\].
     pub replay_rk4_hand_error_max: f64,
-    /// §6.3 largest |E − E0 − W| over ticks [J]: total energy of the
+    /// §6.3 largest |E − E0 − W| over ticks \[J\]: total energy of the
     /// simulated arm against the work its joint torques did.
     pub energy_drift_max: f64,
-    /// Largest kinetic energy over ticks [J] (the scale of `energy_drift_max`).
+    /// Largest kinetic energy over ticks \[J\] (the scale of `energy_drift_max`).
     pub kinetic_energy_max: f64,
 }
 
@@ -103,7 +103,7 @@ impl Metrics {
 pub struct SceneSummary {
     /// Scene name.
     pub scene: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
     /// Physics steps taken.
     pub physics_steps: usize,

@@ -71,17 +71,17 @@ pub struct Mechanism {
     pub builtin: Option<String>,
     /// Model file: `.toml` (DH table, `scenes::model_file`) or `.urdf`.
     pub file: Option<PathBuf>,
-    /// Link 1 length [m] (planar_rr only).
+    /// Link 1 length \[m\] (planar_rr only).
     l1: Option<f64>,
-    /// Link 2 length [m] (planar_rr only).
+    /// Link 2 length \[m\] (planar_rr only).
     l2: Option<f64>,
-    /// Link 1 mass [kg] (planar_rr only).
+    /// Link 1 mass \[kg\] (planar_rr only).
     m1: Option<f64>,
-    /// Link 2 mass [kg] (planar_rr only).
+    /// Link 2 mass \[kg\] (planar_rr only).
     m2: Option<f64>,
-    /// Joint 1 to link-1 COM [m] (planar_rr only).
+    /// Joint 1 to link-1 COM \[m\] (planar_rr only).
     lg1: Option<f64>,
-    /// Joint 2 to link-2 COM [m] (planar_rr only).
+    /// Joint 2 to link-2 COM \[m\] (planar_rr only).
     lg2: Option<f64>,
     /// Link 1 inertia about its COM around z [kg·m²] (planar_rr only).
     i1: Option<f64>,
@@ -89,7 +89,7 @@ pub struct Mechanism {
     i2: Option<f64>,
     /// Gravity along −y [m/s²] (planar_rr only; 0: horizontal plane).
     gravity: Option<f64>,
-    /// Capsule radius used for drawing and collision [m].
+    /// Capsule radius used for drawing and collision \[m\].
     #[serde(default = "default_link_radius")]
     pub link_radius: f64,
 }
@@ -118,7 +118,7 @@ fn default_link_radius() -> f64 {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
-    /// q(0) [rad].
+    /// q(0) \[rad\].
     pub q: Vec<f64>,
     /// q̇(0) [rad/s]; zeros when absent.
     #[serde(default)]
@@ -131,9 +131,9 @@ pub struct Initial {
 pub struct Reference {
     /// Profile; supported: `quintic`.
     pub kind: String,
-    /// Joint waypoints [rad], the first one usually equal to `initial.q`.
+    /// Joint waypoints \[rad\], the first one usually equal to `initial.q`.
     pub waypoints: Vec<Vec<f64>>,
-    /// Duration of each segment [s].
+    /// Duration of each segment \[s\].
     pub segment_time: f64,
 }
 
@@ -203,9 +203,9 @@ pub struct ForceTable {
     pub kv: Option<Vec<f64>>,
     /// Anti-windup bound [N·s].
     pub integral_limit: Option<f64>,
-    /// Contact gate of the force integral [N] (integrate only while |F| ≥ it).
+    /// Contact gate of the force integral \[N\] (integrate only while |F| ≥ it).
     pub contact_threshold: Option<f64>,
-    /// Low-pass cut-off of the force reading [Hz].
+    /// Low-pass cut-off of the force reading \[Hz\].
     pub filter_hz: Option<f64>,
 }
 
@@ -226,9 +226,9 @@ pub struct HybridTable {
     pub df: Option<Vec<f64>>,
     /// Anti-windup bound [N·s].
     pub integral_limit: Option<f64>,
-    /// Contact gate of the force integral [N] (integrate only while |F| ≥ it).
+    /// Contact gate of the force integral \[N\] (integrate only while |F| ≥ it).
     pub contact_threshold: Option<f64>,
-    /// Low-pass cut-off of the force reading [Hz].
+    /// Low-pass cut-off of the force reading \[Hz\].
     pub filter_hz: Option<f64>,
 }
 
@@ -242,7 +242,7 @@ pub struct ImpedanceTable {
     pub dd: Option<Vec<f64>>,
     /// Target stiffness K_d [N/m; N·m/rad] (task).
     pub kd: Option<Vec<f64>>,
-    /// Low-pass cut-off of the force reading [Hz].
+    /// Low-pass cut-off of the force reading \[Hz\].
     pub filter_hz: Option<f64>,
 }
 
@@ -303,12 +303,12 @@ pub struct Environment {
 pub struct EnvBox {
     /// Name (referred to by `task.surface`).
     pub name: String,
-    /// Centre in Σ0 [m].
+    /// Centre in Σ0 \[m\].
     pub position: [f64; 3],
-    /// Orientation as roll, pitch, yaw (Rz(yaw) Ry(pitch) Rx(roll)) [rad]; default 0.
+    /// Orientation as roll, pitch, yaw (Rz(yaw) Ry(pitch) Rx(roll)) \[rad\]; default 0.
     #[serde(default)]
     pub rpy: [f64; 3],
-    /// Full edge lengths along the box's x, y, z [m].
+    /// Full edge lengths along the box's x, y, z \[m\].
     pub size: [f64; 3],
     /// Coulomb friction μ (rapier averages the hand's and the box's μ) [-]; default 0.5.
     #[serde(default = "default_friction")]
@@ -329,7 +329,7 @@ pub struct Hand {
     /// Shape; supported: `"ball"` (centred at Σe).
     #[serde(default = "default_hand_shape")]
     pub shape: String,
-    /// Ball radius [m] (make it larger than `mechanism.link_radius` so the ball, not a link, touches).
+    /// Ball radius \[m\] (make it larger than `mechanism.link_radius` so the ball, not a link, touches).
     pub radius: f64,
     /// Coulomb friction μ [-]; default 0.5.
     #[serde(default = "default_friction")]
@@ -349,9 +349,9 @@ fn default_hand_shape() -> String {
 pub struct ForceSensorSpec {
     /// A/D bits of the force channels (with `range`; absent: no quantisation).
     pub bits: Option<u32>,
-    /// ± full-scale range of the force channels [N].
+    /// ± full-scale range of the force channels \[N\].
     pub range: Option<f64>,
-    /// Gaussian noise standard deviation of the force channels [N]; default 0.
+    /// Gaussian noise standard deviation of the force channels \[N\]; default 0.
     #[serde(default)]
     pub noise_std: f64,
     /// ± full-scale range of the moment channels [N·m] (same bits; absent: exact moments).
@@ -370,7 +370,7 @@ fn one_u64() -> u64 {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Safety {
-    /// Largest hand force ‖f‖ [N].
+    /// Largest hand force ‖f‖ \[N\].
     pub hand_force: Option<f64>,
     /// Largest |τ| demanded per joint [N·m] (one per joint).
     pub effort: Option<Vec<f64>>,
@@ -406,21 +406,21 @@ pub struct Task {
     pub surface: String,
     /// Outward unit normal of that face in Σ0 (±x, ±y or ±z).
     pub normal: [f64; 3],
-    /// Desired normal force F_d [N] (> 0).
+    /// Desired normal force F_d \[N\] (> 0).
     pub force: f64,
-    /// Approach duration (press, slide) [s]; default 0.3.
+    /// Approach duration (press, slide) \[s\]; default 0.3.
     pub approach_time: Option<f64>,
-    /// Start of the force ramp (press, slide) [s]; default `approach_time`.
+    /// Start of the force ramp (press, slide) \[s\]; default `approach_time`.
     pub force_start: Option<f64>,
-    /// Force ramp duration [s]; default 0.3.
+    /// Force ramp duration \[s\]; default 0.3.
     pub force_ramp: Option<f64>,
-    /// Reference penetration for position-type controllers [m].
+    /// Reference penetration for position-type controllers \[m\].
     pub press_depth: Option<f64>,
-    /// Slide: time in contact before sliding, from the force start [s]; default 0.5.
+    /// Slide: time in contact before sliding, from the force start \[s\]; default 0.5.
     pub press_time: Option<f64>,
     /// Slide: unit direction along the surface (Σ0).
     pub direction: Option<[f64; 3]>,
-    /// Slide: length of the line [m].
+    /// Slide: length of the line \[m\].
     pub length: Option<f64>,
     /// Slide: path speed [m/s].
     pub speed: Option<f64>,
@@ -430,11 +430,11 @@ pub struct Task {
     pub approach_speed: Option<f64>,
     /// Guarded: approach acceleration [m/s²]; default 1.
     pub approach_accel: Option<f64>,
-    /// Guarded: longest travel [m]; default 0.1.
+    /// Guarded: longest travel \[m\]; default 0.1.
     pub max_travel: Option<f64>,
-    /// Guarded: contact threshold on the sensed normal force [N]; default 1.
+    /// Guarded: contact threshold on the sensed normal force \[N\]; default 1.
     pub threshold: Option<f64>,
-    /// Window at the end of the run over which `force_steady_error` is taken [s]; default 0.25.
+    /// Window at the end of the run over which `force_steady_error` is taken \[s\]; default 0.25.
     pub steady_window: Option<f64>,
 }
 
@@ -442,11 +442,11 @@ pub struct Task {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Simulation {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: f64,
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub dt: f64,
-    /// Control rate [Hz]; 1/(rate·dt) must be a whole number of physics steps.
+    /// Control rate \[Hz\]; 1/(rate·dt) must be a whole number of physics steps.
     pub control_rate: f64,
     /// rapier substeps per physics step (1 keeps model and engine consistent).
     #[serde(default = "one")]
@@ -462,17 +462,17 @@ pub struct Simulation {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmOverrides {
-    /// Link 1 length [m].
+    /// Link 1 length \[m\].
     pub l1: Option<f64>,
-    /// Link 2 length [m].
+    /// Link 2 length \[m\].
     pub l2: Option<f64>,
-    /// Link 1 mass [kg].
+    /// Link 1 mass \[kg\].
     pub m1: Option<f64>,
-    /// Link 2 mass [kg].
+    /// Link 2 mass \[kg\].
     pub m2: Option<f64>,
-    /// Joint 1 to link-1 COM [m].
+    /// Joint 1 to link-1 COM \[m\].
     pub lg1: Option<f64>,
-    /// Joint 2 to link-2 COM [m].
+    /// Joint 2 to link-2 COM \[m\].
     pub lg2: Option<f64>,
     /// Link 1 inertia about its COM around z [kg·m²].
     pub i1: Option<f64>,
@@ -513,10 +513,10 @@ pub struct Output {
     /// Frames per second of simulated time (0: no frames).
     #[serde(default = "default_frame_rate")]
     pub frame_rate: f64,
-    /// Image width [px].
+    /// Image width \[px\].
     #[serde(default = "default_width")]
     pub width: u32,
-    /// Image height [px].
+    /// Image height \[px\].
     #[serde(default = "default_height")]
     pub height: u32,
 }
@@ -545,26 +545,26 @@ pub struct Checks {
     pub max_residual_rms: Option<f64>,
     /// Upper bound on the largest one-step residual (relative).
     pub max_residual: Option<f64>,
-    /// Upper bound on max over time of max over joints |q_ref − q| [rad].
+    /// Upper bound on max over time of max over joints |q_ref − q| \[rad\].
     pub max_tracking_error: Option<f64>,
-    /// Upper bound on max |q_sim − q_model| of the analytic replay [rad].
+    /// Upper bound on max |q_sim − q_model| of the analytic replay \[rad\].
     pub max_replay_error: Option<f64>,
     /// Upper bound on the §6.3 energy drift max |E − E0 − W| of the simulated
-    /// arm [J] (joint-space scenes).
+    /// arm \[J\] (joint-space scenes).
     pub max_energy_drift: Option<f64>,
-    /// Contact: upper bound on the RMS normal-force error from first contact [N].
+    /// Contact: upper bound on the RMS normal-force error from first contact \[N\].
     pub max_force_error_rms: Option<f64>,
-    /// Contact: upper bound on max |F_n − F_d| over the final `task.steady_window` [N].
+    /// Contact: upper bound on max |F_n − F_d| over the final `task.steady_window` \[N\].
     pub max_force_steady_error: Option<f64>,
-    /// Contact: upper bound on the peak normal-force overshoot over F_d [N].
+    /// Contact: upper bound on the peak normal-force overshoot over F_d \[N\].
     pub max_force_overshoot: Option<f64>,
-    /// Contact: upper bound on the max tangential tracking error [m].
+    /// Contact: upper bound on the max tangential tracking error \[m\].
     pub max_tangential_error: Option<f64>,
-    /// Contact: upper bound on the RMS tangential tracking error [m].
+    /// Contact: upper bound on the RMS tangential tracking error \[m\].
     pub max_tangential_rms: Option<f64>,
-    /// Contact: upper bound on the impact peak force [N].
+    /// Contact: upper bound on the impact peak force \[N\].
     pub max_impact_peak: Option<f64>,
-    /// Contact: upper bound on the time out of contact after first contact [s].
+    /// Contact: upper bound on the time out of contact after first contact \[s\].
     pub max_time_out_of_contact: Option<f64>,
     /// Contact: upper bound on the number of abnormal stops.
     pub max_abnormal_stops: Option<f64>,

@@ -25,7 +25,7 @@
 //! (rotor inertia J_m [kg·m²] reflected to the joint, integrated here by
 //! semi-implicit Euler in `substeps` sub-steps per physics step, the link held
 //! on a constant-rate path over the step) coupled to the link coordinate θ_l
-//! through a dead band of half-width b [rad]: with e = θ_m − θ_l,
+//! through a dead band of half-width b \[rad\]: with e = θ_m − θ_l,
 //!
 //! τ_tr = k (e − b sign e) + c (θ̇_m − θ̇_l)  for |e| > b (teeth in contact),
 //! τ_tr = 0  for |e| ≤ b (teeth apart; the link floats),
@@ -80,7 +80,7 @@ pub enum InternalForce {
 pub struct Backlash {
     /// Joint index (0..6, order θ₀, α₀, θ₁, α₁, θ₂, α₂).
     pub joint: usize,
-    /// Half-width b of the dead band [rad] (total play 2b).
+    /// Half-width b of the dead band \[rad\] (total play 2b).
     pub band: f64,
     /// Mesh stiffness k [N·m/rad].
     pub stiffness: f64,
@@ -104,13 +104,13 @@ pub struct TaskGains {
 /// One tick of [`run_circle_redundant`] (state at the end of the step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RedundantSample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Reference plate pose.
     pub reference: PlanarPose,
     /// Measured plate pose (engine body).
     pub plate: PlanarPose,
-    /// Measured active (base) angles θᵢ [rad] after the step.
+    /// Measured active (base) angles θᵢ \[rad\] after the step.
     pub theta: [f64; 3],
     /// Analytic FK (tracking mode) of `theta` — the model's ghost.
     pub fk: PlanarPose,
@@ -121,7 +121,7 @@ pub struct RedundantSample {
     /// Internal-force coordinates λ [N·m].
     pub lambda: [f64; 3],
     /// Motor minus link angle e = θ_m − θ_l at the backlash joint after the step
-    /// [rad] (teeth apart while |e| ≤ b; 0 without backlash).
+    /// \[rad\] (teeth apart while |e| ≤ b; 0 without backlash).
     pub backlash_gap: f64,
 }
 
@@ -130,11 +130,11 @@ pub struct RedundantSample {
 pub struct RedundantRun {
     /// Every tick.
     pub samples: Vec<RedundantSample>,
-    /// Max plate position tracking error |p − p_d| [m] after `settle` s.
+    /// Max plate position tracking error |p − p_d| \[m\] after `settle` s.
     pub max_tracking: f64,
-    /// Max plate angle tracking error [rad] after `settle` s.
+    /// Max plate angle tracking error \[rad\] after `settle` s.
     pub max_tracking_phi: f64,
-    /// Max loop-closure error [m].
+    /// Max loop-closure error \[m\].
     pub max_closure: f64,
     /// Max |W τ_commanded − w| [N, N·m] (internal term produces no wrench).
     pub max_wrench_residual: f64,
@@ -194,10 +194,10 @@ impl Transmission {
     }
 }
 
-/// Runs the redundant 3-RRR on `reference` for `duration` [s] (module doc):
+/// Runs the redundant 3-RRR on `reference` for `duration` \[s\] (module doc):
 /// task-space computed torque, τ = W⁺w + Nλ with λ from `internal`, and an
 /// optional backlash band. Tracking figures and sign changes are counted after
-/// `settle` [s]. Errors: invalid options, the model refusing (singular
+/// `settle` \[s\]. Errors: invalid options, the model refusing (singular
 /// configuration, no assembly), or divergence.
 #[allow(clippy::too_many_arguments)]
 pub fn run_circle_redundant(
@@ -329,13 +329,13 @@ pub fn run_circle_redundant(
 /// Options of [`measure_wire_stiffness`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PushOptions {
-    /// Push force δf along x and along y [N].
+    /// Push force δf along x and along y \[N\].
     pub force: f64,
     /// Push moment δn about z [N·m] (unused with `hold_rotation`).
     pub moment: f64,
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub dt: f64,
-    /// Settling time per push [s].
+    /// Settling time per push \[s\].
     pub settle_time: f64,
     /// Linear damping rate [1/s] during settling.
     pub linear_damping: f64,
@@ -355,12 +355,12 @@ pub struct StiffnessMeasurement {
     pub max_final_speed: f64,
     /// Largest displacement from the start pose over the pushes [m, rad: max(|Δp|, |Δφ|)].
     pub max_displacement: f64,
-    /// Smallest tension applied by the engine over all runs [N] (never a push: ≥ 0).
+    /// Smallest tension applied by the engine over all runs \[N\] (never a push: ≥ 0).
     pub min_applied_tension: f64,
 }
 
 /// §8.2 small-push stiffness of the wire body in the engine (module doc): the
-/// body starts at rest at `pose` with tensions `tensions` [N] held fixed
+/// body starts at rest at `pose` with tensions `tensions` \[N\] held fixed
 /// (they should balance gravity there, e.g. `WireMechanism::static_tensions`);
 /// for each coordinate a push ±δ is applied until the damped body settles.
 pub fn measure_wire_stiffness(model: &WireMechanism, pose: &PlanarPose, tensions: &[f64], opts: PushOptions) -> Result<StiffnessMeasurement, SimError> {

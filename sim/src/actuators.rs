@@ -17,7 +17,7 @@ use crate::error::SimError;
 /// rounded to nearest and saturated to [−2^(bits−1), 2^(bits−1) − 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dac {
-    /// Resolution [bits], 1…32.
+    /// Resolution \[bits\], 1…32.
     pub bits: u32,
     /// Full-scale range ± [command units].
     pub range: f64,
@@ -122,7 +122,7 @@ impl Driver {
     }
 
     /// One inner-loop evaluation for command `u`, joint state (q, q̇) and the
-    /// inner-loop period `dt` [s].
+    /// inner-loop period `dt` \[s\].
     pub fn output(&mut self, u: f64, q: f64, qd: f64, dt: f64) -> DriverOutput {
         let demanded = match self.mode {
             DriverMode::Torque { gain } => gain * u,

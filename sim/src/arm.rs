@@ -20,7 +20,7 @@ use crate::error::SimError;
 pub enum JointKind {
     /// Rotation about the axis; q in rad, actuation a torque [N·m].
     Revolute,
-    /// Translation along the axis; q in m, actuation a force [N].
+    /// Translation along the axis; q in m, actuation a force \[N\].
     Prismatic,
 }
 
@@ -33,19 +33,19 @@ pub struct LinkSpec {
     pub placement: Isometry3<f64>,
     /// Joint axis, unit, in this link's frame (positive q turns/moves about/along it).
     pub axis: Unit<Vector3<f64>>,
-    /// A point on the joint axis, in this link's frame [m] (the origin for
+    /// A point on the joint axis, in this link's frame \[m\] (the origin for
     /// modified DH and URDF placements; for standard DH the joint sits on
     /// z_{i−1}, i.e. at Σ_{i−1}'s origin seen from Σ_i).
     pub anchor: Point3<f64>,
-    /// Link mass [kg]; must be > 0 for the engine.
+    /// Link mass \[kg\]; must be > 0 for the engine.
     pub mass: f64,
-    /// Centre of mass in this link's frame [m].
+    /// Centre of mass in this link's frame \[m\].
     pub com: Vector3<f64>,
     /// Inertia tensor about the COM, this link's frame axes [kg·m²]; must be
     /// physically realisable (positive principal moments, triangle inequality).
     pub inertia: Matrix3<f64>,
-    /// Collision/drawing capsule (end points in this link's frame [m], radius
-    /// [m]), used when `geometry` is empty.
+    /// Collision/drawing capsule (end points in this link's frame \[m\], radius
+    /// \[m\]), used when `geometry` is empty.
     pub capsule: (Point3<f64>, Point3<f64>, f64),
     /// The model's collision/drawing shapes in this link's frame (URDF
     /// `<collision>`); when given they replace the capsule.
@@ -57,16 +57,16 @@ pub struct LinkSpec {
 /// hand's mass).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HandShape {
-    /// A ball of this radius [m] centred at Σe's origin.
+    /// A ball of this radius \[m\] centred at Σe's origin.
     Ball {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
     /// A capsule along Σe's z axis, centred at Σe's origin.
     Capsule {
-        /// Half length of the segment [m].
+        /// Half length of the segment \[m\].
         half_length: f64,
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
 }
@@ -120,7 +120,7 @@ impl ArmSpec {
     /// full tensor, so link i gets I_yy = I_zz = I_i and I_xx = 1e-3 I_i (about
     /// the link's long axis). Neither of the extra moments affects motion in
     /// the plane (joint axes stay along z), so both sides describe the same
-    /// system. `radius` is the drawn/collision capsule radius [m].
+    /// system. `radius` is the drawn/collision capsule radius \[m\].
     pub fn planar_rr(arm: &PlanarRr, radius: f64) -> ArmSpec {
         let link = |placement: Isometry3<f64>, l: f64, m: f64, lg: f64, i: f64| LinkSpec {
             joint: JointKind::Revolute,
@@ -154,7 +154,7 @@ impl ArmSpec {
 /// Engine settings of one physics step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOptions {
-    /// Physics time step [s].
+    /// Physics time step \[s\].
     pub dt: f64,
     /// rapier substeps (`num_solver_iterations`). With 1, the engine's step
     /// matches M, h, g evaluated at the start of the step (notes/rapier-0.36.md).
@@ -386,12 +386,12 @@ impl ArmWorld {
         self.links.len()
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
 
-    /// Physics time step [s].
+    /// Physics time step \[s\].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
     }
@@ -483,19 +483,19 @@ impl ArmWorld {
         Ok(())
     }
 
-    /// World-frame position of a point given in link `link`'s frame (0-based link index) [m].
+    /// World-frame position of a point given in link `link`'s frame (0-based link index) \[m\].
     pub fn link_point(&self, link: usize, p: &Point3<f64>) -> Point3<f64> {
         let pose = self.world.bodies[self.links[link]].position();
         Point3::from(vec_from_glam(pose.transform_point(vec_to_glam(&p.coords))))
     }
 
-    /// Adds a fixed box (wall, table) of half extents `half` [m] at `pose`
+    /// Adds a fixed box (wall, table) of half extents `half` \[m\] at `pose`
     /// (world frame) with material `mat`.
     pub fn add_static_box(&mut self, pose: &Isometry3<f64>, half: &Vector3<f64>, mat: Material) -> ObjectId {
         self.add_static(pose, &Geometry::Box { size: half * 2.0 }, mat).expect("a box always builds")
     }
 
-    /// Adds a dynamic box of half extents `half` [m] and mass `mass` [kg]
+    /// Adds a dynamic box of half extents `half` \[m\] and mass `mass` \[kg\]
     /// (uniform density) at `pose` (world frame) with material `mat`.
     pub fn add_dynamic_box(
         &mut self,
@@ -519,7 +519,7 @@ impl ArmWorld {
     }
 
     /// Adds a dynamic environment object of shape `shape` and mass `mass`
-    /// [kg] (uniform density: the engine computes COM and inertia from the
+    /// \[kg\] (uniform density: the engine computes COM and inertia from the
     /// shape) at `pose` (world frame) with material `mat`.
     pub fn add_dynamic(&mut self, pose: &Isometry3<f64>, shape: &Geometry, mass: f64, mat: Material) -> Result<ObjectId, SimError> {
         if !(mass.is_finite() && mass > 0.0) {
@@ -541,7 +541,7 @@ impl ArmWorld {
 
     /// §5 contact wrench the hand collider exerts **on the environment**,
     /// summed over all its contacts in the last step (normal + friction
-    /// impulses / dt), as (f [N], m [N·m]) about the hand frame's origin,
+    /// impulses / dt), as (f \[N\], m [N·m]) about the hand frame's origin,
     /// expressed in the hand frame Σe. With τ = Jᵀ f at rest, this f is the
     /// statics force: f = J⁻ᵀ(τ − g). Zero without a hand collider or contact.
     /// Allocation-free.

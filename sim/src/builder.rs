@@ -30,13 +30,13 @@ use crate::error::SimError;
 /// Options of [`ArmSpec::from_model`] / [`realisable_model`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BuildOptions {
-    /// Radius of the link capsules [m] (collision and drawing); 0 = no link colliders.
+    /// Radius of the link capsules \[m\] (collision and drawing); 0 = no link colliders.
     pub link_radius: f64,
     /// Hand collider at Σe (read by the force sensor), if any.
     pub hand: Option<HandSpec>,
     /// Refuse (error) instead of adjusting an unrealisable link.
     pub strict: bool,
-    /// Mass given to a massless link [kg].
+    /// Mass given to a massless link \[kg\].
     pub min_mass: f64,
     /// Smallest principal moment allowed, as a fraction of the link's largest
     /// principal moment (e.g. the long-axis moment of a planar rod).
@@ -64,7 +64,7 @@ impl Default for BuildOptions {
 /// Which inertial parameter an [`Adjustment`] changed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AdjustedField {
-    /// The link mass [kg].
+    /// The link mass \[kg\].
     Mass,
     /// A principal moment of the inertia tensor about the COM [kg·m²].
     PrincipalMoment,

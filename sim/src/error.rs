@@ -58,7 +58,7 @@ pub enum SimError {
     /// The state became non-finite or exceeded a sanity bound.
     #[error("simulation diverged at t = {time} s: {what}; reduce dt or the gains")]
     Diverged {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
         /// What went non-finite.
         what: String,

@@ -69,13 +69,13 @@ use crate::error::SimError;
 /// carry (link masses, fingertip size) of the twin (§7.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandOptions {
-    /// Physics (and control) time step [s].
+    /// Physics (and control) time step \[s\].
     pub dt: f64,
     /// rapier substeps per step (`num_solver_iterations`), ≥ 1.
     pub substeps: usize,
-    /// Fingertip ball radius ρ [m].
+    /// Fingertip ball radius ρ \[m\].
     pub tip_radius: f64,
-    /// Masses of link 1 and link 2 of each finger [kg] (uniform rods).
+    /// Masses of link 1 and link 2 of each finger \[kg\] (uniform rods).
     pub link_masses: [f64; 2],
 }
 
@@ -111,13 +111,13 @@ impl HandOptions {
 /// **on the object by finger k**, Σ0, normal nₖ from the tip centre into the object).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactReading {
-    /// Contact force on the object, in-plane components [N].
+    /// Contact force on the object, in-plane components \[N\].
     pub force: Vector2<f64>,
-    /// Out-of-plane component of that force [N] (0 for an exactly planar contact).
+    /// Out-of-plane component of that force \[N\] (0 for an exactly planar contact).
     pub force_z: f64,
-    /// Normal component f_n = f · n [N] (> 0 pushes into the object), n the solver's contact normal.
+    /// Normal component f_n = f · n \[N\] (> 0 pushes into the object), n the solver's contact normal.
     pub normal: f64,
-    /// Tangential component f_t = f · t, t = e_z × n [N].
+    /// Tangential component f_t = f · t, t = e_z × n \[N\].
     pub tangential: f64,
     /// Whether the solver used at least one contact point with this fingertip in the last step.
     pub active: bool,
@@ -160,8 +160,8 @@ const TIP_GROUP: Group = Group::GROUP_2;
 const PEDESTAL_GROUP: Group = Group::GROUP_3;
 
 impl HandWorld {
-    /// Builds the twin of `model` with the object centre at `object_centre` [m]
-    /// (at rest, φ = 0), the fingers at joint angles `finger_q` [rad] at rest, and
+    /// Builds the twin of `model` with the object centre at `object_centre` \[m\]
+    /// (at rest, φ = 0), the fingers at joint angles `finger_q` \[rad\] at rest, and
     /// a pedestal under the object when `pedestal` is true. Errors: invalid
     /// options or model, in-plane gravity with an x component (the finger
     /// dynamics is the textbook −y form), the engine refusing a joint.
@@ -310,17 +310,17 @@ impl HandWorld {
         &self.opts
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
 
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
     }
 
-    /// Measured joint angles of finger k, [q1, q2] [rad] (unwrapped joint coordinates).
+    /// Measured joint angles of finger k, [q1, q2] \[rad\] (unwrapped joint coordinates).
     pub fn finger_q(&self, k: usize) -> [f64; 2] {
         [0, 1].map(|j| {
             let (mb, id) = self.world.multibody_joints.get(self.joints[k][j]).expect("joint exists");
@@ -335,7 +335,7 @@ impl HandWorld {
         [v[self.dof[k][0]], v[self.dof[k][1]]]
     }
 
-    /// Fingertip (ball) centres from the engine's link-2 poses, Σ0 [m].
+    /// Fingertip (ball) centres from the engine's link-2 poses, Σ0 \[m\].
     pub fn tip_centres(&self) -> [Vector2<f64>; 2] {
         [0, 1].map(|k| {
             let p = self.world.bodies[self.links[k][1]].position().transform_point(Vector::new(self.model.fingers[k].l2, 0.0, 0.0));
@@ -343,7 +343,7 @@ impl HandWorld {
         })
     }
 
-    /// Elbow positions (joint 2) from the engine's link-2 poses, Σ0 [m].
+    /// Elbow positions (joint 2) from the engine's link-2 poses, Σ0 \[m\].
     pub fn elbows(&self) -> [Vector2<f64>; 2] {
         [0, 1].map(|k| {
             let p = self.world.bodies[self.links[k][1]].position().translation;
@@ -364,14 +364,14 @@ impl HandWorld {
         Vector3::new(b.linvel().x, b.linvel().y, b.angvel().z)
     }
 
-    /// Out-of-plane deviation of the object: (|z| [m], tilt of its z axis [rad]).
+    /// Out-of-plane deviation of the object: (|z| \[m\], tilt of its z axis \[rad\]).
     pub fn object_out_of_plane(&self) -> (f64, f64) {
         let p = self.world.bodies[self.object].position();
         let n = p.rotation * Vector::Z;
         (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
     }
 
-    /// Force on the object from collider `other` over the last step [N] (Σ0, 3D),
+    /// Force on the object from collider `other` over the last step \[N\] (Σ0, 3D),
     /// the solver's contact normal into the object (zero when none) and whether
     /// any solver contact was active. Allocation-free.
     fn force_on_object(&self, other: ColliderHandle) -> (Vector, Vector, bool) {
@@ -416,7 +416,7 @@ impl HandWorld {
         })
     }
 
-    /// Force of the pedestal on the object over the last step [N] (zero without a pedestal).
+    /// Force of the pedestal on the object over the last step \[N\] (zero without a pedestal).
     pub fn pedestal_force(&self) -> Vector2<f64> {
         match self.pedestal_collider {
             Some(c) => {
@@ -429,7 +429,7 @@ impl HandWorld {
 
     /// One physics step with finger joint torques `tau` = [finger 0 q1, q2,
     /// finger 1 q1, q2] [N·m] (torque pairs, module doc) and an external force
-    /// `load` [N] on the object at its centre, both held over the step and
+    /// `load` \[N\] on the object at its centre, both held over the step and
     /// cleared before the next. Errors if the state becomes non-finite.
     pub fn step(&mut self, tau: &Vector4<f64>, load: &Vector2<f64>) -> Result<(), SimError> {
         for k in 0..2 {
@@ -465,28 +465,28 @@ impl HandWorld {
     }
 }
 
-/// The grasp-and-lift plan of [`run_lift`] (§7.2): times [s], distances [m], forces [N].
+/// The grasp-and-lift plan of [`run_lift`] (§7.2): times \[s\], distances \[m\], forces \[N\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiftPlan {
-    /// Object centre resting on the pedestal at t = 0 [m].
+    /// Object centre resting on the pedestal at t = 0 \[m\].
     pub object_start: Vector2<f64>,
-    /// Gap between each open fingertip and the object surface at t = 0 [m].
+    /// Gap between each open fingertip and the object surface at t = 0 \[m\].
     pub open_gap: f64,
-    /// Duration of the close phase (fingertips approach on a quintic, position control) [s].
+    /// Duration of the close phase (fingertips approach on a quintic, position control) \[s\].
     pub close_time: f64,
-    /// Normal force with which the close phase ends pressing [N].
+    /// Normal force with which the close phase ends pressing \[N\].
     pub touch_force: f64,
     /// Duration of the squeeze phase (force control; normal force ramps from
-    /// `touch_force` to `squeeze_force` and the fingers take over the weight) [s].
+    /// `touch_force` to `squeeze_force` and the fingers take over the weight) \[s\].
     pub squeeze_time: f64,
     /// Regulated squeeze: the minimum normal force f_min of the grasp-force
-    /// solver during lift and hold [N] (sets the internal force).
+    /// solver during lift and hold \[N\] (sets the internal force).
     pub squeeze_force: f64,
-    /// Lift height along +y [m].
+    /// Lift height along +y \[m\].
     pub lift_height: f64,
-    /// Duration of the lift (quintic rest-to-rest) [s].
+    /// Duration of the lift (quintic rest-to-rest) \[s\].
     pub lift_time: f64,
-    /// Duration of the hold [s].
+    /// Duration of the hold \[s\].
     pub hold_time: f64,
 }
 
@@ -511,19 +511,19 @@ impl Default for LiftPlan {
 }
 
 impl LiftPlan {
-    /// Start of the lift [s].
+    /// Start of the lift \[s\].
     pub fn lift_start(&self) -> f64 {
         self.close_time + self.squeeze_time
     }
-    /// Start of the hold [s].
+    /// Start of the hold \[s\].
     pub fn hold_start(&self) -> f64 {
         self.lift_start() + self.lift_time
     }
-    /// Total duration [s].
+    /// Total duration \[s\].
     pub fn duration(&self) -> f64 {
         self.hold_start() + self.hold_time
     }
-    /// Phase at time t [s].
+    /// Phase at time t \[s\].
     pub fn phase(&self, t: f64) -> HandPhase {
         if t < self.close_time {
             HandPhase::Close
@@ -535,7 +535,7 @@ impl LiftPlan {
             HandPhase::Hold
         }
     }
-    /// Object reference (position [m], velocity [m/s], acceleration [m/s²]) at
+    /// Object reference (position \[m\], velocity [m/s], acceleration [m/s²]) at
     /// time t, lifting from `from` (the measured centre at the lift start).
     pub fn object_reference(&self, t: f64, from: &Vector2<f64>) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
         let tau = ((t - self.lift_start()) / self.lift_time).clamp(0.0, 1.0);
@@ -608,12 +608,12 @@ impl Default for HandGains {
     }
 }
 
-/// An external force on the object's centre from time `start` [s] on.
+/// An external force on the object's centre from time `start` \[s\] on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExternalLoad {
-    /// Onset [s].
+    /// Onset \[s\].
     pub start: f64,
-    /// Force [N], Σ0.
+    /// Force \[N\], Σ0.
     pub force: Vector2<f64>,
     /// Whether the controller knows it (adds it to the external wrench it asks the solver to resist).
     pub known: bool,
@@ -623,7 +623,7 @@ pub struct ExternalLoad {
 /// tick (evaluated at the step start); measurements are read after the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandSample {
-    /// Time at the end of the step [s].
+    /// Time at the end of the step \[s\].
     pub t: f64,
     /// Phase of the tick.
     pub phase: HandPhase,
@@ -631,42 +631,42 @@ pub struct HandSample {
     pub reference: PlanarPose,
     /// Measured object pose.
     pub object: PlanarPose,
-    /// Measured finger joint angles [[q1, q2]; 2] [rad].
+    /// Measured finger joint angles [[q1, q2]; 2] \[rad\].
     pub q: [[f64; 2]; 2],
-    /// Measured fingertip centres [m].
+    /// Measured fingertip centres \[m\].
     pub tips: [Vector2<f64>; 2],
-    /// Contact points cₖ on the rim (from the measured grasp) [m].
+    /// Contact points cₖ on the rim (from the measured grasp) \[m\].
     pub contacts: [Vector2<f64>; 2],
     /// Contact normals nₖ (into the object).
     pub normals: [Vector2<f64>; 2],
-    /// Measured contact forces on the object [N] (Σ0).
+    /// Measured contact forces on the object \[N\] (Σ0).
     pub measured: [Vector2<f64>; 2],
-    /// Measured normal components [N].
+    /// Measured normal components \[N\].
     pub measured_normal: [f64; 2],
-    /// Measured tangential components [N].
+    /// Measured tangential components \[N\].
     pub measured_tangential: [f64; 2],
     /// Analytic grasp forces for the tick's grasp and wrench
-    /// ([`TwoFingerHand::grasp_forces_exact`]); NaN when infeasible or not in force control [N].
+    /// ([`TwoFingerHand::grasp_forces_exact`]); NaN when infeasible or not in force control \[N\].
     pub predicted: [Vector2<f64>; 2],
-    /// Predicted normal components [N] (NaN as above).
+    /// Predicted normal components \[N\] (NaN as above).
     pub predicted_normal: [f64; 2],
-    /// Predicted tangential components [N] (NaN as above).
+    /// Predicted tangential components \[N\] (NaN as above).
     pub predicted_tangential: [f64; 2],
-    /// Commanded contact forces (prediction + internal-force correction, or best effort) [N].
+    /// Commanded contact forces (prediction + internal-force correction, or best effort) \[N\].
     pub commanded: [Vector2<f64>; 2],
-    /// Desired internal force λ* (solver) [N].
+    /// Desired internal force λ* (solver) \[N\].
     pub internal_desired: f64,
-    /// Measured internal force f_meas · e [N].
+    /// Measured internal force f_meas · e \[N\].
     pub internal_measured: f64,
     /// Joint torques applied [N·m].
     pub tau: Vector4<f64>,
-    /// Force of the pedestal on the object [N].
+    /// Force of the pedestal on the object \[N\].
     pub pedestal: Vector2<f64>,
-    /// Slip since the lift start [m]: max over k of the displacement of the
+    /// Slip since the lift start \[m\]: max over k of the displacement of the
     /// object's material point that was at contact k, relative to fingertip k's centre
     /// (0 before the lift).
     pub slip: f64,
-    /// Sliding since the lift start [m]: max over k of |∫ (v_finger(cₖ) − v_object(cₖ)) · tₖ dt|,
+    /// Sliding since the lift start \[m\]: max over k of |∫ (v_finger(cₖ) − v_object(cₖ)) · tₖ dt|,
     /// the accumulated relative tangential velocity of the two material points
     /// at contact k — slip proper, without the rolling that [`Self::slip`] includes.
     pub sliding: f64,
@@ -679,33 +679,33 @@ pub struct HandSample {
 pub struct HandRun {
     /// Every tick.
     pub samples: Vec<HandSample>,
-    /// Object rise at the end relative to its start [m].
+    /// Object rise at the end relative to its start \[m\].
     pub lift: f64,
-    /// Max slip over lift and hold [m] (see [`HandSample::slip`]).
+    /// Max slip over lift and hold \[m\] (see [`HandSample::slip`]).
     pub max_slip: f64,
-    /// Slip accumulated during the hold alone [m] (max over the hold of the
+    /// Slip accumulated during the hold alone \[m\] (max over the hold of the
     /// slip measure re-based at the hold start).
     pub max_slip_hold: f64,
-    /// Max sliding over lift and hold [m] (see [`HandSample::sliding`]).
+    /// Max sliding over lift and hold \[m\] (see [`HandSample::sliding`]).
     pub max_sliding: f64,
-    /// Max sliding accumulated during the hold alone [m].
+    /// Max sliding accumulated during the hold alone \[m\].
     pub max_sliding_hold: f64,
-    /// Smallest cone margin μ f_n − |f_t| over the hold ticks and both contacts [N]
+    /// Smallest cone margin μ f_n − |f_t| over the hold ticks and both contacts \[N\]
     /// (≥ 0: every measured force inside its cone).
     pub min_cone_margin: f64,
-    /// Smallest measured normal force over the hold [N].
+    /// Smallest measured normal force over the hold \[N\].
     pub min_normal_hold: f64,
     /// Max over hold ticks and contacts of |f_meas − f_pred| / |f_pred|.
     pub max_prediction_error: f64,
-    /// Max |position − reference| over lift and hold [m].
+    /// Max |position − reference| over lift and hold \[m\].
     pub max_tracking: f64,
-    /// Max out-of-plane deviation of the object: (|z| [m], tilt [rad]).
+    /// Max out-of-plane deviation of the object: (|z| \[m\], tilt \[rad\]).
     pub max_out_of_plane: (f64, f64),
     /// Number of force-control ticks whose grasp-force problem was infeasible.
     pub infeasible_ticks: usize,
-    /// The solver's error at the first infeasible tick, with its time [s].
+    /// The solver's error at the first infeasible tick, with its time \[s\].
     pub first_infeasible: Option<(f64, HandError)>,
-    /// Wall-clock time of the run [s].
+    /// Wall-clock time of the run \[s\].
     pub wall_s: f64,
 }
 
@@ -995,7 +995,7 @@ pub fn run_lift(
 /// Slip reference: object-frame contact points u_k and offsets d_k = P_k − b_k at the reference instant.
 type SlipRef = ([Vector2<f64>; 2], [Vector2<f64>; 2]);
 
-/// Slip measure [m]: max over k of |(P_k − b_k) − d_k|, P_k = o + R(φ) u_k the
+/// Slip measure \[m\]: max over k of |(P_k − b_k) − d_k|, P_k = o + R(φ) u_k the
 /// object's material point that was at contact k at the reference instant, b_k
 /// the tip centre now — relative sliding (or rolling) of object and fingertip.
 fn slip_measure(r: &SlipRef, o: &Vector2<f64>, rot: &Matrix2<f64>, tips: &[Vector2<f64>; 2]) -> f64 {

@@ -27,7 +27,7 @@
 //! # Closed loop (§7.1 + §9)
 //! [`CircleReference`] gives the plate pose, velocity and acceleration; the
 //! controller computes θ_d = IK(pose_d) on fixed branches, θ̇_d = J⁻¹ ẋ_d and
-//! τ = [feedforward] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
+//! τ = \[feedforward\] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
 //! none ([`Feedforward::None`], IK + PD) or the closed-chain inverse dynamics
 //! `mechanics::parallel::inverse_dynamics` (computed torque).
 
@@ -42,7 +42,7 @@ use crate::error::SimError;
 /// 4× per halving of the substep (notes/rapier-0.36.md §2, five-bar).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParallelOptions {
-    /// Physics (and control) time step [s].
+    /// Physics (and control) time step \[s\].
     pub dt: f64,
     /// rapier substeps per step (`num_solver_iterations`), ≥ 1.
     pub substeps: usize,
@@ -241,12 +241,12 @@ impl ParallelWorld {
         &self.model
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
 
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
     }
@@ -261,7 +261,7 @@ impl ParallelWorld {
         mb.generalized_velocity()[self.dof[k]]
     }
 
-    /// Measured active angles θᵢ [rad] (unwrapped joint coordinates, Σ0 x-axis reference).
+    /// Measured active angles θᵢ \[rad\] (unwrapped joint coordinates, Σ0 x-axis reference).
     pub fn active_angles(&self) -> [f64; 3] {
         [self.coord(0), self.coord(2), self.coord(4)]
     }
@@ -271,7 +271,7 @@ impl ParallelWorld {
         [self.rate(0), self.rate(2), self.rate(4)]
     }
 
-    /// Measured elbow angles αᵢ [rad].
+    /// Measured elbow angles αᵢ \[rad\].
     pub fn elbow_angles(&self) -> [f64; 3] {
         [self.coord(1), self.coord(3), self.coord(5)]
     }
@@ -289,14 +289,14 @@ impl ParallelWorld {
         PlanarPose::new(p.translation.x, p.translation.y, self.plate_phi + mechanics::parallel::wrap_angle(xa.y.atan2(xa.x) - self.plate_phi))
     }
 
-    /// Out-of-plane deviation of the plate: (|z| [m], tilt of its normal from z [rad]).
+    /// Out-of-plane deviation of the plate: (|z| \[m\], tilt of its normal from z \[rad\]).
     pub fn plate_out_of_plane(&self) -> (f64, f64) {
         let p = self.world.bodies[self.plate].position();
         let n = p.rotation * Vector::Z;
         (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
     }
 
-    /// Loop-closure error [m]: max over the two impulse-closed sub-arms (1, 2)
+    /// Loop-closure error \[m\]: max over the two impulse-closed sub-arms (1, 2)
     /// of the distance between the distal-link tip and its plate joint Cᵢ (world).
     /// (Sub-arm 0 carries the plate in the tree and is closed exactly.)
     pub fn closure_error(&self) -> f64 {
@@ -381,23 +381,23 @@ impl ParallelWorld {
     }
 }
 
-/// Plate reference: a circle of radius `radius` [m] about `centre` (Σ0), at
+/// Plate reference: a circle of radius `radius` \[m\] about `centre` (Σ0), at
 /// angular rate `omega` [rad/s], starting at angle 0 (centre + (r, 0)), with the
-/// plate angle held at `phi` [rad].
+/// plate angle held at `phi` \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CircleReference {
-    /// Circle centre [m].
+    /// Circle centre \[m\].
     pub centre: Vector2<f64>,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
     /// Angular rate [rad/s].
     pub omega: f64,
-    /// Plate angle [rad].
+    /// Plate angle \[rad\].
     pub phi: f64,
 }
 
 impl CircleReference {
-    /// Pose, velocity and acceleration of the plate at time t [s].
+    /// Pose, velocity and acceleration of the plate at time t \[s\].
     pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
         let (s, c) = (self.omega * t).sin_cos();
         let (r, w) = (self.radius, self.omega);
@@ -432,7 +432,7 @@ pub struct ParallelGains {
 /// One logged tick of [`run_circle`] (all at the end of the step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParallelSample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Reference plate pose.
     pub reference: PlanarPose,
@@ -440,11 +440,11 @@ pub struct ParallelSample {
     pub plate: PlanarPose,
     /// Analytic FK (tracking mode) of the measured active angles — the model's ghost.
     pub fk: PlanarPose,
-    /// Measured active angles [rad].
+    /// Measured active angles \[rad\].
     pub theta: [f64; 3],
     /// Commanded torques [N·m].
     pub tau: [f64; 3],
-    /// Loop-closure error [m].
+    /// Loop-closure error \[m\].
     pub closure: f64,
 }
 
@@ -453,21 +453,21 @@ pub struct ParallelSample {
 pub struct ParallelRun {
     /// Every tick.
     pub samples: Vec<ParallelSample>,
-    /// Max loop-closure error [m].
+    /// Max loop-closure error \[m\].
     pub max_closure: f64,
-    /// Max plate position tracking error |p − p_d| [m].
+    /// Max plate position tracking error |p − p_d| \[m\].
     pub max_tracking: f64,
-    /// Max plate angle tracking error [rad].
+    /// Max plate angle tracking error \[rad\].
     pub max_tracking_phi: f64,
-    /// Max |p_measured − p_FK(θ_measured)| [m].
+    /// Max |p_measured − p_FK(θ_measured)| \[m\].
     pub max_fk_gap: f64,
-    /// Max out-of-plane deviation of the plate: (|z| [m], tilt [rad]).
+    /// Max out-of-plane deviation of the plate: (|z| \[m\], tilt \[rad\]).
     pub max_out_of_plane: (f64, f64),
-    /// Wall-clock time of the run [s].
+    /// Wall-clock time of the run \[s\].
     pub wall_s: f64,
 }
 
-/// Runs the closed loop (module doc) for `duration` [s] at one control tick
+/// Runs the closed loop (module doc) for `duration` \[s\] at one control tick
 /// per physics step, starting on the reference at t = 0 on `branches`.
 pub fn run_circle(
     model: &Parallel3Rrr,

@@ -52,7 +52,7 @@ impl<D: Dynamics> Replay<D> {
         }
     }
 
-    /// Advances the model by `dt` [s] under `tau` (held over the step).
+    /// Advances the model by `dt` \[s\] under `tau` (held over the step).
     pub fn step(&mut self, model: &D, tau: &[f64], dt: f64) -> Result<(), SimError> {
         self.integrator
             .step(model, &mut self.data, &mut self.work, dt, &mut self.q, &mut self.qd, tau)
@@ -107,7 +107,7 @@ impl<D: PotentialEnergy> EnergyLedger<D> {
     }
 
     /// Records one step that applied `tau` and ended in (q, q̇); returns
-    /// the drift E − E0 − W [J].
+    /// the drift E − E0 − W \[J\].
     pub fn record(&mut self, model: &D, tau: &[f64], q: &[f64], qd: &[f64]) -> Result<f64, SimError> {
         for i in 0..q.len() {
             self.w += tau[i] * (q[i] - self.q_prev[i]);
@@ -118,12 +118,12 @@ impl<D: PotentialEnergy> EnergyLedger<D> {
         Ok(e - self.e0 - self.w)
     }
 
-    /// Initial energy E0 [J].
+    /// Initial energy E0 \[J\].
     pub fn initial_energy(&self) -> f64 {
         self.e0
     }
 
-    /// Work done by the joint torques so far [J].
+    /// Work done by the joint torques so far \[J\].
     pub fn work(&self) -> f64 {
         self.w
     }

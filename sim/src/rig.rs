@@ -16,7 +16,7 @@ use crate::sensors::{ForceSensor, JointSensors};
 /// What the controller may read after a tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Readings {
-    /// Time at the end of the tick [s].
+    /// Time at the end of the tick \[s\].
     pub time: f64,
     /// Measured joint variables [rad or m] (encoder-quantised where fitted).
     pub q: Vec<f64>,
@@ -34,13 +34,13 @@ pub struct Readings {
 /// step: by the joint torques, W_τ = Σ τ·Δq, and by the contacts on the hand,
 /// W_c = −Σ (f·Δp + m·Δθ) with (f, m) the hand's contact wrench on the
 /// environment (about the hand origin, Σe) and (Δp, Δθ) the hand's
-/// displacement and small rotation over the step, in Σe [J]. With the arm's
+/// displacement and small rotation over the step, in Σe \[J\]. With the arm's
 /// E = T + V, E − E0 − W_τ − W_c is the integration drift.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Work {
-    /// Work of the applied joint torques/forces [J].
+    /// Work of the applied joint torques/forces \[J\].
     pub torque: f64,
-    /// Work of the contact forces on the hand collider [J] (negative when
+    /// Work of the contact forces on the hand collider \[J\] (negative when
     /// friction dissipates).
     pub contact: f64,
 }
@@ -121,7 +121,7 @@ impl Rig {
             .expect("consistent sizes")
     }
 
-    /// Control period [s] (physics dt × steps per tick).
+    /// Control period \[s\] (physics dt × steps per tick).
     pub fn tick_period(&self) -> f64 {
         self.world.dt() * self.steps_per_tick as f64
     }

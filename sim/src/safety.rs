@@ -17,7 +17,7 @@ pub struct SafetyLimits {
     pub velocity: Vec<f64>,
     /// Largest |τ| the drivers are asked for, per joint [N·m or N].
     pub effort: Vec<f64>,
-    /// Largest hand force magnitude ‖f‖ [N].
+    /// Largest hand force magnitude ‖f‖ \[N\].
     pub hand_force: f64,
     /// Largest |q_d − q| per joint [rad or m].
     pub tracking_error: Vec<f64>,
@@ -95,9 +95,9 @@ pub enum StopCause {
     },
     /// Hand force too large.
     HandForce {
-        /// Measured ‖f‖ [N].
+        /// Measured ‖f‖ \[N\].
         value: f64,
-        /// Limit [N].
+        /// Limit \[N\].
         limit: f64,
     },
     /// Tracking error too large.
@@ -114,7 +114,7 @@ pub enum StopCause {
 /// One abnormal-stop event.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopEvent {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     /// Cause.
     pub cause: StopCause,
@@ -141,7 +141,7 @@ impl fmt::Display for StopEvent {
 /// What the monitor sees at one check.
 #[derive(Debug, Clone, Copy)]
 pub struct Observation<'a> {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
     /// Measured q.
     pub q: &'a [f64],
@@ -149,7 +149,7 @@ pub struct Observation<'a> {
     pub qd: &'a [f64],
     /// Torques demanded of the drivers.
     pub effort: &'a [f64],
-    /// Measured hand force magnitude [N].
+    /// Measured hand force magnitude \[N\].
     pub hand_force: f64,
     /// Reference q_d, if the controller follows one.
     pub reference: Option<&'a [f64]>,

@@ -95,7 +95,7 @@ impl JointSensors {
         JointSensors::new(vec![None; n], VelocitySource::Engine)
     }
 
-    /// Reads the true state (q, q̇) at the end of a control period `dt` [s].
+    /// Reads the true state (q, q̇) at the end of a control period `dt` \[s\].
     pub fn read(&mut self, q_true: &[f64], qd_true: &[f64], dt: f64) {
         for i in 0..self.encoders.len() {
             let (c, q) = match self.encoders[i] {
@@ -178,7 +178,7 @@ impl Rng {
 /// rounded to `bits`-bit two's-complement codes (LSB = range / 2^(bits−1)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adc {
-    /// Resolution [bits], 1…32.
+    /// Resolution \[bits\], 1…32.
     pub bits: u32,
     /// Full-scale range ± [channel units].
     pub range: f64,
@@ -215,7 +215,7 @@ impl Adc {
 }
 
 /// §1/§5 six-axis hand force sensor at the hand frame Σe: reads the wrench
-/// (f [N], m [N·m]) the hand exerts on the environment, about Σe's origin, in
+/// (f \[N\], m [N·m]) the hand exerts on the environment, about Σe's origin, in
 /// Σe's axes ([`crate::ArmWorld::hand_contact_wrench`]), through optional A/D
 /// converters for the force and the moment channels.
 #[derive(Debug, Clone, PartialEq)]

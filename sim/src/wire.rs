@@ -8,7 +8,7 @@
 //! placeholders), motion locked to the plane with rapier's locked axes
 //! (translation z, rotations x and y), no damping, no sleeping, in-plane
 //! gravity from the model. Wire i is a **unilateral** force, re-applied every
-//! step (notes/rapier-0.36.md §6): tension max(tᵢ, 0) [N] along the *current*
+//! step (notes/rapier-0.36.md §6): tension max(tᵢ, 0) \[N\] along the *current*
 //! direction uᵢ = (Aᵢ − Pᵢ)/|Aᵢ − Pᵢ| from its attachment point Pᵢ to its anchor
 //! Aᵢ, applied at Pᵢ — a wire can pull, never push. The force is held over the
 //! step (zero-order hold).
@@ -30,15 +30,15 @@ use rapier3d_f64::prelude::*;
 use crate::error::SimError;
 
 /// Everything a renderer needs to draw the wire mechanism at one instant, in
-/// world (Σ0) coordinates: wire i is the segment attachments[i] → anchors[i],
-/// to be coloured by tensions[i].
+/// world (Σ0) coordinates: wire i is the segment `attachments[i]` → `anchors[i]`,
+/// to be coloured by `tensions[i]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WireDrawState {
-    /// Anchors Aᵢ [m].
+    /// Anchors Aᵢ \[m\].
     pub anchors: Vec<Vector2<f64>>,
-    /// Attachment points Pᵢ on the measured body [m].
+    /// Attachment points Pᵢ on the measured body \[m\].
     pub attachments: Vec<Vector2<f64>>,
-    /// Tensions applied during the last step [N] (≥ 0).
+    /// Tensions applied during the last step \[N\] (≥ 0).
     pub tensions: Vec<f64>,
     /// Measured body pose.
     pub pose: PlanarPose,
@@ -56,7 +56,7 @@ pub struct WireWorld {
 
 impl WireWorld {
     /// Builds the twin of `model` with the body at `pose` and velocity
-    /// `pose_dot` [m/s, m/s, rad/s], physics step `dt` [s] (one substep: a
+    /// `pose_dot` [m/s, m/s, rad/s], physics step `dt` \[s\] (one substep: a
     /// free body needs no more).
     pub fn new(model: &WireMechanism, dt: f64, pose: &PlanarPose, pose_dot: &Vector3<f64>) -> Result<WireWorld, SimError> {
         if !(dt.is_finite() && dt > 0.0) {
@@ -112,12 +112,12 @@ impl WireWorld {
         &self.model
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
 
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
     }
@@ -135,14 +135,14 @@ impl WireWorld {
         Vector3::new(b.linvel().x, b.linvel().y, b.angvel().z)
     }
 
-    /// Out-of-plane deviation: (|z| [m], tilt of the body normal from z [rad]).
+    /// Out-of-plane deviation: (|z| \[m\], tilt of the body normal from z \[rad\]).
     pub fn out_of_plane(&self) -> (f64, f64) {
         let p = self.world.bodies[self.body].position();
         let n = p.rotation * Vector::Z;
         (p.translation.z.abs(), (n.x * n.x + n.y * n.y).sqrt().min(1.0).asin())
     }
 
-    /// Attachment points Pᵢ of the measured body in Σ0 [m].
+    /// Attachment points Pᵢ of the measured body in Σ0 \[m\].
     pub fn attachments(&self) -> Vec<Vector2<f64>> {
         let p = self.world.bodies[self.body].position();
         self.model
@@ -155,12 +155,12 @@ impl WireWorld {
             .collect()
     }
 
-    /// Current wire lengths |Aᵢ − Pᵢ| [m] of the simulated body.
+    /// Current wire lengths |Aᵢ − Pᵢ| \[m\] of the simulated body.
     pub fn wire_lengths(&self) -> Vec<f64> {
         self.attachments().iter().zip(self.model.wires()).map(|(p, w)| (w.anchor - p).norm()).collect()
     }
 
-    /// Tensions applied during the last step [N] (each ≥ 0).
+    /// Tensions applied during the last step \[N\] (each ≥ 0).
     pub fn applied_tensions(&self) -> &[f64] {
         &self.applied
     }
@@ -175,7 +175,7 @@ impl WireWorld {
         }
     }
 
-    /// One physics step with commanded tensions [N], one per wire. Each wire
+    /// One physics step with commanded tensions \[N\], one per wire. Each wire
     /// applies max(tᵢ, 0) along its current direction (never a push); the
     /// applied values are returned by [`Self::applied_tensions`].
     pub fn step(&mut self, tensions: &[f64]) -> Result<(), SimError> {
@@ -183,7 +183,7 @@ impl WireWorld {
     }
 
     /// §8.2 one physics step with commanded tensions (as [`Self::step`]) plus an
-    /// external wrench `push` = (fₓ [N], f_y [N], n [N·m]) on the body, about its
+    /// external wrench `push` = (fₓ \[N\], f_y \[N\], n [N·m]) on the body, about its
     /// centre of mass, Σ0 axes (a known small push for a stiffness measurement).
     pub fn step_with_wrench(&mut self, tensions: &[f64], push: &Vector3<f64>) -> Result<(), SimError> {
         let m = self.model.num_wires();
@@ -228,20 +228,20 @@ impl WireWorld {
 /// x = cₓ + a sin ωt, y = c_y + b sin 2ωt, φ = φ₀ [m, rad].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FigureEight {
-    /// Centre [m].
+    /// Centre \[m\].
     pub centre: Vector2<f64>,
-    /// Half width a [m].
+    /// Half width a \[m\].
     pub a: f64,
-    /// Half height b [m].
+    /// Half height b \[m\].
     pub b: f64,
     /// Angular rate ω [rad/s] (period 2π/ω).
     pub omega: f64,
-    /// Body angle φ₀ [rad].
+    /// Body angle φ₀ \[rad\].
     pub phi: f64,
 }
 
 impl FigureEight {
-    /// Pose, velocity and acceleration at time t [s].
+    /// Pose, velocity and acceleration at time t \[s\].
     pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
         let w = self.omega;
         let (s1, c1) = (w * t).sin_cos();
@@ -268,17 +268,17 @@ pub struct WireGains {
 /// One logged tick of [`run_figure_eight`] (state at the end of the step).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WireSample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
     /// Reference pose.
     pub reference: PlanarPose,
     /// Measured pose.
     pub pose: PlanarPose,
-    /// Commanded tensions [N].
+    /// Commanded tensions \[N\].
     pub commanded: Vec<f64>,
-    /// Applied tensions [N] (max(commanded, 0)).
+    /// Applied tensions \[N\] (max(commanded, 0)).
     pub applied: Vec<f64>,
-    /// Simulated wire lengths [m].
+    /// Simulated wire lengths \[m\].
     pub lengths: Vec<f64>,
 }
 
@@ -287,15 +287,15 @@ pub struct WireSample {
 pub struct WireRun {
     /// Every tick.
     pub samples: Vec<WireSample>,
-    /// Smallest commanded tension over the run [N].
+    /// Smallest commanded tension over the run \[N\].
     pub min_commanded: f64,
-    /// Smallest applied tension over the run [N].
+    /// Smallest applied tension over the run \[N\].
     pub min_applied: f64,
-    /// Max position tracking error [m].
+    /// Max position tracking error \[m\].
     pub max_tracking: f64,
-    /// Max angle tracking error [rad].
+    /// Max angle tracking error \[rad\].
     pub max_tracking_phi: f64,
-    /// Max out-of-plane deviation (|z| [m], tilt [rad]).
+    /// Max out-of-plane deviation (|z| \[m\], tilt \[rad\]).
     pub max_out_of_plane: (f64, f64),
 }
 
@@ -321,8 +321,8 @@ fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64>
     model.gravity_wrench() - m.component_mul(acc)
 }
 
-/// Runs the closed loop (module doc) for `duration` [s], one control tick per
-/// physics step of `dt` [s], starting on the reference at t = 0. The reference
+/// Runs the closed loop (module doc) for `duration` \[s\], one control tick per
+/// physics step of `dt` \[s\], starting on the reference at t = 0. The reference
 /// is checked first ([`check_reference`]).
 pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64) -> Result<WireRun, SimError> {
     check_reference(model, reference, dt, duration)?;

@@ -90,7 +90,7 @@ fn prismatic_joint_moves_by_the_analytic_amount() {
 /// A one-link arm (joint about y, gravity −z) whose link is the URDF box
 /// 0.4 × 0.04 × 0.1 m (centred 0.2 m along x), or, without `<collision>`, the
 /// default 2 cm capsule along it (to the tool 0.4 m out), dropped onto a table whose top is 0.1 m
-/// below the joint; returns the angle it comes to rest at [rad].
+/// below the joint; returns the angle it comes to rest at \[rad\].
 fn rest_angle_on_table(with_box: bool) -> f64 {
     let collision = if with_box {
         r#"<collision><origin xyz="0.2 0 0" rpy="0 0 0"/><geometry><box size="0.4 0.04 0.1"/></geometry></collision>"#

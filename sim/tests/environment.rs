@@ -46,7 +46,7 @@ fn dropped_objects_rest_on_the_table_at_their_half_heights() {
     }
 }
 
-/// Distance a box slides down a slope of `alpha` [rad] in `t` [s] (both surfaces μ).
+/// Distance a box slides down a slope of `alpha` \[rad\] in `t` \[s\] (both surfaces μ).
 fn slide(alpha: f64, mu: f64, t: f64) -> f64 {
     let mut w = world();
     let mat = Material { friction: mu, restitution: 0.0 };

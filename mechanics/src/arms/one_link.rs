@@ -21,11 +21,11 @@ use crate::error::{finite, non_negative, positive, ModelError};
 /// [`OneLink::new`], which checks them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OneLink {
-    /// Length of the link (joint to the hand) [m].
+    /// Length of the link (joint to the hand) \[m\].
     pub l: f64,
-    /// Mass of the link [kg].
+    /// Mass of the link \[kg\].
     pub m: f64,
-    /// Distance from the joint to the COM, along the link [m].
+    /// Distance from the joint to the COM, along the link \[m\].
     pub lg: f64,
     /// Moment of inertia about the COM around z [kg·m²].
     pub ig: f64,
@@ -63,7 +63,7 @@ impl OneLink {
         Ok(p)
     }
 
-    /// §3.1 forward kinematics of every frame, in Σ0, for the joint angle θ [rad].
+    /// §3.1 forward kinematics of every frame, in Σ0, for the joint angle θ \[rad\].
     pub fn frames(&self, theta: f64) -> OneLinkFrames {
         let link1 =
             Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta));
@@ -71,7 +71,7 @@ impl OneLink {
         OneLinkFrames { link1, hand }
     }
 
-    /// §3.2 hand position (x, y) in Σ0 [m]: (L cos θ, L sin θ).
+    /// §3.2 hand position (x, y) in Σ0 \[m\]: (L cos θ, L sin θ).
     pub fn hand_position(&self, theta: f64) -> Vector2<f64> {
         let (s, c) = theta.sin_cos();
         Vector2::new(self.l * c, self.l * s)
@@ -106,12 +106,12 @@ impl OneLink {
         (tau - self.coriolis_centrifugal(theta, theta_dot) - self.gravity_torque(theta)) / self.mass_matrix()
     }
 
-    /// §6.3 kinetic energy ½ (I_g + m l_g²) θ̇² [J].
+    /// §6.3 kinetic energy ½ (I_g + m l_g²) θ̇² \[J\].
     pub fn kinetic_energy(&self, theta_dot: f64) -> f64 {
         0.5 * self.mass_matrix() * theta_dot * theta_dot
     }
 
-    /// §6.3 potential energy m g l_g sin θ [J] (height of the COM), zero at y = 0.
+    /// §6.3 potential energy m g l_g sin θ \[J\] (height of the COM), zero at y = 0.
     pub fn potential_energy(&self, theta: f64) -> f64 {
         self.m * self.gravity * self.lg * theta.sin()
     }

@@ -3,7 +3,7 @@
 //! Geometry (SPEC "Reference mechanisms"): joint 1 slides along +x of Σ0 and
 //! carries both links; joint 2, mounted on link 1, slides along +y and carries
 //! link 2. q1 is the x displacement of link 1, q2 the y displacement of link 2
-//! relative to link 1 [m]. Neither link rotates, so only the masses m1, m2
+//! relative to link 1 \[m\]. Neither link rotates, so only the masses m1, m2
 //! enter the dynamics. Gravity acts along −y with magnitude `gravity`
 //! (vertical plane; 0 for a horizontal plane).
 //!
@@ -25,9 +25,9 @@ use crate::error::{finite, positive, ModelError};
 /// [`PlanarPp::new`], which checks them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarPp {
-    /// Mass of link 1 (moves along x) [kg].
+    /// Mass of link 1 (moves along x) \[kg\].
     pub m1: f64,
-    /// Mass of link 2 (moves along x with link 1 and along y on it) [kg].
+    /// Mass of link 2 (moves along x with link 1 and along y on it) \[kg\].
     pub m2: f64,
     /// Gravitational acceleration along −y of Σ0 [m/s²] (0 for a horizontal plane).
     pub gravity: f64,
@@ -68,7 +68,7 @@ impl PlanarPp {
         PpFrames { link1, link2, hand: link2 }
     }
 
-    /// §3.2 hand position (x, y) in Σ0 [m]: (q1, q2).
+    /// §3.2 hand position (x, y) in Σ0 \[m\]: (q1, q2).
     pub fn hand_position(&self, q: &[f64; 2]) -> Vector2<f64> {
         Vector2::new(q[0], q[1])
     }
@@ -78,12 +78,12 @@ impl PlanarPp {
         Matrix2::identity()
     }
 
-    /// §6.3 inertia matrix M = diag(m1 + m2, m2) [kg]; independent of q.
+    /// §6.3 inertia matrix M = diag(m1 + m2, m2) \[kg\]; independent of q.
     pub fn mass_matrix(&self, _q: &[f64; 2]) -> Matrix2<f64> {
         Matrix2::new(self.m1 + self.m2, 0.0, 0.0, self.m2)
     }
 
-    /// §6.3 Coriolis and centrifugal forces h(q, q̇) [N]: identically 0 (M is constant).
+    /// §6.3 Coriolis and centrifugal forces h(q, q̇) \[N\]: identically 0 (M is constant).
     pub fn coriolis_centrifugal(&self, _q: &[f64; 2], _qd: &[f64; 2]) -> Vector2<f64> {
         Vector2::zeros()
     }
@@ -94,7 +94,7 @@ impl PlanarPp {
         Matrix2::zeros()
     }
 
-    /// §6.3 gravity forces g(q) = (0, m2 g) [N] — the force that holds the arm still.
+    /// §6.3 gravity forces g(q) = (0, m2 g) \[N\] — the force that holds the arm still.
     pub fn gravity_torque(&self, _q: &[f64; 2]) -> Vector2<f64> {
         Vector2::new(0.0, self.m2 * self.gravity)
     }
@@ -105,13 +105,13 @@ impl PlanarPp {
         Vector2::new(rhs[0] / (self.m1 + self.m2), rhs[1] / self.m2)
     }
 
-    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ [J].
+    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ \[J\].
     pub fn kinetic_energy(&self, q: &[f64; 2], qd: &[f64; 2]) -> f64 {
         let v = Vector2::new(qd[0], qd[1]);
         0.5 * v.dot(&(self.mass_matrix(q) * v))
     }
 
-    /// §6.3 potential energy m2 g q2 [J] (link 1's COM stays at y = 0), zero at y = 0.
+    /// §6.3 potential energy m2 g q2 \[J\] (link 1's COM stays at y = 0), zero at y = 0.
     pub fn potential_energy(&self, q: &[f64; 2]) -> f64 {
         self.m2 * self.gravity * q[1]
     }

@@ -2,7 +2,7 @@
 //!
 //! Geometry (SPEC "Reference mechanisms"): joint 1 is revolute about +z of Σ0;
 //! q1 is the angle of link 1 from +x. Link 2 slides along link 1's x axis;
-//! q2 = r is the distance from joint 1's axis to **the COM of link 2** [m].
+//! q2 = r is the distance from joint 1's axis to **the COM of link 2** \[m\].
 //! Link 1 has mass m1, COM at lg1 from joint 1 along the link and moment of
 //! inertia I1 about its COM around z; link 2 has mass m2 and moment I2 about
 //! its COM around z. Gravity acts along −y with magnitude `gravity` (vertical
@@ -24,18 +24,18 @@ use crate::error::{finite, non_negative, positive, ModelError};
 /// [`PlanarRp::new`], which checks them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarRp {
-    /// Mass of link 1 (the revolute link) [kg].
+    /// Mass of link 1 (the revolute link) \[kg\].
     pub m1: f64,
-    /// Mass of link 2 (the sliding link) [kg].
+    /// Mass of link 2 (the sliding link) \[kg\].
     pub m2: f64,
-    /// Distance from joint 1 to the COM of link 1, along the link [m].
+    /// Distance from joint 1 to the COM of link 1, along the link \[m\].
     pub lg1: f64,
     /// Moment of inertia of link 1 about its COM around z [kg·m²].
     pub i1: f64,
     /// Moment of inertia of link 2 about its COM around z [kg·m²].
     pub i2: f64,
     /// Position of the hand on link 2, measured from link 2's COM outwards along
-    /// the link [m] (the hand is at ρ = q2 + lh from joint 1).
+    /// the link \[m\] (the hand is at ρ = q2 + lh from joint 1).
     pub lh: f64,
     /// Gravitational acceleration along −y of Σ0 [m/s²] (0 for a horizontal plane).
     pub gravity: f64,
@@ -93,7 +93,7 @@ impl PlanarRp {
         RpFrames { link1, link2, hand }
     }
 
-    /// §3.2 hand position (x, y) in Σ0 [m]: (ρ c1, ρ s1) with ρ = q2 + lh.
+    /// §3.2 hand position (x, y) in Σ0 \[m\]: (ρ c1, ρ s1) with ρ = q2 + lh.
     pub fn hand_position(&self, q: &[f64; 2]) -> Vector2<f64> {
         let (s1, c1) = q[0].sin_cos();
         let rho = q[1] + self.lh;
@@ -123,7 +123,7 @@ impl PlanarRp {
     }
 
     /// §6.3 Coriolis and centrifugal terms h(q, q̇):
-    /// h1 = 2 m2 r ṙ q̇1 [N·m], h2 = −m2 r q̇1² [N].
+    /// h1 = 2 m2 r ṙ q̇1 [N·m], h2 = −m2 r q̇1² \[N\].
     pub fn coriolis_centrifugal(&self, q: &[f64; 2], qd: &[f64; 2]) -> Vector2<f64> {
         let mr = self.m2 * q[1];
         Vector2::new(2.0 * mr * qd[1] * qd[0], -mr * qd[0] * qd[0])
@@ -137,7 +137,7 @@ impl PlanarRp {
         Matrix2::new(mr * qd[1], mr * qd[0], -mr * qd[0], 0.0)
     }
 
-    /// §6.3 gravity terms g(q): g1 = (m1lg1 + m2r) g c1 [N·m], g2 = m2 g s1 [N]
+    /// §6.3 gravity terms g(q): g1 = (m1lg1 + m2r) g c1 [N·m], g2 = m2 g s1 \[N\]
     /// — what holds the arm still.
     pub fn gravity_torque(&self, q: &[f64; 2]) -> Vector2<f64> {
         let (s1, c1) = q[0].sin_cos();
@@ -152,13 +152,13 @@ impl PlanarRp {
         Vector2::new(rhs[0] / m[(0, 0)], rhs[1] / m[(1, 1)])
     }
 
-    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ [J].
+    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ \[J\].
     pub fn kinetic_energy(&self, q: &[f64; 2], qd: &[f64; 2]) -> f64 {
         let v = Vector2::new(qd[0], qd[1]);
         0.5 * v.dot(&(self.mass_matrix(q) * v))
     }
 
-    /// §6.3 potential energy g (m1 lg1 + m2 r) s1 [J] (heights of the two COMs),
+    /// §6.3 potential energy g (m1 lg1 + m2 r) s1 \[J\] (heights of the two COMs),
     /// zero at y = 0.
     pub fn potential_energy(&self, q: &[f64; 2]) -> f64 {
         self.gravity * (self.m1 * self.lg1 + self.m2 * q[1]) * q[0].sin()

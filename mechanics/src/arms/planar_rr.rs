@@ -22,17 +22,17 @@ use crate::error::{finite, non_negative, positive, ModelError};
 /// [`PlanarRr::new`], which checks them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarRr {
-    /// Length of link 1 (joint 1 to joint 2) [m].
+    /// Length of link 1 (joint 1 to joint 2) \[m\].
     pub l1: f64,
-    /// Length of link 2 (joint 2 to the hand) [m].
+    /// Length of link 2 (joint 2 to the hand) \[m\].
     pub l2: f64,
-    /// Mass of link 1 [kg].
+    /// Mass of link 1 \[kg\].
     pub m1: f64,
-    /// Mass of link 2 [kg].
+    /// Mass of link 2 \[kg\].
     pub m2: f64,
-    /// Distance from joint 1 to the COM of link 1, along the link [m].
+    /// Distance from joint 1 to the COM of link 1, along the link \[m\].
     pub lg1: f64,
-    /// Distance from joint 2 to the COM of link 2, along the link [m].
+    /// Distance from joint 2 to the COM of link 2, along the link \[m\].
     pub lg2: f64,
     /// Moment of inertia of link 1 about its COM around z [kg·m²].
     pub i1: f64,
@@ -97,7 +97,7 @@ impl PlanarRr {
         RrFrames { link1, link2, hand }
     }
 
-    /// §3.2 hand position (x, y) in Σ0 [m]: (L1c1 + L2c12, L1s1 + L2s12).
+    /// §3.2 hand position (x, y) in Σ0 \[m\]: (L1c1 + L2c12, L1s1 + L2s12).
     pub fn hand_position(&self, q: &[f64; 2]) -> Vector2<f64> {
         let (s1, c1) = q[0].sin_cos();
         let (s12, c12) = (q[0] + q[1]).sin_cos();
@@ -165,13 +165,13 @@ impl PlanarRr {
         )
     }
 
-    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ [J].
+    /// §6.3 kinetic energy ½ q̇ᵀ M q̇ \[J\].
     pub fn kinetic_energy(&self, q: &[f64; 2], qd: &[f64; 2]) -> f64 {
         let v = Vector2::new(qd[0], qd[1]);
         0.5 * v.dot(&(self.mass_matrix(q) * v))
     }
 
-    /// §6.3 potential energy m1 g y_g1 + m2 g y_g2 [J], zero at y = 0.
+    /// §6.3 potential energy m1 g y_g1 + m2 g y_g2 \[J\], zero at y = 0.
     pub fn potential_energy(&self, q: &[f64; 2]) -> f64 {
         let s1 = q[0].sin();
         let s12 = (q[0] + q[1]).sin();

@@ -40,15 +40,15 @@ pub fn by_name(name: &str) -> Option<Model> {
     })
 }
 
-/// One planar link: length L [m], mass m [kg], COM at lg from its joint along
-/// the link [m], moment of inertia I about the COM around z [kg·m²].
+/// One planar link: length L \[m\], mass m \[kg\], COM at lg from its joint along
+/// the link \[m\], moment of inertia I about the COM around z [kg·m²].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkParams {
-    /// Length L [m].
+    /// Length L \[m\].
     pub length: f64,
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub mass: f64,
-    /// COM distance from the joint along the link [m].
+    /// COM distance from the joint along the link \[m\].
     pub lg: f64,
     /// Moment of inertia about the COM around z [kg·m²].
     pub inertia: f64,
@@ -61,7 +61,7 @@ impl LinkParams {
     }
 
     /// Inertial in a frame whose x axis runs along the link and whose origin is
-    /// `origin_along` [m] from the joint (a rod: I about y and z).
+    /// `origin_along` \[m\] from the joint (a rod: I about y and z).
     fn inertial(&self, origin_along: f64) -> Inertial {
         Inertial::diagonal(self.mass, Vector3::new(self.lg - origin_along, 0.0, 0.0), 0.0, self.inertia, self.inertia)
     }
@@ -102,7 +102,7 @@ pub fn planar_pp() -> Model {
     planar_pp_with(2.0, 1.0, planar_gravity()).expect("valid builtin")
 }
 
-/// `planar_pp` with masses m1, m2 [kg] and gravity [m/s²]; link COMs at the joint frames.
+/// `planar_pp` with masses m1, m2 \[kg\] and gravity [m/s²]; link COMs at the joint frames.
 pub fn planar_pp_with(m1: f64, m2: f64, gravity: Vector3<f64>) -> Result<Model, ModelError> {
     let cube = |m: f64| Inertial::diagonal(m, Vector3::zeros(), m * 0.01, m * 0.01, m * 0.01);
     Model::builder("planar_pp")
@@ -120,7 +120,7 @@ pub fn planar_rp() -> Model {
     planar_rp_with(LinkParams::rod(0.4, 2.0), 1.0, 0.01, planar_gravity()).expect("valid builtin")
 }
 
-/// `planar_rp` with link 1 parameters, link 2 mass m2 [kg] and inertia I2 about its COM [kg·m²].
+/// `planar_rp` with link 1 parameters, link 2 mass m2 \[kg\] and inertia I2 about its COM [kg·m²].
 pub fn planar_rp_with(link1: LinkParams, m2: f64, i2: f64, gravity: Vector3<f64>) -> Result<Model, ModelError> {
     Model::builder("planar_rp")
         .gravity(gravity)
@@ -155,14 +155,14 @@ pub fn planar_rrr() -> Model {
     planar_revolute_chain("planar_rrr", &links, planar_gravity()).expect("valid builtin")
 }
 
-/// §3.2 `spatial_rrr` lengths: L1 base height [m], L2, L3 arm links [m].
+/// §3.2 `spatial_rrr` lengths: L1 base height \[m\], L2, L3 arm links \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpatialRrrParams {
-    /// Height of joints 2 above the base [m].
+    /// Height of joints 2 above the base \[m\].
     pub l1: f64,
-    /// Link 2 length [m].
+    /// Link 2 length \[m\].
     pub l2: f64,
-    /// Link 3 length [m].
+    /// Link 3 length \[m\].
     pub l3: f64,
 }
 
@@ -181,7 +181,7 @@ pub fn spatial_rrr() -> Model {
     spatial_rrr_with(SpatialRrrParams::default()).expect("valid builtin")
 }
 
-/// `spatial_rrr` with given lengths [m].
+/// `spatial_rrr` with given lengths \[m\].
 pub fn spatial_rrr_with(p: SpatialRrrParams) -> Result<Model, ModelError> {
     crate::error::positive("L1", p.l1)?;
     crate::error::positive("L2", p.l2)?;
@@ -207,7 +207,7 @@ pub const PUMA560_DH: [(f64, f64, f64); 6] = [
     (0.0, 0.0, 0.0),
 ];
 
-/// Puma 560 joint limits [rad] from shared/puma560.md.
+/// Puma 560 joint limits \[rad\] from shared/puma560.md.
 pub const PUMA560_LIMITS: [(f64, f64); 6] = [
     (-2.792526803190927, 2.792526803190927),
     (-0.7853981633974483, 3.9269908169872414),
@@ -244,7 +244,7 @@ pub fn puma560() -> Model {
     b.build().expect("valid builtin")
 }
 
-/// Puma 560 named configuration qn = (0, π/4, −π, 0, π/4, 0) [rad].
+/// Puma 560 named configuration qn = (0, π/4, −π, 0, π/4, 0) \[rad\].
 pub const PUMA560_QN: [f64; 6] = [0.0, std::f64::consts::FRAC_PI_4, -std::f64::consts::PI, 0.0, std::f64::consts::FRAC_PI_4, 0.0];
 
 /// Panda modified DH rows (a_{i−1}, α_{i−1}, d_i) [m, rad, m] from shared/panda.md.
@@ -258,7 +258,7 @@ pub const PANDA_MDH: [(f64, f64, f64); 7] = [
     (0.088, 1.5707963267948966, 0.107),
 ];
 
-/// Panda joint limits [rad] from shared/panda.md.
+/// Panda joint limits \[rad\] from shared/panda.md.
 pub const PANDA_LIMITS: [(f64, f64); 7] = [
     (-2.8973, 2.8973),
     (-1.7628, 1.7628),
@@ -269,7 +269,7 @@ pub const PANDA_LIMITS: [(f64, f64); 7] = [
     (-2.8973, 2.8973),
 ];
 
-/// Panda named configuration qr = (0, −0.3, 0, −2.2, 0, 2.0, π/4) [rad].
+/// Panda named configuration qr = (0, −0.3, 0, −2.2, 0, 2.0, π/4) \[rad\].
 pub const PANDA_QR: [f64; 7] = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, std::f64::consts::FRAC_PI_4];
 
 /// §8 `panda` (the 7-DOF reference arm): exactly shared/panda.md (modified DH,

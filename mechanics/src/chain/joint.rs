@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Point3, Unit, Vector3};
 
 use crate::transforms::Transform;
 
-/// Joint type (§3.1): the joint variable q is an angle [rad] or a displacement [m].
+/// Joint type (§3.1): the joint variable q is an angle \[rad\] or a displacement \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
     /// Rotation about the joint axis; q in rad.
@@ -24,25 +24,25 @@ pub enum Placement {
     /// Standard (distal) DH, A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i); the joint
     /// axis is z_{i−1}. Lengths in m, angles in rad.
     StandardDh {
-        /// Link length a_i [m].
+        /// Link length a_i \[m\].
         a: f64,
-        /// Link twist α_i [rad].
+        /// Link twist α_i \[rad\].
         alpha: f64,
-        /// Link offset d_i [m] (constant part for a prismatic joint).
+        /// Link offset d_i \[m\] (constant part for a prismatic joint).
         d: f64,
-        /// Joint angle θ_i [rad] (constant part for a revolute joint).
+        /// Joint angle θ_i \[rad\] (constant part for a revolute joint).
         theta: f64,
     },
     /// Modified (proximal, Craig) DH, A_i = Rx(α_{i−1}) Tx(a_{i−1}) Rz(θ_i) Tz(d_i);
     /// the joint axis is z_i.
     ModifiedDh {
-        /// Previous link length a_{i−1} [m].
+        /// Previous link length a_{i−1} \[m\].
         a: f64,
-        /// Previous link twist α_{i−1} [rad].
+        /// Previous link twist α_{i−1} \[rad\].
         alpha: f64,
-        /// Link offset d_i [m] (constant part for a prismatic joint).
+        /// Link offset d_i \[m\] (constant part for a prismatic joint).
         d: f64,
-        /// Joint angle θ_i [rad] (constant part for a revolute joint).
+        /// Joint angle θ_i \[rad\] (constant part for a revolute joint).
         theta: f64,
     },
     /// General placement (as URDF): A_i = origin · Rot(axis, q) or
@@ -57,12 +57,12 @@ pub enum Placement {
 }
 
 impl Placement {
-    /// Standard DH row (a [m], α [rad], d [m], θ [rad]).
+    /// Standard DH row (a \[m\], α \[rad\], d \[m\], θ \[rad\]).
     pub fn standard_dh(a: f64, alpha: f64, d: f64, theta: f64) -> Self {
         Placement::StandardDh { a, alpha, d, theta }
     }
 
-    /// Modified DH row (a_{i−1} [m], α_{i−1} [rad], d_i [m], θ_i [rad]).
+    /// Modified DH row (a_{i−1} \[m\], α_{i−1} \[rad\], d_i \[m\], θ_i \[rad\]).
     pub fn modified_dh(a: f64, alpha: f64, d: f64, theta: f64) -> Self {
         Placement::ModifiedDh { a, alpha, d, theta }
     }
@@ -119,9 +119,9 @@ pub struct Friction {
 /// positive semi-definite tensor is accepted (lumped rotor inertias included).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inertial {
-    /// Mass m [kg] (≥ 0).
+    /// Mass m \[kg\] (≥ 0).
     pub mass: f64,
-    /// Centre of mass in Σ_i [m].
+    /// Centre of mass in Σ_i \[m\].
     pub com: Vector3<f64>,
     /// Inertia about the COM, Σ_i axes [kg·m²] (symmetric PSD).
     pub inertia: Matrix3<f64>,
@@ -135,7 +135,7 @@ impl Default for Inertial {
 }
 
 impl Inertial {
-    /// Mass [kg], COM in Σ_i [m], inertia about the COM [kg·m²].
+    /// Mass \[kg\], COM in Σ_i \[m\], inertia about the COM [kg·m²].
     pub fn new(mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) -> Self {
         Inertial { mass, com, inertia }
     }
@@ -150,33 +150,33 @@ impl Inertial {
 /// conventions), in its own frame [`LinkGeometry::origin`], metres.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Geometry {
-    /// Box with full side lengths along the frame's x, y, z [m], centred.
+    /// Box with full side lengths along the frame's x, y, z \[m\], centred.
     Box {
-        /// Side lengths [m].
+        /// Side lengths \[m\].
         size: Vector3<f64>,
     },
-    /// Cylinder along the frame's z axis, centred [m].
+    /// Cylinder along the frame's z axis, centred \[m\].
     Cylinder {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length along z [m].
+        /// Length along z \[m\].
         length: f64,
     },
-    /// Capsule along z: a cylinder of `length` with hemispherical ends [m], centred.
+    /// Capsule along z: a cylinder of `length` with hemispherical ends \[m\], centred.
     Capsule {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length of the cylindrical part along z [m].
+        /// Length of the cylindrical part along z \[m\].
         length: f64,
     },
-    /// Sphere at the frame's origin [m].
+    /// Sphere at the frame's origin \[m\].
     Sphere {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
-    /// Triangle mesh (vertices in the frame [m], triangles as vertex indices).
+    /// Triangle mesh (vertices in the frame \[m\], triangles as vertex indices).
     Mesh {
-        /// Vertices [m].
+        /// Vertices \[m\].
         vertices: Vec<Point3<f64>>,
         /// Triangles (indices into `vertices`).
         triangles: Vec<[u32; 3]>,

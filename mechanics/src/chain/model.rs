@@ -1,7 +1,7 @@
 //! §3.1 the immutable serial-chain [`Model`], its [`ModelBuilder`] and the
 //! per-call workspace [`Data`].
 //!
-//! At build time each joint is specialised into a [`Step`]: its DH constants
+//! At build time each joint is specialised into a `Step`: its DH constants
 //! (cos α, sin α, …) are precomputed so that forward kinematics is a plain loop
 //! of fixed-size 3×3 column operations, one `sin_cos` per joint.
 
@@ -451,7 +451,7 @@ pub struct Data {
     pub hand: Transform,
     /// Unit axis of joint i (index i − 1), reference-frame axes.
     pub joint_axes: Vec<Vector3<f64>>,
-    /// A point on the axis of joint i (index i − 1) [m].
+    /// A point on the axis of joint i (index i − 1) \[m\].
     pub joint_points: Vec<Vector3<f64>>,
     /// §4.1 geometric Jacobian of the hand origin, rows [v; ω], reference axes.
     pub jacobian: Matrix6xX<f64>,

@@ -219,7 +219,7 @@ pub struct ResolvedAcceleration {
     pub kv: Vector6<f64>,
     /// Null-space velocity damping k_null [1/s] (only when m < n).
     pub k_null: f64,
-    /// Damping λ of the pseudo-inverse [m] (small: 1e-4 by default).
+    /// Damping λ of the pseudo-inverse \[m\] (small: 1e-4 by default).
     pub lambda: f64,
     /// Friction compensation at the sensed q̇.
     pub friction_compensation: bool,

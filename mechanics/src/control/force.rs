@@ -23,11 +23,11 @@ pub struct ForceGains {
     pub kv: Vec<f64>,
     /// Anti-windup bound |∫(F_d − F) dt| ≤ limit per row [N·s].
     pub integral_limit: f64,
-    /// Contact gate of the integral [N]: a row integrates only while the
+    /// Contact gate of the integral \[N\]: a row integrates only while the
     /// sensed force along it is at least this, so the integral does not wind
     /// up in free flight before contact (0 = always integrate).
     pub contact_threshold: f64,
-    /// Low-pass cut-off of the force reading [Hz] (`None` = raw reading).
+    /// Low-pass cut-off of the force reading \[Hz\] (`None` = raw reading).
     pub filter_hz: Option<f64>,
 }
 
@@ -96,7 +96,7 @@ impl ForceControl {
     }
 }
 
-/// Default contact gate of the force integral [N] ([`ForceGains::contact_threshold`]).
+/// Default contact gate of the force integral \[N\] ([`ForceGains::contact_threshold`]).
 pub const DEFAULT_CONTACT_THRESHOLD: f64 = 0.2;
 
 /// F_cmd = F_d + K_f e + K_i ∫e over `rows`, with the anti-windup clamp

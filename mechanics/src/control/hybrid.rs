@@ -31,11 +31,11 @@ pub struct HybridGains {
     pub df: Vector6<f64>,
     /// Anti-windup bound of the force integral [N·s].
     pub integral_limit: f64,
-    /// Contact gate of the force integral [N]: a force row integrates only
+    /// Contact gate of the force integral \[N\]: a force row integrates only
     /// while the sensed force along it is at least this (no windup before
     /// contact; 0 = always).
     pub contact_threshold: f64,
-    /// Low-pass cut-off of the force reading [Hz] (`None` = raw).
+    /// Low-pass cut-off of the force reading \[Hz\] (`None` = raw).
     pub filter_hz: Option<f64>,
 }
 
@@ -80,7 +80,7 @@ pub struct HybridControl {
     pub frame: Matrix3<f64>,
     /// s_k = true: task-frame row k is position-controlled (S_kk = 1); false: force.
     pub position_rows: [bool; 6],
-    /// Pseudo-inverse damping λ [m].
+    /// Pseudo-inverse damping λ \[m\].
     pub lambda: f64,
     /// Null-space velocity damping [1/s] (m < n).
     pub k_null: f64,

@@ -21,7 +21,7 @@ pub struct ImpedanceGains {
     pub dd: Vector6<f64>,
     /// Target stiffness K_d [N/m; N·m/rad].
     pub kd: Vector6<f64>,
-    /// Low-pass cut-off of the force reading [Hz] (`None` = raw).
+    /// Low-pass cut-off of the force reading \[Hz\] (`None` = raw).
     pub filter_hz: Option<f64>,
 }
 
@@ -52,7 +52,7 @@ impl ImpedanceGains {
 pub struct ImpedanceControl {
     /// Target impedance.
     pub gains: ImpedanceGains,
-    /// Pseudo-inverse damping λ [m].
+    /// Pseudo-inverse damping λ \[m\].
     pub lambda: f64,
     /// Null-space velocity damping [1/s] (m < n).
     pub k_null: f64,

@@ -19,13 +19,13 @@ pub enum JointSource {
     /// IK of `reference.hand` on the given task rows: `iterations` damped
     /// least-squares (Newton) steps q ← q + J⁺(q)(x_d − x(q)) per tick, seeded
     /// with the previous tick's solution (the sensed q after a reset);
-    /// q̇_d = J⁺(q_d) ẋ_d. Damping λ [m] of J⁺.
+    /// q̇_d = J⁺(q_d) ẋ_d. Damping λ \[m\] of J⁺.
     HandIk {
         /// Task rows solved for.
         task: TaskSpace,
         /// Newton steps per tick (≥ 1).
         iterations: usize,
-        /// Pseudo-inverse damping λ [m].
+        /// Pseudo-inverse damping λ \[m\].
         lambda: f64,
     },
 }

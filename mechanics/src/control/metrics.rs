@@ -1,5 +1,5 @@
 //! §9 figures of merit of a controlled run, as pure functions over logged
-//! series (one sample per control tick, times `t` strictly increasing [s]).
+//! series (one sample per control tick, times `t` strictly increasing \[s\]).
 //! Nothing here knows where the series came from: a simulation log, an
 //! analytic replay or a hand-written test vector.
 //!
@@ -54,7 +54,7 @@ pub fn peak_overshoot(y: &[f64], target: f64) -> (f64, f64) {
 
 /// Settling time: the earliest time tₖ − t₀ after which every remaining
 /// sample stays within ±`band` · |target| of `target` (band = 0.02 for the 2 %
-/// criterion) [s]; `None` if the last sample is still outside the band.
+/// criterion) \[s\]; `None` if the last sample is still outside the band.
 pub fn settling_time(t: &[f64], y: &[f64], target: f64, band: f64) -> Option<f64> {
     assert_eq!(t.len(), y.len(), "settling_time: length mismatch");
     let tol = band * target.abs();
@@ -70,7 +70,7 @@ pub fn settling_time(t: &[f64], y: &[f64], target: f64, band: f64) -> Option<f64
 }
 
 /// Impact peak: the largest force in the window [t_c, t_c + `window`] after
-/// the first contact t_c (first sample ≥ `threshold`) [N]; `None` without contact.
+/// the first contact t_c (first sample ≥ `threshold`) \[N\]; `None` without contact.
 pub fn impact_peak(t: &[f64], f: &[f64], threshold: f64, window: f64) -> Option<f64> {
     assert_eq!(t.len(), f.len(), "impact_peak: length mismatch");
     let k0 = first_at_or_above(f, threshold)?;
@@ -80,7 +80,7 @@ pub fn impact_peak(t: &[f64], f: &[f64], threshold: f64, window: f64) -> Option<
 
 /// Time out of contact after the first contact: Σ (t_{k+1} − t_k) over the
 /// samples k after the first contact with fₖ < `threshold` (lost contact,
-/// e.g. bouncing) [s]; 0 without contact.
+/// e.g. bouncing) \[s\]; 0 without contact.
 pub fn time_out_of_contact(t: &[f64], f: &[f64], threshold: f64) -> f64 {
     assert_eq!(t.len(), f.len(), "time_out_of_contact: length mismatch");
     let Some(k0) = first_at_or_above(f, threshold) else { return 0.0 };
@@ -113,14 +113,14 @@ pub fn count_events(flags: &[bool]) -> usize {
 /// the same length (one per control tick) except `tau` (n per tick).
 #[derive(Debug, Clone, Copy)]
 pub struct ContactSeries<'a> {
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t: &'a [f64],
-    /// Normal force the hand exerts on the surface [N] (positive pressing).
+    /// Normal force the hand exerts on the surface \[N\] (positive pressing).
     pub normal_force: &'a [f64],
-    /// Desired normal force [N].
+    /// Desired normal force \[N\].
     pub normal_force_ref: &'a [f64],
     /// Tangential tracking error (e.g. distance to the reference along the
-    /// surface) [m].
+    /// surface) \[m\].
     pub tangential_error: &'a [f64],
     /// Joint torques, n per sample, row-major [N·m].
     pub tau: &'a [f64],
@@ -133,9 +133,9 @@ pub struct ContactSeries<'a> {
 /// Thresholds of [`contact_metrics`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactThresholds {
-    /// Normal force that counts as contact [N] (e.g. 0.5).
+    /// Normal force that counts as contact \[N\] (e.g. 0.5).
     pub contact: f64,
-    /// Window after first contact for the impact peak [s] (e.g. 0.1).
+    /// Window after first contact for the impact peak \[s\] (e.g. 0.1).
     pub impact_window: f64,
     /// Settling band as a fraction of the force target (0.02 = 2 %).
     pub settling_band: f64,
@@ -151,24 +151,24 @@ impl Default for ContactThresholds {
 /// §9 metrics of one contact-task run (issue 7 item 5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactMetrics {
-    /// RMS normal-force error from first contact on [N] (whole run without contact).
+    /// RMS normal-force error from first contact on \[N\] (whole run without contact).
     pub force_rms_error: f64,
-    /// Peak overshoot of the normal force over the final force target [N].
+    /// Peak overshoot of the normal force over the final force target \[N\].
     pub force_overshoot: f64,
     /// The same as a fraction of the final target.
     pub force_overshoot_fraction: f64,
     /// 2 % settling time of the normal force toward the final target,
-    /// measured from the first contact [s] (`None`: never settled).
+    /// measured from the first contact \[s\] (`None`: never settled).
     pub settling_time: Option<f64>,
-    /// RMS tangential tracking error over the run [m].
+    /// RMS tangential tracking error over the run \[m\].
     pub tangential_rms: f64,
-    /// Max tangential tracking error over the run [m].
+    /// Max tangential tracking error over the run \[m\].
     pub tangential_max: f64,
-    /// Largest normal force within the impact window after first contact [N].
+    /// Largest normal force within the impact window after first contact \[N\].
     pub impact_peak: Option<f64>,
-    /// Time of first contact [s].
+    /// Time of first contact \[s\].
     pub first_contact: Option<f64>,
-    /// Time out of contact after the first contact [s].
+    /// Time out of contact after the first contact \[s\].
     pub time_out_of_contact: f64,
     /// ∫ τᵀτ dt [N²·m²·s].
     pub effort: f64,

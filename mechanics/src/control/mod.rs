@@ -90,7 +90,7 @@ use crate::transforms::{rotation_vector, Transform};
 /// What the numbers a controller writes mean (SPEC §1 driver types).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CommandKind {
-    /// Joint torques [N·m] (forces [N] for prismatic joints), for a
+    /// Joint torques [N·m] (forces \[N\] for prismatic joints), for a
     /// torque-control-type driver.
     Torque,
     /// Joint position set-points [rad or m], for a position-control-type driver.
@@ -151,7 +151,7 @@ pub trait Controller: Send {
     }
     /// Clears the internal state (integrators, filters, IK seed) for a new run.
     fn reset(&mut self);
-    /// One control tick of period `dt` [s] (used by integrators and filters):
+    /// One control tick of period `dt` \[s\] (used by integrators and filters):
     /// writes n commands of kind [`Controller::command_kind`] into `out`.
     /// Errors on wrong lengths, a missing force reading or a singular task
     /// Jacobian.
@@ -163,7 +163,7 @@ pub trait Controller: Send {
 /// overwrite the fields every tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensedState {
-    /// Time of the sample [s].
+    /// Time of the sample \[s\].
     pub t: f64,
     /// Joint positions as read (e.g. encoder-quantised) [rad or m], n entries.
     pub q: Vec<f64>,
@@ -509,18 +509,18 @@ impl TaskSolver {
 /// pass-through. Stateful; the first sample after a reset initialises it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WrenchFilter {
-    /// Cut-off frequency f_c [Hz] (`None`: no filtering).
+    /// Cut-off frequency f_c \[Hz\] (`None`: no filtering).
     pub cutoff_hz: Option<f64>,
     state: Option<Vector6<f64>>,
 }
 
 impl WrenchFilter {
-    /// A filter with cut-off `cutoff_hz` [Hz] or none.
+    /// A filter with cut-off `cutoff_hz` \[Hz\] or none.
     pub fn new(cutoff_hz: Option<f64>) -> Self {
         WrenchFilter { cutoff_hz, state: None }
     }
 
-    /// Filters one sample taken `dt` [s] after the previous one.
+    /// Filters one sample taken `dt` \[s\] after the previous one.
     pub fn apply(&mut self, dt: f64, w: &Vector6<f64>) -> Vector6<f64> {
         match (self.cutoff_hz, self.state) {
             (Some(fc), Some(prev)) if fc > 0.0 => {

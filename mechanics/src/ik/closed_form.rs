@@ -13,9 +13,9 @@ use crate::transforms::{rot_z, wrap_angle, Transform};
 /// Relative tolerance for a target on the workspace boundary (cos ∈ [−1 − ε, 1 + ε] is clamped).
 const BOUNDARY_EPS: f64 = 1e-12;
 
-/// Two-link planar sub-problem (§3.3): lengths l1, l2 [m], target (x, y).
+/// Two-link planar sub-problem (§3.3): lengths l1, l2 \[m\], target (x, y).
 /// Returns (θ1, θ2) for elbow sign +1 and −1 (θ2 = ±acos c2), or the distance
-/// [m] by which the target is out of reach.
+/// \[m\] by which the target is out of reach.
 fn two_link(l1: f64, l2: f64, x: f64, y: f64) -> Result<[[f64; 2]; 2], f64> {
     let r2 = x * x + y * y;
     let c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
@@ -37,7 +37,7 @@ fn two_link(l1: f64, l2: f64, x: f64, y: f64) -> Result<[[f64; 2]; 2], f64> {
     Ok(out)
 }
 
-/// §3.3 PP planar arm (x = q1, y = q2): the single solution q = (x, y) [m].
+/// §3.3 PP planar arm (x = q1, y = q2): the single solution q = (x, y) \[m\].
 pub fn planar_pp(target: &Vector2<f64>) -> Vec<[f64; 2]> {
     vec![[target.x, target.y]]
 }
@@ -96,18 +96,18 @@ pub fn spatial_rrr(p: &SpatialRrrParams, target: &Vector3<f64>) -> Result<Vec<[f
     Ok(dedup(sols))
 }
 
-/// Geometry of a Puma-560-type arm (standard DH, spherical wrist) for closed-form IK [m].
+/// Geometry of a Puma-560-type arm (standard DH, spherical wrist) for closed-form IK \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Puma560Params {
-    /// d1: height of the shoulder [m].
+    /// d1: height of the shoulder \[m\].
     pub d1: f64,
-    /// a2: upper-arm length [m].
+    /// a2: upper-arm length \[m\].
     pub a2: f64,
-    /// a3: elbow offset [m].
+    /// a3: elbow offset \[m\].
     pub a3: f64,
-    /// d3: shoulder offset along the joint-2 axis [m].
+    /// d3: shoulder offset along the joint-2 axis \[m\].
     pub d3: f64,
-    /// d4: forearm length (elbow to wrist centre) [m].
+    /// d4: forearm length (elbow to wrist centre) \[m\].
     pub d4: f64,
     /// Base transform (pose of Σ0 in the reference frame).
     pub base: Transform,
@@ -134,7 +134,7 @@ impl Default for Puma560Params {
 /// θ offsets 0): all solutions for the hand pose `target` (reference frame).
 /// Up to 8: shoulder (θ1, 2 ways) × elbow (θ3, 2 ways) × wrist flip
 /// (θ4 + π, −θ5, θ6 + π). At the wrist singularity (sin θ5 ≈ 0) θ4 = 0 is
-/// chosen and the flip is dropped. `Unreachable` with the distance [m] by
+/// chosen and the flip is dropped. `Unreachable` with the distance \[m\] by
 /// which the wrist centre is out of reach.
 ///
 /// Derivation: the wrist centre p (origin of Σ4…Σ6) satisfies

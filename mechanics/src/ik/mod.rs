@@ -12,7 +12,7 @@ use crate::error::ModelError;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IkError {
     /// No configuration reaches the target: `best_residual` is the smallest
-    /// error found (numerical IK: ‖e‖ in m/rad; closed forms: the distance [m]
+    /// error found (numerical IK: ‖e‖ in m/rad; closed forms: the distance \[m\]
     /// by which the target lies outside the workspace), `best_q` the q that
     /// achieved it (empty for closed forms).
     #[error("target unreachable: best residual {best_residual:.3e}")]

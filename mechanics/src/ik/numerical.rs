@@ -23,8 +23,8 @@ pub enum IkTarget {
 pub struct IkOptions {
     /// Pose or position only.
     pub target: IkTarget,
-    /// Converged when the residual ‖e‖ (position error [m] and rotation-vector error
-    /// [rad] stacked) is below this.
+    /// Converged when the residual ‖e‖ (position error \[m\] and rotation-vector error
+    /// \[rad\] stacked) is below this.
     pub tolerance: f64,
     /// LM iterations per start.
     pub max_iterations: usize,

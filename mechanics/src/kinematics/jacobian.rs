@@ -79,7 +79,7 @@ fn check_link(model: &Model, link: usize) -> Result<(), ModelError> {
 }
 
 /// §4.1 Jacobian of a point fixed on link `link` (0 = base, 1…n), given by its
-/// coordinates `point` in Σ_link [m]: [v; ω] of that point = J q̇, reference
+/// coordinates `point` in Σ_link \[m\]: [v; ω] of that point = J q̇, reference
 /// axes; columns of joints beyond `link` are zero. Uses the frames in `data`
 /// (call [`fk_all`] first); writes `out` (6×n).
 pub fn point_jacobian(
@@ -108,7 +108,7 @@ pub fn point_jacobian(
 }
 
 /// §4.1 velocity of a point fixed on link `link` (0 = base, 1…n; `point` in
-/// Σ_link [m]) at (q, q̇): [v; ω] in reference axes [m/s; rad/s]. Runs [`fk_all`].
+/// Σ_link \[m\]) at (q, q̇): [v; ω] in reference axes [m/s; rad/s]. Runs [`fk_all`].
 pub fn point_velocity(
     model: &Model,
     data: &mut Data,

@@ -1,5 +1,5 @@
 //! §3–§4 kinematics of serial chains: forward kinematics ([`fk`]), Jacobians
-//! and J̇ ([`jacobian`]), textbook closed forms ([`closed_form`]),
+//! and J̇ ([`mod@jacobian`]), textbook closed forms ([`closed_form`]),
 //! singularity and manipulability ([`singularity`]), twist transfer ([`twist`]).
 
 pub mod closed_form;

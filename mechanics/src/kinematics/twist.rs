@@ -18,7 +18,7 @@ pub fn transfer_twist(a_t_b: &Transform, twist_b: &Vector6<f64>) -> Vector6<f64>
 }
 
 /// §4.5 velocity of another point of the same body, same axes:
-/// v_Q = v_P + ω × (p_Q − p_P), where `r_pq` = p_Q − p_P [m].
+/// v_Q = v_P + ω × (p_Q − p_P), where `r_pq` = p_Q − p_P \[m\].
 pub fn shift_twist(twist_p: &Vector6<f64>, r_pq: &Vector3<f64>) -> Vector6<f64> {
     let w = twist_p.fixed_rows::<3>(3).into_owned();
     let v = twist_p.fixed_rows::<3>(0) + w.cross(r_pq);
