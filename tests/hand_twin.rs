@@ -131,8 +131,7 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
 
 #[test]
 fn hand_run_is_deterministic_hand() {
-    let mut plan = LiftPlan::default();
-    plan.hold_time = 0.5;
+    let plan = LiftPlan { hold_time: 0.5, ..LiftPlan::default() };
     let (a, b) = (lift(None, &plan), lift(None, &plan));
     // Bit-identical logs (Debug text compares NaN entries too, which == would not).
     assert_eq!(format!("{:?}", a.samples), format!("{:?}", b.samples));

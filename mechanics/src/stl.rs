@@ -19,8 +19,11 @@ pub enum StlError {
     Empty,
 }
 
+/// A triangle mesh: vertices and triangles (indices into the vertices).
+pub type TriangleMesh = (Vec<Point3<f64>>, Vec<[u32; 3]>);
+
 /// Parses STL bytes into (vertices, triangles).
-pub fn parse(bytes: &[u8]) -> Result<(Vec<Point3<f64>>, Vec<[u32; 3]>), StlError> {
+pub fn parse(bytes: &[u8]) -> Result<TriangleMesh, StlError> {
     let binary_len = |n: usize| 84 + 50 * n;
     let vertices = if bytes.len() >= 84 && {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;

@@ -115,7 +115,8 @@ fn semi_implicit_euler_energy_error_bounded_and_shrinking_with_h() {
     let one = OneLink::default();
     let rr = PlanarRr::default();
     let hang = -std::f64::consts::FRAC_PI_2;
-    let cases: [(&str, &dyn Fn(f64) -> f64, f64); 3] = [
+    type Case<'a> = (&'a str, &'a dyn Fn(f64) -> f64, f64);
+    let cases: [Case; 3] = [
         ("one_link", &|h| relative_swing_error(&one, &[0.3], &[hang], h, 5.0), 15.0),
         ("planar_rr small swing", &|h| relative_swing_error(&rr, &[hang + 0.3, 0.2], &[hang, 0.0], h, 5.0), 5.0),
         ("planar_rr large swing", &|h| relative_swing_error(&rr, &[0.3, 0.5], &[hang, 0.0], h, 1.0), 20.0),

@@ -23,13 +23,16 @@ impl Rng {
     }
 }
 
+/// A body's planar pose (x, y, θ) as a function of q.
+type PoseFn = Box<dyn Fn(&[f64]) -> [f64; 3]>;
+
 /// One link of a planar arm for the independent derivation: mass, moment of
 /// inertia about its COM, and its COM position (x, y) and absolute angle φ as
 /// explicit functions of q.
 struct Body {
     m: f64,
     i: f64,
-    pose: Box<dyn Fn(&[f64]) -> [f64; 3]>,
+    pose: PoseFn,
 }
 
 /// An arm described only by its bodies (no closed forms).

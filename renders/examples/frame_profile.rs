@@ -24,13 +24,13 @@ fn main() {
     for msaa in [4, 1] {
         let mut r = Renderer::new(RendererOptions { msaa, ..RendererOptions::default() }).expect("adapter");
         let full: Vec<(DrawList, Camera)> = (0..16).map(|i| demo::puma560(i as f64 * 0.1, w, h)).collect();
-        let cam = full[0].1.clone();
+        let cam = full[0].1;
         let mut floor = DrawList::new();
         floor.floor_grid(&nalgebra::Isometry3::identity(), 0.8, 0.2, Color::rgb(0.93, 0.93, 0.93), Color::rgb(0.72, 0.72, 0.72));
         println!(
             "{} {msaa}x: empty {:.2} ms, floor {:.2} ms, full {:.2} ms",
             r.adapter_summary(),
-            time(&mut r, &[(DrawList::new(), cam.clone())], n),
+            time(&mut r, &[(DrawList::new(), cam)], n),
             time(&mut r, &[(floor, cam)], n),
             time(&mut r, &full, n)
         );

@@ -185,7 +185,7 @@ impl Camera {
     }
 
     /// Camera-space coordinates (right, up, depth along the view direction), m.
-    pub(crate) fn to_view(&self, p: &Point3<f64>) -> Vector3<f64> {
+    pub(crate) fn to_view(self, p: &Point3<f64>) -> Vector3<f64> {
         let b = self.basis();
         let rel = p - self.eye;
         Vector3::new(rel.dot(&b.right), rel.dot(&b.up), rel.dot(&b.forward))

@@ -247,6 +247,7 @@ impl Mesh {
     }
 
     /// Flat disc at `c` with normal `n` (= -w when `flip`, +w otherwise).
+    #[allow(clippy::too_many_arguments)]
     fn disc(&mut self, c: &Point3<f64>, n: Vector3<f64>, r: f64, seg: usize, ring: &dyn Fn(usize) -> Vector3<f64>, color: [f32; 4], flip: bool) {
         let centre = self.vert(c.coords, n, color);
         let first = self.vertices.len() as u32;

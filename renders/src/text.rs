@@ -105,6 +105,7 @@ fn blend(img: &mut RgbaImage, x: i64, y: i64, c: [f32; 4], cov: f32) {
 /// opacity); `background`, if given, fills the box padded by `size_px / 5`
 /// first. Returns the text box (without padding). Parts outside the image
 /// are clipped.
+#[allow(clippy::too_many_arguments)]
 pub fn draw_text(
     img: &mut RgbaImage,
     text: &str,

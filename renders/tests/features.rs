@@ -167,7 +167,8 @@ fn bad_plot_data_is_a_typed_error_and_writes_nothing() {
     let (t, phys, _) = demo_series();
     let mut nan = phys.clone();
     nan[17] = f64::NAN;
-    let cases: Vec<(LinePlot, fn(&PlotError) -> bool)> = vec![
+    type Case = (LinePlot, fn(&PlotError) -> bool);
+    let cases: Vec<Case> = vec![
         (LinePlot::new("empty", ("t", "s"), ("y", "")), |e| matches!(e, PlotError::NoData { .. })),
         (LinePlot::new("e", ("t", "s"), ("y", "")).series(Series::new("s", vec![], vec![])), |e| {
             matches!(e, PlotError::EmptySeries { .. })

@@ -26,6 +26,7 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
 /// [`crate::hand::HandScene`] for `structure = "hand_two_finger"`) or a §8
 /// redundancy scene ([`crate::redundancy::RedundancyScene`]).
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per scene file, built once: boxing buys nothing
 pub enum AnyScene {
     /// Serial arm (joint-space or contact task).
     Arm(crate::Scene),

@@ -371,6 +371,7 @@ fn workspace_image(grid: &mechanics::wire::WorkspaceGrid, path: &[Vector2<f64>])
     img
 }
 
+#[allow(clippy::too_many_arguments)]
 fn save_frame(
     frames: &mut FrameRenderer,
     mut list: DrawList,

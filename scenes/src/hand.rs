@@ -361,7 +361,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     let mut n_frames = 0;
     let n = run.samples.len();
     let mut t_axis = Vec::with_capacity(n);
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(n); 11];
+    let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::with_capacity(n)).collect();
     for (k, s) in run.samples.iter().enumerate() {
         let _ = writeln!(
             csv,

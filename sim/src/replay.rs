@@ -111,8 +111,8 @@ impl<D: PotentialEnergy> EnergyLedger<D> {
     pub fn record(&mut self, model: &D, tau: &[f64], q: &[f64], qd: &[f64]) -> Result<f64, SimError> {
         for i in 0..q.len() {
             self.w += tau[i] * (q[i] - self.q_prev[i]);
-            self.q_prev[i] = q[i];
         }
+        self.q_prev.copy_from_slice(q);
         let e = total_energy(model, &mut self.data, &mut self.work, q, qd)
             .map_err(|e| SimError::Model { what: "energy", reason: e.to_string() })?;
         Ok(e - self.e0 - self.w)
