@@ -22,6 +22,28 @@ pub trait Dynamics {
     fn mass_matrix_into(&self, data: &mut Self::Data, q: &[f64], m: &mut DMatrix<f64>);
     /// Writes h(q, q̇) + g(q) (Coriolis, centrifugal and gravity torques) into `out`.
     fn bias_into(&self, data: &mut Self::Data, q: &[f64], qd: &[f64], out: &mut DVector<f64>);
+    /// §6 inverse dynamics τ = M(q) q̈ + h(q, q̇) + g(q) into `out`. The default
+    /// forms M (in the n×n scratch `m`) and the bias; serial chains override
+    /// it with one recursive Newton–Euler pass (§6.4), which needs neither.
+    fn inverse_dynamics_into(
+        &self,
+        data: &mut Self::Data,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        m: &mut DMatrix<f64>,
+        out: &mut DVector<f64>,
+    ) {
+        self.mass_matrix_into(data, q, m);
+        self.bias_into(data, q, qd, out);
+        for i in 0..q.len() {
+            let mut s = 0.0;
+            for j in 0..q.len() {
+                s += m[(i, j)] * qdd[j];
+            }
+            out[i] += s;
+        }
+    }
 }
 
 /// Reusable buffers for [`forward_dynamics`]: q̈ = M⁻¹(τ − h − g) by Cholesky.

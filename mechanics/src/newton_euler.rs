@@ -672,6 +672,21 @@ impl Dynamics for Model {
             panic!("{}: bias_into: {e}", self.name());
         }
     }
+
+    /// One RNEA pass ([`rnea`]); `_m` is not used.
+    fn inverse_dynamics_into(
+        &self,
+        data: &mut DynamicsData,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        _m: &mut DMatrix<f64>,
+        out: &mut DVector<f64>,
+    ) {
+        if let Err(e) = rnea(self, data, q, qd, qdd, out.as_mut_slice()) {
+            panic!("{}: inverse_dynamics_into: {e}", self.name());
+        }
+    }
 }
 
 /// §6.3 V(q) of a chain ([`potential_energy`]); panics on a wrong length of q.

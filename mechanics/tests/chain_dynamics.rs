@@ -648,3 +648,25 @@ fn dynamics_do_not_depend_on_a_translated_base_or_the_tool() {
         assert!((&m1 - &m2).norm() < 1e-12 * m1.norm());
     }
 }
+
+#[test]
+fn trait_inverse_dynamics_of_a_chain_is_m_qdd_plus_bias() {
+    // Model overrides Dynamics::inverse_dynamics_into with one RNEA pass; it
+    // must equal the trait's default M(q) q̈ + h + g (CRBA + bias).
+    let mut rng = Rng(31);
+    for model in [puma560(), panda()] {
+        let n = model.dof();
+        let mut data = model.make_data();
+        let (mut m, mut bias, mut tau) = (DMatrix::zeros(n, n), DVector::zeros(n), DVector::zeros(n));
+        for _ in 0..20 {
+            let q = random_q(&model, &mut rng);
+            let qd: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+            let qdd: Vec<f64> = (0..n).map(|_| rng.range(-2.0, 2.0)).collect();
+            model.inverse_dynamics_into(&mut data, &q, &qd, &qdd, &mut m, &mut tau);
+            model.mass_matrix_into(&mut data, &q, &mut m);
+            model.bias_into(&mut data, &q, &qd, &mut bias);
+            let want = &m * DVector::from_column_slice(&qdd) + &bias;
+            assert!((&tau - &want).amax() <= 1e-12 * want.amax().max(1.0), "{}: {tau} vs {want}", model.name());
+        }
+    }
+}

@@ -29,6 +29,7 @@ pub struct ComputedTorque {
     pub kv: Vec<f64>,
     m: DMatrix<f64>,
     bias: DVector<f64>,
+    qdd: Vec<f64>,
 }
 
 impl ComputedTorque {
@@ -41,7 +42,7 @@ impl ComputedTorque {
             crate::error::non_negative("gain", k)?;
         }
         let n = kp.len();
-        Ok(ComputedTorque { kp, kv, m: DMatrix::zeros(n, n), bias: DVector::zeros(n) })
+        Ok(ComputedTorque { kp, kv, m: DMatrix::zeros(n, n), bias: DVector::zeros(n), qdd: vec![0.0; n] })
     }
 
     /// Gains for a critically damped error response with natural frequency
@@ -52,7 +53,9 @@ impl ComputedTorque {
     }
 
     /// Writes τ for the sensed state (q, q̇) and reference `r` into `tau`
-    /// (no allocation). Panics if lengths differ from the model's dof.
+    /// (no allocation): the servo acceleration q̈* = q̈_d + K_v ė + K_p e,
+    /// then τ = M̂ q̈* + ĥ + ĝ by [`Dynamics::inverse_dynamics_into`] (one
+    /// RNEA pass for a chain). Panics if lengths differ from the model's dof.
     pub fn torque<D: Dynamics>(
         &mut self,
         model: &D,
@@ -64,16 +67,11 @@ impl ComputedTorque {
     ) {
         let n = model.dof();
         assert!(q.len() == n && qd.len() == n && tau.len() == n && self.kp.len() == n, "length mismatch");
-        model.mass_matrix_into(data, q, &mut self.m);
-        model.bias_into(data, q, qd, &mut self.bias);
-        for i in 0..n {
-            let mut s = self.bias[i];
-            for j in 0..n {
-                let a = r.qdd[j] + self.kv[j] * (r.qd[j] - qd[j]) + self.kp[j] * (r.q[j] - q[j]);
-                s += self.m[(i, j)] * a;
-            }
-            tau[i] = s;
+        for j in 0..n {
+            self.qdd[j] = r.qdd[j] + self.kv[j] * (r.qd[j] - qd[j]) + self.kp[j] * (r.q[j] - q[j]);
         }
+        model.inverse_dynamics_into(data, q, qd, &self.qdd, &mut self.m, &mut self.bias);
+        tau.copy_from_slice(self.bias.as_slice());
     }
 }
 
@@ -180,15 +178,13 @@ impl Controller for JointComputedTorque {
         if jr.q.len() != n || jr.qd.len() != n || jr.qdd.len() != n {
             return Err(ModelError::WrongLength { what: "reference.joint", got: jr.q.len(), expected: n }.into());
         }
-        self.cm.mass_and_bias(&s.q, &s.qd)?;
         for i in 0..n {
             self.cm.qdd[i] = jr.qdd[i] + self.kv[i] * (jr.qd[i] - s.qd[i]) + self.kp[i] * (jr.q[i] - s.q[i]);
         }
+        // τ = M̂ q̈* + ĥ + ĝ in one RNEA pass, then friction.
+        self.cm.inverse_dynamics_of_qdd(&s.q, &s.qd)?;
         for (i, o) in out.iter_mut().enumerate() {
             let mut t = self.cm.bias[i];
-            for j in 0..n {
-                t += self.cm.m[(i, j)] * self.cm.qdd[j];
-            }
             t += match self.friction {
                 FrictionCompensation::Off => 0.0,
                 FrictionCompensation::Sensed => self.cm.friction(i, s.qd[i]),

@@ -375,6 +375,12 @@ impl ControlModel {
         crate::newton_euler::bias_torques(&self.model, &mut self.dynd, q, qd, self.bias.as_mut_slice())
     }
 
+    /// §6.4 τ̂ = M̂(q) q̈ + ĥ(q, q̇) + ĝ(q) for the stored `qdd` (= q̈), by one
+    /// RNEA pass, into `bias`.
+    pub(crate) fn inverse_dynamics_of_qdd(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ModelError> {
+        crate::newton_euler::rnea(&self.model, &mut self.dynd, q, qd, &self.qdd, self.bias.as_mut_slice())
+    }
+
     /// Smooth friction torque τ̂_f,i = b q̇ + f_c tanh(q̇ / v_s) of joint i.
     #[inline]
     pub(crate) fn friction(&self, i: usize, qd: f64) -> f64 {
