@@ -250,14 +250,7 @@ impl ArmWorld {
             }
         }
 
-        let mut world = PhysicsWorld::new();
-        world.gravity = vec_to_glam(&(spec.base.rotation * spec.gravity));
-        let p = &mut world.integration_parameters;
-        p.dt = opts.dt;
-        p.num_solver_iterations = opts.substeps;
-        p.max_ccd_substeps = 0;
-        p.contact_recycling = false;
-        p.friction_model = FrictionModel::Coulomb;
+        let mut world = physics_world(&(spec.base.rotation * spec.gravity), opts.dt, opts.substeps);
 
         let base = world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(&spec.base)));
         let mut links = Vec::with_capacity(n);
@@ -582,6 +575,24 @@ impl ArmWorld {
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world
     }
+}
+
+/// A rapier world with the integration settings every twin of this crate
+/// uses: gravity `gravity` [m/s², world frame], step `dt` [s] with `substeps`
+/// solver iterations, CCD off (`max_ccd_substeps = 0`), and, for contact
+/// forces read back from impulses, Coulomb friction (the simplified default
+/// model writes no per-contact tangent impulse) without contact recycling
+/// (recycled contacts keep frozen points and normals).
+pub(crate) fn physics_world(gravity: &Vector3<f64>, dt: f64, substeps: usize) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = vec_to_glam(gravity);
+    let p = &mut world.integration_parameters;
+    p.dt = dt;
+    p.num_solver_iterations = substeps;
+    p.max_ccd_substeps = 0;
+    p.contact_recycling = false;
+    p.friction_model = FrictionModel::Coulomb;
+    world
 }
 
 /// A massless collider for one piece of link geometry, placed in the link

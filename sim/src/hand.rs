@@ -191,14 +191,8 @@ impl HandWorld {
         }
         model.validate().map_err(|e| SimError::Model { what: "two-finger hand", reason: e.to_string() })?;
 
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(model.gravity.x, model.gravity.y, 0.0);
-        let p = &mut world.integration_parameters;
-        p.dt = opts.dt;
-        p.num_solver_iterations = opts.substeps;
-        p.max_ccd_substeps = 0;
-        p.contact_recycling = false;
-        p.friction_model = FrictionModel::Coulomb;
+        let gravity = Vector3::new(model.gravity.x, model.gravity.y, 0.0);
+        let mut world = crate::arm::physics_world(&gravity, opts.dt, opts.substeps);
 
         let rejected = |j: usize| SimError::JointRejected { joint: j, reason: "loop or second parent" };
         let mut links = [[RigidBodyHandle::invalid(); 2]; 2];

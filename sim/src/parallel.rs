@@ -137,13 +137,8 @@ impl ParallelWorld {
             .state_from_plate(pose, pose_dot, branches)
             .map_err(|e| SimError::Model { what: "3-RRR initial state", reason: e.to_string() })?;
 
-        let mut world = PhysicsWorld::new();
         let g = model.gravity();
-        world.gravity = Vector::new(g.x, g.y, 0.0);
-        let p = &mut world.integration_parameters;
-        p.dt = opts.dt;
-        p.num_solver_iterations = opts.substeps;
-        p.max_ccd_substeps = 0;
+        let mut world = crate::arm::physics_world(&Vector3::new(g.x, g.y, 0.0), opts.dt, opts.substeps);
 
         let base = world.insert_body(RigidBodyBuilder::fixed());
         let arms = *model.arms();

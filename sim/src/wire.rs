@@ -62,12 +62,8 @@ impl WireWorld {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SimError::InvalidOption { name: "dt", value: dt, rule: "must be > 0" });
         }
-        let mut world = PhysicsWorld::new();
         let g = model.gravity();
-        world.gravity = Vector::new(g.x, g.y, 0.0);
-        world.integration_parameters.dt = dt;
-        world.integration_parameters.num_solver_iterations = 1;
-        world.integration_parameters.max_ccd_substeps = 0;
+        let mut world = crate::arm::physics_world(&Vector3::new(g.x, g.y, 0.0), dt, 1);
         let i = model.inertia();
         let mp = MassProperties::new(Vector::ZERO, model.mass(), Vector::new(0.5 * i, 0.5 * i + 1e-12, i));
         let body = world.insert_body(
