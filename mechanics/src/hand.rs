@@ -330,17 +330,8 @@ impl TwoFingerHand {
     pub fn grasp_forces(&self, grasp: &Grasp, w_ext: &Vector3<f64>) -> Result<GraspForces, HandError> {
         self.validate()?;
         // Variables x = [f_n0, f_t0, f_n1, f_t1]; f = E x with E = blockdiag([n t]).
-        let g = self.grasp_matrix(grasp);
-        let mut e = Matrix4::zeros();
-        for k in 0..2 {
-            let c = &grasp.contacts[k];
-            let t = c.tangent();
-            e[(2 * k, 2 * k)] = c.normal.x;
-            e[(2 * k + 1, 2 * k)] = c.normal.y;
-            e[(2 * k, 2 * k + 1)] = t.x;
-            e[(2 * k + 1, 2 * k + 1)] = t.y;
-        }
-        let gl = g * e;
+        let e = Self::contact_bases(grasp);
+        let gl = self.grasp_matrix(grasp) * e;
         // A x + s = b: 3 equality rows (zero cone), then inequality rows (s ≥ 0).
         let mu = self.mu;
         let bounded = self.max_normal_force.is_finite();
