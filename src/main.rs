@@ -16,7 +16,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use scenes::catalog::AnyScene;
 use scenes::runner::FrameRenderer;
-use scenes::{RunOptions, Scene, SceneSummary};
+use scenes::{RunOptions, Scene, SceneFile, SceneSummary};
 
 #[derive(Parser)]
 #[command(name = "mechlab", version, about = "Robot-mechanics testbed: analytic models driving a rapier simulation, rendered headless")]

@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use scenes::chapter7::{run_chapter7, Chapter7Scene};
+use scenes::SceneFile;
 use scenes::runner::FrameRenderer;
 
 fn catalog(name: &str) -> Chapter7Scene {

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use scenes::runner::FrameRenderer;
-use scenes::{run_scene, RunOptions, Scene, SceneSummary};
+use scenes::{run_scene, RunOptions, Scene, SceneFile, SceneSummary};
 
 fn run(scene: &Scene) -> SceneSummary {
     let out = tempfile::tempdir().unwrap();

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use scenes::runner::FrameRenderer;
-use scenes::{run_scene, RunOptions, Scene, SceneSummary};
+use scenes::{run_scene, RunOptions, Scene, SceneFile, SceneSummary};
 
 fn catalog_scene() -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_computed_torque.toml")).unwrap()

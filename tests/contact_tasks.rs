@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use scenes::contact::{simulate, ContactRun};
 use scenes::runner::FrameRenderer;
-use scenes::Scene;
+use scenes::{Scene, SceneFile};
 
 fn catalog(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file)

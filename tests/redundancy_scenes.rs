@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use scenes::catalog::AnyScene;
 use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures, VariantLoop};
 use scenes::runner::FrameRenderer;
+use scenes::SceneFile;
 use scenes::SceneError;
 
 /// Counts this thread's heap allocations (tests run on several threads).

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::SceneError;
+use crate::error::{SceneError, SceneFile};
 
 /// The catalog folder shipped with the source tree.
 pub fn default_dir() -> PathBuf {
@@ -46,9 +46,9 @@ impl AnyScene {
         if crate::redundancy::RedundancyScene::is_redundancy(&text) {
             crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
         } else if crate::hand::HandScene::is_hand(&text) {
-            crate::hand::HandScene::load(path).map(AnyScene::Hand)
+            crate::hand::HandScene::parse(&text, path).map(AnyScene::Hand)
         } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
-            crate::chapter7::Chapter7Scene::load(path).map(AnyScene::Chapter7)
+            crate::chapter7::Chapter7Scene::parse(&text, path).map(AnyScene::Chapter7)
         } else {
             crate::Scene::parse(&text, path).map(AnyScene::Arm)
         }

@@ -20,7 +20,7 @@ use sim::actuation::{run_circle_redundant, Backlash, InternalForce, TaskGains};
 use sim::parallel::{run_circle, CircleReference, Feedforward, ParallelGains, ParallelOptions};
 use sim::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
 
-use crate::error::SceneError;
+use crate::error::{SceneError, SceneFile};
 use crate::output::{io_err, write_atomic, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
@@ -183,19 +183,20 @@ pub struct Chapter7Summary {
     pub out_dir: PathBuf,
 }
 
+impl SceneFile for Chapter7Scene {
+    fn set_path(&mut self, path: &Path) {
+        self.path = path.into();
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        self.validate()
+    }
+}
+
 impl Chapter7Scene {
     /// True when `text` is a chapter-7 scene (it has a top-level `structure` key).
     pub fn is_chapter7(text: &str) -> bool {
         text.parse::<toml::Table>().is_ok_and(|t| t.contains_key("structure"))
-    }
-
-    /// Reads and validates a chapter-7 scene file.
-    pub fn load(path: &Path) -> Result<Chapter7Scene, SceneError> {
-        let text = crate::error::read_text(path)?;
-        let mut s: Chapter7Scene = crate::error::parse_toml(&text, path)?;
-        s.path = path.into();
-        s.validate()?;
-        Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
@@ -390,15 +391,6 @@ fn save_frame(
     Ok(())
 }
 
-fn check(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
-    threshold.map(|threshold| CheckResult {
-        name: name.into(),
-        value,
-        threshold,
-        pass: if upper { value <= threshold } else { value >= threshold },
-    })
-}
-
 /// Runs a chapter-7 scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
 pub fn run_chapter7(
     scene: &Chapter7Scene,
@@ -460,9 +452,9 @@ pub fn run_chapter7(
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_fk_gap_m".into(), run.max_fk_gap);
             metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
-            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
-            checks.extend(check("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
-            checks.extend(check("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
+            checks.extend(CheckResult::if_set("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
         }
         Structure::Parallel3rrrRedundant => {
             let model = parallel_3rrr();
@@ -528,9 +520,9 @@ pub fn run_chapter7(
             metrics.insert("max_internal_wrench_residual".into(), run.max_wrench_residual);
             metrics.insert("backlash_sign_changes".into(), run.sign_changes as f64);
             metrics.insert("backlash_ticks_teeth_apart".into(), run.ticks_apart as f64);
-            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
-            checks.extend(check("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
-            checks.extend(check("max_backlash_sign_changes", run.sign_changes as f64, scene.checks.max_backlash_sign_changes, true));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
+            checks.extend(CheckResult::if_set("max_backlash_sign_changes", run.sign_changes as f64, scene.checks.max_backlash_sign_changes, true));
         }
         Structure::WirePlanar4 => {
             let model = wire_planar_4();
@@ -579,8 +571,8 @@ pub fn run_chapter7(
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
             metrics.insert("min_commanded_tension_n".into(), run.min_commanded);
             metrics.insert("min_applied_tension_n".into(), run.min_applied);
-            checks.extend(check("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
-            checks.extend(check("min_tension", run.min_commanded, scene.checks.min_tension, false));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("min_tension", run.min_commanded, scene.checks.min_tension, false));
             // §7.3 wrench-feasible workspace (φ = 0, gravity only) as data and image.
             let grid = model.workspace(WORKSPACE_RANGE, WORKSPACE_RANGE, WORKSPACE_CELLS, WORKSPACE_CELLS, 0.0, &model.gravity_wrench());
             write_atomic(&staging.dir.join("workspace.csv"), grid.to_csv().as_bytes())?;
@@ -599,9 +591,7 @@ pub fn run_chapter7(
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");
-    let json = serde_json::to_string_pretty(&json_summary).expect("summary serialises");
-    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    summary.out_dir = staging.commit()?;
+    summary.out_dir = staging.finish(&json_summary)?;
     Ok(summary)
 }
 

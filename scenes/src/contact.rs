@@ -50,7 +50,7 @@ use sim::{
 
 use crate::draw;
 use crate::error::SceneError;
-use crate::output::{io_err, write_atomic, Staging};
+use crate::output::{io_err, Staging};
 use crate::runner::{CheckResult, FrameRenderer, RunOptions, SceneSummary};
 use crate::scene::{
     ForceTable, HybridTable, IkJointPdTable, ImpedanceTable, ResolvedTable, RestoringTable, Scene, StiffnessTable, Task,
@@ -1073,9 +1073,7 @@ pub fn run_contact_scene(
         checks,
         out_dir: PathBuf::new(),
     };
-    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    summary.out_dir = staging.commit()?;
+    summary.out_dir = staging.finish(&summary)?;
     Ok(summary)
 }
 
@@ -1093,9 +1091,7 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
         ("max_abnormal_stops", c.max_abnormal_stops, f.abnormal_stops as f64),
     ]
     .into_iter()
-    .filter_map(|(name, threshold, value)| {
-        threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: value <= threshold })
-    })
+    .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
     .collect()
 }
 

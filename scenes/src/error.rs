@@ -89,3 +89,26 @@ pub fn read_text(path: &Path) -> Result<String, SceneError> {
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
     toml::from_str(text).map_err(|e| SceneError::Parse { path: path.into(), message: e.to_string().trim_end().to_string() })
 }
+
+/// One kind of scene file ([`crate::Scene`], chapter-7, hand, redundancy):
+/// TOML that deserialises into `Self`, then records the file it came from
+/// and checks its fields (errors name the file and the field).
+pub trait SceneFile: serde::de::DeserializeOwned {
+    /// Records the file the scene came from (messages, relative paths).
+    fn set_path(&mut self, path: &Path);
+    /// Checks every field.
+    fn check(&self) -> Result<(), SceneError>;
+
+    /// Parses and checks scene text; `path` names it in errors.
+    fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
+        let mut s: Self = parse_toml(text, path)?;
+        s.set_path(path);
+        s.check()?;
+        Ok(s)
+    }
+
+    /// Reads, parses and checks a scene file.
+    fn load(path: &Path) -> Result<Self, SceneError> {
+        Self::parse(&read_text(path)?, path)
+    }
+}

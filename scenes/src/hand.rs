@@ -19,8 +19,8 @@ use serde::Deserialize;
 use sim::hand::{nominal_grasp_round_tips, run_lift, ExternalLoad, HandGains, HandOptions, HandSample, LiftPlan};
 
 use crate::chapter7::Chapter7Summary;
-use crate::error::SceneError;
-use crate::output::{io_err, write_atomic, Staging};
+use crate::error::{SceneError, SceneFile};
+use crate::output::{io_err, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
 
@@ -162,19 +162,20 @@ pub struct HandChecks {
     pub min_lift: Option<f64>,
 }
 
+impl SceneFile for HandScene {
+    fn set_path(&mut self, path: &Path) {
+        self.path = path.into();
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        self.validate()
+    }
+}
+
 impl HandScene {
     /// True when `text` is a hand scene (top-level `structure = "hand_two_finger"`).
     pub fn is_hand(text: &str) -> bool {
         text.parse::<toml::Table>().is_ok_and(|t| t.get("structure").and_then(|v| v.as_str()) == Some(STRUCTURE))
-    }
-
-    /// Reads and validates a hand scene file.
-    pub fn load(path: &Path) -> Result<HandScene, SceneError> {
-        let text = crate::error::read_text(path)?;
-        let mut s: HandScene = crate::error::parse_toml(&text, path)?;
-        s.path = path.into();
-        s.validate()?;
-        Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
@@ -334,10 +335,6 @@ fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: 
     list
 }
 
-fn check(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
-    threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: if upper { value <= threshold } else { value >= threshold } })
-}
-
 /// Runs a hand scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
 pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
     let name = scene.name.clone();
@@ -436,10 +433,10 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     metrics.insert("real_time_factor".to_string(), plan.duration() / run.wall_s.max(1e-9));
     let c = &scene.checks;
     let checks: Vec<CheckResult> = [
-        check("max_slip", run.max_slip_hold, c.max_slip, true),
-        check("min_cone_margin", run.min_cone_margin, c.min_cone_margin, false),
-        check("max_prediction_error", run.max_prediction_error, c.max_prediction_error, true),
-        check("min_lift", run.lift, c.min_lift, false),
+        CheckResult::if_set("max_slip", run.max_slip_hold, c.max_slip, true),
+        CheckResult::if_set("min_cone_margin", run.min_cone_margin, c.min_cone_margin, false),
+        CheckResult::if_set("max_prediction_error", run.max_prediction_error, c.max_prediction_error, true),
+        CheckResult::if_set("min_lift", run.lift, c.min_lift, false),
     ]
     .into_iter()
     .flatten()
@@ -449,9 +446,7 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");
-    let json = serde_json::to_string_pretty(&json_summary).expect("summary serialises");
-    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    summary.out_dir = staging.commit()?;
+    summary.out_dir = staging.finish(&json_summary)?;
     Ok(summary)
 }
 

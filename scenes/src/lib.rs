@@ -23,6 +23,6 @@ pub mod redundancy;
 pub mod runner;
 pub mod scene;
 
-pub use error::SceneError;
+pub use error::{SceneError, SceneFile};
 pub use runner::{run_scene, RunOptions, SceneSummary};
 pub use scene::Scene;

@@ -33,8 +33,16 @@ impl Staging {
         Ok(Staging { dir, final_dir: root.join(name), committed: false })
     }
 
+    /// Writes `summary` as the folder's `summary.json` (pretty JSON, newline
+    /// at the end), then [`Staging::commit`]s the folder.
+    pub(crate) fn finish<T: serde::Serialize>(self, summary: &T) -> Result<PathBuf, SceneError> {
+        let json = serde_json::to_string_pretty(summary).expect("summary serialises");
+        write_atomic(&self.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+        self.commit()
+    }
+
     /// Replaces `<root>/<name>/` by the finished folder.
-    pub(crate) fn commit(mut self) -> Result<PathBuf, SceneError> {
+    fn commit(mut self) -> Result<PathBuf, SceneError> {
         if self.final_dir.exists() {
             std::fs::remove_dir_all(&self.final_dir).map_err(io_err(&self.final_dir))?;
         }

@@ -54,7 +54,7 @@ use sim::{ArmSpec, ArmWorld, StepOptions};
 
 use crate::contact::RUN_COLORS;
 use crate::draw::{self, LinkShape};
-use crate::error::SceneError;
+use crate::error::{SceneError, SceneFile};
 use crate::output::{io_err, write_atomic, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 
@@ -363,24 +363,20 @@ pub struct RedundancySummary {
     pub out_dir: PathBuf,
 }
 
+impl SceneFile for RedundancyScene {
+    fn set_path(&mut self, path: &Path) {
+        self.path = path.into();
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        self.validate()
+    }
+}
+
 impl RedundancyScene {
     /// True when `text` is a redundancy scene (it has a top-level `[redundancy]` table).
     pub fn is_redundancy(text: &str) -> bool {
         text.parse::<toml::Table>().is_ok_and(|t| t.get("redundancy").is_some_and(|v| v.is_table()))
-    }
-
-    /// Reads and validates a redundancy scene file.
-    pub fn load(path: &Path) -> Result<RedundancyScene, SceneError> {
-        let text = crate::error::read_text(path)?;
-        RedundancyScene::parse(&text, path)
-    }
-
-    /// Parses and validates scene text (`path` names it in errors).
-    pub fn parse(text: &str, path: &Path) -> Result<RedundancyScene, SceneError> {
-        let mut s: RedundancyScene = crate::error::parse_toml(text, path)?;
-        s.path = path.into();
-        s.validate()?;
-        Ok(s)
     }
 
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
@@ -1013,9 +1009,7 @@ pub fn run_redundancy(
         passed,
         out_dir: PathBuf::new(),
     };
-    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    summary.out_dir = staging.commit()?;
+    summary.out_dir = staging.finish(&summary)?;
     Ok(summary)
 }
 
@@ -1234,10 +1228,7 @@ pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> 
     let row = |v: Variant| t.rows.iter().find(|r| r.variant == v.name());
     let c = &scene.checks;
     let mut out = Vec::new();
-    let mut push = |name: String, value: f64, threshold: f64, upper: bool| {
-        let pass = if upper { value <= threshold } else { value >= threshold };
-        out.push(CheckResult { name, value, threshold, pass });
-    };
+    let mut push = |name: String, value: f64, threshold: f64, upper: bool| out.push(CheckResult::new(name, value, threshold, upper));
     if let Some(th) = c.max_hand_error {
         for r in &t.rows {
             push(format!("max_hand_error[{}]", r.variant), r.max_hand_error, th, true);

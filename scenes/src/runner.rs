@@ -37,7 +37,7 @@ use sim::{ArmSpec, ArmWorld, EnergyLedger, OneStepResidual, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
-use crate::output::{io_err, write_atomic, Staging};
+use crate::output::{io_err, Staging};
 use crate::scene::Scene;
 
 /// How to run a scene.
@@ -56,10 +56,25 @@ pub struct CheckResult {
     pub name: String,
     /// Measured figure.
     pub value: f64,
-    /// Threshold (the check passes when value ≤ threshold).
+    /// Threshold (the check passes when value ≤ threshold for an upper
+    /// bound, `max_*`, and value ≥ threshold for a lower bound, `min_*`).
     pub threshold: f64,
     /// Verdict.
     pub pass: bool,
+}
+
+impl CheckResult {
+    /// The check `name` of `value` against `threshold`: an upper bound
+    /// (pass when value ≤ threshold) when `upper`, else a lower bound.
+    pub fn new(name: impl Into<String>, value: f64, threshold: f64, upper: bool) -> CheckResult {
+        let pass = if upper { value <= threshold } else { value >= threshold };
+        CheckResult { name: name.into(), value, threshold, pass }
+    }
+
+    /// [`CheckResult::new`] when the scene sets the threshold, `None` otherwise.
+    pub fn if_set(name: &str, value: f64, threshold: Option<f64>, upper: bool) -> Option<CheckResult> {
+        threshold.map(|threshold| CheckResult::new(name, value, threshold, upper))
+    }
 }
 
 /// Figures of one run (`summary.json` → `metrics`).
@@ -360,9 +375,7 @@ pub fn run_scene(
         ("max_energy_drift", c.max_energy_drift, metrics.energy_drift_max),
     ]
     .into_iter()
-    .filter_map(|(name, threshold, value)| {
-        threshold.map(|threshold| CheckResult { name: name.into(), value, threshold, pass: value <= threshold })
-    })
+    .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
     .collect();
     let mut summary = SceneSummary {
         scene: name.clone(),
@@ -377,9 +390,7 @@ pub fn run_scene(
         checks,
         out_dir: PathBuf::new(),
     };
-    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
-    write_atomic(&staging.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
-    summary.out_dir = staging.commit()?;
+    summary.out_dir = staging.finish(&summary)?;
     Ok(summary)
 }
 

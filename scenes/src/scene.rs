@@ -11,7 +11,7 @@ use mechanics::chain::{builtins, Model};
 use mechanics::ModelError;
 use serde::Deserialize;
 
-use crate::error::SceneError;
+use crate::error::{SceneError, SceneFile};
 
 /// A whole scene file.
 #[derive(Debug, Clone, Deserialize)]
@@ -570,21 +570,17 @@ pub struct Checks {
     pub max_abnormal_stops: Option<f64>,
 }
 
+impl SceneFile for Scene {
+    fn set_path(&mut self, path: &Path) {
+        self.path = path.into();
+    }
+
+    fn check(&self) -> Result<(), SceneError> {
+        self.validate()
+    }
+}
+
 impl Scene {
-    /// Reads, parses and validates a scene file.
-    pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = crate::error::read_text(path)?;
-        Scene::parse(&text, path)
-    }
-
-    /// Parses and validates scene text; `path` is used in messages.
-    pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let mut scene: Scene = crate::error::parse_toml(text, path)?;
-        scene.path = path.into();
-        scene.validate()?;
-        Ok(scene)
-    }
-
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
         SceneError::invalid(&self.path, field, value, rule)
     }
