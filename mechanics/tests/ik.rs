@@ -171,3 +171,97 @@ fn numerical_ik_reports_unreachable_beyond_reach() {
     let m = b::puma560();
     assert!(matches!(solve(&m, &Transform::identity(), &[0.0; 3], &IkOptions::default()), Err(IkError::Model(_))));
 }
+
+/// Every solution of `solve_all` reproduces the target (position, or the
+/// whole pose when `full_pose`), the solutions are distinct, there are
+/// `count` of them, and the configuration that made the target is one of them.
+fn assert_closed_form(model: &mechanics::chain::Model, q: &[f64], count: usize, full_pose: bool) {
+    use mechanics::ik::{solve_all, IkMethod};
+    let target = model.fkine(q).unwrap();
+    let (method, sols) = solve_all(model, &target).unwrap();
+    assert_eq!(method, IkMethod::ClosedForm, "{}: closed form expected", model.name());
+    assert_eq!(sols.len(), count, "{}: {sols:?}", model.name());
+    for s in &sols {
+        let t = model.fkine(s).unwrap();
+        let err = if full_pose { t.max_abs_diff(&target) } else { (t.pos - target.pos).abs().max() };
+        assert!(err < 1e-9, "{}: branch {s:?} misses the target by {err:e}", model.name());
+    }
+    assert!(
+        sols.iter().any(|s| s.iter().zip(q).all(|(a, b)| wrap_angle(a - b).abs() < 1e-7)),
+        "{}: the generating q {q:?} is not among {sols:?}",
+        model.name()
+    );
+}
+
+#[test]
+fn closed_form_is_chosen_by_structure_with_the_models_own_lengths() {
+    use mechanics::chain::{Joint, Model, Placement};
+    use mechanics::transforms::Rpy;
+    // A re-dimensioned spatial RRR (once reported a reachable target as unreachable).
+    let rrr = b::spatial_rrr_with(SpatialRrrParams { l1: 0.55, l2: 0.62, l3: 0.41 }).unwrap();
+    assert_closed_form(&rrr, &[0.4, 0.3, -0.9], 4, false);
+    // The same arm under another name, on a tilted, shifted base.
+    let base = Transform::from_xyz_rpy(Vector3::new(0.2, -0.1, 0.3), Rpy::new(0.3, -0.2, 0.7));
+    let moved = rrr.joints().iter().cloned().fold(Model::builder("my_arm").base(base), |m, j| m.joint(j)).build().unwrap();
+    assert_closed_form(&moved, &[-1.1, 0.8, 1.2], 4, false);
+    // A URDF-style RR (origin + axis), joint 2 axis flipped, a joint offset, a tool.
+    let rr = Model::builder("urdf_rr")
+        .base(Transform::from_xyz_rpy(Vector3::new(0.0, 0.0, 0.5), Rpy::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0)))
+        .joint(Joint::revolute("a", Placement::origin_axis(Transform::identity(), Vector3::z())).with_offset(0.3))
+        .joint(Joint::revolute("b", Placement::origin_axis(Transform::translation(0.7, 0.1, 0.05), -Vector3::z())))
+        .tool(Transform::translation(0.35, -0.2, 0.0))
+        .build()
+        .unwrap();
+    assert_closed_form(&rr, &[0.5, -1.2], 2, false);
+    // PP with skewed axes and RP with the hand beyond the slide's zero.
+    let pp = Model::builder("pp")
+        .joint(Joint::prismatic("x", Placement::origin_axis(Transform::translation(0.1, 0.2, 0.0), Vector3::new(1.0, 0.2, 0.0))))
+        .joint(Joint::prismatic("y", Placement::origin_axis(Transform::identity(), Vector3::y())))
+        .build()
+        .unwrap();
+    assert_closed_form(&pp, &[0.3, -0.4], 1, false);
+    let rp = Model::builder("rp")
+        .joint(Joint::revolute("t", Placement::origin_axis(Transform::identity(), Vector3::z())))
+        .joint(Joint::prismatic("r", Placement::origin_axis(Transform::translation(0.25, 0.0, 0.1), Vector3::x())))
+        .build()
+        .unwrap();
+    assert_closed_form(&rp, &[2.0, 0.15], 2, false);
+    // A Puma-pattern arm with other lengths, θ offsets and d6.
+    let dh = [(0.5, 0.0, PI / 2.0), (0.0, 0.6, 0.0), (0.12, 0.05, -PI / 2.0), (0.55, 0.0, PI / 2.0), (0.0, 0.0, -PI / 2.0), (0.08, 0.0, 0.0)];
+    let puma_like = dh
+        .iter()
+        .enumerate()
+        .fold(Model::builder("six_r"), |m, (i, &(d, a, alpha))| {
+            m.joint(Joint::revolute(format!("j{i}"), Placement::standard_dh(a, alpha, d, 0.0)).with_offset(0.1 * i as f64))
+        })
+        .build()
+        .unwrap();
+    assert_closed_form(&puma_like, &[0.3, -0.5, 0.4, 0.6, -0.7, 0.2], 8, true);
+}
+
+#[test]
+fn arms_outside_the_closed_forms_fall_back_to_numerical_ik() {
+    use mechanics::chain::{Joint, Model, Placement};
+    use mechanics::ik::{solve_all, IkMethod, Structure};
+    // RR with non-parallel axes: no planar closed form.
+    let skew = Model::builder("planar_rr")
+        .joint(Joint::revolute("a", Placement::origin_axis(Transform::identity(), Vector3::z())))
+        .joint(Joint::revolute("b", Placement::origin_axis(Transform::translation(0.5, 0.0, 0.0), Vector3::x())))
+        .tool(Transform::translation(0.0, 0.3, 0.0))
+        .build()
+        .unwrap();
+    assert!(Structure::recognise(&skew).is_none(), "named planar_rr but not planar");
+    let target = skew.fkine(&[0.3, 0.4]).unwrap();
+    let (method, sols) = solve_all(&skew, &target).unwrap();
+    assert_eq!(method, IkMethod::Numerical);
+    assert!((skew.fkine(&sols[0]).unwrap().pos - target.pos).norm() < 1e-6);
+    // A spatial RRR with a lateral hand offset is not the §3.2.2 arm.
+    let offset = b::spatial_rrr().to_builder().tool(Transform::translation(0.0, 0.0, 0.05)).build().unwrap();
+    assert!(Structure::recognise(&offset).is_none());
+    // Out of reach of the re-dimensioned arm: Unreachable with the distance.
+    let rrr = b::spatial_rrr_with(SpatialRrrParams { l1: 0.55, l2: 0.62, l3: 0.41 }).unwrap();
+    match solve_all(&rrr, &Transform::translation(1.5, 0.0, 0.55)) {
+        Err(IkError::Unreachable { best_residual, .. }) => assert!((best_residual - (1.5 - 1.03)).abs() < 1e-9, "{best_residual}"),
+        other => panic!("expected Unreachable, got {other:?}"),
+    }
+}

@@ -1,8 +1,10 @@
-//! §3.3 inverse kinematics: closed forms with every branch ([`closed_form`])
-//! and general numerical IK ([`numerical`]).
+//! §3.3 inverse kinematics: closed forms with every branch ([`closed_form`]),
+//! chosen by the chain's structure ([`structure`]), and general numerical IK
+//! ([`numerical`]).
 
 pub mod closed_form;
 pub mod numerical;
+pub mod structure;
 
 use thiserror::Error;
 
@@ -28,8 +30,8 @@ pub enum IkError {
 }
 
 pub use numerical::{IkOptions, IkSolution, IkTarget};
+pub use structure::Structure;
 
-use crate::chain::builtins::SpatialRrrParams;
 use crate::chain::Model;
 use crate::transforms::Transform;
 
@@ -46,35 +48,19 @@ pub enum IkMethod {
 /// branch reproduces the target.
 pub const SOLUTION_CHECK_TOL: f64 = 1e-9;
 
-/// §3.3 every inverse-kinematics solution for `target` (reference frame):
-/// the closed form of the builtin arms (`planar_pp`, `planar_rp`,
-/// `planar_rr`, `spatial_rrr` — hand position — and `puma560` — full pose),
-/// keeping only branches whose FK reproduces the target within
-/// [`SOLUTION_CHECK_TOL`]; for any other model one numerical solution
-/// (full pose for n ≥ 6 joints, position otherwise) from the middle of the
-/// joint limits with [`IkOptions::default`].
+/// §3.3 every inverse-kinematics solution for `target` (reference frame).
+/// When the chain's geometry admits a closed form ([`Structure::recognise`]:
+/// PP, RP and RR planar arms and the spatial RRR — hand position — and the
+/// Puma-560 DH pattern — full pose; recognised from the chain's joints with
+/// its own lengths, offsets, base and tool, whatever its name), every branch
+/// whose FK reproduces the target within [`SOLUTION_CHECK_TOL`]; otherwise
+/// one numerical solution (full pose for n ≥ 6 joints, position otherwise)
+/// from the middle of the joint limits with [`IkOptions::default`].
 pub fn solve_all(model: &Model, target: &Transform) -> Result<(IkMethod, Vec<Vec<f64>>), IkError> {
-    let xy = target.pos.xy();
-    let closed: Option<Vec<Vec<f64>>> = match model.name() {
-        "planar_pp" if model.dof() == 2 => Some(closed_form::planar_pp(&xy).into_iter().map(Vec::from).collect()),
-        "planar_rp" if model.dof() == 2 => Some(closed_form::planar_rp(&xy).into_iter().map(Vec::from).collect()),
-        "planar_rr" if model.dof() == 2 => {
-            let (l1, l2) = planar_lengths(model);
-            Some(closed_form::planar_rr(l1, l2, &xy)?.into_iter().map(Vec::from).collect())
-        }
-        "spatial_rrr" if model.dof() == 3 => Some(
-            closed_form::spatial_rrr(&SpatialRrrParams::default(), &target.pos)?.into_iter().map(Vec::from).collect(),
-        ),
-        "puma560" if model.dof() == 6 => {
-            let p = closed_form::Puma560Params { base: *model.base(), tool: *model.tool(), ..Default::default() };
-            Some(closed_form::puma560(&p, target)?.into_iter().map(Vec::from).collect())
-        }
-        _ => None,
-    };
-    if let Some(sols) = closed {
-        let full_pose = model.name() == "puma560";
-        let mut kept = Vec::with_capacity(sols.len());
-        for q in sols {
+    if let Some(structure) = Structure::recognise(model) {
+        let full_pose = structure.full_pose();
+        let mut kept = Vec::new();
+        for q in structure.solve(target)? {
             let t = model.fkine(&q)?;
             let ok = if full_pose {
                 t.max_abs_diff(target) < SOLUTION_CHECK_TOL
@@ -85,7 +71,11 @@ pub fn solve_all(model: &Model, target: &Transform) -> Result<(IkMethod, Vec<Vec
                 kept.push(q);
             }
         }
-        return Ok((IkMethod::ClosedForm, kept));
+        if !kept.is_empty() {
+            return Ok((IkMethod::ClosedForm, kept));
+        }
+        // The recognised form reproduced nothing (e.g. a target at the edge
+        // of the tolerance): numerical IK below decides.
     }
     let mid: Vec<f64> = model
         .joints()
@@ -98,13 +88,4 @@ pub fn solve_all(model: &Model, target: &Transform) -> Result<(IkMethod, Vec<Vec
     };
     let sol = numerical::solve(model, target, &mid, &opts)?;
     Ok((IkMethod::Numerical, vec![sol.q]))
-}
-
-/// Link lengths a1, a2 of a standard-DH planar RR chain (as built by the builtins).
-fn planar_lengths(model: &Model) -> (f64, f64) {
-    let a = |i: usize| match model.joints()[i].placement {
-        crate::chain::Placement::StandardDh { a, .. } => a,
-        _ => f64::NAN,
-    };
-    (a(0), a(1))
 }
