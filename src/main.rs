@@ -37,6 +37,24 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Run one contact scene with several controllers; write a comparison table, plots and frame strips.
     Compare(CompareArgs),
+    /// Write the figure book: a checked figure for every section of the book, and its index.
+    Figures(FiguresArgs),
+}
+
+#[derive(clap::Args)]
+struct FiguresArgs {
+    /// Only the figures of chapter N (e.g. 4).
+    #[arg(long)]
+    chapter: Option<String>,
+    /// Only the figures of a section and its subsections (e.g. 4.2).
+    #[arg(long)]
+    section: Option<String>,
+    /// Output folder: `<out>/<figure>/` and `<out>/index.html`.
+    #[arg(long, default_value = "out/figures")]
+    out: PathBuf,
+    /// Folder of figure files (default: the book shipped with mechlab, scenes/figures/).
+    #[arg(long)]
+    dir: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -75,6 +93,7 @@ fn main() -> ExitCode {
         Some(Command::Check(args)) => run(&args, false),
         Some(Command::List) => list().map(|()| true),
         Some(Command::Compare(args)) => compare(&args),
+        Some(Command::Figures(args)) => figures(&args),
         Some(Command::Eval(args)) => match eval::run(&args) {
             Ok(json) => {
                 println!("{}", serde_json::to_string_pretty(&json).expect("JSON value serialises"));
@@ -181,6 +200,34 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
     }
     write_report(&args.out, &rows, &ch7_rows, &red_rows)?;
     Ok(all_pass)
+}
+
+/// `mechlab figures`: runs the selected figure files, prints one verdict line
+/// each, writes the index; Ok(true) when every check passed.
+fn figures(args: &FiguresArgs) -> Result<bool> {
+    use scenes::figures::{book, FigureScene};
+    let dir = args.dir.clone().unwrap_or_else(scenes::figures::default_dir);
+    let files = scenes::figures::figure_files(&dir).with_context(|| format!("reading the figure folder {}", dir.display()))?;
+    let all: Vec<FigureScene> = files.iter().map(|f| FigureScene::load(f)).collect::<Result<_, _>>()?;
+    let chosen: Vec<&FigureScene> = all.iter().filter(|f| book::selected(&f.sections, args.chapter.as_deref(), args.section.as_deref())).collect();
+    anyhow::ensure!(!chosen.is_empty(), "no figure matches --chapter {:?} --section {:?}", args.chapter, args.section);
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut renderer = FrameRenderer::default();
+    let mut done = Vec::new();
+    let started = Instant::now();
+    for (i, f) in chosen.iter().enumerate() {
+        let t = Instant::now();
+        let s = scenes::figures::run_figure(f, &args.out, &mut renderer)?;
+        eprintln!("[{}/{}] {} {} ({}) {:.2} s", i + 1, chosen.len(), if s.passed { "PASS" } else { "FAIL" }, s.scene, s.sections.join(", "), t.elapsed().as_secs_f64());
+        for c in s.checks.iter().filter(|c| !c.pass) {
+            eprintln!("    FAIL {} = {:.3e} (limit {:.3e})", c.name, c.value, c.threshold);
+        }
+        done.push(s);
+    }
+    book::write_index(&args.out, &done)?;
+    let failed = done.iter().filter(|s| !s.passed).count();
+    println!("{} figures ({} failed) in {:.1} s → {}", done.len(), failed, started.elapsed().as_secs_f64(), args.out.join("index.html").display());
+    Ok(failed == 0)
 }
 
 /// `mechlab compare`: prints the Markdown table and where the files are.

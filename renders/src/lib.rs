@@ -21,8 +21,8 @@
 //! * Text [`Label`]s (titles, time stamps, frame names; screen-space or
 //!   anchored at a 3-D point) are composited with the bundled DejaVu Sans
 //!   font ([`font_bytes`]) — no system fonts.
-//! * [`plot`]: time series, model-vs-physics overlays, log-scale errors and
-//!   bar charts as PNG or SVG (plotters, same font and [`Color::PALETTE`]).
+//! * [`plot`]: time series, model-vs-physics overlays, log-scale errors,
+//!   scatter plots, bar charts and heat maps with colour bars as PNG or SVG (plotters, same font and [`Color::PALETTE`]).
 //! * [`save_gif_atomic`]: animated GIFs from frames.
 //! * Cameras: [`View`] (front, top, side, iso) and auto-framing
 //!   ([`Camera::fit_bounds`]).

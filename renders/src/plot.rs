@@ -109,6 +109,8 @@ pub enum LineStyle {
     Dashed,
     /// Dotted line.
     Dotted,
+    /// No line: a filled dot at every point (scatter, e.g. sampled workspaces).
+    Points,
 }
 
 /// One curve: `y(x)` with a legend name.
@@ -140,6 +142,24 @@ impl Series {
         self
     }
 
+    /// The same series drawn as dots (no line).
+    pub fn points(mut self) -> Series {
+        self.style = LineStyle::Points;
+        self
+    }
+
+    /// The same series drawn dotted.
+    pub fn dotted(mut self) -> Series {
+        self.style = LineStyle::Dotted;
+        self
+    }
+
+    /// The same series `w` px wide (dot radius for [`LineStyle::Points`]).
+    pub fn width(mut self, w: u32) -> Series {
+        self.width = w;
+        self
+    }
+
     /// The same series in colour `c`.
     pub fn color(mut self, c: Color) -> Series {
         self.color = Some(c);
@@ -167,6 +187,14 @@ impl PlotFormat {
     }
 }
 
+/// Text as the plot font can set it: a combining dot (U+0307) or diaeresis
+/// (U+0308) after a letter — q̇, θ̈, which the glyph rasteriser would draw
+/// beside the letter — becomes a prime or double prime (q′, θ″), the other
+/// common notation for time derivatives.
+pub fn plot_text(s: &str) -> String {
+    s.replace('\u{0307}', "′").replace('\u{0308}', "″")
+}
+
 fn axis_label(name: &str, unit: &str) -> String {
     if unit.is_empty() { name.to_string() } else { format!("{name} [{unit}]") }
 }
@@ -189,6 +217,9 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Logarithmic y axis; points with y ≤ 0 are then left out.
     pub log_y: bool,
+    /// Same scale on both axes (x and y in the same unit, e.g. a workspace
+    /// in metres): the shorter data range is widened to the plot's aspect.
+    pub equal_aspect: bool,
     /// Image width, px (SVG: user units).
     pub width: u32,
     /// Image height, px.
@@ -206,9 +237,16 @@ impl LinePlot {
             y_unit: y.1.into(),
             series: Vec::new(),
             log_y: false,
+            equal_aspect: false,
             width: 1024,
             height: 576,
         }
+    }
+
+    /// Same scale on both axes (see [`LinePlot::equal_aspect`]).
+    pub fn equal_aspect(mut self, on: bool) -> LinePlot {
+        self.equal_aspect = on;
+        self
     }
 
     /// Adds a series.
@@ -301,6 +339,22 @@ impl LinePlot {
             let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
             y0 - pad..y1 + pad
         };
+        if self.equal_aspect && !self.log_y {
+            // Data per pixel equal on both axes over the plotting area (the
+            // image less the label areas and margins of `draw_lines`).
+            let s = (self.height as f64 / 576.0).max(0.4);
+            let (w, h) = (self.width as f64 - (84.0 + 32.0) * s, self.height as f64 - (56.0 + 32.0 + 40.0) * s);
+            let (mut xr, mut yr) = (x0..x1, yr);
+            let (dx, dy) = (xr.end - xr.start, yr.end - yr.start);
+            if dx / w > dy / h {
+                let grow = 0.5 * (dx / w * h - dy);
+                yr = yr.start - grow..yr.end + grow;
+            } else {
+                let grow = 0.5 * (dy / h * w - dx);
+                xr = xr.start - grow..xr.end + grow;
+            }
+            return Ok((xr, yr));
+        }
         Ok((x0..x1, yr))
     }
 
@@ -308,10 +362,11 @@ impl LinePlot {
         let (xr, yr) = self.validate()?;
         register_font();
         root.fill(&WHITE).map_err(draw_err)?;
+        let y_span = yr.end - yr.start;
         if self.log_y {
-            draw_lines(root, self, xr, yr.log_scale())
+            draw_lines(root, self, xr, yr.log_scale(), y_span)
         } else {
-            draw_lines(root, self, xr, yr)
+            draw_lines(root, self, xr, yr, y_span)
         }
     }
 
@@ -390,16 +445,34 @@ fn save_with(
     Ok(())
 }
 
-/// Axis tick text: plain decimals for moderate magnitudes, `1e-7` style
-/// scientific notation for very small or large ones (log axes).
-fn tick_label(v: f64) -> String {
-    let a = v.abs();
-    if v != 0.0 && !(1e-3..1e4).contains(&a) {
-        format!("{v:.0e}")
+/// Axis tick text for a tick at `v` on an axis spanning `span` (> 0; 0 for
+/// a log axis): as many decimals as the tick spacing (about span / 10)
+/// needs, so neighbouring ticks never print alike; plain decimals for
+/// moderate magnitudes, `2.5e-7` style for very small or large ones; a
+/// value within 1e-12 × span of zero prints `0` (never `-6e-17`), and never
+/// `-0`.
+pub fn tick_label(v: f64, span: f64) -> String {
+    if v == 0.0 || (span > 0.0 && v.abs() < 1e-12 * span) {
+        return "0".into();
+    }
+    // Log axes: ticks are decades or 1-2-5 steps, one significant digit is enough.
+    let step = if span > 0.0 { span / 10.0 } else { v.abs() };
+    let mag = v.abs().max(step);
+    let trim = |s: String| -> String {
+        let (mantissa, exp) = match s.find('e') {
+            Some(i) => (s[..i].to_string(), s[i..].to_string()),
+            None => (s, String::new()),
+        };
+        let m = if mantissa.contains('.') { mantissa.trim_end_matches('0').trim_end_matches('.').to_string() } else { mantissa };
+        let m = if m == "-0" { "0".to_string() } else { m };
+        format!("{m}{exp}")
+    };
+    if !(1e-3..1e5).contains(&mag) {
+        let digits = (mag.log10().floor() - step.log10().floor() + if span > 0.0 { 1.0 } else { 0.0 }).clamp(0.0, 12.0) as usize;
+        trim(format!("{v:.digits$e}"))
     } else {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" { "0".into() } else { s.to_string() }
+        let decimals = (-step.log10().floor() + if span > 0.0 { 1.0 } else { 0.0 }).clamp(0.0, 12.0) as usize;
+        trim(format!("{v:.decimals$}"))
     }
 }
 
@@ -407,7 +480,7 @@ fn font(size: u32) -> FontDesc<'static> {
     (FONT_FAMILY, size as f64).into_font()
 }
 
-fn draw_lines<DB, Y>(root: &DrawingArea<DB, Shift>, p: &LinePlot, xr: Range<f64>, yr: Y) -> Result<(), PlotError>
+fn draw_lines<DB, Y>(root: &DrawingArea<DB, Shift>, p: &LinePlot, xr: Range<f64>, yr: Y, y_span: f64) -> Result<(), PlotError>
 where
     DB: DrawingBackend,
     Y: AsRangedCoord<Value = f64>,
@@ -415,8 +488,10 @@ where
 {
     let s = (p.height as f64 / 576.0).max(0.4);
     let px = |v: f64| ((v * s).round() as u32).max(1);
+    let x_span = xr.end - xr.start;
+    let y_span = if p.log_y { 0.0 } else { y_span };
     let mut chart = ChartBuilder::on(root)
-        .caption(&p.title, font(px(26.0)))
+        .caption(plot_text(&p.title), font(px(26.0)))
         .margin(px(16.0))
         .x_label_area_size(px(56.0))
         .y_label_area_size(px(84.0))
@@ -424,9 +499,10 @@ where
         .map_err(draw_err)?;
     chart
         .configure_mesh()
-        .x_desc(axis_label(&p.x_label, &p.x_unit))
-        .y_desc(axis_label(&p.y_label, &p.y_unit))
-        .y_label_formatter(&|v: &f64| tick_label(*v))
+        .x_desc(plot_text(&axis_label(&p.x_label, &p.x_unit)))
+        .y_desc(plot_text(&axis_label(&p.y_label, &p.y_unit)))
+        .x_label_formatter(&|v: &f64| tick_label(*v, x_span))
+        .y_label_formatter(&|v: &f64| tick_label(*v, y_span))
         .label_style(font(px(16.0)))
         .axis_desc_style(font(px(19.0)))
         .bold_line_style(RGBColor(205, 205, 205))
@@ -440,10 +516,20 @@ where
         let pts: Vec<(f64, f64)> =
             ser.x.iter().zip(&ser.y).filter(|(_, &y)| !p.log_y || y > 0.0).map(|(&x, &y)| (x, y)).collect();
         let (dash, gap) = match ser.style {
-            LineStyle::Solid => (0, 0),
+            LineStyle::Solid | LineStyle::Points => (0, 0),
             LineStyle::Dashed => (px(10.0) as i32, px(6.0) as i32),
             LineStyle::Dotted => (w as i32, px(4.0) as i32),
         };
+        if ser.style == LineStyle::Points {
+            let dot = c.filled();
+            let r = w as i32;
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, r, dot)))
+                .map_err(draw_err)?
+                .label(plot_text(&ser.name))
+                .legend(move |(x, y)| Circle::new((x + 8, y), r.max(4), dot));
+            continue;
+        }
         let anno = if ser.style == LineStyle::Solid {
             chart.draw_series(LineSeries::new(pts, style)).map_err(draw_err)?
         } else {
@@ -451,7 +537,7 @@ where
         };
         let solid = ser.style == LineStyle::Solid;
         let l = px(30.0) as i32;
-        anno.label(ser.name.clone()).legend(move |(x, y)| {
+        anno.label(plot_text(&ser.name)).legend(move |(x, y)| {
             let gap = if solid { l * 2 / 5 } else { l * 3 / 5 };
             EmptyElement::at((x, y))
                 + PathElement::new(vec![(0, 0), (l * 2 / 5, 0)], style)
@@ -597,7 +683,7 @@ where
     let px = |v: f64| ((v * s).round() as u32).max(1);
     let n = p.categories.len();
     let mut chart = ChartBuilder::on(root)
-        .caption(&p.title, font(px(26.0)))
+        .caption(plot_text(&p.title), font(px(26.0)))
         .margin(px(16.0))
         .x_label_area_size(px(48.0))
         .y_label_area_size(px(84.0))
@@ -607,7 +693,7 @@ where
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
-        .y_desc(axis_label(&p.y_label, &p.y_unit))
+        .y_desc(plot_text(&axis_label(&p.y_label, &p.y_unit)))
         .label_style(font(px(16.0)))
         .axis_desc_style(font(px(19.0)))
         .bold_line_style(RGBColor(205, 205, 205))
@@ -622,7 +708,7 @@ where
     let cat_font = font(px(17.0)).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
     for (i, name) in p.categories.iter().enumerate() {
         let (bx, by) = chart.backend_coord(&(i as f64, y0));
-        root.draw(&Text::new(name.clone(), (bx, by + px(8.0) as i32), cat_font.clone())).map_err(draw_err)?;
+        root.draw(&Text::new(plot_text(name), (bx, by + px(8.0) as i32), cat_font.clone())).map_err(draw_err)?;
     }
     for (gi, (name, vals)) in p.groups.iter().enumerate() {
         let c = rgb(Color::palette(gi));
@@ -636,7 +722,7 @@ where
         chart
             .draw_series(bars)
             .map_err(draw_err)?
-            .label(name.clone())
+            .label(plot_text(name))
             .legend(move |(x, y)| Rectangle::new([(x, y - l / 2), (x + l, y + l / 2)], c.filled()));
     }
     chart
@@ -648,4 +734,213 @@ where
         .draw()
         .map_err(draw_err)?;
     Ok(())
+}
+
+/// A matrix drawn as coloured cells with each value printed in its cell and
+/// a colour bar (e.g. the §6 inertia matrix M(q)): a diverging blue–white–red
+/// scale symmetric about 0 (white = 0), so signs read at a glance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeatMap {
+    /// Title above the matrix.
+    pub title: String,
+    /// Row names (top to bottom), e.g. `q₁ … q₆`.
+    pub rows: Vec<String>,
+    /// Column names (left to right).
+    pub cols: Vec<String>,
+    /// Values, `values[row][col]`, in `unit`.
+    pub values: Vec<Vec<f64>>,
+    /// Unit of the values (colour-bar label), e.g. `kg·m²`.
+    pub unit: String,
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+}
+
+/// A heat-map cell's value with 3 significant digits (`0.00193`, `-1.25`,
+/// `2.4e-5`); `0` when it is zero to round-off (|v| < 1e-12 · `vmax`).
+pub fn cell_label(v: f64, vmax: f64) -> String {
+    if v == 0.0 || v.abs() < 1e-12 * vmax {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        return format!("{m}e{e}");
+    }
+    let decimals = (2 - a.log10().floor() as i32).clamp(0, 8) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// Colour of `t` ∈ [−1, 1] on the diverging scale (−1 blue, 0 white, +1 red).
+pub fn diverging_color(t: f64) -> Color {
+    let t = t.clamp(-1.0, 1.0) as f32;
+    let (blue, red) = (Color::rgb(0.13, 0.40, 0.67), Color::rgb(0.70, 0.09, 0.17));
+    let mix = |a: f32, b: f32, w: f32| a + (b - a) * w;
+    let end = if t < 0.0 { blue } else { red };
+    let w = t.abs();
+    Color::rgb(mix(1.0, end.r, w), mix(1.0, end.g, w), mix(1.0, end.b, w))
+}
+
+impl HeatMap {
+    /// A 1600×1000 heat map of `values` with row and column names.
+    pub fn new(title: impl Into<String>, rows: Vec<String>, cols: Vec<String>, values: Vec<Vec<f64>>, unit: &str) -> HeatMap {
+        HeatMap { title: title.into(), rows, cols, values, unit: unit.into(), width: 1600, height: 1000 }
+    }
+
+    /// Sets the image size, px.
+    pub fn size(mut self, width: u32, height: u32) -> HeatMap {
+        self.width = width;
+        self.height = height;
+        self
+    }
+
+    /// The largest |value| (the colour scale runs over ±this).
+    fn validate(&self) -> Result<f64, PlotError> {
+        if self.width == 0 || self.height == 0 {
+            return Err(PlotError::InvalidSize(self.width, self.height));
+        }
+        if self.values.is_empty() || self.cols.is_empty() {
+            return Err(PlotError::NoData { plot: self.title.clone() });
+        }
+        let mut vmax: f64 = 0.0;
+        for (i, row) in self.values.iter().enumerate() {
+            let name = self.rows.get(i).cloned().unwrap_or_default();
+            if row.len() != self.cols.len() || self.values.len() != self.rows.len() {
+                return Err(PlotError::LengthMismatch { plot: self.title.clone(), series: name, x: self.cols.len(), y: row.len() });
+            }
+            if let Some((index, &value)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(PlotError::NonFinite { plot: self.title.clone(), series: name, index, value });
+            }
+            vmax = row.iter().fold(vmax, |m, v| m.max(v.abs()));
+        }
+        Ok(if vmax > 0.0 { vmax } else { 1.0 })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let vmax = self.validate()?;
+        register_font();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let s = (self.height as f64 / 576.0).max(0.4);
+        let px = |v: f64| ((v * s).round() as u32).max(1);
+        let (nr, nc) = (self.rows.len(), self.cols.len());
+        let root = root.margin(px(12.0), 0, 0, 0);
+        let titled = root.titled(&plot_text(&self.title), font(px(26.0))).map_err(draw_err)?;
+        let (w, _) = titled.dim_in_pixel();
+        let (matrix_area, bar_area) = titled.split_horizontally(w.saturating_sub(px(170.0)));
+        let mut chart = ChartBuilder::on(&matrix_area)
+            .margin(px(16.0))
+            .x_label_area_size(px(40.0))
+            .y_label_area_size(px(60.0))
+            .build_cartesian_2d(0.0..nc as f64, 0.0..nr as f64)
+            .map_err(draw_err)?;
+        let label = font(px(18.0)).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+        for (r, row) in self.values.iter().enumerate() {
+            let y = (nr - 1 - r) as f64;
+            for (c, &v) in row.iter().enumerate() {
+                let fill = rgb(diverging_color(v / vmax)).filled();
+                chart
+                    .draw_series(std::iter::once(Rectangle::new([(c as f64, y), (c as f64 + 1.0, y + 1.0)], fill)))
+                    .map_err(draw_err)?;
+                let (bx, by) = chart.backend_coord(&(c as f64 + 0.5, y + 0.5));
+                matrix_area.draw(&Text::new(cell_label(v, vmax), (bx, by), label.clone())).map_err(draw_err)?;
+            }
+            let (bx, by) = chart.backend_coord(&(0.0, y + 0.5));
+            let row_font = font(px(19.0)).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center));
+            matrix_area.draw(&Text::new(self.rows[r].clone(), (bx - px(10.0) as i32, by), row_font)).map_err(draw_err)?;
+        }
+        let col_font = font(px(19.0)).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
+        for (c, name) in self.cols.iter().enumerate() {
+            let (bx, by) = chart.backend_coord(&(c as f64 + 0.5, 0.0));
+            matrix_area.draw(&Text::new(name.clone(), (bx, by + px(8.0) as i32), col_font.clone())).map_err(draw_err)?;
+        }
+        // Colour bar: the scale from −vmax (bottom) to +vmax (top) with 5 ticks.
+        let mut bar = ChartBuilder::on(&bar_area)
+            .margin_top(px(16.0))
+            .margin_bottom(px(56.0))
+            .margin_right(px(16.0))
+            .y_label_area_size(0)
+            .right_y_label_area_size(px(90.0))
+            .build_cartesian_2d(0.0..1.0, -vmax..vmax)
+            .map_err(draw_err)?;
+        let steps = 100;
+        bar.draw_series((0..steps).map(|i| {
+            let a = -vmax + 2.0 * vmax * i as f64 / steps as f64;
+            let b = a + 2.0 * vmax / steps as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], rgb(diverging_color(0.5 * (a + b) / vmax)).filled())
+        }))
+        .map_err(draw_err)?;
+        let unit = self.unit.clone();
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(5)
+            .y_desc(unit)
+            .y_label_formatter(&|v: &f64| tick_label(*v, 2.0 * vmax))
+            .label_style(font(px(16.0)))
+            .axis_desc_style(font(px(18.0)))
+            .draw()
+            .map_err(draw_err)?;
+        Ok(())
+    }
+
+    /// Renders the heat map to an RGBA image (opaque).
+    pub fn to_image(&self) -> Result<RgbaImage, PlotError> {
+        render_bitmap(self.width, self.height, |root| self.draw(root))
+    }
+
+    /// Renders the heat map as an SVG document.
+    pub fn to_svg(&self) -> Result<String, PlotError> {
+        render_svg(self.width, self.height, |root| self.draw(root))
+    }
+
+    /// Validates, renders and writes the heat map to `path` (`.png` or `.svg`) atomically.
+    pub fn save(&self, path: &Path) -> Result<(), PlotError> {
+        save_with(path, || self.to_image(), || self.to_svg())
+    }
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    /// Ticks as plotters places them: multiples of a 1-2-5 step inside [lo, hi].
+    fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+        let raw = (hi - lo) / 10.0;
+        let p = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * p).find(|&s| s >= raw).unwrap();
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        (first..=last).map(|k| k as f64 * step).collect()
+    }
+
+    #[test]
+    fn tick_labels_are_distinct_and_never_rounding_artefacts() {
+        for (lo, hi) in [(-6e-17, 1.0), (0.0, 2.6e-4), (-1e-9, 3e-9), (0.9999, 1.0001), (-260.0, 12.0), (0.0, 1.5e6), (-0.3, 0.3), (1.0, 1.0 + 1e-6)] {
+            let t = ticks(lo, hi);
+            let labels: Vec<String> = t.iter().map(|&v| tick_label(v, hi - lo)).collect();
+            for i in 0..labels.len() {
+                for k in i + 1..labels.len() {
+                    assert_ne!(labels[i], labels[k], "range [{lo}, {hi}]: ticks {} and {} both print {:?}", t[i], t[k], labels[i]);
+                }
+                assert!(!labels[i].starts_with("-0") || labels[i].len() > 2 && labels[i] != "-0", "{labels:?}");
+            }
+        }
+        // A value that is zero up to round-off prints 0, not -6e-17.
+        assert_eq!(tick_label(-6e-17, 1.0), "0");
+        assert_eq!(tick_label(7e-21, 2e-4), "0");
+        assert_eq!(tick_label(-0.0, 1.0), "0");
+        assert_eq!(tick_label(0.25, 1.0), "0.25");
+        assert_eq!(tick_label(2e-4, 1e-3), "2e-4");
+        assert_eq!(tick_label(2.5e-4, 1e-3), "2.5e-4");
+        assert_eq!(tick_label(1e-7, 0.0), "1e-7");
+        assert_eq!(super::cell_label(0.0019345, 2.7), "0.00193");
+        assert_eq!(super::cell_label(-1.25, 2.7), "-1.25");
+        assert_eq!(super::cell_label(2.4e-5, 2.7), "2.4e-5");
+        assert_eq!(super::cell_label(3e-17, 2.7), "0");
+        assert_eq!(super::plot_text("M(q) q\u{0308} + h(q, q\u{0307})"), "M(q) q″ + h(q, q′)");
+    }
 }

@@ -9,6 +9,8 @@
 //! abnormal-stop limits); [`compare`] runs one task with several controllers.
 //! A scene with a `[redundancy]` table runs one hand task on a redundant arm
 //! with several §8 redundancy resolutions side by side ([`redundancy`]).
+//! [`figures`] is the figure book: a checked, slide-ready figure for every
+//! section of the book, each made by a file under `scenes/figures/`.
 
 pub mod catalog;
 pub mod chapter7;
@@ -16,6 +18,7 @@ pub mod compare;
 pub mod contact;
 pub mod draw;
 pub mod error;
+pub mod figures;
 pub mod hand;
 pub mod model_file;
 pub mod output;

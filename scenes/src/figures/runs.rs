@@ -1,0 +1,109 @@
+//! Figures made by running a catalog scene (§1.1.2, §6, §7–§9 in motion):
+//! the scene runs through its runner into the figure's own folder and the
+//! outputs named in `pick` become the figure's files.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{Ctx, Made};
+use crate::catalog::AnyScene;
+use crate::error::SceneError;
+use crate::output::io_err;
+
+/// `kind = "run"`: runs `scene` (path relative to the figure file) and keeps
+/// the outputs `pick` (paths in the scene's output folder, e.g.
+/// `plots/force.png`; `frames/first`, `frames/middle` and `frames/last` pick
+/// one rendered frame). The first pick is the main figure.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    /// The scene file, relative to the figure file.
+    pub scene: PathBuf,
+    /// Outputs to keep, main figure first.
+    pub pick: Vec<String>,
+}
+
+/// Runs any catalog scene into `out`; (passed, its output folder).
+pub fn run_any(any: &AnyScene, out: &Path, frames: bool, renderer: &mut crate::runner::FrameRenderer) -> Result<(bool, PathBuf), SceneError> {
+    Ok(match any {
+        AnyScene::Arm(s) => {
+            let opts = crate::runner::RunOptions { out: out.to_path_buf(), frames };
+            let r = crate::runner::run_scene(s, &opts, renderer, &mut |_| {})?;
+            (r.passed, r.out_dir)
+        }
+        AnyScene::Chapter7(s) => {
+            let r = crate::chapter7::run_chapter7(s, out, frames, renderer)?;
+            (r.passed, r.out_dir)
+        }
+        AnyScene::Hand(s) => {
+            let r = crate::hand::run_hand(s, out, frames, renderer)?;
+            (r.passed, r.out_dir)
+        }
+        AnyScene::Redundancy(s) => {
+            let r = crate::redundancy::run_redundancy(s, out, frames, renderer)?;
+            (r.passed, r.out_dir)
+        }
+    })
+}
+
+impl Run {
+    pub(crate) fn make(&self, ctx: &mut Ctx) -> Result<Made, SceneError> {
+        if self.pick.is_empty() {
+            return Err(ctx.invalid("figure.pick", "[]", "name at least one output to keep, e.g. \"plots/force.png\""));
+        }
+        let path = ctx.scene.path.parent().unwrap_or(Path::new(".")).join(&self.scene);
+        let any = AnyScene::load(&path)?;
+        // Frames (and strips made of frames) need the renderer; plots alone do not.
+        let frames = !self.pick.iter().all(|p| p.starts_with("plots/"));
+        let work = ctx.dir.join("run");
+        std::fs::create_dir_all(&work).map_err(io_err(&work))?;
+        let (passed, out_dir) = run_any(&any, &work, frames, ctx.renderer)?;
+        let mut made = Made::default();
+        for (k, pick) in self.pick.iter().enumerate() {
+            let src = match pick.as_str() {
+                "frames/first" | "frames/middle" | "frames/last" => {
+                    let mut all: Vec<PathBuf> = std::fs::read_dir(out_dir.join("frames"))
+                        .map_err(io_err(&out_dir))?
+                        .filter_map(|e| e.ok().map(|e| e.path()))
+                        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                        .collect();
+                    all.sort();
+                    let i = match pick.as_str() {
+                        "frames/first" => 0,
+                        "frames/middle" => all.len() / 2,
+                        _ => all.len().saturating_sub(1),
+                    };
+                    all.get(i).cloned().ok_or_else(|| ctx.invalid("figure.pick", pick, "the scene rendered no frame"))?
+                }
+                other => {
+                    if other.split('/').any(|c| c == ".." || c.is_empty()) || Path::new(other).is_absolute() {
+                        return Err(ctx.invalid("figure.pick", other, "a relative path inside the scene's output folder"));
+                    }
+                    out_dir.join(other)
+                }
+            };
+            if !src.is_file() {
+                return Err(ctx.invalid("figure.pick", pick, format!("no such output of scene {}", any.name())));
+            }
+            let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
+            let name = if k == 0 { format!("figure.{ext}") } else { pick.replace('/', "_") };
+            let dst = ctx.dir.join(&name);
+            std::fs::copy(&src, &dst).map_err(io_err(&dst))?;
+            // A picked PNG plot usually has its SVG twin.
+            let svg = src.with_extension("svg");
+            if ext == "png" && svg.is_file() {
+                let svg_name = Path::new(&name).with_extension("svg").to_string_lossy().into_owned();
+                std::fs::copy(&svg, ctx.dir.join(&svg_name)).map_err(io_err(&svg))?;
+                made.files.push(name);
+                made.files.push(svg_name);
+            } else {
+                made.files.push(name);
+            }
+        }
+        // The run folder was made by this figure, inside its own staging folder.
+        std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
+        made.figures.insert("min_scene_pass".into(), if passed { 1.0 } else { 0.0 });
+        Ok(made)
+    }
+}
