@@ -168,6 +168,26 @@ impl Default for StepOptions {
     }
 }
 
+/// How the engine integrates the arm's joint-space dynamics over one physics
+/// step (the patched rapier's `MultibodyIntegrator`, third_party/PATCHES.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// rapier's own scheme (the default, today's behaviour): semi-implicit
+    /// Euler, q̇⁺ = q̇ + dt·q̈, q⁺ = q + dt·q̇⁺, with the Coriolis/centrifugal
+    /// term linearly implicit ((M + dt·∂h/∂q̇) q̈ = τ − h − g). Dissipates
+    /// energy at O(dt): a free RR swing loses 11.5 % in 5 s at 1 ms.
+    #[default]
+    SemiImplicit,
+    /// Explicit midpoint (second-order Runge–Kutta) in joint space, all
+    /// forces explicit: q̈₀ = M⁻¹(τ − h − g) at (q, q̇), q̈₁ the same at
+    /// q_m = q + dt/2·q̇, q̇_m = q̇ + dt/2·q̈₀; q̇⁺ = q̇ + dt·q̈₁,
+    /// q⁺ = q + dt·q̇_m (contact impulses added to both). Joint torques are
+    /// held as world-frame torque pairs, so at q_m joint i receives
+    /// τᵢ·(zᵢ(q)·zᵢ(q_m)). Energy drift O(dt²); twice the dynamics work.
+    /// [`crate::EngineStepResidual`] reproduces it with `mechanics`.
+    Midpoint,
+}
+
 /// Checks that an inertia tensor is a physical rigid body: symmetric, positive
 /// principal moments, triangle inequality I_a + I_b ≥ I_c.
 pub(crate) fn check_realisable(link: usize, spec: &LinkSpec) -> Result<(), SimError> {
@@ -387,6 +407,22 @@ impl ArmWorld {
     /// Physics time step \[s\].
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
+    }
+
+    /// The engine's joint-space integrator ([`Integrator::SemiImplicit`] unless set).
+    pub fn integrator(&self) -> Integrator {
+        match self.world.integration_parameters.multibody_integrator {
+            MultibodyIntegrator::SemiImplicitCoriolis => Integrator::SemiImplicit,
+            MultibodyIntegrator::ExplicitMidpoint => Integrator::Midpoint,
+        }
+    }
+
+    /// Selects the engine's joint-space integrator for the following steps.
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.world.integration_parameters.multibody_integrator = match integrator {
+            Integrator::SemiImplicit => MultibodyIntegrator::SemiImplicitCoriolis,
+            Integrator::Midpoint => MultibodyIntegrator::ExplicitMidpoint,
+        };
     }
 
     /// Joint kinds, joint 1…n.

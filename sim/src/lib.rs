@@ -39,11 +39,11 @@ pub mod safety;
 pub mod sensors;
 
 pub use actuators::{Actuator, ActuatorBank, Dac, Driver, DriverMode};
-pub use arm::{ArmSpec, ArmWorld, HandShape, HandSpec, JointKind, LinkSpec, Material, ObjectId, StepOptions};
+pub use arm::{ArmSpec, ArmWorld, HandShape, HandSpec, Integrator, JointKind, LinkSpec, Material, ObjectId, StepOptions};
 pub use builder::{realisable_model, AdjustedField, Adjustment, BuildOptions, BuiltArm};
 pub use error::SimError;
 pub use replay::{EnergyLedger, Replay, ReplaySummary};
-pub use residual::OneStepResidual;
+pub use residual::{EngineStepResidual, OneStepResidual};
 pub use rig::{Readings, Rig, Work};
 pub use safety::{Maintenance, SafetyLimits, StopCause, StopEvent};
 pub use sensors::{Adc, Encoder, ForceSensor, JointSensors, Rng, VelocitySource};

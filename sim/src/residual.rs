@@ -10,9 +10,16 @@
 //! normalised by the size of the commanded acceleration plus the acceleration
 //! gravity alone would cause, so that it stays meaningful when a controller
 //! holds the arm nearly still against gravity (q̈ ≈ 0, forces large).
+//!
+//! [`EngineStepResidual`] (issue 19) compares instead with a model of the
+//! engine's own step ([`crate::Integrator::Midpoint`]): round-off when model
+//! and engine agree, so it detects parameter errors of 1e-6.
 
+use mechanics::chain::{Data, Model};
 use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
+use mechanics::kinematics::fk::fk_all;
 use mechanics::ModelError;
+use nalgebra::Vector3;
 
 /// Workspace computing the one-step residual for one model (no allocation per call).
 pub struct OneStepResidual<D: Dynamics> {
@@ -74,5 +81,102 @@ impl<D: Dynamics> OneStepResidual<D> {
     /// The model's q̈ from the last [`OneStepResidual::sample`] call.
     pub fn model_acceleration(&self) -> &[f64] {
         &self.qdd_model
+    }
+}
+
+/// Issue 19's engine-exact residual: the engine's step against a model of
+/// that step, i.e. the [`crate::Integrator::Midpoint`] scheme computed with
+/// `mechanics` (M, h, g by the chain's algorithms, joint axes by §3.1 forward
+/// kinematics):
+///
+///   q̈₀ = M⁻¹(τ − h − g) at (q, q̇);  q_m = q + dt/2·q̇,  q̇_m = q̇ + dt/2·q̈₀;
+///   q̈₁ = M⁻¹(τ_m − h − g) at (q_m, q̇_m), τ_m,i = τᵢ·(zᵢ(q)·zᵢ(q_m));
+///   q̇⁺ = q̇ + dt·q̈₁,  q⁺ = q + dt·q̇_m.
+///
+/// (τ_m: the engine holds each joint torque as a world-frame torque pair set
+/// at q, which joint i sees through its axis at q_m; exact for revolute
+/// joints.) The relative residual is the larger of the velocity and position
+/// mismatches expressed as accelerations,
+///
+///   r = max(‖q̇⁺_sim − q̇⁺_model‖/dt, ‖q⁺_sim − q⁺_model‖/(dt²/2)) / (‖q̈₁‖ + ‖M⁻¹ g(q)‖),
+///
+/// normalised like [`OneStepResidual`]. Contact-free steps only: round-off
+/// (≤ 1e-9) when the engine integrates the model exactly, so any parameter
+/// error of the engine's model shows.
+pub struct EngineStepResidual {
+    data: <Model as Dynamics>::Data,
+    kin: Data,
+    work: ForwardDynamicsWork,
+    axes0: Vec<Vector3<f64>>,
+    qdd0: Vec<f64>,
+    qdd1: Vec<f64>,
+    qdd_gravity: Vec<f64>,
+    q_mid: Vec<f64>,
+    qd_mid: Vec<f64>,
+    tau_mid: Vec<f64>,
+    zeros: Vec<f64>,
+}
+
+impl EngineStepResidual {
+    /// Workspace for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        EngineStepResidual {
+            data: model.make_data(),
+            kin: Data::new(model),
+            work: ForwardDynamicsWork::new(n),
+            axes0: vec![Vector3::zeros(); n],
+            qdd0: vec![0.0; n],
+            qdd1: vec![0.0; n],
+            qdd_gravity: vec![0.0; n],
+            q_mid: vec![0.0; n],
+            qd_mid: vec![0.0; n],
+            tau_mid: vec![0.0; n],
+            zeros: vec![0.0; n],
+        }
+    }
+
+    /// Residual of one step from (q, q̇) under torques τ held over the step
+    /// of length dt, after which the engine reports (`q_next`, `qd_next`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        q_next: &[f64],
+        qd_next: &[f64],
+        dt: f64,
+    ) -> Result<ResidualSample, ModelError> {
+        let n = q.len();
+        model.check_q("qd_next", qd_next)?;
+        model.check_q("q_next", q_next)?;
+        forward_dynamics(model, &mut self.data, &mut self.work, q, qd, tau, &mut self.qdd0)?;
+        forward_dynamics(model, &mut self.data, &mut self.work, q, &self.zeros, &self.zeros, &mut self.qdd_gravity)?;
+        fk_all(model, &mut self.kin, q)?;
+        self.axes0.copy_from_slice(&self.kin.joint_axes);
+        for i in 0..n {
+            self.q_mid[i] = q[i] + 0.5 * dt * qd[i];
+            self.qd_mid[i] = qd[i] + 0.5 * dt * self.qdd0[i];
+        }
+        fk_all(model, &mut self.kin, &self.q_mid)?;
+        for i in 0..n {
+            self.tau_mid[i] = tau[i] * self.axes0[i].dot(&self.kin.joint_axes[i]);
+        }
+        forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_mid, &self.tau_mid, &mut self.qdd1)?;
+        let (mut dv2, mut dq2, mut model2, mut grav2) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let qd_model = qd[i] + dt * self.qdd1[i];
+            let q_model = q[i] + dt * self.qd_mid[i];
+            dv2 += ((qd_next[i] - qd_model) / dt).powi(2);
+            dq2 += ((q_next[i] - q_model) / (0.5 * dt * dt)).powi(2);
+            model2 += self.qdd1[i].powi(2);
+            grav2 += self.qdd_gravity[i].powi(2);
+        }
+        let absolute = dv2.sqrt().max(dq2.sqrt());
+        let scale = model2.sqrt() + grav2.sqrt();
+        let relative = if scale > 0.0 { absolute / scale } else { absolute };
+        Ok(ResidualSample { absolute, relative })
     }
 }

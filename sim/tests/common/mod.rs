@@ -4,7 +4,7 @@
 use mechanics::chain::{builtins, Model};
 use mechanics::dynamics::Dynamics;
 use nalgebra::{DMatrix, DVector};
-use sim::{ArmSpec, ArmWorld, BuildOptions, BuiltArm, OneStepResidual, StepOptions};
+use sim::{ArmSpec, ArmWorld, BuildOptions, BuiltArm, Integrator, OneStepResidual, StepOptions};
 
 /// A builtin built for the engine with default options (adjusted where needed).
 pub fn built(name: &str) -> BuiltArm {
@@ -20,6 +20,10 @@ pub fn start_state(name: &str) -> (Vec<f64>, Vec<f64>) {
         "planar_rr" => (vec![0.3, -0.5], vec![1.0, -2.0]),
         "spatial_rrr" => (vec![0.2, 0.5, -0.8], vec![0.5, -0.5, 1.0]),
         "puma560" => (vec![0.1, 0.785, -3.0, 0.2, 0.785, 0.1], vec![0.3, -0.2, 0.4, 0.5, -0.5, 0.6]),
+        "panda" => (
+            mechanics::chain::builtins::PANDA_QR.to_vec(),
+            vec![0.4, -0.3, 0.5, 0.2, -0.6, 0.3, 0.7],
+        ),
         _ => panic!("no start state for {name}"),
     }
 }
@@ -75,8 +79,22 @@ impl SmoothTorques {
 /// RMS relative one-step residual over `duration` at `dt` (1 substep), the
 /// engine built from `spec`, the residual taken against `model`.
 pub fn rms_residual(model: &Model, spec: &ArmSpec, q0: &[f64], qd0: &[f64], dt: f64, duration: f64) -> f64 {
+    rms_residual_with(Integrator::SemiImplicit, model, spec, q0, qd0, dt, duration)
+}
+
+/// [`rms_residual`] with the engine's joint-space integrator chosen.
+pub fn rms_residual_with(
+    integrator: Integrator,
+    model: &Model,
+    spec: &ArmSpec,
+    q0: &[f64],
+    qd0: &[f64],
+    dt: f64,
+    duration: f64,
+) -> f64 {
     let n = model.dof();
     let mut w = ArmWorld::new(spec, StepOptions { dt, substeps: 1 }, q0, qd0).unwrap();
+    w.set_integrator(integrator);
     let mut res = OneStepResidual::new(model);
     let torques = SmoothTorques::new(model, q0, 7);
     let (mut q, mut qd, mut qd1, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
