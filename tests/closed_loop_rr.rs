@@ -2,8 +2,9 @@
 //! tracks its quintic within 1e-3 rad, model and physics agree (the one-step
 //! residual is ≤ 1e-2 at 1 ms and shrinks linearly with dt, so does the
 //! energy drift E − E0 − W), a +1 % mass error in the simulated arm leaves a
-//! floor that does not shrink, and a free swing at the scene's physics step
-//! keeps its energy to 0.1 %.
+//! floor that does not shrink, the engine-exact residual is round-off and sees
+//! a +1e-6 mass error, and a free swing at the scene's physics step keeps its
+//! energy to 0.1 %.
 
 use std::path::Path;
 
@@ -55,6 +56,18 @@ fn residual_floor_reveals_one_percent_mass_error() {
 }
 
 #[test]
+fn engine_exact_residual_is_round_off_and_sees_a_1e6_mass_error() {
+    let exact = run(&catalog_scene());
+    let mut base = catalog_scene();
+    base.simulation.engine.m2 = Some(1.5 * (1.0 + 1e-6));
+    let off = run(&base);
+    let value = |s: &SceneSummary| s.checks.iter().find(|c| c.name == "max_engine_residual").map(|c| (c.value, c.pass)).unwrap();
+    eprintln!("max engine-exact residual: {:?}; engine m2 +1e-6: {:?}", value(&exact), value(&off));
+    assert!(exact.metrics.engine_residual_max <= 1e-9 && value(&exact).1, "{:?}", exact.metrics);
+    assert!(!value(&off).1 && off.metrics.engine_residual_max > 1e-9, "{:?}", off.metrics);
+}
+
+#[test]
 fn same_scene_gives_byte_identical_log_and_summary() {
     let scene = catalog_scene();
     let read = |dir: &Path, f: &str| std::fs::read(dir.join("rr_computed_torque").join(f)).unwrap();
@@ -68,8 +81,8 @@ fn same_scene_gives_byte_identical_log_and_summary() {
 }
 
 /// SPEC "Model vs physics": the RR arm swinging freely for 5 s loses ≤ 0.1 %
-/// of its energy at the physics step the catalog's RR scene uses (20 µs,
-/// 1 substep, inside the 1 kHz control tick; rapier's semi-implicit Coriolis
+/// of its energy at the physics step and integrator the catalog's RR scene
+/// uses (1 ms, 1 substep, midpoint; rapier's default semi-implicit Coriolis
 /// term dissipates at O(dt): ≈ 11.5 % at 1 ms, see sim/tests/model_vs_physics.rs).
 /// Energy is measured from the hanging rest pose.
 #[test]
@@ -84,6 +97,8 @@ fn passive_swing_at_the_scenes_physics_step_keeps_energy() {
     let (dt, substeps) = (scene.simulation.dt, scene.simulation.substeps);
     let (q0, qd0) = ([0.8, -0.4], [0.0, 0.0]);
     let mut world = sim::ArmWorld::new(&spec, sim::StepOptions { dt, substeps }, &q0, &qd0).unwrap();
+    world.set_integrator(scene.simulation.integrator.into());
+    assert_eq!((dt, world.integrator()), (1e-3, sim::Integrator::Midpoint));
     let (mut data, mut ew) = (model.make_data(), EnergyWork::new(2));
     let e0 = total_energy(&model, &mut data, &mut ew, &q0, &qd0).unwrap();
     let e_rest = total_energy(&model, &mut data, &mut ew, &[-std::f64::consts::FRAC_PI_2, 0.0], &[0.0; 2]).unwrap();

@@ -33,7 +33,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use renders::{Bounds, Camera, Renderer, RendererOptions, View};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
-use sim::{ArmSpec, ArmWorld, EnergyLedger, OneStepResidual, StepOptions};
+use sim::{ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
@@ -84,6 +84,9 @@ pub struct Metrics {
     pub residual_rms: f64,
     /// Largest relative one-step residual.
     pub residual_max: f64,
+    /// Largest engine-exact residual (`sim::EngineStepResidual`: against a
+    /// model of the engine's midpoint step; round-off when `integrator = "midpoint"`).
+    pub engine_residual_max: f64,
     /// RMS over ticks of max over joints |q_ref − q| \[rad\].
     pub tracking_error_rms: f64,
     /// Max over ticks of max over joints |q_ref − q| \[rad\].
@@ -194,6 +197,7 @@ pub fn run_scene(
     let dt = scene.simulation.dt;
     let mut world =
         ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
+    world.set_integrator(scene.simulation.integrator.into());
     let jref = scene.joint_reference()?;
     let path = QuinticPath::new(jref.waypoints.clone(), jref.segment_time).map_err(model_err)?;
     let gains = |g: &Option<Vec<f64>>| g.clone().unwrap_or_default();
@@ -214,7 +218,7 @@ pub fn run_scene(
             let _ = write!(header, ",{prefix}{i}");
         }
     }
-    header.push_str(",residual,residual_abs,energy,work,energy_drift\n");
+    header.push_str(",residual,residual_abs,energy,work,energy_drift,engine_residual\n");
     log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
 
     let view = FrameView::new(&spec, &model, &path, scene.output.width, scene.output.height).map_err(model_err)?;
@@ -234,6 +238,8 @@ pub fn run_scene(
     let mut data = model.make_data();
     let mut kin = Data::new(&model);
     let mut residual = OneStepResidual::new(&model);
+    let mut engine_residual = EngineStepResidual::new(&model);
+    let mut engine_res_max = 0.0f64;
     let mut replay_work = IntegratorWork::new(n);
     let (mut q, mut qd, mut q_next, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
@@ -305,7 +311,7 @@ pub fn run_scene(
         controller.torque(&model, &mut data, &q, &qd, &reference, &mut tau);
         replay_controller.torque(&model, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
         rk4_controller.torque(&model, &mut data, &q_rk4, &qd_rk4, &reference, &mut tau_rk4);
-        let mut tick_residual = (0.0f64, 0.0f64);
+        let (mut tick_residual, mut tick_engine) = ((0.0f64, 0.0f64), 0.0f64);
         for _ in 0..steps_per_tick {
             world.joint_positions(&mut q);
             world.joint_velocities(&mut qd);
@@ -326,6 +332,8 @@ pub fn run_scene(
                 .step(&model, &mut data, &mut replay_work, dt, &mut q_rk4, &mut qd_rk4, &tau_rk4)
                 .map_err(model_err)?;
             world.joint_positions(&mut q_next);
+            let r = engine_residual.sample(&model, &q, &qd, &tau, &q_next, &qd_next, dt).map_err(model_err)?;
+            tick_engine = tick_engine.max(r.relative);
             let drift = energy.record(&model, &tau, &q_next, &qd_next).map_err(sim_err)?;
             drift_max = drift_max.max(drift.abs());
             energy_now = drift + energy.initial_energy() + energy.work();
@@ -339,7 +347,8 @@ pub fn run_scene(
             }
         }
         let (w, e0) = (energy.work(), energy.initial_energy());
-        let _ = writeln!(row, ",{},{},{energy_now},{w},{}", tick_residual.0, tick_residual.1, energy_now - e0 - w);
+        let _ = writeln!(row, ",{},{},{energy_now},{w},{},{tick_engine}", tick_residual.0, tick_residual.1, energy_now - e0 - w);
+        engine_res_max = engine_res_max.max(tick_engine);
         series.residual.push(tick_residual.0);
         log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
         if tick % 50 == 0 {
@@ -356,6 +365,7 @@ pub fn run_scene(
     let metrics = Metrics {
         residual_rms: (res_sum2 / res_count.max(1) as f64).sqrt(),
         residual_max: res_max,
+        engine_residual_max: engine_res_max,
         tracking_error_rms: (track_sum2 / samples).sqrt(),
         tracking_error_max: track_max,
         replay_error_rms: (replay_sum2 / samples).sqrt(),
@@ -370,6 +380,7 @@ pub fn run_scene(
     let checks: Vec<CheckResult> = [
         ("max_residual_rms", c.max_residual_rms, metrics.residual_rms),
         ("max_residual", c.max_residual, metrics.residual_max),
+        ("max_engine_residual", c.max_engine_residual, metrics.engine_residual_max),
         ("max_tracking_error", c.max_tracking_error, metrics.tracking_error_max),
         ("max_replay_error", c.max_replay_error, metrics.replay_error_max),
         ("max_energy_drift", c.max_energy_drift, metrics.energy_drift_max),

@@ -451,11 +451,35 @@ pub struct Simulation {
     /// rapier substeps per physics step (1 keeps model and engine consistent).
     #[serde(default = "one")]
     pub substeps: usize,
+    /// The engine's joint-space integrator: `"semi_implicit"` (rapier's own,
+    /// the default) or `"midpoint"` (energy-true at 1 ms; `sim::Integrator`).
+    #[serde(default)]
+    pub integrator: EngineIntegrator,
     /// Parameters of the *simulated* mechanism that differ from the analytic
     /// model in `[mechanism]` (model mismatch studies; the residual must then
     /// show a floor). Same keys as `[mechanism]`'s parameters.
     #[serde(default)]
     pub engine: ArmOverrides,
+}
+
+/// `[simulation] integrator` (see [`sim::Integrator`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EngineIntegrator {
+    /// rapier's semi-implicit Euler with linearly implicit Coriolis terms.
+    #[default]
+    SemiImplicit,
+    /// Explicit midpoint (RK2) in joint space.
+    Midpoint,
+}
+
+impl From<EngineIntegrator> for sim::Integrator {
+    fn from(i: EngineIntegrator) -> sim::Integrator {
+        match i {
+            EngineIntegrator::SemiImplicit => sim::Integrator::SemiImplicit,
+            EngineIntegrator::Midpoint => sim::Integrator::Midpoint,
+        }
+    }
 }
 
 /// Planar RR parameter overrides (SI units); absent keys keep their value.
@@ -545,6 +569,9 @@ pub struct Checks {
     pub max_residual_rms: Option<f64>,
     /// Upper bound on the largest one-step residual (relative).
     pub max_residual: Option<f64>,
+    /// Upper bound on the largest engine-exact residual (relative; against
+    /// a model of the engine's midpoint step, `sim::EngineStepResidual`).
+    pub max_engine_residual: Option<f64>,
     /// Upper bound on max over time of max over joints |q_ref − q| \[rad\].
     pub max_tracking_error: Option<f64>,
     /// Upper bound on max |q_sim − q_model| of the analytic replay \[rad\].
