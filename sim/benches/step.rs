@@ -1,7 +1,8 @@
 //! One 1 kHz control tick of the Puma 560 (adjusted): physics step (1 substep),
 //! encoders, noisy force sensor and computed-torque controller
 //! (mechanics::control::ComputedTorque), free and pressing a wall; plus the
-//! bare engine step in the same closed-loop state for the overhead ratio.
+//! bare engine step in the same closed-loop state for the overhead ratio; the
+//! tick again with the engine's midpoint integrator (`*_midpoint`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -10,8 +11,17 @@ mod puma;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step_ct");
-    for (id, wall) in [("puma560_free", false), ("puma560_wall", true)] {
+    // `_midpoint`: the same tick with the engine's midpoint integrator (issue 19).
+    for (id, wall, midpoint) in [
+        ("puma560_free", false, false),
+        ("puma560_wall", true, false),
+        ("puma560_free_midpoint", false, true),
+        ("puma560_wall_midpoint", true, true),
+    ] {
         let mut p = puma::puma_ct(wall);
+        if midpoint {
+            p.rig.world.set_integrator(sim::Integrator::Midpoint);
+        }
         for _ in 0..300 {
             p.tick();
         }
