@@ -88,6 +88,24 @@ fn parse_vector(flag: &str, text: &str, n: usize) -> Result<Vec<f64>> {
     Ok(values)
 }
 
+/// True when every number in `v` is finite (serde_json writes NaN and ±∞
+/// as `null`, so a `null` is a non-finite result).
+fn all_finite(v: &Value) -> bool {
+    match v {
+        Value::Null => false,
+        Value::Number(x) => x.as_f64().is_some_and(f64::is_finite),
+        Value::Array(a) => a.iter().all(all_finite),
+        Value::Object(o) => o.values().all(all_finite),
+        Value::Bool(_) | Value::String(_) => true,
+    }
+}
+
+/// True when the inertia matrix at q = 0 is not positive definite (e.g. every link massless).
+fn model_is_massless(model: &Model) -> bool {
+    let q = vec![0.0; model.dof()];
+    model.inertia(&q).map_or(true, |m| m.clone().cholesky().is_none())
+}
+
 fn matrix4(t: &Transform) -> Value {
     let h = t.to_homogeneous();
     Value::from((0..4).map(|r| (0..4).map(|c| h[(r, c)]).collect::<Vec<f64>>()).collect::<Vec<_>>())
@@ -150,6 +168,14 @@ pub fn run(args: &EvalArgs) -> Result<Value> {
             }
             other => bail!("--what: unknown quantity `{other}`; choose from {}", WHAT.join(", ")),
         };
+        if !all_finite(&value) {
+            let hint = if matches!(w, "fd" | "inertia") || model_is_massless(&model) {
+                "; the joint-space inertia matrix is singular (a zero-mass chain?): give the links mass and inertia"
+            } else {
+                ""
+            };
+            bail!("--what {w}: the result is not finite at this configuration{hint}");
+        }
         out.insert(w.to_string(), value);
     }
     Ok(Value::Object(out))

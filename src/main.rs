@@ -66,7 +66,31 @@ struct RunArgs {
     no_frames: bool,
 }
 
+/// Runs the command; a panic anywhere (which is a bug) is caught, reported
+/// as "internal error, please report" with the scene being run, and exits 2.
 fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        let scene = scenes::output::current_scene().map_or(String::new(), |p| format!(" (while running the scene {})", p.display()));
+        eprintln!("mechlab: internal error, please report{scene}: {info}");
+    }));
+    std::panic::catch_unwind(run_command).unwrap_or(ExitCode::from(2))
+}
+
+/// The error `e` and its causes, each printed once: a cause whose text the
+/// message already contains (a typed error that prints its source) is skipped.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+fn run_command() -> ExitCode {
     let cli = Cli::parse();
     quiet_mesa_runtime_dir_warning();
     let result = match cli.command {
@@ -81,7 +105,7 @@ fn main() -> ExitCode {
                 Ok(true)
             }
             Err(e) => {
-                eprintln!("mechlab eval: error: {e:#}");
+                eprintln!("mechlab eval: error: {}", error_chain(&e));
                 return ExitCode::from(2);
             }
         },
@@ -90,7 +114,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
-            eprintln!("mechlab: error: {e:#}");
+            eprintln!("mechlab: error: {}", error_chain(&e));
             ExitCode::from(2)
         }
     }

@@ -92,6 +92,25 @@ fn make_buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::Buffe
     device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
 }
 
+/// The names `WGPU_BACKEND` accepts (comma-separated, any case), as wgpu reads them.
+pub const WGPU_BACKEND_NAMES: [&str; 10] = ["vulkan", "vk", "gl", "gles", "opengl", "metal", "mtl", "dx12", "d3d12", "webgpu"];
+
+/// Refuses a `WGPU_BACKEND` naming a backend wgpu does not know (wgpu itself
+/// only logs a warning and falls back, which hides the typo).
+fn check_backend_env() -> Result<(), RenderError> {
+    let Ok(value) = std::env::var("WGPU_BACKEND") else { return Ok(()) };
+    for name in value.split(',').map(|b| b.trim().to_lowercase()).filter(|b| !b.is_empty()) {
+        if !WGPU_BACKEND_NAMES.contains(&name.as_str()) {
+            return Err(RenderError::InvalidOptions(format!(
+                "WGPU_BACKEND = {:?}: unknown backend {name:?}; valid values: {} (comma-separated), or unset it",
+                value.chars().take(80).collect::<String>(),
+                WGPU_BACKEND_NAMES.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl Renderer {
     /// Creates the device and all GPU resources for frames of
     /// `opts.width`×`opts.height` px.
@@ -109,9 +128,10 @@ impl Renderer {
         if opts.msaa != 1 && opts.msaa != 4 {
             return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
         }
+        check_backend_env()?;
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
         if desc.backends.is_empty() {
-            // e.g. `WGPU_BACKEND=` (set but empty, or unknown names): use the defaults.
+            // `WGPU_BACKEND=` (set but empty): use the defaults.
             desc.backends = wgpu::Backends::default();
         }
         let backends = format!("{:?}", desc.backends);

@@ -42,16 +42,33 @@ pub enum AnyScene {
 impl AnyScene {
     /// Reads and validates a scene file of any kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
-        let text = crate::error::read_text(path)?;
-        if crate::redundancy::RedundancyScene::is_redundancy(&text) {
-            crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
-        } else if crate::hand::HandScene::is_hand(&text) {
-            crate::hand::HandScene::parse(&text, path).map(AnyScene::Hand)
-        } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
-            crate::chapter7::Chapter7Scene::parse(&text, path).map(AnyScene::Chapter7)
+        crate::output::set_current_scene(path);
+        AnyScene::parse(&crate::error::read_text(path)?, path)
+    }
+
+    /// Parses and validates scene text of any kind; `path` names it in
+    /// errors and anchors its relative paths.
+    pub fn parse(text: &str, path: &Path) -> Result<AnyScene, SceneError> {
+        if crate::redundancy::RedundancyScene::is_redundancy(text) {
+            crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy)
+        } else if crate::hand::HandScene::is_hand(text) {
+            crate::hand::HandScene::parse(text, path).map(AnyScene::Hand)
+        } else if crate::chapter7::Chapter7Scene::is_chapter7(text) {
+            crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
         } else {
-            crate::Scene::parse(&text, path).map(AnyScene::Arm)
+            crate::Scene::parse(text, path).map(AnyScene::Arm)
         }
+    }
+
+    /// Runs the scene of any kind into `out` (frames when `frames`), as
+    /// `mechlab run` does; `Ok(true)` when every check passed.
+    pub fn run(&self, out: &Path, frames: bool, renderer: &mut crate::runner::FrameRenderer) -> Result<bool, SceneError> {
+        Ok(match self {
+            AnyScene::Arm(s) => crate::run_scene(s, &crate::RunOptions { out: out.into(), frames }, renderer, &mut |_| {})?.passed,
+            AnyScene::Chapter7(s) => crate::chapter7::run_chapter7(s, out, frames, renderer)?.passed,
+            AnyScene::Hand(s) => crate::hand::run_hand(s, out, frames, renderer)?.passed,
+            AnyScene::Redundancy(s) => crate::redundancy::run_redundancy(s, out, frames, renderer)?.passed,
+        })
     }
 
     /// Scene name.

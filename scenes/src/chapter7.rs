@@ -98,6 +98,10 @@ pub struct Chapter7Scene {
     pub gains: Gains,
     /// §8.2 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
+    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
+    /// deliberately long runs.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
     /// Frames.
     #[serde(default)]
     pub output: Output,
@@ -188,6 +192,10 @@ impl SceneFile for Chapter7Scene {
         self.path = path.into();
     }
 
+    fn name(&self) -> &str {
+        &self.name
+    }
+
     fn check(&self) -> Result<(), SceneError> {
         self.validate()
     }
@@ -231,9 +239,12 @@ impl Chapter7Scene {
                 pos("actuation.preload_min_torque", t)?;
             }
         }
-        if self.gains.substeps == 0 {
-            return Err(self.invalid("gains.substeps", 0, "must be >= 1"));
+        if self.gains.substeps == 0 || self.gains.substeps > crate::error::MAX_SUBSTEPS {
+            return Err(self.invalid("gains.substeps", self.gains.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
         }
+        crate::error::check_dt(&self.path, "dt", self.dt)?;
+        crate::error::check_steps(&self.path, "dt", self.duration, self.dt, self.max_steps)?;
+        crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.duration)?;
         Ok(())
     }
 }
@@ -392,7 +403,16 @@ fn save_frame(
 }
 
 /// Runs a chapter-7 scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
-pub fn run_chapter7(
+///
+/// A run that stops with an error or a panic keeps what it wrote in
+/// `<out>/<scene>.failed/` (see [`crate::output`]).
+pub fn run_chapter7(scene: &Chapter7Scene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+    crate::output::start_run(&scene.path);
+    crate::output::keep_failure(run_chapter7_staged(scene, out, with_frames, frames))
+}
+
+/// The body of [`run_chapter7`].
+fn run_chapter7_staged(
     scene: &Chapter7Scene,
     out: &Path,
     with_frames: bool,
@@ -402,6 +422,7 @@ pub fn run_chapter7(
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     let want_frames = with_frames && scene.output.frame_rate > 0.0;
     let staging = Staging::new(out, &name, want_frames)?;
     let omega = 2.0 * std::f64::consts::PI * scene.reference.frequency_hz;
@@ -429,6 +450,8 @@ pub fn run_chapter7(
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             for (k, s) in run.samples.iter().enumerate() {
+                guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                guard.finite(k, "joint torques τ", &s.tau)?;
                 let _ = writeln!(
                     csv,
                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -493,6 +516,8 @@ pub fn run_chapter7(
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             for (k, s) in run.samples.iter().enumerate() {
+                guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                guard.finite(k, "commanded torques", &s.commanded)?;
                 let _ = write!(
                     csv,
                     "{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -548,6 +573,8 @@ pub fn run_chapter7(
             let mut err = Vec::new();
             let mut tens: Vec<Vec<f64>> = vec![Vec::new(); m];
             for (k, s) in run.samples.iter().enumerate() {
+                guard.finite(k, "body pose", &[s.pose.x, s.pose.y, s.pose.phi])?;
+                guard.finite(k, "wire tensions", &s.applied)?;
                 let _ = write!(csv, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
                 for i in 0..m {
                     let _ = write!(csv, ",{},{}", s.applied[i], s.lengths[i]);

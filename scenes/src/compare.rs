@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use crate::contact::{simulate, write_plots, ContactFigures, ContactLog, CONTACT_CONTROLLERS};
 use crate::error::SceneError;
-use crate::output::{io_err, write_atomic};
+use crate::output::{write_atomic, Staging};
 use crate::runner::FrameRenderer;
 use crate::scene::Scene;
 
@@ -39,8 +39,9 @@ pub struct CompareTable {
 }
 
 /// Runs `scene`'s contact task once per controller in `controllers` and
-/// writes the comparison under `<out>/<scene>/compare/` (staged in
-/// `compare.partial/`, renamed when complete). `strips`: render the frame
+/// writes the comparison under `<out>/<scene>/compare/` (staged in its own
+/// `compare.partial-<pid>-<nonce>/` under the lock of `compare`, swapped in
+/// when complete: [`crate::output`]). `strips`: render the frame
 /// strips (needs a wgpu adapter). Returns the table and the folder.
 pub fn compare(
     scene: &Scene,
@@ -67,12 +68,8 @@ pub fn compare(
     let name = scene.name.clone();
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     let root = out.join(&scene.name);
-    let stage = root.join("compare.partial");
-    let final_dir = root.join("compare");
-    if stage.exists() {
-        std::fs::remove_dir_all(&stage).map_err(io_err(&stage))?;
-    }
-    std::fs::create_dir_all(&stage).map_err(io_err(&stage))?;
+    let staging = Staging::new(&root, "compare", false)?;
+    let stage = staging.dir.clone();
     let (w, h) = ((scene.output.width / 2).max(16), (scene.output.height / 2).max(16));
     let mut rows = Vec::new();
     let mut logs: Vec<(String, ContactLog)> = Vec::new();
@@ -105,10 +102,7 @@ pub fn compare(
     write_atomic(&stage.join("table.json"), format!("{json}\n").as_bytes())?;
     write_atomic(&stage.join("table.csv"), table_csv(&table).as_bytes())?;
     write_atomic(&stage.join("table.md"), table_md(&table).as_bytes())?;
-    if final_dir.exists() {
-        std::fs::remove_dir_all(&final_dir).map_err(io_err(&final_dir))?;
-    }
-    std::fs::rename(&stage, &final_dir).map_err(io_err(&final_dir))?;
+    let final_dir = staging.commit()?;
     Ok((table, final_dir))
 }
 

@@ -845,7 +845,8 @@ pub fn simulate(
     let fctx = frame_context(scene, kind, &spec, &model, &q0, &geometry, boxes, planar).map_err(model_err)?;
 
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
-    let mut log = ContactLog::with_capacity(n, ticks + 1);
+    let mut log = ContactLog::with_capacity(n, (ticks + 1).min(crate::guard::RESERVE_MAX));
+    let guard = crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)");
     let mut sensed = SensedState::new(n);
     let mut reference = Reference::zeros(n);
     let mut kin = Data::new(&model);
@@ -869,6 +870,9 @@ pub fn simulate(
         let r_0e = kin.hand.rot;
         sensed.set_wrench_from_hand_axes(&r_0e, &r.wrench);
         let w0 = sensed.wrench.expect("just set");
+        guard.finite(tick, "joint angles q", &sensed.q)?;
+        guard.speeds(tick, &sensed.qd)?;
+        guard.finite(tick, "sensed wrench", w0.as_slice())?;
         // 2. reference
         reference_gen.update(t, Some(&w0), &mut reference);
         if frame_at(tick, ticks) {
@@ -885,10 +889,13 @@ pub fn simulate(
         let work = rig.work();
         let e0 = *energy0.get_or_insert(energy);
         drift_max = drift_max.max((energy - e0 - work.torque - work.contact).abs());
+        guard.energy(tick, energy, e0, work.torque + work.contact)?;
         // 3. control, 4. actuate + step
         ctrl.update(period, &sensed, &reference, &mut u)
             .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
+        guard.finite(tick, "controller output u", &u)?;
         let fired = rig.tick(&u, None).map_err(sim_err)?;
+        guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
         physics_steps += steps_per_tick;
         ticks_taken += 1;
         // 5. log: the state at t and the torque applied over [t, t + period).

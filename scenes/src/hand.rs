@@ -45,6 +45,10 @@ pub struct HandScene {
     /// rapier substeps per step.
     #[serde(default = "four")]
     pub substeps: usize,
+    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
+    /// deliberately long runs.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
     /// The grasp-and-lift plan.
     pub plan: PlanSpec,
     /// Controller gains.
@@ -167,6 +171,10 @@ impl SceneFile for HandScene {
         self.path = path.into();
     }
 
+    fn name(&self) -> &str {
+        &self.name
+    }
+
     fn check(&self) -> Result<(), SceneError> {
         self.validate()
     }
@@ -201,9 +209,80 @@ impl HandScene {
         ] {
             pos(f, v)?;
         }
-        if self.substeps == 0 {
-            return Err(self.invalid("substeps", 0, "must be >= 1"));
+        if self.substeps == 0 || self.substeps > crate::error::MAX_SUBSTEPS {
+            return Err(self.invalid("substeps", self.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
         }
+        crate::error::check_dt(&self.path, "dt", self.dt)?;
+        let duration = p.close_time + p.squeeze_time + p.lift_time + p.hold_time;
+        crate::error::check_steps(&self.path, "dt", duration, self.dt, self.max_steps)?;
+        for (k, v) in p.object_start.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= 10.0) {
+                return Err(self.invalid(&format!("plan.object_start[{k}]"), v, "must be a finite position within ±10 m"));
+            }
+        }
+        let g = &self.gains;
+        for (f, v) in [
+            ("gains.tip_kp", g.tip_kp),
+            ("gains.tip_kd", g.tip_kd),
+            ("gains.object_kp", g.object_kp),
+            ("gains.object_kd", g.object_kd),
+            ("gains.rotation_kp", g.rotation_kp),
+            ("gains.rotation_kd", g.rotation_kd),
+            ("gains.contact_damping", g.contact_damping),
+            ("gains.internal_ki", g.internal_ki),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(self.invalid(f, v, "gains must be finite and >= 0"));
+                }
+            }
+        }
+        if g.tip_kp.is_some_and(|k| k <= 0.0) {
+            return Err(self.invalid("gains.tip_kp", 0.0, "must be > 0 (the touch preload is touch_force / tip_kp)"));
+        }
+        let h = &self.hand;
+        if let Some(r) = h.tip_radius {
+            if !(r.is_finite() && r > 1e-4 && r < 0.05) {
+                return Err(self.invalid("hand.tip_radius", r, "must be in (0.1 mm, 5 cm)"));
+            }
+        }
+        if let Some(m) = h.link_masses {
+            for (k, v) in m.iter().enumerate() {
+                if !(v.is_finite() && *v > 1e-6 && *v < 100.0) {
+                    return Err(self.invalid(&format!("hand.link_masses[{k}]"), v, "must be in (1 mg, 100 kg)"));
+                }
+            }
+        }
+        if let Some(mu) = h.mu {
+            if !(mu.is_finite() && mu > 0.0 && mu <= 10.0) {
+                return Err(self.invalid("hand.mu", mu, "must be in (0, 10]"));
+            }
+        }
+        if let Some(f) = h.max_normal_force {
+            pos("hand.max_normal_force", f)?;
+        }
+        let f_max = self.model().max_normal_force;
+        if p.touch_force > p.squeeze_force {
+            return Err(self.invalid("plan.touch_force", p.touch_force, "must be <= plan.squeeze_force"));
+        }
+        if p.squeeze_force > f_max {
+            return Err(self.invalid(
+                "plan.squeeze_force",
+                p.squeeze_force,
+                &format!("must be <= the finger strength hand.max_normal_force = {f_max} N (raise it or squeeze less)"),
+            ));
+        }
+        if let Some(l) = &self.load {
+            if !(l.start.is_finite() && l.start >= 0.0) {
+                return Err(self.invalid("load.start", l.start, "must be finite and >= 0"));
+            }
+            for (k, v) in l.force.iter().enumerate() {
+                if !(v.is_finite() && v.abs() <= 1e4) {
+                    return Err(self.invalid(&format!("load.force[{k}]"), v, "must be finite, |F| <= 1e4 N"));
+                }
+            }
+        }
+        crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, duration)?;
         Ok(())
     }
 
@@ -336,7 +415,16 @@ fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: 
 }
 
 /// Runs a hand scene and writes `<out>/<name>/{log.csv, summary.json, plots/, frames/}`.
+///
+/// A run that stops with an error or a panic keeps what it wrote in
+/// `<out>/<scene>.failed/` (see [`crate::output`]).
 pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+    crate::output::start_run(&scene.path);
+    crate::output::keep_failure(run_hand_staged(scene, out, with_frames, frames))
+}
+
+/// The body of [`run_hand`].
+fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
@@ -359,7 +447,11 @@ pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut F
     let n = run.samples.len();
     let mut t_axis = Vec::with_capacity(n);
     let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::with_capacity(n)).collect();
+    let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     for (k, s) in run.samples.iter().enumerate() {
+        guard.finite(k, "object pose (x, y, φ)", &[s.object.x, s.object.y, s.object.phi])?;
+        guard.finite(k, "finger torques τ", s.tau.as_slice())?;
+        guard.finite(k, "sensed contact forces", &[s.measured_normal[0], s.measured_tangential[0], s.measured_normal[1], s.measured_tangential[1]])?;
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",

@@ -16,6 +16,7 @@ pub mod compare;
 pub mod contact;
 pub mod draw;
 pub mod error;
+pub mod guard;
 pub mod hand;
 pub mod model_file;
 pub mod output;

@@ -234,6 +234,10 @@ pub struct RedundancySimulation {
     /// rapier substeps per step.
     #[serde(default = "one")]
     pub substeps: usize,
+    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
+    /// deliberately long runs.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
 }
 
 fn one() -> usize {
@@ -368,6 +372,10 @@ impl SceneFile for RedundancyScene {
         self.path = path.into();
     }
 
+    fn name(&self) -> &str {
+        &self.name
+    }
+
     fn check(&self) -> Result<(), SceneError> {
         self.validate()
     }
@@ -464,15 +472,7 @@ impl RedundancyScene {
         }
         non_neg("arm.link_radius", self.arm.link_radius)?;
         let model = self.model()?;
-        for (i, (j, &q)) in model.joints().iter().zip(&self.arm.q0).enumerate() {
-            if q < j.limits.lower || q > j.limits.upper {
-                return Err(self.invalid(
-                    &format!("arm.q0[{i}]"),
-                    q,
-                    format!("must lie within the joint limits [{}, {}]", j.limits.lower, j.limits.upper),
-                ));
-            }
-        }
+        crate::error::check_within_limits(&self.path, "arm.q0", &self.arm.q0, &model)?;
         // Task.
         let t = &self.task;
         pos("task.move_time", t.move_time)?;
@@ -549,9 +549,11 @@ impl RedundancyScene {
         // Simulation and output.
         pos("simulation.duration", self.simulation.duration)?;
         pos("simulation.dt", self.simulation.dt)?;
-        if self.simulation.substeps == 0 {
-            return Err(self.invalid("simulation.substeps", 0, "must be >= 1"));
+        if self.simulation.substeps == 0 || self.simulation.substeps > crate::error::MAX_SUBSTEPS {
+            return Err(self.invalid("simulation.substeps", self.simulation.substeps, format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
         }
+        crate::error::check_dt(&self.path, "simulation.dt", self.simulation.dt)?;
+        crate::error::check_steps(&self.path, "simulation.dt", self.simulation.duration, self.simulation.dt, self.simulation.max_steps)?;
         if self.simulation.duration < t.move_time {
             return Err(self.invalid("simulation.duration", self.simulation.duration, format!("must cover task.move_time = {}", t.move_time)));
         }
@@ -559,8 +561,9 @@ impl RedundancyScene {
         if self.output.width < 32 || self.output.height < 32 {
             return Err(self.invalid("output.width", format!("{}x{}", self.output.width, self.output.height), "at least 32x32 px"));
         }
-        if self.output.strip_frames < 2 {
-            return Err(self.invalid("output.strip_frames", self.output.strip_frames, "must be >= 2"));
+        crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.simulation.duration)?;
+        if self.output.strip_frames < 2 || self.output.strip_frames > 64 {
+            return Err(self.invalid("output.strip_frames", self.output.strip_frames, "must be in 2..=64"));
         }
         // Checks must refer to variants that run.
         let c = &self.checks;
@@ -896,7 +899,16 @@ fn simulate<const M: usize, const N: usize>(
 /// Runs every variant of `scene` and writes `<out>/<name>/` (see the module
 /// docs). `with_frames`: render per-variant frames and the strip (needs a
 /// wgpu adapter). Returns the summary; its checks gate the exit status.
-pub fn run_redundancy(
+///
+/// A run that stops with an error or a panic keeps what it wrote in
+/// `<out>/<scene>.failed/` (see [`crate::output`]).
+pub fn run_redundancy(scene: &RedundancyScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<RedundancySummary, SceneError> {
+    crate::output::start_run(&scene.path);
+    crate::output::keep_failure(run_redundancy_staged(scene, out, with_frames, frames))
+}
+
+/// The body of [`run_redundancy`].
+fn run_redundancy_staged(
     scene: &RedundancyScene,
     out: &Path,
     with_frames: bool,

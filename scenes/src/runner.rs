@@ -37,6 +37,7 @@ use sim::{ArmSpec, ArmWorld, EnergyLedger, OneStepResidual, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
+use crate::guard::Guard;
 use crate::output::{io_err, Staging};
 use crate::scene::Scene;
 
@@ -65,9 +66,11 @@ pub struct CheckResult {
 
 impl CheckResult {
     /// The check `name` of `value` against `threshold`: an upper bound
-    /// (pass when value ≤ threshold) when `upper`, else a lower bound.
+    /// (pass when value ≤ threshold) when `upper`, else a lower bound. A
+    /// figure or threshold that is NaN or ±∞ fails (a diverged run must not
+    /// read `ok`).
     pub fn new(name: impl Into<String>, value: f64, threshold: f64, upper: bool) -> CheckResult {
-        let pass = if upper { value <= threshold } else { value >= threshold };
+        let pass = value.is_finite() && threshold.is_finite() && if upper { value <= threshold } else { value >= threshold };
         CheckResult { name: name.into(), value, threshold, pass }
     }
 
@@ -167,7 +170,16 @@ impl FrameRenderer {
 /// returns the summary. `progress` is called with the fraction done (0..=1).
 /// A scene with a `[task]` is a §9 contact task, run by
 /// [`crate::contact::run_contact_scene`]; the others are joint-space runs.
-pub fn run_scene(
+///
+/// A run that stops with an error or a panic keeps what it wrote in
+/// `<out>/<scene>.failed/` (see [`crate::output`]).
+pub fn run_scene(scene: &Scene, opts: &RunOptions, frames: &mut FrameRenderer, progress: &mut dyn FnMut(f64)) -> Result<SceneSummary, SceneError> {
+    crate::output::start_run(&scene.path);
+    crate::output::keep_failure(run_scene_staged(scene, opts, frames, progress))
+}
+
+/// The body of [`run_scene`].
+fn run_scene_staged(
     scene: &Scene,
     opts: &RunOptions,
     frames: &mut FrameRenderer,
@@ -247,12 +259,18 @@ pub fn run_scene(
     let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row = String::with_capacity(256);
-    let mut series = Series::with_capacity(n, ticks + 1);
+    let mut series = Series::with_capacity(n, (ticks + 1).min(crate::guard::RESERVE_MAX));
+    let guard = Guard::new(&name, steps_per_tick as f64 * dt, dt)
+        .with_natural_period(scene.natural_period())
+        .with_speed_scale(scene.reference_peak_speed(), "the reference's peak joint speed [rad/s]");
 
     for tick in 0..=ticks {
         let t = tick as f64 * steps_per_tick as f64 * dt;
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
+        guard.finite(tick, "joint angles q", &q)?;
+        guard.speeds(tick, &qd)?;
+        guard.energy(tick, energy_now, energy.initial_energy(), energy.work())?;
         path.sample_into(t, &mut reference);
 
         // Figures of the state at the start of the tick (sim, reference, replay).
@@ -305,6 +323,7 @@ pub fn run_scene(
         controller.torque(&model, &mut data, &q, &qd, &reference, &mut tau);
         replay_controller.torque(&model, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
         rk4_controller.torque(&model, &mut data, &q_rk4, &qd_rk4, &reference, &mut tau_rk4);
+        guard.finite(tick, "controller torques τ", &tau)?;
         let mut tick_residual = (0.0f64, 0.0f64);
         for _ in 0..steps_per_tick {
             world.joint_positions(&mut q);

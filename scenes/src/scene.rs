@@ -456,6 +456,10 @@ pub struct Simulation {
     /// show a floor). Same keys as `[mechanism]`'s parameters.
     #[serde(default)]
     pub engine: ArmOverrides,
+    /// Override of the physics-step limit ([`crate::error::MAX_STEPS`]) for
+    /// deliberately long runs.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
 }
 
 /// Planar RR parameter overrides (SI units); absent keys keep their value.
@@ -575,6 +579,10 @@ impl SceneFile for Scene {
         self.path = path.into();
     }
 
+    fn name(&self) -> &str {
+        &self.name
+    }
+
     fn check(&self) -> Result<(), SceneError> {
         self.validate()
     }
@@ -660,6 +668,29 @@ impl Scene {
         Ok(self.model()?.dof())
     }
 
+    /// Peak joint speed of the quintic reference \[rad/s\]: 1.875 |Δq| / T,
+    /// the largest over segments and joints (0 without a reference). The
+    /// scale of the divergence guard's speed bound ([`crate::guard`]).
+    pub fn reference_peak_speed(&self) -> f64 {
+        let Some(r) = &self.reference else { return 0.0 };
+        let mut peak = 0.0f64;
+        for w in r.waypoints.windows(2) {
+            for (a, b) in w[0].iter().zip(&w[1]) {
+                peak = peak.max(1.875 * (b - a).abs() / r.segment_time);
+            }
+        }
+        peak
+    }
+
+    /// Fastest natural period of the computed-torque closed loop \[s\]:
+    /// 2π / max over joints of max(√kp, kv) (error dynamics ë + kv ė + kp e = 0,
+    /// §6); ∞ without gains.
+    pub fn natural_period(&self) -> f64 {
+        let c = &self.controller;
+        let rate = c.kp.iter().flatten().map(|k| k.max(0.0).sqrt()).chain(c.kv.iter().flatten().copied()).fold(0.0f64, f64::max);
+        2.0 * std::f64::consts::PI / rate
+    }
+
     /// Physics steps per control tick.
     pub fn steps_per_tick(&self) -> usize {
         (1.0 / (self.simulation.control_rate * self.simulation.dt)).round() as usize
@@ -682,6 +713,16 @@ impl Scene {
             return Err(self.invalid(field, x, "entries must be finite numbers"));
         }
         Ok(())
+    }
+
+    /// A collider size \[m\] the engine handles: in [1e-4, 100] (parry's
+    /// contact solvers break on astronomically large or vanishing shapes).
+    pub(crate) fn check_size(&self, field: &str, v: f64) -> Result<(), SceneError> {
+        if v.is_finite() && (1e-4..=100.0).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.invalid(field, v, "must be a size in [1e-4, 100] m"))
+        }
     }
 
     pub(crate) fn check_positive(&self, field: &str, v: f64) -> Result<(), SceneError> {
@@ -786,12 +827,12 @@ impl Scene {
                 return Err(self.invalid(&f("name"), &b.name, "box names must be unique"));
             }
             for (k, v) in b.position.iter().chain(&b.rpy).enumerate() {
-                if !v.is_finite() {
-                    return Err(self.invalid(&f(if k < 3 { "position" } else { "rpy" }), v, "must be finite"));
+                if !(v.is_finite() && v.abs() <= 1e3) {
+                    return Err(self.invalid(&f(if k < 3 { "position" } else { "rpy" }), v, "must be finite, within ±1000 (m or rad)"));
                 }
             }
             for v in b.size {
-                self.check_positive(&f("size"), v)?;
+                self.check_size(&f("size"), v)?;
             }
             if !(b.friction.is_finite() && b.friction >= 0.0) {
                 return Err(self.invalid(&f("friction"), b.friction, "must be >= 0"));
@@ -804,7 +845,7 @@ impl Scene {
         if hand.shape != "ball" {
             return Err(self.invalid("hand.shape", format!("{:?}", hand.shape), "supported: \"ball\""));
         }
-        self.check_positive("hand.radius", hand.radius)?;
+        self.check_size("hand.radius", hand.radius)?;
         if !(hand.friction.is_finite() && hand.friction >= 0.0) {
             return Err(self.invalid("hand.friction", hand.friction, "must be >= 0"));
         }
@@ -855,12 +896,12 @@ impl Scene {
 
     /// Checks every rule the types cannot express.
     pub fn validate(&self) -> Result<(), SceneError> {
-        if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-            return Err(self.invalid("name", format!("{:?}", self.name), "use letters, digits, '_' or '-' only"));
-        }
-        let n = self.engine_model()?.dof();
-        self.check_positive("mechanism.link_radius", self.mechanism.link_radius)?;
+        crate::error::check_name(&self.path, &self.name)?;
+        let engine = self.engine_model()?;
+        let n = engine.dof();
+        self.check_size("mechanism.link_radius", self.mechanism.link_radius)?;
         self.check_vec("initial.q", &self.initial.q, n)?;
+        crate::error::check_within_limits(&self.path, "initial.q", &self.initial.q, &engine)?;
         if let Some(qd) = &self.initial.qd {
             self.check_vec("initial.qd", qd, n)?;
         }
@@ -873,9 +914,11 @@ impl Scene {
         self.check_positive("simulation.duration", s.duration)?;
         self.check_positive("simulation.dt", s.dt)?;
         self.check_positive("simulation.control_rate", s.control_rate)?;
-        if s.substeps == 0 {
-            return Err(self.invalid("simulation.substeps", 0, "must be >= 1"));
+        if s.substeps == 0 || s.substeps > crate::error::MAX_SUBSTEPS {
+            return Err(self.invalid("simulation.substeps", s.substeps, format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
         }
+        crate::error::check_dt(&self.path, "simulation.dt", s.dt)?;
+        crate::error::check_steps(&self.path, "simulation.dt", s.duration, s.dt, s.max_steps)?;
         let ratio = 1.0 / (s.control_rate * s.dt);
         if ratio < 0.999 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
             return Err(self.invalid(
@@ -885,12 +928,7 @@ impl Scene {
             ));
         }
         let o = &self.output;
-        if !(o.frame_rate.is_finite() && o.frame_rate >= 0.0) {
-            return Err(self.invalid("output.frame_rate", o.frame_rate, "must be >= 0 (0: no frames)"));
-        }
-        if o.width == 0 || o.height == 0 {
-            return Err(self.invalid("output.width/height", format!("{}x{}", o.width, o.height), "must be > 0"));
-        }
+        crate::error::check_output(&self.path, o.frame_rate, o.width, o.height, s.duration)?;
         let c = &self.checks;
         for (field, v) in [
             ("checks.max_residual_rms", c.max_residual_rms),

@@ -517,6 +517,38 @@ impl LiftPlan {
     pub fn duration(&self) -> f64 {
         self.hold_start() + self.hold_time
     }
+
+    /// Checks the plan against `model` before a run: times and forces finite
+    /// and > 0, touch ≤ squeeze ≤ the finger strength f_max (the grasp
+    /// solver's normal-force interval [f_min, f_max] must not be empty).
+    pub fn validate(&self, model: &TwoFingerHand) -> Result<(), SimError> {
+        let positive = [
+            ("plan.open_gap", self.open_gap),
+            ("plan.close_time", self.close_time),
+            ("plan.touch_force", self.touch_force),
+            ("plan.squeeze_time", self.squeeze_time),
+            ("plan.squeeze_force", self.squeeze_force),
+            ("plan.lift_height", self.lift_height),
+            ("plan.lift_time", self.lift_time),
+            ("plan.hold_time", self.hold_time),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidOption { name, value, rule: "must be a finite number > 0" });
+            }
+        }
+        if self.touch_force > self.squeeze_force {
+            return Err(SimError::InvalidOption { name: "plan.touch_force", value: self.touch_force, rule: "must be <= plan.squeeze_force" });
+        }
+        if !(self.squeeze_force <= model.max_normal_force) {
+            return Err(SimError::InvalidOption {
+                name: "plan.squeeze_force",
+                value: self.squeeze_force,
+                rule: "must be <= the finger strength max_normal_force",
+            });
+        }
+        Ok(())
+    }
     /// Phase at time t \[s\].
     pub fn phase(&self, t: f64) -> HandPhase {
         if t < self.close_time {
@@ -739,6 +771,7 @@ pub fn run_lift(
     load: Option<ExternalLoad>,
 ) -> Result<HandRun, SimError> {
     let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
+    plan.validate(model)?;
     let rho = opts.tip_radius;
     let r = model.object.radius;
     let o0 = plan.object_start;
@@ -764,7 +797,8 @@ pub fn run_lift(
     let inertia = model.object.inertia;
     let mut ctl = model.clone();
     let mut run = HandRun {
-        samples: Vec::with_capacity(n),
+        // Reserve at most 2^16 samples up front: memory follows the run, not a typo in dt.
+        samples: Vec::with_capacity(n.min(1 << 16)),
         lift: 0.0,
         max_slip: 0.0,
         max_slip_hold: 0.0,
@@ -893,6 +927,9 @@ pub fn run_lift(
             }
         }
         // ---- actuate, step
+        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
+        }
         w.step(&tau, &f_load)?;
         // ---- log
         let readings = w.contact_forces();
