@@ -19,6 +19,7 @@ pub mod contact;
 pub mod draw;
 pub mod error;
 pub mod figures;
+pub mod guard;
 pub mod hand;
 pub mod model_file;
 pub mod output;
