@@ -58,6 +58,46 @@ struct Globals {
     params: [f32; 4],
 }
 
+/// A wgpu instance, adapter, device and queue: what [`Renderer`]s made by
+/// [`Renderer::with_gpu`] share. Cloning is cheap (the handles are shared).
+#[derive(Clone)]
+pub struct Gpu {
+    instance: wgpu::Instance,
+    adapter: wgpu::Adapter,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+}
+
+impl Gpu {
+    /// Opens the adapter and creates the device (with the adapter's limits).
+    /// The instance honours `WGPU_BACKEND` and the other `WGPU_*` variables;
+    /// CPU adapters (llvmpipe, lavapipe) are accepted. Errors:
+    /// [`RenderError::NoAdapter`] (with install hints), [`RenderError::Device`].
+    pub fn new() -> Result<Gpu, RenderError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
+        if desc.backends.is_empty() {
+            // e.g. `WGPU_BACKEND=` (set but empty, or unknown names): use the defaults.
+            desc.backends = wgpu::Backends::default();
+        }
+        let backends = format!("{:?}", desc.backends);
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::NoAdapter { backends: backends.clone(), detail: e.to_string() })?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("renders"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(Gpu { instance, adapter, device, queue })
+    }
+}
+
 /// An off-screen renderer: one wgpu device, queue and set of pipelines and
 /// targets of a fixed size, reused for many frames.
 pub struct Renderer {
@@ -109,21 +149,22 @@ impl Renderer {
         if opts.msaa != 1 && opts.msaa != 4 {
             return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
         }
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
-        if desc.backends.is_empty() {
-            // e.g. `WGPU_BACKEND=` (set but empty, or unknown names): use the defaults.
-            desc.backends = wgpu::Backends::default();
-        }
-        let backends = format!("{:?}", desc.backends);
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::NoAdapter { backends: backends.clone(), detail: e.to_string() })?;
+        Renderer::with_gpu(&Gpu::new()?, opts)
+    }
 
+    /// [`Renderer::new`] on an existing device: the targets and pipelines
+    /// are this renderer's own, the device and queue are shared with every
+    /// other renderer made from `gpu` (one device per process, renderers per
+    /// thread and image size). Same errors as [`Renderer::new`] except
+    /// [`RenderError::NoAdapter`] and [`RenderError::Device`].
+    pub fn with_gpu(gpu: &Gpu, opts: RendererOptions) -> Result<Renderer, RenderError> {
+        if opts.width == 0 || opts.height == 0 {
+            return Err(RenderError::InvalidOptions(format!("image size {}x{} has a zero side", opts.width, opts.height)));
+        }
+        if opts.msaa != 1 && opts.msaa != 4 {
+            return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
+        }
+        let Gpu { instance, adapter, device, queue } = gpu.clone();
         let limits = adapter.limits();
         let max_dim = limits.max_texture_dimension_2d;
         if opts.width > max_dim || opts.height > max_dim {
@@ -157,13 +198,6 @@ impl Renderer {
                 return Err(RenderError::InvalidOptions(format!("adapter does not support {}x MSAA", opts.msaa)));
             }
         }
-
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("renders"),
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::Device(e.to_string()))?;
 
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("renders shader"),

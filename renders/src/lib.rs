@@ -61,7 +61,7 @@ pub use nalgebra::{Isometry3, Point3, Vector3};
 pub use camera::{Camera, Projection, View};
 pub use error::RenderError;
 pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
-pub use gpu::{Frame, Renderer, RendererOptions};
+pub use gpu::{Frame, Gpu, Renderer, RendererOptions};
 pub use png::{encode_png, save_png_atomic};
 pub use scene::{Anchor, Bounds, Color, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
 pub use sink::FrameSink;

@@ -1,12 +1,151 @@
-//! The scene catalog: every `*.toml` in `scenes/catalog/`, in name order.
+//! The scene catalog: every `*.toml` in a catalog folder, in name order,
+//! and how a command line selects scenes from it.
+//!
+//! The catalog is found by `--catalog DIR`, then the `MECHLAB_CATALOG`
+//! environment variable, then the copy of `scenes/catalog/` (and the
+//! `scenes/models/` its scenes may reference by relative path) embedded in
+//! the binary, extracted once into a temporary folder — never by the
+//! working directory.
 
 use std::path::{Path, PathBuf};
 
+use include_dir::{include_dir, Dir};
+
 use crate::error::{SceneError, SceneFile};
 
-/// The catalog folder shipped with the source tree.
+/// `scenes/catalog/` as it was when the binary was built.
+static EMBEDDED_CATALOG: Dir = include_dir!("$CARGO_MANIFEST_DIR/catalog");
+/// `scenes/models/`: model files catalog scenes reference as `../models/…`.
+static EMBEDDED_MODELS: Dir = include_dir!("$CARGO_MANIFEST_DIR/models");
+
+/// The catalog folder shipped with the source tree (tests and tools that
+/// run inside it; the CLI uses [`locate`]).
 pub fn default_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("catalog")
+}
+
+/// The catalog folder: `flag` (`--catalog`) when given, else
+/// `MECHLAB_CATALOG` when set and not empty, else the embedded catalog
+/// ([`extract_embedded`]).
+pub fn locate(flag: Option<&Path>) -> Result<PathBuf, SceneError> {
+    if let Some(dir) = flag {
+        return Ok(dir.to_path_buf());
+    }
+    match std::env::var_os("MECHLAB_CATALOG") {
+        Some(dir) if !dir.is_empty() => Ok(PathBuf::from(dir)),
+        _ => extract_embedded(),
+    }
+}
+
+/// Writes the embedded catalog and models to
+/// `<temp>/mechlab-catalog-<hash>/{catalog,models}/` (once per content:
+/// the hash covers every embedded file) and returns the catalog folder.
+pub fn extract_embedded() -> Result<PathBuf, SceneError> {
+    let mut all = Vec::new();
+    for (sub, dir) in [("catalog", &EMBEDDED_CATALOG), ("models", &EMBEDDED_MODELS)] {
+        for f in dir.files() {
+            all.push((Path::new(sub).join(f.path()), f.contents()));
+        }
+    }
+    all.sort();
+    let mut bytes = Vec::new();
+    for (p, c) in &all {
+        bytes.extend_from_slice(p.to_string_lossy().as_bytes());
+        bytes.push(0);
+        bytes.extend_from_slice(c);
+        bytes.push(0);
+    }
+    let root = std::env::temp_dir().join(format!("mechlab-catalog-{}", crate::results::fnv1a64(&bytes)));
+    let catalog = root.join("catalog");
+    if catalog.is_dir() {
+        return Ok(catalog);
+    }
+    // Write a private copy, then move it into place (another process may race us).
+    let tmp = root.with_extension(format!("partial-{}", std::process::id()));
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| SceneError::Io { path, source }
+    };
+    for (p, c) in &all {
+        let dest = tmp.join(p);
+        std::fs::create_dir_all(dest.parent().expect("has a parent")).map_err(io(&dest))?;
+        std::fs::write(&dest, c).map_err(io(&dest))?;
+    }
+    if std::fs::rename(&tmp, &root).is_err() {
+        // Lost the race: the other copy is identical.
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    if catalog.is_dir() {
+        Ok(catalog)
+    } else {
+        Err(SceneError::Io { path: catalog, source: std::io::Error::other("could not extract the embedded catalog") })
+    }
+}
+
+/// The scene files `args` name, in order, each once: an existing file; an
+/// existing folder (its `*.toml`, sorted); a catalog scene name; or a glob
+/// (`*`, `?`, `[..]`) over catalog scene names. No `args`: the whole
+/// catalog. Errors name the argument that matches nothing.
+pub fn select(args: &[String], catalog: &Path) -> Result<Vec<PathBuf>, SceneError> {
+    let catalog_files = || scene_files(catalog);
+    if args.is_empty() {
+        return catalog_files();
+    }
+    let mut named: Option<Vec<(String, PathBuf)>> = None;
+    let mut out: Vec<PathBuf> = Vec::new();
+    let push = |p: PathBuf, out: &mut Vec<PathBuf>| {
+        let key = p.canonicalize().unwrap_or_else(|_| p.clone());
+        if !out.iter().any(|q| q.canonicalize().unwrap_or_else(|_| q.clone()) == key) {
+            out.push(p);
+        }
+    };
+    for arg in args {
+        let path = Path::new(arg);
+        if path.is_dir() {
+            for f in scene_files(path)? {
+                push(f, &mut out);
+            }
+            continue;
+        }
+        if path.is_file() {
+            push(path.to_path_buf(), &mut out);
+            continue;
+        }
+        if named.is_none() {
+            let mut v = Vec::new();
+            for f in catalog_files()? {
+                let scene = AnyScene::load(&f)?;
+                v.push((scene.name().to_string(), f));
+            }
+            named = Some(v);
+        }
+        let names = named.as_ref().expect("just filled");
+        let is_glob = arg.contains(['*', '?', '[']);
+        let matched: Vec<&PathBuf> = if is_glob {
+            let pattern = glob::Pattern::new(arg)
+                .map_err(|e| SceneError::invalid(Path::new("command line"), "scene", arg, format!("not a valid glob: {e}")))?;
+            names.iter().filter(|(n, _)| pattern.matches(n)).map(|(_, f)| f).collect()
+        } else {
+            names.iter().filter(|(n, _)| n == arg).map(|(_, f)| f).collect()
+        };
+        if matched.is_empty() {
+            let all: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
+            return Err(SceneError::invalid(
+                Path::new("command line"),
+                "scene",
+                arg,
+                format!(
+                    "no such file or folder, and no scene of the catalog {} is called that; give a path, a name or a glob of: {}",
+                    catalog.display(),
+                    all.join(", ")
+                ),
+            ));
+        }
+        for f in matched {
+            push(f.clone(), &mut out);
+        }
+    }
+    Ok(out)
 }
 
 /// Scene files in `dir`, sorted by file name (a stable run order).
@@ -71,6 +210,16 @@ impl AnyScene {
             AnyScene::Chapter7(s) => &s.description,
             AnyScene::Redundancy(s) => &s.description,
             AnyScene::Hand(s) => &s.description,
+        }
+    }
+
+    /// Its `tags`.
+    pub fn tags(&self) -> &[String] {
+        match self {
+            AnyScene::Arm(s) => &s.tags,
+            AnyScene::Chapter7(s) => &s.tags,
+            AnyScene::Redundancy(s) => &s.tags,
+            AnyScene::Hand(s) => &s.tags,
         }
     }
 

@@ -85,6 +85,9 @@ pub struct Chapter7Scene {
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
+    /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
+    #[serde(default)]
+    pub tags: Vec<String>,
     /// The structure.
     pub structure: Structure,
     /// Simulated time \[s\].
@@ -452,7 +455,7 @@ pub fn run_chapter7(
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_fk_gap_m".into(), run.max_fk_gap);
             metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
-            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
             checks.extend(CheckResult::if_set("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
         }
@@ -520,7 +523,7 @@ pub fn run_chapter7(
             metrics.insert("max_internal_wrench_residual".into(), run.max_wrench_residual);
             metrics.insert("backlash_sign_changes".into(), run.sign_changes as f64);
             metrics.insert("backlash_ticks_teeth_apart".into(), run.ticks_apart as f64);
-            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
             checks.extend(CheckResult::if_set("max_backlash_sign_changes", run.sign_changes as f64, scene.checks.max_backlash_sign_changes, true));
         }
@@ -571,7 +574,7 @@ pub fn run_chapter7(
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
             metrics.insert("min_commanded_tension_n".into(), run.min_commanded);
             metrics.insert("min_applied_tension_n".into(), run.min_applied);
-            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true));
+            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("min_tension", run.min_commanded, scene.checks.min_tension, false));
             // §7.3 wrench-feasible workspace (φ = 0, gravity only) as data and image.
             let grid = model.workspace(WORKSPACE_RANGE, WORKSPACE_RANGE, WORKSPACE_CELLS, WORKSPACE_CELLS, 0.0, &model.gravity_wrench());

@@ -38,6 +38,9 @@ pub struct HandScene {
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
+    /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
+    #[serde(default)]
+    pub tags: Vec<String>,
     /// Must be `"hand_two_finger"`.
     pub structure: String,
     /// Physics and control step \[s\].

@@ -10,6 +10,7 @@
 //! A scene with a `[redundancy]` table runs one hand task on a redundant arm
 //! with several §8 redundancy resolutions side by side ([`redundancy`]).
 
+pub mod batch;
 pub mod catalog;
 pub mod chapter7;
 pub mod compare;
@@ -20,8 +21,11 @@ pub mod hand;
 pub mod model_file;
 pub mod output;
 pub mod redundancy;
+pub mod results;
 pub mod runner;
 pub mod scene;
+pub mod shard;
+pub mod units;
 
 pub use error::{SceneError, SceneFile};
 pub use runner::{run_scene, RunOptions, SceneSummary};

@@ -107,6 +107,9 @@ pub struct RedundancyScene {
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
+    /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
+    #[serde(default)]
+    pub tags: Vec<String>,
     /// The redundant arm and its start.
     pub arm: RedundantArm,
     /// The hand task (same for every variant).

@@ -59,6 +59,9 @@ pub struct CheckResult {
     /// Threshold (the check passes when value ≤ threshold for an upper
     /// bound, `max_*`, and value ≥ threshold for a lower bound, `min_*`).
     pub threshold: f64,
+    /// Unit of `value` and `threshold` (SI symbol, `1` for a ratio, `count`
+    /// for a count), from [`crate::units::of`].
+    pub unit: &'static str,
     /// Verdict.
     pub pass: bool,
 }
@@ -68,7 +71,15 @@ impl CheckResult {
     /// (pass when value ≤ threshold) when `upper`, else a lower bound.
     pub fn new(name: impl Into<String>, value: f64, threshold: f64, upper: bool) -> CheckResult {
         let pass = if upper { value <= threshold } else { value >= threshold };
-        CheckResult { name: name.into(), value, threshold, pass }
+        let name = name.into();
+        CheckResult { unit: crate::units::of(&name), name, value, threshold, pass }
+    }
+
+    /// The same check with `unit` in place of the table's, for a name whose
+    /// unit depends on the scene kind (a chapter-7 `max_tracking_error` is in m).
+    pub fn with_unit(mut self, unit: &'static str) -> CheckResult {
+        self.unit = unit;
+        self
     }
 
     /// [`CheckResult::new`] when the scene sets the threshold, `None` otherwise.
@@ -145,19 +156,43 @@ pub struct SceneSummary {
     pub out_dir: PathBuf,
 }
 
-/// A renderer reused across scenes, re-created only when the image size changes.
+/// One GPU device for the whole process, opened on first use and shared by
+/// every [`FrameRenderer`] made with [`FrameRenderer::sharing`] (clones share it).
+#[derive(Clone, Default)]
+pub struct SharedGpu(std::sync::Arc<std::sync::Mutex<Option<renders::Gpu>>>);
+
+impl SharedGpu {
+    /// The device, opened now if no renderer has needed it yet.
+    pub fn get(&self) -> Result<renders::Gpu, renders::RenderError> {
+        let mut slot = self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if slot.is_none() {
+            *slot = Some(renders::Gpu::new()?);
+        }
+        Ok(slot.clone().expect("just opened"))
+    }
+}
+
+/// A renderer reused across scenes, re-created only when the image size
+/// changes; its device comes from a [`SharedGpu`] (one per process when the
+/// batch's workers share one, each worker with its own targets).
 #[derive(Default)]
 pub struct FrameRenderer {
+    gpu: SharedGpu,
     renderer: Option<(Renderer, (u32, u32))>,
 }
 
 impl FrameRenderer {
+    /// A renderer on the device `gpu` (for a worker of a parallel batch).
+    pub fn sharing(gpu: &SharedGpu) -> FrameRenderer {
+        FrameRenderer { gpu: gpu.clone(), renderer: None }
+    }
+
     /// The renderer for a `width`×`height` image.
     pub fn get(&mut self, width: u32, height: u32) -> Result<&mut Renderer, renders::RenderError> {
         let fits = self.renderer.as_ref().is_some_and(|(_, size)| *size == (width, height));
         if !fits {
             let opts = RendererOptions { width, height, msaa: 4, background: renders::Color::WHITE };
-            self.renderer = Some((Renderer::new(opts)?, (width, height)));
+            self.renderer = Some((Renderer::with_gpu(&self.gpu.get()?, opts)?, (width, height)));
         }
         Ok(&mut self.renderer.as_mut().expect("just created").0)
     }

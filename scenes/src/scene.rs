@@ -22,6 +22,9 @@ pub struct Scene {
     /// One line shown by `mechlab list`.
     #[serde(default)]
     pub description: String,
+    /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
+    #[serde(default)]
+    pub tags: Vec<String>,
     /// The mechanism and its parameters.
     pub mechanism: Mechanism,
     /// Initial joint state.
