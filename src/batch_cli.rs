@@ -333,6 +333,10 @@ impl Progress {
                     b.finish_and_clear();
                 }
                 let text = outcome_text(outcome);
+                if let Some(e) = &outcome.error {
+                    // Errors go to stderr even with --quiet.
+                    eprintln!("mechlab: error: scene {}: {e}", outcome.name);
+                }
                 match &self.bars {
                     Some((multi, overall)) => {
                         multi.suspend(|| print!("{text}"));
@@ -358,7 +362,7 @@ impl Progress {
 /// The verdict line of one scene and one line per check.
 fn outcome_text(s: &SceneOutcome) -> String {
     let mut t = match s.verdict {
-        Verdict::Error => format!("ERROR {} ({:.2} s): {}\n", s.name, s.wall_time_s, s.error.as_deref().unwrap_or_default()),
+        Verdict::Error => format!("ERROR {} — after {:.2} s (the error is on stderr and in results.json)\n", s.name, s.wall_time_s),
         v => format!(
             "{} {} — {:.2} s simulated in {:.2} s, {} frames → {}\n",
             if v == Verdict::Pass { "PASS" } else { "FAIL" },

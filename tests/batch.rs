@@ -1,0 +1,341 @@
+//! Batch runs for CI: results.json against its JSON Schema, JUnit XML, an
+//! error in the middle of a batch, selection and the catalog's location,
+//! `--jobs` determinism, sharding and merge. Scenes are the fast catalog
+//! ones (about 0.1–0.2 s each without frames).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn catalog() -> PathBuf {
+    Path::new(ROOT).join("scenes/catalog")
+}
+
+fn mechlab(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("MECHLAB_CATALOG")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("JOB_COMPLETION_INDEX")
+        .env_remove("CI_NODE_INDEX")
+        .output()
+        .unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!("stdout:\n{}\nstderr:\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+fn results(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap()
+}
+
+/// A copy of the catalog scene `from` named `name` in `dir`.
+fn scene_copy(dir: &Path, from: &str, name: &str) -> PathBuf {
+    let t = std::fs::read_to_string(catalog().join(format!("{from}.toml"))).unwrap();
+    let t = t.replace(&format!("name = \"{from}\""), &format!("name = \"{name}\""));
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, t).unwrap();
+    p
+}
+
+/// Every file under `dir`, relative path → bytes.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                m.insert(p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    m
+}
+
+const FAST: [&str; 3] = ["rr_press_wall", "rr_guarded_hold", "wire_planar_4_figure_eight"];
+
+#[test]
+fn results_json_matches_its_schema_and_junit_has_one_case_per_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let tight = std::fs::read_to_string(catalog().join("rr_press_wall.toml"))
+        .unwrap()
+        .replace("name = \"rr_press_wall\"", "name = \"tight\"")
+        .replace("max_force_error_rms = ", "max_force_error_rms = 1e-9 #");
+    std::fs::write(dir.path().join("tight.toml"), tight).unwrap();
+    let mut args = vec!["check", "--out", "o", "--junit", "o/junit.xml", "tight.toml"];
+    args.extend(FAST);
+    let out = mechlab(&args, dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let r = results(&dir.path().join("o"));
+
+    let schema: Value =
+        serde_json::from_str(&std::fs::read_to_string(Path::new(ROOT).join("schemas/results.schema.json")).unwrap()).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&r).map(|e| format!("{} at {}", e, e.instance_path())).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    // The schema does reject what it should: a verdict outside pass/fail/error.
+    let mut bad = r.clone();
+    bad["scenes"][0]["verdict"] = "maybe".into();
+    assert!(!validator.is_valid(&bad));
+
+    let scenes = r["scenes"].as_array().unwrap();
+    let names: Vec<&str> = scenes.iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["tight", "rr_press_wall", "rr_guarded_hold", "wire_planar_4_figure_eight"]);
+    assert_eq!(scenes[0]["verdict"], "fail");
+    assert_eq!(r["totals"]["failed"], 1);
+    assert_eq!(r["totals"]["passed"], 3);
+    // Each check in results.json is the one in the scene's summary.json.
+    for s in scenes {
+        let summary: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("o").join(s["name"].as_str().unwrap()).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let a = s["checks"].as_array().unwrap();
+        let b = summary["checks"].as_array().unwrap();
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!((&x["name"], &x["value"], &x["unit"], &x["pass"]), (&y["name"], &y["value"], &y["unit"], &y["pass"]));
+        }
+    }
+    assert_eq!(scenes[0]["checks"][0]["unit"], "N");
+    // check writes only summaries (no logs, no frames).
+    assert_eq!(std::fs::read_dir(dir.path().join("o/rr_press_wall")).unwrap().count(), 1);
+
+    // JUnit: the fields CI servers read, one test case per check, grouped by scene.
+    let xml = std::fs::read_to_string(dir.path().join("o/junit.xml")).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "testsuites");
+    let total_checks: usize = scenes.iter().map(|s| s["checks"].as_array().unwrap().len()).sum();
+    assert_eq!(root.attribute("tests").unwrap().parse::<usize>().unwrap(), total_checks);
+    assert_eq!(root.attribute("failures"), Some("1"));
+    assert_eq!(root.attribute("errors"), Some("0"));
+    let suites: Vec<_> = root.children().filter(|n| n.has_tag_name("testsuite")).collect();
+    assert_eq!(suites.len(), 4);
+    for (suite, s) in suites.iter().zip(scenes) {
+        assert_eq!(suite.attribute("name"), s["name"].as_str());
+        let cases: Vec<_> = suite.children().filter(|n| n.has_tag_name("testcase")).collect();
+        assert_eq!(cases.len(), s["checks"].as_array().unwrap().len());
+        assert_eq!(suite.attribute("tests").unwrap().parse::<usize>().unwrap(), cases.len());
+        for (case, c) in cases.iter().zip(s["checks"].as_array().unwrap()) {
+            assert_eq!(case.attribute("name"), c["name"].as_str());
+            assert_eq!(case.attribute("classname"), s["name"].as_str());
+            let failed = case.children().any(|n| n.has_tag_name("failure"));
+            assert_eq!(failed, c["pass"] == false, "{xml}");
+        }
+    }
+}
+
+#[test]
+fn an_error_in_the_middle_of_a_batch_is_recorded_and_later_scenes_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<PathBuf> = ["a", "b", "c"].iter().map(|n| scene_copy(dir.path(), "rr_press_wall", n)).collect();
+    let f: Vec<&str> = files.iter().map(|p| p.to_str().unwrap()).collect();
+    // A plain file where scene b's folder goes: b runs, then cannot commit its outputs.
+    std::fs::create_dir_all(dir.path().join("o")).unwrap();
+    std::fs::write(dir.path().join("o/b"), "in the way").unwrap();
+    let out = mechlab(&["run", "--no-frames", "--jobs", "1", "--out", "o", "--junit", "j.xml", f[0], f[1], f[2]], dir.path());
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let r = results(&dir.path().join("o"));
+    let verdicts: Vec<&str> = r["scenes"].as_array().unwrap().iter().map(|s| s["verdict"].as_str().unwrap()).collect();
+    assert_eq!(verdicts, ["pass", "error", "pass"]);
+    let err = r["scenes"][1]["error"].as_str().unwrap();
+    assert!(err.contains("o/b"), "{err}");
+    assert!(dir.path().join("o/c/log.csv").is_file());
+    let report = std::fs::read_to_string(dir.path().join("o/report.md")).unwrap();
+    assert!(report.contains("## Errors") && report.contains("| b |"), "{report}");
+    let xml = std::fs::read_to_string(dir.path().join("j.xml")).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    assert_eq!(doc.root_element().attribute("errors"), Some("1"));
+
+    // --fail-fast: c is not started.
+    let out = mechlab(&["run", "--no-frames", "--jobs", "1", "--fail-fast", "--out", "o", f[0], f[1], f[2]], dir.path());
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let names: Vec<String> =
+        results(&dir.path().join("o"))["scenes"].as_array().unwrap().iter().map(|s| s["name"].to_string()).collect();
+    assert_eq!(names, ["\"a\"", "\"b\""]);
+}
+
+#[test]
+fn scenes_are_selected_by_name_glob_folder_and_tag_from_the_located_catalog() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = |args: &[&str], env: Option<&Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_mechlab"));
+        c.arg("list").arg("--json").args(args).current_dir(dir.path()).env_remove("MECHLAB_CATALOG");
+        if let Some(e) = env {
+            c.env("MECHLAB_CATALOG", e);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()).collect::<Vec<_>>()
+    };
+    let n_catalog = std::fs::read_dir(catalog()).unwrap().count();
+    // A ./scenes/catalog in the working directory is not the catalog.
+    std::fs::create_dir_all(dir.path().join("scenes/catalog")).unwrap();
+    scene_copy(&dir.path().join("scenes/catalog"), "rr_press_wall", "local_only");
+    let embedded = list(&[], None);
+    assert_eq!(embedded.len(), n_catalog);
+    assert!(!embedded.contains(&"local_only".to_string()));
+    // ... unless named by --catalog or MECHLAB_CATALOG, or as a folder.
+    let local = dir.path().join("scenes/catalog");
+    assert_eq!(list(&["--catalog", local.to_str().unwrap()], None), ["local_only"]);
+    assert_eq!(list(&[], Some(&local)), ["local_only"]);
+    assert_eq!(list(&["scenes/catalog/"], None), ["local_only"]);
+    // Globs and names over the catalog, then a folder; each scene once.
+    assert_eq!(
+        list(&["rr_*", "wire_planar_4_figure_eight", "rr_press_wall", "scenes/catalog"], None),
+        ["rr_computed_torque", "rr_guarded_hold", "rr_press_wall", "rr_slide_table", "wire_planar_4_figure_eight", "local_only"]
+    );
+    // Tags.
+    let t = std::fs::read_to_string(local.join("local_only.toml")).unwrap();
+    std::fs::write(local.join("tagged.toml"), t.replace("name = \"local_only\"", "name = \"tagged\"\ntags = [\"smoke\"]"))
+        .unwrap();
+    assert_eq!(list(&["scenes/catalog", "--tag", "smoke"], None), ["tagged"]);
+    // A name that matches nothing: exit 2, naming it.
+    let o = mechlab(&["list", "no_such_scene"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no_such_scene"), "{}", text(&o));
+}
+
+#[test]
+fn check_without_out_writes_nothing_and_reports_accumulate_across_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = mechlab(&["check", "rr_press_wall"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "check wrote into the working directory");
+    for scene in ["rr_press_wall", "rr_guarded_hold"] {
+        let out = mechlab(&["run", "--no-frames", "--out", "o", scene], dir.path());
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    }
+    let report = std::fs::read_to_string(dir.path().join("o/report.md")).unwrap();
+    assert!(report.contains("| rr_press_wall |") && report.contains("| rr_guarded_hold |"), "{report}");
+    // results.json is the last run's.
+    assert_eq!(results(&dir.path().join("o"))["scenes"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn jobs_1_and_jobs_2_write_byte_identical_scene_folders_with_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    for (jobs, out) in [("1", "o1"), ("2", "o2")] {
+        let mut args = vec!["run", "--quiet", "--jobs", jobs, "--out", out];
+        args.extend(FAST);
+        let o = mechlab(&args, dir.path());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        assert!(o.stderr.is_empty() || !String::from_utf8_lossy(&o.stderr).contains("[1/3]"), "--quiet: {}", text(&o));
+    }
+    for scene in FAST {
+        let (a, b) = (tree(&dir.path().join("o1").join(scene)), tree(&dir.path().join("o2").join(scene)));
+        assert!(a.keys().any(|k| k.starts_with("frames")), "{scene}: no frames");
+        assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>(), "{scene}");
+        for (k, v) in &a {
+            assert!(v == &b[k], "{scene}/{}: differs between --jobs 1 and 2", k.display());
+        }
+    }
+}
+
+#[test]
+fn shards_partition_the_run_and_merge_refuses_mismatched_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = ["rr_press_wall", "rr_guarded_hold", "wire_planar_4_figure_eight", "rr_slide_table", "puma560_press_wall"];
+    let run = |extra: &[&str], out: &str| {
+        let mut args = vec!["check", "--quiet", "--out", out];
+        args.extend(extra);
+        args.extend(scenes);
+        let o = mechlab(&args, dir.path());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        results(&dir.path().join(out))
+    };
+    let full = run(&[], "full");
+    let mut seen = Vec::new();
+    for k in 1..=3 {
+        let r = run(&["--shard", &format!("{k}/3")], &format!("s{k}"));
+        assert_eq!(r["shard"]["index"], k);
+        assert_eq!(r["input_fingerprint"], full["input_fingerprint"]);
+        seen.extend(r["scenes"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()));
+    }
+    let mut sorted = seen.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(sorted.len(), seen.len(), "a scene in two shards: {seen:?}");
+    assert_eq!(sorted.len(), scenes.len());
+
+    let o = mechlab(&["merge", "s1", "s2", "s3", "--out", "merged", "--junit", "merged/junit.xml"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let merged = results(&dir.path().join("merged"));
+    let strip = |r: &Value| {
+        r["scenes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| {
+                let mut s = s.clone();
+                s["wall_time_s"] = 0.into();
+                s
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip(&merged), strip(&full), "merged shards differ from the unsharded run (wall times aside)");
+    assert!(merged["shard"].is_null());
+    for s in scenes {
+        assert_eq!(
+            std::fs::read(dir.path().join("merged").join(s).join("summary.json")).unwrap(),
+            std::fs::read(dir.path().join("full").join(s).join("summary.json")).unwrap()
+        );
+    }
+    // Balanced by the previous wall times: still a partition.
+    let mut by_time = Vec::new();
+    for k in 1..=2 {
+        let r = run(&["--shard", &format!("{k}/2"), "--timings", "full/results.json"], &format!("t{k}"));
+        by_time.extend(r["scenes"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap().to_string()));
+    }
+    by_time.sort();
+    let mut all: Vec<String> = scenes.iter().map(|s| s.to_string()).collect();
+    all.sort();
+    assert_eq!(by_time, all);
+
+    // Refused: a shard twice, an incomplete set, and a shard of other inputs.
+    let o = mechlab(&["merge", "s1", "s1", "s2", "s3", "--out", "m2"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("two shards"), "{}", text(&o));
+    let o = mechlab(&["merge", "s1", "s2", "--out", "m2"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"), "{}", text(&o));
+    let o = mechlab(&["check", "--quiet", "--out", "other", "--shard", "3/3", "rr_press_wall", "rr_guarded_hold", "rr_slide_table"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let o = mechlab(&["merge", "s1", "s2", "other", "--out", "m3"], dir.path());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different inputs"), "{}", text(&o));
+}
+
+#[test]
+fn shard_comes_from_the_scheduler_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |env: &[(&str, &str)], out: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_mechlab"));
+        c.args(["check", "--quiet", "--out", out, "rr_press_wall", "rr_guarded_hold"]).current_dir(dir.path());
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        let o = c.output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        results(&dir.path().join(out))
+    };
+    let r = run(&[("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_MAX", "1"), ("SLURM_ARRAY_TASK_COUNT", "2")], "slurm");
+    assert_eq!((r["shard"]["index"].as_u64(), r["shard"]["count"].as_u64()), (Some(2), Some(2)));
+    assert_eq!(r["scenes"][0]["name"], "rr_guarded_hold");
+    let r = run(&[("JOB_COMPLETION_INDEX", "0"), ("MECHLAB_SHARD_COUNT", "2")], "k8s");
+    assert_eq!(r["scenes"][0]["name"], "rr_press_wall");
+    assert_eq!(r["scenes"].as_array().unwrap().len(), 1);
+    let r = run(&[("CI_NODE_INDEX", "2"), ("CI_NODE_TOTAL", "2")], "gitlab");
+    assert_eq!(r["shard"]["index"], 2);
+}
