@@ -291,6 +291,9 @@ fn host_name() -> Option<String> {
 /// Results (verdict and checks) go to stdout, one block per scene.
 struct Progress {
     quiet: bool,
+    /// Print each scene's verdict and checks on stdout (off for sweeps,
+    /// which print one table).
+    print: bool,
     bars: Option<(indicatif::MultiProgress, indicatif::ProgressBar)>,
     running: Mutex<BTreeMap<String, indicatif::ProgressBar>>,
 }
@@ -305,7 +308,7 @@ impl Progress {
             );
             (multi, overall)
         });
-        Progress { quiet, bars, running: Mutex::new(BTreeMap::new()) }
+        Progress { quiet, print: true, bars, running: Mutex::new(BTreeMap::new()) }
     }
 
     fn event(&self, e: Event) {
@@ -313,10 +316,14 @@ impl Progress {
             Event::Started { scene, number, total } => match &self.bars {
                 Some((multi, _)) => {
                     let b = multi.add(indicatif::ProgressBar::new(1000));
-                    b.set_style(
-                        indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {percent:>3}% {elapsed}")
-                            .expect("valid template"),
-                    );
+                    // Arm and contact runners report their fraction done; the
+                    // others show a spinner and the elapsed time.
+                    let reports = matches!(scenes::batch::kind(scene), "arm" | "contact");
+                    let template = if reports { "{msg:28} [{bar:40}] {percent:>3}% {elapsed}" } else { "{msg:28} {spinner} {elapsed}" };
+                    b.set_style(indicatif::ProgressStyle::with_template(template).expect("valid template"));
+                    if !reports {
+                        b.enable_steady_tick(std::time::Duration::from_millis(200));
+                    }
                     b.set_message(scene.name().to_string());
                     self.running.lock().expect("progress lock").insert(scene.name().to_string(), b);
                 }
@@ -332,7 +339,7 @@ impl Progress {
                 if let Some(b) = self.running.lock().expect("progress lock").remove(&outcome.name) {
                     b.finish_and_clear();
                 }
-                let text = outcome_text(outcome);
+                let text = if self.print { outcome_text(outcome) } else { String::new() };
                 if let Some(e) = &outcome.error {
                     // Errors go to stderr even with --quiet.
                     eprintln!("mechlab: error: scene {}: {e}", outcome.name);
@@ -471,4 +478,88 @@ impl RunArgs {
         }
         Wrap::parse_from(["mechlab"]).run
     }
+}
+
+/// `mechlab sweep`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Scene file or catalog scene name.
+    pub scene: String,
+    /// An axis: dotted path into the scene TOML and its values
+    /// (`--set task.force=8,10,12`, `--set environment.wall.friction=0.2,0.5`);
+    /// repeat for a grid. Adds to (or replaces) the scene's `[sweep]` table.
+    #[arg(long = "set", value_name = "PATH=V1,V2,…")]
+    pub set: Vec<String>,
+    /// A figure to tabulate and plot: a dotted path into summary.json
+    /// (`contact.force_rms_error`) or a check name (repeatable; default:
+    /// the scene's `[sweep] metrics`, else every check).
+    #[arg(long = "metric")]
+    pub metrics: Vec<String>,
+    /// Output root; the sweep goes to `<out>/<scene>-sweep/`.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Skip rendering frames.
+    #[arg(long)]
+    pub no_frames: bool,
+    /// Points run in parallel (default: the number of cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Catalog folder for a scene name.
+    #[arg(long)]
+    pub catalog: Option<PathBuf>,
+    /// No progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+/// `mechlab sweep SCENE --set PATH=V1,V2 …`: every grid point a full run in
+/// `<out>/<scene>-sweep/p<iii>/`, then `table.{csv,json,md}`, `plots/` and
+/// `results.json` there. Exit status as for `run`.
+pub fn sweep(args: &SweepArgs) -> Result<u8> {
+    use scenes::sweep::{Axis, Sweep};
+    let started_at =
+        scenes::results::rfc3339_utc(SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs()));
+    let clock = Instant::now();
+    let sel = Selection { scenes: vec![args.scene.clone()], tags: vec![], catalog: args.catalog.clone() };
+    let catalog = if needs_catalog(&sel) { scenes::catalog::locate(sel.catalog.as_deref())? } else { PathBuf::new() };
+    let file = scenes::catalog::select(&sel.scenes, &catalog)?;
+    ensure!(file.len() == 1, "sweep takes one scene; `{}` selects {}", args.scene, file.len());
+    let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
+    let sw = Sweep::load(&file[0], &axes, &args.metrics)?;
+    let points = sw.points();
+    // Every point is built and validated before any runs.
+    let items: Vec<WorkItem> = points
+        .iter()
+        .enumerate()
+        .map(|(i, v)| sw.scene(i, v).map(|scene| WorkItem { scene, position: i }))
+        .collect::<Result<_, _>>()?;
+    let dir = args.out.join(format!("{}-sweep", sw.name()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    ensure!(jobs >= 1, "--jobs 0: give at least 1");
+    let opts = BatchOptions { out: dir.clone(), frames: !args.no_frames, jobs, fail_fast: false };
+    let mut progress = Progress::new(items.len(), args.quiet);
+    progress.print = false;
+    let outcomes = scenes::batch::run_batch(&items, &opts, &|e| progress.event(e));
+    progress.done();
+    let (metrics, rows) = scenes::sweep::rows(&sw, &points, &outcomes, &dir)?;
+    scenes::sweep::write_table(&dir, &sw.axes, &metrics, &rows)?;
+    scenes::sweep::write_plots(&dir, &sw.name(), &sw.axes, &metrics, &rows)?;
+    let results = RunResults {
+        schema_version: SCHEMA_VERSION,
+        mechlab_version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: option_env!("MECHLAB_GIT_COMMIT").map(str::to_string),
+        host: host_name(),
+        started_at,
+        wall_time_s: clock.elapsed().as_secs_f64(),
+        input_fingerprint: sw.fingerprint(),
+        work_list_len: items.len(),
+        shard: None,
+        totals: RunResults::totals(&outcomes),
+        scenes: outcomes,
+    };
+    results.write(&dir)?;
+    print!("{}", std::fs::read_to_string(dir.join("table.md")).unwrap_or_default());
+    println!("→ {} ({} points in {:.2} s)", dir.display(), items.len(), results.wall_time_s);
+    Ok(results.exit_code())
 }

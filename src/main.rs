@@ -33,6 +33,8 @@ enum Command {
     List(batch_cli::ListArgs),
     /// Merge the outputs of `run --shard K/N` into one results.json, report and JUnit file.
     Merge(batch_cli::MergeArgs),
+    /// Run a scene over a grid of parameter values (--set PATH=V1,V2 or its [sweep] table); one table and plots.
+    Sweep(batch_cli::SweepArgs),
     /// Evaluate a model at given joint values and print JSON.
     Eval(eval::EvalArgs),
     /// Run one contact scene with several controllers; write a comparison table, plots and frame strips.
@@ -74,6 +76,7 @@ fn dispatch(command: Option<Command>) -> Result<u8> {
         Some(Command::Check(args)) => batch_cli::check(&args),
         Some(Command::List(args)) => batch_cli::list(&args),
         Some(Command::Merge(args)) => batch_cli::merge(&args),
+        Some(Command::Sweep(args)) => batch_cli::sweep(&args),
         Some(Command::Compare(args)) => compare(&args).map(|()| 0),
         Some(Command::Eval(args)) => match eval::run(&args) {
             Ok(json) => {

@@ -339,3 +339,73 @@ fn shard_comes_from_the_scheduler_environment() {
     let r = run(&[("CI_NODE_INDEX", "2"), ("CI_NODE_TOTAL", "2")], "gitlab");
     assert_eq!(r["shard"]["index"], 2);
 }
+
+#[test]
+fn a_3x3_sweep_writes_9_runs_and_a_table_whose_rows_match_each_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mechlab(
+        &[
+            "sweep",
+            "rr_press_wall",
+            "--set",
+            "task.force=8,10,12",
+            "--set",
+            "environment.wall.friction=0.2,0.5,0.8",
+            "--metric",
+            "contact.force_target",
+            "--metric",
+            "contact.force_rms_error",
+            "--metric",
+            "max_force_steady_error",
+            "--no-frames",
+            "--quiet",
+            "--out",
+            "o",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let sweep = dir.path().join("o/rr_press_wall-sweep");
+    let csv = std::fs::read_to_string(sweep.join("table.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "point,task.force,environment.wall.friction,verdict,contact.force_target,contact.force_rms_error,max_force_steady_error"
+    );
+    assert_eq!(lines.len(), 10, "{csv}");
+    let mut rms = Vec::new();
+    for (i, line) in lines[1..].iter().enumerate() {
+        let c: Vec<&str> = line.split(',').collect();
+        let point = format!("p{i:03}");
+        assert_eq!(c[0], point);
+        // First axis slowest.
+        assert_eq!(c[1], ["8", "10", "12"][i / 3]);
+        assert_eq!(c[2], ["0.2", "0.5", "0.8"][i % 3]);
+        let summary: Value = serde_json::from_str(&std::fs::read_to_string(sweep.join(&point).join("summary.json")).unwrap()).unwrap();
+        assert!(sweep.join(&point).join("log.csv").is_file());
+        // The edit reached the run: its force target is the point's value.
+        assert_eq!(summary["contact"]["force_target"].as_f64(), Some(c[1].parse::<f64>().unwrap()));
+        assert_eq!(c[3], if summary["passed"] == true { "pass" } else { "fail" });
+        assert_eq!(c[5].parse::<f64>().unwrap(), summary["contact"]["force_rms_error"].as_f64().unwrap());
+        let steady = summary["checks"].as_array().unwrap().iter().find(|x| x["name"] == "max_force_steady_error").unwrap();
+        assert_eq!(c[6].parse::<f64>().unwrap(), steady["value"].as_f64().unwrap());
+        rms.push(c[5].to_string());
+    }
+    rms.sort();
+    rms.dedup();
+    assert!(rms.len() > 1, "every point gave the same force error: the edits did nothing");
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(sweep.join("table.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().unwrap().len(), 9);
+    assert_eq!(json[4]["values"]["environment.wall.friction"], 0.5);
+    for m in ["contact_force_target", "contact_force_rms_error", "max_force_steady_error"] {
+        assert!(sweep.join("plots").join(format!("{m}.png")).is_file(), "{m}");
+    }
+    assert_eq!(results(&sweep)["scenes"].as_array().unwrap().len(), 9);
+
+    // A path the scene does not have is rejected by the scene's own
+    // validation, before anything runs.
+    let o = mechlab(&["sweep", "rr_press_wall", "--set", "task.forse=1,2", "--no-frames", "--out", "bad"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("forse"), "{}", text(&o));
+    assert!(!dir.path().join("bad").exists());
+}

@@ -181,7 +181,22 @@ pub enum AnyScene {
 impl AnyScene {
     /// Reads and validates a scene file of any kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
-        let text = crate::error::read_text(path)?;
+        AnyScene::parse(&crate::error::read_text(path)?, path)
+    }
+
+    /// Parses and validates scene text of any kind (`path` names it in
+    /// errors and anchors relative model paths). A top-level `[sweep]`
+    /// table ([`crate::sweep`]) is set aside: the scene is the base point.
+    pub fn parse(text: &str, path: &Path) -> Result<AnyScene, SceneError> {
+        let stripped;
+        let text = match text.parse::<toml::Table>() {
+            Ok(mut t) if t.contains_key("sweep") => {
+                t.remove("sweep");
+                stripped = toml::to_string(&t).expect("a TOML table serialises");
+                stripped.as_str()
+            }
+            _ => text,
+        };
         if crate::redundancy::RedundancyScene::is_redundancy(&text) {
             crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
         } else if crate::hand::HandScene::is_hand(&text) {

@@ -25,6 +25,7 @@ pub mod results;
 pub mod runner;
 pub mod scene;
 pub mod shard;
+pub mod sweep;
 pub mod units;
 
 pub use error::{SceneError, SceneFile};

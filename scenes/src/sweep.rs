@@ -1,0 +1,431 @@
+//! Parameter sweeps: a grid of edits to one scene file, each point a full
+//! run with its own folder, one table (CSV, JSON, Markdown) with a row per
+//! point and the chosen metrics, and one overlaid plot per metric.
+//!
+//! An axis is a dotted path into the scene's TOML and its values, from
+//! `mechlab sweep SCENE --set task.force=8,10,12` or from a `[sweep]` table
+//! in the scene file (`"task.force" = [8.0, 10.0, 12.0]`, optional
+//! `metrics = [..]`). A path segment is a key; in an array of tables it is
+//! an index (`environment.box.0.friction`) or the `name` of an element
+//! (`environment.wall.friction` edits the box named `wall`). Each edit is
+//! applied to the TOML before parsing, so the scene's own validation
+//! checks every point. Points are the cartesian grid, first axis slowest;
+//! point i runs as scene `p<iii>` into `<out>/<scene>-sweep/p<iii>/`.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde_json::Value;
+use toml::{Table, Value as Toml};
+
+use crate::catalog::AnyScene;
+use crate::error::SceneError;
+use crate::output::{io_err, write_atomic};
+use crate::results::{SceneOutcome, Verdict};
+
+/// One swept parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Dotted path into the scene TOML, e.g. `controller.force.kf`.
+    pub path: String,
+    /// The values, in order.
+    pub values: Vec<Toml>,
+}
+
+impl Axis {
+    /// Parses `path=v1,v2,…` (`--set`); each value is a TOML value
+    /// (`100`, `0.5`, `"x"`, `[1.0, 2.0]`, `true`), split at top-level commas.
+    pub fn parse_set(s: &str) -> Result<Axis, String> {
+        let (path, list) = s.split_once('=').ok_or_else(|| format!("--set `{s}`: write PATH=V1,V2,…"))?;
+        let path = path.trim();
+        if path.is_empty() || path.split('.').any(str::is_empty) {
+            return Err(format!("--set `{s}`: `{path}` is not a dotted path such as task.force"));
+        }
+        let mut values = Vec::new();
+        for part in split_top_level(list) {
+            values.push(parse_value(part.trim()).map_err(|e| format!("--set {path}: `{}`: {e}", part.trim()))?);
+        }
+        if values.is_empty() {
+            return Err(format!("--set `{s}`: give at least one value"));
+        }
+        Ok(Axis { path: path.to_string(), values })
+    }
+}
+
+/// Splits at commas outside `[..]`, `{..}` and quotes.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut depth, mut quoted, mut start, mut out) = (0i32, false, 0usize, Vec::new());
+    for (i, c) in s.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            '[' | '{' if !quoted => depth += 1,
+            ']' | '}' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&s[start..]);
+    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
+}
+
+/// One TOML value from its text.
+fn parse_value(text: &str) -> Result<Toml, String> {
+    let t: Table = toml::from_str(&format!("v = {text}")).map_err(|e| e.message().to_string())?;
+    Ok(t["v"].clone())
+}
+
+/// A sweep: the base scene text and its axes.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The scene file.
+    pub path: PathBuf,
+    /// The scene as a TOML table, without its `[sweep]` table.
+    pub base: Table,
+    /// Axes, in grid order (first slowest).
+    pub axes: Vec<Axis>,
+    /// Figures to tabulate and plot (dotted paths into `summary.json`,
+    /// e.g. `contact.force_rms_error`, or check names); empty: every check.
+    pub metrics: Vec<String>,
+}
+
+impl Sweep {
+    /// Reads `path`; its `[sweep]` table (if any) gives axes and metrics,
+    /// then `set` axes are added (a `set` axis replaces a file axis of the same path).
+    pub fn load(path: &Path, set: &[Axis], metrics: &[String]) -> Result<Sweep, SceneError> {
+        let text = crate::error::read_text(path)?;
+        let mut base: Table = crate::error::parse_toml(&text, path)?;
+        let mut axes = Vec::new();
+        let mut file_metrics = Vec::new();
+        if let Some(sweep) = base.remove("sweep") {
+            let Toml::Table(t) = sweep else {
+                return Err(SceneError::invalid(path, "sweep", sweep, "must be a table of \"dotted.path\" = [values]"));
+            };
+            for (k, v) in t {
+                match (k.as_str(), v) {
+                    ("metrics", Toml::Array(a)) => {
+                        for m in a {
+                            match m {
+                                Toml::String(s) => file_metrics.push(s),
+                                other => return Err(SceneError::invalid(path, "sweep.metrics", other, "must be a list of strings")),
+                            }
+                        }
+                    }
+                    (_, Toml::Array(values)) if !values.is_empty() => axes.push(Axis { path: k, values }),
+                    (_, v) => {
+                        return Err(SceneError::invalid(path, &format!("sweep.\"{k}\""), v, "must be a non-empty list of values"));
+                    }
+                }
+            }
+        }
+        for a in set {
+            axes.retain(|x| x.path != a.path);
+            axes.push(a.clone());
+        }
+        if axes.is_empty() {
+            return Err(SceneError::invalid(path, "sweep", "(none)", "give axes with --set PATH=V1,V2 or a [sweep] table"));
+        }
+        let metrics = if metrics.is_empty() { file_metrics } else { metrics.to_vec() };
+        Ok(Sweep { path: path.to_path_buf(), base, axes, metrics })
+    }
+
+    /// Hash of the base scene, the axes and the mechlab version.
+    pub fn fingerprint(&self) -> String {
+        let text = format!("{}\n{:?}\n{}", toml::to_string(&self.base).unwrap_or_default(), self.axes, env!("CARGO_PKG_VERSION"));
+        crate::results::fnv1a64(text.as_bytes())
+    }
+
+    /// Name of the base scene.
+    pub fn name(&self) -> String {
+        self.base.get("name").and_then(Toml::as_str).unwrap_or("scene").to_string()
+    }
+
+    /// The grid: one list of values (one per axis) per point, first axis slowest.
+    pub fn points(&self) -> Vec<Vec<Toml>> {
+        let mut pts: Vec<Vec<Toml>> = vec![Vec::new()];
+        for a in &self.axes {
+            pts = pts.into_iter().flat_map(|p| a.values.iter().map(move |v| [p.clone(), vec![v.clone()]].concat())).collect();
+        }
+        pts
+    }
+
+    /// Point `i` as a scene: the edits applied, named `p<iii>`, parsed and
+    /// validated like any scene file (errors name the path and the point).
+    pub fn scene(&self, i: usize, values: &[Toml]) -> Result<AnyScene, SceneError> {
+        let mut doc = self.base.clone();
+        for (a, v) in self.axes.iter().zip(values) {
+            set_path(&mut doc, &a.path, v.clone())
+                .map_err(|rule| SceneError::invalid(&self.path, &a.path, v, rule))?;
+        }
+        doc.insert("name".into(), Toml::String(point_name(i)));
+        let text = toml::to_string(&doc).expect("a TOML table serialises");
+        AnyScene::parse(&text, &self.path)
+    }
+}
+
+/// `p000`, `p001`, …
+pub fn point_name(i: usize) -> String {
+    format!("p{i:03}")
+}
+
+/// Sets the dotted `path` in `doc` to `value` (see the module doc).
+fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
+    let segs: Vec<&str> = path.split('.').collect();
+    fn walk(v: &mut Toml, segs: &[&str], value: Toml, path: &str) -> Result<(), String> {
+        let (first, rest) = segs.split_first().expect("non-empty path");
+        match v {
+            Toml::Table(t) => {
+                if rest.is_empty() {
+                    t.insert(first.to_string(), value);
+                    return Ok(());
+                }
+                if let Some(child) = t.get_mut(*first) {
+                    return walk(child, rest, value, path);
+                }
+                // `environment.wall`: the element named `wall` of an array of tables.
+                for (_, child) in t.iter_mut() {
+                    if let Toml::Array(a) = child {
+                        if let Some(e) = a.iter_mut().find(|e| e.get("name").and_then(Toml::as_str) == Some(first)) {
+                            return walk(e, rest, value, path);
+                        }
+                    }
+                }
+                let mut fresh = Toml::Table(Table::new());
+                walk(&mut fresh, rest, value, path)?;
+                t.insert(first.to_string(), fresh);
+                Ok(())
+            }
+            Toml::Array(a) => {
+                if let Ok(i) = first.parse::<usize>() {
+                    let n = a.len();
+                    let e = a.get_mut(i).ok_or_else(|| format!("index {i} is past the {n} entries"))?;
+                    if rest.is_empty() {
+                        *e = value;
+                        return Ok(());
+                    }
+                    return walk(e, rest, value, path);
+                }
+                if let Some(e) = a.iter_mut().find(|e| e.get("name").and_then(Toml::as_str) == Some(first)) {
+                    return if rest.is_empty() { Err(format!("`{first}` names a table; add the key to set")) } else { walk(e, rest, value, path) };
+                }
+                // `environment.box.friction`: every element of the array of tables.
+                if a.iter().all(Toml::is_table) && !a.is_empty() {
+                    for e in a.iter_mut() {
+                        walk(e, segs, value.clone(), path)?;
+                    }
+                    return Ok(());
+                }
+                Err(format!("`{first}` is neither an index nor the name of an element"))
+            }
+            other => Err(format!("`{first}` is inside `{other}`, which is not a table")),
+        }
+    }
+    let mut root = Toml::Table(std::mem::take(doc));
+    let r = walk(&mut root, &segs, value, path);
+    if let Toml::Table(t) = root {
+        *doc = t;
+    }
+    r
+}
+
+/// One row of the sweep table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Point name (`p007`), also its folder.
+    pub point: String,
+    /// The axis values of the point, by axis path.
+    pub values: Vec<(String, Toml)>,
+    /// pass / fail / error.
+    pub verdict: Verdict,
+    /// The metrics (in the sweep's order); `None` when absent or not finite.
+    pub metrics: Vec<(String, Option<f64>)>,
+}
+
+/// The figure `metric` of a summary: a dotted path into `summary.json`
+/// (`contact.force_rms_error`, `metrics.residual_rms`) or a check name.
+pub fn metric(summary: &Value, metric: &str) -> Option<f64> {
+    let by_path = metric.split('.').try_fold(summary, |v, k| v.get(k)).and_then(Value::as_f64);
+    by_path.or_else(|| {
+        summary["checks"].as_array()?.iter().find(|c| c["name"] == metric).and_then(|c| c["value"].as_f64())
+    })
+}
+
+/// The table rows from the outcomes of a sweep run into `dir`: each row's
+/// metrics read back from its point's `summary.json`.
+pub fn rows(sweep: &Sweep, points: &[Vec<Toml>], outcomes: &[SceneOutcome], dir: &Path) -> Result<(Vec<String>, Vec<Row>), SceneError> {
+    let mut metrics = sweep.metrics.clone();
+    let mut out = Vec::new();
+    for (i, values) in points.iter().enumerate() {
+        let name = point_name(i);
+        let o = outcomes.iter().find(|o| o.name == name);
+        let summary: Option<Value> = match o.and_then(|o| o.out_dir.as_ref()) {
+            Some(d) => {
+                let p = dir.join(d).join("summary.json");
+                let text = crate::error::read_text(&p)?;
+                Some(serde_json::from_str(&text).map_err(|e| SceneError::Parse { path: p, message: e.to_string() })?)
+            }
+            None => None,
+        };
+        if metrics.is_empty() {
+            if let Some(s) = &summary {
+                metrics = s["checks"].as_array().into_iter().flatten().filter_map(|c| c["name"].as_str().map(String::from)).collect();
+            }
+        }
+        out.push((name, values.clone(), o.map_or(Verdict::Error, |o| o.verdict), summary));
+    }
+    let rows = out
+        .into_iter()
+        .map(|(point, values, verdict, summary)| Row {
+            point,
+            values: sweep.axes.iter().map(|a| a.path.clone()).zip(values).collect(),
+            verdict,
+            metrics: metrics
+                .iter()
+                .map(|m| (m.clone(), summary.as_ref().and_then(|s| metric(s, m)).filter(|x| x.is_finite())))
+                .collect(),
+        })
+        .collect();
+    Ok((metrics, rows))
+}
+
+fn cell(v: &Toml) -> String {
+    match v {
+        Toml::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn num(x: Option<f64>) -> String {
+    x.map_or(String::new(), |x| format!("{x}"))
+}
+
+/// Writes `table.csv`, `table.json` and `table.md` into `dir`.
+pub fn write_table(dir: &Path, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<(), SceneError> {
+    let verdict = |v: Verdict| match v {
+        Verdict::Pass => "pass",
+        Verdict::Fail => "fail",
+        Verdict::Error => "error",
+    };
+    let quote = |s: &str| if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() };
+    let header: Vec<String> = ["point".to_string()]
+        .into_iter()
+        .chain(axes.iter().map(|a| a.path.clone()))
+        .chain(["verdict".to_string()])
+        .chain(metrics.iter().cloned())
+        .collect();
+    let mut csv = header.iter().map(|h| quote(h)).collect::<Vec<_>>().join(",") + "\n";
+    let mut md = format!("| {} |\n|{}\n", header.join(" | "), "---|".repeat(header.len()));
+    let mut json = Vec::new();
+    for r in rows {
+        let mut cells = vec![r.point.clone()];
+        cells.extend(r.values.iter().map(|(_, v)| cell(v)));
+        cells.push(verdict(r.verdict).to_string());
+        cells.extend(r.metrics.iter().map(|(_, x)| num(*x)));
+        csv.push_str(&(cells.iter().map(|c| quote(c)).collect::<Vec<_>>().join(",") + "\n"));
+        md.push_str(&format!("| {} |\n", cells.join(" | ")));
+        let mut obj = serde_json::Map::new();
+        obj.insert("point".into(), r.point.clone().into());
+        let vals: serde_json::Map<String, Value> =
+            r.values.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v).expect("TOML value as JSON"))).collect();
+        obj.insert("values".into(), vals.into());
+        obj.insert("verdict".into(), verdict(r.verdict).into());
+        let ms: serde_json::Map<String, Value> = r.metrics.iter().map(|(k, x)| (k.clone(), serde_json::json!(x))).collect();
+        obj.insert("metrics".into(), ms.into());
+        json.push(Value::Object(obj));
+    }
+    write_atomic(&dir.join("table.csv"), csv.as_bytes())?;
+    write_atomic(&dir.join("table.md"), md.as_bytes())?;
+    let j = serde_json::to_string_pretty(&json).expect("table serialises");
+    write_atomic(&dir.join("table.json"), format!("{j}\n").as_bytes())
+}
+
+/// One plot per metric in `dir/plots/`: the metric against the first
+/// numeric axis, one overlaid series per combination of the other axes.
+pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<usize, SceneError> {
+    let Some(xi) = axes.iter().position(|a| a.values.iter().all(|v| v.as_float().or(v.as_integer().map(|i| i as f64)).is_some())) else {
+        return Ok(0);
+    };
+    let as_f = |v: &Toml| v.as_float().or(v.as_integer().map(|i| i as f64)).expect("numeric axis");
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots).map_err(io_err(&plots))?;
+    let mut written = 0;
+    for (mi, m) in metrics.iter().enumerate() {
+        // Group rows by the values of the other axes (in first-seen order).
+        let mut groups: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+        for r in rows {
+            let key: Vec<String> =
+                r.values.iter().enumerate().filter(|(j, _)| *j != xi).map(|(_, (k, v))| format!("{k} = {}", cell(v))).collect();
+            let key = if key.is_empty() { m.clone() } else { key.join(", ") };
+            let Some(y) = r.metrics[mi].1 else { continue };
+            match groups.iter_mut().find(|g| g.0 == key) {
+                Some(g) => {
+                    g.1.push(as_f(&r.values[xi].1));
+                    g.2.push(y);
+                }
+                None => groups.push((key, vec![as_f(&r.values[xi].1)], vec![y])),
+            }
+        }
+        if groups.is_empty() {
+            continue;
+        }
+        let unit = crate::units::of(m);
+        let mut plot = renders::plot::LinePlot::new(format!("{name}: {m} over {}", axes[xi].path), (&axes[xi].path, ""), (m, unit));
+        for (key, x, y) in groups {
+            plot = plot.series(renders::plot::Series::new(key, x, y));
+        }
+        let file = m.replace(['[', ']', '.', '/'], "_");
+        for ext in ["png", "svg"] {
+            let p = plots.join(format!("{file}.{ext}"));
+            plot.save(&p).map_err(|source| SceneError::Plot { scene: name.into(), plot: format!("{file}.{ext}"), source })?;
+        }
+        written += 1;
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn set_parses_lists_and_paths_reach_named_and_indexed_tables() {
+        let a = Axis::parse_set("controller.force.kf=[0.5, 1.0],[2.0]").unwrap();
+        assert_eq!(a.values.len(), 2);
+        assert_eq!(a.values[1], Toml::Array(vec![Toml::Float(2.0)]));
+        let b = Axis::parse_set("task.force=8,10.5,\"x,y\"").unwrap();
+        assert_eq!(b.values, vec![Toml::Integer(8), Toml::Float(10.5), Toml::String("x,y".into())]);
+        assert!(Axis::parse_set("task..force=1").is_err() && Axis::parse_set("task.force").is_err());
+
+        let mut doc: Table = toml::from_str(
+            "[environment]\n[[environment.box]]\nname = \"wall\"\nfriction = 0.5\n[[environment.box]]\nname = \"floor\"\nfriction = 0.1\n",
+        )
+        .unwrap();
+        set_path(&mut doc, "environment.wall.friction", Toml::Float(0.9)).unwrap();
+        set_path(&mut doc, "environment.box.1.friction", Toml::Float(0.2)).unwrap();
+        set_path(&mut doc, "controller.force.kf", Toml::Float(3.0)).unwrap();
+        let boxes = doc["environment"]["box"].as_array().unwrap();
+        assert_eq!(boxes[0]["friction"].as_float(), Some(0.9));
+        assert_eq!(boxes[1]["friction"].as_float(), Some(0.2));
+        assert_eq!(doc["controller"]["force"]["kf"].as_float(), Some(3.0));
+        set_path(&mut doc, "environment.box.friction", Toml::Float(0.7)).unwrap();
+        assert!(doc["environment"]["box"].as_array().unwrap().iter().all(|b| b["friction"].as_float() == Some(0.7)));
+        assert!(set_path(&mut doc, "environment.box.5.friction", Toml::Float(0.7)).unwrap_err().contains("past"));
+    }
+
+    #[test]
+    fn the_grid_is_cartesian_with_the_first_axis_slowest() {
+        let s = Sweep {
+            path: "x.toml".into(),
+            base: Table::new(),
+            axes: vec![Axis::parse_set("a=1,2").unwrap(), Axis::parse_set("b=10,20,30").unwrap()],
+            metrics: vec![],
+        };
+        let p = s.points();
+        assert_eq!(p.len(), 6);
+        assert_eq!(p[0], vec![Toml::Integer(1), Toml::Integer(10)]);
+        assert_eq!(p[2], vec![Toml::Integer(1), Toml::Integer(30)]);
+        assert_eq!(p[3], vec![Toml::Integer(2), Toml::Integer(10)]);
+    }
+}
