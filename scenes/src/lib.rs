@@ -12,6 +12,7 @@
 //! [`figures`] is the figure book: a checked, slide-ready figure for every
 //! section of the book, each made by a file under `scenes/figures/`.
 
+pub mod batch;
 pub mod catalog;
 pub mod chapter7;
 pub mod compare;
@@ -24,8 +25,12 @@ pub mod hand;
 pub mod model_file;
 pub mod output;
 pub mod redundancy;
+pub mod results;
 pub mod runner;
 pub mod scene;
+pub mod shard;
+pub mod sweep;
+pub mod units;
 
 pub use error::{SceneError, SceneFile};
 pub use runner::{run_scene, RunOptions, SceneSummary};
