@@ -1,7 +1,9 @@
-//! `mechlab eval MODEL --q Q [--qd QD] [--qdd QDD] [--what LIST]`: evaluates
-//! kinematic quantities of a model at one configuration and returns them as
-//! one JSON object (keys = the requested names). Parsing and JSON only; the
-//! mechanics live in the `mechanics` crate.
+//! `mechlab eval MODEL --q Q [--qd QD] [--qdd QDD] [--what LIST]
+//! [--tip LINK] [--root LINK] [--package-path DIR] [--lock JOINT=POS]`:
+//! evaluates kinematic quantities of a model at one configuration and returns
+//! them as one JSON object (keys = the requested names) on stdout; import
+//! warnings (skipped meshes, joints without limits) go to stderr. Parsing and
+//! JSON only; the mechanics live in the `mechanics` crate.
 
 use anyhow::{bail, Context, Result};
 use mechanics::chain::{builtins, Data, Model};
@@ -52,16 +54,62 @@ pub struct EvalArgs {
     /// potential, total \[J\]). Missing --qd/--qdd default to zeros.
     #[arg(long, default_value = "fk")]
     pub what: String,
+    /// URDF: tip link of the chain (its frame is the hand), required when the tree branches.
+    #[arg(long)]
+    pub tip: Option<String>,
+    /// URDF: root link of the chain (default: the tree's root).
+    #[arg(long)]
+    pub root: Option<String>,
+    /// URDF: folder searched for `package://` packages before ROS_PACKAGE_PATH
+    /// and AMENT_PREFIX_PATH (repeatable).
+    #[arg(long = "package-path")]
+    pub package_path: Vec<std::path::PathBuf>,
+    /// URDF: position of an off-chain moving joint, `JOINT=POS` [rad or m]
+    /// (repeatable; default 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub lock: Vec<String>,
 }
 
-/// Loads a builtin by name, or a model file by path (`.urdf`, `.toml`).
-fn load_model(spec: &str) -> Result<Model> {
+/// The URDF import options of `args`, with `ROS_PACKAGE_PATH` and
+/// `AMENT_PREFIX_PATH` read from the environment here (the library reads none).
+fn urdf_options(args: &EvalArgs) -> Result<mechanics::urdf::UrdfOptions> {
+    let locked = args
+        .lock
+        .iter()
+        .map(|s| {
+            let (name, q) = s.split_once('=').with_context(|| format!("--lock `{s}`: expected JOINT=POSITION"))?;
+            let q: f64 = q.trim().parse().with_context(|| format!("--lock `{s}`: `{q}` is not a number"))?;
+            Ok((name.trim().to_string(), q))
+        })
+        .collect::<Result<_>>()?;
+    let env = |k: &str| std::env::var(k).ok();
+    Ok(mechanics::urdf::UrdfOptions {
+        root: args.root.clone(),
+        tip: args.tip.clone(),
+        locked,
+        packages: mechanics::package::PackagePaths::explicit(args.package_path.clone())
+            .with_env(env("ROS_PACKAGE_PATH").as_deref(), env("AMENT_PREFIX_PATH").as_deref()),
+    })
+}
+
+/// Loads a builtin by name, or a model file by path (`.urdf`, `.toml`);
+/// URDF import warnings are printed on stderr.
+fn load_model(args: &EvalArgs) -> Result<Model> {
+    let spec = args.model.as_str();
+    let lower = spec.to_ascii_lowercase();
+    let urdf_only = args.tip.is_some() || args.root.is_some() || !args.package_path.is_empty() || !args.lock.is_empty();
+    if urdf_only && !lower.ends_with(".urdf") {
+        bail!("--tip, --root, --package-path and --lock apply to a .urdf MODEL only (got `{spec}`)");
+    }
     if let Some(m) = builtins::by_name(spec) {
         return Ok(m);
     }
-    let lower = spec.to_ascii_lowercase();
     if lower.ends_with(".urdf") {
-        return mechanics::urdf::from_urdf_file(spec).with_context(|| format!("MODEL `{spec}`"));
+        let imp = mechanics::urdf::load_urdf(spec, &urdf_options(args)?).with_context(|| format!("MODEL `{spec}`"))?;
+        for w in &imp.warnings {
+            eprintln!("mechlab eval: warning: {w}");
+        }
+        return Ok(imp.model);
     }
     if lower.ends_with(".toml") {
         return scenes::model_file::load_model(std::path::Path::new(spec)).with_context(|| format!("MODEL `{spec}`"));
@@ -101,7 +149,7 @@ fn rows<J: std::ops::Index<(usize, usize), Output = f64>>(j: &J, ncols: usize) -
 /// Runs `mechlab eval`: the JSON object with one key per `--what` entry, or
 /// an error naming the bad input (the caller prints it on stderr, exit 2).
 pub fn run(args: &EvalArgs) -> Result<Value> {
-    let model = load_model(&args.model)?;
+    let model = load_model(args)?;
     let n = model.dof();
     let q = parse_vector("--q", &args.q, n)?;
     // q̇ and q̈ are checked now so that bad input fails early, whatever is asked.
@@ -160,7 +208,18 @@ mod tests {
     use super::*;
 
     fn args(model: &str, q: &str, what: &str) -> EvalArgs {
-        EvalArgs { model: model.into(), q: q.into(), qd: None, qdd: None, tau: None, what: what.into() }
+        EvalArgs {
+            model: model.into(),
+            q: q.into(),
+            qd: None,
+            qdd: None,
+            tau: None,
+            what: what.into(),
+            tip: None,
+            root: None,
+            package_path: Vec::new(),
+            lock: Vec::new(),
+        }
     }
 
     #[test]

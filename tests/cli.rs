@@ -71,3 +71,39 @@ fn no_gpu_adapter_exits_2_with_the_packages_to_install_and_writes_no_scene() {
         .unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn eval_urdf_tree_needs_tip_prints_pure_json_and_warnings_on_stderr() {
+    let dir = std::env::temp_dir().join(format!("mechlab-cli-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("ws/my_arm")).unwrap();
+    std::fs::write(dir.join("ws/my_arm/package.xml"), "<package><name>arm_pkg</name></package>").unwrap();
+    std::fs::write(dir.join("ws/my_arm/box.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let inertial = r#"<inertial><origin xyz="0.2 0 0"/><mass value="2"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#;
+    let urdf = format!(
+        r#"<robot name="t"><link name="base"/><link name="l1">{inertial}<collision><geometry><mesh filename="package://arm_pkg/box.obj"/></geometry></collision><collision><geometry><mesh filename="package://gone/x.stl"/></geometry></collision></link><link name="tool0"/><link name="cam"/>
+        <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="t" type="fixed"><parent link="l1"/><child link="tool0"/><origin xyz="0.5 0 0"/></joint>
+        <joint name="c" type="fixed"><parent link="l1"/><child link="cam"/></joint></robot>"#
+    );
+    std::fs::write(dir.join("t.urdf"), urdf).unwrap();
+    let out = mechlab(&["eval", "t.urdf", "--q", "0", "--what", "fk"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("candidate tips: tool0 (1 joints), cam (1 joints)"), "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["eval", "t.urdf", "--tip", "tool0", "--q", "0", "--what", "fk,gravity"])
+        .env("ROS_PACKAGE_PATH", dir.join("ws"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is pure JSON");
+    assert!((v["fk"][0][3].as_f64().unwrap() - 0.5).abs() < 1e-15, "hand = tool0: {v}");
+    // |g| = m g x_c about y (gravity 9.81 m/s² along −z, COM at x = 0.2 m).
+    assert!((v["gravity"][0].as_f64().unwrap().abs() - 2.0 * 9.81 * 0.2).abs() < 1e-12, "{v}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("warning") && err.contains("package `gone` not found") && !err.contains("arm_pkg"), "{err}");
+    let out = mechlab(&["eval", "puma560", "--tip", "x", "--q", "0,0,0,0,0,0"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,29 +1,51 @@
-//! URDF import of serial chains (§3.1 general joint placement): revolute,
-//! continuous and prismatic joints become [`Placement::Origin`] joints; fixed
-//! joints are merged into their parent (transforms folded into the next
-//! joint's origin or the tool, inertials lumped into the parent link); a
-//! branching tree or a closed loop is refused with the link it happens at.
+//! URDF import (§3.1 general joint placement): a robot tree becomes the
+//! serial chain from a root link to a chosen tip link.
 //!
-//! The root link's frame is the reference frame (base = identity); links fixed
-//! to the root carry no dynamics and their inertials are dropped.
-//!
-//! Each link's `<collision>` shapes (box, cylinder, capsule, sphere, and STL
-//! meshes, binary or ASCII, with their scale) become its
-//! [`crate::chain::LinkGeometry`] in the link frame; those of
-//! fixed child links move into the parent with the fixed transform. Mesh
-//! files are found relative to the URDF file (`file://` accepted); a
-//! `package://` path, a mesh read from a string, or a non-STL mesh is an error
-//! that names the link and file.
+//! - **Chain.** The chain is the path root → tip ([`UrdfOptions::root`],
+//!   [`UrdfOptions::tip`]); revolute, continuous and prismatic joints on it
+//!   become [`Placement::Origin`] joints, fixed joints on it are folded (their
+//!   transform into the next joint's origin or the tool, their link's inertial
+//!   and geometry into the parent link). Without a tip, the one leaf link with
+//!   a moving joint on its path is the tip; if there are several, the error
+//!   lists them ([`UrdfError::NoTip`]). The tip link's frame is the hand Σe.
+//! - **Off-chain branches.** A branch hanging off a chain link (a fixed
+//!   `tool0` frame, a camera, a gripper's fingers) is folded into that link:
+//!   fixed joints as they are, moving joints locked at a position
+//!   ([`UrdfOptions::locked`], default 0; a mimic joint follows its locked
+//!   leader, q = multiplier · q_leader + offset). Locked joints are listed in
+//!   [`Model::locked_joints`]. Branches fixed to the root move into
+//!   [`Model::base_geometry`] (their mass is carried by the fixed base).
+//! - **Named frames.** Every link of the used tree is a [`Model::frames`]
+//!   entry (its pose in the chain link it is fixed to), so `tool0`, `flange`
+//!   or a sensor link can be asked for by name.
+//! - **Mimic joints on the chain are refused** ([`UrdfError::MimicOnChain`]):
+//!   a coupled joint has no coordinate of its own, which the chain's one
+//!   q per joint cannot express; choose a tip whose path avoids it.
+//! - **Geometry.** Each link's `<collision>` shapes (box, cylinder, capsule,
+//!   sphere, and meshes — STL, OBJ, COLLADA — with their `scale`) become its
+//!   [`crate::chain::LinkGeometry`]. Mesh URLs are resolved by
+//!   [`crate::package::PackagePaths`] (`package://`, `file://`, relative to the
+//!   URDF file). A mesh that cannot be found or read, and a degenerate shape
+//!   (zero radius, zero-size box), is skipped with a warning
+//!   ([`UrdfImport::warnings`]): geometry never blocks the kinematics and
+//!   dynamics. `<visual>` elements are not read (drawing uses the collision
+//!   shapes).
+//! - **Limits and dynamics.** `<limit lower upper velocity effort>` become
+//!   [`Limits`] (a revolute joint without `<limit>` gets a warning);
+//!   `<dynamics damping friction>` become [`Friction`] (viscous, Coulomb).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use nalgebra::{Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Unit, Vector3};
 use thiserror::Error;
 
-use crate::chain::{Friction, Geometry, Inertial, Joint, JointKind, Limits, LinkGeometry, Model, Placement};
+use crate::chain::{
+    Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Model, Placement,
+};
 use crate::error::ModelError;
-use crate::transforms::{rot_from_rpy, Rpy, Transform};
+use crate::package::PackagePaths;
+use crate::transforms::{rot_from_angle_axis, rot_from_rpy, Rpy, Transform};
 
 /// Why a URDF could not be turned into a serial-chain [`Model`].
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -36,24 +58,68 @@ pub enum UrdfError {
         /// The parser's message.
         message: String,
     },
-    /// A link has more than one child joint: the robot is a tree, not a chain.
-    #[error("link `{link}` has {} child joints ({}): a branching tree is not a serial chain", joints.len(), joints.join(", "))]
-    Branching {
-        /// The link where the tree branches.
+    /// The tree has several leaf links with moving joints and no tip was chosen.
+    #[error("the robot tree branches below `{root}`: choose the tip link with --tip LINK (scene: mechanism.tip = \"LINK\"); candidate tips: {}", candidates.join(", "))]
+    NoTip {
+        /// The chain's root link.
+        root: String,
+        /// Candidate tips, each as `link (n joints)`.
+        candidates: Vec<String>,
+    },
+    /// `root` or `tip` names no link of the tree.
+    #[error("{option} link `{link}` is not in the robot; links: {}", links.join(", "))]
+    UnknownOptionLink {
+        /// `root` or `tip`.
+        option: &'static str,
+        /// The name given.
         link: String,
-        /// Its child joints.
-        joints: Vec<String>,
+        /// The robot's links.
+        links: Vec<String>,
+    },
+    /// The tip is not below the root, or the path holds no moving joint.
+    #[error("no serial chain from `{root}` to `{tip}`: {reason}")]
+    NoChain {
+        /// Root link.
+        root: String,
+        /// Tip link.
+        tip: String,
+        /// Why.
+        reason: String,
+    },
+    /// A mimic joint lies on the chain.
+    #[error("joint `{joint}` on the chain mimics `{leader}`: coupled (mimic) joints on the chain are not supported; choose a tip whose path avoids it")]
+    MimicOnChain {
+        /// The mimic joint.
+        joint: String,
+        /// The joint it follows.
+        leader: String,
+    },
+    /// An off-chain mimic joint follows a chain joint (it cannot be locked).
+    #[error("off-chain joint `{joint}` mimics chain joint `{leader}`: it cannot be locked while its leader moves; choose a tip whose path includes it or excludes `{leader}`")]
+    MimicOfChainJoint {
+        /// The mimic joint.
+        joint: String,
+        /// The chain joint it follows.
+        leader: String,
+    },
+    /// A locked position names no off-chain moving joint.
+    #[error("locked joint `{joint}`: {reason}")]
+    BadLock {
+        /// The name given.
+        joint: String,
+        /// Why.
+        reason: String,
     },
     /// A link is the child of several joints, or the joints form a cycle.
-    #[error("closed loop at link `{link}` (joints {}): only open serial chains are supported", joints.join(", "))]
+    #[error("closed loop at link `{link}` (joints {}): only open trees are supported", joints.join(", "))]
     ClosedLoop {
         /// A link on the loop.
         link: String,
         /// The joints involved.
         joints: Vec<String>,
     },
-    /// Not exactly one root link (a link that is no joint's child).
-    #[error("expected exactly one root link, found {}: [{}]", roots.len(), roots.join(", "))]
+    /// Not exactly one root link (a link that is no joint's child) and no root chosen.
+    #[error("expected exactly one root link, found {}: [{}]; choose one with --root LINK (scene: mechanism.root)", roots.len(), roots.join(", "))]
     Roots {
         /// The root links found.
         roots: Vec<String>,
@@ -74,89 +140,69 @@ pub enum UrdfError {
         /// Its URDF type.
         kind: String,
     },
-    /// A `<collision>` mesh could not be read.
-    #[error("link `{link}`: collision mesh `{file}`: {reason}")]
-    Mesh {
-        /// The link.
-        link: String,
-        /// The mesh file name as written in the URDF.
-        file: String,
-        /// Why, and what to do.
-        reason: String,
-    },
     /// The chain's parameters are invalid (the error names the joint and field).
     #[error(transparent)]
     Model(#[from] ModelError),
 }
 
-/// Reads a URDF file and builds its serial chain.
-pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
+/// Choices for turning a URDF tree into a chain (all optional).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct UrdfOptions {
+    /// Root link of the chain (default: the tree's root).
+    pub root: Option<String>,
+    /// Tip link of the chain, its frame the hand Σe (default: the only leaf
+    /// with a moving joint on its path).
+    pub tip: Option<String>,
+    /// Positions [rad or m] of off-chain moving joints (default 0; mimic
+    /// joints follow their leader).
+    pub locked: Vec<(String, f64)>,
+    /// Where `package://` URLs are looked for.
+    pub packages: PackagePaths,
+}
+
+/// A URDF imported as a chain, with what the import could not use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfImport {
+    /// The chain.
+    pub model: Model,
+    /// One line per thing skipped or assumed (unreadable mesh, degenerate
+    /// shape, revolute joint without limits, ignored links).
+    pub warnings: Vec<String>,
+}
+
+/// Reads a URDF file and builds its serial chain with `opts`.
+pub fn load_urdf(path: impl AsRef<Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path)
         .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
-    build(&robot, Some(path.parent().unwrap_or(Path::new("."))))
+    build(&robot, Some(path.parent().unwrap_or(Path::new("."))), opts)
 }
 
-/// Parses URDF text and builds its serial chain (meshes cannot be resolved:
-/// use [`from_urdf_file`] for a URDF with mesh collisions).
-pub fn from_urdf_str(text: &str) -> Result<Model, UrdfError> {
+/// Parses URDF text and builds its serial chain with `opts`; meshes are
+/// resolved relative to `dir` (without one, relative mesh paths are skipped
+/// with a warning).
+pub fn parse_urdf(text: &str, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| UrdfError::Parse { source_name: "<string>".into(), message: e.to_string() })?;
-    from_robot(&robot)
+    build(&robot, dir, opts)
 }
 
-/// The `<collision>` shapes of `link` in its frame; meshes are read relative
-/// to `dir` (the URDF file's folder).
-fn link_geometry(link: &urdf_rs::Link, dir: Option<&Path>) -> Result<Vec<LinkGeometry>, UrdfError> {
-    let mut out = Vec::with_capacity(link.collision.len());
-    for c in &link.collision {
-        let geometry = match &c.geometry {
-            urdf_rs::Geometry::Box { size } => Geometry::Box { size: Vector3::from(size.0) },
-            urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder { radius: *radius, length: *length },
-            urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule { radius: *radius, length: *length },
-            urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: *radius },
-            urdf_rs::Geometry::Mesh { filename, scale } => {
-                let err = |reason: String| UrdfError::Mesh { link: link.name.clone(), file: filename.clone(), reason };
-                if filename.starts_with("package://") {
-                    return Err(err("package:// paths cannot be resolved here: give the path relative to the URDF file".into()));
-                }
-                let Some(dir) = dir else {
-                    return Err(err("a URDF read from a string has no folder to find meshes in: read it from its file".into()));
-                };
-                let rel = filename.strip_prefix("file://").unwrap_or(filename);
-                if !rel.to_ascii_lowercase().ends_with(".stl") {
-                    return Err(err("only STL meshes are read: convert it to STL or give primitive <collision> shapes".into()));
-                }
-                let bytes = std::fs::read(dir.join(rel)).map_err(|e| err(format!("cannot read {}: {e}", dir.join(rel).display())))?;
-                let (mut vertices, triangles) = crate::stl::parse(&bytes).map_err(|e| err(e.to_string()))?;
-                let k = scale.map(|v| Vector3::from(v.0)).unwrap_or(Vector3::repeat(1.0));
-                for v in &mut vertices {
-                    *v = Point3::from(v.coords.component_mul(&k));
-                }
-                Geometry::Mesh { vertices, triangles }
-            }
-        };
-        let bad = |name: &str, v: f64| -> Result<(), UrdfError> {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(ModelError::InvalidParameter { name: format!("link {} collision {name}", link.name), value: v, rule: "must be > 0" }.into())
-            }
-        };
-        match &geometry {
-            Geometry::Box { size } => size.iter().try_for_each(|&v| bad("box size", v))?,
-            Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
-                bad("radius", *radius)?;
-                bad("length", *length)?;
-            }
-            Geometry::Sphere { radius } => bad("radius", *radius)?,
-            Geometry::Mesh { .. } => {}
-        }
-        out.push(LinkGeometry { origin: pose(&c.origin), geometry });
-    }
-    Ok(out)
+/// Reads a URDF file and builds its serial chain with default options
+/// (warnings dropped: use [`load_urdf`] to see them).
+pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
+    load_urdf(path, &UrdfOptions::default()).map(|i| i.model)
+}
+
+/// Parses URDF text and builds its serial chain with default options.
+pub fn from_urdf_str(text: &str) -> Result<Model, UrdfError> {
+    parse_urdf(text, None, &UrdfOptions::default()).map(|i| i.model)
+}
+
+/// Builds the serial chain of a parsed URDF robot with default options.
+pub fn from_robot(robot: &urdf_rs::Robot) -> Result<Model, UrdfError> {
+    build(robot, None, &UrdfOptions::default()).map(|i| i.model)
 }
 
 fn pose(p: &urdf_rs::Pose) -> Transform {
@@ -175,6 +221,10 @@ fn link_inertial(link: &urdf_rs::Link) -> Inertial {
 /// §6.1 lumps `other` (given in a frame placed at `t` in the link frame) into `acc`
 /// (parallel-axis theorem about the combined COM).
 fn merge_inertial(acc: &Inertial, t: &Transform, other: &Inertial) -> Inertial {
+    if acc.mass == 0.0 && acc.inertia == Matrix3::zeros() {
+        // Nothing to lump with: the other inertial, moved (exact at t = identity).
+        return Inertial::new(other.mass, t.transform_point(&other.com), t.rot * other.inertia * t.rot.transpose());
+    }
     let c2 = t.transform_point(&other.com);
     let i2 = t.rot * other.inertia * t.rot.transpose();
     let m = acc.mass + other.mass;
@@ -192,15 +242,165 @@ fn limit_or_inf(v: f64) -> f64 {
     }
 }
 
-/// Builds the serial chain of a parsed URDF robot (see the module doc for
-/// the rules; mesh collisions cannot be resolved without the file's folder:
-/// use [`from_urdf_file`]).
-pub fn from_robot(robot: &urdf_rs::Robot) -> Result<Model, UrdfError> {
-    build(robot, None)
+/// Reads one `<collision>` geometry; `Err` is the warning text (shape skipped).
+fn geometry(
+    link: &str,
+    g: &urdf_rs::Geometry,
+    dir: Option<&Path>,
+    packages: &PackagePaths,
+) -> Result<Geometry, String> {
+    let positive = |what: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("link `{link}`: collision {what} = {v} is not > 0: shape skipped"))
+        }
+    };
+    Ok(match g {
+        urdf_rs::Geometry::Box { size } => {
+            size.0.iter().try_for_each(|&v| positive("box size", v))?;
+            Geometry::Box { size: Vector3::from(size.0) }
+        }
+        urdf_rs::Geometry::Cylinder { radius, length } => {
+            positive("cylinder radius", *radius)?;
+            positive("cylinder length", *length)?;
+            Geometry::Cylinder { radius: *radius, length: *length }
+        }
+        urdf_rs::Geometry::Capsule { radius, length } => {
+            positive("capsule radius", *radius)?;
+            positive("capsule length", *length)?;
+            Geometry::Capsule { radius: *radius, length: *length }
+        }
+        urdf_rs::Geometry::Sphere { radius } => {
+            positive("sphere radius", *radius)?;
+            Geometry::Sphere { radius: *radius }
+        }
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let err = |reason: String| format!("link `{link}`: collision mesh `{filename}`: {reason}: shape skipped");
+            let is_relative = !filename.contains("://") && !Path::new(filename).is_absolute();
+            let base = match dir {
+                Some(d) => d,
+                None if is_relative => return Err(err("a URDF read from a string has no folder to find it in".into())),
+                None => Path::new("."),
+            };
+            let path = packages.resolve(filename, base).map_err(|e| err(e.to_string()))?;
+            let (mut vertices, triangles) = crate::mesh::read_mesh(&path).map_err(|e| err(e.to_string()))?;
+            let k = scale.map(|v| Vector3::from(v.0)).unwrap_or(Vector3::repeat(1.0));
+            for c in k.iter() {
+                positive("mesh scale", *c).map_err(|_| err(format!("scale {c} is not > 0")))?;
+            }
+            for v in &mut vertices {
+                *v = Point3::from(v.coords.component_mul(&k));
+            }
+            Geometry::Mesh { vertices, triangles }
+        }
+    })
+}
+
+/// Working state of one import.
+struct Builder<'a> {
+    robot: &'a urdf_rs::Robot,
+    links: HashMap<&'a str, &'a urdf_rs::Link>,
+    child_joints: HashMap<&'a str, Vec<usize>>,
+    dir: Option<&'a Path>,
+    opts: &'a UrdfOptions,
+    warnings: Vec<String>,
+    /// Chain joints (moving joints on the path), base to tip.
+    joints: Vec<Joint>,
+    base_geometry: Vec<LinkGeometry>,
+    frames: Vec<Frame>,
+    locked: Vec<LockedJoint>,
+}
+
+impl<'a> Builder<'a> {
+    /// The collision shapes of `link` placed by `t` (in the chain link it folds into).
+    fn shapes(&mut self, link: &urdf_rs::Link, t: &Transform) -> Vec<LinkGeometry> {
+        let mut out = Vec::with_capacity(link.collision.len());
+        for c in &link.collision {
+            match geometry(&link.name, &c.geometry, self.dir, &self.opts.packages) {
+                Ok(g) => out.push(LinkGeometry { origin: *t * pose(&c.origin), geometry: g }),
+                Err(w) => self.warnings.push(w),
+            }
+        }
+        out
+    }
+
+    /// Folds `link` (placed at `t` in chain link `idx`) into that link: a
+    /// named frame, its inertial and its shapes.
+    fn fold(&mut self, link: &urdf_rs::Link, idx: usize, t: &Transform) {
+        self.frames.push(Frame { name: link.name.clone(), link: idx, pose: *t });
+        let shapes = self.shapes(link, t);
+        if idx == 0 {
+            self.base_geometry.extend(shapes);
+        } else {
+            let j = &mut self.joints[idx - 1];
+            j.inertial = merge_inertial(&j.inertial, t, &link_inertial(link));
+            j.geometry.extend(shapes);
+        }
+    }
+
+    /// Total mass of `link` and every link below it \[kg\].
+    fn subtree_mass(&self, link: &str) -> f64 {
+        let own = self.links[link].inertial.mass.value;
+        own + self.child_joints.get(link).map_or(0.0, |ks| {
+            ks.iter().map(|&k| self.subtree_mass(&self.robot.joints[k].child.link)).sum::<f64>()
+        })
+    }
+
+    /// Folds the branch that joint `k` starts (its parent link at `t_parent`
+    /// in chain link `idx`), locking moving joints at `positions`.
+    fn fold_branch(&mut self, k: usize, idx: usize, t_parent: &Transform, positions: &HashMap<&str, f64>) -> Result<(), UrdfError> {
+        let j = &self.robot.joints[k];
+        let mut t = *t_parent * pose(&j.origin);
+        if let Some(kind) = moving_kind(j)? {
+            let q = positions[j.name.as_str()];
+            t = t * motion(j, kind, q)?;
+            let mass = self.subtree_mass(&j.child.link);
+            self.locked.push(LockedJoint { name: j.name.clone(), kind, position: q, link: idx, mass });
+        }
+        let child = self.links[j.child.link.as_str()];
+        self.fold(child, idx, &t);
+        for &c in self.child_joints.get(j.child.link.as_str()).cloned().unwrap_or_default().iter() {
+            self.fold_branch(c, idx, &t, positions)?;
+        }
+        Ok(())
+    }
+}
+
+/// The chain joint kind of a URDF joint, `None` for fixed.
+fn moving_kind(j: &urdf_rs::Joint) -> Result<Option<JointKind>, UrdfError> {
+    match j.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Ok(Some(JointKind::Revolute)),
+        urdf_rs::JointType::Prismatic => Ok(Some(JointKind::Prismatic)),
+        urdf_rs::JointType::Fixed => Ok(None),
+        ref other => Err(UrdfError::UnsupportedJoint { joint: j.name.clone(), kind: format!("{other:?}").to_lowercase() }),
+    }
 }
 
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(n > 0)` also rejects NaN
-fn build(robot: &urdf_rs::Robot, dir: Option<&Path>) -> Result<Model, UrdfError> {
+fn unit_axis(j: &urdf_rs::Joint) -> Result<Unit<Vector3<f64>>, UrdfError> {
+    let axis = Vector3::from(j.axis.xyz.0);
+    if !(axis.norm() > 0.0) || !axis.norm().is_finite() {
+        return Err(ModelError::InvalidParameter {
+            name: format!("joint {} axis", j.name),
+            value: axis.norm(),
+            rule: "must be a non-zero vector",
+        }
+        .into());
+    }
+    Ok(Unit::new_normalize(axis))
+}
+
+/// The joint's own motion at q: Rot(axis, q) or Trans(axis · q).
+fn motion(j: &urdf_rs::Joint, kind: JointKind, q: f64) -> Result<Transform, UrdfError> {
+    let axis = unit_axis(j)?;
+    Ok(match kind {
+        JointKind::Revolute => Transform::rotation(rot_from_angle_axis(&axis, q)),
+        JointKind::Prismatic => Transform::new(Matrix3::identity(), axis.into_inner() * q),
+    })
+}
+
+fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
     let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut parent_joint: HashMap<&str, Vec<usize>> = HashMap::new();
     let mut child_joints: HashMap<&str, Vec<usize>> = HashMap::new();
@@ -210,6 +410,7 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>) -> Result<Model, UrdfError>
                 return Err(UrdfError::UnknownLink { joint: j.name.clone(), link: l.clone() });
             }
         }
+        moving_kind(j)?;
         parent_joint.entry(j.child.link.as_str()).or_default().push(k);
         child_joints.entry(j.parent.link.as_str()).or_default().push(k);
     }
@@ -221,91 +422,237 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>) -> Result<Model, UrdfError>
             }
         }
     }
-    let roots: Vec<&str> =
-        robot.links.iter().map(|l| l.name.as_str()).filter(|n| !parent_joint.contains_key(n)).collect();
-    if roots.len() != 1 {
-        if roots.is_empty() {
-            let l = &robot.links[0].name;
-            return Err(UrdfError::ClosedLoop { link: l.clone(), joints: names(&parent_joint[l.as_str()]) });
+    let all_links = || robot.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>();
+    let check_link = |option: &'static str, name: &str| {
+        if links.contains_key(name) {
+            Ok(())
+        } else {
+            Err(UrdfError::UnknownOptionLink { option, link: name.to_string(), links: all_links() })
         }
-        return Err(UrdfError::Roots { roots: roots.iter().map(|s| s.to_string()).collect() });
+    };
+    let root: &str = match &opts.root {
+        Some(r) => {
+            check_link("root", r)?;
+            r.as_str()
+        }
+        None => {
+            let roots: Vec<&str> =
+                robot.links.iter().map(|l| l.name.as_str()).filter(|n| !parent_joint.contains_key(n)).collect();
+            match roots.as_slice() {
+                [one] => one,
+                [] => {
+                    let l = &robot.links[0].name;
+                    return Err(UrdfError::ClosedLoop { link: l.clone(), joints: names(&parent_joint[l.as_str()]) });
+                }
+                _ => return Err(UrdfError::Roots { roots: roots.iter().map(|s| s.to_string()).collect() }),
+            }
+        }
+    };
+
+    // The subtree below the root: every link once (a second visit is a cycle).
+    let mut subtree: Vec<&str> = vec![root];
+    let mut seen: HashSet<&str> = [root].into_iter().collect();
+    let mut moving_depth: HashMap<&str, usize> = [(root, 0)].into_iter().collect();
+    let mut i = 0;
+    while i < subtree.len() {
+        let l = subtree[i];
+        for &k in child_joints.get(l).map(Vec::as_slice).unwrap_or(&[]) {
+            let j = &robot.joints[k];
+            let c = j.child.link.as_str();
+            if !seen.insert(c) {
+                return Err(UrdfError::ClosedLoop { link: c.to_string(), joints: vec![j.name.clone()] });
+            }
+            let d = moving_depth[l] + usize::from(moving_kind(j)?.is_some());
+            moving_depth.insert(c, d);
+            subtree.push(c);
+        }
+        i += 1;
+    }
+    let mut warnings = Vec::new();
+    if seen.len() < robot.links.len() {
+        if opts.root.is_none() {
+            // One root reaches not every link: the others form a cycle.
+            let stray = robot.links.iter().find(|l| !seen.contains(l.name.as_str())).expect("a link outside the tree");
+            let joints = parent_joint.get(stray.name.as_str()).map(|ks| names(ks)).unwrap_or_default();
+            return Err(UrdfError::ClosedLoop { link: stray.name.clone(), joints });
+        }
+        let ignored: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).filter(|n| !seen.contains(n)).collect();
+        warnings.push(format!("links outside the subtree of root `{root}` are ignored: {}", ignored.join(", ")));
     }
 
-    let mut builder = Model::builder(robot.name.clone());
-    let mut joints: Vec<Joint> = Vec::new();
-    let mut pending = Transform::identity(); // fixed transform since the last movable link frame
-    let mut current = roots[0];
-    let mut visited: std::collections::HashSet<&str> = [current].into_iter().collect();
-    loop {
-        let ks = child_joints.get(current).map(Vec::as_slice).unwrap_or(&[]);
-        if ks.len() > 1 {
-            return Err(UrdfError::Branching { link: current.to_string(), joints: names(ks) });
-        }
-        let Some(&k) = ks.first() else { break };
-        let uj = &robot.joints[k];
-        if !visited.insert(uj.child.link.as_str()) {
-            return Err(UrdfError::ClosedLoop { link: current.to_string(), joints: vec![uj.name.clone()] });
-        }
-        let child = links[uj.child.link.as_str()];
-        let origin = pending * pose(&uj.origin);
-        let kind = match uj.joint_type {
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
-            urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
-            urdf_rs::JointType::Fixed => None,
-            ref other => {
-                return Err(UrdfError::UnsupportedJoint { joint: uj.name.clone(), kind: format!("{other:?}").to_lowercase() })
+    let tip: &str = match &opts.tip {
+        Some(t) => {
+            check_link("tip", t)?;
+            if !seen.contains(t.as_str()) {
+                return Err(UrdfError::NoChain {
+                    root: root.into(),
+                    tip: t.clone(),
+                    reason: "the tip is not below the root".into(),
+                });
             }
-        };
-        match kind {
+            t.as_str()
+        }
+        None => {
+            let leaves: Vec<&str> = subtree
+                .iter()
+                .copied()
+                .filter(|l| !child_joints.contains_key(l) && moving_depth[l] > 0)
+                .collect();
+            match leaves.as_slice() {
+                [one] => one,
+                [] => {
+                    return Err(UrdfError::NoChain { root: root.into(), tip: "-".into(), reason: "no moving joint below the root".into() })
+                }
+                _ => {
+                    let candidates = leaves.iter().map(|l| format!("{l} ({} joints)", moving_depth[l])).collect();
+                    return Err(UrdfError::NoTip { root: root.into(), candidates });
+                }
+            }
+        }
+    };
+    if moving_depth[tip] == 0 {
+        return Err(UrdfError::NoChain { root: root.into(), tip: tip.into(), reason: "the path has no moving joint".into() });
+    }
+
+    // The path root → tip, as joint indices.
+    let mut path: Vec<usize> = Vec::new();
+    let mut l = tip;
+    while l != root {
+        let k = parent_joint[l][0];
+        path.push(k);
+        l = robot.joints[k].parent.link.as_str();
+    }
+    path.reverse();
+    let on_path: HashSet<usize> = path.iter().copied().collect();
+    let chain_joint_names: HashSet<&str> =
+        path.iter().filter(|&&k| robot.joints[k].joint_type != urdf_rs::JointType::Fixed).map(|&k| robot.joints[k].name.as_str()).collect();
+
+    // Lock positions of the off-chain moving joints.
+    let off_moving: Vec<usize> = subtree
+        .iter()
+        .skip(1)
+        .map(|c| parent_joint[c][0])
+        .filter(|k| !on_path.contains(k) && robot.joints[*k].joint_type != urdf_rs::JointType::Fixed)
+        .collect();
+    let mut positions: HashMap<&str, f64> = HashMap::new();
+    for (name, q) in &opts.locked {
+        if chain_joint_names.contains(name.as_str()) {
+            return Err(UrdfError::BadLock { joint: name.clone(), reason: "is a joint of the chain (it moves)".into() });
+        }
+        if !off_moving.iter().any(|&k| robot.joints[k].name == *name) {
+            let avail: Vec<&str> = off_moving.iter().map(|&k| robot.joints[k].name.as_str()).collect();
+            return Err(UrdfError::BadLock {
+                joint: name.clone(),
+                reason: format!("not an off-chain moving joint; those are: [{}]", avail.join(", ")),
+            });
+        }
+        if !q.is_finite() {
+            return Err(UrdfError::BadLock { joint: name.clone(), reason: format!("position {q} is not finite") });
+        }
+        positions.insert(name.as_str(), *q);
+    }
+    let by_name: HashMap<&str, &urdf_rs::Joint> = robot.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+    for &k in &off_moving {
+        let j = &robot.joints[k];
+        if positions.contains_key(j.name.as_str()) {
+            continue;
+        }
+        // Follow mimic leaders (at most as many hops as joints).
+        let (mut scale, mut shift, mut cur) = (1.0, 0.0, j);
+        for _ in 0..robot.joints.len() {
+            let Some(m) = &cur.mimic else { break };
+            let Some(&leader) = by_name.get(m.joint.as_str()) else {
+                return Err(UrdfError::BadLock { joint: j.name.clone(), reason: format!("mimics unknown joint `{}`", m.joint) });
+            };
+            if chain_joint_names.contains(leader.name.as_str()) {
+                return Err(UrdfError::MimicOfChainJoint { joint: j.name.clone(), leader: leader.name.clone() });
+            }
+            shift += scale * m.offset.unwrap_or(0.0);
+            scale *= m.multiplier.unwrap_or(1.0);
+            cur = leader;
+            if let Some(&q) = positions.get(cur.name.as_str()) {
+                shift += scale * q;
+                break;
+            }
+        }
+        positions.insert(j.name.as_str(), shift); // q_leader = 0 unless given
+    }
+
+    let mut b = Builder {
+        robot,
+        links,
+        child_joints,
+        dir,
+        opts,
+        warnings,
+        joints: Vec::new(),
+        base_geometry: Vec::new(),
+        frames: Vec::new(),
+        locked: Vec::new(),
+    };
+    // Walk the path; after each link, fold its off-path branches.
+    let mut pending = Transform::identity(); // pose of the current link in the last chain link frame
+    let mut current = root;
+    let root_link = b.links[root];
+    b.frames.push(Frame { name: root.to_string(), link: 0, pose: Transform::identity() });
+    let shapes = b.shapes(root_link, &Transform::identity());
+    b.base_geometry.extend(shapes);
+    let mut step = 0;
+    loop {
+        let idx = b.joints.len();
+        for &k in b.child_joints.get(current).cloned().unwrap_or_default().iter() {
+            if !on_path.contains(&k) {
+                b.fold_branch(k, idx, &pending, &positions)?;
+            }
+        }
+        let Some(&k) = path.get(step) else { break };
+        step += 1;
+        let uj = &robot.joints[k];
+        let child = b.links[uj.child.link.as_str()];
+        let origin = pending * pose(&uj.origin);
+        match moving_kind(uj)? {
             None => {
                 pending = origin;
-                if let Some(last) = joints.last_mut() {
-                    last.inertial = merge_inertial(&last.inertial, &pending, &link_inertial(child));
-                    for g in link_geometry(child, dir)? {
-                        last.geometry.push(LinkGeometry { origin: pending * g.origin, geometry: g.geometry });
-                    }
-                }
+                b.fold(child, idx, &pending);
             }
             Some(kind) => {
-                let axis = Vector3::from(uj.axis.xyz.0);
-                if !(axis.norm() > 0.0) {
-                    return Err(ModelError::InvalidParameter {
-                        name: format!("joint {} axis", uj.name),
-                        value: axis.norm(),
-                        rule: "must be a non-zero vector",
-                    }
-                    .into());
+                if let Some(m) = &uj.mimic {
+                    return Err(UrdfError::MimicOnChain { joint: uj.name.clone(), leader: m.joint.clone() });
                 }
+                let axis = unit_axis(uj)?;
                 let l = &uj.limit;
                 let mut limits = Limits { velocity: limit_or_inf(l.velocity), effort: limit_or_inf(l.effort), ..Limits::default() };
-                if uj.joint_type != urdf_rs::JointType::Continuous && (l.lower != 0.0 || l.upper != 0.0) {
+                let continuous = uj.joint_type == urdf_rs::JointType::Continuous;
+                if !continuous && (l.lower != 0.0 || l.upper != 0.0) {
                     limits.lower = l.lower;
                     limits.upper = l.upper;
+                } else if !continuous {
+                    let what = if kind == JointKind::Revolute { "revolute" } else { "prismatic" };
+                    b.warnings.push(format!("joint `{}`: {what} without <limit lower upper>: no position limits", uj.name));
                 }
-                let friction = uj
-                    .dynamics
-                    .as_ref()
-                    .map(|d| Friction { viscous: d.damping, coulomb: d.friction })
-                    .unwrap_or_default();
-                joints.push(
-                    Joint::new(uj.name.clone(), kind, Placement::origin_axis(origin, axis))
+                let friction =
+                    uj.dynamics.as_ref().map(|d| Friction { viscous: d.damping, coulomb: d.friction }).unwrap_or_default();
+                b.joints.push(
+                    Joint::new(uj.name.clone(), kind, Placement::origin_axis(origin, axis.into_inner()))
                         .with_limits(limits)
-                        .with_friction(friction)
-                        .with_inertial(link_inertial(child))
-                        .with_geometry(link_geometry(child, dir)?),
+                        .with_friction(friction),
                 );
                 pending = Transform::identity();
+                b.fold(child, idx + 1, &pending);
             }
         }
         current = uj.child.link.as_str();
     }
-    if let Some(stray) = robot.links.iter().find(|l| !visited.contains(l.name.as_str())) {
-        // Every link has one parent and the root reaches none of these: they form a cycle.
-        let joints = parent_joint.get(stray.name.as_str()).map(|ks| names(ks)).unwrap_or_default();
-        return Err(UrdfError::ClosedLoop { link: stray.name.clone(), joints });
-    }
-    for j in joints {
+
+    let mut builder = Model::builder(robot.name.clone()).tool(pending).base_geometry(b.base_geometry);
+    for j in b.joints {
         builder = builder.joint(j);
     }
-    Ok(builder.tool(pending).build()?)
+    for f in b.frames {
+        builder = builder.frame(f);
+    }
+    for l in b.locked {
+        builder = builder.locked(l);
+    }
+    Ok(UrdfImport { model: builder.build()?, warnings: b.warnings })
 }

@@ -1,6 +1,10 @@
 //! URDF import: the shipped Puma 560 URDF equals the DH builtin (FK, limits,
-//! gravity torques, i.e. masses and COMs); fixed joints merge; branching trees,
-//! closed loops and unsupported joints are refused by name.
+//! gravity torques, i.e. masses and COMs); fixed joints merge; a tree becomes
+//! the chain root → tip with off-chain frames and locked fingers folded
+//! (mass, COM and M(q) against hand-computed values); closed loops, two roots,
+//! mimic joints on the chain and unsupported joints are refused by name;
+//! package:// resolution through each search mechanism; STL, OBJ and DAE
+//! meshes with scale.
 
 mod common;
 
@@ -8,7 +12,8 @@ use common::{random_q, Rng};
 use mechanics::chain::builtins as b;
 use mechanics::chain::Data;
 use mechanics::statics::gravity_torques;
-use mechanics::urdf::{from_urdf_file, from_urdf_str, UrdfError};
+use mechanics::package::{PackagePaths, ResolveError};
+use mechanics::urdf::{from_urdf_file, from_urdf_str, load_urdf, parse_urdf, UrdfError, UrdfOptions};
 
 fn puma_urdf() -> mechanics::chain::Model {
     from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/models/puma560.urdf")).unwrap()
@@ -92,10 +97,11 @@ fn fixed_joints_merge_into_parent_and_tool() {
 }
 
 #[test]
-fn branching_trees_closed_loops_and_unsupported_joints_are_refused() {
+fn branching_trees_without_tip_closed_loops_and_unsupported_joints_are_refused() {
+    // A branching tree is now a chain by choice (issue 17): without a tip the error lists the candidates.
     let tree = robot(&["base", "a", "b"], &[joint("j1", "revolute", "base", "a", 0.0), joint("j2", "revolute", "base", "b", 0.0)]);
     match from_urdf_str(&tree) {
-        Err(UrdfError::Branching { link, joints }) => assert!(link == "base" && joints.len() == 2),
+        Err(UrdfError::NoTip { root, candidates }) => assert!(root == "base" && candidates == ["a (1 joints)", "b (1 joints)"]),
         other => panic!("{other:?}"),
     }
     let lp = robot(
@@ -154,7 +160,9 @@ fn collision_shapes_become_link_geometry_and_fixed_children_move_into_the_parent
     let path = dir.join("g.urdf");
     std::fs::write(&path, &text).unwrap();
     let m = from_urdf_file(&path).unwrap();
-    // The root's box has no link to go to; link 1 holds a's box and cylinder and b's mesh (moved by f1).
+    // The root's box is base geometry; link 1 holds a's box and cylinder and b's mesh (moved by f1).
+    assert_eq!(m.base_geometry().len(), 1);
+    assert_eq!(m.base_geometry()[0].geometry, Geometry::Box { size: Vector3::new(1.0, 1.0, 1.0) });
     let g1 = &m.joints()[0].geometry;
     assert_eq!(g1.len(), 3);
     assert_eq!(g1[0].geometry, Geometry::Box { size: Vector3::new(0.4, 0.05, 0.1) });
@@ -168,18 +176,244 @@ fn collision_shapes_become_link_geometry_and_fixed_children_move_into_the_parent
     assert!((g1[2].origin.pos - Vector3::new(0.4, 0.0, 0.1)).norm() < 1e-15, "fixed transform folded in");
     assert_eq!(m.joints()[1].geometry[0].geometry, Geometry::Sphere { radius: 0.04 });
 
-    // Meshes that cannot be read are refused with the link and file named.
-    for (file, why) in [("package://arm/meshes/tri.stl", "package://"), ("meshes/tri.dae", "only STL"), ("meshes/missing.stl", "cannot read")] {
+    // Meshes that cannot be found or read are skipped with a warning naming the link and file
+    // (issue 17: geometry never blocks the kinematics; this used to be an error).
+    for (file, why) in [
+        ("package://arm/meshes/tri.stl", "package `arm` not found"),
+        ("meshes/tri.ply", "unsupported mesh format"),
+        ("meshes/missing.stl", "cannot read"),
+    ] {
         let bad = text.replace("meshes/tri.stl", file);
         std::fs::write(&path, &bad).unwrap();
-        let e = from_urdf_file(&path).unwrap_err();
-        assert!(matches!(e, UrdfError::Mesh { .. }), "{e}");
-        let msg = e.to_string();
+        let imp = load_urdf(&path, &UrdfOptions::default()).unwrap();
+        assert_eq!(imp.model.joints()[0].geometry.len(), 2, "mesh skipped");
+        assert_eq!(imp.warnings.len(), 1, "{:?}", imp.warnings);
+        let msg = &imp.warnings[0];
         assert!(msg.contains("link `b`") && msg.contains(file) && msg.contains(why), "{msg}");
     }
-    let e = from_urdf_str(&text).unwrap_err().to_string();
-    assert!(e.contains("from its file"), "{e}");
-    let e = from_urdf_str(&text.replace(r#"<sphere radius="0.04"/>"#, r#"<sphere radius="-1"/>"#).replace(r#"<mesh filename="meshes/tri.stl" scale="2 2 2"/>"#, r#"<sphere radius="0.1"/>"#)).unwrap_err().to_string();
-    assert!(e.contains("link c collision radius"), "{e}");
+    let imp = parse_urdf(&text, None, &UrdfOptions::default()).unwrap();
+    assert!(imp.warnings[0].contains("no folder"), "{:?}", imp.warnings);
+    // Degenerate shapes in published files are skipped with a warning (this used to be an error).
+    let degenerate = text.replace(r#"<sphere radius="0.04"/>"#, r#"<sphere radius="0"/>"#).replace(r#"<box size="1 1 1"/>"#, r#"<box size="1 0 1"/>"#);
+    std::fs::write(&path, &degenerate).unwrap();
+    let imp = load_urdf(&path, &UrdfOptions::default()).unwrap();
+    assert!(imp.model.joints()[1].geometry.is_empty() && imp.model.base_geometry().is_empty());
+    assert_eq!(imp.warnings.len(), 2, "{:?}", imp.warnings);
+    assert!(imp.warnings.iter().any(|w| w.contains("link `c`: collision sphere radius = 0")), "{:?}", imp.warnings);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A one-joint arm with a massless `tool0`, a camera fixed off the chain and
+/// two fingers (the second a mimic of the first).
+const TREE: &str = r#"<robot name="tree">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.1 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <link name="tool0"/>
+  <link name="camera"><inertial><origin xyz="0.05 0 0"/><mass value="0.3"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.003"/></inertial></link>
+  <link name="fl"><inertial><mass value="0.2"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="2e-4"/></inertial></link>
+  <link name="fr"><inertial><mass value="0.2"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="2e-4"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="5" velocity="1"/><dynamics damping="0.7" friction="0.1"/></joint>
+  <joint name="tool" type="fixed"><parent link="l1"/><child link="tool0"/><origin xyz="0.5 0 0"/></joint>
+  <joint name="cam" type="fixed"><parent link="l1"/><child link="camera"/><origin xyz="0.2 0.1 0" rpy="0 0 1.5707963267948966"/></joint>
+  <joint name="fj" type="prismatic"><parent link="l1"/><child link="fl"/><origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/></joint>
+  <joint name="fj2" type="prismatic"><parent link="l1"/><child link="fr"/><origin xyz="0.4 0 0"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/><mimic joint="fj"/></joint>
+</robot>"#;
+
+fn tree(tip: &str, locked: &[(&str, f64)]) -> Result<mechanics::urdf::UrdfImport, UrdfError> {
+    let opts = UrdfOptions {
+        tip: Some(tip.into()),
+        locked: locked.iter().map(|(n, q)| (n.to_string(), *q)).collect(),
+        ..Default::default()
+    };
+    parse_urdf(TREE, None, &opts)
+}
+
+#[test]
+fn tip_picks_the_chain_and_off_chain_frames_and_locked_fingers_fold_into_it() {
+    let imp = tree("tool0", &[("fj", 0.01)]).unwrap();
+    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    let m = &imp.model;
+    assert_eq!(m.dof(), 1);
+    assert_eq!(m.joints()[0].friction, mechanics::chain::Friction { viscous: 0.7, coulomb: 0.1 });
+    // Locked: fj at the stated 0.01 m, its mimic fj2 following it; both listed with their mass.
+    let locked: Vec<(&str, f64, usize, f64)> = m.locked_joints().iter().map(|l| (l.name.as_str(), l.position, l.link, l.mass)).collect();
+    assert_eq!(locked, [("fj", 0.01, 1, 0.2), ("fj2", 0.01, 1, 0.2)]);
+    // Folded link 1: l1 + camera + both fingers. Camera COM (0.05, 0, 0) yawed 90° → (0.2, 0.15, 0);
+    // fingers at (0.4, ±0.01, 0).
+    let l = &m.joints()[0].inertial;
+    assert!((l.mass - 1.7).abs() < 1e-15);
+    let com = nalgebra::Vector3::new(0.1 + 0.3 * 0.2 + 0.2 * 0.4 * 2.0, 0.3 * 0.15, 0.0) / 1.7;
+    assert!((l.com - com).norm() < 1e-15, "{:?} vs {com:?}", l.com);
+    // M(q) about the vertical joint axis: Σ (Izz_i + m_i (x_i² + y_i²)), the camera's Izz after the yaw.
+    let analytic = (0.02 + 1.0 * 0.01) + (0.003 + 0.3 * (0.04 + 0.0225)) + 2.0 * (2e-4 + 0.2 * (0.16 + 1e-4));
+    for q in [0.0, 0.7, -1.9] {
+        let mq = m.inertia(&[q]).unwrap()[(0, 0)];
+        assert!((mq - analytic).abs() < 1e-15, "M({q}) = {mq}, analytic {analytic}");
+    }
+    // The whole tree's COM at q equals the chain's: Rz(q) · com + (0, 0, 0.1).
+    let q = 0.7;
+    let mut d = m.create_data();
+    mechanics::kinematics::fk_all(m, &mut d, &[q]).unwrap();
+    let world = d.frames[1].transform_point(&l.com);
+    let expect = mechanics::transforms::rot_z(q) * com + nalgebra::Vector3::new(0.0, 0.0, 0.1);
+    assert!((world - expect).norm() < 1e-15);
+    // The hand is tool0; tool0, camera and the fingers are named frames of link 1.
+    assert!((m.tool().pos - nalgebra::Vector3::new(0.5, 0.0, 0.0)).norm() < 1e-15);
+    let hand = m.frame_pose(&d, "tool0").unwrap();
+    assert!(hand.max_abs_diff(&d.hand) < 1e-15);
+    let f = m.frame("fr").unwrap();
+    assert_eq!(f.link, 1);
+    assert!((f.pose.pos - nalgebra::Vector3::new(0.4, -0.01, 0.0)).norm() < 1e-15);
+    assert_eq!(m.frame("base").unwrap().link, 0);
+    // Default lock position 0: both fingers at (0.4, 0, 0).
+    let m0 = tree("camera", &[]).unwrap().model;
+    assert_eq!(m0.locked_joints()[1].position, 0.0);
+    assert!((m0.joints()[0].inertial.com.y - 0.045 / 1.7).abs() < 1e-15);
+    // The hand is the camera now (its yaw included).
+    assert!((m0.tool().rot * nalgebra::Vector3::x() - nalgebra::Vector3::y()).norm() < 1e-15);
+}
+
+#[test]
+fn tree_errors_list_candidate_tips_and_refuse_mimic_on_chain_bad_locks_and_two_roots() {
+    let e = parse_urdf(TREE, None, &UrdfOptions::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("--tip LINK") && msg.contains("tool0 (1 joints), camera (1 joints), fl (2 joints), fr (2 joints)"), "{msg}");
+    let e = tree("fr", &[]).unwrap_err();
+    assert!(matches!(e, UrdfError::MimicOnChain { ref joint, ref leader } if joint == "fj2" && leader == "fj"), "{e}");
+    // Tip fl puts fj on the chain; its mimic fj2 cannot be locked then.
+    let e = tree("fl", &[]).unwrap_err();
+    assert!(matches!(e, UrdfError::MimicOfChainJoint { ref joint, .. } if joint == "fj2"), "{e}");
+    let e = tree("tool0", &[("j1", 0.1)]).unwrap_err().to_string();
+    assert!(e.contains("`j1`") && e.contains("is a joint of the chain"), "{e}");
+    let e = tree("tool0", &[("nope", 0.0)]).unwrap_err().to_string();
+    assert!(e.contains("`nope`") && e.contains("[fj, fj2]"), "{e}");
+    let e = tree("nolink", &[]).unwrap_err().to_string();
+    assert!(e.contains("tip link `nolink`") && e.contains("camera"), "{e}");
+    let opts = UrdfOptions { root: Some("l1".into()), tip: Some("tool0".into()), ..Default::default() };
+    assert!(matches!(parse_urdf(TREE, None, &opts), Err(UrdfError::NoChain { .. })));
+    // Two roots are refused unless one is chosen; the other tree is then ignored, with a warning.
+    let two = TREE.replace("<link name=\"base\"/>", "<link name=\"base\"/><link name=\"lonely\"/>");
+    let e = parse_urdf(&two, None, &UrdfOptions { tip: Some("tool0".into()), ..Default::default() }).unwrap_err();
+    assert!(matches!(e, UrdfError::Roots { ref roots } if roots == &["base", "lonely"]), "{e}");
+    assert!(e.to_string().contains("--root"));
+    let opts = UrdfOptions { root: Some("base".into()), tip: Some("tool0".into()), ..Default::default() };
+    let imp = parse_urdf(&two, None, &opts).unwrap();
+    assert_eq!(imp.model.dof(), 1);
+    assert!(imp.warnings[0].contains("ignored: lonely"), "{:?}", imp.warnings);
+    // A revolute joint without <limit> gets a warning.
+    let nolimit = TREE.replace(r#"<limit lower="-2" upper="2" effort="5" velocity="1"/>"#, "");
+    let imp = parse_urdf(&nolimit, None, &UrdfOptions { tip: Some("tool0".into()), ..Default::default() }).unwrap();
+    assert!(imp.warnings[0].contains("joint `j1`: revolute without <limit"), "{:?}", imp.warnings);
+    assert!(imp.model.joints()[0].limits.lower.is_infinite() && imp.model.joints()[0].limits.effort.is_infinite());
+}
+
+/// A fresh temporary folder for one test.
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mechlab-urdf-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const TETRA_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+
+/// A COLLADA file with one triangle (1, 0, 0), (0, 2, 0), (0, 0, 3) in centimetres.
+const TRI_DAE: &str = r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="tri" name="tri"><mesh>
+      <source id="tri-pos"><float_array id="tri-pos-array" count="9">1 0 0 0 2 0 0 0 3</float_array>
+        <technique_common><accessor source="#tri-pos-array" count="3" stride="3"><param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+      <vertices id="tri-vtx"><input semantic="POSITION" source="#tri-pos"/></vertices>
+      <triangles count="1"><input semantic="VERTEX" source="#tri-vtx" offset="0"/><p>0 1 2</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes><visual_scene id="scene"><node id="n"><instance_geometry url="#tri"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>"##;
+
+#[test]
+fn obj_and_dae_meshes_load_with_their_units_and_scale() {
+    let dir = temp_dir("meshes");
+    std::fs::write(dir.join("tetra.obj"), TETRA_OBJ).unwrap();
+    std::fs::write(dir.join("tri.dae"), TRI_DAE).unwrap();
+    let (v, t) = mechanics::mesh::read_mesh(&dir.join("tetra.obj")).unwrap();
+    assert_eq!(t.len(), 4);
+    let max = v.iter().fold(nalgebra::Vector3::zeros(), |a: nalgebra::Vector3<f64>, p| a.sup(&p.coords));
+    assert_eq!(max, nalgebra::Vector3::new(1.0, 1.0, 1.0));
+    let (v, t) = mechanics::mesh::read_mesh(&dir.join("tri.dae")).unwrap();
+    assert_eq!(t.len(), 1);
+    let mut got: Vec<[f64; 3]> = t[0].iter().map(|&i| v[i as usize].coords.into()).collect();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let want = [[0.0, 0.0, 0.03], [0.0, 0.02, 0.0], [0.01, 0.0, 0.0]];
+    for (g, w) in got.iter().zip(&want) {
+        for k in 0..3 {
+            assert!((g[k] - w[k]).abs() < 1e-8, "COLLADA unit applied: {got:?}");
+        }
+    }
+    // Through a URDF, with scale: OBJ in mm, DAE doubled.
+    let text = TREE
+        .replace(r#"<link name="tool0"/>"#, r#"<link name="tool0"><collision><geometry><mesh filename="tetra.obj" scale="0.001 0.001 0.001"/></geometry></collision><collision><geometry><mesh filename="file://tri.dae" scale="2 2 2"/></geometry></collision></link>"#);
+    let opts = UrdfOptions { tip: Some("tool0".into()), ..Default::default() };
+    let imp = parse_urdf(&text, Some(&dir), &opts).unwrap();
+    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    let g = &imp.model.joints()[0].geometry;
+    assert_eq!(g.len(), 2);
+    use mechanics::chain::Geometry;
+    let Geometry::Mesh { vertices, .. } = &g[0].geometry else { panic!() };
+    assert!((vertices.iter().map(|p| p.x).fold(0.0, f64::max) - 0.001).abs() < 1e-12);
+    assert!((g[0].origin.pos.x - 0.5).abs() < 1e-15, "tool0's mesh sits at tool0");
+    let Geometry::Mesh { vertices, .. } = &g[1].geometry else { panic!() };
+    assert!((vertices.iter().map(|p| p.z).fold(0.0, f64::max) - 0.06).abs() < 1e-8, "f32 file precision");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn package_urls_resolve_through_package_path_ros_package_path_and_ament_prefix_path() {
+    let dir = temp_dir("packages");
+    // ROS_PACKAGE_PATH root: a package found by its package.xml name (folder named otherwise) ...
+    let ros = dir.join("ws");
+    let by_xml = ros.join("src/arm_description_folder");
+    std::fs::create_dir_all(by_xml.join("meshes")).unwrap();
+    std::fs::write(by_xml.join("package.xml"), "<package format=\"3\">\n  <name> arm_pkg </name>\n</package>").unwrap();
+    std::fs::write(by_xml.join("meshes/tetra.obj"), TETRA_OBJ).unwrap();
+    // ... a package inside a package is not one (as rospack) ...
+    std::fs::create_dir_all(by_xml.join("nested_pkg")).unwrap();
+    // ... and a folder of the package's name without package.xml.
+    std::fs::create_dir_all(ros.join("other/plain_pkg")).unwrap();
+    // AMENT_PREFIX_PATH: PREFIX/share/PKG.
+    let prefix = dir.join("install");
+    std::fs::create_dir_all(prefix.join("share/ament_pkg")).unwrap();
+    let ros_env = format!("{}:{}", dir.join("nowhere").display(), ros.display());
+    let paths = PackagePaths::default().with_env(Some(&ros_env), Some(prefix.to_str().unwrap()));
+    assert_eq!(paths.find_package("arm_pkg").unwrap(), by_xml);
+    assert_eq!(paths.find_package("plain_pkg").unwrap(), ros.join("other/plain_pkg"));
+    assert_eq!(paths.find_package("ament_pkg").unwrap(), prefix.join("share/ament_pkg"));
+    assert!(paths.find_package("nested_pkg").is_err());
+    // --package-path / scene package_path: the same search, before the environment.
+    let explicit = PackagePaths::explicit(vec![dir.clone()]);
+    assert_eq!(explicit.find_package("arm_pkg").unwrap(), by_xml);
+    assert_eq!(
+        explicit.resolve("package://arm_pkg/meshes/tetra.obj", &dir).unwrap(),
+        by_xml.join("meshes/tetra.obj")
+    );
+    // Unresolved: the package and every place searched are named.
+    match paths.find_package("zzz") {
+        Err(e @ ResolveError::PackageNotFound { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("package `zzz` not found"), "{msg}");
+            assert!(msg.contains(&format!("ROS_PACKAGE_PATH {}", ros.display())), "{msg}");
+            assert!(msg.contains(&format!("AMENT_PREFIX_PATH {}", prefix.join("share/zzz").display())), "{msg}");
+            assert!(msg.contains("--package-path"), "{msg}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // End to end: a package:// mesh of a URDF found through ROS_PACKAGE_PATH.
+    let text = TREE.replace(r#"<link name="tool0"/>"#, r#"<link name="tool0"><collision><geometry><mesh filename="package://arm_pkg/meshes/tetra.obj"/></geometry></collision></link>"#);
+    let opts = UrdfOptions { tip: Some("tool0".into()), packages: paths, ..Default::default() };
+    let imp = parse_urdf(&text, Some(&dir), &opts).unwrap();
+    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    assert_eq!(imp.model.joints()[0].geometry.len(), 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1069,6 +1069,7 @@ pub fn run_contact_scene(
         metrics: Default::default(),
         contact: Some(run.figures.clone()),
         adjustments: run.adjustments.clone(),
+        model_notes: scene.model_import()?.1,
         passed: checks.iter().all(|c| c.pass),
         checks,
         out_dir: PathBuf::new(),

@@ -136,6 +136,10 @@ pub struct SceneSummary {
     /// Changes made to the model so the engine can represent it (applied to
     /// the analytic side too), e.g. Puma 560 link 1's zero mass.
     pub adjustments: Vec<String>,
+    /// Notes on the model's import (URDF: skipped meshes, joints without
+    /// limits, locked off-chain joints); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub model_notes: Vec<String>,
     /// Every check of the scene.
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
@@ -187,7 +191,8 @@ pub fn run_scene(
     let built = ArmSpec::from_model(&scene.engine_model()?, &build).map_err(sim_err)?;
     let spec = built.spec;
     // Analytic side: the scene's model with the same realisability changes.
-    let (model, adjustments) = realisable_model(&scene.model()?, &build).map_err(sim_err)?;
+    let (scene_model, model_notes) = scene.model_import()?;
+    let (model, adjustments) = realisable_model(&scene_model, &build).map_err(sim_err)?;
     let n = model.dof();
     let q0 = scene.initial.q.clone();
     let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
@@ -387,6 +392,7 @@ pub fn run_scene(
         metrics,
         contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
+        model_notes,
         checks,
         out_dir: PathBuf::new(),
     };

@@ -71,6 +71,18 @@ pub struct Mechanism {
     pub builtin: Option<String>,
     /// Model file: `.toml` (DH table, `scenes::model_file`) or `.urdf`.
     pub file: Option<PathBuf>,
+    /// URDF: tip link of the chain, its frame the hand (needed when the tree branches).
+    pub tip: Option<String>,
+    /// URDF: root link of the chain (default: the tree's root).
+    pub root: Option<String>,
+    /// URDF: folders (relative to the scene file) searched for `package://`
+    /// packages before `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`.
+    #[serde(default)]
+    pub package_path: Vec<PathBuf>,
+    /// URDF: positions of off-chain moving joints (fingers) [rad or m];
+    /// unlisted ones are held at 0 (mimic joints follow their leader).
+    #[serde(default)]
+    pub locked: std::collections::BTreeMap<String, f64>,
     /// Link 1 length \[m\] (planar_rr only).
     l1: Option<f64>,
     /// Link 2 length \[m\] (planar_rr only).
@@ -609,34 +621,67 @@ impl Scene {
 
     /// The analytic chain model of `[mechanism]`.
     pub fn model(&self) -> Result<Model, SceneError> {
+        self.model_import().map(|(m, _)| m)
+    }
+
+    /// The analytic chain model of `[mechanism]` and notes on its import
+    /// (URDF: warnings, and the locked off-chain joints with their folded mass).
+    pub fn model_import(&self) -> Result<(Model, Vec<String>), SceneError> {
         let m = &self.mechanism;
+        let urdf_keys = m.tip.is_some() || m.root.is_some() || !m.package_path.is_empty() || !m.locked.is_empty();
+        let is_urdf = m.file.as_ref().and_then(|f| f.extension()).is_some_and(|e| e == "urdf");
+        if urdf_keys && !is_urdf {
+            return Err(self.invalid("mechanism", "tip/root/package_path/locked", "apply to a `file = \"….urdf\"` mechanism only"));
+        }
         match (&m.builtin, &m.file) {
             (Some(_), Some(_)) => Err(self.invalid("mechanism", "builtin and file", "give one of `builtin` or `file`")),
             (None, None) => Err(self.invalid("mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf\"`")),
             (Some(name), None) => {
                 if name == "planar_rr" {
-                    return Ok(builtins::planar_rr_from(&self.planar_rr()?));
+                    return Ok((builtins::planar_rr_from(&self.planar_rr()?), Vec::new()));
                 }
                 if !m.overrides().is_empty() {
                     return Err(self.invalid("mechanism", name, "parameter overrides (l1, m2, …) apply to planar_rr only"));
                 }
-                builtins::by_name(name).ok_or_else(|| {
+                let model = builtins::by_name(name).ok_or_else(|| {
                     self.invalid(
                         "mechanism.builtin",
                         format!("{name:?}"),
                         format!("unknown mechanism; available: {}", builtins::BUILTIN_NAMES.join(", ")),
                     )
-                })
+                })?;
+                Ok((model, Vec::new()))
             }
             (None, Some(file)) => {
-                let path = self.path.parent().unwrap_or(Path::new(".")).join(file);
+                let dir = self.path.parent().unwrap_or(Path::new("."));
+                let path = dir.join(file);
                 if !m.overrides().is_empty() {
                     return Err(self.invalid("mechanism", file.display(), "parameter overrides apply to planar_rr only"));
                 }
                 match path.extension().and_then(|e| e.to_str()) {
-                    Some("toml") => crate::model_file::load_model(&path),
-                    Some("urdf") => mechanics::urdf::from_urdf_file(&path)
-                        .map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string())),
+                    Some("toml") => Ok((crate::model_file::load_model(&path)?, Vec::new())),
+                    Some("urdf") => {
+                        let env = |k: &str| std::env::var(k).ok();
+                        let opts = mechanics::urdf::UrdfOptions {
+                            root: m.root.clone(),
+                            tip: m.tip.clone(),
+                            locked: m.locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                            packages: mechanics::package::PackagePaths::explicit(
+                                m.package_path.iter().map(|p| dir.join(p)).collect(),
+                            )
+                            .with_env(env("ROS_PACKAGE_PATH").as_deref(), env("AMENT_PREFIX_PATH").as_deref()),
+                        };
+                        let imp = mechanics::urdf::load_urdf(&path, &opts)
+                            .map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string()))?;
+                        let mut notes = imp.warnings;
+                        notes.extend(imp.model.locked_joints().iter().map(|l| {
+                            format!(
+                                "joint `{}` locked at {} ({:.4} kg folded into link {})",
+                                l.name, l.position, l.mass, l.link
+                            )
+                        }));
+                        Ok((imp.model, notes))
+                    }
                     _ => Err(self.invalid("mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
                 }
             }
@@ -967,5 +1012,39 @@ mod tests {
         let text = GOOD.replace("control_rate = 1000.0", "control_rate = 300.0");
         let e = Scene::parse(&text, Path::new("rr.toml")).unwrap_err().to_string();
         assert!(e.contains("simulation.control_rate"), "{e}");
+    }
+
+    #[test]
+    fn urdf_mechanism_takes_tip_package_path_and_locked_and_notes_the_locked_fingers() {
+        let mechanism = r#"[mechanism]
+file = "../robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
+tip = "panda_hand_tcp"
+package_path = ["../robots"]
+locked = { panda_finger_joint1 = 0.02 }
+"#;
+        let start = GOOD.find("[mechanism]").unwrap();
+        let end = GOOD.find("[initial]").unwrap();
+        let seven = "[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
+        let text = format!("{}{mechanism}\n{}", &GOOD[..start], &GOOD[end..])
+            .replace("q = [-1.2, 0.3]", &format!("q = {seven}"))
+            .replace("[[-1.2, 0.3], [0.4, 1.6], [1.3, -1.0], [-0.3, 0.8]]", &format!("[{seven}, {seven}]"))
+            .replace("[400.0, 400.0]", "[400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]")
+            .replace("[40.0, 40.0]", "[40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]");
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalog/panda_urdf_test.toml");
+        let s = Scene::parse(&text, &path).unwrap();
+        let (m, notes) = s.model_import().unwrap();
+        assert_eq!(m.dof(), 7);
+        assert_eq!(m.locked_joints()[0].position, 0.02);
+        assert_eq!(m.locked_joints()[1].position, 0.02, "the mimic finger follows");
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(notes[0].starts_with("joint `panda_finger_joint1` locked at 0.02"), "{notes:?}");
+        assert!(m.joints().iter().all(|j| !j.geometry.is_empty()), "meshes found through package_path");
+        let e = Scene::parse(&text.replace("panda_hand_tcp", "panda_nope"), &path).and_then(|s| s.model()).unwrap_err().to_string();
+        assert!(e.contains("mechanism.file") && e.contains("tip link `panda_nope`"), "{e}");
+        let e = Scene::parse(&GOOD.replace("link_radius = 0.025", "link_radius = 0.025\ntip = \"x\""), &path)
+            .and_then(|s| s.model())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("apply to a `file"), "{e}");
     }
 }

@@ -20,7 +20,7 @@
 
 use std::fmt;
 
-use mechanics::chain::{Inertial, Joint, JointKind as ChainJointKind, Model};
+use mechanics::chain::{Inertial, JointKind as ChainJointKind, Model};
 use mechanics::kinematics::fk_all;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 
@@ -130,7 +130,7 @@ pub struct BuiltArm {
 /// the first needed change is an error ([`SimError::UnrealisableBody`]).
 pub fn realisable_model(model: &Model, opts: &BuildOptions) -> Result<(Model, Vec<Adjustment>), SimError> {
     let mut adjustments = Vec::new();
-    let mut b = Model::builder(model.name()).base(*model.base()).tool(*model.tool()).gravity(*model.gravity());
+    let mut joints = Vec::with_capacity(model.dof());
     for (k, j) in model.joints().iter().enumerate() {
         let link = k + 1;
         let before = adjustments.len();
@@ -146,10 +146,10 @@ pub fn realisable_model(model: &Model, opts: &BuildOptions) -> Result<(Model, Ve
                 ),
             });
         }
-        let joint: Joint = j.clone().with_inertial(inertial);
-        b = b.joint(joint);
+        joints.push(j.clone().with_inertial(inertial));
     }
-    let adjusted = b.build().map_err(|e| SimError::Model { what: "adjusted model", reason: e.to_string() })?;
+    // Same name, base, tool, gravity, named frames, locked joints and base geometry.
+    let adjusted = model.to_builder().with_joints(joints).build().map_err(|e| SimError::Model { what: "adjusted model", reason: e.to_string() })?;
     Ok((adjusted, adjustments))
 }
 

@@ -280,3 +280,34 @@ impl Joint {
         self
     }
 }
+
+/// A named frame fixed in one link of a chain (URDF links folded by fixed
+/// joints, e.g. `tool0`, `flange`, or links behind a locked joint): its pose
+/// in the frame Σ_link of the link it is fixed to (§3.1); `link` = 0 for
+/// frames fixed to the base Σ0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Frame (URDF link) name.
+    pub name: String,
+    /// Index of the chain link it is fixed to: 0 = Σ0, i = Σ_i.
+    pub link: usize,
+    /// Pose of the frame in Σ_link.
+    pub pose: Transform,
+}
+
+/// A joint of the source description held at a fixed position (an off-chain
+/// branch such as a gripper finger, or a mimic joint following one): its
+/// link's mass is folded into chain link `link`; listed for summaries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LockedJoint {
+    /// Joint name in the source description.
+    pub name: String,
+    /// Kind of the locked joint.
+    pub kind: JointKind,
+    /// Position it is held at [rad or m].
+    pub position: f64,
+    /// Index of the chain link its branch is folded into (0 = Σ0).
+    pub link: usize,
+    /// Mass of the links moved by this joint (its whole branch) \[kg\].
+    pub mass: f64,
+}

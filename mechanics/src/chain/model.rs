@@ -9,7 +9,7 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
-use super::joint::{Joint, JointKind, Placement};
+use super::joint::{Frame, Joint, JointKind, LinkGeometry, LockedJoint, Placement};
 use crate::error::ModelError;
 use crate::transforms::Transform;
 
@@ -187,6 +187,16 @@ pub struct Model {
     base: Transform,
     tool: Transform,
     gravity: Vector3<f64>,
+    extras: Extras,
+}
+
+/// What a model carries besides its dynamics: named frames, locked joints
+/// and the base's geometry (URDF imports fill them; empty otherwise).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Extras {
+    frames: Vec<Frame>,
+    locked: Vec<LockedJoint>,
+    base_geometry: Vec<LinkGeometry>,
 }
 
 /// Builder of a [`Model`] (§3.1): add joints base to tip, set base/tool
@@ -198,6 +208,7 @@ pub struct ModelBuilder {
     base: Transform,
     tool: Transform,
     gravity: Vector3<f64>,
+    extras: Extras,
 }
 
 impl ModelBuilder {
@@ -209,12 +220,20 @@ impl ModelBuilder {
             base: Transform::identity(),
             tool: Transform::identity(),
             gravity: Vector3::new(0.0, 0.0, -crate::conventions::STANDARD_GRAVITY),
+            extras: Extras::default(),
         }
     }
 
     /// Appends the next joint (and the link it moves).
     pub fn joint(mut self, joint: Joint) -> Self {
         self.joints.push(joint);
+        self
+    }
+
+    /// Replaces all joints (e.g. the same chain with adjusted inertials;
+    /// frames and locked joints must still refer to valid links).
+    pub fn with_joints(mut self, joints: Vec<Joint>) -> Self {
+        self.joints = joints;
         self
     }
 
@@ -236,6 +255,25 @@ impl ModelBuilder {
         self
     }
 
+    /// Adds a named frame fixed in a link (see [`Frame`]).
+    pub fn frame(mut self, frame: Frame) -> Self {
+        self.extras.frames.push(frame);
+        self
+    }
+
+    /// Records a joint of the source description held at a fixed position
+    /// (see [`LockedJoint`]; its mass must already be in the link's inertial).
+    pub fn locked(mut self, locked: LockedJoint) -> Self {
+        self.extras.locked.push(locked);
+        self
+    }
+
+    /// Sets the collision/drawing geometry fixed to the base Σ0.
+    pub fn base_geometry(mut self, geometry: Vec<LinkGeometry>) -> Self {
+        self.extras.base_geometry = geometry;
+        self
+    }
+
     /// Checks every parameter (finite numbers, unit axes, orthonormal
     /// rotations, lower ≤ upper limits, velocity/effort limits > 0, friction ≥ 0,
     /// mass ≥ 0, symmetric PSD inertia) and builds the model. Errors name the
@@ -252,8 +290,22 @@ impl ModelBuilder {
         for (i, j) in self.joints.iter().enumerate() {
             check_joint(i + 1, j)?;
         }
+        for f in &self.extras.frames {
+            if f.link > self.joints.len() {
+                return Err(invalid(format!("frame {} link", f.name), f.link as f64, "must be <= the number of joints"));
+            }
+            check_transform(&format!("frame {} pose", f.name), &f.pose)?;
+        }
         let steps = self.joints.iter().map(Step::compile).collect();
-        Ok(Model { name: self.name, joints: self.joints, steps, base: self.base, tool: self.tool, gravity: self.gravity })
+        Ok(Model {
+            name: self.name,
+            joints: self.joints,
+            steps,
+            base: self.base,
+            tool: self.tool,
+            gravity: self.gravity,
+            extras: self.extras,
+        })
     }
 }
 
@@ -369,7 +421,36 @@ impl Model {
             base: self.base,
             tool: self.tool,
             gravity: self.gravity,
+            extras: self.extras.clone(),
         }
+    }
+
+    /// Named frames fixed in the links (URDF links other than the moving
+    /// ones, e.g. `tool0`; every link of an imported URDF is one).
+    pub fn frames(&self) -> &[Frame] {
+        &self.extras.frames
+    }
+
+    /// The named frame `name`, if any.
+    pub fn frame(&self, name: &str) -> Option<&Frame> {
+        self.extras.frames.iter().find(|f| f.name == name)
+    }
+
+    /// Joints of the source description held at fixed positions, their mass
+    /// folded into the chain (gripper fingers off the chosen path).
+    pub fn locked_joints(&self) -> &[LockedJoint] {
+        &self.extras.locked
+    }
+
+    /// Collision/drawing geometry fixed to the base, in Σ0.
+    pub fn base_geometry(&self) -> &[LinkGeometry] {
+        &self.extras.base_geometry
+    }
+
+    /// Pose of the named frame in the reference frame for the link frames
+    /// of `data` (filled by forward kinematics at the same q).
+    pub fn frame_pose(&self, data: &Data, name: &str) -> Option<Transform> {
+        self.frame(name).map(|f| data.frames[f.link] * f.pose)
     }
 
     /// Lower position limits per joint [rad or m].

@@ -1,0 +1,126 @@
+//! The real arm descriptions shipped unedited under `scenes/robots/` (UR5 and
+//! Franka Panda from example-robot-data, KUKA iiwa 14 from Drake's models)
+//! load with a chosen tip, their meshes found through `package://`, and match
+//! Pinocchio 4.1 on the same files (FK, J, M, g, RNEA; values and the script
+//! that made them in `tools/urdf_reference.{json,py}`).
+
+use std::path::{Path, PathBuf};
+
+use mechanics::package::PackagePaths;
+use mechanics::urdf::{load_urdf, UrdfError, UrdfOptions};
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn reference() -> Value {
+    serde_json::from_str(&std::fs::read_to_string(root().join("tools/urdf_reference.json")).unwrap()).unwrap()
+}
+
+fn options(tip: Option<&str>) -> UrdfOptions {
+    UrdfOptions {
+        tip: tip.map(String::from),
+        packages: PackagePaths::explicit(vec![root().join("scenes/robots")]),
+        ..Default::default()
+    }
+}
+
+fn close(what: &str, got: f64, want: f64) {
+    assert!((got - want).abs() <= 1e-9 + 1e-8 * want.abs(), "{what}: mechlab {got} vs pinocchio {want}");
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn shipped_arms_match_pinocchio_fk_jacobian_inertia_gravity_rnea() {
+    let r = reference();
+    let arms = r["arms"].as_array().unwrap();
+    assert_eq!(arms.len(), 3);
+    for arm in arms {
+        let name = arm["name"].as_str().unwrap();
+        let path = root().join("scenes/robots").join(arm["urdf"].as_str().unwrap());
+        let imp = load_urdf(&path, &options(arm["tip"].as_str())).unwrap();
+        assert!(imp.warnings.is_empty(), "{name}: {:?}", imp.warnings);
+        let m = &imp.model;
+        let n = arm["dof"].as_u64().unwrap() as usize;
+        assert_eq!(m.dof(), n, "{name}");
+        let names: Vec<&str> = m.joints().iter().map(|j| j.name.as_str()).collect();
+        let want: Vec<&str> = arm["joints"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+        assert_eq!(names, want, "{name}");
+        let locked: Vec<&str> = m.locked_joints().iter().map(|l| l.name.as_str()).collect();
+        let want: Vec<&str> = arm["locked"].as_array().unwrap().iter().map(|j| j.as_str().unwrap()).collect();
+        assert_eq!(locked, want, "{name}");
+        for s in arm["samples"].as_array().unwrap() {
+            let (q, qd, qdd) = (floats(&s["q"]), floats(&s["qd"]), floats(&s["qdd"]));
+            let fk = m.fkine(&q).unwrap().to_homogeneous();
+            let jac = m.jacob0(&q).unwrap();
+            let mm = m.inertia(&q).unwrap();
+            let g = m.gravload(&q).unwrap();
+            let tau = m.rne(&q, &qd, &qdd).unwrap();
+            for r in 0..4 {
+                for c in 0..4 {
+                    close(&format!("{name} fk[{r}][{c}]"), fk[(r, c)], s["fk"][r][c].as_f64().unwrap());
+                }
+            }
+            for r in 0..6 {
+                for c in 0..n {
+                    close(&format!("{name} J[{r}][{c}]"), jac[(r, c)], s["jacobian"][r][c].as_f64().unwrap());
+                }
+            }
+            for r in 0..n {
+                for c in 0..n {
+                    close(&format!("{name} M[{r}][{c}]"), mm[(r, c)], s["inertia"][r][c].as_f64().unwrap());
+                }
+                close(&format!("{name} g[{r}]"), g[r], s["gravity"][r].as_f64().unwrap());
+                close(&format!("{name} rnea[{r}]"), tau[r], s["rnea"][r].as_f64().unwrap());
+            }
+        }
+    }
+}
+
+#[test]
+fn shipped_arms_without_tip_list_their_candidate_tips_and_read_their_meshes() {
+    for (file, tips) in [
+        ("example-robot-data/robots/ur_description/urdf/ur5_robot.urdf", &["ee_link (6 joints)", "tool0 (6 joints)"][..]),
+        (
+            "example-robot-data/robots/panda_description/urdf/panda.urdf",
+            &["panda_hand_tcp (7 joints)", "panda_leftfinger (8 joints)", "panda_rightfinger (8 joints)"][..],
+        ),
+        ("iiwa14/iiwa14_spheres_collision.urdf", &["iiwa_link_ee_kuka (7 joints)", "iiwa_link_ee (7 joints)"][..]),
+    ] {
+        let path = root().join("scenes/robots").join(file);
+        match load_urdf(&path, &options(None)) {
+            Err(UrdfError::NoTip { mut candidates, .. }) => {
+                candidates.sort();
+                let mut want: Vec<String> = tips.iter().map(|s| s.to_string()).collect();
+                want.sort();
+                assert_eq!(candidates, want, "{file}");
+            }
+            other => panic!("{file}: {other:?}"),
+        }
+    }
+    // UR5: every link's STL collision mesh is read through package://example-robot-data,
+    // the base's included (it used to be dropped).
+    let ur5 = load_urdf(root().join("scenes/robots/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"), &options(Some("tool0")))
+        .unwrap()
+        .model;
+    assert_eq!(ur5.base_geometry().len(), 1);
+    // One STL per link; wrist 3 also holds ee_link's 1 cm box (folded through its fixed joint).
+    let counts: Vec<usize> = ur5.joints().iter().map(|j| j.geometry.len()).collect();
+    assert_eq!(counts, [1, 1, 1, 1, 1, 2]);
+    assert!(matches!(ur5.joints()[0].geometry[0].geometry, mechanics::chain::Geometry::Mesh { ref triangles, .. } if triangles.len() > 100));
+    assert!(ur5.frame("tool0").is_some() && ur5.frame("ee_link").is_some());
+    // Without the package path the meshes are skipped with warnings naming the package; the dynamics are unchanged.
+    let bare = load_urdf(
+        root().join("scenes/robots/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"),
+        &UrdfOptions { tip: Some("tool0".into()), ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(bare.warnings.len(), 7, "{:?}", bare.warnings);
+    assert!(bare.warnings[0].contains("package `example-robot-data` not found"), "{}", bare.warnings[0]);
+    let q = [0.3, -1.1, 0.8, 0.2, -0.5, 1.3];
+    assert_eq!(bare.model.rne(&q, &q, &q).unwrap(), ur5.rne(&q, &q, &q).unwrap());
+}
