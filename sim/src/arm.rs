@@ -48,8 +48,16 @@ pub struct LinkSpec {
     /// \[m\]), used when `geometry` is empty.
     pub capsule: (Point3<f64>, Point3<f64>, f64),
     /// The model's collision/drawing shapes in this link's frame (URDF
-    /// `<collision>`); when given they replace the capsule.
+    /// `<collision>`); when given they replace the capsule. Meshes collide as
+    /// their convex hull (a moving link needs a solid shape; a triangle soup
+    /// has no inside and two soups do not collide).
     pub geometry: Vec<LinkGeometry>,
+    /// Position limits [lower, upper] enforced by the engine as joint-limit
+    /// constraints [rad or m]; `None`: free.
+    pub limits: Option<(f64, f64)>,
+    /// Viscous joint damping b (τ = −b q̇, integrated implicitly by the engine)
+    /// [N·m·s/rad or N·s/m].
+    pub damping: f64,
 }
 
 /// Collision shape of the hand (end effector), attached to link n at the hand
@@ -132,6 +140,8 @@ impl ArmSpec {
             inertia: Matrix3::from_diagonal(&Vector3::new(1e-3 * i, i, i)),
             capsule: (Point3::origin(), Point3::new(l, 0.0, 0.0), radius),
             geometry: Vec::new(),
+            limits: None,
+            damping: 0.0,
         };
         ArmSpec {
             gravity: Vector3::new(0.0, -arm.gravity, 0.0),
@@ -224,7 +234,8 @@ pub struct ArmWorld {
 
 impl ArmWorld {
     /// Builds the world: fixed base, links with exact mass properties
-    /// (massless colliders), zero joint damping, no sleeping, no CCD, and the
+    /// (massless colliders), joint damping and limits as the spec says (none
+    /// by default), no sleeping, no CCD, and the
     /// initial state (q0, q̇0) set through the joint coordinates.
     pub fn new(spec: &ArmSpec, opts: StepOptions, q0: &[f64], qd0: &[f64]) -> Result<ArmWorld, SimError> {
         let n = spec.dof();
@@ -271,7 +282,8 @@ impl ArmWorld {
             let (a, b, r) = l.capsule;
             if !l.geometry.is_empty() {
                 for g in &l.geometry {
-                    world.insert_collider(collider(g).map_err(|reason| SimError::Geometry { link: i + 1, reason })?, Some(body));
+                    let c = collider(g, true).map_err(|reason| SimError::Geometry { link: i + 1, reason })?;
+                    world.insert_collider(c, Some(body));
                 }
             } else if r > 0.0 {
                 world.insert_collider(
@@ -290,11 +302,21 @@ impl ArmWorld {
                 JointKind::Revolute => JointAxesMask::LOCKED_REVOLUTE_AXES,
                 JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
             };
-            let joint = GenericJointBuilder::new(locked)
+            let mut joint = GenericJointBuilder::new(locked)
                 .local_frame1(pose_to_glam(&frame1))
                 .local_frame2(pose_to_glam(&frame2))
-                .contacts_enabled(false)
-                .build();
+                .contacts_enabled(false);
+            if let Some((lo, hi)) = l.limits {
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return Err(SimError::InvalidOption { name: "link limits", value: hi - lo, rule: "must be finite with lower <= upper" });
+                }
+                let free = match l.joint {
+                    JointKind::Revolute => JointAxis::AngX,
+                    JointKind::Prismatic => JointAxis::LinX,
+                };
+                joint = joint.limits(free, [lo, hi]);
+            }
+            let joint = joint.build();
             let h = world
                 .multibody_joints
                 .insert(parent, body, joint, true)
@@ -334,6 +356,13 @@ impl ArmWorld {
             time: 0.0,
         };
         arm.init_multibody();
+        for (i, l) in spec.links.iter().enumerate() {
+            if !(l.damping.is_finite() && l.damping >= 0.0) {
+                return Err(SimError::InvalidOption { name: "link damping", value: l.damping, rule: "must be ≥ 0" });
+            }
+            let (mb, _) = arm.world.multibody_joints.get_mut(arm.joints[0]).expect("joint 1 exists");
+            mb.damping_mut()[arm.dof_index[i]] = l.damping;
+        }
         arm.set_state(q0, qd0)?;
         Ok(arm)
     }
@@ -596,8 +625,9 @@ pub(crate) fn physics_world(gravity: &Vector3<f64>, dt: f64, substeps: usize) ->
 }
 
 /// A massless collider for one piece of link geometry, placed in the link
-/// frame (parry's cylinder runs along y, the model's along z).
-fn collider(g: &LinkGeometry) -> Result<ColliderBuilder, String> {
+/// frame (parry's cylinder runs along y, the model's along z). A mesh is its
+/// convex hull on a `moving` body, a triangle mesh on a fixed one.
+fn collider(g: &LinkGeometry, moving: bool) -> Result<ColliderBuilder, String> {
     let mut pose = g.origin.to_isometry();
     let builder = match &g.geometry {
         Geometry::Box { size } => ColliderBuilder::cuboid(0.5 * size.x, 0.5 * size.y, 0.5 * size.z),
@@ -608,8 +638,12 @@ fn collider(g: &LinkGeometry) -> Result<ColliderBuilder, String> {
         Geometry::Capsule { radius, length } => ColliderBuilder::capsule_z(0.5 * length, *radius),
         Geometry::Sphere { radius } => ColliderBuilder::ball(*radius),
         Geometry::Mesh { vertices, triangles } => {
-            let v = vertices.iter().map(|p| vec_to_glam(&p.coords)).collect();
-            ColliderBuilder::trimesh(v, triangles.clone()).map_err(|e| format!("triangle mesh: {e}"))?
+            let v: Vec<_> = vertices.iter().map(|p| vec_to_glam(&p.coords)).collect();
+            if moving {
+                ColliderBuilder::convex_hull(&v).ok_or_else(|| "mesh: no convex hull (flat or degenerate)".to_string())?
+            } else {
+                ColliderBuilder::trimesh(v, triangles.clone()).map_err(|e| format!("triangle mesh: {e}"))?
+            }
         }
     };
     Ok(builder.position(pose_to_glam(&pose)).density(0.0))
@@ -628,7 +662,7 @@ fn object_collider(shape: &Geometry, mat: Material) -> Result<ColliderBuilder, S
             return Err(SimError::InvalidOption { name: what, value: v, rule: "object dimensions must be > 0" });
         }
     }
-    let builder = collider(&g).map_err(|reason| SimError::InvalidObject { reason })?;
+    let builder = collider(&g, false).map_err(|reason| SimError::InvalidObject { reason })?;
     Ok(builder.friction(mat.friction).restitution(mat.restitution))
 }
 

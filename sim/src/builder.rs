@@ -44,11 +44,19 @@ pub struct BuildOptions {
     /// Smallest principal moment allowed, absolute [kg·m²] (for links whose
     /// inertia is all zero).
     pub min_inertia: f64,
+    /// Enforce the model's finite position limits in the engine (joint-limit
+    /// constraints; e.g. URDF `<limit lower upper>`).
+    pub joint_limits: bool,
+    /// Apply the model's viscous friction (URDF `<dynamics damping>`) as
+    /// engine joint damping τ = −b q̇.
+    pub joint_damping: bool,
 }
 
 impl Default for BuildOptions {
     /// Capsules of 2 cm radius, no hand collider, adjust (not strict),
-    /// min mass 1e-3 kg, min principal moment max(1e-3 · largest, 1e-7 kg·m²).
+    /// min mass 1e-3 kg, min principal moment max(1e-3 · largest, 1e-7 kg·m²),
+    /// no engine joint limits or damping (the model-vs-physics residuals of
+    /// the catalog compare against the frictionless, unconstrained model).
     fn default() -> Self {
         BuildOptions {
             link_radius: 0.02,
@@ -57,6 +65,8 @@ impl Default for BuildOptions {
             min_mass: 1e-3,
             min_inertia_ratio: 1e-3,
             min_inertia: 1e-7,
+            joint_limits: false,
+            joint_damping: false,
         }
     }
 }
@@ -266,6 +276,9 @@ impl ArmSpec {
                 inertia: j.inertial.inertia,
                 capsule: (start, end, opts.link_radius),
                 geometry: j.geometry.clone(),
+                limits: (opts.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite())
+                    .then_some((j.limits.lower, j.limits.upper)),
+                damping: if opts.joint_damping { j.friction.viscous } else { 0.0 },
             });
         }
         let tool = iso(adjusted.tool());

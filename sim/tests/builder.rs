@@ -140,3 +140,58 @@ fn urdf_box_link_collides_as_a_box() {
     assert!((with_box - box_theta).abs() < 0.2f64.to_radians(), "box link rests at {with_box}, expected {box_theta}");
     assert!((capsule - capsule_theta).abs() < 0.2f64.to_radians(), "capsule link rests at {capsule}, expected {capsule_theta}");
 }
+
+/// A one-link arm turning about the vertical z axis (gravity does no work):
+/// 1 kg with its COM 0.2 m out, I_zz = 0.014 + 1 · 0.2² = 0.054 kg·m² about
+/// the joint; URDF limits ±0.5 rad and `<dynamics damping="0.02">`.
+fn turntable(opts: &BuildOptions) -> (ArmWorld, f64) {
+    let urdf = r#"<robot name="turntable"><link name="base"/><link name="bar"><inertial><origin xyz="0.2 0 0"/><mass value="1"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.014" iyz="0" izz="0.014"/></inertial></link>
+        <joint name="q1" type="revolute"><parent link="base"/><child link="bar"/><axis xyz="0 0 1"/><limit lower="-0.5" upper="0.5" effort="10" velocity="5"/><dynamics damping="0.02"/></joint></robot>"#;
+    let model = mechanics::urdf::from_urdf_str(urdf).unwrap();
+    let b = ArmSpec::from_model(&model, opts).unwrap();
+    (ArmWorld::new(&b.spec, StepOptions::default(), &[0.0], &[0.0]).unwrap(), 0.054)
+}
+
+#[test]
+fn urdf_joint_limits_stop_a_driven_joint_at_the_limit_when_enabled() {
+    let run = |joint_limits: bool| {
+        let (mut w, _) = turntable(&BuildOptions { joint_limits, ..BuildOptions::default() });
+        let mut q = [0.0];
+        let mut peak = 0.0f64;
+        for _ in 0..1000 {
+            w.step(&[1.0]).unwrap(); // 1 N·m for 1 s: ½ (τ/I) t² = 9.3 rad without the limit
+            w.joint_positions(&mut q);
+            peak = peak.max(q[0]);
+        }
+        (q[0], peak)
+    };
+    let (free, _) = run(false);
+    let (limited, peak) = run(true);
+    eprintln!("driven past +0.5 rad: free q = {free:.3} rad, limited q = {limited:.5} rad (peak {peak:.5})");
+    assert!(free > 9.0);
+    assert!((limited - 0.5).abs() < 5e-3 && peak < 0.51, "limited {limited}, peak {peak}");
+}
+
+#[test]
+fn urdf_damping_slows_a_free_spin_by_the_analytic_amount_when_enabled() {
+    let (b, dt, steps) = (0.02f64, 1e-3f64, 1000usize);
+    let spin = |joint_damping: bool| {
+        let (mut w, _) = turntable(&BuildOptions { joint_damping, ..BuildOptions::default() });
+        w.set_state(&[0.0], &[1.0]).unwrap();
+        for _ in 0..steps {
+            w.step(&[0.0]).unwrap();
+        }
+        let mut qd = [0.0];
+        w.joint_velocities(&mut qd);
+        qd[0]
+    };
+    let i: f64 = 0.054;
+    // Implicit damping: ω_{k+1} = ω_k / (1 + dt b / I); continuous: ω(T) = exp(−b T / I).
+    let discrete = (1.0 + dt * b / i).powi(-(steps as i32));
+    let continuous = (-b * steps as f64 * dt / i).exp();
+    let (free, damped) = (spin(false), spin(true));
+    eprintln!("free spin 1 rad/s after 1 s: undamped {free:.9}, damped {damped:.9}, implicit Euler {discrete:.9}, exp(−bT/I) {continuous:.9}");
+    assert!((free - 1.0).abs() < 1e-9);
+    assert!((damped - discrete).abs() < 1e-9, "{damped} vs {discrete}");
+    assert!((damped - continuous).abs() < 2e-4 * continuous);
+}
