@@ -124,3 +124,19 @@ fn shipped_arms_without_tip_list_their_candidate_tips_and_read_their_meshes() {
     let q = [0.3, -1.1, 0.8, 0.2, -0.5, 1.3];
     assert_eq!(bare.model.rne(&q, &q, &q).unwrap(), ur5.rne(&q, &q, &q).unwrap());
 }
+
+#[test]
+fn panda_catalog_scene_from_the_published_urdf_tracks_and_lists_its_locked_fingers() {
+    use scenes::runner::FrameRenderer;
+    use scenes::{run_scene, RunOptions, Scene, SceneFile};
+    let scene = Scene::load(&root().join("scenes/catalog/panda_urdf_computed_torque.toml")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions { out: out.path().to_path_buf(), frames: false };
+    let s = run_scene(&scene, &opts, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
+    eprintln!("panda (URDF): {:?} {:?}", s.metrics, s.model_notes);
+    assert!(s.passed);
+    assert!(s.metrics.tracking_error_max <= 1e-3);
+    assert_eq!(s.model_notes.len(), 2, "{:?}", s.model_notes);
+    assert!(s.model_notes[0].contains("panda_finger_joint1") && s.model_notes[0].contains("folded into link 7"));
+    assert!(s.adjustments.is_empty(), "{:?}", s.adjustments);
+}
