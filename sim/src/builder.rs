@@ -20,7 +20,7 @@
 
 use std::fmt;
 
-use mechanics::chain::{Inertial, Joint, JointKind as ChainJointKind, Model};
+use mechanics::chain::{Inertial, JointKind as ChainJointKind, Model};
 use mechanics::kinematics::fk_all;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 
@@ -44,11 +44,19 @@ pub struct BuildOptions {
     /// Smallest principal moment allowed, absolute [kg·m²] (for links whose
     /// inertia is all zero).
     pub min_inertia: f64,
+    /// Enforce the model's finite position limits in the engine (joint-limit
+    /// constraints; e.g. URDF `<limit lower upper>`).
+    pub joint_limits: bool,
+    /// Apply the model's viscous friction (URDF `<dynamics damping>`) as
+    /// engine joint damping τ = −b q̇.
+    pub joint_damping: bool,
 }
 
 impl Default for BuildOptions {
     /// Capsules of 2 cm radius, no hand collider, adjust (not strict),
-    /// min mass 1e-3 kg, min principal moment max(1e-3 · largest, 1e-7 kg·m²).
+    /// min mass 1e-3 kg, min principal moment max(1e-3 · largest, 1e-7 kg·m²),
+    /// no engine joint limits or damping (the model-vs-physics residuals of
+    /// the catalog compare against the frictionless, unconstrained model).
     fn default() -> Self {
         BuildOptions {
             link_radius: 0.02,
@@ -57,6 +65,8 @@ impl Default for BuildOptions {
             min_mass: 1e-3,
             min_inertia_ratio: 1e-3,
             min_inertia: 1e-7,
+            joint_limits: false,
+            joint_damping: false,
         }
     }
 }
@@ -130,7 +140,7 @@ pub struct BuiltArm {
 /// the first needed change is an error ([`SimError::UnrealisableBody`]).
 pub fn realisable_model(model: &Model, opts: &BuildOptions) -> Result<(Model, Vec<Adjustment>), SimError> {
     let mut adjustments = Vec::new();
-    let mut b = Model::builder(model.name()).base(*model.base()).tool(*model.tool()).gravity(*model.gravity());
+    let mut joints = Vec::with_capacity(model.dof());
     for (k, j) in model.joints().iter().enumerate() {
         let link = k + 1;
         let before = adjustments.len();
@@ -146,10 +156,10 @@ pub fn realisable_model(model: &Model, opts: &BuildOptions) -> Result<(Model, Ve
                 ),
             });
         }
-        let joint: Joint = j.clone().with_inertial(inertial);
-        b = b.joint(joint);
+        joints.push(j.clone().with_inertial(inertial));
     }
-    let adjusted = b.build().map_err(|e| SimError::Model { what: "adjusted model", reason: e.to_string() })?;
+    // Same name, base, tool, gravity, named frames, locked joints and base geometry.
+    let adjusted = model.to_builder().with_joints(joints).build().map_err(|e| SimError::Model { what: "adjusted model", reason: e.to_string() })?;
     Ok((adjusted, adjustments))
 }
 
@@ -266,6 +276,9 @@ impl ArmSpec {
                 inertia: j.inertial.inertia,
                 capsule: (start, end, opts.link_radius),
                 geometry: j.geometry.clone(),
+                limits: (opts.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite())
+                    .then_some((j.limits.lower, j.limits.upper)),
+                damping: if opts.joint_damping { j.friction.viscous } else { 0.0 },
             });
         }
         let tool = iso(adjusted.tool());
