@@ -954,9 +954,10 @@ mod tests {
     fn catalog_scene_parses() {
         let s = Scene::parse(GOOD, Path::new("rr.toml")).unwrap();
         assert_eq!(s.name, "rr_computed_torque");
-        // 1 kHz control over 20 µs physics steps.
-        assert_eq!(s.steps_per_tick(), 50);
-        assert_eq!(s.with_dt(1e-3).steps_per_tick(), 1);
+        // 1 kHz control, one 1 ms midpoint physics step per tick (issue 19).
+        assert_eq!(s.steps_per_tick(), 1);
+        assert_eq!(s.simulation.integrator, EngineIntegrator::Midpoint);
+        assert_eq!(s.with_dt(5e-4).steps_per_tick(), 1);
     }
 
     #[test]
