@@ -103,7 +103,10 @@ fn all_finite(v: &Value) -> bool {
 /// True when the inertia matrix at q = 0 is not positive definite (e.g. every link massless).
 fn model_is_massless(model: &Model) -> bool {
     let q = vec![0.0; model.dof()];
-    model.inertia(&q).map_or(true, |m| m.clone().cholesky().is_none())
+    match model.inertia(&q) {
+        Ok(m) => m.cholesky().is_none(),
+        Err(_) => true,
+    }
 }
 
 fn matrix4(t: &Transform) -> Value {

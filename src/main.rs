@@ -190,10 +190,10 @@ fn run(args: &RunArgs, frames: bool) -> Result<bool> {
         if !tty {
             eprintln!("running {} ({})", scene.name, scene.path.display());
         }
-        let summary = scenes::run_scene(scene, &opts, &mut renderer, &mut |f| {
-            if let Some(b) = &bar {
-                b.set_position((f * 1000.0) as u64);
-            }
+        let mut line = scenes::output::ProgressLine::new(&scene.name);
+        let summary = scenes::run_scene(scene, &opts, &mut renderer, &mut |f| match &bar {
+            Some(b) => b.set_position((f * 1000.0) as u64),
+            None => line.update(f),
         })?;
         if let Some(b) = bar {
             b.finish_and_clear();

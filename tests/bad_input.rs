@@ -110,7 +110,7 @@ fn concurrent_run_into_one_out_is_refused_naming_the_other_process() {
         .unwrap();
     let lock = dir.path().join("o/.locks/shared.lock");
     let t0 = std::time::Instant::now();
-    while std::fs::read_to_string(&lock).map_or(true, |s| s.trim() != first.id().to_string()) {
+    while !std::fs::read_to_string(&lock).is_ok_and(|s| s.trim() == first.id().to_string()) {
         assert!(t0.elapsed().as_secs() < 30, "the first run never took the lock");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -254,4 +254,43 @@ fn messages_give_byte_offsets_and_causes_once() {
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2));
     assert!(t.len() < 2000 && t.contains('…'), "{} bytes", t.len());
+}
+
+/// A 10⁶-s contact scene (allowed by its `max_steps` override) does not
+/// allocate for its whole duration up front: under 200 MB RSS after 5 s.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_million_second_contact_scene_stays_small() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 1e6\nmax_steps = 2000000000").replace("frame_rate = 10.0", "frame_rate = 0.0");
+    let scene = write(dir.path(), "long.toml", &body);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["check", &scene, "--out", "o"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(5));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let rss_kb: u64 = status.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse().ok()).expect("the run is still going after 5 s");
+    assert!(rss_kb < 200_000, "RSS {rss_kb} kB after 5 s");
+}
+
+/// A wall the hand starts inside is reported in summary.json's warnings.
+#[test]
+fn box_intersecting_the_hand_at_start_is_a_summary_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = catalog("rr_press_wall.toml").replace("position = [0.53, 0.1, 0.0]", "position = [0.52, 0.1, 0.0]").replace("duration = 1.5", "duration = 0.05");
+    let scene = write(dir.path(), "w.toml", &body);
+    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
+    assert!(summary.contains("environment.box[0] (\\\"wall\\\") intersects the hand at t = 0 (by "), "{summary}");
+    let clean = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 0.05");
+    let scene = write(dir.path(), "c.toml", &clean);
+    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
+    assert!(!summary.contains("warnings"), "{summary}");
 }

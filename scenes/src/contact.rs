@@ -512,6 +512,25 @@ impl TaskGeometry {
     }
 }
 
+/// Warnings for each environment box the hand ball (centre `p` in the arm's
+/// base frame, radius `r`) intersects at t = 0: the run starts in contact.
+fn start_overlaps(scene: &Scene, p: &Vector3<f64>, r: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, b) in scene.environment.boxes.iter().enumerate() {
+        let local = box_rotation(&b.rpy).transpose() * (p - Vector3::from(b.position));
+        let half = Vector3::from(b.size) * 0.5;
+        let nearest = Vector3::new(local.x.clamp(-half.x, half.x), local.y.clamp(-half.y, half.y), local.z.clamp(-half.z, half.z));
+        let depth = r - (local - nearest).norm();
+        if depth > 0.0 {
+            out.push(format!(
+                "environment.box[{i}] ({:?}) intersects the hand at t = 0 (by {depth:.3e} m): the run starts in contact; move the box or change initial.q",
+                b.name
+            ));
+        }
+    }
+    out
+}
+
 fn box_rotation(rpy: &[f64; 3]) -> Matrix3<f64> {
     rot_from_rpy(Rpy { roll: rpy[0], pitch: rpy[1], yaw: rpy[2] })
 }
@@ -708,6 +727,9 @@ pub struct ContactRun {
     pub adjustments: Vec<String>,
     /// Task geometry.
     pub geometry: TaskGeometry,
+    /// Warnings about the scene found while running (e.g. the hand starting
+    /// inside an environment box).
+    pub warnings: Vec<String>,
 }
 
 /// What a frame needs besides the state: the fixed scene parts.
@@ -859,6 +881,7 @@ pub fn simulate(
     let (mut q_true, mut qd_true) = (vec![0.0; n], vec![0.0; n]);
     let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(n));
     let (mut energy0, mut drift_max) = (None, 0.0f64);
+    let mut warnings = Vec::new();
     for tick in 0..=ticks {
         // 1. sense
         let r = rig.readings();
@@ -883,6 +906,9 @@ pub fn simulate(
             break;
         }
         let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
+        if tick == 0 {
+            warnings = start_overlaps(scene, &p_true, hand.radius);
+        }
         rig.world.joint_positions(&mut q_true);
         rig.world.joint_velocities(&mut qd_true);
         let energy = total_energy(&model, &mut energy_data, &mut energy_work, &q_true, &qd_true).map_err(model_err)?;
@@ -925,7 +951,16 @@ pub fn simulate(
     progress(1.0);
     let mut figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
     (figures.torque_work, figures.contact_work, figures.energy_drift_max) = (rig.work().torque, rig.work().contact, drift_max);
-    Ok(ContactRun { figures, log, n, physics_steps, ticks: ticks_taken, adjustments: adjustments.iter().map(ToString::to_string).collect(), geometry })
+    Ok(ContactRun {
+        figures,
+        log,
+        n,
+        physics_steps,
+        ticks: ticks_taken,
+        adjustments: adjustments.iter().map(ToString::to_string).collect(),
+        geometry,
+        warnings,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1076,6 +1111,7 @@ pub fn run_contact_scene(
         metrics: Default::default(),
         contact: Some(run.figures.clone()),
         adjustments: run.adjustments.clone(),
+        warnings: run.warnings.clone(),
         passed: checks.iter().all(|c| c.pass),
         checks,
         out_dir: PathBuf::new(),

@@ -128,8 +128,29 @@ pub fn parse_model(text: &str, path: &Path) -> Result<Model, SceneError> {
         builder = builder.tool(t.transform());
     }
     for (i, row) in file.joints.iter().enumerate() {
-        if !(row.mass.is_finite() && row.mass >= 0.0) {
-            return Err(invalid(format!("joints[{i}].mass"), row.mass.to_string(), "must be a finite number >= 0"));
+        if !(row.mass.is_finite() && (0.0..=1e6).contains(&row.mass)) {
+            return Err(invalid(format!("joints[{i}].mass"), row.mass.to_string(), "must be a finite number in [0, 1e6] kg"));
+        }
+        for (key, v) in [("a", row.a), ("alpha", row.alpha), ("d", row.d), ("theta", row.theta), ("offset", row.offset)]
+            .into_iter()
+            .chain(row.com.iter().map(|c| ("com", *c)))
+        {
+            if !(v.is_finite() && v.abs() <= 1e3) {
+                return Err(invalid(format!("joints[{i}].{key}"), v.to_string(), "must be finite, within ±1000 (m or rad)"));
+            }
+        }
+        let inertia_ok = match &row.inertia {
+            None => true,
+            Some(InertiaSpec::Diagonal(d)) => d.iter().all(|x| x.is_finite() && *x >= 0.0),
+            Some(InertiaSpec::Full(m)) => m.iter().flatten().all(|x| x.is_finite()),
+        };
+        if !inertia_ok {
+            return Err(invalid(format!("joints[{i}].inertia"), format!("{:?}", row.inertia), "entries must be finite (diagonal >= 0)"));
+        }
+        if let Some(n) = &row.name {
+            if file.joints[..i].iter().any(|o| o.name.as_ref() == Some(n)) {
+                return Err(invalid(format!("joints[{i}].name"), format!("{n:?}"), "joint names must be unique"));
+            }
         }
         let placement = match file.convention {
             Convention::StandardDh => Placement::standard_dh(row.a, row.alpha, row.d, row.theta),

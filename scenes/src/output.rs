@@ -13,7 +13,7 @@
 //!    aside, between the two renames: the next run moves it back);
 //! 5. on an error or a panic, keeps what it wrote as `<out>/<name>.failed/`
 //!    (log up to the failure, frames so far) with a `summary.json` holding
-//!    the error ([`keep_failure`]).
+//!    the error.
 //!
 //! Nothing else is ever deleted: only folders this run created, the old
 //! `<name>/` it replaces, and leftovers of `<name>` named above — never
@@ -279,6 +279,33 @@ pub fn current_scene() -> Option<PathBuf> {
 /// Records `scene` as this thread's [`current_scene`] (while loading it).
 pub fn set_current_scene(scene: &Path) {
     CURRENT_SCENE.with(|c| *c.borrow_mut() = Some(scene.into()));
+}
+
+/// A progress line on stderr at most every [`ProgressLine::EVERY`] for long
+/// runs when stderr is not a terminal (logs of batch jobs show the run is alive).
+pub struct ProgressLine {
+    scene: String,
+    started: std::time::Instant,
+    last: std::time::Instant,
+}
+
+impl ProgressLine {
+    /// Interval between lines.
+    pub const EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+    /// Progress of scene `scene`, starting now.
+    pub fn new(scene: &str) -> ProgressLine {
+        let now = std::time::Instant::now();
+        ProgressLine { scene: scene.into(), started: now, last: now }
+    }
+
+    /// Reports `fraction` ∈ [0, 1] done; prints when [`ProgressLine::EVERY`] has passed.
+    pub fn update(&mut self, fraction: f64) {
+        if self.last.elapsed() >= Self::EVERY {
+            self.last = std::time::Instant::now();
+            eprintln!("  {}: {:.0} % after {:.0} s", self.scene, 100.0 * fraction, self.started.elapsed().as_secs_f64());
+        }
+    }
 }
 
 /// Writes `bytes` to `path` via a temporary sibling and a rename.

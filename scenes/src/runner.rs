@@ -139,6 +139,10 @@ pub struct SceneSummary {
     /// Changes made to the model so the engine can represent it (applied to
     /// the analytic side too), e.g. Puma 560 link 1's zero mass.
     pub adjustments: Vec<String>,
+    /// Warnings about the scene (e.g. an environment box intersecting the
+    /// hand at t = 0); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Every check of the scene.
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
@@ -406,6 +410,7 @@ fn run_scene_staged(
         metrics,
         contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
+        warnings: Vec::new(),
         checks,
         out_dir: PathBuf::new(),
     };
