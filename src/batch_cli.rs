@@ -296,6 +296,8 @@ struct Progress {
     print: bool,
     bars: Option<(indicatif::MultiProgress, indicatif::ProgressBar)>,
     running: Mutex<BTreeMap<String, indicatif::ProgressBar>>,
+    /// Without a terminal: a line every few seconds per long scene.
+    lines: Mutex<BTreeMap<String, scenes::output::ProgressLine>>,
 }
 
 impl Progress {
@@ -308,7 +310,7 @@ impl Progress {
             );
             (multi, overall)
         });
-        Progress { quiet, print: true, bars, running: Mutex::new(BTreeMap::new()) }
+        Progress { quiet, print: true, bars, running: Mutex::new(BTreeMap::new()), lines: Mutex::new(BTreeMap::new()) }
     }
 
     fn event(&self, e: Event) {
@@ -327,18 +329,25 @@ impl Progress {
                     b.set_message(scene.name().to_string());
                     self.running.lock().expect("progress lock").insert(scene.name().to_string(), b);
                 }
-                None if !self.quiet => eprintln!("[{number}/{total}] {} ({})", scene.name(), scene.path().display()),
+                None if !self.quiet => {
+                    eprintln!("[{number}/{total}] {} ({})", scene.name(), scene.path().display());
+                    self.lines.lock().expect("progress lock").insert(scene.name().to_string(), scenes::output::ProgressLine::new(scene.name()));
+                }
                 None => {}
             },
             Event::Progress { scene, fraction } => {
                 if let Some(b) = self.running.lock().expect("progress lock").get(scene.name()) {
                     b.set_position((fraction * 1000.0) as u64);
                 }
+                if let Some(l) = self.lines.lock().expect("progress lock").get_mut(scene.name()) {
+                    l.update(fraction);
+                }
             }
             Event::Finished { outcome, .. } => {
                 if let Some(b) = self.running.lock().expect("progress lock").remove(&outcome.name) {
                     b.finish_and_clear();
                 }
+                self.lines.lock().expect("progress lock").remove(&outcome.name);
                 let text = if self.print { outcome_text(outcome) } else { String::new() };
                 if let Some(e) = &outcome.error {
                     // Errors go to stderr even with --quiet.

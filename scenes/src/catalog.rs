@@ -212,12 +212,7 @@ impl AnyScene {
     /// Runs the scene of any kind into `out` (frames when `frames`), as
     /// `mechlab run` does; `Ok(true)` when every check passed.
     pub fn run(&self, out: &Path, frames: bool, renderer: &mut crate::runner::FrameRenderer) -> Result<bool, SceneError> {
-        Ok(match self {
-            AnyScene::Arm(s) => crate::run_scene(s, &crate::RunOptions { out: out.into(), frames }, renderer, &mut |_| {})?.passed,
-            AnyScene::Chapter7(s) => crate::chapter7::run_chapter7(s, out, frames, renderer)?.passed,
-            AnyScene::Hand(s) => crate::hand::run_hand(s, out, frames, renderer)?.passed,
-            AnyScene::Redundancy(s) => crate::redundancy::run_redundancy(s, out, frames, renderer)?.passed,
-        })
+        Ok(crate::batch::run_any(self, out, frames, renderer, &mut |_| {})?.passed)
     }
 
     /// Scene name.

@@ -157,6 +157,10 @@ pub struct SceneSummary {
     /// limits, locked off-chain joints); absent when there are none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub model_notes: Vec<String>,
+    /// Warnings about the scene (e.g. an environment box intersecting the
+    /// hand at t = 0); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Every check of the scene.
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
@@ -458,6 +462,7 @@ fn run_scene_staged(
         contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
         model_notes,
+        warnings: Vec::new(),
         checks,
         out_dir: PathBuf::new(),
     };

@@ -264,11 +264,7 @@ impl FigureScene {
     }
 
     fn validate(&self) -> Result<(), SceneError> {
-        let n = &self.name;
-        let safe = !n.is_empty() && n.len() <= 100 && !n.starts_with(['.', '-']) && n.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
-        if !safe {
-            return Err(self.invalid("name", format!("{n:?}"), "one file-name component of ASCII letters, digits, '_', '-', '.' (not starting with '.' or '-', ≤ 100 bytes)"));
-        }
+        crate::error::check_name(&self.path, &self.name)?;
         if self.sections.is_empty() {
             return Err(self.invalid("sections", "[]", "list the book sections the figure illustrates, e.g. [\"3.4.1\"]"));
         }

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+
 use serde::Deserialize;
 
 use super::{Ctx, Made};
@@ -24,29 +25,6 @@ pub struct Run {
     pub pick: Vec<String>,
 }
 
-/// Runs any catalog scene into `out`; (passed, its output folder).
-pub fn run_any(any: &AnyScene, out: &Path, frames: bool, renderer: &mut crate::runner::FrameRenderer) -> Result<(bool, PathBuf), SceneError> {
-    Ok(match any {
-        AnyScene::Arm(s) => {
-            let opts = crate::runner::RunOptions { out: out.to_path_buf(), frames };
-            let r = crate::runner::run_scene(s, &opts, renderer, &mut |_| {})?;
-            (r.passed, r.out_dir)
-        }
-        AnyScene::Chapter7(s) => {
-            let r = crate::chapter7::run_chapter7(s, out, frames, renderer)?;
-            (r.passed, r.out_dir)
-        }
-        AnyScene::Hand(s) => {
-            let r = crate::hand::run_hand(s, out, frames, renderer)?;
-            (r.passed, r.out_dir)
-        }
-        AnyScene::Redundancy(s) => {
-            let r = crate::redundancy::run_redundancy(s, out, frames, renderer)?;
-            (r.passed, r.out_dir)
-        }
-    })
-}
-
 impl Run {
     pub(crate) fn make(&self, ctx: &mut Ctx) -> Result<Made, SceneError> {
         if self.pick.is_empty() {
@@ -58,7 +36,8 @@ impl Run {
         let frames = !self.pick.iter().all(|p| p.starts_with("plots/"));
         let work = ctx.dir.join("run");
         std::fs::create_dir_all(&work).map_err(io_err(&work))?;
-        let (passed, out_dir) = run_any(&any, &work, frames, ctx.renderer)?;
+        let run = crate::batch::run_any(&any, &work, frames, ctx.renderer, &mut |_| {})?;
+        let (passed, out_dir) = (run.passed, run.out_dir);
         let mut made = Made::default();
         for (k, pick) in self.pick.iter().enumerate() {
             let src = match pick.as_str() {
