@@ -198,9 +198,12 @@ fn scenes_are_selected_by_name_glob_folder_and_tag_from_the_located_catalog() {
     );
     // Tags.
     let t = std::fs::read_to_string(local.join("local_only.toml")).unwrap();
-    std::fs::write(local.join("tagged.toml"), t.replace("name = \"local_only\"", "name = \"tagged\"\ntags = [\"smoke\"]"))
-        .unwrap();
+    let tagged = t.replace("name = \"local_only\"", "name = \"tagged\"").replace("tags = [", "tags = [\"smoke\", ");
+    std::fs::write(local.join("tagged.toml"), tagged).unwrap();
     assert_eq!(list(&["scenes/catalog", "--tag", "smoke"], None), ["tagged"]);
+    assert_eq!(list(&["scenes/catalog", "--tag", "smoke", "--tag", "planar_rr"], None), ["local_only", "tagged"]);
+    // The catalog's own tags.
+    assert_eq!(list(&["--tag", "wire"], None), ["wire_planar_4_figure_eight"]);
     // A name that matches nothing: exit 2, naming it.
     let o = mechlab(&["list", "no_such_scene"], dir.path());
     assert_eq!(o.status.code(), Some(2));
