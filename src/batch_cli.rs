@@ -254,7 +254,7 @@ fn run_batch(args: &BatchArgs, out: &Path, frames: bool) -> Result<RunResults> {
         };
         let costs: Vec<Option<f64>> = items.iter().map(|i| previous.get(i.scene.name()).copied()).collect();
         let mine = s.select(&costs);
-        items = items.into_iter().filter(|i| mine.binary_search(&i.position).is_ok()).collect();
+        items.retain(|i| mine.binary_search(&i.position).is_ok());
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     ensure!(jobs >= 1, "--jobs 0: give at least 1");

@@ -197,14 +197,14 @@ impl AnyScene {
             }
             _ => text,
         };
-        if crate::redundancy::RedundancyScene::is_redundancy(&text) {
-            crate::redundancy::RedundancyScene::parse(&text, path).map(AnyScene::Redundancy)
-        } else if crate::hand::HandScene::is_hand(&text) {
-            crate::hand::HandScene::parse(&text, path).map(AnyScene::Hand)
-        } else if crate::chapter7::Chapter7Scene::is_chapter7(&text) {
-            crate::chapter7::Chapter7Scene::parse(&text, path).map(AnyScene::Chapter7)
+        if crate::redundancy::RedundancyScene::is_redundancy(text) {
+            crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy)
+        } else if crate::hand::HandScene::is_hand(text) {
+            crate::hand::HandScene::parse(text, path).map(AnyScene::Hand)
+        } else if crate::chapter7::Chapter7Scene::is_chapter7(text) {
+            crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
         } else {
-            crate::Scene::parse(&text, path).map(AnyScene::Arm)
+            crate::Scene::parse(text, path).map(AnyScene::Arm)
         }
     }
 

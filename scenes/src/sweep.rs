@@ -173,7 +173,7 @@ pub fn point_name(i: usize) -> String {
 /// Sets the dotted `path` in `doc` to `value` (see the module doc).
 fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
     let segs: Vec<&str> = path.split('.').collect();
-    fn walk(v: &mut Toml, segs: &[&str], value: Toml, path: &str) -> Result<(), String> {
+    fn walk(v: &mut Toml, segs: &[&str], value: Toml) -> Result<(), String> {
         let (first, rest) = segs.split_first().expect("non-empty path");
         match v {
             Toml::Table(t) => {
@@ -182,18 +182,18 @@ fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
                     return Ok(());
                 }
                 if let Some(child) = t.get_mut(*first) {
-                    return walk(child, rest, value, path);
+                    return walk(child, rest, value);
                 }
                 // `environment.wall`: the element named `wall` of an array of tables.
                 for (_, child) in t.iter_mut() {
                     if let Toml::Array(a) = child {
                         if let Some(e) = a.iter_mut().find(|e| e.get("name").and_then(Toml::as_str) == Some(first)) {
-                            return walk(e, rest, value, path);
+                            return walk(e, rest, value);
                         }
                     }
                 }
                 let mut fresh = Toml::Table(Table::new());
-                walk(&mut fresh, rest, value, path)?;
+                walk(&mut fresh, rest, value)?;
                 t.insert(first.to_string(), fresh);
                 Ok(())
             }
@@ -205,15 +205,15 @@ fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
                         *e = value;
                         return Ok(());
                     }
-                    return walk(e, rest, value, path);
+                    return walk(e, rest, value);
                 }
                 if let Some(e) = a.iter_mut().find(|e| e.get("name").and_then(Toml::as_str) == Some(first)) {
-                    return if rest.is_empty() { Err(format!("`{first}` names a table; add the key to set")) } else { walk(e, rest, value, path) };
+                    return if rest.is_empty() { Err(format!("`{first}` names a table; add the key to set")) } else { walk(e, rest, value) };
                 }
                 // `environment.box.friction`: every element of the array of tables.
                 if a.iter().all(Toml::is_table) && !a.is_empty() {
                     for e in a.iter_mut() {
-                        walk(e, segs, value.clone(), path)?;
+                        walk(e, segs, value.clone())?;
                     }
                     return Ok(());
                 }
@@ -223,7 +223,7 @@ fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
         }
     }
     let mut root = Toml::Table(std::mem::take(doc));
-    let r = walk(&mut root, &segs, value, path);
+    let r = walk(&mut root, &segs, value);
     if let Toml::Table(t) = root {
         *doc = t;
     }
