@@ -84,7 +84,7 @@ fn unsafe_scene_names_are_refused_in_every_kind() {
         let body = catalog(file);
         for b in bad {
             let scene = write(dir.path(), "s.toml", &body.replace(&format!("name = \"{name}\""), &format!("name = \"{b}\"")));
-            let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+            let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
             let t = text(&o);
             assert_eq!(o.status.code(), Some(2), "{file} name = {b:?}: {t}");
             assert!(t.contains("name = ") && t.contains("letters, digits"), "{file} {b:?}: {t}");
@@ -101,7 +101,7 @@ fn concurrent_run_into_one_out_is_refused_naming_the_other_process() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "a.toml", &quick_rr("shared"));
     let first = Command::new(env!("CARGO_BIN_EXE_mechlab"))
-        .args(["check", &scene, "--out", "o"])
+        .args(["run", &scene, "--no-frames", "--out", "o"])
         .current_dir(dir.path())
         .env("MECHLAB_FAULT", "sleep_after_lock")
         .stdout(std::process::Stdio::piped())
@@ -114,7 +114,7 @@ fn concurrent_run_into_one_out_is_refused_naming_the_other_process() {
         assert!(t0.elapsed().as_secs() < 30, "the first run never took the lock");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let second = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let second = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&second);
     assert_eq!(second.status.code(), Some(2), "{t}");
     assert!(t.contains(&format!("process {}", first.id())) && t.contains("--out"), "{t}");
@@ -134,11 +134,11 @@ fn concurrent_run_into_one_out_is_refused_naming_the_other_process() {
 fn kill_during_commit_leaves_a_complete_folder() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "k.toml", &quick_rr("killme"));
-    let ok = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let ok = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     assert!(ok.status.code().is_some_and(|c| c <= 1), "{}", text(&ok));
     let log0 = std::fs::read(dir.path().join("o/killme/log.csv")).unwrap();
 
-    let killed = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[("MECHLAB_FAULT", "after_aside")]);
+    let killed = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[("MECHLAB_FAULT", "after_aside")]);
     assert_eq!(killed.status.code(), None, "the fault hook aborts: {}", text(&killed));
     let out = dir.path().join("o");
     assert!(!out.join("killme").exists());
@@ -147,12 +147,12 @@ fn kill_during_commit_leaves_a_complete_folder() {
     assert_eq!(std::fs::read(out.join(&aside[0]).join("log.csv")).unwrap(), log0, "the aside is the complete old folder");
     assert!(out.join(&aside[0]).join("summary.json").is_file());
 
-    let killed = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[("MECHLAB_FAULT", "after_stage")]);
+    let killed = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[("MECHLAB_FAULT", "after_stage")]);
     assert_eq!(killed.status.code(), None);
     assert!(text(&killed).contains("restoring it"), "{}", text(&killed));
     assert_eq!(std::fs::read(out.join("killme/log.csv")).unwrap(), log0, "old folder restored, complete");
 
-    let again = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let again = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&again);
     assert!(again.status.code().is_some_and(|c| c <= 1), "{t}");
     assert!(t.contains("removing") && t.contains("killme.partial-"), "{t}");
@@ -168,7 +168,7 @@ fn puma_at_one_second_steps_is_a_divergence_error() {
     let dir = tempfile::tempdir().unwrap();
     let body = catalog("puma560_computed_torque.toml").replace("dt = 0.001", "dt = 1.0").replace("control_rate = 1000.0", "control_rate = 1.0");
     let scene = write(dir.path(), "p.toml", &body);
-    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("diverged at tick") && t.contains("dt = 1 s") && t.contains("natural period"), "{t}");
@@ -185,7 +185,7 @@ fn huge_press_force_is_a_divergence_error() {
     let dir = tempfile::tempdir().unwrap();
     let body = catalog("rr_press_wall.toml").replace("force = 10.0", "force = 1e9").replace("range = 100.0", "range = 1e10");
     let scene = write(dir.path(), "f.toml", &body);
-    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("diverged at tick"), "{t}");
@@ -204,7 +204,7 @@ fn non_finite_thresholds_are_refused() {
         let body = catalog(file);
         assert!(body.contains(from), "{file}");
         let scene = write(dir.path(), "t.toml", &body.replacen(from, to, 1));
-        let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+        let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
         let t = text(&o);
         assert_eq!(o.status.code(), Some(2), "{file}: {t}");
         assert!(t.contains(key) && t.contains("finite"), "{file}: {t}");
@@ -226,7 +226,7 @@ fn crash_inputs_are_refused_naming_the_field() {
         let body = catalog(file);
         assert!(body.contains(from), "{file}: {from}");
         let scene = write(dir.path(), "c.toml", &body.replacen(from, to, 1));
-        let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+        let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
         let t = text(&o);
         assert_eq!(o.status.code(), Some(2), "{file} {to}: {t}");
         assert!(t.contains(field) && !t.contains("panicked") && !t.contains("internal error"), "{file} {to}: {t}");
@@ -240,17 +240,19 @@ fn messages_give_byte_offsets_and_causes_once() {
     let mut bytes = quick_rr("u").into_bytes();
     bytes.insert(40, 0xff);
     std::fs::write(dir.path().join("u.toml"), &bytes).unwrap();
-    let o = mechlab(&["check", "u.toml", "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", "u.toml", "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("invalid UTF-8 at byte 40"), "{t}");
-    let o = mechlab(&["check", "missing.toml", "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", "missing.toml", "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
-    assert_eq!(t.matches("No such file").count(), 1, "{t}");
+    // The missing file is named once, with the cause once (no repeated chain).
+    assert_eq!(t.matches("missing.toml").count(), 1, "{t}");
+    assert_eq!(t.to_lowercase().matches("no such file").count(), 1, "{t}");
     let huge = quick_rr("h").replace("kind = \"computed_torque\"", &format!("kind = \"{}\"", "x".repeat(500_000)));
     let scene = write(dir.path(), "h.toml", &huge);
-    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(2));
     assert!(t.len() < 2000 && t.contains('…'), "{} bytes", t.len());
@@ -265,7 +267,7 @@ fn a_million_second_contact_scene_stays_small() {
     let body = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 1e6\nmax_steps = 2000000000").replace("frame_rate = 10.0", "frame_rate = 0.0");
     let scene = write(dir.path(), "long.toml", &body);
     let mut child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
-        .args(["check", &scene, "--out", "o"])
+        .args(["run", &scene, "--no-frames", "--out", "o"])
         .current_dir(dir.path())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
@@ -285,12 +287,12 @@ fn box_intersecting_the_hand_at_start_is_a_summary_warning() {
     let dir = tempfile::tempdir().unwrap();
     let body = catalog("rr_press_wall.toml").replace("position = [0.53, 0.1, 0.0]", "position = [0.52, 0.1, 0.0]").replace("duration = 1.5", "duration = 0.05");
     let scene = write(dir.path(), "w.toml", &body);
-    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
     assert!(summary.contains("environment.box[0] (\\\"wall\\\") intersects the hand at t = 0 (by "), "{summary}");
     let clean = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 0.05");
     let scene = write(dir.path(), "c.toml", &clean);
-    let o = mechlab(&["check", &scene, "--out", "o"], dir.path(), &[]);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
     assert!(!summary.contains("warnings"), "{summary}");
 }

@@ -84,7 +84,7 @@ fn wire_scene_outside_the_workspace_is_refused_naming_the_pose() {
 
 #[test]
 fn parallel_3rrr_preload_scene_removes_the_backlash_band() {
-    // §8.2: the preloaded run keeps the backlash joint's torque of one sign
+    // §8.3: the preloaded run keeps the backlash joint's torque of one sign
     // (checks pass) and tracks better than the same run without preload.
     let scene = catalog("parallel_3rrr_preload.toml");
     let out = tempfile::tempdir().unwrap();

@@ -1,4 +1,4 @@
-//! §8.2 actuation redundancy of parallel mechanisms: more actuators than
+//! §8.3 actuation redundancy of parallel mechanisms: more actuators than
 //! degrees of freedom, minimum-norm actuation plus an internal-force term, and
 //! the uses of the internal force (wire pretension, stiffness, preload against
 //! backlash). Two mechanisms of §7:
@@ -93,7 +93,7 @@ pub const fn elbow_joint(i: usize) -> usize {
     2 * i + 1
 }
 
-/// Errors of the actuation-redundancy computations (§8.2).
+/// Errors of the actuation-redundancy computations (§8.3).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ActuationError {
     /// The 3-RRR model refused (unreachable pose, serial singularity, …).
@@ -120,7 +120,7 @@ pub enum ActuationError {
     },
 }
 
-/// §8.2 actuation map of the 3-RRR with actuated elbows at one configuration:
+/// §8.3 actuation map of the 3-RRR with actuated elbows at one configuration:
 /// f = W τ, its minimum-norm inverse W⁺ and an orthonormal basis N of the
 /// internal forces (module doc). Build with [`RedundantActuation::new`] or
 /// [`RedundantActuation::at_pose`]; everything is stack-allocated.
@@ -233,7 +233,7 @@ impl RedundantActuation {
         self.min_norm(f) + self.internal(lambda)
     }
 
-    /// §8.2 preload against backlash: the smallest internal force along the
+    /// §8.3 preload against backlash: the smallest internal force along the
     /// direction that moves joint `joint` most (λ = c Nᵀ e_joint, c ≥ 0) such
     /// that that joint's torque of `tau` plus the internal term has the sign of
     /// `sign` with magnitude ≥ `min_torque` [N·m]:
@@ -252,7 +252,7 @@ impl RedundantActuation {
 }
 
 impl Parallel3Rrr {
-    /// §8.2 inverse dynamics with actuated elbows: the torques
+    /// §8.3 inverse dynamics with actuated elbows: the torques
     /// τ = W⁺ w + N λ [N·m] (order of [`Torques6`]) giving the plate acceleration
     /// `pose_ddot` at (pose, pose_dot) on `branches`, where w = T_θᵀ τₐ is the
     /// plate-space generalised force of [`Parallel3Rrr::inverse_dynamics`]
@@ -286,7 +286,7 @@ pub fn plate_force_of_base_torques(map: &RedundantActuation, tau_a: &Vector3<f64
 }
 
 impl WireMechanism {
-    /// §8.2 internal force of a 4-wire body at `pose`: (t_p, n) with t_p = −W⁺ w_ext
+    /// §8.3 internal force of a 4-wire body at `pose`: (t_p, n) with t_p = −W⁺ w_ext
     /// the minimum-norm tensions \[N\] (may be negative: not yet feasible) and n the
     /// unit null vector of the structure matrix (W n = 0), signed so that Σ nᵢ > 0
     /// (for an all-positive n, adding λ n with λ > 0 is pretension). Every
@@ -299,7 +299,7 @@ impl WireMechanism {
         Ok((tp, if n.sum() < 0.0 { -n } else { n }))
     }
 
-    /// §8.2 stiffness K [N/m, N/rad; N·m/m, N·m/rad] of the body at `pose` with
+    /// §8.3 stiffness K [N/m, N/rad; N·m/m, N·m/rad] of the body at `pose` with
     /// the wire tensions `t` \[N\] held fixed (force-controlled wires, module doc):
     /// K = −∂(W(x) t)/∂x = Σ (tᵢ/Lᵢ) Eᵢᵀ(I − uᵢuᵢᵀ)Eᵢ + diag(0, 0, Σ tᵢ rᵢ·uᵢ),
     /// x = (x, y, φ). A small push δw on the body (Σ0 axes, about its centre)

@@ -2,7 +2,8 @@
 //!
 //! The textbook (Nagai & Dobashi, *Robot Mechanics*, chapters 1–9) as a library on
 //! nalgebra only: no physics engine, no GPU. Conventions are those of
-//! `shared/SPEC.md` and are stated once, in [`conventions`].
+//! the project (SI units, right-handed frames, Jacobian rows [v; ω], DH both
+//! ways) and are stated once, in [`conventions`].
 //!
 //! Shape: an immutable model (a mechanism's parameters) and, where a computation
 //! needs scratch space, a reusable workspace created once by the model

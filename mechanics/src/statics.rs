@@ -77,7 +77,7 @@ pub fn shift_wrench(wrench_p: &Vector6<f64>, r_pq: &Vector3<f64>) -> Vector6<f64
     Vector6::new(f.x, f.y, f.z, n.x, n.y, n.z)
 }
 
-/// §5.4 gravity torques g(q) [N·m or N]: the joint torques that hold the arm
+/// §5.3.1 gravity torques g(q) [N·m or N]: the joint torques that hold the arm
 /// still against gravity, g(q) = −Σ_k J_{v,k}ᵀ m_k g with J_{v,k} the linear
 /// Jacobian of link k's centre of mass. Computed by one backward pass over the
 /// composite mass and first moment of links i…n (allocation-free); runs
@@ -101,7 +101,7 @@ pub fn gravity_torques(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64
     Ok(())
 }
 
-/// §5.5 force ellipsoid {F : ‖Jᵀ F‖ ≤ 1} (hand wrenches producible with unit
+/// §5.2 force ellipsoid {F : ‖Jᵀ F‖ ≤ 1} (hand wrenches producible with unit
 /// joint-torque norm): axes = left singular vectors u_i of J, radii = 1/σ_i
 /// (∞ along a singular direction: such a force needs no torque).
 pub fn force_ellipsoid<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(j: &Matrix<f64, R, C, S>) -> Ellipsoid {

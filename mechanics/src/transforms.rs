@@ -36,7 +36,7 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// §2.3 homogeneous transform ᴬT_B = [R t; 0 1]: rotation `rot` (columns are
+/// §2.2.2 homogeneous transform ᴬT_B = [R t; 0 1]: rotation `rot` (columns are
 /// Σ_B's axes in Σ_A) and translation `pos` (Σ_B's origin in Σ_A) \[m\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
@@ -104,13 +104,13 @@ impl Transform {
         Transform { rot: rot_from_rpy(rpy), pos: xyz }
     }
 
-    /// §2.3 inverse ᴮT_A = [Rᵀ −Rᵀt; 0 1].
+    /// §2.2.2 inverse ᴮT_A = [Rᵀ −Rᵀt; 0 1].
     pub fn inverse(&self) -> Self {
         let rt = self.rot.transpose();
         Transform { rot: rt, pos: -(rt * self.pos) }
     }
 
-    /// §2.3 the 4×4 homogeneous matrix.
+    /// §2.2.2 the 4×4 homogeneous matrix.
     pub fn to_homogeneous(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
@@ -124,7 +124,7 @@ impl Transform {
         Transform { rot: m.fixed_view::<3, 3>(0, 0).into_owned(), pos: m.fixed_view::<3, 1>(0, 3).into_owned() }
     }
 
-    /// §2.3 point transformation p_A = R p_B + t \[m\].
+    /// §2.2.2 point transformation p_A = R p_B + t \[m\].
     pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rot * p + self.pos
     }
@@ -155,7 +155,7 @@ impl Transform {
 
 impl Mul for Transform {
     type Output = Transform;
-    /// §2.3 composition ᴬT_C = ᴬT_B ᴮT_C.
+    /// §2.2.2 composition ᴬT_C = ᴬT_B ᴮT_C.
     fn mul(self, rhs: Transform) -> Transform {
         Transform { rot: self.rot * rhs.rot, pos: self.rot * rhs.pos + self.pos }
     }

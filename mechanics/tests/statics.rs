@@ -1,4 +1,4 @@
-//! §4.5/§5 twist and wrench transfer keep power invariant; virtual work
+//! §4.3.2/§5.3.2 twist and wrench transfer keep power invariant; virtual work
 //! τᵀq̇ = Fᵀẋ; RR singular pose needs no torque for a force along the arm;
 //! gravity torques against PlanarRr, COM Jacobians and the potential energy.
 

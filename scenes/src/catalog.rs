@@ -17,6 +17,8 @@ use crate::error::{SceneError, SceneFile};
 static EMBEDDED_CATALOG: Dir = include_dir!("$CARGO_MANIFEST_DIR/catalog");
 /// `scenes/models/`: model files catalog scenes reference as `../models/…`.
 static EMBEDDED_MODELS: Dir = include_dir!("$CARGO_MANIFEST_DIR/models");
+/// `scenes/robots/`: the published robot descriptions catalog scenes reference as `../robots/…`.
+static EMBEDDED_ROBOTS: Dir = include_dir!("$CARGO_MANIFEST_DIR/robots");
 
 /// The catalog folder shipped with the source tree (tests and tools that
 /// run inside it; the CLI uses [`locate`]).
@@ -37,13 +39,22 @@ pub fn locate(flag: Option<&Path>) -> Result<PathBuf, SceneError> {
     }
 }
 
-/// Writes the embedded catalog and models to
-/// `<temp>/mechlab-catalog-<hash>/{catalog,models}/` (once per content:
+/// Every file of an embedded folder and its subfolders (paths relative to the folder).
+fn files_below<'a>(dir: &'a Dir<'a>) -> Vec<&'a include_dir::File<'a>> {
+    let mut out: Vec<&include_dir::File> = dir.files().collect();
+    for d in dir.dirs() {
+        out.extend(files_below(d));
+    }
+    out
+}
+
+/// Writes the embedded catalog, models and robot descriptions to
+/// `<temp>/mechlab-catalog-<hash>/{catalog,models,robots}/` (once per content:
 /// the hash covers every embedded file) and returns the catalog folder.
 pub fn extract_embedded() -> Result<PathBuf, SceneError> {
     let mut all = Vec::new();
-    for (sub, dir) in [("catalog", &EMBEDDED_CATALOG), ("models", &EMBEDDED_MODELS)] {
-        for f in dir.files() {
+    for (sub, dir) in [("catalog", &EMBEDDED_CATALOG), ("models", &EMBEDDED_MODELS), ("robots", &EMBEDDED_ROBOTS)] {
+        for f in files_below(dir) {
             all.push((Path::new(sub).join(f.path()), f.contents()));
         }
     }

@@ -4,7 +4,7 @@
 //! ghost: the plate at the analytic FK of the *measured* active angles), a log,
 //! plots and checks. Scene files name `structure = "parallel_3rrr" |
 //! "wire_planar_4" | "parallel_3rrr_redundant"` at the top level (see
-//! `scenes/catalog/parallel_3rrr_circle.toml`; the last is §8.2, the 3-RRR with
+//! `scenes/catalog/parallel_3rrr_circle.toml`; the last is §8.3, the 3-RRR with
 //! actuated elbows and a preloaded backlash joint,
 //! `scenes/catalog/parallel_3rrr_preload.toml`).
 
@@ -35,14 +35,14 @@ pub enum Structure {
     /// §7.3 planar body on four wires (`mechanics::wire::wire_planar_4`).
     #[serde(rename = "wire_planar_4")]
     WirePlanar4,
-    /// §8.2 the 3-RRR with its elbows actuated too (six actuators,
+    /// §8.3 the 3-RRR with its elbows actuated too (six actuators,
     /// `sim::actuation`): minimum-norm actuation plus an internal force that
     /// preloads a joint with a backlash band (`[actuation]`).
     #[serde(rename = "parallel_3rrr_redundant")]
     Parallel3rrrRedundant,
 }
 
-/// `[actuation]` of a `parallel_3rrr_redundant` scene (§8.2): a backlash band on
+/// `[actuation]` of a `parallel_3rrr_redundant` scene (§8.3): a backlash band on
 /// the base joint of sub-arm 1 (θ₁) and the preload that removes it.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -99,7 +99,7 @@ pub struct Chapter7Scene {
     pub reference: PathSpec,
     /// Feedback gains.
     pub gains: Gains,
-    /// §8.2 actuation redundancy settings (`parallel_3rrr_redundant` only).
+    /// §8.3 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
     /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
     /// deliberately long runs.

@@ -1,6 +1,6 @@
 //! §3.1 model files: a serial chain written as a DH table in TOML, for
-//! `mechlab eval MODEL.toml` and scenes (`shared/SPEC.md`: "mechanism
-//! (builtin, DH table or URDF path)"). Example: `scenes/models/puma560.toml`.
+//! `mechlab eval MODEL.toml` and scenes (a scene's mechanism is a builtin, a
+//! DH table or a URDF path). Example: `scenes/models/puma560.toml`.
 //!
 //! ```toml
 //! name = "my_arm"

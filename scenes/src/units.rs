@@ -8,6 +8,7 @@
 const UNITS: &[(&str, &str)] = &[
     // Joint-space arm scenes (§6): relative one-step residual, joint angles, energy.
     ("max_residual_rms", "1"),
+    ("max_engine_residual", "1"),
     ("max_residual", "1"),
     ("max_tracking_error", "rad"),
     ("max_replay_error", "rad"),

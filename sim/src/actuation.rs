@@ -1,4 +1,4 @@
-//! §8.2 actuation redundancy in the physics twins: the 3-RRR with actuated
+//! §8.3 actuation redundancy in the physics twins: the 3-RRR with actuated
 //! elbows on its circle (minimum-norm actuation plus an internal-force term,
 //! optionally a backlash band on one joint), and a small-push stiffness
 //! measurement of the wire body at fixed commanded tensions.
@@ -55,7 +55,7 @@ use crate::error::SimError;
 use crate::parallel::{CircleReference, ParallelOptions, ParallelWorld};
 use crate::wire::WireWorld;
 
-/// Internal-force policy of the redundant 3-RRR controller (§8.2).
+/// Internal-force policy of the redundant 3-RRR controller (§8.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum InternalForce {
     /// Minimum-norm actuation only (λ = 0).
@@ -92,7 +92,7 @@ pub struct Backlash {
     pub substeps: usize,
 }
 
-/// Task-space gains of the redundant 3-RRR controller (§8.2 + §9 c).
+/// Task-space gains of the redundant 3-RRR controller (§8.3 + §9 c).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskGains {
     /// Kp [s⁻²] on (x, y, φ) errors.
@@ -359,7 +359,7 @@ pub struct StiffnessMeasurement {
     pub min_applied_tension: f64,
 }
 
-/// §8.2 small-push stiffness of the wire body in the engine (module doc): the
+/// §8.3 small-push stiffness of the wire body in the engine (module doc): the
 /// body starts at rest at `pose` with tensions `tensions` \[N\] held fixed
 /// (they should balance gravity there, e.g. `WireMechanism::static_tensions`);
 /// for each coordinate a push ±δ is applied until the damped body settles.

@@ -8,7 +8,7 @@
 //! raises what it must, **just enough**, and returns the list of
 //! [`Adjustment`]s plus the adjusted `chain::Model`, so that the analytic side
 //! of a model-vs-physics comparison uses the *same* parameters as the engine
-//! (shared/puma560.md). In strict mode ([`BuildOptions::strict`]) it refuses
+//! (mechanics/data/puma560.md). In strict mode ([`BuildOptions::strict`]) it refuses
 //! instead, naming the link and the reason.
 //!
 //! Joint geometry: every placement of `chain` is a screw about/along a line

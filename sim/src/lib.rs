@@ -15,7 +15,7 @@
 //! - [`hand`]: §7.2 two-finger hand twin (two finger multibodies, object on Coulomb contacts) and its grasp-and-lift loop.
 //! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints) and its circle loop.
 //! - [`wire`]: §7.3 wire-driven body (unilateral wire forces) and its figure-eight loop.
-//! - [`actuation`]: §8.2 actuation redundancy: 3-RRR with actuated elbows (internal force, preload against a backlash band), wire-body stiffness by a small push.
+//! - [`actuation`]: §8.3 actuation redundancy: 3-RRR with actuated elbows (internal force, preload against a backlash band), wire-body stiffness by a small push.
 //! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
 //!
 //! glam types (rapier's API) appear only inside this crate: its public API

@@ -343,7 +343,7 @@ impl ParallelWorld {
         [self.rate(1), self.rate(3), self.rate(5)]
     }
 
-    /// §8.2 one physics step with all six joints actuated: torques τ [N·m] about
+    /// §8.3 one physics step with all six joints actuated: torques τ [N·m] about
     /// +z in the order (θ₀, α₀, θ₁, α₁, θ₂, α₂) of
     /// `mechanics::actuation::Torques6`. Base joint i: a pure torque on proximal
     /// link i (the base is fixed); elbow joint i: +τ on distal link i and −τ on

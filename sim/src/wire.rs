@@ -80,7 +80,7 @@ impl WireWorld {
         Ok(WireWorld { model: model.clone(), world, body, applied: vec![0.0; model.num_wires()], time: 0.0, phi: pose.phi })
     }
 
-    /// §8.2 viscous damping of the body (rapier's implicit linear and angular
+    /// §8.3 viscous damping of the body (rapier's implicit linear and angular
     /// damping rates [1/s], velocity scaled by 1/(1 + dt·rate) each step) — for
     /// settling to an equilibrium in a stiffness measurement; it changes no
     /// equilibrium. Zero by default (the §7.3 twin is undamped).
@@ -90,7 +90,7 @@ impl WireWorld {
         b.set_angular_damping(angular);
     }
 
-    /// §8.2 holds (`true`) or frees the body's rotation about z (rapier locked
+    /// §8.3 holds (`true`) or frees the body's rotation about z (rapier locked
     /// axes; the in-plane lock stays), e.g. to measure the translation block of
     /// the stiffness where the rotation alone is unstable at fixed tensions.
     pub fn hold_rotation(&mut self, hold: bool) {
@@ -178,7 +178,7 @@ impl WireWorld {
         self.step_with_wrench(tensions, &Vector3::zeros())
     }
 
-    /// §8.2 one physics step with commanded tensions (as [`Self::step`]) plus an
+    /// §8.3 one physics step with commanded tensions (as [`Self::step`]) plus an
     /// external wrench `push` = (fₓ \[N\], f_y \[N\], n [N·m]) on the body, about its
     /// centre of mass, Σ0 axes (a known small push for a stiffness measurement).
     pub fn step_with_wrench(&mut self, tensions: &[f64], push: &Vector3<f64>) -> Result<(), SimError> {

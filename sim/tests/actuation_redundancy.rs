@@ -1,4 +1,4 @@
-//! §8.2 actuation redundancy in the physics twins: internal force leaves the
+//! §8.3 actuation redundancy in the physics twins: internal force leaves the
 //! plate motion unchanged, preload removes a backlash band from the tracking
 //! error, and the wire body's measured stiffness rises with pretension and
 //! matches the analytic K = −∂(W t)/∂x.

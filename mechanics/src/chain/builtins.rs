@@ -1,6 +1,6 @@
 //! §3 reference mechanisms of SPEC as chain [`Model`]s: `one_link`,
 //! `planar_pp`, `planar_rp`, `planar_rr`, `spatial_rrr`, `planar_rrr`,
-//! `puma560` (shared/puma560.md) and `panda` (shared/panda.md).
+//! `puma560` (mechanics/data/puma560.md) and `panda` (mechanics/data/panda.md).
 //!
 //! Planar arms move in the x–y plane with joint axes along +z and gravity
 //! (0, −g, 0) (vertical plane, SPEC conventions); spatial arms have z up and
@@ -197,7 +197,7 @@ pub fn spatial_rrr_with(p: SpatialRrrParams) -> Result<Model, ModelError> {
         .build()
 }
 
-/// Puma 560 standard DH rows (d, a, α) [m, m, rad] from shared/puma560.md.
+/// Puma 560 standard DH rows (d, a, α) [m, m, rad] from mechanics/data/puma560.md.
 pub const PUMA560_DH: [(f64, f64, f64); 6] = [
     (0.6718299999999999, 0.0, 1.5707963267948966),
     (0.0, 0.4318, 0.0),
@@ -207,7 +207,7 @@ pub const PUMA560_DH: [(f64, f64, f64); 6] = [
     (0.0, 0.0, 0.0),
 ];
 
-/// Puma 560 joint limits \[rad\] from shared/puma560.md.
+/// Puma 560 joint limits \[rad\] from mechanics/data/puma560.md.
 pub const PUMA560_LIMITS: [(f64, f64); 6] = [
     (-2.792526803190927, 2.792526803190927),
     (-0.7853981633974483, 3.9269908169872414),
@@ -217,7 +217,7 @@ pub const PUMA560_LIMITS: [(f64, f64); 6] = [
     (-4.642575810304916, 4.642575810304916),
 ];
 
-/// §3 `puma560`: exactly shared/puma560.md (standard DH, base and tool
+/// §3 `puma560`: exactly mechanics/data/puma560.md (standard DH, base and tool
 /// identity, gravity (0, 0, −9.81), rigid-body parameters; link 1 massless with
 /// Iyy = 0.35 kg·m², link 3 outside the triangle inequality — both as given).
 pub fn puma560() -> Model {
@@ -247,7 +247,7 @@ pub fn puma560() -> Model {
 /// Puma 560 named configuration qn = (0, π/4, −π, 0, π/4, 0) \[rad\].
 pub const PUMA560_QN: [f64; 6] = [0.0, std::f64::consts::FRAC_PI_4, -std::f64::consts::PI, 0.0, std::f64::consts::FRAC_PI_4, 0.0];
 
-/// Panda modified DH rows (a_{i−1}, α_{i−1}, d_i) [m, rad, m] from shared/panda.md.
+/// Panda modified DH rows (a_{i−1}, α_{i−1}, d_i) [m, rad, m] from mechanics/data/panda.md.
 pub const PANDA_MDH: [(f64, f64, f64); 7] = [
     (0.0, 0.0, 0.333),
     (0.0, -1.5707963267948966, 0.0),
@@ -258,7 +258,7 @@ pub const PANDA_MDH: [(f64, f64, f64); 7] = [
     (0.088, 1.5707963267948966, 0.107),
 ];
 
-/// Panda joint limits \[rad\] from shared/panda.md.
+/// Panda joint limits \[rad\] from mechanics/data/panda.md.
 pub const PANDA_LIMITS: [(f64, f64); 7] = [
     (-2.8973, 2.8973),
     (-1.7628, 1.7628),
@@ -272,7 +272,7 @@ pub const PANDA_LIMITS: [(f64, f64); 7] = [
 /// Panda named configuration qr = (0, −0.3, 0, −2.2, 0, 2.0, π/4) \[rad\].
 pub const PANDA_QR: [f64; 7] = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, std::f64::consts::FRAC_PI_4];
 
-/// §8 `panda` (the 7-DOF reference arm): exactly shared/panda.md (modified DH,
+/// §8 `panda` (the 7-DOF reference arm): exactly mechanics/data/panda.md (modified DH,
 /// base identity, flange→hand tool transform, gravity (0, 0, −9.81)).
 pub fn panda() -> Model {
     let inertial: [(f64, [f64; 3], [[f64; 3]; 3]); 7] = [

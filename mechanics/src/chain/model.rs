@@ -536,7 +536,7 @@ pub struct Data {
     pub joint_points: Vec<Vector3<f64>>,
     /// §4.1 geometric Jacobian of the hand origin, rows [v; ω], reference axes.
     pub jacobian: Matrix6xX<f64>,
-    /// §4.4 time derivative J̇ of [`Data::jacobian`].
+    /// §4.3.1 time derivative J̇ of [`Data::jacobian`].
     pub jacobian_dot: Matrix6xX<f64>,
 }
 

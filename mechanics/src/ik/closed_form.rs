@@ -116,7 +116,7 @@ pub struct Puma560Params {
 }
 
 impl Default for Puma560Params {
-    /// The values of shared/puma560.md (base and tool identity).
+    /// The values of mechanics/data/puma560.md (base and tool identity).
     fn default() -> Self {
         Puma560Params {
             d1: PUMA560_DH[0].0,
@@ -130,7 +130,7 @@ impl Default for Puma560Params {
     }
 }
 
-/// §3.3 Puma 560 inverse kinematics (standard DH of shared/puma560.md, all
+/// §3.3 Puma 560 inverse kinematics (standard DH of mechanics/data/puma560.md, all
 /// θ offsets 0): all solutions for the hand pose `target` (reference frame).
 /// Up to 8: shoulder (θ1, 2 ways) × elbow (θ3, 2 ways) × wrist flip
 /// (θ4 + π, −θ5, θ6 + π). At the wrist singularity (sin θ5 ≈ 0) θ4 = 0 is

@@ -1,5 +1,5 @@
 //! §4.1 geometric Jacobian (base and hand frames, rows [v; ω]), Jacobian of
-//! any point of any link, §4.4 J̇ and ẍ = J q̈ + J̇ q̇, and the analytic
+//! any point of any link, §4.3.1 J̇ and ẍ = J q̈ + J̇ q̇, and the analytic
 //! Jacobian for RPY rates (§4.2).
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3, Vector6};
@@ -135,7 +135,7 @@ pub fn point_velocity(
     Ok(Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z))
 }
 
-/// §4.4 time derivative of the hand Jacobian at (q, q̇): writes `data.jacobian`
+/// §4.3.1 time derivative of the hand Jacobian at (q, q̇): writes `data.jacobian`
 /// and `data.jacobian_dot` and returns J̇ q̇ (so that the hand acceleration is
 /// [a; ω̇] = J q̈ + J̇ q̇, reference axes). O(n): the axis of joint i turns with
 /// the angular velocity ω_{i−1} of link i−1 (ż_i = ω_{i−1} × z_i) and its
@@ -187,7 +187,7 @@ pub fn jacobian_dot(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Re
     Ok(jdqd)
 }
 
-/// §4.4 hand acceleration ẍ = J q̈ + J̇ q̇ = [a; ω̇] of the hand origin,
+/// §4.3.1 hand acceleration ẍ = J q̈ + J̇ q̇ = [a; ω̇] of the hand origin,
 /// reference axes [m/s²; rad/s²].
 pub fn hand_acceleration(
     model: &Model,

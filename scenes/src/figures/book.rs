@@ -115,6 +115,9 @@ pub fn write_index(out: &Path, figures: &[FigureSummary]) -> Result<(), SceneErr
         }
         html.push_str("</div>\n");
     }
+    // Self-check for headless browsers (tests/browser.rs): the title says
+    // whether every image loaded.
+    html.push_str("<script>window.addEventListener('load',function(){var bad=[];document.querySelectorAll('img').forEach(function(i){if(!(i.complete&&i.naturalWidth>0))bad.push(i.getAttribute('src'));});document.title=bad.length?'missing images: '+bad.join(' '):'all images loaded ('+document.images.length+')';});</script>\n");
     html.push_str("</body></html>\n");
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
     crate::output::write_atomic(&out.join("index.md"), md.as_bytes())?;
