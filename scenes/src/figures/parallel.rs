@@ -15,8 +15,8 @@ use crate::error::SceneError;
 /// `kind = "parallel_assembly"`: the builtin 3-RRR with active angles
 /// `theta` \[deg\]: every real assembly mode (plate pose solving the three
 /// loop closures) overlaid in its own colour (`figure.png`), and the
-/// singularity loci of the first mode's branches over the base circle at its
-/// plate angle (`loci.png/svg`: det B = 0, a sub-arm stretched or folded;
+/// singularity loci over the plate's positions at φ = 0 for the working
+/// branches of the home pose (`loci.png/svg`: det B = 0, a sub-arm stretched or folded;
 /// det A = 0, distal links concurrent).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,16 +79,19 @@ impl Assembly {
         draw::title_block(&mut list, ctx);
         let camera = draw::camera(ctx, &ctx.scene.camera.clone(), &bounds, true)?;
         draw::render(ctx, &list, &camera, "figure.png")?;
-        // Singularity loci at the first mode's plate angle and branches.
-        let first = modes.as_slice()[0];
-        let branches: Branches = mech.branches_of(&theta, &first);
+        // Singularity loci over the plate's positions at φ = 0, for the
+        // branches that are farthest from both singularity types at the home
+        // pose (the textbook's working branches).
+        let home = PlanarPose::new(0.0, 0.0, 0.0);
+        let margin = |b: Branches| mech.ik(&home, b).map(|t| { let m = mech.singularity(&t, &home); m.type1.min(m.type2) }).unwrap_or(-1.0);
+        let branches: Branches = Branches::ALL.into_iter().fold(Branches::ALL[0], |best, b| if margin(b) > margin(best) { b } else { best });
         let n = 181;
         let half = 0.32;
         let grid = |i: usize| -half + 2.0 * half * i as f64 / (n - 1) as f64;
         let mut signs = vec![None; n * n];
         for iy in 0..n {
             for ix in 0..n {
-                let pose = PlanarPose::new(grid(ix), grid(iy), first.phi);
+                let pose = PlanarPose::new(grid(ix), grid(iy), 0.0);
                 if let Ok(t) = mech.ik(&pose, branches) {
                     let vr = mech.velocity_relation(&t, &pose);
                     let det_b = vr.b[(0, 0)] * vr.b[(1, 1)] * vr.b[(2, 2)];
@@ -120,10 +123,10 @@ impl Assembly {
             }
         }
         let (tw, th) = (ctx.scene.output.width, ctx.scene.output.height);
-        let mut plot = LinePlot::new(format!("3-RRR singularity loci at φ = {:.0}° (branches of mode 1)", first.phi.to_degrees()), ("plate x", "m"), ("plate y", "m"))
+        let mut plot = LinePlot::new("3-RRR singularity loci at φ = 0° (working branches of the home pose)".to_string(), ("plate x", "m"), ("plate y", "m"))
             .size(tw, th)
             .equal_aspect(true)
-            .series(Series::new("reachable plate positions", wx, wy).points().width(1).color(Color::rgb(0.85, 0.85, 0.88)));
+            .series(Series::new("reachable plate positions", wx, wy).points().width(2).color(Color::rgb(0.82, 0.84, 0.9)));
         if !sx.is_empty() {
             plot = plot.series(Series::new("type 1: det B = 0 (sub-arm stretched/folded)", sx, sy).points().width(2).color(Color::palette(3)));
         }
