@@ -20,6 +20,29 @@ use plotters::style::Color as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+/// The three outputs of a figure type with `width`, `height` and a
+/// `draw(&self, root)` method: `to_image` (opaque RGBA), `to_svg` and
+/// `save` (`.png` or `.svg` by extension, atomically; on any error no file
+/// is written). `$what` names the figure in the docs.
+macro_rules! outputs {
+    ($what:literal) => {
+        #[doc = concat!("Renders the ", $what, " to an RGBA image (opaque).")]
+        pub fn to_image(&self) -> Result<RgbaImage, PlotError> {
+            render_bitmap(self.width, self.height, |root| self.draw(root))
+        }
+
+        #[doc = concat!("Renders the ", $what, " as an SVG document.")]
+        pub fn to_svg(&self) -> Result<String, PlotError> {
+            render_svg(self.width, self.height, |root| self.draw(root))
+        }
+
+        #[doc = concat!("Validates, renders and writes the ", $what, " to `path` (`.png` or `.svg`) atomically. On any error no file is written.")]
+        pub fn save(&self, path: &Path) -> Result<(), PlotError> {
+            save_with(path, || self.to_image(), || self.to_svg())
+        }
+    };
+}
+
 /// Why a plot could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -370,21 +393,7 @@ impl LinePlot {
         }
     }
 
-    /// Renders the plot to an RGBA image (opaque).
-    pub fn to_image(&self) -> Result<RgbaImage, PlotError> {
-        render_bitmap(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Renders the plot as an SVG document.
-    pub fn to_svg(&self) -> Result<String, PlotError> {
-        render_svg(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Validates, renders and writes the plot to `path` (`.png` or `.svg`)
-    /// atomically. On any error no file is written.
-    pub fn save(&self, path: &Path) -> Result<(), PlotError> {
-        save_with(path, || self.to_image(), || self.to_svg())
-    }
+    outputs!("plot");
 }
 
 fn render_bitmap(
@@ -656,21 +665,7 @@ impl BarChart {
         }
     }
 
-    /// Renders the chart to an RGBA image (opaque).
-    pub fn to_image(&self) -> Result<RgbaImage, PlotError> {
-        render_bitmap(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Renders the chart as an SVG document.
-    pub fn to_svg(&self) -> Result<String, PlotError> {
-        render_svg(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Validates, renders and writes the chart to `path` (`.png` or `.svg`)
-    /// atomically. On any error no file is written.
-    pub fn save(&self, path: &Path) -> Result<(), PlotError> {
-        save_with(path, || self.to_image(), || self.to_svg())
-    }
+    outputs!("chart");
 }
 
 fn draw_bars<DB, Y>(root: &DrawingArea<DB, Shift>, p: &BarChart, yr: Y) -> Result<(), PlotError>
@@ -887,20 +882,7 @@ impl HeatMap {
         Ok(())
     }
 
-    /// Renders the heat map to an RGBA image (opaque).
-    pub fn to_image(&self) -> Result<RgbaImage, PlotError> {
-        render_bitmap(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Renders the heat map as an SVG document.
-    pub fn to_svg(&self) -> Result<String, PlotError> {
-        render_svg(self.width, self.height, |root| self.draw(root))
-    }
-
-    /// Validates, renders and writes the heat map to `path` (`.png` or `.svg`) atomically.
-    pub fn save(&self, path: &Path) -> Result<(), PlotError> {
-        save_with(path, || self.to_image(), || self.to_svg())
-    }
+    outputs!("heat map");
 }
 
 #[cfg(test)]
