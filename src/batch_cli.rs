@@ -262,7 +262,21 @@ fn run_batch(args: &BatchArgs, out: &Path, frames: bool) -> Result<RunResults> {
     let progress = Progress::new(items.len(), args.quiet);
     let outcomes = scenes::batch::run_batch(&items, &opts, &|e| progress.event(e));
     progress.done();
-    Ok(RunResults {
+    Ok(run_results(started_at, clock, input_fingerprint, work_list_len, shard.map(|s| scenes::results::ShardId { index: s.index, count: s.count }), outcomes))
+}
+
+/// `results.json` of a finished batch or sweep: this binary's version,
+/// commit and host, the run's start and wall time, its input fingerprint,
+/// work-list length and shard, and the outcomes with their totals.
+fn run_results(
+    started_at: String,
+    clock: std::time::Instant,
+    input_fingerprint: String,
+    work_list_len: usize,
+    shard: Option<scenes::results::ShardId>,
+    outcomes: Vec<scenes::results::SceneOutcome>,
+) -> RunResults {
+    RunResults {
         schema_version: SCHEMA_VERSION,
         mechlab_version: env!("CARGO_PKG_VERSION").into(),
         git_commit: option_env!("MECHLAB_GIT_COMMIT").map(str::to_string),
@@ -271,10 +285,10 @@ fn run_batch(args: &BatchArgs, out: &Path, frames: bool) -> Result<RunResults> {
         wall_time_s: clock.elapsed().as_secs_f64(),
         input_fingerprint,
         work_list_len,
-        shard: shard.map(|s| scenes::results::ShardId { index: s.index, count: s.count }),
+        shard,
         totals: RunResults::totals(&outcomes),
         scenes: outcomes,
-    })
+    }
 }
 
 /// The machine's host name (Linux), else `$HOSTNAME`.
@@ -554,19 +568,7 @@ pub fn sweep(args: &SweepArgs) -> Result<u8> {
     let (metrics, rows) = scenes::sweep::rows(&sw, &points, &outcomes, &dir)?;
     scenes::sweep::write_table(&dir, &sw.axes, &metrics, &rows)?;
     scenes::sweep::write_plots(&dir, &sw.name(), &sw.axes, &metrics, &rows)?;
-    let results = RunResults {
-        schema_version: SCHEMA_VERSION,
-        mechlab_version: env!("CARGO_PKG_VERSION").into(),
-        git_commit: option_env!("MECHLAB_GIT_COMMIT").map(str::to_string),
-        host: host_name(),
-        started_at,
-        wall_time_s: clock.elapsed().as_secs_f64(),
-        input_fingerprint: sw.fingerprint(),
-        work_list_len: items.len(),
-        shard: None,
-        totals: RunResults::totals(&outcomes),
-        scenes: outcomes,
-    };
+    let results = run_results(started_at, clock, sw.fingerprint(), items.len(), None, outcomes);
     results.write(&dir)?;
     print!("{}", std::fs::read_to_string(dir.join("table.md")).unwrap_or_default());
     println!("→ {} ({} points in {:.2} s)", dir.display(), items.len(), results.wall_time_s);
