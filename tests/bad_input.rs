@@ -290,7 +290,8 @@ fn box_intersecting_the_hand_at_start_is_a_summary_warning() {
     let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
     assert!(summary.contains("environment.box[0] (\\\"wall\\\") intersects the hand at t = 0 (by "), "{summary}");
-    let clean = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 0.05");
+    // Long enough to touch the wall (a press that never touches is warned about too).
+    let clean = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 0.5");
     let scene = write(dir.path(), "c.toml", &clean);
     let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
     let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));

@@ -125,7 +125,9 @@ fn impedance_steady_force_is_kd_times_reference_penetration_planar_rr() {
 fn stiffness_control_measured_hand_stiffness_matches_k_planar_rr_and_puma560() {
     // Small push: the wall pushes the hand back with F_n ≈ 2 N; the measured
     // stiffness F_n / (x_d − x)_n must equal K's normal entry.
-    for (file, k) in [("rr_press_wall.toml", 1000.0), ("puma560_press_wall.toml", 2000.0)] {
+    // K from the mechanism's preset (scenes/presets/<builtin>.toml).
+    for (file, mech) in [("rr_press_wall.toml", "planar_rr"), ("puma560_press_wall.toml", "puma560")] {
+        let k = scenes::controllers::preset(mech, "stiffness").unwrap()["k"][0].as_float().unwrap();
         let scene = edited(file, &[("force = 10.0", "force = 2.0")]);
         let r = run(&scene, "stiffness");
         let (delta, f) = final_penetration_and_force(&r);

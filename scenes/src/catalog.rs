@@ -171,9 +171,16 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
     Ok(files)
 }
 
+/// The `[mechanism] kind` values a scene may give: a serial arm (builtin,
+/// DH table or URDF; joint-space, contact or — with `[arm]` and
+/// `[redundancy]` — §8 redundancy scenes), the §7 3-RRR (plain or with
+/// actuated elbows), the 4-wire body and the two-finger gripper.
+pub const MECHANISM_KINDS: [&str; 5] = ["serial", "parallel_3rrr", "parallel_3rrr_redundant", "wire_planar_4", "hand_two_finger"];
+
 /// Any catalog entry: a serial-arm scene ([`crate::Scene`]), a chapter-7
 /// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key;
-/// [`crate::hand::HandScene`] for `structure = "hand_two_finger"`) or a §8
+/// [`crate::hand::HandScene`] for `kind = "hand_two_finger"`), chosen by
+/// the explicit `[mechanism] kind` ([`MECHANISM_KINDS`]), or a §8
 /// redundancy scene ([`crate::redundancy::RedundancyScene`]).
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // one per scene file, built once: boxing buys nothing
@@ -185,7 +192,7 @@ pub enum AnyScene {
     /// §8 redundancy resolutions side by side ([`crate::redundancy::RedundancyScene`],
     /// top-level `[redundancy]` table).
     Redundancy(crate::redundancy::RedundancyScene),
-    /// §7.2 two-finger hand (`structure = "hand_two_finger"`).
+    /// §7.2 two-finger hand (`[mechanism] kind = "hand_two_finger"`).
     Hand(crate::hand::HandScene),
 }
 
@@ -209,14 +216,40 @@ impl AnyScene {
             }
             _ => text,
         };
-        if crate::redundancy::RedundancyScene::is_redundancy(text) {
-            crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy)
-        } else if crate::hand::HandScene::is_hand(text) {
-            crate::hand::HandScene::parse(text, path).map(AnyScene::Hand)
-        } else if crate::chapter7::Chapter7Scene::is_chapter7(text) {
-            crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
-        } else {
-            crate::Scene::parse(text, path).map(AnyScene::Arm)
+        let table = match text.parse::<toml::Table>() {
+            Ok(t) => t,
+            // Not TOML: the serial-arm parser reports the syntax error with its position.
+            Err(_) => return crate::Scene::parse(text, path).map(AnyScene::Arm),
+        };
+        let kind = table.get("mechanism").and_then(|m| m.get("kind"));
+        if let Some(k) = kind.and_then(|k| k.as_str()) {
+            // Every missing required key at once, each where it belongs.
+            let missing = crate::schema::missing_required(k, &table, text);
+            if let Some((first, _, _)) = missing.first() {
+                let all: Vec<String> = missing.iter().map(|(key, l, c)| format!("{key} (line {l}, column {c})")).collect();
+                return Err(SceneError::invalid(
+                    path,
+                    first,
+                    "missing",
+                    format!("required keys missing: {} (see schemas/scene-reference.md)", all.join(", ")),
+                ));
+            }
+        }
+        match kind.and_then(|k| k.as_str()) {
+            Some("serial") => crate::Scene::parse(text, path).map(AnyScene::Arm),
+            Some("parallel_3rrr" | "parallel_3rrr_redundant" | "wire_planar_4") => {
+                crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
+            }
+            Some(crate::hand::STRUCTURE) => crate::hand::HandScene::parse(text, path).map(AnyScene::Hand),
+            None if kind.is_none() && table.get("redundancy").is_some_and(|r| r.is_table()) && table.contains_key("arm") => {
+                crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy)
+            }
+            _ => Err(SceneError::invalid(
+                path,
+                "mechanism.kind",
+                kind.map_or("missing".to_string(), |k| k.to_string()),
+                format!("name the mechanism: [mechanism] kind = one of {}", MECHANISM_KINDS.join(", ")),
+            )),
         }
     }
 

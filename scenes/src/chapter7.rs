@@ -2,8 +2,8 @@
 //! following a figure-eight, closed loop on their rapier twins (`sim::parallel`,
 //! `sim::wire`), with frames (physics body solid, the analytic model as a
 //! ghost: the plate at the analytic FK of the *measured* active angles), a log,
-//! plots and checks. Scene files name `structure = "parallel_3rrr" |
-//! "wire_planar_4" | "parallel_3rrr_redundant"` at the top level (see
+//! plots and checks. Scene files name `[mechanism] kind = "parallel_3rrr" |
+//! "wire_planar_4" | "parallel_3rrr_redundant"` (see
 //! `scenes/catalog/parallel_3rrr_circle.toml`; the last is §8.3, the 3-RRR with
 //! actuated elbows and a preloaded backlash joint,
 //! `scenes/catalog/parallel_3rrr_preload.toml`).
@@ -26,7 +26,7 @@ use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
 
 /// Which chapter-7 structure a scene runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Structure {
     /// §7.1 3-RRR planar parallel link (`mechanics::parallel::parallel_3rrr`).
@@ -44,7 +44,7 @@ pub enum Structure {
 
 /// `[actuation]` of a `parallel_3rrr_redundant` scene (§8.3): a backlash band on
 /// the base joint of sub-arm 1 (θ₁) and the preload that removes it.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActuationSpec {
     /// Half-width b of the backlash dead band at θ₁ \[rad\] (0: rigid transmission).
@@ -77,7 +77,15 @@ fn motor_inertia() -> f64 {
 }
 
 /// A chapter-7 scene file.
-#[derive(Debug, Clone, Deserialize)]
+/// `[mechanism]` of a chapter-7 scene: only its kind.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Chapter7Mechanism {
+    /// `parallel_3rrr`, `parallel_3rrr_redundant` or `wire_planar_4`.
+    pub kind: Structure,
+}
+
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Chapter7Scene {
     /// Scene name (output folder `out/<name>/`).
@@ -88,8 +96,8 @@ pub struct Chapter7Scene {
     /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
     #[serde(default)]
     pub tags: Vec<String>,
-    /// The structure.
-    pub structure: Structure,
+    /// `[mechanism] kind`: the structure.
+    pub mechanism: Chapter7Mechanism,
     /// Simulated time \[s\].
     pub duration: f64,
     /// Physics and control step \[s\].
@@ -117,7 +125,7 @@ pub struct Chapter7Scene {
 }
 
 /// `[reference]` of a chapter-7 scene.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PathSpec {
     /// Centre of the path in Σ0 \[m\].
@@ -133,7 +141,7 @@ pub struct PathSpec {
 }
 
 /// `[gains]` of a chapter-7 scene.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Gains {
     /// Proportional gain (3-RRR: active-joint PD [N·m/rad]; wire: pose [1/s²]).
@@ -155,7 +163,7 @@ fn two() -> usize {
 }
 
 /// `[checks]` of a chapter-7 scene: each present threshold is a pass/fail line.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Chapter7Checks {
     /// Max plate/body position tracking error \[m\].
@@ -205,11 +213,6 @@ impl SceneFile for Chapter7Scene {
 }
 
 impl Chapter7Scene {
-    /// True when `text` is a chapter-7 scene (it has a top-level `structure` key).
-    pub fn is_chapter7(text: &str) -> bool {
-        text.parse::<toml::Table>().is_ok_and(|t| t.contains_key("structure"))
-    }
-
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
         SceneError::invalid(&self.path, field, value, rule)
     }
@@ -219,7 +222,7 @@ impl Chapter7Scene {
         pos("duration", self.duration)?;
         pos("dt", self.dt)?;
         pos("reference.frequency_hz", self.reference.frequency_hz)?;
-        match self.structure {
+        match self.mechanism.kind {
             Structure::Parallel3rrr | Structure::Parallel3rrrRedundant => pos("reference.radius", self.reference.radius.unwrap_or(f64::NAN))?,
             Structure::WirePlanar4 => {
                 pos("reference.a", self.reference.a.unwrap_or(f64::NAN))?;
@@ -227,8 +230,8 @@ impl Chapter7Scene {
             }
         }
         if let Some(a) = &self.actuation {
-            if self.structure != Structure::Parallel3rrrRedundant {
-                return Err(self.invalid("actuation", "[actuation]", "only for structure = \"parallel_3rrr_redundant\""));
+            if self.mechanism.kind != Structure::Parallel3rrrRedundant {
+                return Err(self.invalid("actuation", "[actuation]", "only for [mechanism] kind = \"parallel_3rrr_redundant\""));
             }
             if !(a.backlash_band.is_finite() && a.backlash_band >= 0.0) {
                 return Err(self.invalid("actuation.backlash_band", a.backlash_band, "must be >= 0"));
@@ -439,7 +442,7 @@ fn run_chapter7_staged(
     let mut series: Vec<(String, Vec<f64>)> = Vec::new();
     let mut t_axis = Vec::new();
 
-    match scene.structure {
+    match scene.mechanism.kind {
         Structure::Parallel3rrr => {
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };

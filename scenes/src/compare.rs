@@ -2,7 +2,10 @@
 //! table (issue 7 item 6). Every controller runs the same scene — same arm,
 //! environment, sensors, task and force target — with its gains from the
 //! scene's `[controller.<kind>]` table over the mechanism's preset
-//! ([`crate::contact::preset`]). Writes `<out>/<scene>/compare/`:
+//! ([`crate::controllers`]). A position-only law (no force feedback, no
+//! stiffness set-point: `ik_joint_pd`, `resolved_acceleration`) holds the
+//! touching point and cannot produce the target force; its row is marked
+//! (`force_capable: false`, † in `table.md`). Writes `<out>/<scene>/compare/`:
 //! `table.{md,csv,json}` (a row per controller: normal-force RMS error, peak
 //! overshoot, 2 % settling time, tangential RMS/max, impact peak, time out of
 //! contact after first contact, effort ∫τᵀτ dt, abnormal stops, steady force
@@ -16,7 +19,7 @@ use std::path::{Path, PathBuf};
 use renders::image::{imageops, Rgba, RgbaImage};
 use serde::Serialize;
 
-use crate::contact::{simulate, write_plots, ContactFigures, ContactLog, CONTACT_CONTROLLERS};
+use crate::contact::{simulate, write_plots, ContactFigures, ContactLog};
 use crate::error::SceneError;
 use crate::output::{write_atomic, Staging};
 use crate::runner::FrameRenderer;
@@ -54,12 +57,13 @@ pub fn compare(
     if scene.task.is_none() {
         return Err(scene.error("task", "missing", "compare needs a contact scene (with a [task])"));
     }
+    let available = crate::controllers::names_for(true).join(", ");
     if controllers.is_empty() {
-        return Err(scene.error("--controllers", "[]", format!("name one or more of: {}", CONTACT_CONTROLLERS.join(", "))));
+        return Err(scene.error("--controllers", "[]", format!("name one or more of: {available}")));
     }
     for (i, c) in controllers.iter().enumerate() {
-        if !CONTACT_CONTROLLERS.contains(&c.as_str()) {
-            return Err(scene.error("--controllers", format!("{c:?}"), format!("unknown controller; available: {}", CONTACT_CONTROLLERS.join(", "))));
+        if !crate::controllers::find(c).is_some_and(|e| e.contact) {
+            return Err(scene.error("--controllers", format!("{c:?}"), format!("unknown controller; available: {available}")));
         }
         if controllers[..i].contains(c) {
             return Err(scene.error("--controllers", format!("{c:?}"), "listed twice"));
@@ -150,7 +154,7 @@ const COLUMNS: [&str; 11] = [
 fn cells(r: &ContactFigures) -> Vec<String> {
     let opt = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{:.4}", x + 0.0));
     vec![
-        r.controller.clone(),
+        if r.force_capable { r.controller.clone() } else { format!("{} †", r.controller) },
         format!("{:.4}", r.force_rms_error),
         format!("{:.4}", r.force_steady_error),
         format!("{:.4}", r.force_overshoot),
@@ -167,17 +171,22 @@ fn cells(r: &ContactFigures) -> Vec<String> {
 /// `table.md`: a Markdown table, one row per controller.
 pub fn table_md(t: &CompareTable) -> String {
     let rows: Vec<Vec<String>> = t.rows.iter().map(cells).collect();
-    format!("# {} — {} at F_d = {} N: controller comparison\n\n", t.scene, t.task, t.force_target) + &markdown_table(&COLUMNS, &rows)
+    let mut md = format!("# {} — {} at F_d = {} N: controller comparison\n\n", t.scene, t.task, t.force_target)
+        + &markdown_table(&COLUMNS, &rows);
+    if t.rows.iter().any(|r| !r.force_capable) {
+        md.push_str("\n† position-only law: no force feedback and no stiffness set-point, it holds the touching point and cannot produce the target force.\n");
+    }
+    md
 }
 
 /// `table.csv`: the same figures, full precision, one row per controller.
 pub fn table_csv(t: &CompareTable) -> String {
-    let mut s = String::from("controller,force_rms_error_N,force_steady_error_N,force_overshoot_N,settling_time_s,tangential_rms_m,tangential_max_m,impact_peak_N,time_out_of_contact_s,effort_N2m2s,abnormal_stops\n");
+    let mut s = String::from("controller,force_rms_error_N,force_steady_error_N,force_overshoot_N,settling_time_s,tangential_rms_m,tangential_max_m,impact_peak_N,time_out_of_contact_s,effort_N2m2s,abnormal_stops,force_capable\n");
     let o = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in &t.rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             r.controller,
             r.force_rms_error,
             r.force_steady_error,
@@ -188,7 +197,8 @@ pub fn table_csv(t: &CompareTable) -> String {
             o(r.impact_peak),
             r.time_out_of_contact,
             r.effort,
-            r.abnormal_stops
+            r.abnormal_stops,
+            r.force_capable
         );
     }
     s

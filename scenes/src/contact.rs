@@ -29,10 +29,7 @@ use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
 use mechanics::control::metrics::{contact_metrics, ContactMetrics, ContactSeries, ContactThresholds};
-use mechanics::control::{
-    Controller, ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD, HybridControl, HybridGains, IkJointPd, ImpedanceControl, ImpedanceGains,
-    JointSource, Reference, ResolvedAcceleration, RestoringForce, SensedState, StiffnessControl, TaskSpace,
-};
+use mechanics::control::{Controller, Reference, SensedState};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::kinematics::fk_all;
@@ -42,23 +39,14 @@ use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3
 use renders::{Bounds, Camera, Color, DrawList, Material as DrawMaterial, Style, View};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
-use sim::sensors::Adc;
-use sim::{
-    ActuatorBank, ArmSpec, ArmWorld, ForceSensor, HandShape, HandSpec, JointSensors, Maintenance, Material, Rig,
-    SafetyLimits, StepOptions,
-};
+use sim::{ArmSpec, ArmWorld, HandShape, HandSpec, Material, Rig, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
 use crate::output::{io_err, Staging};
 use crate::runner::{CheckResult, FrameRenderer, RunOptions, SceneSummary};
-use crate::scene::{
-    ForceTable, HybridTable, IkJointPdTable, ImpedanceTable, ResolvedTable, RestoringTable, Scene, StiffnessTable, Task,
-};
-
-/// Controllers a contact scene may name in `controller.kind` (and `compare --controllers`).
-pub const CONTACT_CONTROLLERS: [&str; 7] =
-    ["force", "hybrid", "impedance", "stiffness", "restoring_force", "ik_joint_pd", "resolved_acceleration"];
+use crate::controllers::{BuiltController, ContactRows};
+use crate::scene::{Scene, Task};
 
 /// Columns of a contact scene's `log.csv` (per joint i = 1…n: q_i, qd_i, tau_i).
 pub const LOG_COLUMNS: &str = "t [s]; q1..qn [rad]; qd1..qdn [rad/s]; tau1..taun [N·m] (applied over [t, t+dt)); \
@@ -81,278 +69,6 @@ pub const STOP_COAST: f64 = 0.05;
 
 /// Default reference penetration of controllers without a normal stiffness \[m\].
 const DEFAULT_PRESS_DEPTH: f64 = 0.005;
-
-// ---------------------------------------------------------------------------
-// Presets and controller construction.
-// ---------------------------------------------------------------------------
-
-/// The named gain preset `"default"` of a mechanism for one contact
-/// controller, as the table it would be written in (task vectors per task
-/// row, see [`task_space`]); `None` for a mechanism without presets (then
-/// the scene's table must give every key). Presets exist for `planar_rr`
-/// (vertical plane, rows x, y) and `puma560` (rows x, y, z, rx, ry, rz;
-/// force control x, y, z). Puma wrist gains are small: its wrist inertias
-/// (~4e-5 kg·m²) need D·dt/I < 2 at 1 kHz.
-pub fn preset(mechanism: &str, kind: &str) -> Option<Preset> {
-    let v = |x: &[f64]| Some(x.to_vec());
-    match (mechanism, kind) {
-        ("planar_rr", "force") => Some(Preset::Force(ForceTable {
-            kf: v(&[0.2]),
-            ki: v(&[20.0]),
-            dx: v(&[150.0]),
-            kv: v(&[0.5, 0.2]),
-            integral_limit: Some(10.0),
-            contact_threshold: None,
-            filter_hz: None,
-        })),
-        ("planar_rr", "hybrid") => Some(Preset::Hybrid(HybridTable {
-            kp: v(&[6400.0]),
-            kv: v(&[160.0]),
-            kf: v(&[0.2]),
-            ki: v(&[30.0]),
-            df: v(&[200.0]),
-            integral_limit: Some(2.0),
-            contact_threshold: None,
-            filter_hz: None,
-        })),
-        ("planar_rr", "impedance") => {
-            Some(Preset::Impedance(ImpedanceTable { md: v(&[2.0]), dd: v(&[150.0]), kd: v(&[500.0]), filter_hz: None }))
-        }
-        ("planar_rr", "stiffness") => Some(Preset::Stiffness(StiffnessTable { k: v(&[1000.0]), d: v(&[3.0, 1.5]) })),
-        ("planar_rr", "restoring_force") => {
-            Some(Preset::Restoring(RestoringTable { kp: v(&[1000.0]), kv: v(&[3.0, 1.5]), gravity_compensation: Some(true) }))
-        }
-        ("planar_rr", "ik_joint_pd") => Some(Preset::IkJointPd(IkJointPdTable { kp: v(&[200.0, 100.0]), kd: v(&[20.0, 8.0]) })),
-        ("planar_rr", "resolved_acceleration") => Some(Preset::Resolved(ResolvedTable { kp: v(&[400.0]), kv: v(&[40.0]) })),
-        ("puma560", "force") => Some(Preset::Force(ForceTable {
-            kf: v(&[0.2]),
-            ki: v(&[15.0]),
-            dx: v(&[50.0]),
-            kv: v(&[2.0, 2.0, 1.0, 0.02, 0.01, 0.002]),
-            integral_limit: Some(10.0),
-            contact_threshold: None,
-            filter_hz: None,
-        })),
-        ("puma560", "hybrid") => Some(Preset::Hybrid(HybridTable {
-            kp: v(&[6400.0]),
-            kv: v(&[160.0]),
-            kf: v(&[0.2]),
-            ki: v(&[15.0]),
-            df: v(&[100.0]),
-            integral_limit: Some(2.0),
-            contact_threshold: None,
-            filter_hz: None,
-        })),
-        ("puma560", "impedance") => Some(Preset::Impedance(ImpedanceTable {
-            md: v(&[2.0, 2.0, 2.0, 0.02, 0.02, 0.02]),
-            dd: v(&[100.0, 100.0, 100.0, 0.6, 0.6, 0.6]),
-            kd: v(&[500.0, 500.0, 500.0, 5.0, 5.0, 5.0]),
-            filter_hz: None,
-        })),
-        ("puma560", "stiffness") => Some(Preset::Stiffness(StiffnessTable {
-            k: v(&[2000.0, 2000.0, 2000.0, 2.0, 2.0, 2.0]),
-            d: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
-        })),
-        ("puma560", "restoring_force") => Some(Preset::Restoring(RestoringTable {
-            kp: v(&[2000.0, 2000.0, 2000.0, 2.0, 2.0, 2.0]),
-            kv: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
-            gravity_compensation: Some(true),
-        })),
-        ("puma560", "ik_joint_pd") => Some(Preset::IkJointPd(IkJointPdTable {
-            kp: v(&[300.0, 300.0, 150.0, 1.0, 1.0, 0.5]),
-            kd: v(&[20.0, 20.0, 8.0, 0.02, 0.01, 0.002]),
-        })),
-        ("puma560", "resolved_acceleration") => Some(Preset::Resolved(ResolvedTable { kp: v(&[400.0]), kv: v(&[40.0]) })),
-        _ => None,
-    }
-}
-
-/// A gain preset: the table of one controller kind.
-#[derive(Debug, Clone)]
-pub enum Preset {
-    /// §9 (d).
-    Force(ForceTable),
-    /// §9 (e).
-    Hybrid(HybridTable),
-    /// §9 (f).
-    Impedance(ImpedanceTable),
-    /// §9 (g).
-    Stiffness(StiffnessTable),
-    /// §9 (b).
-    Restoring(RestoringTable),
-    /// §9 (a).
-    IkJointPd(IkJointPdTable),
-    /// §9 (c), task space.
-    Resolved(ResolvedTable),
-}
-
-/// The task rows a contact controller acts on: planar arms (x, y); spatial
-/// arms with 6 joints the full pose (force control: position only, the hand
-/// ball's force has no moment about its centre); other spatial arms (x, y, z).
-pub fn task_space(kind: &str, planar: bool, n: usize) -> TaskSpace {
-    if planar {
-        TaskSpace::planar()
-    } else if n >= 6 && kind != "force" {
-        TaskSpace::pose()
-    } else {
-        TaskSpace::position()
-    }
-}
-
-/// A controller built for a contact task, with the figures the task needs.
-pub struct BuiltController {
-    /// The law.
-    pub controller: Box<dyn Controller>,
-    /// Its stiffness along the surface normal [N/m] (stiffness, restoring
-    /// force, impedance): the reference penetration is F_d / this.
-    pub normal_stiffness: Option<f64>,
-}
-
-/// Builds contact controller `kind` for `scene` on the controller's model
-/// `model`, with the surface normal along task row `normal_row`: the
-/// mechanism's preset merged with `[controller.<kind>]` (scene keys win).
-/// Errors name `controller.<kind>.<key>`.
-pub fn build_controller(
-    scene: &Scene,
-    kind: &str,
-    model: &Model,
-    planar: bool,
-    normal_row: usize,
-) -> Result<BuiltController, SceneError> {
-    let n = model.dof();
-    let task = task_space(kind, planar, n);
-    let mech = scene.mechanism.builtin.as_deref().unwrap_or("");
-    let pre = preset(mech, kind);
-    let c = &scene.controller;
-    let field = |k: &str| format!("controller.{kind}.{k}");
-    let missing = |k: &str| scene.error(&field(k), "missing", format!("no preset for mechanism {mech:?}: give {k}"));
-    // Task vector: 1 entry (all rows) or one per task row.
-    let tv = |k: &str, v: &Option<Vec<f64>>| -> Result<Vector6<f64>, SceneError> {
-        let v = v.as_ref().ok_or_else(|| missing(k))?;
-        let m = task.dim();
-        if v.len() != 1 && v.len() != m {
-            return Err(scene.error(&field(k), format!("{v:?}"), format!("needs 1 or {m} entries (task rows {:?})", task.selected())));
-        }
-        let mut out = Vector6::zeros();
-        for (a, &r) in task.selected().iter().enumerate() {
-            let x = if v.len() == 1 { v[0] } else { v[a] };
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(scene.error(&field(k), x, "gains must be finite and >= 0"));
-            }
-            out[r] = x;
-        }
-        Ok(out)
-    };
-    let jv = |k: &str, v: &Option<Vec<f64>>| -> Result<Vec<f64>, SceneError> {
-        let v = v.as_ref().ok_or_else(|| missing(k))?;
-        if v.len() != 1 && v.len() != n {
-            return Err(scene.error(&field(k), format!("{v:?}"), format!("needs 1 or {n} entries (one per joint)")));
-        }
-        if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-            return Err(scene.error(&field(k), x, "gains must be finite and >= 0"));
-        }
-        Ok(if v.len() == 1 { vec![v[0]; n] } else { v.clone() })
-    };
-    let model_err = |e: mechanics::ModelError| scene.error(&format!("controller.{kind}"), "gains", e.to_string());
-    let m = model.clone();
-    let built = match kind {
-        "force" => {
-            let s = c.force.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Force(p)) => p, _ => ForceTable::default() };
-            let gains = ForceGains {
-                kf: tv("kf", &s.kf.or(p.kf))?,
-                ki: tv("ki", &s.ki.or(p.ki))?,
-                dx: tv("dx", &s.dx.or(p.dx))?,
-                kv: jv("kv", &s.kv.or(p.kv))?,
-                integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
-                contact_threshold: s.contact_threshold.or(p.contact_threshold).unwrap_or(DEFAULT_CONTACT_THRESHOLD),
-                filter_hz: s.filter_hz.or(p.filter_hz),
-            };
-            BuiltController { controller: Box::new(ForceControl::new(m, task, gains).map_err(model_err)?), normal_stiffness: None }
-        }
-        "hybrid" => {
-            let s = c.hybrid.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Hybrid(p)) => p, _ => HybridTable::default() };
-            let gains = HybridGains {
-                kp: tv("kp", &s.kp.or(p.kp))?,
-                kv: tv("kv", &s.kv.or(p.kv))?,
-                kf: tv("kf", &s.kf.or(p.kf))?,
-                ki: tv("ki", &s.ki.or(p.ki))?,
-                df: tv("df", &s.df.or(p.df))?,
-                integral_limit: s.integral_limit.or(p.integral_limit).unwrap_or(10.0),
-                contact_threshold: s.contact_threshold.or(p.contact_threshold).unwrap_or(DEFAULT_CONTACT_THRESHOLD),
-                filter_hz: s.filter_hz.or(p.filter_hz),
-            };
-            let mut rows = [true; 6];
-            rows[normal_row] = false;
-            let ctrl = HybridControl::new(m, task, Matrix3::identity(), rows, gains).map_err(model_err)?;
-            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
-        }
-        "impedance" => {
-            let s = c.impedance.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Impedance(p)) => p, _ => ImpedanceTable::default() };
-            let gains = ImpedanceGains {
-                md: tv("md", &s.md.or(p.md))?,
-                dd: tv("dd", &s.dd.or(p.dd))?,
-                kd: tv("kd", &s.kd.or(p.kd))?,
-                filter_hz: s.filter_hz.or(p.filter_hz),
-            };
-            let kn = gains.kd[normal_row];
-            BuiltController {
-                controller: Box::new(ImpedanceControl::new(m, task, gains).map_err(model_err)?),
-                normal_stiffness: Some(kn),
-            }
-        }
-        "stiffness" => {
-            let s = c.stiffness.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Stiffness(p)) => p, _ => StiffnessTable::default() };
-            let k = tv("k", &s.k.or(p.k))?;
-            let d = jv("d", &s.d.or(p.d))?;
-            BuiltController {
-                controller: Box::new(StiffnessControl::diagonal(m, task, k, d).map_err(model_err)?),
-                normal_stiffness: Some(k[normal_row]),
-            }
-        }
-        "restoring_force" => {
-            let s = c.restoring_force.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Restoring(p)) => p, _ => RestoringTable::default() };
-            let kp = tv("kp", &s.kp.or(p.kp))?;
-            let kv = jv("kv", &s.kv.or(p.kv))?;
-            let g = s.gravity_compensation.or(p.gravity_compensation).unwrap_or(true);
-            let ctrl = RestoringForce::new(m, task, kp, kv).map_err(model_err)?.with_gravity_compensation(g);
-            BuiltController { controller: Box::new(ctrl), normal_stiffness: Some(kp[normal_row]) }
-        }
-        "ik_joint_pd" => {
-            let s = c.ik_joint_pd.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::IkJointPd(p)) => p, _ => IkJointPdTable::default() };
-            let source = JointSource::HandIk { task, iterations: 1, lambda: 1e-3 };
-            let ctrl = IkJointPd::new(m, source, jv("kp", &s.kp.or(p.kp))?, jv("kd", &s.kd.or(p.kd))?).map_err(model_err)?;
-            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
-        }
-        "resolved_acceleration" => {
-            let s = c.resolved_acceleration.clone().unwrap_or_default();
-            let p = match pre { Some(Preset::Resolved(p)) => p, _ => ResolvedTable::default() };
-            let ctrl = ResolvedAcceleration::new(m, task, tv("kp", &s.kp.or(p.kp))?, tv("kv", &s.kv.or(p.kv))?)
-                .map_err(model_err)?;
-            BuiltController { controller: Box::new(ctrl), normal_stiffness: None }
-        }
-        other => {
-            return Err(scene.error(
-                "controller.kind",
-                format!("{other:?}"),
-                format!("contact controllers: {}", CONTACT_CONTROLLERS.join(", ")),
-            ))
-        }
-    };
-    Ok(built)
-}
-
-/// Whether every joint axis of `model` at `q` is parallel to Σ0's z (a planar arm in the x–y plane).
-fn is_planar(model: &Model, q: &[f64]) -> Result<bool, mechanics::ModelError> {
-    let mut d = Data::new(model);
-    fk_all(model, &mut d, q)?;
-    Ok(d.joint_axes.iter().all(|a| a.x.abs() < 1e-9 && a.y.abs() < 1e-9))
-}
 
 /// Index (0, 1, 2) of the Σ0 axis the (axis-aligned, unit) normal lies on.
 fn normal_axis(n: &[f64; 3]) -> Option<usize> {
@@ -412,27 +128,16 @@ pub fn validate_task(scene: &Scene) -> Result<(), SceneError> {
         return Err(scene.error("task.approach_speed", "missing", "a guarded move needs approach_speed [m/s]"));
     }
     let model = scene.model()?;
-    let planar = is_planar(&model, &scene.initial.q).map_err(|e| scene.error("initial.q", format!("{:?}", scene.initial.q), e.to_string()))?;
+    let planar = crate::controllers::is_planar(&model, &scene.initial.q).map_err(|e| scene.error("initial.q", format!("{:?}", scene.initial.q), e.to_string()))?;
     if planar && axis == 2 {
         return Err(scene.error("task.normal", format!("{:?}", t.normal), "a planar (x–y) arm needs a normal along ±x or ±y"));
     }
-    let c = &scene.controller;
-    let mut kinds = vec![c.kind.clone()];
-    for (k, present) in [
-        ("force", c.force.is_some()),
-        ("hybrid", c.hybrid.is_some()),
-        ("impedance", c.impedance.is_some()),
-        ("stiffness", c.stiffness.is_some()),
-        ("restoring_force", c.restoring_force.is_some()),
-        ("ik_joint_pd", c.ik_joint_pd.is_some()),
-        ("resolved_acceleration", c.resolved_acceleration.is_some()),
-    ] {
-        if present {
-            kinds.push(k.into());
-        }
-    }
-    for k in &kinds {
-        build_controller(scene, k, &model, planar, axis)?;
+    let chain = scene.hardware.build(&scene.path, model.dof())?;
+    let driver = chain.adapter.driver_kind();
+    let mut kinds = vec![scene.controller.kind.as_str()];
+    kinds.extend(scene.controller.tables.keys().map(String::as_str).filter(|k| *k != scene.controller.kind));
+    for k in kinds {
+        crate::controllers::build(scene, k, &model, planar, Some(ContactRows { normal_row: axis }), driver)?;
     }
     Ok(())
 }
@@ -611,6 +316,8 @@ pub struct ContactFigures {
     pub task: String,
     /// Controller name (`mechanics::control::Controller::name`).
     pub controller: String,
+    /// Whether the law can produce a commanded force ([`crate::controllers::Entry::force_capable`]).
+    pub force_capable: bool,
     /// Its gains and options.
     pub params: Vec<ParamRecord>,
     /// Final normal-force target F_d \[N\].
@@ -728,8 +435,10 @@ pub struct ContactRun {
     /// Task geometry.
     pub geometry: TaskGeometry,
     /// Warnings about the scene found while running (e.g. the hand starting
-    /// inside an environment box).
+    /// inside an environment box, or never touching the surface).
     pub warnings: Vec<String>,
+    /// Gains derived from the model ([`crate::controllers`]).
+    pub gain_notes: Vec<String>,
 }
 
 /// What a frame needs besides the state: the fixed scene parts.
@@ -820,43 +529,29 @@ pub fn simulate(
         world.add_static_box(&pose, &half, Material { friction: b.friction, restitution: b.restitution });
         boxes.push((pose, half));
     }
-    let force_sensor = match &scene.force_sensor {
-        None => ForceSensor::ideal(),
-        Some(fs) => {
-            let adc = |range: Option<f64>, noise: f64| -> Result<Option<Adc>, SceneError> {
-                match (fs.bits, range) {
-                    (Some(bits), Some(r)) => Ok(Some(Adc::new(bits, r, noise).map_err(sim_err)?)),
-                    _ => Ok(None),
-                }
-            };
-            ForceSensor::new(adc(fs.range, fs.noise_std)?, adc(fs.moment_range, 0.0)?, fs.seed)
-        }
-    };
-    let maintenance = match &scene.safety {
-        None => None,
-        Some(s) => {
-            let mut lim = SafetyLimits::none(n);
-            if let Some(f) = s.hand_force {
-                lim.hand_force = f;
-            }
-            if let Some(e) = &s.effort {
-                lim.effort = e.clone();
-            }
-            if let Some(v) = &s.velocity {
-                lim.velocity = v.clone();
-            }
-            Some(Maintenance::new(lim, n).map_err(sim_err)?)
-        }
-    };
     let steps_per_tick = scene.steps_per_tick();
-    let mut rig = Rig::new(world, ActuatorBank::ideal(n), JointSensors::exact(n), Some(force_sensor), maintenance, steps_per_tick)
-        .map_err(sim_err)?;
+    let hw_err = |source| SceneError::Sim { scene: name.clone(), source };
+    let force_sensor = crate::hardware::force_sensor(scene.force_sensor.as_ref()).map_err(hw_err)?;
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), n).map_err(hw_err)?;
+    let chain = scene.hardware.build(&scene.path, n)?;
+    let adapter = chain.adapter;
+    let mut rig =
+        Rig::new(world, chain.actuators, chain.sensors, Some(force_sensor), maintenance, steps_per_tick).map_err(sim_err)?;
     let period = rig.tick_period();
 
-    let planar = is_planar(&model, &q0).map_err(model_err)?;
+    let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
     let start = model.fkine(&q0).map_err(model_err)?;
     let geometry = TaskGeometry::new(scene, task, start, hand.radius);
-    let BuiltController { controller: mut ctrl, normal_stiffness } = build_controller(scene, kind, &model, planar, geometry.axis)?;
+    let (BuiltController { controller: mut ctrl, normal_stiffness }, gain_notes) = crate::controllers::build(
+        scene,
+        kind,
+        &model,
+        planar,
+        Some(ContactRows { normal_row: geometry.axis }),
+        adapter.driver_kind(),
+    )?;
+    let command_kind = ctrl.command_kind();
+    let mut command = vec![0.0; n];
     let depth = task.press_depth.unwrap_or(match normal_stiffness {
         Some(k) if k > 0.0 => task.force / k,
         _ => DEFAULT_PRESS_DEPTH,
@@ -920,7 +615,8 @@ pub fn simulate(
         ctrl.update(period, &sensed, &reference, &mut u)
             .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
         guard.finite(tick, "controller output u", &u)?;
-        let fired = rig.tick(&u, None).map_err(sim_err)?;
+        adapter.adapt(command_kind, &u, &sensed, &mut command);
+        let fired = rig.tick(&command, None).map_err(sim_err)?;
         guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
         physics_steps += steps_per_tick;
         ticks_taken += 1;
@@ -950,6 +646,14 @@ pub fn simulate(
     }
     progress(1.0);
     let mut figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
+    if figures.first_contact.is_none() {
+        warnings.push(format!(
+            "the hand never touched surface {:?} in {:.3} s (hand-to-surface distance at the start {:.4} m): the surface may be out of reach, or the gains too soft",
+            task.surface,
+            log.t.last().copied().unwrap_or(0.0),
+            geometry.normal.dot(&(geometry.start.pos - geometry.surface_point)) - hand.radius,
+        ));
+    }
     (figures.torque_work, figures.contact_work, figures.energy_drift_max) = (rig.work().torque, rig.work().contact, drift_max);
     Ok(ContactRun {
         figures,
@@ -960,6 +664,7 @@ pub fn simulate(
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
         geometry,
         warnings,
+        gain_notes,
     })
 }
 
@@ -989,10 +694,10 @@ fn figures(
     let tail: Vec<f64> = log.t.iter().zip(&log.fn_).filter(|(t, _)| **t >= t_end - window).map(|(_, f)| *f).collect();
     let steady_err = tail.iter().fold(0.0f64, |a, f| a.max((f - task.force).abs()));
     let steady_mean = if tail.is_empty() { 0.0 } else { tail.iter().sum::<f64>() / tail.len() as f64 };
-    let _ = kind;
     ContactFigures {
         task: task.kind.clone(),
         controller: ctrl.name().into(),
+        force_capable: crate::controllers::find(kind).is_some_and(|e| e.force_capable),
         params: ctrl.params().into_iter().map(|p| ParamRecord { name: p.name.into(), values: p.values, unit: p.unit.into() }).collect(),
         force_target: task.force,
         press_depth: depth,
@@ -1111,7 +816,7 @@ pub fn run_contact_scene(
         metrics: Default::default(),
         contact: Some(run.figures.clone()),
         adjustments: run.adjustments.clone(),
-        model_notes: scene.model_import()?.1,
+        model_notes: [scene.model_import()?.1, run.gain_notes.clone()].concat(),
         warnings: run.warnings.clone(),
         passed: checks.iter().all(|c| c.pass),
         checks,
@@ -1136,6 +841,11 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
+    // Every contact task must touch its surface: never a silent pass.
+    .chain(std::iter::once(
+        CheckResult::new("max_time_to_contact", f.first_contact.unwrap_or(f64::INFINITY), scene.simulation.duration, true)
+            .with_unit("s"),
+    ))
     .collect()
 }
 

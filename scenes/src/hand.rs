@@ -6,8 +6,8 @@
 //! the nominal grasp of that reference), the measured contact forces as arrows
 //! pointing at the contacts and the friction cones as translucent wedges.
 //! Plots: measured vs predicted normal and tangential force per contact, slip
-//! and tracking error. Scene files name `structure = "hand_two_finger"` at the
-//! top level (see `scenes/catalog/hand_two_finger_lift.toml`).
+//! and tracking error. Scene files name `[mechanism] kind = "hand_two_finger"`
+//! (see `scenes/catalog/hand_two_finger_lift.toml`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -24,13 +24,21 @@ use crate::output::{io_err, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
 
-/// The `structure` value of a hand scene.
+/// The `[mechanism] kind` of a hand scene.
 pub const STRUCTURE: &str = "hand_two_finger";
+
+/// `[mechanism]` of a hand scene: only its kind.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HandMechanism {
+    /// `"hand_two_finger"`.
+    pub kind: String,
+}
 
 /// A two-finger hand scene file (§7.2). Every table but `[plan]` is optional
 /// (defaults: [`LiftPlan`], [`HandGains`], [`HandOptions`] defaults and the
 /// builtin `two_finger_hand`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HandScene {
     /// Scene name (output folder `out/<name>/`).
@@ -41,8 +49,8 @@ pub struct HandScene {
     /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
     #[serde(default)]
     pub tags: Vec<String>,
-    /// Must be `"hand_two_finger"`.
-    pub structure: String,
+    /// `[mechanism] kind`, must be `"hand_two_finger"`.
+    pub mechanism: HandMechanism,
     /// Physics and control step \[s\].
     pub dt: f64,
     /// rapier substeps per step.
@@ -78,7 +86,7 @@ fn four() -> usize {
 }
 
 /// `[plan]`: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Copy, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanSpec {
     /// Object centre on the pedestal at t = 0 \[m\].
@@ -102,7 +110,7 @@ pub struct PlanSpec {
 }
 
 /// `[gains]`: any subset of [`HandGains`] (names as its fields).
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GainsSpec {
     /// [N/m].
@@ -125,7 +133,7 @@ pub struct GainsSpec {
 
 /// `[hand]`: fingertip radius and link masses of the twin, and overrides of the
 /// builtin model's friction coefficient and finger strength.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HandSpec {
     /// Fingertip ball radius \[m\].
@@ -139,7 +147,7 @@ pub struct HandSpec {
 }
 
 /// `[load]`: an external force on the object from `start` on.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Copy, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LoadSpec {
     /// Onset \[s\].
@@ -156,7 +164,7 @@ fn yes() -> bool {
 }
 
 /// `[checks]` of a hand scene: each present threshold is a pass/fail line.
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HandChecks {
     /// Max slip during the hold \[m\].
@@ -184,18 +192,13 @@ impl SceneFile for HandScene {
 }
 
 impl HandScene {
-    /// True when `text` is a hand scene (top-level `structure = "hand_two_finger"`).
-    pub fn is_hand(text: &str) -> bool {
-        text.parse::<toml::Table>().is_ok_and(|t| t.get("structure").and_then(|v| v.as_str()) == Some(STRUCTURE))
-    }
-
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
         SceneError::invalid(&self.path, field, value, rule)
     }
 
     fn validate(&self) -> Result<(), SceneError> {
-        if self.structure != STRUCTURE {
-            return Err(self.invalid("structure", &self.structure, "must be \"hand_two_finger\""));
+        if self.mechanism.kind != STRUCTURE {
+            return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.plan;

@@ -46,6 +46,10 @@ thread_local! {
     static LAST_FAILED: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
 }
 
+/// Version of the `summary.json` layout shared by every scene kind
+/// ([`Staging::finish`]; 2: `schema_version` and `units` added).
+pub const SUMMARY_SCHEMA_VERSION: u32 = 2;
+
 /// A scene's output folder under construction (see the module docs).
 pub(crate) struct Staging {
     /// The staging folder the run writes into.
@@ -211,9 +215,21 @@ impl Staging {
     }
 
     /// Writes `summary` as the folder's `summary.json` (pretty JSON, newline
-    /// at the end), then [`Staging::commit`]s the folder.
+    /// at the end) in the one summary schema of every scene kind:
+    /// `schema_version` ([`SUMMARY_SCHEMA_VERSION`]) first, the kind's
+    /// fields, then `units` (the unit of every numeric figure,
+    /// [`crate::units::figures_of`]); then [`Staging::commit`]s the folder.
     pub(crate) fn finish<T: serde::Serialize>(self, summary: &T) -> Result<PathBuf, SceneError> {
-        let json = serde_json::to_string_pretty(summary).expect("summary serialises");
+        #[derive(serde::Serialize)]
+        struct Versioned<'a, T> {
+            schema_version: u32,
+            #[serde(flatten)]
+            summary: &'a T,
+            units: std::collections::BTreeMap<String, &'static str>,
+        }
+        let units = crate::units::figures_of(&serde_json::to_value(summary).expect("summary serialises"));
+        let versioned = Versioned { schema_version: SUMMARY_SCHEMA_VERSION, summary, units };
+        let json = serde_json::to_string_pretty(&versioned).expect("summary serialises");
         write_atomic(&self.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
         self.commit()
     }

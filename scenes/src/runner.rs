@@ -23,17 +23,17 @@ use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
 use mechanics::ModelError;
-use mechanics::control::ComputedTorque;
+use mechanics::control::{Reference, SensedState};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::PotentialEnergy;
 use mechanics::integrate::{Integrator, IntegratorWork};
-use mechanics::kinematics::fk_all;
-use mechanics::trajectory::{JointReference, QuinticPath};
-use nalgebra::{Isometry3, Point3, Vector3};
+use mechanics::kinematics::{fk_all, jacobian_dot};
+use mechanics::trajectory::{HandReference, JointReference, QuinticPath};
+use nalgebra::{Isometry3, Point3, Vector3, Vector6};
 use renders::{Bounds, Camera, Renderer, RendererOptions, View};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
-use sim::{ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, StepOptions};
+use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, Rig, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
@@ -254,13 +254,24 @@ fn run_scene_staged(
     let mut world =
         ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
     world.set_integrator(scene.simulation.integrator.into());
-    let jref = scene.joint_reference()?;
-    let path = QuinticPath::new(jref.waypoints.clone(), jref.segment_time).map_err(model_err)?;
-    let gains = |g: &Option<Vec<f64>>| g.clone().unwrap_or_default();
-    let mut controller =
-        ComputedTorque::new(gains(&scene.controller.kp), gains(&scene.controller.kv)).map_err(model_err)?;
-    let mut replay_controller = controller.clone();
-    let mut rk4_controller = controller.clone();
+    let (waypoints, segment_time) = scene.joint_path()?;
+    let path = QuinticPath::new(waypoints, segment_time).map_err(model_err)?;
+    // The hardware chain (ideal parts where the scene gives none) and the law from the registry.
+    let steps_per_tick = scene.steps_per_tick();
+    let chain = scene.hardware.build(&scene.path, n)?;
+    let adapter = chain.adapter.clone();
+    // The replays drive the model through the same driver inner loops, without D/A or encoders.
+    let mut replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
+    let mut rk4_drivers = replay_drivers.clone();
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), n).map_err(sim_err)?;
+    let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, maintenance, steps_per_tick).map_err(sim_err)?;
+    let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
+    let build = || crate::controllers::build(scene, &scene.controller.kind, &model, planar, None, adapter.driver_kind());
+    let (built, gain_notes) = build()?;
+    let mut controller = built.controller;
+    let mut replay_controller = build()?.0.controller;
+    let mut rk4_controller = build()?.0.controller;
+    let command_kind = controller.command_kind();
 
     fs_create(&opts.out)?;
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
@@ -293,40 +304,52 @@ fn run_scene_staged(
 
     let mut data = model.make_data();
     let mut kin = Data::new(&model);
+    let mut ref_kin = Data::new(&model);
     let mut residual = OneStepResidual::new(&model);
     let mut engine_residual = EngineStepResidual::new(&model);
     let mut engine_res_max = 0.0f64;
     let mut replay_work = IntegratorWork::new(n);
-    let (mut q, mut qd, mut q_next, mut qd_next) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
     let (mut q_rk4, mut qd_rk4) = (q0.clone(), qd0.clone());
-    let (mut tau, mut tau_model, mut tau_rk4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut u, mut command, mut command_scratch) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut q_next_buf, mut qd_next_buf) = (vec![0.0; n], vec![0.0; n]);
+    let (mut tau_model, mut tau_rk4) = (vec![0.0; n], vec![0.0; n]);
+    let (mut sensed, mut sensed_model, mut sensed_rk4) = (SensedState::new(n), SensedState::new(n), SensedState::new(n));
+    for s in [&mut sensed, &mut sensed_model, &mut sensed_rk4] {
+        s.wrench = Some(Vector6::zeros());
+    }
     let mut energy = EnergyLedger::new(&model, &q0, &qd0).map_err(sim_err)?;
     let (mut energy_now, mut drift_max, mut kinetic_max) = (energy.initial_energy(), 0.0f64, 0.0f64);
-    let mut reference = JointReference::zeros(n);
+    let mut reference = Reference::zeros(n);
     let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
     let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row = String::with_capacity(256);
     let mut series = Series::with_capacity(n, (ticks + 1).min(crate::guard::RESERVE_MAX));
-    let guard = Guard::new(&name, steps_per_tick as f64 * dt, dt)
+    let period = rig.tick_period();
+    let guard = Guard::new(&name, period, dt)
         .with_natural_period(scene.natural_period())
         .with_speed_scale(scene.reference_peak_speed(), "the reference's peak joint speed [rad/s]");
+    let mut ticks_taken = 0usize;
+    let mut stopped = false;
+    let mut teach = scene.output.teach.map(|dt_teach| crate::teach::Recorder::new(dt_teach, period, ticks));
 
     for tick in 0..=ticks {
-        let t = tick as f64 * steps_per_tick as f64 * dt;
-        world.joint_positions(&mut q);
-        world.joint_velocities(&mut qd);
+        let t = tick as f64 * period;
+        rig.world.joint_positions(&mut q);
+        rig.world.joint_velocities(&mut qd);
         guard.finite(tick, "joint angles q", &q)?;
         guard.speeds(tick, &qd)?;
         guard.energy(tick, energy_now, energy.initial_energy(), energy.work())?;
-        path.sample_into(t, &mut reference);
+        path.sample_into(t, &mut reference.joint);
+        hand_reference(&model, &mut ref_kin, &reference.joint, &mut reference.hand).map_err(model_err)?;
 
         // Figures of the state at the start of the tick (sim, reference, replay).
         let (mut track, mut replay, mut rk4) = (0.0f64, 0.0f64, 0.0f64);
         for i in 0..n {
-            track = track.max((reference.q[i] - q[i]).abs());
+            track = track.max((reference.joint.q[i] - q[i]).abs());
             replay = replay.max((q_model[i] - q[i]).abs());
             rk4 = rk4.max((q_rk4[i] - q[i]).abs());
         }
@@ -342,18 +365,18 @@ fn run_scene_staged(
         rk4_hand_max = rk4_hand_max.max((hand_sim - hand_rk4).norm());
         kinetic_max = kinetic_max.max(energy_now - model.potential_energy_at(&mut data, &q));
 
-        series.push(t, &q, &q_model, &reference.q, track);
+        series.push(t, &q, &q_model, &reference.joint.q, track);
 
         if want_frames && tick % frame_every == 0 {
             fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
             let ghost: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
-            let body: Vec<Isometry3<f64>> = world.link_poses();
+            let body: Vec<Isometry3<f64>> = rig.world.link_poses();
             let list = draw::arm_frame(
                 &spec.base,
                 &body,
                 &ghost,
                 &shapes,
-                &world.hand_pose(),
+                &rig.world.hand_pose(),
                 radius,
                 view.toward_viewer,
                 &scene.name,
@@ -366,45 +389,88 @@ fn run_scene_staged(
             renders::save_png_atomic(&img, &p).map_err(render_err)?;
             frames_written += 1;
         }
-        if tick == ticks {
+        if let Some(rec) = teach.as_mut() {
+            rec.record(tick, &rig.readings().q);
+        }
+        if tick == ticks || stopped {
             break;
         }
 
-        controller.torque(&model, &mut data, &q, &qd, &reference, &mut tau);
-        replay_controller.torque(&model, &mut data, &q_model, &qd_model, &reference, &mut tau_model);
-        rk4_controller.torque(&model, &mut data, &q_rk4, &qd_rk4, &reference, &mut tau_rk4);
-        guard.finite(tick, "controller torques τ", &tau)?;
-        let (mut tick_residual, mut tick_engine) = ((0.0f64, 0.0f64), 0.0f64);
+        // Sense → control → actuate, for the physics (through the hardware chain) and the two replays.
+        let r = rig.readings();
+        sensed.t = t;
+        sensed.q.copy_from_slice(&r.q);
+        sensed.qd.copy_from_slice(&r.qd);
+        let law_err = |e: mechanics::control::ControlError| {
+            scene.error(&format!("controller.{}", scene.controller.kind), format!("t = {t:.4} s"), e.to_string())
+        };
+        controller.update(period, &sensed, &reference, &mut u).map_err(law_err)?;
+        guard.finite(tick, "controller output u", &u)?;
+        adapter.adapt(command_kind, &u, &sensed, &mut command);
+        for (ctrl, s, qm, qdm, drivers) in [
+            (&mut replay_controller, &mut sensed_model, &q_model, &qd_model, &mut replay_drivers),
+            (&mut rk4_controller, &mut sensed_rk4, &q_rk4, &qd_rk4, &mut rk4_drivers),
+        ] {
+            s.t = t;
+            s.q.copy_from_slice(qm);
+            s.qd.copy_from_slice(qdm);
+            ctrl.update(period, s, &reference, &mut u).map_err(law_err)?;
+            adapter.adapt(command_kind, &u, s, &mut command_scratch);
+            drivers.latch(&command_scratch);
+        }
+        let (mut tick_residual, mut tick_engine, mut step_err) = ((0.0f64, 0.0f64), 0.0f64, None);
+        let fired = rig
+            .tick_observed(&command, Some(&reference.joint.q), &mut |step| {
+                if step_err.is_some() {
+                    return;
+                }
+                let world = step.world;
+                world.joint_velocities(&mut qd_next_buf);
+                world.joint_positions(&mut q_next_buf);
+                let r = match residual.sample(&model, step.q, step.qd, step.tau, &qd_next_buf, dt) {
+                    Ok(r) => r,
+                    Err(e) => return step_err = Some(model_err(e)),
+                };
+                res_sum2 += r.relative * r.relative;
+                res_max = res_max.max(r.relative);
+                res_count += 1;
+                if r.relative >= tick_residual.0 {
+                    tick_residual = (r.relative, r.absolute);
+                }
+                match engine_residual.sample(&model, step.q, step.qd, step.tau, &q_next_buf, &qd_next_buf, dt) {
+                    Ok(r) => tick_engine = tick_engine.max(r.relative),
+                    Err(e) => return step_err = Some(model_err(e)),
+                }
+                match energy.record(&model, step.tau, &q_next_buf, &qd_next_buf) {
+                    Ok(drift) => {
+                        drift_max = drift_max.max(drift.abs());
+                        energy_now = drift + energy.initial_energy() + energy.work();
+                    }
+                    Err(e) => step_err = Some(sim_err(e)),
+                }
+            })
+            .map_err(sim_err)?;
+        if let Some(e) = step_err {
+            return Err(e);
+        }
+        guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
+        // Replays: semi-implicit Euler like the engine, and RK4, through the same drivers.
         for _ in 0..steps_per_tick {
-            world.joint_positions(&mut q);
-            world.joint_velocities(&mut qd);
-            world.step(&tau).map_err(sim_err)?;
-            world.joint_velocities(&mut qd_next);
-            let r = residual.sample(&model, &q, &qd, &tau, &qd_next, dt).map_err(model_err)?;
-            res_sum2 += r.relative * r.relative;
-            res_max = res_max.max(r.relative);
-            res_count += 1;
-            if r.relative >= tick_residual.0 {
-                tick_residual = (r.relative, r.absolute);
-            }
-            // Replays: semi-implicit Euler like the engine, and RK4.
+            replay_drivers.drive(&q_model, &qd_model, dt, &mut tau_model);
             Integrator::SemiImplicitEuler
                 .step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
                 .map_err(model_err)?;
+            rk4_drivers.drive(&q_rk4, &qd_rk4, dt, &mut tau_rk4);
             Integrator::Rk4
                 .step(&model, &mut data, &mut replay_work, dt, &mut q_rk4, &mut qd_rk4, &tau_rk4)
                 .map_err(model_err)?;
-            world.joint_positions(&mut q_next);
-            let r = engine_residual.sample(&model, &q, &qd, &tau, &q_next, &qd_next, dt).map_err(model_err)?;
-            tick_engine = tick_engine.max(r.relative);
-            let drift = energy.record(&model, &tau, &q_next, &qd_next).map_err(sim_err)?;
-            drift_max = drift_max.max(drift.abs());
-            energy_now = drift + energy.initial_energy() + energy.work();
         }
+        ticks_taken += 1;
+        stopped = fired.is_some();
 
         row.clear();
         let _ = write!(row, "{t}");
-        for v in [&q, &qd, &tau, &reference.q, &q_model, &q_rk4] {
+        for v in [&q, &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4] {
             for x in v.iter() {
                 let _ = write!(row, ",{x}");
             }
@@ -423,6 +489,9 @@ fn run_scene_staged(
     progress(1.0);
 
     write_plots(&series, &staging.dir.join("plots"), &name)?;
+    if let Some(rec) = &teach {
+        rec.write(&staging.dir, &name)?;
+    }
 
     let samples = (ticks + 1) as f64;
     let metrics = Metrics {
@@ -453,16 +522,16 @@ fn run_scene_staged(
     .collect();
     let mut summary = SceneSummary {
         scene: name.clone(),
-        duration: ticks as f64 * steps_per_tick as f64 * dt,
+        duration: ticks_taken as f64 * period,
         physics_steps: res_count,
-        control_ticks: ticks,
+        control_ticks: ticks_taken,
         frames: frames_written,
         passed: checks.iter().all(|c| c.pass),
         metrics,
         contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
-        model_notes,
-        warnings: Vec::new(),
+        model_notes: [model_notes, gain_notes].concat(),
+        warnings: rig.events().iter().map(|e| format!("abnormal stop: {e}")).collect(),
         checks,
         out_dir: PathBuf::new(),
     };
@@ -579,4 +648,39 @@ fn write_plots(s: &Series, dir: &Path, scene: &str) -> Result<(), SceneError> {
 
 fn fs_create(dir: &Path) -> Result<(), SceneError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))
+}
+
+/// The hand reference of a joint reference (§4): pose x_d = FK(q_d), twist
+/// ẋ_d = J(q_d) q̇_d and acceleration ẍ_d = J q̈_d + J̇ q̇_d, Σ0, so a
+/// task-space law can follow a joint-space task.
+pub fn hand_reference(model: &Model, kin: &mut Data, joint: &JointReference, hand: &mut HandReference) -> Result<(), ModelError> {
+    let jdqd = jacobian_dot(model, kin, &joint.q, &joint.qd)?;
+    hand.position = kin.hand.pos;
+    hand.rotation = kin.hand.rot;
+    let (mut v, mut a) = (Vector6::zeros(), jdqd);
+    for i in 0..model.dof() {
+        v += kin.jacobian.column(i) * joint.qd[i];
+        a += kin.jacobian.column(i) * joint.qdd[i];
+    }
+    hand.velocity = v;
+    hand.acceleration = a;
+    Ok(())
+}
+
+/// Load-time check of a joint-space scene's controller: the law of
+/// `controller.kind` and every `[controller.<law>]` table build for this
+/// arm and its drivers (errors name the key).
+pub fn check_controllers(scene: &Scene) -> Result<(), SceneError> {
+    let build = BuildOptions { link_radius: scene.mechanism.link_radius, ..BuildOptions::default() };
+    let sim_err = |source| SceneError::Sim { scene: scene.name.clone(), source };
+    let (model, _) = realisable_model(&scene.model()?, &build).map_err(sim_err)?;
+    let planar = crate::controllers::is_planar(&model, &scene.initial.q)
+        .map_err(|e| scene.error("initial.q", format!("{:?}", scene.initial.q), e.to_string()))?;
+    let driver = scene.hardware.build(&scene.path, model.dof())?.adapter.driver_kind();
+    let mut kinds = vec![scene.controller.kind.as_str()];
+    kinds.extend(scene.controller.tables.keys().map(String::as_str).filter(|k| *k != scene.controller.kind));
+    for k in kinds {
+        crate::controllers::build(scene, k, &model, planar, None, driver)?;
+    }
+    Ok(())
 }

@@ -14,7 +14,7 @@ use serde::Deserialize;
 use crate::error::{SceneError, SceneFile};
 
 /// A whole scene file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
     /// Scene name; also the output folder `out/<name>/`. Letters, digits, `_`, `-`.
@@ -48,6 +48,9 @@ pub struct Scene {
     /// §1 abnormal-stop limits of the maintenance function (absent: none).
     #[serde(default)]
     pub safety: Option<Safety>,
+    /// §1 driver amplifiers, D/A and encoders ([`crate::hardware`]; absent: ideal).
+    #[serde(default)]
+    pub hardware: crate::hardware::Hardware,
     /// §9 contact task (press / slide / guarded); when present the scene is
     /// run by [`crate::contact`] instead of the joint-space runner.
     #[serde(default)]
@@ -67,9 +70,11 @@ pub struct Scene {
 
 /// `[mechanism]`: a builtin (with parameter overrides for `planar_rr`) or a
 /// model file (TOML DH table or URDF, path relative to the scene file).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Mechanism {
+    /// Mechanism kind, `"serial"` ([`crate::catalog::MECHANISM_KINDS`]).
+    pub kind: String,
     /// Builtin name (`mechanics::chain::builtins::BUILTIN_NAMES`, e.g. `planar_rr`, `puma560`).
     pub builtin: Option<String>,
     /// Model file: `.toml` (DH table, `scenes::model_file`) or `.urdf`.
@@ -130,7 +135,7 @@ fn default_link_radius() -> f64 {
 }
 
 /// `[initial]`: joint state at t = 0.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// q(0) \[rad\].
@@ -140,171 +145,55 @@ pub struct Initial {
     pub qd: Option<Vec<f64>>,
 }
 
-/// `[reference]`: quintic rest-to-rest segments through joint waypoints.
-#[derive(Debug, Clone, Deserialize)]
+/// `[reference]`: quintic rest-to-rest segments through joint waypoints,
+/// listed here (`kind = "quintic"`) or played back from a taught program
+/// (`kind = "playback"`, `file`: a `teach.toml` a run wrote, [`crate::teach`]).
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
-    /// Profile; supported: `quintic`.
+    /// `quintic` (waypoints listed here) or `playback` (waypoints from `file`).
     pub kind: String,
-    /// Joint waypoints \[rad\], the first one usually equal to `initial.q`.
+    /// Joint waypoints \[rad\], the first one usually equal to `initial.q` (`quintic`).
+    #[serde(default)]
     pub waypoints: Vec<Vec<f64>>,
-    /// Duration of each segment \[s\].
-    pub segment_time: f64,
+    /// Duration of each segment \[s\] (`quintic`).
+    #[serde(default)]
+    pub segment_time: Option<f64>,
+    /// Taught program to play back, relative to the scene file (`playback`).
+    #[serde(default)]
+    pub file: Option<PathBuf>,
 }
 
-/// `[controller]`: the law by name and its gains.
-///
-/// Joint-space scenes: `kind = "computed_torque"` with `kp`, `kv` per joint.
-/// Contact scenes (§9 (a)–(g)): `kind` = one of [`crate::contact::CONTACT_CONTROLLERS`]
-/// (`force`, `hybrid`, `impedance`, `stiffness`, `restoring_force`,
-/// `ik_joint_pd`, `resolved_acceleration`); gains come from the mechanism's
-/// named preset ([`crate::contact::preset`]), overridden key by key by the
-/// per-controller table `[controller.<kind>]`. Tables for other controllers
-/// may be present too: `mechlab compare` uses them.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// `[controller]`: the law by name, where its gains come from, and one gain
+/// table per law, `[controller.<law>]` (the law of `kind`; tables of other
+/// laws are used by `mechlab compare`). The laws and their tables are those
+/// of the registry ([`crate::controllers`]: `computed_torque`, `pd`,
+/// `ik_joint_pd`, `restoring_force`, `resolved_acceleration`, `force`,
+/// `hybrid`, `impedance`, `stiffness`, and any added with
+/// [`crate::controllers::register`]); each gain is the table's key, else the
+/// mechanism's preset (`scenes/presets/<builtin>.toml`), else derived from
+/// the model with bandwidth `bandwidth`.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 pub struct Controller {
-    /// Law: `computed_torque` (joint space) or a contact-task controller.
+    /// Registered law name.
     pub kind: String,
-    /// Position gains per joint [1/s²] (joint-space `computed_torque`).
-    #[serde(default)]
-    pub kp: Option<Vec<f64>>,
-    /// Velocity gains per joint [1/s] (joint-space `computed_torque`).
-    #[serde(default)]
-    pub kv: Option<Vec<f64>>,
-    /// Named gain preset of the mechanism the tables start from; only
-    /// `"default"` (the builtin preset of `planar_rr` / `puma560`).
+    /// Where absent gains come from: `"default"` (the mechanism's presets,
+    /// then derived; the default) or `"derived"` (every absent gain derived
+    /// from the model).
     #[serde(default)]
     pub preset: Option<String>,
-    /// `[controller.force]` gains of §9 (d).
+    /// Bandwidth ω of derived gains [rad/s] (default
+    /// [`crate::controllers::DEFAULT_BANDWIDTH`]).
     #[serde(default)]
-    pub force: Option<ForceTable>,
-    /// `[controller.hybrid]` gains of §9 (e).
-    #[serde(default)]
-    pub hybrid: Option<HybridTable>,
-    /// `[controller.impedance]` gains of §9 (f).
-    #[serde(default)]
-    pub impedance: Option<ImpedanceTable>,
-    /// `[controller.stiffness]` gains of §9 (g).
-    #[serde(default)]
-    pub stiffness: Option<StiffnessTable>,
-    /// `[controller.restoring_force]` gains of §9 (b).
-    #[serde(default)]
-    pub restoring_force: Option<RestoringTable>,
-    /// `[controller.ik_joint_pd]` gains of §9 (a).
-    #[serde(default)]
-    pub ik_joint_pd: Option<IkJointPdTable>,
-    /// `[controller.resolved_acceleration]` gains of §9 (c), task space.
-    #[serde(default)]
-    pub resolved_acceleration: Option<ResolvedTable>,
-}
-
-// Gain tables. "Task" vectors have one entry per task row (planar arms
-// (x, y); spatial arms (x, y, z, rx, ry, rz) — force control on spatial arms
-// uses (x, y, z)) or a single entry for all rows; "joint" vectors one entry
-// per joint or a single entry for all. Absent keys keep the preset's value.
-
-/// `[controller.force]` (§9 (d), `mechanics::control::ForceControl`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ForceTable {
-    /// P gain on the force error K_f [-] (task).
-    pub kf: Option<Vec<f64>>,
-    /// I gain K_i [1/s] (task).
-    pub ki: Option<Vec<f64>>,
-    /// Hand damping D_x [N·s/m; N·m·s/rad] (task).
-    pub dx: Option<Vec<f64>>,
-    /// Joint damping K_v [N·m·s/rad] (joint).
-    pub kv: Option<Vec<f64>>,
-    /// Anti-windup bound [N·s].
-    pub integral_limit: Option<f64>,
-    /// Contact gate of the force integral \[N\] (integrate only while |F| ≥ it).
-    pub contact_threshold: Option<f64>,
-    /// Low-pass cut-off of the force reading \[Hz\].
-    pub filter_hz: Option<f64>,
-}
-
-/// `[controller.hybrid]` (§9 (e), `mechanics::control::HybridControl`; the
-/// normal row of `[task]` is force-controlled, the others position-controlled).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HybridTable {
-    /// Position gains K_p [1/s²] (task).
-    pub kp: Option<Vec<f64>>,
-    /// Velocity gains K_v [1/s] (task).
-    pub kv: Option<Vec<f64>>,
-    /// Force P gain K_f [-] (task).
-    pub kf: Option<Vec<f64>>,
-    /// Force I gain K_i [1/s] (task).
-    pub ki: Option<Vec<f64>>,
-    /// Force-row velocity damping D_f [1/s] (task).
-    pub df: Option<Vec<f64>>,
-    /// Anti-windup bound [N·s].
-    pub integral_limit: Option<f64>,
-    /// Contact gate of the force integral \[N\] (integrate only while |F| ≥ it).
-    pub contact_threshold: Option<f64>,
-    /// Low-pass cut-off of the force reading \[Hz\].
-    pub filter_hz: Option<f64>,
-}
-
-/// `[controller.impedance]` (§9 (f), `mechanics::control::ImpedanceControl`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ImpedanceTable {
-    /// Target inertia M_d [kg; kg·m²] (task, > 0).
-    pub md: Option<Vec<f64>>,
-    /// Target damping D_d [N·s/m; N·m·s/rad] (task).
-    pub dd: Option<Vec<f64>>,
-    /// Target stiffness K_d [N/m; N·m/rad] (task).
-    pub kd: Option<Vec<f64>>,
-    /// Low-pass cut-off of the force reading \[Hz\].
-    pub filter_hz: Option<f64>,
-}
-
-/// `[controller.stiffness]` (§9 (g), `mechanics::control::StiffnessControl`, diagonal K).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StiffnessTable {
-    /// Hand stiffness K [N/m; N·m/rad] (task, diagonal).
-    pub k: Option<Vec<f64>>,
-    /// Joint damping D [N·m·s/rad] (joint).
-    pub d: Option<Vec<f64>>,
-}
-
-/// `[controller.restoring_force]` (§9 (b), `mechanics::control::RestoringForce`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RestoringTable {
-    /// Task stiffness K_p [N/m; N·m/rad] (task).
-    pub kp: Option<Vec<f64>>,
-    /// Joint damping K_v [N·m·s/rad] (joint).
-    pub kv: Option<Vec<f64>>,
-    /// Add ĝ(q) (default true).
-    pub gravity_compensation: Option<bool>,
-}
-
-/// `[controller.ik_joint_pd]` (§9 (a), `mechanics::control::IkJointPd`, IK of the hand reference).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IkJointPdTable {
-    /// Joint stiffness K_p [N·m/rad] (joint).
-    pub kp: Option<Vec<f64>>,
-    /// Joint damping K_d [N·m·s/rad] (joint).
-    pub kd: Option<Vec<f64>>,
-}
-
-/// `[controller.resolved_acceleration]` (§9 (c) task space, `mechanics::control::ResolvedAcceleration`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ResolvedTable {
-    /// Position gains K_p [1/s²] (task).
-    pub kp: Option<Vec<f64>>,
-    /// Velocity gains K_v [1/s] (task).
-    pub kv: Option<Vec<f64>>,
+    pub bandwidth: Option<f64>,
+    /// `[controller.<law>]` gain tables by law name (checked against the registry).
+    #[serde(flatten)]
+    #[schemars(with = "crate::controllers::Tables")]
+    pub tables: std::collections::BTreeMap<String, toml::Value>,
 }
 
 /// `[environment]`: fixed boxes, `[[environment.box]]` entries.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Environment {
     /// The boxes (walls, tables).
@@ -313,7 +202,7 @@ pub struct Environment {
 }
 
 /// One fixed box of the environment, in Σ0.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EnvBox {
     /// Name (referred to by `task.surface`).
@@ -338,7 +227,7 @@ fn default_friction() -> f64 {
 }
 
 /// `[hand]`: the hand collider at Σe.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Hand {
     /// Shape; supported: `"ball"` (centred at Σe).
@@ -359,7 +248,7 @@ fn default_hand_shape() -> String {
 }
 
 /// `[force_sensor]`: §1 six-axis sensor at Σe through an A/D converter.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ForceSensorSpec {
     /// A/D bits of the force channels (with `range`; absent: no quantisation).
@@ -382,7 +271,7 @@ fn one_u64() -> u64 {
 
 /// `[safety]`: §1 abnormal-stop limits; exceeding one cuts the drivers and
 /// ends a contact run (the event is logged in `summary.json`).
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Safety {
     /// Largest hand force ‖f‖ \[N\].
@@ -412,7 +301,7 @@ pub struct Safety {
 /// given a reference penetration `press_depth` beyond the touching point;
 /// absent, it is `force` / (their normal stiffness), so each is asked for
 /// the same force by its own means.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Task {
     /// `press`, `slide` or `guarded`.
@@ -454,7 +343,7 @@ pub struct Task {
 }
 
 /// `[simulation]`: duration and rates.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Simulation {
     /// Simulated time \[s\].
@@ -482,7 +371,7 @@ pub struct Simulation {
 }
 
 /// `[simulation] integrator` (see [`sim::Integrator`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum EngineIntegrator {
     /// rapier's semi-implicit Euler with linearly implicit Coriolis terms.
@@ -502,7 +391,7 @@ impl From<EngineIntegrator> for sim::Integrator {
 }
 
 /// Planar RR parameter overrides (SI units); absent keys keep their value.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ArmOverrides {
     /// Link 1 length \[m\].
@@ -550,7 +439,7 @@ fn one() -> usize {
 }
 
 /// `[output]`: frames.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
     /// Frames per second of simulated time (0: no frames).
@@ -562,6 +451,10 @@ pub struct Output {
     /// Image height \[px\].
     #[serde(default = "default_height")]
     pub height: u32,
+    /// §1 teaching: record the sensed joint angles every `teach` seconds into
+    /// `teach.toml`, a playback reference ([`crate::teach`]; absent: none).
+    #[serde(default)]
+    pub teach: Option<f64>,
 }
 
 fn default_frame_rate() -> f64 {
@@ -576,12 +469,12 @@ fn default_height() -> u32 {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height() }
+        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None }
     }
 }
 
 /// `[checks]`: each present threshold becomes a pass/fail line in the summary.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Checks {
     /// Upper bound on the RMS one-step model-vs-physics residual (relative).
@@ -747,22 +640,62 @@ impl Scene {
     /// the largest over segments and joints (0 without a reference). The
     /// scale of the divergence guard's speed bound ([`crate::guard`]).
     pub fn reference_peak_speed(&self) -> f64 {
-        let Some(r) = &self.reference else { return 0.0 };
+        let Ok((waypoints, segment_time)) = self.joint_path() else { return 0.0 };
         let mut peak = 0.0f64;
-        for w in r.waypoints.windows(2) {
+        for w in waypoints.windows(2) {
             for (a, b) in w[0].iter().zip(&w[1]) {
-                peak = peak.max(1.875 * (b - a).abs() / r.segment_time);
+                peak = peak.max(1.875 * (b - a).abs() / segment_time);
             }
         }
         peak
     }
 
-    /// Fastest natural period of the computed-torque closed loop \[s\]:
-    /// 2π / max over joints of max(√kp, kv) (error dynamics ë + kv ė + kp e = 0,
-    /// §6); ∞ without gains.
+    /// The joint waypoints [rad or m] and segment time \[s\] of `[reference]`:
+    /// listed in the scene (`quintic`) or read from the taught program `file`
+    /// (`playback`, relative to the scene file).
+    pub fn joint_path(&self) -> Result<(Vec<Vec<f64>>, f64), SceneError> {
+        let r = self.joint_reference()?;
+        match r.kind.as_str() {
+            "quintic" => {
+                if r.file.is_some() {
+                    return Err(self.invalid("reference.file", "given", "only for kind = \"playback\" (a quintic reference lists its waypoints)"));
+                }
+                let t = r.segment_time.ok_or_else(|| self.invalid("reference.segment_time", "missing", "a quintic reference needs segment_time [s]"))?;
+                Ok((r.waypoints.clone(), t))
+            }
+            "playback" => {
+                if !r.waypoints.is_empty() || r.segment_time.is_some() {
+                    return Err(self.invalid("reference.waypoints", "given", "a playback reference takes waypoints and segment_time from its file"));
+                }
+                let file = r.file.as_ref().ok_or_else(|| self.invalid("reference.file", "missing", "a playback reference needs file = \"…/teach.toml\""))?;
+                let path = self.path.parent().unwrap_or(Path::new(".")).join(file);
+                let t = crate::teach::Taught::load(&path)?;
+                Ok((t.waypoints, t.segment_time))
+            }
+            other => Err(self.invalid("reference.kind", format!("{other:?}"), "supported: \"quintic\", \"playback\"")),
+        }
+    }
+
+    /// Fastest natural period of the closed loop \[s\] (for divergence
+    /// hints): computed torque 2π / max over joints of max(√kp, kv) of its
+    /// table (error dynamics ë + kv ė + kp e = 0, §6); otherwise, and for
+    /// absent gains, 2π / (2ω) with ω the derived-gain bandwidth.
     pub fn natural_period(&self) -> f64 {
         let c = &self.controller;
-        let rate = c.kp.iter().flatten().map(|k| k.max(0.0).sqrt()).chain(c.kv.iter().flatten().copied()).fold(0.0f64, f64::max);
+        let w = c.bandwidth.unwrap_or(crate::controllers::DEFAULT_BANDWIDTH);
+        let gains = |k: &str| -> Vec<f64> {
+            c.tables
+                .get(&c.kind)
+                .and_then(|t| t.get(k))
+                .and_then(|v| v.as_array())
+                .map(|a| a.iter().filter_map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64))).collect())
+                .unwrap_or_default()
+        };
+        let rate = if c.kind == "computed_torque" && !gains("kp").is_empty() {
+            gains("kp").iter().map(|k| k.max(0.0).sqrt()).chain(gains("kv")).fold(0.0f64, f64::max)
+        } else {
+            2.0 * w
+        };
         2.0 * std::f64::consts::PI / rate
     }
 
@@ -819,7 +752,6 @@ impl Scene {
             ("environment", !self.environment.boxes.is_empty()),
             ("hand", self.hand.is_some()),
             ("force_sensor", self.force_sensor.is_some()),
-            ("safety", self.safety.is_some()),
         ] {
             if present {
                 return Err(self.invalid(field, "given", "applies to contact scenes only (add a [task])"));
@@ -840,36 +772,19 @@ impl Scene {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to contact scenes only (add a [task])"));
             }
         }
-        let reference = self.joint_reference()?;
-        if reference.kind != "quintic" {
-            return Err(self.invalid("reference.kind", format!("{:?}", reference.kind), "supported: \"quintic\""));
-        }
-        if reference.waypoints.is_empty() {
+        let (waypoints, segment_time) = self.joint_path()?;
+        if waypoints.is_empty() {
             return Err(self.invalid("reference.waypoints", "[]", "needs at least one waypoint"));
         }
-        for (i, w) in reference.waypoints.iter().enumerate() {
+        for (i, w) in waypoints.iter().enumerate() {
             self.check_vec(&format!("reference.waypoints[{i}]"), w, n)?;
         }
-        self.check_positive("reference.segment_time", reference.segment_time)?;
-        if self.controller.kind != "computed_torque" {
-            return Err(self.invalid(
-                "controller.kind",
-                format!("{:?}", self.controller.kind),
-                "supported without [task]: \"computed_torque\" (contact controllers need a [task])",
-            ));
-        }
-        for (field, gains) in [("controller.kp", &self.controller.kp), ("controller.kv", &self.controller.kv)] {
-            let gains = gains.as_ref().ok_or_else(|| self.invalid(field, "missing", "computed_torque needs kp and kv per joint"))?;
-            self.check_vec(field, gains, n)?;
-            if let Some(k) = gains.iter().find(|k| **k < 0.0) {
-                return Err(self.invalid(field, k, "gains must be >= 0"));
-            }
-        }
+        self.check_positive("reference.segment_time", segment_time)?;
         Ok(())
     }
 
     /// Contact scene rules (§9): environment, hand, task geometry, controller gains.
-    fn validate_contact(&self, n: usize) -> Result<(), SceneError> {
+    fn validate_contact(&self, _n: usize) -> Result<(), SceneError> {
         if self.reference.is_some() {
             return Err(self.invalid("reference", "given", "a contact scene takes its references from [task]; remove [reference]"));
         }
@@ -883,14 +798,6 @@ impl Scene {
         ] {
             if v.is_some() {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to joint-space scenes only (without [task])"));
-            }
-        }
-        if self.controller.kp.is_some() || self.controller.kv.is_some() {
-            return Err(self.invalid("controller.kp/kv", "given", "contact controllers take gains from [controller.<kind>] tables"));
-        }
-        if let Some(p) = &self.controller.preset {
-            if p != "default" {
-                return Err(self.invalid("controller.preset", format!("{p:?}"), "supported: \"default\""));
             }
         }
         for (i, b) in self.environment.boxes.iter().enumerate() {
@@ -946,19 +853,6 @@ impl Scene {
                 return Err(self.invalid("force_sensor.noise_std", fs.noise_std, "must be >= 0"));
             }
         }
-        if let Some(sf) = &self.safety {
-            if let Some(f) = sf.hand_force {
-                self.check_positive("safety.hand_force", f)?;
-            }
-            for (field, v) in [("safety.effort", &sf.effort), ("safety.velocity", &sf.velocity)] {
-                if let Some(v) = v {
-                    self.check_vec(field, v, n)?;
-                    if let Some(x) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
-                        return Err(self.invalid(field, x, "limits must be > 0"));
-                    }
-                }
-            }
-        }
         crate::contact::validate_task(self)?;
         Ok(())
     }
@@ -972,6 +866,9 @@ impl Scene {
     /// Checks every rule the types cannot express.
     pub fn validate(&self) -> Result<(), SceneError> {
         crate::error::check_name(&self.path, &self.name)?;
+        if self.mechanism.kind != "serial" {
+            return Err(self.invalid("mechanism.kind", format!("{:?}", self.mechanism.kind), "a serial-arm scene has kind = \"serial\""));
+        }
         let engine = self.engine_model()?;
         let n = engine.dof();
         self.check_size("mechanism.link_radius", self.mechanism.link_radius)?;
@@ -980,10 +877,26 @@ impl Scene {
         if let Some(qd) = &self.initial.qd {
             self.check_vec("initial.qd", qd, n)?;
         }
+        if let Some(sf) = &self.safety {
+            if let Some(f) = sf.hand_force {
+                self.check_positive("safety.hand_force", f)?;
+            }
+            for (field, v) in [("safety.effort", &sf.effort), ("safety.velocity", &sf.velocity)] {
+                if let Some(v) = v {
+                    self.check_vec(field, v, n)?;
+                    if let Some(x) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
+                        return Err(self.invalid(field, x, "limits must be > 0"));
+                    }
+                }
+            }
+        }
+        self.hardware.build(&self.path, n)?;
+        crate::controllers::validate_tables(self)?;
         if self.task.is_some() {
             self.validate_contact(n)?;
         } else {
             self.validate_joint_space(n)?;
+            crate::runner::check_controllers(self)?;
         }
         let s = &self.simulation;
         self.check_positive("simulation.duration", s.duration)?;
@@ -1004,6 +917,11 @@ impl Scene {
         }
         let o = &self.output;
         crate::error::check_output(&self.path, o.frame_rate, o.width, o.height, s.duration)?;
+        if let Some(t) = o.teach {
+            if !(t.is_finite() && t >= 1.0 / s.control_rate && t <= s.duration) {
+                return Err(self.invalid("output.teach", t, format!("must be a finite interval in [1/control_rate, duration] = [{}, {}] s", 1.0 / s.control_rate, s.duration)));
+            }
+        }
         let c = &self.checks;
         for (field, v) in [
             ("checks.max_residual_rms", c.max_residual_rms),
@@ -1086,6 +1004,7 @@ mod tests {
     #[test]
     fn urdf_mechanism_takes_tip_package_path_and_locked_and_notes_the_locked_fingers() {
         let mechanism = r#"[mechanism]
+kind = "serial"
 file = "../robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
 tip = "panda_hand_tcp"
 package_path = ["../robots"]

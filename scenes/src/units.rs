@@ -1,5 +1,6 @@
 //! The unit of every check figure, in one table (`summary.json`,
-//! `results.json` and JUnit show it beside the value and the threshold).
+//! `results.json` and JUnit show it beside the value and the threshold),
+//! and of every other figure a `summary.json` reports (its `units` map).
 
 /// Check names and their units: SI symbols, `1` for a dimensionless ratio,
 /// `count` for a count. A redundancy check `name[variant]` takes the unit
@@ -22,6 +23,7 @@ const UNITS: &[(&str, &str)] = &[
     ("max_impact_peak", "N"),
     ("max_time_out_of_contact", "s"),
     ("max_abnormal_stops", "count"),
+    ("max_time_to_contact", "s"),
     // Parallel and wire mechanisms (§7).
     ("max_closure_drift", "m"),
     ("max_fk_gap", "m"),
@@ -40,6 +42,94 @@ const UNITS: &[(&str, &str)] = &[
     ("min_manipulability_ratio", "1"),
     ("min_obstacle_distance", "m"),
 ];
+
+/// Units of the figures a `summary.json` reports (besides its checks, which
+/// carry their own): SI symbols, `1` for a ratio, `count` for a count.
+/// Names ending in `_m`, `_n` or `_s` are in m, N and s.
+const FIGURE_UNITS: &[(&str, &str)] = &[
+    ("duration", "s"),
+    ("physics_steps", "count"),
+    ("control_ticks", "count"),
+    ("frames", "count"),
+    ("residual_rms", "1"),
+    ("residual_max", "1"),
+    ("engine_residual_max", "1"),
+    ("tracking_error_rms", "rad"),
+    ("tracking_error_max", "rad"),
+    ("replay_error_rms", "rad"),
+    ("replay_error_max", "rad"),
+    ("replay_hand_error_max", "m"),
+    ("replay_rk4_error_max", "rad"),
+    ("replay_rk4_hand_error_max", "m"),
+    ("energy_drift_max", "J"),
+    ("kinetic_energy_max", "J"),
+    ("force_target", "N"),
+    ("press_depth", "m"),
+    ("force_rms_error", "N"),
+    ("force_steady_error", "N"),
+    ("force_steady_mean", "N"),
+    ("force_overshoot", "N"),
+    ("settling_time", "s"),
+    ("tangential_rms", "m"),
+    ("tangential_max", "m"),
+    ("impact_peak", "N"),
+    ("first_contact", "s"),
+    ("time_out_of_contact", "s"),
+    ("effort", "N²·m²·s"),
+    ("abnormal_stops", "count"),
+    ("torque_work", "J"),
+    ("contact_work", "J"),
+    ("backlash_sign_changes", "count"),
+    ("backlash_sign_changes_no_preload", "count"),
+    ("backlash_ticks_teeth_apart", "count"),
+    ("infeasible_ticks", "count"),
+    ("max_internal_wrench_residual", "1"),
+    ("max_prediction_error", "1"),
+    ("max_hand_error", "m"),
+    ("rms_hand_error", "m"),
+    ("max_orientation_error", "rad"),
+    ("min_joint_margin", "1"),
+    ("min_margin_joint", "count"),
+    ("min_margin_time", "s"),
+    ("min_manipulability", "1"),
+    ("min_obstacle_distance", "m"),
+    ("task_rows", "count"),
+    ("workspace_feasible_fraction", "1"),
+];
+
+/// The unit of the summary figure `name` ([`FIGURE_UNITS`], then the
+/// `_m` / `_n` / `_s` suffixes); `None` when unknown.
+pub fn of_figure(name: &str) -> Option<&'static str> {
+    if let Some((_, u)) = FIGURE_UNITS.iter().find(|(n, _)| *n == name) {
+        return Some(u);
+    }
+    [("_m", "m"), ("_n", "N"), ("_s", "s")].iter().find(|(suffix, _)| name.ends_with(suffix)).map(|(_, u)| *u)
+}
+
+/// The unit of every numeric figure of a serialised summary (by key; the
+/// `checks`, `params` and `stop_events` entries carry their own units).
+/// Unknown keys map to `"?"`, which `tests/pipeline.rs` rejects.
+pub fn figures_of(summary: &serde_json::Value) -> std::collections::BTreeMap<String, &'static str> {
+    fn walk(v: &serde_json::Value, key: &str, out: &mut std::collections::BTreeMap<String, &'static str>) {
+        match v {
+            serde_json::Value::Object(o) => {
+                for (k, x) in o {
+                    if !["checks", "params", "stop_events", "units"].contains(&k.as_str()) {
+                        walk(x, k, out);
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter().for_each(|x| walk(x, key, out)),
+            serde_json::Value::Number(_) if !key.is_empty() => {
+                out.insert(key.to_string(), of_figure(key).unwrap_or("?"));
+            }
+            _ => {}
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(summary, "", &mut out);
+    out
+}
 
 /// The unit of the check `name` (`name[variant]` as `name`); `""` for a
 /// name not in the table.

@@ -44,6 +44,6 @@ pub use builder::{realisable_model, AdjustedField, Adjustment, BuildOptions, Bui
 pub use error::SimError;
 pub use replay::{EnergyLedger, Replay, ReplaySummary};
 pub use residual::{EngineStepResidual, OneStepResidual};
-pub use rig::{Readings, Rig, Work};
+pub use rig::{PhysicsStep, Readings, Rig, Work};
 pub use safety::{Maintenance, SafetyLimits, StopCause, StopEvent};
 pub use sensors::{Adc, Encoder, ForceSensor, JointSensors, Rng, VelocitySource};

@@ -45,6 +45,18 @@ pub struct Work {
     pub contact: f64,
 }
 
+/// One physics step as [`Rig::tick_observed`] shows it.
+pub struct PhysicsStep<'a> {
+    /// Joint variables at the start of the step [rad or m] (true, not sensed).
+    pub q: &'a [f64],
+    /// Joint velocities at the start of the step [rad/s or m/s].
+    pub qd: &'a [f64],
+    /// Joint torques/forces the drivers applied over the step [N·m or N].
+    pub tau: &'a [f64],
+    /// The world after the step.
+    pub world: &'a ArmWorld,
+}
+
 /// The arm plus its hardware chain.
 pub struct Rig {
     /// The physics world (tests and drawing may look; controllers must not).
@@ -142,6 +154,19 @@ impl Rig {
     /// monitor are read (`reference` = q_d for the tracking-error limit).
     /// Returns the stop event if one fired in this tick.
     pub fn tick(&mut self, command: &[f64], reference: Option<&[f64]>) -> Result<Option<StopEvent>, SimError> {
+        self.tick_observed(command, reference, &mut |_| {})
+    }
+
+    /// [`Rig::tick`], calling `observe` after every physics step with the
+    /// step's start state, the torques applied over it and the world after
+    /// it (model-vs-physics residuals, energy books; the observer must not
+    /// change the world).
+    pub fn tick_observed(
+        &mut self,
+        command: &[f64],
+        reference: Option<&[f64]>,
+        observe: &mut dyn FnMut(&PhysicsStep),
+    ) -> Result<Option<StopEvent>, SimError> {
         let n = self.world.dof();
         if command.len() != n {
             return Err(SimError::WrongLength { what: "command", got: command.len(), expected: n });
@@ -155,6 +180,7 @@ impl Rig {
             let hand_before = self.world.hand_pose();
             self.world.step(&self.tau)?;
             self.meter_work(&hand_before);
+            observe(&PhysicsStep { q: &self.q, qd: &self.qd, tau: &self.tau, world: &self.world });
         }
         let period = self.tick_period();
         self.sense(period);

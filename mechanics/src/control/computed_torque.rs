@@ -184,13 +184,11 @@ impl Controller for JointComputedTorque {
         // τ = M̂ q̈* + ĥ + ĝ in one RNEA pass, then friction.
         self.cm.inverse_dynamics_of_qdd(&s.q, &s.qd)?;
         for (i, o) in out.iter_mut().enumerate() {
-            let mut t = self.cm.bias[i];
-            t += match self.friction {
-                FrictionCompensation::Off => 0.0,
-                FrictionCompensation::Sensed => self.cm.friction(i, s.qd[i]),
-                FrictionCompensation::Reference => self.cm.friction(i, jr.qd[i]),
+            *o = match self.friction {
+                FrictionCompensation::Off => self.cm.bias[i],
+                FrictionCompensation::Sensed => self.cm.bias[i] + self.cm.friction(i, s.qd[i]),
+                FrictionCompensation::Reference => self.cm.bias[i] + self.cm.friction(i, jr.qd[i]),
             };
-            *o = t;
         }
         Ok(())
     }
