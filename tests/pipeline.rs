@@ -203,7 +203,7 @@ fn a_panda_presses_a_table_at_10n_with_derived_gains_and_an_unreachable_table_fa
 /// model's gravity torque, τ = 50 (q_d − q) + 5 (q̇_d − q̇) + ĝ(q).
 struct TestPd {
     model: Model,
-    data: mechanics::newton_euler::DynamicsData,
+    data: mechanics::dynamics::data::DynamicsData,
     g: nalgebra::DVector<f64>,
 }
 

@@ -183,12 +183,12 @@ fn computed_torque_exact_model_tracks_quintic_within_1e4_puma560() {
     let path = QuinticPath::new(vec![q0.clone(), q1], 1.5).unwrap();
     let plant = Plant { model: model.clone(), env: Env::Free };
     let mut ctrl = JointComputedTorque::critically_damped(model.clone(), 20.0).unwrap();
-    // The legacy generic ComputedTorque must give the same torque.
-    let mut legacy = ComputedTorque::critically_damped(6, 20.0).unwrap();
+    // Cross-check: τ = M q̈* + h + g by CRBA and the bias of RNEA at q̈ = 0
+    // must equal the law's one-pass RNEA torque.
     let mut ld = model.make_data();
-    let mut lt = vec![0.0; 6];
+    let (mut m, mut bias) = (nalgebra::DMatrix::zeros(6, 6), nalgebra::DVector::zeros(6));
     let mut worst = 0.0f64;
-    let mut legacy_diff = 0.0f64;
+    let mut split_diff = 0.0f64;
     run(
         &plant,
         &mut ctrl,
@@ -199,15 +199,21 @@ fn computed_torque_exact_model_tracks_quintic_within_1e4_puma560() {
             for i in 0..6 {
                 worst = worst.max((q[i] - r.joint.q[i]).abs());
             }
-            legacy.torque(&model, &mut ld, q, qd, &r.joint, &mut lt);
+            model.mass_matrix_into(&mut ld, q, &mut m);
+            model.bias_into(&mut ld, q, qd, &mut bias);
             for i in 0..6 {
-                legacy_diff = legacy_diff.max((lt[i] - tau[i]).abs());
+                let mut t = bias[i];
+                for j in 0..6 {
+                    let qdd = r.joint.qdd[j] + 40.0 * (r.joint.qd[j] - qd[j]) + 400.0 * (r.joint.q[j] - q[j]);
+                    t += m[(i, j)] * qdd;
+                }
+                split_diff = split_diff.max((t - tau[i]).abs());
             }
         },
     );
     println!("computed torque, exact model: max |q − q_d| = {worst:.3e} rad");
     assert!(worst < 1e-4, "tracking error {worst}");
-    assert!(legacy_diff < 1e-9, "legacy ComputedTorque differs by {legacy_diff}");
+    assert!(split_diff < 1e-9, "M q̈* + h + g (CRBA) differs from the RNEA torque by {split_diff}");
 
     // 20 % mass (and inertia) error in the plant: stable, error reported.
     let plant = Plant { model: scaled_masses(&model, 1.2), env: Env::Free };

@@ -1,6 +1,6 @@
 //! One 1 kHz control tick of the Puma 560 (adjusted): physics step (1 substep),
 //! encoders, noisy force sensor and computed-torque controller
-//! (mechanics::control::ComputedTorque), free and pressing a wall; plus the
+//! (mechanics::control::JointComputedTorque), free and pressing a wall; plus the
 //! bare engine step in the same closed-loop state for the overhead ratio; the
 //! tick again with the engine's midpoint integrator (`*_midpoint`).
 

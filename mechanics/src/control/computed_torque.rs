@@ -1,77 +1,12 @@
 //! §9 (c) dynamic control from the equation of motion: a linearisation
 //! compensator (M̂, ĥ, ĝ and friction τ̂_f of the controller's own model) plus
-//! a servo compensator, in joint space ([`JointComputedTorque`], and the
-//! generic legacy [`ComputedTorque`]); in task space it is the resolved
+//! a servo compensator, in joint space ([`JointComputedTorque`]); in task space it is the resolved
 //! acceleration law of `control/resolved_acceleration.rs`
 //! ([`super::ResolvedAcceleration`]).
 
-use nalgebra::{DMatrix, DVector};
-
 use super::{check_joint_gains, check_out, CommandKind, ControlError, ControlModel, Controller, Param, Reference, SensedState};
 use crate::chain::Model;
-use crate::dynamics::Dynamics;
 use crate::error::ModelError;
-use crate::trajectory::JointReference;
-
-/// §9 (c) computed-torque control in joint space: linearisation compensator
-/// plus servo compensator,
-/// τ = M̂(q) (q̈_d + K_v (q̇_d − q̇) + K_p (q_d − q)) + ĥ(q, q̇) + ĝ(q),
-/// where M̂, ĥ, ĝ come from the controller's own model (which may differ from
-/// the simulated mechanism). With an exact model the closed loop is
-/// ë + K_v ė + K_p e = 0 for e = q_d − q.
-#[derive(Debug, Clone)]
-pub struct ComputedTorque {
-    /// Position gains K_p per joint [1/s²].
-    pub kp: Vec<f64>,
-    /// Velocity gains K_v per joint [1/s].
-    pub kv: Vec<f64>,
-    m: DMatrix<f64>,
-    bias: DVector<f64>,
-    qdd: Vec<f64>,
-}
-
-impl ComputedTorque {
-    /// Gains per joint; all must be finite and ≥ 0, one per joint.
-    pub fn new(kp: Vec<f64>, kv: Vec<f64>) -> Result<Self, ModelError> {
-        if kv.len() != kp.len() {
-            return Err(ModelError::WrongLength { what: "kv", got: kv.len(), expected: kp.len() });
-        }
-        for &k in kp.iter().chain(&kv) {
-            crate::error::non_negative("gain", k)?;
-        }
-        let n = kp.len();
-        Ok(ComputedTorque { kp, kv, m: DMatrix::zeros(n, n), bias: DVector::zeros(n), qdd: vec![0.0; n] })
-    }
-
-    /// Gains for a critically damped error response with natural frequency
-    /// ω [rad/s] on every one of n joints: K_p = ω², K_v = 2ω.
-    pub fn critically_damped(n: usize, omega: f64) -> Result<Self, ModelError> {
-        crate::error::positive("omega", omega)?;
-        Self::new(vec![omega * omega; n], vec![2.0 * omega; n])
-    }
-
-    /// Writes τ for the sensed state (q, q̇) and reference `r` into `tau`
-    /// (no allocation): the servo acceleration q̈* = q̈_d + K_v ė + K_p e,
-    /// then τ = M̂ q̈* + ĥ + ĝ by [`Dynamics::inverse_dynamics_into`] (one
-    /// RNEA pass for a chain). Panics if lengths differ from the model's dof.
-    pub fn torque<D: Dynamics>(
-        &mut self,
-        model: &D,
-        data: &mut D::Data,
-        q: &[f64],
-        qd: &[f64],
-        r: &JointReference,
-        tau: &mut [f64],
-    ) {
-        let n = model.dof();
-        assert!(q.len() == n && qd.len() == n && tau.len() == n && self.kp.len() == n, "length mismatch");
-        for j in 0..n {
-            self.qdd[j] = r.qdd[j] + self.kv[j] * (r.qd[j] - qd[j]) + self.kp[j] * (r.q[j] - q[j]);
-        }
-        model.inverse_dynamics_into(data, q, qd, &self.qdd, &mut self.m, &mut self.bias);
-        tau.copy_from_slice(self.bias.as_slice());
-    }
-}
 
 /// Which joint velocity the friction compensation τ̂_f(q̇) is evaluated at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,7 +39,7 @@ impl FrictionCompensation {
 /// from the simulated mechanism: then the closed loop is only approximately
 /// ë + K_v ė + K_p e = 0) and τ̂_f = b q̇ + f_c tanh(q̇ / v_s) of the model's
 /// joint friction ([`FrictionCompensation`]). Reads `reference.joint`;
-/// outputs torques. The [`Controller`] form of [`ComputedTorque`].
+/// outputs torques.
 #[derive(Debug, Clone)]
 pub struct JointComputedTorque {
     /// Position gains K_p per joint [1/s²].

@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | (a) | [`IkJointPd`] | IK of the hand reference, then joint PD (or a position/velocity command) |
 //! | (b) | [`RestoringForce`] | τ = Jᵀ Kp (x_d − x) − Kv q̇ + ĝ(q) |
-//! | (c) | [`JointComputedTorque`], [`ResolvedAcceleration`] (and the legacy [`ComputedTorque`]) | τ = M̂ (q̈_d + Kv ė + Kp e) + ĥ + ĝ + τ̂_f; task space with q̈* = J⁺(ẍ* − J̇ q̇) + (I − J⁺J) z, J⁺ and z pluggable (§8.2) |
+//! | (c) | [`JointComputedTorque`], [`ResolvedAcceleration`] | τ = M̂ (q̈_d + Kv ė + Kp e) + ĥ + ĝ + τ̂_f; task space with q̈* = J⁺(ẍ* − J̇ q̇) + (I − J⁺J) z, J⁺ and z pluggable (§8.2) |
 //! | (d) | [`ForceControl`] | τ = Jᵀ (F_d + Kf (F_d − F) + Ki ∫(F_d − F)) − Jᵀ Dx ẋ − Kv q̇ + ĝ(q) |
 //! | (e) | [`HybridControl`] | selection S in a task frame: position rows by resolved acceleration, force rows by PI force feedback |
 //! | (f) | [`ImpedanceControl`] | EoM + force sensor: Md (ẍ − ẍ_d) + Dd (ẋ − ẋ_d) + Kd (x − x_d) = −F |
@@ -68,7 +68,7 @@ mod resolved_acceleration;
 mod restoring_force;
 mod stiffness;
 
-pub use computed_torque::{ComputedTorque, FrictionCompensation, JointComputedTorque};
+pub use computed_torque::{FrictionCompensation, JointComputedTorque};
 pub use force::{ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD};
 pub use hybrid::{HybridControl, HybridGains};
 pub use impedance::{ImpedanceControl, ImpedanceGains};

@@ -1,14 +1,12 @@
 //! The Puma 560 computed-torque rig shared by the determinism test and the
 //! `step` bench: adjusted puma560 with a ball hand, encoders, a noisy force
 //! sensor, optionally a wall 1 mm in front of the hand at qn, and
-//! mechanics::control::ComputedTorque at 1 kHz.
+//! mechanics::control::JointComputedTorque at 1 kHz.
 
 use mechanics::chain::builtins::{puma560, PUMA560_QN};
 use mechanics::chain::Model;
-use mechanics::control::ComputedTorque;
-use mechanics::dynamics::Dynamics;
+use mechanics::control::{Controller, JointComputedTorque, Reference, SensedState};
 use mechanics::kinematics::jacobian;
-use mechanics::trajectory::JointReference;
 use nalgebra::{Isometry3, Vector3};
 use sim::{
     Adc, ActuatorBank, ArmSpec, ArmWorld, BuildOptions, Encoder, ForceSensor, HandShape, HandSpec, JointSensors,
@@ -19,10 +17,10 @@ use sim::{
 pub struct PumaCt {
     pub rig: Rig,
     pub model: Model,
-    pub data: <Model as Dynamics>::Data,
     pub kin: mechanics::chain::Data,
-    pub ct: ComputedTorque,
-    pub reference: JointReference,
+    pub ct: JointComputedTorque,
+    pub sensed: SensedState,
+    pub reference: Reference,
     pub tau: Vec<f64>,
     pub push: f64,
     pub k: usize,
@@ -47,11 +45,11 @@ pub fn puma_ct(wall: bool) -> PumaCt {
     let model = b.model;
     PumaCt {
         rig,
-        data: model.make_data(),
         kin: model.create_data(),
+        ct: JointComputedTorque::critically_damped(model.clone(), 20.0).unwrap(),
         model,
-        ct: ComputedTorque::critically_damped(6, 20.0).unwrap(),
-        reference: JointReference { q: q0, qd: vec![0.0; 6], qdd: vec![0.0; 6] },
+        sensed: SensedState::new(6),
+        reference: Reference::zeros(6),
         tau: vec![0.0; 6],
         push: if wall { 20.0 } else { 0.0 },
         k: 0,
@@ -66,12 +64,15 @@ impl PumaCt {
         let (s, c) = (2.0 * t).sin_cos();
         for i in 0..6 {
             let a = if self.push > 0.0 { 0.0 } else { 0.2 };
-            self.reference.q[i] = PUMA560_QN[i] + a * s;
-            self.reference.qd[i] = 2.0 * a * c;
-            self.reference.qdd[i] = -4.0 * a * s;
+            self.reference.joint.q[i] = PUMA560_QN[i] + a * s;
+            self.reference.joint.qd[i] = 2.0 * a * c;
+            self.reference.joint.qdd[i] = -4.0 * a * s;
         }
         let r = self.rig.readings();
-        self.ct.torque(&self.model, &mut self.data, &r.q, &r.qd, &self.reference, &mut self.tau);
+        self.sensed.t = t;
+        self.sensed.q.copy_from_slice(&r.q);
+        self.sensed.qd.copy_from_slice(&r.qd);
+        self.ct.update(1e-3, &self.sensed, &self.reference, &mut self.tau).unwrap();
         if self.push > 0.0 {
             let j = jacobian(&self.model, &mut self.kin, &r.q).unwrap();
             for i in 0..6 {
