@@ -214,7 +214,7 @@ pub fn run(args: &EvalArgs) -> Result<Value> {
                 let mut dd = model.make_data();
                 let mut work = mechanics::energy::EnergyWork::new(n);
                 let kinetic = mechanics::energy::kinetic_energy(&model, &mut dd, &mut work, &q, &qd)?;
-                let potential = mechanics::newton_euler::potential_energy(&model, &mut dd, &q)?;
+                let potential = mechanics::energy::potential_energy(&model, &mut dd, &q)?;
                 json!({ "kinetic": kinetic, "potential": potential, "total": kinetic + potential })
             }
             other => bail!("--what: unknown quantity `{other}`; choose from {}", WHAT.join(", ")),

@@ -13,12 +13,13 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mechanics::aba::aba;
 use mechanics::chain::builtins::{panda, puma560};
 use mechanics::chain::Model;
-use mechanics::crba::crba;
+use mechanics::dynamics::aba::aba;
+use mechanics::dynamics::crba::crba;
+use mechanics::dynamics::data::DynamicsData;
+use mechanics::dynamics::rnea::rnea;
 use mechanics::dynamics::{forward_dynamics, ForwardDynamicsWork};
-use mechanics::newton_euler::{rnea, DynamicsData};
 use nalgebra::DMatrix;
 
 /// A fixed pseudo-random state: q inside the limits, q̇, q̈ in [−1, 1].

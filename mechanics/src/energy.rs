@@ -1,10 +1,15 @@
 //! §6.3 energy of a mechanism in joint space: kinetic energy ½ q̇ᵀ M(q) q̇,
 //! potential energy V(q), total energy T + V, and the power τᵀq̇ the joints
-//! put in (along any motion d/dt (T + V) = τᵀq̇ when no friction acts).
+//! put in (along any motion d/dt (T + V) = τᵀq̇ when no friction acts); the
+//! potential energy of a chain [`Model`] ([`potential_energy`], and
+//! `impl PotentialEnergy for Model`). Generic over [`Dynamics`], like
+//! `mechanics/src/integrate.rs`; it uses the chapter-6 folder
+//! (`mechanics/src/dynamics/`), which does not use it.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use crate::arms::PlanarRr;
+use crate::chain::Model;
+use crate::dynamics::data::DynamicsData;
 use crate::dynamics::Dynamics;
 use crate::error::ModelError;
 
@@ -86,8 +91,29 @@ pub fn power(tau: &[f64], qd: &[f64]) -> f64 {
     tau.iter().zip(qd).map(|(t, v)| t * v).sum()
 }
 
-impl PotentialEnergy for PlanarRr {
-    fn potential_energy_at(&self, _: &mut (), q: &[f64]) -> f64 {
-        self.potential_energy(&[q[0], q[1]])
+/// §6.3 potential energy of a chain V(q) = −Σ_i m_i gᵀ p_ci, in J (p_ci the
+/// centre of mass of link i in the reference frame; zero at the reference
+/// origin's height), so that g(q) = ∂V/∂q.
+pub fn potential_energy(model: &Model, data: &mut DynamicsData, q: &[f64]) -> Result<f64, ModelError> {
+    data.check(model, &[("q", q.len())])?;
+    let mut first_moment = Vector3::zeros();
+    let mut rot = Matrix3::identity();
+    let mut pos = Vector3::zeros();
+    for (lc, &qi) in data.links.iter().zip(q) {
+        let (r, p) = lc.relative(qi);
+        pos += rot * p;
+        rot *= r;
+        first_moment += (rot * lc.com + pos) * lc.mass;
+    }
+    Ok(-data.gravity.dot(&first_moment))
+}
+
+/// §6.3 V(q) of a chain ([`potential_energy`]); panics on a wrong length of q.
+impl PotentialEnergy for Model {
+    fn potential_energy_at(&self, data: &mut DynamicsData, q: &[f64]) -> f64 {
+        match potential_energy(self, data, q) {
+            Ok(v) => v,
+            Err(e) => panic!("{}: potential_energy_at: {e}", self.name()),
+        }
     }
 }

@@ -4,10 +4,14 @@
 //!
 //! Sign convention: τ_f is the torque (force, for a prismatic joint) that
 //! friction **resists** motion with; it adds to the left side of the equation
-//! of motion, M q̈ + h + g + τ_f(q̇) = τ ([`WithFriction`]).
+//! of motion, M q̈ + h + g + τ_f(q̇) = τ ([`WithFriction`]). The friction of
+//! a chain [`Model`]'s joints: [`joint_frictions`], [`friction_torques`],
+//! [`with_joint_friction`].
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::chain::Model;
+use crate::energy::PotentialEnergy;
 use crate::dynamics::Dynamics;
 use crate::error::{non_negative, positive, ModelError};
 
@@ -121,8 +125,46 @@ impl<D: Dynamics> Dynamics for WithFriction<D> {
     }
 }
 
-impl<D: crate::energy::PotentialEnergy> crate::energy::PotentialEnergy for WithFriction<D> {
+impl<D: PotentialEnergy> PotentialEnergy for WithFriction<D> {
     fn potential_energy_at(&self, data: &mut D::Data, q: &[f64]) -> f64 {
         self.model.potential_energy_at(data, q)
     }
+}
+
+/// §6 the friction of every joint of `model` (its [`crate::chain::Friction`]
+/// viscous b and Coulomb f_c) in the form of this file, with smooth
+/// Coulomb velocity scale `smoothing_velocity` [rad/s or m/s] (> 0).
+pub fn joint_frictions(model: &Model, smoothing_velocity: f64) -> Result<Vec<JointFriction>, ModelError> {
+    model
+        .joints()
+        .iter()
+        .map(|j| JointFriction::new(j.friction.viscous, j.friction.coulomb, smoothing_velocity))
+        .collect()
+}
+
+/// §6 friction torques of a chain's joints, smooth form
+/// τ_f,i = b_i q̇_i + f_c,i tanh(q̇_i / v_s) [N·m or N] (the torque friction
+/// resists motion with: M q̈ + h + g + τ_f = τ), written into `out`.
+pub fn friction_torques(
+    model: &Model,
+    qd: &[f64],
+    smoothing_velocity: f64,
+    out: &mut [f64],
+) -> Result<(), ModelError> {
+    model.check_q("qd", qd)?;
+    model.check_q("out", out)?;
+    crate::error::positive("smoothing_velocity", smoothing_velocity)?;
+    for ((o, j), &v) in out.iter_mut().zip(model.joints()).zip(qd) {
+        let f = JointFriction { viscous: j.friction.viscous, coulomb: j.friction.coulomb, smoothing_velocity };
+        *o = f.torque(v);
+    }
+    Ok(())
+}
+
+/// §6 the chain with its joint friction in the equation of motion,
+/// M q̈ + h + g + τ_f(q̇) = τ, as a [`Dynamics`] model (for the integrators,
+/// controllers and model-vs-physics checks). `smoothing_velocity` as in
+/// [`joint_frictions`].
+pub fn with_joint_friction(model: &Model, smoothing_velocity: f64) -> Result<WithFriction<Model>, ModelError> {
+    WithFriction::new(model.clone(), joint_frictions(model, smoothing_velocity)?)
 }

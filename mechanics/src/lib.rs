@@ -9,14 +9,11 @@
 //! needs scratch space, a reusable workspace created once by the model
 //! ([`dynamics::Dynamics::make_data`]); per-call functions allocate nothing.
 
-pub mod aba;
 pub mod actuation;
 pub mod arms;
 pub mod chain;
 pub mod control;
 pub mod conventions;
-pub mod coriolis;
-pub mod crba;
 pub mod dynamics;
 pub mod energy;
 pub mod error;
@@ -27,7 +24,6 @@ pub mod inertia;
 pub mod integrate;
 pub mod kinematics;
 pub mod mesh;
-pub mod newton_euler;
 pub mod package;
 pub mod parallel;
 pub mod redundancy;

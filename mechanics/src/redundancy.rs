@@ -32,9 +32,10 @@
 use nalgebra::{Cholesky, DMatrix, SMatrix, SVector, Vector3, Vector6};
 
 use crate::chain::{Data, JointKind, Model};
+use crate::dynamics::data::DynamicsData;
+use crate::dynamics::rnea::rnea;
 use crate::error::ModelError;
 use crate::kinematics::jacobian::{jacobian, jacobian_dot};
-use crate::newton_euler::{rnea, DynamicsData};
 use crate::transforms::{rotation_vector, Transform};
 
 /// Most Jacobi sweeps of [`RowSvd::compute`] (it converges quadratically;
@@ -882,7 +883,7 @@ pub struct AccelOutput<const M: usize, const N: usize> {
 /// τ = M(q) q̈ + h(q, q̇) + g(q) by one RNEA pass ([`rnea`]), with z = Σ k ∇H
 /// and k_v the null-space damping that keeps the self-motion from drifting.
 /// With [`Weighting::Inertia`], J⁺ and the projector are inertia-weighted
-/// (M(q) by [`crate::crba::crba`]). Holds every buffer; [`ResolvedAcceleration::tick`]
+/// (M(q) by [`crate::dynamics::crba::crba`]). Holds every buffer; [`ResolvedAcceleration::tick`]
 /// allocates nothing.
 #[derive(Debug, Clone)]
 pub struct ResolvedAcceleration<const M: usize, const N: usize> {
@@ -991,7 +992,7 @@ impl<const M: usize, const N: usize> ResolvedAcceleration<M, N> {
         let report = match self.weighting {
             Weighting::Identity => self.pinv.compute(&self.task_jacobian),
             Weighting::Inertia => {
-                crate::crba::crba(model, &mut self.dynamics, q, &mut self.mass)?;
+                crate::dynamics::crba::crba(model, &mut self.dynamics, q, &mut self.mass)?;
                 for r in 0..N {
                     for c in 0..N {
                         self.mass_fixed[(r, c)] = self.mass[(r, c)];

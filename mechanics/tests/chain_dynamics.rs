@@ -7,25 +7,25 @@
 mod common;
 
 use common::{random_q, Rng};
-use mechanics::aba::{aba, aba_with};
 use mechanics::arms::{OneLink, PlanarPp, PlanarRp, PlanarRr};
 use mechanics::chain::builtins::{
     one_link_with, panda, planar_pp_with, planar_rp_with, planar_rr_from, puma560, LinkParams, PUMA560_QN,
 };
 use mechanics::chain::{Friction, Inertial, Joint, JointKind, Model, Placement};
-use mechanics::coriolis::coriolis_matrix;
-use mechanics::crba::crba;
+use mechanics::dynamics::aba::{aba, aba_with};
+use mechanics::dynamics::coriolis::coriolis_matrix;
+use mechanics::dynamics::crba::crba;
+use mechanics::dynamics::data::{DynamicsData, ExternalLoads};
+use mechanics::energy::{potential_energy, total_energy, EnergyWork, PotentialEnergy};
+use mechanics::dynamics::rnea::{
+    bias_torques, coriolis_centrifugal_torques, gravity_term, mass_matrix_unit_vector, rnea, rnea_with,
+};
 use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
-use mechanics::energy::{total_energy, EnergyWork, PotentialEnergy};
 use mechanics::error::ModelError;
-use mechanics::friction::JointFriction;
+use mechanics::friction::{friction_torques, with_joint_friction, JointFriction};
 use mechanics::integrate::{rk4_step, IntegratorWork};
 use mechanics::kinematics::fk_all;
 use mechanics::kinematics::jacobian::{jacobian, point_jacobian};
-use mechanics::newton_euler::{
-    bias_torques, coriolis_centrifugal_torques, friction_torques, gravity_term, mass_matrix_unit_vector,
-    potential_energy, rnea, rnea_with, with_joint_friction, DynamicsData, ExternalLoads,
-};
 use mechanics::statics::hand_wrench_torques;
 use mechanics::transforms::{rot_from_rpy, Rpy, Transform};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};

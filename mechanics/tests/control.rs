@@ -11,10 +11,10 @@ use mechanics::chain::builtins::{planar_rr, puma560, PUMA560_QN};
 use mechanics::chain::{Data, Model};
 use mechanics::control::metrics;
 use mechanics::control::*;
+use mechanics::dynamics::data::DynamicsData;
 use mechanics::dynamics::Dynamics;
 use mechanics::integrate::{rk4_step, IntegratorWork};
 use mechanics::kinematics::{fk_hand, jacobian};
-use mechanics::newton_euler::DynamicsData;
 use mechanics::trajectory::{HandPath, JointReference, QuinticPath, Timing};
 use mechanics::transforms::Transform;
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2, Vector3, Vector6};
@@ -258,7 +258,7 @@ fn computed_torque_friction_compensation_cancels_plant_friction() {
         b = b.joint(j.clone().with_friction(mechanics::chain::Friction { viscous: 0.5, coulomb: 0.3 }));
     }
     let model = b.build().unwrap();
-    let plant_model = mechanics::newton_euler::with_joint_friction(&model, 0.01).unwrap();
+    let plant_model = mechanics::friction::with_joint_friction(&model, 0.01).unwrap();
     let q0 = vec![0.2, 0.8];
     let path = QuinticPath::new(vec![q0.clone(), vec![1.0, 0.2]], 1.0).unwrap();
     let errs: Vec<f64> = [FrictionCompensation::Off, FrictionCompensation::Sensed]

@@ -15,6 +15,7 @@
 use nalgebra::{Isometry3, Matrix2, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::conventions::STANDARD_GRAVITY;
+use crate::energy::PotentialEnergy;
 use crate::dynamics::Dynamics;
 use crate::error::{finite, non_negative, positive, ModelError};
 
@@ -199,5 +200,11 @@ impl Dynamics for PlanarRr {
     fn bias_into(&self, _: &mut (), q: &[f64], qd: &[f64], h_plus_g: &mut nalgebra::DVector<f64>) {
         let q = arr2(q);
         h_plus_g.copy_from(&(self.coriolis_centrifugal(&q, &arr2(qd)) + self.gravity_torque(&q)));
+    }
+}
+
+impl PotentialEnergy for PlanarRr {
+    fn potential_energy_at(&self, _: &mut (), q: &[f64]) -> f64 {
+        self.potential_energy(&[q[0], q[1]])
     }
 }

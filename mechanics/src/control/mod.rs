@@ -81,10 +81,10 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
 use thiserror::Error;
 
 use crate::chain::{Data, Model};
+use crate::dynamics::data::DynamicsData;
 use crate::dynamics::{cholesky_factor_block, cholesky_solve_block};
 use crate::error::ModelError;
 use crate::friction::JointFriction;
-use crate::newton_euler::DynamicsData;
 use crate::transforms::{rotation_vector, Transform};
 
 /// What the numbers a controller writes mean (SPEC §1 driver types).
@@ -371,14 +371,14 @@ impl ControlModel {
 
     /// M̂(q) into `self.m` (CRBA) and ĥ + ĝ into `self.bias` (RNEA, q̈ = 0).
     pub(crate) fn mass_and_bias(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ModelError> {
-        crate::crba::crba(&self.model, &mut self.dynd, q, &mut self.m)?;
-        crate::newton_euler::bias_torques(&self.model, &mut self.dynd, q, qd, self.bias.as_mut_slice())
+        crate::dynamics::crba::crba(&self.model, &mut self.dynd, q, &mut self.m)?;
+        crate::dynamics::rnea::bias_torques(&self.model, &mut self.dynd, q, qd, self.bias.as_mut_slice())
     }
 
     /// §6.4 τ̂ = M̂(q) q̈ + ĥ(q, q̇) + ĝ(q) for the stored `qdd` (= q̈), by one
     /// RNEA pass, into `bias`.
     pub(crate) fn inverse_dynamics_of_qdd(&mut self, q: &[f64], qd: &[f64]) -> Result<(), ModelError> {
-        crate::newton_euler::rnea(&self.model, &mut self.dynd, q, qd, &self.qdd, self.bias.as_mut_slice())
+        crate::dynamics::rnea::rnea(&self.model, &mut self.dynd, q, qd, &self.qdd, self.bias.as_mut_slice())
     }
 
     /// Smooth friction torque τ̂_f,i = b q̇ + f_c tanh(q̇ / v_s) of joint i.

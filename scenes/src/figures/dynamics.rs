@@ -3,8 +3,9 @@
 //! inertia matrix as a heat map ([`MassMatrix`]) and the moment of inertia
 //! of a uniform rod about a moving pivot ([`RodInertia`]).
 
-use mechanics::crba::crba;
-use mechanics::newton_euler::{coriolis_centrifugal_torques, gravity_term, mass_matrix_unit_vector, rnea, DynamicsData};
+use mechanics::dynamics::crba::crba;
+use mechanics::dynamics::data::DynamicsData;
+use mechanics::dynamics::rnea::{coriolis_centrifugal_torques, gravity_term, mass_matrix_unit_vector, rnea};
 use nalgebra::{DMatrix, Vector3};
 use renders::plot::{HeatMap, LinePlot, Series};
 use renders::Color;

@@ -7,13 +7,14 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use mechanics::aba::aba;
 use mechanics::chain::builtins::{panda, puma560, PANDA_QR, PUMA560_QN};
 use mechanics::chain::{Data, Model};
-use mechanics::crba::crba;
+use mechanics::dynamics::aba::aba;
+use mechanics::dynamics::crba::crba;
+use mechanics::dynamics::data::DynamicsData;
+use mechanics::dynamics::rnea::rnea;
 use mechanics::dynamics::{forward_dynamics, ForwardDynamicsWork};
 use mechanics::kinematics::{fk_all, fk_hand, jacobian};
-use mechanics::newton_euler::{rnea, DynamicsData};
 use nalgebra::DMatrix;
 
 #[path = "../../../../sim/tests/common/puma.rs"]

@@ -9,14 +9,14 @@
 //! Outward pass: q̈_i = (u_i − U_iᵀ(a_{i−1} + c_i)) / D_i,
 //! a_i = a_{i−1} + c_i + S_i q̈_i, starting from a_0 = `[a_base − g; α_base]`.
 //! The other forward dynamics, q̈ = M⁻¹(τ − h − g) by Cholesky of the CRBA
-//! matrix, is [`crate::dynamics::forward_dynamics`] on a [`Model`] (which
-//! implements [`crate::dynamics::Dynamics`]).
+//! matrix, is [`super::forward_dynamics`] on a [`Model`] (which
+//! implements [`super::Dynamics`]).
 
 use nalgebra::Vector3;
 
 use crate::chain::Model;
 use crate::error::ModelError;
-use crate::newton_euler::{DynamicsData, ExternalLoads, SpatialInertia};
+use super::data::{DynamicsData, ExternalLoads, SpatialInertia};
 use crate::transforms::skew;
 
 /// Outer product a bᵀ.
@@ -42,7 +42,7 @@ pub fn aba(
 
 /// §6 articulated-body forward dynamics with explicit [`ExternalLoads`]
 /// (gravity, base acceleration, wrench applied to the hand — the same
-/// conventions as [`crate::newton_euler::rnea_with`], of which it is the inverse).
+/// conventions as [`super::rnea::rnea_with`], of which it is the inverse).
 pub fn aba_with(
     model: &Model,
     data: &mut DynamicsData,

@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix6, Vector6};
 
 use crate::chain::Model;
 use crate::error::ModelError;
-use crate::newton_euler::{DynamicsData, WorldLink};
+use super::data::{DynamicsData, WorldLink};
 use crate::transforms::skew;
 
 /// 6×6 matrix from 3×3 blocks [[a, b], [c, d]].

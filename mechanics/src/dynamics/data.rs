@@ -1,12 +1,13 @@
-//! §6.2.2, §6.4 recursive Newton–Euler inverse dynamics of any serial chain
-//! [`Model`] (revolute or prismatic joints; standard DH, modified DH or
-//! origin + axis placement): τ = RNEA(q, q̇, q̈) with gravity, an optional base
-//! acceleration and an optional hand wrench; h(q, q̇), g(q) and the §6.4.2
-//! unit-vector inertia matrix as special cases; the workspace
-//! [`DynamicsData`] that every chapter-6 algorithm of a chain shares; the
-//! joint friction term of a chain; `impl Dynamics` and `impl PotentialEnergy`
-//! for [`Model`], so that controllers, integrators and the simulation can use
-//! any chain.
+//! §6 the workspace of the chapter-6 algorithms of one chain [`Model`]
+//! (Pinocchio's `Data`): [`DynamicsData`] holds the joint-frame constants
+//! compiled from the model and the per-call buffers that recursive
+//! Newton–Euler ([`super::rnea`]), the composite-rigid-body algorithm
+//! ([`super::crba`]), the articulated-body algorithm ([`super::aba`]), the
+//! Coriolis matrix ([`super::coriolis`]) and the potential energy
+//! ([`crate::energy::potential_energy`]) share; the outward kinematic pass in reference-frame
+//! coordinates that CRBA, ABA and the Coriolis matrix start from
+//! (`world_pass`); and [`ExternalLoads`], what acts on the chain besides the
+//! joint torques. The algorithm files depend on this one, never on each other.
 //!
 //! # Frames
 //! Each link i gets a *joint frame* F_i fixed to link i whose z axis is joint
@@ -20,17 +21,6 @@
 //! when the workspace is made ([`DynamicsData::new`]); a call then costs one
 //! `sin_cos` and a few fixed-size 3×3 operations per joint, allocation-free.
 //!
-//! # The algorithm (§6.4, Luh–Walker–Paul form)
-//! Outward pass, link by link (F_i axes): ω_i = Rᵀω_{i−1} + z q̇_i,
-//! ω̇_i = Rᵀω̇_{i−1} + (Rᵀω_{i−1}) × z q̇_i + z q̈_i (revolute),
-//! p̈_i = Rᵀ(p̈_{i−1} + ω̇_{i−1} × p + ω_{i−1} × (ω_{i−1} × p))
-//! [+ 2 ω_i × z q̇_i + z q̈_i, prismatic], COM acceleration
-//! p̈_ci = p̈_i + ω̇_i × c_i + ω_i × (ω_i × c_i), Newton F_i = m_i p̈_ci and
-//! Euler N_i = I_i ω̇_i + ω_i × I_i ω_i (§6.1). Gravity enters as an upward
-//! acceleration of the base, p̈_0 = a_base − g. Inward pass:
-//! f_i = F_i + R f_{i+1}, n_i = N_i + c_i × F_i + R n_{i+1} + p × R f_{i+1},
-//! τ_i = zᵀ n_i (revolute) or zᵀ f_i (prismatic).
-//!
 //! # External hand wrench (sign convention)
 //! [`ExternalLoads::hand_wrench`] = `[f; n]` is the wrench that the
 //! **environment applies to the hand**, at the hand frame origin, reference
@@ -39,13 +29,11 @@
 //! *exerts* is −`[f; n]`, and the static torque that produces it is
 //! Jᵀ(−`[f; n]`), as in [`crate::statics::hand_wrench_torques`] (§5.2).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::chain::{JointKind, Model, Placement};
-use crate::dynamics::Dynamics;
-use crate::energy::PotentialEnergy;
 use crate::error::ModelError;
-use crate::friction::{JointFriction, WithFriction};
 use crate::transforms::Transform;
 
 /// Constant part C_i of the placement of F_i in F_{i−1}.
@@ -165,7 +153,7 @@ pub(crate) struct AbaLink {
 /// (Pinocchio's `Data`): the joint-frame constants compiled from the model
 /// (see the module doc) and every per-call buffer (fixed-size 3-vectors and
 /// 3×3 matrices per link). Make it once with [`DynamicsData::new`] (or
-/// [`Dynamics::make_data`]) **for the model you will call with**, then reuse
+/// [`super::Dynamics::make_data`]) **for the model you will call with**, then reuse
 /// it: RNEA, CRBA, ABA and the Coriolis matrix allocate nothing. Entry checks
 /// compare the degrees of freedom only, so do not share a workspace between
 /// models of the same size.
@@ -360,8 +348,8 @@ impl DynamicsData {
 }
 
 /// What acts on the chain besides the joint torques (§6.4): gravity, the
-/// acceleration of the base and a wrench on the hand. Used by [`rnea_with`]
-/// and [`crate::aba::aba_with`].
+/// acceleration of the base and a wrench on the hand. Used by
+/// [`super::rnea::rnea_with`] and [`super::aba::aba_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExternalLoads {
     /// Gravitational acceleration, reference axes [m/s²] (the model's by default).
@@ -405,348 +393,6 @@ impl ExternalLoads {
     }
 }
 
-/// The RNEA itself, no checks. `a0` = base linear acceleration − g, `wd0` =
-/// base angular acceleration (reference axes); `wrench` applied to the hand.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn rnea_core(
-    data: &mut DynamicsData,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
-    a0: Vector3<f64>,
-    wd0: Vector3<f64>,
-    wrench: Option<&Vector6<f64>>,
-    tau: &mut [f64],
-) {
-    let n = data.links.len();
-    let (links, work) = (&data.links[..n], &mut data.rnea[..n]);
-    let (q, qd, qdd, tau) = (&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
-    // Outward pass: ω, ω̇, p̈ of each F_i origin; inertial force and moment.
-    let mut w = Vector3::zeros();
-    let mut wd = wd0;
-    let mut a = a0;
-    for i in 0..n {
-        let lc = &links[i];
-        let (r, p) = lc.relative(q[i]);
-        let ap = a + wd.cross(&p) + w.cross(&w.cross(&p));
-        let mut wi = r.tr_mul(&w);
-        let mut wdi = r.tr_mul(&wd);
-        let mut ai = r.tr_mul(&ap);
-        let (v, acc) = (qd[i], qdd[i]);
-        if lc.prismatic {
-            // + 2 ω × (z ḋ) + z d̈, with ω × z = (ω_y, −ω_x, 0).
-            ai.x += 2.0 * wi.y * v;
-            ai.y -= 2.0 * wi.x * v;
-            ai.z += acc;
-        } else {
-            // ω̇ += ω × (z q̇) + z q̈, then ω += z q̇.
-            wdi.x += wi.y * v;
-            wdi.y -= wi.x * v;
-            wdi.z += acc;
-            wi.z += v;
-        }
-        let c = &lc.com;
-        let ac = ai + wdi.cross(c) + wi.cross(&wi.cross(c));
-        let f = ac * lc.mass;
-        let nn = lc.inertia_com * wdi + wi.cross(&(lc.inertia_com * wi)) + c.cross(&f);
-        let lw = &mut work[i];
-        lw.r = r;
-        lw.p = p;
-        lw.f = f;
-        lw.n = nn;
-        w = wi;
-        wd = wdi;
-        a = ai;
-    }
-    // Inward pass: f, n that link i−1 exerts on link i, in F_i; child's carried in (f, nn).
-    let (mut f, mut nn) = (Vector3::zeros(), Vector3::zeros());
-    if let Some(wrench) = wrench {
-        let mut rot = Matrix3::identity();
-        for lw in work.iter() {
-            rot *= lw.r;
-        }
-        let fe = rot.tr_mul(&wrench.fixed_rows::<3>(0).into_owned());
-        let ne = rot.tr_mul(&wrench.fixed_rows::<3>(3).into_owned()) + data.hand_in_last.pos.cross(&fe);
-        f = -fe;
-        nn = -ne;
-    }
-    for i in (0..n).rev() {
-        let lw = &work[i];
-        let fi = lw.f + f;
-        let ni = lw.n + nn;
-        tau[i] = if links[i].prismatic { fi.z } else { ni.z };
-        f = lw.r * fi;
-        nn = lw.r * ni + lw.p.cross(&f);
-    }
-}
-
-/// §6.4 inverse dynamics τ = M(q) q̈ + h(q, q̇) + g(q) [N·m or N] by the
-/// recursive Newton–Euler algorithm, with the model's gravity and a fixed base;
-/// writes τ into `tau`. q [rad or m], q̇ [rad/s or m/s], q̈ [rad/s² or m/s²].
-/// Allocation-free; errors on wrong lengths.
-pub fn rnea(
-    model: &Model,
-    data: &mut DynamicsData,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
-    tau: &mut [f64],
-) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len()), ("tau", tau.len())])?;
-    let a0 = -data.gravity;
-    rnea_core(data, q, qd, qdd, a0, Vector3::zeros(), None, tau);
-    Ok(())
-}
-
-/// §6.4 inverse dynamics with explicit [`ExternalLoads`]: gravity, base
-/// acceleration (the base at rest at this instant) and a wrench applied to the
-/// hand: τ = M q̈ + h + g − Jᵀ `[f; n]` (+ the base-acceleration terms).
-pub fn rnea_with(
-    model: &Model,
-    data: &mut DynamicsData,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
-    loads: &ExternalLoads,
-    tau: &mut [f64],
-) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("qdd", qdd.len()), ("tau", tau.len())])?;
-    let a0 = loads.base_acceleration.fixed_rows::<3>(0) - loads.gravity;
-    let wd0 = loads.base_acceleration.fixed_rows::<3>(3).into_owned();
-    let wrench = (loads.hand_wrench != Vector6::zeros()).then_some(&loads.hand_wrench);
-    rnea_core(data, q, qd, qdd, a0, wd0, wrench, tau);
-    Ok(())
-}
-
-/// §6.4 bias torques h(q, q̇) + g(q) [N·m or N] (RNEA with q̈ = 0): the
-/// torque that keeps the joints from accelerating.
-pub fn bias_torques(
-    model: &Model,
-    data: &mut DynamicsData,
-    q: &[f64],
-    qd: &[f64],
-    tau: &mut [f64],
-) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("tau", tau.len())])?;
-    let zeros = std::mem::take(&mut data.zeros);
-    let a0 = -data.gravity;
-    rnea_core(data, q, qd, &zeros, a0, Vector3::zeros(), None, tau);
-    data.zeros = zeros;
-    Ok(())
-}
-
-/// §6.3–§6.4 Coriolis and centrifugal torques h(q, q̇) = C(q, q̇) q̇ [N·m or N]
-/// (RNEA with q̈ = 0 and no gravity).
-pub fn coriolis_centrifugal_torques(
-    model: &Model,
-    data: &mut DynamicsData,
-    q: &[f64],
-    qd: &[f64],
-    tau: &mut [f64],
-) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("qd", qd.len()), ("tau", tau.len())])?;
-    let zeros = std::mem::take(&mut data.zeros);
-    rnea_core(data, q, qd, &zeros, Vector3::zeros(), Vector3::zeros(), None, tau);
-    data.zeros = zeros;
-    Ok(())
-}
-
-/// §6.3–§6.4 gravity term g(q) = ∂V/∂q [N·m or N]: the torque that holds the
-/// arm still (RNEA with q̇ = q̈ = 0).
-pub fn gravity_term(model: &Model, data: &mut DynamicsData, q: &[f64], tau: &mut [f64]) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("tau", tau.len())])?;
-    let zeros = std::mem::take(&mut data.zeros);
-    let a0 = -data.gravity;
-    rnea_core(data, q, &zeros, &zeros, a0, Vector3::zeros(), None, tau);
-    data.zeros = zeros;
-    Ok(())
-}
-
-/// §6.4.2 inertia matrix M(q) by the unit-vector method: column i =
-/// RNEA(q, 0, e_i) without gravity [kg·m², kg·m or kg]. n RNEA calls; see
-/// [`crate::crba::crba`] for the faster composite-rigid-body algorithm.
-/// Writes the n×n matrix `m`; allocation-free.
-pub fn mass_matrix_unit_vector(
-    model: &Model,
-    data: &mut DynamicsData,
-    q: &[f64],
-    m: &mut DMatrix<f64>,
-) -> Result<(), ModelError> {
-    data.check(model, &[("q", q.len()), ("mass matrix rows", m.nrows()), ("mass matrix columns", m.ncols())])?;
-    let n = model.dof();
-    let zeros = std::mem::take(&mut data.zeros);
-    let mut unit = std::mem::take(&mut data.scratch);
-    let mut col = std::mem::take(&mut data.scratch2);
-    for i in 0..n {
-        unit.fill(0.0);
-        unit[i] = 1.0;
-        rnea_core(data, q, &zeros, &unit, Vector3::zeros(), Vector3::zeros(), None, &mut col);
-        m.column_mut(i).copy_from_slice(&col);
-    }
-    data.zeros = zeros;
-    data.scratch = unit;
-    data.scratch2 = col;
-    Ok(())
-}
-
-/// §6.3 potential energy of a chain V(q) = −Σ_i m_i gᵀ p_ci, in J (p_ci the
-/// centre of mass of link i in the reference frame; zero at the reference
-/// origin's height), so that g(q) = ∂V/∂q.
-pub fn potential_energy(model: &Model, data: &mut DynamicsData, q: &[f64]) -> Result<f64, ModelError> {
-    data.check(model, &[("q", q.len())])?;
-    let mut first_moment = Vector3::zeros();
-    let mut rot = Matrix3::identity();
-    let mut pos = Vector3::zeros();
-    for (lc, &qi) in data.links.iter().zip(q) {
-        let (r, p) = lc.relative(qi);
-        pos += rot * p;
-        rot *= r;
-        first_moment += (rot * lc.com + pos) * lc.mass;
-    }
-    Ok(-data.gravity.dot(&first_moment))
-}
-
-/// §6 the friction of every joint of `model` (its [`crate::chain::Friction`]
-/// viscous b and Coulomb f_c) in the form of [`crate::friction`], with smooth
-/// Coulomb velocity scale `smoothing_velocity` [rad/s or m/s] (> 0).
-pub fn joint_frictions(model: &Model, smoothing_velocity: f64) -> Result<Vec<JointFriction>, ModelError> {
-    model
-        .joints()
-        .iter()
-        .map(|j| JointFriction::new(j.friction.viscous, j.friction.coulomb, smoothing_velocity))
-        .collect()
-}
-
-/// §6 friction torques of a chain's joints, smooth form
-/// τ_f,i = b_i q̇_i + f_c,i tanh(q̇_i / v_s) [N·m or N] (the torque friction
-/// resists motion with: M q̈ + h + g + τ_f = τ), written into `out`.
-pub fn friction_torques(
-    model: &Model,
-    qd: &[f64],
-    smoothing_velocity: f64,
-    out: &mut [f64],
-) -> Result<(), ModelError> {
-    model.check_q("qd", qd)?;
-    model.check_q("out", out)?;
-    crate::error::positive("smoothing_velocity", smoothing_velocity)?;
-    for ((o, j), &v) in out.iter_mut().zip(model.joints()).zip(qd) {
-        let f = JointFriction { viscous: j.friction.viscous, coulomb: j.friction.coulomb, smoothing_velocity };
-        *o = f.torque(v);
-    }
-    Ok(())
-}
-
-/// §6 the chain with its joint friction in the equation of motion,
-/// M q̈ + h + g + τ_f(q̇) = τ, as a [`Dynamics`] model (for the integrators,
-/// controllers and model-vs-physics checks). `smoothing_velocity` as in
-/// [`joint_frictions`].
-pub fn with_joint_friction(model: &Model, smoothing_velocity: f64) -> Result<WithFriction<Model>, ModelError> {
-    WithFriction::new(model.clone(), joint_frictions(model, smoothing_velocity)?)
-}
-
-/// §6 joint-space dynamics of any chain: M(q) by the composite-rigid-body
-/// algorithm ([`crate::crba::crba`]), h + g by RNEA with q̈ = 0
-/// ([`bias_torques`]). The trait has no error path: these methods **panic**
-/// when a slice or the workspace does not have the model's n entries (the
-/// checked functions return the error instead).
-impl Dynamics for Model {
-    type Data = DynamicsData;
-
-    fn dof(&self) -> usize {
-        Model::dof(self)
-    }
-
-    fn make_data(&self) -> DynamicsData {
-        DynamicsData::new(self)
-    }
-
-    fn mass_matrix_into(&self, data: &mut DynamicsData, q: &[f64], m: &mut DMatrix<f64>) {
-        if let Err(e) = crate::crba::crba(self, data, q, m) {
-            panic!("{}: mass_matrix_into: {e}", self.name());
-        }
-    }
-
-    fn bias_into(&self, data: &mut DynamicsData, q: &[f64], qd: &[f64], out: &mut DVector<f64>) {
-        if let Err(e) = bias_torques(self, data, q, qd, out.as_mut_slice()) {
-            panic!("{}: bias_into: {e}", self.name());
-        }
-    }
-
-    /// One RNEA pass ([`rnea`]); `_m` is not used.
-    fn inverse_dynamics_into(
-        &self,
-        data: &mut DynamicsData,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-        _m: &mut DMatrix<f64>,
-        out: &mut DVector<f64>,
-    ) {
-        if let Err(e) = rnea(self, data, q, qd, qdd, out.as_mut_slice()) {
-            panic!("{}: inverse_dynamics_into: {e}", self.name());
-        }
-    }
-}
-
-/// §6.3 V(q) of a chain ([`potential_energy`]); panics on a wrong length of q.
-impl PotentialEnergy for Model {
-    fn potential_energy_at(&self, data: &mut DynamicsData, q: &[f64]) -> f64 {
-        match potential_energy(self, data, q) {
-            Ok(v) => v,
-            Err(e) => panic!("{}: potential_energy_at: {e}", self.name()),
-        }
-    }
-}
-
-impl Model {
-    /// §6.4 inverse dynamics τ = RNEA(q, q̇, q̈) with the model's gravity
-    /// (teaching form of [`rnea`]; allocates a workspace).
-    pub fn rne(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<DVector<f64>, ModelError> {
-        let mut data = DynamicsData::new(self);
-        let mut tau = DVector::zeros(Model::dof(self));
-        rnea(self, &mut data, q, qd, qdd, tau.as_mut_slice())?;
-        Ok(tau)
-    }
-
-    /// §6.4 inertia matrix M(q) (teaching form of [`crate::crba::crba`]).
-    pub fn inertia(&self, q: &[f64]) -> Result<DMatrix<f64>, ModelError> {
-        let n = Model::dof(self);
-        let mut data = DynamicsData::new(self);
-        let mut m = DMatrix::zeros(n, n);
-        crate::crba::crba(self, &mut data, q, &mut m)?;
-        Ok(m)
-    }
-
-    /// §6.3 gravity term g(q), the torque that holds the arm still (teaching
-    /// form of [`gravity_term`]).
-    pub fn gravload(&self, q: &[f64]) -> Result<DVector<f64>, ModelError> {
-        let mut data = DynamicsData::new(self);
-        let mut tau = DVector::zeros(Model::dof(self));
-        gravity_term(self, &mut data, q, tau.as_mut_slice())?;
-        Ok(tau)
-    }
-
-    /// §6.3 Coriolis matrix C(q, q̇) with C q̇ = h and Ṁ − 2C skew-symmetric
-    /// (teaching form of [`crate::coriolis::coriolis_matrix`]).
-    pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>, ModelError> {
-        let n = Model::dof(self);
-        let mut data = DynamicsData::new(self);
-        let mut c = DMatrix::zeros(n, n);
-        crate::coriolis::coriolis_matrix(self, &mut data, q, qd, &mut c)?;
-        Ok(c)
-    }
-
-    /// §6 forward dynamics q̈ for joint torques τ by the articulated-body
-    /// algorithm (teaching form of [`crate::aba::aba`]).
-    pub fn accel(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<DVector<f64>, ModelError> {
-        let mut data = DynamicsData::new(self);
-        let mut qdd = DVector::zeros(Model::dof(self));
-        crate::aba::aba(self, &mut data, q, qd, tau, qdd.as_mut_slice())?;
-        Ok(qdd)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -772,3 +418,4 @@ mod tests {
         }
     }
 }
+

@@ -10,13 +10,13 @@
 //! One outward pass (poses, S_j, link inertias about the reference origin),
 //! one inward pass (composite inertias, F_k = Ic_k S_k, M_jk = S_j · F_k).
 //! The unit-vector method of §6.4.2 is
-//! [`crate::newton_euler::mass_matrix_unit_vector`]; both agree to rounding.
+//! [`super::rnea::mass_matrix_unit_vector`]; both agree to rounding.
 
 use nalgebra::{DMatrix, Vector3};
 
 use crate::chain::Model;
 use crate::error::ModelError;
-use crate::newton_euler::DynamicsData;
+use super::data::DynamicsData;
 
 /// §6.4.2 inertia matrix M(q) [kg·m² (revolute–revolute), kg·m, kg] by the
 /// composite-rigid-body algorithm, written into the n×n matrix `m` (symmetric

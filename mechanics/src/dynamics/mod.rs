@@ -1,5 +1,33 @@
-//! §6 joint-space equation of motion M(q) q̈ + h(q, q̇) + g(q) = τ, as the
-//! interface controllers and the simulation's model-vs-physics checks use.
+//! §6 dynamics: the joint-space equation of motion
+//! M(q) q̈ + h(q, q̇) + g(q) = τ as the interface controllers, integrators and
+//! the simulation's model-vs-physics checks use ([`Dynamics`], with forward
+//! dynamics by Cholesky of M, [`forward_dynamics`]), and the chapter-6
+//! algorithms of a serial chain, one file each:
+//!
+//! | file | book | what |
+//! |---|---|---|
+//! | [`data`] | §6 | the shared workspace [`data::DynamicsData`] (joint frames, buffers) and [`data::ExternalLoads`] |
+//! | [`rnea`] | §6.2.2, §6.4 | recursive Newton–Euler τ = RNEA(q, q̇, q̈); h, g; M(q) by the unit-vector method (§6.4.2) |
+//! | [`crba`] | §6.4.2 | M(q) by the composite-rigid-body algorithm |
+//! | [`aba`] | §6 | forward dynamics by the articulated-body algorithm |
+//! | [`coriolis`] | §6.3 | the Coriolis matrix C(q, q̇), Ṁ − 2C skew |
+//! | `chain.rs` | §6 | `impl Dynamics` and `impl PotentialEnergy` for a chain `Model`, its teaching forms (`Model::rne`, …) |
+//!
+//! Dependencies point one way: the algorithm files use [`data`] (and this
+//! file's trait), not each other; `chain.rs` alone ties them together.
+//! Outside the folder, and using it (never used by it): the §6.3 energy
+//! (`mechanics/src/energy.rs`, kinetic and potential energy of any
+//! [`Dynamics`] model and of a chain), the §6 integrators
+//! (`mechanics/src/integrate.rs`), joint friction
+//! (`mechanics/src/friction.rs`) and the Lagrange closed forms of the
+//! textbook arms (`mechanics/src/arms/`).
+
+pub mod aba;
+mod chain;
+pub mod coriolis;
+pub mod crba;
+pub mod data;
+pub mod rnea;
 
 use nalgebra::{DMatrix, DVector};
 
