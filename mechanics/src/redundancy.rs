@@ -36,7 +36,7 @@ use crate::dynamics::data::DynamicsData;
 use crate::dynamics::rnea::rnea;
 use crate::error::ModelError;
 use crate::kinematics::jacobian::{jacobian, jacobian_dot};
-use crate::transforms::{rotation_vector, Transform};
+use crate::transforms::{pose_error, Transform};
 
 /// Most Jacobi sweeps of [`RowSvd::compute`] (it converges quadratically;
 /// a 6×7 Jacobian takes 5–8).
@@ -418,14 +418,6 @@ pub fn task_jacobian<const M: usize, const N: usize>(data: &Data, rows: &[usize;
             out[(r, c)] = data.jacobian[(row, c)];
         }
     }
-}
-
-/// §8.1 hand pose error [p_d − p; rotvec(R_d Rᵀ)] [m; rad], reference axes
-/// (the rotation vector taking the current orientation to the desired one).
-pub fn pose_error(desired: &Transform, current: &Transform) -> Vector6<f64> {
-    let dp = desired.pos - current.pos;
-    let dr = rotation_vector(&(desired.rot * current.rot.transpose()));
-    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 /// Selects `rows` of a 6-vector.

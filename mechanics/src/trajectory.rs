@@ -118,7 +118,7 @@ impl QuinticPath {
 /// hand origin's pose and its derivatives in the SPEC twist layout:
 /// `velocity` = [v; ω] [m/s; rad/s], `acceleration` = [a; ω̇] [m/s²; rad/s²].
 /// The pose error a task-space controller uses is
-/// e = [p_d − p; rotation_vector(R_d Rᵀ)] ([`crate::control::hand_error`]).
+/// e = [p_d − p; rotation_vector(R_d Rᵀ)] ([`crate::transforms::pose_error`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandReference {
     /// Desired hand position p_d \[m\].

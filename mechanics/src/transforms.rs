@@ -1,13 +1,14 @@
 //! §2 coordinate transformations: elementary rotations, homogeneous transforms
 //! and their inverse, RPY and Z-Y-Z Euler angles ⇄ rotation (with explicit
-//! gimbal-lock branches), angle-axis, and frame-to-frame vector/point maps.
+//! gimbal-lock branches), angle-axis, frame-to-frame vector/point maps, and
+//! the error between two poses as one 6-vector ([`pose_error`]).
 //!
 //! A [`Transform`] ᴬT_B is the pose of frame Σ_B in frame Σ_A: it maps B
 //! coordinates of a point to A coordinates, p_A = R p_B + t.
 
 use std::ops::Mul;
 
-use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix4, Rotation3, Unit, UnitQuaternion, Vector3, Vector6};
 
 /// Below this value of cos(pitch) (RPY) or sin(θ) (Z-Y-Z) a rotation is treated
 /// as gimbal-locked and the first angle of the coupled pair is set to 0.
@@ -288,6 +289,19 @@ pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
         return Vector3::zeros();
     }
     v * (2.0 * s.atan2(w) / s)
+}
+
+/// §2.2 the error of a pose `current` = T (p, R) against a pose `desired` =
+/// T_d (p_d, R_d), both in the same reference frame, as one 6-vector in the
+/// row order of the Jacobian [v; ω]: e = [p_d − p; rotation_vector(R_d Rᵀ)]
+/// [m; rad], reference axes. For small errors the rotation part is the
+/// rotation (about reference axes) that takes R to R_d. The one pose error of
+/// the crate: numerical IK (§3.3), redundancy resolution (§8) and the
+/// task-space controllers (§9) use it; a position-only task reads rows 0–2.
+pub fn pose_error(desired: &Transform, current: &Transform) -> Vector6<f64> {
+    let dp = desired.pos - current.pos;
+    let dr = rotation_vector(&(desired.rot * current.rot.transpose()));
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 /// Wraps an angle into (−π, π] \[rad\].

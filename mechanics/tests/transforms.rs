@@ -116,3 +116,23 @@ fn angle_axis_round_trip_including_zero_and_pi() {
     assert!(angle_axis_from_rot(&Matrix3::identity()).is_none());
     assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12 && (wrap_angle(-0.5) + 0.5).abs() < 1e-15);
 }
+
+/// The one pose error: a desired pose reached from T by a translation d and
+/// a rotation θ about the reference-frame axis k (R_d = Rot(k, θ) R) gives
+/// e = [d; θ k] exactly, for any start pose and any θ ∈ (0, π); zero error
+/// for equal poses.
+#[test]
+fn pose_error_is_the_translation_and_the_rotation_vector_about_reference_axes() {
+    let mut rng = Rng(13);
+    let unit = |rng: &mut Rng| Unit::new_normalize(Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)));
+    for _ in 0..200 {
+        let current = Transform::new(rot_from_angle_axis(&unit(&mut rng), rng.range(0.0, PI)), Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)));
+        let (k, theta) = (unit(&mut rng), rng.range(1e-6, PI - 1e-3));
+        let d = Vector3::new(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), rng.range(-0.5, 0.5));
+        let desired = Transform::new(rot_from_angle_axis(&k, theta) * current.rot, current.pos + d);
+        let e = pose_error(&desired, &current);
+        assert!((e.fixed_rows::<3>(0) - d).norm() < 1e-15);
+        assert!((e.fixed_rows::<3>(3) - k.into_inner() * theta).norm() < 1e-9, "θ = {theta}");
+        assert_eq!(pose_error(&current, &current).norm(), 0.0);
+    }
+}

@@ -41,10 +41,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{builtins, Model};
-use mechanics::redundancy::{
-    nearest_link_point, pose_error, JointLimitCriterion, PinvOptions, ResolvedAcceleration, Secondary,
-};
-use mechanics::transforms::{rot_from_angle_axis, Transform};
+use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, ResolvedAcceleration, Secondary};
+use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
 use nalgebra::{Isometry3, Point3, SVector, Unit, Vector3, Vector6};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};

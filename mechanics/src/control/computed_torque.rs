@@ -7,13 +7,14 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use super::{
-    check_joint_gains, check_out, check_task_gains, hand_error, task_param, task_values, CommandKind, ControlError,
+    check_joint_gains, check_out, check_task_gains, task_param, task_values, CommandKind, ControlError,
     ControlModel, Controller, Param, Reference, SensedState, TaskSpace,
 };
 use crate::chain::Model;
 use crate::dynamics::Dynamics;
 use crate::error::ModelError;
 use crate::trajectory::JointReference;
+use crate::transforms::pose_error;
 
 /// §9 (c) computed-torque control in joint space: linearisation compensator
 /// plus servo compensator,
@@ -274,7 +275,7 @@ impl Controller for ResolvedAcceleration {
         s.check(n)?;
         check_out(n, out)?;
         let jdqd = self.cm.jacobian_dot(&s.q, &s.qd)?;
-        let e = hand_error(&self.cm.kinematics().hand, &r.hand, self.task.has_orientation());
+        let e = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
         let xd = self.cm.hand_velocity(&s.qd);
         let h = &r.hand;
         let mut b = Vector6::zeros();

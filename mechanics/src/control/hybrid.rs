@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
 use super::computed_torque::apply_inverse_dynamics;
 use super::force::{pi_force, DEFAULT_CONTACT_THRESHOLD};
 use super::{
-    check_out, check_task_gains, hand_error, task_param, task_values, wrench_of, CommandKind, ControlError,
+    check_out, check_task_gains, task_param, task_values, wrench_of, CommandKind, ControlError,
     ControlModel, Controller, Param, Reference, SensedState, TaskSpace, WrenchFilter,
 };
 use crate::chain::Model;
@@ -15,6 +15,7 @@ use crate::dynamics::cholesky_solve_in_place;
 
 use crate::error::ModelError;
 use crate::kinematics::jacobian::rotate_rows;
+use crate::transforms::pose_error;
 
 /// Gains of [`HybridControl`], task-frame diagonals ([`TaskSpace`] layout).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -194,7 +195,7 @@ impl Controller for HybridControl {
         let f0 = self.filter.apply(dt, &raw);
         let rt = self.frame.transpose();
         let jdqd = self.cm.jacobian_dot(&s.q, &s.qd)?;
-        let e0 = hand_error(&self.cm.kinematics().hand, &r.hand, self.task.has_orientation());
+        let e0 = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
         let xd0 = self.cm.hand_velocity(&s.qd);
         rotate_rows(&rt, &self.cm.kinematics().jacobian, &mut self.jt);
         // Task-frame quantities.

@@ -6,11 +6,12 @@ use nalgebra::Vector6;
 
 use super::computed_torque::apply_inverse_dynamics;
 use super::{
-    check_out, check_task_gains, hand_error, task_param, task_values, wrench_of, CommandKind, ControlError, ControlModel,
+    check_out, check_task_gains, task_param, task_values, wrench_of, CommandKind, ControlError, ControlModel,
     Controller, Param, Reference, SensedState, TaskSpace, WrenchFilter,
 };
 use crate::chain::Model;
 use crate::error::ModelError;
+use crate::transforms::pose_error;
 
 /// Target impedance of [`ImpedanceControl`] (task diagonals, [`TaskSpace`] layout).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,7 +40,7 @@ impl ImpedanceGains {
 ///
 /// Realised from the EoM M q̈ + h + g = τ − Jᵀ F by
 ///
-/// ẍ* = ẍ_d + M_d⁻¹ (D_d (ẋ_d − ẋ) + K_d e − F),  e = x_d − x ([`super::hand_error`]),
+/// ẍ* = ẍ_d + M_d⁻¹ (D_d (ẋ_d − ẋ) + K_d e − F),  e = x_d − x ([`crate::transforms::pose_error`]),
 /// τ = M̂ J⁺ (ẍ* − J̇ q̇) + ĥ + ĝ + Jᵀ F
 ///
 /// (the Jᵀ F term cancels the contact force the sensor measures). At rest
@@ -123,7 +124,7 @@ impl Controller for ImpedanceControl {
         let raw = wrench_of(s, "impedance")?;
         let f = self.filter.apply(dt, &raw);
         let jdqd = self.cm.jacobian_dot(&s.q, &s.qd)?;
-        let e = hand_error(&self.cm.kinematics().hand, &r.hand, self.task.has_orientation());
+        let e = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
         let xd = self.cm.hand_velocity(&s.qd);
         let (h, g) = (&r.hand, &self.gains);
         let mut b = Vector6::zeros();

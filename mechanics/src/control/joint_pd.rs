@@ -5,11 +5,12 @@
 use nalgebra::Vector6;
 
 use super::{
-    check_joint_gains, check_out, hand_error, task_param, CommandKind, ControlError, ControlModel, Controller, Param,
+    check_joint_gains, check_out, task_param, CommandKind, ControlError, ControlModel, Controller, Param,
     Reference, SensedState, TaskSpace,
 };
 use crate::chain::Model;
 use crate::error::ModelError;
+use crate::transforms::pose_error;
 
 /// Where [`IkJointPd`] takes its joint set-points from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,7 +111,7 @@ impl IkJointPd {
                 }
                 for _ in 0..iterations {
                     self.cm.jacobian(&self.q_ik)?;
-                    let e = hand_error(&self.cm.kinematics().hand, &r.hand, task.has_orientation());
+                    let e = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
                     self.cm.dls_step(&task, &e, lambda, &mut self.qd_ik)?;
                     for i in 0..n {
                         self.q_ik[i] += self.qd_ik[i];

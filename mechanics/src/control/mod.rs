@@ -17,7 +17,7 @@
 //! # Conventions (stated once here)
 //! * **Task space.** Hand quantities use the SPEC twist layout: 6-vectors
 //!   [v; ω] in Σ0 axes at the hand origin, pose error
-//!   e = [p_d − p; rotation_vector(R_d Rᵀ)] ([`hand_error`]). A [`TaskSpace`]
+//!   e = [p_d − p; rotation_vector(R_d Rᵀ)] ([`crate::transforms::pose_error`]). A [`TaskSpace`]
 //!   selects which of the six rows a controller acts on (its task dimension
 //!   m): planar arms `TaskSpace::planar()` = rows (x, y) (or `planar_with_angle`
 //!   = (x, y, ω_z)); spatial arms `TaskSpace::position()` = (x, y, z) or
@@ -77,7 +77,7 @@ pub use stiffness::StiffnessControl;
 
 pub use crate::trajectory::{HandReference, Reference};
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector6};
 use thiserror::Error;
 
 use crate::chain::{Data, Model};
@@ -85,7 +85,6 @@ use crate::dynamics::data::DynamicsData;
 use crate::dynamics::{cholesky_factor_block, cholesky_solve_block};
 use crate::error::ModelError;
 use crate::friction::JointFriction;
-use crate::transforms::{rotation_vector, Transform};
 
 /// What the numbers a controller writes mean (SPEC §1 driver types).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -278,16 +277,6 @@ impl TaskSpace {
             }
         }
     }
-}
-
-/// §9 hand pose error e = [p_d − p; rotation_vector(R_d Rᵀ)] [m; rad] in Σ0
-/// axes (the orientation part is skipped, left zero, when `orientation` is
-/// false). For small errors the rotation part is the rotation that takes the
-/// actual orientation to the desired one.
-pub fn hand_error(hand: &Transform, reference: &HandReference, orientation: bool) -> Vector6<f64> {
-    let dp = reference.position - hand.pos;
-    let dr = if orientation { rotation_vector(&(reference.rotation * hand.rot.transpose())) } else { Vector3::zeros() };
-    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 /// A controller's own model of the arm (the "hat" quantities M̂, ĥ, ĝ, τ̂_f,

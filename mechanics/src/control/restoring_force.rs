@@ -4,17 +4,18 @@
 use nalgebra::Vector6;
 
 use super::{
-    check_joint_gains, check_out, check_task_gains, hand_error, task_param, task_values, CommandKind, ControlError,
+    check_joint_gains, check_out, check_task_gains, task_param, task_values, CommandKind, ControlError,
     ControlModel, Controller, Param, Reference, SensedState, TaskSpace,
 };
 use crate::chain::Model;
 use crate::error::ModelError;
+use crate::transforms::pose_error;
 
 /// §9 (b) hand restoring force,
 ///
 /// τ = Jᵀ(q) K_p (x_d − x) − K_v q̇ + ĝ(q),
 ///
-/// x_d − x = [`super::hand_error`] over the task rows, K_p a diagonal task
+/// x_d − x = [`crate::transforms::pose_error`] over the task rows, K_p a diagonal task
 /// stiffness [N/m; N·m/rad], K_v joint damping [N·m·s/rad], ĝ the model's
 /// gravity torque (optional: without it the hand settles where
 /// K_p (x_d − x) = J⁻ᵀ g(q), the static balance of §5). Reads
@@ -75,7 +76,7 @@ impl Controller for RestoringForce {
         s.check(n)?;
         check_out(n, out)?;
         self.cm.gravity_and_jacobian(&s.q)?;
-        let e = hand_error(&self.cm.kinematics().hand, &r.hand, self.task.has_orientation());
+        let e = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
         let f = self.kp.component_mul(&e);
         for i in 0..n {
             out[i] = -self.kv[i] * s.qd[i] + if self.gravity_compensation { self.cm.g[i] } else { 0.0 };

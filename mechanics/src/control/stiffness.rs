@@ -4,11 +4,12 @@
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 use super::{
-    check_joint_gains, check_out, hand_error, task_param, CommandKind, ControlError, ControlModel, Controller, Param,
+    check_joint_gains, check_out, task_param, CommandKind, ControlError, ControlModel, Controller, Param,
     Reference, SensedState, TaskSpace,
 };
 use crate::chain::Model;
 use crate::error::ModelError;
+use crate::transforms::pose_error;
 
 /// §9 (g) stiffness control law
 ///
@@ -102,7 +103,7 @@ impl Controller for StiffnessControl {
         check_out(n, out)?;
         self.cm.gravity_and_jacobian(&s.q)?;
         let hand = self.cm.kinematics().hand;
-        let mut e = hand_error(&hand, &r.hand, self.task.has_orientation());
+        let mut e = pose_error(&r.hand.pose(), &hand);
         self.task.mask(&mut e);
         let mut f = if self.hand_axes {
             // K₀ e = R₆ K R₆ᵀ e.

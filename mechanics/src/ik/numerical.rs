@@ -2,12 +2,12 @@
 //! (damped least squares with error-dependent damping, Sugihara 2011) on the
 //! hand pose or position, joint limits by projection, seeded random restarts.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
 use super::IkError;
 use crate::chain::{Data, Model};
 use crate::kinematics::jacobian::jacobian;
-use crate::transforms::{rotation_vector, Transform};
+use crate::transforms::{pose_error, Transform};
 
 /// What numerical IK matches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,11 +84,10 @@ impl SplitMix64 {
 }
 
 fn error_into(target: &Transform, hand: &Transform, mode: IkTarget, e: &mut DVector<f64>) {
-    let dp = target.pos - hand.pos;
-    e.fixed_rows_mut::<3>(0).copy_from(&dp);
     if mode == IkTarget::Pose {
-        let dr: Vector3<f64> = rotation_vector(&(target.rot * hand.rot.transpose()));
-        e.fixed_rows_mut::<3>(3).copy_from(&dr);
+        e.fixed_rows_mut::<6>(0).copy_from(&pose_error(target, hand));
+    } else {
+        e.fixed_rows_mut::<3>(0).copy_from(&(target.pos - hand.pos));
     }
 }
 
