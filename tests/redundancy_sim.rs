@@ -1,11 +1,13 @@
 //! §8 kinematic redundancy with physics behind it: the resolved-acceleration
-//! law of `mechanics::redundancy` (τ from RNEA) drives the rapier twin of a
+//! law of `mechanics::control` with the §8 SVD pseudo-inverse and secondary
+//! objectives (τ from RNEA) drives the rapier twin of a
 //! redundant arm; a secondary objective moves the joints through the null
 //! space while the hand stays put.
 
 use mechanics::chain::{builtins, Model};
-use mechanics::redundancy::{JointLimitCriterion, ResolvedAcceleration, Secondary};
-use nalgebra::SVector;
+use mechanics::control::RedundantResolvedAcceleration;
+use mechanics::redundancy::{JointLimitCriterion, Secondary};
+use mechanics::trajectory::HandReference;
 use sim::builder::BuildOptions;
 use sim::{ArmSpec, ArmWorld, StepOptions};
 
@@ -31,15 +33,16 @@ fn null_space_run<const M: usize, const N: usize>(
     let model = &built.model; // the engine's (realisable) parameters on the analytic side too
     let mut world = ArmWorld::new(&built.spec, StepOptions::default(), &q0, &[0.0; N]).unwrap();
     let hold = model.fkine(&q0).unwrap();
-    let mut ctrl = ResolvedAcceleration::<M, N>::new(model, rows, 400.0, 40.0, 2.0).unwrap().with_secondary(secondary);
-    let (mut q, mut qd) = ([0.0; N], [0.0; N]);
+    let mut ctrl =
+        RedundantResolvedAcceleration::<M, N>::redundant(model.clone(), rows, 400.0, 40.0, 2.0).unwrap().with_secondary(secondary);
+    let (mut q, mut qd, mut tau) = ([0.0; N], [0.0; N], [0.0; N]);
     let (mut moved, mut drift) = (0.0f64, 0.0f64);
-    let zero = SVector::<f64, M>::zeros();
+    let reference = HandReference::hold(&hold);
     for _ in 0..(seconds * 1000.0) as usize {
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
-        let tau = ctrl.tick(model, &q, &qd, &hold, &zero, &zero).unwrap().tau;
-        world.step(tau.as_slice()).unwrap();
+        ctrl.tick(&q, &qd, &reference, &mut tau).unwrap();
+        world.step(&tau).unwrap();
         world.joint_positions(&mut q);
         for i in 0..N {
             moved = moved.max((q[i] - q0[i]).abs());

@@ -12,11 +12,11 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use mechanics::chain::builtins::{panda, planar_rrr, PANDA_QR};
 use mechanics::chain::{Data, Model};
+use mechanics::control::RedundantResolvedAcceleration;
 use mechanics::kinematics::{fk_hand, jacobian};
-use mechanics::redundancy::{
-    task_jacobian, JointLimitCriterion, Pseudoinverse, ResolvedAcceleration, ResolvedRate, Secondary,
-};
-use nalgebra::{SMatrix, SVector};
+use mechanics::redundancy::{task_jacobian, JointLimitCriterion, Pseudoinverse, ResolvedRate, Secondary};
+use mechanics::trajectory::HandReference;
+use nalgebra::{SMatrix, SVector, Vector6};
 
 fn task_jac<const M: usize, const N: usize>(m: &Model, q: &[f64], rows: &[usize; M]) -> SMatrix<f64, M, N> {
     let mut data = Data::new(m);
@@ -62,12 +62,14 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     let mut g = c.benchmark_group("redundancy_tick_accel");
-    let mut ra = ResolvedAcceleration::<6, 7>::new(&pa, pose, 400.0, 40.0, 10.0).unwrap().with_secondary(sec);
+    let mut ra = RedundantResolvedAcceleration::<6, 7>::redundant(pa.clone(), pose, 400.0, 40.0, 10.0).unwrap().with_secondary(sec);
     let qd = [0.1, -0.1, 0.2, 0.05, -0.2, 0.1, 0.3];
-    let z6 = SVector::<f64, 6>::zeros();
+    let reference = HandReference { velocity: Vector6::from_column_slice(v6.as_slice()), ..HandReference::hold(&target7) };
+    let mut tau = [0.0; 7];
     g.bench_function("panda", |b| {
         b.iter(|| {
-            black_box(ra.tick(black_box(&pa), black_box(&PANDA_QR), black_box(&qd), &target7, &v6, &z6).unwrap().tau)
+            ra.tick(black_box(&PANDA_QR), black_box(&qd), &reference, &mut tau).unwrap();
+            black_box(tau)
         })
     });
     g.finish();

@@ -17,9 +17,12 @@
 //!   [`joint_limit_barrier`]), manipulability ([`manipulability_gradient`],
 //!   analytic), distance from an obstacle point to the nearest link point
 //!   ([`nearest_link_point`], [`obstacle_distance_gradient`]).
-//! - Control ticks: [`ResolvedRate`] (velocity level, q̇ command) and
-//!   [`ResolvedAcceleration`] (acceleration level with the dynamics: q̈ command
-//!   and τ = M q̈ + h + g by RNEA, optionally inertia-weighted).
+//! - Control ticks: [`ResolvedRate`] (velocity level, q̇ command). The
+//!   acceleration level with the dynamics (§8.2, q̈ command and
+//!   τ = M q̈ + h + g by RNEA, optionally inertia-weighted) is the one
+//!   resolved-acceleration law of `control/resolved_acceleration.rs`, with
+//!   this file's [`Pseudoinverse`] and [`Secondary`] plugged in
+//!   ([`crate::control::RedundantResolvedAcceleration`]).
 //!
 //! Conventions: SPEC (see [`crate::conventions`]). The task is a selection of
 //! `M` rows of the 6×n geometric hand Jacobian (rows [v; ω], reference axes),
@@ -29,13 +32,11 @@
 //! Every per-tick function works in a workspace created once and allocates
 //! nothing.
 
-use nalgebra::{Cholesky, DMatrix, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Cholesky, SMatrix, SVector, Vector3, Vector6};
 
 use crate::chain::{Data, JointKind, Model};
-use crate::dynamics::data::DynamicsData;
-use crate::dynamics::rnea::rnea;
 use crate::error::ModelError;
-use crate::kinematics::jacobian::{jacobian, jacobian_dot};
+use crate::kinematics::jacobian::jacobian;
 use crate::transforms::{pose_error, Transform};
 
 /// Most Jacobi sweeps of [`RowSvd::compute`] (it converges quadratically;
@@ -839,182 +840,6 @@ impl<const M: usize, const N: usize> ResolvedRate<M, N> {
         out.qd_null = self.pinv.null_projector * self.secondary_state.z;
         out.qd = out.qd_task + out.qd_null;
         out.task_error = e;
-        out.report = report;
-        Ok(&self.output)
-    }
-}
-
-/// §8.2 how [`ResolvedAcceleration`] weights the joint accelerations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Weighting {
-    /// Plain (damped) pseudo-inverse: minimum ‖q̈‖.
-    #[default]
-    Identity,
-    /// Inertia-weighted J⁺_M = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹ (minimum q̈ᵀMq̈, dynamically
-    /// consistent null space); M(q) by CRBA every tick.
-    Inertia,
-}
-
-/// What one [`ResolvedAcceleration`] tick computed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AccelOutput<const M: usize, const N: usize> {
-    /// Joint-acceleration command q̈ [rad/s² or m/s²].
-    pub qdd: SVector<f64, N>,
-    /// Joint torques τ = M(q) q̈ + h(q, q̇) + g(q) realising it [N·m or N].
-    pub tau: SVector<f64, N>,
-    /// Task position error e [m; rad].
-    pub task_error: SVector<f64, M>,
-    /// Task velocity error ė = ẋ_d − S J q̇ [m/s; rad/s].
-    pub task_velocity_error: SVector<f64, M>,
-    /// Pseudo-inverse report.
-    pub report: PinvReport,
-}
-
-/// §8.2 resolved-acceleration redundancy resolution with the dynamics:
-/// q̈ = J⁺ (ẍ_d + K_d ė + K_p e − S J̇ q̇) + (I − J⁺J)(z − k_v q̇),
-/// τ = M(q) q̈ + h(q, q̇) + g(q) by one RNEA pass ([`rnea`]), with z = Σ k ∇H
-/// and k_v the null-space damping that keeps the self-motion from drifting.
-/// With [`Weighting::Inertia`], J⁺ and the projector are inertia-weighted
-/// (M(q) by [`crate::dynamics::crba::crba`]). Holds every buffer; [`ResolvedAcceleration::tick`]
-/// allocates nothing.
-#[derive(Debug, Clone)]
-pub struct ResolvedAcceleration<const M: usize, const N: usize> {
-    /// Task rows of [v; ω].
-    pub rows: [usize; M],
-    /// Task position gain K_p [1/s²].
-    pub kp: f64,
-    /// Task velocity gain K_d [1/s].
-    pub kd: f64,
-    /// Null-space joint-velocity damping k_v [1/s].
-    pub null_damping: f64,
-    /// Secondary objectives (gains give accelerations).
-    pub secondary: Secondary,
-    /// Weighting of the inverse.
-    pub weighting: Weighting,
-    /// Pseudo-inverse workspace.
-    pub pinv: Pseudoinverse<M, N>,
-    /// Chain workspace (Jacobian, J̇ at the last tick).
-    pub data: Data,
-    /// Dynamics workspace (RNEA, CRBA).
-    pub dynamics: DynamicsData,
-    /// Task Jacobian at the last tick.
-    pub task_jacobian: SMatrix<f64, M, N>,
-    /// Secondary-objective diagnostics of the last tick.
-    pub secondary_state: SecondaryState<N>,
-    /// Result of the last tick.
-    pub output: AccelOutput<M, N>,
-    mass: DMatrix<f64>,
-    mass_fixed: SMatrix<f64, N, N>,
-    qdd_buf: [f64; N],
-    tau_buf: [f64; N],
-}
-
-impl<const M: usize, const N: usize> ResolvedAcceleration<M, N> {
-    /// A workspace for `model` on task `rows` with gains K_p [1/s²], K_d [1/s]
-    /// and null-space damping k_v [1/s]; identity weighting, default damping,
-    /// no secondary objective. Errors when n ≠ N, M > N, a row is invalid or a
-    /// gain is negative.
-    pub fn new(model: &Model, rows: [usize; M], kp: f64, kd: f64, null_damping: f64) -> Result<Self, ModelError> {
-        check_sizes::<M, N>(model, &rows)?;
-        crate::error::non_negative("kp", kp)?;
-        crate::error::non_negative("kd", kd)?;
-        crate::error::non_negative("null_damping", null_damping)?;
-        Ok(ResolvedAcceleration {
-            rows,
-            kp,
-            kd,
-            null_damping,
-            secondary: Secondary::none(),
-            weighting: Weighting::Identity,
-            pinv: Pseudoinverse::default(),
-            data: Data::new(model),
-            dynamics: DynamicsData::new(model),
-            task_jacobian: SMatrix::zeros(),
-            secondary_state: SecondaryState::default(),
-            output: AccelOutput {
-                qdd: SVector::zeros(),
-                tau: SVector::zeros(),
-                task_error: SVector::zeros(),
-                task_velocity_error: SVector::zeros(),
-                report: PinvReport::default(),
-            },
-            mass: DMatrix::zeros(N, N),
-            mass_fixed: SMatrix::zeros(),
-            qdd_buf: [0.0; N],
-            tau_buf: [0.0; N],
-        })
-    }
-
-    /// Sets the secondary objectives.
-    pub fn with_secondary(mut self, secondary: Secondary) -> Self {
-        self.secondary = secondary;
-        self
-    }
-
-    /// Sets the weighting of the inverse.
-    pub fn with_weighting(mut self, weighting: Weighting) -> Self {
-        self.weighting = weighting;
-        self
-    }
-
-    /// Sets the pseudo-inverse options.
-    pub fn with_pinv_options(mut self, options: PinvOptions) -> Self {
-        self.pinv.options = options;
-        self
-    }
-
-    /// §8.2 one control tick at (q, q̇) towards the desired hand pose
-    /// `desired`, task velocity `xd_desired` and acceleration `xdd_desired`
-    /// (task rows, reference axes): writes q̈ and τ. Allocation-free; errors on
-    /// wrong lengths (or a non-positive-definite M with inertia weighting).
-    pub fn tick(
-        &mut self,
-        model: &Model,
-        q: &[f64],
-        qd: &[f64],
-        desired: &Transform,
-        xd_desired: &SVector<f64, M>,
-        xdd_desired: &SVector<f64, M>,
-    ) -> Result<&AccelOutput<M, N>, ModelError> {
-        let jdqd = select_rows(&jacobian_dot(model, &mut self.data, q, qd)?, &self.rows);
-        task_jacobian(&self.data, &self.rows, &mut self.task_jacobian);
-        let qd_v = SVector::<f64, N>::from_column_slice(qd);
-        let e = select_rows(&pose_error(desired, &self.data.hand), &self.rows);
-        let ed = xd_desired - self.task_jacobian * qd_v;
-        let report = match self.weighting {
-            Weighting::Identity => self.pinv.compute(&self.task_jacobian),
-            Weighting::Inertia => {
-                crate::dynamics::crba::crba(model, &mut self.dynamics, q, &mut self.mass)?;
-                for r in 0..N {
-                    for c in 0..N {
-                        self.mass_fixed[(r, c)] = self.mass[(r, c)];
-                    }
-                }
-                self.pinv.compute_weighted(&self.task_jacobian, &self.mass_fixed)?
-            }
-        };
-        if self.weighting == Weighting::Inertia {
-            // The manipulability gradient needs the SVD of the unweighted J.
-            if self.secondary.manipulability_gain != 0.0 {
-                let mut plain = Pseudoinverse::<M, N>::new(self.pinv.options);
-                plain.compute_pinv(&self.task_jacobian);
-                self.secondary.evaluate(model, &self.data, q, &self.rows, &plain, &mut self.secondary_state);
-            } else {
-                self.secondary.evaluate(model, &self.data, q, &self.rows, &self.pinv, &mut self.secondary_state);
-            }
-        } else {
-            self.secondary.evaluate(model, &self.data, q, &self.rows, &self.pinv, &mut self.secondary_state);
-        }
-        let xref = xdd_desired + ed * self.kd + e * self.kp - jdqd;
-        let z = self.secondary_state.z - qd_v * self.null_damping;
-        let qdd = self.pinv.pinv * xref + self.pinv.null_projector * z;
-        self.qdd_buf.copy_from_slice(qdd.as_slice());
-        rnea(model, &mut self.dynamics, q, qd, &self.qdd_buf, &mut self.tau_buf)?;
-        let out = &mut self.output;
-        out.qdd = qdd;
-        out.tau = SVector::from_column_slice(&self.tau_buf);
-        out.task_error = e;
-        out.task_velocity_error = ed;
         out.report = report;
         Ok(&self.output)
     }

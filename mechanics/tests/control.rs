@@ -250,6 +250,66 @@ fn resolved_acceleration_tracks_hand_line_puma560() {
     assert!(worst < 1e-4, "hand tracking error {worst}");
 }
 
+/// The §9 (c) task-space controller (the resolved-acceleration law with its
+/// defaults: damped least squares λ = 1e-4, null-space damping 10 /s) is the
+/// textbook law written out with dense matrices on sample states:
+/// q̈* = J_sᵀ(J_sJ_sᵀ + λ²I)⁻¹ b_s + (I − J⁺J)(−k q̇) (m < n),
+/// b = ẍ_d + K_v(ẋ_d − Jq̇) + K_p e − J̇q̇, τ = M q̈* + h + g — for a redundant
+/// planar_rrr on (x, y) and the Puma 560 on the full pose.
+#[test]
+fn resolved_acceleration_is_the_damped_least_squares_law() {
+    use mechanics::chain::builtins::planar_rrr;
+    use mechanics::kinematics::jacobian_dot;
+    use mechanics::transforms::{pose_error, rot_z};
+    let (omega, lambda, k_null) = (20.0, 1e-4, 10.0);
+    for (model, task, q, qd) in [
+        (planar_rrr(), TaskSpace::planar(), vec![0.3, 0.5, 2.0], vec![0.2, -0.4, 0.7]),
+        (puma560(), TaskSpace::pose(), vec![0.1, 0.7, -0.9, 0.2, 0.5, -0.3], vec![0.3, -0.1, 0.2, 0.5, -0.4, 0.1]),
+    ] {
+        let n = model.dof();
+        let start = fk_hand(&model, &q).unwrap();
+        let mut s = SensedState::new(n);
+        s.q.copy_from_slice(&q);
+        s.qd.copy_from_slice(&qd);
+        let mut r = Reference::zeros(n);
+        r.hand.position = start.pos + Vector3::new(0.01, -0.02, 0.005);
+        r.hand.rotation = start.rot * rot_z(0.05);
+        r.hand.velocity = Vector6::new(0.1, 0.05, -0.02, 0.1, -0.2, 0.3);
+        r.hand.acceleration = Vector6::new(-0.3, 0.2, 0.1, 0.5, 0.1, -0.2);
+        let mut ctrl = ResolvedAcceleration::critically_damped(model.clone(), task, omega).unwrap();
+        let mut tau = vec![0.0; n];
+        ctrl.update(1e-3, &s, &r, &mut tau).unwrap();
+
+        let mut data = Data::new(&model);
+        let jdqd = jacobian_dot(&model, &mut data, &q, &qd).unwrap();
+        let e = pose_error(&r.hand.pose(), &data.hand);
+        let rows = task.selected();
+        let m = rows.len();
+        let js = DMatrix::from_fn(m, n, |a, k| data.jacobian[(rows[a], k)]);
+        let qdv = DVector::from_column_slice(&qd);
+        let xd = &data.jacobian * &qdv;
+        let b = DVector::from_fn(m, |a, _| {
+            let k = rows[a];
+            r.hand.acceleration[k] + 2.0 * omega * (r.hand.velocity[k] - xd[k]) + omega * omega * e[k] - jdqd[k]
+        });
+        let a = &js * js.transpose() + DMatrix::identity(m, m) * (lambda * lambda);
+        let jp = js.transpose() * a.try_inverse().unwrap();
+        let mut qdd = &jp * &b;
+        if m < n {
+            qdd += (DMatrix::identity(n, n) - &jp * &js) * (&qdv * -k_null);
+        }
+        let bias = model.rne(&q, &qd, &vec![0.0; n]).unwrap();
+        let tau_hand = model.inertia(&q).unwrap() * &qdd + bias;
+        let rel = |x: &[f64], y: &[f64]| {
+            let d = x.iter().zip(y).fold(0.0f64, |a, (u, v)| a.max((u - v).abs()));
+            d / y.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+        };
+        let (dq, dt) = (rel(ctrl.qdd(), qdd.as_slice()), rel(&tau, tau_hand.as_slice()));
+        println!("{}: resolved acceleration vs dense DLS law: rel |Δq̈| {dq:.1e}, |Δτ| {dt:.1e}", model.name());
+        assert!(dq < 1e-12 && dt < 1e-12, "{}: {dq:e} {dt:e}", model.name());
+    }
+}
+
 #[test]
 fn computed_torque_friction_compensation_cancels_plant_friction() {
     // Plant with joint friction; the controller's model knows it.

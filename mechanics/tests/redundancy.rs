@@ -13,15 +13,19 @@ use std::cell::Cell;
 use common::Rng;
 use mechanics::chain::builtins::{self, PANDA_QR};
 use mechanics::chain::{Data, Joint, Model, Placement};
+use mechanics::control::{RedundantResolvedAcceleration, ResolvedAcceleration, Weighting};
+use mechanics::dynamics::crba::crba;
+use mechanics::dynamics::rnea::rnea;
 use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
-use mechanics::kinematics::{fk_hand, jacobian};
+use mechanics::kinematics::{fk_hand, jacobian, jacobian_dot};
 use mechanics::redundancy::{
     damped_pinv, joint_centering, joint_limit_barrier, manipulability_gradient, nearest_link_point, null_projector,
-    obstacle_distance_gradient, pinv, task_jacobian, weighted_pinv, JointLimitCriterion, PinvOptions, Pseudoinverse,
-    ResolvedAcceleration, ResolvedRate, Secondary, Weighting,
+    obstacle_distance_gradient, pinv, select_rows, task_jacobian, weighted_pinv, JointLimitCriterion, PinvOptions,
+    Pseudoinverse, ResolvedRate, Secondary, SecondaryState,
 };
-use mechanics::transforms::Transform;
-use nalgebra::{DMatrix, SMatrix, SVector, Vector3};
+use mechanics::trajectory::HandReference;
+use mechanics::transforms::{pose_error, rot_z, Transform};
+use nalgebra::{DMatrix, SMatrix, SVector, Vector3, Vector6};
 
 // ---------------------------------------------------------------------------
 // A counting allocator (per thread) to prove the ticks allocate nothing.
@@ -558,7 +562,7 @@ fn obstacle_objective_raises_minimum_clearance() {
 fn resolved_acceleration_tracks_panda_task_on_analytic_dynamics() {
     let m = builtins::panda();
     for weighting in [Weighting::Identity, Weighting::Inertia] {
-        let mut ra = ResolvedAcceleration::<6, 7>::new(&m, POSE, 400.0, 40.0, 10.0)
+        let mut ra = RedundantResolvedAcceleration::<6, 7>::redundant(m.clone(), POSE, 400.0, 40.0, 10.0)
             .unwrap()
             .with_weighting(weighting)
             .with_secondary(Secondary::none().with_joint_limits(20.0, JointLimitCriterion::Centering));
@@ -583,17 +587,20 @@ fn resolved_acceleration_tracks_panda_task_on_analytic_dynamics() {
             let off = Vector3::new(0.0, r * sn, r * (1.0 - cs));
             let vel = Vector3::new(0.0, r * dphi * cs, r * dphi * sn);
             let acc = Vector3::new(0.0, r * (ddphi * cs - dphi * dphi * sn), r * (ddphi * sn + dphi * dphi * cs));
-            let desired = Transform::new(start.rot, start.pos + off);
-            let xd = SVector::<f64, 6>::from([vel.x, vel.y, vel.z, 0.0, 0.0, 0.0]);
-            let xdd = SVector::<f64, 6>::from([acc.x, acc.y, acc.z, 0.0, 0.0, 0.0]);
-            let out = ra.tick(&m, &q, &qd, &desired, &xd, &xdd).unwrap();
+            let reference = HandReference {
+                position: start.pos + off,
+                rotation: start.rot,
+                velocity: Vector6::new(vel.x, vel.y, vel.z, 0.0, 0.0, 0.0),
+                acceleration: Vector6::new(acc.x, acc.y, acc.z, 0.0, 0.0, 0.0),
+            };
+            let mut tau = vec![0.0; 7];
+            ra.tick(&q, &qd, &reference, &mut tau).unwrap();
             if k > 0 {
-                max_err = max_err.max(out.task_error.fixed_rows::<3>(0).norm());
+                max_err = max_err.max(ra.task_error().fixed_rows::<3>(0).norm());
             }
             // τ realises q̈: M q̈ + h + g = τ, checked through forward dynamics.
-            let tau: Vec<f64> = out.tau.iter().copied().collect();
             forward_dynamics(&m, &mut fd_data, &mut fd_work, &q, &qd, &tau, &mut qdd).unwrap();
-            for (a, b) in qdd.iter().zip(out.qdd.iter()) {
+            for (a, b) in qdd.iter().zip(ra.qdd()) {
                 assert!((a - b).abs() <= 1e-7 * (1.0 + b.abs()));
             }
             // Semi-implicit Euler.
@@ -605,6 +612,159 @@ fn resolved_acceleration_tracks_panda_task_on_analytic_dynamics() {
         eprintln!("panda resolved acceleration ({weighting:?}): max position error {max_err:.2e} m");
         assert!(max_err <= 1e-3);
     }
+}
+
+/// The §8.2 law written out from the §8.1 primitives (pseudo-inverse,
+/// projector, secondary objectives, RNEA), as `redundancy::ResolvedAcceleration`
+/// computed it before the law became one: (q̈, τ) at (q, q̇).
+#[allow(clippy::too_many_arguments)]
+fn section_8_2_by_hand<const M: usize, const N: usize>(
+    m: &Model,
+    rows: [usize; M],
+    (kp, kd, kv): (f64, f64, f64),
+    secondary: Secondary,
+    weighting: Weighting,
+    q: &[f64],
+    qd: &[f64],
+    r: &HandReference,
+) -> (SVector<f64, N>, Vec<f64>) {
+    let mut data = Data::new(m);
+    let jdqd = select_rows(&jacobian_dot(m, &mut data, q, qd).unwrap(), &rows);
+    let mut tj = SMatrix::<f64, M, N>::zeros();
+    task_jacobian(&data, &rows, &mut tj);
+    let qd_v = SVector::<f64, N>::from_column_slice(qd);
+    let e = select_rows(&pose_error(&r.pose(), &data.hand), &rows);
+    let ed = select_rows(&r.velocity, &rows) - tj * qd_v;
+    let mut p = Pseudoinverse::<M, N>::default();
+    let mut plain = Pseudoinverse::<M, N>::default();
+    let mut dd = m.make_data();
+    match weighting {
+        Weighting::Identity => {
+            p.compute(&tj);
+        }
+        Weighting::Inertia => {
+            let mut mass = DMatrix::zeros(N, N);
+            crba(m, &mut dd, q, &mut mass).unwrap();
+            p.compute_weighted(&tj, &SMatrix::<f64, N, N>::from_fn(|i, j| mass[(i, j)])).unwrap();
+            plain.compute_pinv(&tj);
+        }
+    }
+    let mut state = SecondaryState::<N>::default();
+    let svd = if weighting == Weighting::Inertia { &plain } else { &p };
+    secondary.evaluate(m, &data, q, &rows, svd, &mut state);
+    let xref = select_rows(&r.acceleration, &rows) + ed * kd + e * kp - jdqd;
+    let z = state.z - qd_v * kv;
+    let qdd = p.pinv * xref + p.null_projector * z;
+    let mut tau = vec![0.0; N];
+    rnea(m, &mut dd, q, qd, qdd.as_slice(), &mut tau).unwrap();
+    (qdd, tau)
+}
+
+/// The one resolved-acceleration law, configured with the SVD inverse and
+/// secondary objectives, gives the §8.2 q̈ and τ of the primitives on sample
+/// states of the Panda (6-D pose) and planar_rrr (2-D position), plain and
+/// inertia-weighted, with every objective: equal to the last bit.
+#[test]
+fn unified_law_gives_the_section_8_2_acceleration_on_sample_states() {
+    let panda = builtins::panda();
+    let qd7 = [0.1, -0.2, 0.3, 0.05, -0.1, 0.2, 0.4];
+    let start = fk_hand(&panda, &PANDA_QR).unwrap();
+    let r7 = HandReference {
+        position: start.pos + Vector3::new(0.01, -0.02, 0.005),
+        rotation: start.rot * rot_z(0.05),
+        velocity: Vector6::new(0.1, 0.05, -0.02, 0.1, -0.2, 0.3),
+        acceleration: Vector6::new(-0.3, 0.2, 0.1, 0.5, 0.1, -0.2),
+    };
+    let all = Secondary::none()
+        .with_joint_limits(20.0, JointLimitCriterion::Barrier)
+        .with_manipulability(50.0)
+        .with_obstacle(Vector3::new(0.4, 0.1, 0.5), 30.0);
+    let gains = (400.0, 40.0, 10.0);
+    let mut worst = 0.0f64;
+    for weighting in [Weighting::Identity, Weighting::Inertia] {
+        for secondary in [Secondary::none(), all] {
+            let (qdd, tau) = section_8_2_by_hand::<6, 7>(&panda, POSE, gains, secondary, weighting, &PANDA_QR, &qd7, &r7);
+            let mut law = RedundantResolvedAcceleration::<6, 7>::redundant(panda.clone(), POSE, gains.0, gains.1, gains.2)
+                .unwrap()
+                .with_weighting(weighting)
+                .with_secondary(secondary);
+            let mut t = vec![0.0; 7];
+            law.tick(&PANDA_QR, &qd7, &r7, &mut t).unwrap();
+            for i in 0..7 {
+                worst = worst.max((law.qdd()[i] - qdd[i]).abs()).max((t[i] - tau[i]).abs());
+            }
+            assert!(qdd.norm() > 1.0, "a sample state with a real acceleration");
+        }
+    }
+    let rrr = builtins::planar_rrr();
+    let q3 = [0.3, 0.5, 2.0];
+    let qd3 = [0.2, -0.4, 0.7];
+    let s3 = fk_hand(&rrr, &q3).unwrap();
+    let r3 = HandReference {
+        position: s3.pos + Vector3::new(0.01, -0.02, 0.0),
+        rotation: s3.rot,
+        velocity: Vector6::new(0.1, 0.05, 0.0, 0.0, 0.0, 0.0),
+        acceleration: Vector6::new(-0.3, 0.2, 0.0, 0.0, 0.0, 0.0),
+    };
+    let sec3 = Secondary::none().with_manipulability(20.0).with_obstacle(Vector3::new(0.32, -0.06, 0.0), 40.0);
+    let (qdd, tau) = section_8_2_by_hand::<2, 3>(&rrr, PLANAR, gains, sec3, Weighting::Identity, &q3, &qd3, &r3);
+    let mut law = RedundantResolvedAcceleration::<2, 3>::redundant(rrr.clone(), PLANAR, gains.0, gains.1, gains.2)
+        .unwrap()
+        .with_secondary(sec3);
+    let mut t = vec![0.0; 3];
+    law.tick(&q3, &qd3, &r3, &mut t).unwrap();
+    for i in 0..3 {
+        worst = worst.max((law.qdd()[i] - qdd[i]).abs()).max((t[i] - tau[i]).abs());
+    }
+    eprintln!("unified law vs §8.2 by hand: max |Δq̈|, |Δτ| = {worst:e}");
+    assert_eq!(worst, 0.0, "the unified law must compute the same numbers");
+}
+
+/// One law, two inverses: on a redundant arm at a well-conditioned pose the
+/// damped-least-squares inverse with λ = 0 and the undamped SVD inverse are
+/// both J⁺ = Jᵀ(JJᵀ)⁻¹ with the projector I − J⁺J, so the same gains and
+/// null-space damping give the same q̈ and τ (to round-off); a damped λ moves
+/// q̈ by O(λ²/σ²).
+#[test]
+fn damped_least_squares_and_svd_inverses_agree_where_the_math_does() {
+    use mechanics::control::{DampedLeastSquares, NullDamping, Objectives, SvdInverse, TaskSpace};
+    let panda = builtins::panda();
+    let qd7 = [0.1, -0.2, 0.3, 0.05, -0.1, 0.2, 0.4];
+    let start = fk_hand(&panda, &PANDA_QR).unwrap();
+    let r = HandReference {
+        position: start.pos + Vector3::new(0.01, -0.02, 0.005),
+        rotation: start.rot * rot_z(0.05),
+        velocity: Vector6::new(0.1, 0.05, -0.02, 0.1, -0.2, 0.3),
+        acceleration: Vector6::new(-0.3, 0.2, 0.1, 0.5, 0.1, -0.2),
+    };
+    let (kp, kv) = (Vector6::repeat(400.0), Vector6::repeat(40.0));
+    let run = |lambda: f64| {
+        let mut dls = ResolvedAcceleration::with_parts(panda.clone(), TaskSpace::pose(), kp, kv, DampedLeastSquares::new(lambda).unwrap(), NullDamping { k: 10.0 }).unwrap();
+        let mut t = vec![0.0; 7];
+        dls.tick(&PANDA_QR, &qd7, &r, &mut t).unwrap();
+        (dls.qdd().to_vec(), t)
+    };
+    let mut svd = ResolvedAcceleration::with_parts(
+        panda.clone(),
+        TaskSpace::pose(),
+        kp,
+        kv,
+        SvdInverse::<6, 7>::new(PinvOptions::undamped()),
+        Objectives::<6, 7>::new(Secondary::none(), 10.0).unwrap(),
+    )
+    .unwrap();
+    let mut t_svd = vec![0.0; 7];
+    svd.tick(&PANDA_QR, &qd7, &r, &mut t_svd).unwrap();
+    let (qdd0, t0) = run(0.0);
+    let (qdd4, _) = run(1e-4);
+    let scale = svd.qdd().iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let d0 = qdd0.iter().zip(svd.qdd()).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / scale;
+    let dt = t0.iter().zip(&t_svd).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / t_svd.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let d4 = qdd4.iter().zip(svd.qdd()).fold(0.0f64, |a, (x, y)| a.max((x - y).abs())) / scale;
+    let sigma_min = svd.inverse.pinv.report.sigma_min;
+    eprintln!("DLS λ = 0 vs SVD: max rel |Δq̈| {d0:.2e}, |Δτ| {dt:.2e}; λ = 1e-4: {d4:.2e} (σ_min = {sigma_min:.3})");
+    assert!(d0 < 1e-11 && dt < 1e-11, "λ = 0: {d0:e}, {dt:e}");
+    assert!(d4 > d0 && d4 < 10.0 * 1e-8 / (sigma_min * sigma_min), "λ = 1e-4: {d4:e}");
 }
 
 // ---------------------------------------------------------------------------
@@ -619,20 +779,24 @@ fn control_ticks_allocate_nothing() {
         .with_manipulability(1.0)
         .with_obstacle(Vector3::new(0.4, 0.0, 0.5), 1.0);
     let mut rr = ResolvedRate::<6, 7>::new(&m, POSE, 20.0).unwrap().with_secondary(sec);
-    let mut ra = ResolvedAcceleration::<6, 7>::new(&m, POSE, 100.0, 20.0, 5.0).unwrap().with_secondary(sec);
-    let mut ri =
-        ResolvedAcceleration::<6, 7>::new(&m, POSE, 100.0, 20.0, 5.0).unwrap().with_weighting(Weighting::Inertia);
+    let mut ra = RedundantResolvedAcceleration::<6, 7>::redundant(m.clone(), POSE, 100.0, 20.0, 5.0).unwrap().with_secondary(sec);
+    let mut ri = RedundantResolvedAcceleration::<6, 7>::redundant(m.clone(), POSE, 100.0, 20.0, 5.0)
+        .unwrap()
+        .with_weighting(Weighting::Inertia)
+        .with_secondary(sec);
     let q = PANDA_QR;
     let qd = [0.1; 7];
     let target = fk_hand(&m, &q).unwrap();
+    let hold = HandReference::hold(&target);
     let zero = SVector::<f64, 6>::zeros();
+    let mut tau = [0.0; 7];
     let mut p = Pseudoinverse::<6, 7>::default();
     let j = task_jac::<6, 7>(&m, &q, &POSE);
     let before = allocations();
     for _ in 0..10 {
         rr.tick(&m, &q, &target, &zero).unwrap();
-        ra.tick(&m, &q, &qd, &target, &zero, &zero).unwrap();
-        ri.tick(&m, &q, &qd, &target, &zero, &zero).unwrap();
+        ra.tick(&q, &qd, &hold, &mut tau).unwrap();
+        ri.tick(&q, &qd, &hold, &mut tau).unwrap();
         p.compute(&j);
     }
     assert_eq!(allocations() - before, 0, "a redundancy tick allocated");
@@ -646,4 +810,9 @@ fn workspaces_reject_mismatched_sizes() {
     assert!(ResolvedRate::<2, 7>::new(&m, [0, 6], 1.0).is_err());
     let mut rr = ResolvedRate::<6, 7>::new(&m, POSE, 1.0).unwrap();
     assert!(rr.tick(&m, &[0.0; 6], &Transform::identity(), &SVector::zeros()).is_err());
+    assert!(RedundantResolvedAcceleration::<6, 6>::redundant(m.clone(), [0, 1, 2, 3, 4, 5], 1.0, 1.0, 1.0).is_err());
+    assert!(RedundantResolvedAcceleration::<2, 7>::redundant(m.clone(), [1, 0], 1.0, 1.0, 1.0).is_err());
+    assert!(RedundantResolvedAcceleration::<2, 7>::redundant(m.clone(), [0, 1], -1.0, 1.0, 1.0).is_err());
+    let mut ra = RedundantResolvedAcceleration::<6, 7>::redundant(m.clone(), POSE, 1.0, 1.0, 1.0).unwrap();
+    assert!(ra.tick(&[0.0; 6], &[0.0; 7], &HandReference::default(), &mut [0.0; 7]).is_err());
 }

@@ -9,8 +9,10 @@
 //! blend), the variants to compare and their objective gains, the simulation
 //! settings and the checks (see `scenes/catalog/planar_rrr_redundancy.toml`).
 //!
-//! Every variant runs the same §8.2 resolved-acceleration law of
-//! [`mechanics::redundancy::ResolvedAcceleration`]:
+//! Every variant runs the same §8.2 resolved-acceleration law, the one of
+//! `mechanics/src/control/resolved_acceleration.rs` with the SVD
+//! pseudo-inverse and secondary objectives plugged in
+//! ([`mechanics::control::RedundantResolvedAcceleration`]):
 //! q̈ = J⁺(ẍ_d + K_d ė + K_p e − J̇q̇) + (I − J⁺J)(z − k_v q̇),
 //! τ = M(q)q̈ + h + g (RNEA), applied to the simulated arm; only the
 //! null-space term z = k ∇H differs ([`Variant`]):
@@ -41,9 +43,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{builtins, Model};
-use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, ResolvedAcceleration, Secondary};
+use mechanics::control::RedundantResolvedAcceleration;
+use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
+use mechanics::trajectory::HandReference;
 use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
-use nalgebra::{Isometry3, Point3, SVector, Unit, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, Unit, Vector3, Vector6};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
 use serde::{Deserialize, Serialize};
@@ -731,7 +735,7 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     /// The variant.
     pub variant: Variant,
     /// The §8.2 law with the variant's secondary objectives.
-    pub controller: ResolvedAcceleration<M, N>,
+    pub controller: RedundantResolvedAcceleration<M, N>,
     /// The hand task.
     pub path: TaskPath,
     /// Task rows of [v; ω].
@@ -744,6 +748,8 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub figures: VariantFigures,
     /// The torque of the last tick [N·m].
     pub tau: [f64; N],
+    /// The hand reference of the last tick (Σ0).
+    pub reference: HandReference,
     err_sum2: f64,
 }
 
@@ -753,7 +759,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
     pub fn new(scene: &RedundancyScene, model: &Model, rows: [usize; M], variant: Variant, ticks: usize) -> Result<Self, SceneError> {
         let model_err = |source| SceneError::Model { scene: scene.name.clone(), source };
         let r = &scene.redundancy;
-        let controller = ResolvedAcceleration::<M, N>::new(model, rows, r.kp, r.kd, r.null_damping)
+        let controller = RedundantResolvedAcceleration::<M, N>::redundant(model.clone(), rows, r.kp, r.kd, r.null_damping)
             .map_err(model_err)?
             .with_secondary(scene.secondary(variant))
             .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
@@ -782,26 +788,26 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
             min_obstacle_distance: obstacle.map(|_| f64::INFINITY),
             effort: 0.0,
         };
-        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], err_sum2: 0.0 })
+        let reference = HandReference::default();
+        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, err_sum2: 0.0 })
     }
 
     /// One tick at time `t` \[s\] from the sensed state (q, q̇): the torque τ
     /// (also in `self.tau`, to apply over [t, t + dt)) and a logged row of
     /// figures of that state. Allocation-free while within the reserved rows.
     pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
-        let rows = self.rows;
         let (desired, xd6, xdd6) = self.path.sample(t);
-        let xd = SVector::<f64, M>::from_fn(|i, _| xd6[rows[i]]);
-        let xdd = SVector::<f64, M>::from_fn(|i, _| xdd6[rows[i]]);
-        let out = self.controller.tick(model, q, qd, &desired, &xd, &xdd)?;
-        self.tau.copy_from_slice(out.tau.as_slice());
+        self.reference = HandReference { position: desired.pos, rotation: desired.rot, velocity: xd6, acceleration: xdd6 };
+        self.controller.tick(q, qd, &self.reference, &mut self.tau)?;
         let ctrl = &self.controller;
+        let kin = ctrl.control_model().kinematics();
+        let objectives = &ctrl.null_space.state;
         let (log, fig) = (&mut self.log, &mut self.figures);
         let six = M == 6;
-        let e = pose_error(&desired, &ctrl.data.hand);
+        let e = pose_error(&desired, &kin.hand);
         let hand_err = if six { e.fixed_rows::<3>(0).norm() } else { (e.x * e.x + e.y * e.y).sqrt() };
         let (margin, joint) = joint_margin(model, q);
-        let w = ctrl.secondary_state.manipulability;
+        let w = objectives.manipulability;
         log.t.push(t);
         log.margin.push(margin);
         log.manipulability.push(w);
@@ -812,9 +818,9 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
             fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
         }
         if let Some(p) = self.obstacle {
-            let d = match ctrl.secondary_state.obstacle {
+            let d = match objectives.obstacle {
                 Some(lp) => lp.distance,
-                None => nearest_link_point(model, &ctrl.data, &p).distance,
+                None => nearest_link_point(model, kin, &p).distance,
             };
             log.obstacle.push(d);
             fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));

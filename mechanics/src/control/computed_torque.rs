@@ -1,20 +1,17 @@
 //! §9 (c) dynamic control from the equation of motion: a linearisation
 //! compensator (M̂, ĥ, ĝ and friction τ̂_f of the controller's own model) plus
 //! a servo compensator, in joint space ([`JointComputedTorque`], and the
-//! generic legacy [`ComputedTorque`]) and in task space (resolved
-//! acceleration with J̇ q̇, [`ResolvedAcceleration`]).
+//! generic legacy [`ComputedTorque`]); in task space it is the resolved
+//! acceleration law of `control/resolved_acceleration.rs`
+//! ([`super::ResolvedAcceleration`]).
 
-use nalgebra::{DMatrix, DVector, Vector6};
+use nalgebra::{DMatrix, DVector};
 
-use super::{
-    check_joint_gains, check_out, check_task_gains, task_param, task_values, CommandKind, ControlError,
-    ControlModel, Controller, Param, Reference, SensedState, TaskSpace,
-};
+use super::{check_joint_gains, check_out, CommandKind, ControlError, ControlModel, Controller, Param, Reference, SensedState};
 use crate::chain::Model;
 use crate::dynamics::Dynamics;
 use crate::error::ModelError;
 use crate::trajectory::JointReference;
-use crate::transforms::pose_error;
 
 /// §9 (c) computed-torque control in joint space: linearisation compensator
 /// plus servo compensator,
@@ -193,98 +190,6 @@ impl Controller for JointComputedTorque {
             };
             *o = t;
         }
-        Ok(())
-    }
-}
-
-/// §9 (c) computed torque in task space (resolved acceleration control):
-/// the servo compensator acts on the hand,
-///
-/// ẍ* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e,  e = [p_d − p; rotation_vector(R_d Rᵀ)],
-/// q̈* = J⁺ (ẍ* − J̇ q̇)  (damped pseudo-inverse over the task rows),
-/// τ = M̂(q) q̈* + ĥ(q, q̇) + ĝ(q) + τ̂_f(q̇),
-///
-/// so that with an exact model ë + K_v ė + K_p e = 0 in every task row. For
-/// m < n a null-space term (I − J⁺J)(−k_null q̇) damps self-motion. Reads
-/// `reference.hand`; outputs torques. Task gains are `Vector6` diagonals
-/// ([`TaskSpace`] conventions).
-#[derive(Debug, Clone)]
-pub struct ResolvedAcceleration {
-    /// Task position gains K_p [1/s²].
-    pub kp: Vector6<f64>,
-    /// Task velocity gains K_v [1/s].
-    pub kv: Vector6<f64>,
-    /// Null-space velocity damping k_null [1/s] (only when m < n).
-    pub k_null: f64,
-    /// Damping λ of the pseudo-inverse \[m\] (small: 1e-4 by default).
-    pub lambda: f64,
-    /// Friction compensation at the sensed q̇.
-    pub friction_compensation: bool,
-    task: TaskSpace,
-    cm: ControlModel,
-}
-
-impl ResolvedAcceleration {
-    /// Task gains (finite, ≥ 0) on the rows of `task`.
-    pub fn new(model: Model, task: TaskSpace, kp: Vector6<f64>, kv: Vector6<f64>) -> Result<Self, ModelError> {
-        check_task_gains("kp", &kp)?;
-        check_task_gains("kv", &kv)?;
-        Ok(ResolvedAcceleration { kp, kv, k_null: 10.0, lambda: 1e-4, friction_compensation: false, task, cm: ControlModel::new(model) })
-    }
-
-    /// Critically damped task error dynamics of natural frequency ω [rad/s].
-    pub fn critically_damped(model: Model, task: TaskSpace, omega: f64) -> Result<Self, ModelError> {
-        crate::error::positive("omega", omega)?;
-        Self::new(model, task, Vector6::repeat(omega * omega), Vector6::repeat(2.0 * omega))
-    }
-
-    /// The task rows.
-    pub fn task(&self) -> &TaskSpace {
-        &self.task
-    }
-}
-
-impl Controller for ResolvedAcceleration {
-    fn name(&self) -> &'static str {
-        "resolved_acceleration"
-    }
-
-    fn params(&self) -> Vec<Param> {
-        vec![
-            task_param(&self.task),
-            Param { name: "kp", values: task_values(&self.task, &self.kp), unit: "1/s²" },
-            Param { name: "kv", values: task_values(&self.task, &self.kv), unit: "1/s" },
-            Param::new("k_null", &[self.k_null], "1/s"),
-            Param::new("lambda", &[self.lambda], "m"),
-            Param::new("friction_compensation", &[self.friction_compensation as u8 as f64], "bool"),
-        ]
-    }
-
-    fn command_kind(&self) -> CommandKind {
-        CommandKind::Torque
-    }
-
-    fn dof(&self) -> usize {
-        self.cm.dof()
-    }
-
-    fn reset(&mut self) {}
-
-    fn update(&mut self, _dt: f64, s: &SensedState, r: &Reference, out: &mut [f64]) -> Result<(), ControlError> {
-        let n = self.cm.dof();
-        s.check(n)?;
-        check_out(n, out)?;
-        let jdqd = self.cm.jacobian_dot(&s.q, &s.qd)?;
-        let e = pose_error(&r.hand.pose(), &self.cm.kinematics().hand);
-        let xd = self.cm.hand_velocity(&s.qd);
-        let h = &r.hand;
-        let mut b = Vector6::zeros();
-        for k in 0..6 {
-            b[k] = h.acceleration[k] + self.kv[k] * (h.velocity[k] - xd[k]) + self.kp[k] * e[k] - jdqd[k];
-        }
-        self.cm.resolve(&self.task, &b, self.lambda, self.k_null, &s.qd)?;
-        self.cm.mass_and_bias(&s.q, &s.qd)?;
-        apply_inverse_dynamics(&self.cm, self.friction_compensation, &s.qd, out);
         Ok(())
     }
 }

@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | (a) | [`IkJointPd`] | IK of the hand reference, then joint PD (or a position/velocity command) |
 //! | (b) | [`RestoringForce`] | τ = Jᵀ Kp (x_d − x) − Kv q̇ + ĝ(q) |
-//! | (c) | [`JointComputedTorque`], [`ResolvedAcceleration`] (and the legacy [`ComputedTorque`]) | τ = M̂ (q̈_d + Kv ė + Kp e) + ĥ + ĝ + τ̂_f; task space with q̈* = J⁺(ẍ* − J̇ q̇) |
+//! | (c) | [`JointComputedTorque`], [`ResolvedAcceleration`] (and the legacy [`ComputedTorque`]) | τ = M̂ (q̈_d + Kv ė + Kp e) + ĥ + ĝ + τ̂_f; task space with q̈* = J⁺(ẍ* − J̇ q̇) + (I − J⁺J) z, J⁺ and z pluggable (§8.2) |
 //! | (d) | [`ForceControl`] | τ = Jᵀ (F_d + Kf (F_d − F) + Ki ∫(F_d − F)) − Jᵀ Dx ẋ − Kv q̇ + ĝ(q) |
 //! | (e) | [`HybridControl`] | selection S in a task frame: position rows by resolved acceleration, force rows by PI force feedback |
 //! | (f) | [`ImpedanceControl`] | EoM + force sensor: Md (ẍ − ẍ_d) + Dd (ẋ − ẋ_d) + Kd (x − x_d) = −F |
@@ -64,14 +64,19 @@ mod hybrid;
 mod impedance;
 mod joint_pd;
 pub mod metrics;
+mod resolved_acceleration;
 mod restoring_force;
 mod stiffness;
 
-pub use computed_torque::{ComputedTorque, FrictionCompensation, JointComputedTorque, ResolvedAcceleration};
+pub use computed_torque::{ComputedTorque, FrictionCompensation, JointComputedTorque};
 pub use force::{ForceControl, ForceGains, DEFAULT_CONTACT_THRESHOLD};
 pub use hybrid::{HybridControl, HybridGains};
 pub use impedance::{ImpedanceControl, ImpedanceGains};
 pub use joint_pd::{IkJointPd, JointSource};
+pub use resolved_acceleration::{
+    DampedLeastSquares, NullDamping, NullSpaceTerm, Objectives, RedundantResolvedAcceleration, ResolvedAcceleration,
+    SvdInverse, TaskInverse, Weighting,
+};
 pub use restoring_force::RestoringForce;
 pub use stiffness::StiffnessControl;
 
@@ -319,7 +324,7 @@ impl ControlModel {
             bias: DVector::zeros(n),
             g: vec![0.0; n],
             qdd: vec![0.0; n],
-            solver: TaskSolver::new(n),
+            solver: TaskSolver::new(),
             model,
         }
     }
@@ -356,6 +361,11 @@ impl ControlModel {
     /// J and J̇ at (q, q̇); returns J̇ q̇ (Σ0, [m/s²; rad/s²]).
     pub(crate) fn jacobian_dot(&mut self, q: &[f64], qd: &[f64]) -> Result<Vector6<f64>, ModelError> {
         crate::kinematics::jacobian_dot(&self.model, &mut self.kin, q, qd)
+    }
+
+    /// M̂(q) into `self.m` (CRBA).
+    pub(crate) fn mass(&mut self, q: &[f64]) -> Result<(), ModelError> {
+        crate::dynamics::crba::crba(&self.model, &mut self.dynd, q, &mut self.m)
     }
 
     /// M̂(q) into `self.m` (CRBA) and ĥ + ĝ into `self.bias` (RNEA, q̈ = 0).
@@ -428,19 +438,106 @@ pub(crate) fn add_jt(j: &Matrix6xX<f64>, task: &TaskSpace, f: &Vector6<f64>, tau
     }
 }
 
-/// Buffers of the damped pseudo-inverse over a row selection.
+/// §8.2 the null-space joint motion z that a task-space solve adds through
+/// the projector, q̈ = J⁺ b + (I − J⁺J) z ([`ResolvedAcceleration`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NullMotion<'a> {
+    /// No null-space term: q̈ = J⁺ b.
+    None,
+    /// z = −k q̇: damping k [1/s] of the self-motion, with the joint velocity q̇.
+    Damping {
+        /// Damping k [1/s].
+        k: f64,
+        /// Joint velocity q̇ [rad/s or m/s], n entries.
+        qd: &'a [f64],
+    },
+    /// A given z (n entries) [rad/s² or m/s²].
+    Vector(&'a [f64]),
+}
+
+/// §9 the damped least-squares inverse over a row selection,
+/// J⁺ = J_sᵀ (J_s J_sᵀ + λ² I)⁻¹ by an in-place Cholesky factorisation of the
+/// m×m matrix (buffers of the largest task, m = 6), with the projector
+/// I − J⁺J built from the same factor. No allocation per call.
 #[derive(Debug, Clone)]
-struct TaskSolver {
+pub(crate) struct TaskSolver {
     a: DMatrix<f64>,
     y: DVector<f64>,
     y2: DVector<f64>,
 }
 
 impl TaskSolver {
-    fn new(_n: usize) -> Self {
+    pub(crate) fn new() -> Self {
         TaskSolver { a: DMatrix::zeros(6, 6), y: DVector::zeros(6), y2: DVector::zeros(6) }
     }
 
+    /// Factors A = J_s J_sᵀ + λ² I (m×m, top-left block of the 6×6 buffer).
+    /// Errors when A is not positive definite (J_s singular and λ = 0).
+    pub(crate) fn factor(&mut self, j: &Matrix6xX<f64>, task: &TaskSpace, lambda: f64) -> Result<(), ModelError> {
+        let rows = task.selected();
+        let m = rows.len();
+        let n = j.ncols();
+        for (a, &ra) in rows.iter().enumerate() {
+            for (c, &rc) in rows.iter().enumerate().take(a + 1) {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += j[(ra, k)] * j[(rc, k)];
+                }
+                self.a[(a, c)] = s;
+            }
+            self.a[(a, a)] += lambda * lambda;
+        }
+        cholesky_factor_block(&mut self.a, m).ok_or(ModelError::Singular("task Jacobian J Jᵀ (singular pose)"))
+    }
+
+    /// out = J⁺ b_s + (I − J⁺J) z with the factor of the last
+    /// [`TaskSolver::factor`] (same `j` and `task`); the null-space term only
+    /// when m < n (for m = n, I − J⁺J vanishes up to the damping).
+    pub(crate) fn solve(&mut self, j: &Matrix6xX<f64>, task: &TaskSpace, b: &Vector6<f64>, null: NullMotion<'_>, out: &mut [f64]) {
+        let rows = task.selected();
+        let m = rows.len();
+        let n = j.ncols();
+        for (a, &ra) in rows.iter().enumerate() {
+            self.y[a] = b[ra];
+        }
+        cholesky_solve_block(&self.a, m, &mut self.y);
+        let z = match null {
+            NullMotion::Damping { k, qd } if k != 0.0 && m < n => Some(qd),
+            NullMotion::Vector(z) if m < n => Some(z),
+            _ => None,
+        };
+        if let Some(z) = z {
+            // y2 = (J Jᵀ)⁻¹ J z for the projection J⁺ J z (z = q̇ for damping).
+            for (a, &ra) in rows.iter().enumerate() {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += j[(ra, k)] * z[k];
+                }
+                self.y2[a] = s;
+            }
+            cholesky_solve_block(&self.a, m, &mut self.y2);
+        }
+        for (k, o) in out.iter_mut().enumerate().take(n) {
+            let mut s = 0.0;
+            for (a, &ra) in rows.iter().enumerate() {
+                s += j[(ra, k)] * self.y[a];
+            }
+            if let Some(z) = z {
+                let mut p = 0.0;
+                for (a, &ra) in rows.iter().enumerate() {
+                    p += j[(ra, k)] * self.y2[a];
+                }
+                match null {
+                    // (I − J⁺J)(−k q̇) = −k (q̇ − J⁺J q̇).
+                    NullMotion::Damping { k: k_null, .. } => s -= k_null * (z[k] - p),
+                    _ => s += z[k] - p,
+                }
+            }
+            *o = s;
+        }
+    }
+
+    /// [`TaskSolver::factor`] then [`TaskSolver::solve`] with z = −k_null q̇.
     #[allow(clippy::too_many_arguments)]
     fn resolve(
         &mut self,
@@ -452,49 +549,8 @@ impl TaskSolver {
         qd: &[f64],
         out: &mut [f64],
     ) -> Result<(), ModelError> {
-        let rows = task.selected();
-        let m = rows.len();
-        let n = j.ncols();
-        // A = J_s J_sᵀ + λ² I (m×m, in the top-left block of the 6×6 buffer).
-        for (a, &ra) in rows.iter().enumerate() {
-            for (c, &rc) in rows.iter().enumerate().take(a + 1) {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += j[(ra, k)] * j[(rc, k)];
-                }
-                self.a[(a, c)] = s;
-            }
-            self.a[(a, a)] += lambda * lambda;
-            self.y[a] = b[ra];
-        }
-        cholesky_factor_block(&mut self.a, m).ok_or(ModelError::Singular("task Jacobian J Jᵀ (singular pose)"))?;
-        cholesky_solve_block(&self.a, m, &mut self.y);
-        let null = k_null != 0.0 && m < n;
-        if null {
-            // y2 = (J Jᵀ)⁻¹ J q̇ for the projection J⁺ J q̇.
-            for (a, &ra) in rows.iter().enumerate() {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += j[(ra, k)] * qd[k];
-                }
-                self.y2[a] = s;
-            }
-            cholesky_solve_block(&self.a, m, &mut self.y2);
-        }
-        for (k, o) in out.iter_mut().enumerate().take(n) {
-            let mut s = 0.0;
-            for (a, &ra) in rows.iter().enumerate() {
-                s += j[(ra, k)] * self.y[a];
-            }
-            if null {
-                let mut p = 0.0;
-                for (a, &ra) in rows.iter().enumerate() {
-                    p += j[(ra, k)] * self.y2[a];
-                }
-                s -= k_null * (qd[k] - p);
-            }
-            *o = s;
-        }
+        self.factor(j, task, lambda)?;
+        self.solve(j, task, b, NullMotion::Damping { k: k_null, qd }, out);
         Ok(())
     }
 }
