@@ -202,3 +202,20 @@ fn joint_limit_variant_without_limits_is_refused() {
     let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
     assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "arm.limits"), "{err}");
 }
+
+/// A line's turn is one rotation about a fixed axis the short way
+/// (`mechanics::trajectory::HandPath::line_to`): a rotation vector of π rad
+/// or more is refused, naming the field.
+#[test]
+fn line_rotation_of_pi_or_more_is_refused_naming_the_field() {
+    let text = std::fs::read_to_string(catalog_path("panda_redundancy.toml"))
+        .unwrap()
+        .replace("rotation = [0.0, 0.0, -2.2]", "rotation = [0.0, 0.0, -3.5]");
+    let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
+    match &err {
+        SceneError::Invalid { field, .. } => assert_eq!(field, "task.rotation"),
+        e => panic!("expected Invalid, got {e}"),
+    }
+    let ok = std::fs::read_to_string(catalog_path("panda_redundancy.toml")).unwrap();
+    assert!(RedundancyScene::parse(&ok, Path::new("ok.toml")).is_ok());
+}

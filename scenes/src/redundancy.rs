@@ -6,7 +6,8 @@
 //! (`planar_rrr` on the 2-D hand position, SPEC §8 "3-DOF planar arm on a 2-D
 //! task"; `panda` on the 6-D hand pose, "7-DOF arm on a 6-D task"), the hand
 //! task (a line, optionally with a rotation, or a circle, timed by a quintic
-//! blend), the variants to compare and their objective gains, the simulation
+//! blend: a `mechanics::trajectory::HandPath`, [`hand_path`]), the variants
+//! to compare and their objective gains, the simulation
 //! settings and the checks (see `scenes/catalog/planar_rrr_redundancy.toml`).
 //!
 //! Every variant runs the same §8.2 resolved-acceleration law, the one of
@@ -45,9 +46,9 @@ use std::path::{Path, PathBuf};
 use mechanics::chain::{builtins, Model};
 use mechanics::control::RedundantResolvedAcceleration;
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
-use mechanics::trajectory::HandReference;
+use mechanics::trajectory::{HandPath, HandReference, Timing};
 use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
-use nalgebra::{Isometry3, Point3, Unit, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
 use serde::{Deserialize, Serialize};
@@ -157,8 +158,9 @@ fn default_link_radius() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TaskKind {
-    /// Straight line p(s) = p₀ + s Δp with the orientation turned by s·r
-    /// (rotation vector r about base axes), s = quintic(t / move_time).
+    /// Straight line p(s) = p₀ + s Δp with the orientation turned about one
+    /// fixed axis to Rot(r) R₀ (rotation vector r about base axes, |r| < π),
+    /// s = quintic(t / move_time) ([`hand_path`]).
     Line,
     /// One turn about the centre p₀ + c (c = `centre_offset`) in the plane
     /// normal to `normal`, phase 2π·quintic(t / move_time), orientation held.
@@ -173,8 +175,9 @@ pub struct HandTask {
     pub kind: TaskKind,
     /// Line: hand displacement Δp over the move \[m\], Σ0.
     pub displacement: Option<[f64; 3]>,
-    /// Line: orientation change as a rotation vector r \[rad\] about Σ0 axes
-    /// (R_d = Rot(s r) R₀; ignored by planar tasks). Default zero.
+    /// Line: orientation change as a rotation vector r \[rad\] about Σ0 axes,
+    /// |r| < π (R_d turns from R₀ to Rot(r) R₀ about one fixed axis; ignored
+    /// by planar tasks). Default zero.
     pub rotation: Option<[f64; 3]>,
     /// Circle: centre relative to the start hand point \[m\], Σ0.
     pub centre_offset: Option<[f64; 3]>,
@@ -497,6 +500,9 @@ impl RedundancyScene {
                 if t.centre_offset.is_some() || t.normal.is_some() {
                     return Err(self.invalid("task.centre_offset", "set", "only for kind = \"circle\""));
                 }
+                if let Some(r) = t.rotation.filter(|r| Vector3::from(*r).norm() >= std::f64::consts::PI) {
+                    return Err(self.invalid("task.rotation", format!("{r:?}"), "a line turns about one axis the short way: the rotation vector's norm must be < π rad"));
+                }
             }
             TaskKind::Circle => {
                 let c = t.centre_offset.ok_or_else(|| self.invalid("task.centre_offset", "missing", "a circle needs its centre relative to the start hand point [m]"))?;
@@ -594,76 +600,28 @@ impl RedundancyScene {
 // The hand task.
 // ---------------------------------------------------------------------------
 
-/// Quintic blend s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on [0, 1] with ds/dτ, d²s/dτ²
-/// (rest to rest; held at 1 after τ = 1).
-fn quintic(tau: f64) -> (f64, f64, f64) {
-    if tau >= 1.0 {
-        return (1.0, 0.0, 0.0);
-    }
-    let t = tau.max(0.0);
-    let t2 = t * t;
-    (t2 * t * (10.0 - 15.0 * t + 6.0 * t2), 30.0 * t2 * (1.0 - t) * (1.0 - t), 60.0 * t - 180.0 * t2 + 120.0 * t2 * t)
-}
-
-/// The hand task compiled against the start pose: desired pose, twist and
-/// its derivative at any t (Σ0 axes, rows [v; ω]). Allocation-free.
-#[derive(Debug, Clone, Copy)]
-pub struct TaskPath {
-    start: Transform,
-    kind: TaskKind,
-    /// Line Δp or circle centre offset \[m\].
-    vector: Vector3<f64>,
-    /// Line rotation vector \[rad\] or circle unit normal.
-    axis: Vector3<f64>,
-    move_time: f64,
-}
-
-impl TaskPath {
-    /// The task of `task` starting at hand pose `start`.
-    pub fn new(task: &HandTask, start: Transform) -> TaskPath {
-        let (vector, axis) = match task.kind {
-            TaskKind::Line => (
-                Vector3::from(task.displacement.unwrap_or([0.0; 3])),
-                Vector3::from(task.rotation.unwrap_or([0.0; 3])),
-            ),
-            TaskKind::Circle => (
-                Vector3::from(task.centre_offset.unwrap_or([0.0; 3])),
-                Vector3::from(task.normal.unwrap_or([0.0, 0.0, 1.0])).normalize(),
-            ),
-        };
-        TaskPath { start, kind: task.kind, vector, axis, move_time: task.move_time }
-    }
-
-    /// Desired hand pose T_d(t), twist ẋ_d [m/s; rad/s] and its rate ẍ_d.
-    pub fn sample(&self, t: f64) -> (Transform, Vector6<f64>, Vector6<f64>) {
-        let (s, ds, dds) = quintic(t / self.move_time);
-        let (ds, dds) = (ds / self.move_time, dds / (self.move_time * self.move_time));
-        match self.kind {
-            TaskKind::Line => {
-                let p = self.start.pos + self.vector * s;
-                let angle = self.axis.norm();
-                let rot = if angle > 0.0 {
-                    rot_from_angle_axis(&Unit::new_normalize(self.axis), angle * s) * self.start.rot
-                } else {
-                    self.start.rot
-                };
-                let v = self.vector * ds;
-                let w = self.axis * ds;
-                let a = self.vector * dds;
-                let wd = self.axis * dds;
-                (Transform::new(rot, p), Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z), Vector6::new(a.x, a.y, a.z, wd.x, wd.y, wd.z))
-            }
-            TaskKind::Circle => {
-                let tau = std::f64::consts::TAU;
-                let (phi, dphi, ddphi) = (tau * s, tau * ds, tau * dds);
-                let n = Unit::new_unchecked(self.axis);
-                let c = self.start.pos + self.vector;
-                let r = rot_from_angle_axis(&n, phi) * (self.start.pos - c);
-                let nr = self.axis.cross(&r);
-                let v = nr * dphi;
-                let a = nr * ddphi + self.axis.cross(&nr) * (dphi * dphi);
-                (Transform::new(self.start.rot, c + r), Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0), Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0))
-            }
+/// §9 the hand task as a [`HandPath`] from the start hand pose `start` (Σ0):
+/// one rest-to-rest segment of `move_time` on the quintic time scaling
+/// ([`Timing::Quintic`]) — a line to (p₀ + Δp, Rot(r) R₀), turning about one
+/// fixed axis, or one full turn (2π) about p₀ + c right-handedly about
+/// `normal` with the orientation held — then the end pose held. Errors as
+/// [`HandPath::line_to`] and [`HandPath::circle`] (a circle needs a start
+/// point off its axis).
+pub fn hand_path(task: &HandTask, start: &Transform) -> Result<HandPath, mechanics::ModelError> {
+    let path = HandPath::starting_at(start);
+    let timing = Timing::Quintic(task.move_time);
+    match task.kind {
+        TaskKind::Line => {
+            let r = Vector3::from(task.rotation.unwrap_or([0.0; 3]));
+            let angle = r.norm();
+            let rot = if angle > 0.0 { rot_from_angle_axis(&Unit::new_normalize(r), angle) * start.rot } else { start.rot };
+            let p = start.pos + Vector3::from(task.displacement.unwrap_or([0.0; 3]));
+            path.line_to(&Transform::new(rot, p), timing)
+        }
+        TaskKind::Circle => {
+            let centre = start.pos + Vector3::from(task.centre_offset.unwrap_or([0.0; 3]));
+            let normal = Vector3::from(task.normal.unwrap_or([0.0, 0.0, 1.0]));
+            path.circle(centre, normal, std::f64::consts::TAU, timing)
         }
     }
 }
@@ -737,7 +695,7 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     /// The §8.2 law with the variant's secondary objectives.
     pub controller: RedundantResolvedAcceleration<M, N>,
     /// The hand task.
-    pub path: TaskPath,
+    pub path: HandPath,
     /// Task rows of [v; ω].
     pub rows: [usize; M],
     /// Obstacle point, Σ0 \[m\] (distance logged when set).
@@ -763,7 +721,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
             .map_err(model_err)?
             .with_secondary(scene.secondary(variant))
             .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
-        let path = TaskPath::new(&scene.task, model.fkine(&scene.arm.q0).map_err(model_err)?);
+        let path = hand_path(&scene.task, &model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
         let obstacle = r.obstacle.map(Vector3::from);
         let six = M == 6;
         let len = ticks + 1;
@@ -796,8 +754,8 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
     /// (also in `self.tau`, to apply over [t, t + dt)) and a logged row of
     /// figures of that state. Allocation-free while within the reserved rows.
     pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
-        let (desired, xd6, xdd6) = self.path.sample(t);
-        self.reference = HandReference { position: desired.pos, rotation: desired.rot, velocity: xd6, acceleration: xdd6 };
+        self.path.sample_into(t, &mut self.reference);
+        let desired = self.reference.pose();
         self.controller.tick(q, qd, &self.reference, &mut self.tau)?;
         let ctrl = &self.controller;
         let kin = ctrl.control_model().kinematics();
@@ -971,9 +929,14 @@ fn run_redundancy_staged(
             .iter()
             .map(LinkShape::of)
             .collect();
-        let path = TaskPath::new(&scene.task, built.model.fkine(&scene.arm.q0).map_err(|source| SceneError::Model { scene: name.clone(), source })?);
+        let model_err = |source| SceneError::Model { scene: name.clone(), source };
+        let path = hand_path(&scene.task, &built.model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
+        let mut sample = HandReference::default();
         let trail: Vec<Point3<f64>> = (0..=60)
-            .map(|k| Point3::from(path.sample(scene.task.move_time * k as f64 / 60.0).0.pos))
+            .map(|k| {
+                path.sample_into(scene.task.move_time * k as f64 / 60.0, &mut sample);
+                Point3::from(sample.position)
+            })
             .collect();
         let art = FrameArt { spec: &built.spec, shapes: &shapes, planar, trail: &trail, obstacle: scene.redundancy.obstacle, radius: scene.arm.link_radius };
         let (w, h) = (scene.output.width, scene.output.height);
@@ -1288,32 +1251,37 @@ mod tests {
         }
     }
 
-    /// Twist and its rate match central differences of the sampled pose, and
-    /// the path ends where it should (line: start + Δp, Rot(r) R₀; circle: back at the start).
+    /// The task as a trajectory::HandPath: twist and its rate match central
+    /// differences of the sampled pose, and the path ends where it should
+    /// (line: start + Δp, Rot(r) R₀; circle: back at the start), at rest.
     #[test]
-    fn task_path_twist_matches_finite_differences_and_ends_right() {
+    fn hand_path_twist_matches_finite_differences_and_ends_right() {
         let start = Transform::new(rot_from_angle_axis(&Vector3::x_axis(), 0.4), Vector3::new(0.3, 0.2, 0.5));
+        let sample = |path: &HandPath, t: f64| {
+            let mut r = HandReference::default();
+            path.sample_into(t, &mut r);
+            r
+        };
         for kind in [TaskKind::Line, TaskKind::Circle] {
-            let path = TaskPath::new(&task(kind), start);
+            let path = hand_path(&task(kind), &start).unwrap();
             let h = 1e-6;
             for &t in &[0.2, 0.75, 1.3] {
-                let (p_m, v_m, _) = path.sample(t - h);
-                let (_, v_0, a_0) = path.sample(t);
-                let (p_p, v_p, _) = path.sample(t + h);
-                let v_fd = (p_p.pos - p_m.pos) / (2.0 * h);
-                let w_fd = rotation_vector_of(&(p_p.rot * p_m.rot.transpose())) / (2.0 * h);
-                let a_fd = (v_p - v_m) / (2.0 * h);
-                assert!((v_fd - v_0.fixed_rows::<3>(0)).norm() < 1e-6, "{kind:?} v at {t}");
-                assert!((w_fd - v_0.fixed_rows::<3>(3)).norm() < 1e-6, "{kind:?} ω at {t}");
-                assert!((a_fd - a_0).norm() < 1e-4, "{kind:?} a at {t}");
+                let (m, o, p) = (sample(&path, t - h), sample(&path, t), sample(&path, t + h));
+                let v_fd = (p.position - m.position) / (2.0 * h);
+                let w_fd = rotation_vector_of(&(p.rotation * m.rotation.transpose())) / (2.0 * h);
+                let a_fd = (p.velocity - m.velocity) / (2.0 * h);
+                assert!((v_fd - o.velocity.fixed_rows::<3>(0)).norm() < 1e-6, "{kind:?} v at {t}");
+                assert!((w_fd - o.velocity.fixed_rows::<3>(3)).norm() < 1e-6, "{kind:?} ω at {t}");
+                assert!((a_fd - o.acceleration).norm() < 1e-4, "{kind:?} a at {t}");
             }
-            let (end, v_end, _) = path.sample(1.5);
-            assert!(v_end.norm() < 1e-12);
-            let expect = match kind {
-                TaskKind::Line => Vector3::new(0.4, 0.0, 0.55),
-                TaskKind::Circle => start.pos,
+            let end = sample(&path, 1.5);
+            assert!(end.velocity.norm() < 1e-12 && end.acceleration.norm() < 1e-12);
+            let (expect, rot) = match kind {
+                TaskKind::Line => (Vector3::new(0.4, 0.0, 0.55), rot_from_angle_axis(&Unit::new_normalize(Vector3::new(0.0, 0.3, -0.6)), 0.45f64.sqrt()) * start.rot),
+                TaskKind::Circle => (start.pos, start.rot),
             };
-            assert!((end.pos - expect).norm() < 1e-12, "{kind:?} ends at {:?}", end.pos);
+            assert!((end.position - expect).norm() < 1e-12, "{kind:?} ends at {:?}", end.position);
+            assert!((end.rotation - rot).abs().max() < 1e-12, "{kind:?} end orientation");
         }
     }
 
