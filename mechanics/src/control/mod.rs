@@ -439,7 +439,7 @@ pub(crate) fn add_jt(j: &Matrix6xX<f64>, task: &TaskSpace, f: &Vector6<f64>, tau
 }
 
 /// §8.2 the null-space joint motion z that a task-space solve adds through
-/// the projector, q̈ = J⁺ b + (I − J⁺J) z ([`resolved_acceleration`]).
+/// the projector, q̈ = J⁺ b + (I − J⁺J) z ([`ResolvedAcceleration`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NullMotion<'a> {
     /// No null-space term: q̈ = J⁺ b.

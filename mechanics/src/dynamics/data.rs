@@ -153,7 +153,7 @@ pub(crate) struct AbaLink {
 /// (Pinocchio's `Data`): the joint-frame constants compiled from the model
 /// (see the module doc) and every per-call buffer (fixed-size 3-vectors and
 /// 3×3 matrices per link). Make it once with [`DynamicsData::new`] (or
-/// [`Dynamics::make_data`]) **for the model you will call with**, then reuse
+/// [`super::Dynamics::make_data`]) **for the model you will call with**, then reuse
 /// it: RNEA, CRBA, ABA and the Coriolis matrix allocate nothing. Entry checks
 /// compare the degrees of freedom only, so do not share a workspace between
 /// models of the same size.
