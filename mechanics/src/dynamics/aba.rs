@@ -14,9 +14,9 @@
 
 use nalgebra::Vector3;
 
+use super::data::{DynamicsData, ExternalLoads, SpatialInertia};
 use crate::chain::Model;
 use crate::error::ModelError;
-use super::data::{DynamicsData, ExternalLoads, SpatialInertia};
 use crate::transforms::skew;
 
 /// Outer product a bᵀ.

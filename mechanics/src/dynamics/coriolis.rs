@@ -15,9 +15,9 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector6};
 
+use super::data::{DynamicsData, WorldLink};
 use crate::chain::Model;
 use crate::error::ModelError;
-use super::data::{DynamicsData, WorldLink};
 use crate::transforms::skew;
 
 /// 6×6 matrix from 3×3 blocks [[a, b], [c, d]].

@@ -14,9 +14,9 @@
 
 use nalgebra::{DMatrix, Vector3};
 
+use super::data::DynamicsData;
 use crate::chain::Model;
 use crate::error::ModelError;
-use super::data::DynamicsData;
 
 /// §6.4.2 inertia matrix M(q) [kg·m² (revolute–revolute), kg·m, kg] by the
 /// composite-rigid-body algorithm, written into the n×n matrix `m` (symmetric
