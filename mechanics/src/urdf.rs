@@ -132,6 +132,17 @@ pub enum UrdfError {
         /// The missing link.
         link: String,
     },
+    /// Two links or two joints share a name (URDF names must be unique:
+    /// joints refer to links by name, so the tree would be ambiguous).
+    #[error("{what} name `{name}` is used {count} times: URDF {what} names must be unique; rename all but one")]
+    Duplicate {
+        /// `link` or `joint`.
+        what: &'static str,
+        /// The repeated name.
+        name: String,
+        /// How many elements carry it.
+        count: usize,
+    },
     /// Floating, planar or spherical joints are not serial-chain joints here.
     #[error("joint `{joint}` has unsupported type {kind}: use revolute, continuous, prismatic or fixed")]
     UnsupportedJoint {
@@ -400,7 +411,29 @@ fn motion(j: &urdf_rs::Joint, kind: JointKind, q: f64) -> Result<Transform, Urdf
     })
 }
 
+/// The first name that `names` repeats, with its count.
+fn first_duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<(String, usize)> {
+    let mut count: HashMap<&str, usize> = HashMap::new();
+    let mut order = Vec::new();
+    for n in names {
+        let c = count.entry(n).or_insert(0);
+        if *c == 0 {
+            order.push(n);
+        }
+        *c += 1;
+    }
+    order.into_iter().find(|n| count[n] > 1).map(|n| (n.to_string(), count[n]))
+}
+
 fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
+    for (what, dup) in [
+        ("link", first_duplicate(robot.links.iter().map(|l| l.name.as_str()))),
+        ("joint", first_duplicate(robot.joints.iter().map(|j| j.name.as_str()))),
+    ] {
+        if let Some((name, count)) = dup {
+            return Err(UrdfError::Duplicate { what, name, count });
+        }
+    }
     let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     let mut parent_joint: HashMap<&str, Vec<usize>> = HashMap::new();
     let mut child_joints: HashMap<&str, Vec<usize>> = HashMap::new();

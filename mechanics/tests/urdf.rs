@@ -116,6 +116,18 @@ fn branching_trees_without_tip_closed_loops_and_unsupported_joints_are_refused()
     assert!(matches!(from_urdf_str("<robot"), Err(UrdfError::Parse { .. })));
 }
 
+#[test]
+fn duplicate_link_and_joint_names_are_refused() {
+    // Two links named `a`: a HashMap of links would silently keep one of them.
+    let links = robot(&["base", "a", "a"], &[joint("j1", "revolute", "base", "a", 0.0)]);
+    let err = from_urdf_str(&links).unwrap_err();
+    assert!(matches!(err, UrdfError::Duplicate { what: "link", ref name, count: 2 } if name == "a"), "{err:?}");
+    assert!(err.to_string().contains("link name `a` is used 2 times"), "{err}");
+    let joints = robot(&["base", "a", "b"], &[joint("j", "revolute", "base", "a", 0.0), joint("j", "revolute", "a", "b", 0.1)]);
+    let err = from_urdf_str(&joints).unwrap_err();
+    assert!(matches!(err, UrdfError::Duplicate { what: "joint", ref name, count: 2 } if name == "j"), "{err:?}");
+}
+
 /// Binary STL bytes of the given triangles.
 fn stl(tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
     let mut b = vec![0u8; 80];
