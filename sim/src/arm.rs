@@ -636,6 +636,47 @@ impl ArmWorld {
         out
     }
 
+    /// Links (0-based index) whose geometry penetrates a fixed environment
+    /// object in the current state, each with the object's handle and the
+    /// largest penetration depth \[m\] (> `tolerance`); the hand collider is
+    /// not a link here. Uses the links' current poses (call after
+    /// [`ArmWorld::new`] or [`ArmWorld::set_state`], before any step) —
+    /// e.g. to warn that a run starts with an arm link inside a wall.
+    pub fn link_overlaps(&self, tolerance: f64) -> Vec<(usize, ObjectId, f64)> {
+        let mut out = Vec::new();
+        let fixed: Vec<(ColliderHandle, &Collider)> = self
+            .world
+            .colliders
+            .iter()
+            .filter(|(_, c)| c.parent().is_some_and(|b| self.world.bodies[b].is_fixed()))
+            .collect();
+        for (i, &link) in self.links.iter().enumerate() {
+            let body = &self.world.bodies[link];
+            for &lc in body.colliders() {
+                if Some(lc) == self.hand {
+                    continue;
+                }
+                let c = &self.world.colliders[lc];
+                let pose = *body.position() * c.position_wrt_parent().copied().unwrap_or_default();
+                for &(oh, o) in &fixed {
+                    let parent = o.parent().expect("filtered on a parent");
+                    let opose = *self.world.bodies[parent].position() * o.position_wrt_parent().copied().unwrap_or_default();
+                    let Ok(Some(contact)) = rapier3d_f64::parry::query::contact(&pose, c.shape(), &opose, o.shape(), 0.0) else {
+                        continue;
+                    };
+                    let depth = -contact.dist;
+                    if depth > tolerance {
+                        match out.iter_mut().find(|(l, id, _): &&mut (usize, ObjectId, f64)| *l == i && id.1 == oh) {
+                            Some(entry) => entry.2 = entry.2.max(depth),
+                            None => out.push((i, ObjectId(parent, oh), depth)),
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// The underlying rapier world (read-only), for drawing and diagnostics.
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world

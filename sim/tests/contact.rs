@@ -111,3 +111,25 @@ fn abnormal_stop_fires_on_hand_force() {
     let r = rig.readings();
     assert!(r.q.iter().chain(&r.qd).all(|v| v.is_finite()) && r.qd.iter().all(|v| v.abs() < 30.0));
 }
+
+#[test]
+fn link_overlaps_report_a_link_inside_a_box_at_the_start() {
+    // q0 = 0: the RR arm lies along +x, link capsules of radius 0.02 m on y = 0.
+    let (_, mut w) = setup([0.0, 0.0]);
+    let x1 = w.link_pose(1).translation.vector.x; // joint 2 (start of link 2)
+    let x2 = w.hand_pose().translation.vector.x; // hand (end of link 2)
+    // The setup's wall sits beyond the hand (1 mm clear of the ball): no link touches it.
+    assert!(w.link_overlaps(1e-9).is_empty(), "{:?}", w.link_overlaps(1e-9));
+    // A box over link 2's middle whose lower face is 1 cm above the link's
+    // axis: the 2 cm capsule goes 1 cm into it.
+    let id = w.add_static_box(
+        &Isometry3::translation(0.5 * (x1 + x2), 0.05, 0.0),
+        &Vector3::new(0.02, 0.04, 0.1),
+        Material { friction: 0.5, restitution: 0.0 },
+    );
+    let found = w.link_overlaps(1e-9);
+    assert_eq!(found.len(), 1, "{found:?}");
+    let (link, obj, depth) = found[0];
+    assert_eq!((link, obj), (1, id));
+    assert!((depth - 0.01).abs() < 1e-6, "depth {depth}");
+}
