@@ -259,7 +259,11 @@ fn messages_give_byte_offsets_and_causes_once() {
 }
 
 /// A 10⁶-s contact scene (allowed by its `max_steps` override) does not
-/// allocate for its whole duration up front: under 200 MB RSS after 5 s.
+/// allocate for its whole duration up front, and its memory does not grow
+/// as it runs (the log is streamed to `log.csv`, the figures accumulate, the
+/// plotted series are decimated): under 200 MB RSS over its first 10 s, and
+/// less than 4 MB more at 10 s than at 3 s (a per-tick in-memory log of
+/// ~300 B/tick would add tens of MB).
 #[cfg(target_os = "linux")]
 #[test]
 fn a_million_second_contact_scene_stays_small() {
@@ -273,12 +277,44 @@ fn a_million_second_contact_scene_stays_small() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(5));
-    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+    let rss_kb = || {
+        let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
+        let kb: u64 = status.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse().ok()).expect("the run is still going");
+        kb
+    };
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let early = rss_kb();
+    std::thread::sleep(std::time::Duration::from_secs(7));
+    let late = rss_kb();
+    let log_bytes = std::fs::read_dir(dir.path().join("o"))
+        .unwrap()
+        .filter_map(|e| std::fs::metadata(e.unwrap().path().join("log.csv")).ok())
+        .map(|m| m.len())
+        .sum::<u64>();
     child.kill().unwrap();
     child.wait().unwrap();
-    let rss_kb: u64 = status.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse().ok()).expect("the run is still going after 5 s");
-    assert!(rss_kb < 200_000, "RSS {rss_kb} kB after 5 s");
+    println!("RSS {early} kB at 3 s, {late} kB at 10 s; log.csv {log_bytes} bytes so far");
+    assert!(late < 200_000, "RSS {late} kB after 10 s");
+    assert!(late < early + 4_000, "RSS grew from {early} kB to {late} kB between 3 s and 10 s");
+    assert!(log_bytes > 1_000_000, "the log is written as the run goes ({log_bytes} bytes)");
+}
+
+/// An environment box that an arm link (not the hand) starts inside is a
+/// summary warning naming the box and the link.
+#[test]
+fn box_intersecting_an_arm_link_at_start_is_a_summary_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    // rr_press_wall's link 2 (l1 = 0.4, l2 = 0.3 m) runs from the elbow
+    // (0.354, −0.185) m to the hand (0.447, 0.100) m, crossing y = −0.1 m at
+    // x ≈ 0.382 m: a 2 cm post there holds the link; link 1 and the hand are
+    // ≥ 0.17 m away.
+    let post = "[[environment.box]]\nname = \"post\"\nposition = [0.382, -0.1, 0.0]\nsize = [0.02, 0.02, 0.3]\n\n[hand]";
+    let body = catalog("rr_press_wall.toml").replacen("[hand]", post, 1).replace("duration = 1.5", "duration = 0.5");
+    let scene = write(dir.path(), "p.toml", &body);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
+    let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
+    assert!(summary.contains("environment.box[1] (\\\"post\\\") intersects arm link 2 at t = 0 (by "), "{summary}");
+    assert!(!summary.contains("intersects the hand"), "{summary}");
 }
 
 /// A wall the hand starts inside is reported in summary.json's warnings.

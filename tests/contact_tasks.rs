@@ -29,7 +29,7 @@ fn edited(file: &str, edits: &[(&str, &str)]) -> Scene {
 }
 
 fn run(scene: &Scene, kind: &str) -> ContactRun {
-    simulate(scene, kind, &|_, _| false, &mut |_, _, _| Ok(()), &mut |_| {}).unwrap()
+    simulate(scene, kind, &|_, _| false, &mut |_, _, _| Ok(()), &mut |_| {}, None).unwrap()
 }
 
 /// Reference penetration along −n at the last sample: −n · (p_d − p) \[m\],

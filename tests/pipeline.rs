@@ -41,7 +41,7 @@ fn run(scene: &Scene) -> (SceneSummary, tempfile::TempDir) {
 }
 
 fn contact(scene: &Scene, kind: &str) -> ContactRun {
-    simulate(scene, kind, &|_, _| false, &mut |_, _, _| Ok(()), &mut |_| {}).unwrap_or_else(|e| panic!("{kind}: {e}"))
+    simulate(scene, kind, &|_, _| false, &mut |_, _, _| Ok(()), &mut |_| {}, None).unwrap_or_else(|e| panic!("{kind}: {e}"))
 }
 
 /// The joint-space catalog scenes of planar_rr and puma560, shortened to the
@@ -248,6 +248,7 @@ fn a_law_registered_only_in_this_test_runs_a_scene_without_a_runner_change() {
         joint_space: true,
         contact: false,
         force_capable: false,
+        task_space: false,
         build: build_test_pd,
     });
     let (file, text) = joint_space_scenes().remove(0);

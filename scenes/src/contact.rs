@@ -12,7 +12,11 @@
 //! 3. **control**: `Controller::update`;
 //! 4. **actuate + step**: [`sim::Rig::tick`] (drivers, physics steps,
 //!    sensors, abnormal-stop check);
-//! 5. **log**: one `log.csv` row (see [`LOG_COLUMNS`]).
+//! 5. **log**: one `log.csv` row (see [`LOG_COLUMNS`]), written as the run
+//!    goes; the figures accumulate tick by tick
+//!    ([`ContactMetricsAccumulator`]) and the plotted series keep at most
+//!    [`crate::guard::RESERVE_MAX`] points (every k-th tick), so memory does
+//!    not grow with `duration`.
 //!
 //! A run ends at `simulation.duration`, or at the tick at which the
 //! maintenance function cuts the drivers (the event is in `summary.json`).
@@ -28,7 +32,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
-use mechanics::control::metrics::{contact_metrics, ContactMetrics, ContactSeries, ContactThresholds};
+use mechanics::control::metrics::{ContactMetrics, ContactMetricsAccumulator, ContactThresholds};
 use mechanics::control::{Controller, Reference, SensedState};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
@@ -66,6 +70,10 @@ pub const RUN_COLORS: [Color; 7] = [
 
 /// Time logged after an abnormal stop before a run ends \[s\] (shows the cut drivers).
 pub const STOP_COAST: f64 = 0.05;
+
+/// Penetration of an arm link into an environment box at t = 0 above which
+/// the run warns \[m\] (below it: touching, e.g. a base resting on a table).
+const LINK_OVERLAP_TOLERANCE: f64 = 1e-6;
 
 /// Default reference penetration of controllers without a normal stiffness \[m\].
 const DEFAULT_PRESS_DEPTH: f64 = 0.005;
@@ -133,13 +141,7 @@ pub fn validate_task(scene: &Scene) -> Result<(), SceneError> {
         return Err(scene.error("task.normal", format!("{:?}", t.normal), "a planar (x–y) arm needs a normal along ±x or ±y"));
     }
     let chain = scene.hardware.build(&scene.path, model.dof())?;
-    let driver = chain.adapter.driver_kind();
-    let mut kinds = vec![scene.controller.kind.as_str()];
-    kinds.extend(scene.controller.tables.keys().map(String::as_str).filter(|k| *k != scene.controller.kind));
-    for k in kinds {
-        crate::controllers::build(scene, k, &model, planar, Some(ContactRows { normal_row: axis }), driver)?;
-    }
-    Ok(())
+    crate::controllers::check_all(scene, &model, planar, Some(ContactRows { normal_row: axis }), chain.adapter.driver_kind())
 }
 
 // ---------------------------------------------------------------------------
@@ -362,9 +364,13 @@ pub struct ContactFigures {
     pub energy_drift_max: f64,
 }
 
-/// Logged series of a contact run (one entry per control tick).
+/// Plotted series of a contact run: one entry every [`ContactLog::stride`]
+/// control ticks, and the last tick (the full-rate record is `log.csv`).
 #[derive(Debug, Clone, Default)]
 pub struct ContactLog {
+    /// Control ticks between entries (1: every tick; runs longer than
+    /// [`crate::guard::RESERVE_MAX`] ticks keep every k-th).
+    pub stride: usize,
     /// Time \[s\].
     pub t: Vec<f64>,
     /// Joint angles, n per tick, row-major \[rad\].
@@ -396,10 +402,14 @@ pub struct ContactLog {
 }
 
 impl ContactLog {
-    /// An empty log with room for `ticks` ticks of an `n`-joint arm, so the
-    /// control loop never reallocates.
-    pub fn with_capacity(n: usize, ticks: usize) -> ContactLog {
+    /// An empty log of an `n`-joint arm for a run of `ticks` ticks, with its
+    /// stride ([`crate::guard::plot_stride`]) and room for every entry, so
+    /// the control loop never reallocates.
+    pub fn for_ticks(n: usize, ticks: usize) -> ContactLog {
+        let stride = crate::guard::plot_stride(ticks);
+        let ticks = ticks.div_ceil(stride) + 1;
         ContactLog {
+            stride,
             t: Vec::with_capacity(ticks),
             q: Vec::with_capacity(n * ticks),
             qd: Vec::with_capacity(n * ticks),
@@ -422,8 +432,10 @@ impl ContactLog {
 pub struct ContactRun {
     /// The figures.
     pub figures: ContactFigures,
-    /// The series.
+    /// The plotted series (decimated on long runs).
     pub log: ContactLog,
+    /// Time of the last logged tick \[s\].
+    pub duration: f64,
     /// Number of joints.
     pub n: usize,
     /// Physics steps taken.
@@ -502,6 +514,7 @@ pub fn simulate(
     frame_at: &dyn Fn(usize, usize) -> bool,
     frame: &mut dyn FnMut(&FrameContext, DrawList, f64) -> Result<(), SceneError>,
     progress: &mut dyn FnMut(f64),
+    mut log_csv: Option<(&mut dyn std::io::Write, &Path)>,
 ) -> Result<ContactRun, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -521,12 +534,12 @@ pub fn simulate(
     let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
     let dt = scene.simulation.dt;
     let mut world = ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
-    let mut boxes = Vec::new();
+    let (mut boxes, mut box_ids) = (Vec::new(), Vec::new());
     for b in &scene.environment.boxes {
         let rot = UnitQuaternion::from_matrix(&box_rotation(&b.rpy));
         let pose = spec.base * Isometry3::from_parts(Translation3::from(Vector3::from(b.position)), rot);
         let half = Vector3::from(b.size) * 0.5;
-        world.add_static_box(&pose, &half, Material { friction: b.friction, restitution: b.restitution });
+        box_ids.push(world.add_static_box(&pose, &half, Material { friction: b.friction, restitution: b.restitution }));
         boxes.push((pose, half));
     }
     let steps_per_tick = scene.steps_per_tick();
@@ -562,7 +575,15 @@ pub fn simulate(
     let fctx = frame_context(scene, kind, &spec, &model, &q0, &geometry, boxes, planar).map_err(model_err)?;
 
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
-    let mut log = ContactLog::with_capacity(n, (ticks + 1).min(crate::guard::RESERVE_MAX));
+    let mut log = ContactLog::for_ticks(n, ticks);
+    let mut metrics = ContactMetricsAccumulator::new(task.force, ContactThresholds::default());
+    let window = task.steady_window.unwrap_or(0.25);
+    let mut tail: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
+    let mut row = String::with_capacity(512);
+    if let Some((out, path)) = log_csv.as_mut() {
+        out.write_all(log_header(n).as_bytes()).map_err(io_err(path))?;
+    }
+    let mut t_last = 0.0;
     let guard = crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)");
     let mut sensed = SensedState::new(n);
     let mut reference = Reference::zeros(n);
@@ -603,6 +624,14 @@ pub fn simulate(
         let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
         if tick == 0 {
             warnings = start_overlaps(scene, &p_true, hand.radius);
+            for (link, id, depth) in rig.world.link_overlaps(LINK_OVERLAP_TOLERANCE) {
+                let i = box_ids.iter().position(|b| *b == id).expect("every fixed object is a scene box");
+                warnings.push(format!(
+                    "environment.box[{i}] ({:?}) intersects arm link {} at t = 0 (by {depth:.3e} m): the run starts with the arm inside it; move the box or change initial.q",
+                    scene.environment.boxes[i].name,
+                    link + 1
+                ));
+            }
         }
         rig.world.joint_positions(&mut q_true);
         rig.world.joint_velocities(&mut qd_true);
@@ -620,37 +649,57 @@ pub fn simulate(
         guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
         physics_steps += steps_per_tick;
         ticks_taken += 1;
-        // 5. log: the state at t and the torque applied over [t, t + period).
-        log.t.push(t);
-        log.q.extend_from_slice(&sensed.q);
-        log.qd.extend_from_slice(&sensed.qd);
-        log.tau.extend_from_slice(rig.world.applied_torques());
-        log.hand.push(p_true);
-        log.hand_ref.push(reference.hand.position);
-        log.wrench.push(w0);
-        log.fn_.push(geometry.normal_force(&w0));
-        log.fn_ref.push(geometry.normal_force(&reference.force));
-        log.tangential.push(geometry.tangential_error(&reference.hand.position, &p_true));
-        log.stopped.push(!rig.readings().drives_on);
-        log.energy.push(energy);
-        log.torque_work.push(work.torque);
-        log.contact_work.push(work.contact);
         if fired.is_some() {
             // Drivers cut: log a short coast (τ = 0), then end the run.
             ended_early = true;
             coast_until = Some(tick + (STOP_COAST / period).round().max(1.0) as usize);
+        }
+        // 5. log: the state at t and the torque applied over [t, t + period).
+        let tau = rig.world.applied_torques();
+        let (f_n, f_ref) = (geometry.normal_force(&w0), geometry.normal_force(&reference.force));
+        let tangential = geometry.tangential_error(&reference.hand.position, &p_true);
+        let stopped = !rig.readings().drives_on;
+        metrics.push(t, f_n, f_ref, tangential, tau, stopped);
+        tail.push_back((t, f_n));
+        while tail.front().is_some_and(|&(tk, _)| tk < t - window) {
+            tail.pop_front();
+        }
+        t_last = t;
+        if let Some((out, path)) = log_csv.as_mut() {
+            log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], stopped, [energy, work.torque, work.contact]);
+            out.write_all(row.as_bytes()).map_err(io_err(path))?;
+        }
+        let last_logged = tick + 1 == ticks || coast_until.is_some_and(|k| tick + 1 >= k);
+        if tick % log.stride == 0 || last_logged {
+            log.t.push(t);
+            log.q.extend_from_slice(&sensed.q);
+            log.qd.extend_from_slice(&sensed.qd);
+            log.tau.extend_from_slice(tau);
+            log.hand.push(p_true);
+            log.hand_ref.push(reference.hand.position);
+            log.wrench.push(w0);
+            log.fn_.push(f_n);
+            log.fn_ref.push(f_ref);
+            log.tangential.push(tangential);
+            log.stopped.push(stopped);
+            log.energy.push(energy);
+            log.torque_work.push(work.torque);
+            log.contact_work.push(work.contact);
         }
         if tick % 100 == 0 {
             progress(tick as f64 / ticks.max(1) as f64);
         }
     }
     progress(1.0);
-    let mut figures = figures(task, kind, &*ctrl, depth, &log, n, rig.events(), ended_early);
+    if let Some((out, path)) = log_csv.as_mut() {
+        out.flush().map_err(io_err(path))?;
+    }
+    let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), ended_early);
     if figures.first_contact.is_none() {
         warnings.push(format!(
             "the hand never touched surface {:?} in {:.3} s (hand-to-surface distance at the start {:.4} m): the surface may be out of reach, or the gains too soft",
             task.surface,
-            log.t.last().copied().unwrap_or(0.0),
+            t_last,
             geometry.normal.dot(&(geometry.start.pos - geometry.surface_point)) - hand.radius,
         ));
     }
@@ -658,6 +707,7 @@ pub fn simulate(
     Ok(ContactRun {
         figures,
         log,
+        duration: t_last,
         n,
         physics_steps,
         ticks: ticks_taken,
@@ -668,32 +718,21 @@ pub fn simulate(
     })
 }
 
+/// The run's [`ContactFigures`] from its accumulated metrics `m` and the
+/// normal-force samples (t, F_n) of the last `steady_window` seconds `tail`.
 #[allow(clippy::too_many_arguments)]
 fn figures(
     task: &Task,
     kind: &str,
     ctrl: &dyn Controller,
     depth: f64,
-    log: &ContactLog,
-    n: usize,
+    m: &ContactMetrics,
+    tail: &std::collections::VecDeque<(f64, f64)>,
     events: &[sim::StopEvent],
     ended_early: bool,
 ) -> ContactFigures {
-    let series = ContactSeries {
-        t: &log.t,
-        normal_force: &log.fn_,
-        normal_force_ref: &log.fn_ref,
-        tangential_error: &log.tangential,
-        tau: &log.tau,
-        n,
-        stopped: &log.stopped,
-    };
-    let m: ContactMetrics = contact_metrics(&series, &ContactThresholds::default());
-    let t_end = log.t.last().copied().unwrap_or(0.0);
-    let window = task.steady_window.unwrap_or(0.25);
-    let tail: Vec<f64> = log.t.iter().zip(&log.fn_).filter(|(t, _)| **t >= t_end - window).map(|(_, f)| *f).collect();
-    let steady_err = tail.iter().fold(0.0f64, |a, f| a.max((f - task.force).abs()));
-    let steady_mean = if tail.is_empty() { 0.0 } else { tail.iter().sum::<f64>() / tail.len() as f64 };
+    let steady_err = tail.iter().fold(0.0f64, |a, (_, f)| a.max((f - task.force).abs()));
+    let steady_mean = if tail.is_empty() { 0.0 } else { tail.iter().map(|(_, f)| f).sum::<f64>() / tail.len() as f64 };
     ContactFigures {
         task: task.kind.clone(),
         controller: ctrl.name().into(),
@@ -791,6 +830,8 @@ pub fn run_contact_scene(
     let mut written = 0usize;
     let frames_dir = staging.dir.join("frames");
     let (w, h) = (scene.output.width, scene.output.height);
+    let log_path = staging.dir.join("log.csv");
+    let mut log_file = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io_err(&log_path))?);
     let run = simulate(
         scene,
         &scene.controller.kind,
@@ -803,13 +844,14 @@ pub fn run_contact_scene(
             Ok(())
         },
         progress,
+        Some((&mut log_file, &log_path)),
     )?;
-    write_log(&run, &staging.dir.join("log.csv"))?;
+    drop(log_file);
     write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, "")?;
     let checks = checks(scene, &run.figures);
     let mut summary = SceneSummary {
         scene: name.clone(),
-        duration: run.log.t.last().copied().unwrap_or(0.0),
+        duration: run.duration,
         physics_steps: run.physics_steps,
         control_ticks: run.ticks,
         frames: written,
@@ -849,8 +891,8 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
     .collect()
 }
 
-fn write_log(run: &ContactRun, path: &Path) -> Result<(), SceneError> {
-    let n = run.n;
+/// The header line of a contact `log.csv` of an `n`-joint arm ([`LOG_COLUMNS`]).
+fn log_header(n: usize) -> String {
     let mut s = String::from("t");
     for p in ["q", "qd", "tau"] {
         for i in 1..=n {
@@ -858,44 +900,50 @@ fn write_log(run: &ContactRun, path: &Path) -> Result<(), SceneError> {
         }
     }
     s.push_str(",hand_x,hand_y,hand_z,fx,fy,fz,mx,my,mz,fn,fn_ref,tangential_error,drives_on,energy,torque_work,contact_work\n");
-    let l = &run.log;
-    let file = std::fs::File::create(path).map_err(io_err(path))?;
-    let mut out = std::io::BufWriter::new(file);
-    out.write_all(s.as_bytes()).map_err(io_err(path))?;
-    let mut row = String::with_capacity(512);
-    for k in 0..l.t.len() {
-        row.clear();
-        let _ = write!(row, "{}", l.t[k]);
-        for v in [&l.q, &l.qd, &l.tau] {
-            for x in &v[k * n..(k + 1) * n] {
-                let _ = write!(row, ",{x}");
-            }
+    s
+}
+
+/// One `log.csv` line into `row`: time, joint vectors (q, q̇, τ), hand
+/// position, sensed wrench, (F_n, F_d, tangential error), drivers cut,
+/// (E, W_τ, W_c).
+#[allow(clippy::too_many_arguments)]
+fn log_row(
+    row: &mut String,
+    t: f64,
+    joints: [&[f64]; 3],
+    p: &Vector3<f64>,
+    w: &Vector6<f64>,
+    force: [f64; 3],
+    stopped: bool,
+    energy: [f64; 3],
+) {
+    row.clear();
+    let _ = write!(row, "{t}");
+    for v in joints {
+        for x in v {
+            let _ = write!(row, ",{x}");
         }
-        let p = l.hand[k];
-        let w = l.wrench[k];
-        let _ = writeln!(
-            row,
-            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.x,
-            p.y,
-            p.z,
-            w[0],
-            w[1],
-            w[2],
-            w[3],
-            w[4],
-            w[5],
-            l.fn_[k],
-            l.fn_ref[k],
-            l.tangential[k],
-            (!l.stopped[k]) as u8,
-            l.energy[k],
-            l.torque_work[k],
-            l.contact_work[k]
-        );
-        out.write_all(row.as_bytes()).map_err(io_err(path))?;
     }
-    out.flush().map_err(io_err(path))
+    let _ = writeln!(
+        row,
+        ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        p.x,
+        p.y,
+        p.z,
+        w[0],
+        w[1],
+        w[2],
+        w[3],
+        w[4],
+        w[5],
+        force[0],
+        force[1],
+        force[2],
+        (!stopped) as u8,
+        energy[0],
+        energy[1],
+        energy[2]
+    );
 }
 
 /// `plots/` (or a compare folder): `force_vs_time` (F_n of each run, and

@@ -10,8 +10,17 @@ use crate::error::SceneError;
 
 /// Most entries reserved up front for a per-tick series (longer runs grow
 /// the vectors as they go: no allocation proportional to a huge `duration`
-/// before the first tick).
+/// before the first tick), and the most points a plotted series keeps
+/// ([`plot_stride`]).
 pub const RESERVE_MAX: usize = 1 << 16;
+
+/// Control ticks between the samples a plotted series keeps for a run of
+/// `ticks` ticks: 1 up to [`RESERVE_MAX`] ticks, else the smallest k with
+/// ⌈ticks / k⌉ ≤ [`RESERVE_MAX`] (the full-rate record is `log.csv`), so
+/// plot memory does not grow with `duration`.
+pub fn plot_stride(ticks: usize) -> usize {
+    ticks.div_ceil(RESERVE_MAX).max(1)
+}
 
 /// How many times the scene's own scale a bound allows.
 pub const BOUND_FACTOR: f64 = 100.0;
@@ -101,6 +110,22 @@ impl Guard {
         }
     }
 
+    /// The distance `deviation` \[m\] of a body from its reference (e.g. the
+    /// 3-RRR plate from its circle) is finite and within [`BOUND_FACTOR`] ×
+    /// `scale` \[m\], `basis` naming the scale: a body a hundred times its
+    /// task's size away from its reference has diverged.
+    pub fn deviation(&self, tick: usize, quantity: &str, deviation: f64, scale: f64, basis: &str) -> Result<(), SceneError> {
+        self.finite(tick, quantity, &[deviation])?;
+        let limit = BOUND_FACTOR * scale;
+        if deviation > limit {
+            return Err(self.diverged(
+                tick,
+                format!("{quantity} = {deviation:.3e} m exceeds the bound {limit:.3e} m ({BOUND_FACTOR} × {basis} {scale:.3e} m)"),
+            ));
+        }
+        Ok(())
+    }
+
     /// Joint speeds `qd` are finite and within the speed bound.
     pub fn speeds(&self, tick: usize, qd: &[f64]) -> Result<(), SceneError> {
         self.finite(tick, "joint speeds q̇", qd)?;
@@ -158,5 +183,25 @@ mod tests {
         assert!(g.energy(0, 999.0, 0.0, 9.0).is_ok());
         let e = g.energy(0, 1001.0, 0.0, 9.0).unwrap_err().to_string();
         assert!(e.contains("beyond the bound 1.000e3 J") && e.contains("smaller dt"), "{e}");
+    }
+
+    #[test]
+    fn plot_stride_keeps_at_most_reserve_max_points() {
+        assert_eq!(plot_stride(0), 1);
+        assert_eq!(plot_stride(RESERVE_MAX), 1);
+        assert_eq!(plot_stride(RESERVE_MAX + 1), 2);
+        for ticks in [RESERVE_MAX + 1, 3 * RESERVE_MAX, 1_000_000_000] {
+            let k = plot_stride(ticks);
+            assert!(ticks.div_ceil(k) <= RESERVE_MAX && ticks.div_ceil(k - 1) > RESERVE_MAX, "{ticks}: {k}");
+        }
+    }
+
+    #[test]
+    fn deviation_bound_is_scale_times_factor() {
+        let g = Guard::new("s", 1e-3, 1e-3);
+        assert!(g.deviation(3, "plate distance", 2.9, 0.03, "the circle radius").is_ok());
+        let e = g.deviation(3, "plate distance", 3.1, 0.03, "the circle radius").unwrap_err().to_string();
+        assert!(e.contains("tick 3") && e.contains("plate distance = 3.100e0 m exceeds the bound 3.000e0 m"), "{e}");
+        assert!(g.deviation(3, "plate distance", f64::NAN, 0.03, "r").unwrap_err().to_string().contains("not finite"));
     }
 }

@@ -1,5 +1,7 @@
 //! §9 figures of merit of a controlled run, as pure functions over logged
-//! series (one sample per control tick, times `t` strictly increasing \[s\]).
+//! series (one sample per control tick, times `t` strictly increasing \[s\]),
+//! and the contact-task figures accumulated tick by tick in constant memory
+//! ([`ContactMetricsAccumulator`]).
 //! Nothing here knows where the series came from: a simulation log, an
 //! analytic replay or a hand-written test vector.
 //!
@@ -176,30 +178,142 @@ pub struct ContactMetrics {
     pub abnormal_stops: usize,
 }
 
-/// Computes every [`ContactMetrics`] figure from the series (pure; panics
-/// on mismatched lengths).
+/// Computes every [`ContactMetrics`] figure from the series toward the final
+/// force target (the last `normal_force_ref` sample), by feeding a
+/// [`ContactMetricsAccumulator`] (panics on mismatched lengths).
 pub fn contact_metrics(s: &ContactSeries, th: &ContactThresholds) -> ContactMetrics {
     let len = s.t.len();
     assert!(
         s.normal_force.len() == len && s.normal_force_ref.len() == len && s.tangential_error.len() == len && s.stopped.len() == len,
         "contact_metrics: series lengths differ"
     );
-    let k0 = first_at_or_above(s.normal_force, th.contact);
-    let from = k0.unwrap_or(0);
+    assert!(s.n > 0 && s.tau.len() == len * s.n, "contact_metrics: tau must hold n values per sample");
     let target = s.normal_force_ref.last().copied().unwrap_or(0.0);
-    let (over, over_frac) = peak_overshoot(&s.normal_force[from..], target);
-    let settling = k0.and_then(|k| settling_time(&s.t[k..], &s.normal_force[k..], target, th.settling_band));
-    ContactMetrics {
-        force_rms_error: rms_error(s.normal_force, s.normal_force_ref, from),
-        force_overshoot: over,
-        force_overshoot_fraction: over_frac,
-        settling_time: settling,
-        tangential_rms: rms(s.tangential_error),
-        tangential_max: max_abs(s.tangential_error),
-        impact_peak: impact_peak(s.t, s.normal_force, th.contact, th.impact_window),
-        first_contact: k0.map(|k| s.t[k]),
-        time_out_of_contact: time_out_of_contact(s.t, s.normal_force, th.contact),
-        effort: effort(s.t, s.tau, s.n),
-        abnormal_stops: count_events(s.stopped),
+    let mut acc = ContactMetricsAccumulator::new(target, *th);
+    for k in 0..len {
+        acc.push(s.t[k], s.normal_force[k], s.normal_force_ref[k], s.tangential_error[k], &s.tau[k * s.n..(k + 1) * s.n], s.stopped[k]);
+    }
+    acc.finish()
+}
+
+/// [`ContactMetrics`] of a run fed one control tick at a time, in constant
+/// memory (a run of any duration; the same figures, bit for bit, as the
+/// series functions above: sums run in sample order). The force target of
+/// the overshoot and settling figures is given up front (a contact task's
+/// force target F_d \[N\]).
+#[derive(Debug, Clone)]
+pub struct ContactMetricsAccumulator {
+    target: f64,
+    th: ContactThresholds,
+    samples: usize,
+    /// Time of the first contact \[s\].
+    first_contact: Option<f64>,
+    /// Previous sample (t, f, τᵀτ).
+    prev: Option<(f64, f64, f64)>,
+    /// Σ (f − f_ref)² and count from the first contact on (whole run while no contact yet).
+    err_sum2_all: f64,
+    err_sum2_contact: f64,
+    err_count_contact: usize,
+    /// Extremes of f over the whole run and from the first contact on.
+    extremes_all: (f64, f64),
+    extremes_contact: (f64, f64),
+    /// Start of the current in-band stretch after contact \[s\].
+    in_band_since: Option<f64>,
+    tangential_sum2: f64,
+    tangential_max: f64,
+    impact_peak: f64,
+    time_out_of_contact: f64,
+    effort: f64,
+    stops: usize,
+    was_stopped: bool,
+}
+
+impl ContactMetricsAccumulator {
+    /// An accumulator toward force target `target` \[N\] with thresholds `th`.
+    pub fn new(target: f64, th: ContactThresholds) -> ContactMetricsAccumulator {
+        ContactMetricsAccumulator {
+            target,
+            th,
+            samples: 0,
+            first_contact: None,
+            prev: None,
+            err_sum2_all: 0.0,
+            err_sum2_contact: 0.0,
+            err_count_contact: 0,
+            extremes_all: (f64::INFINITY, f64::NEG_INFINITY),
+            extremes_contact: (f64::INFINITY, f64::NEG_INFINITY),
+            in_band_since: None,
+            tangential_sum2: 0.0,
+            tangential_max: 0.0,
+            impact_peak: f64::NEG_INFINITY,
+            time_out_of_contact: 0.0,
+            effort: 0.0,
+            stops: 0,
+            was_stopped: false,
+        }
+    }
+
+    /// Adds the sample of one tick: time `t` \[s\] (increasing), normal
+    /// force `f` and its reference `f_ref` \[N\], tangential error
+    /// `tangential` \[m\], joint torques `tau` [N·m], drivers-cut flag `stopped`.
+    pub fn push(&mut self, t: f64, f: f64, f_ref: f64, tangential: f64, tau: &[f64], stopped: bool) {
+        let sq = tau.iter().map(|v| v * v).sum::<f64>();
+        if let Some((t_prev, f_prev, sq_prev)) = self.prev {
+            self.effort += 0.5 * (sq_prev + sq) * (t - t_prev);
+            if self.first_contact.is_some() && f_prev < self.th.contact {
+                self.time_out_of_contact += t - t_prev;
+            }
+        }
+        if self.first_contact.is_none() && f >= self.th.contact {
+            self.first_contact = Some(t);
+        }
+        let e = (f - f_ref) * (f - f_ref);
+        self.err_sum2_all += e;
+        self.extremes_all = (self.extremes_all.0.min(f), self.extremes_all.1.max(f));
+        if let Some(tc) = self.first_contact {
+            self.err_sum2_contact += e;
+            self.err_count_contact += 1;
+            self.extremes_contact = (self.extremes_contact.0.min(f), self.extremes_contact.1.max(f));
+            if (f - self.target).abs() <= self.th.settling_band * self.target.abs() {
+                self.in_band_since.get_or_insert(t);
+            } else {
+                self.in_band_since = None;
+            }
+            if t <= tc + self.th.impact_window {
+                self.impact_peak = self.impact_peak.max(f);
+            }
+        }
+        self.tangential_sum2 += tangential * tangential;
+        self.tangential_max = self.tangential_max.max(tangential.abs());
+        if stopped && !self.was_stopped {
+            self.stops += 1;
+        }
+        self.was_stopped = stopped;
+        self.prev = Some((t, f, sq));
+        self.samples += 1;
+    }
+
+    /// The figures of the samples pushed so far.
+    pub fn finish(&self) -> ContactMetrics {
+        let contact = self.first_contact.is_some();
+        let (err_sum2, err_count) =
+            if contact { (self.err_sum2_contact, self.err_count_contact) } else { (self.err_sum2_all, self.samples) };
+        let (lo, hi) = if contact { self.extremes_contact } else { self.extremes_all };
+        let over = if self.target >= 0.0 { hi - self.target } else { self.target - lo };
+        let over = if over.is_finite() { over.max(0.0) } else { 0.0 };
+        let mean_sqrt = |sum: f64, count: usize| if count == 0 { 0.0 } else { (sum / count as f64).sqrt() };
+        ContactMetrics {
+            force_rms_error: mean_sqrt(err_sum2, err_count),
+            force_overshoot: over,
+            force_overshoot_fraction: if self.target != 0.0 { over / self.target.abs() } else { 0.0 },
+            settling_time: self.first_contact.and_then(|tc| self.in_band_since.map(|ts| ts - tc)),
+            tangential_rms: mean_sqrt(self.tangential_sum2, self.samples),
+            tangential_max: self.tangential_max,
+            impact_peak: self.first_contact.map(|_| self.impact_peak),
+            first_contact: self.first_contact,
+            time_out_of_contact: self.time_out_of_contact,
+            effort: self.effort,
+            abnormal_stops: self.stops,
+        }
     }
 }
