@@ -429,6 +429,9 @@ fn run_chapter7_staged(
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
+    // Size of the reference path, floored at 1 cm: the divergence bound's scale.
+    let scale = [scene.reference.radius, scene.reference.a, scene.reference.b].into_iter().flatten().fold(0.01f64, f64::max);
+    const SCALE_BASIS: &str = "max(1 cm, the reference's radius or half-axes)";
     let want_frames = with_frames && scene.output.frame_rate > 0.0;
     let staging = Staging::new(out, &name, want_frames)?;
     let omega = 2.0 * std::f64::consts::PI * scene.reference.frequency_hz;
@@ -457,6 +460,7 @@ fn run_chapter7_staged(
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             for (k, s) in run.samples.iter().enumerate() {
                 guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                 guard.finite(k, "joint torques τ", &s.tau)?;
                 let _ = writeln!(
                     csv,
@@ -523,6 +527,7 @@ fn run_chapter7_staged(
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             for (k, s) in run.samples.iter().enumerate() {
                 guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                 guard.finite(k, "commanded torques", &s.commanded)?;
                 let _ = write!(
                     csv,
@@ -580,6 +585,7 @@ fn run_chapter7_staged(
             let mut tens: Vec<Vec<f64>> = vec![Vec::new(); m];
             for (k, s) in run.samples.iter().enumerate() {
                 guard.finite(k, "body pose", &[s.pose.x, s.pose.y, s.pose.phi])?;
+                guard.deviation(k, "body distance from its reference", (s.pose.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                 guard.finite(k, "wire tensions", &s.applied)?;
                 let _ = write!(csv, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
                 for i in 0..m {

@@ -454,8 +454,11 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
     let mut t_axis = Vec::with_capacity(n);
     let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::with_capacity(n)).collect();
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
+    let scale = plan.lift_height.max(plan.open_gap).max(0.01);
     for (k, s) in run.samples.iter().enumerate() {
         guard.finite(k, "object pose (x, y, φ)", &[s.object.x, s.object.y, s.object.phi])?;
+        let off = ((s.object.x - s.reference.x).powi(2) + (s.object.y - s.reference.y).powi(2)).sqrt();
+        guard.deviation(k, "object distance from its reference", off, scale, "max(1 cm, lift height, open gap)")?;
         guard.finite(k, "finger torques τ", s.tau.as_slice())?;
         guard.finite(k, "sensed contact forces", &[s.measured_normal[0], s.measured_tangential[0], s.measured_normal[1], s.measured_tangential[1]])?;
         let _ = writeln!(

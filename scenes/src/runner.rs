@@ -334,6 +334,8 @@ fn run_scene_staged(
         .with_speed_scale(scene.reference_peak_speed(), "the reference's peak joint speed [rad/s]");
     let mut ticks_taken = 0usize;
     let mut stopped = false;
+    // Joint-space laws never read the hand reference: skip its FK + J̇q̇.
+    let task_space = crate::controllers::find(&scene.controller.kind).is_none_or(|e| e.task_space);
     let mut teach = scene.output.teach.map(|dt_teach| crate::teach::Recorder::new(dt_teach, period, ticks));
 
     for tick in 0..=ticks {
@@ -344,7 +346,9 @@ fn run_scene_staged(
         guard.speeds(tick, &qd)?;
         guard.energy(tick, energy_now, energy.initial_energy(), energy.work())?;
         path.sample_into(t, &mut reference.joint);
-        hand_reference(&model, &mut ref_kin, &reference.joint, &mut reference.hand).map_err(model_err)?;
+        if task_space {
+            hand_reference(&model, &mut ref_kin, &reference.joint, &mut reference.hand).map_err(model_err)?;
+        }
 
         // Figures of the state at the start of the tick (sim, reference, replay).
         let (mut track, mut replay, mut rk4) = (0.0f64, 0.0f64, 0.0f64);
@@ -677,10 +681,5 @@ pub fn check_controllers(scene: &Scene) -> Result<(), SceneError> {
     let planar = crate::controllers::is_planar(&model, &scene.initial.q)
         .map_err(|e| scene.error("initial.q", format!("{:?}", scene.initial.q), e.to_string()))?;
     let driver = scene.hardware.build(&scene.path, model.dof())?.adapter.driver_kind();
-    let mut kinds = vec![scene.controller.kind.as_str()];
-    kinds.extend(scene.controller.tables.keys().map(String::as_str).filter(|k| *k != scene.controller.kind));
-    for k in kinds {
-        crate::controllers::build(scene, k, &model, planar, None, driver)?;
-    }
-    Ok(())
+    crate::controllers::check_all(scene, &model, planar, None, driver)
 }

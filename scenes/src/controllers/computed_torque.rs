@@ -16,6 +16,7 @@ pub const ENTRY: Entry = Entry {
     joint_space: true,
     contact: false,
     force_capable: false,
+    task_space: false,
     build,
 };
 

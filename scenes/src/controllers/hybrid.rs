@@ -17,6 +17,7 @@ pub const ENTRY: Entry = Entry {
     joint_space: false,
     contact: true,
     force_capable: true,
+    task_space: true,
     build,
 };
 

@@ -18,6 +18,7 @@ pub const ENTRY: Entry = Entry {
     joint_space: true,
     contact: true,
     force_capable: false,
+    task_space: true,
     build,
 };
 

@@ -17,6 +17,7 @@ pub const ENTRY: Entry = Entry {
     joint_space: true,
     contact: true,
     force_capable: true,
+    task_space: true,
     build,
 };
 

@@ -99,6 +99,11 @@ pub struct Entry {
     /// that is not (position-only) tracks the touching point and cannot
     /// produce the target force; `mechlab compare` marks its row.
     pub force_capable: bool,
+    /// Reads the hand reference (pose, twist, acceleration in Σ0) of a
+    /// joint-space task; a joint-space law (false) sees only the joint
+    /// reference, and the runner skips the per-tick FK + J̇q̇ of the hand
+    /// reference for it.
+    pub task_space: bool,
     /// Builds the law for one run.
     pub build: fn(&BuildContext) -> Result<BuiltController, SceneError>,
 }
@@ -333,6 +338,26 @@ impl BuildContext<'_> {
         }
         out
     }
+}
+
+/// Load-time check of a scene's controllers: the law of `controller.kind`
+/// and every law with a `[controller.<law>]` table must build on `model`
+/// for this task (`contact`: the rows of a `[task]`, `None` for a
+/// joint-space task) and drivers `driver`, so a typo in a table that `kind`
+/// does not select is an error too (errors name the key).
+pub fn check_all(
+    scene: &Scene,
+    model: &Model,
+    planar: bool,
+    contact: Option<ContactRows>,
+    driver: CommandKind,
+) -> Result<(), SceneError> {
+    let mut kinds = vec![scene.controller.kind.as_str()];
+    kinds.extend(scene.controller.tables.keys().map(String::as_str).filter(|k| *k != scene.controller.kind));
+    for k in kinds {
+        build(scene, k, model, planar, contact, driver)?;
+    }
+    Ok(())
 }
 
 /// Builds law `kind` for `scene` on the controller model `model`: its table
