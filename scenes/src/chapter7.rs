@@ -16,12 +16,13 @@ use mechanics::wire::{wire_planar_4, TensionObjective, WireMechanism};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
-use sim::actuation::{run_circle_redundant, Backlash, InternalForce, TaskGains};
-use sim::parallel::{run_circle, CircleReference, Feedforward, ParallelGains, ParallelOptions};
-use sim::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
+use sim::actuation::{run_circle_redundant_observed, Backlash, InternalForce, RedundantSample, TaskGains};
+use sim::parallel::{run_circle_observed, CircleReference, Feedforward, ParallelGains, ParallelOptions, ParallelSample};
+use sim::wire::{check_reference, run_figure_eight_observed, FigureEight, WireGains, WireSample};
 
 use crate::error::{SceneError, SceneFile};
-use crate::output::{io_err, write_atomic, Staging};
+use crate::guard::until_error;
+use crate::output::{io_err, write_atomic, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
 
@@ -440,10 +441,14 @@ fn run_chapter7_staged(
     let (w, h) = (scene.output.width, scene.output.height);
     let mut metrics = std::collections::BTreeMap::new();
     let mut checks = Vec::new();
-    let mut csv = String::new();
+    let mut row = String::new();
     let mut n_frames = 0;
     let mut series: Vec<(String, Vec<f64>)> = Vec::new();
     let mut t_axis = Vec::new();
+    // The plotted series keep every `stride`-th tick, the trail every 20·stride-th.
+    let stride = crate::guard::plot_stride((scene.duration / scene.dt).round() as usize);
+    let log_path = staging.dir.join("log.csv");
+    let mut failure = None;
 
     match scene.mechanism.kind {
         Structure::Parallel3rrr => {
@@ -453,32 +458,49 @@ fn run_chapter7_staged(
             let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
-            let run = run_circle(&model, opts, &reference, branches, gains, scene.duration).map_err(sim_err)?;
-            csv.push_str("t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n");
+            let mut log = LogFile::create(&log_path, "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n")?;
             let camera = Camera::planar_xy(Point3::origin(), 0.42);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
-            for (k, s) in run.samples.iter().enumerate() {
-                guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
-                guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
-                guard.finite(k, "joint torques τ", &s.tau)?;
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi,
-                    s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure
-                );
-                t_axis.push(s.t);
-                err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
-                clos.push(s.closure.max(1e-16));
-                if k % 20 == 0 {
-                    trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
-                }
-                if want_frames && k % every == 0 {
-                    let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
-                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
-                }
-            }
+            let mut k = 0usize;
+            let run = run_circle_observed(
+                &model,
+                opts,
+                &reference,
+                branches,
+                gains,
+                scene.duration,
+                &mut until_error(&mut failure, |s: &ParallelSample| {
+                    guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                    guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
+                    guard.finite(k, "joint torques τ", &s.tau)?;
+                    row.clear();
+                    let _ = writeln!(
+                        row,
+                        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                        s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi,
+                        s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure
+                    );
+                    log.write(&row)?;
+                    if k % stride == 0 {
+                        t_axis.push(s.t);
+                        err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
+                        clos.push(s.closure.max(1e-16));
+                    }
+                    if k % (20 * stride) == 0 {
+                        trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
+                    }
+                    if want_frames && k % every == 0 {
+                        let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
+                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                    }
+                    k += 1;
+                    Ok(())
+                }),
+            )
+            .map_err(sim_err)?;
+            failure.take().map_or(Ok(()), Err)?;
+            log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("loop-closure error [m]".into(), clos));
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
@@ -514,41 +536,75 @@ fn run_chapter7_staged(
             let gains = TaskGains { kp: scene.gains.kp, kd: scene.gains.kd };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let settle = 1.0f64.min(0.25 * scene.duration);
-            let run = run_circle_redundant(&model, opts, &reference, branches, gains, internal, Some(backlash), scene.duration, settle).map_err(sim_err)?;
             if spec.compare_without_preload {
-                let loose = run_circle_redundant(&model, opts, &reference, branches, gains, InternalForce::None, Some(backlash), scene.duration, settle)
-                    .map_err(sim_err)?;
+                let loose = run_circle_redundant_observed(
+                    &model,
+                    opts,
+                    &reference,
+                    branches,
+                    gains,
+                    InternalForce::None,
+                    Some(backlash),
+                    scene.duration,
+                    settle,
+                    &mut |_| std::ops::ControlFlow::Continue(()),
+                )
+                .map_err(sim_err)?;
                 metrics.insert("max_tracking_error_no_preload_m".into(), loose.max_tracking);
                 metrics.insert("backlash_sign_changes_no_preload".into(), loose.sign_changes as f64);
             }
-            csv.push_str("t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau_theta1,tau_alpha1,tau_theta2,tau_alpha2,tau_theta3,tau_alpha3,tau_link_theta1,backlash_gap\n");
+            let mut log = LogFile::create(
+                &log_path,
+                "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau_theta1,tau_alpha1,tau_theta2,tau_alpha2,tau_theta3,tau_alpha3,tau_link_theta1,backlash_gap\n",
+            )?;
             let camera = Camera::planar_xy(Point3::origin(), 0.42);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
-            for (k, s) in run.samples.iter().enumerate() {
-                guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
-                guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
-                guard.finite(k, "commanded torques", &s.commanded)?;
-                let _ = write!(
-                    csv,
-                    "{},{},{},{},{},{},{},{},{},{},{},{}",
-                    s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]
-                );
-                for v in s.commanded {
-                    let _ = write!(csv, ",{v}");
-                }
-                let _ = writeln!(csv, ",{},{}", s.applied[JOINT], s.backlash_gap);
-                t_axis.push(s.t);
-                err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
-                clos.push((s.plate.position() - s.fk.position()).norm().max(1e-16));
-                if k % 20 == 0 {
-                    trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
-                }
-                if want_frames && k % every == 0 {
-                    let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
-                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
-                }
-            }
+            let mut k = 0usize;
+            let run = run_circle_redundant_observed(
+                &model,
+                opts,
+                &reference,
+                branches,
+                gains,
+                internal,
+                Some(backlash),
+                scene.duration,
+                settle,
+                &mut until_error(&mut failure, |s: &RedundantSample| {
+                    guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                    guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
+                    guard.finite(k, "commanded torques", &s.commanded)?;
+                    row.clear();
+                    let _ = write!(
+                        row,
+                        "{},{},{},{},{},{},{},{},{},{},{},{}",
+                        s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]
+                    );
+                    for v in s.commanded {
+                        let _ = write!(row, ",{v}");
+                    }
+                    let _ = writeln!(row, ",{},{}", s.applied[JOINT], s.backlash_gap);
+                    log.write(&row)?;
+                    if k % stride == 0 {
+                        t_axis.push(s.t);
+                        err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
+                        clos.push((s.plate.position() - s.fk.position()).norm().max(1e-16));
+                    }
+                    if k % (20 * stride) == 0 {
+                        trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
+                    }
+                    if want_frames && k % every == 0 {
+                        let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
+                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                    }
+                    k += 1;
+                    Ok(())
+                }),
+            )
+            .map_err(sim_err)?;
+            failure.take().map_or(Ok(()), Err)?;
+            log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("plate vs FK of measured angles [m]".into(), clos));
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
@@ -572,37 +628,58 @@ fn run_chapter7_staged(
             check_reference(&model, &reference, scene.dt, scene.duration).map_err(sim_err)?;
             let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
             let gains = WireGains { kp: scene.gains.kp, kd: scene.gains.kd, objective };
-            let run = run_figure_eight(&model, &reference, gains, scene.dt, scene.duration).map_err(sim_err)?;
             let m = model.num_wires();
-            csv.push_str("t,x_ref,y_ref,x,y,phi");
+            let mut header = String::from("t,x_ref,y_ref,x,y,phi");
             for i in 1..=m {
-                let _ = write!(csv, ",t{i},length{i}");
+                let _ = write!(header, ",t{i},length{i}");
             }
-            csv.push('\n');
+            header.push('\n');
+            let mut log = LogFile::create(&log_path, &header)?;
             let camera = Camera::planar_xy(Point3::origin(), 0.6);
             let mut trail = Vec::new();
             let mut err = Vec::new();
             let mut tens: Vec<Vec<f64>> = vec![Vec::new(); m];
-            for (k, s) in run.samples.iter().enumerate() {
-                guard.finite(k, "body pose", &[s.pose.x, s.pose.y, s.pose.phi])?;
-                guard.deviation(k, "body distance from its reference", (s.pose.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
-                guard.finite(k, "wire tensions", &s.applied)?;
-                let _ = write!(csv, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
-                for i in 0..m {
-                    let _ = write!(csv, ",{},{}", s.applied[i], s.lengths[i]);
-                    tens[i].push(s.applied[i]);
-                }
-                csv.push('\n');
-                t_axis.push(s.t);
-                err.push((s.pose.position() - s.reference.position()).norm().max(1e-16));
-                if k % 20 == 0 {
-                    trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
-                }
-                if want_frames && k % every == 0 {
-                    let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
-                    save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
-                }
-            }
+            let mut path: Vec<Vector2<f64>> = Vec::new();
+            let mut k = 0usize;
+            let run = run_figure_eight_observed(
+                &model,
+                &reference,
+                gains,
+                scene.dt,
+                scene.duration,
+                &mut until_error(&mut failure, |s: &WireSample| {
+                    guard.finite(k, "body pose", &[s.pose.x, s.pose.y, s.pose.phi])?;
+                    guard.deviation(k, "body distance from its reference", (s.pose.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
+                    guard.finite(k, "wire tensions", &s.applied)?;
+                    row.clear();
+                    let _ = write!(row, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
+                    for i in 0..m {
+                        let _ = write!(row, ",{},{}", s.applied[i], s.lengths[i]);
+                    }
+                    row.push('\n');
+                    log.write(&row)?;
+                    if k % stride == 0 {
+                        t_axis.push(s.t);
+                        err.push((s.pose.position() - s.reference.position()).norm().max(1e-16));
+                        for i in 0..m {
+                            tens[i].push(s.applied[i]);
+                        }
+                        path.push(s.reference.position());
+                    }
+                    if k % (20 * stride) == 0 {
+                        trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
+                    }
+                    if want_frames && k % every == 0 {
+                        let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
+                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                    }
+                    k += 1;
+                    Ok(())
+                }),
+            )
+            .map_err(sim_err)?;
+            failure.take().map_or(Ok(()), Err)?;
+            log.finish()?;
             series.push(("body position error [m]".into(), err));
             for (i, t) in tens.into_iter().enumerate() {
                 series.push((format!("tension {} [N]", i + 1), t));
@@ -615,15 +692,12 @@ fn run_chapter7_staged(
             // §7.3 wrench-feasible workspace (φ = 0, gravity only) as data and image.
             let grid = model.workspace(WORKSPACE_RANGE, WORKSPACE_RANGE, WORKSPACE_CELLS, WORKSPACE_CELLS, 0.0, &model.gravity_wrench());
             write_atomic(&staging.dir.join("workspace.csv"), grid.to_csv().as_bytes())?;
-            let path: Vec<Vector2<f64>> = run.samples.iter().map(|s| s.reference.position()).collect();
             let png = staging.dir.join("workspace.png");
             renders::save_png_atomic(&workspace_image(&grid, &path), &png).map_err(render_err)?;
             metrics.insert("workspace_feasible_fraction".into(), grid.feasible_fraction());
         }
     }
 
-    let log_path = staging.dir.join("log.csv");
-    std::fs::write(&log_path, csv).map_err(io_err(&log_path))?;
     write_plots(&staging.dir.join("plots"), &name, &t_axis, &series)?;
     let passed = checks.iter().all(|c| c.pass);
     let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };

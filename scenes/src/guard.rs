@@ -22,6 +22,23 @@ pub fn plot_stride(ticks: usize) -> usize {
     ticks.div_ceil(RESERVE_MAX).max(1)
 }
 
+/// Adapts a per-sample step that may fail (guard checks, a log row, a
+/// frame) into an observer of a `sim` run (e.g.
+/// `sim::parallel::run_circle_observed`): the first error is kept in
+/// `failure` and ends the run after that tick.
+pub fn until_error<'a, S>(
+    failure: &'a mut Option<SceneError>,
+    mut step: impl FnMut(&S) -> Result<(), SceneError> + 'a,
+) -> impl FnMut(&S) -> std::ops::ControlFlow<()> + 'a {
+    move |s| match step(s) {
+        Ok(()) => std::ops::ControlFlow::Continue(()),
+        Err(e) => {
+            *failure = Some(e);
+            std::ops::ControlFlow::Break(())
+        }
+    }
+}
+
 /// How many times the scene's own scale a bound allows.
 pub const BOUND_FACTOR: f64 = 100.0;
 

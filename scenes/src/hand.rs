@@ -1,6 +1,6 @@
 //! §7.2 scene: the two-finger hand closes on a disk resting on a pedestal,
 //! squeezes it, lifts it and holds it, closed loop on its rapier twin
-//! (`sim::hand::run_lift`). Frames show the physics bodies (fingers, fingertip
+//! (`sim::hand::run_lift_observed`). Frames show the physics bodies (fingers, fingertip
 //! balls, the object with a mark for its rotation, the pedestal), the model's
 //! ghost (the object at its reference and the fingers at the analytic IK of
 //! the nominal grasp of that reference), the measured contact forces as arrows
@@ -16,11 +16,12 @@ use mechanics::hand::{two_finger_hand, TwoFingerHand};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
-use sim::hand::{nominal_grasp_round_tips, run_lift, ExternalLoad, HandGains, HandOptions, HandSample, LiftPlan};
+use sim::hand::{nominal_grasp_round_tips, run_lift_observed, ExternalLoad, HandGains, HandOptions, HandSample, LiftPlan};
 
 use crate::chapter7::Chapter7Summary;
 use crate::error::{SceneError, SceneFile};
-use crate::output::{io_err, Staging};
+use crate::guard::until_error;
+use crate::output::{io_err, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 use crate::scene::Output;
 
@@ -441,28 +442,32 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
     let opts = scene.options();
     let plan = scene.lift_plan();
     let load = scene.load.map(|l| ExternalLoad { start: l.start, force: Vector2::from(l.force), known: l.known });
-    let run = run_lift(&model, opts, &plan, scene.hand_gains(), load).map_err(sim_err)?;
-
-    let mut csv = String::from(
+    let log_path = staging.dir.join("log.csv");
+    let mut log = LogFile::create(
+        &log_path,
         "t,phase,x_ref,y_ref,x,y,phi,fn0,ft0,fn1,ft1,fn0_pred,ft0_pred,fn1_pred,ft1_pred,internal,internal_desired,slip,sliding,tau00,tau01,tau10,tau11,feasible\n",
-    );
+    )?;
+    let mut row = String::new();
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
     let camera = Camera::planar_xy(Point3::new(0.0, plan.object_start.y + 0.5 * plan.lift_height - 0.01, 0.0), 0.1);
     let mut n_frames = 0;
-    let n = run.samples.len();
-    let mut t_axis = Vec::with_capacity(n);
-    let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::with_capacity(n)).collect();
+    // The plotted series keep every `stride`-th tick (log.csv has them all).
+    let stride = crate::guard::plot_stride((plan.duration() / scene.dt).round() as usize);
+    let mut t_axis = Vec::new();
+    let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::new()).collect();
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     let scale = plan.lift_height.max(plan.open_gap).max(0.01);
-    for (k, s) in run.samples.iter().enumerate() {
+    let (mut k, mut failure) = (0usize, None);
+    let mut observe = until_error(&mut failure, |s: &HandSample| {
         guard.finite(k, "object pose (x, y, φ)", &[s.object.x, s.object.y, s.object.phi])?;
         let off = ((s.object.x - s.reference.x).powi(2) + (s.object.y - s.reference.y).powi(2)).sqrt();
         guard.deviation(k, "object distance from its reference", off, scale, "max(1 cm, lift height, open gap)")?;
         guard.finite(k, "finger torques τ", s.tau.as_slice())?;
         guard.finite(k, "sensed contact forces", &[s.measured_normal[0], s.measured_tangential[0], s.measured_normal[1], s.measured_tangential[1]])?;
+        row.clear();
         let _ = writeln!(
-            csv,
+            row,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t,
             s.phase.index(),
@@ -489,8 +494,10 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
             s.tau[3],
             u8::from(s.feasible)
         );
-        t_axis.push(s.t);
-        let vals = [
+        log.write(&row)?;
+        if k % stride == 0 {
+            t_axis.push(s.t);
+            let vals = [
             s.measured_normal[0],
             s.predicted_normal[0],
             s.measured_tangential[0],
@@ -502,9 +509,10 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
             s.slip.max(1e-16),
             s.sliding.max(1e-16),
             (s.object.position() - s.reference.position()).norm().max(1e-16),
-        ];
-        for (c, v) in cols.iter_mut().zip(vals) {
-            c.push(v);
+            ];
+            for (c, v) in cols.iter_mut().zip(vals) {
+                c.push(v);
+            }
         }
         if want_frames && k % every == 0 {
             let ghost = nominal_grasp_round_tips(&model, s.reference.position(), opts.tip_radius).ok();
@@ -515,9 +523,13 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
             renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png"))).map_err(render_err)?;
             n_frames += 1;
         }
-    }
-    let log_path = staging.dir.join("log.csv");
-    std::fs::write(&log_path, csv).map_err(io_err(&log_path))?;
+        k += 1;
+        Ok(())
+    });
+    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &mut observe).map_err(sim_err)?;
+    drop(observe);
+    failure.take().map_or(Ok(()), Err)?;
+    log.finish()?;
     write_plots(&staging.dir.join("plots"), &name, &t_axis, &cols)?;
 
     let mut metrics = std::collections::BTreeMap::new();

@@ -324,6 +324,34 @@ impl ProgressLine {
     }
 }
 
+/// A `log.csv` written row by row as a run goes (inside a [`Staging`]
+/// folder, which makes it whole or not at all), so its memory does not grow
+/// with the run's duration.
+pub struct LogFile {
+    out: std::io::BufWriter<File>,
+    path: PathBuf,
+}
+
+impl LogFile {
+    /// Creates (truncates) `path` and writes its `header` line(s).
+    pub fn create(path: &Path, header: &str) -> Result<LogFile, SceneError> {
+        let file = File::create(path).map_err(io_err(path))?;
+        let mut log = LogFile { out: std::io::BufWriter::new(file), path: path.to_path_buf() };
+        log.write(header)?;
+        Ok(log)
+    }
+
+    /// Appends `text` (whole lines).
+    pub fn write(&mut self, text: &str) -> Result<(), SceneError> {
+        self.out.write_all(text.as_bytes()).map_err(io_err(&self.path))
+    }
+
+    /// Flushes and closes the file.
+    pub fn finish(mut self) -> Result<(), SceneError> {
+        self.out.flush().map_err(io_err(&self.path))
+    }
+}
+
 /// Writes `bytes` to `path` via a temporary sibling and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
     let tmp = path.with_extension(format!(

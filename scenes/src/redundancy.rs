@@ -713,7 +713,8 @@ pub struct VariantLoop<const M: usize, const N: usize> {
 
 impl<const M: usize, const N: usize> VariantLoop<M, N> {
     /// The loop of `variant` of `scene` on `model` (the engine's realisable
-    /// parameters), hand task from FK(q₀), series reserved for `ticks` + 1 rows.
+    /// parameters), hand task from FK(q₀), series reserved for `ticks` + 1
+    /// rows (at most [`crate::guard::RESERVE_MAX`]).
     pub fn new(scene: &RedundancyScene, model: &Model, rows: [usize; M], variant: Variant, ticks: usize) -> Result<Self, SceneError> {
         let model_err = |source| SceneError::Model { scene: scene.name.clone(), source };
         let r = &scene.redundancy;
@@ -724,7 +725,8 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         let path = hand_path(&scene.task, &model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
         let obstacle = r.obstacle.map(Vector3::from);
         let six = M == 6;
-        let len = ticks + 1;
+        // Reserve at most RESERVE_MAX rows: memory follows the run, not a typo in dt.
+        let len = (ticks + 1).min(crate::guard::RESERVE_MAX);
         let log = VariantLog {
             t: Vec::with_capacity(len),
             margin: Vec::with_capacity(len),

@@ -128,7 +128,7 @@ pub struct RedundantSample {
 /// Summary of [`run_circle_redundant`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RedundantRun {
-    /// Every tick.
+    /// Every tick ([`run_circle_redundant`]; empty from [`run_circle_redundant_observed`]).
     pub samples: Vec<RedundantSample>,
     /// Max plate position tracking error |p − p_d| \[m\] after `settle` s.
     pub max_tracking: f64,
@@ -211,6 +211,32 @@ pub fn run_circle_redundant(
     duration: f64,
     settle: f64,
 ) -> Result<RedundantRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_circle_redundant_observed(model, opts, reference, branches, gains, internal, backlash, duration, settle, &mut |s| {
+        samples.push(*s);
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_circle_redundant`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+#[allow(clippy::too_many_arguments)]
+pub fn run_circle_redundant_observed(
+    model: &Parallel3Rrr,
+    opts: ParallelOptions,
+    reference: &CircleReference,
+    branches: Branches,
+    gains: TaskGains,
+    internal: InternalForce,
+    backlash: Option<Backlash>,
+    duration: f64,
+    settle: f64,
+    observe: &mut dyn FnMut(&RedundantSample) -> std::ops::ControlFlow<()>,
+) -> Result<RedundantRun, SimError> {
     let model_err = |what: &'static str| move |e: String| SimError::Model { what, reason: e };
     if let Some(b) = backlash {
         if b.joint >= 6 || !(b.band >= 0.0 && b.stiffness > 0.0 && b.damping >= 0.0 && b.motor_inertia > 0.0) || b.substeps == 0 {
@@ -231,7 +257,7 @@ pub fn run_circle_redundant(
     let n = (duration / opts.dt).round() as usize;
     let dt = opts.dt;
     let mut run = RedundantRun {
-        samples: Vec::with_capacity(n),
+        samples: Vec::new(),
         max_tracking: 0.0,
         max_tracking_phi: 0.0,
         max_closure: 0.0,
@@ -311,7 +337,7 @@ pub fn run_circle_redundant(
             }
             last_sign = s;
         }
-        run.samples.push(RedundantSample {
+        if observe(&RedundantSample {
             t: t + dt,
             reference: pr,
             plate,
@@ -321,7 +347,9 @@ pub fn run_circle_redundant(
             applied,
             lambda: lambda.into(),
             backlash_gap: gap,
-        });
+        }).is_break() {
+            break;
+        }
     }
     Ok(run)
 }

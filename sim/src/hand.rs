@@ -703,7 +703,7 @@ pub struct HandSample {
 /// Result of a grasp-and-lift run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandRun {
-    /// Every tick.
+    /// Every tick ([`run_lift`]; empty from [`run_lift_observed`]).
     pub samples: Vec<HandSample>,
     /// Object rise at the end relative to its start \[m\].
     pub lift: f64,
@@ -770,6 +770,27 @@ pub fn run_lift(
     gains: HandGains,
     load: Option<ExternalLoad>,
 ) -> Result<HandRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_lift_observed(model, opts, plan, gains, load, &mut |s| {
+        samples.push(*s);
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_lift`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+pub fn run_lift_observed(
+    model: &TwoFingerHand,
+    opts: HandOptions,
+    plan: &LiftPlan,
+    gains: HandGains,
+    load: Option<ExternalLoad>,
+    observe: &mut dyn FnMut(&HandSample) -> std::ops::ControlFlow<()>,
+) -> Result<HandRun, SimError> {
     let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
     plan.validate(model)?;
     let rho = opts.tip_radius;
@@ -797,8 +818,7 @@ pub fn run_lift(
     let inertia = model.object.inertia;
     let mut ctl = model.clone();
     let mut run = HandRun {
-        // Reserve at most 2^16 samples up front: memory follows the run, not a typo in dt.
-        samples: Vec::with_capacity(n.min(1 << 16)),
+        samples: Vec::new(),
         lift: 0.0,
         max_slip: 0.0,
         max_slip_hold: 0.0,
@@ -993,7 +1013,7 @@ pub fn run_lift(
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
         let decompose = |v: &Vector2<f64>, f: usize| (v.dot(&g_after.contacts[f].normal), v.dot(&g_after.contacts[f].tangent()));
         let pn = [0, 1].map(|f| if feasible && predicted[f].x.is_finite() { decompose(&predicted[f], f) } else { (f64::NAN, f64::NAN) });
-        run.samples.push(HandSample {
+        if observe(&HandSample {
             t: t + dt,
             phase,
             reference: PlanarPose::new(o_ref.x, o_ref.y, phi_ref),
@@ -1016,7 +1036,9 @@ pub fn run_lift(
             slip,
             sliding: sliding[0].abs().max(sliding[1].abs()),
             feasible,
-        });
+        }).is_break() {
+            break;
+        }
     }
     run.lift = w.object_pose().y - o0.y;
     run.wall_s = start.elapsed().as_secs_f64();

@@ -446,7 +446,7 @@ pub struct ParallelSample {
 /// Summary of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParallelRun {
-    /// Every tick.
+    /// Every tick ([`run_circle`]; empty from [`run_circle_observed`]).
     pub samples: Vec<ParallelSample>,
     /// Max loop-closure error \[m\].
     pub max_closure: f64,
@@ -472,11 +472,32 @@ pub fn run_circle(
     gains: ParallelGains,
     duration: f64,
 ) -> Result<ParallelRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_circle_observed(model, opts, reference, branches, gains, duration, &mut |s| {
+        samples.push(*s);
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_circle`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+pub fn run_circle_observed(
+    model: &Parallel3Rrr,
+    opts: ParallelOptions,
+    reference: &CircleReference,
+    branches: Branches,
+    gains: ParallelGains,
+    duration: f64,
+    observe: &mut dyn FnMut(&ParallelSample) -> std::ops::ControlFlow<()>,
+) -> Result<ParallelRun, SimError> {
     let model_err = |what: &'static str| move |e: mechanics::parallel::ParallelError| SimError::Model { what, reason: e.to_string() };
     let (p0, v0, _) = reference.at(0.0);
     let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
     let n = (duration / opts.dt).round() as usize;
-    let mut samples = Vec::with_capacity(n);
     let mut run = ParallelRun {
         samples: Vec::new(),
         max_closure: 0.0,
@@ -522,9 +543,10 @@ pub fn run_circle(
         run.max_tracking_phi = run.max_tracking_phi.max((plate.phi - pr.phi).abs());
         run.max_fk_gap = run.max_fk_gap.max((plate.position() - fk.position()).norm());
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        samples.push(ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, closure });
+        if observe(&ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, closure }).is_break() {
+            break;
+        }
     }
     run.wall_s = start.elapsed().as_secs_f64();
-    run.samples = samples;
     Ok(run)
 }

@@ -281,7 +281,7 @@ pub struct WireSample {
 /// Summary of a wire closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WireRun {
-    /// Every tick.
+    /// Every tick ([`run_figure_eight`]; empty from [`run_figure_eight_observed`]).
     pub samples: Vec<WireSample>,
     /// Smallest commanded tension over the run \[N\].
     pub min_commanded: f64,
@@ -321,12 +321,28 @@ fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64>
 /// physics step of `dt` \[s\], starting on the reference at t = 0. The reference
 /// is checked first ([`check_reference`]).
 pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64) -> Result<WireRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_figure_eight_observed(model, reference, gains, dt, duration, &mut |s| {
+        samples.push(s.clone());
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_figure_eight`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64,
+    observe: &mut dyn FnMut(&WireSample) -> std::ops::ControlFlow<()>,
+) -> Result<WireRun, SimError> {
     check_reference(model, reference, dt, duration)?;
     let (p0, v0, _) = reference.at(0.0);
     let mut w = WireWorld::new(model, dt, &p0, &v0)?;
     let n = (duration / dt).round() as usize;
     let mut run = WireRun {
-        samples: Vec::with_capacity(n),
+        samples: Vec::new(),
         min_commanded: f64::INFINITY,
         min_applied: f64::INFINITY,
         max_tracking: 0.0,
@@ -351,14 +367,16 @@ pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: W
         run.max_tracking = run.max_tracking.max((pose.position() - pr.position()).norm());
         run.max_tracking_phi = run.max_tracking_phi.max((pose.phi - pr.phi).abs());
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        run.samples.push(WireSample {
+        if observe(&WireSample {
             t: t + dt,
             reference: pr,
             pose,
             commanded: tens.t,
             applied: w.applied_tensions().to_vec(),
             lengths: w.wire_lengths(),
-        });
+        }).is_break() {
+            break;
+        }
     }
     Ok(run)
 }
