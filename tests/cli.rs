@@ -107,3 +107,33 @@ fn eval_urdf_tree_needs_tip_prints_pure_json_and_warnings_on_stderr() {
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `[output] gif = true` animates the frames: `animation.gif` beside
+/// `frames/`, one GIF frame per PNG frame, each shown 1 / frame_rate s (real
+/// time), all the frames' size.
+#[test]
+fn gif_output_animates_the_frames_in_real_time() {
+    use image::AnimationDecoder;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("anim.toml");
+    let body = catalog_text()
+        .replace("duration = 4.0", "duration = 0.5")
+        .replace("frame_rate = 15.0", "frame_rate = 10.0")
+        .replace("width = 640", "width = 160")
+        .replace("height = 480", "height = 120");
+    assert!(body.contains("gif = true"), "the catalog scene animates its frames");
+    std::fs::write(&scene, body).unwrap();
+    let out = mechlab(&["run", scene.to_str().unwrap(), "--out", "o"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let folder = dir.path().join("o/rr_computed_torque");
+    let pngs = std::fs::read_dir(folder.join("frames")).unwrap().count();
+    assert_eq!(pngs, 6, "frames at t = 0, 0.1, …, 0.5 s");
+    let file = std::io::BufReader::new(std::fs::File::open(folder.join("animation.gif")).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(file).unwrap().into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), pngs);
+    for f in &frames {
+        let (num, den) = f.delay().numer_denom_ms();
+        assert_eq!(num as f64 / den as f64, 100.0, "10 fps plays at 100 ms a frame");
+        assert_eq!(f.buffer().dimensions(), (160, 120));
+    }
+}

@@ -48,47 +48,60 @@ pub fn save_gif_atomic<'a>(
     path: &Path,
     opts: &GifOptions,
 ) -> Result<usize, RenderError> {
-    if !(opts.fps > 0.0 && opts.fps.is_finite()) {
-        return Err(RenderError::Animation(format!("fps = {} (must be > 0)", opts.fps)));
-    }
     let step = opts.frame_step.max(1);
-    let frames: Vec<&RgbaImage> = frames.into_iter().step_by(step).collect();
-    let Some(first) = frames.first() else {
-        return Err(RenderError::Animation("no frames to animate".into()));
-    };
-    let size = first.dimensions();
-    if let Some((i, f)) = frames.iter().enumerate().find(|(_, f)| f.dimensions() != size) {
-        return Err(RenderError::Animation(format!(
-            "frame {} is {}x{}, the first is {}x{}",
-            i * step,
-            f.width(),
-            f.height(),
-            size.0,
-            size.1
-        )));
-    }
-    let delay = Delay::from_numer_denom_ms(opts.delay_cs() as u32 * 10, 1);
-    write_atomic(path, |w| {
-        let mut enc = GifEncoder::new_with_speed(w, opts.speed.clamp(1, 30));
-        enc.set_repeat(if opts.repeat { Repeat::Infinite } else { Repeat::Finite(0) }).map_err(RenderError::Encode)?;
-        for f in &frames {
-            enc.encode_frame(image::Frame::from_parts((*f).clone(), 0, 0, delay)).map_err(RenderError::Encode)?;
-        }
-        Ok::<(), RenderError>(())
-    })?;
-    Ok(frames.len())
+    encode_atomic(&mut frames.into_iter().step_by(step).map(|f| Ok(f.clone())), path, opts)
 }
 
 /// Like [`save_gif_atomic`], reading the frames from image files (e.g. a
 /// scene's `frames/NNNNNN.png`, in the order given); only every
-/// `opts.frame_step`-th file is read.
+/// `opts.frame_step`-th file is read, and each is encoded as it is read, so
+/// memory holds one frame whatever the count.
 pub fn save_gif_from_files<P: AsRef<Path>>(files: &[P], path: &Path, opts: &GifOptions) -> Result<usize, RenderError> {
     let step = opts.frame_step.max(1);
-    let mut frames = Vec::new();
-    for f in files.iter().step_by(step) {
+    let mut frames = files.iter().step_by(step).map(|f| {
         let f = f.as_ref();
-        let img = image::open(f).map_err(|e| RenderError::Animation(format!("reading {}: {e}", f.display())))?;
-        frames.push(img.to_rgba8());
+        image::open(f).map(|img| img.to_rgba8()).map_err(|e| RenderError::Animation(format!("reading {}: {e}", f.display())))
+    });
+    encode_atomic(&mut frames, path, opts)
+}
+
+/// Encodes the (already stepped) `frames` one at a time into `path` (see
+/// [`save_gif_atomic`]); frame indices in errors count input frames.
+fn encode_atomic(
+    frames: &mut dyn Iterator<Item = Result<RgbaImage, RenderError>>,
+    path: &Path,
+    opts: &GifOptions,
+) -> Result<usize, RenderError> {
+    if !(opts.fps > 0.0 && opts.fps.is_finite()) {
+        return Err(RenderError::Animation(format!("fps = {} (must be > 0)", opts.fps)));
     }
-    save_gif_atomic(frames.iter(), path, &GifOptions { frame_step: 1, ..*opts })
+    let step = opts.frame_step.max(1);
+    let delay = Delay::from_numer_denom_ms(opts.delay_cs() as u32 * 10, 1);
+    let mut count = 0usize;
+    write_atomic(path, |w| {
+        let mut enc = GifEncoder::new_with_speed(w, opts.speed.clamp(1, 30));
+        enc.set_repeat(if opts.repeat { Repeat::Infinite } else { Repeat::Finite(0) }).map_err(RenderError::Encode)?;
+        let mut size = None;
+        for f in frames {
+            let f = f?;
+            let first = *size.get_or_insert(f.dimensions());
+            if f.dimensions() != first {
+                return Err(RenderError::Animation(format!(
+                    "frame {} is {}x{}, the first is {}x{}",
+                    count * step,
+                    f.width(),
+                    f.height(),
+                    first.0,
+                    first.1
+                )));
+            }
+            enc.encode_frame(image::Frame::from_parts(f, 0, 0, delay)).map_err(RenderError::Encode)?;
+            count += 1;
+        }
+        if count == 0 {
+            return Err(RenderError::Animation("no frames to animate".into()));
+        }
+        Ok::<(), RenderError>(())
+    })?;
+    Ok(count)
 }

@@ -434,7 +434,7 @@ fn run_chapter7_staged(
     let scale = [scene.reference.radius, scene.reference.a, scene.reference.b].into_iter().flatten().fold(0.01f64, f64::max);
     const SCALE_BASIS: &str = "max(1 cm, the reference's radius or half-axes)";
     let want_frames = with_frames && scene.output.frame_rate > 0.0;
-    let staging = Staging::new(out, &name, want_frames)?;
+    let staging = Staging::new(out, &name, want_frames)?.animated(&scene.output);
     let omega = 2.0 * std::f64::consts::PI * scene.reference.frequency_hz;
     let c = Vector2::from(scene.reference.centre);
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };

@@ -821,7 +821,7 @@ pub fn run_contact_scene(
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
-    let staging = Staging::new(&opts.out, &name, want_frames)?;
+    let staging = Staging::new(&opts.out, &name, want_frames)?.animated(&scene.output);
     let frame_every = if want_frames {
         ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1)
     } else {

@@ -437,7 +437,7 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let want_frames = with_frames && scene.output.frame_rate > 0.0;
-    let staging = Staging::new(out, &name, want_frames)?;
+    let staging = Staging::new(out, &name, want_frames)?.animated(&scene.output);
     let model = scene.model();
     let opts = scene.options();
     let plan = scene.lift_plan();

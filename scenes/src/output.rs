@@ -58,6 +58,8 @@ pub(crate) struct Staging {
     name: String,
     tag: String,
     committed: bool,
+    /// Animate `frames/` into `animation.gif` at [`Staging::finish`].
+    gif: Option<renders::GifOptions>,
     /// Held (locked) for the whole run; released when dropped.
     _lock: File,
 }
@@ -206,12 +208,40 @@ impl Staging {
         let tag = run_tag();
         let dir = root.join(format!("{name}.partial-{tag}"));
         std::fs::create_dir(&dir).map_err(io_err(&dir))?;
-        let staging = Staging { dir, root: root.into(), name: name.into(), tag, committed: false, _lock: lock };
+        let staging = Staging { dir, root: root.into(), name: name.into(), tag, committed: false, gif: None, _lock: lock };
         if with_frames {
             let f = staging.dir.join("frames");
             std::fs::create_dir_all(&f).map_err(io_err(&f))?;
         }
         Ok(staging)
+    }
+
+    /// With `[output] gif = true`, [`Staging::finish`] also writes
+    /// `animation.gif` from the frames, in real time: `frame_rate` fps, or
+    /// every k-th frame at `frame_rate / k` ≤ 50 fps (GIF delays are whole
+    /// centiseconds, ≥ 2 cs).
+    pub(crate) fn animated(mut self, output: &crate::scene::Output) -> Staging {
+        if output.gif && output.frame_rate > 0.0 {
+            let step = (output.frame_rate / 50.0).ceil().max(1.0) as usize;
+            self.gif = Some(renders::GifOptions { fps: output.frame_rate / step as f64, frame_step: step, ..Default::default() });
+        }
+        self
+    }
+
+    /// `animation.gif` of the frames written so far (none: no file).
+    fn write_gif(&self, opts: &renders::GifOptions) -> Result<(), SceneError> {
+        let frames = self.dir.join("frames");
+        let mut files: Vec<PathBuf> = match std::fs::read_dir(&frames) {
+            Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect(),
+            Err(_) => return Ok(()),
+        };
+        if files.is_empty() {
+            return Ok(());
+        }
+        files.sort();
+        renders::save_gif_from_files(&files, &self.dir.join("animation.gif"), opts)
+            .map(|_| ())
+            .map_err(|source| SceneError::Render { scene: self.name.clone(), source })
     }
 
     /// Writes `summary` as the folder's `summary.json` (pretty JSON, newline
@@ -228,6 +258,9 @@ impl Staging {
             units: std::collections::BTreeMap<String, &'static str>,
         }
         let units = crate::units::figures_of(&serde_json::to_value(summary).expect("summary serialises"));
+        if let Some(opts) = &self.gif {
+            self.write_gif(opts)?;
+        }
         let versioned = Versioned { schema_version: SUMMARY_SCHEMA_VERSION, summary, units };
         let json = serde_json::to_string_pretty(&versioned).expect("summary serialises");
         write_atomic(&self.dir.join("summary.json"), format!("{json}\n").as_bytes())?;

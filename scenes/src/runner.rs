@@ -275,7 +275,7 @@ fn run_scene_staged(
 
     fs_create(&opts.out)?;
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
-    let staging = Staging::new(&opts.out, &name, want_frames)?;
+    let staging = Staging::new(&opts.out, &name, want_frames)?.animated(&scene.output);
     let log_path = staging.dir.join("log.csv");
     let log_file = std::fs::File::create(&log_path).map_err(io_err(&log_path))?;
     let mut log = std::io::BufWriter::new(log_file);

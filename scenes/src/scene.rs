@@ -455,6 +455,10 @@ pub struct Output {
     /// `teach.toml`, a playback reference ([`crate::teach`]; absent: none).
     #[serde(default)]
     pub teach: Option<f64>,
+    /// Also write `animation.gif` from the frames, playing in real time
+    /// (every k-th frame when `frame_rate` > 50 fps; default false).
+    #[serde(default)]
+    pub gif: bool,
 }
 
 fn default_frame_rate() -> f64 {
@@ -469,7 +473,7 @@ fn default_height() -> u32 {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None }
+        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None, gif: false }
     }
 }
 
