@@ -333,3 +333,23 @@ fn box_intersecting_the_hand_at_start_is_a_summary_warning() {
     let summary = std::fs::read_to_string(dir.path().join("o/rr_press_wall/summary.json")).unwrap_or_else(|_| text(&o));
     assert!(!summary.contains("warnings"), "{summary}");
 }
+
+/// A 3-RRR whose joint gain is 10⁷ times the catalog's blows up within two
+/// ticks of a 100-s run: exit 2 at once (the physics stops at the failing
+/// tick, it does not run the 100 s first), and `.failed/log.csv` holds the
+/// rows written up to the failure (chapter-7 logs are streamed).
+#[test]
+fn diverging_parallel_link_stops_at_once_and_keeps_its_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = catalog("parallel_3rrr_circle.toml").replace("kp = 150.0", "kp = 1e9").replace("duration = 4.0", "duration = 100.0");
+    let scene = write(dir.path(), "p.toml", &body);
+    let started = std::time::Instant::now();
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(started.elapsed().as_secs_f64() < 5.0, "{t}");
+    assert!(t.contains("no assembly mode") || t.contains("diverged at tick"), "{t}");
+    let log = std::fs::read_to_string(dir.path().join("o/parallel_3rrr_circle.failed/log.csv")).unwrap_or_else(|e| panic!("{e}: {t}"));
+    let rows = log.lines().count() - 1;
+    assert!(log.starts_with("t,x_ref,y_ref") && (1..100).contains(&rows), "{rows} rows: {log}");
+}
