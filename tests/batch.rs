@@ -412,3 +412,30 @@ fn a_3x3_sweep_writes_9_runs_and_a_table_whose_rows_match_each_summary() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("forse"), "{}", text(&o));
     assert!(!dir.path().join("bad").exists());
 }
+
+/// report.md is one table with one row per scene of every kind (joint-space
+/// arm, §9 contact, §7 mechanism, §8 redundancy), each row listing that
+/// scene's checks; a failed check is marked ✗ and makes the row FAIL.
+#[test]
+fn report_has_one_row_per_scene_of_every_kind_with_its_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let tight = std::fs::read_to_string(catalog().join("rr_press_wall.toml")).unwrap().replace("max_force_steady_error = 0.2", "max_force_steady_error = 1e-9");
+    std::fs::write(dir.path().join("tight.toml"), tight).unwrap();
+    let scenes = ["rr_computed_torque", "parallel_3rrr_circle", "planar_rrr_redundancy", "tight.toml"];
+    let out = mechlab(&[&["run", "--no-frames", "--out", "o"][..], &scenes[..]].concat(), dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let report = std::fs::read_to_string(dir.path().join("o/report.md")).unwrap();
+    assert_eq!(report.matches("| scene | runs | verdict | checks | frames | wall [s] |").count(), 1, "{report}");
+    assert!(report.contains("4 scenes in this folder: 3 pass, 1 fail."), "{report}");
+    for (scene, kind, check) in [
+        ("rr_computed_torque", "joint-space tracking", "max_tracking_error = "),
+        ("parallel_3rrr_circle", "§7 mechanism", "max_closure_drift = "),
+        ("planar_rrr_redundancy", "§8 redundancy: none, joint_limits", "max_hand_error[none] = "),
+        ("rr_press_wall", "§9 press task, force", "✗ max_force_steady_error = "),
+    ] {
+        let rows: Vec<&str> = report.lines().filter(|l| l.starts_with(&format!("| {scene} |"))).collect();
+        assert_eq!(rows.len(), 1, "{scene}: {report}");
+        assert!(rows[0].contains(kind) && rows[0].contains(check), "{scene}: {}", rows[0]);
+        assert_eq!(rows[0].contains("| FAIL |"), scene == "rr_press_wall", "{}", rows[0]);
+    }
+}

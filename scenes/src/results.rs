@@ -293,7 +293,10 @@ pub fn check_line(c: &CheckOutcome) -> String {
 
 /// Rebuilds `<out>/report.md` from every scene folder in `out` (each
 /// `<out>/<scene>/summary.json`), so successive or sharded runs into one
-/// root accumulate. Wall times come from `results` for the scenes it has.
+/// root accumulate: a count line, the errors of this run (from `results`),
+/// then one table with one row per scene, whatever its kind — scene, what
+/// it runs, verdict, every check (value, unit, limit; ✗ marks a failed one),
+/// frames, wall time (from `results` for the scenes it has).
 pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf, SceneError> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
         .map_err(io_err(out))?
@@ -306,57 +309,26 @@ pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf,
             .and_then(|r| r.scenes.iter().find(|s| s.name == name))
             .map_or("—".to_string(), |s| format!("{:.2}", s.wall_time_s))
     };
-    let (mut arm, mut contact, mut ch7, mut red) = (String::new(), String::new(), String::new(), String::new());
+    let (mut rows, mut passed) = (String::new(), 0usize);
     for dir in &dirs {
         let path = dir.join("summary.json");
         let text = crate::error::read_text(&path)?;
         let v: Value = serde_json::from_str(&text).map_err(|e| SceneError::Parse { path: path.clone(), message: e.to_string() })?;
         let name = v["scene"].as_str().unwrap_or_default().to_string();
-        let verdict = if v["passed"].as_bool() == Some(true) { "pass" } else { "FAIL" };
-        let f = |x: &Value, p: usize| x.as_f64().map_or("—".to_string(), |x| format!("{x:.p$e}"));
-        let fx = |x: &Value, p: usize| x.as_f64().map_or("—".to_string(), |x| format!("{x:.p$}"));
-        let frames = v["frames"].as_u64().unwrap_or(0);
-        let w = wall(&name);
-        if let Some(c) = v.get("contact") {
-            contact.push_str(&format!(
-                "| {name} | {verdict} | {} | {} | {} | {} | {} | {} | {frames} | {w} |\n",
-                c["task"].as_str().unwrap_or_default(),
-                c["controller"].as_str().unwrap_or_default(),
-                fx(&c["force_rms_error"], 4),
-                fx(&c["force_steady_error"], 4),
-                f(&c["tangential_max"], 3),
-                c["abnormal_stops"],
-            ));
-        } else if let Some(t) = v.get("table") {
-            for r in t["rows"].as_array().into_iter().flatten() {
-                let margin = r["min_joint_margin"].as_f64().map_or("—".to_string(), |m| format!("{:.2}", 100.0 * m));
-                red.push_str(&format!(
-                    "| {name} | {verdict} | {} | {margin} | {} | {} | {} | {w} |\n",
-                    r["variant"].as_str().unwrap_or_default(),
-                    f(&r["min_manipulability"], 4),
-                    f(&r["max_hand_error"], 3),
-                    fx(&r["min_obstacle_distance"], 4),
-                ));
-            }
-        } else if v["metrics"].get("residual_rms").is_some() {
-            let m = &v["metrics"];
-            arm.push_str(&format!(
-                "| {name} | {verdict} | {} | {} | {} | {frames} | {w} |\n",
-                f(&m["residual_rms"], 3),
-                f(&m["tracking_error_max"], 3),
-                f(&m["replay_error_max"], 3),
-            ));
-        } else {
-            let figures: Vec<String> = v["metrics"]
-                .as_object()
-                .into_iter()
-                .flatten()
-                .map(|(k, x)| format!("{k} = {}", f(x, 3)))
-                .collect();
-            ch7.push_str(&format!("| {name} | {verdict} | {} | {frames} | {w} |\n", figures.join(", ")));
-        }
+        let pass = v["passed"].as_bool() == Some(true);
+        passed += usize::from(pass);
+        let checks: Vec<String> = v["checks"].as_array().into_iter().flatten().map(report_check).collect();
+        rows.push_str(&format!(
+            "| {name} | {} | {} | {} | {} | {} |\n",
+            scene_kind(&v),
+            if pass { "pass" } else { "FAIL" },
+            if checks.is_empty() { "—".to_string() } else { checks.join("<br>") },
+            v["frames"].as_u64().unwrap_or(0),
+            wall(&name),
+        ));
     }
     let mut md = String::from("# mechlab run report\n\n");
+    md.push_str(&format!("{} scenes in this folder: {passed} pass, {} fail.\n\n", dirs.len(), dirs.len() - passed));
     if let Some(r) = results.filter(|r| r.scenes.iter().any(|s| s.verdict == Verdict::Error)) {
         md.push_str("## Errors\n\n| scene | error |\n|---|---|\n");
         for s in r.scenes.iter().filter(|s| s.verdict == Verdict::Error) {
@@ -365,23 +337,36 @@ pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf,
         }
         md.push('\n');
     }
-    md.push_str("| scene | verdict | residual RMS | tracking max [rad] | replay max [rad] | frames | wall [s] |\n|---|---|---|---|---|---|---|\n");
-    md.push_str(&arm);
-    if !contact.is_empty() {
-        md.push_str("\n## Contact tasks (§9)\n\n| scene | verdict | task | controller | force RMS err [N] | steady force err [N] | tangential max [m] | abnormal stops | frames | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|\n");
-        md.push_str(&contact);
-    }
-    if !ch7.is_empty() {
-        md.push_str("\n## Parallel and wire mechanisms (§7)\n\n| scene | verdict | figures | frames | wall [s] |\n|---|---|---|---|---|\n");
-        md.push_str(&ch7);
-    }
-    if !red.is_empty() {
-        md.push_str("\n## Redundancy resolutions (§8)\n\n| scene | verdict | variant | min joint margin [%] | min manipulability | max hand error [m] | min obstacle distance [m] | wall [s] |\n|---|---|---|---|---|---|---|---|\n");
-        md.push_str(&red);
-    }
+    md.push_str("| scene | runs | verdict | checks | frames | wall [s] |\n|---|---|---|---|---|---|\n");
+    md.push_str(&rows);
     let path = out.join("report.md");
     write_atomic(&path, md.as_bytes())?;
     Ok(path)
+}
+
+/// What a scene runs, from its summary: the §9 contact task and law, the §8
+/// redundancy resolutions, a joint-space tracking run, or a §7 mechanism.
+fn scene_kind(v: &Value) -> String {
+    if let Some(c) = v.get("contact") {
+        format!("§9 {} task, {}", c["task"].as_str().unwrap_or_default(), c["controller"].as_str().unwrap_or_default())
+    } else if let Some(t) = v.get("table") {
+        let variants: Vec<&str> = t["rows"].as_array().into_iter().flatten().filter_map(|r| r["variant"].as_str()).collect();
+        format!("§8 redundancy: {}", variants.join(", "))
+    } else if v["metrics"].get("residual_rms").is_some() {
+        "joint-space tracking, model vs physics".into()
+    } else {
+        "§7 mechanism".into()
+    }
+}
+
+/// One check of a summary as `✗ name = value unit (≤ limit unit)`.
+fn report_check(c: &Value) -> String {
+    let name = c["name"].as_str().unwrap_or_default();
+    let num = |x: &Value| x.as_f64().map_or("NaN".to_string(), |v| format!("{v:.3e}"));
+    let unit = c["unit"].as_str().filter(|u| !u.is_empty() && *u != "1").map_or(String::new(), |u| format!(" {u}"));
+    let bound = if name.starts_with("min_") { "≥" } else { "≤" };
+    let mark = if c["pass"].as_bool() == Some(true) { "" } else { "✗ " };
+    format!("{mark}{name} = {}{unit} ({bound} {}{unit})", num(&c["value"]), num(&c["threshold"]))
 }
 
 /// `secs` since the Unix epoch as RFC 3339 UTC, `YYYY-MM-DDTHH:MM:SSZ`
