@@ -14,7 +14,7 @@ fn catalog(name: &str) -> Chapter7Scene {
 }
 
 fn run(scene: &Chapter7Scene, out: &Path) -> scenes::chapter7::Chapter7Summary {
-    run_chapter7(scene, out, false, &mut FrameRenderer::default()).unwrap()
+    run_chapter7(scene, out, false, &mut FrameRenderer::default(), &mut |_| {}).unwrap()
 }
 
 #[test]
@@ -77,7 +77,7 @@ fn wire_scene_outside_the_workspace_is_refused_naming_the_pose() {
     let mut scene = catalog("wire_planar_4_figure_eight.toml");
     scene.reference.centre = [0.40, 0.38];
     let out = tempfile::tempdir().unwrap();
-    let err = run_chapter7(&scene, out.path(), false, &mut FrameRenderer::default()).unwrap_err().to_string();
+    let err = run_chapter7(&scene, out.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap_err().to_string();
     assert!(err.contains("pose") && err.contains("outside"), "{err}");
     assert!(!out.path().join("wire_planar_4_figure_eight").exists());
 }

@@ -145,11 +145,11 @@ fn hand_catalog_scene_passes_its_checks_and_is_deterministic_hand() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/hand_two_finger_lift.toml");
     let AnyScene::Hand(scene) = AnyScene::load(&path).unwrap() else { panic!("not a hand scene") };
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let s = scenes::hand::run_hand(&scene, a.path(), false, &mut FrameRenderer::default()).unwrap();
+    let s = scenes::hand::run_hand(&scene, a.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
     eprintln!("hand scene: {:?}", s.metrics);
     assert!(s.passed, "{:?}", s.checks);
     assert_eq!(s.checks.len(), 4);
-    scenes::hand::run_hand(&scene, b.path(), false, &mut FrameRenderer::default()).unwrap();
+    scenes::hand::run_hand(&scene, b.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
     let read = |d: &std::path::Path, f: &str| std::fs::read(d.join("hand_two_finger_lift").join(f)).unwrap();
     assert_eq!(read(a.path(), "summary.json"), read(b.path(), "summary.json"));
     assert_eq!(read(a.path(), "log.csv"), read(b.path(), "log.csv"));

@@ -49,7 +49,7 @@ fn catalog_path(name: &str) -> PathBuf {
 }
 
 fn run(scene: &RedundancyScene, out: &Path) -> RedundancySummary {
-    run_redundancy(scene, out, false, &mut FrameRenderer::default()).unwrap()
+    run_redundancy(scene, out, false, &mut FrameRenderer::default(), &mut |_| {}).unwrap()
 }
 
 fn row<'a>(s: &'a RedundancySummary, variant: &str) -> &'a VariantFigures {
@@ -99,7 +99,7 @@ fn planar_rrr_redundancy_scene_shows_each_objective_and_is_deterministic() {
 fn planar_rrr_redundancy_frames_and_strip_have_a_row_per_variant() {
     let scene = RedundancyScene::load(&catalog_path("planar_rrr_redundancy.toml")).unwrap();
     let out = tempfile::tempdir().unwrap();
-    let s = run_redundancy(&scene, out.path(), true, &mut FrameRenderer::default()).unwrap();
+    let s = run_redundancy(&scene, out.path(), true, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
     let dir = out.path().join("planar_rrr_redundancy");
     // 2.5 s at 5 frames/s: t = 0, 0.2, …, 2.4 → 13 frames per variant.
     assert_eq!(s.frames, 4 * 13);

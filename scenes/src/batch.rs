@@ -74,9 +74,9 @@ pub fn run_any(
             let opts = RunOptions { out: out.to_path_buf(), frames };
             crate::runner::run_scene(s, &opts, renderer, progress)?.into()
         }
-        AnyScene::Chapter7(s) => crate::chapter7::run_chapter7(s, out, frames, renderer)?.into(),
-        AnyScene::Hand(s) => crate::hand::run_hand(s, out, frames, renderer)?.into(),
-        AnyScene::Redundancy(s) => crate::redundancy::run_redundancy(s, out, frames, renderer)?.into(),
+        AnyScene::Chapter7(s) => crate::chapter7::run_chapter7(s, out, frames, renderer, progress)?.into(),
+        AnyScene::Hand(s) => crate::hand::run_hand(s, out, frames, renderer, progress)?.into(),
+        AnyScene::Redundancy(s) => crate::redundancy::run_redundancy(s, out, frames, renderer, progress)?.into(),
     })
 }
 

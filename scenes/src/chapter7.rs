@@ -413,9 +413,15 @@ fn save_frame(
 ///
 /// A run that stops with an error or a panic keeps what it wrote in
 /// `<out>/<scene>.failed/` (see [`crate::output`]).
-pub fn run_chapter7(scene: &Chapter7Scene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+pub fn run_chapter7(
+    scene: &Chapter7Scene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Chapter7Summary, SceneError> {
     crate::output::start_run(&scene.path);
-    crate::output::keep_failure(run_chapter7_staged(scene, out, with_frames, frames))
+    crate::output::keep_failure(run_chapter7_staged(scene, out, with_frames, frames, progress))
 }
 
 /// The body of [`run_chapter7`].
@@ -424,6 +430,7 @@ fn run_chapter7_staged(
     out: &Path,
     with_frames: bool,
     frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
 ) -> Result<Chapter7Summary, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -446,7 +453,8 @@ fn run_chapter7_staged(
     let mut series: Vec<(String, Vec<f64>)> = Vec::new();
     let mut t_axis = Vec::new();
     // The plotted series keep every `stride`-th tick, the trail every 20·stride-th.
-    let stride = crate::guard::plot_stride((scene.duration / scene.dt).round() as usize);
+    let ticks = (scene.duration / scene.dt).round() as usize;
+    let stride = crate::guard::plot_stride(ticks);
     let log_path = staging.dir.join("log.csv");
     let mut failure = None;
 
@@ -495,6 +503,9 @@ fn run_chapter7_staged(
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
+                    if k % 100 == 0 {
+                        progress(k as f64 / ticks.max(1) as f64);
+                    }
                     Ok(())
                 }),
             )
@@ -599,6 +610,9 @@ fn run_chapter7_staged(
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
+                    if k % 100 == 0 {
+                        progress(k as f64 / ticks.max(1) as f64);
+                    }
                     Ok(())
                 }),
             )
@@ -674,6 +688,9 @@ fn run_chapter7_staged(
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
+                    if k % 100 == 0 {
+                        progress(k as f64 / ticks.max(1) as f64);
+                    }
                     Ok(())
                 }),
             )
@@ -698,6 +715,7 @@ fn run_chapter7_staged(
         }
     }
 
+    progress(1.0);
     write_plots(&staging.dir.join("plots"), &name, &t_axis, &series)?;
     let passed = checks.iter().all(|c| c.pass);
     let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };

@@ -425,13 +425,25 @@ fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: 
 ///
 /// A run that stops with an error or a panic keeps what it wrote in
 /// `<out>/<scene>.failed/` (see [`crate::output`]).
-pub fn run_hand(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+pub fn run_hand(
+    scene: &HandScene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Chapter7Summary, SceneError> {
     crate::output::start_run(&scene.path);
-    crate::output::keep_failure(run_hand_staged(scene, out, with_frames, frames))
+    crate::output::keep_failure(run_hand_staged(scene, out, with_frames, frames, progress))
 }
 
 /// The body of [`run_hand`].
-fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<Chapter7Summary, SceneError> {
+fn run_hand_staged(
+    scene: &HandScene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Chapter7Summary, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
@@ -453,7 +465,8 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
     let camera = Camera::planar_xy(Point3::new(0.0, plan.object_start.y + 0.5 * plan.lift_height - 0.01, 0.0), 0.1);
     let mut n_frames = 0;
     // The plotted series keep every `stride`-th tick (log.csv has them all).
-    let stride = crate::guard::plot_stride((plan.duration() / scene.dt).round() as usize);
+    let ticks = (plan.duration() / scene.dt).round() as usize;
+    let stride = crate::guard::plot_stride(ticks);
     let mut t_axis = Vec::new();
     let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::new()).collect();
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
@@ -524,12 +537,16 @@ fn run_hand_staged(scene: &HandScene, out: &Path, with_frames: bool, frames: &mu
             n_frames += 1;
         }
         k += 1;
+        if k % 100 == 0 {
+            progress(k as f64 / ticks.max(1) as f64);
+        }
         Ok(())
     });
     let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;
+    progress(1.0);
     write_plots(&staging.dir.join("plots"), &name, &t_axis, &cols)?;
 
     let mut metrics = std::collections::BTreeMap::new();

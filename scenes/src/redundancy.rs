@@ -814,7 +814,9 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
 /// Runs one variant of `scene` on the twin `built` (M task rows, N joints)
 /// for `ticks` control ticks, recording link poses at `record` (ascending).
 /// One pipeline per tick: sense (q, q̇) → [`VariantLoop::tick`] (control, log)
-/// → record poses when due → actuate and step.
+/// → guard (joint state and torque finite, joint speeds bounded) → record
+/// poses when due → actuate and step; `progress` gets the fraction done.
+#[allow(clippy::too_many_arguments)]
 fn simulate<const M: usize, const N: usize>(
     scene: &RedundancyScene,
     built: &BuiltArm,
@@ -822,6 +824,7 @@ fn simulate<const M: usize, const N: usize>(
     variant: Variant,
     ticks: usize,
     record: &[usize],
+    progress: &mut dyn FnMut(f64),
 ) -> Result<VariantRun, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -833,6 +836,9 @@ fn simulate<const M: usize, const N: usize>(
     let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &[0.0; N])
         .map_err(sim_err)?;
     let mut lp = VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?;
+    // A hand task of move_time s moves no joint faster than ~ its whole range
+    // per move_time; the guard allows 100× that (floored at 100 rad/s).
+    let guard = crate::guard::Guard::new(&name, dt, dt).with_speed_scale(std::f64::consts::TAU / scene.task.move_time, "2π rad / task.move_time");
     let mut poses = Vec::with_capacity(record.len() * N);
     let mut hands = Vec::with_capacity(record.len());
     let (mut q, mut qd) = ([0.0; N], [0.0; N]);
@@ -841,7 +847,10 @@ fn simulate<const M: usize, const N: usize>(
         let t = tick as f64 * dt;
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
+        guard.finite(tick, "joint angles q", &q)?;
+        guard.speeds(tick, &qd)?;
         lp.tick(model, t, &q, &qd).map_err(model_err)?;
+        guard.finite(tick, "joint torques τ", &lp.tau)?;
         if record.get(next_record) == Some(&tick) {
             for i in 0..N {
                 poses.push(world.link_pose(i));
@@ -854,6 +863,9 @@ fn simulate<const M: usize, const N: usize>(
         }
         world.step(&lp.tau).map_err(sim_err)?;
         lp.add_effort(dt);
+        if tick % 100 == 0 {
+            progress(tick as f64 / ticks.max(1) as f64);
+        }
     }
     let (figures, log) = lp.finish();
     Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), poses, hands })
@@ -869,9 +881,15 @@ fn simulate<const M: usize, const N: usize>(
 ///
 /// A run that stops with an error or a panic keeps what it wrote in
 /// `<out>/<scene>.failed/` (see [`crate::output`]).
-pub fn run_redundancy(scene: &RedundancyScene, out: &Path, with_frames: bool, frames: &mut FrameRenderer) -> Result<RedundancySummary, SceneError> {
+pub fn run_redundancy(
+    scene: &RedundancyScene,
+    out: &Path,
+    with_frames: bool,
+    frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RedundancySummary, SceneError> {
     crate::output::start_run(&scene.path);
-    crate::output::keep_failure(run_redundancy_staged(scene, out, with_frames, frames))
+    crate::output::keep_failure(run_redundancy_staged(scene, out, with_frames, frames, progress))
 }
 
 /// The body of [`run_redundancy`].
@@ -880,6 +898,7 @@ fn run_redundancy_staged(
     out: &Path,
     with_frames: bool,
     frames: &mut FrameRenderer,
+    progress: &mut dyn FnMut(f64),
 ) -> Result<RedundancySummary, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -904,14 +923,18 @@ fn run_redundancy_staged(
     let planar = scene.arm.builtin == "planar_rrr";
     let rows: Vec<usize> = if planar { vec![0, 1] } else { (0..6).collect() };
     let mut runs = Vec::new();
-    for v in scene.variants() {
+    let variants = scene.variants();
+    for (i, &v) in variants.iter().enumerate() {
+        let n = variants.len() as f64;
+        let mut variant_progress = |f: f64| progress((i as f64 + f) / n);
         let run = if planar {
-            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record)?
+            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record, &mut variant_progress)?
         } else {
-            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record)?
+            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record, &mut variant_progress)?
         };
         runs.push(run);
     }
+    progress(1.0);
 
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let staging = Staging::new(out, &name, false)?;
