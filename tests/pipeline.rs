@@ -132,7 +132,8 @@ fn computed_torque_on_the_puma_through_velocity_drivers_a_12_bit_dac_and_2000_pu
 /// A Panda pressing a table 3 mm under its hand: no presets exist for it,
 /// so every gain is derived from its model.
 fn panda_press(gap: f64) -> Scene {
-    let q0 = [0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398];
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    let q0 = [0.0, -FRAC_PI_4, 0.0, -3.0 * FRAC_PI_4, 0.0, FRAC_PI_2, FRAC_PI_4];
     let model = mechanics::chain::builtins::by_name("panda").unwrap();
     let p = model.fkine(&q0).unwrap().pos;
     let r = 0.03;

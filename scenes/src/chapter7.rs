@@ -490,20 +490,20 @@ fn run_chapter7_staged(
                         s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure
                     );
                     log.write(&row)?;
-                    if k % stride == 0 {
+                    if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
                         clos.push(s.closure.max(1e-16));
                     }
-                    if k % (20 * stride) == 0 {
+                    if k.is_multiple_of(20 * stride) {
                         trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
                     }
-                    if want_frames && k % every == 0 {
+                    if want_frames && k.is_multiple_of(every) {
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
-                    if k % 100 == 0 {
+                    if k.is_multiple_of(100) {
                         progress(k as f64 / ticks.max(1) as f64);
                     }
                     Ok(())
@@ -597,20 +597,20 @@ fn run_chapter7_staged(
                     }
                     let _ = writeln!(row, ",{},{}", s.applied[JOINT], s.backlash_gap);
                     log.write(&row)?;
-                    if k % stride == 0 {
+                    if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
                         clos.push((s.plate.position() - s.fk.position()).norm().max(1e-16));
                     }
-                    if k % (20 * stride) == 0 {
+                    if k.is_multiple_of(20 * stride) {
                         trail.push(Point3::new(s.plate.x, s.plate.y, 0.02));
                     }
-                    if want_frames && k % every == 0 {
+                    if want_frames && k.is_multiple_of(every) {
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
-                    if k % 100 == 0 {
+                    if k.is_multiple_of(100) {
                         progress(k as f64 / ticks.max(1) as f64);
                     }
                     Ok(())
@@ -672,7 +672,7 @@ fn run_chapter7_staged(
                     }
                     row.push('\n');
                     log.write(&row)?;
-                    if k % stride == 0 {
+                    if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.pose.position() - s.reference.position()).norm().max(1e-16));
                         for i in 0..m {
@@ -680,15 +680,15 @@ fn run_chapter7_staged(
                         }
                         path.push(s.reference.position());
                     }
-                    if k % (20 * stride) == 0 {
+                    if k.is_multiple_of(20 * stride) {
                         trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
                     }
-                    if want_frames && k % every == 0 {
+                    if want_frames && k.is_multiple_of(every) {
                         let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
                         save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
-                    if k % 100 == 0 {
+                    if k.is_multiple_of(100) {
                         progress(k as f64 / ticks.max(1) as f64);
                     }
                     Ok(())

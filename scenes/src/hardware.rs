@@ -307,7 +307,7 @@ impl CommandAdapter {
     pub fn adapt(&self, kind: CommandKind, u: &[f64], s: &SensedState, out: &mut [f64]) {
         for i in 0..out.len() {
             out[i] = match (kind, self.modes[i]) {
-                (CommandKind::Torque, DriverMode::Torque { gain }) if gain == 1.0 => u[i],
+                (CommandKind::Torque, DriverMode::Torque { gain: 1.0 }) => u[i],
                 (CommandKind::Torque, DriverMode::Torque { gain }) => u[i] / gain,
                 (CommandKind::Torque, DriverMode::Velocity { kv, .. }) => s.qd[i] + u[i] / kv,
                 (CommandKind::Torque, DriverMode::Position { kp, kd }) => s.q[i] + (u[i] + kd * s.qd[i]) / kp,

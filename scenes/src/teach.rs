@@ -74,7 +74,7 @@ impl Recorder {
 
     /// Offers the sensed joint angles of control tick `tick`.
     pub fn record(&mut self, tick: usize, q: &[f64]) {
-        if tick % self.every == 0 {
+        if tick.is_multiple_of(self.every) {
             self.taught.waypoints.push(q.to_vec());
         }
     }

@@ -1,5 +1,6 @@
-//! `pd`: joint PD with gravity compensation, τ = K_p (q_d − q) + K_d (q̇_d − q̇)
-//! + ĝ(q) (§9 (a) without the IK: the joint reference is the set-point;
+//! `pd`: joint PD with gravity compensation,
+//! τ = K_p (q_d − q) + K_d (q̇_d − q̇) + ĝ(q)
+//! (§9 (a) without the IK: the joint reference is the set-point;
 //! [`mechanics::control::IkJointPd`] with [`JointSource::Joint`]). On
 //! position- or velocity-type drivers the law sends q_d (or q̇_d + k (q_d − q)).
 
