@@ -58,7 +58,7 @@ use sim::{ArmSpec, ArmWorld, StepOptions};
 use crate::contact::RUN_COLORS;
 use crate::draw::{self, LinkShape};
 use crate::error::{SceneError, SceneFile};
-use crate::output::{io_err, write_atomic, Staging};
+use crate::output::{io_err, write_atomic, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 
 /// Names a scene may list in `redundancy.variants`, in the order of [`Variant`].
@@ -648,9 +648,13 @@ pub fn joint_margin(model: &Model, q: &[f64]) -> (f64, usize) {
     best
 }
 
-/// Per-tick series of one variant (reserved up front).
+/// Plotted series of one variant: one entry every `stride` ticks
+/// ([`crate::guard::plot_stride`]; the full-rate record is its `log.csv`,
+/// streamed as the run goes).
 #[derive(Debug, Clone)]
 pub struct VariantLog {
+    /// Control ticks between entries.
+    pub stride: usize,
     /// Time \[s\].
     pub t: Vec<f64>,
     /// Min joint margin (fraction of range).
@@ -663,8 +667,6 @@ pub struct VariantLog {
     pub orientation_error: Vec<f64>,
     /// Obstacle distance \[m\] (empty without an obstacle).
     pub obstacle: Vec<f64>,
-    /// Joint positions, velocities and torques, n each per tick, flattened.
-    pub joints: Vec<f64>,
 }
 
 /// What one variant's run produced.
@@ -678,6 +680,8 @@ pub struct VariantRun {
     pub log: VariantLog,
     /// Ticks at which link poses were recorded (frames and strip), ascending.
     pub recorded_ticks: Vec<usize>,
+    /// Min joint margin (fraction of range) at those ticks.
+    pub recorded_margin: Vec<f64>,
     /// Link poses (engine, world) at those ticks, n per tick, flattened.
     pub poses: Vec<Isometry3<f64>>,
     /// Hand pose (engine) at those ticks.
@@ -708,7 +712,12 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub tau: [f64; N],
     /// The hand reference of the last tick (Σ0).
     pub reference: HandReference,
+    /// The `log.csv` line of the last tick (see [`log_header`]).
+    pub row: String,
+    /// Min joint margin of the last tick (fraction of range).
+    pub margin: f64,
     err_sum2: f64,
+    ticks_done: usize,
 }
 
 impl<const M: usize, const N: usize> VariantLoop<M, N> {
@@ -725,16 +734,17 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         let path = hand_path(&scene.task, &model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
         let obstacle = r.obstacle.map(Vector3::from);
         let six = M == 6;
-        // Reserve at most RESERVE_MAX rows: memory follows the run, not a typo in dt.
-        let len = (ticks + 1).min(crate::guard::RESERVE_MAX);
+        // Every stride-th tick is kept: at most RESERVE_MAX + 1 entries.
+        let stride = crate::guard::plot_stride(ticks);
+        let len = ticks.div_ceil(stride) + 1;
         let log = VariantLog {
+            stride,
             t: Vec::with_capacity(len),
             margin: Vec::with_capacity(len),
             manipulability: Vec::with_capacity(len),
             hand_error: Vec::with_capacity(len),
             orientation_error: Vec::with_capacity(if six { len } else { 0 }),
             obstacle: Vec::with_capacity(if obstacle.is_some() { len } else { 0 }),
-            joints: Vec::with_capacity(len * 3 * N),
         };
         let figures = VariantFigures {
             variant: variant.name().into(),
@@ -749,12 +759,14 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
             effort: 0.0,
         };
         let reference = HandReference::default();
-        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, err_sum2: 0.0 })
+        let row = String::with_capacity(64 * (3 * N + 5));
+        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, err_sum2: 0.0, ticks_done: 0 })
     }
 
     /// One tick at time `t` \[s\] from the sensed state (q, q̇): the torque τ
-    /// (also in `self.tau`, to apply over [t, t + dt)) and a logged row of
-    /// figures of that state. Allocation-free while within the reserved rows.
+    /// (also in `self.tau`, to apply over [t, t + dt)), the figures of that
+    /// state, its `log.csv` line in `self.row` and, every `stride` ticks, an
+    /// entry of the plotted series. Allocation-free.
     pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
         self.path.sample_into(t, &mut self.reference);
         let desired = self.reference.pose();
@@ -763,31 +775,46 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         let kin = ctrl.control_model().kinematics();
         let objectives = &ctrl.null_space.state;
         let (log, fig) = (&mut self.log, &mut self.figures);
+        let keep = self.ticks_done.is_multiple_of(log.stride);
         let six = M == 6;
         let e = pose_error(&desired, &kin.hand);
         let hand_err = if six { e.fixed_rows::<3>(0).norm() } else { (e.x * e.x + e.y * e.y).sqrt() };
         let (margin, joint) = joint_margin(model, q);
         let w = objectives.manipulability;
-        log.t.push(t);
-        log.margin.push(margin);
-        log.manipulability.push(w);
-        log.hand_error.push(hand_err);
+        let row = &mut self.row;
+        row.clear();
+        let _ = write!(row, "{t}");
+        for x in q.iter().chain(qd).chain(&self.tau) {
+            let _ = write!(row, ",{x}");
+        }
+        let _ = write!(row, ",{hand_err}");
+        if keep {
+            log.t.push(t);
+            log.margin.push(margin);
+            log.manipulability.push(w);
+            log.hand_error.push(hand_err);
+        }
         if six {
             let re = e.fixed_rows::<3>(3).norm();
-            log.orientation_error.push(re);
+            let _ = write!(row, ",{re}");
+            if keep {
+                log.orientation_error.push(re);
+            }
             fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
         }
+        let _ = write!(row, ",{margin},{w}");
         if let Some(p) = self.obstacle {
             let d = match objectives.obstacle {
                 Some(lp) => lp.distance,
                 None => nearest_link_point(model, kin, &p).distance,
             };
-            log.obstacle.push(d);
+            let _ = write!(row, ",{d}");
+            if keep {
+                log.obstacle.push(d);
+            }
             fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));
         }
-        log.joints.extend_from_slice(q);
-        log.joints.extend_from_slice(qd);
-        log.joints.extend_from_slice(&self.tau);
+        row.push('\n');
         if margin < fig.min_joint_margin {
             fig.min_joint_margin = margin;
             fig.min_margin_joint = joint + 1;
@@ -796,6 +823,8 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         fig.min_manipulability = fig.min_manipulability.min(w);
         fig.max_hand_error = fig.max_hand_error.max(hand_err);
         self.err_sum2 += hand_err * hand_err;
+        self.margin = margin;
+        self.ticks_done += 1;
         Ok(&self.tau)
     }
 
@@ -806,7 +835,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
 
     /// The figures (RMS over the logged rows filled in) and the series.
     pub fn finish(mut self) -> (VariantFigures, VariantLog) {
-        self.figures.rms_hand_error = (self.err_sum2 / self.log.t.len().max(1) as f64).sqrt();
+        self.figures.rms_hand_error = (self.err_sum2 / self.ticks_done.max(1) as f64).sqrt();
         (self.figures, self.log)
     }
 }
@@ -824,6 +853,7 @@ fn simulate<const M: usize, const N: usize>(
     variant: Variant,
     ticks: usize,
     record: &[usize],
+    log: &mut LogFile,
     progress: &mut dyn FnMut(f64),
 ) -> Result<VariantRun, SceneError> {
     let name = scene.name.clone();
@@ -841,6 +871,7 @@ fn simulate<const M: usize, const N: usize>(
     let guard = crate::guard::Guard::new(&name, dt, dt).with_speed_scale(std::f64::consts::TAU / scene.task.move_time, "2π rad / task.move_time");
     let mut poses = Vec::with_capacity(record.len() * N);
     let mut hands = Vec::with_capacity(record.len());
+    let mut margins = Vec::with_capacity(record.len());
     let (mut q, mut qd) = ([0.0; N], [0.0; N]);
     let mut next_record = 0;
     for tick in 0..=ticks {
@@ -851,7 +882,9 @@ fn simulate<const M: usize, const N: usize>(
         guard.speeds(tick, &qd)?;
         lp.tick(model, t, &q, &qd).map_err(model_err)?;
         guard.finite(tick, "joint torques τ", &lp.tau)?;
+        log.write(&lp.row)?;
         if record.get(next_record) == Some(&tick) {
+            margins.push(lp.margin);
             for i in 0..N {
                 poses.push(world.link_pose(i));
             }
@@ -868,7 +901,7 @@ fn simulate<const M: usize, const N: usize>(
         }
     }
     let (figures, log) = lp.finish();
-    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), poses, hands })
+    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), recorded_margin: margins, poses, hands })
 }
 
 // ---------------------------------------------------------------------------
@@ -922,28 +955,26 @@ fn run_redundancy_staged(
 
     let planar = scene.arm.builtin == "planar_rrr";
     let rows: Vec<usize> = if planar { vec![0, 1] } else { (0..6).collect() };
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let staging = Staging::new(out, &name, false)?;
+    let header = log_header(built.model.dof(), !planar, scene.redundancy.obstacle.is_some());
     let mut runs = Vec::new();
     let variants = scene.variants();
     for (i, &v) in variants.iter().enumerate() {
         let n = variants.len() as f64;
         let mut variant_progress = |f: f64| progress((i as f64 + f) / n);
+        let dir = staging.dir.join(v.name());
+        std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        let mut log = LogFile::create(&dir.join("log.csv"), &header)?;
         let run = if planar {
-            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record, &mut variant_progress)?
+            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record, &mut log, &mut variant_progress)?
         } else {
-            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record, &mut variant_progress)?
+            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record, &mut log, &mut variant_progress)?
         };
+        log.finish()?;
         runs.push(run);
     }
     progress(1.0);
-
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
-    let staging = Staging::new(out, &name, false)?;
-    let n = built.model.dof();
-    for run in &runs {
-        let dir = staging.dir.join(run.variant.name());
-        std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-        write_atomic(&dir.join("log.csv"), log_csv(&run.log, n).as_bytes())?;
-    }
 
     // Frames and the strip, from the recorded engine poses.
     let mut n_frames = 0;
@@ -1020,13 +1051,12 @@ fn run_redundancy_staged(
     Ok(summary)
 }
 
-/// `log.csv` of one variant: t \[s\]; q1..qn \[rad\]; qd1..qdn [rad/s];
-/// tau1..taun [N·m] (applied over [t, t+dt)); hand_error \[m\];
-/// orientation_error \[rad\] (6-D tasks); min_joint_margin [fraction of range];
-/// manipulability; obstacle_distance \[m\] (with an obstacle).
-fn log_csv(log: &VariantLog, n: usize) -> String {
-    let six = !log.orientation_error.is_empty();
-    let obst = !log.obstacle.is_empty();
+/// Header of one variant's `log.csv` (rows: [`VariantLoop::tick`]): t \[s\];
+/// q1..qn \[rad\]; qd1..qdn [rad/s]; tau1..taun [N·m] (applied over
+/// [t, t+dt)); hand_error \[m\]; orientation_error \[rad\] (6-D tasks, `six`);
+/// min_joint_margin [fraction of range]; manipulability; obstacle_distance
+/// \[m\] (with an obstacle, `obstacle`).
+fn log_header(n: usize, six: bool, obstacle: bool) -> String {
     let mut s = String::from("t");
     for p in ["q", "qd", "tau"] {
         for i in 1..=n {
@@ -1038,25 +1068,10 @@ fn log_csv(log: &VariantLog, n: usize) -> String {
         s.push_str(",orientation_error");
     }
     s.push_str(",min_joint_margin,manipulability");
-    if obst {
+    if obstacle {
         s.push_str(",obstacle_distance");
     }
     s.push('\n');
-    for k in 0..log.t.len() {
-        let _ = write!(s, "{}", log.t[k]);
-        for x in &log.joints[k * 3 * n..(k + 1) * 3 * n] {
-            let _ = write!(s, ",{x}");
-        }
-        let _ = write!(s, ",{}", log.hand_error[k]);
-        if six {
-            let _ = write!(s, ",{}", log.orientation_error[k]);
-        }
-        let _ = write!(s, ",{},{}", log.margin[k], log.manipulability[k]);
-        if obst {
-            let _ = write!(s, ",{}", log.obstacle[k]);
-        }
-        s.push('\n');
-    }
     s
 }
 
@@ -1104,7 +1119,7 @@ impl FrameArt<'_> {
         let n = self.shapes.len();
         let links = &run.poses[slot * n..(slot + 1) * n];
         let toward = if self.planar { Vector3::z() } else { Vector3::zeros() };
-        let legend = format!("{}: min joint margin {:.1} %", run.variant.name(), 100.0 * run.log.margin[run.recorded_ticks[slot]]);
+        let legend = format!("{}: min joint margin {:.1} %", run.variant.name(), 100.0 * run.recorded_margin[slot]);
         let mut list = draw::arm_frame_with_legend(
             &self.spec.base,
             links,

@@ -327,7 +327,9 @@ fn run_scene_staged(
     let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row = String::with_capacity(256);
-    let mut series = Series::with_capacity(n, (ticks + 1).min(crate::guard::RESERVE_MAX));
+    // Plotted series keep every `stride`-th tick (log.csv has them all).
+    let stride = crate::guard::plot_stride(ticks);
+    let mut series = Series::with_capacity(n, ticks.div_ceil(stride) + 1);
     let period = rig.tick_period();
     let guard = Guard::new(&name, period, dt)
         .with_natural_period(scene.natural_period())
@@ -369,7 +371,9 @@ fn run_scene_staged(
         rk4_hand_max = rk4_hand_max.max((hand_sim - hand_rk4).norm());
         kinetic_max = kinetic_max.max(energy_now - model.potential_energy_at(&mut data, &q));
 
-        series.push(t, &q, &q_model, &reference.joint.q, track);
+        if tick.is_multiple_of(stride) {
+            series.push(t, &q, &q_model, &reference.joint.q, track);
+        }
 
         if want_frames && tick % frame_every == 0 {
             fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
@@ -482,7 +486,9 @@ fn run_scene_staged(
         let (w, e0) = (energy.work(), energy.initial_energy());
         let _ = writeln!(row, ",{},{},{energy_now},{w},{},{tick_engine}", tick_residual.0, tick_residual.1, energy_now - e0 - w);
         engine_res_max = engine_res_max.max(tick_engine);
-        series.residual.push(tick_residual.0);
+        if tick.is_multiple_of(stride) {
+            series.residual.push(tick_residual.0);
+        }
         log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
         if tick % 50 == 0 {
             progress(tick as f64 / ticks as f64);
@@ -582,6 +588,8 @@ impl FrameView {
 }
 
 /// Time series kept for the plots (capacity reserved up front: no allocation per tick).
+/// The plotted series of a joint-space run: one entry every
+/// [`crate::guard::plot_stride`] ticks.
 struct Series {
     t: Vec<f64>,
     q: Vec<Vec<f64>>,
