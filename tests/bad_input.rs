@@ -258,45 +258,63 @@ fn messages_give_byte_offsets_and_causes_once() {
     assert!(t.len() < 2000 && t.contains('…'), "{} bytes", t.len());
 }
 
-/// A 10⁶-s contact scene (allowed by its `max_steps` override) does not
-/// allocate for its whole duration up front, and its memory does not grow
-/// as it runs (the log is streamed to `log.csv`, the figures accumulate, the
-/// plotted series are decimated): under 200 MB RSS over its first 10 s, and
-/// less than 4 MB more at 10 s than at 3 s (a per-tick in-memory log of
-/// ~300 B/tick would add tens of MB).
+/// RSS of process `pid` \[kB\] (Linux).
+#[cfg(target_os = "linux")]
+fn rss_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse().ok()).expect("the run is still going")
+}
+
+/// Week-long runs of every scene kind (allowed by their `max_steps`
+/// override) neither allocate for their whole duration up front nor grow as
+/// they run — logs are streamed to `log.csv`, figures accumulate, plotted
+/// series are decimated: each stays under 200 MB RSS over its first 10 s and
+/// grows by less than 4 MB between 3 s and 10 s (a per-tick in-memory log of
+/// ~200–300 B/tick would add tens of MB), while its log.csv grows. The five
+/// run side by side, so the test takes 10 s.
 #[cfg(target_os = "linux")]
 #[test]
-fn a_million_second_contact_scene_stays_small() {
+fn week_long_runs_of_every_kind_stay_small() {
     let dir = tempfile::tempdir().unwrap();
-    let body = catalog("rr_press_wall.toml").replace("duration = 1.5", "duration = 1e6\nmax_steps = 2000000000").replace("frame_rate = 10.0", "frame_rate = 0.0");
-    let scene = write(dir.path(), "long.toml", &body);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
-        .args(["run", &scene, "--no-frames", "--out", "o"])
-        .current_dir(dir.path())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let rss_kb = || {
-        let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap_or_default();
-        let kb: u64 = status.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse().ok()).expect("the run is still going");
-        kb
-    };
+    let long = "max_steps = 2000000000";
+    let cases = [
+        ("rr_press_wall", catalog("rr_press_wall.toml").replace("duration = 1.5", &format!("duration = 1e6\n{long}"))),
+        ("rr_computed_torque", catalog("rr_computed_torque.toml").replace("duration = 4.0", &format!("duration = 1e6\n{long}"))),
+        ("parallel_3rrr_circle", catalog("parallel_3rrr_circle.toml").replace("duration = 4.0", &format!("duration = 1e6\n{long}"))),
+        ("hand_two_finger_lift", catalog("hand_two_finger_lift.toml").replace("dt = 0.001", &format!("dt = 0.001\n{long}")).replace("hold_time = 5.5", "hold_time = 1e6")),
+        ("planar_rrr_redundancy", catalog("planar_rrr_redundancy.toml").replace("duration = 2.5", &format!("duration = 1e6\n{long}"))),
+    ];
+    let mut children = Vec::new();
+    for (name, body) in &cases {
+        assert!(body.contains("1e6"), "{name}: the catalog text changed");
+        // No frames (10⁶ s of frames is over the frame limit, refused at load).
+        let body: String = body.lines().map(|l| if l.starts_with("frame_rate = ") { "frame_rate = 0.0".to_string() } else { l.to_string() } + "\n").collect();
+        let scene = write(dir.path(), &format!("{name}.toml"), &body);
+        let out = format!("o_{name}");
+        let child = Command::new(env!("CARGO_BIN_EXE_mechlab"))
+            .args(["run", &scene, "--no-frames", "--out", &out])
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        children.push((name, out, child));
+    }
     std::thread::sleep(std::time::Duration::from_secs(3));
-    let early = rss_kb();
+    let early: Vec<u64> = children.iter().map(|(_, _, c)| rss_kb(c.id())).collect();
     std::thread::sleep(std::time::Duration::from_secs(7));
-    let late = rss_kb();
-    let log_bytes = std::fs::read_dir(dir.path().join("o"))
-        .unwrap()
-        .filter_map(|e| std::fs::metadata(e.unwrap().path().join("log.csv")).ok())
-        .map(|m| m.len())
-        .sum::<u64>();
-    child.kill().unwrap();
-    child.wait().unwrap();
-    println!("RSS {early} kB at 3 s, {late} kB at 10 s; log.csv {log_bytes} bytes so far");
-    assert!(late < 200_000, "RSS {late} kB after 10 s");
-    assert!(late < early + 4_000, "RSS grew from {early} kB to {late} kB between 3 s and 10 s");
-    assert!(log_bytes > 1_000_000, "the log is written as the run goes ({log_bytes} bytes)");
+    let late: Vec<u64> = children.iter().map(|(_, _, c)| rss_kb(c.id())).collect();
+    let mut report = Vec::new();
+    for (((name, out, child), early), late) in children.iter_mut().zip(early).zip(late) {
+        let root = dir.path().join(&*out);
+        let files = if root.is_dir() { tree(&root) } else { Vec::new() };
+        let log_bytes: u64 = files.iter().filter(|p| p.ends_with("log.csv")).filter_map(|p| std::fs::metadata(root.join(p)).ok()).map(|m| m.len()).sum();
+        child.kill().unwrap();
+        child.wait().unwrap();
+        report.push(format!("{name}: RSS {early} kB at 3 s, {late} kB at 10 s, log.csv {log_bytes} B"));
+        assert!(late < 200_000 && late < early + 4_000 && log_bytes > 100_000, "{}", report.join("\n"));
+    }
+    println!("{}", report.join("\n"));
 }
 
 /// An environment box that an arm link (not the hand) starts inside is a

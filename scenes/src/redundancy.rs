@@ -946,7 +946,7 @@ fn run_redundancy_staged(
         if want_frames { ((1.0 / (scene.output.frame_rate * dt)).round() as usize).max(1) } else { usize::MAX };
     let sf = scene.output.strip_frames;
     let strip_ticks: Vec<usize> = (0..sf).map(|k| k * move_ticks / (sf - 1)).collect();
-    let mut record: Vec<usize> = (0..=ticks).filter(|k| k % frame_every == 0).collect();
+    let mut record: Vec<usize> = (0..=ticks).step_by(frame_every).collect();
     if with_frames {
         record.extend(&strip_ticks);
     }
