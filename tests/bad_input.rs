@@ -371,3 +371,18 @@ fn diverging_parallel_link_stops_at_once_and_keeps_its_log() {
     let rows = log.lines().count() - 1;
     assert!(log.starts_with("t,x_ref,y_ref") && (1..100).contains(&rows), "{rows} rows: {log}");
 }
+
+/// The gripper at dt = 1 s flings the disk away on its first tick: a
+/// divergence error naming the tick and the quantity (its checks used to be
+/// computed from the wild run and read ok).
+#[test]
+fn gripper_at_one_second_steps_is_a_divergence_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let body = catalog("hand_two_finger_lift.toml").replace("dt = 0.001", "dt = 1.0");
+    let scene = write(dir.path(), "h.toml", &body);
+    let o = mechlab(&["run", &scene, "--no-frames", "--out", "o"], dir.path(), &[]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("diverged at tick 1 (t = 1.000000 s): object distance from its reference"), "{t}");
+    assert!(dir.path().join("o/hand_two_finger_lift.failed/log.csv").is_file(), "{t}");
+}
