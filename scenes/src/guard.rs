@@ -5,6 +5,14 @@
 //! [`SceneError::Diverged`] naming the tick, the time, the quantity and a
 //! likely cause with a fix (most often a step `dt` too long for the fastest
 //! closed-loop period, §6.3 integration).
+//!
+//! Which bounds each kind checks: serial arms (joint-space, contact and
+//! redundancy runs) — finite state, torques and controller output, joint
+//! speeds ([`Guard::speeds`]) and the §6.3 energy balance ([`Guard::energy`]);
+//! the 3-RRR, wire body and gripper twins keep no energy ledger, so their
+//! bound is on motion — the plate, body or object within [`BOUND_FACTOR`] ×
+//! the task's size of its reference ([`Guard::deviation`]), where a blow-up
+//! shows first.
 
 use crate::error::SceneError;
 

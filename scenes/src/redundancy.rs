@@ -45,6 +45,8 @@ use std::path::{Path, PathBuf};
 
 use mechanics::chain::{builtins, Model};
 use mechanics::control::RedundantResolvedAcceleration;
+use mechanics::dynamics::Dynamics;
+use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
 use mechanics::trajectory::{HandPath, HandReference, Timing};
 use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
@@ -843,7 +845,8 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
 /// Runs one variant of `scene` on the twin `built` (M task rows, N joints)
 /// for `ticks` control ticks, recording link poses at `record` (ascending).
 /// One pipeline per tick: sense (q, q̇) → [`VariantLoop::tick`] (control, log)
-/// → guard (joint state and torque finite, joint speeds bounded) → record
+/// → guard (joint state and torque finite, joint speeds bounded, energy
+/// within 100 × (work put in + initial energy), §6.3) → record
 /// poses when due → actuate and step; `progress` gets the fraction done.
 #[allow(clippy::too_many_arguments)]
 fn simulate<const M: usize, const N: usize>(
@@ -874,12 +877,22 @@ fn simulate<const M: usize, const N: usize>(
     let mut margins = Vec::with_capacity(record.len());
     let (mut q, mut qd) = ([0.0; N], [0.0; N]);
     let mut next_record = 0;
+    // §6.3 energy books of the guard: E = T + V of the simulated arm, and the
+    // work τ·Δq of the torque held over each step.
+    let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(N));
+    let (mut energy0, mut work, mut q_prev) = (None, 0.0f64, q0);
     for tick in 0..=ticks {
         let t = tick as f64 * dt;
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
         guard.finite(tick, "joint angles q", &q)?;
         guard.speeds(tick, &qd)?;
+        let energy = total_energy(model, &mut energy_data, &mut energy_work, &q, &qd).map_err(model_err)?;
+        for i in 0..N {
+            work += lp.tau[i] * (q[i] - q_prev[i]);
+        }
+        q_prev = q;
+        guard.energy(tick, energy, *energy0.get_or_insert(energy), work)?;
         lp.tick(model, t, &q, &qd).map_err(model_err)?;
         guard.finite(tick, "joint torques τ", &lp.tau)?;
         log.write(&lp.row)?;
