@@ -151,7 +151,7 @@ fn control_and_log_stage_allocates_nothing_per_tick() {
             let ticks = 500;
             let used = if model.dof() == 3 {
                 let mut lp = VariantLoop::<2, 3>::new(&scene, &model, [0, 1], v, ticks).unwrap();
-                let mut q: [f64; 3] = scene.arm.q0.clone().try_into().unwrap();
+                let mut q: [f64; 3] = scene.initial.q.clone().try_into().unwrap();
                 let qd = [0.1; 3];
                 let before = allocations();
                 for k in 0..=ticks {
@@ -161,7 +161,7 @@ fn control_and_log_stage_allocates_nothing_per_tick() {
                 allocations() - before
             } else {
                 let mut lp = VariantLoop::<6, 7>::new(&scene, &model, [0, 1, 2, 3, 4, 5], v, ticks).unwrap();
-                let mut q: [f64; 7] = scene.arm.q0.clone().try_into().unwrap();
+                let mut q: [f64; 7] = scene.initial.q.clone().try_into().unwrap();
                 let qd = [0.1; 7];
                 let before = allocations();
                 for k in 0..=ticks {
@@ -200,7 +200,7 @@ fn joint_limit_variant_without_limits_is_refused() {
         .map(|l| format!("{l}\n"))
         .collect();
     let err = RedundancyScene::parse(&text, Path::new("bad.toml")).unwrap_err();
-    assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "arm.limits"), "{err}");
+    assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "mechanism.limits"), "{err}");
 }
 
 /// A line's turn is one rotation about a fixed axis the short way
@@ -218,4 +218,111 @@ fn line_rotation_of_pi_or_more_is_refused_naming_the_field() {
     }
     let ok = std::fs::read_to_string(catalog_path("panda_redundancy.toml")).unwrap();
     assert!(RedundancyScene::parse(&ok, Path::new("ok.toml")).is_ok());
+}
+
+/// The redundancy scene of an arm given as a published URDF, not a builtin:
+/// the KUKA iiwa 14 of `scenes/robots/` (7 joints) on the 6-D hand pose.
+fn iiwa_scene(variants: &str) -> String {
+    format!(
+        r#"name = "iiwa14_redundancy"
+[mechanism]
+kind = "serial"
+file = "../robots/iiwa14/iiwa14_spheres_collision.urdf"
+tip = "iiwa_link_ee"
+package_path = ["../robots"]
+link_radius = 0.04
+# The URDF's limits, but the last joint's narrowed to ±0.8 rad.
+limits = [[-2.967, 2.967], [-2.094, 2.094], [-2.967, 2.967], [-2.094, 2.094], [-2.967, 2.967], [-2.094, 2.094], [-0.8, 0.8]]
+
+[initial]
+q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]
+
+[task]
+kind = "line"
+displacement = [0.0, 0.1, -0.05]
+rotation = [0.0, 0.0, 1.5]
+move_time = 1.0
+
+[controller]
+kind = "resolved_acceleration"
+
+[redundancy]
+variants = {variants}
+null_damping = 10.0
+joint_limit_gain = 1000.0
+
+[simulation]
+duration = 1.2
+dt = 0.001
+"#
+    )
+}
+
+/// Any serial arm with more joints than task rows runs the §8 comparison:
+/// the iiwa 14 from its URDF gets the 6-D pose task (rows [v; ω], found from
+/// its joint axes, not its name), tracks the line with both resolutions
+/// (default gains ω² and 2ω, ω = 20 rad/s), and with the last joint's range
+/// narrowed by `mechanism.limits` the joint-limit objective keeps it inside
+/// where the minimum-norm motion runs past it.
+#[test]
+fn a_urdf_arm_runs_the_redundancy_comparison_on_the_hand_pose() {
+    let path = catalog_path("iiwa14_redundancy.toml");
+    let scene = match AnyScene::parse(&iiwa_scene(r#"["none", "joint_limits"]"#), &path).unwrap() {
+        AnyScene::Redundancy(s) => s,
+        other => panic!("a serial arm with a hand-path task is a redundancy scene, got {:?}", other.name()),
+    };
+    assert_eq!(scene.gains(&[0, 1, 2, 3, 4, 5]).0[0], 400.0, "derived K_p = ω²");
+    let out = tempfile::tempdir().unwrap();
+    let s = run(&scene, out.path());
+    assert_eq!(s.table.task_rows, vec![0, 1, 2, 3, 4, 5]);
+    let (none, limits) = (row(&s, "none"), row(&s, "joint_limits"));
+    for r in [none, limits] {
+        assert!(r.max_hand_error < 2e-3, "{}: hand error {}", r.variant, r.max_hand_error);
+        assert!(r.max_orientation_error.unwrap() < 5e-3, "{}: orientation error {:?}", r.variant, r.max_orientation_error);
+    }
+    // The turn about the vertical, left to the minimum-norm resolution, runs
+    // the narrowed last joint past its limit (margin -0.35 of its range);
+    // the barrier objective takes it with the other joints (margin +0.04).
+    assert!(none.min_joint_margin < 0.0 && none.min_margin_joint == 7, "none: margin {} at joint {}", none.min_joint_margin, none.min_margin_joint);
+    assert!(limits.min_joint_margin > 0.02, "joint_limits: margin {} at joint {}", limits.min_joint_margin, limits.min_margin_joint);
+    println!("iiwa14: margin none {:.4} (joint {}) joint_limits {:.4} (joint {}); hand error {:.2e} / {:.2e}", none.min_joint_margin, none.min_margin_joint, limits.min_joint_margin, limits.min_margin_joint, none.max_hand_error, limits.max_hand_error);
+}
+
+/// A redundancy scene whose arm has no null space on its task, a law that
+/// has no null-space term, or a `[redundancy]` table beside a contact task
+/// is refused at load, naming the field and what is allowed.
+#[test]
+fn redundancy_without_a_null_space_or_a_hand_path_is_refused_naming_the_field() {
+    let path = catalog_path("bad.toml");
+    let expect = |text: String, field: &str, says: &str| match AnyScene::parse(&text, &path) {
+        Err(e @ SceneError::Invalid { .. }) => {
+            let SceneError::Invalid { field: f, .. } = &e else { unreachable!() };
+            assert_eq!(f, field, "{e}");
+            assert!(e.to_string().contains(says), "{e}");
+        }
+        Err(e) => panic!("expected Invalid on {field}, got {e}"),
+        Ok(s) => panic!("accepted {}", s.name()),
+    };
+    let ok = iiwa_scene(r#"["none"]"#);
+    expect(ok.replace("[-0.8, 0.8]]", "[0.8, -0.8]]"), "mechanism.limits[6]", "lower < upper");
+    let bare: String = ok.lines().filter(|l| !l.starts_with("limits =")).map(|l| format!("{l}\n")).collect();
+    expect(bare.replace("[initial]", "limits = [[-1.0, 1.0]]\n\n[initial]"), "mechanism.limits", "7 pairs");
+    // The Puma 560: 6 joints on the 6-row pose task.
+    let puma = bare
+        .replace("file = \"../robots/iiwa14/iiwa14_spheres_collision.urdf\"\ntip = \"iiwa_link_ee\"\npackage_path = [\"../robots\"]", "builtin = \"puma560\"")
+        .replace("q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]", "q = [0.0, 0.5, -0.5, 0.0, 0.3, 0.0]");
+    expect(puma, "mechanism", "more joints than task rows");
+    expect(ok.replace("kind = \"resolved_acceleration\"", "kind = \"computed_torque\""), "controller.kind", "resolved_acceleration");
+    expect(ok.replace("kind = \"line\"", "kind = \"press\""), "task.kind", "line, circle");
+    // A planar arm with too few joints: planar_rr has 2 joints on 2 rows.
+    let rr = bare
+        .replace("file = \"../robots/iiwa14/iiwa14_spheres_collision.urdf\"\ntip = \"iiwa_link_ee\"\npackage_path = [\"../robots\"]", "builtin = \"planar_rr\"")
+        .replace("q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]", "q = [0.3, 0.5]");
+    expect(rr, "mechanism", "2 joints on a 2-row task");
+    // Gains: one value or one per task row.
+    expect(ok.replace("[redundancy]", "[controller.resolved_acceleration]\nkp = [1.0, 2.0]\n\n[redundancy]"), "controller.resolved_acceleration.kp", "one per row");
+    // Every missing required key of the redundancy format at once.
+    let err = AnyScene::parse(&ok.replace("[controller]\nkind = \"resolved_acceleration\"\n", "").replace("move_time = 1.0\n", ""), &path).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("controller (line 1") && msg.contains("task.move_time (line"), "{msg}");
 }

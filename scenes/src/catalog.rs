@@ -172,16 +172,18 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>, SceneError> {
 }
 
 /// The `[mechanism] kind` values a scene may give: a serial arm (builtin,
-/// DH table or URDF; joint-space, contact or — with `[arm]` and
-/// `[redundancy]` — §8 redundancy scenes), the §7 3-RRR (plain or with
-/// actuated elbows), the 4-wire body and the two-finger gripper.
+/// DH table or URDF; a joint-space `[reference]`, a §9 contact `[task]`, or
+/// a §8 hand-path `[task]` with `[redundancy]` resolutions side by side), the
+/// §7 3-RRR (plain or with actuated elbows), the 4-wire body and the
+/// two-finger gripper.
 pub const MECHANISM_KINDS: [&str; 5] = ["serial", "parallel_3rrr", "parallel_3rrr_redundant", "wire_planar_4", "hand_two_finger"];
 
 /// Any catalog entry: a serial-arm scene ([`crate::Scene`]), a chapter-7
 /// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key;
 /// [`crate::hand::HandScene`] for `kind = "hand_two_finger"`), chosen by
-/// the explicit `[mechanism] kind` ([`MECHANISM_KINDS`]), or a §8
-/// redundancy scene ([`crate::redundancy::RedundancyScene`]).
+/// the explicit `[mechanism] kind` ([`MECHANISM_KINDS`]); a serial arm whose
+/// `[task] kind` is a hand path (`line`, `circle`) is a §8 redundancy scene
+/// ([`crate::redundancy::RedundancyScene`]).
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)] // one per scene file, built once: boxing buys nothing
 pub enum AnyScene {
@@ -189,8 +191,8 @@ pub enum AnyScene {
     Arm(crate::Scene),
     /// 3-RRR parallel link or wire-driven body.
     Chapter7(crate::chapter7::Chapter7Scene),
-    /// §8 redundancy resolutions side by side ([`crate::redundancy::RedundancyScene`],
-    /// top-level `[redundancy]` table).
+    /// §8 redundancy resolutions side by side on a serial arm
+    /// ([`crate::redundancy::RedundancyScene`]: `[task] kind = "line" | "circle"`).
     Redundancy(crate::redundancy::RedundancyScene),
     /// §7.2 two-finger hand (`[mechanism] kind = "hand_two_finger"`).
     Hand(crate::hand::HandScene),
@@ -222,9 +224,22 @@ impl AnyScene {
             Err(_) => return crate::Scene::parse(text, path).map(AnyScene::Arm),
         };
         let kind = table.get("mechanism").and_then(|m| m.get("kind"));
+        let task_kind = table.get("task").and_then(|t| t.get("kind")).and_then(|k| k.as_str());
+        let hand_path = task_kind.is_some_and(|k| crate::redundancy::HAND_PATH_TASKS.contains(&k));
+        if kind.and_then(|k| k.as_str()) == Some("serial") && !hand_path && table.contains_key("redundancy") {
+            return Err(SceneError::invalid(
+                path,
+                "task.kind",
+                task_kind.map_or("missing".to_string(), |k| format!("{k:?}")),
+                format!(
+                    "[redundancy] compares null-space resolutions along a hand path: [task] kind = one of {}",
+                    crate::redundancy::HAND_PATH_TASKS.join(", ")
+                ),
+            ));
+        }
         if let Some(k) = kind.and_then(|k| k.as_str()) {
             // Every missing required key at once, each where it belongs.
-            let missing = crate::schema::missing_required(k, &table, text);
+            let missing = crate::schema::missing_required(k, task_kind, &table, text);
             if let Some((first, _, _)) = missing.first() {
                 let all: Vec<String> = missing.iter().map(|(key, l, c)| format!("{key} (line {l}, column {c})")).collect();
                 return Err(SceneError::invalid(
@@ -236,14 +251,12 @@ impl AnyScene {
             }
         }
         match kind.and_then(|k| k.as_str()) {
+            Some("serial") if hand_path => crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy),
             Some("serial") => crate::Scene::parse(text, path).map(AnyScene::Arm),
             Some("parallel_3rrr" | "parallel_3rrr_redundant" | "wire_planar_4") => {
                 crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
             }
             Some(crate::hand::STRUCTURE) => crate::hand::HandScene::parse(text, path).map(AnyScene::Hand),
-            None if kind.is_none() && table.get("redundancy").is_some_and(|r| r.is_table()) && table.contains_key("arm") => {
-                crate::redundancy::RedundancyScene::parse(text, path).map(AnyScene::Redundancy)
-            }
             _ => Err(SceneError::invalid(
                 path,
                 "mechanism.kind",

@@ -7,8 +7,9 @@
 //! A scene with a `[task]` is a §9 contact task ([`contact`]: press, slide,
 //! guarded move, with environment boxes, a hand collider, a force sensor and
 //! abnormal-stop limits); [`compare`] runs one task with several controllers.
-//! A scene with a `[redundancy]` table runs one hand task on a redundant arm
-//! with several §8 redundancy resolutions side by side ([`redundancy`]).
+//! A serial-arm scene whose `[task]` is a hand path (`kind = "line"` or
+//! `"circle"`) runs it on a redundant arm with several §8 redundancy
+//! resolutions side by side (`[redundancy]`, [`redundancy`]).
 //! [`figures`] is the figure book: a checked, slide-ready figure for every
 //! section of the book, each made by a file under `scenes/figures/`.
 

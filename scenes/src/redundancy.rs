@@ -2,19 +2,23 @@
 //! redundancy resolutions side by side, each driving the rapier twin of a
 //! redundant arm in closed loop.
 //!
-//! A scene file with a top-level `[redundancy]` table names the arm
-//! (`planar_rrr` on the 2-D hand position, SPEC §8 "3-DOF planar arm on a 2-D
-//! task"; `panda` on the 6-D hand pose, "7-DOF arm on a 6-D task"), the hand
-//! task (a line, optionally with a rotation, or a circle, timed by a quintic
-//! blend: a `mechanics::trajectory::HandPath`, [`hand_path`]), the variants
-//! to compare and their objective gains, the simulation
-//! settings and the checks (see `scenes/catalog/planar_rrr_redundancy.toml`).
+//! A redundancy scene is a serial-arm scene (`[mechanism] kind = "serial"`:
+//! a builtin, a DH table or a URDF, with `limits`) whose `[task]` is a hand
+//! path, `kind = "line"` (optionally with a rotation) or `"circle"`, timed
+//! by a quintic blend (a `mechanics::trajectory::HandPath`, [`hand_path`]);
+//! `[controller] kind = "resolved_acceleration"` with its task gains; and
+//! `[redundancy]`, the null-space resolutions to compare and their objective
+//! gains (see `scenes/catalog/planar_rrr_redundancy.toml`). The task rows
+//! follow from the arm ([`task_rows`]): the hand position (v_x, v_y) for a
+//! planar arm whose joints all turn about Σ0's z axis (SPEC §8 "3-DOF planar
+//! arm on a 2-D task"), else the full hand pose [v; ω] ("7-DOF arm on a 6-D
+//! task"); the arm must have more joints than task rows.
 //!
-//! Every variant runs the same §8.2 resolved-acceleration law, the one of
-//! `mechanics/src/control/resolved_acceleration.rs` with the SVD
+//! Every variant runs the same §8.2 resolved-acceleration law, the registry's
+//! `resolved_acceleration` (`mechanics/src/control/resolved_acceleration.rs`) with the SVD
 //! pseudo-inverse and secondary objectives plugged in
 //! ([`mechanics::control::RedundantResolvedAcceleration`]):
-//! q̈ = J⁺(ẍ_d + K_d ė + K_p e − J̇q̇) + (I − J⁺J)(z − k_v q̇),
+//! q̈ = J⁺(ẍ_d + K_v ė + K_p e − J̇q̇) + (I − J⁺J)(z − k_null q̇),
 //! τ = M(q)q̈ + h + g (RNEA), applied to the simulated arm; only the
 //! null-space term z = k ∇H differs ([`Variant`]):
 //! none (z = 0, the minimum-norm resolution), joint-limit avoidance, the
@@ -43,14 +47,15 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use mechanics::chain::{builtins, Model};
+use mechanics::chain::{JointKind, Model};
 use mechanics::control::RedundantResolvedAcceleration;
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
 use mechanics::trajectory::{HandPath, HandReference, Timing};
 use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
-use nalgebra::{Isometry3, Point3, Unit, Vector3};
+use mechanics::kinematics::fk::fk_all;
+use nalgebra::{Isometry3, Point3, Unit, Vector3, Vector6};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
 use serde::{Deserialize, Serialize};
@@ -66,8 +71,13 @@ use crate::runner::{CheckResult, FrameRenderer};
 /// Names a scene may list in `redundancy.variants`, in the order of [`Variant`].
 pub const VARIANT_NAMES: [&str; 4] = ["none", "joint_limits", "manipulability", "obstacle"];
 
-/// Arms a redundancy scene may name in `arm.builtin`.
-pub const REDUNDANCY_ARMS: [&str; 2] = ["planar_rrr", "panda"];
+/// `[task] kind` values of a redundancy scene (a hand path; the serial
+/// contact tasks are `press`, `slide` and `guarded`).
+pub const HAND_PATH_TASKS: [&str; 2] = ["line", "circle"];
+
+/// The (task rows, joints) sizes a redundancy scene runs: the planar hand
+/// position (2 rows) on 3 to 6 joints, the hand pose (6 rows) on 7 or 8.
+pub const SIZES: [(usize, usize); 6] = [(2, 3), (2, 4), (2, 5), (2, 6), (6, 7), (6, 8)];
 
 /// §8.1 one redundancy resolution: which secondary objective H(q) the null
 /// space maximises (z = k ∇H; the task part is the same for all).
@@ -103,8 +113,9 @@ impl Variant {
     }
 }
 
-/// A redundancy scene file (top-level `[redundancy]` table).
-#[derive(Debug, Clone, Deserialize)]
+/// A redundancy scene file: a serial arm, a hand-path `[task]`, the
+/// resolved-acceleration `[controller]` and the `[redundancy]` resolutions.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancyScene {
     /// Scene name (output folder `<out>/<name>/`).
@@ -115,11 +126,15 @@ pub struct RedundancyScene {
     /// Labels for `mechlab run --tag T` (optional, e.g. `tags = ["contact", "fast"]`).
     #[serde(default)]
     pub tags: Vec<String>,
-    /// The redundant arm and its start.
-    pub arm: RedundantArm,
+    /// The redundant arm (`kind = "serial"`), its joint limits and link radius.
+    pub mechanism: crate::scene::Mechanism,
+    /// The start configuration.
+    pub initial: crate::scene::Initial,
     /// The hand task (same for every variant).
     pub task: HandTask,
-    /// The variants and the law's gains.
+    /// The law and its task gains.
+    pub controller: RedundancyController,
+    /// The null-space resolutions to compare and their objective gains.
     pub redundancy: Resolution,
     /// Rates and duration.
     pub simulation: RedundancySimulation,
@@ -134,30 +149,23 @@ pub struct RedundancyScene {
     pub path: PathBuf,
 }
 
-/// `[arm]`: which redundant arm, its joint limits and start configuration.
-#[derive(Debug, Clone, Deserialize)]
+/// `[controller]` of a redundancy scene: the §8.2 resolved-acceleration law
+/// (the registry's `resolved_acceleration`, with the SVD pseudo-inverse and
+/// the null-space term of each resolution) and its task gains.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct RedundantArm {
-    /// Builtin name: `planar_rrr` (task = hand x, y in the arm's plane, rows
-    /// [v_x, v_y]) or `panda` (task = the full hand pose, rows [v; ω]).
-    pub builtin: String,
-    /// Start configuration q(0) \[rad\]; the arm starts at rest.
-    pub q0: Vec<f64>,
-    /// Joint position limits [lower, upper] \[rad\], one per joint, replacing
-    /// the builtin's (`planar_rrr` has none; the joint-margin figures and the
-    /// joint-limit objective need them). Absent: the builtin's limits.
-    pub limits: Option<Vec<[f64; 2]>>,
-    /// Capsule radius of the drawn (and simulated) links \[m\].
-    #[serde(default = "default_link_radius")]
-    pub link_radius: f64,
-}
-
-fn default_link_radius() -> f64 {
-    0.02
+pub struct RedundancyController {
+    /// `"resolved_acceleration"` (the one law with a null-space term).
+    pub kind: String,
+    /// `[controller.resolved_acceleration]`: K_p [1/s²] and K_v [1/s], one
+    /// value for every task row or one per row; absent: ω², 2ω with
+    /// ω = [`crate::controllers::DEFAULT_BANDWIDTH`] (critically damped).
+    #[serde(default)]
+    pub resolved_acceleration: crate::controllers::ResolvedTable,
 }
 
 /// Shape of the hand path.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TaskKind {
     /// Straight line p(s) = p₀ + s Δp with the orientation turned about one
@@ -170,7 +178,7 @@ pub enum TaskKind {
 }
 
 /// `[task]`: the hand task, relative to the start hand pose T_e(q₀) (Σ0 axes).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HandTask {
     /// Line or circle.
@@ -189,17 +197,13 @@ pub struct HandTask {
     pub move_time: f64,
 }
 
-/// `[redundancy]`: the variants and the resolved-acceleration gains.
-#[derive(Debug, Clone, Deserialize)]
+/// `[redundancy]`: the null-space resolutions to compare and their gains.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Resolution {
     /// Variants to run, by name (see [`VARIANT_NAMES`]), in display order.
     pub variants: Vec<String>,
-    /// Task position gain K_p [1/s²].
-    pub kp: f64,
-    /// Task velocity gain K_d [1/s].
-    pub kd: f64,
-    /// Null-space joint-velocity damping k_v [1/s] (every variant).
+    /// Null-space joint-velocity damping k_null [1/s] (every variant).
     pub null_damping: f64,
     /// Gain of the joint-limit gradient (gives rad/s²).
     #[serde(default)]
@@ -234,7 +238,7 @@ fn default_max_damping() -> f64 {
 }
 
 /// `[simulation]`: one control tick per physics step.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancySimulation {
     /// Simulated time \[s\] (≥ the move time; the rest is a hold).
@@ -255,7 +259,7 @@ fn one() -> usize {
 }
 
 /// `[output]`: per-variant frames and the strip.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancyOutput {
     /// Frames per second of simulated time per variant (0: none, strip only).
@@ -297,7 +301,7 @@ impl Default for RedundancyOutput {
 }
 
 /// `[checks]`: each present threshold is a pass/fail line in `summary.json`.
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RedundancyChecks {
     /// Upper bound on every variant's max hand position error \[m\].
@@ -392,11 +396,6 @@ impl SceneFile for RedundancyScene {
 }
 
 impl RedundancyScene {
-    /// True when `text` is a redundancy scene (it has a top-level `[redundancy]` table).
-    pub fn is_redundancy(text: &str) -> bool {
-        text.parse::<toml::Table>().is_ok_and(|t| t.get("redundancy").is_some_and(|v| v.is_table()))
-    }
-
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> SceneError {
         SceneError::invalid(&self.path, field, value, rule)
     }
@@ -406,17 +405,40 @@ impl RedundancyScene {
         self.redundancy.variants.iter().filter_map(|v| Variant::from_name(v)).collect()
     }
 
-    /// The arm model: the builtin with the scene's joint limits.
+    /// The arm model: `[mechanism]` with its `limits`.
     pub fn model(&self) -> Result<Model, SceneError> {
-        let base = builtins::by_name(&self.arm.builtin).ok_or_else(|| {
-            self.invalid("arm.builtin", format!("{:?}", self.arm.builtin), format!("one of: {}", REDUNDANCY_ARMS.join(", ")))
-        })?;
-        let Some(limits) = &self.arm.limits else { return Ok(base) };
-        let mut b = Model::builder(base.name()).gravity(*base.gravity()).base(*base.base()).tool(*base.tool());
-        for (j, l) in base.joints().iter().zip(limits) {
-            b = b.joint(j.clone().with_position_limits(l[0], l[1]));
-        }
-        b.build().map_err(|e| self.invalid("arm.limits", format!("{limits:?}"), e.to_string()))
+        self.model_import().map(|(m, _)| m)
+    }
+
+    /// The arm model and the notes on its import (URDF warnings, locked joints).
+    pub fn model_import(&self) -> Result<(Model, Vec<String>), SceneError> {
+        self.mechanism.import(&self.path)
+    }
+
+    /// The task rows on the arm at q(0) ([`task_rows`]).
+    pub fn rows(&self, model: &Model) -> Result<Vec<usize>, SceneError> {
+        task_rows(model, &self.initial.q).map_err(|source| SceneError::Model { scene: self.name.clone(), source })
+    }
+
+    /// The task gains (K_p [1/s²], K_v [1/s]) as [`TaskSpace`] diagonals for
+    /// the task `rows`: one value on every row, or one per row.
+    ///
+    /// [`TaskSpace`]: mechanics::control::TaskSpace
+    pub fn gains(&self, rows: &[usize]) -> (Vector6<f64>, Vector6<f64>) {
+        let w = crate::controllers::DEFAULT_BANDWIDTH;
+        let t = &self.controller.resolved_acceleration;
+        let diag = |v: &Option<Vec<f64>>, default: f64| match v.as_deref() {
+            None => Vector6::repeat(default),
+            Some([one]) => Vector6::repeat(*one),
+            Some(per_row) => {
+                let mut d = Vector6::zeros();
+                for (&r, &x) in rows.iter().zip(per_row) {
+                    d[r] = x;
+                }
+                d
+            }
+        };
+        (diag(&t.kp, w * w), diag(&t.kv, 2.0 * w))
     }
 
     fn criterion(&self) -> JointLimitCriterion {
@@ -459,30 +481,54 @@ impl RedundancyScene {
                 Err(self.invalid(f, v, "must be a finite number >= 0"))
             }
         };
-        if !REDUNDANCY_ARMS.contains(&self.arm.builtin.as_str()) {
+        crate::error::check_name(&self.path, &self.name)?;
+        if self.mechanism.kind != "serial" {
+            return Err(self.invalid("mechanism.kind", format!("{:?}", self.mechanism.kind), "a redundancy scene drives a serial arm: kind = \"serial\""));
+        }
+        if self.controller.kind != "resolved_acceleration" {
             return Err(self.invalid(
-                "arm.builtin",
-                format!("{:?}", self.arm.builtin),
-                format!("a redundant builtin: one of {}", REDUNDANCY_ARMS.join(", ")),
+                "controller.kind",
+                format!("{:?}", self.controller.kind),
+                "the [redundancy] resolutions are null-space terms of the resolved-acceleration law: kind = \"resolved_acceleration\"",
             ));
         }
-        let n = builtins::by_name(&self.arm.builtin).expect("listed builtin").dof();
-        if self.arm.q0.len() != n || self.arm.q0.iter().any(|v| !v.is_finite()) {
-            return Err(self.invalid("arm.q0", format!("{:?}", self.arm.q0), format!("{n} finite joint values [rad]")));
-        }
-        if let Some(l) = &self.arm.limits {
-            if l.len() != n {
-                return Err(self.invalid("arm.limits", format!("{l:?}"), format!("{n} pairs [lower, upper] [rad]")));
-            }
-            for (i, p) in l.iter().enumerate() {
-                if !(p[0].is_finite() && p[1].is_finite() && p[0] < p[1]) {
-                    return Err(self.invalid(&format!("arm.limits[{i}]"), format!("{p:?}"), "finite lower < upper [rad]"));
-                }
-            }
-        }
-        non_neg("arm.link_radius", self.arm.link_radius)?;
+        non_neg("mechanism.link_radius", self.mechanism.link_radius)?;
         let model = self.model()?;
-        crate::error::check_within_limits(&self.path, "arm.q0", &self.arm.q0, &model)?;
+        let n = model.dof();
+        let q0 = &self.initial.q;
+        if q0.len() != n || q0.iter().any(|v| !v.is_finite()) {
+            return Err(self.invalid("initial.q", format!("{q0:?}"), format!("{n} finite joint values [rad or m]")));
+        }
+        if let Some(qd) = &self.initial.qd {
+            if qd.len() != n || qd.iter().any(|v| !v.is_finite()) {
+                return Err(self.invalid("initial.qd", format!("{qd:?}"), format!("{n} finite joint rates [rad/s or m/s]")));
+            }
+        }
+        crate::error::check_within_limits(&self.path, "initial.q", q0, &model)?;
+        let rows = self.rows(&model)?;
+        let m = rows.len();
+        let task = if m == 2 { "the planar hand position (v_x, v_y)" } else { "the hand pose [v; ω]" };
+        if n <= m {
+            return Err(self.invalid(
+                "mechanism",
+                model.name(),
+                format!("{n} joints on a {m}-row task ({task}) leave no null space: a redundancy scene needs more joints than task rows"),
+            ));
+        }
+        if !SIZES.contains(&(m, n)) {
+            let sizes: Vec<String> = SIZES.iter().map(|(m, n)| format!("{n} joints on {m} rows")).collect();
+            return Err(self.invalid("mechanism", model.name(), format!("{n} joints on {task}: a redundancy scene runs {}", sizes.join(", "))));
+        }
+        for (key, v, strict) in [("kp", &self.controller.resolved_acceleration.kp, true), ("kv", &self.controller.resolved_acceleration.kv, false)] {
+            let Some(v) = v else { continue };
+            let field = format!("controller.resolved_acceleration.{key}");
+            if v.len() != 1 && v.len() != m {
+                return Err(self.invalid(&field, format!("{v:?}"), format!("one value for every task row or {m}, one per row")));
+            }
+            for &x in v {
+                if strict { pos(&field, x)? } else { non_neg(&field, x)? }
+            }
+        }
         // Task.
         let t = &self.task;
         pos("task.move_time", t.move_time)?;
@@ -534,8 +580,6 @@ impl RedundancyScene {
                 return Err(self.invalid(&field, format!("{v:?}"), "listed twice"));
             }
         }
-        pos("redundancy.kp", r.kp)?;
-        non_neg("redundancy.kd", r.kd)?;
         non_neg("redundancy.null_damping", r.null_damping)?;
         non_neg("redundancy.damping_threshold", r.damping_threshold)?;
         non_neg("redundancy.max_damping", r.max_damping)?;
@@ -547,7 +591,7 @@ impl RedundancyScene {
         if vs.contains(&Variant::JointLimits) {
             pos("redundancy.joint_limit_gain", r.joint_limit_gain)?;
             if model.joints().iter().any(|j| !(j.limits.lower.is_finite() && j.limits.upper.is_finite())) {
-                return Err(self.invalid("arm.limits", "missing", "the joint_limits variant needs finite limits on every joint"));
+                return Err(self.invalid("mechanism.limits", "missing", "the joint_limits variant needs finite limits on every joint"));
             }
         }
         if vs.contains(&Variant::Manipulability) {
@@ -591,7 +635,7 @@ impl RedundancyScene {
                 return Err(self.invalid(field, "set", format!("needs the {:?} variant in redundancy.variants", needs.name())));
             }
         }
-        if c.max_orientation_error.is_some() && self.arm.builtin != "panda" {
+        if c.max_orientation_error.is_some() && m != 6 {
             return Err(self.invalid("checks.max_orientation_error", "set", "only for a 6-D (pose) task"));
         }
         Ok(())
@@ -648,6 +692,22 @@ pub fn joint_margin(model: &Model, q: &[f64]) -> (f64, usize) {
         }
     }
     best
+}
+
+/// The task rows of [v; ω] a redundancy scene controls on `model`
+/// (§8.1): (v_x, v_y), the hand position in Σ0's x–y plane, when every joint
+/// is revolute about an axis parallel to Σ0's z at `q` — a planar arm,
+/// which can neither lift the hand out of that plane nor tilt it — else all
+/// six, the hand pose.
+pub fn task_rows(model: &Model, q: &[f64]) -> Result<Vec<usize>, mechanics::ModelError> {
+    let mut data = model.create_data();
+    fk_all(model, &mut data, q)?;
+    let planar = model
+        .joints()
+        .iter()
+        .zip(&data.joint_axes)
+        .all(|(j, a)| j.kind == JointKind::Revolute && a.cross(&Vector3::z()).norm() < 1e-9);
+    Ok(if planar { vec![0, 1] } else { (0..6).collect() })
 }
 
 /// Plotted series of one variant: one entry every `stride` ticks
@@ -729,11 +789,12 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
     pub fn new(scene: &RedundancyScene, model: &Model, rows: [usize; M], variant: Variant, ticks: usize) -> Result<Self, SceneError> {
         let model_err = |source| SceneError::Model { scene: scene.name.clone(), source };
         let r = &scene.redundancy;
-        let controller = RedundantResolvedAcceleration::<M, N>::redundant(model.clone(), rows, r.kp, r.kd, r.null_damping)
+        let mut controller = RedundantResolvedAcceleration::<M, N>::redundant(model.clone(), rows, 0.0, 0.0, r.null_damping)
             .map_err(model_err)?
             .with_secondary(scene.secondary(variant))
             .with_pinv_options(PinvOptions::damped(r.damping_threshold, r.max_damping));
-        let path = hand_path(&scene.task, &model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
+        (controller.kp, controller.kv) = scene.gains(&rows);
+        let path = hand_path(&scene.task, &model.fkine(&scene.initial.q).map_err(model_err)?).map_err(model_err)?;
         let obstacle = r.obstacle.map(Vector3::from);
         let six = M == 6;
         // Every stride-th tick is kept: at most RESERVE_MAX + 1 entries.
@@ -864,9 +925,12 @@ fn simulate<const M: usize, const N: usize>(
     let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let model = &built.model;
     let dt = scene.simulation.dt;
-    let mut q0 = [0.0; N];
-    q0.copy_from_slice(&scene.arm.q0);
-    let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &[0.0; N])
+    let (mut q0, mut qd0) = ([0.0; N], [0.0; N]);
+    q0.copy_from_slice(&scene.initial.q);
+    if let Some(qd) = &scene.initial.qd {
+        qd0.copy_from_slice(qd);
+    }
+    let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0)
         .map_err(sim_err)?;
     let mut lp = VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?;
     // A hand task of move_time s moves no joint faster than ~ its whole range
@@ -949,8 +1013,10 @@ fn run_redundancy_staged(
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
-    let build = BuildOptions { link_radius: scene.arm.link_radius, ..BuildOptions::default() };
-    let built = ArmSpec::from_model(&scene.model()?, &build).map_err(sim_err)?;
+    let build = BuildOptions { link_radius: scene.mechanism.link_radius, ..BuildOptions::default() };
+    let (model, notes) = scene.model_import()?;
+    let rows = scene.rows(&model)?;
+    let built = ArmSpec::from_model(&model, &build).map_err(sim_err)?;
     let dt = scene.simulation.dt;
     let ticks = (scene.simulation.duration / dt).round() as usize;
     let move_ticks = ((scene.task.move_time / dt).round() as usize).min(ticks);
@@ -966,8 +1032,7 @@ fn run_redundancy_staged(
     record.sort_unstable();
     record.dedup();
 
-    let planar = scene.arm.builtin == "planar_rrr";
-    let rows: Vec<usize> = if planar { vec![0, 1] } else { (0..6).collect() };
+    let planar = rows.len() == 2;
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let staging = Staging::new(out, &name, false)?;
     let header = log_header(built.model.dof(), !planar, scene.redundancy.obstacle.is_some());
@@ -979,11 +1044,19 @@ fn run_redundancy_staged(
         let dir = staging.dir.join(v.name());
         std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
         let mut log = LogFile::create(&dir.join("log.csv"), &header)?;
-        let run = if planar {
-            simulate::<2, 3>(scene, &built, [0, 1], v, ticks, &record, &mut log, &mut variant_progress)?
-        } else {
-            simulate::<6, 7>(scene, &built, [0, 1, 2, 3, 4, 5], v, ticks, &record, &mut log, &mut variant_progress)?
-        };
+        // One instance of the loop per size of SIZES (checked at load).
+        macro_rules! sized {
+            ($(($m:literal, $n:literal)),*) => {
+                match (rows.len(), built.model.dof()) {
+                    $(($m, $n) => {
+                        let r: [usize; $m] = rows[..].try_into().expect("m rows");
+                        simulate::<$m, $n>(scene, &built, r, v, ticks, &record, &mut log, &mut variant_progress)?
+                    })*
+                    (m, n) => return Err(scene.invalid("mechanism", format!("{n} joints on {m} rows"), "not a size of redundancy::SIZES")),
+                }
+            };
+        }
+        let run = sized!((2, 3), (2, 4), (2, 5), (2, 6), (6, 7), (6, 8));
         log.finish()?;
         runs.push(run);
     }
@@ -999,7 +1072,7 @@ fn run_redundancy_staged(
             .map(LinkShape::of)
             .collect();
         let model_err = |source| SceneError::Model { scene: name.clone(), source };
-        let path = hand_path(&scene.task, &built.model.fkine(&scene.arm.q0).map_err(model_err)?).map_err(model_err)?;
+        let path = hand_path(&scene.task, &built.model.fkine(&scene.initial.q).map_err(model_err)?).map_err(model_err)?;
         let mut sample = HandReference::default();
         let trail: Vec<Point3<f64>> = (0..=60)
             .map(|k| {
@@ -1007,7 +1080,7 @@ fn run_redundancy_staged(
                 Point3::from(sample.position)
             })
             .collect();
-        let art = FrameArt { spec: &built.spec, shapes: &shapes, planar, trail: &trail, obstacle: scene.redundancy.obstacle, radius: scene.arm.link_radius };
+        let art = FrameArt { spec: &built.spec, shapes: &shapes, planar, trail: &trail, obstacle: scene.redundancy.obstacle, radius: scene.mechanism.link_radius };
         let (w, h) = (scene.output.width, scene.output.height);
         let (tw, th) = ((w / 2).max(16), (h / 2).max(16));
         let camera_full = art.camera(&runs, w, h);
@@ -1039,7 +1112,7 @@ fn run_redundancy_staged(
 
     let table = RedundancyTable {
         scene: name.clone(),
-        arm: scene.arm.builtin.clone(),
+        arm: model.name().to_string(),
         task_rows: rows,
         rows: runs.iter().map(|r| r.figures.clone()).collect(),
     };
@@ -1055,7 +1128,7 @@ fn run_redundancy_staged(
         duration: ticks as f64 * dt,
         frames: n_frames,
         table,
-        adjustments: built.adjustments.iter().map(ToString::to_string).collect(),
+        adjustments: notes.into_iter().chain(built.adjustments.iter().map(ToString::to_string)).collect(),
         checks,
         passed,
         out_dir: PathBuf::new(),
@@ -1168,7 +1241,7 @@ fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Resu
     let color = |i: usize| RUN_COLORS[i % RUN_COLORS.len()];
     let mut margin = LinePlot::new(format!("{name}: smallest joint margin"), ("time", "s"), ("min over joints of distance to limit / range", "%"));
     // w = σ₁⋯σ_m: m² for the planar position task, m³ for rows [v; ω].
-    let w_unit = if scene.arm.builtin == "planar_rrr" { "m²" } else { "m³" };
+    let w_unit = if runs.first().is_some_and(|r| r.figures.max_orientation_error.is_none()) { "m²" } else { "m³" };
     let mut manip = LinePlot::new(format!("{name}: task manipulability"), ("time", "s"), ("w = √det(J_t J_tᵀ)", w_unit));
     let mut err = LinePlot::new(format!("{name}: hand position error"), ("time", "s"), ("‖p_d − p‖", "m")).log_y(true);
     let mut obst = LinePlot::new(format!("{name}: obstacle distance"), ("time", "s"), ("nearest link point to obstacle", "m"));
@@ -1292,6 +1365,7 @@ pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mechanics::chain::builtins;
 
     fn task(kind: TaskKind) -> HandTask {
         HandTask {

@@ -112,9 +112,105 @@ pub struct Mechanism {
     /// Capsule radius used for drawing and collision \[m\].
     #[serde(default = "default_link_radius")]
     pub link_radius: f64,
+    /// Joint position limits `[lower, upper]` [rad or m], one pair per joint,
+    /// replacing the model's own (a builtin's, a URDF's `<limit>`); absent:
+    /// the model's. `initial.q` must lie within them; the §8 joint-limit
+    /// objective and the joint margins of a redundancy scene use them.
+    #[serde(default)]
+    pub limits: Option<Vec<[f64; 2]>>,
 }
 
 impl Mechanism {
+    /// The analytic chain model of this `[mechanism]` of the scene file at
+    /// `scene` (model files are found relative to it), with `limits`
+    /// applied, and notes on its import (URDF: warnings, and the locked
+    /// off-chain joints with their folded mass).
+    pub fn import(&self, scene: &Path) -> Result<(Model, Vec<String>), SceneError> {
+        let (model, notes) = self.import_model(scene)?;
+        Ok((self.with_limits(scene, model)?, notes))
+    }
+
+    /// `model` with this mechanism's `limits` (unchanged when absent);
+    /// errors name `mechanism.limits`.
+    pub fn with_limits(&self, scene: &Path, model: Model) -> Result<Model, SceneError> {
+        let Some(limits) = &self.limits else { return Ok(model) };
+        let invalid = |field: &str, value: String, rule: &str| SceneError::invalid(scene, field, value, rule);
+        let n = model.dof();
+        if limits.len() != n {
+            return Err(invalid("mechanism.limits", format!("{limits:?}"), &format!("{n} pairs [lower, upper] [rad or m], one per joint")));
+        }
+        for (i, p) in limits.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && p[0] < p[1]) {
+                return Err(invalid(&format!("mechanism.limits[{i}]"), format!("{p:?}"), "finite lower < upper [rad or m]"));
+            }
+        }
+        let joints = model.joints().iter().zip(limits).map(|(j, l)| j.clone().with_position_limits(l[0], l[1])).collect();
+        model.to_builder().with_joints(joints).build().map_err(|e| invalid("mechanism.limits", format!("{limits:?}"), &e.to_string()))
+    }
+
+    fn import_model(&self, scene: &Path) -> Result<(Model, Vec<String>), SceneError> {
+        let m = self;
+        let urdf_keys = m.tip.is_some() || m.root.is_some() || !m.package_path.is_empty() || !m.locked.is_empty();
+        let is_urdf = m.file.as_ref().and_then(|f| f.extension()).is_some_and(|e| e == "urdf");
+        if urdf_keys && !is_urdf {
+            return Err(SceneError::invalid(scene, "mechanism", "tip/root/package_path/locked", "apply to a `file = \"….urdf\"` mechanism only"));
+        }
+        match (&m.builtin, &m.file) {
+            (Some(_), Some(_)) => Err(SceneError::invalid(scene, "mechanism", "builtin and file", "give one of `builtin` or `file`")),
+            (None, None) => Err(SceneError::invalid(scene, "mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf\"`")),
+            (Some(name), None) => {
+                if name == "planar_rr" {
+                    return Ok((builtins::planar_rr_from(&checked_planar_rr(scene, m.overrides().apply(PlanarRr::default()), "mechanism")?), Vec::new()));
+                }
+                if !m.overrides().is_empty() {
+                    return Err(SceneError::invalid(scene, "mechanism", name, "parameter overrides (l1, m2, …) apply to planar_rr only"));
+                }
+                let model = builtins::by_name(name).ok_or_else(|| {
+                    SceneError::invalid(scene, 
+                        "mechanism.builtin",
+                        format!("{name:?}"),
+                        format!("unknown mechanism; available: {}", builtins::BUILTIN_NAMES.join(", ")),
+                    )
+                })?;
+                Ok((model, Vec::new()))
+            }
+            (None, Some(file)) => {
+                let dir = scene.parent().unwrap_or(Path::new("."));
+                let path = dir.join(file);
+                if !m.overrides().is_empty() {
+                    return Err(SceneError::invalid(scene, "mechanism", file.display(), "parameter overrides apply to planar_rr only"));
+                }
+                match path.extension().and_then(|e| e.to_str()) {
+                    Some("toml") => Ok((crate::model_file::load_model(&path)?, Vec::new())),
+                    Some("urdf") => {
+                        let env = |k: &str| std::env::var(k).ok();
+                        let opts = mechanics::urdf::UrdfOptions {
+                            root: m.root.clone(),
+                            tip: m.tip.clone(),
+                            locked: m.locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                            packages: mechanics::package::PackagePaths::explicit(
+                                m.package_path.iter().map(|p| dir.join(p)).collect(),
+                            )
+                            .with_env(env("ROS_PACKAGE_PATH").as_deref(), env("AMENT_PREFIX_PATH").as_deref()),
+                        };
+                        let imp = mechanics::urdf::load_urdf(&path, &opts)
+                            .map_err(|e| SceneError::invalid(scene, "mechanism.file", path.display(), e.to_string()))?;
+                        let mut notes = imp.warnings;
+                        notes.extend(imp.model.locked_joints().iter().map(|l| {
+                            format!(
+                                "joint `{}` locked at {} ({:.4} kg folded into link {})",
+                                l.name, l.position, l.mass, l.link
+                            )
+                        }));
+                        Ok((imp.model, notes))
+                    }
+                    _ => Err(SceneError::invalid(scene, "mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
+                }
+            }
+        }
+    }
+
+
     fn overrides(&self) -> ArmOverrides {
         ArmOverrides {
             l1: self.l1,
@@ -128,6 +224,14 @@ impl Mechanism {
             gravity: self.gravity,
         }
     }
+}
+
+/// `arm` checked as a planar RR arm, errors naming `<table>.<parameter>`.
+fn checked_planar_rr(scene: &Path, arm: PlanarRr, table: &str) -> Result<PlanarRr, SceneError> {
+    PlanarRr::new(arm).map_err(|e| match e {
+        ModelError::InvalidParameter { name, value, rule } => SceneError::invalid(scene, &format!("{table}.{name}"), value, rule),
+        other => SceneError::invalid(scene, table, "planar_rr", other.to_string()),
+    })
 }
 
 fn default_link_radius() -> f64 {
@@ -548,10 +652,7 @@ impl Scene {
     }
 
     fn checked(&self, arm: PlanarRr, table: &str) -> Result<PlanarRr, SceneError> {
-        PlanarRr::new(arm).map_err(|e| match e {
-            ModelError::InvalidParameter { name, value, rule } => self.invalid(&format!("{table}.{name}"), value, rule),
-            other => self.invalid(table, "planar_rr", other.to_string()),
-        })
+        checked_planar_rr(&self.path, arm, table)
     }
 
     /// The analytic chain model of `[mechanism]`.
@@ -562,72 +663,14 @@ impl Scene {
     /// The analytic chain model of `[mechanism]` and notes on its import
     /// (URDF: warnings, and the locked off-chain joints with their folded mass).
     pub fn model_import(&self) -> Result<(Model, Vec<String>), SceneError> {
-        let m = &self.mechanism;
-        let urdf_keys = m.tip.is_some() || m.root.is_some() || !m.package_path.is_empty() || !m.locked.is_empty();
-        let is_urdf = m.file.as_ref().and_then(|f| f.extension()).is_some_and(|e| e == "urdf");
-        if urdf_keys && !is_urdf {
-            return Err(self.invalid("mechanism", "tip/root/package_path/locked", "apply to a `file = \"….urdf\"` mechanism only"));
-        }
-        match (&m.builtin, &m.file) {
-            (Some(_), Some(_)) => Err(self.invalid("mechanism", "builtin and file", "give one of `builtin` or `file`")),
-            (None, None) => Err(self.invalid("mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf\"`")),
-            (Some(name), None) => {
-                if name == "planar_rr" {
-                    return Ok((builtins::planar_rr_from(&self.planar_rr()?), Vec::new()));
-                }
-                if !m.overrides().is_empty() {
-                    return Err(self.invalid("mechanism", name, "parameter overrides (l1, m2, …) apply to planar_rr only"));
-                }
-                let model = builtins::by_name(name).ok_or_else(|| {
-                    self.invalid(
-                        "mechanism.builtin",
-                        format!("{name:?}"),
-                        format!("unknown mechanism; available: {}", builtins::BUILTIN_NAMES.join(", ")),
-                    )
-                })?;
-                Ok((model, Vec::new()))
-            }
-            (None, Some(file)) => {
-                let dir = self.path.parent().unwrap_or(Path::new("."));
-                let path = dir.join(file);
-                if !m.overrides().is_empty() {
-                    return Err(self.invalid("mechanism", file.display(), "parameter overrides apply to planar_rr only"));
-                }
-                match path.extension().and_then(|e| e.to_str()) {
-                    Some("toml") => Ok((crate::model_file::load_model(&path)?, Vec::new())),
-                    Some("urdf") => {
-                        let env = |k: &str| std::env::var(k).ok();
-                        let opts = mechanics::urdf::UrdfOptions {
-                            root: m.root.clone(),
-                            tip: m.tip.clone(),
-                            locked: m.locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-                            packages: mechanics::package::PackagePaths::explicit(
-                                m.package_path.iter().map(|p| dir.join(p)).collect(),
-                            )
-                            .with_env(env("ROS_PACKAGE_PATH").as_deref(), env("AMENT_PREFIX_PATH").as_deref()),
-                        };
-                        let imp = mechanics::urdf::load_urdf(&path, &opts)
-                            .map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string()))?;
-                        let mut notes = imp.warnings;
-                        notes.extend(imp.model.locked_joints().iter().map(|l| {
-                            format!(
-                                "joint `{}` locked at {} ({:.4} kg folded into link {})",
-                                l.name, l.position, l.mass, l.link
-                            )
-                        }));
-                        Ok((imp.model, notes))
-                    }
-                    _ => Err(self.invalid("mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
-                }
-            }
-        }
+        self.mechanism.import(&self.path)
     }
 
     /// The model the engine simulates: [`Scene::model`], or for planar_rr the
     /// arm with `[simulation.engine]` overrides (model-mismatch studies).
     pub fn engine_model(&self) -> Result<Model, SceneError> {
         if self.is_planar_rr() {
-            return Ok(builtins::planar_rr_from(&self.engine_planar_rr()?));
+            return self.mechanism.with_limits(&self.path, builtins::planar_rr_from(&self.engine_planar_rr()?));
         }
         if !self.simulation.engine.is_empty() {
             return Err(self.invalid("simulation.engine", "overrides", "apply to planar_rr only"));

@@ -10,17 +10,26 @@
 
 use serde_json::{json, Map, Value};
 
-/// The scene kinds of the schema: (mechanism kind(s), title, schema of the file).
-fn kinds() -> Vec<(&'static str, &'static str, Value)> {
+/// The scene kinds of the schema: (mechanism kind(s), title, schema of the
+/// file, the `[task] kind` values that pick it among subschemas of the same
+/// mechanism kind — empty: every other task).
+fn kinds() -> Vec<(&'static str, &'static str, Value, &'static [&'static str])> {
     let s = |v: schemars::Schema| v.to_value();
     vec![
-        ("serial", "Serial arm: joint-space task ([reference]) or §9 contact task ([task])", s(schemars::schema_for!(crate::scene::Scene))),
+        ("serial", "Serial arm: joint-space task ([reference]) or §9 contact task ([task])", s(schemars::schema_for!(crate::scene::Scene)), &[]),
+        (
+            "serial",
+            "Serial arm, §8 redundancy: a hand-path [task] (kind = line | circle) with [redundancy] null-space resolutions side by side",
+            s(schemars::schema_for!(crate::redundancy::RedundancyScene)),
+            &crate::redundancy::HAND_PATH_TASKS,
+        ),
         (
             "parallel_3rrr | parallel_3rrr_redundant | wire_planar_4",
             "§7 3-RRR parallel link (plain or with actuated elbows) and §7.3 wire-driven body",
             s(schemars::schema_for!(crate::chapter7::Chapter7Scene)),
+            &[],
         ),
-        ("hand_two_finger", "§7.2 two-finger gripper", s(schemars::schema_for!(crate::hand::HandScene))),
+        ("hand_two_finger", "§7.2 two-finger gripper", s(schemars::schema_for!(crate::hand::HandScene)), &[]),
     ]
 }
 
@@ -29,8 +38,8 @@ fn kinds() -> Vec<(&'static str, &'static str, Value)> {
 pub fn scene_schema() -> Value {
     let mut one_of = Vec::new();
     let mut defs = Map::new();
-    for (i, (kind, title, mut schema)) in kinds().into_iter().enumerate() {
-        let prefix = ["Serial", "Chapter7", "Hand"][i];
+    for (i, (kind, title, mut schema, tasks)) in kinds().into_iter().enumerate() {
+        let prefix = ["Serial", "Redundancy", "Chapter7", "Hand"][i];
         if let Some(Value::Object(d)) = schema.as_object_mut().and_then(|o| o.remove("$defs")) {
             for (k, v) in d {
                 defs.insert(format!("{prefix}{k}"), rename_refs(v, prefix));
@@ -41,6 +50,9 @@ pub fn scene_schema() -> Value {
             o.remove("$schema");
             o.insert("title".into(), json!(title));
             o.insert("x-mechanism-kind".into(), json!(kind));
+            if !tasks.is_empty() {
+                o.insert("x-task-kinds".into(), json!(tasks));
+            }
         }
         one_of.push(schema);
     }
@@ -195,15 +207,25 @@ pub fn reference_markdown() -> String {
 }
 
 /// Every required key the TOML document `doc` of mechanism kind `kind`
+/// (and `[task] kind` `task`, which picks between the serial subschemas)
 /// lacks, as (dotted key, line, column) — the position of the table it
 /// belongs in (the table header in `text`, or 1:1 for the top level).
-pub fn missing_required(kind: &str, doc: &toml::Table, text: &str) -> Vec<(String, usize, usize)> {
+pub fn missing_required(kind: &str, task: Option<&str>, doc: &toml::Table, text: &str) -> Vec<(String, usize, usize)> {
     let root = scene_schema();
-    let Some(schema) = root["oneOf"]
+    let tasks = |k: &Value| -> Vec<String> {
+        k["x-task-kinds"].as_array().into_iter().flatten().filter_map(Value::as_str).map(String::from).collect()
+    };
+    let candidates: Vec<&Value> = root["oneOf"]
         .as_array()
         .into_iter()
         .flatten()
-        .find(|k| k["x-mechanism-kind"].as_str().is_some_and(|ks| ks.split(" | ").any(|x| x == kind)))
+        .filter(|k| k["x-mechanism-kind"].as_str().is_some_and(|ks| ks.split(" | ").any(|x| x == kind)))
+        .collect();
+    // The subschema made for this task kind, else the one for every other task.
+    let Some(schema) = candidates
+        .iter()
+        .find(|k| task.is_some_and(|t| tasks(k).iter().any(|x| x == t)))
+        .or_else(|| candidates.iter().find(|k| tasks(k).is_empty()))
     else {
         return Vec::new();
     };

@@ -37,18 +37,17 @@ fn every_catalog_scene_satisfies_the_schema_and_a_broken_one_does_not() {
     for f in scenes::catalog::scene_files(&repo().join("scenes/catalog")).unwrap() {
         let text = std::fs::read_to_string(&f).unwrap();
         let doc: toml::Table = text.parse().unwrap();
-        if doc.contains_key("redundancy") {
-            continue; // §8 redundancy scenes: not yet in the schema (their own format, [arm])
-        }
         let kind = doc["mechanism"]["kind"].as_str().unwrap().to_string();
-        assert!(scenes::schema::missing_required(&kind, &doc, &text).is_empty(), "{}", f.display());
+        let task = doc.get("task").and_then(|t| t.get("kind")).and_then(|k| k.as_str());
+        assert!(scenes::schema::missing_required(&kind, task, &doc, &text).is_empty(), "{}", f.display());
         let json = serde_json::to_value(&doc).unwrap();
         let matches = schema["oneOf"].as_array().unwrap().iter().filter(|sub| {
             let mut one = (*sub).clone();
             one.as_object_mut().unwrap().insert("$defs".into(), schema["$defs"].clone());
             jsonschema_like_required(&one, &json)
         });
-        assert!(matches.count() >= 1, "{}", f.display());
+        // oneOf: exactly one subschema fits (the serial ones are told apart by [task] kind).
+        assert_eq!(matches.count(), 1, "{}", f.display());
         n += 1;
     }
     assert!(n >= 14, "{n}");
