@@ -1001,6 +1001,21 @@ mod tests {
 
     const GOOD: &str = include_str!("../catalog/rr_computed_torque.toml");
 
+    /// `[mechanism] limits` replaces the model's joint limits in a serial
+    /// scene: the model carries them, and a start outside them is refused.
+    #[test]
+    fn mechanism_limits_replace_the_models_and_bound_the_start() {
+        let with = |limits: &str| GOOD.replace("link_radius = 0.025", &format!("link_radius = 0.025\nlimits = {limits}"));
+        let s = Scene::parse(&with("[[-1.5, 1.5], [-2.0, 2.0]]"), Path::new("rr.toml")).unwrap();
+        let m = s.model().unwrap();
+        assert_eq!((m.joints()[0].limits.lower, m.joints()[1].limits.upper), (-1.5, 2.0));
+        assert_eq!(s.engine_model().unwrap().joints()[0].limits.upper, 1.5, "the simulated arm has them too");
+        let err = Scene::parse(&with("[[-1.0, 1.0], [-2.0, 2.0]]"), Path::new("rr.toml")).unwrap_err();
+        assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "initial.q[0]"), "{err}");
+        let err = Scene::parse(&with("[[-1.5, 1.5]]"), Path::new("rr.toml")).unwrap_err();
+        assert!(matches!(&err, SceneError::Invalid { field, .. } if field == "mechanism.limits"), "{err}");
+    }
+
     #[test]
     fn catalog_scene_parses() {
         let s = Scene::parse(GOOD, Path::new("rr.toml")).unwrap();
