@@ -564,6 +564,7 @@ impl Renderer {
             submission,
             rx,
             labels: crate::text::place_labels(&list.labels, camera, w, h),
+            bars: list.color_bars.clone(),
             index,
             post_aa: self.post_aa,
         })
@@ -598,7 +599,7 @@ impl Renderer {
         };
         buf.unmap();
         let image = RgbaImage::from_raw(w, h, out).ok_or_else(|| RenderError::Readback("image buffer size mismatch".into()))?;
-        Ok(Frame { image, labels: f.labels, index: f.index, post_aa: f.post_aa })
+        Ok(Frame { image, labels: f.labels, bars: f.bars, index: f.index, post_aa: f.post_aa })
     }
 }
 
@@ -608,6 +609,7 @@ struct InFlight {
     submission: wgpu::SubmissionIndex,
     rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
     labels: Vec<PlacedLabel>,
+    bars: Vec<crate::scene::ColorBar>,
     index: u64,
     post_aa: bool,
 }
@@ -617,6 +619,7 @@ struct InFlight {
 pub struct Frame {
     image: RgbaImage,
     labels: Vec<PlacedLabel>,
+    bars: Vec<crate::scene::ColorBar>,
     index: u64,
     /// The CPU anti-aliasing pass is still to be applied (in `into_image`).
     post_aa: bool,
@@ -640,6 +643,7 @@ impl Frame {
         if self.post_aa {
             crate::aa::fxaa(&mut img);
         }
+        crate::text::draw_color_bars(&mut img, &self.bars);
         draw_placed(&mut img, &self.labels);
         img
     }

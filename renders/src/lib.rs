@@ -63,7 +63,7 @@ pub use error::RenderError;
 pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
 pub use gpu::{Frame, Gpu, Renderer, RendererOptions};
 pub use png::{encode_png, save_png_atomic};
-pub use scene::{Anchor, Bounds, Color, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
+pub use scene::{sequential_color, stamp_decimals, Anchor, Bounds, Color, ColorBar, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
 pub use sink::FrameSink;
 pub use text::{draw_label, draw_text, font_bytes, text_size, TextBox, FONT_FAMILY};
 

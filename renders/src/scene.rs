@@ -395,6 +395,17 @@ impl Anchor {
     }
 }
 
+/// Decimals of a time stamp for frames `period_s` seconds apart: the first
+/// digit that the period changes, ⌈−log₁₀ period⌉, within 0..=3 (0.0667 s →
+/// 2, 0.2 s → 1, 1 s → 0; a period that is not finite and > 0 gets 3).
+pub fn stamp_decimals(period_s: f64) -> usize {
+    if !(period_s.is_finite() && period_s > 0.0) {
+        return 3;
+    }
+    // The 1e-9 keeps exact powers of ten (0.1 s → 1 decimal) from rounding up.
+    (-period_s.log10() - 1e-9).ceil().clamp(0.0, 3.0) as usize
+}
+
 /// A text label drawn over the rendered frame (always on top, not depth
 /// tested), with the bundled DejaVu Sans font.
 #[derive(Clone, Debug, PartialEq)]
@@ -535,6 +546,30 @@ pub struct DrawList {
     pub labels: Vec<Label>,
     /// Soft ground shadow of the solids, if any ([`DrawList::ground_shadow`]).
     pub shadow: Option<GroundShadow>,
+    /// Colour scales drawn over the image before the labels ([`DrawList::color_bar`]).
+    pub color_bars: Vec<ColorBar>,
+}
+
+/// The gradient of a colour scale drawn over a frame (its ticks and title
+/// are ordinary [`Label`]s, added by [`DrawList::color_bar`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ColorBar {
+    /// The bar's box as fractions of the image size: left, top, right, bottom.
+    pub rect: [f64; 4],
+    /// Colour at s ∈ [0, 1] along the scale, s = 0 at the bottom.
+    pub colormap: fn(f32) -> Color,
+}
+
+/// A sequential colour scale for values low → high, s ∈ [0, 1] (clamped):
+/// dark blue, teal, orange, red — every step distinct on white and in
+/// greyscale print (lightness rises to orange, then falls to red).
+pub fn sequential_color(s: f32) -> Color {
+    const STOPS: [(f32, f32, f32); 4] = [(0.13, 0.23, 0.60), (0.10, 0.60, 0.62), (0.97, 0.62, 0.12), (0.78, 0.10, 0.12)];
+    let x = s.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
+    let i = (x.floor() as usize).min(STOPS.len() - 2);
+    let f = x - i as f32;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    Color::rgb(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1), a.2 + f * (b.2 - a.2))
 }
 
 impl DrawList {
@@ -548,6 +583,7 @@ impl DrawList {
         self.items.clear();
         self.labels.clear();
         self.shadow = None;
+        self.color_bars.clear();
     }
 
     /// Number of items (labels not counted).
@@ -579,12 +615,52 @@ impl DrawList {
         })
     }
 
+    /// Appends a vertical colour bar at the right edge (middle half of the
+    /// height) for values `min` (bottom) to `max` (top) in `colormap`, with a
+    /// tick label `"{v} {unit}"` at each value of `ticks` within the range and
+    /// `title` above it; text `size_px` high. The values are in the caller's
+    /// units; nothing is drawn when `min < max` does not hold.
+    #[allow(clippy::too_many_arguments)]
+    pub fn color_bar(&mut self, title: &str, unit: &str, min: f64, max: f64, ticks: &[f64], colormap: fn(f32) -> Color, size_px: f32) -> &mut Self {
+        if !(min < max && min.is_finite() && max.is_finite()) {
+            return self;
+        }
+        let rect = [0.875, 0.28, 0.9, 0.72];
+        self.color_bars.push(ColorBar { rect, colormap });
+        let text = |text: String, fx: f64, fy: f64, dx: f64, dy: f64, anchor: Anchor| Label {
+            text,
+            pos: LabelPos::Relative { fx, fy, offset_px: (dx, dy) },
+            anchor,
+            size_px,
+            color: Color::DARK_GREY,
+            background: None,
+        };
+        self.label(text(title.to_string(), 0.5 * (rect[0] + rect[2]), rect[1], 0.0, -0.4 * size_px as f64, Anchor::BottomCenter));
+        for &v in ticks.iter().filter(|v| (min..=max).contains(*v)) {
+            let fy = rect[3] - (v - min) / (max - min) * (rect[3] - rect[1]);
+            self.label(text(format!("{v} {unit}"), rect[2], fy, 0.3 * size_px as f64, 0.0, Anchor::CenterLeft));
+        }
+        self
+    }
+
     /// Appends a time stamp `t = 1.234 s` (3 decimals) in the top-right
     /// corner, `size_px` high, in dark grey.
     pub fn time_stamp(&mut self, t_s: f64, size_px: f32) -> &mut Self {
+        self.time_stamp_text(format!("t = {t_s:.3} s"), size_px)
+    }
+
+    /// Appends a time stamp of a frame taken every `period_s` seconds, rounded
+    /// to the digits that period resolves ([`stamp_decimals`]: `t = 1.00 s`
+    /// at 15 frames/s, where the physics tick of the frame is at 1.001 s).
+    pub fn time_stamp_every(&mut self, t_s: f64, period_s: f64, size_px: f32) -> &mut Self {
+        let d = stamp_decimals(period_s);
+        self.time_stamp_text(format!("t = {t_s:.d$} s"), size_px)
+    }
+
+    fn time_stamp_text(&mut self, text: String, size_px: f32) -> &mut Self {
         let m = 0.6 * size_px as f64;
         self.label(Label {
-            text: format!("t = {t_s:.3} s"),
+            text,
             pos: LabelPos::Relative { fx: 1.0, fy: 0.0, offset_px: (-m, m) },
             anchor: Anchor::TopRight,
             size_px,
@@ -761,5 +837,23 @@ impl DrawList {
         }
         let c = (lo + hi) * 0.5;
         Some((Point3::from(c), (hi - lo).norm() * 0.5))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame stamp shows the digits its frame period resolves, never a
+    /// physics tick's rounding (1.001 s at 15 frames/s reads 1.00 s).
+    #[test]
+    fn time_stamps_are_rounded_to_the_frame_period() {
+        for (period, decimals) in [(1.0 / 15.0, 2), (0.2, 1), (0.1, 1), (0.4, 1), (1.0, 0), (2.0, 0), (0.01, 2), (1e-3, 3), (1e-5, 3), (0.0, 3), (f64::NAN, 3)] {
+            assert_eq!(stamp_decimals(period), decimals, "period {period}");
+        }
+        let mut list = DrawList::new();
+        list.time_stamp_every(1.001, 1.0 / 15.0, 16.0).time_stamp_every(2.5, 0.2, 16.0).time_stamp(1.25, 16.0);
+        let texts: Vec<&str> = list.labels.iter().map(|l| l.text.as_str()).collect();
+        assert_eq!(texts, ["t = 1.00 s", "t = 2.5 s", "t = 1.250 s"]);
     }
 }

@@ -234,6 +234,31 @@ pub(crate) fn place_labels(labels: &[Label], camera: &Camera, w: u32, h: u32) ->
     placed
 }
 
+/// Fills each colour bar's box with its gradient (s = 0 at the bottom row,
+/// 1 at the top) inside a one-pixel dark-grey frame.
+pub(crate) fn draw_color_bars(img: &mut RgbaImage, bars: &[crate::scene::ColorBar]) {
+    let (w, h) = (img.width() as f64, img.height() as f64);
+    for bar in bars {
+        let [l, t, r, b] = bar.rect;
+        let (x0, x1) = ((l * w).round() as i64, (r * w).round() as i64);
+        let (y0, y1) = ((t * h).round() as i64, (b * h).round() as i64);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                if x < 0 || y < 0 || x >= img.width() as i64 || y >= img.height() as i64 {
+                    continue;
+                }
+                let edge = x == x0 || x == x1 || y == y0 || y == y1;
+                let c = if edge {
+                    Color::DARK_GREY
+                } else {
+                    (bar.colormap)(((y1 - y) as f64 / (y1 - y0 - 1).max(1) as f64) as f32)
+                };
+                img.put_pixel(x as u32, y as u32, image::Rgba(c.to_rgba8()));
+            }
+        }
+    }
+}
+
 pub(crate) fn draw_placed(img: &mut RgbaImage, labels: &[PlacedLabel]) {
     for p in labels {
         let l = &p.label;
