@@ -91,6 +91,10 @@ pub struct Chapter7Mechanism {
 pub struct Chapter7Scene {
     /// Scene name (output folder `out/<name>/`).
     pub name: String,
+    /// Title of its frames and report row (default: the name made readable,
+    /// [`crate::draw::humanise`]: `rr_press_wall` → "RR press wall").
+    #[serde(default)]
+    pub title: Option<String>,
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
@@ -294,21 +298,46 @@ fn parallel_frame(model: &Parallel3Rrr, theta: &[f64; 3], plate: &PlanarPose, fk
     list
 }
 
-/// Colour of a wire by tension: blue at t_lo, red at t_hi.
-fn tension_color(t: f64, lo: f64, hi: f64) -> Color {
-    let s = ((t - lo) / (hi - lo).max(1e-9)).clamp(0.0, 1.0) as f32;
-    Color::rgb(0.15 + 0.75 * s, 0.3 * (1.0 - s) + 0.1, 0.85 * (1.0 - s) + 0.1)
+/// The colour scale of the wire frames \[N\]: the run's range of applied
+/// tensions rounded out to 1-2-5 ticks (13–25 N reads 12–26 N in steps of
+/// 2), so the colours tell the wires apart, with its colour bar.
+#[derive(Debug, Clone, PartialEq)]
+struct TensionScale {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
 }
 
-/// Frame of the wire body: frame anchors, wires coloured by tension, the body.
-fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, tensions: &[f64], trail: &[Point3<f64>]) -> DrawList {
+impl TensionScale {
+    /// The scale for applied tensions in [`lo`, `hi`] \[N\] (a flat range
+    /// gets ±1 N, no range at all 0–1 N).
+    fn fitting(lo: f64, hi: f64) -> TensionScale {
+        let (lo, hi) = match (lo.is_finite() && hi.is_finite(), hi > lo) {
+            (true, true) => (lo, hi),
+            (true, false) => (lo - 1.0, lo + 1.0),
+            (false, _) => (0.0, 1.0),
+        };
+        let step = crate::draw::nice_step((hi - lo) / 4.0);
+        let (a, b) = ((lo / step).floor(), (hi / step).ceil());
+        let ticks = (0..=(b - a) as usize).map(|i| ((a + i as f64) * step * 1e9).round() / 1e9).collect();
+        TensionScale { lo: a * step, hi: b * step, ticks }
+    }
+
+    fn color(&self, t: f64) -> Color {
+        renders::sequential_color(((t - self.lo) / (self.hi - self.lo)) as f32)
+    }
+}
+
+/// Frame of the wire body: frame anchors, wires coloured by tension on
+/// `scale` (with its colour bar), the body, its reference (ghost) and trail.
+fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, tensions: &[f64], trail: &[Point3<f64>], scale: &TensionScale) -> DrawList {
     let mut list = DrawList::default();
-    let (lo, hi) = model.tension_bounds();
     let body: Vec<Vector2<f64>> = model.wires().iter().map(|w| pose.transform_point(&w.attachment)).collect();
     for (i, w) in model.wires().iter().enumerate() {
         list.sphere(p3(&w.anchor, 0.0), 0.015, Material::solid(Color::DARK_GREY));
-        list.capsule(p3(&w.anchor, 0.0), p3(&body[i], 0.0), 0.004, Material::solid(tension_color(tensions[i], lo, hi)));
+        list.capsule(p3(&w.anchor, 0.0), p3(&body[i], 0.0), 0.004, Material::solid(scale.color(tensions[i])));
     }
+    list.color_bar("wire tension", "N", scale.lo, scale.hi, &scale.ticks, renders::sequential_color, 13.0);
     let half = model.wires().iter().map(|w| w.attachment.abs().max()).fold(0.0f64, f64::max).max(0.01);
     let rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.phi);
     list.cuboid(
@@ -397,12 +426,12 @@ fn save_frame(
     camera: &Camera,
     (w, h): (u32, u32),
     title: &str,
-    t: f64,
+    t: crate::draw::FrameTime,
     dir: &Path,
     count: &mut usize,
 ) -> Result<(), renders::RenderError> {
     list.title(title, 20.0);
-    list.time_stamp(t, 16.0);
+    list.time_stamp_every(t.t, t.period, 16.0);
     let img = frames.get(w, h)?.render(&list, camera)?;
     renders::save_png_atomic(&img, &dir.join("frames").join(format!("{count:06}.png")))?;
     *count += 1;
@@ -436,6 +465,8 @@ fn run_chapter7_staged(
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let title = crate::draw::title_of(&scene.name, &scene.title);
+    let frame_period = 1.0 / scene.output.frame_rate;
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     // Size of the reference path, floored at 1 cm: the divergence bound's scale.
     let scale = [scene.reference.radius, scene.reference.a, scene.reference.b].into_iter().flatten().fold(0.01f64, f64::max);
@@ -500,7 +531,7 @@ fn run_chapter7_staged(
                     }
                     if want_frames && k.is_multiple_of(every) {
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
-                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                        save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
                     if k.is_multiple_of(100) {
@@ -607,7 +638,7 @@ fn run_chapter7_staged(
                     }
                     if want_frames && k.is_multiple_of(every) {
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
-                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                        save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
                     k += 1;
                     if k.is_multiple_of(100) {
@@ -654,6 +685,10 @@ fn run_chapter7_staged(
             let mut err = Vec::new();
             let mut tens: Vec<Vec<f64>> = vec![Vec::new(); m];
             let mut path: Vec<Vector2<f64>> = Vec::new();
+            // Frames are drawn after the run, when the range of the tensions
+            // (the colour scale) is known: the sample and trail length of each.
+            let mut frame_states: Vec<(WireSample, usize)> = Vec::new();
+            let (mut t_lo, mut t_hi) = (f64::INFINITY, f64::NEG_INFINITY);
             let mut k = 0usize;
             let run = run_figure_eight_observed(
                 &model,
@@ -683,9 +718,11 @@ fn run_chapter7_staged(
                     if k.is_multiple_of(20 * stride) {
                         trail.push(Point3::new(s.pose.x, s.pose.y, 0.03));
                     }
+                    for &a in &s.applied {
+                        (t_lo, t_hi) = (t_lo.min(a), t_hi.max(a));
+                    }
                     if want_frames && k.is_multiple_of(every) {
-                        let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail);
-                        save_frame(frames, list, &camera, (w, h), &name, s.t, &staging.dir, &mut n_frames).map_err(render_err)?;
+                        frame_states.push((s.clone(), trail.len()));
                     }
                     k += 1;
                     if k.is_multiple_of(100) {
@@ -697,6 +734,12 @@ fn run_chapter7_staged(
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
             log.finish()?;
+            let scale = TensionScale::fitting(t_lo, t_hi);
+            for (s, trail_len) in &frame_states {
+                let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail[..*trail_len], &scale);
+                save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames)
+                    .map_err(render_err)?;
+            }
             series.push(("body position error [m]".into(), err));
             for (i, t) in tens.into_iter().enumerate() {
                 series.push((format!("tension {} [N]", i + 1), t));
@@ -751,4 +794,26 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], series: &[(String, Vec<f64>)]
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The wire colour scale fits the run's tensions: 13.5–25.3 N reads
+    /// 12–26 N with ticks every 2 N, and the two ends of the range get
+    /// colours far apart (the old 5–100 N scale gave both near-equal blues).
+    #[test]
+    fn tension_scale_fits_the_run_and_tells_the_wires_apart() {
+        let s = TensionScale::fitting(13.5, 25.3);
+        assert_eq!((s.lo, s.hi), (12.0, 26.0));
+        assert_eq!(s.ticks, vec![12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0]);
+        let (a, b) = (s.color(13.5), s.color(25.3));
+        let d = ((a.r - b.r).powi(2) + (a.g - b.g).powi(2) + (a.b - b.b).powi(2)).sqrt();
+        assert!(d > 0.5, "colours of 13.5 and 25.3 N differ by {d}");
+        let flat = TensionScale::fitting(15.0, 15.0);
+        assert!(flat.lo < 15.0 && flat.hi > 15.0 && flat.ticks.len() >= 2, "{flat:?}");
+        let none = TensionScale::fitting(f64::INFINITY, f64::NEG_INFINITY);
+        assert!(none.lo < none.hi, "{none:?}");
+    }
 }

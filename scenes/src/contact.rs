@@ -463,6 +463,8 @@ pub struct FrameContext<'a> {
     radius: f64,
     hand_radius: f64,
     title: String,
+    /// Time between frames \[s\].
+    frame_period: f64,
 }
 
 impl FrameContext<'_> {
@@ -481,7 +483,7 @@ impl FrameContext<'_> {
                 self.radius,
                 self.toward_viewer,
                 &self.title,
-                t,
+                draw::FrameTime { t, period: self.frame_period },
                 "physics (rapier)   red arrow: contact force on the hand (1 cm/N)",
             );
         // Spatial views look through the boxes (translucent) so a hand behind a wall stays visible.
@@ -797,8 +799,12 @@ fn frame_context<'a>(
         (Camera::perspective_view(View::Iso, &b, scene.output.width, scene.output.height, 40f64.to_radians()), Vector3::zeros())
     };
     let hand_radius = scene.hand.as_ref().map_or(0.02, |h| h.radius);
-    let title = format!("{} — {kind}", scene.name);
-    Ok(FrameContext { spec, shapes, boxes, camera, toward_viewer: toward, radius: scene.mechanism.link_radius, hand_radius, title })
+    // "… — force control", "… — IK joint PD control".
+    let law = draw::humanise(kind);
+    let law = if law.split(' ').next().is_some_and(|w| w.chars().all(|c| c.is_ascii_uppercase())) { law } else { law[..1].to_lowercase() + &law[1..] };
+    let title = format!("{} — {law} control", draw::title_of(&scene.name, &scene.title));
+    let frame_period = 1.0 / scene.output.frame_rate;
+    Ok(FrameContext { spec, shapes, boxes, camera, toward_viewer: toward, radius: scene.mechanism.link_radius, hand_radius, title, frame_period })
 }
 
 impl FrameContext<'_> {

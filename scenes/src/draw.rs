@@ -1,5 +1,6 @@
 //! What a frame shows, as a `renders` draw list: base block, link capsules and
-//! joint discs of the physics body, and the analytic model as a ghost.
+//! joint discs of the physics body, and the analytic model as a ghost; and
+//! the frame's title ([`title_of`], never a snake_case id).
 
 use mechanics::chain::{Geometry, LinkGeometry};
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -15,6 +16,50 @@ const JOINT_COLOR: Color = Color { r: 0.22, g: 0.22, b: 0.25, a: 1.0 };
 const BASE_COLOR: Color = Color { r: 0.55, g: 0.55, b: 0.58, a: 1.0 };
 /// The analytic model's ghost: translucent light grey with a darker rim.
 pub const GHOST_COLOR: Color = Color { r: 0.62, g: 0.66, b: 0.72, a: 0.28 };
+
+/// Words of scene and variant names written the way the book writes them.
+const NAME_WORDS: [(&str, &str); 16] = [
+    ("rr", "RR"),
+    ("rrr", "RRR"),
+    ("pp", "PP"),
+    ("rp", "RP"),
+    ("3rrr", "3-RRR"),
+    ("puma560", "Puma 560"),
+    ("panda", "Panda"),
+    ("ur5", "UR5"),
+    ("iiwa14", "iiwa 14"),
+    ("urdf", "URDF"),
+    ("ik", "IK"),
+    ("pd", "PD"),
+    ("dh", "DH"),
+    ("mdh", "MDH"),
+    ("rpy", "RPY"),
+    ("gif", "GIF"),
+];
+
+/// A scene or variant id made readable for a title: words split at `_`,
+/// arm and method abbreviations as the book writes them ([`NAME_WORDS`]),
+/// the first letter capital unless the book writes that word in lower case
+/// (`rr_press_wall` → "RR press wall",
+/// `parallel_3rrr_circle` → "Parallel 3-RRR circle", `joint_limits` →
+/// "Joint limits").
+pub fn humanise(id: &str) -> String {
+    let book = |w: &str| NAME_WORDS.iter().find(|(k, _)| k.eq_ignore_ascii_case(w)).map(|(_, v)| *v);
+    let words: Vec<String> = id.split(['_', '-', ' ']).filter(|w| !w.is_empty()).map(|w| book(w).map_or_else(|| w.to_string(), String::from)).collect();
+    let mut out = words.join(" ");
+    // A capital first letter, unless the book writes the word so ("iiwa 14").
+    let first_is_book_word = id.split(['_', '-', ' ']).find(|w| !w.is_empty()).is_some_and(|w| book(w).is_some());
+    if let Some(first) = out.chars().next().filter(|c| c.is_ascii_lowercase() && !first_is_book_word) {
+        out.replace_range(..1, &first.to_ascii_uppercase().to_string());
+    }
+    out
+}
+
+/// The title of a scene's frames and report row: its `title`, else its
+/// `name` made readable ([`humanise`]).
+pub fn title_of(name: &str, title: &Option<String>) -> String {
+    title.clone().unwrap_or_else(|| humanise(name))
+}
 
 /// Colour of link `i` (0-based) of the physics body.
 pub fn link_color(i: usize) -> Color {
@@ -106,9 +151,20 @@ pub fn arm_frame(
     radius: f64,
     toward_viewer: Vector3<f64>,
     title: &str,
-    time: f64,
+    time: FrameTime,
 ) -> DrawList {
     arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, "solid: physics (rapier)   ghost: analytic model")
+}
+
+/// When a frame was taken: the simulated time `t` \[s\] of its tick and the
+/// frame period \[s\] (1 / frame rate), whose digits the stamp shows
+/// ([`renders::stamp_decimals`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTime {
+    /// Simulated time of the frame's tick \[s\].
+    pub t: f64,
+    /// Time between frames \[s\].
+    pub period: f64,
 }
 
 /// [`arm_frame`] with another legend line (bottom left), e.g. for frames
@@ -123,7 +179,7 @@ pub fn arm_frame_with_legend(
     radius: f64,
     toward_viewer: Vector3<f64>,
     title: &str,
-    time: f64,
+    time: FrameTime,
     legend: &str,
 ) -> DrawList {
     let mut list = DrawList::default();
@@ -141,7 +197,7 @@ pub fn arm_frame_with_legend(
     list.triad(&sigma_e, triad, 0.12 * triad, Style::Solid);
     list.label_at(sigma_e * Point3::new(0.4 * triad, 0.9 * triad, 0.0), "Σe", 16.0);
     list.title(title, 20.0);
-    list.time_stamp(time, 16.0);
+    list.time_stamp_every(time.t, time.period, 16.0);
     list.label(renders::Label {
         text: legend.into(),
         pos: renders::LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (10.0, -10.0) },
@@ -170,7 +226,8 @@ pub fn floor(list: &mut DrawList, base: &Isometry3<f64>, shapes: &[LinkShape], r
 }
 
 /// The 1-2-5 series value (…, 0.1, 0.2, 0.5, 1, 2, …) nearest below `x` > 0.
-fn nice_step(x: f64) -> f64 {
+/// The largest 1-2-5 step (…, 0.1, 0.2, 0.5, 1, 2, 5, …) not above `x` > 0.
+pub(crate) fn nice_step(x: f64) -> f64 {
     let p = 10f64.powf(x.log10().floor());
     [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&v| v <= x).unwrap_or(p)
 }
@@ -238,7 +295,7 @@ mod tests {
             geometry: vec![boxed, cylinder],
         };
         let pose = Isometry3::from_parts(nalgebra::Translation3::new(1.0, 0.0, 0.5), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5));
-        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", 0.0);
+        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", FrameTime { t: 0.0, period: 0.1 });
         let of = |style: Style| list.items.iter().filter(move |it| it.material.style == style).map(|it| &it.shape);
         // The body: the box at pose · (0.2, 0, 0) with half extents, the cylinder along the link's z; no capsule.
         let boxes: Vec<_> = of(Style::Solid).filter_map(|s| if let Shape::Cuboid { pose: p, half_extents } = s { Some((p, half_extents)) } else { None }).collect();
@@ -249,5 +306,21 @@ mod tests {
         assert!(!of(Style::Solid).any(|s| matches!(s, Shape::Capsule { .. })), "capsule drawn despite geometry");
         // The ghost repeats the shapes (translucent).
         assert_eq!(of(Style::Ghost).filter(|s| matches!(s, Shape::Cuboid { .. })).count(), 1);
+    }
+
+    #[test]
+    fn titles_are_readable_names_never_snake_case_ids() {
+        for (id, title) in [
+            ("rr_press_wall", "RR press wall"),
+            ("parallel_3rrr_circle", "Parallel 3-RRR circle"),
+            ("puma560_computed_torque", "Puma 560 computed torque"),
+            ("joint_limits", "Joint limits"),
+            ("ik_joint_pd", "IK joint PD"),
+            ("iiwa14_computed_torque", "iiwa 14 computed torque"),
+        ] {
+            assert_eq!(humanise(id), title);
+        }
+        assert_eq!(title_of("rr_press_wall", &None), "RR press wall");
+        assert_eq!(title_of("rr_press_wall", &Some("Pressing a wall".into())), "Pressing a wall");
     }
 }

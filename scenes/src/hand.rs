@@ -44,6 +44,10 @@ pub struct HandMechanism {
 pub struct HandScene {
     /// Scene name (output folder `out/<name>/`).
     pub name: String,
+    /// Title of its frames and report row (default: the name made readable,
+    /// [`crate::draw::humanise`]: `rr_press_wall` → "RR press wall").
+    #[serde(default)]
+    pub title: Option<String>,
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
@@ -445,6 +449,7 @@ fn run_hand_staged(
     progress: &mut dyn FnMut(f64),
 ) -> Result<Chapter7Summary, SceneError> {
     let name = scene.name.clone();
+    let title = crate::draw::title_of(&scene.name, &scene.title);
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
     std::fs::create_dir_all(out).map_err(io_err(out))?;
@@ -530,8 +535,8 @@ fn run_hand_staged(
         if want_frames && k % every == 0 {
             let ghost = nominal_grasp_round_tips(&model, s.reference.position(), opts.tip_radius).ok();
             let mut list = hand_frame(&model, &opts, s, &plan.object_start, ghost.as_ref());
-            list.title(&name, 20.0);
-            list.time_stamp(s.t, 16.0);
+            list.title(&title, 20.0);
+            list.time_stamp_every(s.t, 1.0 / scene.output.frame_rate, 16.0);
             let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
             renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png"))).map_err(render_err)?;
             n_frames += 1;

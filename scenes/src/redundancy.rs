@@ -120,6 +120,10 @@ impl Variant {
 pub struct RedundancyScene {
     /// Scene name (output folder `<out>/<name>/`).
     pub name: String,
+    /// Title of its frames and report row (default: the name made readable,
+    /// [`crate::draw::humanise`]: `rr_press_wall` → "RR press wall").
+    #[serde(default)]
+    pub title: Option<String>,
     /// One line for `mechlab list`.
     #[serde(default)]
     pub description: String,
@@ -1089,9 +1093,10 @@ fn run_redundancy_staged(
         for run in runs.iter().filter(|_| want_frames) {
             let dir = staging.dir.join(run.variant.name()).join("frames");
             std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-            let title = run.variant.name();
+            let title = format!("{}: {}", crate::draw::title_of(&scene.name, &scene.title), crate::draw::humanise(run.variant.name()));
+            let period = 1.0 / scene.output.frame_rate;
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, &k)| k % frame_every == 0) {
-                let list = art.frame(run, slot, title, tick as f64 * dt, 1.0);
+                let list = art.frame(run, slot, &title, crate::draw::FrameTime { t: tick as f64 * dt, period }, 1.0);
                 let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera_full).map_err(render_err)?;
                 renders::save_png_atomic(&img, &dir.join(format!("{:06}.png", tick / frame_every))).map_err(render_err)?;
                 n_frames += 1;
@@ -1101,7 +1106,8 @@ fn run_redundancy_staged(
         for run in &runs {
             let mut row = Vec::new();
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, k)| strip_ticks.contains(k)) {
-                let list = art.frame(run, slot, run.variant.name(), tick as f64 * dt, 0.6);
+                let period = scene.task.move_time / (sf - 1) as f64;
+                let list = art.frame(run, slot, &crate::draw::humanise(run.variant.name()), crate::draw::FrameTime { t: tick as f64 * dt, period }, 0.75);
                 row.push(frames.get(tw, th).map_err(render_err)?.render(&list, &camera_tile).map_err(render_err)?);
             }
             grid.push(row);
@@ -1201,11 +1207,16 @@ impl FrameArt<'_> {
     /// The arm of `run` at its recorded slot, the hand path (red), the
     /// obstacle point (a small red sphere: a point, its size means nothing —
 /// distances are to the link skeleton) and the labels; `scale` sizes the text.
-    fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: f64, scale: f32) -> DrawList {
+    fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: crate::draw::FrameTime, scale: f32) -> DrawList {
         let n = self.shapes.len();
         let links = &run.poses[slot * n..(slot + 1) * n];
         let toward = if self.planar { Vector3::z() } else { Vector3::zeros() };
-        let legend = format!("{}: min joint margin {:.1} %", run.variant.name(), 100.0 * run.recorded_margin[slot]);
+        let legend = format!(
+            "{}: min joint margin {:.1} %   red: hand path{}",
+            crate::draw::humanise(run.variant.name()),
+            100.0 * run.recorded_margin[slot],
+            if self.obstacle.is_some() { ", dot: obstacle point" } else { "" }
+        );
         let mut list = draw::arm_frame_with_legend(
             &self.spec.base,
             links,

@@ -387,8 +387,8 @@ fn run_scene_staged(
                 &rig.world.hand_pose(),
                 radius,
                 view.toward_viewer,
-                &scene.name,
-                t,
+                &draw::title_of(&scene.name, &scene.title),
+                draw::FrameTime { t, period: 1.0 / scene.output.frame_rate },
             );
             let camera = &view.camera;
             let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;

@@ -19,6 +19,10 @@ use crate::error::{SceneError, SceneFile};
 pub struct Scene {
     /// Scene name; also the output folder `out/<name>/`. Letters, digits, `_`, `-`.
     pub name: String,
+    /// Title of its frames and report row (default: the name made readable,
+    /// [`crate::draw::humanise`]: `rr_press_wall` → "RR press wall").
+    #[serde(default)]
+    pub title: Option<String>,
     /// One line shown by `mechlab list`.
     #[serde(default)]
     pub description: String,
