@@ -5,6 +5,7 @@
 use mechanics::arms::PlanarRr;
 use nalgebra::{Point3, Vector2};
 use renders::{Camera, Renderer, RendererOptions};
+use std::path::Path;
 
 const W: u32 = 640;
 const H: u32 = 480;
@@ -59,4 +60,53 @@ fn rendered_hand_matches_forward_kinematics() {
     let arm = PlanarRr::default();
     check_pose(&mut renderer, &arm, [0.4, 0.9]);
     check_pose(&mut renderer, &arm, [-2.0, -1.3]);
+}
+
+/// Bounding box (x0, y0, x1, y1) of the pixels where `hit` holds, over all `imgs`.
+fn union_box(imgs: &[renders::image::RgbaImage], hit: impl Fn(&renders::image::Rgba<u8>) -> bool) -> (u32, u32, u32, u32) {
+    let mut b = (u32::MAX, u32::MAX, 0, 0);
+    for img in imgs {
+        for (x, y, _) in img.enumerate_pixels().filter(|(_, _, p)| hit(p)) {
+            b = (b.0.min(x), b.1.min(y), b.2.max(x), b.3.max(y));
+        }
+    }
+    b
+}
+
+/// The catalog's computed-torque RR scene, rendered as a lecturer gets it:
+/// the camera centres the region the motion sweeps and the arm's links (blue
+/// and orange) fill 50–85 % of the frame's height over the run; the title
+/// is the scene's, in dark text at the top centre; the time stamps show the
+/// digits of the frame period (15 frames/s: two decimals).
+#[test]
+fn catalog_rr_frames_fit_the_motion_and_carry_title_and_rounded_stamps() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_computed_torque.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false").replace("frame_rate = 15.0", "frame_rate = 5.0");
+    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
+    let dir = out.path().join("rr_computed_torque/frames");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert_eq!(files.len(), 21, "4 s at 5 frames/s");
+    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let (w, h) = imgs[0].dimensions();
+    // Link pixels: saturated blue (link 1) or orange (link 2).
+    let link = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0.map(i32::from);
+        (b - r > 60 && b > g) || (r - b > 80 && r > g)
+    };
+    let (x0, y0, x1, y1) = union_box(&imgs, link);
+    let fill = (y1 - y0) as f64 / h as f64;
+    assert!((0.5..=0.85).contains(&fill), "the swept links fill {:.0} % of the height (rows {y0}..{y1} of {h})", 100.0 * fill);
+    let centre = ((x0 + x1) as f64 / 2.0 - w as f64 / 2.0).abs() / w as f64;
+    assert!(centre < 0.1, "swept links centred within 10 % of the width: columns {x0}..{x1} of {w}");
+    println!("swept links fill {:.1} % of the height, centre offset {:.1} % of the width", 100.0 * fill, 100.0 * centre);
+    // The title (dark text) sits in the top 8 % of the frame, centred.
+    let dark = |p: &renders::image::Rgba<u8>| p.0[0] < 80 && p.0[1] < 80 && p.0[2] < 80;
+    let top: Vec<_> = imgs[..1].iter().map(|i| renders::image::imageops::crop_imm(i, w / 4, 0, w / 2, h * 8 / 100).to_image()).collect();
+    let (tx0, _, tx1, _) = union_box(&top, dark);
+    assert!(tx1 > tx0 + 100, "a title about 'Planar RR arm: computed torque' is drawn (dark columns {tx0}..{tx1})");
+    // The stamps: "t = 0.20 s" at 5 frames/s is one decimal; the text itself is tested in renders.
+    assert_eq!(renders::stamp_decimals(0.2), 1);
 }

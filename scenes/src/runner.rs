@@ -288,7 +288,7 @@ fn run_scene_staged(
     header.push_str(",residual,residual_abs,energy,work,energy_drift,engine_residual\n");
     log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
 
-    let view = FrameView::new(&spec, &model, &path, scene.output.width, scene.output.height).map_err(model_err)?;
+    let view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     let shapes: Vec<draw::LinkShape> = spec
         .links
         .iter()
@@ -549,17 +549,24 @@ fn run_scene_staged(
     Ok(summary)
 }
 
+/// Share of a planar arm's frame (its shorter side) that the swept region
+/// fills: room for the title above, the legend below and the frame labels.
+const PLANAR_FILL: f64 = 0.7;
+
 /// The camera of a scene's frames: an orthographic textbook view of the x–y
-/// plane for planar arms (every joint axis along z), an isometric perspective
-/// view fitted to the arm's reach otherwise.
+/// plane for planar arms (every joint axis along z), centred on the region
+/// the drawing sweeps (links, hand triad, base block) so that it fills
+/// [`PLANAR_FILL`] of the frame's shorter side; an
+/// isometric perspective view fitted to the motion otherwise.
 struct FrameView {
     camera: Camera,
     toward_viewer: Vector3<f64>,
 }
 
 impl FrameView {
-    /// `path` is sampled to frame every link origin the motion visits.
-    fn new(spec: &ArmSpec, model: &Model, path: &QuinticPath, width: u32, height: u32) -> Result<FrameView, ModelError> {
+    /// `path` is sampled to frame every link origin the motion visits;
+    /// `radius` is the link capsules' \[m\].
+    fn new(spec: &ArmSpec, model: &Model, path: &QuinticPath, radius: f64, width: u32, height: u32) -> Result<FrameView, ModelError> {
         let mut pose = spec.base;
         let mut planar = true;
         for l in &spec.links {
@@ -569,18 +576,30 @@ impl FrameView {
         }
         let mut data = Data::new(model);
         let mut r = JointReference::zeros(model.dof());
-        let mut points = Vec::new();
+        let (mut points, mut hands) = (Vec::new(), Vec::new());
         for k in 0..=50 {
             path.sample_into(path.duration() * k as f64 / 50.0, &mut r);
             fk_all(model, &mut data, &r.q)?;
             points.extend(data.frames.iter().map(|f| Point3::from(f.pos)));
-            points.push(Point3::from(data.hand.pos));
+            hands.push(Point3::from(data.hand.pos));
         }
+        points.extend(&hands);
         let motion = Bounds::of_points(&points);
         let o = spec.base * Point3::origin();
         if planar {
-            let reach = points.iter().map(|p| (p - o).norm()).fold(0.0f64, f64::max).max(0.05);
-            return Ok(FrameView { camera: Camera::planar_xy(o, 1.15 * reach), toward_viewer: Vector3::z() });
+            let mut swept = Bounds::EMPTY;
+            for p in &points {
+                swept.include_ball(p, radius);
+            }
+            // What is drawn around them: the hand triad Σe (3 link radii,
+            // draw::arm_frame) and the base block with Σ0 (4.8 radii).
+            for p in &hands {
+                swept.include_ball(p, 3.0 * radius);
+            }
+            swept.include_ball(&o, 4.8 * radius);
+            let margin = (1.0 / PLANAR_FILL - 1.0) / 2.0;
+            let camera = Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin);
+            return Ok(FrameView { camera, toward_viewer: Vector3::z() });
         }
         let camera = Camera::perspective_view(View::Iso, &motion, width, height, 40f64.to_radians());
         Ok(FrameView { camera, toward_viewer: Vector3::zeros() })
