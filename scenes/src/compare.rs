@@ -80,7 +80,7 @@ pub fn compare(
     for kind in controllers {
         let mut tiles: Vec<RgbaImage> = Vec::new();
         let log_path = stage.join(format!("log_{kind}.csv"));
-        let mut log_file = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(crate::output::io_err(&log_path))?);
+        let mut log_file = crate::output::LogFile::create(&log_path, "")?;
         let run = simulate(
             scene,
             kind,
@@ -91,9 +91,9 @@ pub fn compare(
                 Ok(())
             },
             &mut |f| progress(kind, f),
-            Some((&mut log_file, &log_path)),
+            Some(&mut log_file),
         )?;
-        drop(log_file);
+        log_file.finish()?;
         if strips {
             let strip = tile_grid(std::slice::from_ref(&tiles), w, h);
             let p = stage.join(format!("strip_{kind}.png"));

@@ -28,7 +28,6 @@
 //! the hand to its reference projected on the surface, ‖(I − n nᵀ)(p_d − p)‖.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
@@ -47,7 +46,7 @@ use sim::{ArmSpec, ArmWorld, HandShape, HandSpec, Material, Rig, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
-use crate::output::{io_err, Staging};
+use crate::output::{io_err, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer, RunOptions, SceneSummary};
 use crate::controllers::{BuiltController, ContactRows};
 use crate::scene::{Scene, Task};
@@ -516,7 +515,7 @@ pub fn simulate(
     frame_at: &dyn Fn(usize, usize) -> bool,
     frame: &mut dyn FnMut(&FrameContext, DrawList, f64) -> Result<(), SceneError>,
     progress: &mut dyn FnMut(f64),
-    mut log_csv: Option<(&mut dyn std::io::Write, &Path)>,
+    mut log_csv: Option<&mut LogFile>,
 ) -> Result<ContactRun, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -582,8 +581,8 @@ pub fn simulate(
     let window = task.steady_window.unwrap_or(0.25);
     let mut tail: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
     let mut row = String::with_capacity(512);
-    if let Some((out, path)) = log_csv.as_mut() {
-        out.write_all(log_header(n).as_bytes()).map_err(io_err(path))?;
+    if let Some(out) = log_csv.as_mut() {
+        out.write(&log_header(n))?;
     }
     let mut t_last = 0.0;
     let guard = crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)");
@@ -667,9 +666,9 @@ pub fn simulate(
             tail.pop_front();
         }
         t_last = t;
-        if let Some((out, path)) = log_csv.as_mut() {
+        if let Some(out) = log_csv.as_mut() {
             log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], stopped, [energy, work.torque, work.contact]);
-            out.write_all(row.as_bytes()).map_err(io_err(path))?;
+            out.write(&row)?;
         }
         let last_logged = tick + 1 == ticks || coast_until.is_some_and(|k| tick + 1 >= k);
         if tick % log.stride == 0 || last_logged {
@@ -693,9 +692,7 @@ pub fn simulate(
         }
     }
     progress(1.0);
-    if let Some((out, path)) = log_csv.as_mut() {
-        out.flush().map_err(io_err(path))?;
-    }
+
     let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), ended_early);
     if figures.first_contact.is_none() {
         warnings.push(format!(
@@ -837,7 +834,7 @@ pub fn run_contact_scene(
     let frames_dir = staging.dir.join("frames");
     let (w, h) = (scene.output.width, scene.output.height);
     let log_path = staging.dir.join("log.csv");
-    let mut log_file = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io_err(&log_path))?);
+    let mut log_file = LogFile::create(&log_path, "")?;
     let run = simulate(
         scene,
         &scene.controller.kind,
@@ -850,9 +847,9 @@ pub fn run_contact_scene(
             Ok(())
         },
         progress,
-        Some((&mut log_file, &log_path)),
+        Some(&mut log_file),
     )?;
-    drop(log_file);
+    log_file.finish()?;
     write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, "")?;
     let checks = checks(scene, &run.figures);
     let mut summary = SceneSummary {

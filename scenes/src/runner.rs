@@ -18,7 +18,6 @@
 //! is the engine's integration error (no contacts in a joint-space scene).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
@@ -38,7 +37,7 @@ use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepRes
 use crate::draw;
 use crate::error::SceneError;
 use crate::guard::Guard;
-use crate::output::{io_err, Staging};
+use crate::output::{io_err, LogFile, Staging};
 use crate::scene::Scene;
 
 /// How to run a scene.
@@ -277,8 +276,6 @@ fn run_scene_staged(
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
     let staging = Staging::new(&opts.out, &name, want_frames)?.animated(&scene.output);
     let log_path = staging.dir.join("log.csv");
-    let log_file = std::fs::File::create(&log_path).map_err(io_err(&log_path))?;
-    let mut log = std::io::BufWriter::new(log_file);
     let mut header = String::from("t");
     for prefix in ["q", "qd", "tau", "qref", "qmodel", "qrk4"] {
         for i in 1..=n {
@@ -286,7 +283,7 @@ fn run_scene_staged(
         }
     }
     header.push_str(",residual,residual_abs,energy,work,energy_drift,engine_residual\n");
-    log.write_all(header.as_bytes()).map_err(io_err(&log_path))?;
+    let mut log = LogFile::create(&log_path, &header)?;
 
     let view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     let shapes: Vec<draw::LinkShape> = spec
@@ -489,13 +486,12 @@ fn run_scene_staged(
         if tick.is_multiple_of(stride) {
             series.residual.push(tick_residual.0);
         }
-        log.write_all(row.as_bytes()).map_err(io_err(&log_path))?;
+        log.write(&row)?;
         if tick % 50 == 0 {
             progress(tick as f64 / ticks as f64);
         }
     }
-    log.flush().map_err(io_err(&log_path))?;
-    drop(log);
+    log.finish()?;
     progress(1.0);
 
     write_plots(&series, &staging.dir.join("plots"), &name)?;
