@@ -307,18 +307,17 @@ fn redundancy_without_a_null_space_or_a_hand_path_is_refused_naming_the_field() 
     expect(ok.replace("[-0.8, 0.8]]", "[0.8, -0.8]]"), "mechanism.limits[6]", "lower < upper");
     let bare: String = ok.lines().filter(|l| !l.starts_with("limits =")).map(|l| format!("{l}\n")).collect();
     expect(bare.replace("[initial]", "limits = [[-1.0, 1.0]]\n\n[initial]"), "mechanism.limits", "7 pairs");
+    // The same scene on a builtin arm starting at q.
+    let builtin = |name: &str, q: &str| {
+        bare.replace("file = \"../robots/iiwa14/iiwa14_spheres_collision.urdf\"\ntip = \"iiwa_link_ee\"\npackage_path = [\"../robots\"]", &format!("builtin = \"{name}\""))
+            .replace("q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]", &format!("q = {q}"))
+    };
     // The Puma 560: 6 joints on the 6-row pose task.
-    let puma = bare
-        .replace("file = \"../robots/iiwa14/iiwa14_spheres_collision.urdf\"\ntip = \"iiwa_link_ee\"\npackage_path = [\"../robots\"]", "builtin = \"puma560\"")
-        .replace("q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]", "q = [0.0, 0.5, -0.5, 0.0, 0.3, 0.0]");
-    expect(puma, "mechanism", "more joints than task rows");
+    expect(builtin("puma560", "[0.0, 0.5, -0.5, 0.0, 0.3, 0.0]"), "mechanism", "more joints than task rows");
     expect(ok.replace("kind = \"resolved_acceleration\"", "kind = \"computed_torque\""), "controller.kind", "resolved_acceleration");
     expect(ok.replace("kind = \"line\"", "kind = \"press\""), "task.kind", "line, circle");
     // A planar arm with too few joints: planar_rr has 2 joints on 2 rows.
-    let rr = bare
-        .replace("file = \"../robots/iiwa14/iiwa14_spheres_collision.urdf\"\ntip = \"iiwa_link_ee\"\npackage_path = [\"../robots\"]", "builtin = \"planar_rr\"")
-        .replace("q = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]", "q = [0.3, 0.5]");
-    expect(rr, "mechanism", "2 joints on a 2-row task");
+    expect(builtin("planar_rr", "[0.3, 0.5]"), "mechanism", "2 joints on a 2-row task");
     // Gains: one value or one per task row.
     expect(ok.replace("[redundancy]", "[controller.resolved_acceleration]\nkp = [1.0, 2.0]\n\n[redundancy]"), "controller.resolved_acceleration.kp", "one per row");
     // Every missing required key of the redundancy format at once.
