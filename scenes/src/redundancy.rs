@@ -1093,7 +1093,7 @@ fn run_redundancy_staged(
         for run in runs.iter().filter(|_| want_frames) {
             let dir = staging.dir.join(run.variant.name()).join("frames");
             std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
-            let title = format!("{}: {}", crate::draw::title_of(&scene.name, &scene.title), crate::draw::humanise(run.variant.name()));
+            let title = format!("{}: {}", crate::draw::title_of(&scene.name, &scene.title), run.variant.name().replace('_', " "));
             let period = 1.0 / scene.output.frame_rate;
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, &k)| k % frame_every == 0) {
                 let list = art.frame(run, slot, &title, crate::draw::FrameTime { t: tick as f64 * dt, period }, 1.0);
