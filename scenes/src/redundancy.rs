@@ -54,7 +54,6 @@ use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
 use mechanics::trajectory::{HandPath, HandReference, Timing};
 use mechanics::transforms::{pose_error, rot_from_angle_axis, Transform};
-use mechanics::kinematics::fk::fk_all;
 use nalgebra::{Isometry3, Point3, Unit, Vector3, Vector6};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
@@ -431,17 +430,7 @@ impl RedundancyScene {
     pub fn gains(&self, rows: &[usize]) -> (Vector6<f64>, Vector6<f64>) {
         let w = crate::controllers::DEFAULT_BANDWIDTH;
         let t = &self.controller.resolved_acceleration;
-        let diag = |v: &Option<Vec<f64>>, default: f64| match v.as_deref() {
-            None => Vector6::repeat(default),
-            Some([one]) => Vector6::repeat(*one),
-            Some(per_row) => {
-                let mut d = Vector6::zeros();
-                for (&r, &x) in rows.iter().zip(per_row) {
-                    d[r] = x;
-                }
-                d
-            }
-        };
+        let diag = |v: &Option<Vec<f64>>, default: f64| crate::controllers::task_diagonal(rows, v.as_deref().unwrap_or(&[default]));
         (diag(&t.kp, w * w), diag(&t.kv, 2.0 * w))
     }
 
@@ -704,13 +693,7 @@ pub fn joint_margin(model: &Model, q: &[f64]) -> (f64, usize) {
 /// which can neither lift the hand out of that plane nor tilt it — else all
 /// six, the hand pose.
 pub fn task_rows(model: &Model, q: &[f64]) -> Result<Vec<usize>, mechanics::ModelError> {
-    let mut data = model.create_data();
-    fk_all(model, &mut data, q)?;
-    let planar = model
-        .joints()
-        .iter()
-        .zip(&data.joint_axes)
-        .all(|(j, a)| j.kind == JointKind::Revolute && a.cross(&Vector3::z()).norm() < 1e-9);
+    let planar = model.joints().iter().all(|j| j.kind == JointKind::Revolute) && crate::controllers::is_planar(model, q)?;
     Ok(if planar { vec![0, 1] } else { (0..6).collect() })
 }
 

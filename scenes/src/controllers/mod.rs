@@ -256,13 +256,10 @@ impl BuildContext<'_> {
                 if v.len() != 1 && v.len() != m {
                     return Err(self.error(key, format!("{v:?}"), format!("needs 1 or {m} entries (task rows {:?})", task.selected())));
                 }
-                for (a, &r) in task.selected().iter().enumerate() {
-                    let x = if v.len() == 1 { v[0] } else { v[a] };
-                    if !(x.is_finite() && x >= 0.0) {
-                        return Err(self.error(key, x, "gains must be finite and >= 0"));
-                    }
-                    out[r] = x;
+                if let Some(&x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                    return Err(self.error(key, x, "gains must be finite and >= 0"));
                 }
+                out = task_diagonal(task.selected(), v);
             }
             None => {
                 let d = derived();
@@ -441,6 +438,17 @@ pub fn validate_tables(scene: &Scene) -> Result<(), SceneError> {
         }
     }
     Ok(())
+}
+
+/// A [`TaskSpace`]-layout diagonal (rows of [v; ω]) holding `values` on the
+/// task rows `selected`: one value for every row, or one per row (in
+/// order); zero on the other rows.
+pub fn task_diagonal(selected: &[usize], values: &[f64]) -> Vector6<f64> {
+    let mut out = Vector6::zeros();
+    for (a, &r) in selected.iter().enumerate() {
+        out[r] = if values.len() == 1 { values[0] } else { values[a] };
+    }
+    out
 }
 
 /// Whether every joint axis of `model` at `q` is parallel to Σ0's z (a planar arm in the x–y plane).
