@@ -5,7 +5,7 @@
 //! beyond the cones is infeasible for the solver and makes the object slip in
 //! the sim; runs are deterministic.
 //!
-//! Metrics (see `sim::hand::HandRun`): slip = max over the contacts of the
+//! Metrics (see `scenes::loops::gripper::HandRun`): slip = max over the contacts of the
 //! displacement of the object's material point at the contact relative to the
 //! fingertip centre; cone margin = μ f_n − |f_t| of the measured force (impulses /
 //! dt); prediction error = |f_meas − f_pred| / |f_pred| per contact and tick,
@@ -14,13 +14,14 @@
 
 use mechanics::hand::{two_finger_hand, HandError};
 use nalgebra::Vector2;
-use sim::hand::{run_lift, ExternalLoad, HandGains, HandOptions, HandPhase, HandRun, LiftPlan};
+use scenes::loops::gripper::{run_lift, ExternalLoad, HandGains, HandPhase, HandRun, LiftPlan};
+use sim::hand::HandOptions;
 
 fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> HandRun {
     run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load).unwrap()
 }
 
-fn hold_samples(run: &HandRun) -> impl Iterator<Item = &sim::hand::HandSample> {
+fn hold_samples(run: &HandRun) -> impl Iterator<Item = &scenes::loops::gripper::HandSample> {
     run.samples.iter().filter(|s| s.phase == HandPhase::Hold)
 }
 
@@ -115,7 +116,7 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
     let (slip_before, slip_end) = (at_onset.slip, end.slip);
     // Sliding at the contacts after the onset, and the object's drop relative to the fingertips.
     let sliding_after = end.sliding - at_onset.sliding;
-    let mid = |s: &sim::hand::HandSample| s.object.position() - 0.5 * (s.tips[0] + s.tips[1]);
+    let mid = |s: &scenes::loops::gripper::HandSample| s.object.position() - 0.5 * (s.tips[0] + s.tips[1]);
     let drop = (mid(at_onset) - mid(end)).y;
     let cones_ok = run.samples.iter().filter(|s| !s.feasible).all(|s| {
         (0..2).all(|k| s.measured_tangential[k].abs() <= 0.8 * s.measured_normal[k] + 1e-6)

@@ -608,6 +608,18 @@ impl Parallel3Rrr {
         Ok(out)
     }
 
+    /// §7.1 the working branches at `pose`: of the combinations whose IK
+    /// reaches it, the one farthest from both singularity types (largest
+    /// min(type 1, type 2) of [`Self::singularity`]; on a tie the later in
+    /// [`Branches::ALL`]). `None` when no combination reaches the pose.
+    pub fn most_dexterous_branches(&self, pose: &PlanarPose) -> Option<Branches> {
+        Branches::ALL
+            .iter()
+            .filter_map(|b| self.ik(pose, *b).ok().map(|th| (*b, self.singularity(&th, pose))))
+            .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
+            .map(|(b, _)| b)
+    }
+
     /// The branch each sub-arm is on at (θ, pose): sign of (Cᵢ − Bᵢ) × (Eᵢ − Bᵢ).
     pub fn branches_of(&self, theta: &[f64; 3], pose: &PlanarPose) -> Branches {
         let c = self.plate_joints(pose);

@@ -206,6 +206,34 @@ fn parallel_singularity_detected_with_distance_3rrr() {
 }
 
 #[test]
+fn most_dexterous_branches_are_farthest_from_both_singularities_3rrr() {
+    // Against an exhaustive search over the 8 combinations at random poses:
+    // the chosen branches reach the pose and no reachable combination has a
+    // larger min(type 1, type 2) distance; a pose out of reach has none.
+    let m = parallel_3rrr();
+    let mut rng = Rng(11);
+    let margin = |pose: &PlanarPose, b: Branches| m.ik(pose, b).ok().map(|th| {
+        let s = m.singularity(&th, pose);
+        s.type1.min(s.type2)
+    });
+    let mut chosen_margins = Vec::new();
+    for _ in 0..50 {
+        let pose = random_pose(&mut rng);
+        let best = Branches::ALL.iter().filter_map(|&b| margin(&pose, b)).fold(f64::NEG_INFINITY, f64::max);
+        match m.most_dexterous_branches(&pose) {
+            Some(b) => {
+                let got = margin(&pose, b).expect("the chosen branches reach the pose");
+                assert_eq!(got, best, "{pose}");
+                chosen_margins.push(got);
+            }
+            None => assert_eq!(best, f64::NEG_INFINITY, "{pose}: a branch reaches it"),
+        }
+    }
+    assert!(chosen_margins.len() >= 40 && chosen_margins.iter().all(|&g| g > 0.0), "{chosen_margins:?}");
+    assert_eq!(m.most_dexterous_branches(&PlanarPose::new(5.0, 0.0, 0.0)), None);
+}
+
+#[test]
 fn statics_torques_equal_virtual_work_power_3rrr() {
     let m = parallel_3rrr();
     let mut rng = Rng(5);

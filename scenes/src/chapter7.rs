@@ -1,6 +1,6 @@
 //! §7 scenes: the 3-RRR parallel link following a circle and the 4-wire body
 //! following a figure-eight, closed loop on their rapier twins (`sim::parallel`,
-//! `sim::wire`), with frames (physics body solid, the analytic model as a
+//! `sim::wire`; the loops in [`crate::loops`]), with frames (physics body solid, the analytic model as a
 //! ghost: the plate at the analytic FK of the *measured* active angles), a log,
 //! plots and checks. Scene files name `[mechanism] kind = "parallel_3rrr" |
 //! "wire_planar_4" | "parallel_3rrr_redundant"` (see
@@ -16,9 +16,12 @@ use mechanics::wire::{wire_planar_4, TensionObjective, WireMechanism};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
-use sim::actuation::{run_circle_redundant_observed, Backlash, InternalForce, RedundantSample, TaskGains};
-use sim::parallel::{run_circle_observed, CircleReference, Feedforward, ParallelGains, ParallelOptions, ParallelSample};
-use sim::wire::{check_reference, run_figure_eight_observed, FigureEight, WireGains, WireSample};
+use sim::actuation::Backlash;
+use sim::parallel::ParallelOptions;
+
+use crate::loops::actuation::{run_circle_redundant_observed, InternalForce, RedundantSample, TaskGains};
+use crate::loops::parallel::{run_circle_observed, CircleReference, Feedforward, ParallelGains, ParallelSample};
+use crate::loops::wire::{check_reference, run_figure_eight_observed, FigureEight, WireGains, WireSample};
 
 use crate::error::{SceneError, SceneFile};
 use crate::guard::until_error;
@@ -37,7 +40,7 @@ pub enum Structure {
     #[serde(rename = "wire_planar_4")]
     WirePlanar4,
     /// §8.3 the 3-RRR with its elbows actuated too (six actuators,
-    /// `sim::actuation`): minimum-norm actuation plus an internal force that
+    /// [`crate::loops::actuation`]): minimum-norm actuation plus an internal force that
     /// preloads a joint with a backlash band (`[actuation]`).
     #[serde(rename = "parallel_3rrr_redundant")]
     Parallel3rrrRedundant,
@@ -364,11 +367,8 @@ fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, 
 /// farthest from both singularity types (min of the two distances); an error
 /// naming `reference.centre` when no branch reaches it.
 fn start_branches(scene: &Chapter7Scene, model: &Parallel3Rrr, p0: &PlanarPose) -> Result<Branches, SceneError> {
-    Branches::ALL
-        .iter()
-        .filter_map(|b| model.ik(p0, *b).ok().map(|th| (*b, model.singularity(&th, p0))))
-        .max_by(|a, b| a.1.type1.min(a.1.type2).total_cmp(&b.1.type1.min(b.1.type2)))
-        .map(|(b, _)| b)
+    model
+        .most_dexterous_branches(p0)
         .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))
 }
 

@@ -32,7 +32,7 @@ pub fn plot_stride(ticks: usize) -> usize {
 
 /// Adapts a per-sample step that may fail (guard checks, a log row, a
 /// frame) into an observer of a `sim` run (e.g.
-/// `sim::parallel::run_circle_observed`): the first error is kept in
+/// `loops::parallel::run_circle_observed`): the first error is kept in
 /// `failure` and ends the run after that tick.
 pub fn until_error<'a, S>(
     failure: &'a mut Option<SceneError>,

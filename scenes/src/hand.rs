@@ -1,6 +1,6 @@
 //! §7.2 scene: the two-finger hand closes on a disk resting on a pedestal,
 //! squeezes it, lifts it and holds it, closed loop on its rapier twin
-//! (`sim::hand::run_lift_observed`). Frames show the physics bodies (fingers, fingertip
+//! ([`crate::loops::gripper::run_lift_observed`] on `sim::hand`). Frames show the physics bodies (fingers, fingertip
 //! balls, the object with a mark for its rotation, the pedestal), the model's
 //! ghost (the object at its reference and the fingers at the analytic IK of
 //! the nominal grasp of that reference), the measured contact forces as arrows
@@ -16,7 +16,9 @@ use mechanics::hand::{two_finger_hand, TwoFingerHand};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
-use sim::hand::{nominal_grasp_round_tips, run_lift_observed, ExternalLoad, HandGains, HandOptions, HandSample, LiftPlan};
+use sim::hand::{nominal_grasp_round_tips, HandOptions};
+
+use crate::loops::gripper::{run_lift_observed, ExternalLoad, HandGains, HandSample, LiftPlan};
 
 use crate::chapter7::Chapter7Summary;
 use crate::error::{SceneError, SceneFile};

@@ -12,10 +12,13 @@
 //! - [`actuators`], [`sensors`], [`safety`], [`rig`]: the SPEC §1 hardware chain
 //!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
 //!   control tick over physics steps).
-//! - [`hand`]: §7.2 two-finger hand twin (two finger multibodies, object on Coulomb contacts) and its grasp-and-lift loop.
-//! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints) and its circle loop.
-//! - [`wire`]: §7.3 wire-driven body (unilateral wire forces) and its figure-eight loop.
-//! - [`actuation`]: §8.3 actuation redundancy: 3-RRR with actuated elbows (internal force, preload against a backlash band), wire-body stiffness by a small push.
+//! - [`hand`]: §7.2 two-finger gripper twin (two finger multibodies, object on Coulomb contacts).
+//! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints; base and elbow torques).
+//! - [`wire`]: §7.3 wire-driven body (unilateral wire forces).
+//! - [`actuation`]: §8.3 a backlash band in one drive train; wire-body stiffness by a small push.
+//!
+//! Physics only: the control laws and closed loops on these twins are in
+//! `scenes` (`scenes/src/loops/`, `runner`, `contact`).
 //! - [`residual`], [`replay`]: model-vs-physics figures (SPEC "Model vs physics").
 //!
 //! glam types (rapier's API) appear only inside this crate: its public API

@@ -1,5 +1,7 @@
 //! §7.3 physics twin of a planar wire-driven body
-//! ([`mechanics::wire::WireMechanism`]) and its closed loop.
+//! ([`mechanics::wire::WireMechanism`]): the engine world, the wire forces and
+//! the measurements. Physics only; the figure-eight loop is in
+//! `scenes/src/loops/wire.rs`.
 //!
 //! # Model in the engine
 //! One dynamic rigid body in the world x–y plane (Σ0 = world, z the plane
@@ -12,18 +14,10 @@
 //! direction uᵢ = (Aᵢ − Pᵢ)/|Aᵢ − Pᵢ| from its attachment point Pᵢ to its anchor
 //! Aᵢ, applied at Pᵢ — a wire can pull, never push. The force is held over the
 //! step (zero-order hold).
-//!
-//! # Closed loop (§7.3 + §9)
-//! Commanded plate acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ)
-//! (x = (x, y, φ)); the wrench the wires must supply is M a − w_g with
-//! M = diag(m, m, I), and the tensions come from the model's tension
-//! distribution `tensions(pose, w_ext = w_g − M a, objective)` at the measured
-//! pose (every tension in [t_min, t_max]). The reference is checked before the
-//! run: every sampled pose with its feedforward wrench must be wrench-feasible,
-//! else the run is refused with the model's message naming the pose.
+
 
 use mechanics::parallel::PlanarPose;
-use mechanics::wire::{TensionObjective, WireMechanism};
+use mechanics::wire::WireMechanism;
 use nalgebra::{Vector2, Vector3};
 use rapier3d_f64::prelude::*;
 
@@ -220,163 +214,3 @@ impl WireWorld {
     }
 }
 
-/// Figure-eight (lemniscate of Gerono) reference of the body:
-/// x = cₓ + a sin ωt, y = c_y + b sin 2ωt, φ = φ₀ [m, rad].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FigureEight {
-    /// Centre \[m\].
-    pub centre: Vector2<f64>,
-    /// Half width a \[m\].
-    pub a: f64,
-    /// Half height b \[m\].
-    pub b: f64,
-    /// Angular rate ω [rad/s] (period 2π/ω).
-    pub omega: f64,
-    /// Body angle φ₀ \[rad\].
-    pub phi: f64,
-}
-
-impl FigureEight {
-    /// Pose, velocity and acceleration at time t \[s\].
-    pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
-        let w = self.omega;
-        let (s1, c1) = (w * t).sin_cos();
-        let (s2, c2) = (2.0 * w * t).sin_cos();
-        (
-            PlanarPose::new(self.centre.x + self.a * s1, self.centre.y + self.b * s2, self.phi),
-            Vector3::new(self.a * w * c1, 2.0 * self.b * w * c2, 0.0),
-            Vector3::new(-self.a * w * w * s1, -4.0 * self.b * w * w * s2, 0.0),
-        )
-    }
-}
-
-/// Pose PD gains and tension objective of the wire controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WireGains {
-    /// Proportional gain on (x, y, φ) [s⁻²] (a commanded acceleration per unit error).
-    pub kp: f64,
-    /// Derivative gain [s⁻¹].
-    pub kd: f64,
-    /// Tension distribution objective.
-    pub objective: TensionObjective,
-}
-
-/// One logged tick of [`run_figure_eight`] (state at the end of the step).
-#[derive(Debug, Clone, PartialEq)]
-pub struct WireSample {
-    /// Time \[s\].
-    pub t: f64,
-    /// Reference pose.
-    pub reference: PlanarPose,
-    /// Measured pose.
-    pub pose: PlanarPose,
-    /// Commanded tensions \[N\].
-    pub commanded: Vec<f64>,
-    /// Applied tensions \[N\] (max(commanded, 0)).
-    pub applied: Vec<f64>,
-    /// Simulated wire lengths \[m\].
-    pub lengths: Vec<f64>,
-}
-
-/// Summary of a wire closed-loop run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WireRun {
-    /// Every tick ([`run_figure_eight`]; empty from [`run_figure_eight_observed`]).
-    pub samples: Vec<WireSample>,
-    /// Smallest commanded tension over the run \[N\].
-    pub min_commanded: f64,
-    /// Smallest applied tension over the run \[N\].
-    pub min_applied: f64,
-    /// Max position tracking error \[m\].
-    pub max_tracking: f64,
-    /// Max angle tracking error \[rad\].
-    pub max_tracking_phi: f64,
-    /// Max out-of-plane deviation (|z| \[m\], tilt \[rad\]).
-    pub max_out_of_plane: (f64, f64),
-}
-
-/// Refuses a reference that leaves the wrench-feasible workspace: every tick's
-/// pose with its feedforward wrench w_g − M ẍ_d must admit tensions in
-/// [t_min, t_max]. The error ([`SimError::Model`]) carries the model's message,
-/// which names the pose, and the time of the first offending tick.
-pub fn check_reference(model: &WireMechanism, reference: &FigureEight, dt: f64, duration: f64) -> Result<(), SimError> {
-    let n = (duration / dt).round() as usize;
-    for k in 0..=n {
-        let t = k as f64 * dt;
-        let (p, _, a) = reference.at(t);
-        let w = feedforward_wrench(model, &a);
-        if let Err(e) = model.tensions(&p, &w, TensionObjective::MinNorm) {
-            return Err(SimError::Model { what: "wire reference refused before the run", reason: format!("at t = {t:.3} s: {e}") });
-        }
-    }
-    Ok(())
-}
-
-fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64> {
-    let m = Vector3::new(model.mass(), model.mass(), model.inertia());
-    model.gravity_wrench() - m.component_mul(acc)
-}
-
-/// Runs the closed loop (module doc) for `duration` \[s\], one control tick per
-/// physics step of `dt` \[s\], starting on the reference at t = 0. The reference
-/// is checked first ([`check_reference`]).
-pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64) -> Result<WireRun, SimError> {
-    let mut samples = Vec::new();
-    let mut run = run_figure_eight_observed(model, reference, gains, dt, duration, &mut |s| {
-        samples.push(s.clone());
-        std::ops::ControlFlow::Continue(())
-    })?;
-    run.samples = samples;
-    Ok(run)
-}
-
-/// [`run_figure_eight`] without keeping the samples: each tick's sample goes to
-/// `observe` as it is made (`run.samples` stays empty), so memory does not
-/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
-/// (e.g. the caller found a divergence), returning the figures so far.
-pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64,
-    observe: &mut dyn FnMut(&WireSample) -> std::ops::ControlFlow<()>,
-) -> Result<WireRun, SimError> {
-    check_reference(model, reference, dt, duration)?;
-    let (p0, v0, _) = reference.at(0.0);
-    let mut w = WireWorld::new(model, dt, &p0, &v0)?;
-    let n = (duration / dt).round() as usize;
-    let mut run = WireRun {
-        samples: Vec::new(),
-        min_commanded: f64::INFINITY,
-        min_applied: f64::INFINITY,
-        max_tracking: 0.0,
-        max_tracking_phi: 0.0,
-        max_out_of_plane: (0.0, 0.0),
-    };
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let (pd, vd, ad) = reference.at(t);
-        let pose = w.pose();
-        let vel = w.velocity();
-        let acc = ad + gains.kp * (pd.to_vector() - pose.to_vector()) + gains.kd * (vd - vel);
-        let tens = model
-            .tensions(&pose, &feedforward_wrench(model, &acc), gains.objective)
-            .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
-        w.step(&tens.t)?;
-        let (pr, _, _) = reference.at(t + dt);
-        let pose = w.pose();
-        let oop = w.out_of_plane();
-        run.min_commanded = tens.t.iter().copied().fold(run.min_commanded, f64::min);
-        run.min_applied = w.applied_tensions().iter().copied().fold(run.min_applied, f64::min);
-        run.max_tracking = run.max_tracking.max((pose.position() - pr.position()).norm());
-        run.max_tracking_phi = run.max_tracking_phi.max((pose.phi - pr.phi).abs());
-        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        if observe(&WireSample {
-            t: t + dt,
-            reference: pr,
-            pose,
-            commanded: tens.t,
-            applied: w.applied_tensions().to_vec(),
-            lengths: w.wire_lengths(),
-        }).is_break() {
-            break;
-        }
-    }
-    Ok(run)
-}

@@ -83,8 +83,7 @@ impl Assembly {
         // branches that are farthest from both singularity types at the home
         // pose (the textbook's working branches).
         let home = PlanarPose::new(0.0, 0.0, 0.0);
-        let margin = |b: Branches| mech.ik(&home, b).map(|t| { let m = mech.singularity(&t, &home); m.type1.min(m.type2) }).unwrap_or(-1.0);
-        let branches: Branches = Branches::ALL.into_iter().fold(Branches::ALL[0], |best, b| if margin(b) > margin(best) { b } else { best });
+        let branches: Branches = mech.most_dexterous_branches(&home).unwrap_or(Branches::ALL[0]);
         let n = 181;
         let half = 0.32;
         let grid = |i: usize| -half + 2.0 * half * i as f64 / (n - 1) as f64;

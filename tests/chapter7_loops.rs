@@ -1,30 +1,26 @@
-//! §8.3 actuation redundancy in the physics twins: internal force leaves the
-//! plate motion unchanged, preload removes a backlash band from the tracking
-//! error, and the wire body's measured stiffness rises with pretension and
-//! matches the analytic K = −∂(W t)/∂x.
+//! The closed loops of the §7 / §8.3 mechanisms on their twins
+//! (`scenes/src/loops/`): 3-RRR circle tracking (loop closure, FK agreement,
+//! gravity), the wire body's figure eight (unilateral tensions, refusal of an
+//! infeasible reference, pretension as internal force) and the 3-RRR with
+//! actuated elbows (internal force leaves the plate motion unchanged, preload
+//! removes a backlash band from the tracking error).
 
-use mechanics::parallel::{parallel_3rrr, Branches, Parallel3Rrr, PlanarPose};
-use mechanics::wire::{wire_planar_4, TensionObjective, Wire, WireMechanism};
-use nalgebra::{Matrix3, Vector2, Vector3};
-use sim::actuation::{measure_wire_stiffness, run_circle_redundant, Backlash, InternalForce, PushOptions, RedundantRun, TaskGains};
-use sim::parallel::{CircleReference, ParallelOptions};
+use mechanics::parallel::parallel_3rrr;
+use mechanics::wire::{wire_planar_4, TensionObjective};
+use nalgebra::{Vector2, Vector3};
+use scenes::loops::actuation::{run_circle_redundant, InternalForce, RedundantRun, TaskGains};
+use scenes::loops::parallel::{run_circle, CircleReference, Feedforward, ParallelGains};
+use scenes::loops::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
+use sim::actuation::Backlash;
+use sim::parallel::ParallelOptions;
 
-fn best_branches(model: &Parallel3Rrr, pose: &PlanarPose) -> Branches {
-    *Branches::ALL
-        .iter()
-        .max_by(|a, b| {
-            let m = |br: &&Branches| {
-                let th = model.ik(pose, **br).unwrap();
-                let s = model.singularity(&th, pose);
-                s.type1.min(s.type2)
-            };
-            m(a).partial_cmp(&m(b)).unwrap()
-        })
-        .unwrap()
-}
 
 fn reference() -> CircleReference {
     CircleReference { centre: Vector2::new(0.0, 0.0), radius: 0.03, omega: std::f64::consts::PI, phi: 0.0 }
+}
+
+fn eight(centre: Vector2<f64>) -> FigureEight {
+    FigureEight { centre, a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 }
 }
 
 const GAINS: TaskGains = TaskGains { kp: 400.0, kd: 40.0 };
@@ -41,10 +37,120 @@ fn torque_range(run: &RedundantRun, joint: usize) -> (f64, f64) {
 }
 
 #[test]
+fn circle_tracking_closed_loop() {
+    let model = parallel_3rrr();
+    let r = reference();
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
+    let opts = ParallelOptions { dt: 1e-3, substeps: 2 };
+    for (ff, name) in [(Feedforward::InverseDynamics, "computed torque"), (Feedforward::None, "IK + PD")] {
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: ff };
+        let run = run_circle(&model, opts, &r, br, gains, 10.0).unwrap();
+        println!(
+            "3-RRR {name} (dt {} s, {} substeps, 10 s): closure max {:.3e} m, tracking max {:.3e} m / {:.3e} rad, \
+             |p − FK(θ_meas)| max {:.3e} m, out of plane {:.1e} m / {:.1e} rad, wall {:.3} s → {:.1}× real time",
+            opts.dt,
+            opts.substeps,
+            run.max_closure,
+            run.max_tracking,
+            run.max_tracking_phi,
+            run.max_fk_gap,
+            run.max_out_of_plane.0,
+            run.max_out_of_plane.1,
+            run.wall_s,
+            10.0 / run.wall_s
+        );
+        assert_eq!(run.samples.len(), 10_000);
+        assert!(run.max_closure <= 1e-5, "closure drift {}", run.max_closure);
+        assert!(run.max_fk_gap <= 1e-4, "FK gap {}", run.max_fk_gap);
+        assert!(run.max_out_of_plane.0 < 1e-9 && run.max_out_of_plane.1 < 1e-9);
+        if ff == Feedforward::InverseDynamics {
+            assert!(run.max_tracking <= 1e-3, "tracking {}", run.max_tracking);
+        }
+    }
+}
+
+#[test]
+fn substep_study() {
+    // Reported, not asserted: closure drift vs substeps at 1 ms.
+    let model = parallel_3rrr();
+    let r = reference();
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
+    for substeps in [1, 2, 4] {
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+        let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, 2.0).unwrap();
+        println!("substeps {substeps}: closure max {:.3e} m, tracking {:.3e} m, wall {:.3} s / 2 s", run.max_closure, run.max_tracking, run.wall_s);
+    }
+}
+
+#[test]
+fn vertical_plane_computed_torque() {
+    // Same mechanism in a vertical plane (gravity −y): the closed-chain inverse
+    // dynamics carries the gravity load, PD only corrects.
+    let model = mechanics::parallel::Parallel3RrrBuilder::new().gravity(Vector2::new(0.0, -9.81)).build().unwrap();
+    let r = reference();
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+    let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, 4.0).unwrap();
+    println!(
+        "3-RRR vertical plane, computed torque (4 s): closure {:.3e} m, tracking {:.3e} m, FK gap {:.3e} m",
+        run.max_closure, run.max_tracking, run.max_fk_gap
+    );
+    assert!(run.max_closure <= 1e-5 && run.max_tracking <= 1e-3 && run.max_fk_gap <= 1e-4);
+}
+
+#[test]
+fn figure_eight_closed_loop() {
+    let model = wire_planar_4();
+    let (t_min, _) = model.tension_bounds();
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    let start = std::time::Instant::now();
+    let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, 1e-3, 8.0).unwrap();
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "wire figure-eight (dt 1 ms, 8 s): tracking max {:.3e} m / {:.3e} rad, min commanded tension {:.4} N (t_min {t_min} N), \
+         min applied {:.4} N, out of plane {:.1e} m / {:.1e} rad, wall {wall:.3} s",
+        run.max_tracking, run.max_tracking_phi, run.min_commanded, run.min_applied, run.max_out_of_plane.0, run.max_out_of_plane.1
+    );
+    assert_eq!(run.samples.len(), 8000);
+    for s in &run.samples {
+        for i in 0..4 {
+            assert!(s.commanded[i] >= t_min, "t = {}: commanded {} < t_min", s.t, s.commanded[i]);
+            assert!(s.applied[i] >= 0.0, "a wire pushed");
+            assert!(s.lengths[i] > 0.0);
+        }
+    }
+    assert!(run.max_tracking <= 1e-3, "tracking {}", run.max_tracking);
+    assert!(run.max_out_of_plane.0 < 1e-12 && run.max_out_of_plane.1 < 1e-12);
+}
+
+#[test]
+fn infeasible_reference_is_refused_before_the_run() {
+    let model = wire_planar_4();
+    let r = eight(Vector2::new(0.40, 0.38));
+    // First infeasible tick, found independently.
+    let dt = 1e-3;
+    let first = (0..=8000)
+        .map(|k| k as f64 * dt)
+        .find(|&t| {
+            let (p, _, a) = r.at(t);
+            let w = model.gravity_wrench() - Vector3::new(model.mass() * a[0], model.mass() * a[1], model.inertia() * a[2]);
+            !model.is_wrench_feasible(&p, &w)
+        })
+        .expect("this reference leaves the workspace");
+    let err = check_reference(&model, &r, dt, 8.0).unwrap_err();
+    let msg = err.to_string();
+    println!("refused: {msg}");
+    assert!(msg.contains(&r.at(first).0.to_string()), "{msg}");
+    assert!(msg.contains("outside the wrench-feasible workspace"));
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    assert_eq!(run_figure_eight(&model, &r, gains, dt, 8.0).unwrap_err(), err);
+}
+
+#[test]
 fn internal_force_leaves_plate_motion_unchanged() {
     let model = parallel_3rrr();
     let r = reference();
-    let br = best_branches(&model, &r.at(0.0).0);
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let start = std::time::Instant::now();
     let base = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, 4.0, 0.0).unwrap();
     let lam = Vector3::new(0.8, -0.5, 0.6);
@@ -77,7 +183,7 @@ fn internal_force_leaves_plate_motion_unchanged() {
 fn preload_removes_the_backlash_band_from_tracking() {
     let model = parallel_3rrr();
     let r = reference();
-    let br = best_branches(&model, &r.at(0.0).0);
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let band = 0.01;
     let bl = Backlash { joint: 0, band, stiffness: 200.0, damping: 0.45, motor_inertia: 1e-3, substeps: 10 };
     let rigid = Backlash { band: 0.0, ..bl };
@@ -109,81 +215,10 @@ fn preload_removes_the_backlash_band_from_tracking() {
     assert!(dp_loaded <= 0.1 * dp_loose);
 }
 
-/// Wires to the side midpoints of the body (top pair, bottom pair): every
-/// attachment in front of its wire (rᵢ·uᵢ > 0), so the fixed-tension stiffness
-/// is positive definite in all three directions (the crossed builtin is
-/// rotationally unstable at fixed tensions: K_φφ < 0).
-fn side_midpoint_body() -> WireMechanism {
-    let (a, h) = (0.5, 0.05);
-    let wires = vec![
-        Wire { anchor: Vector2::new(-a, a), attachment: Vector2::new(0.0, h) },
-        Wire { anchor: Vector2::new(a, a), attachment: Vector2::new(0.0, h) },
-        Wire { anchor: Vector2::new(a, -a), attachment: Vector2::new(0.0, -h) },
-        Wire { anchor: Vector2::new(-a, -a), attachment: Vector2::new(0.0, -h) },
-    ];
-    WireMechanism::new(wires, 1.0, 1.667e-3, Vector2::new(0.0, -9.81), 5.0, 100.0).unwrap()
-}
-
-fn stiffness_study(name: &str, model: &WireMechanism, pose: &PlanarPose, hold_rotation: bool) {
-    let (t_min, _) = model.tension_bounds();
-    let dofs = if hold_rotation { 2 } else { 3 };
-    let mut prev: Option<Matrix3<f64>> = None;
-    for t0 in [10.0, 20.0, 40.0] {
-        let t = model.static_tensions(pose, TensionObjective::Pretension(t0)).unwrap().t;
-        assert!(t.iter().all(|&x| x >= t_min), "commanded tension below t_min: {t:?}");
-        let k = model.stiffness(pose, &t).unwrap();
-        // Damping critical for the softest translation / the rotation (shapes
-        // the settling only; the equilibrium does not depend on it).
-        let kt = k.fixed_view::<2, 2>(0, 0).symmetric_eigenvalues().min();
-        let opts = PushOptions {
-            force: 0.2,
-            moment: 2e-3,
-            dt: 1e-3,
-            settle_time: 3.0,
-            linear_damping: 2.0 * (kt / model.mass()).sqrt(),
-            angular_damping: if hold_rotation { 0.0 } else { 2.0 * (k[(2, 2)].abs() / model.inertia()).sqrt() },
-            hold_rotation,
-        };
-        let m = measure_wire_stiffness(model, pose, &t, opts).unwrap();
-        let ka = k.view((0, 0), (dofs, dofs)).into_owned();
-        let km = m.k.view((0, 0), (dofs, dofs)).into_owned();
-        let rel = (&km - &ka).norm() / ka.norm();
-        let diag_rel = (0..dofs).map(|i| ((km[(i, i)] - ka[(i, i)]) / ka[(i, i)]).abs()).fold(0.0, f64::max);
-        println!(
-            "{name} t0 = {t0} N (tensions {:.2?} N): K_analytic diag {:.4?}, K_measured diag {:.4?}, |ΔK|/|K| = {rel:.2e}, max diag rel {diag_rel:.2e}; push displacement ≤ {:.2e}, final speed {:.1e}, min applied tension {:.2} N",
-            t,
-            (0..dofs).map(|i| ka[(i, i)]).collect::<Vec<_>>(),
-            (0..dofs).map(|i| km[(i, i)]).collect::<Vec<_>>(),
-            m.max_displacement,
-            m.max_final_speed,
-            m.min_applied_tension
-        );
-        assert!(rel <= 0.10 && diag_rel <= 0.10, "{name}: measured vs analytic {rel} / {diag_rel}");
-        assert!(m.min_applied_tension >= t_min, "no wire pushes, none slack");
-        assert!(m.max_final_speed < 1e-6, "not settled: {}", m.max_final_speed);
-        if let Some(p) = prev {
-            let dk = &km - p.view((0, 0), (dofs, dofs));
-            let rise = dk.symmetric_eigenvalues().min();
-            assert!(rise > 0.0, "{name}: measured stiffness did not rise with pretension (min eigenvalue of ΔK {rise})");
-        }
-        prev = Some(m.k);
-    }
-}
-
-#[test]
-fn measured_wire_stiffness_rises_with_pretension_and_matches_analytic() {
-    let pose = PlanarPose::new(0.04, -0.02, 0.03);
-    // Builtin crossed wires: translation block (rotation held by the engine).
-    stiffness_study("wire_planar_4, rotation held", &wire_planar_4(), &pose, true);
-    // Side-midpoint wires: the full 3 × 3 stiffness.
-    stiffness_study("side-midpoint body, full", &side_midpoint_body(), &pose, false);
-}
-
 #[test]
 fn wire_pretension_leaves_body_motion_unchanged() {
     // The wire body's internal force is the pretension λ n (W n = 0): the
     // figure-eight closed loop at two pretension levels moves the body the same.
-    use sim::wire::{run_figure_eight, FigureEight, WireGains};
     let model = wire_planar_4();
     let (t_min, _) = model.tension_bounds();
     let r = FigureEight { centre: Vector2::zeros(), a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 };

@@ -1,0 +1,612 @@
+//! §7.2 + §9 d/e the two-finger gripper's grasp-and-lift loop on its twin
+//! ([`sim::hand::HandWorld`]): close → squeeze → lift → hold.
+//! See [`run_lift`]. In contact the fingers are force-controlled:
+//! τₖ = Jₖ(cₖ)ᵀ f_cmd,ₖ + g(qₖ) + M(qₖ) Jₖ⁻¹ a_cmd + h(qₖ, q̇ₖ) − Jₖᵀ B (ṗₖ − v_obj(pₖ)),
+//! with f_cmd = f_p + λ_cmd e from [`TwoFingerHand::internal_force_interval`]
+//! for the measured grasp and the external wrench w = m g + f_load − M a_cmd
+//! (gravity, known load, inertial term of the object's commanded
+//! acceleration a_cmd = a_ref + Kp (x_ref − x) + Kd (ẋ_ref − ẋ)); λ_cmd is the
+//! solver's internal force (squeeze at f_min) plus an integral correction on
+//! the **measured** internal force, clamped to the cone interval. The per-tick
+//! loop allocates nothing (except once, to keep the solver's error at the
+//! first infeasible tick).
+
+use mechanics::hand::{HandError, TwoFingerHand};
+use mechanics::parallel::{Branch, PlanarPose};
+use mechanics::trajectory::quintic_blend;
+use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
+use sim::hand::{nominal_grasp_round_tips, HandOptions, HandWorld};
+use sim::SimError;
+
+/// The grasp-and-lift plan of [`run_lift`] (§7.2): times \[s\], distances \[m\], forces \[N\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiftPlan {
+    /// Object centre resting on the pedestal at t = 0 \[m\].
+    pub object_start: Vector2<f64>,
+    /// Gap between each open fingertip and the object surface at t = 0 \[m\].
+    pub open_gap: f64,
+    /// Duration of the close phase (fingertips approach on a quintic, position control) \[s\].
+    pub close_time: f64,
+    /// Normal force with which the close phase ends pressing \[N\].
+    pub touch_force: f64,
+    /// Duration of the squeeze phase (force control; normal force ramps from
+    /// `touch_force` to `squeeze_force` and the fingers take over the weight) \[s\].
+    pub squeeze_time: f64,
+    /// Regulated squeeze: the minimum normal force f_min of the grasp-force
+    /// solver during lift and hold \[N\] (sets the internal force).
+    pub squeeze_force: f64,
+    /// Lift height along +y \[m\].
+    pub lift_height: f64,
+    /// Duration of the lift (quintic rest-to-rest) \[s\].
+    pub lift_time: f64,
+    /// Duration of the hold \[s\].
+    pub hold_time: f64,
+}
+
+impl Default for LiftPlan {
+    /// Object at (0, 0.07) m on the pedestal, tips 15 mm open, close 0.6 s
+    /// ending at 0.3 N, squeeze 0.5 s to 1.5 N, lift 5 cm in 1.5 s, hold 5.5 s
+    /// (a harder squeeze makes rapier's contacts creep more during the lift:
+    /// sliding over lift + hold 0.79 mm at 1.5 N, 1.05 mm at 2 N, 1.6 mm at 3 N).
+    fn default() -> Self {
+        LiftPlan {
+            object_start: Vector2::new(0.0, 0.07),
+            open_gap: 0.015,
+            close_time: 0.6,
+            touch_force: 0.3,
+            squeeze_time: 0.5,
+            squeeze_force: 1.5,
+            lift_height: 0.05,
+            lift_time: 1.5,
+            hold_time: 5.5,
+        }
+    }
+}
+
+impl LiftPlan {
+    /// Start of the lift \[s\].
+    pub fn lift_start(&self) -> f64 {
+        self.close_time + self.squeeze_time
+    }
+    /// Start of the hold \[s\].
+    pub fn hold_start(&self) -> f64 {
+        self.lift_start() + self.lift_time
+    }
+    /// Total duration \[s\].
+    pub fn duration(&self) -> f64 {
+        self.hold_start() + self.hold_time
+    }
+
+    /// Checks the plan against `model` before a run: times and forces finite
+    /// and > 0, touch ≤ squeeze ≤ the finger strength f_max (the grasp
+    /// solver's normal-force interval [f_min, f_max] must not be empty).
+    pub fn validate(&self, model: &TwoFingerHand) -> Result<(), SimError> {
+        let positive = [
+            ("plan.open_gap", self.open_gap),
+            ("plan.close_time", self.close_time),
+            ("plan.touch_force", self.touch_force),
+            ("plan.squeeze_time", self.squeeze_time),
+            ("plan.squeeze_force", self.squeeze_force),
+            ("plan.lift_height", self.lift_height),
+            ("plan.lift_time", self.lift_time),
+            ("plan.hold_time", self.hold_time),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidOption { name, value, rule: "must be a finite number > 0" });
+            }
+        }
+        if self.touch_force > self.squeeze_force {
+            return Err(SimError::InvalidOption { name: "plan.touch_force", value: self.touch_force, rule: "must be <= plan.squeeze_force" });
+        }
+        if !(self.squeeze_force <= model.max_normal_force) {
+            return Err(SimError::InvalidOption {
+                name: "plan.squeeze_force",
+                value: self.squeeze_force,
+                rule: "must be <= the finger strength max_normal_force",
+            });
+        }
+        Ok(())
+    }
+    /// Phase at time t \[s\].
+    pub fn phase(&self, t: f64) -> HandPhase {
+        if t < self.close_time {
+            HandPhase::Close
+        } else if t < self.lift_start() {
+            HandPhase::Squeeze
+        } else if t < self.hold_start() {
+            HandPhase::Lift
+        } else {
+            HandPhase::Hold
+        }
+    }
+    /// Object reference (position \[m\], velocity [m/s], acceleration [m/s²]) at
+    /// time t, lifting from `from` (the measured centre at the lift start).
+    pub fn object_reference(&self, t: f64, from: &Vector2<f64>) -> (Vector2<f64>, Vector2<f64>, Vector2<f64>) {
+        let tau = ((t - self.lift_start()) / self.lift_time).clamp(0.0, 1.0);
+        let (s, ds, dds) = if t <= self.lift_start() { (0.0, 0.0, 0.0) } else { quintic_blend(tau) };
+        let h = self.lift_height;
+        (
+            from + Vector2::new(0.0, h * s),
+            Vector2::new(0.0, h * ds / self.lift_time),
+            Vector2::new(0.0, h * dds / (self.lift_time * self.lift_time)),
+        )
+    }
+}
+
+/// Phase of the grasp-and-lift loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandPhase {
+    /// Fingertips approach the object (Cartesian PD on the tips + g(q)).
+    Close,
+    /// Force control; the squeeze and the carried share of the weight ramp up.
+    Squeeze,
+    /// Force control with the object on its quintic lift reference.
+    Lift,
+    /// Force control holding the object at the top.
+    Hold,
+}
+
+impl HandPhase {
+    /// Index for logs: close 0, squeeze 1, lift 2, hold 3.
+    pub fn index(self) -> u8 {
+        self as u8
+    }
+}
+
+/// Gains of the grasp controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandGains {
+    /// Close phase: fingertip position stiffness [N/m].
+    pub tip_kp: f64,
+    /// Close phase: fingertip damping [N·s/m].
+    pub tip_kd: f64,
+    /// Object position loop: commanded acceleration per metre of error [1/s²].
+    pub object_kp: f64,
+    /// Object velocity loop [1/s].
+    pub object_kd: f64,
+    /// Object orientation loop [1/s²].
+    pub rotation_kp: f64,
+    /// Object angular-rate loop [1/s].
+    pub rotation_kd: f64,
+    /// Damping of the fingertip velocity relative to the object's material
+    /// point under it, B [N·s/m] (damps finger motion the object does not share).
+    pub contact_damping: f64,
+    /// Integral gain of the internal-force loop on the measured internal force [1/s].
+    pub internal_ki: f64,
+}
+
+impl Default for HandGains {
+    /// Tips 400 N/m, 4 N·s/m; object 400/s², 40/s; rotation 400/s², 40/s;
+    /// contact damping 2 N·s/m; internal force ki 20/s.
+    fn default() -> Self {
+        HandGains {
+            tip_kp: 400.0,
+            tip_kd: 4.0,
+            object_kp: 400.0,
+            object_kd: 40.0,
+            rotation_kp: 400.0,
+            rotation_kd: 40.0,
+            contact_damping: 2.0,
+            internal_ki: 20.0,
+        }
+    }
+}
+
+/// An external force on the object's centre from time `start` \[s\] on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExternalLoad {
+    /// Onset \[s\].
+    pub start: f64,
+    /// Force \[N\], Σ0.
+    pub force: Vector2<f64>,
+    /// Whether the controller knows it (adds it to the external wrench it asks the solver to resist).
+    pub known: bool,
+}
+
+/// One logged tick of [`run_lift`]. Commands and predictions are those of the
+/// tick (evaluated at the step start); measurements are read after the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandSample {
+    /// Time at the end of the step \[s\].
+    pub t: f64,
+    /// Phase of the tick.
+    pub phase: HandPhase,
+    /// Object reference pose (x, y, φ).
+    pub reference: PlanarPose,
+    /// Measured object pose.
+    pub object: PlanarPose,
+    /// Measured finger joint angles [[q1, q2]; 2] \[rad\].
+    pub q: [[f64; 2]; 2],
+    /// Measured fingertip centres \[m\].
+    pub tips: [Vector2<f64>; 2],
+    /// Contact points cₖ on the rim (from the measured grasp) \[m\].
+    pub contacts: [Vector2<f64>; 2],
+    /// Contact normals nₖ (into the object).
+    pub normals: [Vector2<f64>; 2],
+    /// Measured contact forces on the object \[N\] (Σ0).
+    pub measured: [Vector2<f64>; 2],
+    /// Measured normal components \[N\].
+    pub measured_normal: [f64; 2],
+    /// Measured tangential components \[N\].
+    pub measured_tangential: [f64; 2],
+    /// Analytic grasp forces for the tick's grasp and wrench
+    /// ([`TwoFingerHand::grasp_forces_exact`]); NaN when infeasible or not in force control \[N\].
+    pub predicted: [Vector2<f64>; 2],
+    /// Predicted normal components \[N\] (NaN as above).
+    pub predicted_normal: [f64; 2],
+    /// Predicted tangential components \[N\] (NaN as above).
+    pub predicted_tangential: [f64; 2],
+    /// Commanded contact forces (prediction + internal-force correction, or best effort) \[N\].
+    pub commanded: [Vector2<f64>; 2],
+    /// Desired internal force λ* (solver) \[N\].
+    pub internal_desired: f64,
+    /// Measured internal force f_meas · e \[N\].
+    pub internal_measured: f64,
+    /// Joint torques applied [N·m].
+    pub tau: Vector4<f64>,
+    /// Force of the pedestal on the object \[N\].
+    pub pedestal: Vector2<f64>,
+    /// Slip since the lift start \[m\]: max over k of the displacement of the
+    /// object's material point that was at contact k, relative to fingertip k's centre
+    /// (0 before the lift).
+    pub slip: f64,
+    /// Sliding since the lift start \[m\]: max over k of |∫ (v_finger(cₖ) − v_object(cₖ)) · tₖ dt|,
+    /// the accumulated relative tangential velocity of the two material points
+    /// at contact k — slip proper, without the rolling that [`Self::slip`] includes.
+    pub sliding: f64,
+    /// Whether the grasp-force problem of the tick was feasible.
+    pub feasible: bool,
+}
+
+/// Result of a grasp-and-lift run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandRun {
+    /// Every tick ([`run_lift`]; empty from [`run_lift_observed`]).
+    pub samples: Vec<HandSample>,
+    /// Object rise at the end relative to its start \[m\].
+    pub lift: f64,
+    /// Max slip over lift and hold \[m\] (see [`HandSample::slip`]).
+    pub max_slip: f64,
+    /// Slip accumulated during the hold alone \[m\] (max over the hold of the
+    /// slip measure re-based at the hold start).
+    pub max_slip_hold: f64,
+    /// Max sliding over lift and hold \[m\] (see [`HandSample::sliding`]).
+    pub max_sliding: f64,
+    /// Max sliding accumulated during the hold alone \[m\].
+    pub max_sliding_hold: f64,
+    /// Smallest cone margin μ f_n − |f_t| over the hold ticks and both contacts \[N\]
+    /// (≥ 0: every measured force inside its cone).
+    pub min_cone_margin: f64,
+    /// Smallest measured normal force over the hold \[N\].
+    pub min_normal_hold: f64,
+    /// Max over hold ticks and contacts of |f_meas − f_pred| / |f_pred|.
+    pub max_prediction_error: f64,
+    /// Max |position − reference| over lift and hold \[m\].
+    pub max_tracking: f64,
+    /// Max out-of-plane deviation of the object: (|z| \[m\], tilt \[rad\]).
+    pub max_out_of_plane: (f64, f64),
+    /// Number of force-control ticks whose grasp-force problem was infeasible.
+    pub infeasible_ticks: usize,
+    /// The solver's error at the first infeasible tick, with its time \[s\].
+    pub first_infeasible: Option<(f64, HandError)>,
+    /// Wall-clock time of the run \[s\].
+    pub wall_s: f64,
+}
+
+/// Runs the grasp-and-lift closed loop (module doc) with one control tick per
+/// physics step:
+/// 1. **close** ([`LiftPlan::close_time`]): fingertip targets move on a
+///    quintic from `open_gap` outside the object to `touch_force / tip_kp` inside
+///    its surface, τ = Jᵀ(Kp (p_d − p) + Kd (ṗ_d − ṗ)) + g(q);
+/// 2. **squeeze**: force control (module doc) with f_min ramping from
+///    `touch_force` to `squeeze_force` and the carried share s of the weight
+///    ramping 0 → 1 (w = s m g), no object position loop (the pedestal holds it);
+/// 3. **lift**: the object follows a quintic `lift_height` up from where it was
+///    at the lift start, w = m g + load − M a_cmd;
+/// 4. **hold** for `hold_time`.
+///
+/// When the wrench is infeasible the fingers apply
+/// [`TwoFingerHand::grasp_forces_best_effort`] and the tick is counted; the first
+/// solver error is kept. `load` is applied to the object in the engine (and
+/// known to the controller if `load.known`).
+pub fn run_lift(
+    model: &TwoFingerHand,
+    opts: HandOptions,
+    plan: &LiftPlan,
+    gains: HandGains,
+    load: Option<ExternalLoad>,
+) -> Result<HandRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_lift_observed(model, opts, plan, gains, load, &mut |s| {
+        samples.push(*s);
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_lift`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+pub fn run_lift_observed(
+    model: &TwoFingerHand,
+    opts: HandOptions,
+    plan: &LiftPlan,
+    gains: HandGains,
+    load: Option<ExternalLoad>,
+    observe: &mut dyn FnMut(&HandSample) -> std::ops::ControlFlow<()>,
+) -> Result<HandRun, SimError> {
+    let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
+    plan.validate(model)?;
+    let rho = opts.tip_radius;
+    let r = model.object.radius;
+    let o0 = plan.object_start;
+    let reach = r + rho;
+    let open_tips = [o0 - Vector2::new(reach + plan.open_gap, 0.0), o0 + Vector2::new(reach + plan.open_gap, 0.0)];
+    let preload = plan.touch_force / gains.tip_kp;
+    let touch_tips = [o0 - Vector2::new(reach - preload, 0.0), o0 + Vector2::new(reach - preload, 0.0)];
+    let elbows = [Branch::Plus, Branch::Minus];
+    let mut q0 = [[0.0; 2]; 2];
+    for k in 0..2 {
+        q0[k] = model.fingers[k]
+            .ik(&open_tips[k], elbows[k])
+            .ok_or(HandError::Unreachable { finger: k, x: open_tips[k].x, y: open_tips[k].y })
+            .map_err(model_err("open fingertip pose"))?;
+    }
+    // The top of the lift must be reachable too (checked before the run).
+    nominal_grasp_round_tips(model, o0 + Vector2::new(0.0, plan.lift_height), rho).map_err(model_err("lift target"))?;
+    let mut w = HandWorld::new(model, opts, o0, q0, true)?;
+    let dyn_k = [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)];
+    let dt = opts.dt;
+    let n = (plan.duration() / dt).round() as usize;
+    let m = model.object.mass;
+    let inertia = model.object.inertia;
+    let mut ctl = model.clone();
+    let mut run = HandRun {
+        samples: Vec::new(),
+        lift: 0.0,
+        max_slip: 0.0,
+        max_slip_hold: 0.0,
+        max_sliding: 0.0,
+        max_sliding_hold: 0.0,
+        min_cone_margin: f64::INFINITY,
+        min_normal_hold: f64::INFINITY,
+        max_prediction_error: 0.0,
+        max_tracking: 0.0,
+        max_out_of_plane: (0.0, 0.0),
+        infeasible_ticks: 0,
+        first_infeasible: None,
+        wall_s: 0.0,
+    };
+    let start = std::time::Instant::now();
+    let mut lift_from = o0;
+    let mut phi_ref = 0.0;
+    let mut lambda_i = 0.0;
+    let mut squeezing = false;
+    let mut last_measured = [Vector2::zeros(); 2];
+    // Slip bookkeeping: object-frame points at the contacts and tip centres at the lift (and hold) start.
+    let mut slip_ref: Option<SlipRef> = None;
+    let mut slip_hold_ref: Option<SlipRef> = None;
+    let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    // Signed sliding per contact since the lift start and since the hold start [m].
+    let mut sliding = [0.0f64; 2];
+    let mut sliding_hold = [0.0f64; 2];
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let phase = plan.phase(t);
+        // ---- sense
+        let pose = w.object_pose();
+        let o = pose.position();
+        let vel = w.object_velocity();
+        let tips = w.tip_centres();
+        let q = [w.finger_q(0), w.finger_q(1)];
+        let qd = [w.finger_qd(0), w.finger_qd(1)];
+        let grasp = model.grasp_from_tips(o, &tips, q);
+        if phase == HandPhase::Squeeze && !squeezing {
+            // The object is held where the fingers found it; the lift starts from there.
+            squeezing = true;
+            lift_from = o;
+            phi_ref = pose.phi;
+        }
+        let (o_ref, v_ref, a_ref) = match phase {
+            HandPhase::Close => (o0, Vector2::zeros(), Vector2::zeros()),
+            _ => plan.object_reference(t, &lift_from),
+        };
+        let loaded = load.filter(|l| t >= l.start);
+        let f_load = loaded.map_or(Vector2::zeros(), |l| l.force);
+        let f_known = loaded.filter(|l| l.known).map_or(Vector2::zeros(), |l| l.force);
+        // ---- control
+        let mut tau = Vector4::zeros();
+        let mut predicted = [nan2; 2];
+        let mut commanded = [Vector2::zeros(); 2];
+        let mut internal_desired = f64::NAN;
+        let mut feasible = true;
+        let e_int = model.internal_force(&grasp);
+        let internal_measured = Vector4::new(last_measured[0].x, last_measured[0].y, last_measured[1].x, last_measured[1].y).dot(&e_int);
+        match phase {
+            HandPhase::Close => {
+                let s = quintic_blend(t / plan.close_time);
+                for f in 0..2 {
+                    let pd = open_tips[f] + (touch_tips[f] - open_tips[f]) * s.0;
+                    let vd = (touch_tips[f] - open_tips[f]) * (s.1 / plan.close_time);
+                    let j = model.fingers[f].jacobian(&q[f]);
+                    let v = j * Vector2::new(qd[f][0], qd[f][1]);
+                    let force = gains.tip_kp * (pd - tips[f]) + gains.tip_kd * (vd - v);
+                    let tf = j.transpose() * force + dyn_k[f].gravity_torque(&q[f]);
+                    tau[2 * f] = tf.x;
+                    tau[2 * f + 1] = tf.y;
+                }
+            }
+            _ => {
+                // External wrench on the object the fingers must balance (G f + w = 0).
+                // Squeeze: f_min and the carried share s of the weight ramp up (the
+                // pedestal carries the rest); lift and hold: s = 1. The object pose
+                // loop runs in both (the force-controlled fingers alone leave the
+                // object's pose neutral).
+                let s = if phase == HandPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
+                ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
+                let a_cmd = a_ref + gains.object_kp * (o_ref - o) + gains.object_kd * (v_ref - vel.xy());
+                let alpha_cmd = gains.rotation_kp * (phi_ref - pose.phi) - gains.rotation_kd * vel.z;
+                let g = model.gravity_wrench() * s;
+                let w_ext = Vector3::new(g.x + f_known.x - m * a_cmd.x, g.y + f_known.y - m * a_cmd.y, -inertia * alpha_cmd);
+                let (fp, e, lo, hi) = ctl.internal_force_interval(&grasp, &w_ext).map_err(model_err("grasp forces"))?;
+                let f_cmd = if lo <= hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
+                    let lambda_star = 0.0f64.max(lo).min(hi.max(lo));
+                    let f_pred = fp + lambda_star * e;
+                    predicted = [Vector2::new(f_pred[0], f_pred[1]), Vector2::new(f_pred[2], f_pred[3])];
+                    internal_desired = lambda_star;
+                    lambda_i = (lambda_i + gains.internal_ki * (lambda_star - internal_measured) * dt).clamp(-plan.squeeze_force, plan.squeeze_force);
+                    let lambda_cmd = (lambda_star + lambda_i).max(lo).min(hi.max(lo));
+                    fp + lambda_cmd * e
+                } else {
+                    feasible = false;
+                    run.infeasible_ticks += 1;
+                    if run.first_infeasible.is_none() {
+                        // One allocation, at the first infeasible tick only: the solver's verdict.
+                        if let Err(err) = ctl.grasp_forces_exact(&grasp, &w_ext) {
+                            run.first_infeasible = Some((t, err));
+                        }
+                    }
+                    ctl.grasp_forces_best_effort(&grasp, &w_ext).map_err(model_err("best-effort grasp forces"))?.forces
+                };
+                commanded = [Vector2::new(f_cmd[0], f_cmd[1]), Vector2::new(f_cmd[2], f_cmd[3])];
+                let tc = model.contact_torques(&grasp, &f_cmd);
+                for f in 0..2 {
+                    let j = model.fingers[f].jacobian(&q[f]);
+                    let qdv = Vector2::new(qd[f][0], qd[f][1]);
+                    let v_tip = j * qdv;
+                    let rel = tips[f] - o;
+                    let v_obj = vel.xy() + vel.z * Vector2::new(-rel.y, rel.x);
+                    let damping = j.transpose() * (-gains.contact_damping * (v_tip - v_obj));
+                    // Fingertip acceleration if it moved with the object's commanded motion.
+                    let a_tip = a_cmd + alpha_cmd * Vector2::new(-rel.y, rel.x) - vel.z * vel.z * rel;
+                    let qdd_ff = solve2(&j, &a_tip).unwrap_or_else(Vector2::zeros);
+                    let tf = Vector2::new(tc[2 * f], tc[2 * f + 1])
+                        + dyn_k[f].gravity_torque(&q[f])
+                        + dyn_k[f].mass_matrix(&q[f]) * qdd_ff
+                        + dyn_k[f].coriolis_centrifugal(&q[f], &qd[f])
+                        + damping;
+                    tau[2 * f] = tf.x;
+                    tau[2 * f + 1] = tf.y;
+                }
+            }
+        }
+        // ---- actuate, step
+        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
+        }
+        w.step(&tau, &f_load)?;
+        // ---- log
+        let readings = w.contact_forces();
+        let pose = w.object_pose();
+        let o = pose.position();
+        let tips = w.tip_centres();
+        let q = [w.finger_q(0), w.finger_q(1)];
+        let g_after = model.grasp_from_tips(o, &tips, q);
+        last_measured = [readings[0].force, readings[1].force];
+        let rot = Matrix2::new(pose.phi.cos(), -pose.phi.sin(), pose.phi.sin(), pose.phi.cos());
+        // Object-frame coordinates of the contact points and their offsets from the tip centres.
+        let snapshot = || -> SlipRef {
+            let inv = rot.transpose();
+            let u = [0, 1].map(|f| inv * (g_after.contacts[f].point - o));
+            ([0, 1].map(|f| u[f]), [0, 1].map(|f| g_after.contacts[f].point - tips[f]))
+        };
+        let mut slip = 0.0;
+        let lifting = phase == HandPhase::Lift || phase == HandPhase::Hold;
+        if lifting {
+            let vel = w.object_velocity();
+            for f in 0..2 {
+                let qdf = w.finger_qd(f);
+                let c = g_after.contacts[f].point;
+                let rb = c - tips[f];
+                let ro = c - o;
+                let v_finger = model.fingers[f].jacobian(&q[f]) * Vector2::new(qdf[0], qdf[1]) + (qdf[0] + qdf[1]) * Vector2::new(-rb.y, rb.x);
+                let v_object = vel.xy() + vel.z * Vector2::new(-ro.y, ro.x);
+                let v_t = (v_finger - v_object).dot(&g_after.contacts[f].tangent()) * dt;
+                sliding[f] += v_t;
+                if phase == HandPhase::Hold {
+                    sliding_hold[f] += v_t;
+                }
+            }
+            run.max_sliding = run.max_sliding.max(sliding[0].abs().max(sliding[1].abs()));
+            run.max_sliding_hold = run.max_sliding_hold.max(sliding_hold[0].abs().max(sliding_hold[1].abs()));
+        }
+        if lifting {
+            if slip_ref.is_none() {
+                slip_ref = Some(snapshot());
+            }
+            slip = slip_measure(slip_ref.as_ref().expect("set"), &o, &rot, &tips);
+            run.max_slip = run.max_slip.max(slip);
+            run.max_tracking = run.max_tracking.max((o - plan.object_reference(t + dt, &lift_from).0).norm());
+        }
+        if phase == HandPhase::Hold {
+            if slip_hold_ref.is_none() {
+                slip_hold_ref = Some(snapshot());
+            }
+            run.max_slip_hold = run.max_slip_hold.max(slip_measure(slip_hold_ref.as_ref().expect("set"), &o, &rot, &tips));
+            for f in 0..2 {
+                let rd = &readings[f];
+                run.min_cone_margin = run.min_cone_margin.min(model.mu * rd.normal - rd.tangential.abs());
+                run.min_normal_hold = run.min_normal_hold.min(rd.normal);
+                if feasible {
+                    let pn = predicted[f].norm();
+                    run.max_prediction_error = run.max_prediction_error.max((rd.force - predicted[f]).norm() / pn.max(1e-12));
+                }
+            }
+        }
+        let oop = w.object_out_of_plane();
+        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        let decompose = |v: &Vector2<f64>, f: usize| (v.dot(&g_after.contacts[f].normal), v.dot(&g_after.contacts[f].tangent()));
+        let pn = [0, 1].map(|f| if feasible && predicted[f].x.is_finite() { decompose(&predicted[f], f) } else { (f64::NAN, f64::NAN) });
+        if observe(&HandSample {
+            t: t + dt,
+            phase,
+            reference: PlanarPose::new(o_ref.x, o_ref.y, phi_ref),
+            object: pose,
+            q,
+            tips,
+            contacts: [g_after.contacts[0].point, g_after.contacts[1].point],
+            normals: [g_after.contacts[0].normal, g_after.contacts[1].normal],
+            measured: last_measured,
+            measured_normal: [readings[0].normal, readings[1].normal],
+            measured_tangential: [readings[0].tangential, readings[1].tangential],
+            predicted,
+            predicted_normal: [pn[0].0, pn[1].0],
+            predicted_tangential: [pn[0].1, pn[1].1],
+            commanded,
+            internal_desired,
+            internal_measured,
+            tau,
+            pedestal: w.pedestal_force(),
+            slip,
+            sliding: sliding[0].abs().max(sliding[1].abs()),
+            feasible,
+        }).is_break() {
+            break;
+        }
+    }
+    run.lift = w.object_pose().y - o0.y;
+    run.wall_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// Slip reference: object-frame contact points u_k and offsets d_k = P_k − b_k at the reference instant.
+type SlipRef = ([Vector2<f64>; 2], [Vector2<f64>; 2]);
+
+/// Slip measure \[m\]: max over k of |(P_k − b_k) − d_k|, P_k = o + R(φ) u_k the
+/// object's material point that was at contact k at the reference instant, b_k
+/// the tip centre now — relative sliding (or rolling) of object and fingertip.
+fn slip_measure(r: &SlipRef, o: &Vector2<f64>, rot: &Matrix2<f64>, tips: &[Vector2<f64>; 2]) -> f64 {
+    (0..2).map(|k| ((o + rot * r.0[k] - tips[k]) - r.1[k]).norm()).fold(0.0, f64::max)
+}
+
+/// Solves the 2 × 2 system J x = b; None when J is singular.
+fn solve2(j: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
+    let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    Some(Vector2::new((j[(1, 1)] * b.x - j[(0, 1)] * b.y) / det, (-j[(1, 0)] * b.x + j[(0, 0)] * b.y) / det))
+}

@@ -1,0 +1,187 @@
+//! §7.1 + §9 the 3-RRR's circle loop on its twin ([`sim::parallel::ParallelWorld`]):
+//! [`CircleReference`] gives the plate pose, velocity and acceleration; the
+//! controller computes θ_d = IK(pose_d) on fixed branches, θ̇_d = J⁻¹ ẋ_d and
+//! τ = \[feedforward\] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
+//! none ([`Feedforward::None`], IK + PD) or the closed-chain inverse dynamics
+//! `mechanics::parallel::inverse_dynamics` (computed torque). One control tick
+//! per physics step: sense → control → step → observe.
+
+use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use sim::parallel::{ParallelOptions, ParallelWorld};
+use sim::SimError;
+
+/// Plate reference: a circle of radius `radius` \[m\] about `centre` (Σ0), at
+/// angular rate `omega` [rad/s], starting at angle 0 (centre + (r, 0)), with the
+/// plate angle held at `phi` \[rad\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircleReference {
+    /// Circle centre \[m\].
+    pub centre: Vector2<f64>,
+    /// Radius \[m\].
+    pub radius: f64,
+    /// Angular rate [rad/s].
+    pub omega: f64,
+    /// Plate angle \[rad\].
+    pub phi: f64,
+}
+
+impl CircleReference {
+    /// Pose, velocity and acceleration of the plate at time t \[s\].
+    pub fn at(&self, t: f64) -> (PlanarPose, Vector3<f64>, Vector3<f64>) {
+        let (s, c) = (self.omega * t).sin_cos();
+        let (r, w) = (self.radius, self.omega);
+        (
+            PlanarPose::new(self.centre.x + r * c, self.centre.y + r * s, self.phi),
+            Vector3::new(-r * w * s, r * w * c, 0.0),
+            Vector3::new(-r * w * w * c, -r * w * w * s, 0.0),
+        )
+    }
+}
+
+/// Feedforward of the 3-RRR controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feedforward {
+    /// IK + active-joint PD only.
+    None,
+    /// Computed torque: `inverse_dynamics` of the closed chain along the reference, plus PD.
+    InverseDynamics,
+}
+
+/// Active-joint PD gains and feedforward of the 3-RRR controller (§9 a/c).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelGains {
+    /// Proportional gain [N·m/rad].
+    pub kp: f64,
+    /// Derivative gain [N·m·s/rad].
+    pub kd: f64,
+    /// Feedforward.
+    pub feedforward: Feedforward,
+}
+
+/// One logged tick of [`run_circle`] (all at the end of the step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParallelSample {
+    /// Time \[s\].
+    pub t: f64,
+    /// Reference plate pose.
+    pub reference: PlanarPose,
+    /// Measured plate pose.
+    pub plate: PlanarPose,
+    /// Analytic FK (tracking mode) of the measured active angles — the model's ghost.
+    pub fk: PlanarPose,
+    /// Measured active angles \[rad\].
+    pub theta: [f64; 3],
+    /// Commanded torques [N·m].
+    pub tau: [f64; 3],
+    /// Loop-closure error \[m\].
+    pub closure: f64,
+}
+
+/// Summary of a closed-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParallelRun {
+    /// Every tick ([`run_circle`]; empty from [`run_circle_observed`]).
+    pub samples: Vec<ParallelSample>,
+    /// Max loop-closure error \[m\].
+    pub max_closure: f64,
+    /// Max plate position tracking error |p − p_d| \[m\].
+    pub max_tracking: f64,
+    /// Max plate angle tracking error \[rad\].
+    pub max_tracking_phi: f64,
+    /// Max |p_measured − p_FK(θ_measured)| \[m\].
+    pub max_fk_gap: f64,
+    /// Max out-of-plane deviation of the plate: (|z| \[m\], tilt \[rad\]).
+    pub max_out_of_plane: (f64, f64),
+    /// Wall-clock time of the run \[s\].
+    pub wall_s: f64,
+}
+
+/// Runs the closed loop (module doc) for `duration` \[s\] at one control tick
+/// per physics step, starting on the reference at t = 0 on `branches`.
+pub fn run_circle(
+    model: &Parallel3Rrr,
+    opts: ParallelOptions,
+    reference: &CircleReference,
+    branches: Branches,
+    gains: ParallelGains,
+    duration: f64,
+) -> Result<ParallelRun, SimError> {
+    let mut samples = Vec::new();
+    let mut run = run_circle_observed(model, opts, reference, branches, gains, duration, &mut |s| {
+        samples.push(*s);
+        std::ops::ControlFlow::Continue(())
+    })?;
+    run.samples = samples;
+    Ok(run)
+}
+
+/// [`run_circle`] without keeping the samples: each tick's sample goes to
+/// `observe` as it is made (`run.samples` stays empty), so memory does not
+/// grow with `duration`; `ControlFlow::Break` ends the run after that tick
+/// (e.g. the caller found a divergence), returning the figures so far.
+pub fn run_circle_observed(
+    model: &Parallel3Rrr,
+    opts: ParallelOptions,
+    reference: &CircleReference,
+    branches: Branches,
+    gains: ParallelGains,
+    duration: f64,
+    observe: &mut dyn FnMut(&ParallelSample) -> std::ops::ControlFlow<()>,
+) -> Result<ParallelRun, SimError> {
+    let model_err = |what: &'static str| move |e: mechanics::parallel::ParallelError| SimError::Model { what, reason: e.to_string() };
+    let (p0, v0, _) = reference.at(0.0);
+    let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
+    let n = (duration / opts.dt).round() as usize;
+    let mut run = ParallelRun {
+        samples: Vec::new(),
+        max_closure: 0.0,
+        max_tracking: 0.0,
+        max_tracking_phi: 0.0,
+        max_fk_gap: 0.0,
+        max_out_of_plane: (0.0, 0.0),
+        wall_s: 0.0,
+    };
+    let start = std::time::Instant::now();
+    let mut fk_prev = p0;
+    let mut theta_prev = model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?;
+    for k in 0..n {
+        let t = k as f64 * opts.dt;
+        let (pd, vd, ad) = reference.at(t);
+        let mut theta_d = model.ik(&pd, branches).map_err(model_err("3-RRR IK"))?;
+        for i in 0..3 {
+            // Keep the IK angle on the same turn as the measured (unwrapped) angle.
+            theta_d[i] = theta_prev[i] + mechanics::parallel::wrap_angle(theta_d[i] - theta_prev[i]);
+        }
+        theta_prev = theta_d;
+        let vr = model.velocity_relation(&theta_d, &pd);
+        let b_inv = Matrix3::from_diagonal(&vr.b.diagonal().map(|d| 1.0 / d));
+        let thd_d = b_inv * vr.a * vd;
+        let ff = match gains.feedforward {
+            Feedforward::None => Vector3::zeros(),
+            Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, branches).map_err(model_err("3-RRR inverse dynamics"))?,
+        };
+        let th = w.active_angles();
+        let thd = w.active_rates();
+        let tau: [f64; 3] =
+            [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
+        w.step(&tau)?;
+        let (pr, _, _) = reference.at(t + opts.dt);
+        let plate = w.plate_pose();
+        let theta = w.active_angles();
+        let fk = model.fk_tracking(&theta, &fk_prev).map_err(model_err("3-RRR FK of the measured angles"))?;
+        fk_prev = fk;
+        let closure = w.closure_error();
+        let oop = w.plate_out_of_plane();
+        run.max_closure = run.max_closure.max(closure);
+        run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
+        run.max_tracking_phi = run.max_tracking_phi.max((plate.phi - pr.phi).abs());
+        run.max_fk_gap = run.max_fk_gap.max((plate.position() - fk.position()).norm());
+        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        if observe(&ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, closure }).is_break() {
+            break;
+        }
+    }
+    run.wall_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
