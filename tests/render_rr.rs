@@ -110,3 +110,76 @@ fn catalog_rr_frames_fit_the_motion_and_carry_title_and_rounded_stamps() {
     // The stamps: "t = 0.20 s" at 5 frames/s is one decimal; the text itself is tested in renders.
     assert_eq!(renders::stamp_decimals(0.2), 1);
 }
+
+/// The catalog's RR wall press, rendered as a lecturer gets it: the camera
+/// centres the region the drawing sweeps (arm, hand ball, the force arrow at
+/// the task's 10 N), not the base, so the drawing is centred and fills most
+/// of the frame's height; the contact force is a purple arrow of 1 cm/N
+/// starting at the ball's rim, out of the wall (−x), in a colour no frame
+/// axis has.
+#[test]
+fn catalog_rr_press_frames_centre_the_task_and_show_a_purple_force_arrow() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_press_wall.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false");
+    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
+    let dir = out.path().join("rr_press_wall/frames");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let (w, h) = imgs[0].dimensions();
+    let link = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0.map(i32::from);
+        (b - r > 60 && b > g) || (r - b > 80 && r > g && g > 60)
+    };
+    let (x0, y0, x1, y1) = union_box(&imgs, link);
+    let fill = (y1 - y0) as f64 / h as f64;
+    let centre_y = ((y0 + y1) as f64 / 2.0 - h as f64 / 2.0) / h as f64;
+    println!("links: columns {x0}..{x1} of {w}, rows {y0}..{y1} of {h}: fill {:.1} % of the height, centre {:+.1} % of it", 100.0 * fill, 100.0 * centre_y);
+    assert!(fill >= 0.35, "the arm fills only {:.0} % of the height", 100.0 * fill);
+    assert!(centre_y.abs() < 0.15, "the arm sits {:+.0} % of the height off centre (rows {y0}..{y1} of {h})", 100.0 * centre_y);
+    // Purple arrow pixels in the last frame (pressing at 10 N), left of the wall face.
+    let purple = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0.map(i32::from);
+        r > 100 && b > 140 && g < 90 && b > r
+    };
+    let last = imgs.last().unwrap();
+    let (ax0, ay0, ax1, ay1) = union_box(std::slice::from_ref(last), purple);
+    assert!(ax1 > ax0, "no purple force arrow in the last frame");
+    let arrow_w = (ax1 - ax0) as f64;
+    println!("force arrow: columns {ax0}..{ax1}, rows {ay0}..{ay1}");
+    assert!(arrow_w > 3.0 * (ay1 - ay0 + 1) as f64 / 4.0, "the arrow points along x (columns {ax0}..{ax1}, rows {ay0}..{ay1})");
+    assert!(ax1 < x1, "the arrow points out of the wall, toward the arm (−x)");
+}
+
+/// The catalog's 3-RRR circle, rendered as a lecturer gets it: the camera
+/// is fitted to what the mechanism sweeps over the run (bases, elbows, plate
+/// at the IK of the reference), so the sub-arms (blue, orange, green) are
+/// centred and fill ≥ 70 % of the frame's height over the run (the fixed
+/// camera about the origin before gave 69 %).
+#[test]
+fn catalog_3rrr_frames_fit_what_the_mechanism_sweeps() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/parallel_3rrr_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false");
+    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
+    let dir = out.path().join("parallel_3rrr_circle/frames");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let (w, h) = imgs[0].dimensions();
+    let arm = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0.map(i32::from);
+        let (hi, lo) = (r.max(g).max(b), r.min(g).min(b));
+        hi - lo > 70
+    };
+    let (x0, y0, x1, y1) = union_box(&imgs, arm);
+    let fill = (y1 - y0) as f64 / h as f64;
+    let cx = ((x0 + x1) as f64 / 2.0 - w as f64 / 2.0) / w as f64;
+    let cy = ((y0 + y1) as f64 / 2.0 - h as f64 / 2.0) / h as f64;
+    println!("3-RRR sub-arms: columns {x0}..{x1} of {w}, rows {y0}..{y1} of {h}: fill {:.1} % of the height, centre {:+.1} % / {:+.1} %", 100.0 * fill, 100.0 * cx, 100.0 * cy);
+    assert!((0.70..=0.9).contains(&fill), "the sub-arms fill {:.0} % of the height", 100.0 * fill);
+    assert!(cx.abs() < 0.05 && cy.abs() < 0.05, "off centre by {:+.0} % / {:+.0} %", 100.0 * cx, 100.0 * cy);
+}

@@ -301,6 +301,32 @@ fn parallel_frame(model: &Parallel3Rrr, theta: &[f64; 3], plate: &PlanarPose, fk
     list
 }
 
+/// The camera of the 3-RRR frames: an orthographic x–y view centred on the
+/// region the drawing sweeps — base blocks, and the sub-arms and plate at the
+/// IK of 48 reference poses over one period (duration, when shorter) on
+/// `branches` — fitted to [`crate::draw::PLANAR_FILL`] of the frame's shorter
+/// side (links of 8 mm radius as in [`parallel_frame`], base blocks of 2.5
+/// radii half-width). `width` × `height` is the frame in pixels.
+fn parallel_camera(model: &Parallel3Rrr, reference: &CircleReference, branches: Branches, duration: f64, width: u32, height: u32) -> Camera {
+    let r = 0.008;
+    let mut swept = renders::Bounds::EMPTY;
+    for arm in model.arms() {
+        swept.include_ball(&p3(&arm.base, 0.0), 3.6 * r);
+    }
+    let period = if reference.omega != 0.0 { std::f64::consts::TAU / reference.omega.abs() } else { duration };
+    let span = period.min(duration).max(0.0);
+    for k in 0..=48 {
+        let pose = reference.at(span * k as f64 / 48.0).0;
+        if let Ok(theta) = model.ik(&pose, branches) {
+            for p in model.elbows(&theta).iter().chain(&model.plate_joints(&pose)) {
+                swept.include_ball(&p3(p, 0.0), 1.3 * r);
+            }
+        }
+    }
+    let margin = (1.0 / crate::draw::PLANAR_FILL - 1.0) / 2.0;
+    Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin)
+}
+
 /// The colour scale of the wire frames \[N\]: the run's range of applied
 /// tensions rounded out to 1-2-5 ticks (13–25 N reads 12–26 N in steps of
 /// 2), so the colours tell the wires apart, with its colour bar.
@@ -498,7 +524,7 @@ fn run_chapter7_staged(
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let mut log = LogFile::create(&log_path, "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n")?;
-            let camera = Camera::planar_xy(Point3::origin(), 0.42);
+            let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             let mut k = 0usize;
@@ -599,7 +625,7 @@ fn run_chapter7_staged(
                 &log_path,
                 "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau_theta1,tau_alpha1,tau_theta2,tau_alpha2,tau_theta3,tau_alpha3,tau_link_theta1,backlash_gap\n",
             )?;
-            let camera = Camera::planar_xy(Point3::origin(), 0.42);
+            let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             let mut k = 0usize;

@@ -77,6 +77,13 @@ const LINK_OVERLAP_TOLERANCE: f64 = 1e-6;
 /// Default reference penetration of controllers without a normal stiffness \[m\].
 const DEFAULT_PRESS_DEPTH: f64 = 0.005;
 
+/// Length of the contact-force arrow in the frames per newton \[m/N\] (1 cm/N).
+pub const ARROW_M_PER_N: f64 = 0.01;
+
+/// Colour of the contact-force arrow: purple, apart from the red/green/blue
+/// frame axes (the x axis of Σe lies along a pressing hand's force).
+pub const FORCE_COLOR: Color = Color { r: 0.55, g: 0.2, b: 0.75, a: 1.0 };
+
 /// Index (0, 1, 2) of the Σ0 axis the (axis-aligned, unit) normal lies on.
 fn normal_axis(n: &[f64; 3]) -> Option<usize> {
     let nz: Vec<usize> = (0..3).filter(|&k| n[k] != 0.0).collect();
@@ -469,7 +476,8 @@ pub struct FrameContext<'a> {
 impl FrameContext<'_> {
     /// Draw list of the current state: arm (physics body), environment
     /// boxes, hand ball, contact-force arrow (the environment's reaction on
-    /// the hand, −f, 1 cm per N, so it points out of the surface).
+    /// the hand, −f, [`ARROW_M_PER_N`], so it points out of the surface; in
+    /// [`FORCE_COLOR`], apart from the red/green/blue frame axes).
     fn draw(&self, world: &ArmWorld, wrench0: &Vector6<f64>, t: f64) -> DrawList {
         let body = world.link_poses();
         let mut list =
@@ -483,7 +491,7 @@ impl FrameContext<'_> {
                 self.toward_viewer,
                 &self.title,
                 draw::FrameTime { t, period: self.frame_period },
-                "physics (rapier)   red arrow: contact force on the hand (1 cm/N)",
+                "physics (rapier)   purple arrow: contact force on the hand (1 cm/N)",
             );
         // Spatial views look through the boxes (translucent) so a hand behind a wall stays visible.
         let wall = if self.toward_viewer == Vector3::zeros() {
@@ -499,8 +507,9 @@ impl FrameContext<'_> {
         list.sphere(c, self.hand_radius, DrawMaterial { color: Color { r: 0.35, g: 0.35, b: 0.4, a: 1.0 }, style: Style::Solid });
         let f = self.spec.base.rotation * Vector3::new(wrench0[0], wrench0[1], wrench0[2]);
         if f.norm() > 0.2 {
-            let lift = self.toward_viewer * 2.0 * self.hand_radius;
-            list.arrow(c + lift, c + lift - f * 0.01, 0.004, DrawMaterial { color: Color { r: 0.85, g: 0.1, b: 0.1, a: 1.0 }, style: Style::Solid });
+            // From the ball's rim (not hidden inside it), raised toward the viewer in spatial views.
+            let from = c - f.normalize() * self.hand_radius + self.toward_viewer * 2.0 * self.hand_radius;
+            list.arrow(from, from - f * ARROW_M_PER_N, 0.004, DrawMaterial { color: FORCE_COLOR, style: Style::Solid });
         }
         list
     }
@@ -780,22 +789,29 @@ fn frame_context<'a>(
         .collect();
     let mut d = Data::new(model);
     fk_all(model, &mut d, q0)?;
-    let mut points: Vec<Point3<f64>> = d.frames.iter().map(|f| spec.base * Point3::from(f.pos)).collect();
-    points.push(spec.base * Point3::from(g.touch));
+    let hand_radius = scene.hand.as_ref().map_or(0.02, |h| h.radius);
+    let links: Vec<Point3<f64>> = d.frames.iter().map(|f| spec.base * Point3::from(f.pos)).collect();
+    // The hand where it starts, touches and (sliding) ends; the force arrow
+    // out of the surface at the task force (1 cm/N, from the ball's rim).
+    let mut hands = vec![spec.base * Point3::from(g.start.pos), spec.base * Point3::from(g.touch)];
+    let mut force = 0.0;
     if let Some(task) = &scene.task {
         if let (Some(dir), Some(len)) = (task.direction, task.length) {
-            points.push(spec.base * Point3::from(g.touch + Vector3::from(dir) * len));
+            hands.push(spec.base * Point3::from(g.touch + Vector3::from(dir) * len));
         }
+        force = task.force.abs();
     }
     let o = spec.base * Point3::origin();
     let (camera, toward) = if planar {
-        let reach = points.iter().map(|p| (p - o).norm()).fold(0.0f64, f64::max).max(0.05);
-        (Camera::planar_xy(o, 1.15 * reach), Vector3::z())
+        let mut extra: Vec<(Point3<f64>, f64)> = hands.iter().map(|h| (*h, hand_radius)).collect();
+        let n = spec.base.rotation * g.normal;
+        extra.push((spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force), 0.0));
+        (draw::planar_camera(&links, &hands, &extra, &o, scene.mechanism.link_radius, scene.output.width, scene.output.height), Vector3::z())
     } else {
+        let points: Vec<Point3<f64>> = links.iter().chain(&hands).copied().collect();
         let b = Bounds::of_points(&points);
         (Camera::perspective_view(View::Iso, &b, scene.output.width, scene.output.height, 40f64.to_radians()), Vector3::zeros())
     };
-    let hand_radius = scene.hand.as_ref().map_or(0.02, |h| h.radius);
     // "… — force control", "… — IK joint PD control".
     let law = draw::humanise(kind);
     let law = if law.split(' ').next().is_some_and(|w| w.chars().all(|c| c.is_ascii_uppercase())) { law } else { law[..1].to_lowercase() + &law[1..] };

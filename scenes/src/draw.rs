@@ -4,7 +4,7 @@
 
 use mechanics::chain::{Geometry, LinkGeometry};
 use nalgebra::{Isometry3, Point3, Vector3};
-use renders::{Color, DrawItem, DrawList, Material, Shape, Style};
+use renders::{Bounds, Camera, Color, DrawItem, DrawList, Material, Shape, Style};
 
 /// Colours of the physics body's links (link 1, link 2, …, cycling).
 const LINK_COLORS: [Color; 3] = [
@@ -36,6 +36,35 @@ const NAME_WORDS: [(&str, &str); 16] = [
     ("rpy", "RPY"),
     ("gif", "GIF"),
 ];
+
+/// Share of a planar arm's frame (its shorter side) that the swept region
+/// fills: room for the title above, the legend below and the frame labels.
+pub const PLANAR_FILL: f64 = 0.7;
+
+/// The orthographic x–y camera of a planar arm's frames (every joint axis
+/// along z; SPEC conventions: Σ0 drawn as the textbook's plane): centred on
+/// the region the drawing sweeps so that it fills [`PLANAR_FILL`] of the
+/// frame's shorter side. The region: every point of `links` (link origins over
+/// the motion, in Σ0 \[m\]) as a ball of the link radius `radius`, every point
+/// of `hands` (hand positions, and whatever else is drawn there) as a ball of
+/// 3 radii (the hand triad Σe of [`arm_frame`]), `extra` balls (centre,
+/// radius \[m\]: a hand collider, the tip of a force arrow) and the base block with Σ0 at `base`
+/// (4.8 radii). `width` × `height` is the frame in pixels.
+pub fn planar_camera(links: &[Point3<f64>], hands: &[Point3<f64>], extra: &[(Point3<f64>, f64)], base: &Point3<f64>, radius: f64, width: u32, height: u32) -> Camera {
+    let mut swept = Bounds::EMPTY;
+    for p in links {
+        swept.include_ball(p, radius);
+    }
+    for p in hands {
+        swept.include_ball(p, 3.0 * radius);
+    }
+    for (p, r) in extra {
+        swept.include_ball(p, *r);
+    }
+    swept.include_ball(base, 4.8 * radius);
+    let margin = (1.0 / PLANAR_FILL - 1.0) / 2.0;
+    Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin)
+}
 
 /// A scene or variant id made readable for a title: words split at `_`,
 /// arm and method abbreviations as the book writes them ([`NAME_WORDS`]),

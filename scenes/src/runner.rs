@@ -545,14 +545,10 @@ fn run_scene_staged(
     Ok(summary)
 }
 
-/// Share of a planar arm's frame (its shorter side) that the swept region
-/// fills: room for the title above, the legend below and the frame labels.
-const PLANAR_FILL: f64 = 0.7;
-
 /// The camera of a scene's frames: an orthographic textbook view of the x–y
 /// plane for planar arms (every joint axis along z), centred on the region
 /// the drawing sweeps (links, hand triad, base block) so that it fills
-/// [`PLANAR_FILL`] of the frame's shorter side; an
+/// [`draw::PLANAR_FILL`] of the frame's shorter side ([`draw::planar_camera`]); an
 /// isometric perspective view fitted to the motion otherwise.
 struct FrameView {
     camera: Camera,
@@ -583,18 +579,7 @@ impl FrameView {
         let motion = Bounds::of_points(&points);
         let o = spec.base * Point3::origin();
         if planar {
-            let mut swept = Bounds::EMPTY;
-            for p in &points {
-                swept.include_ball(p, radius);
-            }
-            // What is drawn around them: the hand triad Σe (3 link radii,
-            // draw::arm_frame) and the base block with Σ0 (4.8 radii).
-            for p in &hands {
-                swept.include_ball(p, 3.0 * radius);
-            }
-            swept.include_ball(&o, 4.8 * radius);
-            let margin = (1.0 / PLANAR_FILL - 1.0) / 2.0;
-            let camera = Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin);
+            let camera = draw::planar_camera(&points, &hands, &[], &o, radius, width, height);
             return Ok(FrameView { camera, toward_viewer: Vector3::z() });
         }
         let camera = Camera::perspective_view(View::Iso, &motion, width, height, 40f64.to_radians());
