@@ -5,15 +5,24 @@
 //! actuated elbows (internal force leaves the plate motion unchanged, preload
 //! removes a backlash band from the tracking error).
 
+use std::path::Path;
+
 use mechanics::parallel::parallel_3rrr;
 use mechanics::wire::{wire_planar_4, TensionObjective};
 use nalgebra::{Vector2, Vector3};
+
+use scenes::hardware::{Chain, DacSpec, EncoderSpec, Hardware};
 use scenes::loops::actuation::{run_circle_redundant, InternalForce, RedundantRun, TaskGains};
 use scenes::loops::parallel::{run_circle, CircleReference, Feedforward, ParallelGains};
 use scenes::loops::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
 use sim::actuation::Backlash;
 use sim::parallel::ParallelOptions;
 
+
+/// Ideal drivers and exact angles on the three active joints.
+fn ideal_chain() -> Chain {
+    Hardware::default().build(Path::new("test"), 3).unwrap()
+}
 
 fn reference() -> CircleReference {
     CircleReference { centre: Vector2::new(0.0, 0.0), radius: 0.03, omega: std::f64::consts::PI, phi: 0.0 }
@@ -44,7 +53,7 @@ fn circle_tracking_closed_loop() {
     let opts = ParallelOptions { dt: 1e-3, substeps: 2 };
     for (ff, name) in [(Feedforward::InverseDynamics, "computed torque"), (Feedforward::None, "IK + PD")] {
         let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: ff };
-        let run = run_circle(&model, opts, &r, br, gains, 10.0).unwrap();
+        let run = run_circle(&model, opts, &r, br, gains, &mut ideal_chain(), 10.0).unwrap();
         println!(
             "3-RRR {name} (dt {} s, {} substeps, 10 s): closure max {:.3e} m, tracking max {:.3e} m / {:.3e} rad, \
              |p − FK(θ_meas)| max {:.3e} m, out of plane {:.1e} m / {:.1e} rad, wall {:.3} s → {:.1}× real time",
@@ -69,6 +78,54 @@ fn circle_tracking_closed_loop() {
     }
 }
 
+/// §1 the hardware chain on the 3-RRR's active joints: a 4096-pulse encoder
+/// (×4 decoding, counts differenced over the 1 ms tick for the rate) and a
+/// 12-bit D/A of ±2 N·m. Every angle the law sees is a whole number of counts
+/// (2π/16384 rad), every torque the joints get a whole number of D/A steps
+/// (2/2048 N·m); the ideal chain passes the law's torques on unchanged; the
+/// quantised chain still tracks within 1 mm, but worse than the ideal one
+/// (the differenced counts make a rate quantum of 0.38 rad/s).
+#[test]
+fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
+    let model = parallel_3rrr();
+    let r = reference();
+    let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+    let opts = ParallelOptions::default();
+    let ideal = run_circle(&model, opts, &r, br, gains, &mut ideal_chain(), 2.0).unwrap();
+    for s in &ideal.samples {
+        assert_eq!(s.applied, s.tau, "an ideal chain applies the law's torques at t = {}", s.t);
+    }
+    let coarse = Hardware {
+        driver: None,
+        dac: Some(DacSpec { bits: 12, range: vec![2.0] }),
+        encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "difference".into() }),
+    };
+    let mut chain = coarse.build(Path::new("test"), 3).unwrap();
+    let run = run_circle(&model, opts, &r, br, gains, &mut chain, 2.0).unwrap();
+    let count = std::f64::consts::TAU / 16384.0;
+    let lsb = 2.0 / 2048.0;
+    let off_grid = |x: f64, step: f64| ((x / step) - (x / step).round()).abs();
+    let (mut worst_angle, mut worst_torque, mut quantised) = (0.0f64, 0.0f64, 0usize);
+    for s in &run.samples {
+        for i in 0..3 {
+            worst_angle = worst_angle.max(off_grid(s.sensed[i], count));
+            worst_torque = worst_torque.max(off_grid(s.applied[i], lsb));
+            quantised += usize::from(s.applied[i] != s.tau[i]);
+        }
+    }
+    println!(
+        "3-RRR, 4096×4 encoder + 12-bit D/A: tracking {:.3e} m (ideal {:.3e} m), sensed angles off the count grid ≤ {worst_angle:.1e} counts, \
+         applied torques off the D/A grid ≤ {worst_torque:.1e} steps, {quantised} of {} torques changed by the D/A",
+        run.max_tracking,
+        ideal.max_tracking,
+        3 * run.samples.len()
+    );
+    assert!(worst_angle < 1e-6 && worst_torque < 1e-6, "{worst_angle} / {worst_torque}");
+    assert!(quantised > run.samples.len(), "the D/A changed only {quantised} torques");
+    assert!(run.max_tracking <= 1e-3 && run.max_tracking > ideal.max_tracking, "{} vs {}", run.max_tracking, ideal.max_tracking);
+}
+
 #[test]
 fn substep_study() {
     // Reported, not asserted: closure drift vs substeps at 1 ms.
@@ -77,7 +134,7 @@ fn substep_study() {
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     for substeps in [1, 2, 4] {
         let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
-        let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, 2.0).unwrap();
+        let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, &mut ideal_chain(), 2.0).unwrap();
         println!("substeps {substeps}: closure max {:.3e} m, tracking {:.3e} m, wall {:.3} s / 2 s", run.max_closure, run.max_tracking, run.wall_s);
     }
 }
@@ -90,7 +147,7 @@ fn vertical_plane_computed_torque() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
-    let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, 4.0).unwrap();
+    let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, &mut ideal_chain(), 4.0).unwrap();
     println!(
         "3-RRR vertical plane, computed torque (4 s): closure {:.3e} m, tracking {:.3e} m, FK gap {:.3e} m",
         run.max_closure, run.max_tracking, run.max_fk_gap

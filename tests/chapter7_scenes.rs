@@ -97,3 +97,30 @@ fn parallel_3rrr_preload_scene_removes_the_backlash_band() {
     assert!(s.metrics["max_tracking_error_no_preload_m"] > 2.0 * s.metrics["max_tracking_error_m"]);
     assert!(s.metrics["max_internal_wrench_residual"] < 1e-12);
 }
+
+/// `[hardware]` in a §7 scene: on the 3-RRR its encoders and D/A sit between
+/// the law and the active joints (the run passes its checks, its log differs
+/// from the ideal chain's); on the wire body it is refused naming `hardware`
+/// and the kind that takes it; a bad encoder field is refused by name.
+#[test]
+fn hardware_section_drives_the_3rrr_and_is_refused_where_it_does_not_apply() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let chain = "\n[hardware.encoder]\npulses_per_rev = 4096\n\n[hardware.dac]\nbits = 12\nrange = [2.0]\n";
+    let path = dir.join("parallel_3rrr_circle.toml");
+    let quantised = scenes::catalog::AnyScene::parse(&(read("parallel_3rrr_circle.toml") + chain), &path).unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(quantised.run(a.path(), false, &mut FrameRenderer::default()).unwrap(), "the quantised 3-RRR passes its checks");
+    let ideal = scenes::catalog::AnyScene::parse(&read("parallel_3rrr_circle.toml"), &path).unwrap();
+    assert!(ideal.run(b.path(), false, &mut FrameRenderer::default()).unwrap());
+    let log = |d: &Path| std::fs::read(d.join("parallel_3rrr_circle/log.csv")).unwrap();
+    assert_ne!(log(a.path()), log(b.path()), "the chain changed nothing");
+    let wire = dir.join("wire_planar_4_figure_eight.toml");
+    let Err(err) = scenes::catalog::AnyScene::parse(&(read("wire_planar_4_figure_eight.toml") + chain), &wire) else { panic!("refused") };
+    let err = err.to_string();
+    assert!(err.contains("hardware") && err.contains("parallel_3rrr"), "{err}");
+    let bad = read("parallel_3rrr_circle.toml") + "\n[hardware.encoder]\npulses_per_rev = 4096\ndecoding = 3\n";
+    let Err(err) = scenes::catalog::AnyScene::parse(&bad, &path) else { panic!("refused") };
+    let err = err.to_string();
+    assert!(err.contains("hardware.encoder"), "{err}");
+}

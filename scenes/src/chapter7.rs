@@ -117,6 +117,10 @@ pub struct Chapter7Scene {
     pub gains: Gains,
     /// §8.3 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
+    /// §1 driver amplifiers, D/A and encoders of the three active joints
+    /// (`parallel_3rrr` only; [`crate::hardware`]; absent: ideal parts).
+    #[serde(default)]
+    pub hardware: crate::hardware::Hardware,
     /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
     /// deliberately long runs.
     #[serde(default)]
@@ -252,6 +256,16 @@ impl Chapter7Scene {
             if let Some(t) = a.preload_min_torque {
                 pos("actuation.preload_min_torque", t)?;
             }
+        }
+        if !self.hardware.is_ideal() {
+            if self.mechanism.kind != Structure::Parallel3rrr {
+                return Err(self.invalid(
+                    "hardware",
+                    "[hardware]",
+                    "only for [mechanism] kind = \"parallel_3rrr\" (its three active joints) among the §7 mechanisms, so far",
+                ));
+            }
+            self.hardware.build(&self.path, 3)?;
         }
         if self.gains.substeps == 0 || self.gains.substeps > crate::error::MAX_SUBSTEPS {
             return Err(self.invalid("gains.substeps", self.gains.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
@@ -523,6 +537,7 @@ fn run_chapter7_staged(
             let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
+            let mut chain = scene.hardware.build(&scene.path, 3)?;
             let mut log = LogFile::create(&log_path, "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n")?;
             let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
@@ -534,6 +549,7 @@ fn run_chapter7_staged(
                 &reference,
                 branches,
                 gains,
+                &mut chain,
                 scene.duration,
                 &mut until_error(&mut failure, |s: &ParallelSample| {
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;

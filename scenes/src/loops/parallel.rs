@@ -4,12 +4,17 @@
 //! τ = \[feedforward\] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
 //! none ([`Feedforward::None`], IK + PD) or the closed-chain inverse dynamics
 //! `mechanics::parallel::inverse_dynamics` (computed torque). One control tick
-//! per physics step: sense → control → step → observe.
+//! per physics step: sense (the three active joints through the `[hardware]`
+//! encoders, [`crate::hardware::Chain`]) → control → actuate (D/A and driver
+//! amplifiers of the chain) → step → observe.
 
+use mechanics::control::{CommandKind, SensedState};
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use sim::parallel::{ParallelOptions, ParallelWorld};
 use sim::SimError;
+
+use crate::hardware::Chain;
 
 /// Plate reference: a circle of radius `radius` \[m\] about `centre` (Σ0), at
 /// angular rate `omega` [rad/s], starting at angle 0 (centre + (r, 0)), with the
@@ -72,8 +77,13 @@ pub struct ParallelSample {
     pub fk: PlanarPose,
     /// Measured active angles \[rad\].
     pub theta: [f64; 3],
-    /// Commanded torques [N·m].
+    /// Commanded torques (the law's output) [N·m].
     pub tau: [f64; 3],
+    /// Torques the drivers applied to the joints over the step [N·m] (= `tau`
+    /// with an ideal chain).
+    pub applied: [f64; 3],
+    /// Active angles as the encoders read them at the tick's start \[rad\].
+    pub sensed: [f64; 3],
     /// Loop-closure error \[m\].
     pub closure: f64,
 }
@@ -98,17 +108,21 @@ pub struct ParallelRun {
 }
 
 /// Runs the closed loop (module doc) for `duration` \[s\] at one control tick
-/// per physics step, starting on the reference at t = 0 on `branches`.
+/// per physics step, starting on the reference at t = 0 on `branches`, through
+/// the hardware `chain` of the three active joints (built for 3 joints, e.g.
+/// `Hardware::default().build(path, 3)` for ideal parts).
+#[allow(clippy::too_many_arguments)]
 pub fn run_circle(
     model: &Parallel3Rrr,
     opts: ParallelOptions,
     reference: &CircleReference,
     branches: Branches,
     gains: ParallelGains,
+    chain: &mut Chain,
     duration: f64,
 ) -> Result<ParallelRun, SimError> {
     let mut samples = Vec::new();
-    let mut run = run_circle_observed(model, opts, reference, branches, gains, duration, &mut |s| {
+    let mut run = run_circle_observed(model, opts, reference, branches, gains, chain, duration, &mut |s| {
         samples.push(*s);
         std::ops::ControlFlow::Continue(())
     })?;
@@ -120,16 +134,21 @@ pub fn run_circle(
 /// `observe` as it is made (`run.samples` stays empty), so memory does not
 /// grow with `duration`; `ControlFlow::Break` ends the run after that tick
 /// (e.g. the caller found a divergence), returning the figures so far.
+#[allow(clippy::too_many_arguments)]
 pub fn run_circle_observed(
     model: &Parallel3Rrr,
     opts: ParallelOptions,
     reference: &CircleReference,
     branches: Branches,
     gains: ParallelGains,
+    chain: &mut Chain,
     duration: f64,
     observe: &mut dyn FnMut(&ParallelSample) -> std::ops::ControlFlow<()>,
 ) -> Result<ParallelRun, SimError> {
     let model_err = |what: &'static str| move |e: mechanics::parallel::ParallelError| SimError::Model { what, reason: e.to_string() };
+    if chain.actuators.len() != 3 {
+        return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 3 (the active joints)" });
+    }
     let (p0, v0, _) = reference.at(0.0);
     let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
     let n = (duration / opts.dt).round() as usize;
@@ -145,6 +164,8 @@ pub fn run_circle_observed(
     let start = std::time::Instant::now();
     let mut fk_prev = p0;
     let mut theta_prev = model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?;
+    let mut sensed = SensedState::new(3);
+    let (mut input, mut applied) = ([0.0; 3], [0.0; 3]);
     for k in 0..n {
         let t = k as f64 * opts.dt;
         let (pd, vd, ad) = reference.at(t);
@@ -161,11 +182,21 @@ pub fn run_circle_observed(
             Feedforward::None => Vector3::zeros(),
             Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, branches).map_err(model_err("3-RRR inverse dynamics"))?,
         };
-        let th = w.active_angles();
-        let thd = w.active_rates();
+        // Sense through the encoders.
+        let (q_true, qd_true) = (w.active_angles(), w.active_rates());
+        chain.sensors.read(&q_true, &qd_true, opts.dt);
+        sensed.t = t;
+        sensed.q.copy_from_slice(chain.sensors.q());
+        sensed.qd.copy_from_slice(chain.sensors.qd());
+        let (th, thd) = (&sensed.q, &sensed.qd);
         let tau: [f64; 3] =
             [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
-        w.step(&tau)?;
+        // Actuate through the D/A and the driver amplifiers.
+        chain.adapter.adapt(CommandKind::Torque, &tau, &sensed, &mut input);
+        chain.actuators.latch(&input);
+        chain.actuators.drive(&q_true, &qd_true, opts.dt, &mut applied);
+        let sensed_theta = [th[0], th[1], th[2]];
+        w.step(&applied)?;
         let (pr, _, _) = reference.at(t + opts.dt);
         let plate = w.plate_pose();
         let theta = w.active_angles();
@@ -178,7 +209,7 @@ pub fn run_circle_observed(
         run.max_tracking_phi = run.max_tracking_phi.max((plate.phi - pr.phi).abs());
         run.max_fk_gap = run.max_fk_gap.max((plate.position() - fk.position()).norm());
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        if observe(&ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, closure }).is_break() {
+        if observe(&ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, applied, sensed: sensed_theta, closure }).is_break() {
             break;
         }
     }
