@@ -73,6 +73,20 @@ fn union_box(imgs: &[renders::image::RgbaImage], hit: impl Fn(&renders::image::R
     b
 }
 
+/// Runs the catalog scene `name` with frames (its text edited by `edit`,
+/// no GIF) and returns its frames in order.
+fn catalog_frames(name: &str, edit: impl Fn(String) -> String) -> Vec<renders::image::RgbaImage> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/catalog/{name}.toml"));
+    let text = edit(std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false"));
+    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
+    let dir = out.path().join(name).join("frames");
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect()
+}
+
 /// The catalog's computed-torque RR scene, rendered as a lecturer gets it:
 /// the camera centres the region the motion sweeps and the arm's links (blue
 /// and orange) fill 50–85 % of the frame's height over the run; the title
@@ -80,16 +94,8 @@ fn union_box(imgs: &[renders::image::RgbaImage], hit: impl Fn(&renders::image::R
 /// digits of the frame period (15 frames/s: two decimals).
 #[test]
 fn catalog_rr_frames_fit_the_motion_and_carry_title_and_rounded_stamps() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_computed_torque.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false").replace("frame_rate = 15.0", "frame_rate = 5.0");
-    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
-    let dir = out.path().join("rr_computed_torque/frames");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    assert_eq!(files.len(), 21, "4 s at 5 frames/s");
-    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let imgs = catalog_frames("rr_computed_torque", |t| t.replace("frame_rate = 15.0", "frame_rate = 5.0"));
+    assert_eq!(imgs.len(), 21, "4 s at 5 frames/s");
     let (w, h) = imgs[0].dimensions();
     // Link pixels: saturated blue (link 1) or orange (link 2).
     let link = |p: &renders::image::Rgba<u8>| {
@@ -119,15 +125,7 @@ fn catalog_rr_frames_fit_the_motion_and_carry_title_and_rounded_stamps() {
 /// axis has.
 #[test]
 fn catalog_rr_press_frames_centre_the_task_and_show_a_purple_force_arrow() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_press_wall.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false");
-    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
-    let dir = out.path().join("rr_press_wall/frames");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let imgs = catalog_frames("rr_press_wall", |t| t);
     let (w, h) = imgs[0].dimensions();
     let link = |p: &renders::image::Rgba<u8>| {
         let [r, g, b, _] = p.0.map(i32::from);
@@ -160,15 +158,7 @@ fn catalog_rr_press_frames_centre_the_task_and_show_a_purple_force_arrow() {
 /// camera about the origin before gave 69 %).
 #[test]
 fn catalog_3rrr_frames_fit_what_the_mechanism_sweeps() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/parallel_3rrr_circle.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace("gif = true", "gif = false");
-    let scene = scenes::catalog::AnyScene::parse(&text, &path).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    assert!(scene.run(out.path(), true, &mut scenes::runner::FrameRenderer::default()).unwrap());
-    let dir = out.path().join("parallel_3rrr_circle/frames");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
-    files.sort();
-    let imgs: Vec<_> = files.iter().map(|f| renders::image::open(f).unwrap().to_rgba8()).collect();
+    let imgs = catalog_frames("parallel_3rrr_circle", |t| t);
     let (w, h) = imgs[0].dimensions();
     let arm = |p: &renders::image::Rgba<u8>| {
         let [r, g, b, _] = p.0.map(i32::from);
