@@ -24,6 +24,11 @@ fn ideal_chain() -> Chain {
     Hardware::default().build(Path::new("test"), 3).unwrap()
 }
 
+/// Ideal drivers and exact angles on the six joints of the redundant 3-RRR.
+fn ideal_chain6() -> Chain {
+    Hardware::default().build(Path::new("test"), 6).unwrap()
+}
+
 fn reference() -> CircleReference {
     CircleReference { centre: Vector2::new(0.0, 0.0), radius: 0.03, omega: std::f64::consts::PI, phi: 0.0 }
 }
@@ -84,7 +89,8 @@ fn circle_tracking_closed_loop() {
 /// (2π/16384 rad), every torque the joints get a whole number of D/A steps
 /// (2/2048 N·m); the ideal chain passes the law's torques on unchanged; the
 /// quantised chain still tracks within 1 mm, but worse than the ideal one
-/// (the differenced counts make a rate quantum of 0.38 rad/s).
+/// (the differenced counts make a rate quantum of 0.38 rad/s); the same parts
+/// on the six joints of the redundant 3-RRR quantise its torques likewise.
 #[test]
 fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     let model = parallel_3rrr();
@@ -124,6 +130,13 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     assert!(worst_angle < 1e-6 && worst_torque < 1e-6, "{worst_angle} / {worst_torque}");
     assert!(quantised > run.samples.len(), "the D/A changed only {quantised} torques");
     assert!(run.max_tracking <= 1e-3 && run.max_tracking > ideal.max_tracking, "{} vs {}", run.max_tracking, ideal.max_tracking);
+    // The redundant 3-RRR through the same parts on its six joints: every
+    // applied torque a whole number of D/A steps, still tracking within 1 mm.
+    let mut chain6 = coarse.build(Path::new("test"), 6).unwrap();
+    let red = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &mut chain6, 2.0, 0.0).unwrap();
+    let worst6 = red.samples.iter().flat_map(|s| s.applied).map(|x| off_grid(x, lsb)).fold(0.0f64, f64::max);
+    println!("redundant 3-RRR, same chain on six joints: tracking {:.3e} m, applied torques off the D/A grid ≤ {worst6:.1e} steps", red.max_tracking);
+    assert!(worst6 < 1e-6 && red.max_tracking <= 1e-3, "{worst6} / {}", red.max_tracking);
 }
 
 #[test]
@@ -209,10 +222,10 @@ fn internal_force_leaves_plate_motion_unchanged() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let start = std::time::Instant::now();
-    let base = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, 4.0, 0.0).unwrap();
+    let base = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
     let lam = Vector3::new(0.8, -0.5, 0.6);
-    let inner = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Constant(lam), None, 4.0, 0.0).unwrap();
-    let pre = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 }, None, 4.0, 0.0).unwrap();
+    let inner = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Constant(lam), None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
+    let pre = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 }, None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
     let wall = start.elapsed().as_secs_f64();
     let (dp, dphi) = max_plate_difference(&base, &inner);
     let (dp2, dphi2) = max_plate_difference(&base, &pre);
@@ -247,9 +260,9 @@ fn preload_removes_the_backlash_band_from_tracking() {
     let settle = 1.0;
     let dur = 5.0;
     let pre = InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 };
-    let ideal = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(rigid), dur, settle).unwrap();
-    let loose = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(bl), dur, settle).unwrap();
-    let loaded = run_circle_redundant(&model, OPTS, &r, br, GAINS, pre, Some(bl), dur, settle).unwrap();
+    let ideal = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(rigid), &mut ideal_chain6(), dur, settle).unwrap();
+    let loose = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(bl), &mut ideal_chain6(), dur, settle).unwrap();
+    let loaded = run_circle_redundant(&model, OPTS, &r, br, GAINS, pre, Some(bl), &mut ideal_chain6(), dur, settle).unwrap();
     for (name, run) in [("no backlash", &ideal), ("backlash ±b, min-norm", &loose), ("backlash ±b, preload", &loaded)] {
         println!(
             "{name}: tracking max {:.3e} m / {:.3e} rad, sign changes of τ_θ0 {}, ticks teeth apart {}, closure {:.2e} m",

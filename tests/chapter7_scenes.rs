@@ -100,8 +100,9 @@ fn parallel_3rrr_preload_scene_removes_the_backlash_band() {
 
 /// `[hardware]` in a §7 scene: on the 3-RRR its encoders and D/A sit between
 /// the law and the active joints (the run passes its checks, its log differs
-/// from the ideal chain's); on the wire body it is refused naming `hardware`
-/// and the kind that takes it; a bad encoder field is refused by name.
+/// from the ideal chain's); the redundant 3-RRR takes it on its six joints;
+/// on the wire body it is refused naming `hardware` and the kinds that take
+/// it; a bad encoder field is refused by name.
 #[test]
 fn hardware_section_drives_the_3rrr_and_is_refused_where_it_does_not_apply() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
@@ -115,6 +116,8 @@ fn hardware_section_drives_the_3rrr_and_is_refused_where_it_does_not_apply() {
     assert!(ideal.run(b.path(), false, &mut FrameRenderer::default()).unwrap());
     let log = |d: &Path| std::fs::read(d.join("parallel_3rrr_circle/log.csv")).unwrap();
     assert_ne!(log(a.path()), log(b.path()), "the chain changed nothing");
+    let preload = dir.join("parallel_3rrr_preload.toml");
+    assert!(scenes::catalog::AnyScene::parse(&(read("parallel_3rrr_preload.toml") + chain), &preload).is_ok(), "the redundant 3-RRR takes a chain on its six joints");
     let wire = dir.join("wire_planar_4_figure_eight.toml");
     let Err(err) = scenes::catalog::AnyScene::parse(&(read("wire_planar_4_figure_eight.toml") + chain), &wire) else { panic!("refused") };
     let err = err.to_string();

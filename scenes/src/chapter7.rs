@@ -117,8 +117,10 @@ pub struct Chapter7Scene {
     pub gains: Gains,
     /// §8.3 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
-    /// §1 driver amplifiers, D/A and encoders of the three active joints
-    /// (`parallel_3rrr` only; [`crate::hardware`]; absent: ideal parts).
+    /// §1 driver amplifiers, D/A and encoders of the actuated joints: the
+    /// three base joints of `parallel_3rrr`, all six of
+    /// `parallel_3rrr_redundant` (not the wire body; [`crate::hardware`];
+    /// absent: ideal parts).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
     /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
@@ -258,14 +260,18 @@ impl Chapter7Scene {
             }
         }
         if !self.hardware.is_ideal() {
-            if self.mechanism.kind != Structure::Parallel3rrr {
-                return Err(self.invalid(
-                    "hardware",
-                    "[hardware]",
-                    "only for [mechanism] kind = \"parallel_3rrr\" (its three active joints) among the §7 mechanisms, so far",
-                ));
-            }
-            self.hardware.build(&self.path, 3)?;
+            let joints = match self.mechanism.kind {
+                Structure::Parallel3rrr => 3,
+                Structure::Parallel3rrrRedundant => 6,
+                Structure::WirePlanar4 => {
+                    return Err(self.invalid(
+                        "hardware",
+                        "[hardware]",
+                        "only for [mechanism] kind = \"parallel_3rrr\" (its three active joints) or \"parallel_3rrr_redundant\" (all six) among the §7 mechanisms, so far",
+                    ))
+                }
+            };
+            self.hardware.build(&self.path, joints)?;
         }
         if self.gains.substeps == 0 || self.gains.substeps > crate::error::MAX_SUBSTEPS {
             return Err(self.invalid("gains.substeps", self.gains.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
@@ -629,6 +635,7 @@ fn run_chapter7_staged(
                     gains,
                     InternalForce::None,
                     Some(backlash),
+                    &mut scene.hardware.build(&scene.path, 6)?,
                     scene.duration,
                     settle,
                     &mut |_| std::ops::ControlFlow::Continue(()),
@@ -653,6 +660,7 @@ fn run_chapter7_staged(
                 gains,
                 internal,
                 Some(backlash),
+                &mut scene.hardware.build(&scene.path, 6)?,
                 scene.duration,
                 settle,
                 &mut until_error(&mut failure, |s: &RedundantSample| {

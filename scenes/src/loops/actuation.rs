@@ -3,16 +3,18 @@
 //! term, optionally a backlash band ([`sim::actuation::Backlash`]) on one joint.
 //! Sense → control → actuate → step, one control tick per physics step:
 //! 1. measured link-side joint angles θ, θ̇ (the joint coordinates of the
-//!    twin); plate pose x̂ = FK(θ) (tracking mode), rate ẋ̂ = J θ̇ (J = A⁻¹B);
+//!    twin, read through the `[hardware]` encoders of the six joints,
+//!    [`crate::hardware::Chain`]; the law uses the three base joints); plate pose x̂ = FK(θ) (tracking mode), rate ẋ̂ = J θ̇ (J = A⁻¹B);
 //! 2. task-space computed torque: a = ẍ_d + Kp (x_d − x̂) + Kd (ẋ_d − ẋ̂), the
 //!    plate-space generalised force w = T_θᵀ τₐ with τₐ =
 //!    `Parallel3Rrr::inverse_dynamics(x̂, ẋ̂, a)`, then τ = W⁺ w + N λ
 //!    (`mechanics::actuation::RedundantActuation` at (θ, x̂)), λ from the
 //!    [`InternalForce`] policy;
-//! 3. the six torques go to the joints
-//!    ([`sim::parallel::ParallelWorld::step_all_joints`]), except that the
-//!    joint with a backlash band receives the torque its transmission
-//!    ([`sim::actuation::Transmission`]) passes on.
+//! 3. the six torques go through the chain's D/A and driver amplifiers to
+//!    the joints ([`sim::parallel::ParallelWorld::step_all_joints`]), except
+//!    that the joint with a backlash band receives the torque its
+//!    transmission ([`sim::actuation::Transmission`]) passes on from its
+//!    driver.
 //!
 //! Since W N = 0, the internal term changes no plate wrench: with the same
 //! reference, the plate motion is the same up to the compliance of the
@@ -20,6 +22,7 @@
 //! of one sign, so the teeth never separate.
 
 use mechanics::actuation::{plate_force_of_base_torques, RedundantActuation, Torques6};
+use mechanics::control::{CommandKind, SensedState};
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::Vector3;
 use sim::actuation::{Backlash, Transmission};
@@ -27,6 +30,7 @@ use sim::parallel::{ParallelOptions, ParallelWorld};
 use sim::SimError;
 
 use super::parallel::CircleReference;
+use crate::hardware::Chain;
 
 /// Internal-force policy of the redundant 3-RRR controller (§8.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,7 +108,8 @@ pub struct RedundantRun {
 /// Runs the redundant 3-RRR on `reference` for `duration` \[s\] (module doc):
 /// task-space computed torque, τ = W⁺w + Nλ with λ from `internal`, and an
 /// optional backlash band. Tracking figures and sign changes are counted after
-/// `settle` \[s\]. Errors: invalid options, the model refusing (singular
+/// `settle` \[s\]. `chain` is the hardware of the six joints (order of
+/// `Torques6`). Errors: invalid options, the model refusing (singular
 /// configuration, no assembly), or divergence.
 #[allow(clippy::too_many_arguments)]
 pub fn run_circle_redundant(
@@ -115,11 +120,12 @@ pub fn run_circle_redundant(
     gains: TaskGains,
     internal: InternalForce,
     backlash: Option<Backlash>,
+    chain: &mut Chain,
     duration: f64,
     settle: f64,
 ) -> Result<RedundantRun, SimError> {
     let mut samples = Vec::new();
-    let mut run = run_circle_redundant_observed(model, opts, reference, branches, gains, internal, backlash, duration, settle, &mut |s| {
+    let mut run = run_circle_redundant_observed(model, opts, reference, branches, gains, internal, backlash, chain, duration, settle, &mut |s| {
         samples.push(*s);
         std::ops::ControlFlow::Continue(())
     })?;
@@ -140,11 +146,15 @@ pub fn run_circle_redundant_observed(
     gains: TaskGains,
     internal: InternalForce,
     backlash: Option<Backlash>,
+    chain: &mut Chain,
     duration: f64,
     settle: f64,
     observe: &mut dyn FnMut(&RedundantSample) -> std::ops::ControlFlow<()>,
 ) -> Result<RedundantRun, SimError> {
     let model_err = |what: &'static str| move |e: String| SimError::Model { what, reason: e };
+    if chain.actuators.len() != 6 {
+        return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 6 (base and elbow joints)" });
+    }
     if let Some(b) = backlash {
         b.validate()?;
     }
@@ -168,19 +178,30 @@ pub fn run_circle_redundant_observed(
     };
     let mut trans: Option<Transmission> = None;
     let mut fk_prev = p0;
+    let mut fk_prev_theta = [f64::NAN; 3];
     let watch = backlash.map(|b| b.joint).unwrap_or(0);
     let mut last_sign = 0.0;
+    let mut sensed = SensedState::new(6);
+    let (mut q_true, mut qd_true, mut input, mut driven) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
     for k in 0..n {
         let t = k as f64 * dt;
         let (pd, vd, ad) = reference.at(t);
-        // Sense.
-        let theta = w.active_angles();
-        let thd = w.active_rates();
-        // The FK of these angles was computed after the previous step.
-        let xh = if k == 0 {
-            model.fk_tracking(&theta, &fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?
-        } else {
+        // Sense through the encoders of the six joints.
+        for j in 0..6 {
+            (q_true[j], qd_true[j]) = w.joint_coordinate(j);
+        }
+        chain.sensors.read(&q_true, &qd_true, dt);
+        sensed.t = t;
+        sensed.q.copy_from_slice(chain.sensors.q());
+        sensed.qd.copy_from_slice(chain.sensors.qd());
+        let theta = [sensed.q[0], sensed.q[2], sensed.q[4]];
+        let thd = [sensed.qd[0], sensed.qd[2], sensed.qd[4]];
+        // The FK of the true angles was computed after the previous step: reused
+        // when the encoders read them exactly, else tracked from it.
+        let xh = if theta == fk_prev_theta {
             fk_prev
+        } else {
+            model.fk_tracking(&theta, &fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?
         };
         let jac = model.jacobian(&theta, &xh).map_err(|e| model_err("3-RRR Jacobian")(e.to_string()))?;
         let xdh = jac * Vector3::from(thd);
@@ -202,14 +223,17 @@ pub fn run_circle_redundant_observed(
         let tau: Torques6 = tau_mn + map.internal(&lambda);
         run.max_wrench_residual = run.max_wrench_residual.max((map.plate_wrench(&tau) - wrench).abs().max());
         let commanded: [f64; 6] = tau.into();
-        // Actuate (through the transmission where there is backlash).
-        let mut applied = commanded;
+        // Actuate: D/A and drivers, then the transmission where there is backlash.
+        chain.adapter.adapt(CommandKind::Torque, &commanded, &sensed, &mut input);
+        chain.actuators.latch(&input);
+        chain.actuators.drive(&q_true, &qd_true, dt, &mut driven);
+        let mut applied = driven;
         let mut gap = 0.0;
         if let Some(b) = backlash {
-            let (tl, wl) = w.joint_coordinate(b.joint);
+            let (tl, wl) = (q_true[b.joint], qd_true[b.joint]);
             // Start with the teeth in contact under the first command.
-            let tr = trans.get_or_insert_with(|| Transmission::engaged(b, commanded[b.joint], tl, wl));
-            applied[b.joint] = tr.advance(commanded[b.joint], tl, wl, dt);
+            let tr = trans.get_or_insert_with(|| Transmission::engaged(b, driven[b.joint], tl, wl));
+            applied[b.joint] = tr.advance(driven[b.joint], tl, wl, dt);
         }
         w.step_all_joints(&applied)?;
         if let (Some(b), Some(tr)) = (backlash, trans.as_ref()) {
@@ -224,6 +248,7 @@ pub fn run_circle_redundant_observed(
         let theta_after = w.active_angles();
         let fk_after = model.fk_tracking(&theta_after, &xh).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?;
         fk_prev = fk_after;
+        fk_prev_theta = theta_after;
         run.max_closure = run.max_closure.max(w.closure_error());
         if t >= settle {
             run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
