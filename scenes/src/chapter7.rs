@@ -343,8 +343,7 @@ fn parallel_camera(model: &Parallel3Rrr, reference: &CircleReference, branches: 
             }
         }
     }
-    let margin = (1.0 / crate::draw::PLANAR_FILL - 1.0) / 2.0;
-    Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin)
+    crate::draw::fit_planar(&swept, width, height)
 }
 
 /// The colour scale of the wire frames \[N\]: the run's range of applied

@@ -62,8 +62,14 @@ pub fn planar_camera(links: &[Point3<f64>], hands: &[Point3<f64>], extra: &[(Poi
         swept.include_ball(p, *r);
     }
     swept.include_ball(base, 4.8 * radius);
+    fit_planar(&swept, width, height)
+}
+
+/// The orthographic x–y camera centred on `swept` (Σ0 \[m\]) so that it
+/// fills [`PLANAR_FILL`] of a `width` × `height` frame's shorter side.
+pub fn fit_planar(swept: &Bounds, width: u32, height: u32) -> Camera {
     let margin = (1.0 / PLANAR_FILL - 1.0) / 2.0;
-    Camera::planar_xy(swept.center(), 1.0).fit_bounds(&swept, width, height, margin)
+    Camera::planar_xy(swept.center(), 1.0).fit_bounds(swept, width, height, margin)
 }
 
 /// A scene or variant id made readable for a title: words split at `_`,

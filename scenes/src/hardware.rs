@@ -139,6 +139,30 @@ pub struct Chain {
     pub adapter: CommandAdapter,
 }
 
+impl Chain {
+    /// §1 sensing for a loop without a `sim::Rig` (the 3-RRR loops): reads the
+    /// true joint state (q, q̇) at the end of a control period `dt` \[s\]
+    /// through the encoders and writes what the law sees into `sensed` (time
+    /// `t` \[s\]).
+    pub fn sense(&mut self, t: f64, q_true: &[f64], qd_true: &[f64], dt: f64, sensed: &mut SensedState) {
+        self.sensors.read(q_true, qd_true, dt);
+        sensed.t = t;
+        sensed.q.copy_from_slice(self.sensors.q());
+        sensed.qd.copy_from_slice(self.sensors.qd());
+    }
+
+    /// §1 actuation for a loop without a `sim::Rig`: the law's torques `tau`
+    /// [N·m] become driver inputs (`input`, scratch of n entries), pass the
+    /// D/A and drive the amplifiers at the true joint state over `dt` \[s\];
+    /// the torques they apply are written into `applied` [N·m].
+    #[allow(clippy::too_many_arguments)]
+    pub fn drive_torques(&mut self, tau: &[f64], sensed: &SensedState, q_true: &[f64], qd_true: &[f64], dt: f64, input: &mut [f64], applied: &mut [f64]) {
+        self.adapter.adapt(CommandKind::Torque, tau, sensed, input);
+        self.actuators.latch(input);
+        self.actuators.drive(q_true, qd_true, dt, applied);
+    }
+}
+
 impl Hardware {
     /// Checks and builds the chain for `n` joints; errors name `hardware.<field>`.
     pub fn build(&self, path: &std::path::Path, n: usize) -> Result<Chain, SceneError> {

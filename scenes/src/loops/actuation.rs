@@ -22,7 +22,7 @@
 //! of one sign, so the teeth never separate.
 
 use mechanics::actuation::{plate_force_of_base_torques, RedundantActuation, Torques6};
-use mechanics::control::{CommandKind, SensedState};
+use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::Vector3;
 use sim::actuation::{Backlash, Transmission};
@@ -190,10 +190,7 @@ pub fn run_circle_redundant_observed(
         for j in 0..6 {
             (q_true[j], qd_true[j]) = w.joint_coordinate(j);
         }
-        chain.sensors.read(&q_true, &qd_true, dt);
-        sensed.t = t;
-        sensed.q.copy_from_slice(chain.sensors.q());
-        sensed.qd.copy_from_slice(chain.sensors.qd());
+        chain.sense(t, &q_true, &qd_true, dt, &mut sensed);
         let theta = [sensed.q[0], sensed.q[2], sensed.q[4]];
         let thd = [sensed.qd[0], sensed.qd[2], sensed.qd[4]];
         // The FK of the true angles was computed after the previous step: reused
@@ -224,9 +221,7 @@ pub fn run_circle_redundant_observed(
         run.max_wrench_residual = run.max_wrench_residual.max((map.plate_wrench(&tau) - wrench).abs().max());
         let commanded: [f64; 6] = tau.into();
         // Actuate: D/A and drivers, then the transmission where there is backlash.
-        chain.adapter.adapt(CommandKind::Torque, &commanded, &sensed, &mut input);
-        chain.actuators.latch(&input);
-        chain.actuators.drive(&q_true, &qd_true, dt, &mut driven);
+        chain.drive_torques(&commanded, &sensed, &q_true, &qd_true, dt, &mut input, &mut driven);
         let mut applied = driven;
         let mut gap = 0.0;
         if let Some(b) = backlash {

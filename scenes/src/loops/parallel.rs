@@ -8,7 +8,7 @@
 //! encoders, [`crate::hardware::Chain`]) → control → actuate (D/A and driver
 //! amplifiers of the chain) → step → observe.
 
-use mechanics::control::{CommandKind, SensedState};
+use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use sim::parallel::{ParallelOptions, ParallelWorld};
@@ -184,17 +184,12 @@ pub fn run_circle_observed(
         };
         // Sense through the encoders.
         let (q_true, qd_true) = (w.active_angles(), w.active_rates());
-        chain.sensors.read(&q_true, &qd_true, opts.dt);
-        sensed.t = t;
-        sensed.q.copy_from_slice(chain.sensors.q());
-        sensed.qd.copy_from_slice(chain.sensors.qd());
+        chain.sense(t, &q_true, &qd_true, opts.dt, &mut sensed);
         let (th, thd) = (&sensed.q, &sensed.qd);
         let tau: [f64; 3] =
             [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
         // Actuate through the D/A and the driver amplifiers.
-        chain.adapter.adapt(CommandKind::Torque, &tau, &sensed, &mut input);
-        chain.actuators.latch(&input);
-        chain.actuators.drive(&q_true, &qd_true, opts.dt, &mut applied);
+        chain.drive_torques(&tau, &sensed, &q_true, &qd_true, opts.dt, &mut input, &mut applied);
         let sensed_theta = [th[0], th[1], th[2]];
         w.step(&applied)?;
         let (pr, _, _) = reference.at(t + opts.dt);
