@@ -222,6 +222,191 @@ fn axis_label(name: &str, unit: &str) -> String {
     if unit.is_empty() { name.to_string() } else { format!("{name} [{unit}]") }
 }
 
+/// Plot notation split into runs of normal and subscript text, after
+/// [`plot_text`]: `_` followed by `{…}` subscripts the braces' content
+/// (`q_{ref}`); `_` followed by Latin or Greek letters or digits subscripts
+/// that run (`F_n`, `q″_model`, `J_t`, `θ_1`); `\_` is a literal underscore
+/// (ids such as `force_rms_error`). Each run is `(text, is_subscript)`.
+pub fn text_runs(s: &str) -> Vec<(String, bool)> {
+    let subscriptable = |c: char| c.is_ascii_alphanumeric() || ('α'..='ω').contains(&c) || ('Α'..='Ω').contains(&c);
+    let chars: Vec<char> = plot_text(s).chars().collect();
+    let mut runs: Vec<(String, bool)> = Vec::new();
+    let mut push = |c: char, sub: bool| match runs.last_mut() {
+        Some((t, s)) if *s == sub => t.push(c),
+        _ => runs.push((c.to_string(), sub)),
+    };
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        if c == '\\' && chars.get(i + 1) == Some(&'_') {
+            push('_', false);
+            i += 2;
+            continue;
+        }
+        if c == '_' && chars.get(i + 1) == Some(&'{') {
+            if let Some(len) = chars[i + 2..].iter().position(|&c| c == '}') {
+                chars[i + 2..i + 2 + len].iter().for_each(|&c| push(c, true));
+                i += len + 3;
+                continue;
+            }
+        }
+        if c == '_' && chars.get(i + 1).is_some_and(|&c| subscriptable(c)) {
+            i += 1;
+            while i < chars.len() && subscriptable(chars[i]) {
+                push(chars[i], true);
+                i += 1;
+            }
+            continue;
+        }
+        push(c, false);
+        i += 1;
+    }
+    runs
+}
+
+/// `s` with every `_` escaped (`\_`), so that [`text_runs`] sets it as
+/// written: for ids such as `task.force_ramp` in plot text.
+pub fn literal(s: &str) -> String {
+    s.replace('_', "\\_")
+}
+
+/// Subscripts are set at this fraction of the text size …
+const SUB_SIZE: f64 = 0.72;
+/// … with their top this fraction of the text size below the text's top.
+const SUB_DROP: f64 = 0.42;
+
+fn text_style(size: u32, color: &RGBColor) -> TextStyle<'static> {
+    font(size).color(color).pos(Pos::new(HPos::Left, VPos::Top))
+}
+
+/// The width (px) of plot notation `s` ([`text_runs`]) set at `size` px.
+fn rich_width<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u32) -> Result<i32, PlotError> {
+    let sub = ((size as f64 * SUB_SIZE).round() as u32).max(1);
+    let mut w = 0;
+    for (t, is_sub) in text_runs(s) {
+        w += root.estimate_text_size(&t, &text_style(if is_sub { sub } else { size }, &BLACK)).map_err(draw_err)?.0 as i32;
+    }
+    Ok(w)
+}
+
+/// Draws plot notation `s` ([`text_runs`], subscripts lowered and smaller)
+/// at `size` px with its top at `pos.1` and its left edge, centre or right
+/// edge (`h`) at `pos.0`; returns the line height, px.
+fn draw_rich<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u32, pos: (i32, i32), h: HPos, color: &RGBColor) -> Result<i32, PlotError> {
+    let sub = ((size as f64 * SUB_SIZE).round() as u32).max(1);
+    let width = rich_width(root, s, size)?;
+    let mut x = match h {
+        HPos::Left => pos.0,
+        HPos::Center => pos.0 - width / 2,
+        HPos::Right => pos.0 - width,
+    };
+    for (t, is_sub) in text_runs(s) {
+        let (size, dy) = if is_sub { (sub, (size as f64 * SUB_DROP).round() as i32) } else { (size, 0) };
+        let style = text_style(size, color);
+        let w = root.estimate_text_size(&t, &style).map_err(draw_err)?.0 as i32;
+        root.draw(&Text::new(t, (x, pos.1 + dy), style)).map_err(draw_err)?;
+        x += w;
+    }
+    Ok((size as f64 * 1.3).round() as i32)
+}
+
+/// A legend entry's sample: a line (colour, pattern, width px) or a filled
+/// box (bars).
+#[derive(Clone, Copy)]
+enum Swatch {
+    Line(RGBColor, LineStyle, u32),
+    Box(RGBColor),
+}
+
+/// Draws `swatch` `len` px long with its left end at (`x`, `y`).
+fn draw_swatch<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, swatch: Swatch, x: i32, y: i32, len: i32, s: f64) -> Result<(), PlotError> {
+    let px = |v: f64| ((v * s).round() as i32).max(1);
+    match swatch {
+        Swatch::Box(c) => root.draw(&Rectangle::new([(x, y - px(8.0)), (x + px(16.0), y + px(8.0))], c.filled())).map_err(draw_err),
+        Swatch::Line(c, LineStyle::Points, w) => root.draw(&Circle::new((x + len / 2, y), (w as i32).max(px(4.0)), c.filled())).map_err(draw_err),
+        Swatch::Line(c, style, w) => {
+            let (dash, gap) = dash_pattern(style, w, s);
+            let stroke = c.stroke_width(w);
+            let mut a = x;
+            while a < x + len {
+                let b = if dash == 0 { x + len } else { (a + dash).min(x + len) };
+                root.draw(&PathElement::new(vec![(a, y), (b, y)], stroke)).map_err(draw_err)?;
+                a = b + gap;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Dash and gap lengths, px, of a line pattern (0, 0: solid).
+fn dash_pattern(style: LineStyle, width: u32, s: f64) -> (i32, i32) {
+    let px = |v: f64| ((v * s).round() as i32).max(1);
+    match style {
+        LineStyle::Solid | LineStyle::Points => (0, 0),
+        LineStyle::Dashed => (px(12.0), px(7.0)),
+        LineStyle::Dotted => (width.max(1) as i32, px(5.0)),
+    }
+}
+
+/// Draws the title (centred), the legend (rows of entries centred under
+/// it, wrapping at the image width, so it never covers the data) and the y
+/// axis label (left, above the axis) of a figure at scale `s`; returns the
+/// y (px) where the chart area starts.
+fn draw_header<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, entries: &[(String, Swatch)], y_label: &str, s: f64) -> Result<i32, PlotError> {
+    let px = |v: f64| ((v * s).round() as i32).max(1);
+    let (w, _) = root.dim_in_pixel();
+    let w = w as i32;
+    let mut y = px(12.0);
+    // The title, wrapped at word boundaries to the image width.
+    let mut line = String::new();
+    for word in title.split(' ') {
+        let candidate = if line.is_empty() { word.to_string() } else { format!("{line} {word}") };
+        if !line.is_empty() && rich_width(root, &candidate, px(26.0) as u32)? > w - 2 * px(16.0) {
+            y += draw_rich(root, &line, px(26.0) as u32, (w / 2, y), HPos::Center, &BLACK)?;
+            line = word.to_string();
+        } else {
+            line = candidate;
+        }
+    }
+    y += draw_rich(root, &line, px(26.0) as u32, (w / 2, y), HPos::Center, &BLACK)?;
+    // Legend: entry = swatch, gap, text; entries separated by `space`.
+    let (sample, gap, space, size) = (px(36.0), px(8.0), px(28.0), px(18.0) as u32);
+    let mut widths = Vec::with_capacity(entries.len());
+    for (name, _) in entries {
+        widths.push(sample + gap + rich_width(root, name, size)?);
+    }
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    let mut row_w = 0;
+    for (i, &ew) in widths.iter().enumerate() {
+        match rows.last_mut() {
+            Some(row) if row_w + space + ew <= w - 2 * px(16.0) => {
+                row.push(i);
+                row_w += space + ew;
+            }
+            _ => {
+                rows.push(vec![i]);
+                row_w = ew;
+            }
+        }
+    }
+    y += px(4.0);
+    for row in &rows {
+        let total: i32 = row.iter().map(|&i| widths[i]).sum::<i32>() + space * (row.len() as i32 - 1);
+        let mut x = (w - total) / 2;
+        for &i in row {
+            draw_swatch(root, entries[i].1, x, y + size as i32 / 2 + px(1.0), sample, s)?;
+            draw_rich(root, &entries[i].0, size, (x + sample + gap, y), HPos::Left, &BLACK)?;
+            x += widths[i] + space;
+        }
+        y += px(28.0);
+    }
+    if !y_label.is_empty() {
+        y += px(4.0);
+        y += draw_rich(root, y_label, px(20.0) as u32, (px(16.0), y), HPos::Left, &BLACK)?;
+    }
+    Ok(y + px(4.0))
+}
+
 /// A line chart of series against a common x axis (time series), with
 /// axes, units, grid and legend.
 #[derive(Clone, Debug, PartialEq)]
@@ -243,6 +428,13 @@ pub struct LinePlot {
     /// Same scale on both axes (x and y in the same unit, e.g. a workspace
     /// in metres): the shorter data range is widened to the plot's aspect.
     pub equal_aspect: bool,
+    /// Robust y limits (default on; off with `equal_aspect`): with at least
+    /// 100 points, values beyond the 0.5 %–99.5 % quantiles that would more
+    /// than double the y range (linear) or reach more than a decade past
+    /// them (log) are left off scale, so a short impact spike does not
+    /// squash the hold; each series' extreme off scale is marked at the axis
+    /// edge with its value and time.
+    pub robust_limits: bool,
     /// Image width, px (SVG: user units).
     pub width: u32,
     /// Image height, px.
@@ -250,7 +442,7 @@ pub struct LinePlot {
 }
 
 impl LinePlot {
-    /// An empty 1024×576 linear plot.
+    /// An empty 1920×1080 (16:9 slide) linear plot with robust y limits.
     pub fn new(title: impl Into<String>, x: (&str, &str), y: (&str, &str)) -> LinePlot {
         LinePlot {
             title: title.into(),
@@ -261,14 +453,21 @@ impl LinePlot {
             series: Vec::new(),
             log_y: false,
             equal_aspect: false,
-            width: 1024,
-            height: 576,
+            robust_limits: true,
+            width: 1920,
+            height: 1080,
         }
     }
 
     /// Same scale on both axes (see [`LinePlot::equal_aspect`]).
     pub fn equal_aspect(mut self, on: bool) -> LinePlot {
         self.equal_aspect = on;
+        self
+    }
+
+    /// Robust y limits on or off (see [`LinePlot::robust_limits`]).
+    pub fn robust_limits(mut self, on: bool) -> LinePlot {
+        self.robust_limits = on;
         self
     }
 
@@ -310,14 +509,20 @@ impl LinePlot {
         self.series(Series::new(name, t.to_vec(), y).color(Color::palette(i)))
     }
 
-    fn validate(&self) -> Result<(Range<f64>, Range<f64>), PlotError> {
+    /// Checks the data and returns the axis ranges and the extremes left
+    /// off scale (see [`LinePlot::robust_limits`]). The y range is padded;
+    /// equal aspect is applied later, once the plotting area is known.
+    fn validate(&self) -> Result<DataRanges, PlotError> {
         if self.width == 0 || self.height == 0 {
             return Err(PlotError::InvalidSize(self.width, self.height));
         }
         if self.series.is_empty() {
             return Err(PlotError::NoData { plot: self.title.clone() });
         }
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+        // The drawn values, in axis space (log10 y on a log axis).
+        let mut ys: Vec<f64> = Vec::new();
+        let f = |y: f64| if self.log_y { y.log10() } else { y };
         for s in &self.series {
             let err = |index: usize, value: f64| PlotError::NonFinite {
                 plot: self.title.clone(),
@@ -345,8 +550,7 @@ impl LinePlot {
                 positive = true;
                 x0 = x0.min(x);
                 x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
+                ys.push(f(y));
             }
             if self.log_y && !positive {
                 return Err(PlotError::NoPositiveValues { plot: self.title.clone(), series: s.name.clone() });
@@ -355,45 +559,185 @@ impl LinePlot {
         if x1 - x0 <= 0.0 {
             (x0, x1) = (x0 - 0.5, x1 + 0.5);
         }
-        let yr = if self.log_y {
-            let (a, b) = (y0 / 1.5, y1 * 1.5);
-            if b / a < 10.0 { let m = (a * b).sqrt(); m / 3.2..m * 3.2 } else { a..b }
+        ys.sort_by(f64::total_cmp);
+        let (mut y0, mut y1) = (ys[0], ys[ys.len() - 1]);
+        if self.robust_limits && !self.equal_aspect && ys.len() >= ROBUST_MIN_POINTS {
+            let q = |p: f64| ys[(p * (ys.len() - 1) as f64).round() as usize];
+            let (qlo, qhi) = (q(ROBUST_QUANTILE), q(1.0 - ROBUST_QUANTILE));
+            // Outliers are cut when they would more than double the axis
+            // (linear), or reach more than a decade past the bulk (log).
+            let reach = if self.log_y { 1.0 } else { qhi - qlo };
+            let keep = if self.log_y { 0.3 } else { 0.1 * (qhi - qlo) };
+            if reach > 0.0 {
+                if y1 - qhi > reach {
+                    y1 = qhi + keep;
+                }
+                if qlo - y0 > reach {
+                    y0 = qlo - keep;
+                }
+            }
+        }
+        if self.robust_limits && self.log_y {
+            // A log axis shows at most LOG_DECADES below its top: values
+            // floored to "zero" (1e-16) do not flatten the data.
+            y0 = y0.max(y1 - LOG_DECADES);
+        }
+        // Padding, in axis space.
+        let (a, b) = if self.log_y {
+            let (a, b) = (y0 - 0.176, y1 + 0.176);
+            if b - a < 1.0 { let m = 0.5 * (a + b); (m - 0.5, m + 0.5) } else { (a, b) }
         } else {
             let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 0.5 * y0.abs().max(1.0) };
-            y0 - pad..y1 + pad
+            (y0 - pad, y1 + pad)
         };
-        if self.equal_aspect && !self.log_y {
-            // Data per pixel equal on both axes over the plotting area (the
-            // image less the label areas and margins of `draw_lines`).
-            let s = (self.height as f64 / 576.0).max(0.4);
-            let (w, h) = (self.width as f64 - (84.0 + 32.0) * s, self.height as f64 - (56.0 + 32.0 + 40.0) * s);
-            let (mut xr, mut yr) = (x0..x1, yr);
-            let (dx, dy) = (xr.end - xr.start, yr.end - yr.start);
-            if dx / w > dy / h {
-                let grow = 0.5 * (dx / w * h - dy);
-                yr = yr.start - grow..yr.end + grow;
-            } else {
-                let grow = 0.5 * (dy / h * w - dx);
-                xr = xr.start - grow..xr.end + grow;
+        let y = if self.log_y { 10f64.powf(a)..10f64.powf(b) } else { a..b };
+        let mut off_scale = Vec::new();
+        for (i, s) in self.series.iter().enumerate() {
+            let shown = |&(_, y): &(&f64, &f64)| !self.log_y || *y > 0.0;
+            // The first point of the largest (smallest) value.
+            let hi = s.x.iter().zip(&s.y).filter(shown).reduce(|a, b| if b.1 > a.1 { b } else { a });
+            let lo = s.x.iter().zip(&s.y).filter(shown).reduce(|a, b| if b.1 < a.1 { b } else { a });
+            if let Some((&x, &v)) = hi.filter(|p| *p.1 > y.end) {
+                off_scale.push(OffScale { series: i, x, y: v, above: true });
             }
-            return Ok((xr, yr));
+            if let Some((&x, &v)) = lo.filter(|p| *p.1 < y.start) {
+                off_scale.push(OffScale { series: i, x, y: v, above: false });
+            }
         }
-        Ok((x0..x1, yr))
+        Ok(DataRanges { x: x0..x1, y, off_scale })
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
-        let (xr, yr) = self.validate()?;
+        let data = self.validate()?;
         register_font();
         root.fill(&WHITE).map_err(draw_err)?;
-        let y_span = yr.end - yr.start;
-        if self.log_y {
-            draw_lines(root, self, xr, yr.log_scale(), y_span)
+        let s = scale(self.height);
+        let px = |v: f64| ((v * s).round() as i32).max(1);
+        let entries: Vec<(String, Swatch)> = self
+            .series
+            .iter()
+            .enumerate()
+            .map(|(i, ser)| (ser.name.clone(), Swatch::Line(rgb(ser.color.unwrap_or(Color::palette(i))), ser.style, ser.width.max(1))))
+            .collect();
+        let top = draw_header(root, &self.title, &entries, &axis_label(&self.y_label, &self.y_unit), s)?;
+        let area = root.margin(top, 0, 0, 0);
+        // The plotting area (image less label areas and margins of `chart`).
+        let (pw, ph) = (self.width as i32 - px(16.0) - px(32.0) - px(84.0), self.height as i32 - top - px(8.0) - px(64.0));
+        let (xr, yr) = if self.equal_aspect && !self.log_y {
+            equal_aspect(data.x.clone(), data.y.clone(), pw.max(1) as f64, ph.max(1) as f64)
         } else {
-            draw_lines(root, self, xr, yr, y_span)
-        }
+            (data.x.clone(), data.y.clone())
+        };
+        let mut builder = ChartBuilder::on(&area);
+        builder.margin_left(px(16.0)).margin_right(px(32.0)).margin_bottom(px(8.0)).x_label_area_size(px(64.0)).y_label_area_size(px(84.0));
+        let plot_px = if self.log_y {
+            draw_curves(&mut builder, self, xr, yr.clone(), yr.log_scale(), &data.off_scale)?
+        } else {
+            draw_curves(&mut builder, self, xr, yr.clone(), yr, &data.off_scale)?
+        };
+        let (xs, ys, edges) = plot_px;
+        draw_off_scale(root, self, &data.off_scale, &edges, &xs)?;
+        draw_rich(root, &axis_label(&self.x_label, &self.x_unit), px(20.0) as u32, ((xs.start + xs.end) / 2, ys.end + px(32.0)), HPos::Center, &BLACK)?;
+        Ok(())
     }
 
     outputs!("plot");
+}
+
+/// A [`LinePlot`]'s checked data: axis ranges (y padded, in data units)
+/// and the extremes that fall outside the y range.
+struct DataRanges {
+    x: Range<f64>,
+    y: Range<f64>,
+    off_scale: Vec<OffScale>,
+}
+
+/// A series' extreme left off scale by robust limits: drawn as a marker
+/// at the axis edge with its value ("peak 99.9 N at 0.366 s").
+struct OffScale {
+    series: usize,
+    x: f64,
+    y: f64,
+    above: bool,
+}
+
+/// A log axis with robust limits spans at most this many decades.
+const LOG_DECADES: f64 = 8.0;
+/// Robust y limits apply to plots with at least this many points.
+const ROBUST_MIN_POINTS: usize = 100;
+/// Robust y limits look at the data between these quantiles (0.5 % and
+/// 99.5 %): a spike shorter than 0.5 % of the points may be cut.
+const ROBUST_QUANTILE: f64 = 0.005;
+
+/// Font and line scale of a figure `height` px tall (1 at 576 px).
+fn scale(height: u32) -> f64 {
+    (height as f64 / 576.0).max(0.4)
+}
+
+/// Widens the shorter of the two ranges so that data per pixel is equal on
+/// both axes over a `w`×`h` px plotting area.
+fn equal_aspect(xr: Range<f64>, yr: Range<f64>, w: f64, h: f64) -> (Range<f64>, Range<f64>) {
+    let (dx, dy) = (xr.end - xr.start, yr.end - yr.start);
+    if dx / w > dy / h {
+        let grow = 0.5 * (dx / w * h - dy);
+        (xr, yr.start - grow..yr.end + grow)
+    } else {
+        let grow = 0.5 * (dy / h * w - dx);
+        (xr.start - grow..xr.end + grow, yr)
+    }
+}
+
+/// Splits the polyline `pts` into the runs inside `lo ≤ y ≤ hi`, cutting
+/// every segment that crosses a bound at the crossing (interpolated in y,
+/// or in log10 y when `log`; all y must then be > 0), so that nothing is
+/// drawn outside the plotting area (plotters does not clip).
+pub fn clip_to_band(pts: &[(f64, f64)], lo: f64, hi: f64, log: bool) -> Vec<Vec<(f64, f64)>> {
+    let f = |y: f64| if log { y.log10() } else { y };
+    let inv = |v: f64| if log { 10f64.powf(v) } else { v };
+    let (l, h) = (f(lo), f(hi));
+    let mut runs = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    if pts.len() == 1 && (l..=h).contains(&f(pts[0].1)) {
+        runs.push(pts.to_vec());
+    }
+    for w in pts.windows(2) {
+        let ((xa, a), (xb, b)) = ((w[0].0, f(w[0].1)), (w[1].0, f(w[1].1)));
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        if a == b {
+            if a < l || a > h {
+                t0 = 2.0;
+            }
+        } else {
+            let (ta, tb) = ((l - a) / (b - a), (h - a) / (b - a));
+            t0 = t0.max(ta.min(tb));
+            t1 = t1.min(ta.max(tb));
+        }
+        if t0 > t1 {
+            if cur.len() > 1 {
+                runs.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            continue;
+        }
+        let at = |t: f64| (xa + t * (xb - xa), inv(a + t * (b - a)));
+        if t0 > 0.0 {
+            if cur.len() > 1 {
+                runs.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+        }
+        if cur.is_empty() {
+            cur.push(if t0 > 0.0 { at(t0) } else { w[0] });
+        }
+        cur.push(if t1 < 1.0 { at(t1) } else { w[1] });
+        if t1 < 1.0 {
+            runs.push(std::mem::take(&mut cur));
+        }
+    }
+    if cur.len() > 1 {
+        runs.push(cur);
+    }
+    runs
 }
 
 fn render_bitmap(
@@ -489,31 +833,34 @@ fn font(size: u32) -> FontDesc<'static> {
     (FONT_FAMILY, size as f64).into_font()
 }
 
-fn draw_lines<DB, Y>(root: &DrawingArea<DB, Shift>, p: &LinePlot, xr: Range<f64>, yr: Y, y_span: f64) -> Result<(), PlotError>
+/// Builds the chart over (`xr`, `yc`) — `yr` is the same y range in data
+/// units — and draws grid, ticks and the series clipped to the y range;
+/// returns the plotting area's pixel ranges and the pixel at the axis edge
+/// of each of `off` (where its marker goes).
+#[allow(clippy::type_complexity)]
+fn draw_curves<DB, Y>(
+    builder: &mut ChartBuilder<'_, '_, DB>,
+    p: &LinePlot,
+    xr: Range<f64>,
+    yr: Range<f64>,
+    yc: Y,
+    off: &[OffScale],
+) -> Result<(Range<i32>, Range<i32>, Vec<(i32, i32)>), PlotError>
 where
     DB: DrawingBackend,
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let s = (p.height as f64 / 576.0).max(0.4);
+    let s = scale(p.height);
     let px = |v: f64| ((v * s).round() as u32).max(1);
     let x_span = xr.end - xr.start;
-    let y_span = if p.log_y { 0.0 } else { y_span };
-    let mut chart = ChartBuilder::on(root)
-        .caption(plot_text(&p.title), font(px(26.0)))
-        .margin(px(16.0))
-        .x_label_area_size(px(56.0))
-        .y_label_area_size(px(84.0))
-        .build_cartesian_2d(xr, yr)
-        .map_err(draw_err)?;
+    let y_span = if p.log_y { 0.0 } else { yr.end - yr.start };
+    let mut chart = builder.build_cartesian_2d(xr, yc).map_err(draw_err)?;
     chart
         .configure_mesh()
-        .x_desc(plot_text(&axis_label(&p.x_label, &p.x_unit)))
-        .y_desc(plot_text(&axis_label(&p.y_label, &p.y_unit)))
         .x_label_formatter(&|v: &f64| tick_label(*v, x_span))
         .y_label_formatter(&|v: &f64| tick_label(*v, y_span))
-        .label_style(font(px(16.0)))
-        .axis_desc_style(font(px(19.0)))
+        .label_style(font(px(20.0)))
         .bold_line_style(RGBColor(205, 205, 205))
         .light_line_style(RGBColor(238, 238, 238))
         .draw()
@@ -521,47 +868,58 @@ where
     for (i, ser) in p.series.iter().enumerate() {
         let c = rgb(ser.color.unwrap_or(Color::palette(i)));
         let w = ser.width.max(1);
-        let style = c.stroke_width(w);
         let pts: Vec<(f64, f64)> =
             ser.x.iter().zip(&ser.y).filter(|(_, &y)| !p.log_y || y > 0.0).map(|(&x, &y)| (x, y)).collect();
-        let (dash, gap) = match ser.style {
-            LineStyle::Solid | LineStyle::Points => (0, 0),
-            LineStyle::Dashed => (px(10.0) as i32, px(6.0) as i32),
-            LineStyle::Dotted => (w as i32, px(4.0) as i32),
-        };
         if ser.style == LineStyle::Points {
-            let dot = c.filled();
-            let r = w as i32;
-            chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, r, dot)))
-                .map_err(draw_err)?
-                .label(plot_text(&ser.name))
-                .legend(move |(x, y)| Circle::new((x + 8, y), r.max(4), dot));
+            let (dot, r) = (c.filled(), w as i32);
+            let inside = pts.into_iter().filter(|q| yr.start <= q.1 && q.1 <= yr.end);
+            chart.draw_series(inside.map(|q| Circle::new(q, r, dot))).map_err(draw_err)?;
             continue;
         }
-        let anno = if ser.style == LineStyle::Solid {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(draw_err)?
-        } else {
-            chart.draw_series(DashedLineSeries::new(pts, dash, gap, style)).map_err(draw_err)?
-        };
-        let solid = ser.style == LineStyle::Solid;
-        let l = px(30.0) as i32;
-        anno.label(plot_text(&ser.name)).legend(move |(x, y)| {
-            let gap = if solid { l * 2 / 5 } else { l * 3 / 5 };
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (l * 2 / 5, 0)], style)
-                + PathElement::new(vec![(gap, 0), (l, 0)], style)
-        });
+        let (dash, gap) = dash_pattern(ser.style, w, s);
+        for run in clip_to_band(&pts, yr.start, yr.end, p.log_y) {
+            if dash == 0 {
+                chart.draw_series(LineSeries::new(run, c.stroke_width(w))).map_err(draw_err)?;
+            } else {
+                chart.draw_series(DashedLineSeries::new(run, dash as u32, gap as u32, c.stroke_width(w))).map_err(draw_err)?;
+            }
+        }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(font(px(16.0)))
-        .legend_area_size(px(40.0) as i32)
-        .draw()
-        .map_err(draw_err)?;
+    let edges = off.iter().map(|o| chart.backend_coord(&(o.x, if o.above { yr.end } else { yr.start }))).collect();
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    Ok((xs, ys, edges))
+}
+
+/// Marks each off-scale extreme at its axis edge (`edges`, px): a triangle
+/// in the series' colour pointing off the plot and its value beside it
+/// ("peak 99.9 N at 0.366 s"), stacked when several share an edge.
+fn draw_off_scale<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &LinePlot, off: &[OffScale], edges: &[(i32, i32)], xs: &Range<i32>) -> Result<(), PlotError> {
+    let s = scale(p.height);
+    let px = |v: f64| ((v * s).round() as i32).max(1);
+    let (m, size) = (px(9.0), px(18.0) as u32);
+    let mut stacked = [0, 0];
+    for (o, &(bx, by)) in off.iter().zip(edges) {
+        let c = rgb(p.series[o.series].color.unwrap_or(Color::palette(o.series)));
+        let dir = if o.above { 1 } else { -1 };
+        let tri = vec![(bx - m, by + dir * m * 3 / 2), (bx + m, by + dir * m * 3 / 2), (bx, by)];
+        root.draw(&Polygon::new(tri, c.filled())).map_err(draw_err)?;
+        let unit = |u: &str| if u.is_empty() || u == "1" { String::new() } else { format!(" {u}") };
+        let text = format!(
+            "{} {}{} at {}{}",
+            if o.above { "peak" } else { "min" },
+            cell_label(o.y, o.y.abs()),
+            unit(&p.y_unit),
+            cell_label(o.x, o.x.abs()),
+            unit(&p.x_unit)
+        );
+        let k = &mut stacked[o.above as usize];
+        let line = px(24.0);
+        let top = if o.above { by + px(4.0) + *k * line } else { by - px(4.0) - (*k + 1) * line };
+        *k += 1;
+        let w = rich_width(root, &text, size)?;
+        let (x, h) = if bx + m + px(6.0) + w <= xs.end { (bx + m + px(6.0), HPos::Left) } else { (bx - m - px(6.0), HPos::Right) };
+        draw_rich(root, &text, size, (x, top), h, &c)?;
+    }
     Ok(())
 }
 
@@ -588,7 +946,7 @@ pub struct BarChart {
 }
 
 impl BarChart {
-    /// An empty 1024×576 linear bar chart over `categories`.
+    /// An empty 1920×1080 (16:9 slide) linear bar chart over `categories`.
     pub fn new(title: impl Into<String>, y: (&str, &str), categories: &[&str]) -> BarChart {
         BarChart {
             title: title.into(),
@@ -597,8 +955,8 @@ impl BarChart {
             categories: categories.iter().map(|c| c.to_string()).collect(),
             groups: Vec::new(),
             log_y: false,
-            width: 1024,
-            height: 576,
+            width: 1920,
+            height: 1080,
         }
     }
 
@@ -674,12 +1032,16 @@ where
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let s = (p.height as f64 / 576.0).max(0.4);
+    let s = scale(p.height);
     let px = |v: f64| ((v * s).round() as u32).max(1);
     let n = p.categories.len();
-    let mut chart = ChartBuilder::on(root)
-        .caption(plot_text(&p.title), font(px(26.0)))
-        .margin(px(16.0))
+    let entries: Vec<(String, Swatch)> = p.groups.iter().enumerate().map(|(gi, (name, _))| (name.clone(), Swatch::Box(rgb(Color::palette(gi))))).collect();
+    let top = draw_header(root, &p.title, &entries, &axis_label(&p.y_label, &p.y_unit), s)?;
+    let area = root.margin(top, 0, 0, 0);
+    let mut chart = ChartBuilder::on(&area)
+        .margin_left(px(16.0))
+        .margin_right(px(32.0))
+        .margin_bottom(px(8.0))
         .x_label_area_size(px(48.0))
         .y_label_area_size(px(84.0))
         .build_cartesian_2d(-0.5..n as f64 - 0.5, yr)
@@ -688,9 +1050,7 @@ where
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
-        .y_desc(plot_text(&axis_label(&p.y_label, &p.y_unit)))
-        .label_style(font(px(16.0)))
-        .axis_desc_style(font(px(19.0)))
+        .label_style(font(px(20.0)))
         .bold_line_style(RGBColor(205, 205, 205))
         .light_line_style(RGBColor(238, 238, 238))
         .draw()
@@ -700,12 +1060,11 @@ where
     let y0 = chart.y_range().start;
     let base = if p.log_y { y0 } else { y0.max(0.0) };
     // Category names under the axis, centred on their bar groups.
-    let cat_font = font(px(17.0)).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
     for (i, name) in p.categories.iter().enumerate() {
         let (bx, by) = chart.backend_coord(&(i as f64, y0));
-        root.draw(&Text::new(plot_text(name), (bx, by + px(8.0) as i32), cat_font.clone())).map_err(draw_err)?;
+        draw_rich(root, name, px(20.0), (bx, by + px(8.0) as i32), HPos::Center, &BLACK)?;
     }
-    for (gi, (name, vals)) in p.groups.iter().enumerate() {
+    for (gi, (_, vals)) in p.groups.iter().enumerate() {
         let c = rgb(Color::palette(gi));
         let x_off = -0.4 + gi as f64 * bw;
         let bars = vals.iter().enumerate().filter(|(_, &v)| !p.log_y || v > 0.0).map(move |(i, &v)| {
@@ -713,21 +1072,8 @@ where
             let x1 = i as f64 + x_off + 0.95 * bw;
             Rectangle::new([(x0, base), (x1, v)], c.filled())
         });
-        let l = px(16.0) as i32;
-        chart
-            .draw_series(bars)
-            .map_err(draw_err)?
-            .label(plot_text(name))
-            .legend(move |(x, y)| Rectangle::new([(x, y - l / 2), (x + l, y + l / 2)], c.filled()));
+        chart.draw_series(bars).map_err(draw_err)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(font(px(16.0)))
-        .draw()
-        .map_err(draw_err)?;
     Ok(())
 }
 
@@ -781,9 +1127,9 @@ pub fn diverging_color(t: f64) -> Color {
 }
 
 impl HeatMap {
-    /// A 1600×1000 heat map of `values` with row and column names.
+    /// A 1920×1080 (16:9 slide) heat map of `values` with row and column names.
     pub fn new(title: impl Into<String>, rows: Vec<String>, cols: Vec<String>, values: Vec<Vec<f64>>, unit: &str) -> HeatMap {
-        HeatMap { title: title.into(), rows, cols, values, unit: unit.into(), width: 1600, height: 1000 }
+        HeatMap { title: title.into(), rows, cols, values, unit: unit.into(), width: 1920, height: 1080 }
     }
 
     /// Sets the image size, px.
@@ -819,11 +1165,11 @@ impl HeatMap {
         let vmax = self.validate()?;
         register_font();
         root.fill(&WHITE).map_err(draw_err)?;
-        let s = (self.height as f64 / 576.0).max(0.4);
+        let s = scale(self.height);
         let px = |v: f64| ((v * s).round() as u32).max(1);
         let (nr, nc) = (self.rows.len(), self.cols.len());
-        let root = root.margin(px(12.0), 0, 0, 0);
-        let titled = root.titled(&plot_text(&self.title), font(px(26.0))).map_err(draw_err)?;
+        let top = draw_header(root, &self.title, &[], "", s)?;
+        let titled = root.margin(top, 0, 0, 0);
         let (w, _) = titled.dim_in_pixel();
         let (matrix_area, bar_area) = titled.split_horizontally(w.saturating_sub(px(170.0)));
         let mut chart = ChartBuilder::on(&matrix_area)
@@ -841,16 +1187,16 @@ impl HeatMap {
                     .draw_series(std::iter::once(Rectangle::new([(c as f64, y), (c as f64 + 1.0, y + 1.0)], fill)))
                     .map_err(draw_err)?;
                 let (bx, by) = chart.backend_coord(&(c as f64 + 0.5, y + 0.5));
-                matrix_area.draw(&Text::new(cell_label(v, vmax), (bx, by), label.clone())).map_err(draw_err)?;
+                root.draw(&Text::new(cell_label(v, vmax), (bx, by), label.clone())).map_err(draw_err)?;
             }
             let (bx, by) = chart.backend_coord(&(0.0, y + 0.5));
             let row_font = font(px(19.0)).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center));
-            matrix_area.draw(&Text::new(self.rows[r].clone(), (bx - px(10.0) as i32, by), row_font)).map_err(draw_err)?;
+            root.draw(&Text::new(self.rows[r].clone(), (bx - px(10.0) as i32, by), row_font)).map_err(draw_err)?;
         }
         let col_font = font(px(19.0)).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
         for (c, name) in self.cols.iter().enumerate() {
             let (bx, by) = chart.backend_coord(&(c as f64 + 0.5, 0.0));
-            matrix_area.draw(&Text::new(name.clone(), (bx, by + px(8.0) as i32), col_font.clone())).map_err(draw_err)?;
+            root.draw(&Text::new(name.clone(), (bx, by + px(8.0) as i32), col_font.clone())).map_err(draw_err)?;
         }
         // Colour bar: the scale from −vmax (bottom) to +vmax (top) with 5 ticks.
         let mut bar = ChartBuilder::on(&bar_area)
@@ -924,5 +1270,154 @@ mod tick_tests {
         assert_eq!(super::cell_label(2.4e-5, 2.7), "2.4e-5");
         assert_eq!(super::cell_label(3e-17, 2.7), "0");
         assert_eq!(super::plot_text("M(q) q\u{0308} + h(q, q\u{0307})"), "M(q) q″ + h(q, q′)");
+    }
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+
+    #[test]
+    fn plot_notation_sets_subscripts_and_keeps_escaped_underscores() {
+        let runs = |s: &str| text_runs(s).into_iter().map(|(t, sub)| if sub { format!("[{t}]") } else { t }).collect::<String>();
+        assert_eq!(runs("F_n [N]"), "F[n] [N]");
+        assert_eq!(runs("‖q̈_sim − q̈_model‖"), "‖q″[sim] − q″[model]‖");
+        assert_eq!(runs("w = √det(J_t J_tᵀ)"), "w = √det(J[t] J[t]ᵀ)");
+        assert_eq!(runs("q_{ref,1}"), "q[ref,1]");
+        assert_eq!(runs("θ_1 + θ_β"), "θ[1] + θ[β]");
+        assert_eq!(runs(&literal("force_rms_error")), "force_rms_error");
+        assert_eq!(runs("a _ b_ c"), "a _ b_ c");
+    }
+
+    #[test]
+    fn clipped_runs_stay_in_the_band_and_cut_at_the_crossings() {
+        let pts: Vec<(f64, f64)> = (0..=40).map(|i| (i as f64 * 0.1, 3.0 * (i as f64 * 0.3).sin())).collect();
+        for log in [false, true] {
+            let (pts, lo, hi) = if log { (pts.iter().map(|&(x, y)| (x, 10f64.powf(y))).collect(), 0.1, 100.0) } else { (pts.clone(), -1.0, 2.0) };
+            let runs = clip_to_band(&pts, lo, hi, log);
+            assert!(runs.len() >= 3, "log {log}: {} runs", runs.len());
+            let tol = 1e-9 * hi;
+            for r in &runs {
+                assert!(r.len() >= 2);
+                assert!(r.iter().all(|p| p.1 >= lo - tol && p.1 <= hi + tol), "log {log}: {r:?}");
+                // A run that starts or ends off a data point starts or ends on a bound.
+                for p in [r[0], r[r.len() - 1]] {
+                    let on_data = pts.iter().any(|q| q.0 == p.0 && q.1 == p.1);
+                    let on_bound = (p.1 - lo).abs() <= tol || (p.1 - hi).abs() <= tol;
+                    assert!(on_data || on_bound, "log {log}: end {p:?} is neither data nor a bound");
+                }
+            }
+            // Every data point inside the band is drawn.
+            let inside = pts.iter().filter(|p| p.1 > lo && p.1 < hi).count();
+            let drawn = pts.iter().filter(|p| runs.iter().any(|r| r.contains(p))).count();
+            assert_eq!(drawn, inside, "log {log}");
+        }
+        // The crossing of a linear segment: (0, 0) → (1, 4) leaves y ≤ 1 at x = 0.25.
+        assert_eq!(clip_to_band(&[(0.0, 0.0), (1.0, 4.0)], -1.0, 1.0, false), vec![vec![(0.0, 0.0), (0.25, 1.0)]]);
+    }
+
+    /// A 10 N hold over 1.5 s at 1 ms with a 3-sample 100 N impact spike.
+    fn press() -> LinePlot {
+        let t: Vec<f64> = (0..1500).map(|i| i as f64 * 1e-3).collect();
+        let f: Vec<f64> = (0..1500).map(|i| if (400..403).contains(&i) { 100.0 } else if i > 400 { 10.0 } else { 0.0 }).collect();
+        LinePlot::new("press", ("time", "s"), ("F_n", "N")).series(Series::new("F_n", t, f))
+    }
+
+    #[test]
+    fn a_short_spike_is_left_off_scale_and_reported() {
+        let d = press().validate().unwrap();
+        assert!(d.y.end > 10.0 && d.y.end < 13.0, "y range {:?} should end just above the 10 N hold", d.y);
+        assert_eq!(d.off_scale.len(), 1);
+        let o = &d.off_scale[0];
+        assert!(o.above && o.y == 100.0 && (o.x - 0.4).abs() < 1e-12, "peak at ({}, {})", o.x, o.y);
+        // Off: the whole spike is in range, nothing is reported.
+        let d = press().robust_limits(false).validate().unwrap();
+        assert!(d.y.end > 100.0 && d.off_scale.is_empty());
+        // A large excursion that is not short (10 % of the points) stays in range.
+        let t: Vec<f64> = (0..1000).map(|i| i as f64).collect();
+        let y: Vec<f64> = (0..1000).map(|i| if i < 100 { 100.0 } else { 1.0 }).collect();
+        let d = LinePlot::new("decay", ("t", "s"), ("e", "m")).series(Series::new("e", t, y)).validate().unwrap();
+        assert!(d.y.end > 100.0 && d.off_scale.is_empty());
+    }
+
+    #[test]
+    fn a_log_axis_spans_at_most_eight_decades_below_its_top() {
+        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
+        // 30 % of the points are "zero" floored to 1e-16, the rest 1e-6 … 1e-3.
+        let e: Vec<f64> = (0..1000).map(|i| if i < 300 { 1e-16 } else { 10f64.powf(-6.0 + 3.0 * (i - 300) as f64 / 699.0) }).collect();
+        let d = LinePlot::new("err", ("time", "s"), ("e", "m")).error("e", &t, &e, true).validate().unwrap();
+        let decades = (d.y.end / d.y.start).log10();
+        assert!(decades <= LOG_DECADES + 0.4 && d.y.start > 1e-12, "{:?}: {decades} decades", d.y);
+        assert!(d.off_scale.iter().any(|o| !o.above && o.y == 1e-16));
+    }
+
+    /// Rows of `img` that hold a pixel of colour `c` (±8 per channel).
+    fn rows_with(img: &RgbaImage, c: [u8; 3]) -> Vec<u32> {
+        (0..img.height()).filter(|&y| (0..img.width()).any(|x| img.get_pixel(x, y).0[..3].iter().zip(c).all(|(&a, b)| a.abs_diff(b) <= 8))).collect()
+    }
+
+    /// Height, px, of the ink (pixels darker than 128) in rows `rows` of `img`.
+    fn ink_height(img: &RgbaImage, rows: Range<u32>) -> u32 {
+        let inked: Vec<u32> = rows.filter(|&y| (0..img.width()).any(|x| img.get_pixel(x, y).0[..3].iter().all(|&v| v < 128))).collect();
+        inked.last().map_or(0, |l| l - inked[0] + 1)
+    }
+
+    /// Ink height, px, of the topmost y tick label: the first run of inked
+    /// rows left of the y axis (the darkest long column), from the axis top
+    /// down (the y range is padded, so the top tick is below it).
+    fn tick_digit_height(img: &RgbaImage) -> u32 {
+        let dark = |x: u32, y: u32| img.get_pixel(x, y).0[..3].iter().all(|&v| v < 128);
+        let axis = (100..400).max_by_key(|&x| (0..img.height()).filter(|&y| dark(x, y)).count()).unwrap();
+        let top = (0..img.height()).find(|&y| dark(axis, y)).unwrap();
+        let inked = |y: u32| (30..axis - 12).any(|x| dark(x, y));
+        let first = (top..img.height()).find(|&y| inked(y)).expect("a tick label");
+        (first..img.height()).find(|&y| !inked(y)).unwrap() - first
+    }
+
+    #[test]
+    fn slide_plots_have_2_percent_text_and_the_legend_above_the_data() {
+        // A curve that runs along the top right, where a legend inside the data would sit.
+        let t: Vec<f64> = (0..200).map(|i| i as f64 * 0.01).collect();
+        let y: Vec<f64> = t.iter().map(|t| t * t).collect();
+        let c = Color::rgb8(0x1f, 0x77, 0xb4);
+        let img = LinePlot::new("Title Tq", ("time", "s"), ("q_1", "rad")).series(Series::new("q_1 physics", t, y).color(c)).to_image().unwrap();
+        assert_eq!((img.width(), img.height()), (1920, 1080));
+        let min_text = (0.02 * 1080.0_f64).ceil() as u32;
+        let title = ink_height(&img, 0..60);
+        assert!(title >= min_text, "title ink {title} px < 2 % of 1080");
+        // The first y tick label (digits only: no descenders) in the tick column left of the axis.
+        let digit = tick_digit_height(&img);
+        assert!(digit >= min_text, "tick digits {digit} px < 2 % of 1080");
+        let c8 = [0x1f, 0x77, 0xb4];
+        let rows = rows_with(&img, c8);
+        // Two groups: the legend's sample line, then the curve; the gap between them is the header.
+        let gap = rows.windows(2).find(|w| w[1] > w[0] + 20).expect("legend sample and curve are apart");
+        assert!(gap[0] < 150, "legend sample at row {} should be in the header", gap[0]);
+    }
+}
+
+#[cfg(test)]
+mod heat_map_tests {
+    use super::*;
+
+    #[test]
+    fn each_cell_label_is_printed_inside_its_cell() {
+        let img = HeatMap::new("M", vec!["a".into(), "b".into()], vec!["a".into(), "b".into()], vec![vec![1.0, 0.0], vec![0.0, 1.0]], "kg").to_image().unwrap();
+        let red = |x: u32, y: u32| {
+            let p = img.get_pixel(x, y).0;
+            p[0] > 150 && p[1] < 60 && p[2] < 80
+        };
+        // The top-left cell (+1: full red): its top-left corner, then its extent.
+        let (x0, y0) = (0..img.height()).find_map(|y| (0..img.width()).find(|&x| red(x, y)).map(|x| (x, y))).expect("a red cell");
+        let x1 = (x0..img.width()).find(|&x| !red(x, y0 + 4)).unwrap();
+        let y1 = (y0..img.height()).find(|&y| !red(x0 + 4, y)).unwrap();
+        let dark: Vec<(u32, u32)> = (x0..x1).flat_map(|x| (y0..y1).map(move |y| (x, y))).filter(|&(x, y)| img.get_pixel(x, y).0[..3].iter().all(|&v| v < 100)).collect();
+        assert!(x1 - x0 > 100 && y1 - y0 > 100, "cell {x0}..{x1} × {y0}..{y1}");
+        assert!(dark.len() > 50, "no label drawn inside the cell {x0}..{x1} × {y0}..{y1} ({} dark px)", dark.len());
+        // The label is centred in its cell (to 5 % of the cell size).
+        let n = dark.len() as f64;
+        let (cx, cy) = (dark.iter().map(|p| p.0 as f64).sum::<f64>() / n, dark.iter().map(|p| p.1 as f64).sum::<f64>() / n);
+        let (mx, my) = (0.5 * (x0 + x1) as f64, 0.5 * (y0 + y1) as f64);
+        assert!((cx - mx).abs() < 0.05 * (x1 - x0) as f64 && (cy - my).abs() < 0.05 * (y1 - y0) as f64, "label centre ({cx:.0}, {cy:.0}) vs cell centre ({mx:.0}, {my:.0})");
     }
 }

@@ -75,6 +75,12 @@ impl Color {
         Color::rgb(r as f32 / 255.0, g as f32 / 255.0, b as f32 / 255.0)
     }
 
+    /// The same hue at half the sRGB brightness (a reference line over a
+    /// curve of the colour itself stays visible).
+    pub const fn darker(self) -> Color {
+        Color { r: 0.5 * self.r, g: 0.5 * self.g, b: 0.5 * self.b, a: self.a }
+    }
+
     /// The same colour with opacity `a`.
     pub const fn with_alpha(self, a: f32) -> Color {
         Color { a, ..self }

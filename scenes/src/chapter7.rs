@@ -808,7 +808,7 @@ fn run_chapter7_staged(
     }
 
     progress(1.0);
-    write_plots(&staging.dir.join("plots"), &name, &t_axis, &series)?;
+    write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series)?;
     let passed = checks.iter().all(|c| c.pass);
     let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
     let mut json_summary = summary.clone();
@@ -818,7 +818,7 @@ fn run_chapter7_staged(
     Ok(summary)
 }
 
-fn write_plots(dir: &Path, scene: &str, t: &[f64], series: &[(String, Vec<f64>)]) -> Result<(), SceneError> {
+fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], series: &[(String, Vec<f64>)]) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let plot_err = |plot: &str| {
@@ -826,7 +826,7 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], series: &[(String, Vec<f64>)]
         move |source| SceneError::Plot { scene: scene.into(), plot, source }
     };
     let (errors, rest): (Vec<_>, Vec<_>) = series.iter().partition(|(n, _)| n.ends_with("[m]"));
-    let mut p = LinePlot::new(format!("{scene}: errors"), ("time", "s"), ("error", "m"));
+    let mut p = LinePlot::new(format!("{title} — errors"), ("time", "s"), ("error", "m"));
     for (n, v) in &errors {
         p = p.error(n, t, v, true);
     }
@@ -834,7 +834,7 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], series: &[(String, Vec<f64>)]
         p.save(&dir.join(format!("errors.{ext}"))).map_err(plot_err("errors"))?;
     }
     if !rest.is_empty() {
-        let mut p = LinePlot::new(format!("{scene}: wire tensions"), ("time", "s"), ("tension", "N"));
+        let mut p = LinePlot::new(format!("{title} — wire tensions"), ("time", "s"), ("tension", "N"));
         for (i, (n, v)) in rest.iter().enumerate() {
             p = p.series(Series::new(n.as_str(), t.to_vec(), v.clone()).color(Color::palette(i)));
         }

@@ -105,7 +105,7 @@ pub fn compare(
     let task = scene.task.as_ref().expect("checked");
     let table = CompareTable { scene: scene.name.clone(), task: task.kind.clone(), force_target: task.force, rows };
     let runs: Vec<(&str, &ContactLog)> = logs.iter().map(|(k, l)| (k.as_str(), l)).collect();
-    write_plots(&runs, &stage, &scene.name, " — controller comparison")?;
+    write_plots(&runs, &stage, &scene.name, &crate::draw::title_of(&scene.name, &scene.title), " — controller comparison")?;
     let json = serde_json::to_string_pretty(&table).expect("table serialises");
     write_atomic(&stage.join("table.json"), format!("{json}\n").as_bytes())?;
     write_atomic(&stage.join("table.csv"), table_csv(&table).as_bytes())?;

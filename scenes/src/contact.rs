@@ -866,7 +866,7 @@ pub fn run_contact_scene(
         Some(&mut log_file),
     )?;
     log_file.finish()?;
-    write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, "")?;
+    write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title), "")?;
     let checks = checks(scene, &run.figures);
     let mut summary = SceneSummary {
         scene: name.clone(),
@@ -967,18 +967,21 @@ fn log_row(
 
 /// `plots/` (or a compare folder): `force_vs_time` (F_n of each run, and
 /// the reference of the first, dashed) and `tracking_error` (tangential
-/// error of each run), PNG and SVG. `suffix` is appended to the titles.
-pub fn write_plots(runs: &[(&str, &ContactLog)], dir: &Path, scene: &str, suffix: &str) -> Result<(), SceneError> {
+/// error of each run), PNG and SVG, each run named by its controller made
+/// readable. The titles are `title` and a suffix (`scene` names the scene
+/// in errors).
+pub fn write_plots(runs: &[(&str, &ContactLog)], dir: &Path, scene: &str, title: &str, suffix: &str) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series as PlotSeries};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let mut force = LinePlot::new(format!("{scene}: normal force{suffix}"), ("time", "s"), ("F_n", "N"));
+    let mut force = LinePlot::new(format!("{title} — normal force{suffix}"), ("time", "s"), ("F_n", "N"));
     if let Some((_, l)) = runs.first() {
         force = force.series(PlotSeries::new("F_d (reference)", l.t.clone(), l.fn_ref.clone()).color(Color::DARK_GREY).dashed());
     }
-    let mut track = LinePlot::new(format!("{scene}: tangential tracking error{suffix}"), ("time", "s"), ("‖(I − nnᵀ)(p_d − p)‖", "m"));
+    let mut track = LinePlot::new(format!("{title} — tangential tracking error{suffix}"), ("time", "s"), ("‖(I − nnᵀ)(p_d − p)‖", "m"));
     for (i, (name, l)) in runs.iter().enumerate() {
-        force = force.series(PlotSeries::new(format!("F_n {name}"), l.t.clone(), l.fn_.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
-        track = track.series(PlotSeries::new(name.to_string(), l.t.clone(), l.tangential.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
+        let law = draw::humanise(name);
+        force = force.series(PlotSeries::new(format!("F_n — {law} control"), l.t.clone(), l.fn_.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
+        track = track.series(PlotSeries::new(law, l.t.clone(), l.tangential.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
     }
     for (file, plot) in [("force_vs_time", &force), ("tracking_error", &track)] {
         for ext in ["png", "svg"] {

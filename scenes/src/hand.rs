@@ -554,7 +554,7 @@ fn run_hand_staged(
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;
     progress(1.0);
-    write_plots(&staging.dir.join("plots"), &name, &t_axis, &cols)?;
+    write_plots(&staging.dir.join("plots"), &name, &title, &t_axis, &cols)?;
 
     let mut metrics = std::collections::BTreeMap::new();
     metrics.insert("lift_m".to_string(), run.lift);
@@ -588,8 +588,9 @@ fn run_hand_staged(
 }
 
 /// `plots/contact_forces.{png,svg}` (measured solid, predicted dashed, per
-/// contact) and `plots/slip.{png,svg}` (slip, sliding and tracking error, log scale).
-fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<(), SceneError> {
+/// contact) and `plots/slip.{png,svg}` (slip, sliding and tracking error,
+/// log scale), titled `title` (`scene` names the scene in errors).
+fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let plot_err = |plot: &str| {
@@ -597,7 +598,7 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<
         move |source| SceneError::Plot { scene: scene.into(), plot, source }
     };
     let names = ["f_n contact 0", "f_t contact 0", "f_n contact 1", "f_t contact 1"];
-    let mut p = LinePlot::new(format!("{scene}: contact forces, measured (solid) vs predicted (dashed)"), ("time", "s"), ("force", "N"));
+    let mut p = LinePlot::new(format!("{title} — contact forces, measured (solid) vs predicted (dashed)"), ("time", "s"), ("force", "N"));
     for (i, nm) in names.iter().enumerate() {
         let c = Color::palette(i);
         p = p.series(Series::new(format!("{nm} measured"), t.to_vec(), cols[2 * i].clone()).color(c));
@@ -610,7 +611,7 @@ fn write_plots(dir: &Path, scene: &str, t: &[f64], cols: &[Vec<f64>]) -> Result<
     for ext in ["png", "svg"] {
         p.save(&dir.join(format!("contact_forces.{ext}"))).map_err(plot_err("contact_forces"))?;
     }
-    let p = LinePlot::new(format!("{scene}: slip and tracking"), ("time", "s"), ("error", "m"))
+    let p = LinePlot::new(format!("{title} — slip and tracking"), ("time", "s"), ("error", "m"))
         .error("slip since the lift start (material point vs fingertip) [m]", t, &cols[8], true)
         .error("sliding at the contacts since the lift start [m]", t, &cols[9], true)
         .error("object position error [m]", t, &cols[10], true);

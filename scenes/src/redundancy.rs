@@ -1231,21 +1231,21 @@ impl FrameArt<'_> {
 fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let name = &scene.name;
+    let name = &crate::draw::title_of(&scene.name, &scene.title);
     let color = |i: usize| RUN_COLORS[i % RUN_COLORS.len()];
-    let mut margin = LinePlot::new(format!("{name}: smallest joint margin"), ("time", "s"), ("min over joints of distance to limit / range", "%"));
+    let mut margin = LinePlot::new(format!("{name} — smallest joint margin"), ("time", "s"), ("min over joints of distance to limit / range", "%"));
     // w = σ₁⋯σ_m: m² for the planar position task, m³ for rows [v; ω].
     let w_unit = if runs.first().is_some_and(|r| r.figures.max_orientation_error.is_none()) { "m²" } else { "m³" };
-    let mut manip = LinePlot::new(format!("{name}: task manipulability"), ("time", "s"), ("w = √det(J_t J_tᵀ)", w_unit));
-    let mut err = LinePlot::new(format!("{name}: hand position error"), ("time", "s"), ("‖p_d − p‖", "m")).log_y(true);
-    let mut obst = LinePlot::new(format!("{name}: obstacle distance"), ("time", "s"), ("nearest link point to obstacle", "m"));
+    let mut manip = LinePlot::new(format!("{name} — task manipulability"), ("time", "s"), ("w = √det(J_t J_tᵀ)", w_unit));
+    let mut err = LinePlot::new(format!("{name} — hand position error"), ("time", "s"), ("‖p_d − p‖", "m")).log_y(true);
+    let mut obst = LinePlot::new(format!("{name} — obstacle distance"), ("time", "s"), ("nearest link point to obstacle", "m"));
     if let (Some(th), Some(first)) = (scene.checks.min_joint_margin, runs.first()) {
         let t = &first.log.t;
         let ends = vec![t[0], t[t.len() - 1]];
         margin = margin.series(Series::new(format!("{:.0} % (check)", 100.0 * th), ends, vec![100.0 * th; 2]).color(Color::DARK_GREY).dashed());
     }
     for (i, r) in runs.iter().enumerate() {
-        let v = r.variant.name();
+        let v = &crate::draw::humanise(r.variant.name());
         let t = r.log.t.clone();
         margin = margin.series(Series::new(v, t.clone(), r.log.margin.iter().map(|m| 100.0 * m).collect()).color(color(i)));
         manip = manip.series(Series::new(v, t.clone(), r.log.manipulability.clone()).color(color(i)));
@@ -1261,7 +1261,7 @@ fn write_plots(scene: &RedundancyScene, runs: &[VariantRun], dir: &Path) -> Resu
     for (file, plot) in &plots {
         for ext in ["png", "svg"] {
             let path = dir.join(format!("{file}.{ext}"));
-            plot.save(&path).map_err(|source| SceneError::Plot { scene: name.clone(), plot: format!("{file}.{ext}"), source })?;
+            plot.save(&path).map_err(|source| SceneError::Plot { scene: scene.name.clone(), plot: format!("{file}.{ext}"), source })?;
         }
     }
     Ok(())

@@ -494,7 +494,7 @@ fn run_scene_staged(
     log.finish()?;
     progress(1.0);
 
-    write_plots(&series, &staging.dir.join("plots"), &name)?;
+    write_plots(&series, &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title))?;
     if let Some(rec) = &teach {
         rec.write(&staging.dir, &name)?;
     }
@@ -623,27 +623,27 @@ impl Series {
     }
 }
 
-/// `plots/`: joints (physics solid, model dashed, reference light grey),
-/// the one-step residual and the tracking error, each as PNG and SVG.
-fn write_plots(s: &Series, dir: &Path, scene: &str) -> Result<(), SceneError> {
+/// `plots/`: joints (physics solid, model dashed, reference dotted, in
+/// the joint's colour and drawn last so it stays visible), the one-step
+/// residual and the tracking error, each as PNG and SVG, titled `title`
+/// (`scene` names the scene in errors).
+fn write_plots(s: &Series, dir: &Path, scene: &str, title: &str) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series as PlotSeries};
     fs_create(dir)?;
     let floor = |v: &[f64]| v.iter().map(|x| x.abs().max(1e-16)).collect::<Vec<f64>>();
-    let mut joints = LinePlot::new(format!("{scene}: joint angles"), ("time", "s"), ("q", "rad"));
-    // References first (light grey), so physics (solid) and model (dashed) stay visible on top.
+    let mut joints = LinePlot::new(format!("{title} — joint angles"), ("time", "s"), ("q", "rad"));
+    for i in 0..s.q.len() {
+        joints = joints.overlay(&format!("q_{}", i + 1), &s.t, &s.q[i], &s.q_model[i], i);
+    }
     for i in 0..s.q.len() {
         joints = joints.series(
-            PlotSeries::new(format!("q{} reference", i + 1), s.t.clone(), s.q_ref[i].clone())
-                .color(renders::Color::LIGHT_GREY),
+            PlotSeries::new(format!("q_{} reference", i + 1), s.t.clone(), s.q_ref[i].clone()).color(renders::Color::palette(i).darker()).dotted(),
         );
     }
-    for i in 0..s.q.len() {
-        joints = joints.overlay(&format!("q{}", i + 1), &s.t, &s.q[i], &s.q_model[i], i);
-    }
     let steps = &s.t[..s.residual.len()];
-    let residual = LinePlot::new(format!("{scene}: one-step residual, model vs physics"), ("time", "s"), ("relative residual", "1"))
+    let residual = LinePlot::new(format!("{title} — one-step residual, model vs physics"), ("time", "s"), ("relative residual", "1"))
         .error("‖q̈_sim − q̈_model‖ / (‖q̈_model‖ + ‖M⁻¹g‖)", steps, &floor(&s.residual), true);
-    let tracking = LinePlot::new(format!("{scene}: tracking error"), ("time", "s"), ("max |q_ref − q|", "rad"))
+    let tracking = LinePlot::new(format!("{title} — tracking error"), ("time", "s"), ("max |q_ref − q|", "rad"))
         .error("max over joints |q_ref − q|", &s.t, &floor(&s.tracking), true);
     for (file, plot) in [("joints", &joints), ("residual", &residual), ("tracking_error", &tracking)] {
         for ext in ["png", "svg"] {

@@ -371,9 +371,11 @@ pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], ro
             continue;
         }
         let unit = crate::units::of(m);
-        let mut plot = renders::plot::LinePlot::new(format!("{name}: {m} over {}", axes[xi].path), (&axes[xi].path, ""), (m, unit));
+        // Metric and axis paths are ids: their underscores are literal.
+        let lit = renders::plot::literal;
+        let mut plot = renders::plot::LinePlot::new(format!("{} — {} over {}", crate::draw::humanise(name), lit(m), lit(&axes[xi].path)), (&lit(&axes[xi].path), ""), (&lit(m), unit));
         for (key, x, y) in groups {
-            plot = plot.series(renders::plot::Series::new(key, x, y));
+            plot = plot.series(renders::plot::Series::new(lit(&key), x, y));
         }
         let file = m.replace(['[', ']', '.', '/'], "_");
         for ext in ["png", "svg"] {
