@@ -173,3 +173,32 @@ fn catalog_3rrr_frames_fit_what_the_mechanism_sweeps() {
     assert!((0.70..=0.9).contains(&fill), "the sub-arms fill {:.0} % of the height", 100.0 * fill);
     assert!(cx.abs() < 0.05 && cy.abs() < 0.05, "off centre by {:+.0} % / {:+.0} %", 100.0 * cx, 100.0 * cy);
 }
+
+/// The catalog's gripper lift, rendered as a lecturer gets it: the camera is
+/// fitted to what the run draws (finger bases, the fingers open at the start
+/// and closed on the object before and after the lift, the object at both
+/// heights, pedestal, friction cones), so nothing touches the frame's edges
+/// (the fixed camera before cut the base blocks at the bottom edge), and the
+/// drawing is centred and fills most of the height below the title.
+#[test]
+fn catalog_gripper_frames_fit_the_grasp_and_the_lift() {
+    let imgs = catalog_frames("hand_two_finger_lift", |t| t.replace("frame_rate = 10.0", "frame_rate = 2.0"));
+    let (w, h) = imgs[0].dimensions();
+    // Everything drawn but the text: saturated or dark grey pixels below the title band.
+    let title_band = h * 8 / 100;
+    let drawn = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0.map(i32::from);
+        let (hi, lo) = (r.max(g).max(b), r.min(g).min(b));
+        hi - lo > 60 || hi < 110
+    };
+    let body: Vec<_> = imgs.iter().map(|i| renders::image::imageops::crop_imm(i, 0, title_band, w, h - title_band).to_image()).collect();
+    let (x0, y0, x1, y1) = union_box(&body, drawn);
+    let (y0, y1) = (y0 + title_band, y1 + title_band);
+    println!("gripper drawing: columns {x0}..{x1} of {w}, rows {y0}..{y1} of {h}");
+    let margin = h / 50;
+    assert!(x0 >= margin && x1 + margin < w && y1 + margin < h, "the drawing touches the frame's edge (columns {x0}..{x1}, rows {y0}..{y1} of {w}×{h})");
+    let fill = (y1 - y0) as f64 / h as f64;
+    assert!((0.55..=0.9).contains(&fill), "the drawing fills {:.0} % of the height", 100.0 * fill);
+    let cx = ((x0 + x1) as f64 / 2.0 - w as f64 / 2.0) / w as f64;
+    assert!(cx.abs() < 0.05, "off centre by {:+.0} % of the width", 100.0 * cx);
+}

@@ -365,6 +365,44 @@ const CONE_LENGTH: f64 = 0.03; // m
 /// One frame: pedestal, fingers and object from the physics, the model's
 /// ghost, contact-force arrows (tail outside, tip at the contact, pointing
 /// along the force on the object) and friction-cone wedges.
+/// The frames' camera: [`crate::draw::fit_planar`] of what the run draws —
+/// finger bases, the fingers open at the start (tips `open_gap` outside the
+/// object) and closed on the object at its start and at the top of the lift
+/// (elbows and tips by the fingers' IK, the elbows-outside branches the loop
+/// uses), the object at both heights, the pedestal and the friction cones.
+fn gripper_camera(model: &TwoFingerHand, opts: &HandOptions, plan: &LiftPlan, width: u32, height: u32) -> Camera {
+    use mechanics::parallel::Branch;
+    let (r, rho) = (model.object.radius, opts.tip_radius);
+    let mut points: Vec<Point3<f64>> = Vec::new();
+    let mut disk = |c: Vector2<f64>, radius: f64| {
+        points.push(Point3::new(c.x - radius, c.y - radius, 0.0));
+        points.push(Point3::new(c.x + radius, c.y + radius, 0.0));
+    };
+    let o0 = plan.object_start;
+    let lifted = o0 + Vector2::new(0.0, plan.lift_height);
+    for (k, f) in model.fingers.iter().enumerate() {
+        // Base block (half-size 0.01 × 0.008 below the joint).
+        disk(f.base, 0.016);
+        let side = if k == 0 { -1.0 } else { 1.0 };
+        let branch = if k == 0 { Branch::Plus } else { Branch::Minus };
+        for (centre, gap) in [(o0, plan.open_gap), (o0, 0.0), (lifted, 0.0)] {
+            let tip = centre + Vector2::new(side * (r + rho + gap), 0.0);
+            if let Some(q) = f.ik(&tip, branch) {
+                disk(f.elbow(&q), 0.008);
+                disk(f.fk(&q), rho);
+            }
+            // The friction cone at the contact opens outward by CONE_LENGTH.
+            disk(centre + Vector2::new(side * r, 0.0), CONE_LENGTH);
+        }
+    }
+    for c in [o0, lifted] {
+        disk(c, r);
+    }
+    // Pedestal: 4 cm tall under the object's start.
+    disk(Vector2::new(o0.x, o0.y - r - 0.04), 0.0);
+    crate::draw::fit_planar(&renders::Bounds::of_points(&points), width, height)
+}
+
 fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: &Vector2<f64>, ghost: Option<&mechanics::hand::Grasp>) -> DrawList {
     let mut list = DrawList::default();
     let r_link = 0.004;
@@ -469,7 +507,7 @@ fn run_hand_staged(
     let mut row = String::new();
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
-    let camera = Camera::planar_xy(Point3::new(0.0, plan.object_start.y + 0.5 * plan.lift_height - 0.01, 0.0), 0.1);
+    let camera = gripper_camera(&model, &opts, &plan, w, h);
     let mut n_frames = 0;
     // The plotted series keep every `stride`-th tick (log.csv has them all).
     let ticks = (plan.duration() / scene.dt).round() as usize;
