@@ -456,6 +456,10 @@ impl Label {
     }
 }
 
+/// The box behind frame time stamps: white at 85 % opacity, so the stamp
+/// stays readable over whatever the camera puts in the corner.
+pub const STAMP_BACKGROUND: Color = Color::rgba(1.0, 1.0, 1.0, 0.85);
+
 /// One shape with its material.
 #[derive(Clone, Debug)]
 pub struct DrawItem {
@@ -671,7 +675,8 @@ impl DrawList {
             anchor: Anchor::TopRight,
             size_px,
             color: Color::DARK_GREY,
-            background: None,
+            // Readable over a drawing that reaches the corner (a wall box).
+            background: Some(STAMP_BACKGROUND),
         })
     }
 

@@ -371,3 +371,33 @@ fn ground_shadow_darkens_the_floor_around_a_caster_softly_and_fades_with_height(
     let (cx, cy) = cam.project(&Point3::new(0.0, 0.0, 0.3), w, h);
     assert_eq!(plain.get_pixel(cx as u32, cy as u32), low.get_pixel(cx as u32, cy as u32));
 }
+
+/// A time stamp over a dark drawing that fills the frame's corner (a wall
+/// box in a contact scene) sits on a light box, so it stays readable: the
+/// pixels around its glyphs are light, and the glyphs are dark.
+#[test]
+fn a_time_stamp_over_a_drawing_keeps_a_light_box() {
+    let (w, h) = (320, 200);
+    let mut r = renderer(w, h);
+    let cam = Camera::planar_xy(Point3::origin(), 1.0);
+    let mut list = DrawList::new();
+    list.cuboid(Isometry3::translation(0.0, 0.0, 0.0), Vector3::new(5.0, 5.0, 0.1), Material::solid(Color::rgb(0.2, 0.2, 0.6)));
+    list.time_stamp_every(1.0, 0.1, 14.0);
+    let img = r.render(&list, &cam).unwrap();
+    // The stamp's box: the top-right corner, about 14 px tall and 80 px wide.
+    let (mut light, mut dark, mut n) = (0, 0, 0);
+    for y in 6..22 {
+        for x in w - 70..w - 12 {
+            let p = img.get_pixel(x, y).0;
+            let lum = (p[0] as u32 + p[1] as u32 + p[2] as u32) / 3;
+            n += 1;
+            light += usize::from(lum > 200);
+            dark += usize::from(lum < 110);
+        }
+    }
+    assert!(light > n / 2, "the stamp's box is not light: {light} of {n} pixels");
+    assert!(dark > 20, "no dark glyphs in the stamp: {dark} of {n} pixels");
+    // Outside the box the drawing is untouched (dark blue).
+    let p = img.get_pixel(w / 2, h / 2).0;
+    assert!(p[2] > p[0] + 40, "the drawing under the frame centre is {p:?}");
+}
