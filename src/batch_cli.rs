@@ -113,6 +113,17 @@ fn needs_catalog(sel: &Selection) -> bool {
     sel.scenes.is_empty() || sel.scenes.iter().any(|s| !Path::new(s).exists())
 }
 
+/// The one scene file that `scene` (a file, a catalog name or a glob that
+/// matches one name) selects, for the commands that take one scene
+/// (`command`: `sweep`, `compare`).
+pub fn one_scene(command: &str, scene: &str, catalog: Option<&Path>) -> Result<PathBuf> {
+    let sel = Selection { scenes: vec![scene.to_string()], tags: vec![], catalog: catalog.map(Path::to_path_buf) };
+    let catalog = if needs_catalog(&sel) { scenes::catalog::locate(sel.catalog.as_deref())? } else { PathBuf::new() };
+    let mut files = scenes::catalog::select(&sel.scenes, &catalog)?;
+    ensure!(files.len() == 1, "{command} takes one scene; `{scene}` selects {}", files.len());
+    Ok(files.remove(0))
+}
+
 /// The selected scenes, loaded and validated (bad input fails here, before
 /// anything runs or is written), filtered by tag.
 pub fn load_selection(sel: &Selection) -> Result<Vec<AnyScene>> {
@@ -543,12 +554,9 @@ pub fn sweep(args: &SweepArgs) -> Result<u8> {
     let started_at =
         scenes::results::rfc3339_utc(SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs()));
     let clock = Instant::now();
-    let sel = Selection { scenes: vec![args.scene.clone()], tags: vec![], catalog: args.catalog.clone() };
-    let catalog = if needs_catalog(&sel) { scenes::catalog::locate(sel.catalog.as_deref())? } else { PathBuf::new() };
-    let file = scenes::catalog::select(&sel.scenes, &catalog)?;
-    ensure!(file.len() == 1, "sweep takes one scene; `{}` selects {}", args.scene, file.len());
+    let file = one_scene("sweep", &args.scene, args.catalog.as_deref())?;
     let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
-    let sw = Sweep::load(&file[0], &axes, &args.metrics)?;
+    let sw = Sweep::load(&file, &axes, &args.metrics)?;
     let points = sw.points();
     // Every point is built and validated before any runs.
     let items: Vec<WorkItem> = points

@@ -63,8 +63,12 @@ struct FiguresArgs {
 
 #[derive(clap::Args)]
 struct CompareArgs {
-    /// Contact scene file (TOML, with a `[task]`).
-    scene: PathBuf,
+    /// Contact scene: a file (TOML, with a `[task]`) or a catalog scene name.
+    scene: String,
+    /// Catalog folder for a scene name (default: $MECHLAB_CATALOG, else the
+    /// catalog embedded in the binary).
+    #[arg(long)]
+    catalog: Option<PathBuf>,
     /// Controllers to compare, comma-separated (e.g. force,hybrid,impedance,stiffness,restoring_force).
     #[arg(long, value_delimiter = ',', required = true)]
     controllers: Vec<String>,
@@ -167,7 +171,7 @@ fn figures(args: &FiguresArgs) -> Result<bool> {
 
 /// `mechlab compare`: prints the Markdown table and where the files are.
 fn compare(args: &CompareArgs) -> Result<()> {
-    let scene = Scene::load(&args.scene)?;
+    let scene = Scene::load(&batch_cli::one_scene("compare", &args.scene, args.catalog.as_deref())?)?;
     let mut renderer = FrameRenderer::default();
     let (table, dir) = scenes::compare::compare(&scene, &args.controllers, &args.out, !args.no_frames, &mut renderer, &mut |_, _| {})?;
     print!("{}", scenes::compare::table_md(&table));

@@ -439,3 +439,18 @@ fn report_has_one_row_per_scene_of_every_kind_with_its_checks() {
         assert_eq!(rows[0].contains("| FAIL |"), scene == "rr_press_wall", "{}", rows[0]);
     }
 }
+
+/// `compare` takes a catalog scene name like `run` and `sweep` (from the
+/// embedded catalog, whatever the working folder), and an unknown name is
+/// an error that lists the catalog's names.
+#[test]
+fn compare_takes_a_catalog_scene_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mechlab(&["compare", "rr_press_wall", "--controllers", "force,impedance", "--out", "o", "--no-frames"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.path().join("o/rr_press_wall/compare/table.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "a header and one row per controller:\n{csv}");
+    let o = mechlab(&["compare", "no_such_scene", "--controllers", "force", "--out", "o", "--no-frames"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("rr_press_wall"), "the error lists the catalog's names: {}", text(&o));
+}
