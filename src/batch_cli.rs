@@ -196,7 +196,7 @@ pub fn list(args: &ListArgs) -> Result<u8> {
 /// `mechlab run`.
 pub fn run(args: &RunArgs) -> Result<u8> {
     let results = run_batch(&args.batch, &args.out, !args.no_frames)?;
-    finish(&results, &args.out, args.batch.junit.as_deref(), true)
+    finish(&results, &args.out, args.batch.junit.as_deref(), Report::Full)
 }
 
 /// `mechlab check`: the batch without frames in a scratch folder; with
@@ -214,7 +214,7 @@ pub fn check(args: &CheckArgs) -> Result<u8> {
         }
     }
     match &args.out {
-        Some(out) => finish(&results, out, args.batch.junit.as_deref(), true),
+        Some(out) => finish(&results, out, args.batch.junit.as_deref(), Report::Text),
         None => {
             if let Some(j) = &args.batch.junit {
                 write_junit(&results, j)?;
@@ -224,11 +224,21 @@ pub fn check(args: &CheckArgs) -> Result<u8> {
     }
 }
 
-/// Writes results.json, report.md (when `report`) and the JUnit file; the exit status.
-fn finish(results: &RunResults, out: &Path, junit: Option<&Path>, report: bool) -> Result<u8> {
+/// Which reports a command writes beside results.json.
+#[derive(Clone, Copy, PartialEq)]
+enum Report {
+    /// report.md only (`check`: the scene folders hold only summary.json).
+    Text,
+    /// report.md and the HTML report (index.html, a page per scene).
+    Full,
+}
+
+/// Writes results.json, the reports and the JUnit file; the exit status.
+fn finish(results: &RunResults, out: &Path, junit: Option<&Path>, report: Report) -> Result<u8> {
     results.write(out)?;
-    if report {
-        scenes::results::write_report(out, Some(results))?;
+    scenes::results::write_report(out, Some(results))?;
+    if report == Report::Full {
+        scenes::html::write_html_report(out)?;
     }
     if let Some(j) = junit {
         write_junit(results, j)?;
@@ -476,7 +486,7 @@ pub fn merge(args: &MergeArgs) -> Result<u8> {
         scenes,
         ..first.clone()
     };
-    finish(&merged, &args.out, args.junit.as_deref(), true)
+    finish(&merged, &args.out, args.junit.as_deref(), Report::Full)
 }
 
 fn same_dir(a: &Path, b: &Path) -> bool {

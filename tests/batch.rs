@@ -454,3 +454,52 @@ fn compare_takes_a_catalog_scene_name() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("rr_press_wall"), "the error lists the catalog's names: {}", text(&o));
 }
+
+/// Every `src="…"` and `href="…"` of an HTML page, unescaped.
+fn links(html: &str) -> Vec<String> {
+    let mut v = Vec::new();
+    for key in ["src=\"", "href=\""] {
+        for (i, _) in html.match_indices(key) {
+            let rest = &html[i + key.len()..];
+            v.push(rest[..rest.find('"').unwrap()].replace("&amp;", "&"));
+        }
+    }
+    v
+}
+
+/// The HTML report: `index.html` lists every scene folder with its verdict
+/// and links to a page per scene; each page shows the checks, the plots (SVG),
+/// a filmstrip of evenly spaced frames (first and last included) and links
+/// only to files that exist (relative paths: it works from the file system).
+/// A second run into the same folder accumulates, as report.md does.
+#[test]
+fn run_writes_an_html_index_and_a_page_per_scene_whose_links_all_resolve() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mechlab(&["run", "rr_press_wall", "--out", "o", "--quiet"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let o = mechlab(&["run", "planar_rrr_redundancy", "--out", "o", "--no-frames", "--quiet"], dir.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let out = dir.path().join("o");
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for scene in ["rr_press_wall", "planar_rrr_redundancy"] {
+        assert!(index.contains(&format!("href=\"{scene}/index.html\"")), "index links {scene}");
+    }
+    assert!(index.contains("2 scenes in this folder: 2 pass, 0 fail"), "{index}");
+    for page in [out.join("index.html"), out.join("rr_press_wall/index.html"), out.join("planar_rrr_redundancy/index.html")] {
+        let html = std::fs::read_to_string(&page).unwrap();
+        let base = page.parent().unwrap();
+        for l in links(&html) {
+            assert!(!l.contains("://") && !l.starts_with('/'), "{}: link {l} is not relative", page.display());
+            assert!(base.join(&l).is_file(), "{}: link {l} does not resolve", page.display());
+        }
+    }
+    let press = std::fs::read_to_string(out.join("rr_press_wall/index.html")).unwrap();
+    for plot in ["plots/force_vs_time.svg", "plots/tracking_error.svg"] {
+        assert!(press.contains(&format!("src=\"{plot}\"")), "the page shows {plot}");
+    }
+    let n_frames = std::fs::read_dir(out.join("rr_press_wall/frames")).unwrap().count();
+    let strip: Vec<String> = links(&press).into_iter().filter(|l| l.starts_with("frames/")).collect();
+    assert!(strip.contains(&"frames/000000.png".to_string()) && strip.contains(&format!("frames/{:06}.png", n_frames - 1)), "filmstrip has the first and last of {n_frames} frames: {strip:?}");
+    assert_eq!(strip.len(), 2 * scenes::html::FILMSTRIP_FRAMES, "each strip frame is an image in a link to itself");
+    assert!(press.contains("max_force_steady_error"), "the checks are listed");
+}

@@ -25,6 +25,7 @@ pub mod figures;
 pub mod guard;
 pub mod hand;
 pub mod hardware;
+pub mod html;
 pub mod loops;
 pub mod model_file;
 pub mod output;

@@ -61,9 +61,7 @@ pub fn selected(s: &[String], chapter: Option<&str>, section: Option<&str>) -> b
     })
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
+use crate::html::esc;
 
 /// Writes `<out>/index.html` and `<out>/index.md`: every section of the book
 /// with the figures that illustrate it (thumbnail, title, description,
@@ -117,7 +115,7 @@ pub fn write_index(out: &Path, figures: &[FigureSummary]) -> Result<(), SceneErr
     }
     // Self-check for headless browsers (tests/browser.rs): the title says
     // whether every image loaded.
-    html.push_str("<script>window.addEventListener('load',function(){var bad=[];document.querySelectorAll('img').forEach(function(i){if(!(i.complete&&i.naturalWidth>0))bad.push(i.getAttribute('src'));});document.title=bad.length?'missing images: '+bad.join(' '):'all images loaded ('+document.images.length+')';});</script>\n");
+    html.push_str(crate::html::IMAGE_CHECK);
     html.push_str("</body></html>\n");
     crate::output::write_atomic(&out.join("index.html"), html.as_bytes())?;
     crate::output::write_atomic(&out.join("index.md"), md.as_bytes())?;
