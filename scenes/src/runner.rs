@@ -623,8 +623,9 @@ impl Series {
     }
 }
 
-/// `plots/`: joints (physics solid, model dashed, reference dotted, in
-/// the joint's colour and drawn last so it stays visible), the one-step
+/// `plots/`: joints (physics solid and model dashed in the joint's
+/// colour, reference dotted in a darker shade of it, drawn last so it stays
+/// visible), the one-step
 /// residual and the tracking error, each as PNG and SVG, titled `title`
 /// (`scene` names the scene in errors).
 fn write_plots(s: &Series, dir: &Path, scene: &str, title: &str) -> Result<(), SceneError> {
