@@ -304,7 +304,13 @@ fn draw_rich<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u
         let (size, dy) = if is_sub { (sub, (size as f64 * SUB_DROP).round() as i32) } else { (size, 0) };
         let style = text_style(size, color);
         let w = root.estimate_text_size(&t, &style).map_err(draw_err)?.0 as i32;
-        root.draw(&Text::new(t, (x, pos.1 + dy), style)).map_err(draw_err)?;
+        // SVG viewers drop a text element's leading spaces: advance past them instead.
+        let body = t.trim_start();
+        let lead = &t[..t.len() - body.len()];
+        let indent = if lead.is_empty() { 0 } else { root.estimate_text_size(lead, &style).map_err(draw_err)?.0 as i32 };
+        if !body.is_empty() {
+            root.draw(&Text::new(body.to_string(), (x + indent, pos.1 + dy), style)).map_err(draw_err)?;
+        }
         x += w;
     }
     Ok((size as f64 * 1.3).round() as i32)
@@ -1419,5 +1425,22 @@ mod heat_map_tests {
         let (cx, cy) = (dark.iter().map(|p| p.0 as f64).sum::<f64>() / n, dark.iter().map(|p| p.1 as f64).sum::<f64>() / n);
         let (mx, my) = (0.5 * (x0 + x1) as f64, 0.5 * (y0 + y1) as f64);
         assert!((cx - mx).abs() < 0.05 * (x1 - x0) as f64 && (cy - my).abs() < 0.05 * (y1 - y0) as f64, "label centre ({cx:.0}, {cy:.0}) vs cell centre ({mx:.0}, {my:.0})");
+    }
+}
+
+#[cfg(test)]
+mod svg_tests {
+    use super::*;
+
+    /// SVG viewers drop the leading spaces of a `<text>` element, so a run
+    /// after a subscript (`F_n force` → "F", "n", " force") must not start
+    /// with a space: it starts one space's width further right instead.
+    #[test]
+    fn no_svg_text_element_starts_with_a_space() {
+        let t: Vec<f64> = (0..10).map(f64::from).collect();
+        let svg = LinePlot::new("F_n over time", ("time", "s"), ("F_n", "N")).series(Series::new("F_n force", t.clone(), t)).to_svg().unwrap();
+        let texts: Vec<&str> = svg.split("<text").skip(1).map(|e| e.split_once('>').unwrap().1.split("</text>").next().unwrap().trim_matches('\n')).collect();
+        assert!(texts.contains(&"force"), "the run after the subscript is drawn: {texts:?}");
+        assert!(texts.iter().all(|t| !t.starts_with(' ')), "a text element starts with a space: {texts:?}");
     }
 }

@@ -28,7 +28,7 @@ h1{font-size:1.8em}h2{border-bottom:2px solid #ccc;margin-top:1.6em}\n\
 table{border-collapse:collapse}td,th{border:1px solid #ddd;padding:.3em .6em;text-align:left;vertical-align:top}\n\
 .pass{color:#1a7f37}.fail{color:#c62828;font-weight:bold}\n\
 .strip{display:flex;flex-wrap:wrap;gap:.4em}.strip img{width:150px;border:1px solid #ddd}\n\
-.plot{width:100%;max-width:1280px;border:1px solid #eee}.thumb{width:240px;border:1px solid #ddd}\n\
+.plot{width:100%;max-width:1280px;border:1px solid #eee}.anim{width:100%;max-width:800px;border:1px solid #eee}.thumb{width:240px;border:1px solid #ddd}\n\
 small{color:#555}\n";
 
 /// Sets the page title to "all images loaded (N)" or "missing images: …"
@@ -137,7 +137,7 @@ fn write_scene_page(dir: &Path, v: &Value) -> Result<Option<String>, SceneError>
         b.push_str("</table>\n");
     }
     if let Some(g) = &m.gif {
-        b.push_str(&format!("<h2>Animation</h2>\n<img src=\"{}\" alt=\"animation\" class=\"plot\">\n", esc(g)));
+        b.push_str(&format!("<h2>Animation</h2>\n<img src=\"{}\" alt=\"animation\" class=\"anim\">\n", esc(g)));
     }
     for (label, frames) in &m.strips {
         let heading = if label.is_empty() { "Frames".to_string() } else { format!("Frames — {}", crate::draw::humanise(label)) };
