@@ -279,31 +279,39 @@ fn text_style(size: u32, color: &RGBColor) -> TextStyle<'static> {
     font(size).color(color).pos(Pos::new(HPos::Left, VPos::Top))
 }
 
+/// The runs of plot notation `s` ([`text_runs`]) set at `size` px, each
+/// with its font size, drop below the text's top (subscripts) and width, px.
+fn measured_runs<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u32) -> Result<Vec<(String, u32, i32, i32)>, PlotError> {
+    let sub = ((size as f64 * SUB_SIZE).round() as u32).max(1);
+    let drop = (size as f64 * SUB_DROP).round() as i32;
+    text_runs(s)
+        .into_iter()
+        .map(|(t, is_sub)| {
+            let (px, dy) = if is_sub { (sub, drop) } else { (size, 0) };
+            let w = root.estimate_text_size(&t, &text_style(px, &BLACK)).map_err(draw_err)?.0 as i32;
+            Ok((t, px, dy, w))
+        })
+        .collect()
+}
+
 /// The width (px) of plot notation `s` ([`text_runs`]) set at `size` px.
 fn rich_width<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u32) -> Result<i32, PlotError> {
-    let sub = ((size as f64 * SUB_SIZE).round() as u32).max(1);
-    let mut w = 0;
-    for (t, is_sub) in text_runs(s) {
-        w += root.estimate_text_size(&t, &text_style(if is_sub { sub } else { size }, &BLACK)).map_err(draw_err)?.0 as i32;
-    }
-    Ok(w)
+    Ok(measured_runs(root, s, size)?.iter().map(|r| r.3).sum())
 }
 
 /// Draws plot notation `s` ([`text_runs`], subscripts lowered and smaller)
 /// at `size` px with its top at `pos.1` and its left edge, centre or right
 /// edge (`h`) at `pos.0`; returns the line height, px.
 fn draw_rich<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, size: u32, pos: (i32, i32), h: HPos, color: &RGBColor) -> Result<i32, PlotError> {
-    let sub = ((size as f64 * SUB_SIZE).round() as u32).max(1);
-    let width = rich_width(root, s, size)?;
+    let runs = measured_runs(root, s, size)?;
+    let width: i32 = runs.iter().map(|r| r.3).sum();
     let mut x = match h {
         HPos::Left => pos.0,
         HPos::Center => pos.0 - width / 2,
         HPos::Right => pos.0 - width,
     };
-    for (t, is_sub) in text_runs(s) {
-        let (size, dy) = if is_sub { (sub, (size as f64 * SUB_DROP).round() as i32) } else { (size, 0) };
-        let style = text_style(size, color);
-        let w = root.estimate_text_size(&t, &style).map_err(draw_err)?.0 as i32;
+    for (t, px, dy, w) in runs {
+        let style = text_style(px, color);
         // SVG viewers drop a text element's leading spaces: advance past them instead.
         let body = t.trim_start();
         let lead = &t[..t.len() - body.len()];

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use crate::error::SceneError;
-use crate::output::{io_err, write_atomic};
+use crate::output::write_atomic;
 
 /// `s` escaped for HTML text and attribute values.
 pub fn esc(s: &str) -> String {
@@ -66,7 +66,7 @@ fn check_row(c: &Value) -> String {
     let name = c["name"].as_str().unwrap_or_default();
     let num = |x: &Value| x.as_f64().map_or("NaN".to_string(), |v| format!("{v:.4e}"));
     let unit = c["unit"].as_str().filter(|u| *u != "1").unwrap_or_default();
-    let bound = if name.starts_with("min_") { "≥" } else { "≤" };
+    let bound = crate::results::bound_symbol(name);
     let pass = c["pass"].as_bool() == Some(true);
     format!(
         "<tr><td>{}</td><td>{}</td><td>{bound} {}</td><td>{}</td><td class=\"{}\">{}</td></tr>\n",
@@ -181,20 +181,12 @@ fn write_scene_page(dir: &Path, v: &Value) -> Result<Option<String>, SceneError>
 /// Writes `<out>/index.html` and one `<out>/<scene>/index.html` per scene
 /// folder with a `summary.json`; returns the index's path.
 pub fn write_html_report(out: &Path) -> Result<PathBuf, SceneError> {
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
-        .map_err(io_err(out))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("summary.json").is_file())
-        .collect();
-    dirs.sort();
+    let summaries = crate::results::scene_summaries(out)?;
     let mut rows = String::new();
     let mut passed = 0;
-    for dir in &dirs {
-        let path = dir.join("summary.json");
-        let text = crate::error::read_text(&path)?;
-        let v: Value = serde_json::from_str(&text).map_err(|e| SceneError::Parse { path: path.clone(), message: e.to_string() })?;
+    for (dir, v) in &summaries {
         let folder = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-        let thumb = write_scene_page(dir, &v)?;
+        let thumb = write_scene_page(dir, v)?;
         let pass = v["passed"].as_bool() == Some(true);
         passed += usize::from(pass);
         let checks: Vec<&Value> = v["checks"].as_array().into_iter().flatten().collect();
@@ -213,8 +205,8 @@ pub fn write_html_report(out: &Path) -> Result<PathBuf, SceneError> {
     }
     let body = format!(
         "<h1>mechlab run report</h1>\n<p>{} scenes in this folder: {passed} pass, {} fail. Click a scene for its checks, plots and frames; <a href=\"report.md\">report.md</a> and <a href=\"results.json\">results.json</a> hold the same in text.</p>\n<table><tr><th></th><th>scene</th><th>verdict</th><th>checks</th></tr>\n{rows}</table>\n",
-        dirs.len(),
-        dirs.len() - passed
+        summaries.len(),
+        summaries.len() - passed
     );
     let path = out.join("index.html");
     write_atomic(&path, page("mechlab run report", &body).as_bytes())?;

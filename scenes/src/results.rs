@@ -298,29 +298,21 @@ pub fn check_line(c: &CheckOutcome) -> String {
 /// it runs, verdict, every check (value, unit, limit; ✗ marks a failed one),
 /// frames, wall time (from `results` for the scenes it has).
 pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf, SceneError> {
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
-        .map_err(io_err(out))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("summary.json").is_file())
-        .collect();
-    dirs.sort();
+    let summaries = scene_summaries(out)?;
     let wall = |name: &str| {
         results
             .and_then(|r| r.scenes.iter().find(|s| s.name == name))
             .map_or("—".to_string(), |s| format!("{:.2}", s.wall_time_s))
     };
     let (mut rows, mut passed) = (String::new(), 0usize);
-    for dir in &dirs {
-        let path = dir.join("summary.json");
-        let text = crate::error::read_text(&path)?;
-        let v: Value = serde_json::from_str(&text).map_err(|e| SceneError::Parse { path: path.clone(), message: e.to_string() })?;
+    for (_, v) in &summaries {
         let name = v["scene"].as_str().unwrap_or_default().to_string();
         let pass = v["passed"].as_bool() == Some(true);
         passed += usize::from(pass);
         let checks: Vec<String> = v["checks"].as_array().into_iter().flatten().map(report_check).collect();
         rows.push_str(&format!(
             "| {name} | {} | {} | {} | {} | {} |\n",
-            scene_kind(&v),
+            scene_kind(v),
             if pass { "pass" } else { "FAIL" },
             if checks.is_empty() { "—".to_string() } else { checks.join("<br>") },
             v["frames"].as_u64().unwrap_or(0),
@@ -328,7 +320,7 @@ pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf,
         ));
     }
     let mut md = String::from("# mechlab run report\n\n");
-    md.push_str(&format!("{} scenes in this folder: {passed} pass, {} fail.\n\n", dirs.len(), dirs.len() - passed));
+    md.push_str(&format!("{} scenes in this folder: {passed} pass, {} fail.\n\n", summaries.len(), summaries.len() - passed));
     if let Some(r) = results.filter(|r| r.scenes.iter().any(|s| s.verdict == Verdict::Error)) {
         md.push_str("## Errors\n\n| scene | error |\n|---|---|\n");
         for s in r.scenes.iter().filter(|s| s.verdict == Verdict::Error) {
@@ -342,6 +334,30 @@ pub fn write_report(out: &Path, results: Option<&RunResults>) -> Result<PathBuf,
     let path = out.join("report.md");
     write_atomic(&path, md.as_bytes())?;
     Ok(path)
+}
+
+/// Every scene folder of `out` (a folder with a `summary.json`), sorted by
+/// name, with its parsed summary: what the reports are rebuilt from.
+pub fn scene_summaries(out: &Path) -> Result<Vec<(PathBuf, Value)>, SceneError> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
+        .map_err(io_err(out))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    dirs.sort();
+    dirs.into_iter()
+        .map(|dir| {
+            let path = dir.join("summary.json");
+            let text = crate::error::read_text(&path)?;
+            let v: Value = serde_json::from_str(&text).map_err(|e| SceneError::Parse { path: path.clone(), message: e.to_string() })?;
+            Ok((dir, v))
+        })
+        .collect()
+}
+
+/// The bound a check's threshold is: `≥` for `min_*` checks, else `≤`.
+pub fn bound_symbol(check: &str) -> &'static str {
+    if check.starts_with("min_") { "≥" } else { "≤" }
 }
 
 /// What a scene runs, from its summary: the §9 contact task and law, the §8
@@ -364,7 +380,7 @@ fn report_check(c: &Value) -> String {
     let name = c["name"].as_str().unwrap_or_default();
     let num = |x: &Value| x.as_f64().map_or("NaN".to_string(), |v| format!("{v:.3e}"));
     let unit = c["unit"].as_str().filter(|u| !u.is_empty() && *u != "1").map_or(String::new(), |u| format!(" {u}"));
-    let bound = if name.starts_with("min_") { "≥" } else { "≤" };
+    let bound = bound_symbol(name);
     let mark = if c["pass"].as_bool() == Some(true) { "" } else { "✗ " };
     format!("{mark}{name} = {}{unit} ({bound} {}{unit})", num(&c["value"]), num(&c["threshold"]))
 }
