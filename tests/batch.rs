@@ -503,3 +503,83 @@ fn run_writes_an_html_index_and_a_page_per_scene_whose_links_all_resolve() {
     assert_eq!(strip.len(), 2 * scenes::html::FILMSTRIP_FRAMES, "each strip frame is an image in a link to itself");
     assert!(press.contains("max_force_steady_error"), "the checks are listed");
 }
+
+/// Issue 18 item 7: every `log.csv` of the catalog is plain CSV a tool can
+/// read — unique `snake_case` headers with `_i` index suffixes (no `qrk41`,
+/// no `t1` beside `t`), every field a number in its canonical shortest
+/// round-trip form (never `-0`, no 20-digit fixed-point tails), rows as
+/// wide as the header — and its last row is at the scene's simulated time
+/// (`simulated_s`: the full duration, 1.5 s for the 1.5 s wall press).
+#[test]
+fn every_catalog_log_is_canonical_csv_with_unambiguous_headers_and_the_full_duration() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mechlab(&["run", "--no-frames", "--quiet", "--out", "o"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let out = dir.path().join("o");
+    let mut logs = 0;
+    for s in results(&out)["scenes"].as_array().unwrap() {
+        let scene = out.join(s["out_dir"].as_str().unwrap());
+        let simulated = s["simulated_s"].as_f64().unwrap();
+        let mut files: Vec<PathBuf> = vec![scene.join("log.csv")];
+        for e in std::fs::read_dir(&scene).unwrap().flatten() {
+            if e.path().join("log.csv").is_file() {
+                files.push(e.path().join("log.csv"));
+            }
+        }
+        for f in files.into_iter().filter(|f| f.is_file()) {
+            logs += 1;
+            let mut r = csv::Reader::from_path(&f).unwrap();
+            let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+            assert_eq!(header[0], "t", "{}", f.display());
+            let mut seen = std::collections::BTreeSet::new();
+            for h in &header {
+                assert!(seen.insert(h.clone()), "{}: column {h} twice", f.display());
+                let ok = h.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                    && h.starts_with(|c: char| c.is_ascii_lowercase());
+                assert!(ok, "{}: column {h:?} is not snake_case", f.display());
+                // A trailing number is an index after `_`: `q_rk4_1`, never `qrk41`, `t1` or `fn0`.
+                let stem = h.trim_end_matches(|c: char| c.is_ascii_digit());
+                assert!(stem.len() == h.len() || stem.ends_with('_'), "{}: column {h:?} ends in an index without `_`", f.display());
+            }
+            let mut buf = zmij::Buffer::new();
+            let mut last_t = f64::NAN;
+            let mut rows = 0;
+            for rec in r.records() {
+                let rec = rec.unwrap();
+                assert_eq!(rec.len(), header.len(), "{} row {rows}", f.display());
+                for (h, field) in header.iter().zip(rec.iter()) {
+                    let x: f64 = field.parse().unwrap_or_else(|e| panic!("{} {h} = {field:?}: {e}", f.display()));
+                    assert_eq!(scenes::output::log_number(&mut buf, x), field, "{} {h}: not the canonical form", f.display());
+                    assert_ne!(field, "-0", "{} {h}", f.display());
+                }
+                last_t = rec[0].parse().unwrap();
+                rows += 1;
+            }
+            assert!(rows > 100, "{}: {rows} rows", f.display());
+            assert!((last_t - simulated).abs() < 1e-9, "{}: last row at t = {last_t} s, simulated {simulated} s", f.display());
+        }
+    }
+    assert!(logs >= 23, "{logs} logs");
+    let press = std::fs::read_to_string(out.join("rr_press_wall/log.csv")).unwrap();
+    assert!(press.lines().last().unwrap().starts_with("1.5,"), "the 1.5 s wall press ends at t = 1.5 s");
+}
+
+#[test]
+fn log_numbers_are_shortest_round_trip_and_never_negative_zero() {
+    let mut buf = zmij::Buffer::new();
+    for (x, s) in [(-0.0, "0"), (0.0, "0"), (3.0, "3"), (-2.5, "-2.5"), (8.6e-18, "8.6e-18"), (1e300, "1e+300"), (f64::NAN, "NaN"), (f64::NEG_INFINITY, "-inf")] {
+        assert_eq!(scenes::output::log_number(&mut buf, x), s, "{x}");
+    }
+    // Round trip on a spread of magnitudes (a deterministic LCG).
+    let mut state = 0x9e3779b97f4a7c15u64;
+    for _ in 0..20_000 {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let x = f64::from_bits(state);
+        if !x.is_finite() {
+            continue;
+        }
+        let s = scenes::output::log_number(&mut buf, x).to_string();
+        assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
+        assert!(s.len() <= 24, "{s}");
+    }
+}

@@ -8,7 +8,6 @@
 //! actuated elbows and a preloaded backlash joint,
 //! `scenes/catalog/parallel_3rrr_preload.toml`).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::parallel::{parallel_3rrr, Branches, Parallel3Rrr, PlanarPose};
@@ -524,7 +523,7 @@ fn run_chapter7_staged(
     let (w, h) = (scene.output.width, scene.output.height);
     let mut metrics = std::collections::BTreeMap::new();
     let mut checks = Vec::new();
-    let mut row = String::new();
+    let mut row: Vec<f64> = Vec::with_capacity(32);
     let mut n_frames = 0;
     let mut series: Vec<(String, Vec<f64>)> = Vec::new();
     let mut t_axis = Vec::new();
@@ -543,7 +542,7 @@ fn run_chapter7_staged(
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let mut chain = scene.hardware.build(&scene.path, 3)?;
-            let mut log = LogFile::create(&log_path, "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau1,tau2,tau3,closure\n")?;
+            let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
             let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
@@ -560,14 +559,10 @@ fn run_chapter7_staged(
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
                     guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                     guard.finite(k, "joint torques τ", &s.tau)?;
-                    row.clear();
-                    let _ = writeln!(
-                        row,
-                        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    log.row(&[
                         s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi,
-                        s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure
-                    );
-                    log.write(&row)?;
+                        s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure,
+                    ])?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
@@ -645,7 +640,10 @@ fn run_chapter7_staged(
             }
             let mut log = LogFile::create(
                 &log_path,
-                "t,x_ref,y_ref,x,y,phi,x_fk,y_fk,phi_fk,theta1,theta2,theta3,tau_theta1,tau_alpha1,tau_theta2,tau_alpha2,tau_theta3,tau_alpha3,tau_link_theta1,backlash_gap\n",
+                &[
+                    "t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_theta_1", "tau_alpha_1",
+                    "tau_theta_2", "tau_alpha_2", "tau_theta_3", "tau_alpha_3", "tau_link_theta_1", "backlash_gap",
+                ],
             )?;
             let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
@@ -667,16 +665,10 @@ fn run_chapter7_staged(
                     guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                     guard.finite(k, "commanded torques", &s.commanded)?;
                     row.clear();
-                    let _ = write!(
-                        row,
-                        "{},{},{},{},{},{},{},{},{},{},{},{}",
-                        s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]
-                    );
-                    for v in s.commanded {
-                        let _ = write!(row, ",{v}");
-                    }
-                    let _ = writeln!(row, ",{},{}", s.applied[JOINT], s.backlash_gap);
-                    log.write(&row)?;
+                    row.extend([s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]]);
+                    row.extend(s.commanded);
+                    row.extend([s.applied[JOINT], s.backlash_gap]);
+                    log.row(&row)?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.plate.position() - s.reference.position()).norm().max(1e-16));
@@ -723,12 +715,12 @@ fn run_chapter7_staged(
             let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
             let gains = WireGains { kp: scene.gains.kp, kd: scene.gains.kd, objective };
             let m = model.num_wires();
-            let mut header = String::from("t,x_ref,y_ref,x,y,phi");
-            for i in 1..=m {
-                let _ = write!(header, ",t{i},length{i}");
-            }
-            header.push('\n');
-            let mut log = LogFile::create(&log_path, &header)?;
+            let columns: Vec<String> = ["t", "x_ref", "y_ref", "x", "y", "phi"]
+                .map(String::from)
+                .into_iter()
+                .chain((1..=m).flat_map(|i| [format!("tension_{i}"), format!("length_{i}")]))
+                .collect();
+            let mut log = LogFile::create(&log_path, &columns)?;
             let camera = Camera::planar_xy(Point3::origin(), 0.6);
             let mut trail = Vec::new();
             let mut err = Vec::new();
@@ -750,12 +742,11 @@ fn run_chapter7_staged(
                     guard.deviation(k, "body distance from its reference", (s.pose.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
                     guard.finite(k, "wire tensions", &s.applied)?;
                     row.clear();
-                    let _ = write!(row, "{},{},{},{},{},{}", s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi);
+                    row.extend([s.t, s.reference.x, s.reference.y, s.pose.x, s.pose.y, s.pose.phi]);
                     for i in 0..m {
-                        let _ = write!(row, ",{},{}", s.applied[i], s.lengths[i]);
+                        row.extend([s.applied[i], s.lengths[i]]);
                     }
-                    row.push('\n');
-                    log.write(&row)?;
+                    log.row(&row)?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
                         err.push((s.pose.position() - s.reference.position()).norm().max(1e-16));

@@ -80,7 +80,6 @@ pub fn compare(
     for kind in controllers {
         let mut tiles: Vec<RgbaImage> = Vec::new();
         let log_path = stage.join(format!("log_{kind}.csv"));
-        let mut log_file = crate::output::LogFile::create(&log_path, "")?;
         let run = simulate(
             scene,
             kind,
@@ -91,9 +90,8 @@ pub fn compare(
                 Ok(())
             },
             &mut |f| progress(kind, f),
-            Some(&mut log_file),
+            Some(&log_path),
         )?;
-        log_file.finish()?;
         if strips {
             let strip = tile_grid(std::slice::from_ref(&tiles), w, h);
             let p = stage.join(format!("strip_{kind}.png"));

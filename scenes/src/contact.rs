@@ -27,7 +27,6 @@
 //! force reference is F_d = −F n. The tangential error is the distance from
 //! the hand to its reference projected on the surface, ‖(I − n nᵀ)(p_d − p)‖.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
@@ -46,15 +45,16 @@ use sim::{ArmSpec, ArmWorld, HandShape, HandSpec, Material, Rig, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
-use crate::output::{io_err, LogFile, Staging};
+use crate::output::{indexed, io_err, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer, RunOptions, SceneSummary};
 use crate::controllers::{BuiltController, ContactRows};
 use crate::scene::{Scene, Task};
 
 /// Columns of a contact scene's `log.csv` (per joint i = 1…n: q_i, qd_i, tau_i).
-pub const LOG_COLUMNS: &str = "t [s]; q1..qn [rad]; qd1..qdn [rad/s]; tau1..taun [N·m] (applied over [t, t+dt)); \
-hand_x,y,z [m] (physics, Σ0); fx,fy,fz [N], mx,my,mz [N·m] (sensor, hand on environment, Σ0 axes); \
-fn, fn_ref [N] (normal force, positive pressing); tangential_error [m]; drives_on (1/0)";
+pub const LOG_COLUMNS: &str = "t [s]; q_1..q_n [rad]; qd_1..qd_n [rad/s]; tau_1..tau_n [N·m] (applied over [t, t+dt)); \
+hand_x,y,z [m] (physics, Σ0); f_x,f_y,f_z [N], m_x,m_y,m_z [N·m] (sensor, hand on environment, Σ0 axes); \
+f_n, f_n_ref [N] (normal force, positive pressing); tangential_error [m]; drives_on (1/0); \
+energy, torque_work, contact_work [J]";
 
 /// Colours of the runs in overlaid plots (one per controller, cycling).
 pub const RUN_COLORS: [Color; 7] = [
@@ -440,7 +440,8 @@ pub struct ContactRun {
     pub figures: ContactFigures,
     /// The plotted series (decimated on long runs).
     pub log: ContactLog,
-    /// Time of the last logged tick \[s\].
+    /// Simulated time: the end of the last tick, the time of log.csv's last
+    /// row (the scene's duration unless an abnormal stop ended it early) \[s\].
     pub duration: f64,
     /// Number of joints.
     pub n: usize,
@@ -524,7 +525,7 @@ pub fn simulate(
     frame_at: &dyn Fn(usize, usize) -> bool,
     frame: &mut dyn FnMut(&FrameContext, DrawList, f64) -> Result<(), SceneError>,
     progress: &mut dyn FnMut(f64),
-    mut log_csv: Option<&mut LogFile>,
+    log_csv: Option<&Path>,
 ) -> Result<ContactRun, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
@@ -589,10 +590,11 @@ pub fn simulate(
     let mut metrics = ContactMetricsAccumulator::new(task.force, ContactThresholds::default());
     let window = task.steady_window.unwrap_or(0.25);
     let mut tail: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
-    let mut row = String::with_capacity(512);
-    if let Some(out) = log_csv.as_mut() {
-        out.write(&log_header(n))?;
-    }
+    let mut row: Vec<f64> = Vec::with_capacity(3 * n + 17);
+    let mut log_csv = match log_csv {
+        Some(path) => Some(LogFile::create(path, &log_columns(n))?),
+        None => None,
+    };
     let mut t_last = 0.0;
     let guard = crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)");
     let mut sensed = SensedState::new(n);
@@ -628,10 +630,23 @@ pub fn simulate(
             let list = fctx.draw(&rig.world, &w0, t);
             frame(&fctx, list, t)?;
         }
+        let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
         if tick == ticks || coast_until.is_some_and(|k| tick >= k) {
+            // The end state at t = T closes log.csv (its torque columns hold
+            // the last command, as the drivers do); the figures cover the ticks.
+            if let Some(out) = log_csv.as_mut() {
+                rig.world.joint_positions(&mut q_true);
+                rig.world.joint_velocities(&mut qd_true);
+                let energy = total_energy(&model, &mut energy_data, &mut energy_work, &q_true, &qd_true).map_err(model_err)?;
+                let work = rig.work();
+                let (f_n, f_ref) = (geometry.normal_force(&w0), geometry.normal_force(&reference.force));
+                let tangential = geometry.tangential_error(&reference.hand.position, &p_true);
+                let tau = rig.world.applied_torques();
+                log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], !rig.readings().drives_on, [energy, work.torque, work.contact]);
+                out.row(&row)?;
+            }
             break;
         }
-        let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
         if tick == 0 {
             warnings = start_overlaps(scene, &p_true, hand.radius);
             for (link, id, depth) in rig.world.link_overlaps(LINK_OVERLAP_TOLERANCE) {
@@ -677,7 +692,7 @@ pub fn simulate(
         t_last = t;
         if let Some(out) = log_csv.as_mut() {
             log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], stopped, [energy, work.torque, work.contact]);
-            out.write(&row)?;
+            out.row(&row)?;
         }
         let last_logged = tick + 1 == ticks || coast_until.is_some_and(|k| tick + 1 >= k);
         if tick % log.stride == 0 || last_logged {
@@ -700,6 +715,9 @@ pub fn simulate(
             progress(tick as f64 / ticks.max(1) as f64);
         }
     }
+    if let Some(out) = log_csv {
+        out.finish()?;
+    }
     progress(1.0);
 
     let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), ended_early);
@@ -715,7 +733,7 @@ pub fn simulate(
     Ok(ContactRun {
         figures,
         log,
-        duration: t_last,
+        duration: ticks_taken as f64 * period,
         n,
         physics_steps,
         ticks: ticks_taken,
@@ -850,7 +868,6 @@ pub fn run_contact_scene(
     let frames_dir = staging.dir.join("frames");
     let (w, h) = (scene.output.width, scene.output.height);
     let log_path = staging.dir.join("log.csv");
-    let mut log_file = LogFile::create(&log_path, "")?;
     let run = simulate(
         scene,
         &scene.controller.kind,
@@ -863,9 +880,8 @@ pub fn run_contact_scene(
             Ok(())
         },
         progress,
-        Some(&mut log_file),
+        Some(&log_path),
     )?;
-    log_file.finish()?;
     write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title), "")?;
     let checks = checks(scene, &run.figures);
     let mut summary = SceneSummary {
@@ -910,24 +926,23 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
     .collect()
 }
 
-/// The header line of a contact `log.csv` of an `n`-joint arm ([`LOG_COLUMNS`]).
-fn log_header(n: usize) -> String {
-    let mut s = String::from("t");
-    for p in ["q", "qd", "tau"] {
-        for i in 1..=n {
-            let _ = write!(s, ",{p}{i}");
-        }
-    }
-    s.push_str(",hand_x,hand_y,hand_z,fx,fy,fz,mx,my,mz,fn,fn_ref,tangential_error,drives_on,energy,torque_work,contact_work\n");
-    s
+/// The columns of a contact `log.csv` of an `n`-joint arm ([`LOG_COLUMNS`]).
+pub fn log_columns(n: usize) -> Vec<String> {
+    std::iter::once("t".to_string())
+        .chain(["q", "qd", "tau"].into_iter().flat_map(|p| indexed(p, n)))
+        .chain(
+            ["hand_x", "hand_y", "hand_z", "f_x", "f_y", "f_z", "m_x", "m_y", "m_z", "f_n", "f_n_ref", "tangential_error", "drives_on", "energy", "torque_work", "contact_work"]
+                .map(String::from),
+        )
+        .collect()
 }
 
-/// One `log.csv` line into `row`: time, joint vectors (q, q̇, τ), hand
-/// position, sensed wrench, (F_n, F_d, tangential error), drivers cut,
-/// (E, W_τ, W_c).
+/// One `log.csv` record into `row` ([`log_columns`]): time, joint vectors
+/// (q, q̇, τ), hand position, sensed wrench, (F_n, F_d, tangential error),
+/// drivers on (1) or cut (0), (E, W_τ, W_c).
 #[allow(clippy::too_many_arguments)]
 fn log_row(
-    row: &mut String,
+    row: &mut Vec<f64>,
     t: f64,
     joints: [&[f64]; 3],
     p: &Vector3<f64>,
@@ -937,32 +952,15 @@ fn log_row(
     energy: [f64; 3],
 ) {
     row.clear();
-    let _ = write!(row, "{t}");
+    row.push(t);
     for v in joints {
-        for x in v {
-            let _ = write!(row, ",{x}");
-        }
+        row.extend_from_slice(v);
     }
-    let _ = writeln!(
-        row,
-        ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        p.x,
-        p.y,
-        p.z,
-        w[0],
-        w[1],
-        w[2],
-        w[3],
-        w[4],
-        w[5],
-        force[0],
-        force[1],
-        force[2],
-        (!stopped) as u8,
-        energy[0],
-        energy[1],
-        energy[2]
-    );
+    row.extend_from_slice(p.as_slice());
+    row.extend_from_slice(w.as_slice());
+    row.extend_from_slice(&force);
+    row.push(if stopped { 0.0 } else { 1.0 });
+    row.extend_from_slice(&energy);
 }
 
 /// `plots/` (or a compare folder): `force_vs_time` (F_n of each run, and

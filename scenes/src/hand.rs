@@ -9,7 +9,6 @@
 //! and tracking error. Scene files name `[mechanism] kind = "hand_two_finger"`
 //! (see `scenes/catalog/hand_two_finger_lift.toml`).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::hand::{two_finger_hand, TwoFingerHand};
@@ -502,9 +501,11 @@ fn run_hand_staged(
     let log_path = staging.dir.join("log.csv");
     let mut log = LogFile::create(
         &log_path,
-        "t,phase,x_ref,y_ref,x,y,phi,fn0,ft0,fn1,ft1,fn0_pred,ft0_pred,fn1_pred,ft1_pred,internal,internal_desired,slip,sliding,tau00,tau01,tau10,tau11,feasible\n",
+        &[
+            "t", "phase", "x_ref", "y_ref", "x", "y", "phi", "f_n_1", "f_t_1", "f_n_2", "f_t_2", "f_n_1_pred", "f_t_1_pred", "f_n_2_pred",
+            "f_t_2_pred", "internal", "internal_desired", "slip", "sliding", "tau_1_1", "tau_1_2", "tau_2_1", "tau_2_2", "feasible",
+        ],
     )?;
-    let mut row = String::new();
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
     let camera = gripper_camera(&model, &opts, &plan, w, h);
@@ -523,12 +524,9 @@ fn run_hand_staged(
         guard.deviation(k, "object distance from its reference", off, scale, "max(1 cm, lift height, open gap)")?;
         guard.finite(k, "finger torques τ", s.tau.as_slice())?;
         guard.finite(k, "sensed contact forces", &[s.measured_normal[0], s.measured_tangential[0], s.measured_normal[1], s.measured_tangential[1]])?;
-        row.clear();
-        let _ = writeln!(
-            row,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        log.row(&[
             s.t,
-            s.phase.index(),
+            f64::from(s.phase.index()),
             s.reference.x,
             s.reference.y,
             s.object.x,
@@ -550,9 +548,8 @@ fn run_hand_staged(
             s.tau[1],
             s.tau[2],
             s.tau[3],
-            u8::from(s.feasible)
-        );
-        log.write(&row)?;
+            f64::from(u8::from(s.feasible)),
+        ])?;
         if k % stride == 0 {
             t_axis.push(s.t);
             let vals = [

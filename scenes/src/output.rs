@@ -359,30 +359,63 @@ impl ProgressLine {
 
 /// A `log.csv` written row by row as a run goes (inside a [`Staging`]
 /// folder, which makes it whole or not at all), so its memory does not grow
-/// with the run's duration.
+/// with the run's duration. Records go through the `csv` crate; every
+/// number is written by [`log_number`] (the one number law of the logs).
 pub struct LogFile {
-    out: std::io::BufWriter<File>,
+    out: csv::Writer<File>,
     path: PathBuf,
+    columns: usize,
 }
 
 impl LogFile {
-    /// Creates (truncates) `path` and writes its `header` line(s).
-    pub fn create(path: &Path, header: &str) -> Result<LogFile, SceneError> {
+    /// Creates (truncates) `path` and writes the header record `columns`
+    /// (names in `snake_case`, one index suffix `_1`, `_2`, … per joint,
+    /// [`indexed`]).
+    pub fn create<S: AsRef<str>>(path: &Path, columns: &[S]) -> Result<LogFile, SceneError> {
         let file = File::create(path).map_err(io_err(path))?;
-        let mut log = LogFile { out: std::io::BufWriter::new(file), path: path.to_path_buf() };
-        log.write(header)?;
+        let out = csv::WriterBuilder::new().buffer_capacity(1 << 16).from_writer(file);
+        let mut log = LogFile { out, path: path.to_path_buf(), columns: columns.len() };
+        log.out.write_record(columns.iter().map(|c| c.as_ref())).map_err(|e| log.err(e))?;
         Ok(log)
     }
 
-    /// Appends `text` (whole lines).
-    pub fn write(&mut self, text: &str) -> Result<(), SceneError> {
-        self.out.write_all(text.as_bytes()).map_err(io_err(&self.path))
+    /// Appends one record: `values`, one per column, by [`log_number`].
+    /// Allocation-free (the writer's buffer is reused).
+    pub fn row(&mut self, values: &[f64]) -> Result<(), SceneError> {
+        debug_assert_eq!(values.len(), self.columns, "{}: a row of {} values for {} columns", self.path.display(), values.len(), self.columns);
+        let mut buf = zmij::Buffer::new();
+        for &x in values {
+            let r = self.out.write_field(log_number(&mut buf, x));
+            r.map_err(|e| self.err(e))?;
+        }
+        let r = self.out.write_record(None::<&[u8]>);
+        r.map_err(|e| self.err(e))
     }
 
     /// Flushes and closes the file.
     pub fn finish(mut self) -> Result<(), SceneError> {
-        self.out.flush().map_err(io_err(&self.path))
+        let r = self.out.flush();
+        r.map_err(io_err(&self.path))
     }
+
+    fn err(&self, e: csv::Error) -> SceneError {
+        io_err(&self.path)(std::io::Error::other(e))
+    }
+}
+
+/// The one number law of `log.csv`: the shortest decimal that reads back
+/// to the same `f64` (Schubfach, the `zmij` crate: `8.6e-18`, not
+/// `0.0000000000000000086`); integers without a fraction (`3`, not `3.0`);
+/// never `-0`; `NaN`, `inf`, `-inf` for non-finite values.
+pub fn log_number(buf: &mut zmij::Buffer, x: f64) -> &str {
+    let x = if x == 0.0 { 0.0 } else { x };
+    let s = buf.format(x);
+    s.strip_suffix(".0").unwrap_or(s)
+}
+
+/// Column names `{name}_1` … `{name}_{n}`: one per joint (or wire, finger).
+pub fn indexed(name: &str, n: usize) -> impl Iterator<Item = String> + '_ {
+    (1..=n).map(move |i| format!("{name}_{i}"))
 }
 
 /// Writes `bytes` to `path` via a temporary sibling and a rename.

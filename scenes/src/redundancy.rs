@@ -64,7 +64,7 @@ use sim::{ArmSpec, ArmWorld, StepOptions};
 use crate::contact::RUN_COLORS;
 use crate::draw::{self, LinkShape};
 use crate::error::{SceneError, SceneFile};
-use crate::output::{io_err, write_atomic, LogFile, Staging};
+use crate::output::{indexed, io_err, write_atomic, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
 
 /// Names a scene may list in `redundancy.variants`, in the order of [`Variant`].
@@ -761,8 +761,8 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub tau: [f64; N],
     /// The hand reference of the last tick (Σ0).
     pub reference: HandReference,
-    /// The `log.csv` line of the last tick (see [`log_header`]).
-    pub row: String,
+    /// The `log.csv` record of the last tick (see [`log_columns`]).
+    pub row: Vec<f64>,
     /// Min joint margin of the last tick (fraction of range).
     pub margin: f64,
     err_sum2: f64,
@@ -809,7 +809,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
             effort: 0.0,
         };
         let reference = HandReference::default();
-        let row = String::with_capacity(64 * (3 * N + 5));
+        let row = Vec::with_capacity(3 * N + 6);
         Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, err_sum2: 0.0, ticks_done: 0 })
     }
 
@@ -833,11 +833,9 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         let w = objectives.manipulability;
         let row = &mut self.row;
         row.clear();
-        let _ = write!(row, "{t}");
-        for x in q.iter().chain(qd).chain(&self.tau) {
-            let _ = write!(row, ",{x}");
-        }
-        let _ = write!(row, ",{hand_err}");
+        row.push(t);
+        row.extend(q.iter().chain(qd).chain(&self.tau));
+        row.push(hand_err);
         if keep {
             log.t.push(t);
             log.margin.push(margin);
@@ -846,25 +844,24 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         }
         if six {
             let re = e.fixed_rows::<3>(3).norm();
-            let _ = write!(row, ",{re}");
+            row.push(re);
             if keep {
                 log.orientation_error.push(re);
             }
             fig.max_orientation_error = fig.max_orientation_error.map(|m| m.max(re));
         }
-        let _ = write!(row, ",{margin},{w}");
+        row.extend([margin, w]);
         if let Some(p) = self.obstacle {
             let d = match objectives.obstacle {
                 Some(lp) => lp.distance,
                 None => nearest_link_point(model, kin, &p).distance,
             };
-            let _ = write!(row, ",{d}");
+            row.push(d);
             if keep {
                 log.obstacle.push(d);
             }
             fig.min_obstacle_distance = fig.min_obstacle_distance.map(|m| m.min(d));
         }
-        row.push('\n');
         if margin < fig.min_joint_margin {
             fig.min_joint_margin = margin;
             fig.min_margin_joint = joint + 1;
@@ -946,7 +943,7 @@ fn simulate<const M: usize, const N: usize>(
         guard.energy(tick, energy, *energy0.get_or_insert(energy), work)?;
         lp.tick(model, t, &q, &qd).map_err(model_err)?;
         guard.finite(tick, "joint torques τ", &lp.tau)?;
-        log.write(&lp.row)?;
+        log.row(&lp.row)?;
         if record.get(next_record) == Some(&tick) {
             margins.push(lp.margin);
             for i in 0..N {
@@ -1022,7 +1019,7 @@ fn run_redundancy_staged(
     let planar = rows.len() == 2;
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let staging = Staging::new(out, &name, false)?;
-    let header = log_header(built.model.dof(), !planar, scene.redundancy.obstacle.is_some());
+    let header = log_columns(built.model.dof(), !planar, scene.redundancy.obstacle.is_some());
     let mut runs = Vec::new();
     let variants = scene.variants();
     for (i, &v) in variants.iter().enumerate() {
@@ -1127,27 +1124,21 @@ fn run_redundancy_staged(
 }
 
 /// Header of one variant's `log.csv` (rows: [`VariantLoop::tick`]): t \[s\];
-/// q1..qn \[rad\]; qd1..qdn [rad/s]; tau1..taun [N·m] (applied over
+/// q_1..q_n \[rad\]; qd_1..qd_n [rad/s]; tau_1..tau_n [N·m] (applied over
 /// [t, t+dt)); hand_error \[m\]; orientation_error \[rad\] (6-D tasks, `six`);
 /// min_joint_margin [fraction of range]; manipulability; obstacle_distance
 /// \[m\] (with an obstacle, `obstacle`).
-fn log_header(n: usize, six: bool, obstacle: bool) -> String {
-    let mut s = String::from("t");
-    for p in ["q", "qd", "tau"] {
-        for i in 1..=n {
-            let _ = write!(s, ",{p}{i}");
-        }
-    }
-    s.push_str(",hand_error");
+fn log_columns(n: usize, six: bool, obstacle: bool) -> Vec<String> {
+    let mut c: Vec<String> = std::iter::once("t".to_string()).chain(["q", "qd", "tau"].into_iter().flat_map(|p| indexed(p, n))).collect();
+    c.push("hand_error".into());
     if six {
-        s.push_str(",orientation_error");
+        c.push("orientation_error".into());
     }
-    s.push_str(",min_joint_margin,manipulability");
+    c.extend(["min_joint_margin", "manipulability"].map(String::from));
     if obstacle {
-        s.push_str(",obstacle_distance");
+        c.push("obstacle_distance".into());
     }
-    s.push('\n');
-    s
+    c
 }
 
 /// What the frames draw besides the arm.

@@ -17,7 +17,6 @@
 //! the work W = Σ τ·Δq the joint torques did, and the drift E − E0 − W, which
 //! is the engine's integration error (no contacts in a joint-space scene).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
@@ -37,7 +36,7 @@ use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepRes
 use crate::draw;
 use crate::error::SceneError;
 use crate::guard::Guard;
-use crate::output::{io_err, LogFile, Staging};
+use crate::output::{indexed, io_err, LogFile, Staging};
 use crate::scene::Scene;
 
 /// How to run a scene.
@@ -276,14 +275,11 @@ fn run_scene_staged(
     let want_frames = opts.frames && scene.output.frame_rate > 0.0;
     let staging = Staging::new(&opts.out, &name, want_frames)?.animated(&scene.output);
     let log_path = staging.dir.join("log.csv");
-    let mut header = String::from("t");
-    for prefix in ["q", "qd", "tau", "qref", "qmodel", "qrk4"] {
-        for i in 1..=n {
-            let _ = write!(header, ",{prefix}{i}");
-        }
-    }
-    header.push_str(",residual,residual_abs,energy,work,energy_drift,engine_residual\n");
-    let mut log = LogFile::create(&log_path, &header)?;
+    let columns: Vec<String> = std::iter::once("t".to_string())
+        .chain(["q", "qd", "tau", "q_ref", "q_model", "q_rk4"].into_iter().flat_map(|p| indexed(p, n)))
+        .chain(["residual", "residual_abs", "energy", "work", "energy_drift", "engine_residual"].map(String::from))
+        .collect();
+    let mut log = LogFile::create(&log_path, &columns)?;
 
     let view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     let shapes: Vec<draw::LinkShape> = spec
@@ -323,7 +319,7 @@ fn run_scene_staged(
     let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
-    let mut row = String::with_capacity(256);
+    let mut row: Vec<f64> = Vec::with_capacity(1 + 6 * n + 6);
     // Plotted series keep every `stride`-th tick (log.csv has them all).
     let stride = crate::guard::plot_stride(ticks);
     let mut series = Series::with_capacity(n, ticks.div_ceil(stride) + 1);
@@ -398,6 +394,16 @@ fn run_scene_staged(
             rec.record(tick, &rig.readings().q);
         }
         if tick == ticks || stopped {
+            // The end state at t = T closes log.csv: torques held at the last
+            // command (as the drivers do), no step follows (residuals NaN).
+            row.clear();
+            row.push(t);
+            for v in [&q, &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4] {
+                row.extend(v.iter());
+            }
+            let (w, e0) = (energy.work(), energy.initial_energy());
+            row.extend([f64::NAN, f64::NAN, energy_now, w, energy_now - e0 - w, f64::NAN]);
+            log.row(&row)?;
             break;
         }
 
@@ -474,19 +480,17 @@ fn run_scene_staged(
         stopped = fired.is_some();
 
         row.clear();
-        let _ = write!(row, "{t}");
+        row.push(t);
         for v in [&q, &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4] {
-            for x in v.iter() {
-                let _ = write!(row, ",{x}");
-            }
+            row.extend(v.iter());
         }
         let (w, e0) = (energy.work(), energy.initial_energy());
-        let _ = writeln!(row, ",{},{},{energy_now},{w},{},{tick_engine}", tick_residual.0, tick_residual.1, energy_now - e0 - w);
+        row.extend([tick_residual.0, tick_residual.1, energy_now, w, energy_now - e0 - w, tick_engine]);
         engine_res_max = engine_res_max.max(tick_engine);
         if tick.is_multiple_of(stride) {
             series.residual.push(tick_residual.0);
         }
-        log.write(&row)?;
+        log.row(&row)?;
         if tick % 50 == 0 {
             progress(tick as f64 / ticks as f64);
         }
