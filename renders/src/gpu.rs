@@ -577,10 +577,20 @@ impl Renderer {
             .poll(wgpu::PollType::Wait { submission_index: Some(f.submission), timeout: None })
             .map_err(|e| RenderError::Readback(e.to_string()))?;
         let buf = &self.slots[f.slot];
-        match f.rx.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(RenderError::Readback(e.to_string())),
-            Err(_) => return Err(RenderError::Readback("buffer map did not complete".into())),
+        // The device is shared by the renderers of every thread: another
+        // thread's poll may have taken this map's completion and be about to
+        // run its callback, so wait for the callback (polling again) rather
+        // than expect it right after our own poll.
+        let started = std::time::Instant::now();
+        loop {
+            match f.rx.recv_timeout(std::time::Duration::from_millis(2)) {
+                Ok(Ok(())) => break,
+                Ok(Err(e)) => return Err(RenderError::Readback(e.to_string())),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) if started.elapsed() < MAP_TIMEOUT => {
+                    self.device.poll(wgpu::PollType::Poll).map_err(|e| RenderError::Readback(e.to_string()))?;
+                }
+                Err(_) => return Err(RenderError::Readback(format!("buffer map did not complete in {} s", MAP_TIMEOUT.as_secs()))),
+            }
         }
         let row = (w * 4) as usize;
         let out = {
@@ -602,6 +612,10 @@ impl Renderer {
         Ok(Frame { image, labels: f.labels, bars: f.bars, index: f.index, post_aa: f.post_aa })
     }
 }
+
+/// The longest wait for a frame's read-back buffer to map after its
+/// submission completed.
+const MAP_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
 
 /// A frame submitted to the GPU, not yet read back.
 struct InFlight {

@@ -229,3 +229,37 @@ fn arrows_and_triads_render() {
         assert!(others.iter().all(|&o| p.0[ch] > o), "axis {ch} tip pixel {:?}", p.0);
     }
 }
+
+/// One device shared by renderers on two threads (as `--jobs 2` runs
+/// scenes): every frame reads back, none fails with "buffer map did not
+/// complete" (another thread's poll may run this thread's map callback), and
+/// each thread's frames equal the same frames rendered alone.
+#[test]
+fn renderers_on_two_threads_share_one_device_and_every_readback_completes() {
+    let gpu = Gpu::new().unwrap_or_else(|e| panic!("tests need an adapter: {e}"));
+    let frame = |k: usize| {
+        let mut list = DrawList::new();
+        let x = -0.5 + 0.01 * k as f64;
+        list.capsule(Point3::new(x, -0.2, 0.0), Point3::new(x + 0.6, 0.3, 0.0), 0.08, Material::solid(Color::rgb(0.2, 0.4, 0.8)));
+        list
+    };
+    let cam = Camera::planar_xy(Point3::origin(), 1.0);
+    let alone: Vec<image::RgbaImage> = {
+        let mut r = Renderer::with_gpu(&gpu, RendererOptions::with_size(96, 64)).unwrap();
+        (0..200).map(|k| r.render(&frame(k), &cam).unwrap()).collect()
+    };
+    std::thread::scope(|s| {
+        let runs: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut r = Renderer::with_gpu(&gpu, RendererOptions::with_size(96, 64)).unwrap();
+                    (0..200).map(|k| r.render(&frame(k), &cam).map_err(|e| format!("frame {k}: {e}"))).collect::<Result<Vec<_>, _>>()
+                })
+            })
+            .collect();
+        for run in runs {
+            let images = run.join().unwrap().unwrap();
+            assert!(images == alone, "a thread's frames differ from the same frames rendered alone");
+        }
+    });
+}
