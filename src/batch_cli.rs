@@ -556,39 +556,133 @@ pub struct SweepArgs {
     pub quiet: bool,
 }
 
+/// `mechlab compare`: a sweep whose first axis is the controller.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Scene file or catalog scene name (any scene whose `[controller]` names a law).
+    pub scene: String,
+    /// Controllers, comma-separated: `law` or `law{key = value, …}` (keys
+    /// merged over `[controller.<law>]`; list a law again with other gains):
+    /// `force,impedance,impedance{kp = [2000.0]}`.
+    #[arg(long, required = true, value_parser = clap::builder::NonEmptyStringValueParser::new())]
+    pub controllers: String,
+    /// A further axis over every controller (`--set environment.wall.friction=0.2,0.8`).
+    #[arg(long = "set", value_name = "PATH=V1,V2,…")]
+    pub set: Vec<String>,
+    /// A figure to tabulate (default: the contact figures for a contact
+    /// scene, else every check).
+    #[arg(long = "metric")]
+    pub metrics: Vec<String>,
+    /// Output root; the comparison goes to `<out>/<scene>-compare/`.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Skip frames and strips (no GPU adapter needed).
+    #[arg(long)]
+    pub no_frames: bool,
+    /// Points run in parallel (default: the number of cores).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Catalog folder for a scene name.
+    #[arg(long)]
+    pub catalog: Option<PathBuf>,
+    /// No progress on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
 /// `mechlab sweep SCENE --set PATH=V1,V2 …`: every grid point a full run in
 /// `<out>/<scene>-sweep/p<iii>/`, then `table.{csv,json,md}`, `plots/` and
 /// `results.json` there. Exit status as for `run`.
 pub fn sweep(args: &SweepArgs) -> Result<u8> {
     use scenes::sweep::{Axis, Sweep};
-    let started_at =
-        scenes::results::rfc3339_utc(SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs()));
-    let clock = Instant::now();
     let file = one_scene("sweep", &args.scene, args.catalog.as_deref())?;
     let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
     let sw = Sweep::load(&file, &axes, &args.metrics)?;
+    let dir = args.out.join(format!("{}-sweep", sw.name()));
+    let opts = PointOptions { jobs: args.jobs, frames: !args.no_frames, quiet: args.quiet };
+    let (results, _) = run_points(&sw, &dir, &opts, |_, _| Ok(()))?;
+    Ok(results.exit_code())
+}
+
+/// `mechlab compare SCENE --controllers a,b{k = v},…`: the sweep of
+/// [`scenes::compare::sweep`] in `<out>/<scene>-compare/`, plus the
+/// overlays over time and the frame strips. Exit status as for `run`.
+pub fn compare(args: &CompareArgs) -> Result<u8> {
+    use scenes::sweep::Axis;
+    let file = one_scene("compare", &args.scene, args.catalog.as_deref())?;
+    let specs = split_specs(&args.controllers);
+    let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
+    let sw = scenes::compare::sweep(&file, &specs, &axes, &args.metrics)?;
+    let dir = args.out.join(format!("{}-compare", sw.name()));
+    let opts = PointOptions { jobs: args.jobs, frames: !args.no_frames, quiet: args.quiet };
+    let (title, axes) = (sw.title(), sw.axes.clone());
+    let (results, _) = run_points(&sw, &dir, &opts, |dir, rows| {
+        scenes::compare::overlays(dir, &title, &axes, rows)?;
+        scenes::compare::strips(dir, rows)?;
+        Ok(())
+    })?;
+    Ok(results.exit_code())
+}
+
+/// `a,b{k = 1, m = [1.0, 2.0]},c`: split at commas outside `{}` and `[]`.
+fn split_specs(s: &str) -> Vec<String> {
+    let (mut depth, mut cur, mut out) = (0i32, String::new(), Vec::new());
+    for c in s.chars() {
+        match c {
+            '{' | '[' => depth += 1,
+            '}' | ']' => depth -= 1,
+            ',' if depth == 0 => {
+                out.push(std::mem::take(&mut cur));
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(c);
+    }
+    out.push(cur);
+    out.into_iter().map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect()
+}
+
+/// How the points of a sweep or comparison run.
+struct PointOptions {
+    jobs: Option<usize>,
+    frames: bool,
+    quiet: bool,
+}
+
+/// Runs every point of `sw` into `dir` (each validated before any runs),
+/// then writes the table, the metric plots, what `extra` adds (given the
+/// folder and the rows) and `results.json`, and prints the table.
+fn run_points(
+    sw: &scenes::sweep::Sweep,
+    dir: &Path,
+    opts: &PointOptions,
+    extra: impl FnOnce(&Path, &[scenes::sweep::Row]) -> Result<(), scenes::SceneError>,
+) -> Result<(RunResults, Vec<scenes::sweep::Row>)> {
+    let started_at =
+        scenes::results::rfc3339_utc(SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs()));
+    let clock = Instant::now();
     let points = sw.points();
-    // Every point is built and validated before any runs.
     let items: Vec<WorkItem> = points
         .iter()
         .enumerate()
         .map(|(i, v)| sw.scene(i, v).map(|scene| WorkItem { scene, position: i }))
         .collect::<Result<_, _>>()?;
-    let dir = args.out.join(format!("{}-sweep", sw.name()));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     ensure!(jobs >= 1, "--jobs 0: give at least 1");
-    let opts = BatchOptions { out: dir.clone(), frames: !args.no_frames, jobs, fail_fast: false };
-    let mut progress = Progress::new(items.len(), args.quiet);
+    let batch = BatchOptions { out: dir.to_path_buf(), frames: opts.frames, jobs, fail_fast: false };
+    let mut progress = Progress::new(items.len(), opts.quiet);
     progress.print = false;
-    let outcomes = scenes::batch::run_batch(&items, &opts, &|e| progress.event(e));
+    let outcomes = scenes::batch::run_batch(&items, &batch, &|e| progress.event(e));
     progress.done();
-    let (metrics, rows) = scenes::sweep::rows(&sw, &points, &outcomes, &dir)?;
-    scenes::sweep::write_table(&dir, &sw.axes, &metrics, &rows)?;
-    scenes::sweep::write_plots(&dir, &sw.name(), &sw.axes, &metrics, &rows)?;
+    let (metrics, rows) = scenes::sweep::rows(sw, &points, &outcomes, dir)?;
+    scenes::sweep::write_table(dir, &sw.axes, &metrics, &rows)?;
+    scenes::sweep::write_plots(dir, &sw.name(), &sw.title(), &sw.axes, &metrics, &rows)?;
+    extra(dir, &rows)?;
     let results = run_results(started_at, clock, sw.fingerprint(), items.len(), None, outcomes);
-    results.write(&dir)?;
+    results.write(dir)?;
     print!("{}", std::fs::read_to_string(dir.join("table.md")).unwrap_or_default());
     println!("→ {} ({} points in {:.2} s)", dir.display(), items.len(), results.wall_time_s);
-    Ok(results.exit_code())
+    Ok((results, rows))
 }

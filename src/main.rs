@@ -16,7 +16,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use scenes::runner::FrameRenderer;
-use scenes::{Scene, SceneFile};
 
 #[derive(Parser)]
 #[command(name = "mechlab", version, about = "Robot-mechanics testbed: analytic models driving a rapier simulation, rendered headless")]
@@ -39,8 +38,8 @@ enum Command {
     Sweep(batch_cli::SweepArgs),
     /// Evaluate a model at given joint values and print JSON.
     Eval(eval::EvalArgs),
-    /// Run one contact scene with several controllers; write a comparison table, plots and frame strips.
-    Compare(CompareArgs),
+    /// Run one scene with several controllers (and gain sets): a sweep over the controller, with its table, overlaid plots, strips and exit status.
+    Compare(batch_cli::CompareArgs),
     /// Write the figure book: a checked figure for every section of the book, and its index.
     Figures(FiguresArgs),
 }
@@ -59,25 +58,6 @@ struct FiguresArgs {
     /// Folder of figure files (default: the book shipped with mechlab, scenes/figures/).
     #[arg(long)]
     dir: Option<PathBuf>,
-}
-
-#[derive(clap::Args)]
-struct CompareArgs {
-    /// Contact scene: a file (TOML, with a `[task]`) or a catalog scene name.
-    scene: String,
-    /// Catalog folder for a scene name (default: $MECHLAB_CATALOG, else the
-    /// catalog embedded in the binary).
-    #[arg(long)]
-    catalog: Option<PathBuf>,
-    /// Controllers to compare, comma-separated (e.g. force,hybrid,impedance,stiffness,restoring_force).
-    #[arg(long, value_delimiter = ',', required = true)]
-    controllers: Vec<String>,
-    /// Output root folder; the comparison goes to `<out>/<scene>/compare/`.
-    #[arg(long, default_value = "out")]
-    out: PathBuf,
-    /// Skip the frame strips (no GPU adapter needed).
-    #[arg(long)]
-    no_frames: bool,
 }
 
 /// Runs the command; a panic anywhere (which is a bug) is caught, reported
@@ -125,7 +105,7 @@ fn dispatch(command: Option<Command>) -> Result<u8> {
         Some(Command::List(args)) => batch_cli::list(&args),
         Some(Command::Merge(args)) => batch_cli::merge(&args),
         Some(Command::Sweep(args)) => batch_cli::sweep(&args),
-        Some(Command::Compare(args)) => compare(&args).map(|()| 0),
+        Some(Command::Compare(args)) => batch_cli::compare(&args),
         Some(Command::Figures(args)) => figures(&args).map(|ok| if ok { 0 } else { 1 }),
         Some(Command::Eval(args)) => match eval::run(&args) {
             Ok(json) => {
@@ -140,7 +120,6 @@ fn dispatch(command: Option<Command>) -> Result<u8> {
     }
 }
 
-/// `mechlab compare`: prints the Markdown table and where the files are.
 /// `mechlab figures`: runs the selected figure files, prints one verdict line
 /// each, writes the index; Ok(true) when every check passed.
 fn figures(args: &FiguresArgs) -> Result<bool> {
@@ -167,16 +146,6 @@ fn figures(args: &FiguresArgs) -> Result<bool> {
     let failed = done.iter().filter(|s| !s.passed).count();
     println!("{} figures ({} failed) in {:.1} s → {}", done.len(), failed, started.elapsed().as_secs_f64(), args.out.join("index.html").display());
     Ok(failed == 0)
-}
-
-/// `mechlab compare`: prints the Markdown table and where the files are.
-fn compare(args: &CompareArgs) -> Result<()> {
-    let scene = Scene::load(&batch_cli::one_scene("compare", &args.scene, args.catalog.as_deref())?)?;
-    let mut renderer = FrameRenderer::default();
-    let (table, dir) = scenes::compare::compare(&scene, &args.controllers, &args.out, !args.no_frames, &mut renderer, &mut |_, _| {})?;
-    print!("{}", scenes::compare::table_md(&table));
-    println!("→ {}", dir.display());
-    Ok(())
 }
 
 /// Mesa's EGL prints "XDG_RUNTIME_DIR is invalid or not set" on headless

@@ -447,8 +447,9 @@ fn report_has_one_row_per_scene_of_every_kind_with_its_checks() {
 fn compare_takes_a_catalog_scene_name() {
     let dir = tempfile::tempdir().unwrap();
     let o = mechlab(&["compare", "rr_press_wall", "--controllers", "force,impedance", "--out", "o", "--no-frames"], dir.path());
-    assert!(o.status.success(), "{}", text(&o));
-    let csv = std::fs::read_to_string(dir.path().join("o/rr_press_wall/compare/table.csv")).unwrap();
+    // Impedance control misses this scene's 0.2 N steady-force check: exit 1.
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.path().join("o/rr_press_wall-compare/table.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "a header and one row per controller:\n{csv}");
     let o = mechlab(&["compare", "no_such_scene", "--controllers", "force", "--out", "o", "--no-frames"], dir.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -582,4 +583,90 @@ fn log_numbers_are_shortest_round_trip_and_never_negative_zero() {
         assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
         assert!(s.len() <= 24, "{s}");
     }
+}
+
+/// Issue 18 item 4: `compare` is a sweep over controllers. A law may be
+/// listed again with another gain set (`impedance{kd = [2000.0]}` merged
+/// over `[controller.impedance]`); every point is a full run with its own
+/// log and checks; the table's rows are the points' summaries; the exit
+/// status is the worst verdict; plots overlay the logs; `--jobs 1` and
+/// `--jobs 2` give the same files.
+#[test]
+fn compare_is_a_sweep_over_controllers_with_gain_sets_logs_checks_and_exit_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let specs = "force,restoring_force,impedance,impedance{kd = [2000.0]},ik_joint_pd";
+    let o = mechlab(&["compare", "rr_press_wall", "--controllers", specs, "--out", "a", "--no-frames", "--jobs", "2", "-q"], dir.path());
+    let cmp = dir.path().join("a/rr_press_wall-compare");
+    let results = results(&cmp);
+    let verdicts: Vec<&str> = results["scenes"].as_array().unwrap().iter().map(|s| s["verdict"].as_str().unwrap()).collect();
+    assert_eq!(verdicts.len(), 5);
+    let worst = if verdicts.contains(&"error") { 2 } else if verdicts.contains(&"fail") { 1 } else { 0 };
+    assert_eq!(o.status.code(), Some(worst), "{verdicts:?}: {}", text(&o));
+    assert_eq!(verdicts[0], "pass", "Jᵀ force control with force feedback passes the wall press");
+    let table: Value = serde_json::from_str(&std::fs::read_to_string(cmp.join("table.json")).unwrap()).unwrap();
+    let rows = table.as_array().unwrap();
+    assert_eq!(rows.len(), 5);
+    let summary = |p: &str| -> Value { serde_json::from_str(&std::fs::read_to_string(cmp.join(p).join("summary.json")).unwrap()).unwrap() };
+    for (i, r) in rows.iter().enumerate() {
+        let p = format!("p{i:03}");
+        assert_eq!(r["point"], p.as_str());
+        assert_eq!(r["verdict"], verdicts[i]);
+        let s = summary(&p);
+        // The table's figures are the point's own summary.
+        for m in ["force_rms_error", "force_steady_error", "effort"] {
+            assert_eq!(r["metrics"][format!("contact.{m}")], s["contact"][m], "{p} {m}");
+        }
+        assert!(cmp.join(&p).join("log.csv").is_file(), "a log per controller");
+    }
+    let rms = |i: usize| rows[i]["metrics"]["contact.force_rms_error"].as_f64().unwrap();
+    println!("force RMS error: force {:.4} N, restoring force {:.4} N, impedance {:.4} N, impedance kd 2000 {:.4} N, IK joint PD {:.4} N", rms(0), rms(1), rms(2), rms(3), rms(4));
+    assert!(rms(0) < rms(1) && rms(0) < rms(2), "force feedback beats the position-type laws");
+    // The gain set reached the controller: the second impedance point runs kd = 2000 N/m and differs.
+    let kd = summary("p003")["contact"]["params"].as_array().unwrap().iter().find(|p| p["name"] == "kd").unwrap()["values"].clone();
+    assert_eq!(kd, serde_json::json!([2000.0, 2000.0]));
+    assert_ne!(rms(2), rms(3));
+    let capable: Vec<f64> = rows.iter().map(|r| r["metrics"]["contact.force_capable"].as_f64().unwrap()).collect();
+    assert_eq!(capable, vec![1.0, 1.0, 1.0, 1.0, 0.0], "IK joint PD is position-only");
+    for f in ["plots/overlay_normal_force.png", "plots/overlay_normal_force.svg", "plots/overlay_tangential_error.svg", "plots/contact_force_rms_error.png", "table.md", "table.csv"] {
+        assert!(cmp.join(f).is_file(), "{f} missing");
+    }
+    assert!(!cmp.join("plots/overlay_tracking_error.png").exists(), "a contact log has no joint reference");
+    // --jobs 1: the same table and logs.
+    let o = mechlab(&["compare", "rr_press_wall", "--controllers", specs, "--out", "b", "--no-frames", "--jobs", "1", "-q"], dir.path());
+    assert_eq!(o.status.code(), Some(worst));
+    let other = dir.path().join("b/rr_press_wall-compare");
+    for f in ["table.json", "table.csv", "p000/log.csv", "p003/log.csv", "p004/summary.json"] {
+        assert_eq!(std::fs::read(cmp.join(f)).unwrap(), std::fs::read(other.join(f)).unwrap(), "{f} differs between --jobs 2 and 1");
+    }
+}
+
+/// `compare` runs any scene whose `[controller]` names a law (here the
+/// joint-space RR: computed torque against PD + gravity compensation,
+/// tracking error overlaid) and refuses bad specs with the field named.
+#[test]
+fn compare_runs_a_joint_space_scene_and_refuses_bad_controller_specs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mechlab(&["compare", "rr_computed_torque", "--controllers", "computed_torque,pd", "--out", "o", "--no-frames", "-q"], dir.path());
+    let cmp = dir.path().join("o/rr_computed_torque-compare");
+    let r = results(&cmp);
+    assert!(o.status.code() == Some(0) || o.status.code() == Some(1), "{}", text(&o));
+    assert_eq!(r["scenes"].as_array().unwrap().len(), 2);
+    assert!(cmp.join("plots/overlay_tracking_error.png").is_file() && !cmp.join("plots/overlay_normal_force.png").exists());
+    let table = std::fs::read_to_string(cmp.join("table.md")).unwrap();
+    assert!(table.contains("max_tracking_error") && table.contains("| pd |"), "{table}");
+    for (specs, needle) in [
+        ("impedance{kd = }", "--controllers"),
+        ("force,force", "listed twice"),
+        ("nosuch", "nosuch"),
+        ("impedance{kd = [1.0]", "closed by"),
+    ] {
+        let o = mechlab(&["compare", "rr_press_wall", "--controllers", specs, "--out", "bad", "--no-frames", "-q"], dir.path());
+        assert_eq!(o.status.code(), Some(2), "{specs}: {}", text(&o));
+        assert!(text(&o).contains(needle), "{specs}: {}", text(&o));
+    }
+    let o = mechlab(&["compare", "parallel_3rrr_circle", "--controllers", "pd", "--out", "bad", "--no-frames"], dir.path());
+    assert!(o.status.code() == Some(2) && text(&o).contains("mechlab sweep"), "a loop with one law points to sweep: {}", text(&o));
+    let o = mechlab(&["compare", "rr_press_wall", "--controllers", "force", "--set", "controller.kind=pd", "--out", "bad", "--no-frames"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!dir.path().join("bad").exists(), "nothing is written for a refused comparison");
 }

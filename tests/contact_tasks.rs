@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 use scenes::contact::{simulate, ContactRun};
-use scenes::runner::FrameRenderer;
 use scenes::{Scene, SceneFile};
 
 fn catalog(file: &str) -> PathBuf {
@@ -154,26 +153,6 @@ fn force_target_beyond_abnormal_stop_limit_cuts_drivers_and_ends_run() {
     assert!(last_tau.iter().all(|t| *t == 0.0), "drivers still on: {last_tau:?}");
     let cut_at = f.stop_events[0].time;
     assert!(r.log.t.iter().zip(&r.log.stopped).all(|(t, s)| *s == (*t >= cut_at - 1e-9 - 1e-3)), "stop flags inconsistent");
-}
-
-#[test]
-fn compare_on_wall_press_orders_controllers_and_is_deterministic() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = load("rr_press_wall.toml");
-    let ctrls: Vec<String> = ["force", "restoring_force", "impedance"].iter().map(|s| s.to_string()).collect();
-    let mut fr = FrameRenderer::default();
-    let (table, out) = scenes::compare::compare(&scene, &ctrls, dir.path(), false, &mut fr, &mut |_, _| {}).unwrap();
-    let first = std::fs::read(out.join("table.json")).unwrap();
-    for f in ["table.md", "table.csv", "force_vs_time.png", "force_vs_time.svg", "tracking_error.png", "tracking_error.svg"] {
-        assert!(out.join(f).is_file(), "{f} missing");
-    }
-    let (force, restoring) = (&table.rows[0], &table.rows[1]);
-    println!("compare: force RMS error {:.4} N (force) vs {:.4} N (restoring force)", force.force_rms_error, restoring.force_rms_error);
-    assert_eq!(force.controller, "force");
-    assert!(force.force_rms_error < restoring.force_rms_error);
-    assert!(force.force_steady_error <= restoring.force_steady_error);
-    let (_, out2) = scenes::compare::compare(&scene, &ctrls, dir.path(), false, &mut fr, &mut |_, _| {}).unwrap();
-    assert_eq!(first, std::fs::read(out2.join("table.json")).unwrap(), "table.json differs on rerun");
 }
 
 #[test]

@@ -938,7 +938,8 @@ fn draw_off_scale<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &LinePlo
 }
 
 /// Grouped bar chart: one group of bars per category (e.g. per joint or per
-/// task), one bar per entry of `groups` (e.g. per controller) with a legend.
+/// task), one bar per entry of `groups` (e.g. per controller) with a legend
+/// (none for a single group: the y label names it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BarChart {
     /// Title above the chart.
@@ -1049,7 +1050,12 @@ where
     let s = scale(p.height);
     let px = |v: f64| ((v * s).round() as u32).max(1);
     let n = p.categories.len();
-    let entries: Vec<(String, Swatch)> = p.groups.iter().enumerate().map(|(gi, (name, _))| (name.clone(), Swatch::Box(rgb(Color::palette(gi))))).collect();
+    // One group needs no legend: the y label names it.
+    let entries: Vec<(String, Swatch)> = if p.groups.len() < 2 {
+        Vec::new()
+    } else {
+        p.groups.iter().enumerate().map(|(gi, (name, _))| (name.clone(), Swatch::Box(rgb(Color::palette(gi))))).collect()
+    };
     let top = draw_header(root, &p.title, &entries, &axis_label(&p.y_label, &p.y_unit), s)?;
     let area = root.margin(top, 0, 0, 0);
     let mut chart = ChartBuilder::on(&area)

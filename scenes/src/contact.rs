@@ -305,7 +305,7 @@ pub struct StopRecord {
     pub cause: String,
 }
 
-/// A controller parameter as written to `summary.json` / compare tables.
+/// A controller parameter as written to `summary.json`.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ParamRecord {
     /// Name.
@@ -882,7 +882,7 @@ pub fn run_contact_scene(
         progress,
         Some(&log_path),
     )?;
-    write_plots(&[(&run.figures.controller, &run.log)], &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title), "")?;
+    write_plots(&run.figures.controller, &run.log, &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title))?;
     let checks = checks(scene, &run.figures);
     let mut summary = SceneSummary {
         scene: name.clone(),
@@ -963,24 +963,20 @@ fn log_row(
     row.extend_from_slice(&energy);
 }
 
-/// `plots/` (or a compare folder): `force_vs_time` (F_n of each run, and
-/// the reference of the first, dashed) and `tracking_error` (tangential
-/// error of each run), PNG and SVG, each run named by its controller made
-/// readable. The titles are `title` and a suffix (`scene` names the scene
-/// in errors).
-pub fn write_plots(runs: &[(&str, &ContactLog)], dir: &Path, scene: &str, title: &str, suffix: &str) -> Result<(), SceneError> {
+/// `plots/`: `force_vs_time` (F_n and its reference F_d, dashed) and
+/// `tracking_error` (tangential error), PNG and SVG, the run named by its
+/// controller made readable. Titles start with `title` (`scene` names the
+/// scene in errors). `mechlab compare` overlays several runs from their
+/// logs ([`crate::compare::overlays`]).
+pub fn write_plots(controller: &str, l: &ContactLog, dir: &Path, scene: &str, title: &str) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series as PlotSeries};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let mut force = LinePlot::new(format!("{title} — normal force{suffix}"), ("time", "s"), ("F_n", "N"));
-    if let Some((_, l)) = runs.first() {
-        force = force.series(PlotSeries::new("F_d (reference)", l.t.clone(), l.fn_ref.clone()).color(Color::DARK_GREY).dashed());
-    }
-    let mut track = LinePlot::new(format!("{title} — tangential tracking error{suffix}"), ("time", "s"), ("‖(I − nnᵀ)(p_d − p)‖", "m"));
-    for (i, (name, l)) in runs.iter().enumerate() {
-        let law = draw::humanise(name);
-        force = force.series(PlotSeries::new(format!("F_n — {law} control"), l.t.clone(), l.fn_.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
-        track = track.series(PlotSeries::new(law, l.t.clone(), l.tangential.clone()).color(RUN_COLORS[i % RUN_COLORS.len()]));
-    }
+    let law = draw::humanise(controller);
+    let force = LinePlot::new(format!("{title} — normal force"), ("time", "s"), ("F_n", "N"))
+        .series(PlotSeries::new("F_d (reference)", l.t.clone(), l.fn_ref.clone()).color(Color::DARK_GREY).dashed())
+        .series(PlotSeries::new(format!("F_n — {law} control"), l.t.clone(), l.fn_.clone()).color(RUN_COLORS[0]));
+    let track = LinePlot::new(format!("{title} — tangential tracking error"), ("time", "s"), ("‖(I − nnᵀ)(p_d − p)‖", "m"))
+        .series(PlotSeries::new(law, l.t.clone(), l.tangential.clone()).color(RUN_COLORS[0]));
     for (file, plot) in [("force_vs_time", &force), ("tracking_error", &track)] {
         for ext in ["png", "svg"] {
             let path = dir.join(format!("{file}.{ext}"));

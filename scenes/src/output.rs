@@ -230,15 +230,10 @@ impl Staging {
 
     /// `animation.gif` of the frames written so far (none: no file).
     fn write_gif(&self, opts: &renders::GifOptions) -> Result<(), SceneError> {
-        let frames = self.dir.join("frames");
-        let mut files: Vec<PathBuf> = match std::fs::read_dir(&frames) {
-            Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect(),
-            Err(_) => return Ok(()),
-        };
+        let files = frame_files(&self.dir.join("frames"));
         if files.is_empty() {
             return Ok(());
         }
-        files.sort();
         renders::save_gif_from_files(&files, &self.dir.join("animation.gif"), opts)
             .map(|_| ())
             .map_err(|source| SceneError::Render { scene: self.name.clone(), source })
@@ -355,6 +350,17 @@ impl ProgressLine {
             eprintln!("  {}: {:.0} % after {:.0} s", self.scene, 100.0 * fraction, self.started.elapsed().as_secs_f64());
         }
     }
+}
+
+/// The `*.png` frames in `dir`, in order (their names are zero-padded
+/// numbers); empty when `dir` does not exist.
+pub fn frame_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
+        Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "png")).collect(),
+        Err(_) => Vec::new(),
+    };
+    files.sort();
+    files
 }
 
 /// A `log.csv` written row by row as a run goes (inside a [`Staging`]

@@ -30,6 +30,9 @@ pub struct Axis {
     pub path: String,
     /// The values, in order.
     pub values: Vec<Toml>,
+    /// How each value is written in tables and legends (empty: the value's
+    /// own text; `mechlab compare` names its controller points by their spec).
+    pub labels: Vec<String>,
 }
 
 impl Axis {
@@ -48,7 +51,12 @@ impl Axis {
         if values.is_empty() {
             return Err(format!("--set `{s}`: give at least one value"));
         }
-        Ok(Axis { path: path.to_string(), values })
+        Ok(Axis { path: path.to_string(), values, labels: Vec::new() })
+    }
+
+    /// How value `i` is written in tables and legends.
+    pub fn label(&self, i: usize) -> String {
+        self.labels.get(i).cloned().unwrap_or_else(|| cell(&self.values[i]))
     }
 }
 
@@ -113,7 +121,7 @@ impl Sweep {
                             }
                         }
                     }
-                    (_, Toml::Array(values)) if !values.is_empty() => axes.push(Axis { path: k, values }),
+                    (_, Toml::Array(values)) if !values.is_empty() => axes.push(Axis { path: k, values, labels: Vec::new() }),
                     (_, v) => {
                         return Err(SceneError::invalid(path, &format!("sweep.\"{k}\""), v, "must be a non-empty list of values"));
                     }
@@ -142,6 +150,11 @@ impl Sweep {
         self.base.get("name").and_then(Toml::as_str).unwrap_or("scene").to_string()
     }
 
+    /// Title of the base scene ([`crate::draw::title_of`]).
+    pub fn title(&self) -> String {
+        crate::draw::title_of(&self.name(), &self.base.get("title").and_then(Toml::as_str).map(String::from))
+    }
+
     /// The grid: one list of values (one per axis) per point, first axis slowest.
     pub fn points(&self) -> Vec<Vec<Toml>> {
         let mut pts: Vec<Vec<Toml>> = vec![Vec::new()];
@@ -165,6 +178,17 @@ impl Sweep {
     }
 }
 
+/// The labels ([`Axis::label`]) of grid point `i` (first axis slowest).
+pub fn grid_labels(axes: &[Axis], i: usize) -> Vec<String> {
+    let mut rest = i;
+    let mut out = vec![String::new(); axes.len()];
+    for (j, a) in axes.iter().enumerate().rev() {
+        out[j] = a.label(rest % a.values.len());
+        rest /= a.values.len();
+    }
+    out
+}
+
 /// `p000`, `p001`, …
 pub fn point_name(i: usize) -> String {
     format!("p{i:03}")
@@ -178,7 +202,13 @@ fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
         match v {
             Toml::Table(t) => {
                 if rest.is_empty() {
-                    t.insert(first.to_string(), value);
+                    match (t.get_mut(*first), value) {
+                        // A table sets the keys it names and keeps the others.
+                        (Some(Toml::Table(old)), Toml::Table(new)) => merge(old, new),
+                        (_, value) => {
+                            t.insert(first.to_string(), value);
+                        }
+                    }
                     return Ok(());
                 }
                 if let Some(child) = t.get_mut(*first) {
@@ -230,6 +260,18 @@ fn set_path(doc: &mut Table, path: &str, value: Toml) -> Result<(), String> {
     r
 }
 
+/// Merges `new` into `old`: tables key by key (recursively), any other value replaced.
+fn merge(old: &mut Table, new: Table) {
+    for (k, v) in new {
+        match (old.get_mut(&k), v) {
+            (Some(Toml::Table(o)), Toml::Table(n)) => merge(o, n),
+            (_, v) => {
+                old.insert(k, v);
+            }
+        }
+    }
+}
+
 /// One row of the sweep table.
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
@@ -237,6 +279,8 @@ pub struct Row {
     pub point: String,
     /// The axis values of the point, by axis path.
     pub values: Vec<(String, Toml)>,
+    /// The axis values as written in the table ([`Axis::label`]).
+    pub labels: Vec<String>,
     /// pass / fail / error.
     pub verdict: Verdict,
     /// The metrics (in the sweep's order); `None` when absent or not finite.
@@ -244,9 +288,11 @@ pub struct Row {
 }
 
 /// The figure `metric` of a summary: a dotted path into `summary.json`
-/// (`contact.force_rms_error`, `metrics.residual_rms`) or a check name.
+/// (`contact.force_rms_error`, `metrics.residual_rms`; a flag such as
+/// `contact.force_capable` reads 1 or 0) or a check name.
 pub fn metric(summary: &Value, metric: &str) -> Option<f64> {
-    let by_path = metric.split('.').try_fold(summary, |v, k| v.get(k)).and_then(Value::as_f64);
+    let as_number = |v: &Value| v.as_f64().or_else(|| v.as_bool().map(|b| f64::from(u8::from(b))));
+    let by_path = metric.split('.').try_fold(summary, |v, k| v.get(k)).and_then(as_number);
     by_path.or_else(|| {
         summary["checks"].as_array()?.iter().find(|c| c["name"] == metric).and_then(|c| c["value"].as_f64())
     })
@@ -277,8 +323,10 @@ pub fn rows(sweep: &Sweep, points: &[Vec<Toml>], outcomes: &[SceneOutcome], dir:
     }
     let rows = out
         .into_iter()
-        .map(|(point, values, verdict, summary)| Row {
+        .enumerate()
+        .map(|(i, (point, values, verdict, summary))| Row {
             point,
+            labels: grid_labels(&sweep.axes, i),
             values: sweep.axes.iter().map(|a| a.path.clone()).zip(values).collect(),
             verdict,
             metrics: metrics
@@ -301,6 +349,20 @@ fn num(x: Option<f64>) -> String {
     x.map_or(String::new(), |x| format!("{x}"))
 }
 
+/// A figure as `table.md` shows it: a whole number as it is, else 4
+/// significant digits (`0.4336`, `1.850e-4`); the CSV and JSON tables keep full precision.
+fn short(x: Option<f64>) -> String {
+    match x {
+        None => "—".into(),
+        Some(x) if x.fract() == 0.0 && x.abs() < 1e9 => format!("{}", x + 0.0),
+        Some(x) if (1e-3..1e4).contains(&x.abs()) => {
+            let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+            format!("{x:.digits$}")
+        }
+        Some(x) => format!("{x:.3e}"),
+    }
+}
+
 /// Writes `table.csv`, `table.json` and `table.md` into `dir`.
 pub fn write_table(dir: &Path, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<(), SceneError> {
     let verdict = |v: Verdict| match v {
@@ -320,11 +382,13 @@ pub fn write_table(dir: &Path, axes: &[Axis], metrics: &[String], rows: &[Row]) 
     let mut json = Vec::new();
     for r in rows {
         let mut cells = vec![r.point.clone()];
-        cells.extend(r.values.iter().map(|(_, v)| cell(v)));
+        cells.extend(r.labels.iter().cloned());
         cells.push(verdict(r.verdict).to_string());
+        let axis_cells = cells.len();
         cells.extend(r.metrics.iter().map(|(_, x)| num(*x)));
         csv.push_str(&(cells.iter().map(|c| quote(c)).collect::<Vec<_>>().join(",") + "\n"));
-        md.push_str(&format!("| {} |\n", cells.join(" | ")));
+        let md_cells: Vec<String> = cells[..axis_cells].iter().cloned().chain(r.metrics.iter().map(|(_, x)| short(*x))).collect();
+        md.push_str(&format!("| {} |\n", md_cells.join(" | ")));
         let mut obj = serde_json::Map::new();
         obj.insert("point".into(), r.point.clone().into());
         let vals: serde_json::Map<String, Value> =
@@ -343,9 +407,10 @@ pub fn write_table(dir: &Path, axes: &[Axis], metrics: &[String], rows: &[Row]) 
 
 /// One plot per metric in `dir/plots/`: the metric against the first
 /// numeric axis, one overlaid series per combination of the other axes.
-pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<usize, SceneError> {
+/// `name` names the sweep in errors, `title` heads each plot.
+pub fn write_plots(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<usize, SceneError> {
     let Some(xi) = axes.iter().position(|a| a.values.iter().all(|v| v.as_float().or(v.as_integer().map(|i| i as f64)).is_some())) else {
-        return Ok(0);
+        return write_bars(dir, name, title, axes, metrics, rows);
     };
     let as_f = |v: &Toml| v.as_float().or(v.as_integer().map(|i| i as f64)).expect("numeric axis");
     let plots = dir.join("plots");
@@ -356,7 +421,7 @@ pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], ro
         let mut groups: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
         for r in rows {
             let key: Vec<String> =
-                r.values.iter().enumerate().filter(|(j, _)| *j != xi).map(|(_, (k, v))| format!("{k} = {}", cell(v))).collect();
+                r.values.iter().zip(&r.labels).enumerate().filter(|(j, _)| *j != xi).map(|(_, ((k, _), l))| format!("{k} = {l}")).collect();
             let key = if key.is_empty() { m.clone() } else { key.join(", ") };
             let Some(y) = r.metrics[mi].1 else { continue };
             match groups.iter_mut().find(|g| g.0 == key) {
@@ -370,10 +435,10 @@ pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], ro
         if groups.is_empty() {
             continue;
         }
-        let unit = crate::units::of(m);
+        let unit = crate::units::of_metric(m);
         // Metric and axis paths are ids: their underscores are literal.
         let lit = renders::plot::literal;
-        let mut plot = renders::plot::LinePlot::new(format!("{} — {} over {}", crate::draw::humanise(name), lit(m), lit(&axes[xi].path)), (&lit(&axes[xi].path), ""), (&lit(m), unit));
+        let mut plot = renders::plot::LinePlot::new(format!("{title} — {} over {}", lit(m), lit(&axes[xi].path)), (&lit(&axes[xi].path), ""), (&lit(m), unit));
         for (key, x, y) in groups {
             plot = plot.series(renders::plot::Series::new(lit(&key), x, y));
         }
@@ -381,6 +446,50 @@ pub fn write_plots(dir: &Path, name: &str, axes: &[Axis], metrics: &[String], ro
         for ext in ["png", "svg"] {
             let p = plots.join(format!("{file}.{ext}"));
             plot.save(&p).map_err(|source| SceneError::Plot { scene: name.into(), plot: format!("{file}.{ext}"), source })?;
+        }
+        written += 1;
+    }
+    Ok(written)
+}
+
+/// How a point is named in legends and along a bar chart: its labels
+/// joined; a `controller` axis value (`impedance{kd = [2000.0]}`) made
+/// readable ("Impedance (kd = [2000.0])"). Underscores stay literal.
+pub fn point_legend(axes: &[Axis], labels: &[String]) -> String {
+    let parts: Vec<String> = axes
+        .iter()
+        .zip(labels)
+        .map(|(a, l)| match (a.path.as_str(), l.split_once('{')) {
+            ("controller", Some((law, gains))) => format!("{} ({})", crate::draw::humanise(law), gains.trim_end_matches('}')),
+            ("controller", None) => crate::draw::humanise(l),
+            _ if axes.len() > 1 => format!("{} = {l}", a.path),
+            _ => l.clone(),
+        })
+        .collect();
+    renders::plot::literal(&parts.join(", "))
+}
+
+/// No numeric axis (controllers, named variants): one bar chart per metric
+/// in `dir/plots/`, a bar per point named by its labels.
+fn write_bars(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<usize, SceneError> {
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots).map_err(io_err(&plots))?;
+    let lit = renders::plot::literal;
+    let mut written = 0;
+    for (mi, m) in metrics.iter().enumerate() {
+        // Points without the figure (an error, a figure that is not finite) get no bar.
+        let (names, values): (Vec<String>, Vec<f64>) =
+            rows.iter().filter_map(|r| r.metrics[mi].1.map(|y| (point_legend(axes, &r.labels), y))).unzip();
+        if names.is_empty() {
+            continue;
+        }
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let chart = renders::plot::BarChart::new(format!("{title} — {}", lit(m)), (&lit(m), crate::units::of_metric(m)), &refs)
+            .group(lit(m), values);
+        let file = m.replace(['[', ']', '.', '/'], "_");
+        for ext in ["png", "svg"] {
+            let p = plots.join(format!("{file}.{ext}"));
+            chart.save(&p).map_err(|source| SceneError::Plot { scene: name.into(), plot: format!("{file}.{ext}"), source })?;
         }
         written += 1;
     }
@@ -414,6 +523,21 @@ mod tests {
         set_path(&mut doc, "environment.box.friction", Toml::Float(0.7)).unwrap();
         assert!(doc["environment"]["box"].as_array().unwrap().iter().all(|b| b["friction"].as_float() == Some(0.7)));
         assert!(set_path(&mut doc, "environment.box.5.friction", Toml::Float(0.7)).unwrap_err().contains("past"));
+        // A table value sets the keys it names and keeps the others (compare's gain sets).
+        let mut doc: Table = toml::from_str("[controller]\nkind = \"force\"\n[controller.impedance]\nmd = [2.0]\nkd = [500.0]\n").unwrap();
+        let edit: Table = toml::from_str("kind = \"impedance\"\nimpedance = { kd = [2000.0] }").unwrap();
+        set_path(&mut doc, "controller", Toml::Table(edit)).unwrap();
+        assert_eq!(doc["controller"]["kind"].as_str(), Some("impedance"));
+        assert_eq!(doc["controller"]["impedance"]["kd"], Toml::Array(vec![Toml::Float(2000.0)]));
+        assert_eq!(doc["controller"]["impedance"]["md"], Toml::Array(vec![Toml::Float(2.0)]), "md kept");
+    }
+
+    #[test]
+    fn controller_points_read_as_laws_in_legends() {
+        let axis = crate::compare::controller_axis(&["ik_joint_pd".into(), "impedance{kd = [2000.0]}".into()]).unwrap();
+        assert_eq!(point_legend(std::slice::from_ref(&axis), &[axis.label(0)]), "IK joint PD");
+        assert_eq!(point_legend(std::slice::from_ref(&axis), &[axis.label(1)]), "Impedance (kd = [2000.0])");
+        assert!(crate::compare::controller_axis(&["force".into(), "force".into()]).unwrap_err().contains("twice"));
     }
 
     #[test]
@@ -424,6 +548,7 @@ mod tests {
             axes: vec![Axis::parse_set("a=1,2").unwrap(), Axis::parse_set("b=10,20,30").unwrap()],
             metrics: vec![],
         };
+        assert_eq!(grid_labels(&s.axes, 4), vec!["2", "20"]);
         let p = s.points();
         assert_eq!(p.len(), 6);
         assert_eq!(p[0], vec![Toml::Integer(1), Toml::Integer(10)]);

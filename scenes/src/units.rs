@@ -138,6 +138,15 @@ pub fn of(name: &str) -> &'static str {
     UNITS.iter().find(|(n, _)| *n == base).map_or("", |(_, u)| u)
 }
 
+/// The unit of a sweep metric: a check name ([`of`]) or a dotted path into
+/// `summary.json` (the unit of its last key, [`of_figure`]); "" when unknown.
+pub fn of_metric(metric: &str) -> &'static str {
+    match of(metric) {
+        "" => of_figure(metric.rsplit('.').next().unwrap_or(metric)).unwrap_or(""),
+        u => u,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
