@@ -534,6 +534,11 @@ pub struct SweepArgs {
     /// repeat for a grid. Adds to (or replaces) the scene's `[sweep]` table.
     #[arg(long = "set", value_name = "PATH=V1,V2,…")]
     pub set: Vec<String>,
+    /// A listed point instead of a grid: the edits made together
+    /// (`--point 'task.force=8;environment.wall.friction=0.2'`); repeat for
+    /// each point. Replaces the scene's `[sweep] points`; `--set` axes multiply them.
+    #[arg(long = "point", value_name = "PATH=V;PATH=V")]
+    pub points: Vec<String>,
     /// A figure to tabulate and plot: a dotted path into summary.json
     /// (`contact.force_rms_error`) or a check name (repeatable; default:
     /// the scene's `[sweep] metrics`, else every check).
@@ -596,7 +601,10 @@ pub struct CompareArgs {
 pub fn sweep(args: &SweepArgs) -> Result<u8> {
     use scenes::sweep::{Axis, Sweep};
     let file = one_scene("sweep", &args.scene, args.catalog.as_deref())?;
-    let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
+    let mut axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
+    if !args.points.is_empty() {
+        axes.insert(0, Axis::parse_points(&args.points).map_err(anyhow::Error::msg)?);
+    }
     let sw = Sweep::load(&file, &axes, &args.metrics)?;
     let dir = args.out.join(format!("{}-sweep", sw.name()));
     let opts = PointOptions { jobs: args.jobs, frames: !args.no_frames, quiet: args.quiet };

@@ -670,3 +670,34 @@ fn compare_runs_a_joint_space_scene_and_refuses_bad_controller_specs() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(!dir.path().join("bad").exists(), "nothing is written for a refused comparison");
 }
+
+/// Issue 18 item 4, "or a listed set of points": `[sweep] points` (edits made
+/// together, not a grid) runs exactly those points, each with all its edits
+/// applied; `--point` replaces them and `--set` multiplies them.
+#[test]
+fn a_sweep_runs_a_listed_set_of_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scene_copy(dir.path(), "rr_press_wall", "listed");
+    let toml = std::fs::read_to_string(&file).unwrap()
+        + "\n[sweep]\nmetrics = [\"contact.force_target\", \"contact.force_steady_mean\"]\npoints = [\n  { \"task.force\" = 8.0, \"environment.wall.friction\" = 0.2 },\n  { \"task.force\" = 12.0, \"environment.wall.friction\" = 0.8 },\n  { \"task.force\" = 6.0, \"environment.wall.friction\" = 0.5 },\n]\n";
+    std::fs::write(&file, toml).unwrap();
+    let o = mechlab(&["sweep", file.to_str().unwrap(), "--no-frames", "--out", "o", "-q"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let sweep = dir.path().join("o/listed-sweep");
+    let table: Value = serde_json::from_str(&std::fs::read_to_string(sweep.join("table.json")).unwrap()).unwrap();
+    let rows = table.as_array().unwrap();
+    assert_eq!(rows.len(), 3, "three listed points, not a 3 × 3 grid");
+    for (r, (force, friction)) in rows.iter().zip([(8.0, 0.2), (12.0, 0.8), (6.0, 0.5)]) {
+        assert_eq!(r["metrics"]["contact.force_target"].as_f64(), Some(force));
+        let steady = r["metrics"]["contact.force_steady_mean"].as_f64().unwrap();
+        assert!((steady - force).abs() < 0.2, "the point's force is held: {steady} N vs {force} N");
+        assert_eq!(r["values"]["points"]["environment.wall.friction"].as_f64(), Some(friction));
+    }
+    let o = mechlab(&["sweep", file.to_str().unwrap(), "--point", "task.force=9", "--point", "task.force=11", "--set", "simulation.dt=0.001,0.0005", "--no-frames", "--out", "p", "-q"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.path().join("p/listed-sweep/table.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "2 points × 2 time steps:\n{csv}");
+    let o = mechlab(&["sweep", file.to_str().unwrap(), "--point", "task.force=9,10", "--no-frames", "--out", "bad"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("one value per path"), "{}", text(&o));
+}

@@ -114,7 +114,7 @@ pub enum Event<'a> {
         /// Scenes in this batch.
         total: usize,
     },
-    /// Fraction done of a running scene (arm and contact scenes).
+    /// Fraction done of a running scene (every kind reports it).
     Progress {
         /// The scene.
         scene: &'a AnyScene,

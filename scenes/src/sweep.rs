@@ -5,7 +5,10 @@
 //! An axis is a dotted path into the scene's TOML and its values, from
 //! `mechlab sweep SCENE --set task.force=8,10,12` or from a `[sweep]` table
 //! in the scene file (`"task.force" = [8.0, 10.0, 12.0]`, optional
-//! `metrics = [..]`). A path segment is a key; in an array of tables it is
+//! `metrics = [..]`). A listed set of points instead of (or times) a grid:
+//! `points = [{ "task.force" = 8.0, "environment.wall.friction" = 0.2 }, …]`
+//! in `[sweep]` or `--point 'task.force=8;environment.wall.friction=0.2'`,
+//! one axis ([`POINTS`]) whose values are edits made together. A path segment is a key; in an array of tables it is
 //! an index (`environment.box.0.friction`) or the `name` of an element
 //! (`environment.wall.friction` edits the box named `wall`). Each edit is
 //! applied to the TOML before parsing, so the scene's own validation
@@ -35,6 +38,10 @@ pub struct Axis {
     pub labels: Vec<String>,
 }
 
+/// The path of the axis of listed points (`[sweep] points`, `--point`):
+/// each value is a table of `"dotted.path" = value` edits made together.
+pub const POINTS: &str = "points";
+
 impl Axis {
     /// Parses `path=v1,v2,…` (`--set`); each value is a TOML value
     /// (`100`, `0.5`, `"x"`, `[1.0, 2.0]`, `true`), split at top-level commas.
@@ -54,9 +61,37 @@ impl Axis {
         Ok(Axis { path: path.to_string(), values, labels: Vec::new() })
     }
 
-    /// How value `i` is written in tables and legends.
+    /// The axis of listed points from `--point` texts, each
+    /// `PATH=V;PATH=V…` (values as in [`Axis::parse_set`]).
+    pub fn parse_points(points: &[String]) -> Result<Axis, String> {
+        let mut values = Vec::new();
+        for p in points {
+            let mut t = Table::new();
+            for edit in p.split(';').map(str::trim).filter(|e| !e.is_empty()) {
+                let a = Axis::parse_set(edit).map_err(|e| format!("--point `{p}`: {e}"))?;
+                match <[Toml; 1]>::try_from(a.values) {
+                    Ok([v]) => t.insert(a.path, v),
+                    Err(_) => return Err(format!("--point `{p}`: `{edit}` gives several values; a point sets one value per path (PATH=V;PATH=V)")),
+                };
+            }
+            if t.is_empty() {
+                return Err(format!("--point `{p}`: write PATH=V;PATH=V…"));
+            }
+            values.push(Toml::Table(t));
+        }
+        Ok(Axis { path: POINTS.into(), values, labels: Vec::new() })
+    }
+
+    /// How value `i` is written in tables and legends (a listed point:
+    /// `task.force = 8, environment.wall.friction = 0.2`).
     pub fn label(&self, i: usize) -> String {
-        self.labels.get(i).cloned().unwrap_or_else(|| cell(&self.values[i]))
+        if let Some(l) = self.labels.get(i) {
+            return l.clone();
+        }
+        match (&self.values[i], self.path == POINTS) {
+            (Toml::Table(t), true) => t.iter().map(|(k, v)| format!("{k} = {}", cell(v))).collect::<Vec<_>>().join(", "),
+            (v, _) => cell(v),
+        }
     }
 }
 
@@ -113,6 +148,14 @@ impl Sweep {
             };
             for (k, v) in t {
                 match (k.as_str(), v) {
+                    (POINTS, Toml::Array(list)) if !list.is_empty() => {
+                        for (i, p) in list.iter().enumerate() {
+                            if !p.as_table().is_some_and(|t| !t.is_empty()) {
+                                return Err(SceneError::invalid(path, &format!("sweep.points[{i}]"), p, "must be a table of \"dotted.path\" = value edits"));
+                            }
+                        }
+                        axes.push(Axis { path: k, values: list, labels: Vec::new() });
+                    }
                     ("metrics", Toml::Array(a)) => {
                         for m in a {
                             match m {
@@ -133,7 +176,7 @@ impl Sweep {
             axes.push(a.clone());
         }
         if axes.is_empty() {
-            return Err(SceneError::invalid(path, "sweep", "(none)", "give axes with --set PATH=V1,V2 or a [sweep] table"));
+            return Err(SceneError::invalid(path, "sweep", "(none)", "give axes with --set PATH=V1,V2, listed points with --point PATH=V;PATH=V, or a [sweep] table"));
         }
         let metrics = if metrics.is_empty() { file_metrics } else { metrics.to_vec() };
         Ok(Sweep { path: path.to_path_buf(), base, axes, metrics })
@@ -169,8 +212,14 @@ impl Sweep {
     pub fn scene(&self, i: usize, values: &[Toml]) -> Result<AnyScene, SceneError> {
         let mut doc = self.base.clone();
         for (a, v) in self.axes.iter().zip(values) {
-            set_path(&mut doc, &a.path, v.clone())
-                .map_err(|rule| SceneError::invalid(&self.path, &a.path, v, rule))?;
+            match (a.path.as_str(), v) {
+                (POINTS, Toml::Table(edits)) => {
+                    for (p, x) in edits {
+                        set_path(&mut doc, p, x.clone()).map_err(|rule| SceneError::invalid(&self.path, p, x, rule))?;
+                    }
+                }
+                _ => set_path(&mut doc, &a.path, v.clone()).map_err(|rule| SceneError::invalid(&self.path, &a.path, v, rule))?,
+            }
         }
         doc.insert("name".into(), Toml::String(point_name(i)));
         let text = toml::to_string(&doc).expect("a TOML table serialises");
