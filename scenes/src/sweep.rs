@@ -150,7 +150,7 @@ impl Sweep {
                 match (k.as_str(), v) {
                     (POINTS, Toml::Array(list)) if !list.is_empty() => {
                         for (i, p) in list.iter().enumerate() {
-                            if !p.as_table().is_some_and(|t| !t.is_empty()) {
+                            if p.as_table().is_none_or(|t| t.is_empty()) {
                                 return Err(SceneError::invalid(path, &format!("sweep.points[{i}]"), p, "must be a table of \"dotted.path\" = value edits"));
                             }
                         }
