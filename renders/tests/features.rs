@@ -401,3 +401,50 @@ fn a_time_stamp_over_a_drawing_keeps_a_light_box() {
     let p = img.get_pixel(w / 2, h / 2).0;
     assert!(p[2] > p[0] + 40, "the drawing under the frame centre is {p:?}");
 }
+
+/// The GIF's one palette (learnt from frames spread over the run, mapped by
+/// a 64³ table) keeps rendered colours: shaded capsules, a purple arrow that
+/// appears only in the later frames, text. Every frame uses the global
+/// palette (no per-frame palette to flicker); the mean error is under 2
+/// levels per channel and 99 % of pixels are within 16.
+#[test]
+fn gif_frames_share_one_palette_and_keep_rendered_colours() {
+    let dir = tmpdir("gif_colours");
+    let mut r = renderer(320, 240);
+    let cam = Camera::planar_xy(Point3::origin(), 1.0);
+    let frames: Vec<image::RgbaImage> = (0..24)
+        .map(|k| {
+            let mut list = DrawList::new();
+            let a = 0.1 * k as f64;
+            list.capsule(Point3::new(-0.6, -0.3, 0.0), Point3::new(0.6 * a.cos(), 0.6 * a.sin(), 0.0), 0.08, Material::solid(Color::rgb(0.16, 0.40, 0.72)));
+            list.capsule(Point3::new(0.0, -0.6, 0.0), Point3::new(0.5, -0.2, 0.0), 0.06, Material::solid(Color::rgb(0.90, 0.50, 0.12)));
+            if k > 16 {
+                list.capsule(Point3::new(-0.8, 0.6, 0.0), Point3::new(-0.2, 0.6, 0.0), 0.03, Material::solid(Color::rgb(0.58, 0.20, 0.75)));
+            }
+            list.label(Label::new(format!("t = {k}"), LabelPos::Screen { x: 10.0, y: 10.0 }, 16.0));
+            r.render(&list, &cam).unwrap()
+        })
+        .collect();
+    let path = dir.join("a.gif");
+    assert_eq!(save_gif_atomic(&frames, &path, &GifOptions::default()).unwrap(), 24);
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(std::fs::File::open(&path).unwrap()).unwrap();
+    assert!(dec.global_palette().is_some_and(|p| p.len() == 256 * 3), "one global palette of 256 colours");
+    let (mut k, mut sum, mut n, mut far) = (0usize, 0u64, 0u64, 0u64);
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert!(f.palette.is_none(), "frame {k} carries its own palette");
+        for (a, b) in f.buffer.chunks_exact(4).zip(frames[k].as_raw().chunks_exact(4)) {
+            let e = (0..3).map(|c| (a[c] as i32 - b[c] as i32).unsigned_abs()).max().unwrap();
+            sum += e as u64;
+            n += 1;
+            far += u64::from(e > 16);
+        }
+        k += 1;
+    }
+    assert_eq!(k, 24);
+    let mean = sum as f64 / n as f64;
+    println!("GIF colour error: mean {mean:.2} levels, {:.3} % of pixels over 16", 100.0 * far as f64 / n as f64);
+    assert!(mean < 2.0 && (far as f64) < 0.01 * n as f64, "mean {mean}, far {far} of {n}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
