@@ -221,7 +221,7 @@ fn crash_inputs_are_refused_naming_the_field() {
         ("hand_two_finger_lift.toml", "dt = 0.001", "dt = 1e-12", "dt"),
         ("hand_two_finger_lift.toml", "squeeze_force = 1.5", "squeeze_force = 1e6", "plan.squeeze_force"),
         ("rr_press_wall.toml", "duration = 1.5", "duration = 1e6", "simulation.dt"),
-        ("rr_computed_torque.toml", "width = 640", "width = 4000000", "output.width"),
+        ("rr_computed_torque.toml", "width = 1920", "width = 4000000", "output.width"),
     ] {
         let body = catalog(file);
         assert!(body.contains(from), "{file}: {from}");

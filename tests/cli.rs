@@ -119,8 +119,8 @@ fn gif_output_animates_the_frames_in_real_time() {
     let body = catalog_text()
         .replace("duration = 4.0", "duration = 0.5")
         .replace("frame_rate = 15.0", "frame_rate = 10.0")
-        .replace("width = 640", "width = 160")
-        .replace("height = 480", "height = 120");
+        .replace("width = 1920", "width = 160")
+        .replace("height = 1080", "height = 90");
     assert!(body.contains("gif = true"), "the catalog scene animates its frames");
     std::fs::write(&scene, body).unwrap();
     let out = mechlab(&["run", scene.to_str().unwrap(), "--out", "o"], dir.path());
@@ -134,6 +134,6 @@ fn gif_output_animates_the_frames_in_real_time() {
     for f in &frames {
         let (num, den) = f.delay().numer_denom_ms();
         assert_eq!(num as f64 / den as f64, 100.0, "10 fps plays at 100 ms a frame");
-        assert_eq!(f.buffer().dimensions(), (160, 120));
+        assert_eq!(f.buffer().dimensions(), (160, 90));
     }
 }

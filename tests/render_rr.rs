@@ -202,3 +202,41 @@ fn catalog_gripper_frames_fit_the_grasp_and_the_lift() {
     let cx = ((x0 + x1) as f64 / 2.0 - w as f64 / 2.0) / w as f64;
     assert!(cx.abs() < 0.05, "off centre by {:+.0} % of the width", 100.0 * cx);
 }
+
+/// Rows of `img` in `rows` that hold text ink (black or dark grey, grey
+/// antialiased edges included) in the columns `cols`: (first, last) row, or None.
+fn ink_rows(img: &renders::image::RgbaImage, rows: std::ops::Range<u32>, cols: std::ops::Range<u32>) -> Option<(u32, u32)> {
+    let ink = |p: &[u8]| p.iter().all(|&c| c < 170) && p.iter().max().unwrap() - p.iter().min().unwrap() < 30;
+    let dark = |y: u32| cols.clone().any(|x| ink(&img.get_pixel(x, y).0[..3]));
+    let hit: Vec<u32> = rows.filter(|&y| dark(y)).collect();
+    Some((*hit.first()?, *hit.last()?))
+}
+
+/// Issue 16: catalog frames are 16:9 slides (1920×1080) whose text keeps
+/// its share of the height at any size (`draw::TextSizes`): the legend, the
+/// smallest text, has ink ≥ 2 % of the frame height (≥ 22 px at 1080), the
+/// title more; rendered at 640×360 instead, the same texts shrink with the
+/// height (within 15 %).
+#[test]
+fn catalog_frames_are_16_9_and_their_text_scales_with_the_height() {
+    let sizes = |frames: &[renders::image::RgbaImage]| {
+        let f = &frames[0];
+        let (w, h) = f.dimensions();
+        // Title: the top band, middle half of the width; legend: the bottom band, left third.
+        let title = ink_rows(f, 0..h / 10, w / 4..3 * w / 4).expect("a title");
+        let legend = ink_rows(f, h - h / 12..h, 0..w / 3).expect("a legend");
+        (w, h, (title.1 - title.0 + 1) as f64, (legend.1 - legend.0 + 1) as f64)
+    };
+    let (w, h, title, legend) = sizes(&catalog_frames("rr_press_wall", |t| t));
+    println!("1920×1080 frame: title ink {title} px ({:.1} %), legend ink {legend} px ({:.1} %)", 100.0 * title / h as f64, 100.0 * legend / h as f64);
+    assert_eq!((w, h), (1920, 1080), "catalog frames are 16:9 slides");
+    assert!(legend >= 0.02 * h as f64, "legend ink {legend} px < 2 % of {h}");
+    assert!(title > legend);
+    let small = catalog_frames("rr_press_wall", |t| t.replace("width = 1920", "width = 640").replace("height = 1080", "height = 360"));
+    let (_, h2, title2, legend2) = sizes(&small);
+    println!("640×360 frame: title ink {title2} px, legend ink {legend2} px");
+    let k = h2 as f64 / h as f64;
+    for (big, small, what) in [(title, title2, "title"), (legend, legend2, "legend")] {
+        assert!((small / (k * big) - 1.0).abs() < 0.15, "{what}: {small} px at {h2} rows vs {big} px at {h} rows");
+    }
+}

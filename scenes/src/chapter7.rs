@@ -377,14 +377,14 @@ impl TensionScale {
 
 /// Frame of the wire body: frame anchors, wires coloured by tension on
 /// `scale` (with its colour bar), the body, its reference (ghost) and trail.
-fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, tensions: &[f64], trail: &[Point3<f64>], scale: &TensionScale) -> DrawList {
+fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, tensions: &[f64], trail: &[Point3<f64>], scale: &TensionScale, text: crate::draw::TextSizes) -> DrawList {
     let mut list = DrawList::default();
     let body: Vec<Vector2<f64>> = model.wires().iter().map(|w| pose.transform_point(&w.attachment)).collect();
     for (i, w) in model.wires().iter().enumerate() {
         list.sphere(p3(&w.anchor, 0.0), 0.015, Material::solid(Color::DARK_GREY));
         list.capsule(p3(&w.anchor, 0.0), p3(&body[i], 0.0), 0.004, Material::solid(scale.color(tensions[i])));
     }
-    list.color_bar("wire tension", "N", scale.lo, scale.hi, &scale.ticks, renders::sequential_color, 13.0);
+    list.color_bar("wire tension", "N", scale.lo, scale.hi, &scale.ticks, renders::sequential_color, text.small);
     let half = model.wires().iter().map(|w| w.attachment.abs().max()).fold(0.0f64, f64::max).max(0.01);
     let rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.phi);
     list.cuboid(
@@ -474,8 +474,9 @@ fn save_frame(
     dir: &Path,
     count: &mut usize,
 ) -> Result<(), renders::RenderError> {
-    list.title(title, 20.0);
-    list.time_stamp_every(t.t, t.period, 16.0);
+    let text = crate::draw::TextSizes::for_height(h);
+    list.title(title, text.title);
+    list.time_stamp_every(t.t, t.period, text.label);
     let img = frames.get(w, h)?.render(&list, camera)?;
     renders::save_png_atomic(&img, &dir.join("frames").join(format!("{count:06}.png")))?;
     *count += 1;
@@ -776,7 +777,7 @@ fn run_chapter7_staged(
             log.finish()?;
             let scale = TensionScale::fitting(t_lo, t_hi);
             for (s, trail_len) in &frame_states {
-                let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail[..*trail_len], &scale);
+                let list = wire_frame(&model, &s.pose, &s.reference, &s.applied, &trail[..*trail_len], &scale, crate::draw::TextSizes::for_height(h));
                 save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames)
                     .map_err(render_err)?;
             }

@@ -472,6 +472,8 @@ pub struct FrameContext<'a> {
     title: String,
     /// Time between frames \[s\].
     frame_period: f64,
+    /// Text sizes for the frame height.
+    text: draw::TextSizes,
 }
 
 impl FrameContext<'_> {
@@ -493,6 +495,7 @@ impl FrameContext<'_> {
                 &self.title,
                 draw::FrameTime { t, period: self.frame_period },
                 "physics (rapier)   purple arrow: contact force on the hand (1 cm/N)",
+                self.text,
             );
         // Spatial views look through the boxes (translucent) so a hand behind a wall stays visible.
         let wall = if self.toward_viewer == Vector3::zeros() {
@@ -835,7 +838,8 @@ fn frame_context<'a>(
     let law = if law.split(' ').next().is_some_and(|w| w.chars().all(|c| c.is_ascii_uppercase())) { law } else { law[..1].to_lowercase() + &law[1..] };
     let title = format!("{} — {law} control", draw::title_of(&scene.name, &scene.title));
     let frame_period = 1.0 / scene.output.frame_rate;
-    Ok(FrameContext { spec, shapes, boxes, camera, toward_viewer: toward, radius: scene.mechanism.link_radius, hand_radius, title, frame_period })
+    let text = draw::TextSizes::for_height(scene.output.height);
+    Ok(FrameContext { spec, shapes, boxes, camera, toward_viewer: toward, radius: scene.mechanism.link_radius, hand_radius, title, frame_period, text })
 }
 
 impl FrameContext<'_> {

@@ -176,6 +176,7 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
 /// `toward_viewer` lifts the ghost and triads off the body by 2 radii (the
 /// unit direction to the camera in planar views; zero for spatial views,
 /// which also get a floor grid with soft ground shadows, see [`floor`]).
+/// Text is set in `text` sizes.
 #[allow(clippy::too_many_arguments)]
 pub fn arm_frame(
     base: &Isometry3<f64>,
@@ -187,8 +188,37 @@ pub fn arm_frame(
     toward_viewer: Vector3<f64>,
     title: &str,
     time: FrameTime,
+    text: TextSizes,
 ) -> DrawList {
-    arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, "solid: physics (rapier)   ghost: analytic model")
+    arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, "solid: physics (rapier)   ghost: analytic model", text)
+}
+
+/// Text sizes \[px\] of a frame or figure `height` px tall: each text keeps
+/// its share of the height at any image size (title 4.5 %, labels and the
+/// time stamp 3 %, legends and colour-bar ticks 2.7 %: 29 px at 1080, whose
+/// ink is the slide rule's 2 % of the height, `tests/render_rr.rs`). The one
+/// text-size law of catalog frames and book figures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextSizes {
+    /// Title \[px\].
+    pub title: f32,
+    /// Frame names (Σ0, Σe), labels, the time stamp \[px\].
+    pub label: f32,
+    /// Legends, colour-bar ticks, notes \[px\].
+    pub small: f32,
+}
+
+impl TextSizes {
+    /// The sizes for an image `height` px tall.
+    pub fn for_height(height: u32) -> TextSizes {
+        let h = height as f32;
+        TextSizes { title: 0.045 * h, label: 0.03 * h, small: 0.027 * h }
+    }
+
+    /// Every size times `k` (tiles of a strip, read at a smaller scale).
+    pub fn scaled(self, k: f32) -> TextSizes {
+        TextSizes { title: k * self.title, label: k * self.label, small: k * self.small }
+    }
 }
 
 /// When a frame was taken: the simulated time `t` \[s\] of its tick and the
@@ -216,6 +246,7 @@ pub fn arm_frame_with_legend(
     title: &str,
     time: FrameTime,
     legend: &str,
+    text: TextSizes,
 ) -> DrawList {
     let mut list = DrawList::default();
     arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer);
@@ -227,17 +258,18 @@ pub fn arm_frame_with_legend(
     let lift = Isometry3::translation(v.x, v.y, v.z);
     let sigma0 = lift * base;
     list.triad(&sigma0, 1.6 * triad, 0.12 * triad, Style::Solid);
-    list.label_at(sigma0 * Point3::new(0.9 * triad, -1.4 * triad, 0.0), "Σ0", 16.0);
+    list.label_at(sigma0 * Point3::new(0.9 * triad, -1.4 * triad, 0.0), "Σ0", text.label);
     let sigma_e = lift * hand;
     list.triad(&sigma_e, triad, 0.12 * triad, Style::Solid);
-    list.label_at(sigma_e * Point3::new(0.4 * triad, 0.9 * triad, 0.0), "Σe", 16.0);
-    list.title(title, 20.0);
-    list.time_stamp_every(time.t, time.period, 16.0);
+    list.label_at(sigma_e * Point3::new(0.4 * triad, 0.9 * triad, 0.0), "Σe", text.label);
+    list.title(title, text.title);
+    list.time_stamp_every(time.t, time.period, text.label);
+    let margin = 0.7 * text.small as f64;
     list.label(renders::Label {
         text: legend.into(),
-        pos: renders::LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (10.0, -10.0) },
+        pos: renders::LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (margin, -margin) },
         anchor: renders::Anchor::BottomLeft,
-        size_px: 14.0,
+        size_px: text.small,
         color: Color::DARK_GREY,
         background: None,
     });
@@ -330,7 +362,7 @@ mod tests {
             geometry: vec![boxed, cylinder],
         };
         let pose = Isometry3::from_parts(nalgebra::Translation3::new(1.0, 0.0, 0.5), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5));
-        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", FrameTime { t: 0.0, period: 0.1 });
+        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", FrameTime { t: 0.0, period: 0.1 }, TextSizes::for_height(480));
         let of = |style: Style| list.items.iter().filter(move |it| it.material.style == style).map(|it| &it.shape);
         // The body: the box at pose · (0.2, 0, 0) with half extents, the cylinder along the link's z; no capsule.
         let boxes: Vec<_> = of(Style::Solid).filter_map(|s| if let Shape::Cuboid { pose: p, half_extents } = s { Some((p, half_extents)) } else { None }).collect();

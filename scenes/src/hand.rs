@@ -572,8 +572,9 @@ fn run_hand_staged(
         if want_frames && k % every == 0 {
             let ghost = nominal_grasp_round_tips(&model, s.reference.position(), opts.tip_radius).ok();
             let mut list = hand_frame(&model, &opts, s, &plan.object_start, ghost.as_ref());
-            list.title(&title, 20.0);
-            list.time_stamp_every(s.t, 1.0 / scene.output.frame_rate, 16.0);
+            let text = crate::draw::TextSizes::for_height(h);
+            list.title(&title, text.title);
+            list.time_stamp_every(s.t, 1.0 / scene.output.frame_rate, text.label);
             let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera).map_err(render_err)?;
             renders::save_png_atomic(&img, &staging.dir.join("frames").join(format!("{n_frames:06}.png"))).map_err(render_err)?;
             n_frames += 1;

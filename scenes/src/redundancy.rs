@@ -283,10 +283,10 @@ fn default_frame_rate() -> f64 {
     5.0
 }
 fn default_width() -> u32 {
-    480
+    1920
 }
 fn default_height() -> u32 {
-    360
+    1080
 }
 fn default_strip_frames() -> usize {
     4
@@ -1076,18 +1076,21 @@ fn run_redundancy_staged(
             let title = format!("{}: {}", crate::draw::title_of(&scene.name, &scene.title), run.variant.name().replace('_', " "));
             let period = 1.0 / scene.output.frame_rate;
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, &k)| k % frame_every == 0) {
-                let list = art.frame(run, slot, &title, crate::draw::FrameTime { t: tick as f64 * dt, period }, 1.0);
+                let list = art.frame(run, slot, &title, crate::draw::FrameTime { t: tick as f64 * dt, period }, crate::draw::TextSizes::for_height(h));
                 let img = frames.get(w, h).map_err(render_err)?.render(&list, &camera_full).map_err(render_err)?;
                 renders::save_png_atomic(&img, &dir.join(format!("{:06}.png", tick / frame_every))).map_err(render_err)?;
                 n_frames += 1;
             }
         }
+        // Strip tiles are half size; their text keeps the full frame's size
+        // (a strip is read smaller than a frame).
+        let strip_text = crate::draw::TextSizes::for_height(h);
         let mut grid: Vec<Vec<RgbaImage>> = Vec::new();
         for run in &runs {
             let mut row = Vec::new();
             for (slot, &tick) in run.recorded_ticks.iter().enumerate().filter(|(_, k)| strip_ticks.contains(k)) {
                 let period = scene.task.move_time / (sf - 1) as f64;
-                let list = art.frame(run, slot, &crate::draw::humanise(run.variant.name()), crate::draw::FrameTime { t: tick as f64 * dt, period }, 0.75);
+                let list = art.frame(run, slot, &crate::draw::humanise(run.variant.name()), crate::draw::FrameTime { t: tick as f64 * dt, period }, strip_text);
                 row.push(frames.get(tw, th).map_err(render_err)?.render(&list, &camera_tile).map_err(render_err)?);
             }
             grid.push(row);
@@ -1180,8 +1183,8 @@ impl FrameArt<'_> {
 
     /// The arm of `run` at its recorded slot, the hand path (red), the
     /// obstacle point (a small red sphere: a point, its size means nothing —
-/// distances are to the link skeleton) and the labels; `scale` sizes the text.
-    fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: crate::draw::FrameTime, scale: f32) -> DrawList {
+/// distances are to the link skeleton) and the labels, in `text` sizes.
+    fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: crate::draw::FrameTime, text: crate::draw::TextSizes) -> DrawList {
         let n = self.shapes.len();
         let links = &run.poses[slot * n..(slot + 1) * n];
         let toward = if self.planar { Vector3::z() } else { Vector3::zeros() };
@@ -1202,12 +1205,8 @@ impl FrameArt<'_> {
             title,
             t,
             &legend,
+            text,
         );
-        if scale != 1.0 {
-            for l in list.labels.iter_mut() {
-                l.size_px *= scale;
-            }
-        }
         list.polyline(self.trail.to_vec(), 0.2 * self.radius, Material::solid(Color::rgb(0.8, 0.2, 0.2)));
         if let Some(o) = self.obstacle {
             list.sphere(Point3::from(o), 0.6 * self.radius, Material::solid(Color::rgb(0.85, 0.1, 0.1)));

@@ -382,6 +382,7 @@ fn run_scene_staged(
                 view.toward_viewer,
                 &draw::title_of(&scene.name, &scene.title),
                 draw::FrameTime { t, period: 1.0 / scene.output.frame_rate },
+                draw::TextSizes::for_height(scene.output.height),
             );
             let camera = &view.camera;
             let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;

@@ -573,10 +573,10 @@ fn default_frame_rate() -> f64 {
     20.0
 }
 fn default_width() -> u32 {
-    640
+    1920
 }
 fn default_height() -> u32 {
-    480
+    1080
 }
 
 impl Default for Output {

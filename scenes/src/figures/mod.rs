@@ -239,8 +239,8 @@ impl Ctx<'_> {
 
     /// Text sizes for this image: (title, label, small) \[px\], ≥ 2 % of the height.
     pub fn text_sizes(&self) -> (f32, f32, f32) {
-        let h = self.scene.output.height as f32;
-        (0.045 * h, 0.03 * h, 0.024 * h)
+        let t = crate::draw::TextSizes::for_height(self.scene.output.height);
+        (t.title, t.label, t.small)
     }
 }
 
