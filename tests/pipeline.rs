@@ -302,14 +302,18 @@ fn a_run_teaches_waypoints_and_their_playback_follows_them() {
 }
 
 #[test]
-fn every_catalog_summary_has_the_schema_version_and_a_unit_for_every_figure() {
+fn every_catalog_summary_has_the_schema_version_its_title_and_a_unit_for_every_figure() {
     let out = tempfile::tempdir().unwrap();
     let mut n = 0;
     for f in scenes::catalog::scene_files(&catalog("")).unwrap() {
         let scene = scenes::catalog::AnyScene::load(&f).unwrap();
         let run = scenes::batch::run_any(&scene, out.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
         let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.out_dir.join("summary.json")).unwrap()).unwrap();
-        assert_eq!(summary["schema_version"], 2, "{}", f.display());
+        assert_eq!(summary["schema_version"], 3, "{}", f.display());
+        // The scene's title, as its frames and plots show it (the HTML pages use it).
+        let text = std::fs::read_to_string(&f).unwrap();
+        let title = text.lines().find(|l| l.starts_with("title = ")).and_then(|l| l.split('"').nth(1));
+        assert_eq!(summary["title"].as_str(), title, "{}", f.display());
         let units = summary["units"].as_object().unwrap();
         let unknown: Vec<&String> = units.iter().filter(|(_, u)| *u == "?").map(|(k, _)| k).collect();
         assert!(unknown.is_empty(), "{}: figures without a unit: {unknown:?}", f.display());

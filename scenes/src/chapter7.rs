@@ -806,7 +806,7 @@ fn run_chapter7_staged(
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");
-    summary.out_dir = staging.finish(&json_summary)?;
+    summary.out_dir = staging.finish(&crate::draw::title_of(&scene.name, &scene.title), &json_summary)?;
     Ok(summary)
 }
 

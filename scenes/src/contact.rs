@@ -903,7 +903,7 @@ pub fn run_contact_scene(
         checks,
         out_dir: PathBuf::new(),
     };
-    summary.out_dir = staging.finish(&summary)?;
+    summary.out_dir = staging.finish(&draw::title_of(&scene.name, &scene.title), &summary)?;
     Ok(summary)
 }
 

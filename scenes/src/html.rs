@@ -109,12 +109,18 @@ fn media(dir: &Path) -> Media {
     Media { plots, strips, images, gif }
 }
 
+/// The scene's title from its summary (`title`; summaries older than
+/// schema 3: its name made readable).
+fn scene_title(v: &Value, name: &str) -> String {
+    v["title"].as_str().map_or_else(|| crate::draw::humanise(name), String::from)
+}
+
 /// Writes `<dir>/index.html` for the scene whose summary is `v`; returns
 /// the page's thumbnail (relative to `dir`): the last frame, else the first
 /// plot, else the first image.
 fn write_scene_page(dir: &Path, v: &Value) -> Result<Option<String>, SceneError> {
     let name = v["scene"].as_str().unwrap_or_default();
-    let title = crate::draw::humanise(name);
+    let title = scene_title(v, name);
     let pass = v["passed"].as_bool() == Some(true);
     let m = media(dir);
     let mut b = format!(
@@ -195,7 +201,7 @@ pub fn write_html_report(out: &Path) -> Result<PathBuf, SceneError> {
         rows.push_str(&format!(
             "<tr><td>{}</td><td><a href=\"{f}/index.html\">{}</a><br><small><code>{f}</code></small></td><td class=\"{}\">{}</td><td>{} of {} pass{}</td></tr>\n",
             thumb.map_or(String::new(), |t| format!("<a href=\"{f}/index.html\"><img src=\"{f}/{}\" alt=\"{f}\" class=\"thumb\"></a>", esc(&t))),
-            esc(&crate::draw::humanise(v["scene"].as_str().unwrap_or(&folder))),
+            esc(&scene_title(v, v["scene"].as_str().unwrap_or(&folder))),
             if pass { "pass" } else { "fail" },
             if pass { "pass" } else { "FAIL" },
             checks.len() - failed.len(),

@@ -47,8 +47,8 @@ thread_local! {
 }
 
 /// Version of the `summary.json` layout shared by every scene kind
-/// ([`Staging::finish`]; 2: `schema_version` and `units` added).
-pub const SUMMARY_SCHEMA_VERSION: u32 = 2;
+/// ([`Staging::finish`]; 2: `schema_version` and `units` added; 3: `title`).
+pub const SUMMARY_SCHEMA_VERSION: u32 = 3;
 
 /// A scene's output folder under construction (see the module docs).
 pub(crate) struct Staging {
@@ -241,13 +241,15 @@ impl Staging {
 
     /// Writes `summary` as the folder's `summary.json` (pretty JSON, newline
     /// at the end) in the one summary schema of every scene kind:
-    /// `schema_version` ([`SUMMARY_SCHEMA_VERSION`]) first, the kind's
-    /// fields, then `units` (the unit of every numeric figure,
+    /// `schema_version` ([`SUMMARY_SCHEMA_VERSION`]) first, the scene's
+    /// `title` (as its frames and plots show it, [`crate::draw::title_of`]),
+    /// the kind's fields, then `units` (the unit of every numeric figure,
     /// [`crate::units::figures_of`]); then [`Staging::commit`]s the folder.
-    pub(crate) fn finish<T: serde::Serialize>(self, summary: &T) -> Result<PathBuf, SceneError> {
+    pub(crate) fn finish<T: serde::Serialize>(self, title: &str, summary: &T) -> Result<PathBuf, SceneError> {
         #[derive(serde::Serialize)]
         struct Versioned<'a, T> {
             schema_version: u32,
+            title: &'a str,
             #[serde(flatten)]
             summary: &'a T,
             units: std::collections::BTreeMap<String, &'static str>,
@@ -256,7 +258,7 @@ impl Staging {
         if let Some(opts) = &self.gif {
             self.write_gif(opts)?;
         }
-        let versioned = Versioned { schema_version: SUMMARY_SCHEMA_VERSION, summary, units };
+        let versioned = Versioned { schema_version: SUMMARY_SCHEMA_VERSION, title, summary, units };
         let json = serde_json::to_string_pretty(&versioned).expect("summary serialises");
         write_atomic(&self.dir.join("summary.json"), format!("{json}\n").as_bytes())?;
         self.commit()

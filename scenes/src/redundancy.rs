@@ -1122,7 +1122,7 @@ fn run_redundancy_staged(
         passed,
         out_dir: PathBuf::new(),
     };
-    summary.out_dir = staging.finish(&summary)?;
+    summary.out_dir = staging.finish(&crate::draw::title_of(&scene.name, &scene.title), &summary)?;
     Ok(summary)
 }
 

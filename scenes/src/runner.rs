@@ -546,7 +546,7 @@ fn run_scene_staged(
         checks,
         out_dir: PathBuf::new(),
     };
-    summary.out_dir = staging.finish(&summary)?;
+    summary.out_dir = staging.finish(&draw::title_of(&scene.name, &scene.title), &summary)?;
     Ok(summary)
 }
 

@@ -196,7 +196,8 @@ pub struct Made {
 pub struct FigureSummary {
     /// Figure name.
     pub scene: String,
-    /// Title.
+    /// Title (written once in `summary.json`, by [`crate::output::Staging::finish`]).
+    #[serde(skip)]
     pub title: String,
     /// Book sections.
     pub sections: Vec<String>,
@@ -361,7 +362,7 @@ pub fn run_figure(scene: &FigureScene, out: &Path, renderer: &mut FrameRenderer)
         passed,
         out_dir: PathBuf::new(),
     };
-    summary.out_dir = staging.finish(&summary)?;
+    summary.out_dir = staging.finish(&summary.title, &summary)?;
     Ok(summary)
 }
 
