@@ -524,30 +524,25 @@ impl RunArgs {
     }
 }
 
-/// `mechlab sweep`.
+/// Flags shared by `sweep` and `compare`: further axes, the tabulated
+/// figures, and how the points run.
 #[derive(clap::Args, Debug, Clone)]
-pub struct SweepArgs {
-    /// Scene file or catalog scene name.
-    pub scene: String,
+pub struct PointArgs {
     /// An axis: dotted path into the scene TOML and its values
     /// (`--set task.force=8,10,12`, `--set environment.wall.friction=0.2,0.5`);
     /// repeat for a grid. Adds to (or replaces) the scene's `[sweep]` table.
     #[arg(long = "set", value_name = "PATH=V1,V2,…")]
     pub set: Vec<String>,
-    /// A listed point instead of a grid: the edits made together
-    /// (`--point 'task.force=8;environment.wall.friction=0.2'`); repeat for
-    /// each point. Replaces the scene's `[sweep] points`; `--set` axes multiply them.
-    #[arg(long = "point", value_name = "PATH=V;PATH=V")]
-    pub points: Vec<String>,
     /// A figure to tabulate and plot: a dotted path into summary.json
     /// (`contact.force_rms_error`) or a check name (repeatable; default:
-    /// the scene's `[sweep] metrics`, else every check).
+    /// the scene's `[sweep] metrics`, else for `compare` of a contact scene
+    /// the contact figures, else every check).
     #[arg(long = "metric")]
     pub metrics: Vec<String>,
-    /// Output root; the sweep goes to `<out>/<scene>-sweep/`.
+    /// Output root; the points go to `<out>/<scene>-sweep/` (`-compare/`).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Skip rendering frames.
+    /// Skip rendering frames (and compare's strips; no GPU adapter needed).
     #[arg(long)]
     pub no_frames: bool,
     /// Points run in parallel (default: the number of cores).
@@ -559,6 +554,27 @@ pub struct SweepArgs {
     /// No progress on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+}
+
+impl PointArgs {
+    /// The `--set` axes.
+    fn axes(&self) -> Result<Vec<scenes::sweep::Axis>> {
+        self.set.iter().map(|s| scenes::sweep::Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)
+    }
+}
+
+/// `mechlab sweep`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Scene file or catalog scene name.
+    pub scene: String,
+    /// A listed point instead of a grid: the edits made together
+    /// (`--point 'task.force=8;environment.wall.friction=0.2'`); repeat for
+    /// each point. Replaces the scene's `[sweep] points`; `--set` axes multiply them.
+    #[arg(long = "point", value_name = "PATH=V;PATH=V")]
+    pub points: Vec<String>,
+    #[command(flatten)]
+    pub run: PointArgs,
 }
 
 /// `mechlab compare`: a sweep whose first axis is the controller.
@@ -568,47 +584,25 @@ pub struct CompareArgs {
     pub scene: String,
     /// Controllers, comma-separated: `law` or `law{key = value, …}` (keys
     /// merged over `[controller.<law>]`; list a law again with other gains):
-    /// `force,impedance,impedance{kp = [2000.0]}`.
+    /// `force,impedance,impedance{kd = [2000.0]}`.
     #[arg(long, required = true, value_parser = clap::builder::NonEmptyStringValueParser::new())]
     pub controllers: String,
-    /// A further axis over every controller (`--set environment.wall.friction=0.2,0.8`).
-    #[arg(long = "set", value_name = "PATH=V1,V2,…")]
-    pub set: Vec<String>,
-    /// A figure to tabulate (default: the contact figures for a contact
-    /// scene, else every check).
-    #[arg(long = "metric")]
-    pub metrics: Vec<String>,
-    /// Output root; the comparison goes to `<out>/<scene>-compare/`.
-    #[arg(long, default_value = "out")]
-    pub out: PathBuf,
-    /// Skip frames and strips (no GPU adapter needed).
-    #[arg(long)]
-    pub no_frames: bool,
-    /// Points run in parallel (default: the number of cores).
-    #[arg(long, short = 'j')]
-    pub jobs: Option<usize>,
-    /// Catalog folder for a scene name.
-    #[arg(long)]
-    pub catalog: Option<PathBuf>,
-    /// No progress on stderr.
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub run: PointArgs,
 }
 
 /// `mechlab sweep SCENE --set PATH=V1,V2 …`: every grid point a full run in
 /// `<out>/<scene>-sweep/p<iii>/`, then `table.{csv,json,md}`, `plots/` and
 /// `results.json` there. Exit status as for `run`.
 pub fn sweep(args: &SweepArgs) -> Result<u8> {
-    use scenes::sweep::{Axis, Sweep};
-    let file = one_scene("sweep", &args.scene, args.catalog.as_deref())?;
-    let mut axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
+    let file = one_scene("sweep", &args.scene, args.run.catalog.as_deref())?;
+    let mut axes = args.run.axes()?;
     if !args.points.is_empty() {
-        axes.insert(0, Axis::parse_points(&args.points).map_err(anyhow::Error::msg)?);
+        axes.insert(0, scenes::sweep::Axis::parse_points(&args.points).map_err(anyhow::Error::msg)?);
     }
-    let sw = Sweep::load(&file, &axes, &args.metrics)?;
-    let dir = args.out.join(format!("{}-sweep", sw.name()));
-    let opts = PointOptions { jobs: args.jobs, frames: !args.no_frames, quiet: args.quiet };
-    let (results, _) = run_points(&sw, &dir, &opts, |_, _| Ok(()))?;
+    let sw = scenes::sweep::Sweep::load(&file, &axes, &args.run.metrics)?;
+    let dir = args.run.out.join(format!("{}-sweep", sw.name()));
+    let (results, _) = run_points(&sw, &dir, &args.run, |_, _| Ok(()))?;
     Ok(results.exit_code())
 }
 
@@ -616,15 +610,11 @@ pub fn sweep(args: &SweepArgs) -> Result<u8> {
 /// [`scenes::compare::sweep`] in `<out>/<scene>-compare/`, plus the
 /// overlays over time and the frame strips. Exit status as for `run`.
 pub fn compare(args: &CompareArgs) -> Result<u8> {
-    use scenes::sweep::Axis;
-    let file = one_scene("compare", &args.scene, args.catalog.as_deref())?;
-    let specs = split_specs(&args.controllers);
-    let axes: Vec<Axis> = args.set.iter().map(|s| Axis::parse_set(s)).collect::<Result<_, _>>().map_err(anyhow::Error::msg)?;
-    let sw = scenes::compare::sweep(&file, &specs, &axes, &args.metrics)?;
-    let dir = args.out.join(format!("{}-compare", sw.name()));
-    let opts = PointOptions { jobs: args.jobs, frames: !args.no_frames, quiet: args.quiet };
+    let file = one_scene("compare", &args.scene, args.run.catalog.as_deref())?;
+    let sw = scenes::compare::sweep(&file, &split_specs(&args.controllers), &args.run.axes()?, &args.run.metrics)?;
+    let dir = args.run.out.join(format!("{}-compare", sw.name()));
     let (title, axes) = (sw.title(), sw.axes.clone());
-    let (results, _) = run_points(&sw, &dir, &opts, |dir, rows| {
+    let (results, _) = run_points(&sw, &dir, &args.run, |dir, rows| {
         scenes::compare::overlays(dir, &title, &axes, rows)?;
         scenes::compare::strips(dir, rows)?;
         Ok(())
@@ -651,20 +641,13 @@ fn split_specs(s: &str) -> Vec<String> {
     out.into_iter().map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect()
 }
 
-/// How the points of a sweep or comparison run.
-struct PointOptions {
-    jobs: Option<usize>,
-    frames: bool,
-    quiet: bool,
-}
-
 /// Runs every point of `sw` into `dir` (each validated before any runs),
 /// then writes the table, the metric plots, what `extra` adds (given the
 /// folder and the rows) and `results.json`, and prints the table.
 fn run_points(
     sw: &scenes::sweep::Sweep,
     dir: &Path,
-    opts: &PointOptions,
+    opts: &PointArgs,
     extra: impl FnOnce(&Path, &[scenes::sweep::Row]) -> Result<(), scenes::SceneError>,
 ) -> Result<(RunResults, Vec<scenes::sweep::Row>)> {
     let started_at =
@@ -679,7 +662,7 @@ fn run_points(
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     ensure!(jobs >= 1, "--jobs 0: give at least 1");
-    let batch = BatchOptions { out: dir.to_path_buf(), frames: opts.frames, jobs, fail_fast: false };
+    let batch = BatchOptions { out: dir.to_path_buf(), frames: !opts.no_frames, jobs, fail_fast: false };
     let mut progress = Progress::new(items.len(), opts.quiet);
     progress.print = false;
     let outcomes = scenes::batch::run_batch(&items, &batch, &|e| progress.event(e));
