@@ -240,3 +240,26 @@ fn catalog_frames_are_16_9_and_their_text_scales_with_the_height() {
         assert!((small / (k * big) - 1.0).abs() < 0.15, "{what}: {small} px at {h2} rows vs {big} px at {h} rows");
     }
 }
+
+/// Issue 16/17: the spatial camera fits the drawn links (their mesh and
+/// capsule extents, `draw::LinkShape::corners`), not only the joint origins.
+/// The UR5 pressing a wall, read from its published URDF with its meshes:
+/// over the run the arm's coloured pixels stay below the title band and off
+/// every edge, and fill at least 40 % of the height (the old camera cut the
+/// shoulder at the top edge, under the title).
+#[test]
+fn spatial_frames_show_the_whole_urdf_arm_below_the_title() {
+    let frames = catalog_frames("ur5_press_wall", |t| t);
+    let (w, h) = frames[0].dimensions();
+    // Link colours are saturated (blue, orange, green); the floor, wall, text and base are grey.
+    let saturated = |p: &renders::image::Rgba<u8>| {
+        let [r, g, b, _] = p.0;
+        r.max(g).max(b) as i32 - r.min(g).min(b) as i32 > 70
+    };
+    let (x0, y0, x1, y1) = union_box(&frames, saturated);
+    let fill = (y1 - y0) as f64 / h as f64;
+    println!("UR5 links: columns {x0}..{x1} of {w}, rows {y0}..{y1} of {h}: fill {:.1} % of the height", 100.0 * fill);
+    assert!(y0 > h / 12, "the arm reaches into the title band (row {y0})");
+    assert!(x0 > w / 100 && x1 < w - w / 100 && y1 < h - h / 100, "the arm touches an edge");
+    assert!(fill >= 0.4, "the arm fills only {:.0} % of the height", 100.0 * fill);
+}

@@ -38,7 +38,7 @@ use mechanics::kinematics::fk_all;
 use mechanics::trajectory::{ForceProfile, GuardedMove, HandPath, Timing};
 use mechanics::transforms::{rot_from_rpy, Rpy, Transform};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3, Vector6};
-use renders::{Bounds, Camera, Color, DrawList, Material as DrawMaterial, Style, View};
+use renders::{Camera, Color, DrawList, Material as DrawMaterial, Style};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
 use sim::{ArmSpec, ArmWorld, HandShape, HandSpec, Material, Rig, StepOptions};
@@ -829,9 +829,18 @@ fn frame_context<'a>(
         extra.push((spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force), 0.0));
         (draw::planar_camera(&links, &hands, &extra, &o, scene.mechanism.link_radius, scene.output.width, scene.output.height), Vector3::z())
     } else {
-        let points: Vec<Point3<f64>> = links.iter().chain(&hands).copied().collect();
-        let b = Bounds::of_points(&points);
-        (Camera::perspective_view(View::Iso, &b, scene.output.width, scene.output.height, 40f64.to_radians()), Vector3::zeros())
+        let r = scene.mechanism.link_radius;
+        let mut points: Vec<Point3<f64>> = links.clone();
+        for (shape, f) in shapes.iter().zip(&d.frames[1..]) {
+            points.extend(shape.corners(&(spec.base * f.to_isometry()), r));
+        }
+        for h in &hands {
+            let r = Vector3::repeat(hand_radius);
+            points.extend([h - r, h + r]);
+        }
+        let n = spec.base.rotation * g.normal;
+        points.push(spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force));
+        (draw::spatial_camera(&points, scene.output.width, scene.output.height), Vector3::zeros())
     };
     // "… — force control", "… — IK joint PD control".
     let law = draw::humanise(kind);

@@ -127,6 +127,54 @@ impl LinkShape {
     pub fn of(l: &sim::LinkSpec) -> LinkShape {
         LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis, geometry: l.geometry.clone() }
     }
+
+    /// The corners of the link's drawing's bounding boxes, for the link
+    /// frame at `pose` \[m\]: the capsule of `radius`, or each piece of
+    /// geometry's box in its own frame (mesh vertices, box, cylinder or
+    /// capsule with its radius, sphere). A camera that fits these sees the link.
+    pub fn corners(&self, pose: &Isometry3<f64>, radius: f64) -> Vec<Point3<f64>> {
+        let boxed = |p: &Isometry3<f64>, lo: Vector3<f64>, hi: Vector3<f64>| {
+            let p = *p;
+            (0..8).map(move |k| p * Point3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z }))
+        };
+        if self.geometry.is_empty() {
+            let r = Vector3::repeat(radius);
+            let (lo, hi) = (self.a.coords.inf(&self.b.coords) - r, self.a.coords.sup(&self.b.coords) + r);
+            return boxed(pose, lo, hi).collect();
+        }
+        let mut out = Vec::new();
+        for g in &self.geometry {
+            let p = pose * g.origin.to_isometry();
+            let (lo, hi) = match &g.geometry {
+                Geometry::Box { size } => (-size * 0.5, size * 0.5),
+                Geometry::Cylinder { radius, length } => (Vector3::new(-radius, -radius, -0.5 * length), Vector3::new(*radius, *radius, 0.5 * length)),
+                Geometry::Capsule { radius, length } => {
+                    let h = 0.5 * length + radius;
+                    (Vector3::new(-radius, -radius, -h), Vector3::new(*radius, *radius, h))
+                }
+                Geometry::Sphere { radius } => (Vector3::repeat(-radius), Vector3::repeat(*radius)),
+                Geometry::Mesh { vertices, .. } if !vertices.is_empty() => {
+                    let lo = vertices.iter().fold(Vector3::repeat(f64::INFINITY), |m, v| m.inf(&v.coords));
+                    let hi = vertices.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |m, v| m.sup(&v.coords));
+                    (lo, hi)
+                }
+                Geometry::Mesh { .. } => continue,
+            };
+            out.extend(boxed(&p, lo, hi));
+        }
+        out
+    }
+}
+
+/// The camera of spatial frames: isometric, perspective (40° field of view),
+/// fitted to the points \[m\] of what the run draws (the corners of the
+/// links' drawings, [`LinkShape::corners`], hand positions and radii, the
+/// force arrow), with headroom above for the title.
+pub fn spatial_camera(points: &[Point3<f64>], width: u32, height: u32) -> Camera {
+    let mut b = Bounds::of_points(points);
+    // The title takes the top ~8 % of the frame: raise the box's top.
+    b.max.z += 0.12 * (b.max.z - b.min.z).max(1e-3);
+    Camera::perspective_view(renders::View::Iso, &b, width, height, 40f64.to_radians())
 }
 
 /// The draw shape of one piece of link geometry for a link frame at `pose`.

@@ -28,7 +28,7 @@ use mechanics::integrate::{Integrator, IntegratorWork};
 use mechanics::kinematics::{fk_all, jacobian_dot};
 use mechanics::trajectory::{HandReference, JointReference, QuinticPath};
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
-use renders::{Bounds, Camera, Renderer, RendererOptions, View};
+use renders::{Camera, Renderer, RendererOptions};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
 use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, Rig, StepOptions};
@@ -573,22 +573,25 @@ impl FrameView {
         }
         let mut data = Data::new(model);
         let mut r = JointReference::zeros(model.dof());
-        let (mut points, mut hands) = (Vec::new(), Vec::new());
+        let shapes: Vec<draw::LinkShape> = spec.links.iter().map(draw::LinkShape::of).collect();
+        let (mut points, mut hands, mut drawn) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..=50 {
             path.sample_into(path.duration() * k as f64 / 50.0, &mut r);
             fk_all(model, &mut data, &r.q)?;
             points.extend(data.frames.iter().map(|f| Point3::from(f.pos)));
+            for (shape, f) in shapes.iter().zip(&data.frames[1..]) {
+                drawn.extend(shape.corners(&f.to_isometry(), radius));
+            }
             hands.push(Point3::from(data.hand.pos));
         }
         points.extend(&hands);
-        let motion = Bounds::of_points(&points);
         let o = spec.base * Point3::origin();
         if planar {
             let camera = draw::planar_camera(&points, &hands, &[], &o, radius, width, height);
             return Ok(FrameView { camera, toward_viewer: Vector3::z() });
         }
-        let camera = Camera::perspective_view(View::Iso, &motion, width, height, 40f64.to_radians());
-        Ok(FrameView { camera, toward_viewer: Vector3::zeros() })
+        drawn.extend(&points);
+        Ok(FrameView { camera: draw::spatial_camera(&drawn, width, height), toward_viewer: Vector3::zeros() })
     }
 }
 
