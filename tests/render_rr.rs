@@ -263,3 +263,29 @@ fn spatial_frames_show_the_whole_urdf_arm_below_the_title() {
     assert!(x0 > w / 100 && x1 < w - w / 100 && y1 < h - h / 100, "the arm touches an edge");
     assert!(fill >= 0.4, "the arm fills only {:.0} % of the height", 100.0 * fill);
 }
+
+/// Issue 16: a scene sets its frames' camera with `[camera]` (the keys of
+/// figure files: view, projection, azimuth, elevation, fill;
+/// `draw::fit_camera`). The RR wall press seen in perspective from the
+/// isometric view is a different picture that still frames the arm
+/// (centred, off the edges); a view name the fit does not know is refused
+/// at load, naming `camera.view`.
+#[test]
+fn a_scene_camera_sets_the_view_and_still_fits_the_arm() {
+    let default = catalog_frames("rr_press_wall", |t| t);
+    let iso = catalog_frames("rr_press_wall", |t| t.replace("[checks]", "[camera]\nview = \"iso\"\nprojection = \"perspective\"\nfill = 0.6\n\n[checks]"));
+    assert_ne!(default[10], iso[10], "the camera changed nothing");
+    let (w, h) = iso[0].dimensions();
+    let (x0, y0, x1, y1) = union_box(&iso, |p| {
+        let [r, g, b, _] = p.0;
+        r.max(g).max(b) as i32 - r.min(g).min(b) as i32 > 70
+    });
+    println!("iso view: links in columns {x0}..{x1} of {w}, rows {y0}..{y1} of {h}");
+    assert!(x0 > 0 && y0 > h / 12 && x1 < w - 1 && y1 < h - 1, "the arm leaves the frame");
+    let cx = 0.5 * (x0 + x1) as f64 / w as f64 - 0.5;
+    assert!(cx.abs() < 0.15, "off centre by {:+.0} % of the width", 100.0 * cx);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_press_wall.toml");
+    let bad = std::fs::read_to_string(&path).unwrap().replace("[checks]", "[camera]\nview = \"diagonal\"\n\n[checks]");
+    let e = scenes::catalog::AnyScene::parse(&bad, &path).err().expect("an unknown view is refused").to_string();
+    assert!(e.contains("camera.view") && e.contains("iso"), "{e}");
+}

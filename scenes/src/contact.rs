@@ -823,25 +823,34 @@ fn frame_context<'a>(
         force = task.force.abs();
     }
     let o = spec.base * Point3::origin();
-    let (camera, toward) = if planar {
+    // What the frames draw: the links' drawings at q0, the hand balls, the force arrow's tip.
+    let r = scene.mechanism.link_radius;
+    let n = spec.base.rotation * g.normal;
+    let arrow_tip = spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force);
+    let mut drawn: Vec<Point3<f64>> = links.clone();
+    for (shape, f) in shapes.iter().zip(&d.frames[1..]) {
+        drawn.extend(shape.corners(&(spec.base * f.to_isometry()), r));
+    }
+    for h in &hands {
+        let rr = Vector3::repeat(hand_radius);
+        drawn.extend([h - rr, h + rr]);
+    }
+    drawn.push(arrow_tip);
+    let (w, h) = (scene.output.width, scene.output.height);
+    let (mut camera, mut toward) = if planar {
         let mut extra: Vec<(Point3<f64>, f64)> = hands.iter().map(|h| (*h, hand_radius)).collect();
-        let n = spec.base.rotation * g.normal;
-        extra.push((spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force), 0.0));
-        (draw::planar_camera(&links, &hands, &extra, &o, scene.mechanism.link_radius, scene.output.width, scene.output.height), Vector3::z())
+        extra.push((arrow_tip, 0.0));
+        (draw::planar_camera(&links, &hands, &extra, &o, r, w, h), Vector3::z())
     } else {
-        let r = scene.mechanism.link_radius;
-        let mut points: Vec<Point3<f64>> = links.clone();
-        for (shape, f) in shapes.iter().zip(&d.frames[1..]) {
-            points.extend(shape.corners(&(spec.base * f.to_isometry()), r));
-        }
-        for h in &hands {
-            let r = Vector3::repeat(hand_radius);
-            points.extend([h - r, h + r]);
-        }
-        let n = spec.base.rotation * g.normal;
-        points.push(spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force));
-        (draw::spatial_camera(&points, scene.output.width, scene.output.height), Vector3::zeros())
+        (draw::spatial_camera(&drawn, w, h), Vector3::zeros())
     };
+    if let Some(spec) = &scene.camera {
+        // The spec was validated with the scene, so the fit cannot refuse it.
+        if let Ok(c) = draw::fit_camera(spec, &draw::Extent::of_points(&drawn), planar, w, h) {
+            camera = c;
+            toward = if spec.is_planar_top(planar) { Vector3::z() } else { Vector3::zeros() };
+        }
+    }
     // "… — force control", "… — IK joint PD control".
     let law = draw::humanise(kind);
     let law = if law.split(' ').next().is_some_and(|w| w.chars().all(|c| c.is_ascii_uppercase())) { law } else { law[..1].to_lowercase() + &law[1..] };

@@ -3,8 +3,8 @@
 //! the frame's title ([`title_of`], never a snake_case id).
 
 use mechanics::chain::{Geometry, LinkGeometry};
-use nalgebra::{Isometry3, Point3, Vector3};
-use renders::{Bounds, Camera, Color, DrawItem, DrawList, Material, Shape, Style};
+use nalgebra::{Isometry3, Point3, Rotation3, Vector3};
+use renders::{Bounds, Camera, Color, DrawItem, DrawList, Material, Projection, Shape, Style, View};
 
 /// Colours of the physics body's links (link 1, link 2, …, cycling).
 const LINK_COLORS: [Color; 3] = [
@@ -391,6 +391,170 @@ fn arm_bodies(
         }
     }
 }
+
+/// `[camera]`: view direction, projection and framing. Every key is optional.
+#[derive(Debug, Clone, Default, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// `"top"` (planar default), `"front"`, `"side"` or `"iso"` (spatial default).
+    #[serde(default)]
+    pub view: Option<String>,
+    /// `"orthographic"` (planar default) or `"perspective"` (spatial default).
+    #[serde(default)]
+    pub projection: Option<String>,
+    /// Azimuth of the eye about world z from the view's direction \[deg\].
+    #[serde(default)]
+    pub azimuth: Option<f64>,
+    /// Elevation of the eye above the view's direction \[deg\].
+    #[serde(default)]
+    pub elevation: Option<f64>,
+    /// Fraction of the frame the drawing fills (default 0.7).
+    #[serde(default)]
+    pub fill: Option<f64>,
+}
+
+impl CameraSpec {
+    /// Checks the keys a fit reads: view and projection names, finite
+    /// angles with |elevation| < 86°, `fill` in (0.1, 1]. Errors:
+    /// (field, value, rule).
+    pub fn validate(&self) -> Result<(), (String, String, String)> {
+        let bad = |field: &str, value: String, rule: &str| Err((field.to_string(), value, rule.to_string()));
+        if let Some(v) = self.view.as_deref().filter(|v| !["top", "front", "side", "iso"].contains(v)) {
+            return bad("camera.view", format!("{v:?}"), "one of \"top\", \"front\", \"side\", \"iso\"");
+        }
+        if let Some(p) = self.projection.as_deref().filter(|p| !["orthographic", "perspective"].contains(p)) {
+            return bad("camera.projection", format!("{p:?}"), "\"orthographic\" or \"perspective\"");
+        }
+        for (field, a) in [("camera.azimuth", self.azimuth), ("camera.elevation", self.elevation)] {
+            if a.is_some_and(|a| !a.is_finite()) {
+                return bad(field, format!("{a:?}"), "a finite angle in degrees");
+            }
+        }
+        if self.elevation.is_some_and(|e| e.abs() >= 86.0) {
+            return bad("camera.elevation", format!("{:?}", self.elevation), "|elevation| < 86°");
+        }
+        if let Some(fill) = self.fill.filter(|f| !(*f > 0.1 && *f <= 1.0)) {
+            return bad("camera.fill", fill.to_string(), "a fraction in (0.1, 1]");
+        }
+        Ok(())
+    }
+
+    /// Whether frames seen through this camera show a planar arm from the
+    /// top, orthographic (ghost and triads are then lifted toward the viewer).
+    pub fn is_planar_top(&self, planar: bool) -> bool {
+        planar && self.view.as_deref().is_none_or(|v| v == "top") && self.projection.as_deref().is_none_or(|p| p == "orthographic")
+    }
+}
+
+impl Extent {
+    /// The extent of `points` (balls of radius 0).
+    pub fn of_points(points: &[Point3<f64>]) -> Extent {
+        Extent { bounds: Bounds::of_points(points), balls: points.iter().map(|p| (*p, 0.0)).collect() }
+    }
+}
+
+/// What a drawing covers: balls (centre, radius \[m\]) around the points
+/// that must be in the frame, and their bounding box.
+#[derive(Debug, Clone)]
+pub struct Extent {
+    /// Axis-aligned box of the balls.
+    pub bounds: Bounds,
+    /// The balls themselves (the camera fit projects these, not the box's
+    /// corners, which in oblique views lie far outside the drawing).
+    pub balls: Vec<(Point3<f64>, f64)>,
+}
+
+impl Default for Extent {
+    fn default() -> Self {
+        Extent { bounds: Bounds::of_points(std::iter::empty::<&Point3<f64>>()), balls: Vec::new() }
+    }
+}
+
+/// The camera law of figures and of scenes with a `[camera]`: the spec's
+/// overrides on top of the default view (planar: top view, orthographic;
+/// spatial: isometric, perspective), fitted so the drawing's `extent` fills
+/// `fill` (default 0.7) of a `w`×`h` frame. Errors: (field, value, rule).
+pub fn fit_camera(spec: &CameraSpec, extent: &Extent, planar: bool, w: u32, h: u32) -> Result<Camera, (String, String, String)> {
+    let invalid = |field: &str, value: String, rule: &str| (field.to_string(), value, rule.to_string());
+    let bounds = &extent.bounds;
+    let view = match spec.view.as_deref() {
+        None => {
+            if planar {
+                View::Top
+            } else {
+                View::Iso
+            }
+        }
+        Some("top") => View::Top,
+        Some("front") => View::Front,
+        Some("side") => View::Side,
+        Some("iso") => View::Iso,
+        Some(other) => return Err(invalid("camera.view", format!("{other:?}"), "one of \"top\", \"front\", \"side\", \"iso\"")),
+    };
+    let perspective = match spec.projection.as_deref() {
+        None => !planar,
+        Some("orthographic") => false,
+        Some("perspective") => true,
+        Some(other) => return Err(invalid("camera.projection", format!("{other:?}"), "\"orthographic\" or \"perspective\"")),
+    };
+    let (mut back, up) = view.directions();
+    let az = spec.azimuth.unwrap_or(0.0).to_radians();
+    let el = spec.elevation.unwrap_or(0.0).to_radians();
+    if !(az.is_finite() && el.is_finite() && el.abs() < 1.5) {
+        return Err(invalid("camera", format!("azimuth {az}, elevation {el}"), "finite angles in degrees, |elevation| < 86°"));
+    }
+    back = Rotation3::from_axis_angle(&Vector3::z_axis(), az) * back;
+    let side = back.cross(&Vector3::z());
+    if side.norm() > 1e-9 {
+        back = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(side), -el) * back;
+    }
+    let projection = if perspective { Projection::Perspective { fovy_rad: 35f64.to_radians() } } else { Projection::Orthographic { half_height: 1.0 } };
+    let cam = Camera { eye: Point3::from(back * 10.0), target: Point3::origin(), up, projection };
+    let fill = spec.fill.unwrap_or(0.7);
+    let mut cam = cam.fit_bounds(bounds, w, h, 1.0 / fill - 1.0);
+    if !extent.balls.is_empty() {
+        // Fit the drawing itself, not its box (whose corners in an oblique
+        // view lie far outside it): a few fixed-point steps that scale the
+        // view until the projected balls fill `fill` of the tighter image
+        // dimension, re-centring orthographic views on them.
+        for _ in 0..5 {
+            let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+            for (c, r) in &extent.balls {
+                for k in 0..6 {
+                    let mut d = Vector3::zeros();
+                    d[k / 2] = if k % 2 == 0 { *r } else { -*r };
+                    let (x, y) = cam.project(&(c + d), w, h);
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+                }
+            }
+            let extent = ((x1 - x0) / w as f64).max((y1 - y0) / h as f64);
+            if !(extent.is_finite() && extent > 1e-6) {
+                break;
+            }
+            let factor = (extent / fill).clamp(0.5, 2.0);
+            match cam.projection {
+                Projection::Orthographic { half_height } => {
+                    // Shift by the projected centre's offset from the image centre.
+                    let px_per_m = h as f64 / (2.0 * half_height);
+                    let (dx, dy) = (0.5 * (x0 + x1) - 0.5 * w as f64, 0.5 * (y0 + y1) - 0.5 * h as f64);
+                    let f = (cam.target - cam.eye).normalize();
+                    let right = f.cross(&cam.up).normalize();
+                    let up = right.cross(&f);
+                    let shift = right * (dx / px_per_m) - up * (dy / px_per_m);
+                    cam.eye += shift;
+                    cam.target += shift;
+                    cam.projection = Projection::Orthographic { half_height: half_height * factor };
+                }
+                Projection::Perspective { .. } => {
+                    let d = cam.eye - cam.target;
+                    cam.eye = cam.target + d * factor;
+                }
+            }
+        }
+    }
+    Ok(cam)
+}
+
 
 #[cfg(test)]
 mod tests {

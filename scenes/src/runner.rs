@@ -281,7 +281,12 @@ fn run_scene_staged(
         .collect();
     let mut log = LogFile::create(&log_path, &columns)?;
 
-    let view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
+    let mut view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
+    if let Some(c) = &scene.camera {
+        view.camera = draw::fit_camera(c, &view.extent, view.planar, scene.output.width, scene.output.height)
+            .map_err(|(field, value, rule)| scene.error(&field, value, rule))?;
+        view.toward_viewer = if c.is_planar_top(view.planar) { Vector3::z() } else { Vector3::zeros() };
+    }
     let shapes: Vec<draw::LinkShape> = spec
         .links
         .iter()
@@ -558,6 +563,10 @@ fn run_scene_staged(
 struct FrameView {
     camera: Camera,
     toward_viewer: Vector3<f64>,
+    /// What the frames draw over the motion (link drawings' corners, hands).
+    extent: draw::Extent,
+    /// Every joint axis along world z and the arm in z = 0.
+    planar: bool,
 }
 
 impl FrameView {
@@ -585,13 +594,14 @@ impl FrameView {
             hands.push(Point3::from(data.hand.pos));
         }
         points.extend(&hands);
+        drawn.extend(&points);
+        let extent = draw::Extent::of_points(&drawn);
         let o = spec.base * Point3::origin();
         if planar {
             let camera = draw::planar_camera(&points, &hands, &[], &o, radius, width, height);
-            return Ok(FrameView { camera, toward_viewer: Vector3::z() });
+            return Ok(FrameView { camera, toward_viewer: Vector3::z(), extent, planar });
         }
-        drawn.extend(&points);
-        Ok(FrameView { camera: draw::spatial_camera(&drawn, width, height), toward_viewer: Vector3::zeros() })
+        Ok(FrameView { camera: draw::spatial_camera(&drawn, width, height), toward_viewer: Vector3::zeros(), extent, planar })
     }
 }
 

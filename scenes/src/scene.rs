@@ -64,6 +64,11 @@ pub struct Scene {
     /// Frames and image size.
     #[serde(default)]
     pub output: Output,
+    /// The frames' camera (`view`, `projection`, `azimuth`, `elevation`,
+    /// `fill`; [`crate::draw::fit_camera`], as in figure files); absent: the
+    /// automatic fit of planar and spatial frames.
+    #[serde(default)]
+    pub camera: Option<crate::draw::CameraSpec>,
     /// Thresholds that make the run (and CI) fail.
     #[serde(default)]
     pub checks: Checks,
@@ -923,6 +928,9 @@ impl Scene {
         let engine = self.engine_model()?;
         let n = engine.dof();
         self.check_size("mechanism.link_radius", self.mechanism.link_radius)?;
+        if let Some(c) = &self.camera {
+            c.validate().map_err(|(field, value, rule)| self.invalid(&field, value, rule))?;
+        }
         self.check_vec("initial.q", &self.initial.q, n)?;
         crate::error::check_within_limits(&self.path, "initial.q", &self.initial.q, &engine)?;
         if let Some(qd) = &self.initial.qd {

@@ -6,11 +6,12 @@
 use mechanics::chain::{Data, JointKind, Model};
 use mechanics::kinematics::fk::fk_all;
 use mechanics::transforms::Transform;
-use nalgebra::{Isometry3, Point3, Rotation3, UnitQuaternion, Vector3};
-use renders::{Anchor, Bounds, Camera, Color, DrawList, Label, LabelPos, Material, Projection, Style, View};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use renders::{Anchor, Camera, Color, DrawList, Label, LabelPos, Material, Style};
 
 
-use super::{CameraSpec, Ctx};
+use super::Ctx;
+pub use crate::draw::{CameraSpec, Extent};
 use crate::error::SceneError;
 
 /// Colour of the base block and joint markers.
@@ -150,88 +151,11 @@ pub fn corner_text(list: &mut DrawList, lines: &[String], size: f32, corner: Anc
     });
 }
 
-/// The camera of a figure: `[camera]` overrides on top of the default view
-/// (planar: top view, orthographic; spatial: isometric, perspective), fitted
-/// so the drawing's `bounds` fill `fill` (default 0.7) of the frame.
+/// The camera of a figure ([`crate::draw::fit_camera`] of its `[camera]`),
+/// errors naming the figure's field.
 pub fn camera(ctx: &Ctx, spec: &CameraSpec, extent: &Extent, planar: bool) -> Result<Camera, SceneError> {
-    let bounds = &extent.bounds;
-    let view = match spec.view.as_deref() {
-        None => {
-            if planar {
-                View::Top
-            } else {
-                View::Iso
-            }
-        }
-        Some("top") => View::Top,
-        Some("front") => View::Front,
-        Some("side") => View::Side,
-        Some("iso") => View::Iso,
-        Some(other) => return Err(ctx.invalid("camera.view", format!("{other:?}"), "one of \"top\", \"front\", \"side\", \"iso\"")),
-    };
-    let perspective = match spec.projection.as_deref() {
-        None => !planar,
-        Some("orthographic") => false,
-        Some("perspective") => true,
-        Some(other) => return Err(ctx.invalid("camera.projection", format!("{other:?}"), "\"orthographic\" or \"perspective\"")),
-    };
-    let (mut back, up) = view.directions();
-    let az = spec.azimuth.unwrap_or(0.0).to_radians();
-    let el = spec.elevation.unwrap_or(0.0).to_radians();
-    if !(az.is_finite() && el.is_finite() && el.abs() < 1.5) {
-        return Err(ctx.invalid("camera", format!("azimuth {az}, elevation {el}"), "finite angles in degrees, |elevation| < 86°"));
-    }
-    back = Rotation3::from_axis_angle(&Vector3::z_axis(), az) * back;
-    let side = back.cross(&Vector3::z());
-    if side.norm() > 1e-9 {
-        back = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(side), -el) * back;
-    }
-    let projection = if perspective { Projection::Perspective { fovy_rad: 35f64.to_radians() } } else { Projection::Orthographic { half_height: 1.0 } };
-    let cam = Camera { eye: Point3::from(back * 10.0), target: Point3::origin(), up, projection };
-    let fill = spec.fill.unwrap_or(0.7);
     let (w, h) = (ctx.scene.output.width, ctx.scene.output.height);
-    let mut cam = cam.fit_bounds(bounds, w, h, 1.0 / fill - 1.0);
-    if !extent.balls.is_empty() {
-        // Fit the drawing itself, not its box (whose corners in an oblique
-        // view lie far outside it): a few fixed-point steps that scale the
-        // view until the projected balls fill `fill` of the tighter image
-        // dimension, re-centring orthographic views on them.
-        for _ in 0..5 {
-            let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-            for (c, r) in &extent.balls {
-                for k in 0..6 {
-                    let mut d = Vector3::zeros();
-                    d[k / 2] = if k % 2 == 0 { *r } else { -*r };
-                    let (x, y) = cam.project(&(c + d), w, h);
-                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-                }
-            }
-            let extent = ((x1 - x0) / w as f64).max((y1 - y0) / h as f64);
-            if !(extent.is_finite() && extent > 1e-6) {
-                break;
-            }
-            let factor = (extent / fill).clamp(0.5, 2.0);
-            match cam.projection {
-                Projection::Orthographic { half_height } => {
-                    // Shift by the projected centre's offset from the image centre.
-                    let px_per_m = h as f64 / (2.0 * half_height);
-                    let (dx, dy) = (0.5 * (x0 + x1) - 0.5 * w as f64, 0.5 * (y0 + y1) - 0.5 * h as f64);
-                    let f = (cam.target - cam.eye).normalize();
-                    let right = f.cross(&cam.up).normalize();
-                    let up = right.cross(&f);
-                    let shift = right * (dx / px_per_m) - up * (dy / px_per_m);
-                    cam.eye += shift;
-                    cam.target += shift;
-                    cam.projection = Projection::Orthographic { half_height: half_height * factor };
-                }
-                Projection::Perspective { .. } => {
-                    let d = cam.eye - cam.target;
-                    cam.eye = cam.target + d * factor;
-                }
-            }
-        }
-    }
-    Ok(cam)
+    crate::draw::fit_camera(spec, extent, planar, w, h).map_err(|(field, value, rule)| ctx.invalid(&field, value, rule))
 }
 
 /// Renders `list` with `camera` into `<dir>/<file>` (PNG) and returns the image.
@@ -255,22 +179,6 @@ pub fn save_plot(ctx: &Ctx, stem: &str, png: impl Fn(&std::path::Path) -> Result
     Ok(files)
 }
 
-/// What a drawing covers: balls (centre, radius \[m\]) around the points
-/// that must be in the frame, and their bounding box.
-#[derive(Debug, Clone)]
-pub struct Extent {
-    /// Axis-aligned box of the balls.
-    pub bounds: Bounds,
-    /// The balls themselves (the camera fit projects these, not the box's
-    /// corners, which in oblique views lie far outside the drawing).
-    pub balls: Vec<(Point3<f64>, f64)>,
-}
-
-impl Default for Extent {
-    fn default() -> Self {
-        Extent { bounds: Bounds::of_points(std::iter::empty::<&Point3<f64>>()), balls: Vec::new() }
-    }
-}
 
 impl Extent {
     /// Adds the ball of `radius` \[m\] around `c`.

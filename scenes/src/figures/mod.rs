@@ -24,6 +24,7 @@ pub mod parallel;
 pub mod runs;
 pub mod statics;
 
+pub use crate::draw::CameraSpec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -82,27 +83,6 @@ pub struct FigureMechanism {
     /// Drawn link radius \[m\] (default: 2 % of the arm's reach).
     #[serde(default)]
     pub link_radius: Option<f64>,
-}
-
-/// `[camera]`: view direction, projection and framing. Every key is optional.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CameraSpec {
-    /// `"top"` (planar default), `"front"`, `"side"` or `"iso"` (spatial default).
-    #[serde(default)]
-    pub view: Option<String>,
-    /// `"orthographic"` (planar default) or `"perspective"` (spatial default).
-    #[serde(default)]
-    pub projection: Option<String>,
-    /// Azimuth of the eye about world z from the view's direction \[deg\].
-    #[serde(default)]
-    pub azimuth: Option<f64>,
-    /// Elevation of the eye above the view's direction \[deg\].
-    #[serde(default)]
-    pub elevation: Option<f64>,
-    /// Fraction of the frame the drawing fills (default 0.7).
-    #[serde(default)]
-    pub fill: Option<f64>,
 }
 
 /// `[output]`: image size in px (16:9 at 1920×1080 by default).
@@ -287,11 +267,7 @@ impl FigureScene {
                 return Err(self.invalid(&format!("checks.{name}"), v, "a threshold must be a finite number ≥ 0"));
             }
         }
-        if let Some(fill) = self.camera.fill {
-            if !(fill > 0.1 && fill <= 1.0) {
-                return Err(self.invalid("camera.fill", fill, "a fraction in (0.1, 1]"));
-            }
-        }
+        self.camera.validate().map_err(|(field, value, rule)| self.invalid(&field, value, rule))?;
         Ok(())
     }
 
