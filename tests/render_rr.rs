@@ -286,6 +286,7 @@ fn a_scene_camera_sets_the_view_and_still_fits_the_arm() {
     assert!(cx.abs() < 0.15, "off centre by {:+.0} % of the width", 100.0 * cx);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/rr_press_wall.toml");
     let bad = std::fs::read_to_string(&path).unwrap().replace("[checks]", "[camera]\nview = \"diagonal\"\n\n[checks]");
-    let e = scenes::catalog::AnyScene::parse(&bad, &path).err().expect("an unknown view is refused").to_string();
+    let Err(e) = scenes::catalog::AnyScene::parse(&bad, &path) else { panic!("an unknown view is accepted") };
+    let e = e.to_string();
     assert!(e.contains("camera.view") && e.contains("iso"), "{e}");
 }
