@@ -290,3 +290,39 @@ fn a_scene_camera_sets_the_view_and_still_fits_the_arm() {
     let e = e.to_string();
     assert!(e.contains("camera.view") && e.contains("iso"), "{e}");
 }
+
+/// Issue 16: the model-vs-physics difference of computed-torque frames is
+/// below a pixel, so `[output] ghost_gain` magnifies it: the catalog RR scene
+/// draws the ghost at q + 100 (q_model − q), which moves visibly off the body
+/// (thousands of pixels change against the true ghost); the key is refused
+/// where no ghost is drawn, and outside [1, 1e6].
+#[test]
+fn ghost_gain_magnifies_the_model_vs_physics_difference() {
+    let shorter = |t: String| t.replace("duration = 4.0", "duration = 2.0");
+    let magnified = catalog_frames("rr_computed_torque", shorter);
+    let truthful = catalog_frames("rr_computed_torque", |t| shorter(t).replace("ghost_gain = 100.0", "ghost_gain = 1.0"));
+    let last = magnified.len() - 1;
+    // Above the legend (whose text says ×100): the drawing only.
+    let rows = magnified[last].height() * 9 / 10;
+    let changed = magnified[last]
+        .enumerate_pixels()
+        .filter(|(_, y, _)| *y < rows)
+        .filter(|(x, y, a)| a.0.iter().zip(truthful[last].get_pixel(*x, *y).0.iter()).any(|(p, q)| p.abs_diff(*q) > 24))
+        .count();
+    println!("ghost ×100 vs ×1 at t = 2 s: {changed} pixels of the drawing differ by more than 24 levels");
+    assert!(changed > 1000, "the magnified ghost hardly moved: {changed} px");
+    let dir = tempfile::tempdir().unwrap();
+    for (file, edit, field) in [
+        ("hand_two_finger_lift.toml", ("[output]", "[output]\nghost_gain = 10.0"), "output.ghost_gain"),
+        ("rr_press_wall.toml", ("[output]", "[output]\nteach = 0.2"), "output.teach"),
+        ("rr_computed_torque.toml", ("ghost_gain = 100.0", "ghost_gain = 0.5"), "output.ghost_gain"),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains(edit.0), "{file}");
+        let copy = dir.path().join(file);
+        std::fs::write(&copy, text.replacen(edit.0, edit.1, 1)).unwrap();
+        let Err(e) = scenes::catalog::AnyScene::load(&copy) else { panic!("{file}: {} accepted", edit.1) };
+        assert!(e.to_string().contains(field), "{file}: {e}");
+    }
+}

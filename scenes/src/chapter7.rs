@@ -278,6 +278,7 @@ impl Chapter7Scene {
         crate::error::check_dt(&self.path, "dt", self.dt)?;
         crate::error::check_steps(&self.path, "dt", self.duration, self.dt, self.max_steps)?;
         crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.duration)?;
+        self.output.refuse_joint_space_keys(&self.path, "a §7 mechanism")?;
         Ok(())
     }
 }

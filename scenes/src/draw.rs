@@ -238,8 +238,11 @@ pub fn arm_frame(
     time: FrameTime,
     text: TextSizes,
 ) -> DrawList {
-    arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, "solid: physics (rapier)   ghost: analytic model", text)
+    arm_frame_with_legend(base, links, ghost, shapes, hand, radius, toward_viewer, title, time, ARM_LEGEND, text)
 }
+
+/// The legend of [`arm_frame`].
+pub const ARM_LEGEND: &str = "solid: physics (rapier)   ghost: analytic model";
 
 /// Text sizes \[px\] of a frame or figure `height` px tall: each text keeps
 /// its share of the height at any image size (title 4.5 %, labels and the

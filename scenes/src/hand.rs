@@ -295,6 +295,7 @@ impl HandScene {
             }
         }
         crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, duration)?;
+        self.output.refuse_joint_space_keys(&self.path, "the two-finger gripper")?;
         Ok(())
     }
 

@@ -325,6 +325,13 @@ fn run_scene_staged(
     let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
     let mut frames_written = 0usize;
     let mut row: Vec<f64> = Vec::with_capacity(1 + 6 * n + 6);
+    let ghost_gain = scene.output.ghost_gain.unwrap_or(1.0);
+    let mut q_ghost = vec![0.0; n];
+    let ghost_legend = if ghost_gain == 1.0 {
+        draw::ARM_LEGEND.to_string()
+    } else {
+        format!("solid: physics (rapier)   ghost: analytic model, its difference magnified ×{ghost_gain}")
+    };
     // Plotted series keep every `stride`-th tick (log.csv has them all).
     let stride = crate::guard::plot_stride(ticks);
     let mut series = Series::with_capacity(n, ticks.div_ceil(stride) + 1);
@@ -374,10 +381,14 @@ fn run_scene_staged(
         }
 
         if want_frames && tick % frame_every == 0 {
-            fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
+            // The ghost: the model's angles, its difference from the physics magnified `ghost_gain` times.
+            for i in 0..n {
+                q_ghost[i] = q[i] + ghost_gain * (q_model[i] - q[i]);
+            }
+            fk_all(&model, &mut kin, &q_ghost).map_err(model_err)?;
             let ghost: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
             let body: Vec<Isometry3<f64>> = rig.world.link_poses();
-            let list = draw::arm_frame(
+            let list = draw::arm_frame_with_legend(
                 &spec.base,
                 &body,
                 &ghost,
@@ -387,6 +398,7 @@ fn run_scene_staged(
                 view.toward_viewer,
                 &draw::title_of(&scene.name, &scene.title),
                 draw::FrameTime { t, period: 1.0 / scene.output.frame_rate },
+                &ghost_legend,
                 draw::TextSizes::for_height(scene.output.height),
             );
             let camera = &view.camera;

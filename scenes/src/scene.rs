@@ -572,6 +572,26 @@ pub struct Output {
     /// (every k-th frame when `frame_rate` > 50 fps; default false).
     #[serde(default)]
     pub gif: bool,
+    /// Joint-space frames: draw the analytic model's ghost at
+    /// q + K (q_model − q), the model-vs-physics difference magnified K
+    /// times (the legend says so), for differences below a pixel; 1 ..= 1e6
+    /// (absent: 1, the model as it is).
+    #[serde(default)]
+    pub ghost_gain: Option<f64>,
+}
+
+impl Output {
+    /// Refuses the keys only joint-space serial-arm runs read (`teach`,
+    /// `ghost_gain`) in a scene of `kind`, naming the field.
+    pub fn refuse_joint_space_keys(&self, path: &Path, kind: &str) -> Result<(), SceneError> {
+        if let Some(t) = self.teach {
+            return Err(SceneError::invalid(path, "output.teach", t, format!("the §1 teaching function records joint-space serial-arm runs, not {kind}; remove the key")));
+        }
+        if let Some(k) = self.ghost_gain {
+            return Err(SceneError::invalid(path, "output.ghost_gain", k, format!("magnifies the model ghost of joint-space serial-arm frames; {kind} frames draw no ghost; remove the key")));
+        }
+        Ok(())
+    }
 }
 
 fn default_frame_rate() -> f64 {
@@ -586,7 +606,7 @@ fn default_height() -> u32 {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None, gif: false }
+        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None, gif: false, ghost_gain: None }
     }
 }
 
@@ -976,6 +996,14 @@ impl Scene {
         }
         let o = &self.output;
         crate::error::check_output(&self.path, o.frame_rate, o.width, o.height, s.duration)?;
+        if self.task.is_some() {
+            o.refuse_joint_space_keys(&self.path, "a contact task")?;
+        }
+        if let Some(k) = o.ghost_gain {
+            if !(k.is_finite() && (1.0..=1e6).contains(&k)) {
+                return Err(self.invalid("output.ghost_gain", k, "a magnification in [1, 1e6]"));
+            }
+        }
         if let Some(t) = o.teach {
             if !(t.is_finite() && t >= 1.0 / s.control_rate && t <= s.duration) {
                 return Err(self.invalid("output.teach", t, format!("must be a finite interval in [1/control_rate, duration] = [{}, {}] s", 1.0 / s.control_rate, s.duration)));
