@@ -166,15 +166,20 @@ impl LinkShape {
     }
 }
 
-/// The camera of spatial frames: isometric, perspective (40° field of view),
-/// fitted to the points \[m\] of what the run draws (the corners of the
-/// links' drawings, [`LinkShape::corners`], hand positions and radii, the
-/// force arrow), with headroom above for the title.
+/// The camera of spatial frames: [`fit_camera`] with the default spec
+/// (isometric, perspective, the drawing filling 70 % of the frame, which
+/// leaves the title its band) of the points \[m\] of what the run draws (the
+/// corners of the links' drawings, [`LinkShape::corners`], hand positions
+/// and radii, the force arrow), with a point 15 % of the height above the
+/// drawing so the title's band stays clear.
 pub fn spatial_camera(points: &[Point3<f64>], width: u32, height: u32) -> Camera {
-    let mut b = Bounds::of_points(points);
-    // The title takes the top ~8 % of the frame: raise the box's top.
-    b.max.z += 0.12 * (b.max.z - b.min.z).max(1e-3);
-    Camera::perspective_view(renders::View::Iso, &b, width, height, 40f64.to_radians())
+    let b = Bounds::of_points(points);
+    let mut pts = points.to_vec();
+    if !b.is_empty() {
+        let c = b.center();
+        pts.push(Point3::new(c.x, c.y, b.max.z + 0.15 * (b.max.z - b.min.z).max(1e-3)));
+    }
+    fit_camera(&CameraSpec::default(), &Extent::of_points(&pts), false, width, height).expect("the default camera spec is valid")
 }
 
 /// The draw shape of one piece of link geometry for a link frame at `pose`.
