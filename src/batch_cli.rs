@@ -611,7 +611,8 @@ pub fn sweep(args: &SweepArgs) -> Result<u8> {
 /// overlays over time and the frame strips. Exit status as for `run`.
 pub fn compare(args: &CompareArgs) -> Result<u8> {
     let file = one_scene("compare", &args.scene, args.run.catalog.as_deref())?;
-    let sw = scenes::compare::sweep(&file, &split_specs(&args.controllers), &args.run.axes()?, &args.run.metrics)?;
+    let specs: Vec<String> = scenes::sweep::split_top_level(&args.controllers).into_iter().map(String::from).collect();
+    let sw = scenes::compare::sweep(&file, &specs, &args.run.axes()?, &args.run.metrics)?;
     let dir = args.run.out.join(format!("{}-compare", sw.name()));
     let (title, axes) = (sw.title(), sw.axes.clone());
     let (results, _) = run_points(&sw, &dir, &args.run, |dir, rows| {
@@ -620,25 +621,6 @@ pub fn compare(args: &CompareArgs) -> Result<u8> {
         Ok(())
     })?;
     Ok(results.exit_code())
-}
-
-/// `a,b{k = 1, m = [1.0, 2.0]},c`: split at commas outside `{}` and `[]`.
-fn split_specs(s: &str) -> Vec<String> {
-    let (mut depth, mut cur, mut out) = (0i32, String::new(), Vec::new());
-    for c in s.chars() {
-        match c {
-            '{' | '[' => depth += 1,
-            '}' | ']' => depth -= 1,
-            ',' if depth == 0 => {
-                out.push(std::mem::take(&mut cur));
-                continue;
-            }
-            _ => {}
-        }
-        cur.push(c);
-    }
-    out.push(cur);
-    out.into_iter().map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect()
 }
 
 /// Runs every point of `sw` into `dir` (each validated before any runs),

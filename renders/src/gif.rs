@@ -118,13 +118,17 @@ fn encode_atomic(count: usize, frame: &dyn Fn(usize) -> Result<RgbaImage, Render
         return Err(RenderError::Animation(format!("frames are {w}x{h}; a GIF is at most 65535 px a side")));
     };
     let (colors, table) = palette(count, frame, opts.speed.clamp(1, 30))?;
+    let mut first = Some(first);
     let gif_err = |e: gif::EncodingError| RenderError::Animation(format!("encoding {}: {e}", path.display()));
     write_atomic(path, |out| {
         let mut enc = gif::Encoder::new(out, w16, h16, &colors).map_err(gif_err)?;
         enc.set_repeat(if opts.repeat { gif::Repeat::Infinite } else { gif::Repeat::Finite(0) }).map_err(gif_err)?;
         let mut indices = vec![0u8; w as usize * h as usize];
         for i in 0..count {
-            let f = if i == 0 { first.clone() } else { frame(i)? };
+            let f = match first.take() {
+                Some(f) => f,
+                None => frame(i)?,
+            };
             if f.dimensions() != (w, h) {
                 return Err(RenderError::Animation(format!("frame {} is {}x{}, the first is {w}x{h}", i * step, f.width(), f.height())));
             }

@@ -426,13 +426,9 @@ impl CameraSpec {
     /// angles with |elevation| < 86°, `fill` in (0.1, 1]. Errors:
     /// (field, value, rule).
     pub fn validate(&self) -> Result<(), (String, String, String)> {
+        self.view_for(false)?;
+        self.perspective_for(false)?;
         let bad = |field: &str, value: String, rule: &str| Err((field.to_string(), value, rule.to_string()));
-        if let Some(v) = self.view.as_deref().filter(|v| !["top", "front", "side", "iso"].contains(v)) {
-            return bad("camera.view", format!("{v:?}"), "one of \"top\", \"front\", \"side\", \"iso\"");
-        }
-        if let Some(p) = self.projection.as_deref().filter(|p| !["orthographic", "perspective"].contains(p)) {
-            return bad("camera.projection", format!("{p:?}"), "\"orthographic\" or \"perspective\"");
-        }
         for (field, a) in [("camera.azimuth", self.azimuth), ("camera.elevation", self.elevation)] {
             if a.is_some_and(|a| !a.is_finite()) {
                 return bad(field, format!("{a:?}"), "a finite angle in degrees");
@@ -447,10 +443,34 @@ impl CameraSpec {
         Ok(())
     }
 
+    /// The view direction: `view`, else top for a planar drawing, iso otherwise.
+    fn view_for(&self, planar: bool) -> Result<View, (String, String, String)> {
+        Ok(match self.view.as_deref() {
+            None if planar => View::Top,
+            None => View::Iso,
+            Some("top") => View::Top,
+            Some("front") => View::Front,
+            Some("side") => View::Side,
+            Some("iso") => View::Iso,
+            Some(other) => return Err(("camera.view".into(), format!("{other:?}"), "one of \"top\", \"front\", \"side\", \"iso\"".into())),
+        })
+    }
+
+    /// Perspective (true) or orthographic: `projection`, else orthographic
+    /// for a planar drawing, perspective otherwise.
+    fn perspective_for(&self, planar: bool) -> Result<bool, (String, String, String)> {
+        Ok(match self.projection.as_deref() {
+            None => !planar,
+            Some("orthographic") => false,
+            Some("perspective") => true,
+            Some(other) => return Err(("camera.projection".into(), format!("{other:?}"), "\"orthographic\" or \"perspective\"".into())),
+        })
+    }
+
     /// Whether frames seen through this camera show a planar arm from the
     /// top, orthographic (ghost and triads are then lifted toward the viewer).
     pub fn is_planar_top(&self, planar: bool) -> bool {
-        planar && self.view.as_deref().is_none_or(|v| v == "top") && self.projection.as_deref().is_none_or(|p| p == "orthographic")
+        planar && matches!(self.view_for(planar), Ok(View::Top)) && matches!(self.perspective_for(planar), Ok(false))
     }
 }
 
@@ -483,34 +503,12 @@ impl Default for Extent {
 /// spatial: isometric, perspective), fitted so the drawing's `extent` fills
 /// `fill` (default 0.7) of a `w`×`h` frame. Errors: (field, value, rule).
 pub fn fit_camera(spec: &CameraSpec, extent: &Extent, planar: bool, w: u32, h: u32) -> Result<Camera, (String, String, String)> {
-    let invalid = |field: &str, value: String, rule: &str| (field.to_string(), value, rule.to_string());
+    spec.validate()?;
     let bounds = &extent.bounds;
-    let view = match spec.view.as_deref() {
-        None => {
-            if planar {
-                View::Top
-            } else {
-                View::Iso
-            }
-        }
-        Some("top") => View::Top,
-        Some("front") => View::Front,
-        Some("side") => View::Side,
-        Some("iso") => View::Iso,
-        Some(other) => return Err(invalid("camera.view", format!("{other:?}"), "one of \"top\", \"front\", \"side\", \"iso\"")),
-    };
-    let perspective = match spec.projection.as_deref() {
-        None => !planar,
-        Some("orthographic") => false,
-        Some("perspective") => true,
-        Some(other) => return Err(invalid("camera.projection", format!("{other:?}"), "\"orthographic\" or \"perspective\"")),
-    };
+    let (view, perspective) = (spec.view_for(planar)?, spec.perspective_for(planar)?);
     let (mut back, up) = view.directions();
     let az = spec.azimuth.unwrap_or(0.0).to_radians();
     let el = spec.elevation.unwrap_or(0.0).to_radians();
-    if !(az.is_finite() && el.is_finite() && el.abs() < 1.5) {
-        return Err(invalid("camera", format!("azimuth {az}, elevation {el}"), "finite angles in degrees, |elevation| < 86°"));
-    }
     back = Rotation3::from_axis_angle(&Vector3::z_axis(), az) * back;
     let side = back.cross(&Vector3::z());
     if side.norm() > 1e-9 {

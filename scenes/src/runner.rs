@@ -414,13 +414,8 @@ fn run_scene_staged(
         if tick == ticks || stopped {
             // The end state at t = T closes log.csv: torques held at the last
             // command (as the drivers do), no step follows (residuals NaN).
-            row.clear();
-            row.push(t);
-            for v in [&q, &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4] {
-                row.extend(v.iter());
-            }
-            let (w, e0) = (energy.work(), energy.initial_energy());
-            row.extend([f64::NAN, f64::NAN, energy_now, w, energy_now - e0 - w, f64::NAN]);
+            let joints = [&q[..], &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4];
+            log_record(&mut row, t, joints, [f64::NAN; 3], [energy_now, energy.work(), energy.initial_energy()]);
             log.row(&row)?;
             break;
         }
@@ -497,13 +492,8 @@ fn run_scene_staged(
         ticks_taken += 1;
         stopped = fired.is_some();
 
-        row.clear();
-        row.push(t);
-        for v in [&q, &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4] {
-            row.extend(v.iter());
-        }
-        let (w, e0) = (energy.work(), energy.initial_energy());
-        row.extend([tick_residual.0, tick_residual.1, energy_now, w, energy_now - e0 - w, tick_engine]);
+        let joints = [&q[..], &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4];
+        log_record(&mut row, t, joints, [tick_residual.0, tick_residual.1, tick_engine], [energy_now, energy.work(), energy.initial_energy()]);
         engine_res_max = engine_res_max.max(tick_engine);
         if tick.is_multiple_of(stride) {
             series.residual.push(tick_residual.0);
@@ -565,6 +555,19 @@ fn run_scene_staged(
     };
     summary.out_dir = staging.finish(&draw::title_of(&scene.name, &scene.title), &summary)?;
     Ok(summary)
+}
+
+/// One `log.csv` record into `row` (the columns of [`run_scene`]'s header):
+/// time, the six joint vectors (q, q̇, τ, q_ref, q_model, q_rk4), then the
+/// residuals `[relative, absolute, engine]` and the energy books from
+/// `[E, W, E0]` (E, W, E − E0 − W) in the header's order.
+fn log_record(row: &mut Vec<f64>, t: f64, joints: [&[f64]; 6], residual: [f64; 3], [e, w, e0]: [f64; 3]) {
+    row.clear();
+    row.push(t);
+    for v in joints {
+        row.extend_from_slice(v);
+    }
+    row.extend([residual[0], residual[1], e, w, e - e0 - w, residual[2]]);
 }
 
 /// The camera of a scene's frames: an orthographic textbook view of the x–y

@@ -95,8 +95,9 @@ impl Axis {
     }
 }
 
-/// Splits at commas outside `[..]`, `{..}` and quotes.
-fn split_top_level(s: &str) -> Vec<&str> {
+/// Splits at commas outside `[..]`, `{..}` and quotes (empty parts dropped):
+/// `--set` value lists and `compare --controllers` specs.
+pub fn split_top_level(s: &str) -> Vec<&str> {
     let (mut depth, mut quoted, mut start, mut out) = (0i32, false, 0usize, Vec::new());
     for (i, c) in s.char_indices() {
         match c {
