@@ -28,6 +28,15 @@ pub enum ModelError {
     /// A matrix that must be inverted is singular (e.g. M(q) not positive definite).
     #[error("{0} is singular or not positive definite")]
     Singular(&'static str),
+    /// A target the mechanism cannot reach (e.g. a Delta platform position
+    /// outside every leg's reach, or active angles no platform closes).
+    #[error("{target} is unreachable: {reason}")]
+    Unreachable {
+        /// The target as the user gave it, with its unit (e.g. `Delta platform position (0, 0, -2) m`).
+        target: String,
+        /// Why, with the numbers (e.g. which leg falls short and by how much).
+        reason: String,
+    },
 }
 
 /// Checks that `value` is finite and strictly positive.

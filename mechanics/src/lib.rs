@@ -14,6 +14,7 @@ pub mod arms;
 pub mod chain;
 pub mod control;
 pub mod conventions;
+pub mod delta;
 pub mod dynamics;
 pub mod energy;
 pub mod error;

@@ -137,6 +137,8 @@ pub enum Figure {
     RodInertia(dynamics::RodInertia),
     /// §7.2 every assembly mode of the 3-RRR for one set of active angles ([`parallel::Assembly`]).
     ParallelAssembly(parallel::Assembly),
+    /// §7.3 the Delta robot in perspective along a short path, and its workspace slice ([`parallel::DeltaPoses`]).
+    Delta(parallel::DeltaPoses),
     /// A catalog scene run through the runner, with some of its outputs picked ([`runs::Run`]).
     Run(runs::Run),
 }
@@ -156,6 +158,7 @@ impl Figure {
             Figure::MassMatrix(_) => "mass_matrix",
             Figure::RodInertia(_) => "rod_inertia",
             Figure::ParallelAssembly(_) => "parallel_assembly",
+            Figure::Delta(_) => "delta",
             Figure::Run(_) => "run",
         }
     }
@@ -311,6 +314,7 @@ pub fn run_figure(scene: &FigureScene, out: &Path, renderer: &mut FrameRenderer)
             Figure::MassMatrix(f) => f.make(&mut ctx)?,
             Figure::RodInertia(f) => f.make(&mut ctx)?,
             Figure::ParallelAssembly(f) => f.make(&mut ctx)?,
+            Figure::Delta(f) => f.make(&mut ctx)?,
             Figure::Run(f) => f.make(&mut ctx)?,
         }
     };
