@@ -62,14 +62,14 @@ fn coloured_bbox(img: &renders::image::RgbaImage) -> (u32, u32, u32, u32) {
 fn book_figures_render_with_passing_checks_and_fill_the_frame() {
     let out = tempfile::tempdir().unwrap();
     let mut renderer = FrameRenderer::default();
-    for name in ["c1_rr_frames", "c3_puma_dh", "c3_puma_ik", "c4_rr_velocity_ellipses", "c2_rpy", "c6_rr_torque_split", "c6_puma_mass_matrix", "c7_3rrr_assembly"] {
+    for name in ["c1_rr_frames", "c3_puma_dh", "c3_puma_ik", "c4_rr_velocity_ellipses", "c2_rpy", "c6_rr_torque_split", "c6_puma_mass_matrix", "c7_3rrr_assembly", "c7_delta"] {
         let f = figure(name);
         let s = run_figure(&f, out.path(), &mut renderer).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(s.passed, "{name}: {:?}", s.checks);
         let png = s.out_dir.join("figure.png");
         let img = renders::image::open(&png).unwrap().to_rgba8();
         assert_eq!((img.width(), img.height()), (1920, 1080), "{name}: slides are 16:9 at 1920×1080");
-        if f.figure.kind() == "arm_pose" || f.figure.kind() == "ik_branches" || f.figure.kind() == "ellipses" {
+        if ["arm_pose", "ik_branches", "ellipses", "delta"].contains(&f.figure.kind()) {
             let (x0, y0, x1, y1) = coloured_bbox(&img);
             let fill = ((x1 - x0) as f64 / 1920.0).max((y1 - y0) as f64 / 1080.0);
             assert!((0.5..=0.85).contains(&fill), "{name}: the mechanism fills {:.0} % of the frame", 100.0 * fill);
@@ -122,4 +122,29 @@ fn figures_command_writes_the_chapter_and_its_index() {
         assert!(dir.join(&f.name).join("figure.png").is_file());
     }
     assert!(index.contains("2.2.3 RPY angles"));
+}
+
+/// A handful of book figures, one per family of drawing (frames, DH frames,
+/// ellipses, ellipsoids, statics, the 3-RRR), rendered at 960×540 and
+/// compared with the references in `tests/golden/figures/` by the one
+/// golden law (`renders::golden`). CI runs this on Vulkan (lavapipe) and
+/// again on GL (llvmpipe): both must match the same references.
+/// `MECHLAB_BLESS=1` rewrites them.
+#[test]
+fn book_figures_match_their_golden_images() {
+    let out = tempfile::tempdir().unwrap();
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/figures");
+    let review = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-figures");
+    let mut renderer = FrameRenderer::default();
+    let mut failures = Vec::new();
+    for name in ["c1_rr_frames", "c2_rpy", "c3_puma_dh", "c4_puma_ellipsoids", "c5_rr_statics", "c7_3rrr_assembly", "c7_delta"] {
+        let mut f = figure(name);
+        f.output = scenes::figures::FigureOutput { width: 960, height: 540 };
+        let s = run_figure(&f, out.path(), &mut renderer).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let img = renders::image::open(s.out_dir.join("figure.png")).unwrap().to_rgba8();
+        if let Err(e) = renders::golden::check_golden(&img, &golden.join(format!("{name}.png")), &review) {
+            failures.push(e);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

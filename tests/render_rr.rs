@@ -94,7 +94,8 @@ fn catalog_frames(name: &str, edit: impl Fn(String) -> String) -> Vec<renders::i
 /// digits of the frame period (15 frames/s: two decimals).
 #[test]
 fn catalog_rr_frames_fit_the_motion_and_carry_title_and_rounded_stamps() {
-    let imgs = catalog_frames("rr_computed_torque", |t| t.replace("frame_rate = 15.0", "frame_rate = 5.0"));
+    // The main drawing's fit (the magnified-error inset is tested below).
+    let imgs = catalog_frames("rr_computed_torque", |t| t.replace("frame_rate = 15.0", "frame_rate = 5.0").replace("error_inset = 50.0", ""));
     assert_eq!(imgs.len(), 21, "4 s at 5 frames/s");
     let (w, h) = imgs[0].dimensions();
     // Link pixels: saturated blue (link 1) or orange (link 2).
@@ -324,5 +325,59 @@ fn ghost_gain_magnifies_the_model_vs_physics_difference() {
         std::fs::write(&copy, text.replacen(edit.0, edit.1, 1)).unwrap();
         let Err(e) = scenes::catalog::AnyScene::load(&copy) else { panic!("{file}: {} accepted", edit.1) };
         assert!(e.to_string().contains(field), "{file}: {e}");
+    }
+}
+
+/// Issue 16: `[output] error_inset = 50` adds a bottom-right inset, a third
+/// of the frame's width, framed, that shows the hand end of the last link 50
+/// times larger with the model at its true place: the link's edge (orange
+/// body, white background) runs through it, the rest of the frame is the
+/// frame without the inset pixel for pixel, and the key is refused where no
+/// model ghost is drawn and outside [2, 1000].
+#[test]
+fn error_inset_magnifies_the_hand_in_a_corner() {
+    let shorter = |t: String| t.replace("duration = 4.0", "duration = 1.0").replace("frame_rate = 15.0", "frame_rate = 2.0");
+    let with = catalog_frames("rr_computed_torque", shorter);
+    let without = catalog_frames("rr_computed_torque", |t| shorter(t).replace("error_inset = 50.0", ""));
+    assert_eq!(with.len(), without.len());
+    let (w, h) = with[0].dimensions();
+    // The inset: 640 px wide (a third of 1920), 360 px high (16:9), inside the corner.
+    let border = renders::image::Rgba([90, 90, 96, 255]);
+    let inset = scenes::draw::error_inset(50.0, 0.0, scenes::draw::TextSizes::for_height(h));
+    let (x0, y0, iw, ih) = inset.rect(w, h, w, h);
+    assert_eq!((iw, ih), (640, 360));
+    let (x1, y1) = (x0 + iw, y0 + ih);
+    for (k, (a, b)) in with.iter().zip(&without).enumerate() {
+        assert_eq!(*a.get_pixel(x0 - 1, y0 + 180), border, "frame {k}: left border");
+        assert_eq!(*a.get_pixel(x0 + 320, y1), border, "frame {k}: bottom border");
+        let border_px = inset.border_px();
+        let outside = a.enumerate_pixels().filter(|(x, y, _)| *x + border_px < x0 || *y + border_px < y0).filter(|(x, y, p)| *p != b.get_pixel(*x, *y)).count();
+        assert_eq!(outside, 0, "frame {k}: {outside} px outside the inset changed");
+        // The link's edge crosses the inset: orange body and white background both fill a good part.
+        let (mut orange, mut white) = (0, 0);
+        for y in y0 + 60..y1 {
+            for x in x0..x1 {
+                let [r, g, bl, _] = a.get_pixel(x, y).0.map(i32::from);
+                orange += (r - bl > 50 && r > g) as usize;
+                white += (r > 245 && g > 245 && bl > 245) as usize;
+            }
+        }
+        let area = (640 * 300) as f64;
+        println!("frame {k}: inset {:.0} % link, {:.0} % background", 100.0 * orange as f64 / area, 100.0 * white as f64 / area);
+        assert!(orange as f64 > 0.15 * area && white as f64 > 0.15 * area, "frame {k}: the link's edge is not in the inset ({orange} orange, {white} white px)");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (file, edit) in [
+        ("rr_press_wall.toml", ("[output]", "[output]\nerror_inset = 20.0")),
+        ("parallel_3rrr_circle.toml", ("[output]", "[output]\nerror_inset = 20.0")),
+        ("rr_computed_torque.toml", ("error_inset = 50.0", "error_inset = 1.0")),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains(edit.0), "{file}");
+        let copy = dir.path().join(file);
+        std::fs::write(&copy, text.replacen(edit.0, edit.1, 1)).unwrap();
+        let Err(e) = scenes::catalog::AnyScene::load(&copy) else { panic!("{file}: {} accepted", edit.1) };
+        assert!(e.to_string().contains("output.error_inset"), "{file}: {e}");
     }
 }

@@ -24,6 +24,8 @@
 //! * [`plot`]: time series, model-vs-physics overlays, log-scale errors,
 //!   scatter plots, bar charts and heat maps with colour bars as PNG or SVG (plotters, same font and [`Color::PALETTE`]).
 //! * [`save_gif_atomic`]: animated GIFs from frames.
+//! * [`golden`]: the golden-image comparison every image test uses.
+//! * [`Inset`]: a second view (e.g. a magnified detail) pasted into a corner of a frame.
 //! * Cameras: [`View`] (front, top, side, iso) and auto-framing
 //!   ([`Camera::fit_bounds`]).
 //!
@@ -48,7 +50,9 @@ mod camera;
 pub mod demo;
 mod error;
 mod gif;
+pub mod golden;
 mod gpu;
+mod inset;
 mod mesh;
 pub mod plot;
 mod png;
@@ -62,6 +66,7 @@ pub use camera::{Camera, Projection, View};
 pub use error::RenderError;
 pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
 pub use gpu::{Frame, Gpu, Renderer, RendererOptions};
+pub use inset::Inset;
 pub use png::{encode_png, save_png_atomic};
 pub use scene::{sequential_color, stamp_decimals, Anchor, Bounds, Color, ColorBar, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
 pub use sink::FrameSink;

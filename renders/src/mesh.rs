@@ -25,7 +25,8 @@ pub(crate) struct Mesh {
 }
 
 /// Level of detail: segment count around a round shape of `radius` at `center`,
-/// chosen so that polygon edges are ~4 px long on screen (8..=64).
+/// chosen so that polygon edges are ~4 px long on screen (8..=256: a
+/// magnified view of a link stays round).
 pub(crate) struct Lod<'a> {
     pub camera: &'a Camera,
     pub height_px: u32,
@@ -37,7 +38,7 @@ impl Lod<'_> {
         let hh = self.camera.half_height_at(depth);
         let r_px = radius.abs() / hh * self.height_px as f64 * 0.5;
         let n = (2.0 * PI * r_px / 4.0).ceil();
-        if n.is_finite() { (n as usize).clamp(8, 64) / 4 * 4 } else { 8 }
+        if n.is_finite() { (n as usize).clamp(8, 256) / 4 * 4 } else { 8 }
     }
 }
 

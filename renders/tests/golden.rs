@@ -1,6 +1,6 @@
 //! Golden images: canonical scenes rendered and compared with the committed
-//! references in `tests/golden/` with a perceptual tolerance (per-pixel
-//! colour distance threshold + a maximum fraction of differing pixels), on
+//! references in `tests/golden/` with the tolerance of `renders::golden`
+//! (per-pixel colour distance threshold + a maximum fraction of differing pixels), on
 //! whichever backend runs (`WGPU_BACKEND=gl|vulkan`). A failing comparison
 //! writes `<name>.actual.png` and `<name>.diff.png` under
 //! `$CARGO_TARGET_TMPDIR/golden/` (or `$TMPDIR`) for review.
@@ -9,11 +9,7 @@
 use renders::*;
 use std::path::PathBuf;
 
-/// A pixel "differs" when its sRGB distance (Euclidean over R, G, B in
-/// 0..=255) exceeds this (≈ a just-visible ΔE on mid tones).
-const PIXEL_THRESHOLD: f64 = 24.0;
-/// At most this fraction of pixels may differ.
-const MAX_DIFF_FRACTION: f64 = 0.004;
+use renders::golden::{check_golden, MAX_DIFF_FRACTION, PIXEL_THRESHOLD};
 
 fn golden_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
@@ -21,50 +17,12 @@ fn golden_dir() -> PathBuf {
 
 fn review_dir() -> PathBuf {
     let base = option_env!("CARGO_TARGET_TMPDIR").map(PathBuf::from).unwrap_or_else(std::env::temp_dir);
-    let d = base.join("golden");
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    base.join("golden")
 }
 
 fn check(name: &str, img: &image::RgbaImage) {
-    let path = golden_dir().join(format!("{name}.png"));
-    if std::env::var("MECHLAB_BLESS").is_ok_and(|v| v == "1") {
-        std::fs::create_dir_all(golden_dir()).unwrap();
-        save_png_atomic(img, &path).unwrap();
-        eprintln!("blessed {}", path.display());
-        return;
-    }
-    let want = image::open(&path)
-        .unwrap_or_else(|e| panic!("reference {} missing ({e}); run with MECHLAB_BLESS=1 to create it", path.display()))
-        .to_rgba8();
-    assert_eq!(want.dimensions(), img.dimensions(), "{name}: size changed");
-    let mut diff = image::RgbaImage::new(img.width(), img.height());
-    let mut n = 0usize;
-    let mut worst = 0.0f64;
-    for ((a, b), d) in img.pixels().zip(want.pixels()).zip(diff.pixels_mut()) {
-        let dist = (0..3).map(|i| (a.0[i] as f64 - b.0[i] as f64).powi(2)).sum::<f64>().sqrt();
-        worst = worst.max(dist);
-        if dist > PIXEL_THRESHOLD {
-            n += 1;
-            *d = image::Rgba([255, 0, 0, 255]);
-        } else {
-            let g = 255 - ((255 - a.0[0].min(a.0[1]).min(a.0[2])) / 4);
-            *d = image::Rgba([g, g, g, 255]);
-        }
-    }
-    let frac = n as f64 / (img.width() * img.height()) as f64;
-    eprintln!("{name}: {n} px differ ({:.3} %), worst distance {worst:.0}", frac * 100.0);
-    if frac > MAX_DIFF_FRACTION {
-        let d = review_dir();
-        save_png_atomic(img, &d.join(format!("{name}.actual.png"))).unwrap();
-        save_png_atomic(&diff, &d.join(format!("{name}.diff.png"))).unwrap();
-        panic!(
-            "{name}: {:.3} % of pixels differ from {} (limit {:.3} %); actual and diff images in {}",
-            frac * 100.0,
-            path.display(),
-            MAX_DIFF_FRACTION * 100.0,
-            d.display()
-        );
+    if let Err(e) = check_golden(img, &golden_dir().join(format!("{name}.png")), &review_dir()) {
+        panic!("{e}");
     }
 }
 
@@ -92,12 +50,9 @@ fn diff_detects_a_change() {
     let mut b = DrawList::new();
     b.sphere(Point3::new(0.1, 0.0, 0.0), 0.3, Material::solid(Color::BLUE));
     let (ia, ib) = (r.render(&a, &cam).unwrap(), r.render(&b, &cam).unwrap());
-    let n = ia
-        .pixels()
-        .zip(ib.pixels())
-        .filter(|(p, q)| (0..3).map(|i| (p.0[i] as f64 - q.0[i] as f64).powi(2)).sum::<f64>().sqrt() > PIXEL_THRESHOLD)
-        .count();
-    assert!(n as f64 / (w * h) as f64 > MAX_DIFF_FRACTION);
+    let d = renders::golden::diff_images(&ia, &ib).unwrap();
+    assert!(d.differing > 0 && d.fraction > MAX_DIFF_FRACTION && !d.matches(), "{} px, {}", d.differing, d.fraction);
+    assert!(d.worst > PIXEL_THRESHOLD);
 }
 
 /// The anti-aliasing in use (4× MSAA, or the CPU edge pass with

@@ -836,6 +836,7 @@ fn frame_context<'a>(
         drawn.extend([h - rr, h + rr]);
     }
     drawn.push(arrow_tip);
+    drawn.extend(draw::frame_decor_points(&spec.base, &hands, r));
     let (w, h) = (scene.output.width, scene.output.height);
     let (mut camera, mut toward) = if planar {
         let mut extra: Vec<(Point3<f64>, f64)> = hands.iter().map(|h| (*h, hand_radius)).collect();

@@ -182,6 +182,24 @@ pub fn spatial_camera(points: &[Point3<f64>], width: u32, height: u32) -> Camera
     fit_camera(&CameraSpec::default(), &Extent::of_points(&pts), false, width, height).expect("the default camera spec is valid")
 }
 
+/// The points a camera must see of what a serial-arm frame draws besides
+/// the links ([`arm_frame`]): the base block and the Σ0 triad at `base`,
+/// and a Σe triad at each of `hands` (any orientation: a box of its length),
+/// for link radius `radius` \[m\].
+pub fn frame_decor_points(base: &Isometry3<f64>, hands: &[Point3<f64>], radius: f64) -> Vec<Point3<f64>> {
+    let triad = 3.0 * radius;
+    let mut pts: Vec<Point3<f64>> = (0..3).map(|k| base * Point3::from(Vector3::ith(k, 1.6 * triad))).collect();
+    for k in 0..8 {
+        let c = Vector3::new(if k & 1 == 0 { -2.4 } else { 2.4 }, if k & 2 == 0 { -2.4 } else { 2.4 }, if k & 4 == 0 { -4.0 } else { -2.0 }) * radius;
+        pts.push(base * Point3::from(c));
+    }
+    for h in hands {
+        let d = Vector3::repeat(triad);
+        pts.extend([h - d, h + d]);
+    }
+    pts
+}
+
 /// The draw shape of one piece of link geometry for a link frame at `pose`.
 fn geometry_shape(pose: &Isometry3<f64>, g: &LinkGeometry) -> Shape {
     let p = pose * g.origin.to_isometry();
@@ -218,7 +236,7 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
         })
         .collect();
     let mut list = DrawList::default();
-    arm_bodies(&mut list, &Isometry3::identity(), links, ghost, &shapes, radius, Vector3::z());
+    arm_bodies(&mut list, &Isometry3::identity(), links, ghost, &shapes, radius, Vector3::z(), GHOST_INFLATE);
     list
 }
 
@@ -305,7 +323,7 @@ pub fn arm_frame_with_legend(
     text: TextSizes,
 ) -> DrawList {
     let mut list = DrawList::default();
-    arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer);
+    arm_bodies(&mut list, base, links, Some(ghost), shapes, radius, toward_viewer, GHOST_INFLATE);
     if toward_viewer == Vector3::zeros() {
         floor(&mut list, base, shapes, radius);
     }
@@ -332,6 +350,59 @@ pub fn arm_frame_with_legend(
     list
 }
 
+/// The model ghost's capsules are this much thicker than the body's, so
+/// the ghost shows as a rim around a body it coincides with.
+const GHOST_INFLATE: f64 = 1.15;
+
+/// Width of the magnified-error inset as a fraction of the frame's width.
+pub const INSET_FRACTION: f64 = 1.0 / 3.0;
+
+/// The magnified-error inset of a joint-space frame (`[output] error_inset
+/// = magnification`): the frame's camera `main` turned to look at the hand
+/// point `at` (world frame \[m\]) from the same direction and zoomed so that, once the
+/// inset is shrunk to [`INSET_FRACTION`] of the frame's width, the hand is
+/// drawn `magnification` times larger than in the frame.
+pub fn inset_camera(main: &Camera, at: &Point3<f64>, magnification: f64) -> Camera {
+    let zoom = magnification / INSET_FRACTION;
+    let mut cam = *main;
+    let back = main.eye - main.target;
+    cam.target = *at;
+    cam.projection = match main.projection {
+        Projection::Orthographic { half_height } => {
+            cam.eye = at + back;
+            Projection::Orthographic { half_height: half_height / zoom }
+        }
+        p @ Projection::Perspective { .. } => {
+            cam.eye = at + back / zoom;
+            p
+        }
+    };
+    cam
+}
+
+/// What the magnified-error inset draws: the physics body (`links`), the
+/// analytic model at its true place and at the body's own size (`model`,
+/// not magnified: the inset magnifies the picture instead); no frame triads
+/// (seen end-on they would hide the hand), no text.
+pub fn inset_list(base: &Isometry3<f64>, links: &[Isometry3<f64>], model: &[Isometry3<f64>], shapes: &[LinkShape], radius: f64, toward_viewer: Vector3<f64>) -> DrawList {
+    let mut list = DrawList::default();
+    // The ghost at the body's own radius: any offset between the two is the difference.
+    arm_bodies(&mut list, base, links, Some(model), shapes, radius, toward_viewer, 1.0);
+    list
+}
+
+/// The inset's frame and caption for `magnification` and the hand's
+/// model-vs-physics distance `offset` \[m\] (bottom-right corner).
+pub fn error_inset(magnification: f64, offset: f64, text: TextSizes) -> renders::Inset {
+    renders::Inset {
+        fraction: INSET_FRACTION,
+        corner: renders::Anchor::BottomRight,
+        caption: format!("hand ×{magnification}: the model (ghost) is {:.2} mm off", 1e3 * offset),
+        caption_px: text.small,
+        margin_px: (0.7 * text.small) as u32,
+    }
+}
+
 /// Floor of a spatial view: a grid on the horizontal plane (world z up) at
 /// the bottom of the base block, reaching the arm's length (the sum of
 /// its link capsules, so the floor is the same in every frame of a scene)
@@ -355,6 +426,7 @@ pub(crate) fn nice_step(x: f64) -> f64 {
     [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&v| v <= x).unwrap_or(p)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn arm_bodies(
     list: &mut DrawList,
     base: &Isometry3<f64>,
@@ -363,6 +435,7 @@ fn arm_bodies(
     shapes: &[LinkShape],
     radius: f64,
     toward_viewer: Vector3<f64>,
+    ghost_inflate: f64,
 ) {
     list.items.push(DrawItem {
         shape: Shape::Cuboid {
@@ -390,7 +463,7 @@ fn arm_bodies(
         let material = Material { color: GHOST_COLOR, style: Style::Ghost };
         for (pose, s) in ghost.iter().zip(shapes) {
             if s.geometry.is_empty() {
-                list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: 1.15 * radius }, material });
+                list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: ghost_inflate * radius }, material });
             }
             let lifted = Isometry3::translation(lift.x, lift.y, lift.z) * pose;
             for g in &s.geometry {
@@ -419,15 +492,39 @@ pub struct CameraSpec {
     /// Fraction of the frame the drawing fills (default 0.7).
     #[serde(default)]
     pub fill: Option<f64>,
+    /// The point the camera looks at, in the world frame (Σ0) \[m\]
+    /// (default: the centre of the drawing). It stays at the image centre;
+    /// the view is still scaled so the drawing fills `fill`.
+    #[serde(default)]
+    pub target: Option<[f64; 3]>,
+    /// Distance of the eye from the target \[m\], perspective only (default:
+    /// the distance at which the drawing fills `fill`; give one of the two).
+    #[serde(default)]
+    pub distance: Option<f64>,
 }
 
 impl CameraSpec {
     /// Checks the keys a fit reads: view and projection names, finite
-    /// angles with |elevation| < 86°, `fill` in (0.1, 1]. Errors:
-    /// (field, value, rule).
+    /// angles with |elevation| < 86°, `fill` in (0.1, 1], a finite
+    /// `target`, a positive finite `distance` (perspective only, not with
+    /// `fill`). Errors: (field, value, rule).
     pub fn validate(&self) -> Result<(), (String, String, String)> {
         self.view_for(false)?;
         self.perspective_for(false)?;
+        if let Some(t) = self.target.filter(|t| !t.iter().all(|v| v.is_finite())) {
+            return Err(("camera.target".into(), format!("{t:?}"), "a finite point [x, y, z] in metres (world frame)".into()));
+        }
+        if let Some(d) = self.distance {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(("camera.distance".into(), format!("{d:?}"), "a positive distance in metres".into()));
+            }
+            if self.projection.as_deref() == Some("orthographic") {
+                return Err(("camera.distance".into(), format!("{d:?}"), "applies to a perspective camera only: an orthographic view is sized by `fill`".into()));
+            }
+            if self.fill.is_some() {
+                return Err(("camera.distance".into(), format!("{d:?}"), "give `distance` or `fill`, not both (the distance fixes the size)".into()));
+            }
+        }
         let bad = |field: &str, value: String, rule: &str| Err((field.to_string(), value, rule.to_string()));
         for (field, a) in [("camera.azimuth", self.azimuth), ("camera.elevation", self.elevation)] {
             if a.is_some_and(|a| !a.is_finite()) {
@@ -512,17 +609,31 @@ pub fn fit_camera(spec: &CameraSpec, extent: &Extent, planar: bool, w: u32, h: u
     back = Rotation3::from_axis_angle(&Vector3::z_axis(), az) * back;
     let side = back.cross(&Vector3::z());
     if side.norm() > 1e-9 {
-        back = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(side), -el) * back;
+        // A positive rotation about back × z turns the eye toward +z (up).
+        back = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(side), el) * back;
     }
     let projection = if perspective { Projection::Perspective { fovy_rad: 35f64.to_radians() } } else { Projection::Orthographic { half_height: 1.0 } };
     let cam = Camera { eye: Point3::from(back * 10.0), target: Point3::origin(), up, projection };
     let fill = spec.fill.unwrap_or(0.7);
     let mut cam = cam.fit_bounds(bounds, w, h, 1.0 / fill - 1.0);
-    if !extent.balls.is_empty() {
+    let target = spec.target.map(|t| Point3::new(t[0], t[1], t[2]));
+    if let Some(t) = target {
+        // Look at the given point from the fitted direction and distance.
+        let shift = t - cam.target;
+        cam.eye += shift;
+        cam.target = t;
+    }
+    if let (false, Some(d)) = (perspective, spec.distance) {
+        return Err(("camera.distance".into(), format!("{d:?}"), "applies to a perspective camera only (this view is orthographic): size it by `fill`, or set projection = \"perspective\"".into()));
+    }
+    // A perspective camera at the distance the scene fixes is not scaled.
+    if spec.distance.is_none() && !extent.balls.is_empty() {
         // Fit the drawing itself, not its box (whose corners in an oblique
         // view lie far outside it): a few fixed-point steps that scale the
         // view until the projected balls fill `fill` of the tighter image
-        // dimension, re-centring orthographic views on them.
+        // dimension, re-centring the view on them (unless the
+        // scene fixes the target: then the extent is measured from the
+        // image centre, so the drawing fits around the target).
         for _ in 0..5 {
             let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
             for (c, r) in &extent.balls {
@@ -533,30 +644,43 @@ pub fn fit_camera(spec: &CameraSpec, extent: &Extent, planar: bool, w: u32, h: u
                     (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
                 }
             }
+            if target.is_some() {
+                let (cx, cy) = (0.5 * w as f64, 0.5 * h as f64);
+                let (hx, hy) = ((x0 - cx).abs().max((x1 - cx).abs()), (y0 - cy).abs().max((y1 - cy).abs()));
+                (x0, x1, y0, y1) = (cx - hx, cx + hx, cy - hy, cy + hy);
+            }
             let extent = ((x1 - x0) / w as f64).max((y1 - y0) / h as f64);
             if !(extent.is_finite() && extent > 1e-6) {
                 break;
             }
             let factor = (extent / fill).clamp(0.5, 2.0);
+            // Metres per pixel at the target's depth, for re-centring.
+            let m_per_px = match cam.projection {
+                Projection::Orthographic { half_height } => 2.0 * half_height / h as f64,
+                Projection::Perspective { fovy_rad } => 2.0 * (cam.eye - cam.target).norm() * (0.5 * fovy_rad).tan() / h as f64,
+            };
+            if target.is_none() {
+                // Shift by the projected centre's offset from the image centre.
+                let (dx, dy) = (0.5 * (x0 + x1) - 0.5 * w as f64, 0.5 * (y0 + y1) - 0.5 * h as f64);
+                let f = (cam.target - cam.eye).normalize();
+                let right = f.cross(&cam.up).normalize();
+                let up = right.cross(&f);
+                let shift = (right * dx - up * dy) * m_per_px;
+                cam.eye += shift;
+                cam.target += shift;
+            }
             match cam.projection {
-                Projection::Orthographic { half_height } => {
-                    // Shift by the projected centre's offset from the image centre.
-                    let px_per_m = h as f64 / (2.0 * half_height);
-                    let (dx, dy) = (0.5 * (x0 + x1) - 0.5 * w as f64, 0.5 * (y0 + y1) - 0.5 * h as f64);
-                    let f = (cam.target - cam.eye).normalize();
-                    let right = f.cross(&cam.up).normalize();
-                    let up = right.cross(&f);
-                    let shift = right * (dx / px_per_m) - up * (dy / px_per_m);
-                    cam.eye += shift;
-                    cam.target += shift;
-                    cam.projection = Projection::Orthographic { half_height: half_height * factor };
-                }
+                Projection::Orthographic { half_height } => cam.projection = Projection::Orthographic { half_height: half_height * factor },
                 Projection::Perspective { .. } => {
                     let d = cam.eye - cam.target;
                     cam.eye = cam.target + d * factor;
                 }
             }
         }
+    }
+    if let Some(distance) = spec.distance {
+        let back = (cam.eye - cam.target).normalize();
+        cam.eye = cam.target + back * distance;
     }
     Ok(cam)
 }
@@ -567,6 +691,60 @@ mod tests {
     use super::*;
     use mechanics::transforms::Transform;
     use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn a_camera_target_stays_centred_and_a_distance_is_kept() {
+        // An arm-sized drawing: balls along a 1 m link from the origin.
+        let mut extent = Extent::default();
+        for k in 0..=10 {
+            let p = Point3::new(0.1 * k as f64, 0.0, 0.05 * k as f64);
+            extent.bounds.include_ball(&p, 0.05);
+            extent.balls.push((p, 0.05));
+        }
+        let (w, h) = (1920, 1080);
+        let spread = |cam: &Camera| {
+            let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+            for (c, _) in &extent.balls {
+                let (x, y) = cam.project(c, w, h);
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+            (x0, y0, x1, y1)
+        };
+        for projection in ["perspective", "orthographic"] {
+            let spec = CameraSpec { target: Some([0.0, 0.0, 0.0]), projection: Some(projection.into()), ..CameraSpec::default() };
+            let cam = fit_camera(&spec, &extent, false, w, h).unwrap();
+            // The target (an end of the drawing) projects to the image centre…
+            let (x, y) = cam.project(&Point3::origin(), w, h);
+            assert!((x - 960.0).abs() < 1e-6 && (y - 540.0).abs() < 1e-6, "{projection}: target at ({x}, {y})");
+            // …and the drawing still fits around it, inside the frame.
+            let (x0, y0, x1, y1) = spread(&cam);
+            assert!(x0 > 0.0 && y0 > 0.0 && x1 < w as f64 && y1 < h as f64, "{projection}: {:?}", (x0, y0, x1, y1));
+            let reach = ((x1 - 960.0).abs().max((x0 - 960.0).abs()) / 960.0).max((y1 - 540.0).abs().max((y0 - 540.0).abs()) / 540.0);
+            assert!(reach > 0.5 && reach < 0.8, "{projection}: drawing reaches {reach:.2} of the half frame");
+        }
+        // A fixed distance is kept exactly, and moving closer enlarges the drawing.
+        let at = |d: f64| fit_camera(&CameraSpec { distance: Some(d), ..CameraSpec::default() }, &extent, false, w, h).unwrap();
+        let (near, far) = (at(2.0), at(4.0));
+        assert!(((near.eye - near.target).norm() - 2.0).abs() < 1e-12 && ((far.eye - far.target).norm() - 4.0).abs() < 1e-12);
+        let size = |c: &Camera| {
+            let (x0, _, x1, _) = spread(c);
+            x1 - x0
+        };
+        assert!(size(&near) > 1.8 * size(&far), "{} vs {}", size(&near), size(&far));
+        // A positive elevation lifts the eye above the view's direction (front view: horizontal).
+        for (el, above) in [(30.0f64, true), (-30.0, false)] {
+            let cam = fit_camera(&CameraSpec { view: Some("front".into()), elevation: Some(el), ..CameraSpec::default() }, &extent, false, w, h).unwrap();
+            let d = (cam.eye - cam.target).normalize();
+            assert!((d.z - el.to_radians().sin()).abs() < 1e-9 && (d.z > 0.0) == above, "elevation {el}: eye direction {d:?}");
+        }
+        // Refused: a distance with an orthographic view or with fill, a bad target.
+        let err = |spec: CameraSpec, planar: bool| fit_camera(&spec, &extent, planar, w, h).unwrap_err();
+        assert_eq!(err(CameraSpec { distance: Some(2.0), projection: Some("orthographic".into()), ..CameraSpec::default() }, false).0, "camera.distance");
+        assert!(err(CameraSpec { distance: Some(2.0), ..CameraSpec::default() }, true).2.contains("perspective"));
+        assert!(err(CameraSpec { distance: Some(2.0), fill: Some(0.5), ..CameraSpec::default() }, false).2.contains("not both"));
+        assert_eq!(err(CameraSpec { distance: Some(-1.0), ..CameraSpec::default() }, false).0, "camera.distance");
+        assert_eq!(err(CameraSpec { target: Some([0.0, f64::NAN, 0.0]), ..CameraSpec::default() }, false).0, "camera.target");
+    }
 
     #[test]
     fn links_with_model_geometry_are_drawn_as_their_shapes() {

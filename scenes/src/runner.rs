@@ -403,7 +403,26 @@ fn run_scene_staged(
             );
             let camera = &view.camera;
             let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
-            let img = renderer.render(&list, camera).map_err(render_err)?;
+            let mut img = renderer.render(&list, camera).map_err(render_err)?;
+            if let Some(magnification) = scene.output.error_inset {
+                // The hand magnified, the model at its true place.
+                fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
+                let truth: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
+                let hand = rig.world.hand_pose();
+                let zoomed = draw::inset_list(&spec.base, &body, &truth, &shapes, radius, view.toward_viewer);
+                // Centred on the edge of the hand end of the last link, where
+                // the body's and the model's outlines run side by side.
+                let hand_at = Point3::from(hand.translation.vector);
+                let at = match (body.last(), shapes.last()) {
+                    (Some(pose), Some(s)) => {
+                        let (a, b) = (pose * s.a, pose * s.b);
+                        b + (b - a).try_normalize(1e-12).unwrap_or_else(Vector3::zeros) * radius
+                    }
+                    _ => hand_at,
+                };
+                let detail = renderer.render(&zoomed, &draw::inset_camera(camera, &at, magnification)).map_err(render_err)?;
+                draw::error_inset(magnification, (hand_sim - hand_model).norm(), draw::TextSizes::for_height(scene.output.height)).paste(&mut img, &detail);
+            }
             let p = staging.dir.join("frames").join(format!("{frames_written:06}.png"));
             renders::save_png_atomic(&img, &p).map_err(render_err)?;
             frames_written += 1;
@@ -610,6 +629,7 @@ impl FrameView {
         }
         points.extend(&hands);
         drawn.extend(&points);
+        drawn.extend(draw::frame_decor_points(&spec.base, &hands, radius));
         let extent = draw::Extent::of_points(&drawn);
         let o = spec.base * Point3::origin();
         if planar {

@@ -578,17 +578,27 @@ pub struct Output {
     /// (absent: 1, the model as it is).
     #[serde(default)]
     pub ghost_gain: Option<f64>,
+    /// Joint-space frames: an inset in the bottom-right corner (a third of
+    /// the frame's width) that shows the hand magnified this many times
+    /// against the full frame, with the model ghost at its true place, so a
+    /// model-vs-physics difference below a pixel becomes visible; 2 ..= 1000
+    /// (absent: no inset).
+    #[serde(default)]
+    pub error_inset: Option<f64>,
 }
 
 impl Output {
     /// Refuses the keys only joint-space serial-arm runs read (`teach`,
-    /// `ghost_gain`) in a scene of `kind`, naming the field.
+    /// `ghost_gain`, `error_inset`) in a scene of `kind`, naming the field.
     pub fn refuse_joint_space_keys(&self, path: &Path, kind: &str) -> Result<(), SceneError> {
         if let Some(t) = self.teach {
             return Err(SceneError::invalid(path, "output.teach", t, format!("the §1 teaching function records joint-space serial-arm runs, not {kind}; remove the key")));
         }
         if let Some(k) = self.ghost_gain {
             return Err(SceneError::invalid(path, "output.ghost_gain", k, format!("magnifies the model ghost of joint-space serial-arm frames; {kind} frames draw no ghost; remove the key")));
+        }
+        if let Some(k) = self.error_inset {
+            return Err(SceneError::invalid(path, "output.error_inset", k, format!("magnifies the model-vs-physics difference of joint-space serial-arm frames; {kind} frames draw no model ghost; remove the key")));
         }
         Ok(())
     }
@@ -606,7 +616,7 @@ fn default_height() -> u32 {
 
 impl Default for Output {
     fn default() -> Self {
-        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None, gif: false, ghost_gain: None }
+        Output { frame_rate: default_frame_rate(), width: default_width(), height: default_height(), teach: None, gif: false, ghost_gain: None, error_inset: None }
     }
 }
 
@@ -1002,6 +1012,11 @@ impl Scene {
         if let Some(k) = o.ghost_gain {
             if !(k.is_finite() && (1.0..=1e6).contains(&k)) {
                 return Err(self.invalid("output.ghost_gain", k, "a magnification in [1, 1e6]"));
+            }
+        }
+        if let Some(k) = o.error_inset {
+            if !(k.is_finite() && (2.0..=1000.0).contains(&k)) {
+                return Err(self.invalid("output.error_inset", k, "a magnification in [2, 1000] (the inset's scale against the full frame)"));
             }
         }
         if let Some(t) = o.teach {

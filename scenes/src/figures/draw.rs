@@ -187,6 +187,15 @@ impl Extent {
         self.balls.push((*c, radius));
     }
 
+    /// Adds a frame triad of `length` \[m\] at `t` (its origin and its three
+    /// arrow tips, with the arrow heads' size), so a fit keeps it in frame.
+    pub fn include_triad(&mut self, t: &Transform, length: f64) {
+        for k in 0..3 {
+            self.include_ball(&Point3::from(t.pos + t.rot.column(k) * length), 0.15 * length);
+        }
+        self.include_ball(&Point3::from(t.pos), 0.15 * length);
+    }
+
     /// Adds everything of `other`.
     pub fn extend(&mut self, other: Extent) {
         for (c, r) in other.balls {

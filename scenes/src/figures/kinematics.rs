@@ -200,10 +200,7 @@ impl Frames {
                     list.label(Label::new(format!("p = ({:.2}, {:.2}, {:.2}) m", f.xyz[0], f.xyz[1], f.xyz[2]), LabelPos::World { point: mid, offset_px: (0.0, -0.4 * small as f64) }, small).anchored(Anchor::BottomCenter).colored(Color::DARK_GREY));
                 }
             }
-            for k in 0..3 {
-                bounds.include_ball(&Point3::from(t.pos + t.rot.column(k) * self.length), 0.15 * self.length);
-            }
-            bounds.include_ball(&Point3::from(t.pos), 0.15 * self.length);
+            bounds.include_triad(&t, self.length);
             poses.push((f.name.clone(), t, h));
         }
         draw::title_block(&mut list, ctx);
@@ -330,12 +327,16 @@ impl ArmPose {
                     let later = named[k + 1..].iter().filter(|(g, _)| (g.pos - f.pos).norm() < 1e-6 * reach).map(|(_, n)| n.as_str());
                     let text = if same.is_empty() { std::iter::once(name.as_str()).chain(later).collect::<Vec<_>>().join(", ") } else { String::new() };
                     let shrink = same.len() as f64;
-                    draw::triad(&mut list, &lifted(f), triad * (1.0 - 0.18 * shrink).max(0.3), &text, label, Style::Solid);
+                    let length = triad * (1.0 - 0.18 * shrink).max(0.3);
+                    draw::triad(&mut list, &lifted(f), length, &text, label, Style::Solid);
+                    bounds.include_triad(&lifted(f), length);
                 }
             }
             "ends" => {
                 draw::triad(&mut list, &lifted(&first.frames[0]), triad, "Σ₀", label, Style::Solid);
                 draw::triad(&mut list, &lifted(&first.hand), 0.8 * triad, "Σₑ", label, Style::Solid);
+                bounds.include_triad(&lifted(&first.frames[0]), triad);
+                bounds.include_triad(&lifted(&first.hand), 0.8 * triad);
             }
             "none" => {}
             other => return Err(ctx.invalid("figure.frames", format!("{other:?}"), "\"all\", \"ends\" or \"none\"")),
@@ -465,6 +466,7 @@ impl IkBranches {
             sep = 0.0;
         }
         draw::triad(&mut list, &target, 0.12 * reach, "target", label, Style::Solid);
+        bounds.include_triad(&target, 0.12 * reach);
         for (k, (text, c)) in lines.iter().enumerate().rev() {
             let y = -(0.6 + 1.3 * (lines.len() - 1 - k) as f64) * small as f64;
             list.label(Label::new(text.clone(), LabelPos::Relative { fx: 0.0, fy: 1.0, offset_px: (0.6 * small as f64, y) }, small).anchored(Anchor::BottomLeft).colored(*c).with_background(Color::WHITE.with_alpha(0.85)));

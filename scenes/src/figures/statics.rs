@@ -86,7 +86,9 @@ impl Statics {
         draw::render(ctx, &list, &camera, "figure.png")?;
         let names: Vec<String> = (0..n).map(|i| format!("τ{}", sub(i + 1))).collect();
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        let mut bars = BarChart::new(format!("Joint torques τ = Jᵀf holding the hand force — {}", ctx.scene.title), ("joint torque", "N·m"), &refs).group("τ = Jᵀ f", tau.clone());
+        // The figure's title already names the law: the chart names the load.
+        let load = if self.moment.iter().any(|&m| m != 0.0) { format!("f = ({}) N, n = ({}) N·m", fmt(&self.force), fmt(&self.moment)) } else { format!("f = ({}) N", fmt(&self.force)) };
+        let mut bars = BarChart::new(format!("Joint torques that hold the hand load {load}"), ("joint torque", "N·m"), &refs).group("τ = Jᵀ f", tau.clone());
         bars.width = ctx.scene.output.width;
         bars.height = ctx.scene.output.height;
         let mut files = vec!["figure.png".to_string()];
