@@ -133,6 +133,7 @@ fn figures(args: &FiguresArgs) -> Result<bool> {
     let mut renderer = FrameRenderer::default();
     let mut done = Vec::new();
     let started = Instant::now();
+    let work_before = renders::work_stats();
     for (i, f) in chosen.iter().enumerate() {
         let t = Instant::now();
         let s = scenes::figures::run_figure(f, &args.out, &mut renderer)?;
@@ -144,7 +145,9 @@ fn figures(args: &FiguresArgs) -> Result<bool> {
     }
     book::write_index(&args.out, &done)?;
     let failed = done.iter().filter(|s| !s.passed).count();
-    println!("{} figures ({} failed) in {:.1} s → {}", done.len(), failed, started.elapsed().as_secs_f64(), args.out.join("index.html").display());
+    let wall = started.elapsed().as_secs_f64();
+    println!("{} figures ({} failed) in {:.1} s → {}", done.len(), failed, wall, args.out.join("index.html").display());
+    println!("  {}", book::time_split(wall, &renders::work_stats().since(&work_before)));
     Ok(failed == 0)
 }
 

@@ -122,6 +122,17 @@ fn figures_command_writes_the_chapter_and_its_index() {
         assert!(dir.join(&f.name).join("figure.png").is_file());
     }
     assert!(index.contains("2.2.3 RPY angles"));
+    // The last line splits the time: render (with frames/s), encode, plots, the rest.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let split = stdout.lines().last().unwrap_or("");
+    let number_after = |key: &str| -> f64 {
+        let rest = &split[split.find(key).unwrap_or_else(|| panic!("no {key:?} in {split:?}")) + key.len()..];
+        rest.split_whitespace().next().unwrap().trim_start_matches('(').parse().unwrap_or_else(|e| panic!("{key:?} in {split:?}: {e}"))
+    };
+    let chapter2 = all_figures().iter().filter(|f| f.sections.iter().any(|s| s.starts_with("2."))).count() as f64;
+    assert!(number_after("render ") > 0.0 && number_after("s (") >= chapter2, "{split}");
+    let pngs: f64 = split[split.find("encode ").unwrap()..].split('(').nth(1).and_then(|t| t.split_whitespace().next()).and_then(|n| n.parse().ok()).unwrap_or(0.0);
+    assert!(split.contains("frames/s") && number_after("encode ") >= 0.0 && pngs >= chapter2 && split.contains("models and simulation"), "{split}");
 }
 
 /// A handful of book figures, one per family of drawing (frames, DH frames,

@@ -105,6 +105,10 @@ fn palette(count: usize, frame: &dyn Fn(usize) -> Result<RgbaImage, RenderError>
 /// Encodes frames `0..count` of `frame` into `path` (see [`save_gif_atomic`]);
 /// frame indices in errors count input frames.
 fn encode_atomic(count: usize, frame: &dyn Fn(usize) -> Result<RgbaImage, RenderError>, path: &Path, opts: &GifOptions) -> Result<usize, RenderError> {
+    crate::stats::timed(crate::stats::Work::Gif, || encode_atomic_uncounted(count, frame, path, opts))
+}
+
+fn encode_atomic_uncounted(count: usize, frame: &dyn Fn(usize) -> Result<RgbaImage, RenderError>, path: &Path, opts: &GifOptions) -> Result<usize, RenderError> {
     if !(opts.fps > 0.0 && opts.fps.is_finite()) {
         return Err(RenderError::Animation(format!("fps = {} (must be > 0)", opts.fps)));
     }

@@ -396,9 +396,11 @@ impl Renderer {
     /// frame is read back; see [`Renderer::render_pipelined`] for overlap.
     /// A frame left in flight by `render_pipelined` stays in flight.
     pub fn render(&mut self, list: &DrawList, camera: &Camera) -> Result<RgbaImage, RenderError> {
-        let slot = self.free_slot();
-        let f = self.submit(list, camera, slot, u64::MAX)?;
-        Ok(self.read(f)?.into_image())
+        crate::stats::timed(crate::stats::Work::Render, || {
+            let slot = self.free_slot();
+            let f = self.submit(list, camera, slot, u64::MAX)?;
+            Ok(self.read(f)?.into_image())
+        })
     }
 
     /// Pipelined rendering: submits `list` seen by `camera` as frame number
@@ -408,12 +410,14 @@ impl Renderer {
     /// frame N overlaps with rendering frame N+1. At most one frame stays in
     /// flight between calls; [`Renderer::flush`] retrieves it.
     pub fn render_pipelined(&mut self, list: &DrawList, camera: &Camera) -> Result<Option<Frame>, RenderError> {
-        let slot = self.free_slot();
-        let index = self.next_index;
-        self.next_index += 1;
-        let f = self.submit(list, camera, slot, index)?;
-        let prev = self.in_flight.replace(f);
-        prev.map(|p| self.read(p)).transpose()
+        crate::stats::timed(crate::stats::Work::Render, || {
+            let slot = self.free_slot();
+            let index = self.next_index;
+            self.next_index += 1;
+            let f = self.submit(list, camera, slot, index)?;
+            let prev = self.in_flight.replace(f);
+            prev.map(|p| self.read(p)).transpose()
+        })
     }
 
     /// The frame still in flight from [`Renderer::render_pipelined`], read

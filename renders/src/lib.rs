@@ -25,6 +25,7 @@
 //!   scatter plots, bar charts and heat maps with colour bars as PNG or SVG (plotters, same font and [`Color::PALETTE`]).
 //! * [`save_gif_atomic`]: animated GIFs from frames.
 //! * [`golden`]: the golden-image comparison every image test uses.
+//! * [`work_stats`]: how many frames, PNGs, GIFs and plots this process made, and the time each took.
 //! * [`Inset`]: a second view (e.g. a magnified detail) pasted into a corner of a frame.
 //! * Cameras: [`View`] (front, top, side, iso) and auto-framing
 //!   ([`Camera::fit_bounds`]).
@@ -58,6 +59,7 @@ pub mod plot;
 mod png;
 mod scene;
 mod sink;
+mod stats;
 mod text;
 
 pub use nalgebra::{Isometry3, Point3, Vector3};
@@ -70,6 +72,7 @@ pub use inset::Inset;
 pub use png::{encode_png, save_png_atomic};
 pub use scene::{sequential_color, stamp_decimals, Anchor, Bounds, Color, ColorBar, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
 pub use sink::FrameSink;
+pub use stats::{work_stats, WorkStats};
 pub use text::{draw_label, draw_text, font_bytes, text_size, TextBox, FONT_FAMILY};
 
 /// Re-export of the `image` crate version used for [`Renderer::render`]'s output.

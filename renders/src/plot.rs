@@ -7,7 +7,7 @@
 //! infinite value or mismatched lengths give a [`PlotError`] and no file.
 //! Files are written atomically (temporary file + rename).
 
-use crate::png::{save_png_atomic, write_atomic};
+use crate::png::write_atomic;
 use crate::scene::Color;
 use crate::text::{font_bytes, FONT_FAMILY};
 use crate::RenderError;
@@ -797,10 +797,18 @@ fn save_with(
     png: impl FnOnce() -> Result<RgbaImage, PlotError>,
     svg: impl FnOnce() -> Result<String, PlotError>,
 ) -> Result<(), PlotError> {
+    crate::stats::timed(crate::stats::Work::Plot, || save_unwrapped(path, png, svg))
+}
+
+fn save_unwrapped(
+    path: &Path,
+    png: impl FnOnce() -> Result<RgbaImage, PlotError>,
+    svg: impl FnOnce() -> Result<String, PlotError>,
+) -> Result<(), PlotError> {
     match PlotFormat::from_path(path)? {
         PlotFormat::Png => {
             let img = png()?;
-            save_png_atomic(&img, path)?;
+            crate::png::save_plot_png_atomic(&img, path)?;
         }
         PlotFormat::Svg => {
             let s = svg()?;

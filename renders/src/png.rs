@@ -38,9 +38,19 @@ pub(crate) fn write_atomic<E: From<RenderError>>(
 /// Encodes `img` as an RGBA PNG into `out` with fast compression and
 /// adaptive filtering (the settings [`save_png_atomic`] uses).
 pub fn encode_png(img: &RgbaImage, out: &mut dyn Write) -> Result<(), RenderError> {
+    crate::stats::timed(crate::stats::Work::Png, || encode_uncounted(img, out))
+}
+
+fn encode_uncounted(img: &RgbaImage, out: &mut dyn Write) -> Result<(), RenderError> {
     PngEncoder::new_with_quality(out, CompressionType::Fast, FilterType::Adaptive)
         .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
         .map_err(RenderError::Encode)
+}
+
+/// [`save_png_atomic`] for a plot's bitmap, whose time [`crate::work_stats`]
+/// counts as plotting, not as PNG encoding.
+pub(crate) fn save_plot_png_atomic(img: &RgbaImage, path: &Path) -> Result<(), RenderError> {
+    write_atomic(path, |w| encode_uncounted(img, w))
 }
 
 /// Writes `img` as an RGBA PNG to `path` atomically: the data go to a

@@ -263,3 +263,24 @@ fn renderers_on_two_threads_share_one_device_and_every_readback_completes() {
         }
     });
 }
+
+/// `work_stats` counts what this process rendered, encoded and plotted, with
+/// the time of each (other tests may run beside this one: lower bounds).
+#[test]
+fn work_stats_count_frames_pngs_and_plots() {
+    let before = work_stats();
+    let mut r = renderer(160, 90);
+    let mut list = DrawList::new();
+    list.sphere(Point3::origin(), 0.3, Material::solid(Color::BLUE));
+    let img = r.render(&list, &Camera::planar_xy(Point3::origin(), 1.0)).unwrap();
+    let dir = std::env::temp_dir().join(format!("renders-work-stats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    save_png_atomic(&img, &dir.join("a.png")).unwrap();
+    let plot = plot::LinePlot::new("t".to_string(), ("x", "m"), ("y", "m")).size(200, 150).series(plot::Series::new("s", vec![0.0, 1.0], vec![0.0, 1.0]));
+    plot.save(&dir.join("p.png")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let d = work_stats().since(&before);
+    assert!(d.frames >= 1 && d.render_s > 0.0, "{d:?}");
+    assert!(d.pngs >= 1 && d.png_s > 0.0, "{d:?}");
+    assert!(d.plots >= 1 && d.plot_s > 0.0, "{d:?}");
+}

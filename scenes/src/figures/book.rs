@@ -121,3 +121,25 @@ pub fn write_index(out: &Path, figures: &[FigureSummary]) -> Result<(), SceneErr
     crate::output::write_atomic(&out.join("index.md"), md.as_bytes())?;
     Ok(())
 }
+
+/// The time split of a book run for its last line: `wall_s` seconds in all,
+/// `work` the image work done meanwhile ([`renders::work_stats`] after minus
+/// before): frames rendered (and frames/s), PNGs and GIFs encoded, plots
+/// drawn, and the rest (models, simulations of the run figures, file moves),
+/// wall time minus the image work (the book runs on one thread).
+pub fn time_split(wall_s: f64, work: &renders::WorkStats) -> String {
+    let rest = (wall_s - work.render_s - work.png_s - work.gif_s - work.plot_s).max(0.0);
+    let fps = if work.render_s > 0.0 { work.frames as f64 / work.render_s } else { 0.0 };
+    format!(
+        "render {:.1} s ({} frames, {:.1} frames/s) · encode {:.1} s ({} PNG, {} GIF) · plots {:.1} s ({}) · models and simulation {:.1} s",
+        work.render_s,
+        work.frames,
+        fps,
+        work.png_s + work.gif_s,
+        work.pngs,
+        work.gifs,
+        work.plot_s,
+        work.plots,
+        rest
+    )
+}
