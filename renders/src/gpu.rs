@@ -109,6 +109,7 @@ pub struct Renderer {
     solid_pipeline: wgpu::RenderPipeline,
     shadow_pipeline: wgpu::RenderPipeline,
     ghost_pipeline: wgpu::RenderPipeline,
+    overlay_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
     msaa_view: Option<wgpu::TextureView>,
@@ -271,7 +272,7 @@ impl Renderer {
                 operation: wgpu::BlendOperation::Add,
             },
         };
-        let make_pipeline = |label: &str, vs: &str, fs: &str, cull: Option<wgpu::Face>, depth_write: bool, blend: wgpu::BlendState| {
+        let make_pipeline = |label: &str, vs: &str, fs: &str, cull: Option<wgpu::Face>, depth_write: bool, compare: wgpu::CompareFunction, blend: wgpu::BlendState| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout),
@@ -290,7 +291,7 @@ impl Renderer {
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(if depth_write { wgpu::CompareFunction::Less } else { wgpu::CompareFunction::LessEqual }),
+                    depth_compare: Some(compare),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
@@ -306,9 +307,11 @@ impl Renderer {
             })
         };
         let back = Some(wgpu::Face::Back);
-        let solid_pipeline = make_pipeline("solid", "vs_solid", "fs_solid", back, true, wgpu::BlendState::REPLACE);
-        let shadow_pipeline = make_pipeline("shadow", "vs_solid", "fs_shadow", None, false, darken);
-        let ghost_pipeline = make_pipeline("ghost", "vs_ghost", "fs_ghost", back, false, wgpu::BlendState::ALPHA_BLENDING);
+        use wgpu::CompareFunction::{Always, Less, LessEqual};
+        let solid_pipeline = make_pipeline("solid", "vs_solid", "fs_solid", back, true, Less, wgpu::BlendState::REPLACE);
+        let shadow_pipeline = make_pipeline("shadow", "vs_solid", "fs_shadow", None, false, LessEqual, darken);
+        let ghost_pipeline = make_pipeline("ghost", "vs_ghost", "fs_ghost", back, false, LessEqual, wgpu::BlendState::ALPHA_BLENDING);
+        let overlay_pipeline = make_pipeline("overlay", "vs_solid", "fs_solid", back, false, Always, wgpu::BlendState::REPLACE);
 
         let size = wgpu::Extent3d { width: opts.width, height: opts.height, depth_or_array_layers: 1 };
         let tex = |label: &str, format, samples, usage| {
@@ -347,6 +350,7 @@ impl Renderer {
             solid_pipeline,
             shadow_pipeline,
             ghost_pipeline,
+            overlay_pipeline,
             bind_group,
             uniforms,
             msaa_view,
@@ -525,13 +529,13 @@ impl Renderer {
                 multiview_mask: None,
             });
             let total = mesh.indices.len() as u32;
-            let (solid, shadow_end) = (self.frame.solid_indices, self.frame.shadow_end);
+            let (solid, shadow_end, ghost_end) = (self.frame.solid_indices, self.frame.shadow_end, self.frame.ghost_end);
             if total > 0 {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_vertex_buffer(0, self.vertex_buf.as_ref().unwrap().slice(..));
                 pass.set_index_buffer(self.index_buf.as_ref().unwrap().slice(..), wgpu::IndexFormat::Uint32);
                 for (pipeline, range) in
-                    [(&self.solid_pipeline, 0..solid), (&self.shadow_pipeline, solid..shadow_end), (&self.ghost_pipeline, shadow_end..total)]
+                    [(&self.solid_pipeline, 0..solid), (&self.shadow_pipeline, solid..shadow_end), (&self.ghost_pipeline, shadow_end..ghost_end), (&self.overlay_pipeline, ghost_end..total)]
                 {
                     if !range.is_empty() {
                         pass.set_pipeline(pipeline);

@@ -12,7 +12,8 @@
 //!   lighting in linear light, colours in and pixels out sRGB (ghost blending
 //!   and the MSAA resolve average encoded values, see `gpu.rs`).
 //! * [`Style::Ghost`] items are drawn translucent over the solids (depth-tested,
-//!   not depth-writing) with a darker fresnel rim, for "model over physics body".
+//!   not depth-writing) with a darker fresnel rim, for "model over physics body";
+//!   [`Style::Overlay`] items (annotations such as force arrows) are drawn last, over everything.
 //! * Optional soft ground shadow ([`DrawList::ground_shadow`], [`GroundShadow`]):
 //!   soft blobs under the solids on a floor plane.
 //! * [`save_png_atomic`] writes PNGs via a temporary file and a rename;

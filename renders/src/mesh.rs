@@ -305,12 +305,14 @@ pub(crate) struct FrameMesh {
     pub solid_indices: u32,
     /// Index count of solids and shadows together (ghost indices follow).
     pub shadow_end: u32,
+    /// Index count up to the end of the ghosts (overlay indices follow).
+    pub ghost_end: u32,
 }
 
 impl FrameMesh {
     pub fn build(&mut self, list: &crate::scene::DrawList, lod: &Lod) {
         self.mesh.clear();
-        for pass in [Style::Solid, Style::Ghost] {
+        for pass in [Style::Solid, Style::Ghost, Style::Overlay] {
             for it in list.items.iter().filter(|it| it.material.style == pass) {
                 let mut c = it.material.color.to_linear();
                 if pass == Style::Ghost {
@@ -330,6 +332,9 @@ impl FrameMesh {
                     }
                 }
                 self.shadow_end = self.mesh.indices.len() as u32;
+            }
+            if pass == Style::Ghost {
+                self.ghost_end = self.mesh.indices.len() as u32;
             }
         }
     }

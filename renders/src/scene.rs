@@ -127,6 +127,10 @@ pub enum Style {
     /// a ghost coincident with a solid is nudged ~0.1 % of the view height
     /// towards the camera so it shows on top instead of z-fighting.
     Ghost,
+    /// Annotation on top: lit and opaque like a solid, but drawn last and
+    /// without depth test, so nothing of the drawing hides it (a force
+    /// arrow inside a tool, a frame behind a link).
+    Overlay,
 }
 
 impl Style {
@@ -140,7 +144,7 @@ impl Style {
 pub struct Material {
     /// Surface colour (sRGB, alpha used only by ghosts).
     pub color: Color,
-    /// Solid or ghost.
+    /// Solid, ghost or overlay.
     pub style: Style,
 }
 
@@ -148,6 +152,11 @@ impl Material {
     /// An opaque solid of colour `color`.
     pub const fn solid(color: Color) -> Material {
         Material { color, style: Style::Solid }
+    }
+
+    /// An opaque annotation of colour `color` drawn over everything ([`Style::Overlay`]).
+    pub const fn overlay(color: Color) -> Material {
+        Material { color, style: Style::Overlay }
     }
 
     /// A translucent ghost of colour `color`; if `color.a` is 1 (opaque) an
@@ -795,6 +804,7 @@ impl DrawList {
             let material = match style {
                 Style::Solid => Material::solid(c),
                 Style::Ghost => Material::ghost(c),
+                Style::Overlay => Material::overlay(c),
             };
             self.arrow(o, o + axis * length, radius, material);
         }

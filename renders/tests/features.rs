@@ -448,3 +448,27 @@ fn gif_frames_share_one_palette_and_keep_rendered_colours() {
     assert!(mean < 2.0 && (far as f64) < 0.01 * n as f64, "mean {mean}, far {far} of {n}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `Style::Overlay`: an arrow behind a solid sphere is hidden as a solid
+/// and shows in full as an overlay (drawn last, no depth test), in its own
+/// colour over the sphere's.
+#[test]
+fn overlay_items_show_through_solids() {
+    let (w, h) = (160, 120);
+    let mut r = renderer(w, h);
+    let cam = Camera::planar_xy(Point3::origin(), 1.0); // looks down -z
+    let purple = Color::rgb(0.58, 0.2, 0.74);
+    let draw = |style: Style| {
+        let mut list = DrawList::new();
+        list.sphere(Point3::new(0.0, 0.0, 0.5), 0.6, Material::solid(Color::rgb(0.5, 0.5, 0.5)));
+        // The arrow lies below the sphere (z = -0.2), across the middle.
+        list.arrow(Point3::new(-0.4, 0.0, -0.2), Point3::new(0.4, 0.0, -0.2), 0.06, Material { color: purple, style });
+        list
+    };
+    let is_purple = |p: &image::Rgba<u8>| p.0[2] as i32 - p.0[1] as i32 > 60 && p.0[0] as i32 - p.0[1] as i32 > 30;
+    let count = |img: &image::RgbaImage| img.pixels().filter(|p| is_purple(p)).count();
+    let (hidden, shown) = (count(&r.render(&draw(Style::Solid), &cam).unwrap()), count(&r.render(&draw(Style::Overlay), &cam).unwrap()));
+    println!("purple arrow pixels: {hidden} as a solid behind the sphere, {shown} as an overlay");
+    assert_eq!(hidden, 0);
+    assert!(shown > 300, "{shown}");
+}

@@ -480,7 +480,8 @@ impl FrameContext<'_> {
     /// Draw list of the current state: arm (physics body), environment
     /// boxes, hand ball, contact-force arrow (the environment's reaction on
     /// the hand, −f, [`ARROW_M_PER_N`], so it points out of the surface; in
-    /// [`FORCE_COLOR`], apart from the red/green/blue frame axes).
+    /// [`FORCE_COLOR`], apart from the red/green/blue frame axes; an overlay,
+    /// so the arm's own links never hide it).
     fn draw(&self, world: &ArmWorld, wrench0: &Vector6<f64>, t: f64) -> DrawList {
         let body = world.link_poses();
         let mut list =
@@ -511,9 +512,10 @@ impl FrameContext<'_> {
         list.sphere(c, self.hand_radius, DrawMaterial { color: Color { r: 0.35, g: 0.35, b: 0.4, a: 1.0 }, style: Style::Solid });
         let f = self.spec.base.rotation * Vector3::new(wrench0[0], wrench0[1], wrench0[2]);
         if f.norm() > 0.2 {
-            // From the ball's rim (not hidden inside it), raised toward the viewer in spatial views.
+            // From the ball's rim, drawn over everything (a tool or a wall in
+            // front of the hand never hides it).
             let from = c - f.normalize() * self.hand_radius + self.toward_viewer * 2.0 * self.hand_radius;
-            list.arrow(from, from - f * ARROW_M_PER_N, 0.004, DrawMaterial { color: FORCE_COLOR, style: Style::Solid });
+            list.arrow(from, from - f * ARROW_M_PER_N, 0.004, DrawMaterial { color: FORCE_COLOR, style: Style::Overlay });
         }
         list
     }
