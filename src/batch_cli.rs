@@ -635,27 +635,18 @@ fn run_points(
     let started_at =
         scenes::results::rfc3339_utc(SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs()));
     let clock = Instant::now();
-    let points = sw.points();
-    let items: Vec<WorkItem> = points
-        .iter()
-        .enumerate()
-        .map(|(i, v)| sw.scene(i, v).map(|scene| WorkItem { scene, position: i }))
-        .collect::<Result<_, _>>()?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let jobs = opts.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     ensure!(jobs >= 1, "--jobs 0: give at least 1");
-    let batch = BatchOptions { out: dir.to_path_buf(), frames: !opts.no_frames, jobs, fail_fast: false };
-    let mut progress = Progress::new(items.len(), opts.quiet);
+    let mut progress = Progress::new(sw.points().len(), opts.quiet);
     progress.print = false;
-    let outcomes = scenes::batch::run_batch(&items, &batch, &|e| progress.event(e));
+    let runs = scenes::sweep::run_points(sw, dir, !opts.no_frames, jobs, &|e| progress.event(e))?;
     progress.done();
-    let (metrics, rows) = scenes::sweep::rows(sw, &points, &outcomes, dir)?;
-    scenes::sweep::write_table(dir, &sw.axes, &metrics, &rows)?;
-    scenes::sweep::write_plots(dir, &sw.name(), &sw.title(), &sw.axes, &metrics, &rows)?;
+    let (outcomes, rows) = (runs.outcomes, runs.rows);
     extra(dir, &rows)?;
-    let results = run_results(started_at, clock, sw.fingerprint(), items.len(), None, outcomes);
+    let count = outcomes.len();
+    let results = run_results(started_at, clock, sw.fingerprint(), count, None, outcomes);
     results.write(dir)?;
     print!("{}", std::fs::read_to_string(dir.join("table.md")).unwrap_or_default());
-    println!("→ {} ({} points in {:.2} s)", dir.display(), items.len(), results.wall_time_s);
+    println!("→ {} ({} points in {:.2} s)", dir.display(), count, results.wall_time_s);
     Ok((results, rows))
 }

@@ -159,3 +159,30 @@ fn book_figures_match_their_golden_images() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// §9 comparison figures: the RR wall press run with each of the seven
+/// contact-capable laws; every law runs, the force-capable ones hold 10 N
+/// within 1 % (largest: impedance, 0.064 N), and the check fails when the
+/// bound is below what the laws reach; the main figure is the overlay of
+/// their normal forces (with its SVG), the bars and the table come along.
+#[test]
+fn the_controller_comparison_figure_runs_every_law() {
+    let out = tempfile::tempdir().unwrap();
+    let mut renderer = FrameRenderer::default();
+    let f = figure("c9_press_by_controller");
+    let s = run_figure(&f, out.path(), &mut renderer).unwrap();
+    assert!(s.passed, "{:?}", s.checks);
+    let value = |n: &str| s.checks.iter().find(|c| c.name == n).unwrap().value;
+    assert_eq!(value("min_laws_run"), 7.0);
+    let steady = value("max_force_capable_steady_error");
+    assert!(steady > 1e-3 && steady < 0.1, "{steady}");
+    for file in ["figure.png", "figure.svg", "plots_contact_force_steady_error.png", "table.md"] {
+        assert!(s.out_dir.join(file).is_file(), "{file}");
+    }
+    let table = std::fs::read_to_string(s.out_dir.join("table.md")).unwrap();
+    assert_eq!(table.lines().filter(|l| l.starts_with("| p0")).count(), 7, "{table}");
+    let path = default_dir().join("c9_press_by_controller.toml");
+    let strict = std::fs::read_to_string(&path).unwrap().replace("max_force_capable_steady_error = 0.1", "max_force_capable_steady_error = 0.001");
+    let s = run_figure(&FigureScene::parse(&strict, &path).unwrap(), out.path(), &mut renderer).unwrap();
+    assert!(!s.passed);
+}

@@ -1049,6 +1049,19 @@ impl BarChart {
     outputs!("chart");
 }
 
+/// `name` as one line, or two (split at the space nearest its middle) when
+/// it is wider than `slot` px at `size` px.
+fn category_lines(name: &str, size: u32, slot: f64) -> Vec<String> {
+    if crate::text::text_size(name, size as f32).0 <= slot {
+        return vec![name.to_string()];
+    }
+    let mid = name.len() / 2;
+    match name.char_indices().filter(|(_, c)| *c == ' ').map(|(i, _)| i).min_by_key(|i| i.abs_diff(mid)) {
+        Some(i) => vec![name[..i].to_string(), name[i + 1..].to_string()],
+        None => vec![name.to_string()],
+    }
+}
+
 fn draw_bars<DB, Y>(root: &DrawingArea<DB, Shift>, p: &BarChart, yr: Y) -> Result<(), PlotError>
 where
     DB: DrawingBackend,
@@ -1066,11 +1079,16 @@ where
     };
     let top = draw_header(root, &p.title, &entries, &axis_label(&p.y_label, &p.y_unit), s)?;
     let area = root.margin(top, 0, 0, 0);
+    // A category name wider than its slot goes on two lines (split at the
+    // space nearest its middle), and the label area grows to hold them.
+    let slot = 0.92 * (p.width as f64 - px(132.0) as f64) / n.max(1) as f64;
+    let lines: Vec<Vec<String>> = p.categories.iter().map(|c| category_lines(c, px(20.0), slot)).collect();
+    let rows = lines.iter().map(Vec::len).max().unwrap_or(1) as f64;
     let mut chart = ChartBuilder::on(&area)
         .margin_left(px(16.0))
         .margin_right(px(32.0))
         .margin_bottom(px(8.0))
-        .x_label_area_size(px(48.0))
+        .x_label_area_size(px(48.0 + 26.0 * (rows - 1.0)))
         .y_label_area_size(px(84.0))
         .build_cartesian_2d(-0.5..n as f64 - 0.5, yr)
         .map_err(draw_err)?;
@@ -1088,9 +1106,11 @@ where
     let y0 = chart.y_range().start;
     let base = if p.log_y { y0 } else { y0.max(0.0) };
     // Category names under the axis, centred on their bar groups.
-    for (i, name) in p.categories.iter().enumerate() {
+    for (i, name_lines) in lines.iter().enumerate() {
         let (bx, by) = chart.backend_coord(&(i as f64, y0));
-        draw_rich(root, name, px(20.0), (bx, by + px(8.0) as i32), HPos::Center, &BLACK)?;
+        for (k, line) in name_lines.iter().enumerate() {
+            draw_rich(root, line, px(20.0), (bx, by + px(8.0 + 26.0 * k as f64) as i32), HPos::Center, &BLACK)?;
+        }
     }
     for (gi, (_, vals)) in p.groups.iter().enumerate() {
         let c = rgb(Color::palette(gi));
@@ -1257,6 +1277,19 @@ impl HeatMap {
     }
 
     outputs!("heat map");
+}
+
+#[cfg(test)]
+mod category_tests {
+    use super::category_lines;
+
+    #[test]
+    fn a_category_name_wider_than_its_slot_breaks_at_its_middle_space() {
+        assert_eq!(category_lines("Force", 20, 200.0), vec!["Force"]);
+        assert_eq!(category_lines("Resolved acceleration", 20, 150.0), vec!["Resolved", "acceleration"]);
+        assert_eq!(category_lines("IK joint PD", 20, 60.0), vec!["IK", "joint PD"]); // a tie goes to the first space
+        assert_eq!(category_lines("Unbreakable", 20, 10.0), vec!["Unbreakable"]);
+    }
 }
 
 #[cfg(test)]

@@ -488,7 +488,8 @@ pub fn write_plots(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: 
         let unit = crate::units::of_metric(m);
         // Metric and axis paths are ids: their underscores are literal.
         let lit = renders::plot::literal;
-        let mut plot = renders::plot::LinePlot::new(format!("{title} — {} over {}", lit(m), lit(&axes[xi].path)), (&lit(&axes[xi].path), ""), (&lit(m), unit));
+        let label = metric_label(m);
+        let mut plot = renders::plot::LinePlot::new(format!("{title} — {label} over {}", lit(&axes[xi].path)), (&lit(&axes[xi].path), ""), (&label, unit));
         for (key, x, y) in groups {
             plot = plot.series(renders::plot::Series::new(lit(&key), x, y));
         }
@@ -500,6 +501,13 @@ pub fn write_plots(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: 
         written += 1;
     }
     Ok(written)
+}
+
+/// A metric as a plot names it: the last key of its dotted path (or the
+/// check name) in words, `contact.force_steady_error` → "force steady
+/// error", `max_residual_rms` → "max residual rms" (the table keeps the path).
+pub fn metric_label(metric: &str) -> String {
+    metric.rsplit('.').next().unwrap_or(metric).replace('_', " ")
 }
 
 /// How a point is named in legends and along a bar chart: its labels
@@ -524,7 +532,6 @@ pub fn point_legend(axes: &[Axis], labels: &[String]) -> String {
 fn write_bars(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: &[String], rows: &[Row]) -> Result<usize, SceneError> {
     let plots = dir.join("plots");
     std::fs::create_dir_all(&plots).map_err(io_err(&plots))?;
-    let lit = renders::plot::literal;
     let mut written = 0;
     for (mi, m) in metrics.iter().enumerate() {
         // Points without the figure (an error, a figure that is not finite) get no bar.
@@ -534,8 +541,8 @@ fn write_bars(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: &[Str
             continue;
         }
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        let chart = renders::plot::BarChart::new(format!("{title} — {}", lit(m)), (&lit(m), crate::units::of_metric(m)), &refs)
-            .group(lit(m), values);
+        let label = metric_label(m);
+        let chart = renders::plot::BarChart::new(format!("{title} — {label}"), (&label, crate::units::of_metric(m)), &refs).group(label.clone(), values);
         let file = m.replace(['[', ']', '.', '/'], "_");
         for ext in ["png", "svg"] {
             let p = plots.join(format!("{file}.{ext}"));
@@ -544,6 +551,35 @@ fn write_bars(dir: &Path, name: &str, title: &str, axes: &[Axis], metrics: &[Str
         written += 1;
     }
     Ok(written)
+}
+
+/// What [`run_points`] produced: the outcome of every point run and the
+/// table rows read back from their summaries.
+pub struct PointRuns {
+    /// One per point, in point order (an error is an outcome too).
+    pub outcomes: Vec<SceneOutcome>,
+    /// The table's metric columns.
+    pub metrics: Vec<String>,
+    /// One row per point.
+    pub rows: Vec<Row>,
+}
+
+/// Runs every point of `sw` into `dir` (`<dir>/p000/`, … — each point's
+/// scene is built and validated before any runs) with `frames` and `jobs`,
+/// then writes the table (`table.md/csv/json`) and the metric plots
+/// (`plots/`). `events` sees the batch's progress. The one law of
+/// `mechlab sweep`, `mechlab compare` and the figure book's `compare` kind.
+pub fn run_points(sw: &Sweep, dir: &Path, frames: bool, jobs: usize, events: &(dyn Fn(crate::batch::Event) + Sync)) -> Result<PointRuns, SceneError> {
+    let points = sw.points();
+    let items: Vec<crate::batch::WorkItem> =
+        points.iter().enumerate().map(|(i, v)| sw.scene(i, v).map(|scene| crate::batch::WorkItem { scene, position: i })).collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let batch = crate::batch::BatchOptions { out: dir.to_path_buf(), frames, jobs: jobs.max(1), fail_fast: false };
+    let outcomes = crate::batch::run_batch(&items, &batch, events);
+    let (metrics, rows) = rows(sw, &points, &outcomes, dir)?;
+    write_table(dir, &sw.axes, &metrics, &rows)?;
+    write_plots(dir, &sw.name(), &sw.title(), &sw.axes, &metrics, &rows)?;
+    Ok(PointRuns { outcomes, metrics, rows })
 }
 
 #[cfg(test)]
@@ -606,3 +642,4 @@ mod tests {
         assert_eq!(p[3], vec![Toml::Integer(2), Toml::Integer(10)]);
     }
 }
+

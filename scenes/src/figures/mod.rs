@@ -141,6 +141,8 @@ pub enum Figure {
     Delta(parallel::DeltaPoses),
     /// A catalog scene run through the runner, with some of its outputs picked ([`runs::Run`]).
     Run(runs::Run),
+    /// §9 one scene run with several controllers, their force curves overlaid ([`runs::Compare`]).
+    Compare(runs::Compare),
 }
 
 impl Figure {
@@ -160,6 +162,7 @@ impl Figure {
             Figure::ParallelAssembly(_) => "parallel_assembly",
             Figure::Delta(_) => "delta",
             Figure::Run(_) => "run",
+            Figure::Compare(_) => "compare",
         }
     }
 }
@@ -316,6 +319,7 @@ pub fn run_figure(scene: &FigureScene, out: &Path, renderer: &mut FrameRenderer)
             Figure::ParallelAssembly(f) => f.make(&mut ctx)?,
             Figure::Delta(f) => f.make(&mut ctx)?,
             Figure::Run(f) => f.make(&mut ctx)?,
+            Figure::Compare(f) => f.make(&mut ctx)?,
         }
     };
     let mut checks = Vec::new();

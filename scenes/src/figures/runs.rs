@@ -86,3 +86,70 @@ impl Run {
         Ok(made)
     }
 }
+
+/// `kind = "compare"` (§9): runs `scene` (relative to the figure file) once
+/// per law of `controllers` (specs as `mechlab compare --controllers`:
+/// `law` or `law{key = value}`), without frames, and keeps the outputs
+/// `pick` of the comparison folder (`plots/overlay_normal_force.png`: every
+/// law's normal force over time; `plots/contact_force_steady_error.png`:
+/// bars per law; `table.md`). The first pick is the main figure.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Compare {
+    /// The scene file, relative to the figure file.
+    pub scene: PathBuf,
+    /// The laws compared, in order.
+    pub controllers: Vec<String>,
+    /// Outputs to keep, main figure first.
+    pub pick: Vec<String>,
+}
+
+impl Compare {
+    pub(crate) fn make(&self, ctx: &mut Ctx) -> Result<Made, SceneError> {
+        if self.controllers.len() < 2 {
+            return Err(ctx.invalid("figure.controllers", self.controllers.len(), "name at least two laws to compare"));
+        }
+        if self.pick.is_empty() {
+            return Err(ctx.invalid("figure.pick", "[]", "name at least one output to keep, e.g. \"plots/overlay_normal_force.png\""));
+        }
+        let path = ctx.scene.path.parent().unwrap_or(Path::new(".")).join(&self.scene);
+        let sw = crate::compare::sweep(&path, &self.controllers, &[], &[])?;
+        let work = ctx.dir.join("compare");
+        let runs = crate::sweep::run_points(&sw, &work, false, 1, &|_| {})?;
+        crate::compare::overlays(&work, &sw.title(), &sw.axes, &runs.rows)?;
+        let mut made = Made::default();
+        for (k, pick) in self.pick.iter().enumerate() {
+            if pick.split('/').any(|c| c == ".." || c.is_empty()) || Path::new(pick).is_absolute() {
+                return Err(ctx.invalid("figure.pick", pick, "a relative path inside the comparison folder"));
+            }
+            let src = work.join(pick);
+            if !src.is_file() {
+                return Err(ctx.invalid("figure.pick", pick, "no such output of the comparison (plots/overlay_<signal>.png, plots/<metric>.png, table.md)"));
+            }
+            let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
+            let name = if k == 0 { format!("figure.{ext}") } else { pick.replace('/', "_") };
+            std::fs::copy(&src, ctx.dir.join(&name)).map_err(io_err(&src))?;
+            made.files.push(name.clone());
+            let svg = src.with_extension("svg");
+            if ext == "png" && svg.is_file() {
+                let svg_name = Path::new(&name).with_extension("svg").to_string_lossy().into_owned();
+                std::fs::copy(&svg, ctx.dir.join(&svg_name)).map_err(io_err(&svg))?;
+                made.files.push(svg_name);
+            }
+        }
+        std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
+        // Checks: every law ran (no error), and the force-capable ones hold
+        // the target force (largest steady error among them, N).
+        let ran = runs.rows.iter().filter(|r| r.verdict != crate::results::Verdict::Error).count();
+        let value = |r: &crate::sweep::Row, m: &str| r.metrics.iter().find(|(k, _)| k == m).and_then(|(_, v)| *v);
+        let capable_steady = runs
+            .rows
+            .iter()
+            .filter(|r| value(r, "contact.force_capable") == Some(1.0))
+            .map(|r| value(r, "contact.force_steady_error").unwrap_or(f64::INFINITY))
+            .fold(0.0, f64::max);
+        made.figures.insert("min_laws_run".into(), ran as f64);
+        made.figures.insert("max_force_capable_steady_error".into(), capable_steady);
+        Ok(made)
+    }
+}
