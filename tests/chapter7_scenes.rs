@@ -65,11 +65,24 @@ fn wire_scene_exports_the_wrench_feasible_workspace_as_data_and_image() {
     let infeasible = rows.iter().filter(|r| r[4] == 0.0).count();
     assert!(infeasible > 0 && infeasible < rows.len() / 2, "{infeasible} infeasible cells");
     assert!((s.metrics["workspace_feasible_fraction"] - (1.0 - infeasible as f64 / rows.len() as f64)).abs() < 1e-12);
+    // The map is a slide plot (the scene's frame size) with its SVG twin: the
+    // path in black, infeasible cells light red (also the legend swatch),
+    // feasible ones on the colour scale, whose bar runs up the right edge.
     let img = renders::image::open(dir.join("workspace.png")).unwrap().to_rgba8();
-    assert_eq!(img.dimensions(), (364, 364));
-    let black = img.pixels().filter(|p| p.0 == [0, 0, 0, 255]).count();
+    assert_eq!(img.dimensions(), (scene.output.width, scene.output.height));
+    assert!(dir.join("workspace.svg").is_file());
+    let black = img.pixels().filter(|p| p.0[..3].iter().all(|&c| c < 30)).count();
     let red = img.pixels().filter(|p| p.0 == [245, 190, 190, 255]).count();
-    assert!(black > 100 && red > 0, "path pixels {black}, infeasible pixels {red}");
+    let coloured = |x: u32, y: u32| {
+        let [r, g, b, _] = img.get_pixel(x, y).0;
+        r.max(g).max(b) - r.min(g).min(b) > 60
+    };
+    let w = img.width();
+    let band = img.height() * 7 / 20..img.height() * 3 / 4;
+    let bar_column = (w * 4 / 5..w).find(|&x| band.clone().filter(|&y| coloured(x, y)).count() as u32 > (band.end - band.start) * 9 / 10);
+    println!("workspace map: {black} dark px (path, text), {red} infeasible px, colour bar at column {bar_column:?}");
+    assert!(black > 1000 && red > 1000, "path/text pixels {black}, infeasible pixels {red}");
+    assert!(bar_column.is_some(), "no colour bar on the right");
 }
 
 #[test]

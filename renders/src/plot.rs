@@ -1279,6 +1279,146 @@ impl HeatMap {
     outputs!("heat map");
 }
 
+/// A scalar field on a regular x–y grid drawn as coloured cells with axes,
+/// units, equal aspect, a colour bar and overlay curves (e.g. §7.3 a wire
+/// body's wrench-feasible workspace coloured by its tension margin, with
+/// the reference path). Values ≥ 0 run over the sequential scale
+/// ([`crate::sequential_color`]) from 0 to their maximum; values < 0 are
+/// one light red, named by `negative` in the legend; NaN cells stay white.
+#[derive(Debug, Clone)]
+pub struct FieldMap {
+    /// Title above the map.
+    pub title: String,
+    /// x axis (quantity, unit).
+    pub x_label: (String, String),
+    /// y axis (quantity, unit).
+    pub y_label: (String, String),
+    /// Cell-centre x values, increasing and evenly spaced.
+    pub xs: Vec<f64>,
+    /// Cell-centre y values, increasing and evenly spaced.
+    pub ys: Vec<f64>,
+    /// Values row by row: `values[iy * xs.len() + ix]`, in `unit`.
+    pub values: Vec<f64>,
+    /// (quantity, unit) of the values: the colour bar's label.
+    pub value_label: (String, String),
+    /// Legend name of the cells < 0 (e.g. "infeasible").
+    pub negative: String,
+    /// Curves over the map: (legend name, x, y), drawn black, then palette colours.
+    pub curves: Vec<(String, Vec<f64>, Vec<f64>)>,
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+}
+
+/// Colour of the cells < 0 of a [`FieldMap`].
+const FIELD_NEGATIVE: RGBColor = RGBColor(245, 190, 190);
+
+impl FieldMap {
+    fn validate(&self) -> Result<f64, PlotError> {
+        if self.width == 0 || self.height == 0 {
+            return Err(PlotError::InvalidSize(self.width, self.height));
+        }
+        if self.xs.len() < 2 || self.ys.len() < 2 {
+            return Err(PlotError::NoData { plot: self.title.clone() });
+        }
+        if self.values.len() != self.xs.len() * self.ys.len() {
+            return Err(PlotError::LengthMismatch { plot: self.title.clone(), series: "values".into(), x: self.xs.len() * self.ys.len(), y: self.values.len() });
+        }
+        for (name, x, y) in &self.curves {
+            if x.len() != y.len() {
+                return Err(PlotError::LengthMismatch { plot: self.title.clone(), series: name.clone(), x: x.len(), y: y.len() });
+            }
+        }
+        let vmax = self.values.iter().copied().filter(|v| v.is_finite()).fold(0.0f64, f64::max);
+        Ok(if vmax > 0.0 { vmax } else { 1.0 })
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let vmax = self.validate()?;
+        register_font();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let s = scale(self.height);
+        let px = |v: f64| ((v * s).round() as u32).max(1);
+        let mut entries = vec![(self.negative.clone(), Swatch::Box(FIELD_NEGATIVE))];
+        let curve_color = |k: usize| if k == 0 { BLACK } else { rgb(Color::palette(k - 1)) };
+        for (k, (name, _, _)) in self.curves.iter().enumerate() {
+            entries.push((name.clone(), Swatch::Line(curve_color(k), LineStyle::Solid, px(3.0))));
+        }
+        let top = draw_header(root, &self.title, &entries, &axis_label(&self.y_label.0, &self.y_label.1), s)?;
+        let titled = root.margin(top, 0, 0, 0);
+        let (w, _) = titled.dim_in_pixel();
+        let (map_area, bar_area) = titled.split_horizontally(w.saturating_sub(px(190.0)));
+        let (nx, ny) = (self.xs.len(), self.ys.len());
+        let (dx, dy) = ((self.xs[nx - 1] - self.xs[0]) / (nx - 1) as f64, (self.ys[ny - 1] - self.ys[0]) / (ny - 1) as f64);
+        let (xr, yr) = (self.xs[0] - 0.5 * dx..self.xs[nx - 1] + 0.5 * dx, self.ys[0] - 0.5 * dy..self.ys[ny - 1] + 0.5 * dy);
+        let (mw, mh) = map_area.dim_in_pixel();
+        let (plot_w, plot_h) = (mw as f64 - px(16.0 + 16.0 + 84.0) as f64, mh as f64 - px(16.0 + 16.0 + 56.0) as f64);
+        let (xr, yr) = equal_aspect(xr, yr, plot_w.max(1.0), plot_h.max(1.0));
+        let mut chart = ChartBuilder::on(&map_area)
+            .margin(px(16.0))
+            .x_label_area_size(px(56.0))
+            .y_label_area_size(px(84.0))
+            .build_cartesian_2d(xr.clone(), yr.clone())
+            .map_err(draw_err)?;
+        let (xs, ys) = (xr.end - xr.start, yr.end - yr.start);
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(axis_label(&self.x_label.0, &self.x_label.1))
+            .x_label_formatter(&|v: &f64| tick_label(*v, xs))
+            .y_label_formatter(&|v: &f64| tick_label(*v, ys))
+            .label_style(font(px(20.0)))
+            .axis_desc_style(font(px(20.0)))
+            .draw()
+            .map_err(draw_err)?;
+        let cells = (0..ny).flat_map(|iy| (0..nx).map(move |ix| (ix, iy))).filter_map(|(ix, iy)| {
+            let v = self.values[iy * nx + ix];
+            let fill = if v.is_nan() {
+                return None;
+            } else if v < 0.0 {
+                FIELD_NEGATIVE
+            } else {
+                rgb(crate::sequential_color((v / vmax) as f32))
+            };
+            let (x, y) = (self.xs[ix], self.ys[iy]);
+            Some(Rectangle::new([(x - 0.5 * dx, y - 0.5 * dy), (x + 0.5 * dx, y + 0.5 * dy)], fill.filled()))
+        });
+        chart.draw_series(cells).map_err(draw_err)?;
+        for (k, (_, x, y)) in self.curves.iter().enumerate() {
+            chart.draw_series(LineSeries::new(x.iter().copied().zip(y.iter().copied()), curve_color(k).stroke_width(px(3.0)))).map_err(draw_err)?;
+        }
+        // Colour bar: 0 (bottom) … vmax (top).
+        let mut bar = ChartBuilder::on(&bar_area)
+            .margin_top(px(16.0))
+            .margin_bottom(px(72.0))
+            .margin_right(px(16.0))
+            .y_label_area_size(0)
+            .right_y_label_area_size(px(110.0))
+            .build_cartesian_2d(0.0..1.0, 0.0..vmax)
+            .map_err(draw_err)?;
+        let steps = 100;
+        bar.draw_series((0..steps).map(|i| {
+            let (a, b) = (vmax * i as f64 / steps as f64, vmax * (i + 1) as f64 / steps as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], rgb(crate::sequential_color(((a + b) / (2.0 * vmax)) as f32)).filled())
+        }))
+        .map_err(draw_err)?;
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(5)
+            .y_desc(axis_label(&self.value_label.0, &self.value_label.1))
+            .y_label_formatter(&|v: &f64| tick_label(*v, vmax))
+            .label_style(font(px(18.0)))
+            .axis_desc_style(font(px(20.0)))
+            .draw()
+            .map_err(draw_err)?;
+        Ok(())
+    }
+
+    outputs!("field map");
+}
+
 #[cfg(test)]
 mod category_tests {
     use super::category_lines;

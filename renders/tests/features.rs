@@ -472,3 +472,37 @@ fn overlay_items_show_through_solids() {
     assert_eq!(hidden, 0);
     assert!(shown > 300, "{shown}");
 }
+
+/// `FieldMap`: a field on a grid saves as PNG and SVG; negative cells take
+/// the "negative" colour, the largest value the top of the scale (red end);
+/// a value count that does not match the grid is an error naming the plot.
+#[test]
+fn field_map_colours_cells_and_checks_its_grid() {
+    let d = tmpdir("fieldmap");
+    let xs = vec![0.0, 1.0, 2.0];
+    let ys = vec![0.0, 1.0];
+    let map = plot::FieldMap {
+        title: "field".into(),
+        x_label: ("x".into(), "m".into()),
+        y_label: ("y".into(), "m".into()),
+        xs: xs.clone(),
+        ys: ys.clone(),
+        values: vec![-1.0, 0.5, 1.0, 0.0, 0.25, f64::NAN],
+        value_label: ("margin".into(), "N".into()),
+        negative: "below zero".into(),
+        curves: vec![("path".into(), vec![0.0, 2.0], vec![0.0, 1.0])],
+        width: 640,
+        height: 360,
+    };
+    map.save(&d.join("f.png")).unwrap();
+    map.save(&d.join("f.svg")).unwrap();
+    let img = image::open(d.join("f.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (640, 360));
+    let pink = img.pixels().filter(|p| p.0 == [245, 190, 190, 255]).count();
+    let top = sequential_color(1.0);
+    let red = img.pixels().filter(|p| (p.0[0] as f32 - 255.0 * top.r).abs() < 8.0 && (p.0[1] as f32 - 255.0 * top.g).abs() < 8.0 && (p.0[2] as f32 - 255.0 * top.b).abs() < 8.0).count();
+    assert!(pink > 500 && red > 500, "negative cell {pink} px, top-of-scale {red} px");
+    let bad = plot::FieldMap { values: vec![1.0; 5], ..map };
+    let e = bad.save(&d.join("bad.png")).unwrap_err().to_string();
+    assert!(e.contains("field") && !d.join("bad.png").exists(), "{e}");
+}

@@ -421,47 +421,29 @@ fn start_branches(scene: &Chapter7Scene, model: &Parallel3Rrr, p0: &PlanarPose) 
 const WORKSPACE_RANGE: (f64, f64) = (-0.45, 0.45);
 /// Cells per axis of the exported wire workspace grid.
 const WORKSPACE_CELLS: usize = 91;
-/// Pixels per workspace cell in `workspace.png`.
-const WORKSPACE_CELL_PX: u32 = 4;
-
-/// §7.3 image of a wrench-feasible workspace grid: feasible cells green,
-/// darker with the tension margin (relative to the largest margin),
-/// infeasible cells light red, degenerate (NaN) cells white, +y up, with the
-/// reference path `path` \[m\] in black.
-fn workspace_image(grid: &mechanics::wire::WorkspaceGrid, path: &[Vector2<f64>]) -> renders::image::RgbaImage {
-    let (nx, ny) = (grid.x.len(), grid.y.len());
-    let px = WORKSPACE_CELL_PX;
-    let mut img = renders::image::RgbaImage::new(nx as u32 * px, ny as u32 * px);
-    let best = grid.margin.iter().copied().filter(|m| m.is_finite()).fold(0.0f64, f64::max).max(1e-12);
-    for iy in 0..ny {
-        for ix in 0..nx {
-            let m = grid.margin_at(ix, iy);
-            let rgba = if m.is_nan() {
-                [255, 255, 255, 255]
-            } else if m >= 0.0 {
-                let k = (m / best).clamp(0.0, 1.0);
-                [(200.0 - 170.0 * k) as u8, (235.0 - 95.0 * k) as u8, (200.0 - 170.0 * k) as u8, 255]
-            } else {
-                [245, 190, 190, 255]
-            };
-            for dy in 0..px {
-                for dx in 0..px {
-                    img.put_pixel(ix as u32 * px + dx, (ny - 1 - iy) as u32 * px + dy, renders::image::Rgba(rgba));
-                }
-            }
-        }
+/// §7.3 the wrench-feasible workspace grid as a slide plot: feasible
+/// cells coloured by their tension margin \[N\] (colour bar), infeasible
+/// cells light red, axes in m at equal aspect, the reference path `path`
+/// \[m\] in black; `width` × `height` px.
+fn workspace_map(grid: &mechanics::wire::WorkspaceGrid, path: &[Vector2<f64>], title: &str, width: u32, height: u32) -> renders::plot::FieldMap {
+    let (mut px, mut py): (Vec<f64>, Vec<f64>) = path.iter().map(|p| (p.x, p.y)).unzip();
+    if let (Some(&x), Some(&y)) = (px.first(), py.first()) {
+        px.push(x);
+        py.push(y);
     }
-    let (x0, x1) = (grid.x[0], grid.x[nx - 1]);
-    let (y0, y1) = (grid.y[0], grid.y[ny - 1]);
-    let (w, h) = (img.width() as f64, img.height() as f64);
-    for p in path {
-        let u = ((p.x - x0) / (x1 - x0) * (w - 1.0)).round();
-        let v = ((y1 - p.y) / (y1 - y0) * (h - 1.0)).round();
-        if (0.0..w).contains(&u) && (0.0..h).contains(&v) {
-            img.put_pixel(u as u32, v as u32, renders::image::Rgba([0, 0, 0, 255]));
-        }
+    renders::plot::FieldMap {
+        title: format!("{title} — wrench-feasible workspace (φ = 0): {:.0} % feasible", 100.0 * grid.feasible_fraction()),
+        x_label: ("body x".into(), "m".into()),
+        y_label: ("body y".into(), "m".into()),
+        xs: grid.x.clone(),
+        ys: grid.y.clone(),
+        values: grid.margin.clone(),
+        value_label: ("tension margin".into(), "N".into()),
+        negative: "infeasible: a wire tension below tₘᵢₙ".into(),
+        curves: vec![("reference path".into(), px, py)],
+        width,
+        height,
     }
-    img
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -794,8 +776,10 @@ fn run_chapter7_staged(
             // §7.3 wrench-feasible workspace (φ = 0, gravity only) as data and image.
             let grid = model.workspace(WORKSPACE_RANGE, WORKSPACE_RANGE, WORKSPACE_CELLS, WORKSPACE_CELLS, 0.0, &model.gravity_wrench());
             write_atomic(&staging.dir.join("workspace.csv"), grid.to_csv().as_bytes())?;
-            let png = staging.dir.join("workspace.png");
-            renders::save_png_atomic(&workspace_image(&grid, &path), &png).map_err(render_err)?;
+            let map = workspace_map(&grid, &path, &crate::draw::title_of(&scene.name, &scene.title), w, h);
+            for file in ["workspace.png", "workspace.svg"] {
+                map.save(&staging.dir.join(file)).map_err(|source| SceneError::Plot { scene: name.clone(), plot: file.into(), source })?;
+            }
             metrics.insert("workspace_feasible_fraction".into(), grid.feasible_fraction());
         }
     }
