@@ -847,11 +847,12 @@ fn frame_context<'a>(
     } else {
         (draw::spatial_camera(&drawn, w, h), Vector3::zeros())
     };
-    if let Some(spec) = &scene.camera {
+    if let Some(view) = &scene.camera {
         // The spec was validated with the scene, so the fit cannot refuse it.
-        if let Ok(c) = draw::fit_camera(spec, &draw::Extent::of_points(&drawn), planar, w, h) {
+        let extent = if view.fits_reach() { draw::reach_extent(&spec.base, &shapes, r, planar) } else { draw::Extent::of_points(&drawn) };
+        if let Ok(c) = draw::fit_camera(view, &extent, planar, w, h) {
             camera = c;
-            toward = if spec.is_planar_top(planar) { Vector3::z() } else { Vector3::zeros() };
+            toward = if view.is_planar_top(planar) { Vector3::z() } else { Vector3::zeros() };
         }
     }
     // "… — force control", "… — IK joint PD control".

@@ -200,6 +200,28 @@ pub fn frame_decor_points(base: &Isometry3<f64>, hands: &[Point3<f64>], radius: 
     pts
 }
 
+/// Everything a serial arm of `shapes` (link radius `radius` \[m\]) can
+/// reach about its base `base`: balls on the circle (planar: in the base's
+/// x–y plane) or sphere of radius Σ link lengths, for `[camera] fit = "reach"`.
+pub fn reach_extent(base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64, planar: bool) -> Extent {
+    let reach: f64 = shapes.iter().map(|s| (s.b - s.a).norm()).sum::<f64>().max(10.0 * radius);
+    let mut e = Extent::default();
+    let mut add = |v: Vector3<f64>| {
+        let p = base * Point3::from(v * reach);
+        e.bounds.include_ball(&p, 3.0 * radius);
+        e.balls.push((p, 3.0 * radius));
+    };
+    for k in 0..24 {
+        let a = std::f64::consts::TAU * k as f64 / 24.0;
+        add(Vector3::new(a.cos(), a.sin(), 0.0));
+    }
+    if !planar {
+        add(Vector3::z());
+        add(-Vector3::z());
+    }
+    e
+}
+
 /// The draw shape of one piece of link geometry for a link frame at `pose`.
 fn geometry_shape(pose: &Isometry3<f64>, g: &LinkGeometry) -> Shape {
     let p = pose * g.origin.to_isometry();
@@ -501,6 +523,12 @@ pub struct CameraSpec {
     /// the distance at which the drawing fills `fill`; give one of the two).
     #[serde(default)]
     pub distance: Option<f64>,
+    /// Scenes: what the automatic fit frames — `"motion"` (default: the
+    /// links over the reference motion, the task's hand positions) or
+    /// `"reach"` (the whole disc or ball the arm can reach about its base,
+    /// for motions the reference does not describe, e.g. a free swing).
+    #[serde(default)]
+    pub fit: Option<String>,
 }
 
 impl CameraSpec {
@@ -511,6 +539,9 @@ impl CameraSpec {
     pub fn validate(&self) -> Result<(), (String, String, String)> {
         self.view_for(false)?;
         self.perspective_for(false)?;
+        if let Some(f) = self.fit.as_deref().filter(|f| !["motion", "reach"].contains(f)) {
+            return Err(("camera.fit".into(), format!("{f:?}"), "\"motion\" (the reference motion) or \"reach\" (all the arm can reach)".into()));
+        }
         if let Some(t) = self.target.filter(|t| !t.iter().all(|v| v.is_finite())) {
             return Err(("camera.target".into(), format!("{t:?}"), "a finite point [x, y, z] in metres (world frame)".into()));
         }
@@ -562,6 +593,11 @@ impl CameraSpec {
             Some("perspective") => true,
             Some(other) => return Err(("camera.projection".into(), format!("{other:?}"), "\"orthographic\" or \"perspective\"".into())),
         })
+    }
+
+    /// Whether the fit frames the arm's whole reach (`fit = "reach"`).
+    pub fn fits_reach(&self) -> bool {
+        self.fit.as_deref() == Some("reach")
     }
 
     /// Whether frames seen through this camera show a planar arm from the

@@ -283,6 +283,10 @@ fn run_scene_staged(
 
     let mut view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     if let Some(c) = &scene.camera {
+        if c.fits_reach() {
+            let shapes: Vec<draw::LinkShape> = spec.links.iter().map(draw::LinkShape::of).collect();
+            view.extent = draw::reach_extent(&spec.base, &shapes, scene.mechanism.link_radius, view.planar);
+        }
         view.camera = draw::fit_camera(c, &view.extent, view.planar, scene.output.width, scene.output.height)
             .map_err(|(field, value, rule)| scene.error(&field, value, rule))?;
         view.toward_viewer = if c.is_planar_top(view.planar) { Vector3::z() } else { Vector3::zeros() };
@@ -318,6 +322,7 @@ fn run_scene_staged(
         s.wrench = Some(Vector6::zeros());
     }
     let mut energy = EnergyLedger::new(&model, &q0, &qd0).map_err(sim_err)?;
+    let mut energy_work = mechanics::energy::EnergyWork::new(n);
     let (mut energy_now, mut drift_max, mut kinetic_max) = (energy.initial_energy(), 0.0f64, 0.0f64);
     let mut reference = Reference::zeros(n);
     let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
@@ -378,6 +383,9 @@ fn run_scene_staged(
 
         if tick.is_multiple_of(stride) {
             series.push(t, &q, &q_model, &reference.joint.q, track);
+            let e_model = mechanics::energy::total_energy(&model, &mut data, &mut energy_work, &q_rk4, &qd_rk4).map_err(model_err)?;
+            let e0 = energy.initial_energy();
+            series.push_energy(energy_now - e0, e_model - e0, energy.work());
         }
 
         if want_frames && tick % frame_every == 0 {
@@ -650,6 +658,8 @@ struct Series {
     q_ref: Vec<Vec<f64>>,
     tracking: Vec<f64>,
     residual: Vec<f64>,
+    /// Physics energy E − E₀, the RK4 model replay's E − E₀, the joint torques' work on the physics \[J\].
+    energy: [Vec<f64>; 3],
 }
 
 impl Series {
@@ -662,6 +672,7 @@ impl Series {
             q_ref: per_joint(),
             tracking: Vec::with_capacity(len),
             residual: Vec::with_capacity(len),
+            energy: [Vec::with_capacity(len), Vec::with_capacity(len), Vec::with_capacity(len)],
         }
     }
 
@@ -674,12 +685,21 @@ impl Series {
         }
         self.tracking.push(tracking);
     }
+
+    /// The energy books at the last pushed instant \[J\].
+    fn push_energy(&mut self, physics: f64, model: f64, work: f64) {
+        for (v, x) in self.energy.iter_mut().zip([physics, model, work]) {
+            v.push(x);
+        }
+    }
 }
 
 /// `plots/`: joints (physics solid and model dashed in the joint's
 /// colour, reference dotted in a darker shade of it, drawn last so it stays
 /// visible), the one-step
-/// residual and the tracking error, each as PNG and SVG, titled `title`
+/// residual, the tracking error and the energy books (§6.3: physics and
+/// RK4-replayed model E − E₀ beside the torques' work W, so E − E₀ = W is the balance),
+/// each as PNG and SVG, titled `title`
 /// (`scene` names the scene in errors).
 fn write_plots(s: &Series, dir: &Path, scene: &str, title: &str) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series as PlotSeries};
@@ -699,7 +719,11 @@ fn write_plots(s: &Series, dir: &Path, scene: &str, title: &str) -> Result<(), S
         .error("‖q̈_sim − q̈_model‖ / (‖q̈_model‖ + ‖M⁻¹g‖)", steps, &floor(&s.residual), true);
     let tracking = LinePlot::new(format!("{title} — tracking error"), ("time", "s"), ("max |q_ref − q|", "rad"))
         .error("max over joints |q_ref − q|", &s.t, &floor(&s.tracking), true);
-    for (file, plot) in [("joints", &joints), ("residual", &residual), ("tracking_error", &tracking)] {
+    let energy = LinePlot::new(format!("{title} — energy books"), ("time", "s"), ("energy", "J"))
+        .series(PlotSeries::new("physics E − E₀", s.t.clone(), s.energy[0].clone()))
+        .series(PlotSeries::new("model E − E₀ (RK4 replay)", s.t.clone(), s.energy[1].clone()).dashed())
+        .series(PlotSeries::new("work W of the joint torques (physics)", s.t.clone(), s.energy[2].clone()).dotted());
+    for (file, plot) in [("joints", &joints), ("residual", &residual), ("tracking_error", &tracking), ("energy", &energy)] {
         for ext in ["png", "svg"] {
             let path = dir.join(format!("{file}.{ext}"));
             plot.save(&path).map_err(|source| SceneError::Plot {

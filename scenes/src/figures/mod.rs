@@ -274,6 +274,9 @@ impl FigureScene {
             }
         }
         self.camera.validate().map_err(|(field, value, rule)| self.invalid(&field, value, rule))?;
+        if let Some(fit) = &self.camera.fit {
+            return Err(self.invalid("camera.fit", format!("{fit:?}"), "a figure always fits what it draws; `fit` is a scene key (remove it)"));
+        }
         Ok(())
     }
 
