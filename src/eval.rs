@@ -1,5 +1,5 @@
 //! `mechlab eval MODEL --q Q [--qd QD] [--qdd QDD] [--what LIST]
-//! [--tip LINK] [--root LINK] [--package-path DIR] [--lock JOINT=POS]`:
+//! [--tip NAME] [--root NAME] [--package-path DIR] [--lock JOINT=POS]`:
 //! evaluates kinematic quantities of a model at one configuration and returns
 //! them as one JSON object (keys = the requested names) on stdout; import
 //! warnings (skipped meshes, joints without limits) go to stderr. Parsing and
@@ -32,8 +32,8 @@ pub const WHAT: &[&str] = &[
 #[derive(clap::Args, Debug, Clone)]
 pub struct EvalArgs {
     /// Builtin model name (one_link, planar_pp, planar_rp, planar_rr, spatial_rrr,
-    /// planar_rrr, puma560, panda) or a path to a `.urdf` or TOML DH model file
-    /// (see `scenes/models/puma560.toml`).
+    /// planar_rrr, puma560, panda) or a path to a `.urdf`, MuJoCo MJCF `.xml` or
+    /// TOML DH model file (see `scenes/models/puma560.toml`).
     pub model: String,
     /// Joint positions q, comma-separated [rad or m], one per joint.
     #[arg(long, allow_hyphen_values = true)]
@@ -54,58 +54,75 @@ pub struct EvalArgs {
     /// potential, total \[J\]). Missing --qd/--qdd default to zeros.
     #[arg(long, default_value = "fk")]
     pub what: String,
-    /// URDF: tip link of the chain (its frame is the hand), required when the tree branches.
+    /// URDF/MJCF: tip link (URDF) or body or site (MJCF) of the chain (its
+    /// frame is the hand), required when the tree branches.
     #[arg(long)]
     pub tip: Option<String>,
-    /// URDF: root link of the chain (default: the tree's root).
+    /// URDF/MJCF: root link or body of the chain (default: the tree's root;
+    /// MJCF: the world body).
     #[arg(long)]
     pub root: Option<String>,
     /// URDF: folder searched for `package://` packages before ROS_PACKAGE_PATH
     /// and AMENT_PREFIX_PATH (repeatable).
     #[arg(long = "package-path")]
     pub package_path: Vec<std::path::PathBuf>,
-    /// URDF: position of an off-chain moving joint, `JOINT=POS` [rad or m]
+    /// URDF/MJCF: position of an off-chain moving joint, `JOINT=POS` [rad or m]
     /// (repeatable; default 0).
     #[arg(long, allow_hyphen_values = true)]
     pub lock: Vec<String>,
 }
 
-/// The URDF import options of `args`, with `ROS_PACKAGE_PATH` and
-/// `AMENT_PREFIX_PATH` read from the environment here (the library reads none).
-fn urdf_options(args: &EvalArgs) -> Result<mechanics::urdf::UrdfOptions> {
-    let locked = args
-        .lock
+/// The `--lock JOINT=POS` positions of `args`.
+fn locked_positions(args: &EvalArgs) -> Result<Vec<(String, f64)>> {
+    args.lock
         .iter()
         .map(|s| {
             let (name, q) = s.split_once('=').with_context(|| format!("--lock `{s}`: expected JOINT=POSITION"))?;
             let q: f64 = q.trim().parse().with_context(|| format!("--lock `{s}`: `{q}` is not a number"))?;
             Ok((name.trim().to_string(), q))
         })
-        .collect::<Result<_>>()?;
+        .collect()
+}
+
+/// The URDF import options of `args`, with `ROS_PACKAGE_PATH` and
+/// `AMENT_PREFIX_PATH` read from the environment here (the library reads none).
+fn urdf_options(args: &EvalArgs) -> Result<mechanics::urdf::UrdfOptions> {
     let env = |k: &str| std::env::var(k).ok();
     Ok(mechanics::urdf::UrdfOptions {
         root: args.root.clone(),
         tip: args.tip.clone(),
-        locked,
+        locked: locked_positions(args)?,
         packages: mechanics::package::PackagePaths::explicit(args.package_path.clone())
             .with_env(env("ROS_PACKAGE_PATH").as_deref(), env("AMENT_PREFIX_PATH").as_deref()),
     })
 }
 
-/// Loads a builtin by name, or a model file by path (`.urdf`, `.toml`);
-/// URDF import warnings are printed on stderr.
+/// Loads a builtin by name, or a model file by path (`.urdf`, MJCF `.xml`,
+/// `.toml`); import warnings are printed on stderr.
 fn load_model(args: &EvalArgs) -> Result<Model> {
     let spec = args.model.as_str();
     let lower = spec.to_ascii_lowercase();
-    let urdf_only = args.tip.is_some() || args.root.is_some() || !args.package_path.is_empty() || !args.lock.is_empty();
-    if urdf_only && !lower.ends_with(".urdf") {
-        bail!("--tip, --root, --package-path and --lock apply to a .urdf MODEL only (got `{spec}`)");
+    let (is_urdf, is_mjcf) = (lower.ends_with(".urdf"), lower.ends_with(".xml"));
+    let tree_only = args.tip.is_some() || args.root.is_some() || !args.lock.is_empty();
+    if tree_only && !(is_urdf || is_mjcf) {
+        bail!("--tip, --root and --lock apply to a .urdf or MJCF .xml MODEL only (got `{spec}`)");
+    }
+    if !args.package_path.is_empty() && !is_urdf {
+        bail!("--package-path applies to a .urdf MODEL only (got `{spec}`)");
     }
     if let Some(m) = builtins::by_name(spec) {
         return Ok(m);
     }
-    if lower.ends_with(".urdf") {
+    if is_urdf {
         let imp = mechanics::urdf::load_urdf(spec, &urdf_options(args)?).with_context(|| format!("MODEL `{spec}`"))?;
+        for w in &imp.warnings {
+            eprintln!("mechlab eval: warning: {w}");
+        }
+        return Ok(imp.model);
+    }
+    if is_mjcf {
+        let opts = mechanics::mjcf::MjcfOptions { root: args.root.clone(), tip: args.tip.clone(), locked: locked_positions(args)? };
+        let imp = mechanics::mjcf::load_mjcf(spec, &opts).with_context(|| format!("MODEL `{spec}`"))?;
         for w in &imp.warnings {
             eprintln!("mechlab eval: warning: {w}");
         }
@@ -114,7 +131,7 @@ fn load_model(args: &EvalArgs) -> Result<Model> {
     if lower.ends_with(".toml") {
         return scenes::model_file::load_model(std::path::Path::new(spec)).with_context(|| format!("MODEL `{spec}`"));
     }
-    bail!("MODEL `{spec}` is neither a builtin ({}) nor a .urdf or .toml path", builtins::BUILTIN_NAMES.join(", "))
+    bail!("MODEL `{spec}` is neither a builtin ({}) nor a .urdf, MJCF .xml or .toml path", builtins::BUILTIN_NAMES.join(", "))
 }
 
 /// Parses a comma-separated list of finite numbers with exactly `n` entries.

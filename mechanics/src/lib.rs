@@ -24,6 +24,7 @@ pub mod ik;
 pub mod inertia;
 pub mod integrate;
 pub mod kinematics;
+pub mod mjcf;
 pub mod mesh;
 pub mod package;
 pub mod parallel;

@@ -231,7 +231,7 @@ fn link_inertial(link: &urdf_rs::Link) -> Inertial {
 
 /// §6.1 lumps `other` (given in a frame placed at `t` in the link frame) into `acc`
 /// (parallel-axis theorem about the combined COM).
-fn merge_inertial(acc: &Inertial, t: &Transform, other: &Inertial) -> Inertial {
+pub(crate) fn merge_inertial(acc: &Inertial, t: &Transform, other: &Inertial) -> Inertial {
     if acc.mass == 0.0 && acc.inertia == Matrix3::zeros() {
         // Nothing to lump with: the other inertial, moved (exact at t = identity).
         return Inertial::new(other.mass, t.transform_point(&other.com), t.rot * other.inertia * t.rot.transpose());

@@ -78,7 +78,7 @@ pub struct Scene {
 }
 
 /// `[mechanism]`: a builtin (with parameter overrides for `planar_rr`) or a
-/// model file (TOML DH table or URDF, path relative to the scene file).
+/// model file (TOML DH table, URDF or MuJoCo MJCF, path relative to the scene file).
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Mechanism {
@@ -86,18 +86,21 @@ pub struct Mechanism {
     pub kind: String,
     /// Builtin name (`mechanics::chain::builtins::BUILTIN_NAMES`, e.g. `planar_rr`, `puma560`).
     pub builtin: Option<String>,
-    /// Model file: `.toml` (DH table, `scenes::model_file`) or `.urdf`.
+    /// Model file: `.toml` (DH table, `scenes::model_file`), `.urdf` or `.xml` (MuJoCo MJCF).
     pub file: Option<PathBuf>,
-    /// URDF: tip link of the chain, its frame the hand (needed when the tree branches).
+    /// URDF/MJCF: tip link (URDF) or body or site (MJCF) of the chain, its
+    /// frame the hand (needed when the tree branches).
     pub tip: Option<String>,
-    /// URDF: root link of the chain (default: the tree's root).
+    /// URDF/MJCF: root link or body of the chain (default: the tree's root;
+    /// MJCF: the world body).
     pub root: Option<String>,
     /// URDF: folders (relative to the scene file) searched for `package://`
     /// packages before `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`.
     #[serde(default)]
     pub package_path: Vec<PathBuf>,
-    /// URDF: positions of off-chain moving joints (fingers) [rad or m];
-    /// unlisted ones are held at 0 (mimic joints follow their leader).
+    /// URDF/MJCF: positions of off-chain moving joints (fingers) [rad or m];
+    /// unlisted ones are held at 0 (mimic joints and MJCF `<equality><joint>`
+    /// followers follow their leader).
     #[serde(default)]
     pub locked: std::collections::BTreeMap<String, f64>,
     /// Link 1 length \[m\] (planar_rr only).
@@ -132,7 +135,7 @@ pub struct Mechanism {
 impl Mechanism {
     /// The analytic chain model of this `[mechanism]` of the scene file at
     /// `scene` (model files are found relative to it), with `limits`
-    /// applied, and notes on its import (URDF: warnings, and the locked
+    /// applied, and notes on its import (URDF/MJCF: warnings, and the locked
     /// off-chain joints with their folded mass).
     pub fn import(&self, scene: &Path) -> Result<(Model, Vec<String>), SceneError> {
         let (model, notes) = self.import_model(scene)?;
@@ -159,14 +162,17 @@ impl Mechanism {
 
     fn import_model(&self, scene: &Path) -> Result<(Model, Vec<String>), SceneError> {
         let m = self;
-        let urdf_keys = m.tip.is_some() || m.root.is_some() || !m.package_path.is_empty() || !m.locked.is_empty();
-        let is_urdf = m.file.as_ref().and_then(|f| f.extension()).is_some_and(|e| e == "urdf");
-        if urdf_keys && !is_urdf {
-            return Err(SceneError::invalid(scene, "mechanism", "tip/root/package_path/locked", "apply to a `file = \"….urdf\"` mechanism only"));
+        let ext = m.file.as_ref().and_then(|f| f.extension()).and_then(|e| e.to_str());
+        let (is_urdf, is_mjcf) = (ext == Some("urdf"), ext == Some("xml"));
+        if (m.tip.is_some() || m.root.is_some() || !m.locked.is_empty()) && !(is_urdf || is_mjcf) {
+            return Err(SceneError::invalid(scene, "mechanism", "tip/root/locked", "apply to a `file = \"….urdf\"` or `\"….xml\"` (MJCF) mechanism only"));
+        }
+        if !m.package_path.is_empty() && !is_urdf {
+            return Err(SceneError::invalid(scene, "mechanism.package_path", format!("{:?}", m.package_path), "applies to a `file = \"….urdf\"` mechanism only"));
         }
         match (&m.builtin, &m.file) {
             (Some(_), Some(_)) => Err(SceneError::invalid(scene, "mechanism", "builtin and file", "give one of `builtin` or `file`")),
-            (None, None) => Err(SceneError::invalid(scene, "mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf\"`")),
+            (None, None) => Err(SceneError::invalid(scene, "mechanism", "{}", "needs `builtin = \"…\"` or `file = \"….toml|.urdf|.xml\"`")),
             (Some(name), None) => {
                 if name == "planar_rr" {
                     return Ok((builtins::planar_rr_from(&checked_planar_rr(scene, m.overrides().apply(PlanarRr::default()), "mechanism")?), Vec::new()));
@@ -205,15 +211,22 @@ impl Mechanism {
                         let imp = mechanics::urdf::load_urdf(&path, &opts)
                             .map_err(|e| SceneError::invalid(scene, "mechanism.file", path.display(), e.to_string()))?;
                         let mut notes = imp.warnings;
-                        notes.extend(imp.model.locked_joints().iter().map(|l| {
-                            format!(
-                                "joint `{}` locked at {} ({:.4} kg folded into link {})",
-                                l.name, l.position, l.mass, l.link
-                            )
-                        }));
+                        notes.extend(locked_notes(&imp.model));
                         Ok((imp.model, notes))
                     }
-                    _ => Err(SceneError::invalid(scene, "mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
+                    Some("xml") => {
+                        let opts = mechanics::mjcf::MjcfOptions {
+                            root: m.root.clone(),
+                            tip: m.tip.clone(),
+                            locked: m.locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                        };
+                        let imp = mechanics::mjcf::load_mjcf(&path, &opts)
+                            .map_err(|e| SceneError::invalid(scene, "mechanism.file", path.display(), e.to_string()))?;
+                        let mut notes = imp.warnings;
+                        notes.extend(locked_notes(&imp.model));
+                        Ok((imp.model, notes))
+                    }
+                    _ => Err(SceneError::invalid(scene, "mechanism.file", file.display(), "must end in .toml (DH table), .urdf or .xml (MJCF)")),
                 }
             }
         }
@@ -233,6 +246,14 @@ impl Mechanism {
             gravity: self.gravity,
         }
     }
+}
+
+/// One note per locked off-chain joint of an imported model (URDF, MJCF).
+fn locked_notes(model: &Model) -> impl Iterator<Item = String> + '_ {
+    model
+        .locked_joints()
+        .iter()
+        .map(|l| format!("joint `{}` locked at {} ({:.4} kg folded into link {})", l.name, l.position, l.mass, l.link))
 }
 
 /// `arm` checked as a planar RR arm, errors naming `<table>.<parameter>`.
@@ -1151,5 +1172,40 @@ locked = { panda_finger_joint1 = 0.02 }
             .unwrap_err()
             .to_string();
         assert!(e.contains("apply to a `file"), "{e}");
+    }
+
+    #[test]
+    fn mjcf_mechanism_takes_tip_and_locked_and_notes_the_locked_fingers() {
+        let mechanism = r#"[mechanism]
+kind = "serial"
+file = "../robots/mujoco_menagerie/franka_emika_panda/panda.xml"
+tip = "hand"
+locked = { finger_joint2 = 0.02 }
+"#;
+        let start = GOOD.find("[mechanism]").unwrap();
+        let end = GOOD.find("[initial]").unwrap();
+        let seven = "[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
+        let text = format!("{}{mechanism}\n{}", &GOOD[..start], &GOOD[end..])
+            .replace("q = [-1.2, 0.3]", &format!("q = {seven}"))
+            .replace("[[-1.2, 0.3], [0.4, 1.6], [1.3, -1.0], [-0.3, 0.8]]", &format!("[{seven}, {seven}]"))
+            .replace("[400.0, 400.0]", "[400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]")
+            .replace("[40.0, 40.0]", "[40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]");
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalog/panda_mjcf_test.toml");
+        let s = Scene::parse(&text, &path).unwrap();
+        let (m, notes) = s.model_import().unwrap();
+        assert_eq!(m.dof(), 7);
+        let pos: Vec<f64> = m.locked_joints().iter().map(|l| l.position).collect();
+        assert_eq!(pos, [0.02, 0.02], "finger_joint1 follows finger_joint2 (<equality><joint>)");
+        assert!(notes.iter().any(|n| n.starts_with("joint `finger_joint1` locked at 0.02")), "{notes:?}");
+        let e = Scene::parse(&text.replace("tip = \"hand\"", "tip = \"palm\""), &path).and_then(|s| s.model()).unwrap_err().to_string();
+        assert!(e.contains("mechanism.file") && e.contains("tip `palm` is not a body or site"), "{e}");
+        let e = Scene::parse(&text.replace("tip = \"hand\"", "package_path = [\"..\"]"), &path)
+            .and_then(|s| s.model())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mechanism.package_path") && e.contains(".urdf"), "{e}");
+        let sdf = text.replace("panda.xml\"\ntip = \"hand\"\nlocked = { finger_joint2 = 0.02 }", "panda.sdf\"");
+        let e = Scene::parse(&sdf, &path).and_then(|s| s.model()).unwrap_err().to_string();
+        assert!(e.contains("must end in .toml (DH table), .urdf or .xml (MJCF)"), "{e}");
     }
 }

@@ -70,7 +70,8 @@ pub struct FigureScene {
 }
 
 /// `[mechanism]` of a figure: a builtin (`mechanics::chain::builtins::BUILTIN_NAMES`)
-/// or a model file (`.toml` DH table or `.urdf`, relative to the figure file).
+/// or a model file (`.toml` DH table, `.urdf` or MuJoCo MJCF `.xml`, relative
+/// to the figure file; URDF and MJCF with their default root and tip).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FigureMechanism {
@@ -294,7 +295,8 @@ impl FigureScene {
                 match path.extension().and_then(|e| e.to_str()) {
                     Some("toml") => crate::model_file::load_model(&path),
                     Some("urdf") => mechanics::urdf::from_urdf_file(&path).map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string())),
-                    _ => Err(self.invalid("mechanism.file", file.display(), "must end in .toml (DH table) or .urdf")),
+                    Some("xml") => mechanics::mjcf::from_mjcf_file(&path).map_err(|e| self.invalid("mechanism.file", path.display(), e.to_string())),
+                    _ => Err(self.invalid("mechanism.file", file.display(), "must end in .toml (DH table), .urdf or .xml (MJCF)")),
                 }
             }
             _ => Err(self.invalid("mechanism", "builtin/file", "give exactly one of `builtin = \"…\"` or `file = \"…\"`")),
