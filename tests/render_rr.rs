@@ -312,12 +312,18 @@ fn ghost_gain_magnifies_the_model_vs_physics_difference() {
         .count();
     println!("ghost ×100 vs ×1 at t = 2 s: {changed} pixels of the drawing differ by more than 24 levels");
     assert!(changed > 1000, "the magnified ghost hardly moved: {changed} px");
-    let dir = tempfile::tempdir().unwrap();
-    for (file, edit, field) in [
+    assert_refused(&[
         ("hand_two_finger_lift.toml", ("[output]", "[output]\nghost_gain = 10.0"), "output.ghost_gain"),
         ("rr_press_wall.toml", ("[output]", "[output]\nteach = 0.2"), "output.teach"),
         ("rr_computed_torque.toml", ("ghost_gain = 100.0", "ghost_gain = 0.5"), "output.ghost_gain"),
-    ] {
+    ]);
+}
+
+/// Each catalog `file` with its first `edit.0` replaced by `edit.1` is
+/// refused at load, the error naming `field`.
+fn assert_refused(cases: &[(&str, (&str, &str), &str)]) {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, edit, field) in cases {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file);
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.contains(edit.0), "{file}");
@@ -366,18 +372,9 @@ fn error_inset_magnifies_the_hand_in_a_corner() {
         println!("frame {k}: inset {:.0} % link, {:.0} % background", 100.0 * orange as f64 / area, 100.0 * white as f64 / area);
         assert!(orange as f64 > 0.15 * area && white as f64 > 0.15 * area, "frame {k}: the link's edge is not in the inset ({orange} orange, {white} white px)");
     }
-    let dir = tempfile::tempdir().unwrap();
-    for (file, edit) in [
-        ("rr_press_wall.toml", ("[output]", "[output]\nerror_inset = 20.0")),
-        ("parallel_3rrr_circle.toml", ("[output]", "[output]\nerror_inset = 20.0")),
-        ("rr_computed_torque.toml", ("error_inset = 50.0", "error_inset = 1.0")),
-    ] {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file);
-        let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.contains(edit.0), "{file}");
-        let copy = dir.path().join(file);
-        std::fs::write(&copy, text.replacen(edit.0, edit.1, 1)).unwrap();
-        let Err(e) = scenes::catalog::AnyScene::load(&copy) else { panic!("{file}: {} accepted", edit.1) };
-        assert!(e.to_string().contains("output.error_inset"), "{file}: {e}");
-    }
+    assert_refused(&[
+        ("rr_press_wall.toml", ("[output]", "[output]\nerror_inset = 20.0"), "output.error_inset"),
+        ("parallel_3rrr_circle.toml", ("[output]", "[output]\nerror_inset = 20.0"), "output.error_inset"),
+        ("rr_computed_torque.toml", ("error_inset = 50.0", "error_inset = 1.0"), "output.error_inset"),
+    ]);
 }

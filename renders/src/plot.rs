@@ -1247,36 +1247,45 @@ impl HeatMap {
             root.draw(&Text::new(name.clone(), (bx, by + px(8.0) as i32), col_font.clone())).map_err(draw_err)?;
         }
         // Colour bar: the scale from −vmax (bottom) to +vmax (top) with 5 ticks.
-        let mut bar = ChartBuilder::on(&bar_area)
-            .margin_top(px(16.0))
-            .margin_bottom(px(56.0))
-            .margin_right(px(16.0))
-            .y_label_area_size(0)
-            .right_y_label_area_size(px(90.0))
-            .build_cartesian_2d(0.0..1.0, -vmax..vmax)
-            .map_err(draw_err)?;
-        let steps = 100;
-        bar.draw_series((0..steps).map(|i| {
-            let a = -vmax + 2.0 * vmax * i as f64 / steps as f64;
-            let b = a + 2.0 * vmax / steps as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], rgb(diverging_color(0.5 * (a + b) / vmax)).filled())
-        }))
-        .map_err(draw_err)?;
-        let unit = self.unit.clone();
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(5)
-            .y_desc(unit)
-            .y_label_formatter(&|v: &f64| tick_label(*v, 2.0 * vmax))
-            .label_style(font(px(16.0)))
-            .axis_desc_style(font(px(18.0)))
-            .draw()
-            .map_err(draw_err)?;
-        Ok(())
+        colour_bar(&bar_area, -vmax..vmax, &|v| diverging_color(v / vmax), &self.unit, s, (56.0, 90.0, 16.0, 18.0))
     }
 
     outputs!("heat map");
+}
+
+/// A vertical colour bar in `area`: the colours `color(v)` for v over
+/// `range` (bottom to top, 100 steps), 5 tick labels and the axis label
+/// `label` on the right. `sizes` = (bottom margin, label area, tick font,
+/// label font) in px at scale 1 (`s` scales them).
+fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, range: Range<f64>, color: &dyn Fn(f64) -> Color, label: &str, s: f64, sizes: (f64, f64, f64, f64)) -> Result<(), PlotError> {
+    let px = |v: f64| ((v * s).round() as u32).max(1);
+    let (bottom, label_area, tick_font, label_font) = sizes;
+    let mut bar = ChartBuilder::on(area)
+        .margin_top(px(16.0))
+        .margin_bottom(px(bottom))
+        .margin_right(px(16.0))
+        .y_label_area_size(0)
+        .right_y_label_area_size(px(label_area))
+        .build_cartesian_2d(0.0..1.0, range.clone())
+        .map_err(draw_err)?;
+    let steps = 100;
+    let span = range.end - range.start;
+    bar.draw_series((0..steps).map(|i| {
+        let (a, b) = (range.start + span * i as f64 / steps as f64, range.start + span * (i + 1) as f64 / steps as f64);
+        Rectangle::new([(0.0, a), (1.0, b)], rgb(color(0.5 * (a + b))).filled())
+    }))
+    .map_err(draw_err)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(5)
+        .y_desc(label)
+        .y_label_formatter(&|v: &f64| tick_label(*v, span))
+        .label_style(font(px(tick_font)))
+        .axis_desc_style(font(px(label_font)))
+        .draw()
+        .map_err(draw_err)?;
+    Ok(())
 }
 
 /// A scalar field on a regular x–y grid drawn as coloured cells with axes,
@@ -1389,31 +1398,8 @@ impl FieldMap {
             chart.draw_series(LineSeries::new(x.iter().copied().zip(y.iter().copied()), curve_color(k).stroke_width(px(3.0)))).map_err(draw_err)?;
         }
         // Colour bar: 0 (bottom) … vmax (top).
-        let mut bar = ChartBuilder::on(&bar_area)
-            .margin_top(px(16.0))
-            .margin_bottom(px(72.0))
-            .margin_right(px(16.0))
-            .y_label_area_size(0)
-            .right_y_label_area_size(px(110.0))
-            .build_cartesian_2d(0.0..1.0, 0.0..vmax)
-            .map_err(draw_err)?;
-        let steps = 100;
-        bar.draw_series((0..steps).map(|i| {
-            let (a, b) = (vmax * i as f64 / steps as f64, vmax * (i + 1) as f64 / steps as f64);
-            Rectangle::new([(0.0, a), (1.0, b)], rgb(crate::sequential_color(((a + b) / (2.0 * vmax)) as f32)).filled())
-        }))
-        .map_err(draw_err)?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(5)
-            .y_desc(axis_label(&self.value_label.0, &self.value_label.1))
-            .y_label_formatter(&|v: &f64| tick_label(*v, vmax))
-            .label_style(font(px(18.0)))
-            .axis_desc_style(font(px(20.0)))
-            .draw()
-            .map_err(draw_err)?;
-        Ok(())
+        let label = axis_label(&self.value_label.0, &self.value_label.1);
+        colour_bar(&bar_area, 0.0..vmax, &|v| crate::sequential_color((v / vmax) as f32), &label, s, (72.0, 110.0, 18.0, 20.0))
     }
 
     outputs!("field map");
