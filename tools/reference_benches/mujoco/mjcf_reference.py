@@ -10,6 +10,27 @@ configurations and prints, as one JSON object on stdout,
              MuJoCo adds each dof's armature to M's diagonal, so M here is
              mechlab's M(q) + diag(armature) (`armature` is printed too)
   g          gravity torques: qfrc_bias at zero velocity, chain rows only
+  qd, qdd    a joint velocity and acceleration drawn for the sample
+             (uniform in [-1.5, 1.5] rad/s and [-3, 3] rad/s^2, own RNG, so
+             the configurations q are those of the earlier versions)
+  tau        inverse dynamics at (q, qd, qdd): mj_inverse's qfrc_inverse,
+             chain rows only, with the passive and constraint forces switched
+             off (see below); qfrc_inverse = M q̈ + c(q, q̇) + g(q) with
+             MuJoCo's M, which holds the armature, so tau here is mechlab's
+             RNEA(q, q̇, q̈) + diag(armature) q̈
+
+Inverse dynamics without passive or constraint forces: mj_inverse returns
+qfrc_inverse = M qacc + qfrc_bias - qfrc_passive - qfrc_constraint. Before
+compiling into the reference the copy in memory gets dof_damping = 0,
+jnt_stiffness = 0 (no joint springs), dof_frictionloss = 0 and body_gravcomp =
+0, and the constraint stage is disabled (mjDSBL_CONSTRAINT: no joint limits,
+contacts, equalities or friction loss), so qfrc_passive = qfrc_constraint = 0
+(asserted). The damping removed here is the model's viscous friction, which
+mechlab keeps beside RNEA (chain::Joint::friction), not in it. The armature
+stays: its term armature·q̈ is printed as part of tau (and `armature` is in the
+header), which the test adds to mechlab's RNEA. Off-chain dofs get q̇ = q̈ = 0,
+so the chain rows are those of the chain with the off-chain bodies welded on,
+as for M and g.
 
 Off-chain joints (the Panda's fingers) are set to the positions mechlab locks
 them at (`locked`, default 0); then the chain block of MuJoCo's M and g is the
@@ -73,8 +94,19 @@ def chain_joints(m, tip):
     return joints, sid, tip_body
 
 
+def no_passive_no_constraint(m):
+    """Zero every passive force and switch off the constraint stage (see the
+    module comment), in place."""
+    m.dof_damping[:] = 0.0
+    m.jnt_stiffness[:] = 0.0
+    m.dof_frictionloss[:] = 0.0
+    m.body_gravcomp[:] = 0.0
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
 def main():
     rng = np.random.default_rng(17)
+    motion = np.random.default_rng(18)
     out = {"mujoco": mujoco.__version__, "arms": []}
     for name, path, tip, locked in ARMS:
         m = load(path)
@@ -96,7 +128,11 @@ def main():
             "armature": [float(m.dof_armature[k]) for k in dofs],
             "samples": [],
         }
-        for q in configs:
+        rates = [(motion.uniform(-1.5, 1.5, n), motion.uniform(-3.0, 3.0, n)) for _ in configs]
+        inv = load(path)
+        no_passive_no_constraint(inv)
+        di = mujoco.MjData(inv)
+        for q, (qd, qdd) in zip(configs, rates):
             d.qpos[:] = 0.0
             d.qvel[:] = 0.0
             for jname, v in locked.items():
@@ -114,6 +150,14 @@ def main():
                 pos, rot = d.xpos[bid], d.xmat[bid].reshape(3, 3)
                 mujoco.mj_jacBody(m, d, jacp, jacr, bid)
             jac = np.vstack([jacp, jacr])[:, dofs]
+            # Inverse dynamics on the copy without passive/constraint forces.
+            di.qpos[:] = d.qpos
+            di.qvel[:] = 0.0
+            di.qacc[:] = 0.0
+            di.qvel[dofs] = qd
+            di.qacc[dofs] = qdd
+            mujoco.mj_inverse(inv, di)
+            assert np.all(di.qfrc_passive == 0.0) and np.all(di.qfrc_constraint == 0.0), name
             arm["samples"].append(
                 {
                     "q": [float(x) for x in q],
@@ -122,6 +166,9 @@ def main():
                     "J": [[float(x) for x in row] for row in jac],
                     "M": [[float(full[a, b]) for b in dofs] for a in dofs],
                     "g": [float(d.qfrc_bias[k]) for k in dofs],
+                    "qd": [float(x) for x in qd],
+                    "qdd": [float(x) for x in qdd],
+                    "tau": [float(di.qfrc_inverse[k]) for k in dofs],
                 }
             )
         out["arms"].append(arm)
