@@ -541,7 +541,7 @@ pub fn simulate(
         shape: HandShape::Ball { radius: hand.radius },
         material: Material { friction: hand.friction, restitution: hand.restitution },
     };
-    let build = BuildOptions { link_radius: scene.mechanism.link_radius, hand: Some(hand_spec), ..BuildOptions::default() };
+    let build = BuildOptions { hand: Some(hand_spec), ..scene.mechanism.build_options(None) };
     let built = ArmSpec::from_model(&scene.engine_model()?, &build).map_err(sim_err)?;
     let spec = built.spec;
     let (model, adjustments) = realisable_model(&scene.model()?, &build).map_err(sim_err)?;
@@ -561,7 +561,7 @@ pub fn simulate(
     let steps_per_tick = scene.steps_per_tick();
     let hw_err = |source| SceneError::Sim { scene: name.clone(), source };
     let force_sensor = crate::hardware::force_sensor(scene.force_sensor.as_ref()).map_err(hw_err)?;
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), n).map_err(hw_err)?;
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &model).map_err(hw_err)?;
     let chain = scene.hardware.build(&scene.path, n)?;
     let adapter = chain.adapter;
     let mut rig =

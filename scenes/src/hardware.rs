@@ -281,10 +281,20 @@ pub fn force_sensor(spec: Option<&ForceSensorSpec>) -> Result<ForceSensor, sim::
     })
 }
 
-/// The §1 maintenance function of `[safety]` for `n` joints (absent: none).
-pub fn maintenance(spec: Option<&Safety>, n: usize) -> Result<Option<Maintenance>, sim::SimError> {
+/// The §1 maintenance function of `[safety]` for the arm `model` (absent:
+/// none); `joint_limit` watches the model's finite position limits, shrunk
+/// by its margin.
+pub fn maintenance(spec: Option<&Safety>, model: &mechanics::chain::Model) -> Result<Option<Maintenance>, sim::SimError> {
     let Some(s) = spec else { return Ok(None) };
+    let n = model.dof();
     let mut lim = SafetyLimits::none(n);
+    if let Some(m) = s.joint_limit.and_then(|j| j.margin()) {
+        for (i, j) in model.joints().iter().enumerate() {
+            if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                lim.position[i] = (j.limits.lower + m, j.limits.upper - m);
+            }
+        }
+    }
     if let Some(f) = s.hand_force {
         lim.hand_force = f;
     }

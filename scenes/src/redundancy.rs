@@ -58,7 +58,7 @@ use nalgebra::{Isometry3, Point3, Unit, Vector3, Vector6};
 use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
 use serde::{Deserialize, Serialize};
-use sim::builder::{BuildOptions, BuiltArm};
+use sim::builder::BuiltArm;
 use sim::{ArmSpec, ArmWorld, StepOptions};
 
 use crate::contact::RUN_COLORS;
@@ -997,8 +997,9 @@ fn run_redundancy_staged(
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
     let render_err = |source| SceneError::Render { scene: name.clone(), source };
-    let build = BuildOptions { link_radius: scene.mechanism.link_radius, ..BuildOptions::default() };
+    let build = scene.mechanism.build_options(None);
     let (model, notes) = scene.model_import()?;
+    scene.mechanism.check_twin_options(&scene.path, &model)?;
     let rows = scene.rows(&model)?;
     let built = ArmSpec::from_model(&model, &build).map_err(sim_err)?;
     let dt = scene.simulation.dt;

@@ -238,7 +238,7 @@ fn run_scene_staged(
 
     let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let radius = scene.mechanism.link_radius;
-    let build = BuildOptions { link_radius: radius, ..BuildOptions::default() };
+    let build = BuildOptions { link_radius: radius, ..scene.mechanism.build_options(None) };
     // Engine side: the (possibly mismatched) simulated arm, made realisable.
     let built = ArmSpec::from_model(&scene.engine_model()?, &build).map_err(sim_err)?;
     let spec = built.spec;
@@ -261,7 +261,7 @@ fn run_scene_staged(
     // The replays drive the model through the same driver inner loops, without D/A or encoders.
     let mut replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
     let mut rk4_drivers = replay_drivers.clone();
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), n).map_err(sim_err)?;
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &model).map_err(sim_err)?;
     let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, maintenance, steps_per_tick).map_err(sim_err)?;
     let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
     let build = || crate::controllers::build(scene, &scene.controller.kind, &model, planar, None, adapter.driver_kind());

@@ -130,9 +130,68 @@ pub struct Mechanism {
     /// objective and the joint margins of a redundancy scene use them.
     #[serde(default)]
     pub limits: Option<Vec<[f64; 2]>>,
+    /// Enforce the model's finite position limits (`limits`, a builtin's, a
+    /// URDF's `<limit lower upper>`) in the twin as engine joint-limit
+    /// constraints (serial scenes; joints without finite limits stay free).
+    /// Refused when no joint has finite limits. Default false: the twin
+    /// matches the unconstrained analytic model.
+    #[serde(default)]
+    pub joint_limits: bool,
+    /// Contacts between non-adjacent links of the twin (link i with link
+    /// i + 2 and beyond; the hand collider counts as part of the last link;
+    /// neighbours never collide). Serial scenes; refused for arms with fewer
+    /// than 3 joints or without link colliders (`link_radius = 0` and no
+    /// model geometry). Default false: links pass through each other.
+    #[serde(default)]
+    pub self_collision: bool,
 }
 
 impl Mechanism {
+    /// The twin's build options of this `[mechanism]` (`link_radius`,
+    /// `joint_limits`, `self_collision`) with the hand collider `hand`.
+    pub fn build_options(&self, hand: Option<sim::arm::HandSpec>) -> sim::builder::BuildOptions {
+        sim::builder::BuildOptions {
+            link_radius: self.link_radius,
+            hand,
+            joint_limits: self.joint_limits,
+            self_collision: self.self_collision,
+            ..sim::builder::BuildOptions::default()
+        }
+    }
+
+    /// Checks `joint_limits` and `self_collision` against the engine model
+    /// `engine` (errors name the field): limits need a joint with finite
+    /// limits, self-collision 3 or more joints and link colliders.
+    pub fn check_twin_options(&self, scene: &Path, engine: &Model) -> Result<(), SceneError> {
+        if self.joint_limits && !engine.joints().iter().any(|j| j.limits.lower.is_finite() && j.limits.upper.is_finite()) {
+            return Err(SceneError::invalid(
+                scene,
+                "mechanism.joint_limits",
+                true,
+                "no joint of this model has finite position limits; give `mechanism.limits` or drop the key",
+            ));
+        }
+        if self.self_collision {
+            if engine.dof() < 3 {
+                return Err(SceneError::invalid(
+                    scene,
+                    "mechanism.self_collision",
+                    true,
+                    format!("a {}-joint arm has no non-adjacent links (needs 3 or more joints)", engine.dof()),
+                ));
+            }
+            if self.link_radius <= 0.0 && engine.joints().iter().all(|j| j.geometry.is_empty()) {
+                return Err(SceneError::invalid(
+                    scene,
+                    "mechanism.self_collision",
+                    true,
+                    "the links have no colliders (link_radius = 0 and no model geometry)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The analytic chain model of this `[mechanism]` of the scene file at
     /// `scene` (model files are found relative to it), with `limits`
     /// applied, and notes on its import (URDF/MJCF: warnings, and the locked
@@ -414,6 +473,33 @@ pub struct Safety {
     pub effort: Option<Vec<f64>>,
     /// Largest |q̇| per joint [rad/s] (one per joint).
     pub velocity: Option<Vec<f64>>,
+    /// Stop when a sensed joint position leaves the model's position limits
+    /// (`mechanism.limits` or the model's own, e.g. URDF `<limit lower
+    /// upper>`): `true` fires at the limits, a number m ≥ 0 [rad or m] fires
+    /// m inside them (q < lower + m or q > upper − m). Joints without finite
+    /// limits are not watched; refused when no joint has them.
+    pub joint_limit: Option<JointLimitStop>,
+}
+
+/// `safety.joint_limit`: `true` / `false`, or a margin inside the limits [rad or m].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum JointLimitStop {
+    /// `true`: stop at the limits; `false`: not watched.
+    Enabled(bool),
+    /// Stop this far inside the limits [rad or m].
+    Margin(f64),
+}
+
+impl JointLimitStop {
+    /// The margin inside the limits [rad or m]; `None` when not watched.
+    pub fn margin(&self) -> Option<f64> {
+        match *self {
+            JointLimitStop::Enabled(true) => Some(0.0),
+            JointLimitStop::Enabled(false) => None,
+            JointLimitStop::Margin(m) => Some(m),
+        }
+    }
 }
 
 /// `[task]`: a §9 contact task against the surface of an environment box.
@@ -999,7 +1085,27 @@ impl Scene {
                     }
                 }
             }
+            if let Some(m) = sf.joint_limit.and_then(|j| j.margin()) {
+                let field = "safety.joint_limit";
+                if !(m.is_finite() && m >= 0.0) {
+                    return Err(self.invalid(field, m, "a margin inside the limits must be finite and >= 0 [rad or m]"));
+                }
+                let finite: Vec<(usize, f64)> = engine
+                    .joints()
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, j)| j.limits.lower.is_finite() && j.limits.upper.is_finite())
+                    .map(|(i, j)| (i, j.limits.upper - j.limits.lower))
+                    .collect();
+                if finite.is_empty() {
+                    return Err(self.invalid(field, m, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key"));
+                }
+                if let Some((i, range)) = finite.iter().find(|(_, r)| 2.0 * m >= *r) {
+                    return Err(self.invalid(field, m, format!("the margin must be less than half of joint {}'s range {range} [rad or m]", i + 1)));
+                }
+            }
         }
+        self.mechanism.check_twin_options(&self.path, &engine)?;
         self.hardware.build(&self.path, n)?;
         crate::controllers::validate_tables(self)?;
         if self.task.is_some() {
@@ -1139,6 +1245,19 @@ mod tests {
         assert!(e.contains("simulation.control_rate"), "{e}");
     }
 
+    /// The test scene `GOOD` with `mechanism` (a 7-joint arm's
+    /// `[mechanism]` table) and a 7-joint start, reference and gains.
+    fn seven_joint_scene(mechanism: &str) -> String {
+        let start = GOOD.find("[mechanism]").unwrap();
+        let end = GOOD.find("[initial]").unwrap();
+        let seven = "[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
+        format!("{}{mechanism}\n{}", &GOOD[..start], &GOOD[end..])
+            .replace("q = [-1.2, 0.3]", &format!("q = {seven}"))
+            .replace("[[-1.2, 0.3], [0.4, 1.6], [1.3, -1.0], [-0.3, 0.8]]", &format!("[{seven}, {seven}]"))
+            .replace("[400.0, 400.0]", "[400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]")
+            .replace("[40.0, 40.0]", "[40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]")
+    }
+
     #[test]
     fn urdf_mechanism_takes_tip_package_path_and_locked_and_notes_the_locked_fingers() {
         let mechanism = r#"[mechanism]
@@ -1148,14 +1267,7 @@ tip = "panda_hand_tcp"
 package_path = ["../robots"]
 locked = { panda_finger_joint1 = 0.02 }
 "#;
-        let start = GOOD.find("[mechanism]").unwrap();
-        let end = GOOD.find("[initial]").unwrap();
-        let seven = "[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
-        let text = format!("{}{mechanism}\n{}", &GOOD[..start], &GOOD[end..])
-            .replace("q = [-1.2, 0.3]", &format!("q = {seven}"))
-            .replace("[[-1.2, 0.3], [0.4, 1.6], [1.3, -1.0], [-0.3, 0.8]]", &format!("[{seven}, {seven}]"))
-            .replace("[400.0, 400.0]", "[400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]")
-            .replace("[40.0, 40.0]", "[40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]");
+        let text = seven_joint_scene(mechanism);
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalog/panda_urdf_test.toml");
         let s = Scene::parse(&text, &path).unwrap();
         let (m, notes) = s.model_import().unwrap();
@@ -1182,14 +1294,7 @@ file = "../robots/mujoco_menagerie/franka_emika_panda/panda.xml"
 tip = "hand"
 locked = { finger_joint2 = 0.02 }
 "#;
-        let start = GOOD.find("[mechanism]").unwrap();
-        let end = GOOD.find("[initial]").unwrap();
-        let seven = "[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
-        let text = format!("{}{mechanism}\n{}", &GOOD[..start], &GOOD[end..])
-            .replace("q = [-1.2, 0.3]", &format!("q = {seven}"))
-            .replace("[[-1.2, 0.3], [0.4, 1.6], [1.3, -1.0], [-0.3, 0.8]]", &format!("[{seven}, {seven}]"))
-            .replace("[400.0, 400.0]", "[400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0]")
-            .replace("[40.0, 40.0]", "[40.0, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0]");
+        let text = seven_joint_scene(mechanism);
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("catalog/panda_mjcf_test.toml");
         let s = Scene::parse(&text, &path).unwrap();
         let (m, notes) = s.model_import().unwrap();

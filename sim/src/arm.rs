@@ -119,6 +119,11 @@ pub struct ArmSpec {
     pub tool: Isometry3<f64>,
     /// Hand collider (read by the force sensor), if any.
     pub hand: Option<HandSpec>,
+    /// Contacts between non-adjacent links (rapier multibody self-contacts;
+    /// link i and link i + 1 never collide: their joint disables contacts).
+    /// The hand collider counts as part of link n. Off: links pass through
+    /// each other (only the environment collides with them).
+    pub self_collision: bool,
 }
 
 impl ArmSpec {
@@ -152,6 +157,7 @@ impl ArmSpec {
             ],
             tool: Isometry3::translation(arm.l2, 0.0, 0.0),
             hand: None,
+            self_collision: false,
         }
     }
 
@@ -375,7 +381,7 @@ impl ArmWorld {
             applied: vec![0.0; n],
             time: 0.0,
         };
-        arm.init_multibody();
+        arm.init_multibody(spec.self_collision);
         for (i, l) in spec.links.iter().enumerate() {
             if !(l.damping.is_finite() && l.damping >= 0.0) {
                 return Err(SimError::InvalidOption { name: "link damping", value: l.damping, rule: "must be ≥ 0" });
@@ -387,12 +393,16 @@ impl ArmWorld {
         Ok(arm)
     }
 
-    fn init_multibody(&mut self) {
+    fn init_multibody(&mut self, self_collision: bool) {
         let bodies = &self.world.bodies;
         let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint 1 exists");
         mb.forward_kinematics(bodies, true);
         mb.damping_mut().fill(0.0);
-        mb.set_self_contacts_enabled(false);
+        // Self-contacts: rapier filters a pair of links of one multibody when
+        // the multibody's flag is off, or when the two are joined by a joint
+        // built with `contacts_enabled(false)` (every joint here), so with the
+        // flag on exactly the non-adjacent pairs collide.
+        mb.set_self_contacts_enabled(self_collision);
         for &h in &self.joints {
             let (mb, id) = self.world.multibody_joints.get(h).expect("joint exists");
             self.dof_index.push(mb.link(id).expect("link exists").assembly_id());
@@ -670,6 +680,55 @@ impl ArmWorld {
                             Some(entry) => entry.2 = entry.2.max(depth),
                             None => out.push((i, ObjectId(parent, oh), depth)),
                         }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Signed distance \[m\] between the colliders of links `a` and `b`
+    /// (0-based; link n's include the hand collider) in the current state:
+    /// the smallest over their collider pairs, negative = penetration depth.
+    /// `None` when either link has no collider. For self-collision checks
+    /// and tests; not allocation-free.
+    pub fn link_distance(&self, a: usize, b: usize) -> Option<f64> {
+        let world_pose = |c: &Collider| {
+            let body = &self.world.bodies[c.parent().expect("link collider has a parent")];
+            *body.position() * c.position_wrt_parent().copied().unwrap_or_default()
+        };
+        let (ba, bb) = (&self.world.bodies[self.links[a]], &self.world.bodies[self.links[b]]);
+        let mut best: Option<f64> = None;
+        for &ca in ba.colliders() {
+            let ca = &self.world.colliders[ca];
+            for &cb in bb.colliders() {
+                let cb = &self.world.colliders[cb];
+                let d = match rapier3d_f64::parry::query::contact(&world_pose(ca), ca.shape(), &world_pose(cb), cb.shape(), f64::MAX) {
+                    Ok(Some(c)) => c.dist,
+                    _ => match rapier3d_f64::parry::query::distance(&world_pose(ca), ca.shape(), &world_pose(cb), cb.shape()) {
+                        Ok(d) => d.distance,
+                        Err(_) => continue,
+                    },
+                };
+                best = Some(best.map_or(d, |b| b.min(d)));
+            }
+        }
+        best
+    }
+
+    /// Pairs of non-adjacent links (0-based, i < j − 1) whose colliders
+    /// overlap by more than `tolerance` \[m\] in the current state, with the
+    /// depth: with [`ArmSpec::self_collision`] on, such a pair is pushed
+    /// apart at the first step (a model whose collision shapes overlap at
+    /// this pose, e.g. convex hulls of concave links).
+    pub fn self_overlaps(&self, tolerance: f64) -> Vec<(usize, usize, f64)> {
+        let n = self.dof();
+        let mut out = Vec::new();
+        for i in 0..n {
+            for j in i + 2..n {
+                if let Some(d) = self.link_distance(i, j) {
+                    if -d > tolerance {
+                        out.push((i, j, -d));
                     }
                 }
             }

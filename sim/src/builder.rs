@@ -50,13 +50,18 @@ pub struct BuildOptions {
     /// Apply the model's viscous friction (URDF `<dynamics damping>`) as
     /// engine joint damping τ = −b q̇.
     pub joint_damping: bool,
+    /// Contacts between non-adjacent links of the arm (link i with link
+    /// j ≥ i + 2, the hand collider included as part of link n); adjacent
+    /// links never collide ([`ArmSpec::self_collision`]).
+    pub self_collision: bool,
 }
 
 impl Default for BuildOptions {
     /// Capsules of 2 cm radius, no hand collider, adjust (not strict),
     /// min mass 1e-3 kg, min principal moment max(1e-3 · largest, 1e-7 kg·m²),
-    /// no engine joint limits or damping (the model-vs-physics residuals of
-    /// the catalog compare against the frictionless, unconstrained model).
+    /// no engine joint limits, damping or self-collision (the model-vs-physics
+    /// residuals of the catalog compare against the frictionless,
+    /// unconstrained model).
     fn default() -> Self {
         BuildOptions {
             link_radius: 0.02,
@@ -67,6 +72,7 @@ impl Default for BuildOptions {
             min_inertia: 1e-7,
             joint_limits: false,
             joint_damping: false,
+            self_collision: false,
         }
     }
 }
@@ -288,6 +294,7 @@ impl ArmSpec {
             links,
             tool,
             hand: opts.hand,
+            self_collision: opts.self_collision,
         };
         for (i, l) in spec.links.iter().enumerate() {
             crate::arm::check_realisable(i + 1, l)?;
