@@ -5,9 +5,9 @@
 //! ([`super::crba`]), the articulated-body algorithm ([`super::aba`]), the
 //! Coriolis matrix ([`super::coriolis`]) and the potential energy
 //! ([`crate::energy::potential_energy`]) share; the outward kinematic pass in reference-frame
-//! coordinates that CRBA, ABA and the Coriolis matrix start from
-//! (`world_pass`); and [`ExternalLoads`], what acts on the chain besides the
-//! joint torques. The algorithm files depend on this one, never on each other.
+//! coordinates that ABA and the Coriolis matrix start from
+//! (`world_pass`; CRBA works in the joint frames, with its own constants);
+//! and [`ExternalLoads`], what acts on the chain besides the joint torques. The algorithm files depend on this one, never on each other.
 //!
 //! # Frames
 //! Each link i gets a *joint frame* F_i fixed to link i whose z axis is joint
@@ -107,7 +107,7 @@ pub(crate) struct RneaLink {
 }
 
 /// World-frame per-link quantities (reference axes, about the reference
-/// origin) shared by CRBA, ABA, the Coriolis matrix and the potential energy.
+/// origin) shared by ABA, the Coriolis matrix and the potential energy.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct WorldLink {
     /// Rotation of F_i in the reference frame.
@@ -124,6 +124,57 @@ pub(crate) struct WorldLink {
     pub(crate) h: Vector3<f64>,
     /// Rotational inertia about the reference origin, reference axes [kg·m²].
     pub(crate) io: Matrix3<f64>,
+}
+
+/// Rx(α) of a [`Place::Dh`] placement, classified once when the workspace is
+/// made so that CRBA turns spatial quantities by it with moves and signs: a
+/// twist within 1e−15 of a multiple of π/2 (cos α = 6e−17 for α = π/2 in
+/// floating point) is taken as exact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Twist {
+    /// α = 0: no turn.
+    Zero,
+    /// α = ±π/2 (sin α = `sa` = ±1): (x, y, z) ↦ (x, −sa z, sa y).
+    Quarter { sa: f64 },
+    /// α = π: (x, y, z) ↦ (x, −y, −z).
+    Half,
+    /// Any other α.
+    General { ca: f64, sa: f64 },
+}
+
+/// Link i's spatial inertia about the origin of F_i, F_i axes: mass, first
+/// moment h = m c and rotational inertia about the origin, symmetric
+/// (`[xx, yy, zz, xy, xz, yz]`). Also the composite inertia of links i…n in CRBA.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct BodyInertia {
+    pub(crate) m: f64,
+    pub(crate) h: [f64; 3],
+    pub(crate) i: [f64; 6],
+}
+
+/// CRBA constants of link i (joint frame F_i), compiled with the workspace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CrbaConst {
+    /// Prismatic joint (else revolute).
+    pub(crate) prismatic: bool,
+    /// Placement C_i of DH form (else general).
+    pub(crate) dh: bool,
+    /// DH form: Tx(a) and the twist Rx(α).
+    pub(crate) a: f64,
+    pub(crate) twist: Twist,
+    /// Link i's own inertia in F_i.
+    pub(crate) body: BodyInertia,
+}
+
+/// CRBA per-call placement of F_i in F_{i−1} for the current q_i: DH form
+/// Tx(a) Rx(α) Rz(θ) Tz(d) as (cos θ, sin θ, d); general form as (r, p).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct CrbaStep {
+    pub(crate) c: f64,
+    pub(crate) s: f64,
+    pub(crate) d: f64,
+    pub(crate) r: Matrix3<f64>,
+    pub(crate) p: Vector3<f64>,
 }
 
 /// A 6×6 symmetric spatial (articulated) inertia in blocks, `[lin; ang]` order:
@@ -166,6 +217,9 @@ pub struct DynamicsData {
     pub(crate) rnea: Vec<RneaLink>,
     pub(crate) world: Vec<WorldLink>,
     pub(crate) aba: Vec<AbaLink>,
+    /// CRBA constants and per-call placements.
+    pub(crate) crba_const: Vec<CrbaConst>,
+    pub(crate) crba_step: Vec<CrbaStep>,
     /// Zero joint vector (q̇ = 0 or q̈ = 0 inputs).
     pub(crate) zeros: Vec<f64>,
     /// Joint-space scratch vectors.
@@ -182,6 +236,41 @@ fn frame_with_z(k: &Vector3<f64>) -> Matrix3<f64> {
     let u = (a - k * a.dot(k)).normalize();
     let w = k.cross(&u);
     Matrix3::from_columns(&[u, w, *k])
+}
+
+/// CRBA constants of one link: the twist class of a DH placement and the
+/// link's spatial inertia about the origin of F_i,
+/// I_O = I_c + m (|c|² 1 − c cᵀ).
+fn crba_const(lc: &LinkConst) -> CrbaConst {
+    const EPS: f64 = 1e-15;
+    let (dh, a, twist) = match lc.place {
+        Place::Dh { ca, sa, a, .. } => {
+            let twist = if sa.abs() <= EPS {
+                if ca > 0.0 { Twist::Zero } else { Twist::Half }
+            } else if ca.abs() <= EPS {
+                Twist::Quarter { sa: sa.signum() }
+            } else {
+                Twist::General { ca, sa }
+            };
+            (true, a, twist)
+        }
+        Place::General { .. } => (false, 0.0, Twist::Zero),
+    };
+    let (m, c, ic) = (lc.mass, lc.com, lc.inertia_com);
+    let cc = c.norm_squared();
+    let body = BodyInertia {
+        m,
+        h: [m * c.x, m * c.y, m * c.z],
+        i: [
+            ic[(0, 0)] + m * (cc - c.x * c.x),
+            ic[(1, 1)] + m * (cc - c.y * c.y),
+            ic[(2, 2)] + m * (cc - c.z * c.z),
+            ic[(0, 1)] - m * c.x * c.y,
+            ic[(0, 2)] - m * c.x * c.z,
+            ic[(1, 2)] - m * c.y * c.z,
+        ],
+    };
+    CrbaConst { prismatic: lc.prismatic, dh, a, twist, body }
 }
 
 impl DynamicsData {
@@ -243,6 +332,7 @@ impl DynamicsData {
             e_prev = e;
             e_dh = next_e_dh;
         }
+        let crba_const = links.iter().map(crba_const).collect();
         DynamicsData {
             links,
             hand_in_last: e_prev * *model.tool(),
@@ -250,6 +340,8 @@ impl DynamicsData {
             rnea: vec![RneaLink::default(); n],
             world: vec![WorldLink::default(); n],
             aba: vec![AbaLink::default(); n],
+            crba_const,
+            crba_step: vec![CrbaStep::default(); n],
             zeros: vec![0.0; n],
             scratch: vec![0.0; n],
             scratch2: vec![0.0; n],
