@@ -186,3 +186,24 @@ fn the_controller_comparison_figure_runs_every_law() {
     let s = run_figure(&FigureScene::parse(&strict, &path).unwrap(), out.path(), &mut renderer).unwrap();
     assert!(!s.passed);
 }
+
+/// §8 self-motion: six poses of the planar 3R on one hand point (spread
+/// round-off); moving one joint of one pose breaks it and fails the check.
+#[test]
+fn the_self_motion_figure_keeps_the_hand_on_one_point() {
+    let out = tempfile::tempdir().unwrap();
+    let mut renderer = FrameRenderer::default();
+    let s = run_figure(&figure("c8_self_motion"), out.path(), &mut renderer).unwrap();
+    assert!(s.passed, "{:?}", s.checks);
+    let spread = s.checks.iter().find(|c| c.name == "max_hand_spread").unwrap().value;
+    assert!(spread < 1e-12, "{spread}");
+    let path = default_dir().join("c8_self_motion.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let first = text.find("    [").unwrap() + 5;
+    // Add 0.01 rad to the first joint of the first pose: the hand moves ~6 mm.
+    let end = first + text[first..].find(',').unwrap();
+    let q1: f64 = text[first..end].trim().parse().unwrap();
+    let broken = format!("{}{}{}", &text[..first], q1 + 0.01, &text[end..]);
+    let s = run_figure(&FigureScene::parse(&broken, &path).unwrap(), out.path(), &mut renderer).unwrap();
+    assert!(!s.passed);
+}

@@ -388,6 +388,10 @@ impl ArmPose {
         }
         draw::render(ctx, &list, &camera, "figure.png")?;
         let mut made = Made { files: vec!["figure.png".into()], ..Made::default() };
+        // How far apart the poses put the hand (0 for a self-motion: every
+        // pose on one hand position), in m.
+        let spread = all.iter().map(|d| (d.hand.pos - all[0].hand.pos).norm()).fold(0.0, f64::max);
+        made.figures.insert("max_hand_spread".into(), spread);
         made.figures.insert("max_dh_frame_error".into(), err_m);
         made.figures.insert("max_dh_frame_error_px".into(), err_px);
         Ok(made)
