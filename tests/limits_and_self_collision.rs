@@ -163,3 +163,27 @@ fn twin_options_are_refused_where_they_cannot_apply() {
     }
     assert!(ur5_scene("joint_limits = true\nself_collision = true", "\n[safety]\njoint_limit = true\n").is_ok());
 }
+
+/// `[mechanism] joint_damping = true` applies the file's `<dynamics
+/// damping>` in the twin: the iiwa 14 (damping 0.5 N·m·s/rad per joint)
+/// then drifts from the frictionless model it is replayed against — far
+/// more than without the key — while both runs pass their tracking checks;
+/// the UR5 file has damping 0 on every joint, so there the key is refused.
+#[test]
+fn file_damping_reaches_the_twin_when_asked_for() {
+    use scenes::runner::{run_scene, FrameRenderer, RunOptions};
+    let path = catalog("iiwa14_computed_torque.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("duration = 3.5", "duration = 1.0");
+    let run = |extra: &str| {
+        let scene = scenes::Scene::parse(&text.replacen("kind = \"serial\"\n", &format!("kind = \"serial\"\n{extra}"), 1), &path).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        let opts = RunOptions { out: out.path().to_path_buf(), frames: false };
+        run_scene(&scene, &opts, &mut FrameRenderer::default(), &mut |_| {}).unwrap()
+    };
+    let (plain, damped) = (run(""), run("joint_damping = true\n"));
+    let (a, b) = (plain.metrics.replay_error_max, damped.metrics.replay_error_max);
+    eprintln!("iiwa 14, 1 s: replay error {a:.3e} rad undamped twin, {b:.3e} rad with the file's damping; tracking {:.3e} / {:.3e} rad", plain.metrics.tracking_error_max, damped.metrics.tracking_error_max);
+    assert!(b > 10.0 * a, "damping changed nothing: {a} vs {b}");
+    let e = ur5_scene("joint_damping = true", "").unwrap_err();
+    assert!(e.contains("mechanism.joint_damping") && e.contains("viscous"), "{e}");
+}

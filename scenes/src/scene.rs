@@ -144,6 +144,13 @@ pub struct Mechanism {
     /// model geometry). Default false: links pass through each other.
     #[serde(default)]
     pub self_collision: bool,
+    /// Apply the model's viscous joint friction b (URDF `<dynamics
+    /// damping>`, MJCF joint `damping`) in the twin as engine joint damping
+    /// τ = −b q̇ (§6, integrated implicitly by the engine). Refused when no
+    /// joint has viscous friction. Default false: the twin matches the
+    /// frictionless analytic model the residuals compare against.
+    #[serde(default)]
+    pub joint_damping: bool,
 }
 
 impl Mechanism {
@@ -154,14 +161,16 @@ impl Mechanism {
             link_radius: self.link_radius,
             hand,
             joint_limits: self.joint_limits,
+            joint_damping: self.joint_damping,
             self_collision: self.self_collision,
             ..sim::builder::BuildOptions::default()
         }
     }
 
-    /// Checks `joint_limits` and `self_collision` against the engine model
-    /// `engine` (errors name the field): limits need a joint with finite
-    /// limits, self-collision 3 or more joints and link colliders.
+    /// Checks `joint_limits`, `joint_damping` and `self_collision` against
+    /// the engine model `engine` (errors name the field): limits need a
+    /// joint with finite limits, damping one with viscous friction,
+    /// self-collision 3 or more joints and link colliders.
     pub fn check_twin_options(&self, scene: &Path, engine: &Model) -> Result<(), SceneError> {
         if self.joint_limits && !engine.joints().iter().any(|j| j.limits.lower.is_finite() && j.limits.upper.is_finite()) {
             return Err(SceneError::invalid(
@@ -169,6 +178,14 @@ impl Mechanism {
                 "mechanism.joint_limits",
                 true,
                 "no joint of this model has finite position limits; give `mechanism.limits` or drop the key",
+            ));
+        }
+        if self.joint_damping && !engine.joints().iter().any(|j| j.friction.viscous > 0.0) {
+            return Err(SceneError::invalid(
+                scene,
+                "mechanism.joint_damping",
+                true,
+                "no joint of this model has viscous friction (URDF <dynamics damping>, MJCF joint damping); drop the key",
             ));
         }
         if self.self_collision {
