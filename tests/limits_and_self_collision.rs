@@ -106,8 +106,9 @@ fn fold(self_collision: bool, q0: &[f64; 6], target: &[f64; 6], steps: usize) ->
 #[test]
 fn self_collision_stops_the_folding_wrist_at_the_shoulder() {
     // Elbow folded towards +π: the wrist comes down onto the shoulder / upper arm.
-    let q0 = [0.0, -1.5707963267948966, 1.5707963267948966, 0.0, 1.5707963267948966, 0.0];
-    let target = [0.0, -1.5707963267948966, 3.1, 0.0, 1.5707963267948966, 0.0];
+    let h = std::f64::consts::FRAC_PI_2;
+    let q0 = [0.0, -h, h, 0.0, h, 0.0];
+    let target = [0.0, -h, 3.1, 0.0, h, 0.0];
     let (off, cost_off) = fold(false, &q0, &target, 2000);
     let (on, cost_on) = fold(true, &q0, &target, 2000);
     eprintln!(
