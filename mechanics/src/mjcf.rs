@@ -619,6 +619,13 @@ struct Body {
     gravcomp: bool,
 }
 
+impl Body {
+    /// A body at `pose` in its `parent` with nothing in it yet.
+    fn new(name: String, parent: Option<usize>, pose: Transform, gravcomp: bool) -> Body {
+        Body { name, parent, pose, joints: Vec::new(), inertial: None, mass_geoms: 0, shapes: Vec::new(), sites: Vec::new(), children: Vec::new(), gravcomp }
+    }
+}
+
 /// The parsed file.
 struct Tree {
     name: String,
@@ -701,18 +708,7 @@ impl<'a> Parser<'a> {
         let el = El { node, defaults: None, label };
         let pose = *tf * el.pose(&self.c)?;
         let gravcomp = el.real("gravcomp", 0.0)? != 0.0;
-        self.bodies.push(Body {
-            name,
-            parent: Some(parent),
-            pose,
-            joints: Vec::new(),
-            inertial: None,
-            mass_geoms: 0,
-            shapes: Vec::new(),
-            sites: Vec::new(),
-            children: Vec::new(),
-            gravcomp,
-        });
+        self.bodies.push(Body::new(name, Some(parent), pose, gravcomp));
         self.bodies[parent].children.push(idx);
         self.children(node, idx, &Transform::identity(), &cc)
     }
@@ -942,18 +938,7 @@ fn parse_tree(text: &str, source_name: &str, dir: Option<&Path>, warnings: &mut 
             gravity = g;
         }
     }
-    let world = Body {
-        name: "world".into(),
-        parent: None,
-        pose: Transform::identity(),
-        joints: Vec::new(),
-        inertial: None,
-        mass_geoms: 0,
-        shapes: Vec::new(),
-        sites: Vec::new(),
-        children: Vec::new(),
-        gravcomp: false,
-    };
+    let world = Body::new("world".into(), None, Transform::identity(), false);
     let mut p = Parser { c, d, dir, meshes, bodies: vec![world], joints: Vec::new() };
     for wb in root.children().filter(|n| n.has_tag_name("worldbody")) {
         p.children(wb, 0, &Transform::identity(), "main")?;

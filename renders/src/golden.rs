@@ -76,7 +76,8 @@ pub fn check_golden(actual: &RgbaImage, reference: &Path, review_dir: &Path) -> 
         }
         save_png_atomic(actual, reference).map_err(|e| e.to_string())?;
         eprintln!("blessed {}", reference.display());
-        return diff_images(actual, actual).ok_or_else(|| "unreachable".to_string());
+        // Nothing to compare against: the new reference matches itself.
+        return Ok(ImageDiff { differing: 0, fraction: 0.0, worst: 0.0, image: RgbaImage::new(0, 0) });
     }
     let want = image::open(reference)
         .map_err(|e| format!("reference {} missing or unreadable ({e}); run with MECHLAB_BLESS=1 to create it", reference.display()))?

@@ -200,11 +200,17 @@ pub fn frame_decor_points(base: &Isometry3<f64>, hands: &[Point3<f64>], radius: 
     pts
 }
 
+/// Length of an arm drawn as `shapes` \[m\]: the sum of its link capsules,
+/// at least 10 link radii (the floor's size and the reach of [`reach_extent`]).
+pub fn arm_length(shapes: &[LinkShape], radius: f64) -> f64 {
+    shapes.iter().map(|s| (s.b - s.a).norm()).sum::<f64>().max(10.0 * radius)
+}
+
 /// Everything a serial arm of `shapes` (link radius `radius` \[m\]) can
 /// reach about its base `base`: balls on the circle (planar: in the base's
 /// x–y plane) or sphere of radius Σ link lengths, for `[camera] fit = "reach"`.
 pub fn reach_extent(base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64, planar: bool) -> Extent {
-    let reach: f64 = shapes.iter().map(|s| (s.b - s.a).norm()).sum::<f64>().max(10.0 * radius);
+    let reach = arm_length(shapes, radius);
     let mut e = Extent::default();
     let mut add = |v: Vector3<f64>| {
         let p = base * Point3::from(v * reach);
@@ -431,7 +437,7 @@ pub fn error_inset(magnification: f64, offset: f64, text: TextSizes) -> renders:
 /// with a 1-2-5 spacing of about a quarter of that, and the soft ground
 /// shadow of the solids on it.
 pub fn floor(list: &mut DrawList, base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64) {
-    let length: f64 = shapes.iter().map(|s| (s.b - s.a).norm()).sum::<f64>().max(10.0 * radius);
+    let length = arm_length(shapes, radius);
     let spacing = nice_step(0.3 * length);
     let half = (length / spacing).ceil() * spacing;
     let o = base * Point3::new(0.0, 0.0, -4.0 * radius);

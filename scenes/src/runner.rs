@@ -281,21 +281,20 @@ fn run_scene_staged(
         .collect();
     let mut log = LogFile::create(&log_path, &columns)?;
 
-    let mut view = FrameView::new(&spec, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
+    let shapes: Vec<draw::LinkShape> = spec
+        .links
+        .iter()
+        .map(draw::LinkShape::of)
+        .collect();
+    let mut view = FrameView::new(&spec, &shapes, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     if let Some(c) = &scene.camera {
         if c.fits_reach() {
-            let shapes: Vec<draw::LinkShape> = spec.links.iter().map(draw::LinkShape::of).collect();
             view.extent = draw::reach_extent(&spec.base, &shapes, scene.mechanism.link_radius, view.planar);
         }
         view.camera = draw::fit_camera(c, &view.extent, view.planar, scene.output.width, scene.output.height)
             .map_err(|(field, value, rule)| scene.error(&field, value, rule))?;
         view.toward_viewer = if c.is_planar_top(view.planar) { Vector3::z() } else { Vector3::zeros() };
     }
-    let shapes: Vec<draw::LinkShape> = spec
-        .links
-        .iter()
-        .map(draw::LinkShape::of)
-        .collect();
     let steps_per_tick = scene.steps_per_tick();
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
     let frame_every = if want_frames {
@@ -613,8 +612,8 @@ struct FrameView {
 
 impl FrameView {
     /// `path` is sampled to frame every link origin the motion visits;
-    /// `radius` is the link capsules' \[m\].
-    fn new(spec: &ArmSpec, model: &Model, path: &QuinticPath, radius: f64, width: u32, height: u32) -> Result<FrameView, ModelError> {
+    /// `shapes` are the links' drawings, `radius` the link capsules' \[m\].
+    fn new(spec: &ArmSpec, shapes: &[draw::LinkShape], model: &Model, path: &QuinticPath, radius: f64, width: u32, height: u32) -> Result<FrameView, ModelError> {
         let mut pose = spec.base;
         let mut planar = true;
         for l in &spec.links {
@@ -624,7 +623,6 @@ impl FrameView {
         }
         let mut data = Data::new(model);
         let mut r = JointReference::zeros(model.dof());
-        let shapes: Vec<draw::LinkShape> = spec.links.iter().map(draw::LinkShape::of).collect();
         let (mut points, mut hands, mut drawn) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..=50 {
             path.sample_into(path.duration() * k as f64 / 50.0, &mut r);

@@ -56,7 +56,7 @@ impl Run {
                     all.get(i).cloned().ok_or_else(|| ctx.invalid("figure.pick", pick, "the scene rendered no frame"))?
                 }
                 other => {
-                    if other.split('/').any(|c| c == ".." || c.is_empty()) || Path::new(other).is_absolute() {
+                    if !stays_inside(other) {
                         return Err(ctx.invalid("figure.pick", other, "a relative path inside the scene's output folder"));
                     }
                     out_dir.join(other)
@@ -65,26 +65,37 @@ impl Run {
             if !src.is_file() {
                 return Err(ctx.invalid("figure.pick", pick, format!("no such output of scene {}", any.name())));
             }
-            let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
-            let name = if k == 0 { format!("figure.{ext}") } else { pick.replace('/', "_") };
-            let dst = ctx.dir.join(&name);
-            std::fs::copy(&src, &dst).map_err(io_err(&dst))?;
-            // A picked PNG plot usually has its SVG twin.
-            let svg = src.with_extension("svg");
-            if ext == "png" && svg.is_file() {
-                let svg_name = Path::new(&name).with_extension("svg").to_string_lossy().into_owned();
-                std::fs::copy(&svg, ctx.dir.join(&svg_name)).map_err(io_err(&svg))?;
-                made.files.push(name);
-                made.files.push(svg_name);
-            } else {
-                made.files.push(name);
-            }
+            keep(ctx, &src, k, pick, &mut made)?;
         }
         // The run folder was made by this figure, inside its own staging folder.
         std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
         made.figures.insert("min_scene_pass".into(), if passed { 1.0 } else { 0.0 });
         Ok(made)
     }
+}
+
+/// Whether `pick` is a relative path that stays inside its folder (no
+/// `..`, no empty component, not absolute).
+fn stays_inside(pick: &str) -> bool {
+    !(pick.split('/').any(|c| c == ".." || c.is_empty()) || Path::new(pick).is_absolute())
+}
+
+/// Copies the picked output `src` into the figure folder — the first pick
+/// (`k` = 0) as `figure.<ext>`, the others under `pick` with `/` → `_` —
+/// with its SVG twin when a PNG plot has one, and lists the files in `made`.
+fn keep(ctx: &Ctx, src: &Path, k: usize, pick: &str, made: &mut Made) -> Result<(), SceneError> {
+    let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
+    let name = if k == 0 { format!("figure.{ext}") } else { pick.replace('/', "_") };
+    let dst = ctx.dir.join(&name);
+    std::fs::copy(src, &dst).map_err(io_err(&dst))?;
+    made.files.push(name.clone());
+    let svg = src.with_extension("svg");
+    if ext == "png" && svg.is_file() {
+        let svg_name = Path::new(&name).with_extension("svg").to_string_lossy().into_owned();
+        std::fs::copy(&svg, ctx.dir.join(&svg_name)).map_err(io_err(&svg))?;
+        made.files.push(svg_name);
+    }
+    Ok(())
 }
 
 /// `kind = "compare"` (§9): runs `scene` (relative to the figure file) once
@@ -119,23 +130,14 @@ impl Compare {
         crate::compare::overlays(&work, &sw.title(), &sw.axes, &runs.rows)?;
         let mut made = Made::default();
         for (k, pick) in self.pick.iter().enumerate() {
-            if pick.split('/').any(|c| c == ".." || c.is_empty()) || Path::new(pick).is_absolute() {
+            if !stays_inside(pick) {
                 return Err(ctx.invalid("figure.pick", pick, "a relative path inside the comparison folder"));
             }
             let src = work.join(pick);
             if !src.is_file() {
                 return Err(ctx.invalid("figure.pick", pick, "no such output of the comparison (plots/overlay_<signal>.png, plots/<metric>.png, table.md)"));
             }
-            let ext = src.extension().and_then(|e| e.to_str()).unwrap_or("png").to_string();
-            let name = if k == 0 { format!("figure.{ext}") } else { pick.replace('/', "_") };
-            std::fs::copy(&src, ctx.dir.join(&name)).map_err(io_err(&src))?;
-            made.files.push(name.clone());
-            let svg = src.with_extension("svg");
-            if ext == "png" && svg.is_file() {
-                let svg_name = Path::new(&name).with_extension("svg").to_string_lossy().into_owned();
-                std::fs::copy(&svg, ctx.dir.join(&svg_name)).map_err(io_err(&svg))?;
-                made.files.push(svg_name);
-            }
+            keep(ctx, &src, k, pick, &mut made)?;
         }
         std::fs::remove_dir_all(&work).map_err(io_err(&work))?;
         // Checks: every law ran (no error), and the force-capable ones hold
