@@ -130,6 +130,22 @@ pub struct Renderer {
     triangles: usize,
 }
 
+/// 98 % of the view depth of the nearest vertex (m) when every vertex is in
+/// front of a perspective eye, else 0. The near plane there, rather than at
+/// the bounding sphere's front (behind the eye when a floor reaches past
+/// it), keeps a 32-bit float depth buffer's resolution at a fraction of a
+/// millimetre at the drawing (it goes as depth² / near), so a ghost a few
+/// millimetres over its body does not fight it for depth.
+fn nearest_depth(mesh: &crate::mesh::Mesh, camera: &Camera) -> f64 {
+    let b = camera.basis();
+    let nearest = mesh.vertices.iter().map(|v| (nalgebra::Point3::new(f64::from(v.pos[0]), f64::from(v.pos[1]), f64::from(v.pos[2])) - camera.eye).dot(&b.forward)).fold(f64::INFINITY, f64::min);
+    if nearest > 0.0 && nearest.is_finite() {
+        0.98 * nearest
+    } else {
+        0.0
+    }
+}
+
 fn make_buffer(device: &wgpu::Device, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
 }
@@ -475,7 +491,7 @@ impl Renderer {
                 let hh = camera.half_height_at(dc);
                 let margin = r * 0.01 + 1e-3 * hh + 1e-6;
                 let far = dc + r + margin;
-                let near = if camera.is_perspective() { (dc - r - margin).max(far * 1e-5) } else { dc - r - margin };
+                let near = if camera.is_perspective() { (dc - r - margin).max(far * 1e-5).max(nearest_depth(mesh, camera)) } else { dc - r - margin };
                 (near, far.max(near + 1e-6), 1e-3 * hh)
             }
             None => (0.1, 100.0, 0.0),

@@ -506,3 +506,36 @@ fn field_map_colours_cells_and_checks_its_grid() {
     let e = bad.save(&d.join("bad.png")).unwrap_err().to_string();
     assert!(e.contains("field") && !d.join("bad.png").exists(), "{e}");
 }
+
+/// A translucent ghost 4 mm over a solid, 3 m from a perspective eye, with a
+/// floor whose bounding sphere holds the eye: the ghost tints every pixel of
+/// the solid's middle (the near plane sits at the nearest vertex, not at
+/// far · 1e-5, so the 32-bit depth buffer resolves the 4 mm; before, the
+/// ghost vanished in patches: least tint 0).
+#[test]
+fn a_ghost_millimetres_over_its_solid_tints_it_evenly_in_perspective() {
+    let (w, h) = (320, 240);
+    let mut r = renderer(w, h);
+    let centre = Point3::new(0.0, 0.0, 0.3);
+    let cam = Camera::perspective_z_up(Point3::new(3.0, 0.0, 1.0), centre, 40f64.to_radians());
+    let mut draw = |ghost: bool| {
+        let mut list = DrawList::new();
+        let floor = Color::rgb(0.9, 0.9, 0.9);
+        list.floor_grid(&Isometry3::identity(), 3.0, 0.0, floor, floor);
+        list.sphere(centre, 0.3, Material::solid(Color::rgb(0.3, 0.3, 0.32)));
+        if ghost {
+            list.sphere(centre, 0.304, Material { color: Color::rgba(0.62, 0.66, 0.72, 0.28), style: Style::Ghost });
+        }
+        r.render(&list, &cam).unwrap()
+    };
+    let (plain, tinted) = (draw(false), draw(true));
+    let mut least = i32::MAX;
+    for y in h / 2 - 12..h / 2 + 12 {
+        for x in w / 2 - 12..w / 2 + 12 {
+            let (a, b) = (plain.get_pixel(x, y).0, tinted.get_pixel(x, y).0);
+            least = least.min((0..3).map(|k| (b[k] as i32 - a[k] as i32).abs()).max().unwrap());
+        }
+    }
+    println!("least ghost tint over the sphere's middle: {least} levels");
+    assert!(least >= 10, "the ghost vanishes in places (depth fighting): least tint {least}");
+}
