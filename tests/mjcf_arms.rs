@@ -120,7 +120,9 @@ fn menagerie_arms_choose_their_tip_or_list_the_candidates() {
     let iiwa = load_mjcf(menagerie("kuka_iiwa_14/iiwa14.xml"), &MjcfOptions::default()).unwrap();
     assert_eq!(iiwa.model.dof(), 7);
     assert!((iiwa.model.tool().pos - nalgebra::Vector3::new(0.0, 0.0, 0.045)).norm() < 1e-15);
-    assert!(iiwa.warnings.is_empty(), "{:?}", iiwa.warnings);
+    // The shipped XML has no meshes: one note for the 15 visual meshes (the collision geoms are primitives).
+    assert_eq!(iiwa.warnings.len(), 1, "{:?}", iiwa.warnings);
+    assert!(iiwa.warnings[0].starts_with("15 visual mesh geom(s) skipped"), "{}", iiwa.warnings[0]);
     assert_eq!(iiwa.armature, vec![0.0; 7]);
     // iiwa 14 limits from nested classes, efforts from none (no forcerange).
     let lim: Vec<(f64, f64)> = iiwa.model.joints().iter().map(|j| (j.limits.lower, j.limits.upper)).collect();

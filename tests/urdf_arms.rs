@@ -43,7 +43,10 @@ fn shipped_arms_match_pinocchio_fk_jacobian_inertia_gravity_rnea() {
         let name = arm["name"].as_str().unwrap();
         let path = root().join("scenes/robots").join(arm["urdf"].as_str().unwrap());
         let imp = load_urdf(&path, &options(arm["tip"].as_str())).unwrap();
-        assert!(imp.warnings.is_empty(), "{name}: {:?}", imp.warnings);
+        // The shipped subsets leave the UR5's and Panda's visual meshes out (size):
+        // one note each, and their links are drawn from the collision meshes.
+        assert!(imp.warnings.iter().all(|w| w.contains("visual shape(s) skipped")), "{name}: {:?}", imp.warnings);
+        assert_eq!(imp.warnings.len(), usize::from(name != "iiwa14"), "{name}: {:?}", imp.warnings);
         let m = &imp.model;
         let n = arm["dof"].as_u64().unwrap() as usize;
         assert_eq!(m.dof(), n, "{name}");
@@ -119,8 +122,10 @@ fn shipped_arms_without_tip_list_their_candidate_tips_and_read_their_meshes() {
         &UrdfOptions { tip: Some("tool0".into()), ..Default::default() },
     )
     .unwrap();
-    assert_eq!(bare.warnings.len(), 7, "{:?}", bare.warnings);
+    // 7 collision meshes, and one summary of the 7 visual meshes (drawn from the collision shapes instead).
+    assert_eq!(bare.warnings.len(), 8, "{:?}", bare.warnings);
     assert!(bare.warnings[0].contains("package `example-robot-data` not found"), "{}", bare.warnings[0]);
+    assert!(bare.warnings[7].starts_with("7 visual shape(s) skipped (links base_link, shoulder_link"), "{}", bare.warnings[7]);
     let q = [0.3, -1.1, 0.8, 0.2, -0.5, 1.3];
     assert_eq!(bare.model.rne(&q, &q, &q).unwrap(), ur5.rne(&q, &q, &q).unwrap());
 }
@@ -136,7 +141,78 @@ fn panda_catalog_scene_from_the_published_urdf_tracks_and_lists_its_locked_finge
     eprintln!("panda (URDF): {:?} {:?}", s.metrics, s.model_notes);
     assert!(s.passed);
     assert!(s.metrics.tracking_error_max <= 1e-3);
-    assert_eq!(s.model_notes.len(), 2, "{:?}", s.model_notes);
-    assert!(s.model_notes[0].contains("panda_finger_joint1") && s.model_notes[0].contains("folded into link 7"));
+    assert_eq!(s.model_notes.len(), 3, "{:?}", s.model_notes);
+    assert!(s.model_notes[0].starts_with("11 visual shape(s) skipped"), "{}", s.model_notes[0]);
+    assert!(s.model_notes[1].contains("panda_finger_joint1") && s.model_notes[1].contains("folded into link 7"));
     assert!(s.adjustments.is_empty(), "{:?}", s.adjustments);
+}
+
+#[test]
+fn iiwa14_visuals_are_drakes_gltf_meshes_in_their_colours_on_their_collision_spheres() {
+    use mechanics::chain::Geometry;
+    let imp = load_urdf(root().join("scenes/robots/iiwa14/iiwa14_spheres_collision.urdf"), &options(Some("iiwa_link_ee"))).unwrap();
+    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    let m = &imp.model;
+    assert!(!m.base_visuals().is_empty(), "link_0 is drawn from its glTF");
+    let kuka_orange = [1.0, 0.4237, 0.0]; // glTF (1, 0.15, 0) linear, sRGB-encoded
+    let mut orange = 0;
+    for (i, j) in m.joints().iter().enumerate() {
+        assert!(!j.visuals.is_empty(), "link {} has visuals", i + 1);
+        // Every collision sphere's centre lies inside the box of the link's visual
+        // vertices: the glTF +Y-up meshes are turned to the URDF's +Z up
+        // (unturned, the spheres along a link's z would fall outside).
+        let (mut lo, mut hi) = (nalgebra::Vector3::repeat(f64::INFINITY), nalgebra::Vector3::repeat(f64::NEG_INFINITY));
+        for v in &j.visuals {
+            let Geometry::Mesh { vertices, .. } = &v.shape.geometry else { panic!("link {}: a glTF mesh", i + 1) };
+            for p in vertices {
+                let w = v.shape.origin.to_isometry() * p;
+                lo = lo.inf(&w.coords);
+                hi = hi.sup(&w.coords);
+            }
+            let c = v.rgba.expect("glTF material colour");
+            orange += usize::from((0..3).all(|k| (c[k] - kuka_orange[k]).abs() < 1e-3));
+        }
+        let spheres: Vec<_> = j.geometry.iter().filter(|g| matches!(g.geometry, Geometry::Sphere { .. })).collect();
+        assert!(!spheres.is_empty(), "link {}", i + 1);
+        for g in spheres {
+            let c = g.origin.pos;
+            assert!((0..3).all(|k| c[k] >= lo[k] - 0.01 && c[k] <= hi[k] + 0.01), "link {}: sphere at {c:?} outside the visual box {lo:?}–{hi:?}", i + 1);
+        }
+    }
+    assert_eq!(orange, 3, "links 2, 4 and 6 have an orange part");
+
+    // Drawn: the frame's solids carry the description's colours, the base
+    // is link_0's mesh (no block), and a render shows them: the links add
+    // thousands of grey pixels (Drake's grey, sRGB 0.48) that the links'
+    // collision spheres (in the palette colours) do not have.
+    let built = sim::ArmSpec::from_model(m, &sim::builder::BuildOptions::default()).unwrap();
+    let shapes = scenes::draw::ArmShapes::of(&built.spec, m);
+    assert!(!shapes.base.is_empty() && shapes.links.iter().all(|l| !l.visuals.is_empty()));
+    let q = [0.3, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0];
+    let mut d = mechanics::chain::Data::new(m);
+    mechanics::kinematics::fk::fk_all(m, &mut d, &q).unwrap();
+    let links: Vec<nalgebra::Isometry3<f64>> = d.frames[1..].iter().map(|f| f.to_isometry()).collect();
+    let base = d.frames[0].to_isometry();
+    let grey_pixels = |shapes: &scenes::draw::ArmShapes| {
+        let list = scenes::draw::inset_list(&base, &links, &links, shapes, 0.04, nalgebra::Vector3::zeros());
+        let mut pts = shapes.base_corners(&base);
+        for (s, p) in shapes.links.iter().zip(&links) {
+            pts.extend(s.corners(p, 0.04));
+        }
+        let camera = scenes::draw::spatial_camera(&pts, 320, 240);
+        let mut r = renders::Renderer::new(renders::RendererOptions { width: 320, height: 240, msaa: 4, background: renders::Color::WHITE }).unwrap();
+        let img = r.render(&list, &camera).unwrap();
+        img.pixels().filter(|p| {
+            let [r, g, b, _] = p.0.map(i32::from);
+            (r - g).abs() < 14 && (g - b).abs() < 14 && (60..200).contains(&r)
+        }).count()
+    };
+    let drawn = grey_pixels(&shapes);
+    let mut plain = shapes.clone();
+    for l in &mut plain.links {
+        l.visuals.clear();
+    }
+    let collision = grey_pixels(&plain);
+    eprintln!("iiwa 14 at 320×240: {drawn} grey pixels with the links drawn from their glTF visuals, {collision} from their collision spheres");
+    assert!(drawn > collision + 3000 && drawn > 3 * collision, "{drawn} vs {collision}");
 }

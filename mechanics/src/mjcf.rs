@@ -58,10 +58,14 @@
 //!   [`crate::chain::LinkGeometry`]; mesh files are looked for under
 //!   `<compiler meshdir|assetdir>` next to the file, and a missing one is
 //!   skipped (one summary warning): geometry never blocks the kinematics and
-//!   dynamics. Visual geoms are not read; other shapes are skipped with a
-//!   warning.
+//!   dynamics. Visual-only geoms (`contype` = `conaffinity` = 0) of the same
+//!   types become [`crate::chain::Visual`]s for drawing, coloured by their
+//!   `rgba` (own or from a default class), else their `material`'s `rgba`;
+//!   missing visual meshes are skipped the same way (their links are drawn
+//!   from the collision shapes). Other shapes are skipped with a warning.
 //! - **Ignored.** `<actuator>` gains, `<tendon>`, `<contact>`, `<sensor>`,
-//!   `<keyframe>`, `<asset>` materials and textures, cameras and lights.
+//!   `<keyframe>`, `<asset>` textures (materials give only their `rgba`),
+//!   cameras and lights.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -70,7 +74,7 @@ use nalgebra::{Matrix3, Point3, Quaternion, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use crate::chain::{
-    Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Model, Placement,
+    Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Model, Placement, Visual,
 };
 use crate::error::ModelError;
 use crate::transforms::{rot_from_angle_axis, Transform};
@@ -613,6 +617,8 @@ struct Body {
     /// Geoms that carry mass in MuJoCo (for the inertia-from-geom check).
     mass_geoms: usize,
     shapes: Vec<Result<LinkGeometry, Skip>>,
+    /// Visual-only geoms (contype = conaffinity = 0): shape and colour.
+    visuals: Vec<Result<Visual, Skip>>,
     /// Named sites: name and pose in the body frame.
     sites: Vec<(String, Transform)>,
     children: Vec<usize>,
@@ -622,7 +628,7 @@ struct Body {
 impl Body {
     /// A body at `pose` in its `parent` with nothing in it yet.
     fn new(name: String, parent: Option<usize>, pose: Transform, gravcomp: bool) -> Body {
-        Body { name, parent, pose, joints: Vec::new(), inertial: None, mass_geoms: 0, shapes: Vec::new(), sites: Vec::new(), children: Vec::new(), gravcomp }
+        Body { name, parent, pose, joints: Vec::new(), inertial: None, mass_geoms: 0, shapes: Vec::new(), visuals: Vec::new(), sites: Vec::new(), children: Vec::new(), gravcomp }
     }
 }
 
@@ -645,6 +651,8 @@ struct Parser<'a> {
     d: Defaults,
     dir: Option<&'a Path>,
     meshes: HashMap<String, (String, Vector3<f64>)>,
+    /// `<asset> <material name rgba>` colours.
+    materials: HashMap<String, [f64; 4]>,
     bodies: Vec<Body>,
     joints: Vec<MjJoint>,
 }
@@ -814,11 +822,19 @@ impl<'a> Parser<'a> {
         let carries_mass = in_range && mass.map_or(density > 0.0, |m| m > 0.0) && kind != "plane";
         let contype = el.real("contype", 1.0)?;
         let conaffinity = el.real("conaffinity", 1.0)?;
-        // Visual-only geoms (contype = conaffinity = 0) are not read.
-        let shape = if contype == 0.0 && conaffinity == 0.0 { None } else { Some(self.shape(&el, &kind, &name, tf)?) };
+        let shape = self.shape(&el, &kind, &name, tf)?;
+        // A visual-only geom is drawn in its `rgba`, else its material's colour.
+        let rgba = match el.floats("rgba", &[4])? {
+            Some(c) => Some([c[0], c[1], c[2], c[3]]),
+            None => el.get("material").and_then(|m| self.materials.get(m).copied()),
+        };
         let b = &mut self.bodies[body];
         b.mass_geoms += usize::from(carries_mass);
-        b.shapes.extend(shape);
+        if contype == 0.0 && conaffinity == 0.0 {
+            b.visuals.push(shape.map(|shape| Visual { shape, rgba }));
+        } else {
+            b.shapes.push(shape);
+        }
         Ok(())
     }
 
@@ -931,6 +947,15 @@ fn parse_tree(text: &str, source_name: &str, dir: Option<&Path>, warnings: &mut 
             meshes.insert(name, (file.to_string(), scale));
         }
     }
+    let mut materials = HashMap::new();
+    for asset in root.children().filter(|n| n.has_tag_name("asset")) {
+        for m in asset.children().filter(|n| n.has_tag_name("material")) {
+            let Some(name) = m.attribute("name") else { continue };
+            let el = El { node: m, defaults: None, label: format!("material `{name}`") };
+            let c = el.floats("rgba", &[4])?.unwrap_or_else(|| vec![1.0; 4]);
+            materials.insert(name.to_string(), [c[0], c[1], c[2], c[3]]);
+        }
+    }
     let mut gravity = Vector3::new(0.0, 0.0, -9.81);
     for o in root.children().filter(|n| n.has_tag_name("option")) {
         let el = El { node: o, defaults: None, label: "<option>".into() };
@@ -939,7 +964,7 @@ fn parse_tree(text: &str, source_name: &str, dir: Option<&Path>, warnings: &mut 
         }
     }
     let world = Body::new("world".into(), None, Transform::identity(), false);
-    let mut p = Parser { c, d, dir, meshes, bodies: vec![world], joints: Vec::new() };
+    let mut p = Parser { c, d, dir, meshes, materials, bodies: vec![world], joints: Vec::new() };
     for wb in root.children().filter(|n| n.has_tag_name("worldbody")) {
         p.children(wb, 0, &Transform::identity(), "main")?;
     }
@@ -1026,10 +1051,12 @@ struct Builder<'a> {
     joints: Vec<Joint>,
     armature: Vec<f64>,
     base_geometry: Vec<LinkGeometry>,
+    base_visuals: Vec<Visual>,
     frames: Vec<Frame>,
     locked: Vec<LockedJoint>,
     warnings: Vec<String>,
     missing_meshes: Vec<String>,
+    missing_visual_meshes: Vec<String>,
 }
 
 impl Builder<'_> {
@@ -1049,14 +1076,24 @@ impl Builder<'_> {
                 Err(Skip::Other(w)) => self.warnings.push(w.clone()),
             }
         }
+        let mut visuals = Vec::new();
+        for v in &body.visuals {
+            match v {
+                Ok(v) => visuals.push(Visual { shape: LinkGeometry { origin: *t * v.shape.origin, geometry: v.shape.geometry.clone() }, rgba: v.rgba }),
+                Err(Skip::MissingMesh(p)) => self.missing_visual_meshes.push(p.clone()),
+                Err(Skip::Other(w)) => self.warnings.push(w.clone()),
+            }
+        }
         if idx == 0 {
             self.base_geometry.extend(shapes);
+            self.base_visuals.extend(visuals);
         } else {
             let j = &mut self.joints[idx - 1];
             if let Some(i) = &body.inertial {
                 j.inertial = merge_inertial(&j.inertial, t, i);
             }
             j.geometry.extend(shapes);
+            j.visuals.extend(visuals);
         }
     }
 
@@ -1298,10 +1335,12 @@ fn build(text: &str, source_name: &str, dir: Option<&Path>, opts: &MjcfOptions) 
         joints: Vec::new(),
         armature: Vec::new(),
         base_geometry: Vec::new(),
+        base_visuals: Vec::new(),
         frames: Vec::new(),
         locked: Vec::new(),
         warnings,
         missing_meshes: Vec::new(),
+        missing_visual_meshes: Vec::new(),
     };
     bld.fold(root, 0, &Transform::identity());
     let mut pending = Transform::identity(); // the current body's frame in the last chain link frame
@@ -1365,6 +1404,10 @@ fn build(text: &str, source_name: &str, dir: Option<&Path>, opts: &MjcfOptions) 
         let n = bld.missing_meshes.len();
         bld.warnings.push(format!("{n} collision mesh geom(s) skipped: mesh file not found (e.g. {first}); the dynamics do not use them"));
     }
+    if let Some(first) = bld.missing_visual_meshes.first() {
+        let n = bld.missing_visual_meshes.len();
+        bld.warnings.push(format!("{n} visual mesh geom(s) skipped: mesh file not found (e.g. {first}); those links are drawn from their collision shapes (or a capsule)"));
+    }
     // Σ0 is the root body: its world pose at q = 0 is the base.
     let mut base = Transform::identity();
     let mut b = root;
@@ -1379,7 +1422,7 @@ fn build(text: &str, source_name: &str, dir: Option<&Path>, opts: &MjcfOptions) 
         base = t * base;
         b = parent;
     }
-    let mut builder = Model::builder(tree.name.clone()).base(base).gravity(tree.gravity).tool(tool).base_geometry(bld.base_geometry);
+    let mut builder = Model::builder(tree.name.clone()).base(base).gravity(tree.gravity).tool(tool).base_geometry(bld.base_geometry).base_visuals(bld.base_visuals);
     for j in bld.joints {
         builder = builder.joint(j);
     }
@@ -1455,5 +1498,41 @@ mod tests {
         // The link frame is the joint frame: the COM moves by −pos, the hand (the body frame) too.
         assert!((j.inertial.com - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-15);
         assert!((imp.model.tool().pos - Vector3::new(-0.1, 0.0, 0.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn visual_geoms_become_coloured_visuals_and_a_missing_visual_mesh_is_one_note() {
+        let dir = std::env::temp_dir().join(format!("mechlab-mjcf-visual-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("tetra.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n").unwrap();
+        let xml = r#"<mujoco><compiler angle="radian"/>
+            <default><default class="visual"><geom contype="0" conaffinity="0" group="2" rgba="0.1 0.2 0.3 1"/></default></default>
+            <asset><material name="paint" rgba="0.9 0.4 0.1 1"/><mesh name="tetra" file="tetra.obj" scale="0.5 0.5 0.5"/><mesh name="gone" file="gone.obj"/></asset>
+            <worldbody><geom class="visual" type="box" size="0.1 0.1 0.05"/>
+              <body name="l1"><joint name="j" axis="0 0 1"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+                <geom type="capsule" fromto="0 0 0 0.5 0 0" size="0.05"/>
+                <geom class="visual" type="mesh" mesh="tetra" pos="0.2 0 0"/>
+                <geom type="sphere" size="0.06" contype="0" conaffinity="0" material="paint"/>
+                <geom class="visual" type="mesh" mesh="gone"/>
+              </body></worldbody></mujoco>"#;
+        let imp = parse_mjcf(xml, Some(&dir), &MjcfOptions::default()).unwrap();
+        let j = &imp.model.joints()[0];
+        assert_eq!(j.geometry.len(), 1, "the capsule collides; visual geoms do not");
+        assert_eq!(j.visuals.len(), 2);
+        // The class's rgba; the mesh scaled and placed.
+        assert_eq!(j.visuals[0].rgba, Some([0.1, 0.2, 0.3, 1.0]));
+        let Geometry::Mesh { vertices, .. } = &j.visuals[0].shape.geometry else { panic!("mesh") };
+        assert_eq!(vertices.iter().map(|v| v.x).fold(0.0, f64::max), 0.5);
+        assert!((j.visuals[0].shape.origin.pos.x - 0.2).abs() < 1e-15);
+        // No rgba of its own or from a class: the material's.
+        assert_eq!(j.visuals[1].rgba, Some([0.9, 0.4, 0.1, 1.0]));
+        assert_eq!(j.visuals[1].shape.geometry, Geometry::Sphere { radius: 0.06 });
+        // The world's visual box is the base's.
+        assert_eq!(imp.model.base_visuals().len(), 1);
+        assert!(imp.model.base_geometry().is_empty());
+        // The missing visual mesh: one note; the model loads.
+        assert_eq!(imp.warnings.len(), 1, "{:?}", imp.warnings);
+        assert!(imp.warnings[0].starts_with("1 visual mesh geom(s) skipped") && imp.warnings[0].contains("gone.obj"), "{}", imp.warnings[0]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -28,8 +28,11 @@
 //!   URDF file). A mesh that cannot be found or read, and a degenerate shape
 //!   (zero radius, zero-size box), is skipped with a warning
 //!   ([`UrdfImport::warnings`]): geometry never blocks the kinematics and
-//!   dynamics. `<visual>` elements are not read (drawing uses the collision
-//!   shapes).
+//!   dynamics. `<visual>` elements (the same shapes, and glTF meshes) become
+//!   [`crate::chain::Visual`]s for drawing, coloured by their `<material>`
+//!   (inline or robot-level by name), else by the mesh file's own colours; a
+//!   visual that cannot be read is skipped (one summary warning) and its
+//!   link is drawn from its collision shapes.
 //! - **Limits and dynamics.** `<limit lower upper velocity effort>` become
 //!   [`Limits`] (a revolute joint without `<limit>` gets a warning);
 //!   `<dynamics damping friction>` become [`Friction`] (viscous, Coulomb).
@@ -41,7 +44,7 @@ use nalgebra::{Matrix3, Point3, Unit, Vector3};
 use thiserror::Error;
 
 use crate::chain::{
-    Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Model, Placement,
+    Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Model, Placement, Visual,
 };
 use crate::error::ModelError;
 use crate::package::PackagePaths;
@@ -253,59 +256,78 @@ fn limit_or_inf(v: f64) -> f64 {
     }
 }
 
-/// Reads one `<collision>` geometry; `Err` is the warning text (shape skipped).
+/// A shape and the colour its mesh file gives it (`None`: none, or a primitive).
+type ColouredShape = (Geometry, Option<[f64; 4]>);
+
+/// Reads one `<collision>` (`what` = "collision") or `<visual>` geometry:
+/// primitives as one part, a mesh as its file's parts with their colours
+/// ([`crate::mesh::read_mesh_parts`], `scale` applied). `Err` is the warning
+/// text (shape skipped).
 fn geometry(
     link: &str,
+    what: &str,
     g: &urdf_rs::Geometry,
     dir: Option<&Path>,
     packages: &PackagePaths,
-) -> Result<Geometry, String> {
-    let positive = |what: &str, v: f64| {
+) -> Result<Vec<ColouredShape>, String> {
+    let positive = |field: &str, v: f64| {
         if v > 0.0 && v.is_finite() {
             Ok(())
         } else {
-            Err(format!("link `{link}`: collision {what} = {v} is not > 0: shape skipped"))
+            Err(format!("link `{link}`: {what} {field} = {v} is not > 0: shape skipped"))
         }
     };
-    Ok(match g {
+    let one = |g: Geometry| Ok(vec![(g, None)]);
+    match g {
         urdf_rs::Geometry::Box { size } => {
             size.0.iter().try_for_each(|&v| positive("box size", v))?;
-            Geometry::Box { size: Vector3::from(size.0) }
+            one(Geometry::Box { size: Vector3::from(size.0) })
         }
         urdf_rs::Geometry::Cylinder { radius, length } => {
             positive("cylinder radius", *radius)?;
             positive("cylinder length", *length)?;
-            Geometry::Cylinder { radius: *radius, length: *length }
+            one(Geometry::Cylinder { radius: *radius, length: *length })
         }
         urdf_rs::Geometry::Capsule { radius, length } => {
             positive("capsule radius", *radius)?;
             positive("capsule length", *length)?;
-            Geometry::Capsule { radius: *radius, length: *length }
+            one(Geometry::Capsule { radius: *radius, length: *length })
         }
         urdf_rs::Geometry::Sphere { radius } => {
             positive("sphere radius", *radius)?;
-            Geometry::Sphere { radius: *radius }
+            one(Geometry::Sphere { radius: *radius })
         }
         urdf_rs::Geometry::Mesh { filename, scale } => {
-            let err = |reason: String| format!("link `{link}`: collision mesh `{filename}`: {reason}: shape skipped");
+            let err = |reason: String| format!("link `{link}`: {what} mesh `{filename}`: {reason}: shape skipped");
             let is_relative = !filename.contains("://") && !Path::new(filename).is_absolute();
             let base = match dir {
                 Some(d) => d,
                 None if is_relative => return Err(err("a URDF read from a string has no folder to find it in".into())),
                 None => Path::new("."),
             };
-            let path = packages.resolve(filename, base).map_err(|e| err(e.to_string()))?;
-            let (mut vertices, triangles) = crate::mesh::read_mesh(&path).map_err(|e| err(e.to_string()))?;
             let k = scale.map(|v| Vector3::from(v.0)).unwrap_or(Vector3::repeat(1.0));
             for c in k.iter() {
                 positive("mesh scale", *c).map_err(|_| err(format!("scale {c} is not > 0")))?;
             }
-            for v in &mut vertices {
-                *v = Point3::from(v.coords.component_mul(&k));
-            }
-            Geometry::Mesh { vertices, triangles }
+            let path = packages.resolve(filename, base).map_err(|e| err(e.to_string()))?;
+            let parts = if what == "collision" {
+                let (vertices, triangles) = crate::mesh::read_mesh(&path).map_err(|e| err(e.to_string()))?;
+                vec![crate::mesh::MeshPart { mesh: (vertices, triangles), rgba: None }]
+            } else {
+                crate::mesh::read_mesh_parts(&path).map_err(|e| err(e.to_string()))?
+            };
+            Ok(parts
+                .into_iter()
+                .map(|p| {
+                    let (mut vertices, triangles) = p.mesh;
+                    for v in &mut vertices {
+                        *v = Point3::from(v.coords.component_mul(&k));
+                    }
+                    (Geometry::Mesh { vertices, triangles }, p.rgba)
+                })
+                .collect())
         }
-    })
+    }
 }
 
 /// Working state of one import.
@@ -319,8 +341,11 @@ struct Builder<'a> {
     /// Chain joints (moving joints on the path), base to tip.
     joints: Vec<Joint>,
     base_geometry: Vec<LinkGeometry>,
+    base_visuals: Vec<Visual>,
     frames: Vec<Frame>,
     locked: Vec<LockedJoint>,
+    /// Visual shapes skipped: the link and why (one summary warning at the end).
+    visuals_skipped: Vec<(String, String)>,
 }
 
 impl<'a> Builder<'a> {
@@ -328,9 +353,30 @@ impl<'a> Builder<'a> {
     fn shapes(&mut self, link: &urdf_rs::Link, t: &Transform) -> Vec<LinkGeometry> {
         let mut out = Vec::with_capacity(link.collision.len());
         for c in &link.collision {
-            match geometry(&link.name, &c.geometry, self.dir, &self.opts.packages) {
-                Ok(g) => out.push(LinkGeometry { origin: *t * pose(&c.origin), geometry: g }),
+            match geometry(&link.name, "collision", &c.geometry, self.dir, &self.opts.packages) {
+                Ok(parts) => out.extend(parts.into_iter().map(|(g, _)| LinkGeometry { origin: *t * pose(&c.origin), geometry: g })),
                 Err(w) => self.warnings.push(w),
+            }
+        }
+        out
+    }
+
+    /// The visual shapes of `link` placed by `t`, coloured by their
+    /// `<material>` (inline `<color>` or a robot-level material of that
+    /// name), else by their mesh file's own colours.
+    fn visuals(&mut self, link: &urdf_rs::Link, t: &Transform) -> Vec<Visual> {
+        let mut out = Vec::with_capacity(link.visual.len());
+        for v in &link.visual {
+            let named = v.material.as_ref().and_then(|m| {
+                m.color.as_ref().or_else(|| self.robot.materials.iter().find(|r| r.name == m.name).and_then(|r| r.color.as_ref()))
+            });
+            let colour = named.map(|c| c.rgba.0);
+            match geometry(&link.name, "visual", &v.geometry, self.dir, &self.opts.packages) {
+                Ok(parts) => out.extend(parts.into_iter().map(|(g, file_colour)| Visual {
+                    shape: LinkGeometry { origin: *t * pose(&v.origin), geometry: g },
+                    rgba: colour.or(file_colour),
+                })),
+                Err(w) => self.visuals_skipped.push((link.name.clone(), w)),
             }
         }
         out
@@ -341,12 +387,15 @@ impl<'a> Builder<'a> {
     fn fold(&mut self, link: &urdf_rs::Link, idx: usize, t: &Transform) {
         self.frames.push(Frame { name: link.name.clone(), link: idx, pose: *t });
         let shapes = self.shapes(link, t);
+        let visuals = self.visuals(link, t);
         if idx == 0 {
             self.base_geometry.extend(shapes);
+            self.base_visuals.extend(visuals);
         } else {
             let j = &mut self.joints[idx - 1];
             j.inertial = merge_inertial(&j.inertial, t, &link_inertial(link));
             j.geometry.extend(shapes);
+            j.visuals.extend(visuals);
         }
     }
 
@@ -620,8 +669,10 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Resu
         warnings,
         joints: Vec::new(),
         base_geometry: Vec::new(),
+        base_visuals: Vec::new(),
         frames: Vec::new(),
         locked: Vec::new(),
+        visuals_skipped: Vec::new(),
     };
     // Walk the path; after each link, fold its off-path branches.
     let mut pending = Transform::identity(); // pose of the current link in the last chain link frame
@@ -630,6 +681,8 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Resu
     b.frames.push(Frame { name: root.to_string(), link: 0, pose: Transform::identity() });
     let shapes = b.shapes(root_link, &Transform::identity());
     b.base_geometry.extend(shapes);
+    let visuals = b.visuals(root_link, &Transform::identity());
+    b.base_visuals.extend(visuals);
     let mut step = 0;
     loop {
         let idx = b.joints.len();
@@ -677,7 +730,16 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Resu
         current = uj.child.link.as_str();
     }
 
-    let mut builder = Model::builder(robot.name.clone()).tool(pending).base_geometry(b.base_geometry);
+    if let Some((_, first)) = b.visuals_skipped.first() {
+        let links: Vec<&str> = b.visuals_skipped.iter().map(|(l, _)| l.as_str()).collect();
+        b.warnings.push(format!(
+            "{} visual shape(s) skipped (links {}): drawn from their collision shapes or a capsule; first: {first}",
+            links.len(),
+            links.join(", ")
+        ));
+    }
+    let mut builder =
+        Model::builder(robot.name.clone()).tool(pending).base_geometry(b.base_geometry).base_visuals(b.base_visuals);
     for j in b.joints {
         builder = builder.joint(j);
     }

@@ -3,8 +3,10 @@
 //! the chain root → tip with off-chain frames and locked fingers folded
 //! (mass, COM and M(q) against hand-computed values); closed loops, two roots,
 //! mimic joints on the chain and unsupported joints are refused by name;
-//! package:// resolution through each search mechanism; STL, OBJ and DAE
-//! meshes with scale.
+//! package:// resolution through each search mechanism; STL, OBJ, DAE and
+//! glTF/GLB meshes with scale (glTF turned from +Y up to +Z up, node
+//! transforms applied); `<visual>` shapes with their material or mesh-file
+//! colours, a missing visual mesh as one warning.
 
 mod common;
 
@@ -427,5 +429,121 @@ fn package_urls_resolve_through_package_path_ros_package_path_and_ament_prefix_p
     let imp = parse_urdf(&text, Some(&dir), &opts).unwrap();
     assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
     assert_eq!(imp.model.joints()[0].geometry.len(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A binary glTF (.glb) holding one triangle (0, 0, 0), (1, 0, 0), (0, 1, 0)
+/// (glTF +Y up) under a node translated by (0, 0, 2), with a material of
+/// base colour (0.2, 0.4, 0.6, 1).
+fn triangle_glb() -> Vec<u8> {
+    let mut bin: Vec<u8> = Vec::new();
+    for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        bin.extend(v.to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 0] {
+        bin.extend(i.to_le_bytes()); // the last index pads to 4 bytes
+    }
+    let json = r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+      "nodes":[{"mesh":0,"translation":[0,0,2]}],
+      "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"material":0}]}],
+      "materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.2,0.4,0.6,1]}}],
+      "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+                   {"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}],
+      "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":6}],
+      "buffers":[{"byteLength":44}]}"#;
+    let mut json = json.as_bytes().to_vec();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(&bin);
+    out
+}
+
+#[test]
+fn gltf_and_glb_meshes_load_turned_to_z_up_with_node_transforms_and_colours() {
+    let dir = temp_dir("gltf");
+    std::fs::write(dir.join("tri.glb"), triangle_glb()).unwrap();
+    let parts = mechanics::mesh::read_mesh_parts(&dir.join("tri.glb")).unwrap();
+    assert_eq!(parts.len(), 1);
+    // glTF's linear base colour, sRGB-encoded (0.2 ↦ 0.4845, 0.4 ↦ 0.6652, 0.6 ↦ 0.7977).
+    let c = parts[0].rgba.unwrap();
+    for (got, want) in c.iter().zip([0.48453, 0.66519, 0.79774, 1.0]) {
+        assert!((got - want).abs() < 1e-4, "{c:?}");
+    }
+    let (v, t) = &parts[0].mesh;
+    assert_eq!(t, &vec![[0, 1, 2]]);
+    // glTF (x, y, z) ↦ (x, −z, y) after the node's translation (0, 0, 2): (0, −2, 0), (1, −2, 0), (0, −2, 1).
+    let want = [[0.0, -2.0, 0.0], [1.0, -2.0, 0.0], [0.0, -2.0, 1.0]];
+    for (p, w) in v.iter().zip(&want) {
+        assert!((p.coords - nalgebra::Vector3::from(*w)).norm() < 1e-12, "{v:?}");
+    }
+    // read_mesh merges the same (collision use).
+    assert_eq!(mechanics::mesh::read_mesh(&dir.join("tri.glb")).unwrap(), parts[0].mesh);
+    // A truncated file is an error naming the file, not a panic.
+    std::fs::write(dir.join("bad.glb"), &triangle_glb()[..40]).unwrap();
+    let e = mechanics::mesh::read_mesh(&dir.join("bad.glb")).unwrap_err().to_string();
+    assert!(e.contains("bad.glb"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn visuals_carry_their_material_colours_and_a_missing_visual_mesh_is_a_warning() {
+    use mechanics::chain::Geometry;
+    let dir = temp_dir("visuals");
+    std::fs::write(dir.join("tri.glb"), triangle_glb()).unwrap();
+    std::fs::write(dir.join("tetra.obj"), format!("mtllib tetra.mtl\nusemtl red\n{TETRA_OBJ}")).unwrap();
+    std::fs::write(dir.join("tetra.mtl"), "newmtl red\nKd 0.9 0.1 0.05\n").unwrap();
+    let text = TREE
+        .replace(
+            "<robot name=\"tree\">",
+            "<robot name=\"tree\"><material name=\"steel\"><color rgba=\"0.3 0.3 0.35 1\"/></material>",
+        )
+        .replace(
+            r#"<link name="tool0"/>"#,
+            r#"<link name="tool0">
+                 <visual><geometry><box size="0.1 0.2 0.3"/></geometry><material name="steel"/></visual>
+                 <visual><origin xyz="0 0 0.1"/><geometry><mesh filename="tri.glb" scale="2 2 2"/></geometry></visual>
+                 <visual><geometry><mesh filename="tetra.obj"/></geometry></visual>
+                 <visual><geometry><sphere radius="0.05"/></geometry><material name="inline"><color rgba="0 1 0 1"/></material></visual>
+               </link>"#,
+        );
+    assert!(text.contains("steel"), "the test robot's root tag changed");
+    let opts = UrdfOptions { tip: Some("tool0".into()), ..Default::default() };
+    let imp = parse_urdf(&text, Some(&dir), &opts).unwrap();
+    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    let v = &imp.model.joints()[0].visuals;
+    assert_eq!(v.len(), 4);
+    // Robot-level material by name; placed at tool0 (0.5 m along l1).
+    assert_eq!(v[0].rgba, Some([0.3, 0.3, 0.35, 1.0]));
+    assert_eq!(v[0].shape.geometry, Geometry::Box { size: nalgebra::Vector3::new(0.1, 0.2, 0.3) });
+    assert!((v[0].shape.origin.pos.x - 0.5).abs() < 1e-15);
+    // No material: the glTF's own base colour; scale applied to the turned vertices.
+    assert!((v[1].rgba.unwrap()[2] - 0.79774).abs() < 1e-4);
+    let Geometry::Mesh { vertices, .. } = &v[1].shape.geometry else { panic!() };
+    assert!((vertices[2].coords - nalgebra::Vector3::new(0.0, -4.0, 2.0)).norm() < 1e-12, "{vertices:?}");
+    assert!((v[1].shape.origin.pos.z - 0.1).abs() < 1e-15);
+    // The OBJ's own Kd; an inline colour.
+    let kd = v[2].rgba.expect("Kd of the .mtl");
+    assert!((kd[0] - 0.9).abs() < 1e-6 && (kd[1] - 0.1).abs() < 1e-6 && (kd[2] - 0.05).abs() < 1e-6, "{kd:?}");
+    assert_eq!(v[3].rgba, Some([0.0, 1.0, 0.0, 1.0]));
+    // Visuals are drawing only: no collision geometry appeared.
+    assert!(imp.model.joints()[0].geometry.is_empty());
+
+    // A missing visual mesh: one summary warning naming the link; the model loads.
+    let missing = text.replace("tri.glb", "gone.glb");
+    let imp = parse_urdf(&missing, Some(&dir), &opts).unwrap();
+    assert_eq!(imp.warnings.len(), 1, "{:?}", imp.warnings);
+    assert!(imp.warnings[0].contains("1 visual shape(s) skipped (links tool0)") && imp.warnings[0].contains("gone.glb"), "{}", imp.warnings[0]);
+    assert_eq!(imp.model.joints()[0].visuals.len(), 3);
     std::fs::remove_dir_all(&dir).unwrap();
 }

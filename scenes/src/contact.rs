@@ -463,7 +463,7 @@ pub struct ContactRun {
 /// What a frame needs besides the state: the fixed scene parts.
 pub struct FrameContext<'a> {
     spec: &'a ArmSpec,
-    shapes: Vec<draw::LinkShape>,
+    shapes: draw::ArmShapes,
     boxes: Vec<(Isometry3<f64>, Vector3<f64>)>,
     camera: Camera,
     toward_viewer: Vector3<f64>,
@@ -805,11 +805,7 @@ fn frame_context<'a>(
     boxes: Vec<(Isometry3<f64>, Vector3<f64>)>,
     planar: bool,
 ) -> Result<FrameContext<'a>, mechanics::ModelError> {
-    let shapes: Vec<draw::LinkShape> = spec
-        .links
-        .iter()
-        .map(draw::LinkShape::of)
-        .collect();
+    let shapes = draw::ArmShapes::of(spec, model);
     let mut d = Data::new(model);
     fk_all(model, &mut d, q0)?;
     let hand_radius = scene.hand.as_ref().map_or(0.02, |h| h.radius);
@@ -830,9 +826,10 @@ fn frame_context<'a>(
     let n = spec.base.rotation * g.normal;
     let arrow_tip = spec.base * Point3::from(g.touch) + n * (hand_radius + ARROW_M_PER_N * force);
     let mut drawn: Vec<Point3<f64>> = links.clone();
-    for (shape, f) in shapes.iter().zip(&d.frames[1..]) {
+    for (shape, f) in shapes.links.iter().zip(&d.frames[1..]) {
         drawn.extend(shape.corners(&(spec.base * f.to_isometry()), r));
     }
+    drawn.extend(shapes.base_corners(&spec.base));
     for h in &hands {
         let rr = Vector3::repeat(hand_radius);
         drawn.extend([h - rr, h + rr]);
@@ -849,7 +846,7 @@ fn frame_context<'a>(
     };
     if let Some(view) = &scene.camera {
         // The spec was validated with the scene, so the fit cannot refuse it.
-        let extent = if view.fits_reach() { draw::reach_extent(&spec.base, &shapes, r, planar) } else { draw::Extent::of_points(&drawn) };
+        let extent = if view.fits_reach() { draw::reach_extent(&spec.base, &shapes.links, r, planar) } else { draw::Extent::of_points(&drawn) };
         if let Ok(c) = draw::fit_camera(view, &extent, planar, w, h) {
             camera = c;
             toward = if view.is_planar_top(planar) { Vector3::z() } else { Vector3::zeros() };

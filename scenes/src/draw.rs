@@ -2,7 +2,7 @@
 //! joint discs of the physics body, and the analytic model as a ghost; and
 //! the frame's title ([`title_of`], never a snake_case id).
 
-use mechanics::chain::{Geometry, LinkGeometry};
+use mechanics::chain::{Geometry, LinkGeometry, Model, Visual};
 use nalgebra::{Isometry3, Point3, Rotation3, Vector3};
 use renders::{Bounds, Camera, Color, DrawItem, DrawList, Material, Projection, Shape, Style, View};
 
@@ -106,8 +106,8 @@ fn solid(color: Color) -> Material {
 }
 
 /// One drawn link: its capsule (end points in the link frame \[m\]) or, when
-/// the model gives them, its collision shapes, and its joint (anchor point
-/// and unit axis, link frame).
+/// the model gives them, its visual shapes in their colours, else its
+/// collision shapes; and its joint (anchor point and unit axis, link frame).
 #[derive(Debug, Clone)]
 pub struct LinkShape {
     /// Capsule start point, link frame \[m\].
@@ -118,14 +118,67 @@ pub struct LinkShape {
     pub joint_anchor: Point3<f64>,
     /// Joint axis (unit), link frame.
     pub joint_axis: Vector3<f64>,
-    /// The model's shapes in the link frame (drawn instead of the capsule).
+    /// The model's collision shapes in the link frame (drawn instead of the
+    /// capsule when there are no visuals).
     pub geometry: Vec<LinkGeometry>,
+    /// The model's visual shapes in the link frame, with colours (drawn
+    /// instead of everything else when there are any).
+    pub visuals: Vec<Visual>,
+}
+
+/// The drawing of a whole serial arm: what is fixed to the base (the
+/// model's base visuals, else its base collision shapes, else a block) and
+/// each link's [`LinkShape`].
+#[derive(Debug, Clone, Default)]
+pub struct ArmShapes {
+    /// Shapes fixed to Σ0, with colours (`None`: the base colour); empty: the base block.
+    pub base: Vec<(LinkGeometry, Option<[f64; 4]>)>,
+    /// One per link, base to tip.
+    pub links: Vec<LinkShape>,
+}
+
+impl ArmShapes {
+    /// The drawing of the engine arm `spec` built from `model` (links one
+    /// to one with the model's joints): capsules, collision shapes and the
+    /// model's visuals.
+    pub fn of(spec: &sim::ArmSpec, model: &Model) -> ArmShapes {
+        let links = spec.links.iter().zip(model.joints()).map(|(l, j)| LinkShape::of(l, &j.visuals)).collect();
+        let base = if model.base_visuals().is_empty() {
+            model.base_geometry().iter().map(|g| (g.clone(), None)).collect()
+        } else {
+            model.base_visuals().iter().map(|v| (v.shape.clone(), v.rgba)).collect()
+        };
+        ArmShapes { base, links }
+    }
+
+    /// Links only, base block (planar arms of the book's figures).
+    pub fn links(links: Vec<LinkShape>) -> ArmShapes {
+        ArmShapes { base: Vec::new(), links }
+    }
+
+    /// Corners of the boxes of the base's shapes for Σ0 at `base` \[m\]
+    /// (empty for the block, whose corners [`frame_decor_points`] gives).
+    pub fn base_corners(&self, base: &Isometry3<f64>) -> Vec<Point3<f64>> {
+        self.base.iter().flat_map(|(g, _)| shape_corners(base, g)).collect()
+    }
 }
 
 impl LinkShape {
-    /// The drawing of an engine link: its capsule or geometry, and its joint.
-    pub fn of(l: &sim::LinkSpec) -> LinkShape {
-        LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis, geometry: l.geometry.clone() }
+    /// The drawing of an engine link: its capsule or collision geometry, its
+    /// joint, and the model's `visuals` of the link.
+    pub fn of(l: &sim::LinkSpec, visuals: &[Visual]) -> LinkShape {
+        LinkShape { a: l.capsule.0, b: l.capsule.1, joint_anchor: l.anchor, joint_axis: *l.axis, geometry: l.geometry.clone(), visuals: visuals.to_vec() }
+    }
+
+    /// What is drawn of the link besides its joint disc, each shape with its
+    /// colour (`None`: the link's colour): the visuals, else the collision
+    /// shapes; empty: the capsule.
+    pub fn drawn(&self) -> Vec<(&LinkGeometry, Option<[f64; 4]>)> {
+        if self.visuals.is_empty() {
+            self.geometry.iter().map(|g| (g, None)).collect()
+        } else {
+            self.visuals.iter().map(|v| (&v.shape, v.rgba)).collect()
+        }
     }
 
     /// The corners of the link's drawing's bounding boxes, for the link
@@ -133,37 +186,65 @@ impl LinkShape {
     /// geometry's box in its own frame (mesh vertices, box, cylinder or
     /// capsule with its radius, sphere). A camera that fits these sees the link.
     pub fn corners(&self, pose: &Isometry3<f64>, radius: f64) -> Vec<Point3<f64>> {
-        let boxed = |p: &Isometry3<f64>, lo: Vector3<f64>, hi: Vector3<f64>| {
-            let p = *p;
-            (0..8).map(move |k| p * Point3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z }))
-        };
-        if self.geometry.is_empty() {
+        let drawn = self.drawn();
+        if drawn.is_empty() {
             let r = Vector3::repeat(radius);
             let (lo, hi) = (self.a.coords.inf(&self.b.coords) - r, self.a.coords.sup(&self.b.coords) + r);
-            return boxed(pose, lo, hi).collect();
+            return box_corners(pose, lo, hi).collect();
         }
-        let mut out = Vec::new();
-        for g in &self.geometry {
-            let p = pose * g.origin.to_isometry();
-            let (lo, hi) = match &g.geometry {
-                Geometry::Box { size } => (-size * 0.5, size * 0.5),
-                Geometry::Cylinder { radius, length } => (Vector3::new(-radius, -radius, -0.5 * length), Vector3::new(*radius, *radius, 0.5 * length)),
-                Geometry::Capsule { radius, length } => {
-                    let h = 0.5 * length + radius;
-                    (Vector3::new(-radius, -radius, -h), Vector3::new(*radius, *radius, h))
-                }
-                Geometry::Sphere { radius } => (Vector3::repeat(-radius), Vector3::repeat(*radius)),
-                Geometry::Mesh { vertices, .. } if !vertices.is_empty() => {
-                    let lo = vertices.iter().fold(Vector3::repeat(f64::INFINITY), |m, v| m.inf(&v.coords));
-                    let hi = vertices.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |m, v| m.sup(&v.coords));
-                    (lo, hi)
-                }
-                Geometry::Mesh { .. } => continue,
-            };
-            out.extend(boxed(&p, lo, hi));
-        }
-        out
+        drawn.into_iter().flat_map(|(g, _)| shape_corners(pose, g)).collect()
     }
+}
+
+/// The eight corners of the box `lo`–`hi` (a frame at `pose`).
+fn box_corners(pose: &Isometry3<f64>, lo: Vector3<f64>, hi: Vector3<f64>) -> impl Iterator<Item = Point3<f64>> {
+    let p = *pose;
+    (0..8).map(move |k| p * Point3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z }))
+}
+
+/// The corners of the box of one shape in its own frame, for its link
+/// frame at `pose` (mesh vertices, box, cylinder or capsule with its radius,
+/// sphere; an empty mesh has none).
+fn shape_corners(pose: &Isometry3<f64>, g: &LinkGeometry) -> Vec<Point3<f64>> {
+    let p = pose * g.origin.to_isometry();
+    let (lo, hi) = match &g.geometry {
+        Geometry::Box { size } => (-size * 0.5, size * 0.5),
+        Geometry::Cylinder { radius, length } => (Vector3::new(-radius, -radius, -0.5 * length), Vector3::new(*radius, *radius, 0.5 * length)),
+        Geometry::Capsule { radius, length } => {
+            let h = 0.5 * length + radius;
+            (Vector3::new(-radius, -radius, -h), Vector3::new(*radius, *radius, h))
+        }
+        Geometry::Sphere { radius } => (Vector3::repeat(-radius), Vector3::repeat(*radius)),
+        Geometry::Mesh { vertices, .. } if !vertices.is_empty() => {
+            let lo = vertices.iter().fold(Vector3::repeat(f64::INFINITY), |m, v| m.inf(&v.coords));
+            let hi = vertices.iter().fold(Vector3::repeat(f64::NEG_INFINITY), |m, v| m.sup(&v.coords));
+            (lo, hi)
+        }
+        Geometry::Mesh { .. } => return Vec::new(),
+    };
+    box_corners(&p, lo, hi).collect()
+}
+
+/// Unit outward normals of a mesh's vertices: the area-weighted sum of the
+/// normals of the triangles at each position (vertices at the same position
+/// share it), zero where the triangles cancel.
+fn vertex_normals(vertices: &[Point3<f64>], triangles: &[[u32; 3]]) -> Vec<Vector3<f64>> {
+    let key = |p: &Point3<f64>| p.coords.map(f64::to_bits);
+    let mut at: std::collections::HashMap<Vector3<u64>, Vector3<f64>> = std::collections::HashMap::with_capacity(vertices.len());
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        let n = (b - a).cross(&(c - a)); // |n| = twice the area
+        for v in [a, b, c] {
+            *at.entry(key(&v)).or_insert_with(Vector3::zeros) += n;
+        }
+    }
+    vertices.iter().map(|v| at.get(&key(v)).and_then(|n| n.try_normalize(1e-300)).unwrap_or_else(Vector3::zeros)).collect()
+}
+
+/// A description's RGBA colour as a drawn solid colour (opaque: slides do
+/// not show see-through robot parts; alpha is ignored).
+fn description_color(rgba: [f64; 4]) -> Color {
+    Color::rgb(rgba[0] as f32, rgba[1] as f32, rgba[2] as f32)
 }
 
 /// The camera of spatial frames: [`fit_camera`] with the default spec
@@ -230,19 +311,32 @@ pub fn reach_extent(base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64, pl
 
 /// The draw shape of one piece of link geometry for a link frame at `pose`.
 fn geometry_shape(pose: &Isometry3<f64>, g: &LinkGeometry) -> Shape {
+    grown_shape(pose, g, 0.0)
+}
+
+/// [`geometry_shape`] grown by `margin` \[m\] on every side (a ghost over
+/// its body: coinciding surfaces would fight for depth): radii and half
+/// extents plus `margin`, a mesh's vertices moved by `margin` along their
+/// normals (area-weighted over the triangles at that position, so split
+/// vertices of a seam move together).
+fn grown_shape(pose: &Isometry3<f64>, g: &LinkGeometry, margin: f64) -> Shape {
     let p = pose * g.origin.to_isometry();
     let along_z = |half: f64| (p * Point3::new(0.0, 0.0, -half), p * Point3::new(0.0, 0.0, half));
     match &g.geometry {
-        Geometry::Box { size } => Shape::Cuboid { pose: p, half_extents: size * 0.5 },
+        Geometry::Box { size } => Shape::Cuboid { pose: p, half_extents: size * 0.5 + Vector3::repeat(margin) },
         Geometry::Cylinder { radius, length } => {
-            let (a, b) = along_z(0.5 * length);
-            Shape::Cylinder { a, b, radius: *radius }
+            let (a, b) = along_z(0.5 * length + margin);
+            Shape::Cylinder { a, b, radius: radius + margin }
         }
         Geometry::Capsule { radius, length } => {
             let (a, b) = along_z(0.5 * length);
-            Shape::Capsule { a, b, radius: *radius }
+            Shape::Capsule { a, b, radius: radius + margin }
         }
-        Geometry::Sphere { radius } => Shape::Sphere { center: p * Point3::origin(), radius: *radius },
+        Geometry::Sphere { radius } => Shape::Sphere { center: p * Point3::origin(), radius: radius + margin },
+        Geometry::Mesh { vertices, triangles } if margin > 0.0 => {
+            let normals = vertex_normals(vertices, triangles);
+            Shape::TriMesh { vertices: vertices.iter().zip(&normals).map(|(v, n)| p * (v + n * margin)).collect(), indices: triangles.clone() }
+        }
         Geometry::Mesh { vertices, triangles } => {
             Shape::TriMesh { vertices: vertices.iter().map(|v| p * v).collect(), indices: triangles.clone() }
         }
@@ -261,10 +355,11 @@ pub fn planar_arm(links: &[Isometry3<f64>], ghost: Option<&[Isometry3<f64>]>, le
             joint_anchor: Point3::origin(),
             joint_axis: Vector3::z(),
             geometry: Vec::new(),
+            visuals: Vec::new(),
         })
         .collect();
     let mut list = DrawList::default();
-    arm_bodies(&mut list, &Isometry3::identity(), links, ghost, &shapes, radius, Vector3::z(), GHOST_INFLATE);
+    arm_bodies(&mut list, &Isometry3::identity(), links, ghost, &ArmShapes::links(shapes), radius, Vector3::z(), GHOST_INFLATE);
     list
 }
 
@@ -281,7 +376,7 @@ pub fn arm_frame(
     base: &Isometry3<f64>,
     links: &[Isometry3<f64>],
     ghost: &[Isometry3<f64>],
-    shapes: &[LinkShape],
+    shapes: &ArmShapes,
     hand: &Isometry3<f64>,
     radius: f64,
     toward_viewer: Vector3<f64>,
@@ -341,7 +436,7 @@ pub fn arm_frame_with_legend(
     base: &Isometry3<f64>,
     links: &[Isometry3<f64>],
     ghost: &[Isometry3<f64>],
-    shapes: &[LinkShape],
+    shapes: &ArmShapes,
     hand: &Isometry3<f64>,
     radius: f64,
     toward_viewer: Vector3<f64>,
@@ -412,7 +507,7 @@ pub fn inset_camera(main: &Camera, at: &Point3<f64>, magnification: f64) -> Came
 /// analytic model at its true place and at the body's own size (`model`,
 /// not magnified: the inset magnifies the picture instead); no frame triads
 /// (seen end-on they would hide the hand), no text.
-pub fn inset_list(base: &Isometry3<f64>, links: &[Isometry3<f64>], model: &[Isometry3<f64>], shapes: &[LinkShape], radius: f64, toward_viewer: Vector3<f64>) -> DrawList {
+pub fn inset_list(base: &Isometry3<f64>, links: &[Isometry3<f64>], model: &[Isometry3<f64>], shapes: &ArmShapes, radius: f64, toward_viewer: Vector3<f64>) -> DrawList {
     let mut list = DrawList::default();
     // The ghost at the body's own radius: any offset between the two is the difference.
     arm_bodies(&mut list, base, links, Some(model), shapes, radius, toward_viewer, 1.0);
@@ -436,11 +531,13 @@ pub fn error_inset(magnification: f64, offset: f64, text: TextSizes) -> renders:
 /// its link capsules, so the floor is the same in every frame of a scene)
 /// with a 1-2-5 spacing of about a quarter of that, and the soft ground
 /// shadow of the solids on it.
-pub fn floor(list: &mut DrawList, base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64) {
-    let length = arm_length(shapes, radius);
+pub fn floor(list: &mut DrawList, base: &Isometry3<f64>, shapes: &ArmShapes, radius: f64) {
+    let length = arm_length(&shapes.links, radius);
     let spacing = nice_step(0.3 * length);
     let half = (length / spacing).ceil() * spacing;
-    let o = base * Point3::new(0.0, 0.0, -4.0 * radius);
+    // Under the base's own shapes when it has them, else under the block.
+    let bottom = shapes.base_corners(&Isometry3::identity()).iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    let o = base * Point3::new(0.0, 0.0, if bottom.is_finite() { bottom.min(0.0) } else { -4.0 * radius });
     let plane = Isometry3::translation(o.x, o.y, o.z);
     list.floor_grid(&plane, half, spacing, Color::rgb(0.95, 0.95, 0.95), Color::rgb(0.85, 0.85, 0.86));
     // Lifted above the grid lines (spacing / 80 high).
@@ -460,24 +557,30 @@ fn arm_bodies(
     base: &Isometry3<f64>,
     links: &[Isometry3<f64>],
     ghost: Option<&[Isometry3<f64>]>,
-    shapes: &[LinkShape],
+    shapes: &ArmShapes,
     radius: f64,
     toward_viewer: Vector3<f64>,
     ghost_inflate: f64,
 ) {
-    list.items.push(DrawItem {
-        shape: Shape::Cuboid {
-            pose: base * Isometry3::translation(0.0, 0.0, -3.0 * radius),
-            half_extents: Vector3::new(2.4 * radius, 2.4 * radius, radius),
-        },
-        material: solid(BASE_COLOR),
-    });
-    for (i, (pose, s)) in links.iter().zip(shapes).enumerate() {
-        if s.geometry.is_empty() {
+    if shapes.base.is_empty() {
+        list.items.push(DrawItem {
+            shape: Shape::Cuboid {
+                pose: base * Isometry3::translation(0.0, 0.0, -3.0 * radius),
+                half_extents: Vector3::new(2.4 * radius, 2.4 * radius, radius),
+            },
+            material: solid(BASE_COLOR),
+        });
+    }
+    for (g, rgba) in &shapes.base {
+        list.items.push(DrawItem { shape: geometry_shape(base, g), material: solid(rgba.map_or(BASE_COLOR, description_color)) });
+    }
+    for (i, (pose, s)) in links.iter().zip(&shapes.links).enumerate() {
+        let drawn = s.drawn();
+        if drawn.is_empty() {
             list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a, b: pose * s.b, radius }, material: solid(link_color(i)) });
         }
-        for g in &s.geometry {
-            list.items.push(DrawItem { shape: geometry_shape(pose, g), material: solid(link_color(i)) });
+        for (g, rgba) in drawn {
+            list.items.push(DrawItem { shape: geometry_shape(pose, g), material: solid(rgba.map_or(link_color(i), description_color)) });
         }
         let c = pose * s.joint_anchor;
         let axis = pose * s.joint_axis;
@@ -489,13 +592,14 @@ fn arm_bodies(
     if let Some(ghost) = ghost {
         let lift = toward_viewer * 2.0 * radius; // in front of the body in planar views
         let material = Material { color: GHOST_COLOR, style: Style::Ghost };
-        for (pose, s) in ghost.iter().zip(shapes) {
-            if s.geometry.is_empty() {
+        for (pose, s) in ghost.iter().zip(&shapes.links) {
+            let drawn = s.drawn();
+            if drawn.is_empty() {
                 list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: ghost_inflate * radius }, material });
             }
             let lifted = Isometry3::translation(lift.x, lift.y, lift.z) * pose;
-            for g in &s.geometry {
-                list.items.push(DrawItem { shape: geometry_shape(&lifted, g), material });
+            for (g, _) in drawn {
+                list.items.push(DrawItem { shape: grown_shape(&lifted, g, (ghost_inflate - 1.0) * radius), material });
             }
         }
     }
@@ -798,9 +902,10 @@ mod tests {
             joint_anchor: Point3::origin(),
             joint_axis: Vector3::y(),
             geometry: vec![boxed, cylinder],
+            visuals: Vec::new(),
         };
         let pose = Isometry3::from_parts(nalgebra::Translation3::new(1.0, 0.0, 0.5), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5));
-        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &[shape], &pose, 0.02, Vector3::zeros(), "t", FrameTime { t: 0.0, period: 0.1 }, TextSizes::for_height(480));
+        let list = arm_frame(&Isometry3::identity(), &[pose], &[pose], &ArmShapes::links(vec![shape]), &pose, 0.02, Vector3::zeros(), "t", FrameTime { t: 0.0, period: 0.1 }, TextSizes::for_height(480));
         let of = |style: Style| list.items.iter().filter(move |it| it.material.style == style).map(|it| &it.shape);
         // The body: the box at pose · (0.2, 0, 0) with half extents, the cylinder along the link's z; no capsule.
         let boxes: Vec<_> = of(Style::Solid).filter_map(|s| if let Shape::Cuboid { pose: p, half_extents } = s { Some((p, half_extents)) } else { None }).collect();
@@ -811,6 +916,49 @@ mod tests {
         assert!(!of(Style::Solid).any(|s| matches!(s, Shape::Capsule { .. })), "capsule drawn despite geometry");
         // The ghost repeats the shapes (translucent).
         assert_eq!(of(Style::Ghost).filter(|s| matches!(s, Shape::Cuboid { .. })).count(), 1);
+    }
+
+    #[test]
+    fn visuals_are_drawn_in_their_colours_instead_of_the_collision_shapes_and_base_shapes_replace_the_block() {
+        let boxed = LinkGeometry { origin: Transform::identity(), geometry: Geometry::Box { size: Vector3::new(0.4, 0.04, 0.1) } };
+        let ball = LinkGeometry { origin: Transform::identity(), geometry: Geometry::Sphere { radius: 0.05 } };
+        let shape = LinkShape {
+            a: Point3::origin(),
+            b: Point3::new(0.4, 0.0, 0.0),
+            joint_anchor: Point3::origin(),
+            joint_axis: Vector3::z(),
+            geometry: vec![boxed.clone()],
+            visuals: vec![Visual { shape: ball.clone(), rgba: Some([0.9, 0.3, 0.1, 0.5]) }, Visual { shape: ball.clone(), rgba: None }],
+        };
+        let shapes = ArmShapes { base: vec![(boxed, Some([0.2, 0.2, 0.2, 1.0]))], links: vec![shape] };
+        let pose = Isometry3::translation(0.0, 0.0, 0.3);
+        let list = inset_list(&Isometry3::identity(), &[pose], &[pose], &shapes, 0.02, Vector3::zeros());
+        let solids: Vec<&DrawItem> = list.items.iter().filter(|it| it.material.style == Style::Solid).collect();
+        // Base: its box in its colour, no block; the link: two balls (its colour
+        // opaque, then the link colour), its joint disc; the collision box is not drawn.
+        assert_eq!(solids.len(), 4, "{solids:?}");
+        assert!(matches!(solids[0].shape, Shape::Cuboid { half_extents, .. } if half_extents == Vector3::new(0.2, 0.02, 0.05)));
+        assert_eq!(solids[0].material.color, Color::rgb(0.2, 0.2, 0.2));
+        assert!(matches!(solids[1].shape, Shape::Sphere { radius, .. } if radius == 0.05));
+        assert_eq!(solids[1].material.color, Color::rgb(0.9, 0.3, 0.1));
+        assert_eq!(solids[2].material.color, link_color(0));
+        assert!(matches!(solids[3].shape, Shape::Cylinder { .. }), "the joint disc");
+        // The ghost repeats the visuals, grown by nothing at inset scale (inflate 1).
+        let ghosts: Vec<&DrawItem> = list.items.iter().filter(|it| it.material.style == Style::Ghost).collect();
+        assert_eq!(ghosts.len(), 2);
+        // At frame scale the ghost of a shape is grown by (1.15 − 1) · radius; a mesh along its normals.
+        let tetra = Geometry::Mesh {
+            vertices: vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0), Point3::new(0.0, 0.0, 1.0)],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        };
+        let Shape::TriMesh { vertices, .. } = grown_shape(&Isometry3::identity(), &LinkGeometry { origin: Transform::identity(), geometry: tetra }, 0.01) else { panic!() };
+        // The corner at the origin moves out along −(1, 1, 1)/√3 (its three faces' area-weighted normal).
+        assert!((vertices[0].coords - Vector3::repeat(-0.01 / 3f64.sqrt())).norm() < 1e-12, "{:?}", vertices[0]);
+        // The floor sits under the base's shapes (their lowest point in Σ0 here: −0.05 m).
+        let mut fl = DrawList::default();
+        floor(&mut fl, &Isometry3::identity(), &shapes, 0.02);
+        let plane = fl.shadow.as_ref().expect("the floor's shadow plane").plane;
+        assert!((plane.translation.vector.z + 0.05).abs() < 1e-12, "{plane:?}");
     }
 
     #[test]

@@ -62,7 +62,7 @@ use sim::builder::BuiltArm;
 use sim::{ArmSpec, ArmWorld, StepOptions};
 
 use crate::contact::RUN_COLORS;
-use crate::draw::{self, LinkShape};
+use crate::draw;
 use crate::error::{SceneError, SceneFile};
 use crate::output::{indexed, io_err, write_atomic, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
@@ -1050,12 +1050,7 @@ fn run_redundancy_staged(
     // Frames and the strip, from the recorded engine poses.
     let mut n_frames = 0;
     if with_frames {
-        let shapes: Vec<LinkShape> = built
-            .spec
-            .links
-            .iter()
-            .map(LinkShape::of)
-            .collect();
+        let shapes = draw::ArmShapes::of(&built.spec, &built.model);
         let model_err = |source| SceneError::Model { scene: name.clone(), source };
         let path = hand_path(&scene.task, &built.model.fkine(&scene.initial.q).map_err(model_err)?).map_err(model_err)?;
         let mut sample = HandReference::default();
@@ -1148,7 +1143,7 @@ fn log_columns(n: usize, six: bool, obstacle: bool) -> Vec<String> {
 /// What the frames draw besides the arm.
 struct FrameArt<'a> {
     spec: &'a ArmSpec,
-    shapes: &'a [LinkShape],
+    shapes: &'a draw::ArmShapes,
     planar: bool,
     trail: &'a [Point3<f64>],
     obstacle: Option<[f64; 3]>,
@@ -1163,7 +1158,7 @@ impl FrameArt<'_> {
         let mut b = Bounds::of_points(self.trail);
         b.include(&(self.spec.base * Point3::origin()));
         for run in runs {
-            for (pose, shape) in run.poses.iter().zip(self.shapes.iter().cycle()) {
+            for (pose, shape) in run.poses.iter().zip(self.shapes.links.iter().cycle()) {
                 b.include_ball(&(pose * shape.b), self.radius);
                 b.include_ball(&(pose * shape.a), self.radius);
             }
@@ -1186,7 +1181,7 @@ impl FrameArt<'_> {
     /// obstacle point (a small red sphere: a point, its size means nothing —
 /// distances are to the link skeleton) and the labels, in `text` sizes.
     fn frame(&self, run: &VariantRun, slot: usize, title: &str, t: crate::draw::FrameTime, text: crate::draw::TextSizes) -> DrawList {
-        let n = self.shapes.len();
+        let n = self.shapes.links.len();
         let links = &run.poses[slot * n..(slot + 1) * n];
         let toward = if self.planar { Vector3::z() } else { Vector3::zeros() };
         let legend = format!(

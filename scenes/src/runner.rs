@@ -281,15 +281,11 @@ fn run_scene_staged(
         .collect();
     let mut log = LogFile::create(&log_path, &columns)?;
 
-    let shapes: Vec<draw::LinkShape> = spec
-        .links
-        .iter()
-        .map(draw::LinkShape::of)
-        .collect();
+    let shapes = draw::ArmShapes::of(&spec, &model);
     let mut view = FrameView::new(&spec, &shapes, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
     if let Some(c) = &scene.camera {
         if c.fits_reach() {
-            view.extent = draw::reach_extent(&spec.base, &shapes, scene.mechanism.link_radius, view.planar);
+            view.extent = draw::reach_extent(&spec.base, &shapes.links, scene.mechanism.link_radius, view.planar);
         }
         view.camera = draw::fit_camera(c, &view.extent, view.planar, scene.output.width, scene.output.height)
             .map_err(|(field, value, rule)| scene.error(&field, value, rule))?;
@@ -420,7 +416,7 @@ fn run_scene_staged(
                 // Centred on the edge of the hand end of the last link, where
                 // the body's and the model's outlines run side by side.
                 let hand_at = Point3::from(hand.translation.vector);
-                let at = match (body.last(), shapes.last()) {
+                let at = match (body.last(), shapes.links.last()) {
                     (Some(pose), Some(s)) => {
                         let (a, b) = (pose * s.a, pose * s.b);
                         b + (b - a).try_normalize(1e-12).unwrap_or_else(Vector3::zeros) * radius
@@ -613,7 +609,7 @@ struct FrameView {
 impl FrameView {
     /// `path` is sampled to frame every link origin the motion visits;
     /// `shapes` are the links' drawings, `radius` the link capsules' \[m\].
-    fn new(spec: &ArmSpec, shapes: &[draw::LinkShape], model: &Model, path: &QuinticPath, radius: f64, width: u32, height: u32) -> Result<FrameView, ModelError> {
+    fn new(spec: &ArmSpec, shapes: &draw::ArmShapes, model: &Model, path: &QuinticPath, radius: f64, width: u32, height: u32) -> Result<FrameView, ModelError> {
         let mut pose = spec.base;
         let mut planar = true;
         for l in &spec.links {
@@ -628,13 +624,14 @@ impl FrameView {
             path.sample_into(path.duration() * k as f64 / 50.0, &mut r);
             fk_all(model, &mut data, &r.q)?;
             points.extend(data.frames.iter().map(|f| Point3::from(f.pos)));
-            for (shape, f) in shapes.iter().zip(&data.frames[1..]) {
+            for (shape, f) in shapes.links.iter().zip(&data.frames[1..]) {
                 drawn.extend(shape.corners(&f.to_isometry(), radius));
             }
             hands.push(Point3::from(data.hand.pos));
         }
         points.extend(&hands);
         drawn.extend(&points);
+        drawn.extend(shapes.base_corners(&spec.base));
         drawn.extend(draw::frame_decor_points(&spec.base, &hands, radius));
         let extent = draw::Extent::of_points(&drawn);
         let o = spec.base * Point3::origin();

@@ -195,6 +195,19 @@ pub struct LinkGeometry {
     pub geometry: Geometry,
 }
 
+/// One piece of a link's drawing (URDF `<visual>`, an MJCF visual-only geom;
+/// §3.1 model import): a shape placed in the link frame Σ_i and its colour.
+/// Drawing only: the simulation collides the link's [`LinkGeometry`], and the
+/// dynamics uses its [`Inertial`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visual {
+    /// The shape and its pose in Σ_i \[m\].
+    pub shape: LinkGeometry,
+    /// Colour as red, green, blue, alpha, each in \[0, 1\] (`None`: the
+    /// drawing's own colour for the link).
+    pub rgba: Option<[f64; 4]>,
+}
+
 /// One joint of a serial chain and the link it moves (§3.1): joint i moves
 /// link i, whose frame Σ_i it produces from Σ_{i−1}.
 #[derive(Debug, Clone, PartialEq)]
@@ -216,6 +229,9 @@ pub struct Joint {
     /// Collision/drawing geometry of link i in Σ_i (empty: a capsule along
     /// the link is used).
     pub geometry: Vec<LinkGeometry>,
+    /// Visual shapes of link i in Σ_i, with colours: drawn instead of
+    /// `geometry` when there are any (drawing only).
+    pub visuals: Vec<Visual>,
 }
 
 impl Joint {
@@ -240,6 +256,7 @@ impl Joint {
             friction: Friction::default(),
             inertial: Inertial::default(),
             geometry: Vec::new(),
+            visuals: Vec::new(),
         }
     }
 

@@ -6,5 +6,5 @@ pub mod builtins;
 pub mod joint;
 pub mod model;
 
-pub use joint::{Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Placement};
+pub use joint::{Frame, Friction, Geometry, Inertial, Joint, JointKind, LinkGeometry, Limits, LockedJoint, Placement, Visual};
 pub use model::{Data, Model, ModelBuilder};

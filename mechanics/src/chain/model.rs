@@ -9,7 +9,7 @@ use std::fmt;
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
-use super::joint::{Frame, Joint, JointKind, LinkGeometry, LockedJoint, Placement};
+use super::joint::{Frame, Joint, JointKind, LinkGeometry, LockedJoint, Placement, Visual};
 use crate::error::ModelError;
 use crate::transforms::Transform;
 
@@ -191,12 +191,14 @@ pub struct Model {
 }
 
 /// What a model carries besides its dynamics: named frames, locked joints
-/// and the base's geometry (URDF imports fill them; empty otherwise).
+/// and the base's geometry and visuals (URDF and MJCF imports fill them;
+/// empty otherwise).
 #[derive(Debug, Clone, PartialEq, Default)]
 struct Extras {
     frames: Vec<Frame>,
     locked: Vec<LockedJoint>,
     base_geometry: Vec<LinkGeometry>,
+    base_visuals: Vec<Visual>,
 }
 
 /// Builder of a [`Model`] (§3.1): add joints base to tip, set base/tool
@@ -271,6 +273,12 @@ impl ModelBuilder {
     /// Sets the collision/drawing geometry fixed to the base Σ0.
     pub fn base_geometry(mut self, geometry: Vec<LinkGeometry>) -> Self {
         self.extras.base_geometry = geometry;
+        self
+    }
+
+    /// Sets the visual shapes fixed to the base Σ0 (drawing only).
+    pub fn base_visuals(mut self, visuals: Vec<Visual>) -> Self {
+        self.extras.base_visuals = visuals;
         self
     }
 
@@ -445,6 +453,11 @@ impl Model {
     /// Collision/drawing geometry fixed to the base, in Σ0.
     pub fn base_geometry(&self) -> &[LinkGeometry] {
         &self.extras.base_geometry
+    }
+
+    /// Visual shapes fixed to the base, in Σ0, with their colours (drawing only).
+    pub fn base_visuals(&self) -> &[Visual] {
+        &self.extras.base_visuals
     }
 
     /// Pose of the named frame in the reference frame for the link frames
