@@ -148,7 +148,29 @@ fn the_abnormal_stop_fires_at_a_joint_limit_naming_the_joint() {
     let stop: Vec<&String> = s.warnings.iter().filter(|w| w.contains("abnormal stop")).collect();
     eprintln!("{stop:?}");
     assert_eq!(stop.len(), 1, "{:?}", s.warnings);
-    assert!(stop[0].contains("joint 1 position") && stop[0].contains("0.48000"), "{}", stop[0]);
+    assert!(stop[0].contains("joint 1 (shoulder_pan_joint) position") && stop[0].contains("0.48000"), "{}", stop[0]);
+}
+
+#[test]
+fn a_start_pose_with_overlapping_links_is_a_warning_naming_them_when_self_collision_is_on() {
+    let model = ur5();
+    let h = std::f64::consts::FRAC_PI_2;
+    let folded = [0.0, -h, 3.1, 0.0, h, 0.0]; // the wrist inside the shoulder (see the fold test)
+    let warnings = |self_collision: bool, q0: &[f64; 6]| {
+        let opts = BuildOptions { self_collision, link_radius: 0.04, ..BuildOptions::default() };
+        let spec = ArmSpec::from_model(&model, &opts).unwrap().spec;
+        let w = ArmWorld::new(&spec, StepOptions { dt: 1e-3, substeps: 1 }, q0, &[0.0; 6]).unwrap();
+        scenes::runner::start_overlap_warnings(&w, &spec, &model)
+    };
+    let folded_on = warnings(true, &folded);
+    eprintln!("{folded_on:?}");
+    assert!(!folded_on.is_empty());
+    for w in &folded_on {
+        assert!(w.contains("overlap by") && w.contains("at the start pose") && w.contains("_joint)"), "{w}");
+    }
+    // The catalog's start pose is clear; without self-collision nothing is pushed, so nothing is said.
+    assert!(warnings(true, &[0.0, -h, h, 0.0, h, 0.0]).is_empty());
+    assert!(warnings(false, &folded).is_empty());
 }
 
 #[test]

@@ -550,6 +550,7 @@ pub fn simulate(
     let qd0 = scene.initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
     let dt = scene.simulation.dt;
     let mut world = ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
+    let overlaps = crate::runner::start_overlap_warnings(&world, &spec, &model);
     let (mut boxes, mut box_ids) = (Vec::new(), Vec::new());
     for b in &scene.environment.boxes {
         let rot = UnitQuaternion::from_matrix(&box_rotation(&b.rpy));
@@ -614,7 +615,7 @@ pub fn simulate(
     let (mut q_true, mut qd_true) = (vec![0.0; n], vec![0.0; n]);
     let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(n));
     let (mut energy0, mut drift_max) = (None, 0.0f64);
-    let mut warnings = Vec::new();
+    let mut warnings = overlaps;
     for tick in 0..=ticks {
         // 1. sense
         let r = rig.readings();
@@ -725,7 +726,8 @@ pub fn simulate(
     }
     progress(1.0);
 
-    let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), ended_early);
+    let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
+    let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), &names, ended_early);
     if figures.first_contact.is_none() {
         warnings.push(format!(
             "the hand never touched surface {:?} in {:.3} s (hand-to-surface distance at the start {:.4} m): the surface may be out of reach, or the gains too soft",
@@ -760,6 +762,7 @@ fn figures(
     m: &ContactMetrics,
     tail: &std::collections::VecDeque<(f64, f64)>,
     events: &[sim::StopEvent],
+    joint_names: &[String],
     ended_early: bool,
 ) -> ContactFigures {
     let steady_err = tail.iter().fold(0.0f64, |a, (_, f)| a.max((f - task.force).abs()));
@@ -783,7 +786,7 @@ fn figures(
         time_out_of_contact: m.time_out_of_contact,
         effort: m.effort,
         abnormal_stops: m.abnormal_stops,
-        stop_events: events.iter().map(|e| StopRecord { time: e.time, cause: e.to_string() }).collect(),
+        stop_events: events.iter().map(|e| StopRecord { time: e.time, cause: e.describe(joint_names) }).collect(),
         ended_early,
         torque_work: 0.0,
         contact_work: 0.0,

@@ -252,6 +252,7 @@ fn run_scene_staged(
     let mut world =
         ArmWorld::new(&spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0).map_err(sim_err)?;
     world.set_integrator(scene.simulation.integrator.into());
+    let overlaps = start_overlap_warnings(&world, &spec, &model);
     let (waypoints, segment_time) = scene.joint_path()?;
     let path = QuinticPath::new(waypoints, segment_time).map_err(model_err)?;
     // The hardware chain (ideal parts where the scene gives none) and the law from the registry.
@@ -571,7 +572,10 @@ fn run_scene_staged(
         contact: None,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
         model_notes: [model_notes, gain_notes].concat(),
-        warnings: rig.events().iter().map(|e| format!("abnormal stop: {e}")).collect(),
+        warnings: {
+            let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
+            overlaps.into_iter().chain(rig.events().iter().map(|e| e.describe(&names))).collect()
+        },
         checks,
         out_dir: PathBuf::new(),
     };
@@ -641,6 +645,30 @@ impl FrameView {
         }
         Ok(FrameView { camera: draw::spatial_camera(&drawn, width, height), toward_viewer: Vector3::zeros(), extent, planar })
     }
+}
+
+/// With `[mechanism] self_collision` on, one warning per pair of
+/// non-adjacent links whose collision shapes overlap (by more than 0.1 mm)
+/// at the start pose: the engine pushes them apart at the first step, so the
+/// run does not start where the scene says (§3.1 twin; the fix is another
+/// start pose, or self-collision off for that model).
+pub fn start_overlap_warnings(world: &ArmWorld, spec: &ArmSpec, model: &Model) -> Vec<String> {
+    if !spec.self_collision {
+        return Vec::new();
+    }
+    let link = |i: usize| format!("link {} ({})", i + 1, model.joints().get(i).map_or("?", |j| j.name.as_str()));
+    world
+        .self_overlaps(1e-4)
+        .into_iter()
+        .map(|(i, j, depth)| {
+            format!(
+                "{} and {} overlap by {:.1} mm at the start pose: self_collision pushes them apart at the first step; start from a pose where they are clear",
+                link(i),
+                link(j),
+                depth * 1e3
+            )
+        })
+        .collect()
 }
 
 /// Time series kept for the plots (capacity reserved up front: no allocation per tick).

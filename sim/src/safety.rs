@@ -123,18 +123,30 @@ pub struct StopEvent {
 impl fmt::Display for StopEvent {
     /// e.g. `t = 0.123 s: abnormal stop, joint 2 velocity 3.2 > 3`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "t = {:.4} s: abnormal stop, ", self.time)?;
-        match self.cause {
-            StopCause::Position { joint, value, lower, upper } => {
-                write!(f, "joint {joint} position {value:.5} outside [{lower:.5}, {upper:.5}]")
+        f.write_str(&self.describe(&[]))
+    }
+}
+
+impl StopEvent {
+    /// The event in words, the joint named from `names` (the model's joint
+    /// names, base to tip) when there is one: e.g. `t = 0.1230 s: abnormal
+    /// stop, joint 2 (shoulder_lift_joint) position 1.60000 outside
+    /// [-1.50000, 1.50000]`.
+    pub fn describe(&self, names: &[String]) -> String {
+        let joint = |j: usize| match names.get(j.wrapping_sub(1)) {
+            Some(n) => format!("joint {j} ({n})"),
+            None => format!("joint {j}"),
+        };
+        let what = match self.cause {
+            StopCause::Position { joint: j, value, lower, upper } => {
+                format!("{} position {value:.5} outside [{lower:.5}, {upper:.5}]", joint(j))
             }
-            StopCause::Velocity { joint, value, limit } => write!(f, "joint {joint} velocity {value:.5} > {limit}"),
-            StopCause::Effort { joint, value, limit } => write!(f, "joint {joint} effort {value:.5} > {limit}"),
-            StopCause::HandForce { value, limit } => write!(f, "hand force {value:.5} N > {limit} N"),
-            StopCause::TrackingError { joint, value, limit } => {
-                write!(f, "joint {joint} tracking error {value:.5} > {limit}")
-            }
-        }
+            StopCause::Velocity { joint: j, value, limit } => format!("{} velocity {value:.5} > {limit}", joint(j)),
+            StopCause::Effort { joint: j, value, limit } => format!("{} effort {value:.5} > {limit}", joint(j)),
+            StopCause::HandForce { value, limit } => format!("hand force {value:.5} N > {limit} N"),
+            StopCause::TrackingError { joint: j, value, limit } => format!("{} tracking error {value:.5} > {limit}", joint(j)),
+        };
+        format!("t = {:.4} s: abnormal stop, {what}", self.time)
     }
 }
 
