@@ -108,7 +108,9 @@ fn loader_parts(path: &Path, name: &str) -> Result<Vec<MeshPart>, MeshError> {
 /// transforms, triangle primitives only, turned from +Y up to +Z up.
 fn gltf_parts(path: &Path, name: &str) -> Result<Vec<MeshPart>, MeshError> {
     let read_err = |reason: String| MeshError::Read { path: name.to_string(), reason };
-    let (doc, buffers, _) = gltf::import(path).map_err(|e| read_err(e.to_string()))?;
+    // Geometry only: buffers are read, images (textures) are not.
+    let gltf::Gltf { document: doc, blob } = gltf::Gltf::open(path).map_err(|e| read_err(e.to_string()))?;
+    let buffers = gltf::import_buffers(&doc, path.parent(), blob).map_err(|e| read_err(e.to_string()))?;
     let y_up_to_z_up = Matrix4::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(scene) => scene.nodes().collect(),

@@ -189,18 +189,44 @@ pub fn load_urdf(path: impl AsRef<Path>, opts: &UrdfOptions) -> Result<UrdfImpor
     let path = path.as_ref();
     let text = std::fs::read_to_string(path)
         .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| UrdfError::Parse { source_name: path.display().to_string(), message: e.to_string() })?;
-    build(&robot, Some(path.parent().unwrap_or(Path::new("."))), opts)
+    read(&text, &path.display().to_string(), Some(path.parent().unwrap_or(Path::new("."))), opts)
+}
+
+/// Parses and builds, with elements of other XML namespaces (Drake's
+/// `<drake:declare_convex/>`, `<drake:collision_filter_group>`, …) cut out
+/// first and listed in one warning: they extend URDF for one tool, and the
+/// URDF parser refuses unknown elements inside `<mesh>`.
+fn read(text: &str, source_name: &str, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
+    let parse_err = |message: String| UrdfError::Parse { source_name: source_name.into(), message };
+    let doc = roxmltree::Document::parse(text).map_err(|e| parse_err(e.to_string()))?;
+    let foreign: Vec<roxmltree::Node> = doc
+        .descendants()
+        .filter(|n| n.is_element() && n.tag_name().namespace().is_some())
+        .filter(|n| n.ancestors().skip(1).all(|a| !(a.is_element() && a.tag_name().namespace().is_some())))
+        .collect();
+    let mut kept = String::with_capacity(text.len());
+    let mut at = 0;
+    for n in &foreign {
+        kept.push_str(&text[at..n.range().start]);
+        at = n.range().end;
+    }
+    kept.push_str(&text[at..]);
+    let robot = urdf_rs::read_from_string(&kept).map_err(|e| parse_err(e.to_string()))?;
+    let mut imp = build(&robot, dir, opts)?;
+    if !foreign.is_empty() {
+        let mut names: Vec<String> = foreign.iter().map(|n| format!("<{}:{}>", n.lookup_prefix(n.tag_name().namespace().unwrap_or("")).unwrap_or("?"), n.tag_name().name())).collect();
+        names.sort();
+        names.dedup();
+        imp.warnings.push(format!("{} element(s) of other XML namespaces ignored: {}", foreign.len(), names.join(", ")));
+    }
+    Ok(imp)
 }
 
 /// Parses URDF text and builds its serial chain with `opts`; meshes are
 /// resolved relative to `dir` (without one, relative mesh paths are skipped
 /// with a warning).
 pub fn parse_urdf(text: &str, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
-    let robot = urdf_rs::read_from_string(text)
-        .map_err(|e| UrdfError::Parse { source_name: "<string>".into(), message: e.to_string() })?;
-    build(&robot, dir, opts)
+    read(text, "<string>", dir, opts)
 }
 
 /// Reads a URDF file and builds its serial chain with default options

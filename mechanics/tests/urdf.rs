@@ -434,7 +434,9 @@ fn package_urls_resolve_through_package_path_ros_package_path_and_ament_prefix_p
 
 /// A binary glTF (.glb) holding one triangle (0, 0, 0), (1, 0, 0), (0, 1, 0)
 /// (glTF +Y up) under a node translated by (0, 0, 2), with a material of
-/// base colour (0.2, 0.4, 0.6, 1).
+/// base colour (0.2, 0.4, 0.6, 1), and an image that is not there (textures
+/// are not read: Drake's textured meshes give KTX2 images the reader has no
+/// decoder for).
 fn triangle_glb() -> Vec<u8> {
     let mut bin: Vec<u8> = Vec::new();
     for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
@@ -444,6 +446,7 @@ fn triangle_glb() -> Vec<u8> {
         bin.extend(i.to_le_bytes()); // the last index pads to 4 bytes
     }
     let json = r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+      "images":[{"uri":"not_there.ktx2"}],
       "nodes":[{"mesh":0,"translation":[0,0,2]}],
       "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"material":0}]}],
       "materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.2,0.4,0.6,1]}}],
@@ -545,5 +548,23 @@ fn visuals_carry_their_material_colours_and_a_missing_visual_mesh_is_a_warning()
     assert_eq!(imp.warnings.len(), 1, "{:?}", imp.warnings);
     assert!(imp.warnings[0].contains("1 visual shape(s) skipped (links tool0)") && imp.warnings[0].contains("gone.glb"), "{}", imp.warnings[0]);
     assert_eq!(imp.model.joints()[0].visuals.len(), 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn elements_of_other_xml_namespaces_are_cut_out_with_one_warning() {
+    // Drake's extensions, as in its atlas and franka URDFs: inside a collision mesh and at the top.
+    let dir = temp_dir("namespaces");
+    std::fs::write(dir.join("tetra.obj"), TETRA_OBJ).unwrap();
+    let text = TREE
+        .replace("<robot name=\"tree\">", "<robot name=\"tree\" xmlns:drake=\"http://drake.mit.edu\"><drake:collision_filter_group name=\"g\"><drake:member link=\"l1\"/></drake:collision_filter_group>")
+        .replace(r#"<link name="tool0"/>"#, r#"<link name="tool0"><collision><geometry><mesh filename="tetra.obj"><drake:declare_convex/></mesh></geometry></collision></link>"#);
+    let opts = UrdfOptions { tip: Some("tool0".into()), ..Default::default() };
+    let imp = parse_urdf(&text, Some(&dir), &opts).unwrap();
+    assert_eq!(imp.warnings, ["2 element(s) of other XML namespaces ignored: <drake:collision_filter_group>, <drake:declare_convex>"]);
+    assert_eq!(imp.model.joints()[0].geometry.len(), 1, "the mesh around the cut element is read");
+    // The same robot without the extensions is the same model.
+    let plain = parse_urdf(&TREE.replace(r#"<link name="tool0"/>"#, r#"<link name="tool0"><collision><geometry><mesh filename="tetra.obj"/></geometry></collision></link>"#), Some(&dir), &opts).unwrap();
+    assert_eq!(plain.model, imp.model);
     std::fs::remove_dir_all(&dir).unwrap();
 }
