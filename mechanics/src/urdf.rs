@@ -194,24 +194,31 @@ pub fn load_urdf(path: impl AsRef<Path>, opts: &UrdfOptions) -> Result<UrdfImpor
 
 /// Parses and builds, with elements of other XML namespaces (Drake's
 /// `<drake:declare_convex/>`, `<drake:collision_filter_group>`, …) cut out
-/// first and listed in one warning: they extend URDF for one tool, and the
-/// URDF parser refuses unknown elements inside `<mesh>`.
+/// first and listed in one warning (they extend URDF for one tool, and the
+/// URDF parser refuses unknown elements inside `<mesh>`), and `<texture>`
+/// elements cut out without a word (textures are not read).
 fn read(text: &str, source_name: &str, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
     let parse_err = |message: String| UrdfError::Parse { source_name: source_name.into(), message };
     let doc = roxmltree::Document::parse(text).map_err(|e| parse_err(e.to_string()))?;
-    let foreign: Vec<roxmltree::Node> = doc
-        .descendants()
-        .filter(|n| n.is_element() && n.tag_name().namespace().is_some())
-        .filter(|n| n.ancestors().skip(1).all(|a| !(a.is_element() && a.tag_name().namespace().is_some())))
-        .collect();
+    let foreign_ns = |n: &roxmltree::Node| n.is_element() && n.tag_name().namespace().is_some();
+    let foreign: Vec<roxmltree::Node> =
+        doc.descendants().filter(foreign_ns).filter(|n| n.ancestors().skip(1).all(|a| !foreign_ns(&a))).collect();
+    // Textures are not read (drawing uses colours); published files hold
+    // `<texture/>` without its filename (iCub), which the parser refuses.
+    let textures = doc.descendants().filter(|n| n.has_tag_name("texture") && n.ancestors().skip(1).all(|a| !foreign_ns(&a)));
+    let mut cut: Vec<std::ops::Range<usize>> = foreign.iter().map(|n| n.range()).chain(textures.map(|n| n.range())).collect();
+    cut.sort_by_key(|r| r.start);
     let mut kept = String::with_capacity(text.len());
     let mut at = 0;
-    for n in &foreign {
-        kept.push_str(&text[at..n.range().start]);
-        at = n.range().end;
+    for r in &cut {
+        kept.push_str(&text[at..r.start.max(at)]);
+        at = at.max(r.end);
     }
     kept.push_str(&text[at..]);
     let robot = urdf_rs::read_from_string(&kept).map_err(|e| parse_err(e.to_string()))?;
+    if robot.links.is_empty() {
+        return Err(parse_err("the robot declares no <link>: nothing to build a chain from".into()));
+    }
     let mut imp = build(&robot, dir, opts)?;
     if !foreign.is_empty() {
         let mut names: Vec<String> = foreign.iter().map(|n| format!("<{}:{}>", n.lookup_prefix(n.tag_name().namespace().unwrap_or("")).unwrap_or("?"), n.tag_name().name())).collect();
@@ -501,6 +508,10 @@ fn first_duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<(String, 
 }
 
 fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Result<UrdfImport, UrdfError> {
+    if robot.links.is_empty() {
+        let source_name = if robot.name.is_empty() { "<robot>".into() } else { format!("robot `{}`", robot.name) };
+        return Err(UrdfError::Parse { source_name, message: "the robot declares no <link>: nothing to build a chain from".into() });
+    }
     for (what, dup) in [
         ("link", first_duplicate(robot.links.iter().map(|l| l.name.as_str()))),
         ("joint", first_duplicate(robot.joints.iter().map(|j| j.name.as_str()))),
@@ -609,7 +620,11 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Resu
             match leaves.as_slice() {
                 [one] => one,
                 [] => {
-                    return Err(UrdfError::NoChain { root: root.into(), tip: "-".into(), reason: "no moving joint below the root".into() })
+                    return Err(UrdfError::NoChain {
+                        root: root.into(),
+                        tip: "any link".into(),
+                        reason: "no revolute, continuous or prismatic joint below the root: the file describes no arm (a fixed or floating body)".into(),
+                    })
                 }
                 _ => {
                     let candidates = leaves.iter().map(|l| format!("{l} ({} joints)", moving_depth[l])).collect();
@@ -670,7 +685,13 @@ fn build(robot: &urdf_rs::Robot, dir: Option<&Path>, opts: &UrdfOptions) -> Resu
         for _ in 0..robot.joints.len() {
             let Some(m) = &cur.mimic else { break };
             let Some(&leader) = by_name.get(m.joint.as_str()) else {
-                return Err(UrdfError::BadLock { joint: j.name.clone(), reason: format!("mimics unknown joint `{}`", m.joint) });
+                // A published file's typo (alex_psyonic_hands.urdf: `index_q1` for `Left_index_q1`).
+                warnings.push(format!(
+                    "off-chain joint `{}` mimics `{}`, which the file does not declare: locked as if that joint were at 0",
+                    cur.name, m.joint
+                ));
+                shift += scale * m.offset.unwrap_or(0.0);
+                break;
             };
             if chain_joint_names.contains(leader.name.as_str()) {
                 return Err(UrdfError::MimicOfChainJoint { joint: j.name.clone(), leader: leader.name.clone() });

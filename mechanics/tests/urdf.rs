@@ -568,3 +568,16 @@ fn elements_of_other_xml_namespaces_are_cut_out_with_one_warning() {
     assert_eq!(plain.model, imp.model);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_empty_robot_is_refused_by_name_and_a_mimic_of_an_undeclared_joint_is_locked_with_a_warning() {
+    // example-robot-data's ur3.urdf holds only a comment.
+    let e = parse_urdf("<robot xmlns:xacro=\"http://wiki.ros.org/xacro\"><!-- nothing --></robot>", None, &UrdfOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("declares no <link>"), "{e}");
+    // A finger mimicking a joint the file does not have (a typo in alex_psyonic_hands.urdf): locked at its offset.
+    let text = TREE.replace(r#"<mimic joint="fj"/>"#, r#"<mimic joint="no_such_joint" offset="0.01"/>"#);
+    let imp = parse_urdf(&text, None, &UrdfOptions { tip: Some("tool0".into()), ..Default::default() }).unwrap();
+    assert!(imp.warnings.iter().any(|w| w.contains("`fj2` mimics `no_such_joint`, which the file does not declare")), "{:?}", imp.warnings);
+    let fj2 = imp.model.locked_joints().iter().find(|l| l.name == "fj2").unwrap();
+    assert_eq!(fj2.position, 0.01);
+}
