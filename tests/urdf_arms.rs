@@ -44,9 +44,10 @@ fn shipped_arms_match_pinocchio_fk_jacobian_inertia_gravity_rnea() {
         let path = root().join("scenes/robots").join(arm["urdf"].as_str().unwrap());
         let imp = load_urdf(&path, &options(arm["tip"].as_str())).unwrap();
         // The shipped subsets leave the UR5's and Panda's visual meshes out (size):
-        // one note each, and their links are drawn from the collision meshes.
-        assert!(imp.warnings.iter().all(|w| w.contains("visual shape(s) skipped")), "{name}: {:?}", imp.warnings);
-        assert_eq!(imp.warnings.len(), usize::from(name != "iiwa14"), "{name}: {:?}", imp.warnings);
+        // one note each, and their links are drawn from the collision meshes. The
+        // iiwa's file has Drake's extensions (collision filter groups, rotor inertias): one note.
+        let want = if name == "iiwa14" { "element(s) of other XML namespaces ignored: <drake:" } else { "visual shape(s) skipped" };
+        assert!(imp.warnings.len() == 1 && imp.warnings[0].contains(want), "{name}: {:?}", imp.warnings);
         let m = &imp.model;
         let n = arm["dof"].as_u64().unwrap() as usize;
         assert_eq!(m.dof(), n, "{name}");
@@ -151,7 +152,7 @@ fn panda_catalog_scene_from_the_published_urdf_tracks_and_lists_its_locked_finge
 fn iiwa14_visuals_are_drakes_gltf_meshes_in_their_colours_on_their_collision_spheres() {
     use mechanics::chain::Geometry;
     let imp = load_urdf(root().join("scenes/robots/iiwa14/iiwa14_spheres_collision.urdf"), &options(Some("iiwa_link_ee"))).unwrap();
-    assert!(imp.warnings.is_empty(), "{:?}", imp.warnings);
+    assert_eq!(imp.warnings, ["15 element(s) of other XML namespaces ignored: <drake:collision_filter_group>, <drake:gear_ratio>, <drake:rotor_inertia>"]);
     let m = &imp.model;
     assert!(!m.base_visuals().is_empty(), "link_0 is drawn from its glTF");
     let kuka_orange = [1.0, 0.4237, 0.0]; // glTF (1, 0.15, 0) linear, sRGB-encoded
