@@ -29,6 +29,11 @@ fn ideal_chain6() -> Chain {
     Hardware::default().build(Path::new("test"), 6).unwrap()
 }
 
+/// Ideal drivers and exact lengths on the four winches of the wire body.
+fn ideal_winches() -> Chain {
+    Hardware::default().build(Path::new("test"), 4).unwrap()
+}
+
 fn reference() -> CircleReference {
     CircleReference { centre: Vector2::new(0.0, 0.0), radius: 0.03, omega: std::f64::consts::PI, phi: 0.0 }
 }
@@ -174,7 +179,7 @@ fn figure_eight_closed_loop() {
     let (t_min, _) = model.tension_bounds();
     let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
     let start = std::time::Instant::now();
-    let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, 1e-3, 8.0).unwrap();
+    let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, &mut ideal_winches(), 1e-3, 8.0).unwrap();
     let wall = start.elapsed().as_secs_f64();
     println!(
         "wire figure-eight (dt 1 ms, 8 s): tracking max {:.3e} m / {:.3e} rad, min commanded tension {:.4} N (t_min {t_min} N), \
@@ -191,6 +196,54 @@ fn figure_eight_closed_loop() {
     }
     assert!(run.max_tracking <= 1e-3, "tracking {}", run.max_tracking);
     assert!(run.max_out_of_plane.0 < 1e-12 && run.max_out_of_plane.1 < 1e-12);
+}
+
+/// The winches' chain is in the loop: with ideal parts the law sees the
+/// body pose to round-off (forward kinematics of the exact lengths) and its
+/// tensions are applied unchanged; with 0.1 mm length encoders (drum radius
+/// 1 cm: gear ratio 100 /m, 157 pulses × 4 per motor turn) and a 10-bit D/A
+/// on ±100 N, the sensed pose is off by about the length quantum, every
+/// applied tension sits on the D/A grid, and the body still tracks within
+/// 2 mm, worse than with ideal parts.
+#[test]
+fn hardware_chain_on_the_winches_quantises_what_the_wire_law_sees_and_applies() {
+    let model = wire_planar_4();
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    let r = eight(Vector2::zeros());
+    let ideal = run_figure_eight(&model, &r, gains, &mut ideal_winches(), 1e-3, 2.0).unwrap();
+    // A sample's `sensed` is what the law saw at the start of its step: the previous sample's `pose`.
+    let mut worst_sensed = 0.0f64;
+    for (s, before) in ideal.samples[1..].iter().zip(&ideal.samples) {
+        assert_eq!(s.applied, s.commanded.iter().map(|t| t.max(0.0)).collect::<Vec<_>>(), "ideal drivers apply the law's tensions at t = {}", s.t);
+        worst_sensed = worst_sensed.max((s.sensed.to_vector() - before.pose.to_vector()).abs().max());
+    }
+    let coarse = Hardware {
+        driver: None,
+        dac: Some(DacSpec { bits: 10, range: vec![100.0] }),
+        encoder: Some(EncoderSpec { pulses_per_rev: 157, decoding: 4, gear_ratio: Some(vec![100.0]), velocity: "difference".into() }),
+    };
+    let run = run_figure_eight(&model, &r, gains, &mut coarse.build(Path::new("test"), 4).unwrap(), 1e-3, 2.0).unwrap();
+    let lsb = 100.0 / 512.0;
+    let (mut off_grid, mut sensed_gap) = (0.0f64, 0.0f64);
+    for (s, before) in run.samples[1..].iter().zip(&run.samples) {
+        for t in &s.applied {
+            off_grid = off_grid.max(((t / lsb) - (t / lsb).round()).abs());
+        }
+        sensed_gap = sensed_gap.max((s.sensed.position() - before.pose.position()).norm());
+    }
+    let quantum = std::f64::consts::TAU / (157.0 * 4.0) / 100.0;
+    println!(
+        "wire body, {quantum:.2e} m length quantum + 10-bit D/A: tracking {:.3e} m (ideal {:.3e} m), sensed pose off by ≤ {sensed_gap:.2e} m \
+         (ideal ≤ {worst_sensed:.1e}), applied tensions off the D/A grid ≤ {off_grid:.1e} steps",
+        run.max_tracking, ideal.max_tracking
+    );
+    assert!(worst_sensed < 1e-12, "ideal sensing: {worst_sensed:e}");
+    assert!(off_grid < 1e-9, "tensions on the D/A grid: {off_grid}");
+    assert!(sensed_gap > 0.1 * quantum && sensed_gap < 10.0 * quantum, "{sensed_gap:e} vs quantum {quantum:e}");
+    assert!(run.max_tracking > ideal.max_tracking && run.max_tracking < 2e-3, "{} vs {}", run.max_tracking, ideal.max_tracking);
+    // A chain of the wrong size is refused by name.
+    let e = run_figure_eight(&model, &r, gains, &mut ideal_chain(), 1e-3, 0.1).unwrap_err();
+    assert!(e.to_string().contains("one per wire"), "{e}");
 }
 
 #[test]
@@ -213,7 +266,7 @@ fn infeasible_reference_is_refused_before_the_run() {
     assert!(msg.contains(&r.at(first).0.to_string()), "{msg}");
     assert!(msg.contains("outside the wrench-feasible workspace"));
     let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
-    assert_eq!(run_figure_eight(&model, &r, gains, dt, 8.0).unwrap_err(), err);
+    assert_eq!(run_figure_eight(&model, &r, gains, &mut ideal_winches(), dt, 8.0).unwrap_err(), err);
 }
 
 #[test]
@@ -292,7 +345,7 @@ fn wire_pretension_leaves_body_motion_unchanged() {
     let model = wire_planar_4();
     let (t_min, _) = model.tension_bounds();
     let r = FigureEight { centre: Vector2::zeros(), a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 };
-    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, 1e-3, 8.0).unwrap();
+    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, &mut ideal_winches(), 1e-3, 8.0).unwrap();
     let (lo, hi) = (run(10.0), run(40.0));
     let mut dp: f64 = 0.0;
     let mut dphi: f64 = 0.0;

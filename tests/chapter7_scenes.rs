@@ -113,11 +113,12 @@ fn parallel_3rrr_preload_scene_removes_the_backlash_band() {
 
 /// `[hardware]` in a §7 scene: on the 3-RRR its encoders and D/A sit between
 /// the law and the active joints (the run passes its checks, its log differs
-/// from the ideal chain's); the redundant 3-RRR takes it on its six joints;
-/// on the wire body it is refused naming `hardware` and the kinds that take
-/// it; a bad encoder field is refused by name.
+/// from the ideal chain's); the redundant 3-RRR takes it on its six joints,
+/// the wire body on its four winches (0.1 mm length encoders and a D/A on
+/// the tensions: it passes its checks and its log differs); a bad encoder
+/// field is refused by name.
 #[test]
-fn hardware_section_drives_the_3rrr_and_is_refused_where_it_does_not_apply() {
+fn hardware_section_drives_the_3rrr_and_the_winches() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
     let chain = "\n[hardware.encoder]\npulses_per_rev = 4096\n\n[hardware.dac]\nbits = 12\nrange = [2.0]\n";
@@ -132,9 +133,14 @@ fn hardware_section_drives_the_3rrr_and_is_refused_where_it_does_not_apply() {
     let preload = dir.join("parallel_3rrr_preload.toml");
     assert!(scenes::catalog::AnyScene::parse(&(read("parallel_3rrr_preload.toml") + chain), &preload).is_ok(), "the redundant 3-RRR takes a chain on its six joints");
     let wire = dir.join("wire_planar_4_figure_eight.toml");
-    let Err(err) = scenes::catalog::AnyScene::parse(&(read("wire_planar_4_figure_eight.toml") + chain), &wire) else { panic!("refused") };
-    let err = err.to_string();
-    assert!(err.contains("hardware") && err.contains("parallel_3rrr"), "{err}");
+    let winches = "\n[hardware.encoder]\npulses_per_rev = 157\ngear_ratio = [100.0]\n\n[hardware.dac]\nbits = 10\nrange = [100.0]\n";
+    let quantised = scenes::catalog::AnyScene::parse(&(read("wire_planar_4_figure_eight.toml") + winches), &wire).unwrap();
+    let (c, d) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(quantised.run(c.path(), false, &mut FrameRenderer::default()).unwrap(), "the wire body through its winches' chain passes its checks");
+    let ideal = scenes::catalog::AnyScene::parse(&read("wire_planar_4_figure_eight.toml"), &wire).unwrap();
+    assert!(ideal.run(d.path(), false, &mut FrameRenderer::default()).unwrap());
+    let log = |d: &Path| std::fs::read(d.join("wire_planar_4_figure_eight/log.csv")).unwrap();
+    assert_ne!(log(c.path()), log(d.path()), "the winches' chain changed nothing");
     let bad = read("parallel_3rrr_circle.toml") + "\n[hardware.encoder]\npulses_per_rev = 4096\ndecoding = 3\n";
     let Err(err) = scenes::catalog::AnyScene::parse(&bad, &path) else { panic!("refused") };
     let err = err.to_string();

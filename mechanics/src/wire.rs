@@ -98,6 +98,16 @@ pub enum WireError {
         /// Solver verdict.
         status: String,
     },
+    /// Forward kinematics found no pose for the measured wire lengths.
+    #[error("no body pose has the measured wire lengths {lengths:?} m near pose {guess}: {reason}")]
+    ForwardKinematics {
+        /// The measured lengths \[m\].
+        lengths: Vec<f64>,
+        /// The starting guess.
+        guess: PlanarPose,
+        /// Why (rank-deficient W, no convergence, lengths of the wrong count).
+        reason: String,
+    },
     /// Invalid parameters.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -231,6 +241,64 @@ impl WireMechanism {
     /// Wire lengths lᵢ = |Aᵢ − Pᵢ| \[m\] (the inverse kinematics of a wire mechanism).
     pub fn wire_lengths(&self, pose: &PlanarPose) -> Vec<f64> {
         self.wires.iter().map(|w| (w.anchor - pose.transform_point(&w.attachment)).norm()).collect()
+    }
+
+    /// §7.3 forward kinematics: the body pose whose wire lengths match
+    /// `lengths` \[m\] (one per wire) in least squares, by Gauss–Newton from
+    /// `guess` on the length Jacobian ∂l/∂x = −Wᵀ (the dual of the statics
+    /// W t = −w_ext): x ← x + (W Wᵀ)⁻¹ W (l(x) − l_measured). For
+    /// consistent lengths (m ≥ 3 wires, W of rank 3) it converges to the
+    /// pose that has them; a measurement error spreads over the m wires. Stops
+    /// when the step is below 1e-13 (m, rad); no heap allocation.
+    pub fn forward_kinematics(&self, lengths: &[f64], guess: &PlanarPose) -> Result<PlanarPose, WireError> {
+        let fail = |reason: String| WireError::ForwardKinematics { lengths: lengths.to_vec(), guess: *guess, reason };
+        if lengths.len() != self.wires.len() {
+            return Err(fail(format!("{} lengths for {} wires", lengths.len(), self.wires.len())));
+        }
+        let mut x = guess.to_vector();
+        for _ in 0..50 {
+            let pose = PlanarPose::from_vector(&x);
+            let (mut wwt, mut wr) = (Matrix3::zeros(), Vector3::zeros());
+            for (i, (w, &l)) in self.wires.iter().zip(lengths).enumerate() {
+                let c = self.column(i, &pose);
+                wwt += c * c.transpose();
+                wr += c * ((w.anchor - pose.transform_point(&w.attachment)).norm() - l);
+            }
+            let step = wwt.cholesky().ok_or_else(|| fail(format!("W Wᵀ is singular at {pose}")))?.solve(&wr);
+            if !step.iter().all(|v| v.is_finite()) {
+                return Err(fail(format!("a non-finite step at {pose}")));
+            }
+            x += step;
+            if step.norm() < 1e-13 {
+                return Ok(PlanarPose::from_vector(&x));
+            }
+        }
+        Err(fail("Gauss–Newton did not converge in 50 steps".into()))
+    }
+
+    /// §7.3 body velocity (ẋ, ẏ, φ̇) [m/s, rad/s] at `pose` from the wire
+    /// length rates `rates` [m/s] (l̇ = −Wᵀ ẋ), in least squares:
+    /// ẋ = −(W Wᵀ)⁻¹ W l̇. No heap allocation.
+    pub fn pose_rates(&self, pose: &PlanarPose, rates: &[f64]) -> Result<Vector3<f64>, WireError> {
+        let fail = |reason: String| WireError::ForwardKinematics { lengths: Vec::new(), guess: *pose, reason };
+        if rates.len() != self.wires.len() {
+            return Err(fail(format!("{} length rates for {} wires", rates.len(), self.wires.len())));
+        }
+        let (mut wwt, mut wl) = (Matrix3::zeros(), Vector3::zeros());
+        for (i, &r) in rates.iter().enumerate() {
+            let c = self.column(i, pose);
+            wwt += c * c.transpose();
+            wl += c * r;
+        }
+        Ok(-wwt.cholesky().ok_or_else(|| fail(format!("W Wᵀ is singular at {pose}")))?.solve(&wl))
+    }
+
+    /// §7.3 wire length rates l̇ = −Wᵀ ẋ [m/s] of the body moving at
+    /// `velocity` (ẋ, ẏ, φ̇) at `pose`, written into `out` (one per wire).
+    pub fn length_rates(&self, pose: &PlanarPose, velocity: &Vector3<f64>, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.wires.len()) {
+            *o = -self.column(i, pose).dot(velocity);
+        }
     }
 
     fn column(&self, i: usize, pose: &PlanarPose) -> Vector3<f64> {

@@ -517,3 +517,42 @@ fn five_wires_solved_by_clarabel_wire() {
     assert!(res < 1e-6, "{res:e}");
     assert!(wm.tension_margin(&pose, &wm.gravity_wrench()).unwrap() >= 0.0);
 }
+
+#[test]
+fn wire_forward_kinematics_inverts_the_lengths_and_pose_rates_invert_the_length_rates_wire() {
+    let wm = wire_planar_4();
+    let mut rng = Rng(71);
+    let (mut worst_pose, mut worst_rate, mut worst_fd) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..300 {
+        let truth = PlanarPose::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.3, 0.3));
+        let l = wm.wire_lengths(&truth);
+        // From a guess 5 cm and 0.1 rad off.
+        let guess = PlanarPose::new(truth.x + 0.05, truth.y - 0.05, truth.phi + 0.1);
+        let fk = wm.forward_kinematics(&l, &guess).unwrap();
+        worst_pose = worst_pose.max((fk.to_vector() - truth.to_vector()).abs().max());
+        // l̇ = −Wᵀ ẋ against central differences of the lengths, and back.
+        let v = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-2.0, 2.0));
+        let mut rates = [0.0; 4];
+        wm.length_rates(&truth, &v, &mut rates);
+        let h = 1e-6;
+        let (lp, lm) = (wm.wire_lengths(&PlanarPose::from_vector(&(truth.to_vector() + v * h))), wm.wire_lengths(&PlanarPose::from_vector(&(truth.to_vector() - v * h))));
+        for i in 0..4 {
+            worst_fd = worst_fd.max(((lp[i] - lm[i]) / (2.0 * h) - rates[i]).abs());
+        }
+        worst_rate = worst_rate.max((wm.pose_rates(&truth, &rates).unwrap() - v).abs().max());
+    }
+    eprintln!("wire FK: max pose error {worst_pose:.2e}, rate round trip {worst_rate:.2e}, l̇ vs central differences {worst_fd:.2e}");
+    assert!(worst_pose < 1e-12 && worst_rate < 1e-12 && worst_fd < 1e-8);
+
+    // Inconsistent lengths (one wire measured 1 mm long): the least-squares pose, W (l(x) − l_m) = 0.
+    let truth = PlanarPose::new(0.1, -0.05, 0.05);
+    let mut l = wm.wire_lengths(&truth);
+    l[2] += 1e-3;
+    let fk = wm.forward_kinematics(&l, &truth).unwrap();
+    let r: Vec<f64> = wm.wire_lengths(&fk).iter().zip(&l).map(|(a, b)| a - b).collect();
+    let grad = wm.structure_matrix(&fk) * nalgebra::DVector::from_vec(r.clone());
+    assert!(grad.abs().max() < 1e-12, "normal equations: {grad}");
+    assert!((fk.position() - truth.position()).norm() < 2e-3 && r.iter().all(|x| x.abs() < 1e-3), "{fk} {r:?}");
+    // A wrong count is refused by name.
+    assert!(matches!(wm.forward_kinematics(&l[..3], &truth), Err(WireError::ForwardKinematics { .. })));
+}

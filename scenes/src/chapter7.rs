@@ -118,8 +118,10 @@ pub struct Chapter7Scene {
     pub actuation: Option<ActuationSpec>,
     /// §1 driver amplifiers, D/A and encoders of the actuated joints: the
     /// three base joints of `parallel_3rrr`, all six of
-    /// `parallel_3rrr_redundant` (not the wire body; [`crate::hardware`];
-    /// absent: ideal parts).
+    /// `parallel_3rrr_redundant`, the four winches of `wire_planar_4` (their
+    /// variable is the wire length \[m\]: an encoder's `gear_ratio` is
+    /// 1 / drum radius \[1/m\], a torque driver's output is the wire tension
+    /// \[N\]) ([`crate::hardware`]; absent: ideal parts).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
     /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
@@ -262,13 +264,7 @@ impl Chapter7Scene {
             let joints = match self.mechanism.kind {
                 Structure::Parallel3rrr => 3,
                 Structure::Parallel3rrrRedundant => 6,
-                Structure::WirePlanar4 => {
-                    return Err(self.invalid(
-                        "hardware",
-                        "[hardware]",
-                        "only for [mechanism] kind = \"parallel_3rrr\" (its three active joints) or \"parallel_3rrr_redundant\" (all six) among the §7 mechanisms, so far",
-                    ))
-                }
+                Structure::WirePlanar4 => wire_planar_4().num_wires(),
             };
             self.hardware.build(&self.path, joints)?;
         }
@@ -719,6 +715,7 @@ fn run_chapter7_staged(
                 &model,
                 &reference,
                 gains,
+                &mut scene.hardware.build(&scene.path, m)?,
                 scene.dt,
                 scene.duration,
                 &mut until_error(&mut failure, |s: &WireSample| {

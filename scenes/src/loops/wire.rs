@@ -1,18 +1,27 @@
 //! §7.3 + §9 the wire body's figure-eight loop on its twin
-//! ([`sim::wire::WireWorld`]). Commanded plate acceleration
-//! a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ) (x = (x, y, φ)); the wrench the wires
-//! must supply is M a − w_g with M = diag(m, m, I), and the tensions come from
-//! the model's tension distribution `tensions(pose, w_ext = w_g − M a,
-//! objective)` at the measured pose (every tension in [t_min, t_max]). The
-//! reference is checked before the run: every sampled pose with its
-//! feedforward wrench must be wrench-feasible, else the run is refused with
-//! the model's message naming the pose.
+//! ([`sim::wire::WireWorld`]), per physics step: sense (the four winches'
+//! wire lengths and rates through the `[hardware]` encoders,
+//! [`crate::hardware::Chain`]; the body pose by the model's forward
+//! kinematics of the sensed lengths, its velocity from the sensed rates) →
+//! control → actuate (D/A and driver amplifiers: a winch's "torque" is its
+//! wire tension \[N\], the drum radius folded into the driver gain) → step.
+//! Commanded body acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ)
+//! (x = (x, y, φ)); the wrench the wires must supply is M a − w_g with
+//! M = diag(m, m, I), and the tensions come from the model's tension
+//! distribution `tensions(pose, w_ext = w_g − M a, objective)` at the sensed
+//! pose (every tension in [t_min, t_max]). The reference is checked before the
+//! run: every sampled pose with its feedforward wrench must be
+//! wrench-feasible, else the run is refused with the model's message naming
+//! the pose.
 
 use mechanics::parallel::PlanarPose;
 use mechanics::wire::{TensionObjective, WireMechanism};
 use nalgebra::{Vector2, Vector3};
+use mechanics::control::SensedState;
 use sim::wire::WireWorld;
 use sim::SimError;
+
+use crate::hardware::Chain;
 
 /// Figure-eight (lemniscate of Gerono) reference of the body:
 /// x = cₓ + a sin ωt, y = c_y + b sin 2ωt, φ = φ₀ [m, rad].
@@ -64,9 +73,11 @@ pub struct WireSample {
     pub reference: PlanarPose,
     /// Measured pose.
     pub pose: PlanarPose,
+    /// The pose the controller saw: forward kinematics of the sensed wire lengths.
+    pub sensed: PlanarPose,
     /// Commanded tensions \[N\].
     pub commanded: Vec<f64>,
-    /// Applied tensions \[N\] (max(commanded, 0)).
+    /// Applied tensions \[N\]: the drivers' output, max(·, 0) (a wire only pulls).
     pub applied: Vec<f64>,
     /// Simulated wire lengths \[m\].
     pub lengths: Vec<f64>,
@@ -112,11 +123,13 @@ fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64>
 }
 
 /// Runs the closed loop (module doc) for `duration` \[s\], one control tick per
-/// physics step of `dt` \[s\], starting on the reference at t = 0. The reference
-/// is checked first ([`check_reference`]).
-pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64) -> Result<WireRun, SimError> {
+/// physics step of `dt` \[s\], starting on the reference at t = 0, through the
+/// hardware `chain` of the winches (one joint per wire, its variable the wire
+/// length \[m\]; `Hardware::default().build(path, 4)` for ideal parts). The
+/// reference is checked first ([`check_reference`]).
+pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &mut Chain, dt: f64, duration: f64) -> Result<WireRun, SimError> {
     let mut samples = Vec::new();
-    let mut run = run_figure_eight_observed(model, reference, gains, dt, duration, &mut |s| {
+    let mut run = run_figure_eight_observed(model, reference, gains, chain, dt, duration, &mut |s| {
         samples.push(s.clone());
         std::ops::ControlFlow::Continue(())
     })?;
@@ -128,9 +141,13 @@ pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: W
 /// `observe` as it is made (`run.samples` stays empty), so memory does not
 /// grow with `duration`; `ControlFlow::Break` ends the run after that tick
 /// (e.g. the caller found a divergence), returning the figures so far.
-pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, dt: f64, duration: f64,
+pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &mut Chain, dt: f64, duration: f64,
     observe: &mut dyn FnMut(&WireSample) -> std::ops::ControlFlow<()>,
 ) -> Result<WireRun, SimError> {
+    let m = model.num_wires();
+    if chain.actuators.len() != m {
+        return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be one per wire (the winches)" });
+    }
     check_reference(model, reference, dt, duration)?;
     let (p0, v0, _) = reference.at(0.0);
     let mut w = WireWorld::new(model, dt, &p0, &v0)?;
@@ -143,16 +160,26 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
         max_tracking_phi: 0.0,
         max_out_of_plane: (0.0, 0.0),
     };
+    let fk_err = |t: f64| move |e: mechanics::wire::WireError| SimError::Model { what: "wire forward kinematics of the sensed lengths", reason: format!("at t = {t:.3} s: {e}") };
+    let mut sensed = SensedState::new(m);
+    let (mut rates, mut input, mut applied) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+    let mut estimate = p0;
     for k in 0..n {
         let t = k as f64 * dt;
         let (pd, vd, ad) = reference.at(t);
-        let pose = w.pose();
-        let vel = w.velocity();
-        let acc = ad + gains.kp * (pd.to_vector() - pose.to_vector()) + gains.kd * (vd - vel);
+        // Sense the winches; the pose and velocity the law sees come from them.
+        let lengths = w.wire_lengths();
+        model.length_rates(&w.pose(), &w.velocity(), &mut rates);
+        chain.sense(t, &lengths, &rates, dt, &mut sensed);
+        estimate = model.forward_kinematics(&sensed.q, &estimate).map_err(fk_err(t))?;
+        let vel = model.pose_rates(&estimate, &sensed.qd).map_err(fk_err(t))?;
+        let acc = ad + gains.kp * (pd.to_vector() - estimate.to_vector()) + gains.kd * (vd - vel);
         let tens = model
-            .tensions(&pose, &feedforward_wrench(model, &acc), gains.objective)
+            .tensions(&estimate, &feedforward_wrench(model, &acc), gains.objective)
             .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
-        w.step(&tens.t)?;
+        // Actuate through the D/A and the winch drivers.
+        chain.drive_torques(&tens.t, &sensed, &lengths, &rates, dt, &mut input, &mut applied);
+        w.step(&applied)?;
         let (pr, _, _) = reference.at(t + dt);
         let pose = w.pose();
         let oop = w.out_of_plane();
@@ -165,6 +192,7 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
             t: t + dt,
             reference: pr,
             pose,
+            sensed: estimate,
             commanded: tens.t,
             applied: w.applied_tensions().to_vec(),
             lengths: w.wire_lengths(),
