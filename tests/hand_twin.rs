@@ -18,7 +18,8 @@ use scenes::loops::gripper::{run_lift, ExternalLoad, HandGains, HandPhase, HandR
 use sim::hand::HandOptions;
 
 fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> HandRun {
-    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load).unwrap()
+    let mut ideal = scenes::hardware::Hardware::default().build(std::path::Path::new("test"), 4).unwrap();
+    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load, &mut ideal).unwrap()
 }
 
 fn hold_samples(run: &HandRun) -> impl Iterator<Item = &scenes::loops::gripper::HandSample> {
@@ -168,4 +169,37 @@ fn hand_scene_with_a_bad_field_is_refused_naming_it_hand() {
     std::fs::write(&bad, text).unwrap();
     let err = scenes::catalog::AnyScene::load(&bad).unwrap_err().to_string();
     assert!(err.contains("plan.lift_time"), "{err}");
+}
+
+/// The finger joints' chain is in the loop: ideal parts apply the law's
+/// torques unchanged; 4096 × 4 encoders and a 12-bit D/A on ±0.2 N·m put every
+/// applied torque on the D/A grid, change the run, and the object is still
+/// lifted and held with slip below 1 mm.
+#[test]
+fn hardware_chain_on_the_finger_joints_quantises_what_the_gripper_law_applies_hand() {
+    use scenes::hardware::{DacSpec, EncoderSpec, Hardware};
+    let plan = LiftPlan::default();
+    let ideal = lift(None, &plan);
+    assert!(ideal.samples.iter().all(|s| s.applied == s.tau), "ideal drivers apply the law's torques");
+    let coarse = Hardware {
+        driver: None,
+        dac: Some(DacSpec { bits: 12, range: vec![0.2] }),
+        encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "difference".into() }),
+    };
+    let mut chain = coarse.build(std::path::Path::new("test"), 4).unwrap();
+    let run = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &mut chain).unwrap();
+    let lsb = 0.2 / 2048.0;
+    let off_grid = run.samples.iter().flat_map(|s| s.applied.iter().map(move |t| ((t / lsb) - (t / lsb).round()).abs())).fold(0.0, f64::max);
+    let changed = run.samples.iter().filter(|s| s.applied != s.tau).count();
+    println!(
+        "gripper, 4096×4 encoders + 12-bit D/A: lift {:.4} m (ideal {:.4} m), slip in hold {:.2e} m (ideal {:.2e} m), {changed} of {} ticks' torques changed by the D/A, off the grid ≤ {off_grid:.1e} steps",
+        run.lift, ideal.lift, run.max_slip_hold, ideal.max_slip_hold, run.samples.len()
+    );
+    assert!(off_grid < 1e-9 && changed > run.samples.len() / 2);
+    assert_ne!(run.lift, ideal.lift, "the chain changed nothing");
+    assert!(run.lift > 0.049 && run.max_slip_hold < 1e-3, "lift {} slip {}", run.lift, run.max_slip_hold);
+    // The wrong number of joints is refused by name.
+    let mut three = Hardware::default().build(std::path::Path::new("test"), 3).unwrap();
+    let e = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &mut three).unwrap_err();
+    assert!(e.to_string().contains("two per finger"), "{e}");
 }

@@ -76,6 +76,10 @@ pub struct HandScene {
     pub hand: HandSpec,
     /// An optional external force on the object.
     pub load: Option<LoadSpec>,
+    /// §1 driver amplifiers, D/A and encoders of the four finger joints
+    /// (finger 1's two, then finger 2's; [`crate::hardware`]; absent: ideal parts).
+    #[serde(default)]
+    pub hardware: crate::hardware::Hardware,
     /// Frames.
     #[serde(default)]
     pub output: Output,
@@ -206,6 +210,7 @@ impl HandScene {
         if self.mechanism.kind != STRUCTURE {
             return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
+        self.hardware.build(&self.path, 4)?;
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.plan;
         pos("dt", self.dt)?;
@@ -586,7 +591,8 @@ fn run_hand_staged(
         }
         Ok(())
     });
-    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &mut observe).map_err(sim_err)?;
+    let mut chain = scene.hardware.build(&scene.path, 4)?;
+    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &mut chain, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;

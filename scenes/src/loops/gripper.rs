@@ -1,6 +1,10 @@
 //! §7.2 + §9 d/e the two-finger gripper's grasp-and-lift loop on its twin
 //! ([`sim::hand::HandWorld`]): close → squeeze → lift → hold.
-//! See [`run_lift`]. In contact the fingers are force-controlled:
+//! See [`run_lift`]. The four finger joints are sensed and driven through
+//! the `[hardware]` chain ([`crate::hardware::Chain`]): the law sees the
+//! encoders' angles and rates and the fingertips by forward kinematics of
+//! them; the object's pose and the fingertip contact forces are read as
+//! they are (a camera and tip force sensors, outside the §1 joint chain). In contact the fingers are force-controlled:
 //! τₖ = Jₖ(cₖ)ᵀ f_cmd,ₖ + g(qₖ) + M(qₖ) Jₖ⁻¹ a_cmd + h(qₖ, q̇ₖ) − Jₖᵀ B (ṗₖ − v_obj(pₖ)),
 //! with f_cmd = f_p + λ_cmd e from [`TwoFingerHand::internal_force_interval`]
 //! for the measured grasp and the external wrench w = m g + f_load − M a_cmd
@@ -11,12 +15,15 @@
 //! loop allocates nothing (except once, to keep the solver's error at the
 //! first infeasible tick).
 
+use mechanics::control::SensedState;
 use mechanics::hand::{HandError, TwoFingerHand};
 use mechanics::parallel::{Branch, PlanarPose};
 use mechanics::trajectory::quintic_blend;
 use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 use sim::hand::{nominal_grasp_round_tips, HandOptions, HandWorld};
 use sim::SimError;
+
+use crate::hardware::Chain;
 
 /// The grasp-and-lift plan of [`run_lift`] (§7.2): times \[s\], distances \[m\], forces \[N\].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -243,8 +250,10 @@ pub struct HandSample {
     pub internal_desired: f64,
     /// Measured internal force f_meas · e \[N\].
     pub internal_measured: f64,
-    /// Joint torques applied [N·m].
+    /// Joint torques the law commanded [N·m] (finger 1's two, then finger 2's).
     pub tau: Vector4<f64>,
+    /// Joint torques the drivers applied after the D/A [N·m] (= `tau` with ideal parts).
+    pub applied: Vector4<f64>,
     /// Force of the pedestal on the object \[N\].
     pub pedestal: Vector2<f64>,
     /// Slip since the lift start \[m\]: max over k of the displacement of the
@@ -309,16 +318,19 @@ pub struct HandRun {
 /// When the wrench is infeasible the fingers apply
 /// [`TwoFingerHand::grasp_forces_best_effort`] and the tick is counted; the first
 /// solver error is kept. `load` is applied to the object in the engine (and
-/// known to the controller if `load.known`).
+/// known to the controller if `load.known`). The finger joints (finger 1's
+/// two, then finger 2's) go through `chain` (`Hardware::default().build(path, 4)`
+/// for ideal parts).
 pub fn run_lift(
     model: &TwoFingerHand,
     opts: HandOptions,
     plan: &LiftPlan,
     gains: HandGains,
     load: Option<ExternalLoad>,
+    chain: &mut Chain,
 ) -> Result<HandRun, SimError> {
     let mut samples = Vec::new();
-    let mut run = run_lift_observed(model, opts, plan, gains, load, &mut |s| {
+    let mut run = run_lift_observed(model, opts, plan, gains, load, chain, &mut |s| {
         samples.push(*s);
         std::ops::ControlFlow::Continue(())
     })?;
@@ -336,9 +348,13 @@ pub fn run_lift_observed(
     plan: &LiftPlan,
     gains: HandGains,
     load: Option<ExternalLoad>,
+    chain: &mut Chain,
     observe: &mut dyn FnMut(&HandSample) -> std::ops::ControlFlow<()>,
 ) -> Result<HandRun, SimError> {
     let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
+    if chain.actuators.len() != 4 {
+        return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 4 (two per finger)" });
+    }
     plan.validate(model)?;
     let rho = opts.tip_radius;
     let r = model.object.radius;
@@ -393,16 +409,23 @@ pub fn run_lift_observed(
     // Signed sliding per contact since the lift start and since the hold start [m].
     let mut sliding = [0.0f64; 2];
     let mut sliding_hold = [0.0f64; 2];
+    let mut sensed = SensedState::new(4);
+    let (mut q_true, mut qd_true, mut input, mut applied) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
     for k in 0..n {
         let t = k as f64 * dt;
         let phase = plan.phase(t);
-        // ---- sense
+        // ---- sense: joints through the encoders, fingertips by FK of them
         let pose = w.object_pose();
         let o = pose.position();
         let vel = w.object_velocity();
-        let tips = w.tip_centres();
-        let q = [w.finger_q(0), w.finger_q(1)];
-        let qd = [w.finger_qd(0), w.finger_qd(1)];
+        for f in 0..2 {
+            q_true[2 * f..2 * f + 2].copy_from_slice(&w.finger_q(f));
+            qd_true[2 * f..2 * f + 2].copy_from_slice(&w.finger_qd(f));
+        }
+        chain.sense(t, &q_true, &qd_true, dt, &mut sensed);
+        let q = [[sensed.q[0], sensed.q[1]], [sensed.q[2], sensed.q[3]]];
+        let qd = [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]];
+        let tips = [model.fingers[0].fk(&q[0]), model.fingers[1].fk(&q[1])];
         let grasp = model.grasp_from_tips(o, &tips, q);
         if phase == HandPhase::Squeeze && !squeezing {
             // The object is held where the fingers found it; the lift starts from there.
@@ -497,7 +520,8 @@ pub fn run_lift_observed(
         if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
             return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
         }
-        w.step(&tau, &f_load)?;
+        chain.drive_torques(tau.as_slice(), &sensed, &q_true, &qd_true, dt, &mut input, &mut applied);
+        w.step(&Vector4::from(applied), &f_load)?;
         // ---- log
         let readings = w.contact_forces();
         let pose = w.object_pose();
@@ -579,6 +603,7 @@ pub fn run_lift_observed(
             internal_desired,
             internal_measured,
             tau,
+            applied: Vector4::from(applied),
             pedestal: w.pedestal_force(),
             slip,
             sliding: sliding[0].abs().max(sliding[1].abs()),
