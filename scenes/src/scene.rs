@@ -1291,8 +1291,10 @@ locked = { panda_finger_joint1 = 0.02 }
         assert_eq!(m.dof(), 7);
         assert_eq!(m.locked_joints()[0].position, 0.02);
         assert_eq!(m.locked_joints()[1].position, 0.02, "the mimic finger follows");
-        assert_eq!(notes.len(), 2, "{notes:?}");
-        assert!(notes[0].starts_with("joint `panda_finger_joint1` locked at 0.02"), "{notes:?}");
+        // The visual meshes are not shipped (one note), then the locked fingers.
+        assert_eq!(notes.len(), 3, "{notes:?}");
+        assert!(notes[0].starts_with("11 visual shape(s) skipped"), "{notes:?}");
+        assert!(notes[1].starts_with("joint `panda_finger_joint1` locked at 0.02"), "{notes:?}");
         assert!(m.joints().iter().all(|j| !j.geometry.is_empty()), "meshes found through package_path");
         let e = Scene::parse(&text.replace("panda_hand_tcp", "panda_nope"), &path).and_then(|s| s.model()).unwrap_err().to_string();
         assert!(e.contains("mechanism.file") && e.contains("tip link `panda_nope`"), "{e}");
