@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the reference benches (Pinocchio, MuJoCo) and then ours, back to back,
 # so that both are measured under the same machine load. Builds everything
-# first (not timed), then measures. Logs go to $LOGDIR.
+# first (not timed), then measures, then prints ours / anchor per id
+# (ratios.py). Logs go to $LOGDIR.
 #   tools/reference_benches/run_all.sh [--skip-ours]   (--skip-ours: no cargo bench)
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -34,3 +35,5 @@ if [ "${1:-}" != --skip-ours ]; then
   $NICE cargo bench -p sim --bench step 2>&1 | tee "$LOGDIR/ours_step.txt"
 fi
 echo "# end $(date -u +%FT%TZ) load:$(uptime | sed 's/.*load average://')" | tee -a "$LOGDIR/load.txt"
+# ours / anchor for every id both measured (thread-CPU minima of this run)
+python3 "$HERE/ratios.py" "$LOGDIR" | tee "$LOGDIR/ratios.txt"
