@@ -209,4 +209,7 @@ fn file_damping_reaches_the_twin_when_asked_for() {
     assert!(b > 10.0 * a, "damping changed nothing: {a} vs {b}");
     let e = ur5_scene("joint_damping = true", "").unwrap_err();
     assert!(e.contains("mechanism.joint_damping") && e.contains("viscous"), "{e}");
+    // None of the shipped arms gives Coulomb friction (sim/tests/builder.rs tests the engine's friction motor).
+    let e = ur5_scene("joint_friction = true", "").unwrap_err();
+    assert!(e.contains("mechanism.joint_friction") && e.contains("Coulomb"), "{e}");
 }

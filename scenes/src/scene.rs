@@ -151,6 +151,15 @@ pub struct Mechanism {
     /// frictionless analytic model the residuals compare against.
     #[serde(default)]
     pub joint_damping: bool,
+    /// Apply the model's Coulomb joint friction f_c (URDF `<dynamics
+    /// friction>`, MJCF `frictionloss`) in the twin: the joint sticks while
+    /// |τ| ≤ f_c and slides against f_c (§6 friction; an engine velocity
+    /// motor with target 0 and at most f_c). Refused when no joint has
+    /// Coulomb friction. Default false (the residuals compare against the
+    /// frictionless model; a controller's `friction_compensation` uses the
+    /// model's values either way).
+    #[serde(default)]
+    pub joint_friction: bool,
 }
 
 impl Mechanism {
@@ -162,15 +171,17 @@ impl Mechanism {
             hand,
             joint_limits: self.joint_limits,
             joint_damping: self.joint_damping,
+            joint_friction: self.joint_friction,
             self_collision: self.self_collision,
             ..sim::builder::BuildOptions::default()
         }
     }
 
-    /// Checks `joint_limits`, `joint_damping` and `self_collision` against
-    /// the engine model `engine` (errors name the field): limits need a
-    /// joint with finite limits, damping one with viscous friction,
-    /// self-collision 3 or more joints and link colliders.
+    /// Checks `joint_limits`, `joint_damping`, `joint_friction` and
+    /// `self_collision` against the engine model `engine` (errors name the
+    /// field): limits need a joint with finite limits, damping one with
+    /// viscous friction, friction one with Coulomb friction, self-collision 3
+    /// or more joints and link colliders.
     pub fn check_twin_options(&self, scene: &Path, engine: &Model) -> Result<(), SceneError> {
         if self.joint_limits && !engine.joints().iter().any(|j| j.limits.lower.is_finite() && j.limits.upper.is_finite()) {
             return Err(SceneError::invalid(
@@ -186,6 +197,14 @@ impl Mechanism {
                 "mechanism.joint_damping",
                 true,
                 "no joint of this model has viscous friction (URDF <dynamics damping>, MJCF joint damping); drop the key",
+            ));
+        }
+        if self.joint_friction && !engine.joints().iter().any(|j| j.friction.coulomb > 0.0) {
+            return Err(SceneError::invalid(
+                scene,
+                "mechanism.joint_friction",
+                true,
+                "no joint of this model has Coulomb friction (URDF <dynamics friction>, MJCF joint frictionloss); drop the key",
             ));
         }
         if self.self_collision {

@@ -58,6 +58,10 @@ pub struct LinkSpec {
     /// Viscous joint damping b (τ = −b q̇, integrated implicitly by the engine)
     /// [N·m·s/rad or N·s/m].
     pub damping: f64,
+    /// Coulomb joint friction f_c [N·m or N] (§6 friction): a velocity motor
+    /// with target 0 and at most f_c, solved with the contacts, so the joint
+    /// sticks while |τ| ≤ f_c and slides against f_c otherwise. 0: none.
+    pub friction: f64,
 }
 
 /// Collision shape of the hand (end effector), attached to link n at the hand
@@ -147,6 +151,7 @@ impl ArmSpec {
             geometry: Vec::new(),
             limits: None,
             damping: 0.0,
+            friction: 0.0,
         };
         ArmSpec {
             gravity: Vector3::new(0.0, -arm.gravity, 0.0),
@@ -341,6 +346,17 @@ impl ArmWorld {
                     JointKind::Prismatic => JointAxis::LinX,
                 };
                 joint = joint.limits(free, [lo, hi]);
+            }
+            if !(l.friction.is_finite() && l.friction >= 0.0) {
+                return Err(SimError::InvalidOption { name: "link friction", value: l.friction, rule: "must be ≥ 0" });
+            }
+            if l.friction > 0.0 {
+                let free = match l.joint {
+                    JointKind::Revolute => JointAxis::AngX,
+                    JointKind::Prismatic => JointAxis::LinX,
+                };
+                // Drive the joint rate to 0 as stiffly as the solver allows, with at most f_c.
+                joint = joint.motor_model(free, MotorModel::ForceBased).motor_velocity(free, 0.0, 1e9).motor_max_force(free, l.friction);
             }
             let joint = joint.build();
             let h = world

@@ -50,6 +50,10 @@ pub struct BuildOptions {
     /// Apply the model's viscous friction (URDF `<dynamics damping>`) as
     /// engine joint damping τ = −b q̇.
     pub joint_damping: bool,
+    /// Apply the model's Coulomb friction (URDF `<dynamics friction>`, MJCF
+    /// `frictionloss`) as an engine joint friction motor
+    /// ([`crate::arm::LinkSpec::friction`]).
+    pub joint_friction: bool,
     /// Contacts between non-adjacent links of the arm (link i with link
     /// j ≥ i + 2, the hand collider included as part of link n); adjacent
     /// links never collide ([`ArmSpec::self_collision`]).
@@ -72,6 +76,7 @@ impl Default for BuildOptions {
             min_inertia: 1e-7,
             joint_limits: false,
             joint_damping: false,
+            joint_friction: false,
             self_collision: false,
         }
     }
@@ -285,6 +290,7 @@ impl ArmSpec {
                 limits: (opts.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite())
                     .then_some((j.limits.lower, j.limits.upper)),
                 damping: if opts.joint_damping { j.friction.viscous } else { 0.0 },
+                friction: if opts.joint_friction { j.friction.coulomb } else { 0.0 },
             });
         }
         let tool = iso(adjusted.tool());

@@ -195,3 +195,34 @@ fn urdf_damping_slows_a_free_spin_by_the_analytic_amount_when_enabled() {
     assert!((damped - discrete).abs() < 1e-9, "{damped} vs {discrete}");
     assert!((damped - continuous).abs() < 2e-4 * continuous);
 }
+
+#[test]
+fn urdf_coulomb_friction_holds_a_small_torque_and_opposes_a_large_one_when_enabled() {
+    // The turntable bar with <dynamics friction="0.1">: I = 0.054 kg·m² about the axis.
+    let urdf = r#"<robot name="turntable"><link name="base"/><link name="bar"><inertial><origin xyz="0.2 0 0"/><mass value="1"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.014" iyz="0" izz="0.014"/></inertial></link>
+        <joint name="q1" type="continuous"><parent link="base"/><child link="bar"/><axis xyz="0 0 1"/><dynamics friction="0.1"/></joint></robot>"#;
+    let model = mechanics::urdf::from_urdf_str(urdf).unwrap();
+    let (fc, i) = (0.1f64, 0.054f64);
+    let run = |joint_friction: bool, tau: f64, qd0: f64, steps: usize| {
+        let b = ArmSpec::from_model(&model, &BuildOptions { joint_friction, ..BuildOptions::default() }).unwrap();
+        let mut w = ArmWorld::new(&b.spec, StepOptions::default(), &[0.0], &[qd0]).unwrap();
+        for _ in 0..steps {
+            w.step(&[tau]).unwrap();
+        }
+        let mut qd = [0.0];
+        w.joint_velocities(&mut qd);
+        qd[0]
+    };
+    // |τ| < f_c: the joint sticks (it would spin up to τT/I = 0.93 rad/s without friction).
+    let (free, stuck) = (run(false, 0.05, 0.0, 1000), run(true, 0.05, 0.0, 1000));
+    // |τ| > f_c: it accelerates at (τ − f_c)/I.
+    let slid = run(true, 0.3, 0.0, 1000);
+    // Spinning at 1 rad/s with no torque: it stops after I ω / f_c = 0.54 s and stays stopped.
+    let (half, stopped) = (run(true, 0.0, 1.0, 270), run(true, 0.0, 1.0, 1000));
+    eprintln!("Coulomb joint friction 0.1 N·m: 0.05 N·m for 1 s → {stuck:.2e} rad/s (frictionless {free:.4}); 0.3 N·m → {slid:.5} (analytic {:.5}); spin-down from 1 rad/s: {half:.4} at 0.27 s (analytic 0.5), {stopped:.2e} at 1 s", (0.3 - fc) / i);
+    assert!((free - 0.05 / i).abs() < 1e-6);
+    assert!(stuck.abs() < 1e-6, "{stuck}");
+    assert!((slid - (0.3 - fc) / i).abs() < 1e-3 * (0.3 - fc) / i, "{slid}");
+    assert!((half - (1.0 - fc / i * 0.27)).abs() < 5e-3, "{half}");
+    assert!(stopped.abs() < 1e-6, "{stopped}");
+}
