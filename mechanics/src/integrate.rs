@@ -1,7 +1,7 @@
 //! §6 fixed-step integrators of the equation of motion M q̈ + h + g = τ for
 //! model-side trajectories (e.g. replaying a simulation's inputs on the
-//! analytic model): classical Runge–Kutta 4 and semi-implicit (symplectic)
-//! Euler, over any [`Dynamics`] model.
+//! analytic model): classical Runge–Kutta 4, explicit midpoint (RK2) and
+//! semi-implicit (symplectic) Euler, over any [`Dynamics`] model.
 //!
 //! The state is (q, q̇), advanced in place by one step of length h \[s\]. q̈ comes
 //! from [`dynamics::forward_dynamics`](crate::dynamics::forward_dynamics)
@@ -53,6 +53,9 @@ pub enum Integrator {
     /// Semi-implicit (symplectic) Euler ([`semi_implicit_euler_step`]): the
     /// scheme rapier uses; first order, energy error bounded for constant M.
     SemiImplicitEuler,
+    /// Explicit midpoint (RK2, [`midpoint_step`]): second order; the scheme
+    /// of the patched engine's `Midpoint` integrator (third_party/PATCHES.md).
+    Midpoint,
 }
 
 impl Integrator {
@@ -71,6 +74,7 @@ impl Integrator {
         match self {
             Integrator::Rk4 => rk4_step(model, data, work, h, q, qd, tau),
             Integrator::SemiImplicitEuler => semi_implicit_euler_step(model, data, work, h, q, qd, tau),
+            Integrator::Midpoint => midpoint_step(model, data, work, h, q, qd, tau),
         }
     }
 }
@@ -111,6 +115,35 @@ pub fn semi_implicit_euler_step<D: Dynamics>(
     for i in 0..n {
         qd[i] += h * qdd[i];
         q[i] += h * qd[i];
+    }
+    Ok(())
+}
+
+/// Explicit midpoint (RK2) step of length `h` \[s\], torque `tau` constant
+/// over the step, advancing (q, q̇) in place:
+/// q̈₀ = q̈(qₖ, q̇ₖ, τ); q_m = qₖ + h/2 q̇ₖ, q̇_m = q̇ₖ + h/2 q̈₀;
+/// q̇ₖ₊₁ = q̇ₖ + h q̈(q_m, q̇_m, τ), qₖ₊₁ = qₖ + h q̇_m. Global error O(h²).
+/// Errors on wrong lengths or a singular M(q).
+pub fn midpoint_step<D: Dynamics>(
+    model: &D,
+    data: &mut D::Data,
+    work: &mut IntegratorWork,
+    h: f64,
+    q: &mut [f64],
+    qd: &mut [f64],
+    tau: &[f64],
+) -> Result<(), ModelError> {
+    let n = check_entry(model, work, q, qd)?;
+    check_len("tau", tau.len(), n)?;
+    forward_dynamics(model, data, &mut work.fd, q, qd, tau, &mut work.kqd[0])?;
+    for i in 0..n {
+        work.qs[i] = q[i] + 0.5 * h * qd[i];
+        work.qds[i] = qd[i] + 0.5 * h * work.kqd[0][i];
+    }
+    forward_dynamics(model, data, &mut work.fd, &work.qs, &work.qds, tau, &mut work.kqd[1])?;
+    for i in 0..n {
+        qd[i] += h * work.kqd[1][i];
+        q[i] += h * work.qds[i];
     }
     Ok(())
 }

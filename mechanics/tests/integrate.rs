@@ -1,12 +1,13 @@
 //! §6 fixed-step integrators, energy and friction over the `Dynamics` trait:
 //! energy conservation of passive RK4 swings, the power balance
 //! d/dt (T + V) = τᵀq̇ with applied torque, the bounded and shrinking energy
-//! error of semi-implicit Euler, RK4's order, friction dissipation.
+//! error of semi-implicit Euler, the orders of RK4 and the explicit midpoint
+//! scheme, friction dissipation.
 
 use mechanics::arms::{OneLink, PlanarPp, PlanarRp, PlanarRr};
 use mechanics::energy::{kinetic_energy, power, total_energy, EnergyWork, PotentialEnergy};
 use mechanics::friction::{friction_torques_into, JointFriction, WithFriction};
-use mechanics::integrate::{rk4_step, rk4_step_with, semi_implicit_euler_step, Integrator, IntegratorWork};
+use mechanics::integrate::{midpoint_step, rk4_step, rk4_step_with, semi_implicit_euler_step, Integrator, IntegratorWork};
 use mechanics::ModelError;
 
 fn energy<D: PotentialEnergy>(model: &D, data: &mut D::Data, w: &mut EnergyWork, q: &[f64], qd: &[f64]) -> f64 {
@@ -162,6 +163,42 @@ fn rk4_is_fourth_order() {
     let (e1, e2) = (err(5e-3), err(2.5e-3));
     let order = (e1 / e2).log2();
     assert!((order - 4.0).abs() < 0.3, "observed order {order} ({e1:e}, {e2:e})");
+}
+
+#[test]
+fn midpoint_is_second_order_and_follows_its_definition() {
+    let arm = PlanarRr::default();
+    let tau = [0.5, -0.2];
+    let run = |h: f64, scheme: Integrator| {
+        let mut work = IntegratorWork::new(2);
+        let (mut q, mut qd) = ([0.3, 0.5], [1.0, -2.0]);
+        for _ in 0..(1.0 / h).round() as usize {
+            scheme.step(&arm, &mut (), &mut work, h, &mut q, &mut qd, &tau).unwrap();
+        }
+        (q, qd)
+    };
+    let reference = run(1e-4, Integrator::Rk4);
+    let err = |h: f64, scheme: Integrator| {
+        let (q, qd) = run(h, scheme);
+        (0..2).map(|i| (q[i] - reference.0[i]).abs() + (qd[i] - reference.1[i]).abs()).sum::<f64>()
+    };
+    let (e1, e2) = (err(5e-3, Integrator::Midpoint), err(2.5e-3, Integrator::Midpoint));
+    let order = (e1 / e2).log2();
+    assert!((order - 2.0).abs() < 0.2, "observed order {order} ({e1:e}, {e2:e})");
+    // Far better than first-order semi-implicit Euler at the same step.
+    let euler = err(5e-3, Integrator::SemiImplicitEuler);
+    assert!(e1 < 0.1 * euler, "midpoint {e1:e} vs semi-implicit Euler {euler:e}");
+    // One step by its definition.
+    let (q0, qd0, h) = ([0.3, -0.4], [1.2, 0.3], 1e-2);
+    let a0 = arm.forward_dynamics(&q0, &qd0, &tau);
+    let (qm, qdm) = ([q0[0] + 0.5 * h * qd0[0], q0[1] + 0.5 * h * qd0[1]], [qd0[0] + 0.5 * h * a0[0], qd0[1] + 0.5 * h * a0[1]]);
+    let a1 = arm.forward_dynamics(&qm, &qdm, &tau);
+    let (mut q, mut qd) = (q0, qd0);
+    midpoint_step(&arm, &mut (), &mut IntegratorWork::new(2), h, &mut q, &mut qd, &tau).unwrap();
+    for i in 0..2 {
+        assert!((qd[i] - (qd0[i] + h * a1[i])).abs() < 1e-14);
+        assert!((q[i] - (q0[i] + h * qdm[i])).abs() < 1e-14);
+    }
 }
 
 #[test]

@@ -8,8 +8,9 @@
 //!
 //! The replay (SPEC "Model vs physics" (2)) is the analytic model run through
 //! the same closed loop — same controller, same reference, same initial state,
-//! at the same dt — twice: integrated by the engine's own semi-implicit Euler
-//! scheme (`qmodel` columns) and by RK4 (`qrk4` columns). (Feeding the physics
+//! at the same dt — twice: integrated by the engine's own scheme
+//! (`qmodel` columns: semi-implicit Euler, or the explicit midpoint rule
+//! with `[simulation] integrator = "midpoint"`) and by RK4 (`qrk4` columns). (Feeding the physics
 //! run's torques to the model open-loop would measure the open-loop
 //! instability of an arm under gravity, not model fidelity.)
 //!
@@ -37,7 +38,7 @@ use crate::draw;
 use crate::error::SceneError;
 use crate::guard::Guard;
 use crate::output::{indexed, io_err, LogFile, Staging};
-use crate::scene::Scene;
+use crate::scene::{EngineIntegrator, Scene};
 
 /// How to run a scene.
 #[derive(Debug, Clone)]
@@ -307,6 +308,10 @@ fn run_scene_staged(
     let mut engine_residual = EngineStepResidual::new(&model);
     let mut engine_res_max = 0.0f64;
     let mut replay_work = IntegratorWork::new(n);
+    let replay_scheme = match scene.simulation.integrator {
+        EngineIntegrator::SemiImplicit => Integrator::SemiImplicitEuler,
+        EngineIntegrator::Midpoint => Integrator::Midpoint,
+    };
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
     let (mut q_rk4, mut qd_rk4) = (q0.clone(), qd0.clone());
@@ -501,10 +506,10 @@ fn run_scene_staged(
             return Err(e);
         }
         guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
-        // Replays: semi-implicit Euler like the engine, and RK4, through the same drivers.
+        // Replays: the engine's scheme, and RK4, through the same drivers.
         for _ in 0..steps_per_tick {
             replay_drivers.drive(&q_model, &qd_model, dt, &mut tau_model);
-            Integrator::SemiImplicitEuler
+            replay_scheme
                 .step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
                 .map_err(model_err)?;
             rk4_drivers.drive(&q_rk4, &qd_rk4, dt, &mut tau_rk4);
