@@ -63,7 +63,7 @@ fn circle_tracking_closed_loop() {
     let opts = ParallelOptions { dt: 1e-3, substeps: 2 };
     for (ff, name) in [(Feedforward::InverseDynamics, "computed torque"), (Feedforward::None, "IK + PD")] {
         let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: ff };
-        let run = run_circle(&model, opts, &r, br, gains, &mut ideal_chain(), 10.0).unwrap();
+        let run = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 10.0).unwrap();
         println!(
             "3-RRR {name} (dt {} s, {} substeps, 10 s): closure max {:.3e} m, tracking max {:.3e} m / {:.3e} rad, \
              |p − FK(θ_meas)| max {:.3e} m, out of plane {:.1e} m / {:.1e} rad, wall {:.3} s → {:.1}× real time",
@@ -103,7 +103,7 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
     let opts = ParallelOptions::default();
-    let ideal = run_circle(&model, opts, &r, br, gains, &mut ideal_chain(), 2.0).unwrap();
+    let ideal = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 2.0).unwrap();
     for s in &ideal.samples {
         assert_eq!(s.applied, s.tau, "an ideal chain applies the law's torques at t = {}", s.t);
     }
@@ -112,8 +112,8 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
         dac: Some(DacSpec { bits: 12, range: vec![2.0] }),
         encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "difference".into() }),
     };
-    let mut chain = coarse.build(Path::new("test"), 3).unwrap();
-    let run = run_circle(&model, opts, &r, br, gains, &mut chain, 2.0).unwrap();
+    let chain = coarse.build(Path::new("test"), 3).unwrap();
+    let run = run_circle(&model, opts, &r, br, gains, &chain, 2.0).unwrap();
     let count = std::f64::consts::TAU / 16384.0;
     let lsb = 2.0 / 2048.0;
     let off_grid = |x: f64, step: f64| ((x / step) - (x / step).round()).abs();
@@ -137,8 +137,8 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     assert!(run.max_tracking <= 1e-3 && run.max_tracking > ideal.max_tracking, "{} vs {}", run.max_tracking, ideal.max_tracking);
     // The redundant 3-RRR through the same parts on its six joints: every
     // applied torque a whole number of D/A steps, still tracking within 1 mm.
-    let mut chain6 = coarse.build(Path::new("test"), 6).unwrap();
-    let red = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &mut chain6, 2.0, 0.0).unwrap();
+    let chain6 = coarse.build(Path::new("test"), 6).unwrap();
+    let red = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &chain6, 2.0, 0.0).unwrap();
     let worst6 = red.samples.iter().flat_map(|s| s.applied).map(|x| off_grid(x, lsb)).fold(0.0f64, f64::max);
     println!("redundant 3-RRR, same chain on six joints: tracking {:.3e} m, applied torques off the D/A grid ≤ {worst6:.1e} steps", red.max_tracking);
     assert!(worst6 < 1e-6 && red.max_tracking <= 1e-3, "{worst6} / {}", red.max_tracking);
@@ -152,7 +152,7 @@ fn substep_study() {
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     for substeps in [1, 2, 4] {
         let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
-        let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, &mut ideal_chain(), 2.0).unwrap();
+        let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, &ideal_chain(), 2.0).unwrap();
         println!("substeps {substeps}: closure max {:.3e} m, tracking {:.3e} m, wall {:.3} s / 2 s", run.max_closure, run.max_tracking, run.wall_s);
     }
 }
@@ -165,7 +165,7 @@ fn vertical_plane_computed_torque() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
-    let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, &mut ideal_chain(), 4.0).unwrap();
+    let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, &ideal_chain(), 4.0).unwrap();
     println!(
         "3-RRR vertical plane, computed torque (4 s): closure {:.3e} m, tracking {:.3e} m, FK gap {:.3e} m",
         run.max_closure, run.max_tracking, run.max_fk_gap
@@ -179,7 +179,7 @@ fn figure_eight_closed_loop() {
     let (t_min, _) = model.tension_bounds();
     let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
     let start = std::time::Instant::now();
-    let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, &mut ideal_winches(), 1e-3, 8.0).unwrap();
+    let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, &ideal_winches(), 1e-3, 8.0).unwrap();
     let wall = start.elapsed().as_secs_f64();
     println!(
         "wire figure-eight (dt 1 ms, 8 s): tracking max {:.3e} m / {:.3e} rad, min commanded tension {:.4} N (t_min {t_min} N), \
@@ -210,7 +210,7 @@ fn hardware_chain_on_the_winches_quantises_what_the_wire_law_sees_and_applies() 
     let model = wire_planar_4();
     let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
     let r = eight(Vector2::zeros());
-    let ideal = run_figure_eight(&model, &r, gains, &mut ideal_winches(), 1e-3, 2.0).unwrap();
+    let ideal = run_figure_eight(&model, &r, gains, &ideal_winches(), 1e-3, 2.0).unwrap();
     // A sample's `sensed` is what the law saw at the start of its step: the previous sample's `pose`.
     let mut worst_sensed = 0.0f64;
     for (s, before) in ideal.samples[1..].iter().zip(&ideal.samples) {
@@ -222,7 +222,7 @@ fn hardware_chain_on_the_winches_quantises_what_the_wire_law_sees_and_applies() 
         dac: Some(DacSpec { bits: 10, range: vec![100.0] }),
         encoder: Some(EncoderSpec { pulses_per_rev: 157, decoding: 4, gear_ratio: Some(vec![100.0]), velocity: "difference".into() }),
     };
-    let run = run_figure_eight(&model, &r, gains, &mut coarse.build(Path::new("test"), 4).unwrap(), 1e-3, 2.0).unwrap();
+    let run = run_figure_eight(&model, &r, gains, &coarse.build(Path::new("test"), 4).unwrap(), 1e-3, 2.0).unwrap();
     let lsb = 100.0 / 512.0;
     let (mut off_grid, mut sensed_gap) = (0.0f64, 0.0f64);
     for (s, before) in run.samples[1..].iter().zip(&run.samples) {
@@ -242,7 +242,7 @@ fn hardware_chain_on_the_winches_quantises_what_the_wire_law_sees_and_applies() 
     assert!(sensed_gap > 0.1 * quantum && sensed_gap < 10.0 * quantum, "{sensed_gap:e} vs quantum {quantum:e}");
     assert!(run.max_tracking > ideal.max_tracking && run.max_tracking < 2e-3, "{} vs {}", run.max_tracking, ideal.max_tracking);
     // A chain of the wrong size is refused by name.
-    let e = run_figure_eight(&model, &r, gains, &mut ideal_chain(), 1e-3, 0.1).unwrap_err();
+    let e = run_figure_eight(&model, &r, gains, &ideal_chain(), 1e-3, 0.1).unwrap_err();
     assert!(e.to_string().contains("one per wire"), "{e}");
 }
 
@@ -266,7 +266,7 @@ fn infeasible_reference_is_refused_before_the_run() {
     assert!(msg.contains(&r.at(first).0.to_string()), "{msg}");
     assert!(msg.contains("outside the wrench-feasible workspace"));
     let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
-    assert_eq!(run_figure_eight(&model, &r, gains, &mut ideal_winches(), dt, 8.0).unwrap_err(), err);
+    assert_eq!(run_figure_eight(&model, &r, gains, &ideal_winches(), dt, 8.0).unwrap_err(), err);
 }
 
 #[test]
@@ -275,10 +275,10 @@ fn internal_force_leaves_plate_motion_unchanged() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let start = std::time::Instant::now();
-    let base = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
+    let base = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, None, &ideal_chain6(), 4.0, 0.0).unwrap();
     let lam = Vector3::new(0.8, -0.5, 0.6);
-    let inner = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Constant(lam), None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
-    let pre = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 }, None, &mut ideal_chain6(), 4.0, 0.0).unwrap();
+    let inner = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Constant(lam), None, &ideal_chain6(), 4.0, 0.0).unwrap();
+    let pre = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 }, None, &ideal_chain6(), 4.0, 0.0).unwrap();
     let wall = start.elapsed().as_secs_f64();
     let (dp, dphi) = max_plate_difference(&base, &inner);
     let (dp2, dphi2) = max_plate_difference(&base, &pre);
@@ -313,9 +313,9 @@ fn preload_removes_the_backlash_band_from_tracking() {
     let settle = 1.0;
     let dur = 5.0;
     let pre = InternalForce::Preload { joint: 0, sign: 1.0, min_torque: 0.2 };
-    let ideal = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(rigid), &mut ideal_chain6(), dur, settle).unwrap();
-    let loose = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(bl), &mut ideal_chain6(), dur, settle).unwrap();
-    let loaded = run_circle_redundant(&model, OPTS, &r, br, GAINS, pre, Some(bl), &mut ideal_chain6(), dur, settle).unwrap();
+    let ideal = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(rigid), &ideal_chain6(), dur, settle).unwrap();
+    let loose = run_circle_redundant(&model, OPTS, &r, br, GAINS, InternalForce::None, Some(bl), &ideal_chain6(), dur, settle).unwrap();
+    let loaded = run_circle_redundant(&model, OPTS, &r, br, GAINS, pre, Some(bl), &ideal_chain6(), dur, settle).unwrap();
     for (name, run) in [("no backlash", &ideal), ("backlash ±b, min-norm", &loose), ("backlash ±b, preload", &loaded)] {
         println!(
             "{name}: tracking max {:.3e} m / {:.3e} rad, sign changes of τ_θ0 {}, ticks teeth apart {}, closure {:.2e} m",
@@ -345,7 +345,7 @@ fn wire_pretension_leaves_body_motion_unchanged() {
     let model = wire_planar_4();
     let (t_min, _) = model.tension_bounds();
     let r = FigureEight { centre: Vector2::zeros(), a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 };
-    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, &mut ideal_winches(), 1e-3, 8.0).unwrap();
+    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, &ideal_winches(), 1e-3, 8.0).unwrap();
     let (lo, hi) = (run(10.0), run(40.0));
     let mut dp: f64 = 0.0;
     let mut dphi: f64 = 0.0;

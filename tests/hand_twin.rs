@@ -18,8 +18,8 @@ use scenes::loops::gripper::{run_lift, ExternalLoad, HandGains, HandPhase, HandR
 use sim::hand::HandOptions;
 
 fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> HandRun {
-    let mut ideal = scenes::hardware::Hardware::default().build(std::path::Path::new("test"), 4).unwrap();
-    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load, &mut ideal).unwrap()
+    let ideal = scenes::hardware::Hardware::default().build(std::path::Path::new("test"), 4).unwrap();
+    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load, &ideal).unwrap()
 }
 
 fn hold_samples(run: &HandRun) -> impl Iterator<Item = &scenes::loops::gripper::HandSample> {
@@ -186,8 +186,8 @@ fn hardware_chain_on_the_finger_joints_quantises_what_the_gripper_law_applies_ha
         dac: Some(DacSpec { bits: 12, range: vec![0.2] }),
         encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "difference".into() }),
     };
-    let mut chain = coarse.build(std::path::Path::new("test"), 4).unwrap();
-    let run = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &mut chain).unwrap();
+    let chain = coarse.build(std::path::Path::new("test"), 4).unwrap();
+    let run = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &chain).unwrap();
     let lsb = 0.2 / 2048.0;
     let off_grid = run.samples.iter().flat_map(|s| s.applied.iter().map(move |t| ((t / lsb) - (t / lsb).round()).abs())).fold(0.0, f64::max);
     let changed = run.samples.iter().filter(|s| s.applied != s.tau).count();
@@ -199,7 +199,7 @@ fn hardware_chain_on_the_finger_joints_quantises_what_the_gripper_law_applies_ha
     assert_ne!(run.lift, ideal.lift, "the chain changed nothing");
     assert!(run.lift > 0.049 && run.max_slip_hold < 1e-3, "lift {} slip {}", run.lift, run.max_slip_hold);
     // The wrong number of joints is refused by name.
-    let mut three = Hardware::default().build(std::path::Path::new("test"), 3).unwrap();
-    let e = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &mut three).unwrap_err();
+    let three = Hardware::default().build(std::path::Path::new("test"), 3).unwrap();
+    let e = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &three).unwrap_err();
     assert!(e.to_string().contains("two per finger"), "{e}");
 }

@@ -325,3 +325,28 @@ fn redundancy_without_a_null_space_or_a_hand_path_is_refused_naming_the_field() 
     let msg = err.to_string();
     assert!(msg.contains("controller (line 1") && msg.contains("task.move_time (line"), "{msg}");
 }
+
+/// `[hardware]` in a §8 redundancy scene: 4096 × 4 encoders behind 100:1
+/// gears (velocity by differencing) and a 12-bit D/A on ±20 N·m between the resolved-acceleration
+/// law and the planar RRR's joints, through the one tick function
+/// (`sim::Rig::tick`). The scene still passes its checks, its logs differ
+/// from the ideal run's, and a bad chain is refused naming the field.
+#[test]
+fn hardware_section_puts_the_chain_between_the_redundancy_law_and_the_joints() {
+    let path = catalog_path("planar_rrr_redundancy.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let chain = "\n[hardware.encoder]\npulses_per_rev = 4096\ngear_ratio = [100.0]\n\n[hardware.dac]\nbits = 12\nrange = [20.0]\n";
+    let AnyScene::Redundancy(quantised) = AnyScene::parse(&(text.clone() + chain), &path).unwrap() else { panic!("a redundancy scene") };
+    let AnyScene::Redundancy(ideal) = AnyScene::parse(&text, &path).unwrap() else { panic!("a redundancy scene") };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (sq, si) = (run(&quantised, a.path()), run(&ideal, b.path()));
+    assert!(sq.passed, "{:#?}", sq.checks);
+    let log = |d: &Path| std::fs::read(d.join("planar_rrr_redundancy/none/log.csv")).unwrap();
+    assert_ne!(log(a.path()), log(b.path()), "the chain changed nothing");
+    let (eq, ei) = (row(&sq, "none").max_hand_error, row(&si, "none").max_hand_error);
+    eprintln!("planar RRR redundancy, none: max hand error {eq:.3e} m through the chain, {ei:.3e} m ideal");
+    assert!(eq > ei, "quantised sensing should cost some accuracy: {eq:e} vs {ei:e}");
+    let bad = text + "\n[hardware.encoder]\npulses_per_rev = 4096\ndecoding = 3\n";
+    let Err(err) = AnyScene::parse(&bad, &path) else { panic!("a bad decoding factor must be refused") };
+    assert!(err.to_string().contains("hardware.encoder"), "{err}");
+}

@@ -521,7 +521,7 @@ fn run_chapter7_staged(
             let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
             let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
-            let mut chain = scene.hardware.build(&scene.path, 3)?;
+            let chain = scene.hardware.build(&scene.path, 3)?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
             let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
             let mut trail = Vec::new();
@@ -533,7 +533,7 @@ fn run_chapter7_staged(
                 &reference,
                 branches,
                 gains,
-                &mut chain,
+                &chain,
                 scene.duration,
                 &mut until_error(&mut failure, |s: &ParallelSample| {
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
@@ -609,7 +609,7 @@ fn run_chapter7_staged(
                     gains,
                     InternalForce::None,
                     Some(backlash),
-                    &mut scene.hardware.build(&scene.path, 6)?,
+                    &scene.hardware.build(&scene.path, 6)?,
                     scene.duration,
                     settle,
                     &mut |_| std::ops::ControlFlow::Continue(()),
@@ -637,7 +637,7 @@ fn run_chapter7_staged(
                 gains,
                 internal,
                 Some(backlash),
-                &mut scene.hardware.build(&scene.path, 6)?,
+                &scene.hardware.build(&scene.path, 6)?,
                 scene.duration,
                 settle,
                 &mut until_error(&mut failure, |s: &RedundantSample| {
@@ -715,7 +715,7 @@ fn run_chapter7_staged(
                 &model,
                 &reference,
                 gains,
-                &mut scene.hardware.build(&scene.path, m)?,
+                &scene.hardware.build(&scene.path, m)?,
                 scene.dt,
                 scene.duration,
                 &mut until_error(&mut failure, |s: &WireSample| {

@@ -591,8 +591,8 @@ fn run_hand_staged(
         }
         Ok(())
     });
-    let mut chain = scene.hardware.build(&scene.path, 4)?;
-    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &mut chain, &mut observe).map_err(sim_err)?;
+    let chain = scene.hardware.build(&scene.path, 4)?;
+    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &chain, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;

@@ -12,6 +12,7 @@ use mechanics::control::{CommandKind, SensedState};
 use serde::Deserialize;
 use sim::actuators::{Actuator, ActuatorBank, Dac, Driver, DriverMode};
 use sim::safety::{Maintenance, SafetyLimits};
+use sim::{Plant, Rig};
 use sim::sensors::{Adc, Encoder, ForceSensor, JointSensors, VelocitySource};
 
 use crate::error::SceneError;
@@ -140,26 +141,29 @@ pub struct Chain {
 }
 
 impl Chain {
-    /// §1 sensing for a loop without a `sim::Rig` (the 3-RRR loops): reads the
-    /// true joint state (q, q̇) at the end of a control period `dt` \[s\]
-    /// through the encoders and writes what the law sees into `sensed` (time
-    /// `t` \[s\]).
-    pub fn sense(&mut self, t: f64, q_true: &[f64], qd_true: &[f64], dt: f64, sensed: &mut SensedState) {
-        self.sensors.read(q_true, qd_true, dt);
-        sensed.t = t;
-        sensed.q.copy_from_slice(self.sensors.q());
-        sensed.qd.copy_from_slice(self.sensors.qd());
+    /// The §1 rig of `plant` with this chain's D/A, drivers and encoders (one
+    /// physics step per control tick, no force sensor, no abnormal stop): what
+    /// every loop of `crate::loops` ticks through [`Chain::tick_torques`].
+    pub fn rig<P: Plant>(&self, plant: P) -> Result<Rig<P>, sim::SimError> {
+        Rig::new(plant, self.actuators.clone(), self.sensors.clone(), None, None, 1)
     }
 
-    /// §1 actuation for a loop without a `sim::Rig`: the law's torques `tau`
-    /// [N·m] become driver inputs (`input`, scratch of n entries), pass the
-    /// D/A and drive the amplifiers at the true joint state over `dt` \[s\];
-    /// the torques they apply are written into `applied` [N·m].
-    #[allow(clippy::too_many_arguments)]
-    pub fn drive_torques(&mut self, tau: &[f64], sensed: &SensedState, q_true: &[f64], qd_true: &[f64], dt: f64, input: &mut [f64], applied: &mut [f64]) {
+    /// What a law sees at time `t` \[s\]: the rig's readings after the last
+    /// tick (encoder-quantised joint variables and their velocities).
+    pub fn sense<P: Plant>(rig: &Rig<P>, t: f64, sensed: &mut SensedState) {
+        let r = rig.readings();
+        sensed.t = t;
+        sensed.q.copy_from_slice(&r.q);
+        sensed.qd.copy_from_slice(&r.qd);
+    }
+
+    /// One control tick of a torque law: the law's torques `tau` [N·m or N]
+    /// become driver inputs at the sensed state (`input`, scratch of n
+    /// entries; [`CommandAdapter::adapt`]), then [`Rig::tick`]: D/A, drivers
+    /// on the true joint state, physics step, sensors.
+    pub fn tick_torques<P: Plant>(&self, rig: &mut Rig<P>, tau: &[f64], sensed: &SensedState, input: &mut [f64]) -> Result<(), sim::SimError> {
         self.adapter.adapt(CommandKind::Torque, tau, sensed, input);
-        self.actuators.latch(input);
-        self.actuators.drive(q_true, qd_true, dt, applied);
+        rig.tick(input, None).map(|_| ())
     }
 }
 

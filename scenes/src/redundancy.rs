@@ -48,7 +48,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{JointKind, Model};
-use mechanics::control::RedundantResolvedAcceleration;
+use mechanics::control::{RedundantResolvedAcceleration, SensedState};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
@@ -141,6 +141,11 @@ pub struct RedundancyScene {
     pub redundancy: Resolution,
     /// Rates and duration.
     pub simulation: RedundancySimulation,
+    /// §1 driver amplifiers, D/A and encoders of the arm's joints
+    /// ([`crate::hardware`]; absent: ideal parts). The law sees the encoder
+    /// readings; guards and records use the true state.
+    #[serde(default)]
+    pub hardware: crate::hardware::Hardware,
     /// Frames and the strip.
     #[serde(default)]
     pub output: RedundancyOutput,
@@ -488,6 +493,7 @@ impl RedundancyScene {
         non_neg("mechanism.link_radius", self.mechanism.link_radius)?;
         let model = self.model()?;
         let n = model.dof();
+        self.hardware.build(&self.path, n)?;
         let q0 = &self.initial.q;
         if q0.len() != n || q0.iter().any(|v| !v.is_finite()) {
             return Err(self.invalid("initial.q", format!("{q0:?}"), format!("{n} finite joint values [rad or m]")));
@@ -914,8 +920,12 @@ fn simulate<const M: usize, const N: usize>(
     if let Some(qd) = &scene.initial.qd {
         qd0.copy_from_slice(qd);
     }
-    let mut world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0)
+    let world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0)
         .map_err(sim_err)?;
+    let chain = scene.hardware.build(&scene.path, N)?;
+    let mut rig = chain.rig(world).map_err(sim_err)?;
+    let (mut sensed, mut input) = (SensedState::new(N), [0.0; N]);
+    let (mut q_sensed, mut qd_sensed) = ([0.0; N], [0.0; N]);
     let mut lp = VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?;
     // A hand task of move_time s moves no joint faster than ~ its whole range
     // per move_time; the guard allows 100× that (floored at 100 rad/s).
@@ -931,17 +941,23 @@ fn simulate<const M: usize, const N: usize>(
     let (mut energy0, mut work, mut q_prev) = (None, 0.0f64, q0);
     for tick in 0..=ticks {
         let t = tick as f64 * dt;
+        let world = &rig.world;
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
         guard.finite(tick, "joint angles q", &q)?;
         guard.speeds(tick, &qd)?;
         let energy = total_energy(model, &mut energy_data, &mut energy_work, &q, &qd).map_err(model_err)?;
+        let applied = world.applied_torques();
         for i in 0..N {
-            work += lp.tau[i] * (q[i] - q_prev[i]);
+            work += applied[i] * (q[i] - q_prev[i]);
         }
         q_prev = q;
         guard.energy(tick, energy, *energy0.get_or_insert(energy), work)?;
-        lp.tick(model, t, &q, &qd).map_err(model_err)?;
+        // The law sees the encoder readings.
+        crate::hardware::Chain::sense(&rig, t, &mut sensed);
+        q_sensed.copy_from_slice(&sensed.q);
+        qd_sensed.copy_from_slice(&sensed.qd);
+        lp.tick(model, t, &q_sensed, &qd_sensed).map_err(model_err)?;
         guard.finite(tick, "joint torques τ", &lp.tau)?;
         log.row(&lp.row)?;
         if record.get(next_record) == Some(&tick) {
@@ -955,7 +971,7 @@ fn simulate<const M: usize, const N: usize>(
         if tick == ticks {
             break;
         }
-        world.step(&lp.tau).map_err(sim_err)?;
+        chain.tick_torques(&mut rig, &lp.tau, &sensed, &mut input).map_err(sim_err)?;
         lp.add_effort(dt);
         if tick % 100 == 0 {
             progress(tick as f64 / ticks.max(1) as f64);

@@ -2,7 +2,9 @@
 //! drive train ([`Backlash`], [`Transmission`]) that the redundant 3-RRR loop
 //! (`scenes/src/loops/actuation.rs`) puts on one joint, and a small-push
 //! stiffness measurement of the wire body at fixed commanded tensions
-//! ([`measure_wire_stiffness`]). Physics only: the control law is in `scenes`.
+//! ([`measure_wire_stiffness`]); [`RedundantPlant`] is the 3-RRR with all six
+//! joints actuated, the band on one of them, as a [`Plant`] of the one tick
+//! function ([`crate::rig::Rig::tick`]). Physics only: the control law is in `scenes`.
 //!
 //! # Backlash model ([`Backlash`], [`Transmission`])
 //! The afflicted joint is driven by a motor with its own coordinate θ_m
@@ -34,6 +36,8 @@ use mechanics::wire::WireMechanism;
 use nalgebra::{Matrix2, Matrix3, Vector3};
 
 use crate::error::SimError;
+use crate::parallel::ParallelWorld;
+use crate::rig::Plant;
 use crate::wire::WireWorld;
 
 /// Backlash band on one actuated joint of the 3-RRR (module doc).
@@ -120,6 +124,71 @@ impl Transmission {
             sum += tr;
         }
         sum / n as f64
+    }
+}
+
+/// §8.3 the 3-RRR with all six joints actuated as the hardware chain sees
+/// it: joint variables [rad] and torques [N·m] in the order (θ₀, α₀, θ₁, α₁,
+/// θ₂, α₂) of `mechanics::actuation::Torques6`, the drivers' torque on the
+/// `backlash` joint passed through its [`Transmission`] (engaged under the
+/// first command, module doc) before it reaches the link.
+pub struct RedundantPlant {
+    /// The twin.
+    pub world: ParallelWorld,
+    backlash: Option<Backlash>,
+    transmission: Option<Transmission>,
+    applied: [f64; 6],
+}
+
+impl RedundantPlant {
+    /// The plant of `world`, with an optional backlash band (validated).
+    pub fn new(world: ParallelWorld, backlash: Option<Backlash>) -> Result<RedundantPlant, SimError> {
+        if let Some(b) = backlash {
+            b.validate()?;
+        }
+        Ok(RedundantPlant { world, backlash, transmission: None, applied: [0.0; 6] })
+    }
+
+    /// Motor angle minus link angle at the backlash joint \[rad\] (|·| ≤ band:
+    /// teeth apart); `None` without backlash or before the first step.
+    pub fn backlash_gap(&self) -> Option<f64> {
+        let (b, tr) = (self.backlash?, self.transmission.as_ref()?);
+        Some(tr.motor_angle() - self.world.joint_coordinate(b.joint).0)
+    }
+}
+
+impl Plant for RedundantPlant {
+    fn dof(&self) -> usize {
+        6
+    }
+    fn dt(&self) -> f64 {
+        self.world.dt()
+    }
+    fn time(&self) -> f64 {
+        self.world.time()
+    }
+    fn joint_positions(&self, q: &mut [f64]) {
+        for (j, v) in q.iter_mut().enumerate() {
+            *v = self.world.joint_coordinate(j).0;
+        }
+    }
+    fn joint_velocities(&self, qd: &mut [f64]) {
+        for (j, v) in qd.iter_mut().enumerate() {
+            *v = self.world.joint_coordinate(j).1;
+        }
+    }
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError> {
+        let mut tau: [f64; 6] = effort.try_into().map_err(|_| SimError::WrongLength { what: "3-RRR joint torques", got: effort.len(), expected: 6 })?;
+        if let Some(b) = self.backlash {
+            let (tl, wl) = self.world.joint_coordinate(b.joint);
+            let tr = self.transmission.get_or_insert_with(|| Transmission::engaged(b, tau[b.joint], tl, wl));
+            tau[b.joint] = tr.advance(tau[b.joint], tl, wl, self.world.dt());
+        }
+        self.applied = tau;
+        self.world.step_all_joints(&tau)
+    }
+    fn applied_efforts(&self) -> &[f64] {
+        &self.applied
     }
 }
 

@@ -127,6 +127,10 @@ pub struct HandWorld {
     pedestal_collider: Option<ColliderHandle>,
     time: f64,
     phi: f64,
+    /// External force on the object held by [`crate::rig::Plant::step`] \[N\].
+    load: Vector2<f64>,
+    /// Finger torques of the last step [N·m].
+    applied: [f64; 4],
 }
 
 fn revolute_z(anchor1: Vector, anchor2: Vector) -> GenericJoint {
@@ -281,6 +285,8 @@ impl HandWorld {
             pedestal_collider,
             time: 0.0,
             phi: 0.0,
+            load: Vector2::zeros(),
+            applied: [0.0; 4],
         })
     }
 
@@ -416,6 +422,7 @@ impl HandWorld {
     /// `load` \[N\] on the object at its centre, both held over the step and
     /// cleared before the next. Errors if the state becomes non-finite.
     pub fn step(&mut self, tau: &Vector4<f64>, load: &Vector2<f64>) -> Result<(), SimError> {
+        self.applied = [tau[0], tau[1], tau[2], tau[3]];
         for k in 0..2 {
             let [l1, l2] = self.links[k];
             let (t1, t2) = (tau[2 * k], tau[2 * k + 1]);
@@ -443,6 +450,12 @@ impl HandWorld {
         Ok(())
     }
 
+    /// Sets the external force on the object centre \[N\] that the
+    /// [`crate::rig::Plant`] steps hold (zero until set).
+    pub fn set_object_load(&mut self, load: Vector2<f64>) {
+        self.load = load;
+    }
+
     /// The underlying rapier world (read-only).
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world
@@ -461,3 +474,38 @@ pub fn nominal_grasp_round_tips(model: &TwoFingerHand, centre: Vector2<f64>, tip
     Ok(model.grasp_from_tips(centre, &tips, g.finger_q))
 }
 
+
+/// §1 the gripper as the hardware chain sees it: its four finger joints
+/// (finger 0 q1, q2, finger 1 q1, q2) \[rad\], torques [N·m]; each step holds
+/// the object load of [`HandWorld::set_object_load`].
+impl crate::rig::Plant for HandWorld {
+    fn dof(&self) -> usize {
+        4
+    }
+    fn dt(&self) -> f64 {
+        HandWorld::dt(self)
+    }
+    fn time(&self) -> f64 {
+        HandWorld::time(self)
+    }
+    fn joint_positions(&self, q: &mut [f64]) {
+        for f in 0..2 {
+            q[2 * f..2 * f + 2].copy_from_slice(&self.finger_q(f));
+        }
+    }
+    fn joint_velocities(&self, qd: &mut [f64]) {
+        for f in 0..2 {
+            qd[2 * f..2 * f + 2].copy_from_slice(&self.finger_qd(f));
+        }
+    }
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError> {
+        if effort.len() != 4 {
+            return Err(SimError::WrongLength { what: "finger torques", got: effort.len(), expected: 4 });
+        }
+        let load = self.load;
+        HandWorld::step(self, &Vector4::from_column_slice(effort), &load)
+    }
+    fn applied_efforts(&self) -> &[f64] {
+        &self.applied
+    }
+}

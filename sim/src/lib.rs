@@ -11,7 +11,8 @@
 //! - [`arm`]: the world ([`ArmWorld`]): arm, hand collider, environment, contact wrench.
 //! - [`actuators`], [`sensors`], [`safety`], [`rig`]: the SPEC §1 hardware chain
 //!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
-//!   control tick over physics steps).
+//!   control tick over physics steps). [`Rig::tick`] is the one tick function
+//!   of every twin: each shows its actuated joints as a [`Plant`].
 //! - [`hand`]: §7.2 two-finger gripper twin (two finger multibodies, object on Coulomb contacts).
 //! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints; base and elbow torques).
 //! - [`wire`]: §7.3 wire-driven body (unilateral wire forces).
@@ -47,6 +48,6 @@ pub use builder::{realisable_model, AdjustedField, Adjustment, BuildOptions, Bui
 pub use error::SimError;
 pub use replay::{EnergyLedger, Replay, ReplaySummary};
 pub use residual::{EngineStepResidual, OneStepResidual};
-pub use rig::{PhysicsStep, Readings, Rig, Work};
+pub use rig::{PhysicsStep, Plant, Readings, Rig, Work};
 pub use safety::{Maintenance, SafetyLimits, StopCause, StopEvent};
 pub use sensors::{Adc, Encoder, ForceSensor, JointSensors, Rng, VelocitySource};

@@ -80,6 +80,10 @@ pub struct ParallelWorld {
     dof: [usize; 7],
     time: f64,
     plate_phi: f64,
+    /// Joint torques of the last step in the order of `Torques6` [N·m].
+    applied: [f64; 6],
+    /// The base-joint torques of the last step (θ₀, θ₁, θ₂) [N·m].
+    applied_base: [f64; 3],
 }
 
 fn revolute_z(anchor1: Vector3<f64>, anchor2: Vector3<f64>) -> GenericJoint {
@@ -201,6 +205,8 @@ impl ParallelWorld {
             dof,
             time: 0.0,
             plate_phi: pose.phi,
+            applied: [0.0; 6],
+            applied_base: [0.0; 3],
         };
         // Joint coordinates and rates: θᵢ, αᵢ, and the plate's relative angle.
         let (q, qd) = (state.q, state.qd);
@@ -324,6 +330,8 @@ impl ParallelWorld {
             b.reset_torques(false);
             b.add_torque(Vector::Z * tau[i], true);
         }
+        self.applied = [tau[0], 0.0, tau[1], 0.0, tau[2], 0.0];
+        self.applied_base = *tau;
         self.world.step();
         self.time += self.dt();
         self.plate_phi = self.plate_pose().phi;
@@ -356,6 +364,8 @@ impl ParallelWorld {
             self.world.bodies[self.proximal[i]].add_torque(Vector::Z * (tau[2 * i] - tau[2 * i + 1]), true);
             self.world.bodies[self.distal[i]].add_torque(Vector::Z * tau[2 * i + 1], true);
         }
+        self.applied = *tau;
+        self.applied_base = [tau[0], tau[2], tau[4]];
         self.world.step();
         self.time += self.dt();
         self.plate_phi = self.plate_pose().phi;
@@ -378,9 +388,43 @@ impl ParallelWorld {
         }
     }
 
+    /// Joint torques of the last step [N·m] in the order (θ₀, α₀, θ₁, α₁, θ₂,
+    /// α₂) of `mechanics::actuation::Torques6` (elbows 0 after [`Self::step`]).
+    pub fn applied_torques(&self) -> &[f64; 6] {
+        &self.applied
+    }
+
     /// The underlying rapier world (read-only).
     pub fn physics(&self) -> &PhysicsWorld {
         &self.world
     }
 }
 
+
+/// §1 the 3-RRR as the hardware chain sees it: its three actuated base
+/// joints θᵢ \[rad\], torques [N·m] (the §8.3 six-joint form is
+/// [`crate::actuation::RedundantPlant`]).
+impl crate::rig::Plant for ParallelWorld {
+    fn dof(&self) -> usize {
+        3
+    }
+    fn dt(&self) -> f64 {
+        ParallelWorld::dt(self)
+    }
+    fn time(&self) -> f64 {
+        ParallelWorld::time(self)
+    }
+    fn joint_positions(&self, q: &mut [f64]) {
+        q.copy_from_slice(&self.active_angles());
+    }
+    fn joint_velocities(&self, qd: &mut [f64]) {
+        qd.copy_from_slice(&self.active_rates());
+    }
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError> {
+        let tau: [f64; 3] = effort.try_into().map_err(|_| SimError::WrongLength { what: "3-RRR base torques", got: effort.len(), expected: 3 })?;
+        ParallelWorld::step(self, &tau)
+    }
+    fn applied_efforts(&self) -> &[f64] {
+        &self.applied_base
+    }
+}

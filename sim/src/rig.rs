@@ -1,17 +1,87 @@
-//! §1 the simulated controller hardware around an [`ArmWorld`]: a control
-//! tick (e.g. 1 kHz) over one or more physics steps; per physics step the
+//! §1 the simulated controller hardware around a twin: a control tick
+//! (e.g. 1 kHz) over one or more physics steps; per physics step the
 //! drivers' inner loops turn the held (D/A-converted) command into joint
 //! torques; at the end of the tick the encoders, the force sensor and the
 //! maintenance monitor are read. The controller sees only
 //! [`Rig::readings`], never engine internals. Allocation-free per tick.
+//!
+//! [`Rig::tick`] is the one tick function of every mechanism: any twin that
+//! shows its actuated joints as a [`Plant`] runs through it — the serial arm
+//! ([`ArmWorld`]), the §7.1 3-RRR ([`crate::parallel::ParallelWorld`]), its
+//! §8.3 six-joint form ([`crate::actuation::RedundantPlant`]), the §7.3 wire
+//! body ([`crate::wire::WireWorld`], joints = winches) and the §7.2 gripper
+//! ([`crate::hand::HandWorld`], joints = finger joints).
 
-use nalgebra::Vector6;
+use nalgebra::{Isometry3, Vector6};
 
 use crate::actuators::ActuatorBank;
 use crate::arm::ArmWorld;
 use crate::error::SimError;
 use crate::safety::{Maintenance, Observation, StopEvent};
 use crate::sensors::{ForceSensor, JointSensors};
+
+/// §1 a twin as the hardware chain sees it: its n actuated joints (variables
+/// in rad or m, efforts in N·m or N, in the twin's joint order), advanced one
+/// physics step at a time with the efforts held over the step. What a
+/// [`Rig`] needs to run the twin; no method may allocate.
+pub trait Plant {
+    /// Number of actuated joints n.
+    fn dof(&self) -> usize;
+    /// Physics step \[s\].
+    fn dt(&self) -> f64;
+    /// Simulated time \[s\].
+    fn time(&self) -> f64;
+    /// True joint variables [rad or m] into `q` (length n).
+    fn joint_positions(&self, q: &mut [f64]);
+    /// True joint velocities [rad/s or m/s] into `qd` (length n).
+    fn joint_velocities(&self, qd: &mut [f64]);
+    /// One physics step with joint efforts `effort` [N·m or N] held over it.
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError>;
+    /// The efforts the twin applied over the last step [N·m or N] (after its
+    /// own limits, e.g. a wire's max(t, 0)).
+    fn applied_efforts(&self) -> &[f64];
+    /// Pose of the force-sensed end effector in Σ0, for a twin that has one
+    /// (the serial arm's hand); `None` otherwise.
+    fn end_effector_pose(&self) -> Option<Isometry3<f64>> {
+        None
+    }
+    /// Contact wrench [f \[N\]; m \[N·m\]] of the end effector on its
+    /// environment, about its origin, in Σe (zero without contact or without
+    /// an end effector).
+    fn end_effector_wrench(&self) -> Vector6<f64> {
+        Vector6::zeros()
+    }
+}
+
+impl Plant for ArmWorld {
+    fn dof(&self) -> usize {
+        ArmWorld::dof(self)
+    }
+    fn dt(&self) -> f64 {
+        ArmWorld::dt(self)
+    }
+    fn time(&self) -> f64 {
+        ArmWorld::time(self)
+    }
+    fn joint_positions(&self, q: &mut [f64]) {
+        ArmWorld::joint_positions(self, q)
+    }
+    fn joint_velocities(&self, qd: &mut [f64]) {
+        ArmWorld::joint_velocities(self, qd)
+    }
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError> {
+        ArmWorld::step(self, effort)
+    }
+    fn applied_efforts(&self) -> &[f64] {
+        self.applied_torques()
+    }
+    fn end_effector_pose(&self) -> Option<Isometry3<f64>> {
+        Some(self.hand_pose())
+    }
+    fn end_effector_wrench(&self) -> Vector6<f64> {
+        self.hand_contact_wrench()
+    }
+}
 
 /// What the controller may read after a tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,7 +116,7 @@ pub struct Work {
 }
 
 /// One physics step as [`Rig::tick_observed`] shows it.
-pub struct PhysicsStep<'a> {
+pub struct PhysicsStep<'a, P: Plant = ArmWorld> {
     /// Joint variables at the start of the step [rad or m] (true, not sensed).
     pub q: &'a [f64],
     /// Joint velocities at the start of the step [rad/s or m/s].
@@ -54,13 +124,13 @@ pub struct PhysicsStep<'a> {
     /// Joint torques/forces the drivers applied over the step [N·m or N].
     pub tau: &'a [f64],
     /// The world after the step.
-    pub world: &'a ArmWorld,
+    pub world: &'a P,
 }
 
-/// The arm plus its hardware chain.
-pub struct Rig {
+/// A twin (by default the serial arm) plus its hardware chain.
+pub struct Rig<P: Plant = ArmWorld> {
     /// The physics world (tests and drawing may look; controllers must not).
-    pub world: ArmWorld,
+    pub world: P,
     /// Actuators (D/A + drivers).
     pub actuators: ActuatorBank,
     /// Joint sensors.
@@ -79,17 +149,17 @@ pub struct Rig {
     events: Vec<StopEvent>,
 }
 
-impl Rig {
+impl<P: Plant> Rig<P> {
     /// A rig running `steps_per_tick` physics steps per control tick; the
     /// sensors are read once at construction.
     pub fn new(
-        world: ArmWorld,
+        world: P,
         actuators: ActuatorBank,
         sensors: JointSensors,
         force_sensor: Option<ForceSensor>,
         maintenance: Option<Maintenance>,
         steps_per_tick: usize,
-    ) -> Result<Rig, SimError> {
+    ) -> Result<Rig<P>, SimError> {
         let n = world.dof();
         if actuators.len() != n {
             return Err(SimError::WrongLength { what: "actuators", got: actuators.len(), expected: n });
@@ -126,8 +196,9 @@ impl Rig {
         Ok(rig)
     }
 
-    /// A rig with ideal torque actuators and exact sensors, one step per tick.
-    pub fn ideal(world: ArmWorld) -> Rig {
+    /// A rig with ideal torque actuators and exact sensors (and an ideal
+    /// force sensor), one step per tick.
+    pub fn ideal(world: P) -> Rig<P> {
         let n = world.dof();
         Rig::new(world, ActuatorBank::ideal(n), JointSensors::exact(n), Some(ForceSensor::ideal()), None, 1)
             .expect("consistent sizes")
@@ -165,7 +236,7 @@ impl Rig {
         &mut self,
         command: &[f64],
         reference: Option<&[f64]>,
-        observe: &mut dyn FnMut(&PhysicsStep),
+        observe: &mut dyn FnMut(&PhysicsStep<P>),
     ) -> Result<Option<StopEvent>, SimError> {
         let n = self.world.dof();
         if command.len() != n {
@@ -177,9 +248,9 @@ impl Rig {
             self.world.joint_positions(&mut self.q);
             self.world.joint_velocities(&mut self.qd);
             self.actuators.drive(&self.q, &self.qd, dt, &mut self.tau);
-            let hand_before = self.world.hand_pose();
+            let hand_before = self.world.end_effector_pose();
             self.world.step(&self.tau)?;
-            self.meter_work(&hand_before);
+            self.meter_work(hand_before.as_ref());
             observe(&PhysicsStep { q: &self.q, qd: &self.qd, tau: &self.tau, world: &self.world });
         }
         let period = self.tick_period();
@@ -211,15 +282,16 @@ impl Rig {
     }
 
     /// Adds the last physics step's torque and contact work.
-    fn meter_work(&mut self, hand_before: &nalgebra::Isometry3<f64>) {
+    fn meter_work(&mut self, hand_before: Option<&Isometry3<f64>>) {
         self.world.joint_positions(&mut self.q_after);
-        let applied = self.world.applied_torques();
+        let applied = self.world.applied_efforts();
         for i in 0..self.q.len() {
             self.work.torque += applied[i] * (self.q_after[i] - self.q[i]);
         }
-        let w = self.world.hand_contact_wrench();
+        let Some(hand_before) = hand_before else { return };
+        let w = self.world.end_effector_wrench();
         if w != Vector6::zeros() {
-            let after = self.world.hand_pose();
+            let Some(after) = self.world.end_effector_pose() else { return };
             let dp = after.rotation.inverse() * (after.translation.vector - hand_before.translation.vector);
             let dtheta = (hand_before.rotation.inverse() * after.rotation).scaled_axis();
             self.work.contact -= w.fixed_rows::<3>(0).dot(&dp) + w.fixed_rows::<3>(3).dot(&dtheta);
@@ -236,7 +308,7 @@ impl Rig {
         r.qd.copy_from_slice(self.sensors.qd());
         r.counts.copy_from_slice(self.sensors.counts());
         if let Some(fs) = self.force_sensor.as_mut() {
-            r.wrench = *fs.read(&self.world.hand_contact_wrench());
+            r.wrench = *fs.read(&self.world.end_effector_wrench());
         }
         r.drives_on = self.actuators.enabled();
     }

@@ -147,7 +147,18 @@ impl WireWorld {
 
     /// Current wire lengths |Aᵢ − Pᵢ| \[m\] of the simulated body.
     pub fn wire_lengths(&self) -> Vec<f64> {
-        self.attachments().iter().zip(self.model.wires()).map(|(p, w)| (w.anchor - p).norm()).collect()
+        let mut l = vec![0.0; self.model.num_wires()];
+        self.wire_lengths_into(&mut l);
+        l
+    }
+
+    /// [`Self::wire_lengths`] into `out` (one entry per wire), without allocating.
+    pub fn wire_lengths_into(&self, out: &mut [f64]) {
+        let p = self.world.bodies[self.body].position();
+        for (o, w) in out.iter_mut().zip(self.model.wires()) {
+            let q = p.transform_point(Vector::new(w.attachment.x, w.attachment.y, 0.0));
+            *o = (w.anchor - Vector2::new(q.x, q.y)).norm();
+        }
     }
 
     /// Tensions applied during the last step \[N\] (each ≥ 0).
@@ -214,3 +225,32 @@ impl WireWorld {
     }
 }
 
+
+/// §1 the wire body as the hardware chain sees it: one joint per winch, its
+/// variable the wire length lᵢ \[m\] (rate l̇ = −Wᵀẋ [m/s]), its effort the
+/// wire tension \[N\] (applied as max(t, 0)). A tension pulls along −∇l, so
+/// the rig's metered `Work::torque` = Σ t Δl is minus the wires' work on the
+/// body (sim/tests/plants.rs closes ΔE = −Σ t Δl).
+impl crate::rig::Plant for WireWorld {
+    fn dof(&self) -> usize {
+        self.model.num_wires()
+    }
+    fn dt(&self) -> f64 {
+        WireWorld::dt(self)
+    }
+    fn time(&self) -> f64 {
+        WireWorld::time(self)
+    }
+    fn joint_positions(&self, q: &mut [f64]) {
+        self.wire_lengths_into(q);
+    }
+    fn joint_velocities(&self, qd: &mut [f64]) {
+        self.model.length_rates(&self.pose(), &self.velocity(), qd);
+    }
+    fn step(&mut self, effort: &[f64]) -> Result<(), SimError> {
+        WireWorld::step(self, effort)
+    }
+    fn applied_efforts(&self) -> &[f64] {
+        &self.applied
+    }
+}

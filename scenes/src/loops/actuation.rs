@@ -14,7 +14,8 @@
 //!    the joints ([`sim::parallel::ParallelWorld::step_all_joints`]), except
 //!    that the joint with a backlash band receives the torque its
 //!    transmission ([`sim::actuation::Transmission`]) passes on from its
-//!    driver.
+//!    driver: the one tick function `sim::Rig::tick` on
+//!    [`sim::actuation::RedundantPlant`].
 //!
 //! Since W N = 0, the internal term changes no plate wrench: with the same
 //! reference, the plate motion is the same up to the compliance of the
@@ -25,7 +26,7 @@ use mechanics::actuation::{plate_force_of_base_torques, RedundantActuation, Torq
 use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::Vector3;
-use sim::actuation::{Backlash, Transmission};
+use sim::actuation::{Backlash, RedundantPlant};
 use sim::parallel::{ParallelOptions, ParallelWorld};
 use sim::SimError;
 
@@ -120,7 +121,7 @@ pub fn run_circle_redundant(
     gains: TaskGains,
     internal: InternalForce,
     backlash: Option<Backlash>,
-    chain: &mut Chain,
+    chain: &Chain,
     duration: f64,
     settle: f64,
 ) -> Result<RedundantRun, SimError> {
@@ -146,7 +147,7 @@ pub fn run_circle_redundant_observed(
     gains: TaskGains,
     internal: InternalForce,
     backlash: Option<Backlash>,
-    chain: &mut Chain,
+    chain: &Chain,
     duration: f64,
     settle: f64,
     observe: &mut dyn FnMut(&RedundantSample) -> std::ops::ControlFlow<()>,
@@ -155,16 +156,13 @@ pub fn run_circle_redundant_observed(
     if chain.actuators.len() != 6 {
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 6 (base and elbow joints)" });
     }
-    if let Some(b) = backlash {
-        b.validate()?;
-    }
     if let InternalForce::Preload { joint, .. } = internal {
         if joint >= 6 {
             return Err(SimError::InvalidOption { name: "preload joint", value: joint as f64, rule: "must be < 6" });
         }
     }
     let (p0, v0, _) = reference.at(0.0);
-    let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
+    let mut rig = chain.rig(RedundantPlant::new(ParallelWorld::new(model, opts, &p0, &v0, branches)?, backlash)?)?;
     let n = (duration / opts.dt).round() as usize;
     let dt = opts.dt;
     let mut run = RedundantRun {
@@ -176,21 +174,17 @@ pub fn run_circle_redundant_observed(
         sign_changes: 0,
         ticks_apart: 0,
     };
-    let mut trans: Option<Transmission> = None;
     let mut fk_prev = p0;
     let mut fk_prev_theta = [f64::NAN; 3];
     let watch = backlash.map(|b| b.joint).unwrap_or(0);
     let mut last_sign = 0.0;
     let mut sensed = SensedState::new(6);
-    let (mut q_true, mut qd_true, mut input, mut driven) = ([0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
+    let mut input = [0.0; 6];
     for k in 0..n {
         let t = k as f64 * dt;
         let (pd, vd, ad) = reference.at(t);
         // Sense through the encoders of the six joints.
-        for j in 0..6 {
-            (q_true[j], qd_true[j]) = w.joint_coordinate(j);
-        }
-        chain.sense(t, &q_true, &qd_true, dt, &mut sensed);
+        Chain::sense(&rig, t, &mut sensed);
         let theta = [sensed.q[0], sensed.q[2], sensed.q[4]];
         let thd = [sensed.qd[0], sensed.qd[2], sensed.qd[4]];
         // The FK of the true angles was computed after the previous step: reused
@@ -220,23 +214,17 @@ pub fn run_circle_redundant_observed(
         let tau: Torques6 = tau_mn + map.internal(&lambda);
         run.max_wrench_residual = run.max_wrench_residual.max((map.plate_wrench(&tau) - wrench).abs().max());
         let commanded: [f64; 6] = tau.into();
-        // Actuate: D/A and drivers, then the transmission where there is backlash.
-        chain.drive_torques(&commanded, &sensed, &q_true, &qd_true, dt, &mut input, &mut driven);
-        let mut applied = driven;
-        let mut gap = 0.0;
+        // Actuate: D/A and drivers, then the transmission where there is
+        // backlash (sim::actuation::RedundantPlant); step; sense.
+        chain.tick_torques(&mut rig, &commanded, &sensed, &mut input)?;
+        let applied = *sim::Plant::applied_efforts(&rig.world).first_chunk::<6>().expect("six joint torques");
+        let gap = rig.world.backlash_gap().unwrap_or(0.0);
         if let Some(b) = backlash {
-            let (tl, wl) = (q_true[b.joint], qd_true[b.joint]);
-            // Start with the teeth in contact under the first command.
-            let tr = trans.get_or_insert_with(|| Transmission::engaged(b, driven[b.joint], tl, wl));
-            applied[b.joint] = tr.advance(driven[b.joint], tl, wl, dt);
-        }
-        w.step_all_joints(&applied)?;
-        if let (Some(b), Some(tr)) = (backlash, trans.as_ref()) {
-            gap = tr.motor_angle() - w.joint_coordinate(b.joint).0;
             if t >= settle && gap.abs() <= b.band {
                 run.ticks_apart += 1;
             }
         }
+        let w = &rig.world.world;
         // Log.
         let (pr, _, _) = reference.at(t + dt);
         let plate = w.plate_pose();

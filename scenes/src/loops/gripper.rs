@@ -327,7 +327,7 @@ pub fn run_lift(
     plan: &LiftPlan,
     gains: HandGains,
     load: Option<ExternalLoad>,
-    chain: &mut Chain,
+    chain: &Chain,
 ) -> Result<HandRun, SimError> {
     let mut samples = Vec::new();
     let mut run = run_lift_observed(model, opts, plan, gains, load, chain, &mut |s| {
@@ -348,7 +348,7 @@ pub fn run_lift_observed(
     plan: &LiftPlan,
     gains: HandGains,
     load: Option<ExternalLoad>,
-    chain: &mut Chain,
+    chain: &Chain,
     observe: &mut dyn FnMut(&HandSample) -> std::ops::ControlFlow<()>,
 ) -> Result<HandRun, SimError> {
     let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
@@ -373,7 +373,7 @@ pub fn run_lift_observed(
     }
     // The top of the lift must be reachable too (checked before the run).
     nominal_grasp_round_tips(model, o0 + Vector2::new(0.0, plan.lift_height), rho).map_err(model_err("lift target"))?;
-    let mut w = HandWorld::new(model, opts, o0, q0, true)?;
+    let mut rig = chain.rig(HandWorld::new(model, opts, o0, q0, true)?)?;
     let dyn_k = [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)];
     let dt = opts.dt;
     let n = (plan.duration() / dt).round() as usize;
@@ -410,19 +410,16 @@ pub fn run_lift_observed(
     let mut sliding = [0.0f64; 2];
     let mut sliding_hold = [0.0f64; 2];
     let mut sensed = SensedState::new(4);
-    let (mut q_true, mut qd_true, mut input, mut applied) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    let mut input = [0.0; 4];
     for k in 0..n {
         let t = k as f64 * dt;
         let phase = plan.phase(t);
         // ---- sense: joints through the encoders, fingertips by FK of them
+        let w = &rig.world;
         let pose = w.object_pose();
         let o = pose.position();
         let vel = w.object_velocity();
-        for f in 0..2 {
-            q_true[2 * f..2 * f + 2].copy_from_slice(&w.finger_q(f));
-            qd_true[2 * f..2 * f + 2].copy_from_slice(&w.finger_qd(f));
-        }
-        chain.sense(t, &q_true, &qd_true, dt, &mut sensed);
+        Chain::sense(&rig, t, &mut sensed);
         let q = [[sensed.q[0], sensed.q[1]], [sensed.q[2], sensed.q[3]]];
         let qd = [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]];
         let tips = [model.fingers[0].fk(&q[0]), model.fingers[1].fk(&q[1])];
@@ -520,8 +517,10 @@ pub fn run_lift_observed(
         if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
             return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
         }
-        chain.drive_torques(tau.as_slice(), &sensed, &q_true, &qd_true, dt, &mut input, &mut applied);
-        w.step(&Vector4::from(applied), &f_load)?;
+        rig.world.set_object_load(f_load);
+        chain.tick_torques(&mut rig, tau.as_slice(), &sensed, &mut input)?;
+        let w = &rig.world;
+        let applied = *sim::Plant::applied_efforts(w).first_chunk::<4>().expect("four finger torques");
         // ---- log
         let readings = w.contact_forces();
         let pose = w.object_pose();
@@ -612,7 +611,7 @@ pub fn run_lift_observed(
             break;
         }
     }
-    run.lift = w.object_pose().y - o0.y;
+    run.lift = rig.world.object_pose().y - o0.y;
     run.wall_s = start.elapsed().as_secs_f64();
     Ok(run)
 }

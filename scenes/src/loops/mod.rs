@@ -1,8 +1,11 @@
 //! The closed loops of the non-serial mechanisms on their `sim` twins: the
 //! reference, the control law and the tick (sense → control → actuate →
-//! step → observe), one control tick per physics step. `sim` keeps the
-//! physics (worlds, torque inputs, measurements); the laws live here, beside
-//! the serial-arm loops of `runner` and `contact`. Each loop hands every
+//! step → observe), one control tick per physics step. Actuate, step and
+//! sense are the one tick function of every mechanism, `sim::Rig::tick`, on
+//! the twin's `sim::Plant` with the scene's `[hardware]` chain
+//! ([`crate::hardware::Chain::rig`], [`crate::hardware::Chain::tick_torques`]),
+//! as in the serial-arm loops of `runner` and `contact`. `sim` keeps the
+//! physics (worlds, torque inputs, measurements); the laws live here. Each loop hands every
 //! tick's sample to an observer (`run_*_observed`), which the scene runners
 //! (`chapter7`, `hand`) use to record and guard the run as it comes.
 //!

@@ -6,7 +6,8 @@
 //! `mechanics::parallel::inverse_dynamics` (computed torque). One control tick
 //! per physics step: sense (the three active joints through the `[hardware]`
 //! encoders, [`crate::hardware::Chain`]) → control → actuate (D/A and driver
-//! amplifiers of the chain) → step → observe.
+//! amplifiers of the chain) → step → observe; actuate, step and sense are the
+//! one tick function `sim::Rig::tick` on the [`sim::Plant`] of the 3-RRR.
 
 use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
@@ -118,7 +119,7 @@ pub fn run_circle(
     reference: &CircleReference,
     branches: Branches,
     gains: ParallelGains,
-    chain: &mut Chain,
+    chain: &Chain,
     duration: f64,
 ) -> Result<ParallelRun, SimError> {
     let mut samples = Vec::new();
@@ -141,7 +142,7 @@ pub fn run_circle_observed(
     reference: &CircleReference,
     branches: Branches,
     gains: ParallelGains,
-    chain: &mut Chain,
+    chain: &Chain,
     duration: f64,
     observe: &mut dyn FnMut(&ParallelSample) -> std::ops::ControlFlow<()>,
 ) -> Result<ParallelRun, SimError> {
@@ -150,7 +151,7 @@ pub fn run_circle_observed(
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 3 (the active joints)" });
     }
     let (p0, v0, _) = reference.at(0.0);
-    let mut w = ParallelWorld::new(model, opts, &p0, &v0, branches)?;
+    let mut rig = chain.rig(ParallelWorld::new(model, opts, &p0, &v0, branches)?)?;
     let n = (duration / opts.dt).round() as usize;
     let mut run = ParallelRun {
         samples: Vec::new(),
@@ -165,7 +166,7 @@ pub fn run_circle_observed(
     let mut fk_prev = p0;
     let mut theta_prev = model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?;
     let mut sensed = SensedState::new(3);
-    let (mut input, mut applied) = ([0.0; 3], [0.0; 3]);
+    let mut input = [0.0; 3];
     for k in 0..n {
         let t = k as f64 * opts.dt;
         let (pd, vd, ad) = reference.at(t);
@@ -183,15 +184,15 @@ pub fn run_circle_observed(
             Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, branches).map_err(model_err("3-RRR inverse dynamics"))?,
         };
         // Sense through the encoders.
-        let (q_true, qd_true) = (w.active_angles(), w.active_rates());
-        chain.sense(t, &q_true, &qd_true, opts.dt, &mut sensed);
+        Chain::sense(&rig, t, &mut sensed);
         let (th, thd) = (&sensed.q, &sensed.qd);
         let tau: [f64; 3] =
             [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
-        // Actuate through the D/A and the driver amplifiers.
-        chain.drive_torques(&tau, &sensed, &q_true, &qd_true, opts.dt, &mut input, &mut applied);
         let sensed_theta = [th[0], th[1], th[2]];
-        w.step(&applied)?;
+        // Actuate through the D/A and the driver amplifiers; step; sense.
+        chain.tick_torques(&mut rig, &tau, &sensed, &mut input)?;
+        let w = &rig.world;
+        let applied = *sim::Plant::applied_efforts(w).first_chunk::<3>().expect("three base torques");
         let (pr, _, _) = reference.at(t + opts.dt);
         let plate = w.plate_pose();
         let theta = w.active_angles();

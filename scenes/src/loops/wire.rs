@@ -4,7 +4,9 @@
 //! [`crate::hardware::Chain`]; the body pose by the model's forward
 //! kinematics of the sensed lengths, its velocity from the sensed rates) →
 //! control → actuate (D/A and driver amplifiers: a winch's "torque" is its
-//! wire tension \[N\], the drum radius folded into the driver gain) → step.
+//! wire tension \[N\], the drum radius folded into the driver gain) → step,
+//! the last three the one tick function `sim::Rig::tick` on the
+//! [`sim::Plant`] of the wire body.
 //! Commanded body acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ)
 //! (x = (x, y, φ)); the wrench the wires must supply is M a − w_g with
 //! M = diag(m, m, I), and the tensions come from the model's tension
@@ -127,7 +129,7 @@ fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64>
 /// hardware `chain` of the winches (one joint per wire, its variable the wire
 /// length \[m\]; `Hardware::default().build(path, 4)` for ideal parts). The
 /// reference is checked first ([`check_reference`]).
-pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &mut Chain, dt: f64, duration: f64) -> Result<WireRun, SimError> {
+pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &Chain, dt: f64, duration: f64) -> Result<WireRun, SimError> {
     let mut samples = Vec::new();
     let mut run = run_figure_eight_observed(model, reference, gains, chain, dt, duration, &mut |s| {
         samples.push(s.clone());
@@ -141,7 +143,7 @@ pub fn run_figure_eight(model: &WireMechanism, reference: &FigureEight, gains: W
 /// `observe` as it is made (`run.samples` stays empty), so memory does not
 /// grow with `duration`; `ControlFlow::Break` ends the run after that tick
 /// (e.g. the caller found a divergence), returning the figures so far.
-pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &mut Chain, dt: f64, duration: f64,
+pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight, gains: WireGains, chain: &Chain, dt: f64, duration: f64,
     observe: &mut dyn FnMut(&WireSample) -> std::ops::ControlFlow<()>,
 ) -> Result<WireRun, SimError> {
     let m = model.num_wires();
@@ -150,7 +152,7 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
     }
     check_reference(model, reference, dt, duration)?;
     let (p0, v0, _) = reference.at(0.0);
-    let mut w = WireWorld::new(model, dt, &p0, &v0)?;
+    let mut rig = chain.rig(WireWorld::new(model, dt, &p0, &v0)?)?;
     let n = (duration / dt).round() as usize;
     let mut run = WireRun {
         samples: Vec::new(),
@@ -162,24 +164,22 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
     };
     let fk_err = |t: f64| move |e: mechanics::wire::WireError| SimError::Model { what: "wire forward kinematics of the sensed lengths", reason: format!("at t = {t:.3} s: {e}") };
     let mut sensed = SensedState::new(m);
-    let (mut rates, mut input, mut applied) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+    let mut input = vec![0.0; m];
     let mut estimate = p0;
     for k in 0..n {
         let t = k as f64 * dt;
         let (pd, vd, ad) = reference.at(t);
         // Sense the winches; the pose and velocity the law sees come from them.
-        let lengths = w.wire_lengths();
-        model.length_rates(&w.pose(), &w.velocity(), &mut rates);
-        chain.sense(t, &lengths, &rates, dt, &mut sensed);
+        Chain::sense(&rig, t, &mut sensed);
         estimate = model.forward_kinematics(&sensed.q, &estimate).map_err(fk_err(t))?;
         let vel = model.pose_rates(&estimate, &sensed.qd).map_err(fk_err(t))?;
         let acc = ad + gains.kp * (pd.to_vector() - estimate.to_vector()) + gains.kd * (vd - vel);
         let tens = model
             .tensions(&estimate, &feedforward_wrench(model, &acc), gains.objective)
             .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
-        // Actuate through the D/A and the winch drivers.
-        chain.drive_torques(&tens.t, &sensed, &lengths, &rates, dt, &mut input, &mut applied);
-        w.step(&applied)?;
+        // Actuate through the D/A and the winch drivers; step; sense.
+        chain.tick_torques(&mut rig, &tens.t, &sensed, &mut input)?;
+        let w = &rig.world;
         let (pr, _, _) = reference.at(t + dt);
         let pose = w.pose();
         let oop = w.out_of_plane();
