@@ -49,13 +49,13 @@ impl From<crate::redundancy::RedundancySummary> for RunSummary {
     }
 }
 
-/// Scene kind as `results.json` names it: `arm`, `contact`, `chapter7`, `hand`, `redundancy`.
+/// Scene kind as `results.json` names it: `arm`, `contact`, `chapter7`, `gripper`, `redundancy`.
 pub fn kind(scene: &AnyScene) -> &'static str {
     match scene {
         AnyScene::Arm(s) if s.task.is_some() => "contact",
         AnyScene::Arm(_) => "arm",
         AnyScene::Chapter7(_) => "chapter7",
-        AnyScene::Hand(_) => "hand",
+        AnyScene::Gripper(_) => "gripper",
         AnyScene::Redundancy(_) => "redundancy",
     }
 }
@@ -75,7 +75,7 @@ pub fn run_any(
             crate::runner::run_scene(s, &opts, renderer, progress)?.into()
         }
         AnyScene::Chapter7(s) => crate::chapter7::run_chapter7(s, out, frames, renderer, progress)?.into(),
-        AnyScene::Hand(s) => crate::hand::run_hand(s, out, frames, renderer, progress)?.into(),
+        AnyScene::Gripper(s) => crate::gripper::run_gripper(s, out, frames, renderer, progress)?.into(),
         AnyScene::Redundancy(s) => crate::redundancy::run_redundancy(s, out, frames, renderer, progress)?.into(),
     })
 }

@@ -180,7 +180,7 @@ pub const MECHANISM_KINDS: [&str; 5] = ["serial", "parallel_3rrr", "parallel_3rr
 
 /// Any catalog entry: a serial-arm scene ([`crate::Scene`]), a chapter-7
 /// mechanism scene ([`crate::chapter7::Chapter7Scene`], top-level `structure` key;
-/// [`crate::hand::HandScene`] for `kind = "hand_two_finger"`), chosen by
+/// [`crate::gripper::GripperScene`] for `kind = "hand_two_finger"`), chosen by
 /// the explicit `[mechanism] kind` ([`MECHANISM_KINDS`]); a serial arm whose
 /// `[task] kind` is a hand path (`line`, `circle`) is a §8 redundancy scene
 /// ([`crate::redundancy::RedundancyScene`]).
@@ -195,7 +195,7 @@ pub enum AnyScene {
     /// ([`crate::redundancy::RedundancyScene`]: `[task] kind = "line" | "circle"`).
     Redundancy(crate::redundancy::RedundancyScene),
     /// §7.2 two-finger hand (`[mechanism] kind = "hand_two_finger"`).
-    Hand(crate::hand::HandScene),
+    Gripper(crate::gripper::GripperScene),
 }
 
 impl AnyScene {
@@ -256,7 +256,7 @@ impl AnyScene {
             Some("parallel_3rrr" | "parallel_3rrr_redundant" | "wire_planar_4") => {
                 crate::chapter7::Chapter7Scene::parse(text, path).map(AnyScene::Chapter7)
             }
-            Some(crate::hand::STRUCTURE) => crate::hand::HandScene::parse(text, path).map(AnyScene::Hand),
+            Some(crate::gripper::STRUCTURE) => crate::gripper::GripperScene::parse(text, path).map(AnyScene::Gripper),
             _ => Err(SceneError::invalid(
                 path,
                 "mechanism.kind",
@@ -278,7 +278,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.name,
             AnyScene::Chapter7(s) => &s.name,
             AnyScene::Redundancy(s) => &s.name,
-            AnyScene::Hand(s) => &s.name,
+            AnyScene::Gripper(s) => &s.name,
         }
     }
 
@@ -288,7 +288,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.description,
             AnyScene::Chapter7(s) => &s.description,
             AnyScene::Redundancy(s) => &s.description,
-            AnyScene::Hand(s) => &s.description,
+            AnyScene::Gripper(s) => &s.description,
         }
     }
 
@@ -298,7 +298,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.tags,
             AnyScene::Chapter7(s) => &s.tags,
             AnyScene::Redundancy(s) => &s.tags,
-            AnyScene::Hand(s) => &s.tags,
+            AnyScene::Gripper(s) => &s.tags,
         }
     }
 
@@ -308,7 +308,7 @@ impl AnyScene {
             AnyScene::Arm(s) => &s.path,
             AnyScene::Chapter7(s) => &s.path,
             AnyScene::Redundancy(s) => &s.path,
-            AnyScene::Hand(s) => &s.path,
+            AnyScene::Gripper(s) => &s.path,
         }
     }
 }

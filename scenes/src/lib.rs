@@ -23,7 +23,7 @@ pub mod draw;
 pub mod error;
 pub mod figures;
 pub mod guard;
-pub mod hand;
+pub mod gripper;
 pub mod hardware;
 pub mod html;
 pub mod loops;

@@ -29,7 +29,7 @@ fn kinds() -> Vec<(&'static str, &'static str, Value, &'static [&'static str])> 
             s(schemars::schema_for!(crate::chapter7::Chapter7Scene)),
             &[],
         ),
-        ("hand_two_finger", "§7.2 two-finger gripper", s(schemars::schema_for!(crate::hand::HandScene)), &[]),
+        ("hand_two_finger", "§7.2 two-finger gripper", s(schemars::schema_for!(crate::gripper::GripperScene)), &[]),
     ]
 }
 

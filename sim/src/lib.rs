@@ -13,7 +13,7 @@
 //!   (D/A, driver amplifiers, encoders, force sensor with A/D, abnormal stop,
 //!   control tick over physics steps). [`Rig::tick`] is the one tick function
 //!   of every twin: each shows its actuated joints as a [`Plant`].
-//! - [`hand`]: §7.2 two-finger gripper twin (two finger multibodies, object on Coulomb contacts).
+//! - [`gripper`]: §7.2 two-finger gripper twin (two finger multibodies, object on Coulomb contacts).
 //! - [`parallel`]: §7.1 3-RRR twin (multibody tree closed by impulse joints; base and elbow torques).
 //! - [`wire`]: §7.3 wire-driven body (unilateral wire forces).
 //! - [`actuation`]: §8.3 a backlash band in one drive train; wire-body stiffness by a small push.
@@ -33,7 +33,7 @@ pub mod arm;
 pub mod builder;
 mod convert;
 pub mod error;
-pub mod hand;
+pub mod gripper;
 pub mod parallel;
 pub mod wire;
 pub mod replay;

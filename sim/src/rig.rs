@@ -10,7 +10,7 @@
 //! ([`ArmWorld`]), the §7.1 3-RRR ([`crate::parallel::ParallelWorld`]), its
 //! §8.3 six-joint form ([`crate::actuation::RedundantPlant`]), the §7.3 wire
 //! body ([`crate::wire::WireWorld`], joints = winches) and the §7.2 gripper
-//! ([`crate::hand::HandWorld`], joints = finger joints).
+//! ([`crate::gripper::GripperWorld`], joints = finger joints).
 
 use nalgebra::{Isometry3, Vector6};
 

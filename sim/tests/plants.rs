@@ -9,7 +9,7 @@ use mechanics::parallel::{parallel_3rrr, PlanarPose};
 use mechanics::wire::{wire_planar_4, TensionObjective};
 use nalgebra::{Vector2, Vector3};
 use sim::actuation::{Backlash, RedundantPlant};
-use sim::hand::{nominal_grasp_round_tips, HandOptions, HandWorld};
+use sim::gripper::{nominal_grasp_round_tips, GripperOptions, GripperWorld};
 use sim::parallel::{ParallelOptions, ParallelWorld};
 use sim::wire::WireWorld;
 use sim::{Actuator, ActuatorBank, Dac, Driver, DriverMode, JointSensors, Plant, Rig};
@@ -38,12 +38,12 @@ fn parallel_world() -> ParallelWorld {
 }
 
 /// The gripper holding its object on the pedestal (the nominal grasp).
-fn hand_world() -> HandWorld {
+fn hand_world() -> GripperWorld {
     let model = two_finger_hand();
-    let opts = HandOptions::default();
+    let opts = GripperOptions::default();
     let o = Vector2::new(0.0, 0.07);
     let g = nominal_grasp_round_tips(&model, o, opts.tip_radius).unwrap();
-    HandWorld::new(&model, opts, o, g.finger_q, true).unwrap()
+    GripperWorld::new(&model, opts, o, g.finger_q, true).unwrap()
 }
 
 #[test]

@@ -1,5 +1,5 @@
 //! §7.2 + §9 d/e the two-finger gripper's grasp-and-lift loop on its twin
-//! ([`sim::hand::HandWorld`]): close → squeeze → lift → hold.
+//! ([`sim::gripper::GripperWorld`]): close → squeeze → lift → hold.
 //! See [`run_lift`]. The four finger joints are sensed and driven through
 //! the `[hardware]` chain ([`crate::hardware::Chain`]): the law sees the
 //! encoders' angles and rates and the fingertips by forward kinematics of
@@ -20,7 +20,7 @@ use mechanics::hand::{HandError, TwoFingerHand};
 use mechanics::parallel::{Branch, PlanarPose};
 use mechanics::trajectory::quintic_blend;
 use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
-use sim::hand::{nominal_grasp_round_tips, HandOptions, HandWorld};
+use sim::gripper::{nominal_grasp_round_tips, GripperOptions, GripperWorld};
 use sim::SimError;
 
 use crate::hardware::Chain;
@@ -116,15 +116,15 @@ impl LiftPlan {
         Ok(())
     }
     /// Phase at time t \[s\].
-    pub fn phase(&self, t: f64) -> HandPhase {
+    pub fn phase(&self, t: f64) -> GripperPhase {
         if t < self.close_time {
-            HandPhase::Close
+            GripperPhase::Close
         } else if t < self.lift_start() {
-            HandPhase::Squeeze
+            GripperPhase::Squeeze
         } else if t < self.hold_start() {
-            HandPhase::Lift
+            GripperPhase::Lift
         } else {
-            HandPhase::Hold
+            GripperPhase::Hold
         }
     }
     /// Object reference (position \[m\], velocity [m/s], acceleration [m/s²]) at
@@ -143,7 +143,7 @@ impl LiftPlan {
 
 /// Phase of the grasp-and-lift loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum HandPhase {
+pub enum GripperPhase {
     /// Fingertips approach the object (Cartesian PD on the tips + g(q)).
     Close,
     /// Force control; the squeeze and the carried share of the weight ramp up.
@@ -154,7 +154,7 @@ pub enum HandPhase {
     Hold,
 }
 
-impl HandPhase {
+impl GripperPhase {
     /// Index for logs: close 0, squeeze 1, lift 2, hold 3.
     pub fn index(self) -> u8 {
         self as u8
@@ -163,7 +163,7 @@ impl HandPhase {
 
 /// Gains of the grasp controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandGains {
+pub struct GripperGains {
     /// Close phase: fingertip position stiffness [N/m].
     pub tip_kp: f64,
     /// Close phase: fingertip damping [N·s/m].
@@ -183,11 +183,11 @@ pub struct HandGains {
     pub internal_ki: f64,
 }
 
-impl Default for HandGains {
+impl Default for GripperGains {
     /// Tips 400 N/m, 4 N·s/m; object 400/s², 40/s; rotation 400/s², 40/s;
     /// contact damping 2 N·s/m; internal force ki 20/s.
     fn default() -> Self {
-        HandGains {
+        GripperGains {
             tip_kp: 400.0,
             tip_kd: 4.0,
             object_kp: 400.0,
@@ -214,11 +214,11 @@ pub struct ExternalLoad {
 /// One logged tick of [`run_lift`]. Commands and predictions are those of the
 /// tick (evaluated at the step start); measurements are read after the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandSample {
+pub struct GripperSample {
     /// Time at the end of the step \[s\].
     pub t: f64,
     /// Phase of the tick.
-    pub phase: HandPhase,
+    pub phase: GripperPhase,
     /// Object reference pose (x, y, φ).
     pub reference: PlanarPose,
     /// Measured object pose.
@@ -270,17 +270,17 @@ pub struct HandSample {
 
 /// Result of a grasp-and-lift run.
 #[derive(Debug, Clone, PartialEq)]
-pub struct HandRun {
+pub struct GripperRun {
     /// Every tick ([`run_lift`]; empty from [`run_lift_observed`]).
-    pub samples: Vec<HandSample>,
+    pub samples: Vec<GripperSample>,
     /// Object rise at the end relative to its start \[m\].
     pub lift: f64,
-    /// Max slip over lift and hold \[m\] (see [`HandSample::slip`]).
+    /// Max slip over lift and hold \[m\] (see [`GripperSample::slip`]).
     pub max_slip: f64,
     /// Slip accumulated during the hold alone \[m\] (max over the hold of the
     /// slip measure re-based at the hold start).
     pub max_slip_hold: f64,
-    /// Max sliding over lift and hold \[m\] (see [`HandSample::sliding`]).
+    /// Max sliding over lift and hold \[m\] (see [`GripperSample::sliding`]).
     pub max_sliding: f64,
     /// Max sliding accumulated during the hold alone \[m\].
     pub max_sliding_hold: f64,
@@ -323,12 +323,12 @@ pub struct HandRun {
 /// for ideal parts).
 pub fn run_lift(
     model: &TwoFingerHand,
-    opts: HandOptions,
+    opts: GripperOptions,
     plan: &LiftPlan,
-    gains: HandGains,
+    gains: GripperGains,
     load: Option<ExternalLoad>,
     chain: &Chain,
-) -> Result<HandRun, SimError> {
+) -> Result<GripperRun, SimError> {
     let mut samples = Vec::new();
     let mut run = run_lift_observed(model, opts, plan, gains, load, chain, &mut |s| {
         samples.push(*s);
@@ -344,13 +344,13 @@ pub fn run_lift(
 /// (e.g. the caller found a divergence), returning the figures so far.
 pub fn run_lift_observed(
     model: &TwoFingerHand,
-    opts: HandOptions,
+    opts: GripperOptions,
     plan: &LiftPlan,
-    gains: HandGains,
+    gains: GripperGains,
     load: Option<ExternalLoad>,
     chain: &Chain,
-    observe: &mut dyn FnMut(&HandSample) -> std::ops::ControlFlow<()>,
-) -> Result<HandRun, SimError> {
+    observe: &mut dyn FnMut(&GripperSample) -> std::ops::ControlFlow<()>,
+) -> Result<GripperRun, SimError> {
     let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
     if chain.actuators.len() != 4 {
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 4 (two per finger)" });
@@ -373,14 +373,14 @@ pub fn run_lift_observed(
     }
     // The top of the lift must be reachable too (checked before the run).
     nominal_grasp_round_tips(model, o0 + Vector2::new(0.0, plan.lift_height), rho).map_err(model_err("lift target"))?;
-    let mut rig = chain.rig(HandWorld::new(model, opts, o0, q0, true)?)?;
+    let mut rig = chain.rig(GripperWorld::new(model, opts, o0, q0, true)?)?;
     let dyn_k = [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)];
     let dt = opts.dt;
     let n = (plan.duration() / dt).round() as usize;
     let m = model.object.mass;
     let inertia = model.object.inertia;
     let mut ctl = model.clone();
-    let mut run = HandRun {
+    let mut run = GripperRun {
         samples: Vec::new(),
         lift: 0.0,
         max_slip: 0.0,
@@ -424,14 +424,14 @@ pub fn run_lift_observed(
         let qd = [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]];
         let tips = [model.fingers[0].fk(&q[0]), model.fingers[1].fk(&q[1])];
         let grasp = model.grasp_from_tips(o, &tips, q);
-        if phase == HandPhase::Squeeze && !squeezing {
+        if phase == GripperPhase::Squeeze && !squeezing {
             // The object is held where the fingers found it; the lift starts from there.
             squeezing = true;
             lift_from = o;
             phi_ref = pose.phi;
         }
         let (o_ref, v_ref, a_ref) = match phase {
-            HandPhase::Close => (o0, Vector2::zeros(), Vector2::zeros()),
+            GripperPhase::Close => (o0, Vector2::zeros(), Vector2::zeros()),
             _ => plan.object_reference(t, &lift_from),
         };
         let loaded = load.filter(|l| t >= l.start);
@@ -446,7 +446,7 @@ pub fn run_lift_observed(
         let e_int = model.internal_force(&grasp);
         let internal_measured = Vector4::new(last_measured[0].x, last_measured[0].y, last_measured[1].x, last_measured[1].y).dot(&e_int);
         match phase {
-            HandPhase::Close => {
+            GripperPhase::Close => {
                 let s = quintic_blend(t / plan.close_time);
                 for f in 0..2 {
                     let pd = open_tips[f] + (touch_tips[f] - open_tips[f]) * s.0;
@@ -465,7 +465,7 @@ pub fn run_lift_observed(
                 // pedestal carries the rest); lift and hold: s = 1. The object pose
                 // loop runs in both (the force-controlled fingers alone leave the
                 // object's pose neutral).
-                let s = if phase == HandPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
+                let s = if phase == GripperPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
                 ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
                 let a_cmd = a_ref + gains.object_kp * (o_ref - o) + gains.object_kd * (v_ref - vel.xy());
                 let alpha_cmd = gains.rotation_kp * (phi_ref - pose.phi) - gains.rotation_kd * vel.z;
@@ -537,7 +537,7 @@ pub fn run_lift_observed(
             ([0, 1].map(|f| u[f]), [0, 1].map(|f| g_after.contacts[f].point - tips[f]))
         };
         let mut slip = 0.0;
-        let lifting = phase == HandPhase::Lift || phase == HandPhase::Hold;
+        let lifting = phase == GripperPhase::Lift || phase == GripperPhase::Hold;
         if lifting {
             let vel = w.object_velocity();
             for f in 0..2 {
@@ -549,7 +549,7 @@ pub fn run_lift_observed(
                 let v_object = vel.xy() + vel.z * Vector2::new(-ro.y, ro.x);
                 let v_t = (v_finger - v_object).dot(&g_after.contacts[f].tangent()) * dt;
                 sliding[f] += v_t;
-                if phase == HandPhase::Hold {
+                if phase == GripperPhase::Hold {
                     sliding_hold[f] += v_t;
                 }
             }
@@ -564,7 +564,7 @@ pub fn run_lift_observed(
             run.max_slip = run.max_slip.max(slip);
             run.max_tracking = run.max_tracking.max((o - plan.object_reference(t + dt, &lift_from).0).norm());
         }
-        if phase == HandPhase::Hold {
+        if phase == GripperPhase::Hold {
             if slip_hold_ref.is_none() {
                 slip_hold_ref = Some(snapshot());
             }
@@ -583,7 +583,7 @@ pub fn run_lift_observed(
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
         let decompose = |v: &Vector2<f64>, f: usize| (v.dot(&g_after.contacts[f].normal), v.dot(&g_after.contacts[f].tangent()));
         let pn = [0, 1].map(|f| if feasible && predicted[f].x.is_finite() { decompose(&predicted[f], f) } else { (f64::NAN, f64::NAN) });
-        if observe(&HandSample {
+        if observe(&GripperSample {
             t: t + dt,
             phase,
             reference: PlanarPose::new(o_ref.x, o_ref.y, phi_ref),

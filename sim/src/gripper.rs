@@ -10,13 +10,13 @@
 //!   fixed base body at `fingers[k].base`; revolute joints about z (joint 1 at the
 //!   base, joint 2 at l1 along link 1), so q1 is the angle of link 1 from +x and q2
 //!   the angle of link 2 relative to link 1, as in `mechanics`. Links are uniform
-//!   rods of the masses in [`HandOptions::link_masses`] (COM at l/2,
+//!   rods of the masses in [`GripperOptions::link_masses`] (COM at l/2,
 //!   I = m l²/12; out-of-plane moments positive placeholders), set exactly as
 //!   additional mass properties; multibody damping zeroed, no sleeping, no self
 //!   contacts. Joint torques are applied as equal and opposite torque pairs
 //!   (+τ₂ on link 2, −τ₂ on link 1, +τ₁ on link 1; the base is fixed), cleared
 //!   and re-applied every step (notes/rapier-0.36.md §2).
-//! - **Fingertips**: a ball collider of radius ρ = [`HandOptions::tip_radius`]
+//! - **Fingertips**: a ball collider of radius ρ = [`GripperOptions::tip_radius`]
 //!   (density 0) centred at the end of link 2, i.e. at the model's FK point
 //!   [`mechanics::hand::RrFinger::fk`]; it touches the object at tip + ρ n.
 //! - **Object**: a dynamic body with the model's disk mass and inertia about z
@@ -29,7 +29,7 @@
 //!   commanded to push (1 N normal, 0.3 N tangential, μ = 0.8) slides 13 mm in
 //!   40 ms at f_t/f_n ≈ 0.02, independent of substeps, PGS iterations, warm start
 //!   and `friction_in_bias_pass`; with the joint guide it sticks. The guide's
-//!   residual out-of-plane motion is reported ([`HandWorld::object_out_of_plane`]).
+//!   residual out-of-plane motion is reported ([`GripperWorld::object_out_of_plane`]).
 //! - **Friction**: Coulomb, μ = model μ on fingertips and object (combine rule
 //!   average of equal values = μ); restitution 0.
 //! - **Pedestal**: a fixed box under the object at the start (its top at
@@ -37,7 +37,7 @@
 //!   rests on it until the fingers take its weight.
 //!
 //! # Integration settings (stated because the force read-back depends on them)
-//! `dt` = [`HandOptions::dt`] (1 ms) with [`HandOptions::substeps`] substeps,
+//! `dt` = [`GripperOptions::dt`] (1 ms) with [`GripperOptions::substeps`] substeps,
 //! `friction_model = Coulomb` (the default simplified model writes no
 //! per-contact tangent impulse), `contact_recycling = false` (recycled
 //! contacts keep frozen points and normals), CCD off (`max_ccd_substeps = 0`),
@@ -58,7 +58,7 @@ use crate::error::SimError;
 /// Engine settings and the physical parts the analytic hand model does not
 /// carry (link masses, fingertip size) of the twin (§7.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandOptions {
+pub struct GripperOptions {
     /// Physics (and control) time step \[s\].
     pub dt: f64,
     /// rapier substeps per step (`num_solver_iterations`), ≥ 1.
@@ -69,14 +69,14 @@ pub struct HandOptions {
     pub link_masses: [f64; 2],
 }
 
-impl Default for HandOptions {
+impl Default for GripperOptions {
     /// dt = 1 ms, 4 substeps, ρ = 5 mm, links 30 g and 20 g.
     fn default() -> Self {
-        HandOptions { dt: 1e-3, substeps: 4, tip_radius: 0.005, link_masses: [0.03, 0.02] }
+        GripperOptions { dt: 1e-3, substeps: 4, tip_radius: 0.005, link_masses: [0.03, 0.02] }
     }
 }
 
-impl HandOptions {
+impl GripperOptions {
     /// The analytic dynamics of finger k (§6.3 [`PlanarRr`], base at its origin):
     /// lengths from the model, uniform-rod links of [`Self::link_masses`], gravity
     /// magnitude −g_y of the model.
@@ -114,9 +114,9 @@ pub struct ContactReading {
 }
 
 /// A rapier world holding the two-finger hand, its object and the pedestal (module doc).
-pub struct HandWorld {
+pub struct GripperWorld {
     model: TwoFingerHand,
-    opts: HandOptions,
+    opts: GripperOptions,
     world: PhysicsWorld,
     links: [[RigidBodyHandle; 2]; 2],
     joints: [[MultibodyJointHandle; 2]; 2],
@@ -153,7 +153,7 @@ const OBJECT_GROUP: Group = Group::GROUP_1;
 const TIP_GROUP: Group = Group::GROUP_2;
 const PEDESTAL_GROUP: Group = Group::GROUP_3;
 
-impl HandWorld {
+impl GripperWorld {
     /// Builds the twin of `model` with the object centre at `object_centre` \[m\]
     /// (at rest, φ = 0), the fingers at joint angles `finger_q` \[rad\] at rest, and
     /// a pedestal under the object when `pedestal` is true. Errors: invalid
@@ -161,11 +161,11 @@ impl HandWorld {
     /// dynamics is the textbook −y form), the engine refusing a joint.
     pub fn new(
         model: &TwoFingerHand,
-        opts: HandOptions,
+        opts: GripperOptions,
         object_centre: Vector2<f64>,
         finger_q: [[f64; 2]; 2],
         pedestal: bool,
-    ) -> Result<HandWorld, SimError> {
+    ) -> Result<GripperWorld, SimError> {
         if !(opts.dt.is_finite() && opts.dt > 0.0) {
             return Err(SimError::InvalidOption { name: "dt", value: opts.dt, rule: "must be > 0" });
         }
@@ -272,7 +272,7 @@ impl HandWorld {
             mb.forward_kinematics(&world.bodies, false);
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
-        Ok(HandWorld {
+        Ok(GripperWorld {
             model: model.clone(),
             opts,
             world,
@@ -296,7 +296,7 @@ impl HandWorld {
     }
 
     /// The options it was built with.
-    pub fn options(&self) -> &HandOptions {
+    pub fn options(&self) -> &GripperOptions {
         &self.opts
     }
 
@@ -477,16 +477,16 @@ pub fn nominal_grasp_round_tips(model: &TwoFingerHand, centre: Vector2<f64>, tip
 
 /// §1 the gripper as the hardware chain sees it: its four finger joints
 /// (finger 0 q1, q2, finger 1 q1, q2) \[rad\], torques [N·m]; each step holds
-/// the object load of [`HandWorld::set_object_load`].
-impl crate::rig::Plant for HandWorld {
+/// the object load of [`GripperWorld::set_object_load`].
+impl crate::rig::Plant for GripperWorld {
     fn dof(&self) -> usize {
         4
     }
     fn dt(&self) -> f64 {
-        HandWorld::dt(self)
+        GripperWorld::dt(self)
     }
     fn time(&self) -> f64 {
-        HandWorld::time(self)
+        GripperWorld::time(self)
     }
     fn joint_positions(&self, q: &mut [f64]) {
         for f in 0..2 {
@@ -503,7 +503,7 @@ impl crate::rig::Plant for HandWorld {
             return Err(SimError::WrongLength { what: "finger torques", got: effort.len(), expected: 4 });
         }
         let load = self.load;
-        HandWorld::step(self, &Vector4::from_column_slice(effort), &load)
+        GripperWorld::step(self, &Vector4::from_column_slice(effort), &load)
     }
     fn applied_efforts(&self) -> &[f64] {
         &self.applied

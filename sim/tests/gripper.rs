@@ -4,7 +4,7 @@
 
 use mechanics::hand::two_finger_hand;
 use nalgebra::{Vector2, Vector4};
-use sim::hand::{nominal_grasp_round_tips, HandOptions, HandWorld};
+use sim::gripper::{nominal_grasp_round_tips, GripperOptions, GripperWorld};
 
 #[test]
 fn contact_statics_and_sticking_friction_hand() {
@@ -15,10 +15,10 @@ fn contact_statics_and_sticking_friction_hand() {
     let mut model = two_finger_hand();
     model.object.mass = 100.0;
     model.object.inertia = 0.5 * 100.0 * 0.03 * 0.03;
-    let opts = HandOptions::default();
+    let opts = GripperOptions::default();
     let o = Vector2::new(0.0, 0.07);
     let g0 = nominal_grasp_round_tips(&model, o, opts.tip_radius).unwrap();
-    let mut w = HandWorld::new(&model, opts, o, g0.finger_q, true).unwrap();
+    let mut w = GripperWorld::new(&model, opts, o, g0.finger_q, true).unwrap();
     let tips0 = w.tip_centres();
     for k in 0..2 {
         assert!((tips0[k] - model.fingers[k].fk(&g0.finger_q[k])).norm() < 1e-12);
@@ -46,7 +46,7 @@ fn contact_statics_and_sticking_friction_hand() {
             tau[2 * k + 1] += gq.y;
         }
         w.step(&tau, &Vector2::zeros()).unwrap();
-        let rel = |w: &HandWorld| w.tip_centres().map(|t| t - w.object_pose().position());
+        let rel = |w: &GripperWorld| w.tip_centres().map(|t| t - w.object_pose().position());
         if step == 249 {
             mid = rel(&w);
         }
@@ -69,7 +69,7 @@ fn contact_statics_and_sticking_friction_hand() {
     assert!(max_err < 0.01, "force error {max_err} N");
     // Open loop (no damping, no object pose loop) the fingertips creep slowly
     // (printed above); a body with locked axes instead lets them slide 13 mm
-    // in 40 ms (sim::hand module doc).
+    // in 40 ms (sim::gripper module doc).
     assert!(max_move < 5e-4, "fingertip slid {max_move} m: friction did not hold");
 }
 
@@ -77,8 +77,8 @@ fn contact_statics_and_sticking_friction_hand() {
 fn hand_world_refuses_bad_options_hand() {
     let model = two_finger_hand();
     let g = nominal_grasp_round_tips(&model, Vector2::new(0.0, 0.07), 0.005).unwrap();
-    let bad = HandOptions { tip_radius: 0.0, ..HandOptions::default() };
-    assert!(HandWorld::new(&model, bad, Vector2::new(0.0, 0.07), g.finger_q, true).is_err());
-    let bad = HandOptions { link_masses: [0.0, 0.02], ..HandOptions::default() };
-    assert!(HandWorld::new(&model, bad, Vector2::new(0.0, 0.07), g.finger_q, true).is_err());
+    let bad = GripperOptions { tip_radius: 0.0, ..GripperOptions::default() };
+    assert!(GripperWorld::new(&model, bad, Vector2::new(0.0, 0.07), g.finger_q, true).is_err());
+    let bad = GripperOptions { link_masses: [0.0, 0.02], ..GripperOptions::default() };
+    assert!(GripperWorld::new(&model, bad, Vector2::new(0.0, 0.07), g.finger_q, true).is_err());
 }

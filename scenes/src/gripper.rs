@@ -1,6 +1,6 @@
 //! §7.2 scene: the two-finger hand closes on a disk resting on a pedestal,
 //! squeezes it, lifts it and holds it, closed loop on its rapier twin
-//! ([`crate::loops::gripper::run_lift_observed`] on `sim::hand`). Frames show the physics bodies (fingers, fingertip
+//! ([`crate::loops::gripper::run_lift_observed`] on `sim::gripper`). Frames show the physics bodies (fingers, fingertip
 //! balls, the object with a mark for its rotation, the pedestal), the model's
 //! ghost (the object at its reference and the fingers at the analytic IK of
 //! the nominal grasp of that reference), the measured contact forces as arrows
@@ -15,9 +15,9 @@ use mechanics::hand::{two_finger_hand, TwoFingerHand};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use renders::{Camera, Color, DrawList, Material, Style};
 use serde::Deserialize;
-use sim::hand::{nominal_grasp_round_tips, HandOptions};
+use sim::gripper::{nominal_grasp_round_tips, GripperOptions};
 
-use crate::loops::gripper::{run_lift_observed, ExternalLoad, HandGains, HandSample, LiftPlan};
+use crate::loops::gripper::{run_lift_observed, ExternalLoad, GripperGains, GripperSample, LiftPlan};
 
 use crate::chapter7::Chapter7Summary;
 use crate::error::{SceneError, SceneFile};
@@ -32,17 +32,17 @@ pub const STRUCTURE: &str = "hand_two_finger";
 /// `[mechanism]` of a hand scene: only its kind.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct HandMechanism {
+pub struct GripperMechanism {
     /// `"hand_two_finger"`.
     pub kind: String,
 }
 
 /// A two-finger hand scene file (§7.2). Every table but `[plan]` is optional
-/// (defaults: [`LiftPlan`], [`HandGains`], [`HandOptions`] defaults and the
+/// (defaults: [`LiftPlan`], [`GripperGains`], [`GripperOptions`] defaults and the
 /// builtin `two_finger_hand`).
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct HandScene {
+pub struct GripperScene {
     /// Scene name (output folder `out/<name>/`).
     pub name: String,
     /// Title of its frames and report row (default: the name made readable,
@@ -56,7 +56,7 @@ pub struct HandScene {
     #[serde(default)]
     pub tags: Vec<String>,
     /// `[mechanism] kind`, must be `"hand_two_finger"`.
-    pub mechanism: HandMechanism,
+    pub mechanism: GripperMechanism,
     /// Physics and control step \[s\].
     pub dt: f64,
     /// rapier substeps per step.
@@ -71,9 +71,10 @@ pub struct HandScene {
     /// Controller gains.
     #[serde(default)]
     pub gains: GainsSpec,
-    /// Physical parts of the twin and model overrides.
-    #[serde(default)]
-    pub hand: HandSpec,
+    /// `[gripper]` (also read as `[hand]`, its earlier name): physical parts
+    /// of the twin and model overrides.
+    #[serde(default, alias = "hand")]
+    pub gripper: GripperSpec,
     /// An optional external force on the object.
     pub load: Option<LoadSpec>,
     /// §1 driver amplifiers, D/A and encoders of the four finger joints
@@ -85,7 +86,7 @@ pub struct HandScene {
     pub output: Output,
     /// Thresholds.
     #[serde(default)]
-    pub checks: HandChecks,
+    pub checks: GripperChecks,
     /// The file it was read from.
     #[serde(skip)]
     pub path: PathBuf,
@@ -119,7 +120,7 @@ pub struct PlanSpec {
     pub hold_time: f64,
 }
 
-/// `[gains]`: any subset of [`HandGains`] (names as its fields).
+/// `[gains]`: any subset of [`GripperGains`] (names as its fields).
 #[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GainsSpec {
@@ -141,11 +142,11 @@ pub struct GainsSpec {
     pub internal_ki: Option<f64>,
 }
 
-/// `[hand]`: fingertip radius and link masses of the twin, and overrides of the
+/// `[gripper]`: fingertip radius and link masses of the twin, and overrides of the
 /// builtin model's friction coefficient and finger strength.
 #[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct HandSpec {
+pub struct GripperSpec {
     /// Fingertip ball radius \[m\].
     pub tip_radius: Option<f64>,
     /// Finger link masses \[kg\].
@@ -176,7 +177,7 @@ fn yes() -> bool {
 /// `[checks]` of a hand scene: each present threshold is a pass/fail line.
 #[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct HandChecks {
+pub struct GripperChecks {
     /// Max slip during the hold \[m\].
     pub max_slip: Option<f64>,
     /// Lowest allowed cone margin μ f_n − |f_t| over the hold \[N\] (0: inside the cones).
@@ -187,7 +188,7 @@ pub struct HandChecks {
     pub min_lift: Option<f64>,
 }
 
-impl SceneFile for HandScene {
+impl SceneFile for GripperScene {
     fn set_path(&mut self, path: &Path) {
         self.path = path.into();
     }
@@ -201,7 +202,7 @@ impl SceneFile for HandScene {
     }
 }
 
-impl HandScene {
+impl GripperScene {
     fn invalid(&self, field: &str, value: impl std::fmt::Display, rule: &str) -> SceneError {
         SceneError::invalid(&self.path, field, value, rule)
     }
@@ -257,26 +258,26 @@ impl HandScene {
         if g.tip_kp.is_some_and(|k| k <= 0.0) {
             return Err(self.invalid("gains.tip_kp", 0.0, "must be > 0 (the touch preload is touch_force / tip_kp)"));
         }
-        let h = &self.hand;
+        let h = &self.gripper;
         if let Some(r) = h.tip_radius {
             if !(r.is_finite() && r > 1e-4 && r < 0.05) {
-                return Err(self.invalid("hand.tip_radius", r, "must be in (0.1 mm, 5 cm)"));
+                return Err(self.invalid("gripper.tip_radius", r, "must be in (0.1 mm, 5 cm)"));
             }
         }
         if let Some(m) = h.link_masses {
             for (k, v) in m.iter().enumerate() {
                 if !(v.is_finite() && *v > 1e-6 && *v < 100.0) {
-                    return Err(self.invalid(&format!("hand.link_masses[{k}]"), v, "must be in (1 mg, 100 kg)"));
+                    return Err(self.invalid(&format!("gripper.link_masses[{k}]"), v, "must be in (1 mg, 100 kg)"));
                 }
             }
         }
         if let Some(mu) = h.mu {
             if !(mu.is_finite() && mu > 0.0 && mu <= 10.0) {
-                return Err(self.invalid("hand.mu", mu, "must be in (0, 10]"));
+                return Err(self.invalid("gripper.mu", mu, "must be in (0, 10]"));
             }
         }
         if let Some(f) = h.max_normal_force {
-            pos("hand.max_normal_force", f)?;
+            pos("gripper.max_normal_force", f)?;
         }
         let f_max = self.model().max_normal_force;
         if p.touch_force > p.squeeze_force {
@@ -286,7 +287,7 @@ impl HandScene {
             return Err(self.invalid(
                 "plan.squeeze_force",
                 p.squeeze_force,
-                &format!("must be <= the finger strength hand.max_normal_force = {f_max} N (raise it or squeeze less)"),
+                &format!("must be <= the finger strength gripper.max_normal_force = {f_max} N (raise it or squeeze less)"),
             ));
         }
         if let Some(l) = &self.load {
@@ -304,26 +305,26 @@ impl HandScene {
         Ok(())
     }
 
-    /// The analytic model of the scene: the builtin with the `[hand]` overrides.
+    /// The analytic model of the scene: the builtin with the `[gripper]` overrides.
     pub fn model(&self) -> TwoFingerHand {
         let mut m = two_finger_hand();
-        if let Some(mu) = self.hand.mu {
+        if let Some(mu) = self.gripper.mu {
             m.mu = mu;
         }
-        if let Some(f) = self.hand.max_normal_force {
+        if let Some(f) = self.gripper.max_normal_force {
             m.max_normal_force = f;
         }
         m
     }
 
     /// Twin options of the scene.
-    pub fn options(&self) -> HandOptions {
-        let d = HandOptions::default();
-        HandOptions {
+    pub fn options(&self) -> GripperOptions {
+        let d = GripperOptions::default();
+        GripperOptions {
             dt: self.dt,
             substeps: self.substeps,
-            tip_radius: self.hand.tip_radius.unwrap_or(d.tip_radius),
-            link_masses: self.hand.link_masses.unwrap_or(d.link_masses),
+            tip_radius: self.gripper.tip_radius.unwrap_or(d.tip_radius),
+            link_masses: self.gripper.link_masses.unwrap_or(d.link_masses),
         }
     }
 
@@ -344,10 +345,10 @@ impl HandScene {
     }
 
     /// Controller gains of the scene.
-    pub fn hand_gains(&self) -> HandGains {
-        let d = HandGains::default();
+    pub fn gripper_gains(&self) -> GripperGains {
+        let d = GripperGains::default();
         let g = &self.gains;
-        HandGains {
+        GripperGains {
             tip_kp: g.tip_kp.unwrap_or(d.tip_kp),
             tip_kd: g.tip_kd.unwrap_or(d.tip_kd),
             object_kp: g.object_kp.unwrap_or(d.object_kp),
@@ -375,7 +376,7 @@ const CONE_LENGTH: f64 = 0.03; // m
 /// object) and closed on the object at its start and at the top of the lift
 /// (elbows and tips by the fingers' IK, the elbows-outside branches the loop
 /// uses), the object at both heights, the pedestal and the friction cones.
-fn gripper_camera(model: &TwoFingerHand, opts: &HandOptions, plan: &LiftPlan, width: u32, height: u32) -> Camera {
+fn gripper_camera(model: &TwoFingerHand, opts: &GripperOptions, plan: &LiftPlan, width: u32, height: u32) -> Camera {
     use mechanics::parallel::Branch;
     let (r, rho) = (model.object.radius, opts.tip_radius);
     let mut points: Vec<Point3<f64>> = Vec::new();
@@ -408,7 +409,7 @@ fn gripper_camera(model: &TwoFingerHand, opts: &HandOptions, plan: &LiftPlan, wi
     crate::draw::fit_planar(&renders::Bounds::of_points(&points), width, height)
 }
 
-fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: &Vector2<f64>, ghost: Option<&mechanics::hand::Grasp>) -> DrawList {
+fn hand_frame(model: &TwoFingerHand, opts: &GripperOptions, s: &GripperSample, start: &Vector2<f64>, ghost: Option<&mechanics::hand::Grasp>) -> DrawList {
     let mut list = DrawList::default();
     let r_link = 0.004;
     let rho = opts.tip_radius;
@@ -474,20 +475,20 @@ fn hand_frame(model: &TwoFingerHand, opts: &HandOptions, s: &HandSample, start: 
 ///
 /// A run that stops with an error or a panic keeps what it wrote in
 /// `<out>/<scene>.failed/` (see [`crate::output`]).
-pub fn run_hand(
-    scene: &HandScene,
+pub fn run_gripper(
+    scene: &GripperScene,
     out: &Path,
     with_frames: bool,
     frames: &mut FrameRenderer,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Chapter7Summary, SceneError> {
     crate::output::start_run(&scene.path);
-    crate::output::keep_failure(run_hand_staged(scene, out, with_frames, frames, progress))
+    crate::output::keep_failure(run_gripper_staged(scene, out, with_frames, frames, progress))
 }
 
-/// The body of [`run_hand`].
-fn run_hand_staged(
-    scene: &HandScene,
+/// The body of [`run_gripper`].
+fn run_gripper_staged(
+    scene: &GripperScene,
     out: &Path,
     with_frames: bool,
     frames: &mut FrameRenderer,
@@ -524,7 +525,7 @@ fn run_hand_staged(
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     let scale = plan.lift_height.max(plan.open_gap).max(0.01);
     let (mut k, mut failure) = (0usize, None);
-    let mut observe = until_error(&mut failure, |s: &HandSample| {
+    let mut observe = until_error(&mut failure, |s: &GripperSample| {
         guard.finite(k, "object pose (x, y, φ)", &[s.object.x, s.object.y, s.object.phi])?;
         let off = ((s.object.x - s.reference.x).powi(2) + (s.object.y - s.reference.y).powi(2)).sqrt();
         guard.deviation(k, "object distance from its reference", off, scale, "max(1 cm, lift height, open gap)")?;
@@ -592,7 +593,7 @@ fn run_hand_staged(
         Ok(())
     });
     let chain = scene.hardware.build(&scene.path, 4)?;
-    let run = run_lift_observed(&model, opts, &plan, scene.hand_gains(), load, &chain, &mut observe).map_err(sim_err)?;
+    let run = run_lift_observed(&model, opts, &plan, scene.gripper_gains(), load, &chain, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;

@@ -5,7 +5,7 @@
 //! beyond the cones is infeasible for the solver and makes the object slip in
 //! the sim; runs are deterministic.
 //!
-//! Metrics (see `scenes::loops::gripper::HandRun`): slip = max over the contacts of the
+//! Metrics (see `scenes::loops::gripper::GripperRun`): slip = max over the contacts of the
 //! displacement of the object's material point at the contact relative to the
 //! fingertip centre; cone margin = μ f_n − |f_t| of the measured force (impulses /
 //! dt); prediction error = |f_meas − f_pred| / |f_pred| per contact and tick,
@@ -14,23 +14,23 @@
 
 use mechanics::hand::{two_finger_hand, HandError};
 use nalgebra::Vector2;
-use scenes::loops::gripper::{run_lift, ExternalLoad, HandGains, HandPhase, HandRun, LiftPlan};
-use sim::hand::HandOptions;
+use scenes::loops::gripper::{run_lift, ExternalLoad, GripperGains, GripperPhase, GripperRun, LiftPlan};
+use sim::gripper::GripperOptions;
 
-fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> HandRun {
+fn lift(load: Option<ExternalLoad>, plan: &LiftPlan) -> GripperRun {
     let ideal = scenes::hardware::Hardware::default().build(std::path::Path::new("test"), 4).unwrap();
-    run_lift(&two_finger_hand(), HandOptions::default(), plan, HandGains::default(), load, &ideal).unwrap()
+    run_lift(&two_finger_hand(), GripperOptions::default(), plan, GripperGains::default(), load, &ideal).unwrap()
 }
 
-fn hold_samples(run: &HandRun) -> impl Iterator<Item = &scenes::loops::gripper::HandSample> {
-    run.samples.iter().filter(|s| s.phase == HandPhase::Hold)
+fn hold_samples(run: &GripperRun) -> impl Iterator<Item = &scenes::loops::gripper::GripperSample> {
+    run.samples.iter().filter(|s| s.phase == GripperPhase::Hold)
 }
 
 #[test]
 fn object_lifted_and_held_5s_with_slip_below_1mm_hand() {
     let plan = LiftPlan::default();
     let run = lift(None, &plan);
-    let held = hold_samples(&run).count() as f64 * HandOptions::default().dt;
+    let held = hold_samples(&run).count() as f64 * GripperOptions::default().dt;
     let top: Vec<f64> = hold_samples(&run).map(|s| s.object.y).collect();
     let drift = top.iter().fold(0.0f64, |a, y| a.max((y - top[0]).abs()));
     eprintln!(
@@ -117,7 +117,7 @@ fn wrench_beyond_cones_is_infeasible_and_object_slips_hand() {
     let (slip_before, slip_end) = (at_onset.slip, end.slip);
     // Sliding at the contacts after the onset, and the object's drop relative to the fingertips.
     let sliding_after = end.sliding - at_onset.sliding;
-    let mid = |s: &scenes::loops::gripper::HandSample| s.object.position() - 0.5 * (s.tips[0] + s.tips[1]);
+    let mid = |s: &scenes::loops::gripper::GripperSample| s.object.position() - 0.5 * (s.tips[0] + s.tips[1]);
     let drop = (mid(at_onset) - mid(end)).y;
     let cones_ok = run.samples.iter().filter(|s| !s.feasible).all(|s| {
         (0..2).all(|k| s.measured_tangential[k].abs() <= 0.8 * s.measured_normal[k] + 1e-6)
@@ -145,13 +145,13 @@ fn hand_catalog_scene_passes_its_checks_and_is_deterministic_hand() {
     use scenes::catalog::AnyScene;
     use scenes::runner::FrameRenderer;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/hand_two_finger_lift.toml");
-    let AnyScene::Hand(scene) = AnyScene::load(&path).unwrap() else { panic!("not a hand scene") };
+    let AnyScene::Gripper(scene) = AnyScene::load(&path).unwrap() else { panic!("not a hand scene") };
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let s = scenes::hand::run_hand(&scene, a.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
+    let s = scenes::gripper::run_gripper(&scene, a.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
     eprintln!("hand scene: {:?}", s.metrics);
     assert!(s.passed, "{:?}", s.checks);
     assert_eq!(s.checks.len(), 4);
-    scenes::hand::run_hand(&scene, b.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
+    scenes::gripper::run_gripper(&scene, b.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap();
     let read = |d: &std::path::Path, f: &str| std::fs::read(d.join("hand_two_finger_lift").join(f)).unwrap();
     assert_eq!(read(a.path(), "summary.json"), read(b.path(), "summary.json"));
     assert_eq!(read(a.path(), "log.csv"), read(b.path(), "log.csv"));
@@ -187,7 +187,7 @@ fn hardware_chain_on_the_finger_joints_quantises_what_the_gripper_law_applies_ha
         encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "difference".into() }),
     };
     let chain = coarse.build(std::path::Path::new("test"), 4).unwrap();
-    let run = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &chain).unwrap();
+    let run = run_lift(&two_finger_hand(), GripperOptions::default(), &plan, GripperGains::default(), None, &chain).unwrap();
     let lsb = 0.2 / 2048.0;
     let off_grid = run.samples.iter().flat_map(|s| s.applied.iter().map(move |t| ((t / lsb) - (t / lsb).round()).abs())).fold(0.0, f64::max);
     let changed = run.samples.iter().filter(|s| s.applied != s.tau).count();
@@ -200,6 +200,6 @@ fn hardware_chain_on_the_finger_joints_quantises_what_the_gripper_law_applies_ha
     assert!(run.lift > 0.049 && run.max_slip_hold < 1e-3, "lift {} slip {}", run.lift, run.max_slip_hold);
     // The wrong number of joints is refused by name.
     let three = Hardware::default().build(std::path::Path::new("test"), 3).unwrap();
-    let e = run_lift(&two_finger_hand(), HandOptions::default(), &plan, HandGains::default(), None, &three).unwrap_err();
+    let e = run_lift(&two_finger_hand(), GripperOptions::default(), &plan, GripperGains::default(), None, &three).unwrap_err();
     assert!(e.to_string().contains("two per finger"), "{e}");
 }
