@@ -7,6 +7,11 @@
 //! when at most [`MAX_DIFF_FRACTION`] of its pixels differ. The tolerance
 //! absorbs the rasterisers' sub-pixel differences (llvmpipe over GL vs
 //! lavapipe over Vulkan) and nothing a reader would see.
+//!
+//! [`similarity`] grades an image against a reference beyond match /
+//! mismatch: whole-image SSIM ([`ssim_map`]) and the SSIM and mean absolute
+//! error over the pixels near the reference's edges ([`edge_mask`]), where
+//! anti-aliasing methods differ.
 
 use std::path::Path;
 
@@ -103,6 +108,141 @@ pub fn check_golden(actual: &RgbaImage, reference: &Path, review_dir: &Path) -> 
     Ok(diff)
 }
 
+/// Luma (Rec. 601 weights over the sRGB-encoded R, G, B; 0..=255) of every
+/// pixel, row-major.
+fn luma(img: &RgbaImage) -> Vec<f32> {
+    img.pixels().map(|p| 0.299 * p.0[0] as f32 + 0.587 * p.0[1] as f32 + 0.114 * p.0[2] as f32).collect()
+}
+
+/// Blurs a row-major `w`×`h` plane with the separable 11-tap Gaussian
+/// (σ = 1.5 px) of the SSIM paper, edges clamped.
+fn gauss(src: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let k: Vec<f32> = {
+        let raw: Vec<f32> = (-5i32..=5).map(|i| (-(i * i) as f32 / (2.0 * 1.5 * 1.5)).exp()).collect();
+        let sum: f32 = raw.iter().sum();
+        raw.iter().map(|v| v / sum).collect()
+    };
+    let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
+    let mut tmp = vec![0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            tmp[y * w + x] = (0..11).map(|j| k[j] * src[y * w + clamp(x as isize + j as isize - 5, w)]).sum();
+        }
+    }
+    let mut out = vec![0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            out[y * w + x] = (0..11).map(|j| k[j] * tmp[clamp(y as isize + j as isize - 5, h) * w + x]).sum();
+        }
+    }
+    out
+}
+
+/// The SSIM map of two images of one size (`None` when sizes differ): the
+/// structural similarity (Wang et al. 2004: luma, 11-tap Gaussian window of
+/// σ = 1.5 px, K₁ = 0.01, K₂ = 0.03, L = 255) at every pixel, row-major,
+/// 1 where the images agree.
+pub fn ssim_map(actual: &RgbaImage, reference: &RgbaImage) -> Option<Vec<f32>> {
+    if actual.dimensions() != reference.dimensions() {
+        return None;
+    }
+    let (w, h) = (actual.width() as usize, actual.height() as usize);
+    let (a, b) = (luma(actual), luma(reference));
+    let prod = |p: &[f32], q: &[f32]| p.iter().zip(q).map(|(x, y)| x * y).collect::<Vec<f32>>();
+    let (ma, mb) = (gauss(&a, w, h), gauss(&b, w, h));
+    let (saa, sbb, sab) = (gauss(&prod(&a, &a), w, h), gauss(&prod(&b, &b), w, h), gauss(&prod(&a, &b), w, h));
+    let (c1, c2) = ((0.01f32 * 255.0).powi(2), (0.03f32 * 255.0).powi(2));
+    Some(
+        (0..w * h)
+            .map(|i| {
+                let (mx, my) = (ma[i], mb[i]);
+                let (vx, vy, cxy) = (saa[i] - mx * mx, sbb[i] - my * my, sab[i] - mx * my);
+                ((2.0 * mx * my + c1) * (2.0 * cxy + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2))
+            })
+            .collect(),
+    )
+}
+
+/// The pixels within [`EDGE_RADIUS`] px (8-connected, i.e. a square) of an
+/// edge of `reference`: of a pixel whose luma differs from one of its
+/// 8 neighbours' by more than [`EDGE_CONTRAST`]. Row-major, `true` = near an
+/// edge. This is where anti-aliasing methods differ; the flat rest of a
+/// frame (background, floor) agrees whatever the method.
+pub fn edge_mask(reference: &RgbaImage) -> Vec<bool> {
+    let (w, h) = (reference.width() as usize, reference.height() as usize);
+    let l = luma(reference);
+    let mut edge = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let c = l[y * w + x];
+            'n: for dy in -1isize..=1 {
+                for dx in -1isize..=1 {
+                    let (nx, ny) = (x as isize + dx, y as isize + dy);
+                    if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h && (l[ny as usize * w + nx as usize] - c).abs() > EDGE_CONTRAST {
+                        edge[y * w + x] = true;
+                        break 'n;
+                    }
+                }
+            }
+        }
+    }
+    // Dilate by EDGE_RADIUS (separably: rows, then columns).
+    let r = EDGE_RADIUS as isize;
+    let dilate = |src: &[bool], horizontal: bool| -> Vec<bool> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as isize, (i / w) as isize);
+                (-r..=r).any(|d| {
+                    let (nx, ny) = if horizontal { (x + d, y) } else { (x, y + d) };
+                    nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h && src[ny as usize * w + nx as usize]
+                })
+            })
+            .collect()
+    };
+    dilate(&dilate(&edge, true), false)
+}
+
+/// Luma step (0..=255) between 8-neighbours that makes an edge in [`edge_mask`].
+pub const EDGE_CONTRAST: f32 = 8.0;
+/// Distance (px) from an edge within which [`edge_mask`] counts a pixel.
+pub const EDGE_RADIUS: usize = 2;
+
+/// How close an image is to a reference: over the whole image and over the
+/// reference's edges only ([`edge_mask`]), where anti-aliasing shows.
+#[derive(Debug, Clone, Copy)]
+pub struct Similarity {
+    /// Mean SSIM over the whole image ([`ssim_map`]; 1 = identical).
+    pub ssim: f64,
+    /// Mean SSIM over the edge pixels.
+    pub edge_ssim: f64,
+    /// Mean absolute error over the edge pixels, sRGB levels (0..=255, the
+    /// mean over R, G, B).
+    pub edge_mae: f64,
+    /// Number of edge pixels.
+    pub edge_pixels: usize,
+}
+
+/// [`Similarity`] of `actual` to `reference` (`None` when their sizes differ).
+pub fn similarity(actual: &RgbaImage, reference: &RgbaImage) -> Option<Similarity> {
+    let map = ssim_map(actual, reference)?;
+    let mask = edge_mask(reference);
+    let n = mask.iter().filter(|&&m| m).count();
+    let (mut es, mut ee) = (0f64, 0f64);
+    for (i, (a, b)) in actual.pixels().zip(reference.pixels()).enumerate() {
+        if mask[i] {
+            es += map[i] as f64;
+            ee += (0..3).map(|c| (a.0[c] as f64 - b.0[c] as f64).abs()).sum::<f64>() / 3.0;
+        }
+    }
+    let d = n.max(1) as f64;
+    Some(Similarity {
+        ssim: map.iter().map(|&v| v as f64).sum::<f64>() / map.len() as f64,
+        edge_ssim: es / d,
+        edge_mae: ee / d,
+        edge_pixels: n,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,5 +266,26 @@ mod tests {
         let c = RgbaImage::from_pixel(100, 100, Rgba([220, 210, 200, 255]));
         assert_eq!(diff_images(&c, &a).unwrap().differing, 0);
         assert!(diff_images(&RgbaImage::new(10, 10), &a).is_none());
+    }
+
+    #[test]
+    fn similarity_is_one_for_equal_images_and_sees_a_blurred_edge() {
+        let mut a = RgbaImage::from_pixel(64, 48, Rgba([255, 255, 255, 255]));
+        for y in 0..48 {
+            for x in 20..40 {
+                a.put_pixel(x, y, Rgba([40, 80, 160, 255]));
+            }
+        }
+        let s = similarity(&a, &a).unwrap();
+        assert!((s.ssim - 1.0).abs() < 1e-6 && (s.edge_ssim - 1.0).abs() < 1e-6 && s.edge_mae == 0.0);
+        // Two vertical edges, each 2 + 2·EDGE_RADIUS px wide, 48 rows.
+        assert_eq!(s.edge_pixels, 2 * (2 + 2 * EDGE_RADIUS) * 48);
+        let mut b = a.clone();
+        for y in 0..48 {
+            b.put_pixel(20, y, Rgba([147, 167, 207, 255]));
+        }
+        let t = similarity(&b, &a).unwrap();
+        assert!(t.edge_ssim < t.ssim && t.ssim < 1.0, "{t:?}");
+        assert!((t.edge_mae - (107.0 + 87.0 + 47.0) / 3.0 * 48.0 / s.edge_pixels as f64).abs() < 1e-9, "{t:?}");
     }
 }

@@ -24,10 +24,9 @@ pub struct RendererOptions {
     pub width: u32,
     /// Image height, px.
     pub height: u32,
-    /// Anti-aliasing: 4 (default, 4× MSAA) or 1 (none). With the
-    /// environment variable `MECHLAB_AA=post`, 4 is instead a 1× render plus
-    /// a CPU edge anti-aliasing pass (FXAA-style; experimental: about 2.5×
-    /// cheaper on software rasterisers, smooth but not MSAA-equivalent).
+    /// Anti-aliasing: 4 (default: anti-aliased, [`Antialias::DEFAULT`]; the
+    /// environment variable `MECHLAB_AA` can pick another method, see
+    /// [`Antialias::for_options`]) or 1 (none).
     pub msaa: u32,
     /// Background colour (sRGB; alpha 0 gives a transparent background).
     pub background: Color,
@@ -44,6 +43,56 @@ impl RendererOptions {
     /// Default options (4× MSAA, white) at `width`×`height` px.
     pub fn with_size(width: u32, height: u32) -> Self {
         RendererOptions { width, height, ..Default::default() }
+    }
+}
+
+/// How a [`Renderer`] anti-aliases its frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Antialias {
+    /// None: one sample per pixel (`RendererOptions::msaa = 1`).
+    None,
+    /// 4× multisampling, resolved by the GPU: the reference quality (the
+    /// golden images are rendered so).
+    Msaa4,
+    /// One sample per pixel, then an FXAA-style edge pass on the CPU after
+    /// the read-back (in [`Frame::into_image`], i.e. on the encoding thread
+    /// of a [`FrameSink`](crate::FrameSink)).
+    CpuFxaa,
+}
+
+impl Antialias {
+    /// What `msaa = 4` gives when `MECHLAB_AA` is unset.
+    pub const DEFAULT: Antialias = Antialias::Msaa4;
+
+    /// The method `opts` asks for: [`Antialias::None`] for `msaa = 1`; for
+    /// `msaa = 4`, the environment variable `MECHLAB_AA`: `msaa` →
+    /// [`Antialias::Msaa4`], `post` → [`Antialias::CpuFxaa`], unset or empty →
+    /// [`Antialias::DEFAULT`]. Errors: [`RenderError::InvalidOptions`] for
+    /// another `msaa` count or another `MECHLAB_AA` value.
+    pub fn for_options(opts: &RendererOptions) -> Result<Antialias, RenderError> {
+        match opts.msaa {
+            1 => Ok(Antialias::None),
+            4 => match std::env::var("MECHLAB_AA").as_deref().map(str::trim) {
+                Err(_) | Ok("") => Ok(Antialias::DEFAULT),
+                Ok("msaa") => Ok(Antialias::Msaa4),
+                Ok("post") => Ok(Antialias::CpuFxaa),
+                Ok(v) => Err(RenderError::InvalidOptions(format!(
+                    "MECHLAB_AA = {:?}: valid values: msaa, post, or unset",
+                    v.chars().take(40).collect::<String>()
+                ))),
+            },
+            n => Err(RenderError::InvalidOptions(format!("msaa = {n} (supported: 1 or 4)"))),
+        }
+    }
+
+    /// Samples per pixel of the scene's render target (4 for
+    /// [`Antialias::Msaa4`], else 1).
+    pub fn samples(self) -> u32 {
+        if self == Antialias::Msaa4 {
+            4
+        } else {
+            1
+        }
     }
 }
 
@@ -125,8 +174,7 @@ pub struct Renderer {
     index_buf: Option<wgpu::Buffer>,
     frame: FrameMesh,
     opts: RendererOptions,
-    /// Anti-alias on the CPU after read-back (instead of MSAA).
-    post_aa: bool,
+    aa: Antialias,
     triangles: usize,
 }
 
@@ -177,16 +225,15 @@ impl Renderer {
     /// other `WGPU_*` variables; CPU adapters (llvmpipe, lavapipe) are accepted.
     /// Errors: [`RenderError::NoAdapter`] (with install hints),
     /// [`RenderError::SizeTooLarge`] past the adapter's texture/buffer limits,
-    /// [`RenderError::InvalidOptions`] for a zero size or an MSAA count other
-    /// than 1 or 4, [`RenderError::Device`] if device creation fails.
+    /// [`RenderError::InvalidOptions`] for a zero size, an MSAA count other
+    /// than 1 or 4 or a bad `MECHLAB_AA` ([`Antialias::for_options`]),
+    /// [`RenderError::Device`] if device creation fails.
     pub fn new(opts: RendererOptions) -> Result<Renderer, RenderError> {
         if opts.width == 0 || opts.height == 0 {
             return Err(RenderError::InvalidOptions(format!("image size {}x{} has a zero side", opts.width, opts.height)));
         }
-        if opts.msaa != 1 && opts.msaa != 4 {
-            return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
-        }
-        Renderer::with_gpu(&Gpu::new()?, opts)
+        let aa = Antialias::for_options(&opts)?;
+        Renderer::with_antialias(&Gpu::new()?, opts, aa)
     }
 
     /// [`Renderer::new`] on an existing device: the targets and pipelines
@@ -195,11 +242,16 @@ impl Renderer {
     /// thread and image size). Same errors as [`Renderer::new`] except
     /// [`RenderError::NoAdapter`] and [`RenderError::Device`].
     pub fn with_gpu(gpu: &Gpu, opts: RendererOptions) -> Result<Renderer, RenderError> {
+        Renderer::with_antialias(gpu, opts, Antialias::for_options(&opts)?)
+    }
+
+    /// [`Renderer::with_gpu`] with the anti-aliasing method `aa` given
+    /// explicitly (`opts.msaa` and `MECHLAB_AA` are then ignored). Errors as
+    /// [`Renderer::with_gpu`], and [`RenderError::InvalidOptions`] when the
+    /// adapter lacks 4× MSAA for [`Antialias::Msaa4`].
+    pub fn with_antialias(gpu: &Gpu, opts: RendererOptions, aa: Antialias) -> Result<Renderer, RenderError> {
         if opts.width == 0 || opts.height == 0 {
             return Err(RenderError::InvalidOptions(format!("image size {}x{} has a zero side", opts.width, opts.height)));
-        }
-        if opts.msaa != 1 && opts.msaa != 4 {
-            return Err(RenderError::InvalidOptions(format!("msaa = {} (supported: 1 or 4)", opts.msaa)));
         }
         let Gpu { instance, adapter, device, queue } = gpu.clone();
         let limits = adapter.limits();
@@ -220,19 +272,12 @@ impl Renderer {
                 limit: format!("max_buffer_size = {} bytes (read-back needs {readback_size})", limits.max_buffer_size),
             });
         }
-        let post_aa = opts.msaa > 1
-            && match std::env::var("MECHLAB_AA").as_deref() {
-                Ok("post") => true,
-                // Opt-in only for now: the CPU pass is ~2.5x cheaper per frame
-                // on llvmpipe/lavapipe but not yet of 4x MSAA quality.
-                _ => false,
-            };
-        let samples = if post_aa { 1 } else { opts.msaa };
+        let samples = aa.samples();
         if samples > 1 {
             let f = adapter.get_texture_format_features(COLOR_FORMAT).flags;
             let d = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
-            if !f.sample_count_supported(opts.msaa) || !d.sample_count_supported(opts.msaa) {
-                return Err(RenderError::InvalidOptions(format!("adapter does not support {}x MSAA", opts.msaa)));
+            if !f.sample_count_supported(samples) || !d.sample_count_supported(samples) {
+                return Err(RenderError::InvalidOptions(format!("adapter does not support {samples}x MSAA")));
             }
         }
 
@@ -381,7 +426,7 @@ impl Renderer {
             index_buf: None,
             frame: FrameMesh::default(),
             opts,
-            post_aa,
+            aa,
             triangles: 0,
         })
     }
@@ -390,6 +435,11 @@ impl Renderer {
     pub fn adapter_summary(&self) -> String {
         let i = self.adapter.get_info();
         format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    }
+
+    /// The anti-aliasing method of this renderer's frames.
+    pub fn antialias(&self) -> Antialias {
+        self.aa
     }
 
     /// The options this renderer was created with.
@@ -590,7 +640,7 @@ impl Renderer {
             labels: crate::text::place_labels(&list.labels, camera, w, h),
             bars: list.color_bars.clone(),
             index,
-            post_aa: self.post_aa,
+            post_aa: self.aa == Antialias::CpuFxaa,
         })
 
     }

@@ -68,7 +68,7 @@ pub use nalgebra::{Isometry3, Point3, Vector3};
 pub use camera::{Camera, Projection, View};
 pub use error::RenderError;
 pub use gif::{save_gif_atomic, save_gif_from_files, GifOptions};
-pub use gpu::{Frame, Gpu, Renderer, RendererOptions};
+pub use gpu::{Antialias, Frame, Gpu, Renderer, RendererOptions};
 pub use inset::Inset;
 pub use png::{encode_png, save_png_atomic};
 pub use scene::{sequential_color, stamp_decimals, Anchor, Bounds, Color, ColorBar, DrawItem, DrawList, GroundShadow, Label, LabelPos, Material, Shape, Style};
