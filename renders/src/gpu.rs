@@ -161,21 +161,127 @@ pub struct Renderer {
     overlay_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     uniforms: wgpu::Buffer,
-    msaa_view: Option<wgpu::TextureView>,
-    resolve_tex: wgpu::Texture,
-    resolve_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
+    /// The render targets, sized to the current frame's [`ScreenRect`].
+    targets: Targets,
+    samples: u32,
     /// Two read-back buffers, so frame N can be mapped while N+1 renders.
     slots: [wgpu::Buffer; 2],
     in_flight: Option<InFlight>,
     next_index: u64,
-    padded_bpr: u32,
     vertex_buf: Option<wgpu::Buffer>,
     index_buf: Option<wgpu::Buffer>,
     frame: FrameMesh,
     opts: RendererOptions,
     aa: Antialias,
     triangles: usize,
+}
+
+/// The part of a frame that is rendered: a `width`×`height` px rectangle at
+/// (`x`, `y`) px from the top left, holding every pixel the frame's geometry
+/// can touch; the rest of the frame is background (filled on the CPU). On
+/// software rasterisers the clear and MSAA resolve cost grows with the
+/// target's area, and most of a typical frame is background.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct ScreenRect {
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+}
+
+/// Target sizes are rounded up to multiples of this (px), so that a moving
+/// scene reallocates its targets rarely.
+const RECT_QUANTUM: u32 = 32;
+
+/// The screen rectangle ([`ScreenRect`]) of a `w`×`h` px frame that holds
+/// every pixel a triangle of `mesh` drawn with `view_proj` can cover: the
+/// bounding box of the projected vertices, grown by 2 px, its size rounded
+/// up to [`RECT_QUANTUM`] (at most the frame) and moved to lie inside the
+/// frame. The whole frame when a vertex is at or behind the eye plane
+/// (its projection bounds nothing) or not finite.
+fn screen_rect(mesh: &crate::mesh::Mesh, view_proj: &nalgebra::Matrix4<f64>, w: u32, h: u32) -> ScreenRect {
+    let full = ScreenRect { x: 0, y: 0, width: w, height: h };
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for v in &mesh.vertices {
+        let p = view_proj * nalgebra::Vector4::new(f64::from(v.pos[0]), f64::from(v.pos[1]), f64::from(v.pos[2]), 1.0);
+        if !(p.w > 1e-9) || !p.x.is_finite() || !p.y.is_finite() {
+            return full;
+        }
+        let (px, py) = ((p.x / p.w + 1.0) * 0.5 * w as f64, (1.0 - p.y / p.w) * 0.5 * h as f64);
+        x0 = x0.min(px);
+        x1 = x1.max(px);
+        y0 = y0.min(py);
+        y1 = y1.max(py);
+    }
+    if !(x1 >= x0) {
+        // No vertices: a small rect of background.
+        return ScreenRect { x: 0, y: 0, width: w.min(RECT_QUANTUM), height: h.min(RECT_QUANTUM) };
+    }
+    let span = |lo: f64, hi: f64, n: u32| -> (u32, u32) {
+        let a = (lo.floor() - 2.0).clamp(0.0, n as f64) as u32;
+        let b = (hi.ceil() + 2.0).clamp(0.0, n as f64) as u32;
+        let size = (b.saturating_sub(a)).max(1).div_ceil(RECT_QUANTUM).saturating_mul(RECT_QUANTUM).min(n);
+        (a.min(n - size), size)
+    };
+    let ((x, width), (y, height)) = (span(x0, x1, w), span(y0, y1, h));
+    ScreenRect { x, y, width, height }
+}
+
+/// The clip-space transform that maps `rect` of a `w`×`h` px frame onto the
+/// whole of a `rect.width`×`rect.height` target (pixel centres stay pixel
+/// centres, so the rect renders exactly as that part of the full frame).
+fn rect_transform(rect: &ScreenRect, w: u32, h: u32) -> nalgebra::Matrix4<f64> {
+    let (sx, sy) = (w as f64 / rect.width as f64, h as f64 / rect.height as f64);
+    // The rect's centre in NDC (y up).
+    let cx = 2.0 * (rect.x as f64 + 0.5 * rect.width as f64) / w as f64 - 1.0;
+    let cy = 1.0 - 2.0 * (rect.y as f64 + 0.5 * rect.height as f64) / h as f64;
+    #[rustfmt::skip]
+    let m = nalgebra::Matrix4::new(
+        sx, 0.0, 0.0, -sx * cx,
+        0.0, sy, 0.0, -sy * cy,
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+    );
+    m
+}
+
+/// Render targets of one size: the multisampled colour (when MSAA), the
+/// single-sample colour that is copied to the read-back buffer, and depth.
+struct Targets {
+    width: u32,
+    height: u32,
+    msaa_view: Option<wgpu::TextureView>,
+    resolve_tex: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    /// Bytes per row of the read-back copy (padded to wgpu's alignment).
+    padded_bpr: u32,
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Targets {
+        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let tex = |label: &str, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let resolve_tex = tex("color", COLOR_FORMAT, 1, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let resolve_view = resolve_tex.create_view(&Default::default());
+        let msaa_view = (samples > 1).then(|| {
+            tex("color msaa", COLOR_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default())
+        });
+        let depth_view = tex("depth", DEPTH_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        let padded_bpr = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        Targets { width, height, msaa_view, resolve_tex, resolve_view, depth_view, padded_bpr }
+    }
 }
 
 /// 98 % of the view depth of the nearest vertex (m) when every vertex is in
@@ -374,31 +480,7 @@ impl Renderer {
         let ghost_pipeline = make_pipeline("ghost", "vs_ghost", "fs_ghost", back, false, LessEqual, wgpu::BlendState::ALPHA_BLENDING);
         let overlay_pipeline = make_pipeline("overlay", "vs_solid", "fs_solid", back, false, Always, wgpu::BlendState::REPLACE);
 
-        let size = wgpu::Extent3d { width: opts.width, height: opts.height, depth_or_array_layers: 1 };
-        let tex = |label: &str, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let resolve_tex = tex(
-            "color",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        let resolve_view = resolve_tex.create_view(&Default::default());
-        let msaa_view = (samples > 1).then(|| {
-            tex("color msaa", COLOR_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default())
-        });
-        let depth_view =
-            tex("depth", DEPTH_FORMAT, samples, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+        let targets = Targets::new(&device, opts.width, opts.height, samples);
         let slots = [0, 1].map(|_| {
             make_buffer(&device, "readback", readback_size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST)
         });
@@ -414,14 +496,11 @@ impl Renderer {
             overlay_pipeline,
             bind_group,
             uniforms,
-            msaa_view,
-            resolve_tex,
-            resolve_view,
-            depth_view,
+            targets,
+            samples,
             slots,
             in_flight: None,
             next_index: 0,
-            padded_bpr,
             vertex_buf: None,
             index_buf: None,
             frame: FrameMesh::default(),
@@ -546,7 +625,13 @@ impl Renderer {
             }
             None => (0.1, 100.0, 0.0),
         };
-        let vp = camera.view_proj(w, h, near, far).cast::<f32>();
+        let vp_full = camera.view_proj(w, h, near, far);
+        // Render only the part of the frame the geometry can touch.
+        let rect = screen_rect(mesh, &vp_full, w, h);
+        if (self.targets.width, self.targets.height) != (rect.width, rect.height) {
+            self.targets = Targets::new(&self.device, rect.width, rect.height, self.samples);
+        }
+        let vp = (rect_transform(&rect, w, h) * vp_full).cast::<f32>();
         let back = -basis.forward;
         let dir = |x: f64, y: f64, z: f64| (basis.right * x + basis.up * y + back * z).normalize().cast::<f32>();
         let (key, fill) = (dir(-0.35, 0.55, 0.75), dir(0.6, -0.25, 0.5));
@@ -570,9 +655,10 @@ impl Renderer {
         let clear = wgpu::Color { r: bg.r as f64, g: bg.g as f64, b: bg.b as f64, a: bg.a.clamp(0.0, 1.0) as f64 };
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
-            let (view, resolve_target) = match &self.msaa_view {
-                Some(m) => (m, Some(&self.resolve_view)),
-                None => (&self.resolve_view, None),
+            let t = &self.targets;
+            let (view, resolve_target) = match &t.msaa_view {
+                Some(m) => (m, Some(&t.resolve_view)),
+                None => (&t.resolve_view, None),
             };
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frame"),
@@ -582,11 +668,11 @@ impl Renderer {
                     resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(clear),
-                        store: if self.msaa_view.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                        store: if t.msaa_view.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
+                    view: &t.depth_view,
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                     stencil_ops: None,
                 }),
@@ -612,16 +698,16 @@ impl Renderer {
         }
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.resolve_tex,
+                texture: &self.targets.resolve_tex,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
                 buffer: &self.slots[slot],
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_bpr), rows_per_image: Some(h) },
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.targets.padded_bpr), rows_per_image: Some(rect.height) },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d { width: rect.width, height: rect.height, depth_or_array_layers: 1 },
         );
         let submission = self.queue.submit(Some(enc.finish()));
         let val_err = pollster::block_on(scope_val.pop());
@@ -635,6 +721,8 @@ impl Renderer {
         });
         Ok(InFlight {
             slot,
+            rect,
+            padded_bpr: self.targets.padded_bpr,
             submission,
             rx,
             labels: crate::text::place_labels(&list.labels, camera, w, h),
@@ -667,16 +755,26 @@ impl Renderer {
             }
         }
         let row = (w * 4) as usize;
+        let r = f.rect;
         let out = {
             let slice = buf.slice(..);
             let data = slice.get_mapped_range().map_err(|e| RenderError::Readback(e.to_string()))?;
-            if self.padded_bpr as usize == row {
+            let bpr = f.padded_bpr as usize;
+            if r.width == w && r.height == h && bpr == row {
                 data[..row * h as usize].to_vec()
             } else {
-                let mut out = Vec::with_capacity(row * h as usize);
-                for y in 0..h as usize {
-                    let start = y * self.padded_bpr as usize;
-                    out.extend_from_slice(&data[start..start + row]);
+                // The background around the rendered rect, as the clear
+                // colour's bytes (see COLOR_FORMAT; f32 to unorm8 rounds to
+                // nearest, ties to even, as the rasterisers' clear), then
+                // the rect's rows.
+                let bg = self.opts.background;
+                let byte = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round_ties_even() as u8;
+                let px = [byte(bg.r), byte(bg.g), byte(bg.b), byte(bg.a)];
+                let mut out = px.repeat((w * h) as usize);
+                let rrow = (r.width * 4) as usize;
+                for y in 0..r.height as usize {
+                    let dst = ((r.y as usize + y) * w as usize + r.x as usize) * 4;
+                    out[dst..dst + rrow].copy_from_slice(&data[y * bpr..y * bpr + rrow]);
                 }
                 out
             }
@@ -694,6 +792,9 @@ const MAP_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
 /// A frame submitted to the GPU, not yet read back.
 struct InFlight {
     slot: usize,
+    /// The part of the frame rendered; the rest is background.
+    rect: ScreenRect,
+    padded_bpr: u32,
     submission: wgpu::SubmissionIndex,
     rx: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
     labels: Vec<PlacedLabel>,

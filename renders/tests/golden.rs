@@ -75,3 +75,36 @@ fn default_aa_close_to_msaa_reference() {
     assert!(plain > 0.3, "scene has edges");
     assert!(aa < 0.9 * plain, "anti-aliasing error {aa:.3} not well below 1x error {plain:.3}");
 }
+
+/// The default anti-aliasing meets the quality bar against the 4× MSAA
+/// goldens on every golden scene (issue 19 item 5): whole-image SSIM ≥ 0.98
+/// and, over the pixels within 2 px of an edge of the reference
+/// ([`renders::golden::similarity`]), a mean absolute error under 1 sRGB level
+/// and under half of a 1× frame's (which is 2.9–4.2 levels on these scenes).
+#[test]
+fn default_aa_meets_the_quality_bar_on_every_golden() {
+    let (w, h) = (480, 270);
+    let gpu = Gpu::new().expect("adapter");
+    let mut aa = Renderer::with_antialias(&gpu, RendererOptions::with_size(w, h), Antialias::DEFAULT).unwrap();
+    let mut plain = Renderer::with_antialias(&gpu, RendererOptions::with_size(w, h), Antialias::None).unwrap();
+    for (name, (list, cam)) in [("rr_arm", demo::rr_arm(w, h)), ("puma560", demo::puma560(1.0, w, h)), ("puma560_shadow", demo::puma560_with_shadow(1.0, w, h))] {
+        let want = image::open(golden_dir().join(format!("{name}.png"))).unwrap().to_rgba8();
+        let s = renders::golden::similarity(&aa.render(&list, &cam).unwrap(), &want).unwrap();
+        let p = renders::golden::similarity(&plain.render(&list, &cam).unwrap(), &want).unwrap();
+        eprintln!(
+            "{name}: {:?} ssim {:.4}, edge ssim {:.4}, edge mae {:.2}; 1x: ssim {:.4}, edge ssim {:.4}, edge mae {:.2} ({} edge px)",
+            Antialias::DEFAULT,
+            s.ssim,
+            s.edge_ssim,
+            s.edge_mae,
+            p.ssim,
+            p.edge_ssim,
+            p.edge_mae,
+            s.edge_pixels
+        );
+        assert!(p.edge_mae > 2.0, "{name}: the scene has aliased edges at 1x");
+        assert!(s.ssim >= 0.98, "{name}: whole-image SSIM {:.4} < 0.98", s.ssim);
+        assert!(s.edge_mae < 1.0 && s.edge_mae < 0.5 * p.edge_mae, "{name}: edge error {:.2} (1x: {:.2})", s.edge_mae, p.edge_mae);
+        assert!(s.edge_ssim > p.edge_ssim, "{name}: edge SSIM {:.4} not above 1x's {:.4}", s.edge_ssim, p.edge_ssim);
+    }
+}

@@ -284,3 +284,37 @@ fn work_stats_count_frames_pngs_and_plots() {
     assert!(d.pngs >= 1 && d.png_s > 0.0, "{d:?}");
     assert!(d.plots >= 1 && d.plot_s > 0.0, "{d:?}");
 }
+
+/// Only the screen rectangle around the geometry is rendered (the rest is
+/// filled with the background on the CPU): a small off-centre sphere renders
+/// the same as when two specks in opposite corners force the whole frame,
+/// the background bytes included, with MSAA and without.
+#[test]
+fn partial_frame_renders_as_the_full_frame() {
+    let (w, h) = (200, 150);
+    let gpu = Gpu::new().expect("adapter");
+    let cam = Camera::planar_xy(Point3::origin(), 1.0);
+    let mut small = DrawList::new();
+    small.sphere(Point3::new(0.35, 0.2, 0.0), 0.12, Material::solid(Color::BLUE));
+    let mut full = small.clone();
+    // Specks just inside the top-left and bottom-right corners.
+    let (hw, hh) = (w as f64 / h as f64, 1.0);
+    full.sphere(Point3::new(-0.99 * hw, 0.99 * hh, 0.0), 0.002, Material::solid(Color::BLACK));
+    full.sphere(Point3::new(0.99 * hw, -0.99 * hh, 0.0), 0.002, Material::solid(Color::BLACK));
+    for aa in [Antialias::Msaa4, Antialias::None] {
+        let opts = RendererOptions { background: Color::rgba(0.3, 0.6, 0.9, 0.5), ..RendererOptions::with_size(w, h) };
+        let mut r = Renderer::with_antialias(&gpu, opts, aa).unwrap();
+        let (a, b) = (r.render(&small, &cam).unwrap(), r.render(&full, &cam).unwrap());
+        let mut worst = 0u8;
+        for (x, y, pa) in a.enumerate_pixels() {
+            let corner = (x < 8 && y < 8) || (x + 8 >= w && y + 8 >= h);
+            if !corner {
+                let pb = b.get_pixel(x, y);
+                worst = worst.max((0..4).map(|c| pa.0[c].abs_diff(pb.0[c])).max().unwrap());
+            }
+        }
+        assert!(worst <= 1, "{aa:?}: partial and full frames differ by {worst} levels");
+        assert_eq!(a.get_pixel(w / 2, 2).0, b.get_pixel(w / 2, 2).0, "{aa:?}: background bytes");
+        assert_ne!(a.get_pixel(w / 2, 2).0, a.get_pixel((w as f64 * (0.5 + 0.35 / (2.0 * hw))) as u32, (h as f64 * (0.5 - 0.2 / 2.0)) as u32).0, "{aa:?}: sphere drawn");
+    }
+}
