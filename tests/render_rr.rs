@@ -294,12 +294,23 @@ fn a_scene_camera_sets_the_view_and_still_fits_the_arm() {
 
 /// Issue 16: the model-vs-physics difference of computed-torque frames is
 /// below a pixel, so `[output] ghost_gain` magnifies it: the catalog RR scene
-/// draws the ghost at q + 100 (q_model − q), which moves visibly off the body
-/// (thousands of pixels change against the true ghost); the key is refused
-/// where no ghost is drawn, and outside [1, 1e6].
+/// with a 0.3 % heavier link 2 in the engine (`[simulation.engine] m2`; without
+/// a mismatch model and engine agree to round-off, since the replay runs the
+/// engine's own midpoint scheme) draws the ghost at q + 100 (q_model − q),
+/// which moves visibly off the body (thousands of pixels change against the
+/// true ghost); the key is refused where no ghost is drawn, and outside [1, 1e6].
 #[test]
 fn ghost_gain_magnifies_the_model_vs_physics_difference() {
-    let shorter = |t: String| t.replace("duration = 4.0", "duration = 2.0");
+    // The mismatch raises the engine-exact residual, the replay error and the
+    // model-side energy books past the catalog's round-off checks.
+    let shorter = |t: String| {
+        t.replace("duration = 4.0", "duration = 2.0")
+            .replace("max_engine_residual = 1e-9", "")
+            .replace("max_replay_error = 1e-6", "max_replay_error = 1e-2")
+            .replace("max_energy_drift = 5e-3", "# max_energy_drift")
+            .replace("max_tracking_error = 1e-3", "max_tracking_error = 1e-2")
+            + "\n[simulation.engine]\nm2 = 1.5045\n"
+    };
     let magnified = catalog_frames("rr_computed_torque", shorter);
     let truthful = catalog_frames("rr_computed_torque", |t| shorter(t).replace("ghost_gain = 100.0", "ghost_gain = 1.0"));
     let last = magnified.len() - 1;
