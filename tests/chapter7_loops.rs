@@ -368,3 +368,65 @@ fn wire_pretension_leaves_body_motion_unchanged() {
     assert!(dt_min > 10.0, "the two runs do not differ in pretension");
     assert!(dp <= 1e-4 && dphi * 0.05 <= 1e-4, "body moved differently: {dp} m / {dphi} rad");
 }
+
+/// A mechanism's loop is a `ClosedLoop` (a law and a record) run by the one
+/// loop `scenes::loops::run` through the one tick function: a joint PD law
+/// written only here brings the 3-RRR, started with the plate moving at
+/// 2 cm/s, back to its start angles through 4096×4 encoders (the plate coasts
+/// off without it), and it sees only the sensed angles (their encoder grid
+/// shows in what it reads).
+#[test]
+fn a_loop_defined_in_a_test_runs_through_the_one_loop() {
+    use mechanics::control::SensedState;
+    use scenes::loops::{run, ClosedLoop};
+    use sim::parallel::ParallelWorld;
+    use sim::SimError;
+    struct Hold {
+        target: [f64; 3],
+        lsb: f64,
+        gain: f64,
+        off_grid: f64,
+        last: f64,
+    }
+    impl ClosedLoop for Hold {
+        type Plant = ParallelWorld;
+        type Sample = f64;
+        fn control(&mut self, _: f64, s: &SensedState, _: &mut ParallelWorld, tau: &mut [f64]) -> Result<(), SimError> {
+            for i in 0..3 {
+                let k = s.q[i] / self.lsb;
+                self.off_grid = self.off_grid.max((k - k.round()).abs());
+                tau[i] = self.gain * (20.0 * (self.target[i] - s.q[i]) - 2.0 * s.qd[i]);
+            }
+            Ok(())
+        }
+        fn record(&mut self, _: f64, _: &SensedState, _: &[f64], w: &ParallelWorld) -> Result<f64, SimError> {
+            let th = w.active_angles();
+            let e = (0..3).map(|i| (th[i] - self.target[i]).abs()).fold(0.0, f64::max);
+            self.last = e;
+            Ok(e)
+        }
+    }
+    let model = parallel_3rrr();
+    let pose = mechanics::parallel::PlanarPose::new(0.01, -0.02, 0.05);
+    let br = model.most_dexterous_branches(&pose).unwrap();
+    let hw = Hardware { encoder: Some(EncoderSpec { pulses_per_rev: 4096, decoding: 4, gear_ratio: None, velocity: "engine".into() }), ..Hardware::default() };
+    let chain = hw.build(Path::new("test"), 3).unwrap();
+    let final_error = |gain: f64| {
+        let world = ParallelWorld::new(&model, ParallelOptions::default(), &pose, &Vector3::new(0.02, 0.0, 0.0), br).unwrap();
+        let mut rig = chain.rig(world).unwrap();
+        let target = model.ik(&pose, br).unwrap();
+        let mut hold = Hold { target, lsb: std::f64::consts::TAU / 16384.0, gain, off_grid: 0.0, last: 0.0 };
+        let mut ticks = 0;
+        run(&mut hold, &mut rig, &chain, 1e-3, 1000, &mut |_| {
+            ticks += 1;
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(ticks, 1000);
+        (hold.last, hold.off_grid)
+    };
+    let ((held, off_grid), (coasting, _)) = (final_error(1.0), final_error(0.0));
+    eprintln!("test-only hold law, 1 s from 2 cm/s: angle error {held:.2e} rad (no law: {coasting:.2e} rad), sensed angles off the encoder grid by ≤ {off_grid:.1e} counts");
+    assert!(held < 2e-3 && coasting > 10.0 * held, "held {held} rad vs coasting {coasting} rad");
+    assert!(off_grid < 1e-6, "the law saw unquantised angles: {off_grid} counts off");
+}

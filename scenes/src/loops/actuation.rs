@@ -152,7 +152,6 @@ pub fn run_circle_redundant_observed(
     settle: f64,
     observe: &mut dyn FnMut(&RedundantSample) -> std::ops::ControlFlow<()>,
 ) -> Result<RedundantRun, SimError> {
-    let model_err = |what: &'static str| move |e: String| SimError::Model { what, reason: e };
     if chain.actuators.len() != 6 {
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 6 (base and elbow joints)" });
     }
@@ -164,98 +163,142 @@ pub fn run_circle_redundant_observed(
     let (p0, v0, _) = reference.at(0.0);
     let mut rig = chain.rig(RedundantPlant::new(ParallelWorld::new(model, opts, &p0, &v0, branches)?, backlash)?)?;
     let n = (duration / opts.dt).round() as usize;
-    let dt = opts.dt;
-    let mut run = RedundantRun {
-        samples: Vec::new(),
-        max_tracking: 0.0,
-        max_tracking_phi: 0.0,
-        max_closure: 0.0,
-        max_wrench_residual: 0.0,
-        sign_changes: 0,
-        ticks_apart: 0,
+    let mut lp = RedundantLoop {
+        model,
+        reference,
+        branches,
+        gains,
+        internal,
+        backlash,
+        settle,
+        dt: opts.dt,
+        fk_prev: p0,
+        fk_prev_theta: [f64::NAN; 3],
+        xh: p0,
+        lambda: Vector3::zeros(),
+        watch: backlash.map(|b| b.joint).unwrap_or(0),
+        last_sign: 0.0,
+        run: RedundantRun {
+            samples: Vec::new(),
+            max_tracking: 0.0,
+            max_tracking_phi: 0.0,
+            max_closure: 0.0,
+            max_wrench_residual: 0.0,
+            sign_changes: 0,
+            ticks_apart: 0,
+        },
     };
-    let mut fk_prev = p0;
-    let mut fk_prev_theta = [f64::NAN; 3];
-    let watch = backlash.map(|b| b.joint).unwrap_or(0);
-    let mut last_sign = 0.0;
-    let mut sensed = SensedState::new(6);
-    let mut input = [0.0; 6];
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let (pd, vd, ad) = reference.at(t);
-        // Sense through the encoders of the six joints.
-        Chain::sense(&rig, t, &mut sensed);
+    super::run(&mut lp, &mut rig, chain, opts.dt, n, observe)?;
+    Ok(lp.run)
+}
+
+fn model_err(what: &'static str) -> impl Fn(String) -> SimError {
+    move |reason| SimError::Model { what, reason }
+}
+
+/// The redundant 3-RRR law and record (module doc) for [`super::run`].
+struct RedundantLoop<'a> {
+    model: &'a Parallel3Rrr,
+    reference: &'a CircleReference,
+    branches: Branches,
+    gains: TaskGains,
+    internal: InternalForce,
+    backlash: Option<Backlash>,
+    settle: f64,
+    dt: f64,
+    /// FK of the true angles after the last step, and those angles.
+    fk_prev: PlanarPose,
+    fk_prev_theta: [f64; 3],
+    /// The plate pose the law estimated this tick.
+    xh: PlanarPose,
+    /// The internal-force parameter λ of this tick.
+    lambda: Vector3<f64>,
+    /// The joint whose torque sign is watched (the backlash joint, else 0).
+    watch: usize,
+    last_sign: f64,
+    run: RedundantRun,
+}
+
+impl super::ClosedLoop for RedundantLoop<'_> {
+    type Plant = RedundantPlant;
+    type Sample = RedundantSample;
+
+    fn control(&mut self, t: f64, sensed: &SensedState, _: &mut RedundantPlant, tau: &mut [f64]) -> Result<(), SimError> {
+        let (model, gains) = (self.model, self.gains);
+        let (pd, vd, ad) = self.reference.at(t);
         let theta = [sensed.q[0], sensed.q[2], sensed.q[4]];
         let thd = [sensed.qd[0], sensed.qd[2], sensed.qd[4]];
         // The FK of the true angles was computed after the previous step: reused
         // when the encoders read them exactly, else tracked from it.
-        let xh = if theta == fk_prev_theta {
-            fk_prev
+        let xh = if theta == self.fk_prev_theta {
+            self.fk_prev
         } else {
-            model.fk_tracking(&theta, &fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?
+            model.fk_tracking(&theta, &self.fk_prev).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?
         };
+        self.xh = xh;
         let jac = model.jacobian(&theta, &xh).map_err(|e| model_err("3-RRR Jacobian")(e.to_string()))?;
         let xdh = jac * Vector3::from(thd);
         // Control.
         let mut err = pd.to_vector() - xh.to_vector();
         err[2] = mechanics::parallel::wrap_angle(err[2]);
         let a = ad + gains.kp * err + gains.kd * (vd - xdh);
-        let tau_a = model.inverse_dynamics(&xh, &xdh, &a, branches).map_err(|e| model_err("3-RRR inverse dynamics")(e.to_string()))?;
+        let tau_a = model.inverse_dynamics(&xh, &xdh, &a, self.branches).map_err(|e| model_err("3-RRR inverse dynamics")(e.to_string()))?;
         let map = RedundantActuation::new(model, &theta, &xh).map_err(|e| model_err("3-RRR actuation map")(e.to_string()))?;
         let wrench = plate_force_of_base_torques(&map, &tau_a);
         let tau_mn = map.min_norm(&wrench);
-        let lambda = match internal {
+        self.lambda = match self.internal {
             InternalForce::None => Vector3::zeros(),
             InternalForce::Constant(l) => l,
             InternalForce::Preload { joint, sign, min_torque } => {
                 map.preload(&tau_mn, joint, sign, min_torque).map_err(|e| model_err("3-RRR preload")(e.to_string()))?
             }
         };
-        let tau: Torques6 = tau_mn + map.internal(&lambda);
-        run.max_wrench_residual = run.max_wrench_residual.max((map.plate_wrench(&tau) - wrench).abs().max());
-        let commanded: [f64; 6] = tau.into();
-        // Actuate: D/A and drivers, then the transmission where there is
-        // backlash (sim::actuation::RedundantPlant); step; sense.
-        chain.tick_torques(&mut rig, &commanded, &sensed, &mut input)?;
-        let applied = *sim::Plant::applied_efforts(&rig.world).first_chunk::<6>().expect("six joint torques");
-        let gap = rig.world.backlash_gap().unwrap_or(0.0);
-        if let Some(b) = backlash {
-            if t >= settle && gap.abs() <= b.band {
+        let total: Torques6 = tau_mn + map.internal(&self.lambda);
+        self.run.max_wrench_residual = self.run.max_wrench_residual.max((map.plate_wrench(&total) - wrench).abs().max());
+        let commanded: [f64; 6] = total.into();
+        tau.copy_from_slice(&commanded);
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], plant: &RedundantPlant) -> Result<RedundantSample, SimError> {
+        let commanded: [f64; 6] = *tau.first_chunk::<6>().expect("six joint torques");
+        // The drivers' torques, the backlash joint's through its transmission.
+        let applied = *sim::Plant::applied_efforts(plant).first_chunk::<6>().expect("six joint torques");
+        let gap = plant.backlash_gap().unwrap_or(0.0);
+        let run = &mut self.run;
+        if let Some(b) = self.backlash {
+            if t >= self.settle && gap.abs() <= b.band {
                 run.ticks_apart += 1;
             }
         }
-        let w = &rig.world.world;
-        // Log.
-        let (pr, _, _) = reference.at(t + dt);
+        let w = &plant.world;
+        let (pr, _, _) = self.reference.at(t + self.dt);
         let plate = w.plate_pose();
         let theta_after = w.active_angles();
-        let fk_after = model.fk_tracking(&theta_after, &xh).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?;
-        fk_prev = fk_after;
-        fk_prev_theta = theta_after;
+        let fk_after = self.model.fk_tracking(&theta_after, &self.xh).map_err(|e| model_err("3-RRR FK of the measured angles")(e.to_string()))?;
+        self.fk_prev = fk_after;
+        self.fk_prev_theta = theta_after;
         run.max_closure = run.max_closure.max(w.closure_error());
-        if t >= settle {
+        if t >= self.settle {
             run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
             run.max_tracking_phi = run.max_tracking_phi.max(mechanics::parallel::wrap_angle(plate.phi - pr.phi).abs());
-            let s = commanded[watch].signum();
-            if last_sign != 0.0 && s != last_sign {
+            let s = commanded[self.watch].signum();
+            if self.last_sign != 0.0 && s != self.last_sign {
                 run.sign_changes += 1;
             }
-            last_sign = s;
+            self.last_sign = s;
         }
-        if observe(&RedundantSample {
-            t: t + dt,
+        Ok(RedundantSample {
+            t: t + self.dt,
             reference: pr,
             plate,
             theta: theta_after,
             fk: fk_after,
             commanded,
             applied,
-            lambda: lambda.into(),
+            lambda: self.lambda.into(),
             backlash_gap: gap,
-        }).is_break() {
-            break;
-        }
+        })
     }
-    Ok(run)
 }
 

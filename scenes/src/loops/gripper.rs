@@ -351,7 +351,6 @@ pub fn run_lift_observed(
     chain: &Chain,
     observe: &mut dyn FnMut(&GripperSample) -> std::ops::ControlFlow<()>,
 ) -> Result<GripperRun, SimError> {
-    let model_err = |what: &'static str| move |e: HandError| SimError::Model { what, reason: e.to_string() };
     if chain.actuators.len() != 4 {
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 4 (two per finger)" });
     }
@@ -374,67 +373,136 @@ pub fn run_lift_observed(
     // The top of the lift must be reachable too (checked before the run).
     nominal_grasp_round_tips(model, o0 + Vector2::new(0.0, plan.lift_height), rho).map_err(model_err("lift target"))?;
     let mut rig = chain.rig(GripperWorld::new(model, opts, o0, q0, true)?)?;
-    let dyn_k = [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)];
     let dt = opts.dt;
     let n = (plan.duration() / dt).round() as usize;
-    let m = model.object.mass;
-    let inertia = model.object.inertia;
-    let mut ctl = model.clone();
-    let mut run = GripperRun {
-        samples: Vec::new(),
-        lift: 0.0,
-        max_slip: 0.0,
-        max_slip_hold: 0.0,
-        max_sliding: 0.0,
-        max_sliding_hold: 0.0,
-        min_cone_margin: f64::INFINITY,
-        min_normal_hold: f64::INFINITY,
-        max_prediction_error: 0.0,
-        max_tracking: 0.0,
-        max_out_of_plane: (0.0, 0.0),
-        infeasible_ticks: 0,
-        first_infeasible: None,
-        wall_s: 0.0,
+    let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    let mut lp = LiftLoop {
+        model,
+        plan,
+        gains,
+        load,
+        dt,
+        o0,
+        open_tips,
+        touch_tips,
+        dyn_k: [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)],
+        ctl: model.clone(),
+        lift_from: o0,
+        phi_ref: 0.0,
+        lambda_i: 0.0,
+        squeezing: false,
+        last_measured: [Vector2::zeros(); 2],
+        slip_ref: None,
+        slip_hold_ref: None,
+        sliding: [0.0; 2],
+        sliding_hold: [0.0; 2],
+        tick: LiftTick {
+            phase: GripperPhase::Close,
+            o_ref: o0,
+            predicted: [nan2; 2],
+            commanded: [Vector2::zeros(); 2],
+            internal_desired: f64::NAN,
+            internal_measured: f64::NAN,
+            feasible: true,
+            tau: Vector4::zeros(),
+        },
+        run: GripperRun {
+            samples: Vec::new(),
+            lift: 0.0,
+            max_slip: 0.0,
+            max_slip_hold: 0.0,
+            max_sliding: 0.0,
+            max_sliding_hold: 0.0,
+            min_cone_margin: f64::INFINITY,
+            min_normal_hold: f64::INFINITY,
+            max_prediction_error: 0.0,
+            max_tracking: 0.0,
+            max_out_of_plane: (0.0, 0.0),
+            infeasible_ticks: 0,
+            first_infeasible: None,
+            wall_s: 0.0,
+        },
     };
     let start = std::time::Instant::now();
-    let mut lift_from = o0;
-    let mut phi_ref = 0.0;
-    let mut lambda_i = 0.0;
-    let mut squeezing = false;
-    let mut last_measured = [Vector2::zeros(); 2];
+    super::run(&mut lp, &mut rig, chain, dt, n, observe)?;
+    lp.run.lift = rig.world.object_pose().y - o0.y;
+    lp.run.wall_s = start.elapsed().as_secs_f64();
+    Ok(lp.run)
+}
+
+fn model_err(what: &'static str) -> impl Fn(HandError) -> SimError {
+    move |e| SimError::Model { what, reason: e.to_string() }
+}
+
+/// What one tick's law decided, for its record.
+struct LiftTick {
+    phase: GripperPhase,
+    o_ref: Vector2<f64>,
+    predicted: [Vector2<f64>; 2],
+    commanded: [Vector2<f64>; 2],
+    internal_desired: f64,
+    internal_measured: f64,
+    feasible: bool,
+    tau: Vector4<f64>,
+}
+
+/// The grasp-and-lift law and record (module doc) for [`super::run`].
+struct LiftLoop<'a> {
+    model: &'a TwoFingerHand,
+    plan: &'a LiftPlan,
+    gains: GripperGains,
+    load: Option<ExternalLoad>,
+    dt: f64,
+    o0: Vector2<f64>,
+    open_tips: [Vector2<f64>; 2],
+    touch_tips: [Vector2<f64>; 2],
+    dyn_k: [mechanics::arms::PlanarRr; 2],
+    /// The controller's grasp model (its minimum normal force ramps with the squeeze).
+    ctl: TwoFingerHand,
+    lift_from: Vector2<f64>,
+    phi_ref: f64,
+    lambda_i: f64,
+    squeezing: bool,
+    last_measured: [Vector2<f64>; 2],
     // Slip bookkeeping: object-frame points at the contacts and tip centres at the lift (and hold) start.
-    let mut slip_ref: Option<SlipRef> = None;
-    let mut slip_hold_ref: Option<SlipRef> = None;
-    let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    slip_ref: Option<SlipRef>,
+    slip_hold_ref: Option<SlipRef>,
     // Signed sliding per contact since the lift start and since the hold start [m].
-    let mut sliding = [0.0f64; 2];
-    let mut sliding_hold = [0.0f64; 2];
-    let mut sensed = SensedState::new(4);
-    let mut input = [0.0; 4];
-    for k in 0..n {
-        let t = k as f64 * dt;
+    sliding: [f64; 2],
+    sliding_hold: [f64; 2],
+    tick: LiftTick,
+    run: GripperRun,
+}
+
+impl super::ClosedLoop for LiftLoop<'_> {
+    type Plant = GripperWorld;
+    type Sample = GripperSample;
+
+    fn control(&mut self, t: f64, sensed: &SensedState, w: &mut GripperWorld, tau_out: &mut [f64]) -> Result<(), SimError> {
+        let (model, plan, gains, dt) = (self.model, self.plan, self.gains, self.dt);
+        let (m, inertia) = (model.object.mass, model.object.inertia);
+        let nan2 = Vector2::new(f64::NAN, f64::NAN);
         let phase = plan.phase(t);
-        // ---- sense: joints through the encoders, fingertips by FK of them
-        let w = &rig.world;
+        // ---- sense: joints through the encoders, fingertips by FK of them;
+        // the object by its (ideal) tracker
         let pose = w.object_pose();
         let o = pose.position();
         let vel = w.object_velocity();
-        Chain::sense(&rig, t, &mut sensed);
         let q = [[sensed.q[0], sensed.q[1]], [sensed.q[2], sensed.q[3]]];
         let qd = [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]];
         let tips = [model.fingers[0].fk(&q[0]), model.fingers[1].fk(&q[1])];
         let grasp = model.grasp_from_tips(o, &tips, q);
-        if phase == GripperPhase::Squeeze && !squeezing {
+        if phase == GripperPhase::Squeeze && !self.squeezing {
             // The object is held where the fingers found it; the lift starts from there.
-            squeezing = true;
-            lift_from = o;
-            phi_ref = pose.phi;
+            self.squeezing = true;
+            self.lift_from = o;
+            self.phi_ref = pose.phi;
         }
         let (o_ref, v_ref, a_ref) = match phase {
-            GripperPhase::Close => (o0, Vector2::zeros(), Vector2::zeros()),
-            _ => plan.object_reference(t, &lift_from),
+            GripperPhase::Close => (self.o0, Vector2::zeros(), Vector2::zeros()),
+            _ => plan.object_reference(t, &self.lift_from),
         };
-        let loaded = load.filter(|l| t >= l.start);
+        let loaded = self.load.filter(|l| t >= l.start);
         let f_load = loaded.map_or(Vector2::zeros(), |l| l.force);
         let f_known = loaded.filter(|l| l.known).map_or(Vector2::zeros(), |l| l.force);
         // ---- control
@@ -444,17 +512,17 @@ pub fn run_lift_observed(
         let mut internal_desired = f64::NAN;
         let mut feasible = true;
         let e_int = model.internal_force(&grasp);
-        let internal_measured = Vector4::new(last_measured[0].x, last_measured[0].y, last_measured[1].x, last_measured[1].y).dot(&e_int);
+        let internal_measured = Vector4::new(self.last_measured[0].x, self.last_measured[0].y, self.last_measured[1].x, self.last_measured[1].y).dot(&e_int);
         match phase {
             GripperPhase::Close => {
                 let s = quintic_blend(t / plan.close_time);
                 for f in 0..2 {
-                    let pd = open_tips[f] + (touch_tips[f] - open_tips[f]) * s.0;
-                    let vd = (touch_tips[f] - open_tips[f]) * (s.1 / plan.close_time);
+                    let pd = self.open_tips[f] + (self.touch_tips[f] - self.open_tips[f]) * s.0;
+                    let vd = (self.touch_tips[f] - self.open_tips[f]) * (s.1 / plan.close_time);
                     let j = model.fingers[f].jacobian(&q[f]);
                     let v = j * Vector2::new(qd[f][0], qd[f][1]);
                     let force = gains.tip_kp * (pd - tips[f]) + gains.tip_kd * (vd - v);
-                    let tf = j.transpose() * force + dyn_k[f].gravity_torque(&q[f]);
+                    let tf = j.transpose() * force + self.dyn_k[f].gravity_torque(&q[f]);
                     tau[2 * f] = tf.x;
                     tau[2 * f + 1] = tf.y;
                 }
@@ -466,30 +534,30 @@ pub fn run_lift_observed(
                 // loop runs in both (the force-controlled fingers alone leave the
                 // object's pose neutral).
                 let s = if phase == GripperPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
-                ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
+                self.ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
                 let a_cmd = a_ref + gains.object_kp * (o_ref - o) + gains.object_kd * (v_ref - vel.xy());
-                let alpha_cmd = gains.rotation_kp * (phi_ref - pose.phi) - gains.rotation_kd * vel.z;
+                let alpha_cmd = gains.rotation_kp * (self.phi_ref - pose.phi) - gains.rotation_kd * vel.z;
                 let g = model.gravity_wrench() * s;
                 let w_ext = Vector3::new(g.x + f_known.x - m * a_cmd.x, g.y + f_known.y - m * a_cmd.y, -inertia * alpha_cmd);
-                let (fp, e, lo, hi) = ctl.internal_force_interval(&grasp, &w_ext).map_err(model_err("grasp forces"))?;
+                let (fp, e, lo, hi) = self.ctl.internal_force_interval(&grasp, &w_ext).map_err(model_err("grasp forces"))?;
                 let f_cmd = if lo <= hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
                     let lambda_star = 0.0f64.max(lo).min(hi.max(lo));
                     let f_pred = fp + lambda_star * e;
                     predicted = [Vector2::new(f_pred[0], f_pred[1]), Vector2::new(f_pred[2], f_pred[3])];
                     internal_desired = lambda_star;
-                    lambda_i = (lambda_i + gains.internal_ki * (lambda_star - internal_measured) * dt).clamp(-plan.squeeze_force, plan.squeeze_force);
-                    let lambda_cmd = (lambda_star + lambda_i).max(lo).min(hi.max(lo));
+                    self.lambda_i = (self.lambda_i + gains.internal_ki * (lambda_star - internal_measured) * dt).clamp(-plan.squeeze_force, plan.squeeze_force);
+                    let lambda_cmd = (lambda_star + self.lambda_i).max(lo).min(hi.max(lo));
                     fp + lambda_cmd * e
                 } else {
                     feasible = false;
-                    run.infeasible_ticks += 1;
-                    if run.first_infeasible.is_none() {
+                    self.run.infeasible_ticks += 1;
+                    if self.run.first_infeasible.is_none() {
                         // One allocation, at the first infeasible tick only: the solver's verdict.
-                        if let Err(err) = ctl.grasp_forces_exact(&grasp, &w_ext) {
-                            run.first_infeasible = Some((t, err));
+                        if let Err(err) = self.ctl.grasp_forces_exact(&grasp, &w_ext) {
+                            self.run.first_infeasible = Some((t, err));
                         }
                     }
-                    ctl.grasp_forces_best_effort(&grasp, &w_ext).map_err(model_err("best-effort grasp forces"))?.forces
+                    self.ctl.grasp_forces_best_effort(&grasp, &w_ext).map_err(model_err("best-effort grasp forces"))?.forces
                 };
                 commanded = [Vector2::new(f_cmd[0], f_cmd[1]), Vector2::new(f_cmd[2], f_cmd[3])];
                 let tc = model.contact_torques(&grasp, &f_cmd);
@@ -504,22 +572,27 @@ pub fn run_lift_observed(
                     let a_tip = a_cmd + alpha_cmd * Vector2::new(-rel.y, rel.x) - vel.z * vel.z * rel;
                     let qdd_ff = solve2(&j, &a_tip).unwrap_or_else(Vector2::zeros);
                     let tf = Vector2::new(tc[2 * f], tc[2 * f + 1])
-                        + dyn_k[f].gravity_torque(&q[f])
-                        + dyn_k[f].mass_matrix(&q[f]) * qdd_ff
-                        + dyn_k[f].coriolis_centrifugal(&q[f], &qd[f])
+                        + self.dyn_k[f].gravity_torque(&q[f])
+                        + self.dyn_k[f].mass_matrix(&q[f]) * qdd_ff
+                        + self.dyn_k[f].coriolis_centrifugal(&q[f], &qd[f])
                         + damping;
                     tau[2 * f] = tf.x;
                     tau[2 * f + 1] = tf.y;
                 }
             }
         }
-        // ---- actuate, step
+        // ---- the torques, and the load the environment puts on the object
         if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
             return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
         }
-        rig.world.set_object_load(f_load);
-        chain.tick_torques(&mut rig, tau.as_slice(), &sensed, &mut input)?;
-        let w = &rig.world;
+        w.set_object_load(f_load);
+        tau_out.copy_from_slice(tau.as_slice());
+        self.tick = LiftTick { phase, o_ref, predicted, commanded, internal_desired, internal_measured, feasible, tau };
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], w: &GripperWorld) -> Result<GripperSample, SimError> {
+        let (model, plan, dt) = (self.model, self.plan, self.dt);
         let applied = *sim::Plant::applied_efforts(w).first_chunk::<4>().expect("four finger torques");
         // ---- log
         let readings = w.contact_forces();
@@ -528,7 +601,7 @@ pub fn run_lift_observed(
         let tips = w.tip_centres();
         let q = [w.finger_q(0), w.finger_q(1)];
         let g_after = model.grasp_from_tips(o, &tips, q);
-        last_measured = [readings[0].force, readings[1].force];
+        self.last_measured = [readings[0].force, readings[1].force];
         let rot = Matrix2::new(pose.phi.cos(), -pose.phi.sin(), pose.phi.sin(), pose.phi.cos());
         // Object-frame coordinates of the contact points and their offsets from the tip centres.
         let snapshot = || -> SlipRef {
@@ -537,7 +610,7 @@ pub fn run_lift_observed(
             ([0, 1].map(|f| u[f]), [0, 1].map(|f| g_after.contacts[f].point - tips[f]))
         };
         let mut slip = 0.0;
-        let lifting = phase == GripperPhase::Lift || phase == GripperPhase::Hold;
+        let lifting = self.tick.phase == GripperPhase::Lift || self.tick.phase == GripperPhase::Hold;
         if lifting {
             let vel = w.object_velocity();
             for f in 0..2 {
@@ -548,72 +621,67 @@ pub fn run_lift_observed(
                 let v_finger = model.fingers[f].jacobian(&q[f]) * Vector2::new(qdf[0], qdf[1]) + (qdf[0] + qdf[1]) * Vector2::new(-rb.y, rb.x);
                 let v_object = vel.xy() + vel.z * Vector2::new(-ro.y, ro.x);
                 let v_t = (v_finger - v_object).dot(&g_after.contacts[f].tangent()) * dt;
-                sliding[f] += v_t;
-                if phase == GripperPhase::Hold {
-                    sliding_hold[f] += v_t;
+                self.sliding[f] += v_t;
+                if self.tick.phase == GripperPhase::Hold {
+                    self.sliding_hold[f] += v_t;
                 }
             }
-            run.max_sliding = run.max_sliding.max(sliding[0].abs().max(sliding[1].abs()));
-            run.max_sliding_hold = run.max_sliding_hold.max(sliding_hold[0].abs().max(sliding_hold[1].abs()));
+            self.run.max_sliding = self.run.max_sliding.max(self.sliding[0].abs().max(self.sliding[1].abs()));
+            self.run.max_sliding_hold = self.run.max_sliding_hold.max(self.sliding_hold[0].abs().max(self.sliding_hold[1].abs()));
         }
         if lifting {
-            if slip_ref.is_none() {
-                slip_ref = Some(snapshot());
+            if self.slip_ref.is_none() {
+                self.slip_ref = Some(snapshot());
             }
-            slip = slip_measure(slip_ref.as_ref().expect("set"), &o, &rot, &tips);
-            run.max_slip = run.max_slip.max(slip);
-            run.max_tracking = run.max_tracking.max((o - plan.object_reference(t + dt, &lift_from).0).norm());
+            slip = slip_measure(self.slip_ref.as_ref().expect("set"), &o, &rot, &tips);
+            self.run.max_slip = self.run.max_slip.max(slip);
+            self.run.max_tracking = self.run.max_tracking.max((o - plan.object_reference(t + dt, &self.lift_from).0).norm());
         }
-        if phase == GripperPhase::Hold {
-            if slip_hold_ref.is_none() {
-                slip_hold_ref = Some(snapshot());
+        if self.tick.phase == GripperPhase::Hold {
+            if self.slip_hold_ref.is_none() {
+                self.slip_hold_ref = Some(snapshot());
             }
-            run.max_slip_hold = run.max_slip_hold.max(slip_measure(slip_hold_ref.as_ref().expect("set"), &o, &rot, &tips));
+            self.run.max_slip_hold = self.run.max_slip_hold.max(slip_measure(self.slip_hold_ref.as_ref().expect("set"), &o, &rot, &tips));
             for f in 0..2 {
                 let rd = &readings[f];
-                run.min_cone_margin = run.min_cone_margin.min(model.mu * rd.normal - rd.tangential.abs());
-                run.min_normal_hold = run.min_normal_hold.min(rd.normal);
-                if feasible {
-                    let pn = predicted[f].norm();
-                    run.max_prediction_error = run.max_prediction_error.max((rd.force - predicted[f]).norm() / pn.max(1e-12));
+                self.run.min_cone_margin = self.run.min_cone_margin.min(model.mu * rd.normal - rd.tangential.abs());
+                self.run.min_normal_hold = self.run.min_normal_hold.min(rd.normal);
+                if self.tick.feasible {
+                    let pn = self.tick.predicted[f].norm();
+                    self.run.max_prediction_error = self.run.max_prediction_error.max((rd.force - self.tick.predicted[f]).norm() / pn.max(1e-12));
                 }
             }
         }
         let oop = w.object_out_of_plane();
-        run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
+        self.run.max_out_of_plane = (self.run.max_out_of_plane.0.max(oop.0), self.run.max_out_of_plane.1.max(oop.1));
         let decompose = |v: &Vector2<f64>, f: usize| (v.dot(&g_after.contacts[f].normal), v.dot(&g_after.contacts[f].tangent()));
-        let pn = [0, 1].map(|f| if feasible && predicted[f].x.is_finite() { decompose(&predicted[f], f) } else { (f64::NAN, f64::NAN) });
-        if observe(&GripperSample {
+        let pn = [0, 1].map(|f| if self.tick.feasible && self.tick.predicted[f].x.is_finite() { decompose(&self.tick.predicted[f], f) } else { (f64::NAN, f64::NAN) });
+        Ok(GripperSample {
             t: t + dt,
-            phase,
-            reference: PlanarPose::new(o_ref.x, o_ref.y, phi_ref),
+            phase: self.tick.phase,
+            reference: PlanarPose::new(self.tick.o_ref.x, self.tick.o_ref.y, self.phi_ref),
             object: pose,
             q,
             tips,
             contacts: [g_after.contacts[0].point, g_after.contacts[1].point],
             normals: [g_after.contacts[0].normal, g_after.contacts[1].normal],
-            measured: last_measured,
+            measured: self.last_measured,
             measured_normal: [readings[0].normal, readings[1].normal],
             measured_tangential: [readings[0].tangential, readings[1].tangential],
-            predicted,
+            predicted: self.tick.predicted,
             predicted_normal: [pn[0].0, pn[1].0],
             predicted_tangential: [pn[0].1, pn[1].1],
-            commanded,
-            internal_desired,
-            internal_measured,
-            tau,
+            commanded: self.tick.commanded,
+            internal_desired: self.tick.internal_desired,
+            internal_measured: self.tick.internal_measured,
+            tau: self.tick.tau,
             applied: Vector4::from(applied),
             pedestal: w.pedestal_force(),
             slip,
-            sliding: sliding[0].abs().max(sliding[1].abs()),
-            feasible,
-        }).is_break() {
-            break;
-        }
+            sliding: self.sliding[0].abs().max(self.sliding[1].abs()),
+            feasible: self.tick.feasible,
+        })
     }
-    run.lift = rig.world.object_pose().y - o0.y;
-    run.wall_s = start.elapsed().as_secs_f64();
-    Ok(run)
 }
 
 /// Slip reference: object-frame contact points u_k and offsets d_k = P_k − b_k at the reference instant.

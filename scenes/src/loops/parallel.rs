@@ -146,69 +146,98 @@ pub fn run_circle_observed(
     duration: f64,
     observe: &mut dyn FnMut(&ParallelSample) -> std::ops::ControlFlow<()>,
 ) -> Result<ParallelRun, SimError> {
-    let model_err = |what: &'static str| move |e: mechanics::parallel::ParallelError| SimError::Model { what, reason: e.to_string() };
     if chain.actuators.len() != 3 {
         return Err(SimError::InvalidOption { name: "hardware chain joints", value: chain.actuators.len() as f64, rule: "must be 3 (the active joints)" });
     }
     let (p0, v0, _) = reference.at(0.0);
     let mut rig = chain.rig(ParallelWorld::new(model, opts, &p0, &v0, branches)?)?;
     let n = (duration / opts.dt).round() as usize;
-    let mut run = ParallelRun {
-        samples: Vec::new(),
-        max_closure: 0.0,
-        max_tracking: 0.0,
-        max_tracking_phi: 0.0,
-        max_fk_gap: 0.0,
-        max_out_of_plane: (0.0, 0.0),
-        wall_s: 0.0,
-    };
     let start = std::time::Instant::now();
-    let mut fk_prev = p0;
-    let mut theta_prev = model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?;
-    let mut sensed = SensedState::new(3);
-    let mut input = [0.0; 3];
-    for k in 0..n {
-        let t = k as f64 * opts.dt;
-        let (pd, vd, ad) = reference.at(t);
-        let mut theta_d = model.ik(&pd, branches).map_err(model_err("3-RRR IK"))?;
+    let mut lp = CircleLoop {
+        model,
+        reference,
+        branches,
+        gains,
+        dt: opts.dt,
+        fk_prev: p0,
+        theta_prev: model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?,
+        run: ParallelRun {
+            samples: Vec::new(),
+            max_closure: 0.0,
+            max_tracking: 0.0,
+            max_tracking_phi: 0.0,
+            max_fk_gap: 0.0,
+            max_out_of_plane: (0.0, 0.0),
+            wall_s: 0.0,
+        },
+    };
+    super::run(&mut lp, &mut rig, chain, opts.dt, n, observe)?;
+    lp.run.wall_s = start.elapsed().as_secs_f64();
+    Ok(lp.run)
+}
+
+fn model_err(what: &'static str) -> impl Fn(mechanics::parallel::ParallelError) -> SimError {
+    move |e| SimError::Model { what, reason: e.to_string() }
+}
+
+/// The circle law and record (module doc) for [`super::run`].
+struct CircleLoop<'a> {
+    model: &'a Parallel3Rrr,
+    reference: &'a CircleReference,
+    branches: Branches,
+    gains: ParallelGains,
+    dt: f64,
+    /// FK of the last measured angles (the seed of the next).
+    fk_prev: PlanarPose,
+    /// The last IK angles, unwrapped onto the measured turn.
+    theta_prev: [f64; 3],
+    run: ParallelRun,
+}
+
+impl super::ClosedLoop for CircleLoop<'_> {
+    type Plant = ParallelWorld;
+    type Sample = ParallelSample;
+
+    fn control(&mut self, t: f64, sensed: &SensedState, _: &mut ParallelWorld, tau: &mut [f64]) -> Result<(), SimError> {
+        let (model, gains) = (self.model, self.gains);
+        let (pd, vd, ad) = self.reference.at(t);
+        let mut theta_d = model.ik(&pd, self.branches).map_err(model_err("3-RRR IK"))?;
         for i in 0..3 {
             // Keep the IK angle on the same turn as the measured (unwrapped) angle.
-            theta_d[i] = theta_prev[i] + mechanics::parallel::wrap_angle(theta_d[i] - theta_prev[i]);
+            theta_d[i] = self.theta_prev[i] + mechanics::parallel::wrap_angle(theta_d[i] - self.theta_prev[i]);
         }
-        theta_prev = theta_d;
+        self.theta_prev = theta_d;
         let vr = model.velocity_relation(&theta_d, &pd);
         let b_inv = Matrix3::from_diagonal(&vr.b.diagonal().map(|d| 1.0 / d));
         let thd_d = b_inv * vr.a * vd;
         let ff = match gains.feedforward {
             Feedforward::None => Vector3::zeros(),
-            Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, branches).map_err(model_err("3-RRR inverse dynamics"))?,
+            Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, self.branches).map_err(model_err("3-RRR inverse dynamics"))?,
         };
-        // Sense through the encoders.
-        Chain::sense(&rig, t, &mut sensed);
         let (th, thd) = (&sensed.q, &sensed.qd);
-        let tau: [f64; 3] =
-            [0, 1, 2].map(|i| ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]));
-        let sensed_theta = [th[0], th[1], th[2]];
-        // Actuate through the D/A and the driver amplifiers; step; sense.
-        chain.tick_torques(&mut rig, &tau, &sensed, &mut input)?;
-        let w = &rig.world;
+        for i in 0..3 {
+            tau[i] = ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]);
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, sensed: &SensedState, tau: &[f64], w: &ParallelWorld) -> Result<ParallelSample, SimError> {
         let applied = *sim::Plant::applied_efforts(w).first_chunk::<3>().expect("three base torques");
-        let (pr, _, _) = reference.at(t + opts.dt);
+        let (pr, _, _) = self.reference.at(t + self.dt);
         let plate = w.plate_pose();
         let theta = w.active_angles();
-        let fk = model.fk_tracking(&theta, &fk_prev).map_err(model_err("3-RRR FK of the measured angles"))?;
-        fk_prev = fk;
+        let fk = self.model.fk_tracking(&theta, &self.fk_prev).map_err(model_err("3-RRR FK of the measured angles"))?;
+        self.fk_prev = fk;
         let closure = w.closure_error();
         let oop = w.plate_out_of_plane();
+        let run = &mut self.run;
         run.max_closure = run.max_closure.max(closure);
         run.max_tracking = run.max_tracking.max((plate.position() - pr.position()).norm());
         run.max_tracking_phi = run.max_tracking_phi.max((plate.phi - pr.phi).abs());
         run.max_fk_gap = run.max_fk_gap.max((plate.position() - fk.position()).norm());
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        if observe(&ParallelSample { t: t + opts.dt, reference: pr, plate, fk, theta, tau, applied, sensed: sensed_theta, closure }).is_break() {
-            break;
-        }
+        let tau = [tau[0], tau[1], tau[2]];
+        let sensed = [sensed.q[0], sensed.q[1], sensed.q[2]];
+        Ok(ParallelSample { t: t + self.dt, reference: pr, plate, fk, theta, tau, applied, sensed, closure })
     }
-    run.wall_s = start.elapsed().as_secs_f64();
-    Ok(run)
 }

@@ -154,51 +154,76 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
     let (p0, v0, _) = reference.at(0.0);
     let mut rig = chain.rig(WireWorld::new(model, dt, &p0, &v0)?)?;
     let n = (duration / dt).round() as usize;
-    let mut run = WireRun {
-        samples: Vec::new(),
-        min_commanded: f64::INFINITY,
-        min_applied: f64::INFINITY,
-        max_tracking: 0.0,
-        max_tracking_phi: 0.0,
-        max_out_of_plane: (0.0, 0.0),
+    let mut lp = WireLoop {
+        model,
+        reference,
+        gains,
+        dt,
+        estimate: p0,
+        run: WireRun {
+            samples: Vec::new(),
+            min_commanded: f64::INFINITY,
+            min_applied: f64::INFINITY,
+            max_tracking: 0.0,
+            max_tracking_phi: 0.0,
+            max_out_of_plane: (0.0, 0.0),
+        },
     };
-    let fk_err = |t: f64| move |e: mechanics::wire::WireError| SimError::Model { what: "wire forward kinematics of the sensed lengths", reason: format!("at t = {t:.3} s: {e}") };
-    let mut sensed = SensedState::new(m);
-    let mut input = vec![0.0; m];
-    let mut estimate = p0;
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let (pd, vd, ad) = reference.at(t);
-        // Sense the winches; the pose and velocity the law sees come from them.
-        Chain::sense(&rig, t, &mut sensed);
-        estimate = model.forward_kinematics(&sensed.q, &estimate).map_err(fk_err(t))?;
-        let vel = model.pose_rates(&estimate, &sensed.qd).map_err(fk_err(t))?;
-        let acc = ad + gains.kp * (pd.to_vector() - estimate.to_vector()) + gains.kd * (vd - vel);
+    super::run(&mut lp, &mut rig, chain, dt, n, observe)?;
+    Ok(lp.run)
+}
+
+/// The figure-eight law and record (module doc) for [`super::run`].
+struct WireLoop<'a> {
+    model: &'a WireMechanism,
+    reference: &'a FigureEight,
+    gains: WireGains,
+    dt: f64,
+    /// The pose the law sees: FK of the sensed lengths, seeded by the last one.
+    estimate: PlanarPose,
+    run: WireRun,
+}
+
+fn fk_err(t: f64) -> impl Fn(mechanics::wire::WireError) -> SimError {
+    move |e| SimError::Model { what: "wire forward kinematics of the sensed lengths", reason: format!("at t = {t:.3} s: {e}") }
+}
+
+impl super::ClosedLoop for WireLoop<'_> {
+    type Plant = WireWorld;
+    type Sample = WireSample;
+
+    fn control(&mut self, t: f64, sensed: &SensedState, _: &mut WireWorld, tau: &mut [f64]) -> Result<(), SimError> {
+        let (model, gains) = (self.model, self.gains);
+        let (pd, vd, ad) = self.reference.at(t);
+        // The pose and velocity the law sees come from the sensed winches.
+        self.estimate = model.forward_kinematics(&sensed.q, &self.estimate).map_err(fk_err(t))?;
+        let vel = model.pose_rates(&self.estimate, &sensed.qd).map_err(fk_err(t))?;
+        let acc = ad + gains.kp * (pd.to_vector() - self.estimate.to_vector()) + gains.kd * (vd - vel);
         let tens = model
-            .tensions(&estimate, &feedforward_wrench(model, &acc), gains.objective)
+            .tensions(&self.estimate, &feedforward_wrench(model, &acc), gains.objective)
             .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
-        // Actuate through the D/A and the winch drivers; step; sense.
-        chain.tick_torques(&mut rig, &tens.t, &sensed, &mut input)?;
-        let w = &rig.world;
-        let (pr, _, _) = reference.at(t + dt);
+        tau.copy_from_slice(&tens.t);
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], w: &WireWorld) -> Result<WireSample, SimError> {
+        let (pr, _, _) = self.reference.at(t + self.dt);
         let pose = w.pose();
         let oop = w.out_of_plane();
-        run.min_commanded = tens.t.iter().copied().fold(run.min_commanded, f64::min);
+        let run = &mut self.run;
+        run.min_commanded = tau.iter().copied().fold(run.min_commanded, f64::min);
         run.min_applied = w.applied_tensions().iter().copied().fold(run.min_applied, f64::min);
         run.max_tracking = run.max_tracking.max((pose.position() - pr.position()).norm());
         run.max_tracking_phi = run.max_tracking_phi.max((pose.phi - pr.phi).abs());
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
-        if observe(&WireSample {
-            t: t + dt,
+        Ok(WireSample {
+            t: t + self.dt,
             reference: pr,
             pose,
-            sensed: estimate,
-            commanded: tens.t,
+            sensed: self.estimate,
+            commanded: tau.to_vec(),
             applied: w.applied_tensions().to_vec(),
             lengths: w.wire_lengths(),
-        }).is_break() {
-            break;
-        }
+        })
     }
-    Ok(run)
 }
