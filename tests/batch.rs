@@ -665,7 +665,7 @@ fn compare_runs_a_joint_space_scene_and_refuses_bad_controller_specs() {
         assert!(text(&o).contains(needle), "{specs}: {}", text(&o));
     }
     let o = mechlab(&["compare", "parallel_3rrr_circle", "--controllers", "pd", "--out", "bad", "--no-frames"], dir.path());
-    assert!(o.status.code() == Some(2) && text(&o).contains("mechlab sweep"), "a loop with one law points to sweep: {}", text(&o));
+    assert!(o.status.code() == Some(2) && text(&o).contains("controller.kind") && text(&o).contains("ik_joint_pd"), "a §7 scene lists the laws it takes: {}", text(&o));
     let o = mechlab(&["compare", "rr_press_wall", "--controllers", "force", "--set", "controller.kind=pd", "--out", "bad", "--no-frames"], dir.path());
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(!dir.path().join("bad").exists(), "nothing is written for a refused comparison");

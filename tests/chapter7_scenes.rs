@@ -146,3 +146,32 @@ fn hardware_section_drives_the_3rrr_and_the_winches() {
     let err = err.to_string();
     assert!(err.contains("hardware.encoder"), "{err}");
 }
+
+/// The §7 laws have names (`scenes::chapter7::LAWS`), so `[controller] kind`
+/// picks one and `mechlab compare` compares them on the 3-RRR: computed
+/// torque (closed-chain inverse dynamics + PD) tracks the circle far better
+/// than IK + joint PD with the same gains; `[controller.<law>]` gains override
+/// `[gains]`; a law of another mechanism is refused naming the field and the
+/// laws the scene takes.
+#[test]
+fn the_3rrr_laws_are_named_and_compare_compares_them() {
+    let out = tempfile::tempdir().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["compare", "parallel_3rrr_circle", "--controllers", "ik_joint_pd,computed_torque,ik_joint_pd{kp = 600.0}", "--no-frames", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let table: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("parallel_3rrr_circle-compare/table.json")).unwrap()).unwrap();
+    let rows = table.as_array().expect("one row per point");
+    let tracking = |i: usize| rows[i]["metrics"]["max_tracking_error"].as_f64().unwrap_or_else(|| panic!("row {i}: {}", rows[i]));
+    let (pd, ct, stiff) = (tracking(0), tracking(1), tracking(2));
+    eprintln!("3-RRR circle: ik_joint_pd {pd:.3e} m, computed_torque {ct:.3e} m, ik_joint_pd kp = 600 {stiff:.3e} m");
+    assert!(ct < 0.1 * pd, "computed torque {ct:e} vs IK + PD {pd:e}");
+    assert!(stiff < pd, "a stiffer PD tracks better: {stiff:e} vs {pd:e}");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
+    let text = std::fs::read_to_string(dir.join("parallel_3rrr_circle.toml")).unwrap().replace("kind = \"computed_torque\"", "kind = \"tension_distribution\"");
+    let Err(e) = scenes::catalog::AnyScene::parse(&text, &dir.join("parallel_3rrr_circle.toml")) else { panic!("a wire law on the 3-RRR is refused") };
+    let e = e.to_string();
+    assert!(e.contains("controller.kind") && e.contains("ik_joint_pd") && e.contains("computed_torque"), "{e}");
+}

@@ -45,6 +45,17 @@ pub enum Structure {
     Parallel3rrrRedundant,
 }
 
+impl Structure {
+    /// The `[mechanism] kind` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Structure::Parallel3rrr => "parallel_3rrr",
+            Structure::WirePlanar4 => "wire_planar_4",
+            Structure::Parallel3rrrRedundant => "parallel_3rrr_redundant",
+        }
+    }
+}
+
 /// `[actuation]` of a `parallel_3rrr_redundant` scene (§8.3): a backlash band on
 /// the base joint of sub-arm 1 (θ₁) and the preload that removes it.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
@@ -114,6 +125,10 @@ pub struct Chapter7Scene {
     pub reference: PathSpec,
     /// Feedback gains.
     pub gains: Gains,
+    /// `[controller]`: the mechanism's §7 law by name ([`LAWS`]; absent: the
+    /// mechanism's own law, for the 3-RRR chosen by `gains.inverse_dynamics`),
+    /// so `mechlab compare` can set it.
+    pub controller: Option<Chapter7Controller>,
     /// §8.3 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
     /// §1 driver amplifiers, D/A and encoders of the actuated joints: the
@@ -153,6 +168,41 @@ pub struct PathSpec {
     pub b: Option<f64>,
     /// Repetition frequency \[Hz\].
     pub frequency_hz: f64,
+}
+
+/// The §7 laws by mechanism: (`[mechanism] kind`, law name, section, the law).
+pub const LAWS: [(&str, &str, &str, &str); 4] = [
+    ("parallel_3rrr", "ik_joint_pd", "§7.1 + §9 (a)", "θ_d = IK(x_d), τ = Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
+    ("parallel_3rrr", "computed_torque", "§7.1 + §9 (c)", "τ = closed-chain inverse dynamics along x_d + Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
+    ("parallel_3rrr_redundant", "redundant_computed_torque", "§8.3 + §9 (c)", "task-space computed torque, τ = W⁺ w + N λ"),
+    ("wire_planar_4", "tension_distribution", "§7.3 + §9 (c)", "a = ẍ_d + Kp e + Kd ė, tensions t(M a − w_g) in [t_min, t_max]"),
+];
+
+/// `[controller]` of a chapter-7 scene: `kind` names one of the mechanism's
+/// [`LAWS`]; `[controller.<law>]` may override `[gains]` `kp` / `kd`.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Chapter7Controller {
+    /// The law (one of the mechanism's [`LAWS`]).
+    pub kind: String,
+    /// `[controller.ik_joint_pd]` (3-RRR).
+    pub ik_joint_pd: Option<LawGains>,
+    /// `[controller.computed_torque]` (3-RRR).
+    pub computed_torque: Option<LawGains>,
+    /// `[controller.redundant_computed_torque]` (redundant 3-RRR).
+    pub redundant_computed_torque: Option<LawGains>,
+    /// `[controller.tension_distribution]` (wire body).
+    pub tension_distribution: Option<LawGains>,
+}
+
+/// `[controller.<law>]` of a chapter-7 scene: gains over `[gains]` (same units).
+#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LawGains {
+    /// Proportional gain (as `gains.kp`).
+    pub kp: Option<f64>,
+    /// Derivative gain (as `gains.kd`).
+    pub kd: Option<f64>,
 }
 
 /// `[gains]` of a chapter-7 scene.
@@ -232,6 +282,19 @@ impl Chapter7Scene {
         SceneError::invalid(&self.path, field, value, rule)
     }
 
+    /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
+    pub fn law_gains(&self) -> (f64, f64) {
+        let c = self.controller.as_ref();
+        let table = c.and_then(|c| match c.kind.as_str() {
+            "ik_joint_pd" => c.ik_joint_pd,
+            "computed_torque" => c.computed_torque,
+            "redundant_computed_torque" => c.redundant_computed_torque,
+            _ => c.tension_distribution,
+        });
+        let t = table.unwrap_or_default();
+        (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
+    }
+
     fn validate(&self) -> Result<(), SceneError> {
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         pos("duration", self.duration)?;
@@ -258,6 +321,26 @@ impl Chapter7Scene {
             }
             if let Some(t) = a.preload_min_torque {
                 pos("actuation.preload_min_torque", t)?;
+            }
+        }
+        if let Some(c) = &self.controller {
+            let kind = self.mechanism.kind.name();
+            let laws: Vec<&str> = LAWS.iter().filter(|l| l.0 == kind).map(|l| l.1).collect();
+            if !laws.contains(&c.kind.as_str()) {
+                return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
+            }
+            for (law, g) in [("ik_joint_pd", c.ik_joint_pd), ("computed_torque", c.computed_torque), ("redundant_computed_torque", c.redundant_computed_torque), ("tension_distribution", c.tension_distribution)] {
+                let Some(g) = g else { continue };
+                if law != c.kind {
+                    return Err(self.invalid(&format!("controller.{law}"), "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));
+                }
+                for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
+                    if let Some(v) = v {
+                        if !(v.is_finite() && v >= 0.0) {
+                            return Err(self.invalid(&format!("controller.{law}.{key}"), v, "must be finite and >= 0"));
+                        }
+                    }
+                }
             }
         }
         if !self.hardware.is_ideal() {
@@ -518,8 +601,14 @@ fn run_chapter7_staged(
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
-            let ff = if scene.gains.inverse_dynamics { Feedforward::InverseDynamics } else { Feedforward::None };
-            let gains = ParallelGains { kp: scene.gains.kp, kd: scene.gains.kd, feedforward: ff };
+            let ff = match scene.controller.as_ref().map(|c| c.kind.as_str()) {
+                Some("ik_joint_pd") => Feedforward::None,
+                Some(_) => Feedforward::InverseDynamics,
+                None if scene.gains.inverse_dynamics => Feedforward::InverseDynamics,
+                None => Feedforward::None,
+            };
+            let (kp, kd) = scene.law_gains();
+            let gains = ParallelGains { kp, kd, feedforward: ff };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let chain = scene.hardware.build(&scene.path, 3)?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
@@ -597,7 +686,8 @@ fn run_chapter7_staged(
                 substeps: 10,
             };
             let internal = spec.preload_min_torque.map_or(InternalForce::None, |t| InternalForce::Preload { joint: JOINT, sign: 1.0, min_torque: t });
-            let gains = TaskGains { kp: scene.gains.kp, kd: scene.gains.kd };
+            let (kp, kd) = scene.law_gains();
+            let gains = TaskGains { kp, kd };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let settle = 1.0f64.min(0.25 * scene.duration);
             if spec.compare_without_preload {
@@ -693,7 +783,8 @@ fn run_chapter7_staged(
             };
             check_reference(&model, &reference, scene.dt, scene.duration).map_err(sim_err)?;
             let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
-            let gains = WireGains { kp: scene.gains.kp, kd: scene.gains.kd, objective };
+            let (kp, kd) = scene.law_gains();
+            let gains = WireGains { kp, kd, objective };
             let m = model.num_wires();
             let columns: Vec<String> = ["t", "x_ref", "y_ref", "x", "y", "phi"]
                 .map(String::from)
