@@ -143,7 +143,8 @@ pub struct RedundancyScene {
     pub simulation: RedundancySimulation,
     /// §1 driver amplifiers, D/A and encoders of the arm's joints
     /// ([`crate::hardware`]; absent: ideal parts). The law sees the encoder
-    /// readings; guards and records use the true state.
+    /// readings; guards, figures and `log.csv` use the true state
+    /// ([`VariantLoop::tick_sensed`]).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
     /// Frames and the strip.
@@ -771,6 +772,8 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub row: Vec<f64>,
     /// Min joint margin of the last tick (fraction of range).
     pub margin: f64,
+    /// Kinematics of the true joint state, when the sensors read another.
+    truth: mechanics::chain::Data,
     err_sum2: f64,
     ticks_done: usize,
 }
@@ -816,19 +819,35 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         };
         let reference = HandReference::default();
         let row = Vec::with_capacity(3 * N + 6);
-        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, err_sum2: 0.0, ticks_done: 0 })
+        let truth = mechanics::chain::Data::new(model);
+        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, truth, err_sum2: 0.0, ticks_done: 0 })
     }
 
-    /// One tick at time `t` \[s\] from the sensed state (q, q̇): the torque τ
-    /// (also in `self.tau`, to apply over [t, t + dt)), the figures of that
-    /// state, its `log.csv` line in `self.row` and, every `stride` ticks, an
-    /// entry of the plotted series. Allocation-free.
+    /// One tick at time `t` \[s\] from the exactly known state (q, q̇): the
+    /// torque τ (also in `self.tau`, to apply over [t, t + dt)), the figures
+    /// of that state, its `log.csv` line in `self.row` and, every `stride`
+    /// ticks, an entry of the plotted series. Allocation-free.
     pub fn tick(&mut self, model: &Model, t: f64, q: &[f64; N], qd: &[f64; N]) -> Result<&[f64; N], mechanics::ModelError> {
+        self.tick_sensed(model, t, (q, qd), (q, qd))
+    }
+
+    /// [`VariantLoop::tick`] with the law on the `sensed` state (q, q̇) (the
+    /// encoder readings) and the figures and the log line of the `true` state:
+    /// its hand error, joint margin and obstacle distance (the manipulability
+    /// is the law's, of the sensed Jacobian). Allocation-free.
+    pub fn tick_sensed(&mut self, model: &Model, t: f64, sensed: (&[f64; N], &[f64; N]), truth: (&[f64; N], &[f64; N])) -> Result<&[f64; N], mechanics::ModelError> {
+        let ((qs, qds), (q, qd)) = (sensed, truth);
         self.path.sample_into(t, &mut self.reference);
         let desired = self.reference.pose();
-        self.controller.tick(q, qd, &self.reference, &mut self.tau)?;
+        self.controller.tick(qs, qds, &self.reference, &mut self.tau)?;
         let ctrl = &self.controller;
-        let kin = ctrl.control_model().kinematics();
+        let exact = qs == q;
+        let kin = if exact {
+            ctrl.control_model().kinematics()
+        } else {
+            mechanics::kinematics::fk_all(model, &mut self.truth, q)?;
+            &self.truth
+        };
         let objectives = &ctrl.null_space.state;
         let (log, fig) = (&mut self.log, &mut self.figures);
         let keep = self.ticks_done.is_multiple_of(log.stride);
@@ -859,8 +878,8 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         row.extend([margin, w]);
         if let Some(p) = self.obstacle {
             let d = match objectives.obstacle {
-                Some(lp) => lp.distance,
-                None => nearest_link_point(model, kin, &p).distance,
+                Some(lp) if exact => lp.distance,
+                _ => nearest_link_point(model, kin, &p).distance,
             };
             row.push(d);
             if keep {
@@ -957,7 +976,7 @@ fn simulate<const M: usize, const N: usize>(
         crate::hardware::Chain::sense(&rig, t, &mut sensed);
         q_sensed.copy_from_slice(&sensed.q);
         qd_sensed.copy_from_slice(&sensed.qd);
-        lp.tick(model, t, &q_sensed, &qd_sensed).map_err(model_err)?;
+        lp.tick_sensed(model, t, (&q_sensed, &qd_sensed), (&q, &qd)).map_err(model_err)?;
         guard.finite(tick, "joint torques τ", &lp.tau)?;
         log.row(&lp.row)?;
         if record.get(next_record) == Some(&tick) {
