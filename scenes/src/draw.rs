@@ -135,6 +135,10 @@ pub struct ArmShapes {
     pub base: Vec<(LinkGeometry, Option<[f64; 4]>)>,
     /// One per link, base to tip.
     pub links: Vec<LinkShape>,
+    /// Per link, per drawn shape ([`LinkShape::drawn`]), a mesh's vertex
+    /// normals (empty for other shapes): computed once for the ghosts, which
+    /// grow meshes along them every frame.
+    ghost_normals: Vec<Vec<Vec<Vector3<f64>>>>,
 }
 
 impl ArmShapes {
@@ -148,12 +152,36 @@ impl ArmShapes {
         } else {
             model.base_visuals().iter().map(|v| (v.shape.clone(), v.rgba)).collect()
         };
-        ArmShapes { base, links }
+        ArmShapes { base, links, ghost_normals: Vec::new() }.with_normals()
     }
 
     /// Links only, base block (planar arms of the book's figures).
     pub fn links(links: Vec<LinkShape>) -> ArmShapes {
-        ArmShapes { base: Vec::new(), links }
+        ArmShapes { base: Vec::new(), links, ghost_normals: Vec::new() }.with_normals()
+    }
+
+    /// These shapes with their meshes' vertex normals computed.
+    fn with_normals(mut self) -> ArmShapes {
+        self.ghost_normals = self
+            .links
+            .iter()
+            .map(|s| {
+                s.drawn()
+                    .iter()
+                    .map(|(g, _)| match &g.geometry {
+                        Geometry::Mesh { vertices, triangles } => vertex_normals(vertices, triangles),
+                        _ => Vec::new(),
+                    })
+                    .collect()
+            })
+            .collect();
+        self
+    }
+
+    /// The vertex normals of drawn shape `k` of link `i`, when computed for
+    /// a mesh of `n` vertices.
+    fn normals(&self, i: usize, k: usize, n: usize) -> Option<&[Vector3<f64>]> {
+        self.ghost_normals.get(i)?.get(k).map(Vec::as_slice).filter(|v| v.len() == n && n > 0)
     }
 
     /// Corners of the boxes of the base's shapes for Σ0 at `base` \[m\]
@@ -311,15 +339,16 @@ pub fn reach_extent(base: &Isometry3<f64>, shapes: &[LinkShape], radius: f64, pl
 
 /// The draw shape of one piece of link geometry for a link frame at `pose`.
 fn geometry_shape(pose: &Isometry3<f64>, g: &LinkGeometry) -> Shape {
-    grown_shape(pose, g, 0.0)
+    grown_shape(pose, g, 0.0, None)
 }
 
 /// [`geometry_shape`] grown by `margin` \[m\] on every side (a ghost over
 /// its body: coinciding surfaces would fight for depth): radii and half
 /// extents plus `margin`, a mesh's vertices moved by `margin` along their
 /// normals (area-weighted over the triangles at that position, so split
-/// vertices of a seam move together).
-fn grown_shape(pose: &Isometry3<f64>, g: &LinkGeometry, margin: f64) -> Shape {
+/// vertices of a seam move together; `normals`: those normals when known,
+/// else computed here).
+fn grown_shape(pose: &Isometry3<f64>, g: &LinkGeometry, margin: f64, normals: Option<&[Vector3<f64>]>) -> Shape {
     let p = pose * g.origin.to_isometry();
     let along_z = |half: f64| (p * Point3::new(0.0, 0.0, -half), p * Point3::new(0.0, 0.0, half));
     match &g.geometry {
@@ -334,8 +363,15 @@ fn grown_shape(pose: &Isometry3<f64>, g: &LinkGeometry, margin: f64) -> Shape {
         }
         Geometry::Sphere { radius } => Shape::Sphere { center: p * Point3::origin(), radius: radius + margin },
         Geometry::Mesh { vertices, triangles } if margin > 0.0 => {
-            let normals = vertex_normals(vertices, triangles);
-            Shape::TriMesh { vertices: vertices.iter().zip(&normals).map(|(v, n)| p * (v + n * margin)).collect(), indices: triangles.clone() }
+            let computed;
+            let normals = match normals {
+                Some(n) => n,
+                None => {
+                    computed = vertex_normals(vertices, triangles);
+                    &computed
+                }
+            };
+            Shape::TriMesh { vertices: vertices.iter().zip(normals).map(|(v, n)| p * (v + n * margin)).collect(), indices: triangles.clone() }
         }
         Geometry::Mesh { vertices, triangles } => {
             Shape::TriMesh { vertices: vertices.iter().map(|v| p * v).collect(), indices: triangles.clone() }
@@ -592,14 +628,18 @@ fn arm_bodies(
     if let Some(ghost) = ghost {
         let lift = toward_viewer * 2.0 * radius; // in front of the body in planar views
         let material = Material { color: GHOST_COLOR, style: Style::Ghost };
-        for (pose, s) in ghost.iter().zip(&shapes.links) {
+        for (i, (pose, s)) in ghost.iter().zip(&shapes.links).enumerate() {
             let drawn = s.drawn();
             if drawn.is_empty() {
                 list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: ghost_inflate * radius }, material });
             }
             let lifted = Isometry3::translation(lift.x, lift.y, lift.z) * pose;
-            for (g, _) in drawn {
-                list.items.push(DrawItem { shape: grown_shape(&lifted, g, (ghost_inflate - 1.0) * radius), material });
+            for (k, (g, _)) in drawn.into_iter().enumerate() {
+                let n = match &g.geometry {
+                    Geometry::Mesh { vertices, .. } => shapes.normals(i, k, vertices.len()),
+                    _ => None,
+                };
+                list.items.push(DrawItem { shape: grown_shape(&lifted, g, (ghost_inflate - 1.0) * radius, n), material });
             }
         }
     }
@@ -930,7 +970,7 @@ mod tests {
             geometry: vec![boxed.clone()],
             visuals: vec![Visual { shape: ball.clone(), rgba: Some([0.9, 0.3, 0.1, 0.5]) }, Visual { shape: ball.clone(), rgba: None }],
         };
-        let shapes = ArmShapes { base: vec![(boxed, Some([0.2, 0.2, 0.2, 1.0]))], links: vec![shape] };
+        let shapes = ArmShapes { base: vec![(boxed, Some([0.2, 0.2, 0.2, 1.0]))], links: vec![shape], ghost_normals: Vec::new() }.with_normals();
         let pose = Isometry3::translation(0.0, 0.0, 0.3);
         let list = inset_list(&Isometry3::identity(), &[pose], &[pose], &shapes, 0.02, Vector3::zeros());
         let solids: Vec<&DrawItem> = list.items.iter().filter(|it| it.material.style == Style::Solid).collect();
@@ -951,7 +991,7 @@ mod tests {
             vertices: vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0), Point3::new(0.0, 0.0, 1.0)],
             triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         };
-        let Shape::TriMesh { vertices, .. } = grown_shape(&Isometry3::identity(), &LinkGeometry { origin: Transform::identity(), geometry: tetra }, 0.01) else { panic!() };
+        let Shape::TriMesh { vertices, .. } = grown_shape(&Isometry3::identity(), &LinkGeometry { origin: Transform::identity(), geometry: tetra }, 0.01, None) else { panic!() };
         // The corner at the origin moves out along −(1, 1, 1)/√3 (its three faces' area-weighted normal).
         assert!((vertices[0].coords - Vector3::repeat(-0.01 / 3f64.sqrt())).norm() < 1e-12, "{:?}", vertices[0]);
         // The floor sits under the base's shapes (their lowest point in Σ0 here: −0.05 m).
