@@ -1,10 +1,13 @@
 //! CPU post-process anti-aliasing (FXAA 3.11 "quality"-style edge search with
 //! sub-pixel blending, blended in linear light), an opt-in replacement of 4×
 //! MSAA (`MECHLAB_AA=post`) for software rasterisers (llvmpipe / lavapipe),
-//! where a 1280×720 4× MSAA frame costs about 3× a 1× one (21 vs 7 ms for
-//! the demo Puma 560, ~7 ms of it the clear and resolve of the samples;
-//! `examples/frame_profile.rs`), while this pass costs a few ms on the CPU (and runs on the
-//! encoding thread with [`FrameSink`](crate::FrameSink)).
+//! where a 1280×720 4× MSAA frame of the demo Puma 560 costs about twice a
+//! 1× one (8.1–8.6 vs 3.7–4.5 ms since frames render only their geometry's
+//! screen rectangle; `examples/aa_compare.rs`), while this pass costs about
+//! 3–6 ms on the CPU (and runs on the encoding thread with
+//! [`FrameSink`](crate::FrameSink)). It stays opt-in: against the 4× goldens
+//! it does not reach SSIM 0.98 on the Puma frames (0.966), whose sub-pixel
+//! grid lines a 1× render cannot rebuild.
 
 use image::RgbaImage;
 use std::sync::OnceLock;
