@@ -152,7 +152,7 @@ fn hardware_section_drives_the_3rrr_and_the_winches() {
 /// torque (closed-chain inverse dynamics + PD) tracks the circle far better
 /// than IK + joint PD with the same gains; `[controller.<law>]` gains override
 /// `[gains]`; a law of another mechanism is refused naming the field and the
-/// laws the scene takes.
+/// laws the scene takes (on the 3-RRR and on the gripper).
 #[test]
 fn the_3rrr_laws_are_named_and_compare_compares_them() {
     let out = tempfile::tempdir().unwrap();
@@ -174,4 +174,11 @@ fn the_3rrr_laws_are_named_and_compare_compares_them() {
     let Err(e) = scenes::catalog::AnyScene::parse(&text, &dir.join("parallel_3rrr_circle.toml")) else { panic!("a wire law on the 3-RRR is refused") };
     let e = e.to_string();
     assert!(e.contains("controller.kind") && e.contains("ik_joint_pd") && e.contains("computed_torque"), "{e}");
+    // The gripper names its law too; a serial-arm law is refused there.
+    let gripper = dir.join("hand_two_finger_lift.toml");
+    let text = std::fs::read_to_string(&gripper).unwrap();
+    assert!(text.contains("kind = \"grasp_force\""));
+    let Err(e) = scenes::catalog::AnyScene::parse(&text.replace("kind = \"grasp_force\"", "kind = \"force\""), &gripper) else { panic!("a serial-arm law on the gripper is refused") };
+    let e = e.to_string();
+    assert!(e.contains("controller.kind") && e.contains("grasp_force"), "{e}");
 }

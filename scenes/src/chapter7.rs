@@ -171,12 +171,19 @@ pub struct PathSpec {
 }
 
 /// The §7 laws by mechanism: (`[mechanism] kind`, law name, section, the law).
-pub const LAWS: [(&str, &str, &str, &str); 4] = [
+/// A scene's `[controller] kind` names one of its mechanism's.
+pub const LAWS: [(&str, &str, &str, &str); 5] = [
     ("parallel_3rrr", "ik_joint_pd", "§7.1 + §9 (a)", "θ_d = IK(x_d), τ = Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
     ("parallel_3rrr", "computed_torque", "§7.1 + §9 (c)", "τ = closed-chain inverse dynamics along x_d + Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
     ("parallel_3rrr_redundant", "redundant_computed_torque", "§8.3 + §9 (c)", "task-space computed torque, τ = W⁺ w + N λ"),
     ("wire_planar_4", "tension_distribution", "§7.3 + §9 (c)", "a = ẍ_d + Kp e + Kd ė, tensions t(M a − w_g) in [t_min, t_max]"),
+    ("hand_two_finger", "grasp_force", "§7.2 + §9 (d)", "fingertip PD to touch, then contact forces f = f_p + λ e for the object's commanded wrench, τ = Jᵀ f + g + M q̈_ff + h"),
 ];
+
+/// The laws of `[mechanism] kind` `mechanism` ([`LAWS`]).
+pub fn laws_of(mechanism: &str) -> Vec<&'static str> {
+    LAWS.iter().filter(|l| l.0 == mechanism).map(|l| l.1).collect()
+}
 
 /// `[controller]` of a chapter-7 scene: `kind` names one of the mechanism's
 /// [`LAWS`]; `[controller.<law>]` may override `[gains]` `kp` / `kd`.
@@ -325,7 +332,7 @@ impl Chapter7Scene {
         }
         if let Some(c) = &self.controller {
             let kind = self.mechanism.kind.name();
-            let laws: Vec<&str> = LAWS.iter().filter(|l| l.0 == kind).map(|l| l.1).collect();
+            let laws = laws_of(kind);
             if !laws.contains(&c.kind.as_str()) {
                 return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
             }

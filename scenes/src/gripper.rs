@@ -68,6 +68,9 @@ pub struct GripperScene {
     pub max_steps: Option<u64>,
     /// The grasp-and-lift plan.
     pub plan: PlanSpec,
+    /// `[controller]`: the gripper's §7.2 law by name
+    /// ([`crate::chapter7::LAWS`]: `grasp_force`, the only one so far).
+    pub controller: Option<GripperController>,
     /// Controller gains.
     #[serde(default)]
     pub gains: GainsSpec,
@@ -94,6 +97,14 @@ pub struct GripperScene {
 
 fn four() -> usize {
     4
+}
+
+/// `[controller]` of a gripper scene.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GripperController {
+    /// The law (one of [`crate::chapter7::LAWS`] for `hand_two_finger`).
+    pub kind: String,
 }
 
 /// `[plan]`: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
@@ -212,6 +223,12 @@ impl GripperScene {
             return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
         self.hardware.build(&self.path, 4)?;
+        if let Some(c) = &self.controller {
+            let laws = crate::chapter7::laws_of(STRUCTURE);
+            if !laws.contains(&c.kind.as_str()) {
+                return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {STRUCTURE} scene takes one of {laws:?}")));
+            }
+        }
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.plan;
         pos("dt", self.dt)?;
