@@ -2,7 +2,7 @@
 //! `--bench kinematics` and `cargo bench -p sim --bench step` (same ids, same
 //! states), but like the reference benches: `reps` samples of many calls, wall
 //! clock and this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), median / min / max.
-//! usage: mechlab-ref-ours [reps]
+//! usage: mechlab-ref-ours [reps] [filter]   (filter: only the ids containing it)
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -58,6 +58,11 @@ fn med(v: &[f64]) -> f64 {
 
 /// `reps` samples of `iters` calls; prints ns per call (or µs for `us`).
 fn time(id: &str, iters: usize, reps: usize, us: bool, mut f: impl FnMut()) {
+    if let Some(filter) = std::env::args().nth(2) {
+        if !id.contains(filter.as_str()) {
+            return;
+        }
+    }
     for _ in 0..iters / 4 + 1 {
         f();
     }
