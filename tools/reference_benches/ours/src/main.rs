@@ -133,8 +133,16 @@ fn main() {
             black_box(jacobian(black_box(m), &mut kd, black_box(qn)).unwrap());
         });
     }
-    for (id, wall) in [("step_ct/puma560_free", false), ("step_ct/puma560_wall", true)] {
+    for (id, wall, midpoint) in [
+        ("step_ct/puma560_free", false, false),
+        ("step_ct/puma560_wall", true, false),
+        ("step_ct/puma560_free_midpoint", false, true),
+        ("step_ct/puma560_wall_midpoint", true, true),
+    ] {
         let mut p = puma::puma_ct(wall);
+        if midpoint {
+            p.rig.world.set_integrator(sim::Integrator::Midpoint);
+        }
         for _ in 0..300 {
             p.tick();
         }
