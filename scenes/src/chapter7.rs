@@ -202,6 +202,18 @@ pub struct Chapter7Controller {
     pub tension_distribution: Option<LawGains>,
 }
 
+impl Chapter7Controller {
+    /// Each law's `[controller.<law>]` table, by law name.
+    fn tables(&self) -> [(&'static str, Option<LawGains>); 4] {
+        [
+            ("ik_joint_pd", self.ik_joint_pd),
+            ("computed_torque", self.computed_torque),
+            ("redundant_computed_torque", self.redundant_computed_torque),
+            ("tension_distribution", self.tension_distribution),
+        ]
+    }
+}
+
 /// `[controller.<law>]` of a chapter-7 scene: gains over `[gains]` (same units).
 #[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -291,13 +303,7 @@ impl Chapter7Scene {
 
     /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
     pub fn law_gains(&self) -> (f64, f64) {
-        let c = self.controller.as_ref();
-        let table = c.and_then(|c| match c.kind.as_str() {
-            "ik_joint_pd" => c.ik_joint_pd,
-            "computed_torque" => c.computed_torque,
-            "redundant_computed_torque" => c.redundant_computed_torque,
-            _ => c.tension_distribution,
-        });
+        let table = self.controller.as_ref().and_then(|c| c.tables().into_iter().find(|(law, _)| *law == c.kind).and_then(|(_, g)| g));
         let t = table.unwrap_or_default();
         (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
     }
@@ -336,7 +342,7 @@ impl Chapter7Scene {
             if !laws.contains(&c.kind.as_str()) {
                 return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
             }
-            for (law, g) in [("ik_joint_pd", c.ik_joint_pd), ("computed_torque", c.computed_torque), ("redundant_computed_torque", c.redundant_computed_torque), ("tension_distribution", c.tension_distribution)] {
+            for (law, g) in c.tables() {
                 let Some(g) = g else { continue };
                 if law != c.kind {
                     return Err(self.invalid(&format!("controller.{law}"), "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));

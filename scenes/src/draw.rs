@@ -167,7 +167,6 @@ impl ArmShapes {
             .iter()
             .map(|s| {
                 s.drawn()
-                    .iter()
                     .map(|(g, _)| match &g.geometry {
                         Geometry::Mesh { vertices, triangles } => vertex_normals(vertices, triangles),
                         _ => Vec::new(),
@@ -200,13 +199,16 @@ impl LinkShape {
 
     /// What is drawn of the link besides its joint disc, each shape with its
     /// colour (`None`: the link's colour): the visuals, else the collision
-    /// shapes; empty: the capsule.
-    pub fn drawn(&self) -> Vec<(&LinkGeometry, Option<[f64; 4]>)> {
-        if self.visuals.is_empty() {
-            self.geometry.iter().map(|g| (g, None)).collect()
-        } else {
-            self.visuals.iter().map(|v| (&v.shape, v.rgba)).collect()
-        }
+    /// shapes; none ([`LinkShape::draws_capsule`]): the capsule. No allocation
+    /// (it runs per link per frame).
+    pub fn drawn(&self) -> impl Iterator<Item = (&LinkGeometry, Option<[f64; 4]>)> + '_ {
+        let collision = if self.visuals.is_empty() { &self.geometry[..] } else { &[] };
+        self.visuals.iter().map(|v| (&v.shape, v.rgba)).chain(collision.iter().map(|g| (g, None)))
+    }
+
+    /// Whether the link is drawn as its capsule (no visuals, no collision shapes).
+    pub fn draws_capsule(&self) -> bool {
+        self.visuals.is_empty() && self.geometry.is_empty()
     }
 
     /// The corners of the link's drawing's bounding boxes, for the link
@@ -214,13 +216,12 @@ impl LinkShape {
     /// geometry's box in its own frame (mesh vertices, box, cylinder or
     /// capsule with its radius, sphere). A camera that fits these sees the link.
     pub fn corners(&self, pose: &Isometry3<f64>, radius: f64) -> Vec<Point3<f64>> {
-        let drawn = self.drawn();
-        if drawn.is_empty() {
+        if self.draws_capsule() {
             let r = Vector3::repeat(radius);
             let (lo, hi) = (self.a.coords.inf(&self.b.coords) - r, self.a.coords.sup(&self.b.coords) + r);
             return box_corners(pose, lo, hi).collect();
         }
-        drawn.into_iter().flat_map(|(g, _)| shape_corners(pose, g)).collect()
+        self.drawn().flat_map(|(g, _)| shape_corners(pose, g)).collect()
     }
 }
 
@@ -611,11 +612,10 @@ fn arm_bodies(
         list.items.push(DrawItem { shape: geometry_shape(base, g), material: solid(rgba.map_or(BASE_COLOR, description_color)) });
     }
     for (i, (pose, s)) in links.iter().zip(&shapes.links).enumerate() {
-        let drawn = s.drawn();
-        if drawn.is_empty() {
+        if s.draws_capsule() {
             list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a, b: pose * s.b, radius }, material: solid(link_color(i)) });
         }
-        for (g, rgba) in drawn {
+        for (g, rgba) in s.drawn() {
             list.items.push(DrawItem { shape: geometry_shape(pose, g), material: solid(rgba.map_or(link_color(i), description_color)) });
         }
         let c = pose * s.joint_anchor;
@@ -629,12 +629,11 @@ fn arm_bodies(
         let lift = toward_viewer * 2.0 * radius; // in front of the body in planar views
         let material = Material { color: GHOST_COLOR, style: Style::Ghost };
         for (i, (pose, s)) in ghost.iter().zip(&shapes.links).enumerate() {
-            let drawn = s.drawn();
-            if drawn.is_empty() {
+            if s.draws_capsule() {
                 list.items.push(DrawItem { shape: Shape::Capsule { a: pose * s.a + lift, b: pose * s.b + lift, radius: ghost_inflate * radius }, material });
             }
             let lifted = Isometry3::translation(lift.x, lift.y, lift.z) * pose;
-            for (k, (g, _)) in drawn.into_iter().enumerate() {
+            for (k, (g, _)) in s.drawn().enumerate() {
                 let n = match &g.geometry {
                     Geometry::Mesh { vertices, .. } => shapes.normals(i, k, vertices.len()),
                     _ => None,

@@ -294,7 +294,7 @@ pub fn maintenance(spec: Option<&Safety>, model: &mechanics::chain::Model) -> Re
     let mut lim = SafetyLimits::none(n);
     if let Some(m) = s.joint_limit.and_then(|j| j.margin()) {
         for (i, j) in model.joints().iter().enumerate() {
-            if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+            if j.limits.is_bounded() {
                 lim.position[i] = (j.limits.lower + m, j.limits.upper - m);
             }
         }

@@ -236,6 +236,16 @@ pub struct Resolution {
     pub max_damping: f64,
 }
 
+/// The §8.1 joint-limit criterion a scene names: `"barrier"` (Zghal et al.)
+/// or `"centering"` (Liégeois); `None` for any other name.
+pub fn criterion_named(name: &str) -> Option<JointLimitCriterion> {
+    match name {
+        "barrier" => Some(JointLimitCriterion::Barrier),
+        "centering" => Some(JointLimitCriterion::Centering),
+        _ => None,
+    }
+}
+
 fn default_criterion() -> String {
     "barrier".into()
 }
@@ -441,11 +451,7 @@ impl RedundancyScene {
     }
 
     fn criterion(&self) -> JointLimitCriterion {
-        if self.redundancy.joint_limit_criterion == "centering" {
-            JointLimitCriterion::Centering
-        } else {
-            JointLimitCriterion::Barrier
-        }
+        criterion_named(&self.redundancy.joint_limit_criterion).unwrap_or_default()
     }
 
     /// The secondary objectives of `variant` (§8.1).
@@ -583,14 +589,14 @@ impl RedundancyScene {
         non_neg("redundancy.null_damping", r.null_damping)?;
         non_neg("redundancy.damping_threshold", r.damping_threshold)?;
         non_neg("redundancy.max_damping", r.max_damping)?;
-        if !["barrier", "centering"].contains(&r.joint_limit_criterion.as_str()) {
+        if criterion_named(&r.joint_limit_criterion).is_none() {
             return Err(self.invalid("redundancy.joint_limit_criterion", format!("{:?}", r.joint_limit_criterion), "\"barrier\" or \"centering\""));
         }
         finite3("redundancy.obstacle", &r.obstacle)?;
         let vs = self.variants();
         if vs.contains(&Variant::JointLimits) {
             pos("redundancy.joint_limit_gain", r.joint_limit_gain)?;
-            if model.joints().iter().any(|j| !(j.limits.lower.is_finite() && j.limits.upper.is_finite())) {
+            if model.joints().iter().any(|j| !j.limits.is_bounded()) {
                 return Err(self.invalid("mechanism.limits", "missing", "the joint_limits variant needs finite limits on every joint"));
             }
         }

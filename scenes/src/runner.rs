@@ -38,7 +38,7 @@ use crate::draw;
 use crate::error::SceneError;
 use crate::guard::Guard;
 use crate::output::{indexed, io_err, LogFile, Staging};
-use crate::scene::{EngineIntegrator, Scene};
+use crate::scene::Scene;
 
 /// How to run a scene.
 #[derive(Debug, Clone)]
@@ -308,10 +308,7 @@ fn run_scene_staged(
     let mut engine_residual = EngineStepResidual::new(&model);
     let mut engine_res_max = 0.0f64;
     let mut replay_work = IntegratorWork::new(n);
-    let replay_scheme = match scene.simulation.integrator {
-        EngineIntegrator::SemiImplicit => Integrator::SemiImplicitEuler,
-        EngineIntegrator::Midpoint => Integrator::Midpoint,
-    };
+    let replay_scheme = scene.simulation.integrator.model_scheme();
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
     let (mut q_rk4, mut qd_rk4) = (q0.clone(), qd0.clone());

@@ -183,7 +183,7 @@ impl Mechanism {
     /// viscous friction, friction one with Coulomb friction, self-collision 3
     /// or more joints and link colliders.
     pub fn check_twin_options(&self, scene: &Path, engine: &Model) -> Result<(), SceneError> {
-        if self.joint_limits && !engine.joints().iter().any(|j| j.limits.lower.is_finite() && j.limits.upper.is_finite()) {
+        if self.joint_limits && !engine.joints().iter().any(|j| j.limits.is_bounded()) {
             return Err(SceneError::invalid(
                 scene,
                 "mechanism.joint_limits",
@@ -635,6 +635,17 @@ pub enum EngineIntegrator {
     SemiImplicit,
     /// Explicit midpoint (RK2) in joint space.
     Midpoint,
+}
+
+impl EngineIntegrator {
+    /// The same scheme on the analytic model (the joint-space replay of the
+    /// engine's step, `mechanics::integrate`).
+    pub fn model_scheme(self) -> mechanics::integrate::Integrator {
+        match self {
+            EngineIntegrator::SemiImplicit => mechanics::integrate::Integrator::SemiImplicitEuler,
+            EngineIntegrator::Midpoint => mechanics::integrate::Integrator::Midpoint,
+        }
+    }
 }
 
 impl From<EngineIntegrator> for sim::Integrator {
@@ -1130,7 +1141,7 @@ impl Scene {
                     .joints()
                     .iter()
                     .enumerate()
-                    .filter(|(_, j)| j.limits.lower.is_finite() && j.limits.upper.is_finite())
+                    .filter(|(_, j)| j.limits.is_bounded())
                     .map(|(i, j)| (i, j.limits.upper - j.limits.lower))
                     .collect();
                 if finite.is_empty() {

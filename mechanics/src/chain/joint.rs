@@ -86,6 +86,13 @@ pub struct Limits {
     pub effort: f64,
 }
 
+impl Limits {
+    /// Whether the position range [lower, upper] is finite at both ends.
+    pub fn is_bounded(&self) -> bool {
+        self.lower.is_finite() && self.upper.is_finite()
+    }
+}
+
 impl Default for Limits {
     /// No limits.
     fn default() -> Self {

@@ -13,7 +13,7 @@
 //! law keeps its damped least squares (λ = 1e-4 m) and null-space damping.
 
 use mechanics::control::{RedundantResolvedAcceleration, ResolvedAcceleration};
-use mechanics::redundancy::{JointLimitCriterion, Secondary};
+use mechanics::redundancy::Secondary;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -86,13 +86,12 @@ fn secondary(ctx: &BuildContext, t: &ResolvedTable, name: &str) -> Result<Second
     };
     Ok(match name {
         "joint_limits" => {
-            if ctx.model.joints().iter().any(|j| !(j.limits.lower.is_finite() && j.limits.upper.is_finite())) {
+            if ctx.model.joints().iter().any(|j| !j.limits.is_bounded()) {
                 return Err(ctx.error("null_space", "\"joint_limits\"", "needs finite joint limits on every joint ([mechanism] limits, or the description's)"));
             }
-            let criterion = match t.joint_limit_criterion.as_deref() {
-                None | Some("barrier") => JointLimitCriterion::Barrier,
-                Some("centering") => JointLimitCriterion::Centering,
-                Some(c) => return Err(ctx.error("joint_limit_criterion", format!("{c:?}"), "must be \"barrier\" or \"centering\"")),
+            let name = t.joint_limit_criterion.as_deref().unwrap_or("barrier");
+            let Some(criterion) = crate::redundancy::criterion_named(name) else {
+                return Err(ctx.error("joint_limit_criterion", format!("{name:?}"), "must be \"barrier\" or \"centering\""));
             };
             Secondary::none().with_joint_limits(k, criterion)
         }
