@@ -13,7 +13,7 @@ use nalgebra::{Vector2, Vector3};
 
 use scenes::hardware::{Chain, DacSpec, EncoderSpec, Hardware};
 use scenes::loops::actuation::{run_circle_redundant, InternalForce, RedundantRun, TaskGains};
-use scenes::loops::parallel::{run_circle, CircleReference, Feedforward, ParallelGains};
+use scenes::loops::parallel::{run_circle, CircleReference, ParallelGains};
 use scenes::loops::wire::{check_reference, run_figure_eight, FigureEight, WireGains};
 use sim::actuation::Backlash;
 use sim::parallel::ParallelOptions;
@@ -42,7 +42,7 @@ fn eight(centre: Vector2<f64>) -> FigureEight {
     FigureEight { centre, a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 }
 }
 
-const GAINS: TaskGains = TaskGains { kp: 400.0, kd: 40.0 };
+const GAINS: TaskGains = TaskGains { kp: 400.0, kd: 40.0, law: "redundant_computed_torque" };
 const OPTS: ParallelOptions = ParallelOptions { dt: 1e-3, substeps: 2 };
 
 fn max_plate_difference(a: &RedundantRun, b: &RedundantRun) -> (f64, f64) {
@@ -61,8 +61,8 @@ fn circle_tracking_closed_loop() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let opts = ParallelOptions { dt: 1e-3, substeps: 2 };
-    for (ff, name) in [(Feedforward::InverseDynamics, "computed torque"), (Feedforward::None, "IK + PD")] {
-        let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: ff };
+    for (law, name) in [("computed_torque", "computed torque"), ("ik_joint_pd", "IK + PD")] {
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, law };
         let run = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 10.0).unwrap();
         println!(
             "3-RRR {name} (dt {} s, {} substeps, 10 s): closure max {:.3e} m, tracking max {:.3e} m / {:.3e} rad, \
@@ -82,7 +82,7 @@ fn circle_tracking_closed_loop() {
         assert!(run.max_closure <= 1e-5, "closure drift {}", run.max_closure);
         assert!(run.max_fk_gap <= 1e-4, "FK gap {}", run.max_fk_gap);
         assert!(run.max_out_of_plane.0 < 1e-9 && run.max_out_of_plane.1 < 1e-9);
-        if ff == Feedforward::InverseDynamics {
+        if law == "computed_torque" {
             assert!(run.max_tracking <= 1e-3, "tracking {}", run.max_tracking);
         }
     }
@@ -101,7 +101,7 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     let model = parallel_3rrr();
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
-    let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
     let opts = ParallelOptions::default();
     let ideal = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 2.0).unwrap();
     for s in &ideal.samples {
@@ -151,7 +151,7 @@ fn substep_study() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     for substeps in [1, 2, 4] {
-        let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
         let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, &ideal_chain(), 2.0).unwrap();
         println!("substeps {substeps}: closure max {:.3e} m, tracking {:.3e} m, wall {:.3} s / 2 s", run.max_closure, run.max_tracking, run.wall_s);
     }
@@ -164,7 +164,7 @@ fn vertical_plane_computed_torque() {
     let model = mechanics::parallel::Parallel3RrrBuilder::new().gravity(Vector2::new(0.0, -9.81)).build().unwrap();
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
-    let gains = ParallelGains { kp: 150.0, kd: 3.0, feedforward: Feedforward::InverseDynamics };
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
     let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, &ideal_chain(), 4.0).unwrap();
     println!(
         "3-RRR vertical plane, computed torque (4 s): closure {:.3e} m, tracking {:.3e} m, FK gap {:.3e} m",
@@ -177,7 +177,7 @@ fn vertical_plane_computed_torque() {
 fn figure_eight_closed_loop() {
     let model = wire_planar_4();
     let (t_min, _) = model.tension_bounds();
-    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0), law: "tension_distribution" };
     let start = std::time::Instant::now();
     let run = run_figure_eight(&model, &eight(Vector2::zeros()), gains, &ideal_winches(), 1e-3, 8.0).unwrap();
     let wall = start.elapsed().as_secs_f64();
@@ -208,7 +208,7 @@ fn figure_eight_closed_loop() {
 #[test]
 fn hardware_chain_on_the_winches_quantises_what_the_wire_law_sees_and_applies() {
     let model = wire_planar_4();
-    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0), law: "tension_distribution" };
     let r = eight(Vector2::zeros());
     let ideal = run_figure_eight(&model, &r, gains, &ideal_winches(), 1e-3, 2.0).unwrap();
     // A sample's `sensed` is what the law saw at the start of its step: the previous sample's `pose`.
@@ -265,7 +265,7 @@ fn infeasible_reference_is_refused_before_the_run() {
     println!("refused: {msg}");
     assert!(msg.contains(&r.at(first).0.to_string()), "{msg}");
     assert!(msg.contains("outside the wrench-feasible workspace"));
-    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0) };
+    let gains = WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(20.0), law: "tension_distribution" };
     assert_eq!(run_figure_eight(&model, &r, gains, &ideal_winches(), dt, 8.0).unwrap_err(), err);
 }
 
@@ -345,7 +345,7 @@ fn wire_pretension_leaves_body_motion_unchanged() {
     let model = wire_planar_4();
     let (t_min, _) = model.tension_bounds();
     let r = FigureEight { centre: Vector2::zeros(), a: 0.10, b: 0.05, omega: 2.0 * std::f64::consts::PI / 4.0, phi: 0.0 };
-    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0) }, &ideal_winches(), 1e-3, 8.0).unwrap();
+    let run = |t0: f64| run_figure_eight(&model, &r, WireGains { kp: 400.0, kd: 40.0, objective: TensionObjective::Pretension(t0), law: "tension_distribution" }, &ideal_winches(), 1e-3, 8.0).unwrap();
     let (lo, hi) = (run(10.0), run(40.0));
     let mut dp: f64 = 0.0;
     let mut dphi: f64 = 0.0;
@@ -380,7 +380,7 @@ fn a_loop_defined_in_a_test_runs_through_the_one_loop() {
     use mechanics::control::SensedState;
     use scenes::loops::{run, ClosedLoop};
     use sim::parallel::ParallelWorld;
-    use sim::SimError;
+    use sim::{Rig, SimError, StopEvent};
     struct Hold {
         target: [f64; 3],
         lsb: f64,
@@ -391,6 +391,7 @@ fn a_loop_defined_in_a_test_runs_through_the_one_loop() {
     impl ClosedLoop for Hold {
         type Plant = ParallelWorld;
         type Sample = f64;
+        type Error = SimError;
         fn control(&mut self, _: f64, s: &SensedState, _: &mut ParallelWorld, tau: &mut [f64]) -> Result<(), SimError> {
             for i in 0..3 {
                 let k = s.q[i] / self.lsb;
@@ -399,8 +400,8 @@ fn a_loop_defined_in_a_test_runs_through_the_one_loop() {
             }
             Ok(())
         }
-        fn record(&mut self, _: f64, _: &SensedState, _: &[f64], w: &ParallelWorld) -> Result<f64, SimError> {
-            let th = w.active_angles();
+        fn record(&mut self, _: f64, _: &SensedState, _: &[f64], rig: &Rig<ParallelWorld>, _: Option<&StopEvent>) -> Result<f64, SimError> {
+            let th = rig.world.active_angles();
             let e = (0..3).map(|i| (th[i] - self.target[i]).abs()).fold(0.0, f64::max);
             self.last = e;
             Ok(e)
@@ -417,7 +418,7 @@ fn a_loop_defined_in_a_test_runs_through_the_one_loop() {
         let target = model.ik(&pose, br).unwrap();
         let mut hold = Hold { target, lsb: std::f64::consts::TAU / 16384.0, gain, off_grid: 0.0, last: 0.0 };
         let mut ticks = 0;
-        run(&mut hold, &mut rig, &chain, 1e-3, 1000, &mut |_| {
+        run(&mut hold, &mut rig, &chain.adapter, 1000, &|e| e, &mut |_| {
             ticks += 1;
             std::ops::ControlFlow::Continue(())
         })

@@ -147,7 +147,7 @@ fn hardware_section_drives_the_3rrr_and_the_winches() {
     assert!(err.contains("hardware.encoder"), "{err}");
 }
 
-/// The §7 laws have names (`scenes::chapter7::LAWS`), so `[controller] kind`
+/// The §7 laws have names (`scenes::chapter7::laws`), so `[controller] kind`
 /// picks one and `mechlab compare` compares them on the 3-RRR: computed
 /// torque (closed-chain inverse dynamics + PD) tracks the circle far better
 /// than IK + joint PD with the same gains; `[controller.<law>]` gains override
@@ -181,4 +181,60 @@ fn the_3rrr_laws_are_named_and_compare_compares_them() {
     let Err(e) = scenes::catalog::AnyScene::parse(&text.replace("kind = \"grasp_force\"", "kind = \"force\""), &gripper) else { panic!("a serial-arm law on the gripper is refused") };
     let e = e.to_string();
     assert!(e.contains("controller.kind") && e.contains("grasp_force"), "{e}");
+}
+
+/// A §7 law is one file plus one registry line: a law registered only here
+/// (joint PD on the IK angles without the θ̇_d feedforward, τ = Kp (θ_d − θ)
+/// − Kd θ̇) runs the catalog's 3-RRR circle scene by name, through the one
+/// loop, with no runner change; it is called once per tick, its
+/// `[controller.<law>]` gains apply, and without the velocity feedforward it
+/// lags the moving reference: it tracks worse than `ik_joint_pd` with the
+/// same gains, which in turn is worse than `computed_torque`.
+#[test]
+fn a_3rrr_law_registered_in_a_test_runs_in_a_scene() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use mechanics::control::SensedState;
+    use scenes::loops::parallel::{ParallelGains, PlateLaw, PlateTarget, LAWS};
+    use scenes::loops::LawEntry;
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    struct LaggingPd {
+        kp: f64,
+        kd: f64,
+    }
+    impl PlateLaw for LaggingPd {
+        fn torques(&mut self, r: &PlateTarget<'_>, s: &SensedState, tau: &mut [f64]) -> Result<(), sim::SimError> {
+            CALLS.fetch_add(1, Ordering::Relaxed);
+            for i in 0..3 {
+                tau[i] = self.kp * (r.theta[i] - s.q[i]) - self.kd * s.qd[i];
+            }
+            Ok(())
+        }
+    }
+    LAWS.register(LawEntry::<dyn PlateLaw, ParallelGains> {
+        name: "lagging_pd",
+        section: "§7.1 (test)",
+        summary: "τ = Kp (θ_d − θ) − Kd θ̇",
+        build: |g| Box::new(LaggingPd { kp: g.kp, kd: g.kd }),
+    });
+    assert!(scenes::chapter7::laws_of("parallel_3rrr").contains(&"lagging_pd"));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
+    let path = dir.join("parallel_3rrr_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let tracking = |law: &str, extra: &str| {
+        let out = tempfile::tempdir().unwrap();
+        let scene = text.replace("kind = \"computed_torque\"", &format!("kind = \"{law}\"\n{extra}")).replace("max_tracking_error = 1e-3", "max_tracking_error = 1.0");
+        let scene = scenes::catalog::AnyScene::parse(&scene, &path).unwrap();
+        assert!(scene.run(out.path(), false, &mut FrameRenderer::default()).unwrap(), "{law}");
+        let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("parallel_3rrr_circle/summary.json")).unwrap()).unwrap();
+        summary["metrics"]["max_tracking_error_m"].as_f64().unwrap()
+    };
+    let before = CALLS.load(Ordering::Relaxed);
+    let lagging = tracking("lagging_pd", "");
+    let ticks = CALLS.load(Ordering::Relaxed) - before;
+    let (pd, ct) = (tracking("ik_joint_pd", ""), tracking("computed_torque", ""));
+    let stiff = tracking("lagging_pd", "[controller.lagging_pd]\nkp = 600.0");
+    eprintln!("3-RRR circle: lagging_pd {lagging:.3e} m ({ticks} calls), kp = 600 {stiff:.3e} m; ik_joint_pd {pd:.3e} m; computed_torque {ct:.3e} m");
+    assert_eq!(ticks, 4000, "one call per 1 ms tick over 4 s");
+    assert!(lagging > pd && pd > ct, "lagging {lagging:e}, ik_joint_pd {pd:e}, computed torque {ct:e}");
+    assert!(stiff < lagging, "its [controller.lagging_pd] kp applies: {stiff:e} vs {lagging:e}");
 }

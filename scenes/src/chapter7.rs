@@ -19,7 +19,7 @@ use sim::actuation::Backlash;
 use sim::parallel::ParallelOptions;
 
 use crate::loops::actuation::{run_circle_redundant_observed, InternalForce, RedundantSample, TaskGains};
-use crate::loops::parallel::{run_circle_observed, CircleReference, Feedforward, ParallelGains, ParallelSample};
+use crate::loops::parallel::{run_circle_observed, CircleReference, ParallelGains, ParallelSample};
 use crate::loops::wire::{check_reference, run_figure_eight_observed, FigureEight, WireGains, WireSample};
 
 use crate::error::{SceneError, SceneFile};
@@ -125,7 +125,7 @@ pub struct Chapter7Scene {
     pub reference: PathSpec,
     /// Feedback gains.
     pub gains: Gains,
-    /// `[controller]`: the mechanism's §7 law by name ([`LAWS`]; absent: the
+    /// `[controller]`: the mechanism's §7 law by name ([`laws`]; absent: the
     /// mechanism's own law, for the 3-RRR chosen by `gains.inverse_dynamics`),
     /// so `mechlab compare` can set it.
     pub controller: Option<Chapter7Controller>,
@@ -170,48 +170,67 @@ pub struct PathSpec {
     pub frequency_hz: f64,
 }
 
-/// The §7 laws by mechanism: (`[mechanism] kind`, law name, section, the law).
-/// A scene's `[controller] kind` names one of its mechanism's.
-pub const LAWS: [(&str, &str, &str, &str); 5] = [
-    ("parallel_3rrr", "ik_joint_pd", "§7.1 + §9 (a)", "θ_d = IK(x_d), τ = Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
-    ("parallel_3rrr", "computed_torque", "§7.1 + §9 (c)", "τ = closed-chain inverse dynamics along x_d + Kp (θ_d − θ) + Kd (θ̇_d − θ̇)"),
-    ("parallel_3rrr_redundant", "redundant_computed_torque", "§8.3 + §9 (c)", "task-space computed torque, τ = W⁺ w + N λ"),
-    ("wire_planar_4", "tension_distribution", "§7.3 + §9 (c)", "a = ẍ_d + Kp e + Kd ė, tensions t(M a − w_g) in [t_min, t_max]"),
-    ("hand_two_finger", "grasp_force", "§7.2 + §9 (d)", "fingertip PD to touch, then contact forces f = f_p + λ e for the object's commanded wrench, τ = Jᵀ f + g + M q̈_ff + h"),
-];
+/// The §7 laws by mechanism: (`[mechanism] kind`, law name, section, the
+/// law), from each mechanism's registry (`LAWS` of
+/// [`crate::loops::parallel`], [`crate::loops::actuation`],
+/// [`crate::loops::wire`] and [`crate::loops::gripper`]; the laws themselves
+/// are in `scenes/src/loops/laws/`). A scene's `[controller] kind` names one
+/// of its mechanism's.
+pub fn laws() -> Vec<(&'static str, &'static str, &'static str, &'static str)> {
+    fn of<L: ?Sized, G>(mechanism: &'static str, laws: &crate::loops::Laws<L, G>) -> impl Iterator<Item = (&'static str, &'static str, &'static str, &'static str)> {
+        laws.entries().into_iter().map(move |e| (mechanism, e.name, e.section, e.summary))
+    }
+    of(Structure::Parallel3rrr.name(), &crate::loops::parallel::LAWS)
+        .chain(of(Structure::Parallel3rrrRedundant.name(), &crate::loops::actuation::LAWS))
+        .chain(of(Structure::WirePlanar4.name(), &crate::loops::wire::LAWS))
+        .chain(of(crate::gripper::STRUCTURE, &crate::loops::gripper::LAWS))
+        .collect()
+}
 
-/// The laws of `[mechanism] kind` `mechanism` ([`LAWS`]).
+/// The laws of `[mechanism] kind` `mechanism` ([`laws`]).
 pub fn laws_of(mechanism: &str) -> Vec<&'static str> {
-    LAWS.iter().filter(|l| l.0 == mechanism).map(|l| l.1).collect()
+    laws().into_iter().filter(|l| l.0 == mechanism).map(|l| l.1).collect()
+}
+
+/// Law `name` of `mechanism` as its registry spells it (`None`: not one of
+/// its [`laws`]); its `[controller] kind` when a scene names one, else
+/// `default`, the mechanism's own law.
+pub fn law_named(mechanism: &str, controller: Option<&str>, default: &'static str) -> Option<&'static str> {
+    match controller {
+        Some(name) => laws_of(mechanism).into_iter().find(|l| *l == name),
+        None => Some(default),
+    }
 }
 
 /// `[controller]` of a chapter-7 scene: `kind` names one of the mechanism's
-/// [`LAWS`]; `[controller.<law>]` may override `[gains]` `kp` / `kd`.
+/// [`laws`]; `[controller.<law>]` may override `[gains]` `kp` / `kd`.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
 pub struct Chapter7Controller {
-    /// The law (one of the mechanism's [`LAWS`]).
+    /// The law (one of the mechanism's [`laws`], e.g. `ik_joint_pd` or
+    /// `computed_torque` on the 3-RRR, `redundant_computed_torque`,
+    /// `tension_distribution` on the wire body).
     pub kind: String,
-    /// `[controller.ik_joint_pd]` (3-RRR).
-    pub ik_joint_pd: Option<LawGains>,
-    /// `[controller.computed_torque]` (3-RRR).
-    pub computed_torque: Option<LawGains>,
-    /// `[controller.redundant_computed_torque]` (redundant 3-RRR).
-    pub redundant_computed_torque: Option<LawGains>,
-    /// `[controller.tension_distribution]` (wire body).
-    pub tension_distribution: Option<LawGains>,
+    /// `[controller.<law>]`: `kp` / `kd` of the law `kind` names, over `[gains]`.
+    #[serde(flatten)]
+    #[schemars(with = "LawTables")]
+    pub tables: std::collections::BTreeMap<String, LawGains>,
 }
 
-impl Chapter7Controller {
-    /// Each law's `[controller.<law>]` table, by law name.
-    fn tables(&self) -> [(&'static str, Option<LawGains>); 4] {
-        [
-            ("ik_joint_pd", self.ik_joint_pd),
-            ("computed_torque", self.computed_torque),
-            ("redundant_computed_torque", self.redundant_computed_torque),
-            ("tension_distribution", self.tension_distribution),
-        ]
-    }
+/// The gain tables of the shipped §7 laws, for the scene format's JSON
+/// Schema (`[controller.<law>]`; a law added with `LAWS.register` takes the
+/// same `kp` / `kd`).
+#[derive(schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
+#[allow(dead_code)] // a schema description only
+struct LawTables {
+    /// `[controller.ik_joint_pd]` (3-RRR, §7.1 + §9 (a)).
+    ik_joint_pd: Option<LawGains>,
+    /// `[controller.computed_torque]` (3-RRR, §7.1 + §9 (c)).
+    computed_torque: Option<LawGains>,
+    /// `[controller.redundant_computed_torque]` (3-RRR with actuated elbows, §8.3 + §9 (c)).
+    redundant_computed_torque: Option<LawGains>,
+    /// `[controller.tension_distribution]` (wire body, §7.3 + §9 (c)).
+    tension_distribution: Option<LawGains>,
 }
 
 /// `[controller.<law>]` of a chapter-7 scene: gains over `[gains]` (same units).
@@ -301,9 +320,17 @@ impl Chapter7Scene {
         SceneError::invalid(&self.path, field, value, rule)
     }
 
+    /// The law the scene runs: its `[controller] kind`, else `own`, the
+    /// mechanism's own law (named as its registry spells it).
+    pub fn law(&self, own: &'static str) -> Result<&'static str, SceneError> {
+        let kind = self.mechanism.kind.name();
+        let named = self.controller.as_ref().map(|c| c.kind.as_str());
+        law_named(kind, named, own).ok_or_else(|| self.invalid("controller.kind", format!("{named:?}"), &format!("a {kind} scene takes one of {:?}", laws_of(kind))))
+    }
+
     /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
     pub fn law_gains(&self) -> (f64, f64) {
-        let table = self.controller.as_ref().and_then(|c| c.tables().into_iter().find(|(law, _)| *law == c.kind).and_then(|(_, g)| g));
+        let table = self.controller.as_ref().and_then(|c| c.tables.get(&c.kind).copied());
         let t = table.unwrap_or_default();
         (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
     }
@@ -342,9 +369,11 @@ impl Chapter7Scene {
             if !laws.contains(&c.kind.as_str()) {
                 return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
             }
-            for (law, g) in c.tables() {
-                let Some(g) = g else { continue };
-                if law != c.kind {
+            for (law, g) in &c.tables {
+                if !laws.contains(&law.as_str()) {
+                    return Err(self.invalid(&format!("controller.{law}"), "table", &format!("not a law of a {kind} scene (one of {laws:?})")));
+                }
+                if *law != c.kind {
                     return Err(self.invalid(&format!("controller.{law}"), "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));
                 }
                 for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
@@ -614,14 +643,9 @@ fn run_chapter7_staged(
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
-            let ff = match scene.controller.as_ref().map(|c| c.kind.as_str()) {
-                Some("ik_joint_pd") => Feedforward::None,
-                Some(_) => Feedforward::InverseDynamics,
-                None if scene.gains.inverse_dynamics => Feedforward::InverseDynamics,
-                None => Feedforward::None,
-            };
+            let own = if scene.gains.inverse_dynamics { "computed_torque" } else { "ik_joint_pd" };
             let (kp, kd) = scene.law_gains();
-            let gains = ParallelGains { kp, kd, feedforward: ff };
+            let gains = ParallelGains { kp, kd, law: scene.law(own)? };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let chain = scene.hardware.build(&scene.path, 3)?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
@@ -700,7 +724,7 @@ fn run_chapter7_staged(
             };
             let internal = spec.preload_min_torque.map_or(InternalForce::None, |t| InternalForce::Preload { joint: JOINT, sign: 1.0, min_torque: t });
             let (kp, kd) = scene.law_gains();
-            let gains = TaskGains { kp, kd };
+            let gains = TaskGains { kp, kd, law: scene.law("redundant_computed_torque")? };
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let settle = 1.0f64.min(0.25 * scene.duration);
             if spec.compare_without_preload {
@@ -797,7 +821,7 @@ fn run_chapter7_staged(
             check_reference(&model, &reference, scene.dt, scene.duration).map_err(sim_err)?;
             let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
             let (kp, kd) = scene.law_gains();
-            let gains = WireGains { kp, kd, objective };
+            let gains = WireGains { kp, kd, objective, law: scene.law("tension_distribution")? };
             let m = model.num_wires();
             let columns: Vec<String> = ["t", "x_ref", "y_ref", "x", "y", "phi"]
                 .map(String::from)

@@ -3,15 +3,16 @@
 //! chapter's controllers, seeing only the sensors (encoder q, q̇, the force
 //! sensor through its A/D) of a [`sim::Rig`] with the maintenance function.
 //!
-//! One pipeline per control tick (sense → reference → control → actuate →
-//! step → log):
+//! The run is a [`crate::loops::ClosedLoop`] (`ContactLoop`) driven by the
+//! one loop [`crate::loops::run`]; per control tick (sense → reference →
+//! control → actuate → step → log):
 //! 1. **sense**: [`sim::Readings`] → [`SensedState`]; the sensor wrench (Σe
 //!    axes) is turned into Σ0 axes with the controller-side FK of the sensed q;
 //! 2. **reference**: the task's hand path / guarded move and force profile
 //!    ([`TaskReference`]);
 //! 3. **control**: `Controller::update`;
-//! 4. **actuate + step**: [`sim::Rig::tick`] (drivers, physics steps,
-//!    sensors, abnormal-stop check);
+//! 4. **actuate + step**: `sim::Rig::tick_observed` (drivers, physics
+//!    steps, sensors, abnormal-stop check);
 //! 5. **log**: one `log.csv` row (see [`LOG_COLUMNS`]), written as the run
 //!    goes; the figures accumulate tick by tick
 //!    ([`ContactMetricsAccumulator`]) and the plotted series keep at most
@@ -27,11 +28,14 @@
 //! force reference is F_d = −F n. The tangential error is the distance from
 //! the hand to its reference projected on the surface, ‖(I − n nᵀ)(p_d − p)‖.
 
+use std::collections::VecDeque;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
 use mechanics::control::metrics::{ContactMetrics, ContactMetricsAccumulator, ContactThresholds};
-use mechanics::control::{Controller, Reference, SensedState};
+use mechanics::control::{CommandKind, Controller, Reference, SensedState};
+use mechanics::dynamics::data::DynamicsData;
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::kinematics::fk_all;
@@ -581,174 +585,296 @@ pub fn simulate(
         adapter.driver_kind(),
     )?;
     let command_kind = ctrl.command_kind();
-    let mut command = vec![0.0; n];
     let depth = task.press_depth.unwrap_or(match normal_stiffness {
         Some(k) if k > 0.0 => task.force / k,
         _ => DEFAULT_PRESS_DEPTH,
     });
-    let mut reference_gen = task_reference(task, &geometry, depth).map_err(model_err)?;
+    let reference_gen = task_reference(task, &geometry, depth).map_err(model_err)?;
     ctrl.reset();
 
     let fctx = frame_context(scene, kind, &spec, &model, &q0, &geometry, boxes, planar).map_err(model_err)?;
 
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
-    let mut log = ContactLog::for_ticks(n, ticks);
-    let mut metrics = ContactMetricsAccumulator::new(task.force, ContactThresholds::default());
-    let window = task.steady_window.unwrap_or(0.25);
-    let mut tail: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
-    let mut row: Vec<f64> = Vec::with_capacity(3 * n + 17);
-    let mut log_csv = match log_csv {
+    let log_csv = match log_csv {
         Some(path) => Some(LogFile::create(path, &log_columns(n))?),
         None => None,
     };
-    let mut t_last = 0.0;
-    let guard = crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)");
-    let mut sensed = SensedState::new(n);
-    let mut reference = Reference::zeros(n);
-    let mut kin = Data::new(&model);
-    let mut u = vec![0.0; n];
-    let mut physics_steps = 0usize;
-    let mut ended_early = false;
-    let mut ticks_taken = 0usize;
-    let mut coast_until: Option<usize> = None;
-    let base_inv = spec.base.inverse();
-    let (mut q_true, mut qd_true) = (vec![0.0; n], vec![0.0; n]);
-    let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(n));
-    let (mut energy0, mut drift_max) = (None, 0.0f64);
-    let mut warnings = overlaps;
-    for tick in 0..=ticks {
-        // 1. sense
-        let r = rig.readings();
-        let t = tick as f64 * period;
-        sensed.t = t;
-        sensed.q.copy_from_slice(&r.q);
-        sensed.qd.copy_from_slice(&r.qd);
-        fk_all(&model, &mut kin, &sensed.q).map_err(model_err)?;
-        let r_0e = kin.hand.rot;
-        sensed.set_wrench_from_hand_axes(&r_0e, &r.wrench);
-        let w0 = sensed.wrench.expect("just set");
-        guard.finite(tick, "joint angles q", &sensed.q)?;
-        guard.speeds(tick, &sensed.qd)?;
-        guard.finite(tick, "sensed wrench", w0.as_slice())?;
-        // 2. reference
-        reference_gen.update(t, Some(&w0), &mut reference);
-        if frame_at(tick, ticks) {
-            let list = fctx.draw(&rig.world, &w0, t);
-            frame(&fctx, list, t)?;
-        }
-        let p_true = (base_inv * rig.world.hand_pose()).translation.vector;
-        if tick == ticks || coast_until.is_some_and(|k| tick >= k) {
-            // The end state at t = T closes log.csv (its torque columns hold
-            // the last command, as the drivers do); the figures cover the ticks.
-            if let Some(out) = log_csv.as_mut() {
-                rig.world.joint_positions(&mut q_true);
-                rig.world.joint_velocities(&mut qd_true);
-                let energy = total_energy(&model, &mut energy_data, &mut energy_work, &q_true, &qd_true).map_err(model_err)?;
-                let work = rig.work();
-                let (f_n, f_ref) = (geometry.normal_force(&w0), geometry.normal_force(&reference.force));
-                let tangential = geometry.tangential_error(&reference.hand.position, &p_true);
-                let tau = rig.world.applied_torques();
-                log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], !rig.readings().drives_on, [energy, work.torque, work.contact]);
-                out.row(&row)?;
-            }
-            break;
-        }
-        if tick == 0 {
-            warnings = start_overlaps(scene, &p_true, hand.radius);
-            for (link, id, depth) in rig.world.link_overlaps(LINK_OVERLAP_TOLERANCE) {
-                let i = box_ids.iter().position(|b| *b == id).expect("every fixed object is a scene box");
-                warnings.push(format!(
-                    "environment.box[{i}] ({:?}) intersects arm link {} at t = 0 (by {depth:.3e} m): the run starts with the arm inside it; move the box or change initial.q",
-                    scene.environment.boxes[i].name,
-                    link + 1
-                ));
-            }
-        }
-        rig.world.joint_positions(&mut q_true);
-        rig.world.joint_velocities(&mut qd_true);
-        let energy = total_energy(&model, &mut energy_data, &mut energy_work, &q_true, &qd_true).map_err(model_err)?;
-        let work = rig.work();
-        let e0 = *energy0.get_or_insert(energy);
-        drift_max = drift_max.max((energy - e0 - work.torque - work.contact).abs());
-        guard.energy(tick, energy, e0, work.torque + work.contact)?;
-        // 3. control, 4. actuate + step
-        ctrl.update(period, &sensed, &reference, &mut u)
-            .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
-        guard.finite(tick, "controller output u", &u)?;
-        adapter.adapt(command_kind, &u, &sensed, &mut command);
-        let fired = rig.tick(&command, None).map_err(sim_err)?;
-        guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
-        physics_steps += steps_per_tick;
-        ticks_taken += 1;
-        if fired.is_some() {
-            // Drivers cut: log a short coast (τ = 0), then end the run.
-            ended_early = true;
-            coast_until = Some(tick + (STOP_COAST / period).round().max(1.0) as usize);
-        }
-        // 5. log: the state at t and the torque applied over [t, t + period).
-        let tau = rig.world.applied_torques();
-        let (f_n, f_ref) = (geometry.normal_force(&w0), geometry.normal_force(&reference.force));
-        let tangential = geometry.tangential_error(&reference.hand.position, &p_true);
-        let stopped = !rig.readings().drives_on;
-        metrics.push(t, f_n, f_ref, tangential, tau, stopped);
-        tail.push_back((t, f_n));
-        while tail.front().is_some_and(|&(tk, _)| tk < t - window) {
-            tail.pop_front();
-        }
-        t_last = t;
-        if let Some(out) = log_csv.as_mut() {
-            log_row(&mut row, t, [&sensed.q, &sensed.qd, tau], &p_true, &w0, [f_n, f_ref, tangential], stopped, [energy, work.torque, work.contact]);
-            out.row(&row)?;
-        }
-        let last_logged = tick + 1 == ticks || coast_until.is_some_and(|k| tick + 1 >= k);
-        if tick % log.stride == 0 || last_logged {
-            log.t.push(t);
-            log.q.extend_from_slice(&sensed.q);
-            log.qd.extend_from_slice(&sensed.qd);
-            log.tau.extend_from_slice(tau);
-            log.hand.push(p_true);
-            log.hand_ref.push(reference.hand.position);
-            log.wrench.push(w0);
-            log.fn_.push(f_n);
-            log.fn_ref.push(f_ref);
-            log.tangential.push(tangential);
-            log.stopped.push(stopped);
-            log.energy.push(energy);
-            log.torque_work.push(work.torque);
-            log.contact_work.push(work.contact);
-        }
-        if tick % 100 == 0 {
-            progress(tick as f64 / ticks.max(1) as f64);
-        }
-    }
-    if let Some(out) = log_csv {
+    let mut lp = ContactLoop {
+        scene,
+        kind,
+        model: &model,
+        geometry: &geometry,
+        fctx: &fctx,
+        frame_at,
+        frame,
+        progress,
+        box_ids: &box_ids,
+        hand_radius: hand.radius,
+        ctrl,
+        command_kind,
+        reference_gen,
+        reference: Reference::zeros(n),
+        kin: Data::new(&model),
+        guard: crate::guard::Guard::new(&name, period, dt).with_speed_scale(0.0, "1 rad/s (contact tasks move slowly)"),
+        base_inv: spec.base.inverse(),
+        ticks,
+        period,
+        steps_per_tick,
+        tick: 0,
+        log: ContactLog::for_ticks(n, ticks),
+        metrics: ContactMetricsAccumulator::new(task.force, ContactThresholds::default()),
+        window: task.steady_window.unwrap_or(0.25),
+        tail: VecDeque::new(),
+        row: Vec::with_capacity(3 * n + 17),
+        log_csv,
+        t_last: 0.0,
+        physics_steps: 0,
+        ticks_taken: 0,
+        ended_early: false,
+        coast_until: None,
+        q_true: vec![0.0; n],
+        qd_true: vec![0.0; n],
+        energy_data: model.make_data(),
+        energy_work: EnergyWork::new(n),
+        energy0: None,
+        drift_max: 0.0,
+        warnings: overlaps,
+        start: TickStart::default(),
+    };
+    crate::loops::run(&mut lp, &mut rig, &adapter, ticks, &sim_err, &mut |_| ControlFlow::Continue(()))?;
+    if let Some(out) = lp.log_csv.take() {
         out.finish()?;
     }
-    progress(1.0);
+    (lp.progress)(1.0);
 
     let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
-    let mut figures = figures(task, kind, &*ctrl, depth, &metrics.finish(), &tail, rig.events(), &names, ended_early);
+    let mut figures = figures(task, kind, &*lp.ctrl, depth, &lp.metrics.finish(), &lp.tail, rig.events(), &names, lp.ended_early);
+    let mut warnings = lp.warnings;
     if figures.first_contact.is_none() {
         warnings.push(format!(
             "the hand never touched surface {:?} in {:.3} s (hand-to-surface distance at the start {:.4} m): the surface may be out of reach, or the gains too soft",
             task.surface,
-            t_last,
+            lp.t_last,
             geometry.normal.dot(&(geometry.start.pos - geometry.surface_point)) - hand.radius,
         ));
     }
-    (figures.torque_work, figures.contact_work, figures.energy_drift_max) = (rig.work().torque, rig.work().contact, drift_max);
+    (figures.torque_work, figures.contact_work, figures.energy_drift_max) = (rig.work().torque, rig.work().contact, lp.drift_max);
     Ok(ContactRun {
         figures,
-        log,
-        duration: ticks_taken as f64 * period,
+        log: lp.log,
+        duration: lp.ticks_taken as f64 * period,
         n,
-        physics_steps,
-        ticks: ticks_taken,
+        physics_steps: lp.physics_steps,
+        ticks: lp.ticks_taken,
         adjustments: adjustments.iter().map(ToString::to_string).collect(),
         geometry,
         warnings,
         gain_notes,
     })
+}
+
+/// What a contact tick records of its start state ([`ContactLoop`]'s
+/// `begin`) for its `log.csv` row after the step.
+#[derive(Default)]
+struct TickStart {
+    /// Sensed wrench, Σ0 axes [N, N·m]; true hand position, Σ0 \[m\].
+    w0: Vector6<f64>,
+    p_true: Vector3<f64>,
+    /// E = T + V of the true state \[J\] and the rig's work books so far.
+    energy: f64,
+    work: sim::Work,
+}
+
+/// The contact task's closed loop for [`crate::loops::run`] (module doc):
+/// the law on the encoders and the force sensor, the task reference, the
+/// frames, the force figures and `log.csv`.
+struct ContactLoop<'a> {
+    scene: &'a Scene,
+    kind: &'a str,
+    model: &'a Model,
+    geometry: &'a TaskGeometry,
+    fctx: &'a FrameContext<'a>,
+    frame_at: &'a dyn Fn(usize, usize) -> bool,
+    frame: &'a mut dyn FnMut(&FrameContext, DrawList, f64) -> Result<(), SceneError>,
+    progress: &'a mut dyn FnMut(f64),
+    /// The engine's ids of the scene's `[[environment.box]]`es, in order.
+    box_ids: &'a [sim::ObjectId],
+    hand_radius: f64,
+    ctrl: Box<dyn Controller>,
+    command_kind: CommandKind,
+    reference_gen: TaskReference,
+    reference: Reference,
+    kin: Data,
+    guard: crate::guard::Guard,
+    base_inv: Isometry3<f64>,
+    ticks: usize,
+    period: f64,
+    steps_per_tick: usize,
+    tick: usize,
+    log: ContactLog,
+    metrics: ContactMetricsAccumulator,
+    /// The steady-force window \[s\] and its (t, F_n) samples.
+    window: f64,
+    tail: VecDeque<(f64, f64)>,
+    row: Vec<f64>,
+    log_csv: Option<LogFile>,
+    t_last: f64,
+    physics_steps: usize,
+    ticks_taken: usize,
+    /// Whether an abnormal stop cut the drivers, and the tick the coast after it ends.
+    ended_early: bool,
+    coast_until: Option<usize>,
+    q_true: Vec<f64>,
+    qd_true: Vec<f64>,
+    energy_data: DynamicsData,
+    energy_work: EnergyWork,
+    energy0: Option<f64>,
+    drift_max: f64,
+    warnings: Vec<String>,
+    start: TickStart,
+}
+
+impl ContactLoop<'_> {
+    fn model_err(&self, source: mechanics::ModelError) -> SceneError {
+        SceneError::Model { scene: self.scene.name.clone(), source }
+    }
+
+    /// E = T + V of the arm's true state \[J\].
+    fn true_energy(&mut self, world: &ArmWorld) -> Result<f64, SceneError> {
+        world.joint_positions(&mut self.q_true);
+        world.joint_velocities(&mut self.qd_true);
+        total_energy(self.model, &mut self.energy_data, &mut self.energy_work, &self.q_true, &self.qd_true).map_err(|e| self.model_err(e))
+    }
+
+    /// The `log.csv` row of the tick started at `t`: sensed joints, `tau`,
+    /// the start state and the books.
+    fn log_row(&mut self, t: f64, sensed: &SensedState, tau: &[f64], force: [f64; 3], stopped: bool) -> Result<(), SceneError> {
+        let Some(out) = self.log_csv.as_mut() else { return Ok(()) };
+        let s = &self.start;
+        log_row(&mut self.row, t, [&sensed.q, &sensed.qd, tau], &s.p_true, &s.w0, force, stopped, [s.energy, s.work.torque, s.work.contact]);
+        out.row(&self.row)
+    }
+}
+
+impl crate::loops::ClosedLoop for ContactLoop<'_> {
+    type Plant = ArmWorld;
+    type Sample = ();
+    type Error = SceneError;
+
+    fn command_kind(&self) -> CommandKind {
+        self.command_kind
+    }
+
+    /// The encoders, and the force sensor's wrench turned into Σ0 axes with
+    /// the controller-side FK of the sensed q.
+    fn sense(&mut self, rig: &Rig, t: f64, sensed: &mut SensedState) -> Result<(), SceneError> {
+        crate::hardware::Chain::sense(rig, t, sensed);
+        fk_all(self.model, &mut self.kin, &sensed.q).map_err(|e| self.model_err(e))?;
+        sensed.set_wrench_from_hand_axes(&self.kin.hand.rot, &rig.readings().wrench);
+        Ok(())
+    }
+
+    /// Guards, the task reference, frames, the start state's books; the end
+    /// state (or the end of the coast after a stop) closes `log.csv`.
+    fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig) -> Result<ControlFlow<()>, SceneError> {
+        self.tick = tick;
+        let w0 = sensed.wrench.expect("set by sense");
+        self.guard.finite(tick, "joint angles q", &sensed.q)?;
+        self.guard.speeds(tick, &sensed.qd)?;
+        self.guard.finite(tick, "sensed wrench", w0.as_slice())?;
+        self.reference_gen.update(t, Some(&w0), &mut self.reference);
+        if (self.frame_at)(tick, self.ticks) {
+            let list = self.fctx.draw(&rig.world, &w0, t);
+            (self.frame)(self.fctx, list, t)?;
+        }
+        self.start.w0 = w0;
+        self.start.p_true = (self.base_inv * rig.world.hand_pose()).translation.vector;
+        if tick == self.ticks || self.coast_until.is_some_and(|k| tick >= k) {
+            // The end state at t = T closes log.csv (its torque columns hold
+            // the last command, as the drivers do); the figures cover the ticks.
+            if self.log_csv.is_some() {
+                (self.start.energy, self.start.work) = (self.true_energy(&rig.world)?, rig.work());
+                let g = self.geometry;
+                let force = [g.normal_force(&w0), g.normal_force(&self.reference.force), g.tangential_error(&self.reference.hand.position, &self.start.p_true)];
+                self.log_row(t, sensed, rig.world.applied_torques(), force, !rig.readings().drives_on)?;
+            }
+            return Ok(ControlFlow::Break(()));
+        }
+        if tick == 0 {
+            self.warnings = start_overlaps(self.scene, &self.start.p_true, self.hand_radius);
+            for (link, id, depth) in rig.world.link_overlaps(LINK_OVERLAP_TOLERANCE) {
+                let i = self.box_ids.iter().position(|b| *b == id).expect("every fixed object is a scene box");
+                self.warnings.push(format!(
+                    "environment.box[{i}] ({:?}) intersects arm link {} at t = 0 (by {depth:.3e} m): the run starts with the arm inside it; move the box or change initial.q",
+                    self.scene.environment.boxes[i].name,
+                    link + 1
+                ));
+            }
+        }
+        let energy = self.true_energy(&rig.world)?;
+        let work = rig.work();
+        let e0 = *self.energy0.get_or_insert(energy);
+        self.drift_max = self.drift_max.max((energy - e0 - work.torque - work.contact).abs());
+        self.guard.energy(tick, energy, e0, work.torque + work.contact)?;
+        (self.start.energy, self.start.work) = (energy, work);
+        Ok(ControlFlow::Continue(()))
+    }
+
+    fn control(&mut self, t: f64, sensed: &SensedState, _: &mut ArmWorld, u: &mut [f64]) -> Result<(), SceneError> {
+        let (scene, kind) = (self.scene, self.kind);
+        self.ctrl
+            .update(self.period, sensed, &self.reference, u)
+            .map_err(|e| scene.error(&format!("controller.{kind}"), format!("t = {t:.4} s"), e.to_string()))?;
+        self.guard.finite(self.tick, "controller output u", u)
+    }
+
+    /// The tick's force figures, series and `log.csv` row: the state at `t`
+    /// and the torque applied over [t, t + period).
+    fn record(&mut self, t: f64, sensed: &SensedState, _: &[f64], rig: &Rig, fired: Option<&sim::StopEvent>) -> Result<(), SceneError> {
+        let tick = self.tick;
+        let tau = rig.world.applied_torques();
+        self.guard.finite(tick, "applied torques τ", tau)?;
+        self.physics_steps += self.steps_per_tick;
+        self.ticks_taken += 1;
+        if fired.is_some() {
+            // Drivers cut: log a short coast (τ = 0), then end the run.
+            self.ended_early = true;
+            self.coast_until = Some(tick + (STOP_COAST / self.period).round().max(1.0) as usize);
+        }
+        let (g, s) = (self.geometry, &self.start);
+        let (f_n, f_ref) = (g.normal_force(&s.w0), g.normal_force(&self.reference.force));
+        let tangential = g.tangential_error(&self.reference.hand.position, &s.p_true);
+        let stopped = !rig.readings().drives_on;
+        self.metrics.push(t, f_n, f_ref, tangential, tau, stopped);
+        self.tail.push_back((t, f_n));
+        while self.tail.front().is_some_and(|&(tk, _)| tk < t - self.window) {
+            self.tail.pop_front();
+        }
+        self.t_last = t;
+        self.log_row(t, sensed, tau, [f_n, f_ref, tangential], stopped)?;
+        let last_logged = tick + 1 == self.ticks || self.coast_until.is_some_and(|k| tick + 1 >= k);
+        let (l, s) = (&mut self.log, &self.start);
+        if tick.is_multiple_of(l.stride) || last_logged {
+            l.t.push(t);
+            l.q.extend_from_slice(&sensed.q);
+            l.qd.extend_from_slice(&sensed.qd);
+            l.tau.extend_from_slice(tau);
+            l.hand.push(s.p_true);
+            l.hand_ref.push(self.reference.hand.position);
+            l.wrench.push(s.w0);
+            l.fn_.push(f_n);
+            l.fn_ref.push(f_ref);
+            l.tangential.push(tangential);
+            l.stopped.push(stopped);
+            l.energy.push(s.energy);
+            l.torque_work.push(s.work.torque);
+            l.contact_work.push(s.work.contact);
+        }
+        if tick.is_multiple_of(100) {
+            (self.progress)(tick as f64 / self.ticks.max(1) as f64);
+        }
+        Ok(())
+    }
 }
 
 /// The run's [`ContactFigures`] from its accumulated metrics `m` and the
@@ -760,7 +886,7 @@ fn figures(
     ctrl: &dyn Controller,
     depth: f64,
     m: &ContactMetrics,
-    tail: &std::collections::VecDeque<(f64, f64)>,
+    tail: &VecDeque<(f64, f64)>,
     events: &[sim::StopEvent],
     joint_names: &[String],
     ended_early: bool,

@@ -69,7 +69,7 @@ pub struct GripperScene {
     /// The grasp-and-lift plan.
     pub plan: PlanSpec,
     /// `[controller]`: the gripper's §7.2 law by name
-    /// ([`crate::chapter7::LAWS`]: `grasp_force`, the only one so far).
+    /// ([`crate::chapter7::laws`]: `grasp_force`, the only one shipped).
     pub controller: Option<GripperController>,
     /// Controller gains.
     #[serde(default)]
@@ -103,7 +103,7 @@ fn four() -> usize {
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GripperController {
-    /// The law (one of [`crate::chapter7::LAWS`] for `hand_two_finger`).
+    /// The law (one of [`crate::chapter7::laws`] for `hand_two_finger`).
     pub kind: String,
 }
 
@@ -374,6 +374,8 @@ impl GripperScene {
             rotation_kd: g.rotation_kd.unwrap_or(d.rotation_kd),
             contact_damping: g.contact_damping.unwrap_or(d.contact_damping),
             internal_ki: g.internal_ki.unwrap_or(d.internal_ki),
+            // `[controller] kind`, checked against the registry at load.
+            law: crate::chapter7::law_named(STRUCTURE, self.controller.as_ref().map(|c| c.kind.as_str()), d.law).unwrap_or(d.law),
         }
     }
 }

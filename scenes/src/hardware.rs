@@ -143,7 +143,7 @@ pub struct Chain {
 impl Chain {
     /// The §1 rig of `plant` with this chain's D/A, drivers and encoders (one
     /// physics step per control tick, no force sensor, no abnormal stop): what
-    /// every loop of `crate::loops` ticks through [`Chain::tick_torques`].
+    /// the loops of `crate::loops` tick through (`crate::loops::run`).
     pub fn rig<P: Plant>(&self, plant: P) -> Result<Rig<P>, sim::SimError> {
         Rig::new(plant, self.actuators.clone(), self.sensors.clone(), None, None, 1)
     }
@@ -155,15 +155,6 @@ impl Chain {
         sensed.t = t;
         sensed.q.copy_from_slice(&r.q);
         sensed.qd.copy_from_slice(&r.qd);
-    }
-
-    /// One control tick of a torque law: the law's torques `tau` [N·m or N]
-    /// become driver inputs at the sensed state (`input`, scratch of n
-    /// entries; [`CommandAdapter::adapt`]), then [`Rig::tick`]: D/A, drivers
-    /// on the true joint state, physics step, sensors.
-    pub fn tick_torques<P: Plant>(&self, rig: &mut Rig<P>, tau: &[f64], sensed: &SensedState, input: &mut [f64]) -> Result<(), sim::SimError> {
-        self.adapter.adapt(CommandKind::Torque, tau, sensed, input);
-        rig.tick(input, None).map(|_| ())
     }
 }
 

@@ -45,10 +45,12 @@
 //! `summary.json` (figures and checks; the checks gate the exit status).
 
 use std::fmt::Write as _;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{JointKind, Model};
 use mechanics::control::{RedundantResolvedAcceleration, SensedState};
+use mechanics::dynamics::data::DynamicsData;
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
 use mechanics::redundancy::{nearest_link_point, JointLimitCriterion, PinvOptions, Secondary};
@@ -59,7 +61,7 @@ use renders::image::RgbaImage;
 use renders::{Bounds, Camera, Color, DrawList, Material, View};
 use serde::{Deserialize, Serialize};
 use sim::builder::BuiltArm;
-use sim::{ArmSpec, ArmWorld, StepOptions};
+use sim::{ArmSpec, ArmWorld, Rig, StepOptions};
 
 use crate::contact::RUN_COLORS;
 use crate::draw;
@@ -919,10 +921,11 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
 }
 
 /// Runs one variant of `scene` on the twin `built` (M task rows, N joints)
-/// for `ticks` control ticks, recording link poses at `record` (ascending).
-/// One pipeline per tick: sense (q, q̇) → [`VariantLoop::tick`] (control, log)
-/// → guard (joint state and torque finite, joint speeds bounded, energy
-/// within 100 × (work put in + initial energy), §6.3) → record
+/// for `ticks` control ticks, recording link poses at `record` (ascending),
+/// through the one loop [`crate::loops::run`] ([`VariantRun`]'s loop):
+/// guard the true state (joint state finite, joint speeds bounded, energy
+/// within 100 × (work put in + initial energy), §6.3) → the law on the
+/// encoder readings and the log row ([`VariantLoop::tick_sensed`]) → record
 /// poses when due → actuate and step; `progress` gets the fraction done.
 #[allow(clippy::too_many_arguments)]
 fn simulate<const M: usize, const N: usize>(
@@ -937,7 +940,6 @@ fn simulate<const M: usize, const N: usize>(
 ) -> Result<VariantRun, SceneError> {
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
-    let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let model = &built.model;
     let dt = scene.simulation.dt;
     let (mut q0, mut qd0) = ([0.0; N], [0.0; N]);
@@ -949,61 +951,131 @@ fn simulate<const M: usize, const N: usize>(
         .map_err(sim_err)?;
     let chain = scene.hardware.build(&scene.path, N)?;
     let mut rig = chain.rig(world).map_err(sim_err)?;
-    let (mut sensed, mut input) = (SensedState::new(N), [0.0; N]);
-    let (mut q_sensed, mut qd_sensed) = ([0.0; N], [0.0; N]);
-    let mut lp = VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?;
-    // A hand task of move_time s moves no joint faster than ~ its whole range
-    // per move_time; the guard allows 100× that (floored at 100 rad/s).
-    let guard = crate::guard::Guard::new(&name, dt, dt).with_speed_scale(std::f64::consts::TAU / scene.task.move_time, "2π rad / task.move_time");
-    let mut poses = Vec::with_capacity(record.len() * N);
-    let mut hands = Vec::with_capacity(record.len());
-    let mut margins = Vec::with_capacity(record.len());
-    let (mut q, mut qd) = ([0.0; N], [0.0; N]);
-    let mut next_record = 0;
-    // §6.3 energy books of the guard: E = T + V of the simulated arm, and the
-    // work τ·Δq of the torque held over each step.
-    let (mut energy_data, mut energy_work) = (model.make_data(), EnergyWork::new(N));
-    let (mut energy0, mut work, mut q_prev) = (None, 0.0f64, q0);
-    for tick in 0..=ticks {
-        let t = tick as f64 * dt;
-        let world = &rig.world;
-        world.joint_positions(&mut q);
-        world.joint_velocities(&mut qd);
-        guard.finite(tick, "joint angles q", &q)?;
-        guard.speeds(tick, &qd)?;
-        let energy = total_energy(model, &mut energy_data, &mut energy_work, &q, &qd).map_err(model_err)?;
-        let applied = world.applied_torques();
-        for i in 0..N {
-            work += applied[i] * (q[i] - q_prev[i]);
-        }
-        q_prev = q;
-        guard.energy(tick, energy, *energy0.get_or_insert(energy), work)?;
-        // The law sees the encoder readings.
-        crate::hardware::Chain::sense(&rig, t, &mut sensed);
+    let mut lp = VariantRunLoop {
+        scene,
+        model,
+        law: VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?,
+        // A hand task of move_time s moves no joint faster than ~ its whole
+        // range per move_time; the guard allows 100× that (floored at 100 rad/s).
+        guard: crate::guard::Guard::new(&name, dt, dt).with_speed_scale(std::f64::consts::TAU / scene.task.move_time, "2π rad / task.move_time"),
+        log,
+        progress,
+        record,
+        next_record: 0,
+        poses: Vec::with_capacity(record.len() * N),
+        hands: Vec::with_capacity(record.len()),
+        margins: Vec::with_capacity(record.len()),
+        ticks,
+        dt,
+        tick: 0,
+        q: [0.0; N],
+        qd: [0.0; N],
+        energy_data: model.make_data(),
+        energy_work: EnergyWork::new(N),
+        energy0: None,
+        work: 0.0,
+        q_prev: q0,
+    };
+    crate::loops::run(&mut lp, &mut rig, &chain.adapter, ticks, &sim_err, &mut |_| ControlFlow::Continue(()))?;
+    let (figures, log) = lp.law.finish();
+    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), recorded_margin: lp.margins, poses: lp.poses, hands: lp.hands })
+}
+
+/// One variant's run for [`crate::loops::run`]: the guards and energy books
+/// of the true state, the law on the encoders ([`VariantLoop`]), `log.csv`
+/// and the recorded link poses of the frames.
+struct VariantRunLoop<'a, const M: usize, const N: usize> {
+    scene: &'a RedundancyScene,
+    model: &'a Model,
+    law: VariantLoop<M, N>,
+    guard: crate::guard::Guard,
+    log: &'a mut LogFile,
+    progress: &'a mut dyn FnMut(f64),
+    /// Ticks whose link poses, hand pose and joint margin are kept (ascending), and the next of them.
+    record: &'a [usize],
+    next_record: usize,
+    poses: Vec<Isometry3<f64>>,
+    hands: Vec<Isometry3<f64>>,
+    margins: Vec<f64>,
+    ticks: usize,
+    dt: f64,
+    tick: usize,
+    /// True joint state at the start of the tick [rad, rad/s].
+    q: [f64; N],
+    qd: [f64; N],
+    /// §6.3 energy books of the guard: E = T + V of the simulated arm, and
+    /// the work τ·Δq of the torque held over each step.
+    energy_data: DynamicsData,
+    energy_work: EnergyWork,
+    energy0: Option<f64>,
+    work: f64,
+    q_prev: [f64; N],
+}
+
+impl<const M: usize, const N: usize> VariantRunLoop<'_, M, N> {
+    /// The law on the encoder readings (`sensed`) and the true start state,
+    /// its `log.csv` row, and the poses of `world` when this tick is recorded.
+    fn law_and_log(&mut self, t: f64, sensed: &SensedState, world: &ArmWorld) -> Result<(), SceneError> {
+        let (mut q_sensed, mut qd_sensed) = ([0.0; N], [0.0; N]);
         q_sensed.copy_from_slice(&sensed.q);
         qd_sensed.copy_from_slice(&sensed.qd);
-        lp.tick_sensed(model, t, (&q_sensed, &qd_sensed), (&q, &qd)).map_err(model_err)?;
-        guard.finite(tick, "joint torques τ", &lp.tau)?;
-        log.row(&lp.row)?;
-        if record.get(next_record) == Some(&tick) {
-            margins.push(lp.margin);
+        let model_err = |source| SceneError::Model { scene: self.scene.name.clone(), source };
+        self.law.tick_sensed(self.model, t, (&q_sensed, &qd_sensed), (&self.q, &self.qd)).map_err(model_err)?;
+        self.guard.finite(self.tick, "joint torques τ", &self.law.tau)?;
+        self.log.row(&self.law.row)?;
+        if self.record.get(self.next_record) == Some(&self.tick) {
+            self.margins.push(self.law.margin);
             for i in 0..N {
-                poses.push(world.link_pose(i));
+                self.poses.push(world.link_pose(i));
             }
-            hands.push(world.hand_pose());
-            next_record += 1;
+            self.hands.push(world.hand_pose());
+            self.next_record += 1;
         }
-        if tick == ticks {
-            break;
-        }
-        chain.tick_torques(&mut rig, &lp.tau, &sensed, &mut input).map_err(sim_err)?;
-        lp.add_effort(dt);
-        if tick % 100 == 0 {
-            progress(tick as f64 / ticks.max(1) as f64);
-        }
+        Ok(())
     }
-    let (figures, log) = lp.finish();
-    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), recorded_margin: margins, poses, hands })
+}
+
+impl<const M: usize, const N: usize> crate::loops::ClosedLoop for VariantRunLoop<'_, M, N> {
+    type Plant = ArmWorld;
+    type Sample = ();
+    type Error = SceneError;
+
+    /// Guards and energy books of the true start state; the end state's law and row.
+    fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig) -> Result<ControlFlow<()>, SceneError> {
+        self.tick = tick;
+        let world = &rig.world;
+        world.joint_positions(&mut self.q);
+        world.joint_velocities(&mut self.qd);
+        self.guard.finite(tick, "joint angles q", &self.q)?;
+        self.guard.speeds(tick, &self.qd)?;
+        let model_err = |source| SceneError::Model { scene: self.scene.name.clone(), source };
+        let energy = total_energy(self.model, &mut self.energy_data, &mut self.energy_work, &self.q, &self.qd).map_err(model_err)?;
+        let applied = world.applied_torques();
+        for i in 0..N {
+            self.work += applied[i] * (self.q[i] - self.q_prev[i]);
+        }
+        self.q_prev = self.q;
+        self.guard.energy(tick, energy, *self.energy0.get_or_insert(energy), self.work)?;
+        if tick == self.ticks {
+            // The end state: its row, no step after it.
+            self.law_and_log(t, sensed, world)?;
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+
+    fn control(&mut self, t: f64, sensed: &SensedState, world: &mut ArmWorld, tau: &mut [f64]) -> Result<(), SceneError> {
+        self.law_and_log(t, sensed, world)?;
+        tau.copy_from_slice(&self.law.tau);
+        Ok(())
+    }
+
+    fn record(&mut self, _: f64, _: &SensedState, _: &[f64], _: &Rig, _: Option<&sim::StopEvent>) -> Result<(), SceneError> {
+        self.law.add_effort(self.dt);
+        if self.tick.is_multiple_of(100) {
+            (self.progress)(self.tick as f64 / self.ticks.max(1) as f64);
+        }
+        Ok(())
+    }
 }
 
 // ---------------------------------------------------------------------------

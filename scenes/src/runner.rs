@@ -1,10 +1,13 @@
 //! Runs one scene: the closed loop sense → control → actuate → step → log,
 //! with the model-vs-physics figures of SPEC, frames and checks.
 //!
-//! Per control tick: read q, q̇ from the engine's joints; sample the
-//! reference; computed torque from the analytic model; apply τ for
-//! `steps_per_tick` physics steps, taking the one-step residual of each; step
-//! the analytic replay; log one CSV row; render a frame when due.
+//! The run is a [`crate::loops::ClosedLoop`] (`JointSpaceLoop`) driven by
+//! the one loop [`crate::loops::run`]. Per control tick: read q, q̇ from the
+//! engine's joints (guards, figures, a frame when due); sample the
+//! reference; the registry law on the encoder readings; its command through
+//! the hardware chain for `steps_per_tick` physics steps, taking the
+//! one-step and engine-exact residuals of each; step the analytic replays;
+//! log one CSV row.
 //!
 //! The replay (SPEC "Model vs physics" (2)) is the analytic model run through
 //! the same closed loop — same controller, same reference, same initial state,
@@ -18,11 +21,12 @@
 //! the work W = Σ τ·Δq the joint torques did, and the drift E − E0 − W, which
 //! is the engine's integration error (no contacts in a joint-space scene).
 
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use mechanics::chain::{Data, Model};
 use mechanics::ModelError;
-use mechanics::control::{Reference, SensedState};
+use mechanics::control::{CommandKind, Controller, Reference, SensedState};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::PotentialEnergy;
 use mechanics::integrate::{Integrator, IntegratorWork};
@@ -32,11 +36,13 @@ use nalgebra::{Isometry3, Point3, Vector3, Vector6};
 use renders::{Camera, Renderer, RendererOptions};
 use serde::Serialize;
 use sim::builder::{realisable_model, BuildOptions};
-use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, Rig, StepOptions};
+use mechanics::dynamics::data::DynamicsData;
+use sim::{Actuator, ActuatorBank, ArmSpec, ArmWorld, EnergyLedger, EngineStepResidual, OneStepResidual, PhysicsStep, Rig, StepOptions};
 
 use crate::draw;
 use crate::error::SceneError;
 use crate::guard::Guard;
+use crate::hardware::CommandAdapter;
 use crate::output::{indexed, io_err, LogFile, Staging};
 use crate::scene::Scene;
 
@@ -235,7 +241,6 @@ fn run_scene_staged(
     }
     let name = scene.name.clone();
     let sim_err = |source| SceneError::Sim { scene: name.clone(), source };
-    let render_err = |source| SceneError::Render { scene: name.clone(), source };
 
     let model_err = |source| SceneError::Model { scene: name.clone(), source };
     let radius = scene.mechanism.link_radius;
@@ -261,16 +266,13 @@ fn run_scene_staged(
     let chain = scene.hardware.build(&scene.path, n)?;
     let adapter = chain.adapter.clone();
     // The replays drive the model through the same driver inner loops, without D/A or encoders.
-    let mut replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
-    let mut rk4_drivers = replay_drivers.clone();
+    let replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
     let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &model).map_err(sim_err)?;
     let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, maintenance, steps_per_tick).map_err(sim_err)?;
     let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
     let build = || crate::controllers::build(scene, &scene.controller.kind, &model, planar, None, adapter.driver_kind());
     let (built, gain_notes) = build()?;
-    let mut controller = built.controller;
-    let mut replay_controller = build()?.0.controller;
-    let mut rk4_controller = build()?.0.controller;
+    let controller = built.controller;
     let command_kind = controller.command_kind();
 
     fs_create(&opts.out)?;
@@ -281,7 +283,7 @@ fn run_scene_staged(
         .chain(["q", "qd", "tau", "q_ref", "q_model", "q_rk4"].into_iter().flat_map(|p| indexed(p, n)))
         .chain(["residual", "residual_abs", "energy", "work", "energy_drift", "engine_residual"].map(String::from))
         .collect();
-    let mut log = LogFile::create(&log_path, &columns)?;
+    let log = LogFile::create(&log_path, &columns)?;
 
     let shapes = draw::ArmShapes::of(&spec, &model);
     let mut view = FrameView::new(&spec, &shapes, &model, &path, scene.mechanism.link_radius, scene.output.width, scene.output.height).map_err(model_err)?;
@@ -295,41 +297,17 @@ fn run_scene_staged(
     }
     let steps_per_tick = scene.steps_per_tick();
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
-    let frame_every = if want_frames {
-        ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1)
-    } else {
-        usize::MAX
-    };
+    let frame_every = want_frames.then(|| ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1));
 
-    let mut data = model.make_data();
-    let mut kin = Data::new(&model);
-    let mut ref_kin = Data::new(&model);
-    let mut residual = OneStepResidual::new(&model);
-    let mut engine_residual = EngineStepResidual::new(&model);
-    let mut engine_res_max = 0.0f64;
-    let mut replay_work = IntegratorWork::new(n);
-    let replay_scheme = scene.simulation.integrator.model_scheme();
-    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
-    let (mut q_model, mut qd_model) = (q0.clone(), qd0.clone());
-    let (mut q_rk4, mut qd_rk4) = (q0.clone(), qd0.clone());
-    let (mut u, mut command, mut command_scratch) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut q_next_buf, mut qd_next_buf) = (vec![0.0; n], vec![0.0; n]);
-    let (mut tau_model, mut tau_rk4) = (vec![0.0; n], vec![0.0; n]);
-    let (mut sensed, mut sensed_model, mut sensed_rk4) = (SensedState::new(n), SensedState::new(n), SensedState::new(n));
-    for s in [&mut sensed, &mut sensed_model, &mut sensed_rk4] {
-        s.wrench = Some(Vector6::zeros());
-    }
-    let mut energy = EnergyLedger::new(&model, &q0, &qd0).map_err(sim_err)?;
-    let mut energy_work = mechanics::energy::EnergyWork::new(n);
-    let (mut energy_now, mut drift_max, mut kinetic_max) = (energy.initial_energy(), 0.0f64, 0.0f64);
-    let mut reference = Reference::zeros(n);
-    let (mut res_sum2, mut res_max, mut res_count) = (0.0f64, 0.0f64, 0usize);
-    let (mut track_sum2, mut track_max, mut replay_sum2, mut replay_max, mut hand_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let (mut rk4_max, mut rk4_hand_max) = (0.0f64, 0.0f64);
-    let mut frames_written = 0usize;
-    let mut row: Vec<f64> = Vec::with_capacity(1 + 6 * n + 6);
+    let replay_at = |scheme: Integrator| -> Result<Replay, SceneError> {
+        let mut sensed = SensedState::new(n);
+        sensed.wrench = Some(Vector6::zeros());
+        Ok(Replay { controller: build()?.0.controller, drivers: replay_drivers.clone(), scheme, q: q0.clone(), qd: qd0.clone(), u: vec![0.0; n], tau: vec![0.0; n], sensed })
+    };
+    // The engine's own scheme, then RK4.
+    let replays = [replay_at(scene.simulation.integrator.model_scheme())?, replay_at(Integrator::Rk4)?];
+    let energy = EnergyLedger::new(&model, &q0, &qd0).map_err(sim_err)?;
     let ghost_gain = scene.output.ghost_gain.unwrap_or(1.0);
-    let mut q_ghost = vec![0.0; n];
     let ghost_legend = if ghost_gain == 1.0 {
         draw::ARM_LEGEND.to_string()
     } else {
@@ -337,220 +315,91 @@ fn run_scene_staged(
     };
     // Plotted series keep every `stride`-th tick (log.csv has them all).
     let stride = crate::guard::plot_stride(ticks);
-    let mut series = Series::with_capacity(n, ticks.div_ceil(stride) + 1);
     let period = rig.tick_period();
     let guard = Guard::new(&name, period, dt)
         .with_natural_period(scene.natural_period())
         .with_speed_scale(scene.reference_peak_speed(), "the reference's peak joint speed [rad/s]");
-    let mut ticks_taken = 0usize;
-    let mut stopped = false;
-    // Joint-space laws never read the hand reference: skip its FK + J̇q̇.
-    let task_space = crate::controllers::find(&scene.controller.kind).is_none_or(|e| e.task_space);
-    let mut teach = scene.output.teach.map(|dt_teach| crate::teach::Recorder::new(dt_teach, period, ticks));
+    let mut lp = JointSpaceLoop {
+        scene,
+        model: &model,
+        path: &path,
+        guard,
+        frame_out: FrameOut {
+            frames,
+            view: &view,
+            shapes: &shapes,
+            spec: &spec,
+            dir: staging.dir.join("frames"),
+            every: frame_every,
+            written: 0,
+            ghost_gain,
+            legend: ghost_legend,
+            q_ghost: vec![0.0; n],
+        },
+        progress,
+        log,
+        row: Vec::with_capacity(1 + 6 * n + 6),
+        series: Series::with_capacity(n, ticks.div_ceil(stride) + 1),
+        stride,
+        teach: scene.output.teach.map(|dt_teach| crate::teach::Recorder::new(dt_teach, period, ticks)),
+        ticks,
+        period,
+        dt,
+        steps_per_tick,
+        // Joint-space laws never read the hand reference: skip its FK + J̇q̇.
+        task_space: crate::controllers::find(&scene.controller.kind).is_none_or(|e| e.task_space),
+        adapter: &adapter,
+        command_kind,
+        controller,
+        replays,
+        tick: 0,
+        stopped: false,
+        ticks_taken: 0,
+        data: model.make_data(),
+        kin: Data::new(&model),
+        ref_kin: Data::new(&model),
+        replay_work: IntegratorWork::new(n),
+        residual: OneStepResidual::new(&model),
+        engine_residual: EngineStepResidual::new(&model),
+        energy_work: mechanics::energy::EnergyWork::new(n),
+        energy_now: energy.initial_energy(),
+        energy,
+        reference: Reference::zeros(n),
+        q: vec![0.0; n],
+        qd: vec![0.0; n],
+        q_next: vec![0.0; n],
+        qd_next: vec![0.0; n],
+        command_scratch: vec![0.0; n],
+        tick_residual: (0.0, 0.0),
+        tick_engine: 0.0,
+        books: Books::default(),
+    };
+    crate::loops::run(&mut lp, &mut rig, &adapter, ticks, &sim_err, &mut |_| ControlFlow::Continue(()))?;
+    lp.log.finish()?;
+    (lp.progress)(1.0);
 
-    for tick in 0..=ticks {
-        let t = tick as f64 * period;
-        rig.world.joint_positions(&mut q);
-        rig.world.joint_velocities(&mut qd);
-        guard.finite(tick, "joint angles q", &q)?;
-        guard.speeds(tick, &qd)?;
-        guard.energy(tick, energy_now, energy.initial_energy(), energy.work())?;
-        path.sample_into(t, &mut reference.joint);
-        if task_space {
-            hand_reference(&model, &mut ref_kin, &reference.joint, &mut reference.hand).map_err(model_err)?;
-        }
-
-        // Figures of the state at the start of the tick (sim, reference, replay).
-        let (mut track, mut replay, mut rk4) = (0.0f64, 0.0f64, 0.0f64);
-        for i in 0..n {
-            track = track.max((reference.joint.q[i] - q[i]).abs());
-            replay = replay.max((q_model[i] - q[i]).abs());
-            rk4 = rk4.max((q_rk4[i] - q[i]).abs());
-        }
-        track_sum2 += track * track;
-        track_max = track_max.max(track);
-        replay_sum2 += replay * replay;
-        replay_max = replay_max.max(replay);
-        rk4_max = rk4_max.max(rk4);
-        let hand_sim = model.fkine(&q).map_err(model_err)?.pos;
-        let hand_model = model.fkine(&q_model).map_err(model_err)?.pos;
-        let hand_rk4 = model.fkine(&q_rk4).map_err(model_err)?.pos;
-        hand_max = hand_max.max((hand_sim - hand_model).norm());
-        rk4_hand_max = rk4_hand_max.max((hand_sim - hand_rk4).norm());
-        kinetic_max = kinetic_max.max(energy_now - model.potential_energy_at(&mut data, &q));
-
-        if tick.is_multiple_of(stride) {
-            series.push(t, &q, &q_model, &reference.joint.q, track);
-            let e_model = mechanics::energy::total_energy(&model, &mut data, &mut energy_work, &q_rk4, &qd_rk4).map_err(model_err)?;
-            let e0 = energy.initial_energy();
-            series.push_energy(energy_now - e0, e_model - e0, energy.work());
-        }
-
-        if want_frames && tick % frame_every == 0 {
-            // The ghost: the model's angles, its difference from the physics magnified `ghost_gain` times.
-            for i in 0..n {
-                q_ghost[i] = q[i] + ghost_gain * (q_model[i] - q[i]);
-            }
-            fk_all(&model, &mut kin, &q_ghost).map_err(model_err)?;
-            let ghost: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
-            let body: Vec<Isometry3<f64>> = rig.world.link_poses();
-            let list = draw::arm_frame_with_legend(
-                &spec.base,
-                &body,
-                &ghost,
-                &shapes,
-                &rig.world.hand_pose(),
-                radius,
-                view.toward_viewer,
-                &draw::title_of(&scene.name, &scene.title),
-                draw::FrameTime { t, period: 1.0 / scene.output.frame_rate },
-                &ghost_legend,
-                draw::TextSizes::for_height(scene.output.height),
-            );
-            let camera = &view.camera;
-            let renderer = frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
-            let mut img = renderer.render(&list, camera).map_err(render_err)?;
-            if let Some(magnification) = scene.output.error_inset {
-                // The hand magnified, the model at its true place.
-                fk_all(&model, &mut kin, &q_model).map_err(model_err)?;
-                let truth: Vec<Isometry3<f64>> = kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
-                let hand = rig.world.hand_pose();
-                let zoomed = draw::inset_list(&spec.base, &body, &truth, &shapes, radius, view.toward_viewer);
-                // Centred on the edge of the hand end of the last link, where
-                // the body's and the model's outlines run side by side.
-                let hand_at = Point3::from(hand.translation.vector);
-                let at = match (body.last(), shapes.links.last()) {
-                    (Some(pose), Some(s)) => {
-                        let (a, b) = (pose * s.a, pose * s.b);
-                        b + (b - a).try_normalize(1e-12).unwrap_or_else(Vector3::zeros) * radius
-                    }
-                    _ => hand_at,
-                };
-                let detail = renderer.render(&zoomed, &draw::inset_camera(camera, &at, magnification)).map_err(render_err)?;
-                draw::error_inset(magnification, (hand_sim - hand_model).norm(), draw::TextSizes::for_height(scene.output.height)).paste(&mut img, &detail);
-            }
-            let p = staging.dir.join("frames").join(format!("{frames_written:06}.png"));
-            renders::save_png_atomic(&img, &p).map_err(render_err)?;
-            frames_written += 1;
-        }
-        if let Some(rec) = teach.as_mut() {
-            rec.record(tick, &rig.readings().q);
-        }
-        if tick == ticks || stopped {
-            // The end state at t = T closes log.csv: torques held at the last
-            // command (as the drivers do), no step follows (residuals NaN).
-            let joints = [&q[..], &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4];
-            log_record(&mut row, t, joints, [f64::NAN; 3], [energy_now, energy.work(), energy.initial_energy()]);
-            log.row(&row)?;
-            break;
-        }
-
-        // Sense → control → actuate, for the physics (through the hardware chain) and the two replays.
-        let r = rig.readings();
-        sensed.t = t;
-        sensed.q.copy_from_slice(&r.q);
-        sensed.qd.copy_from_slice(&r.qd);
-        let law_err = |e: mechanics::control::ControlError| {
-            scene.error(&format!("controller.{}", scene.controller.kind), format!("t = {t:.4} s"), e.to_string())
-        };
-        controller.update(period, &sensed, &reference, &mut u).map_err(law_err)?;
-        guard.finite(tick, "controller output u", &u)?;
-        adapter.adapt(command_kind, &u, &sensed, &mut command);
-        for (ctrl, s, qm, qdm, drivers) in [
-            (&mut replay_controller, &mut sensed_model, &q_model, &qd_model, &mut replay_drivers),
-            (&mut rk4_controller, &mut sensed_rk4, &q_rk4, &qd_rk4, &mut rk4_drivers),
-        ] {
-            s.t = t;
-            s.q.copy_from_slice(qm);
-            s.qd.copy_from_slice(qdm);
-            ctrl.update(period, s, &reference, &mut u).map_err(law_err)?;
-            adapter.adapt(command_kind, &u, s, &mut command_scratch);
-            drivers.latch(&command_scratch);
-        }
-        let (mut tick_residual, mut tick_engine, mut step_err) = ((0.0f64, 0.0f64), 0.0f64, None);
-        let fired = rig
-            .tick_observed(&command, Some(&reference.joint.q), &mut |step| {
-                if step_err.is_some() {
-                    return;
-                }
-                let world = step.world;
-                world.joint_velocities(&mut qd_next_buf);
-                world.joint_positions(&mut q_next_buf);
-                let r = match residual.sample(&model, step.q, step.qd, step.tau, &qd_next_buf, dt) {
-                    Ok(r) => r,
-                    Err(e) => return step_err = Some(model_err(e)),
-                };
-                res_sum2 += r.relative * r.relative;
-                res_max = res_max.max(r.relative);
-                res_count += 1;
-                if r.relative >= tick_residual.0 {
-                    tick_residual = (r.relative, r.absolute);
-                }
-                match engine_residual.sample(&model, step.q, step.qd, step.tau, &q_next_buf, &qd_next_buf, dt) {
-                    Ok(r) => tick_engine = tick_engine.max(r.relative),
-                    Err(e) => return step_err = Some(model_err(e)),
-                }
-                match energy.record(&model, step.tau, &q_next_buf, &qd_next_buf) {
-                    Ok(drift) => {
-                        drift_max = drift_max.max(drift.abs());
-                        energy_now = drift + energy.initial_energy() + energy.work();
-                    }
-                    Err(e) => step_err = Some(sim_err(e)),
-                }
-            })
-            .map_err(sim_err)?;
-        if let Some(e) = step_err {
-            return Err(e);
-        }
-        guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
-        // Replays: the engine's scheme, and RK4, through the same drivers.
-        for _ in 0..steps_per_tick {
-            replay_drivers.drive(&q_model, &qd_model, dt, &mut tau_model);
-            replay_scheme
-                .step(&model, &mut data, &mut replay_work, dt, &mut q_model, &mut qd_model, &tau_model)
-                .map_err(model_err)?;
-            rk4_drivers.drive(&q_rk4, &qd_rk4, dt, &mut tau_rk4);
-            Integrator::Rk4
-                .step(&model, &mut data, &mut replay_work, dt, &mut q_rk4, &mut qd_rk4, &tau_rk4)
-                .map_err(model_err)?;
-        }
-        ticks_taken += 1;
-        stopped = fired.is_some();
-
-        let joints = [&q[..], &qd, rig.world.applied_torques(), &reference.joint.q, &q_model, &q_rk4];
-        log_record(&mut row, t, joints, [tick_residual.0, tick_residual.1, tick_engine], [energy_now, energy.work(), energy.initial_energy()]);
-        engine_res_max = engine_res_max.max(tick_engine);
-        if tick.is_multiple_of(stride) {
-            series.residual.push(tick_residual.0);
-        }
-        log.row(&row)?;
-        if tick % 50 == 0 {
-            progress(tick as f64 / ticks as f64);
-        }
-    }
-    log.finish()?;
-    progress(1.0);
-
-    write_plots(&series, &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title))?;
-    if let Some(rec) = &teach {
+    write_plots(&lp.series, &staging.dir.join("plots"), &name, &draw::title_of(&scene.name, &scene.title))?;
+    if let Some(rec) = &lp.teach {
         rec.write(&staging.dir, &name)?;
     }
 
+    let b = &lp.books;
     let samples = (ticks + 1) as f64;
     let metrics = Metrics {
-        residual_rms: (res_sum2 / res_count.max(1) as f64).sqrt(),
-        residual_max: res_max,
-        engine_residual_max: engine_res_max,
-        tracking_error_rms: (track_sum2 / samples).sqrt(),
-        tracking_error_max: track_max,
-        replay_error_rms: (replay_sum2 / samples).sqrt(),
-        replay_error_max: replay_max,
-        replay_hand_error_max: hand_max,
-        replay_rk4_error_max: rk4_max,
-        replay_rk4_hand_error_max: rk4_hand_max,
-        energy_drift_max: drift_max,
-        kinetic_energy_max: kinetic_max,
+        residual_rms: (b.res_sum2 / b.res_count.max(1) as f64).sqrt(),
+        residual_max: b.res_max,
+        engine_residual_max: b.engine_res_max,
+        tracking_error_rms: (b.track_sum2 / samples).sqrt(),
+        tracking_error_max: b.track_max,
+        replay_error_rms: (b.replay_sum2 / samples).sqrt(),
+        replay_error_max: b.replay_max,
+        replay_hand_error_max: b.hand_max,
+        replay_rk4_error_max: b.rk4_max,
+        replay_rk4_hand_error_max: b.rk4_hand_max,
+        energy_drift_max: b.drift_max,
+        kinetic_energy_max: b.kinetic_max,
     };
+    let (ticks_taken, physics_steps, frames_written) = (lp.ticks_taken, b.res_count, lp.frame_out.written);
     let c = &scene.checks;
     let checks: Vec<CheckResult> = [
         ("max_residual_rms", c.max_residual_rms, metrics.residual_rms),
@@ -566,7 +415,7 @@ fn run_scene_staged(
     let mut summary = SceneSummary {
         scene: name.clone(),
         duration: ticks_taken as f64 * period,
-        physics_steps: res_count,
+        physics_steps,
         control_ticks: ticks_taken,
         frames: frames_written,
         passed: checks.iter().all(|c| c.pass),
@@ -583,6 +432,337 @@ fn run_scene_staged(
     };
     summary.out_dir = staging.finish(&draw::title_of(&scene.name, &scene.title), &summary)?;
     Ok(summary)
+}
+
+/// One analytic replay of the closed loop (SPEC "Model vs physics" (2)):
+/// the model under its own copy of the law and of the drivers' inner loops
+/// (no D/A, no encoders), integrated by `scheme`, from the run's initial
+/// state at the run's dt.
+struct Replay {
+    controller: Box<dyn Controller>,
+    drivers: ActuatorBank,
+    scheme: Integrator,
+    /// Joint state [rad, rad/s], the law's last output (its command kind)
+    /// and the drivers' torques of the last step [N·m].
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    u: Vec<f64>,
+    tau: Vec<f64>,
+    /// What the replay's law sees: its own state, exactly.
+    sensed: SensedState,
+}
+
+/// The running figures of a joint-space run (the sums and maxima of
+/// [`Metrics`]).
+#[derive(Default)]
+struct Books {
+    res_sum2: f64,
+    res_max: f64,
+    res_count: usize,
+    engine_res_max: f64,
+    track_sum2: f64,
+    track_max: f64,
+    replay_sum2: f64,
+    replay_max: f64,
+    hand_max: f64,
+    rk4_max: f64,
+    rk4_hand_max: f64,
+    drift_max: f64,
+    kinetic_max: f64,
+}
+
+/// Where and how a joint-space run's frames are drawn.
+struct FrameOut<'a> {
+    frames: &'a mut FrameRenderer,
+    view: &'a FrameView,
+    shapes: &'a draw::ArmShapes,
+    spec: &'a ArmSpec,
+    /// `<scene>/frames/` in the staging folder.
+    dir: PathBuf,
+    /// A frame every `every` ticks (`None`: no frames).
+    every: Option<usize>,
+    written: usize,
+    ghost_gain: f64,
+    legend: String,
+    q_ghost: Vec<f64>,
+}
+
+/// The joint-space scene's closed loop for [`crate::loops::run`] (module
+/// doc): the registry law on the sensed state through the hardware chain,
+/// the per-step one-step and engine-exact residuals and energy books, the
+/// two replays, `log.csv`, the plotted series and the frames.
+struct JointSpaceLoop<'a> {
+    scene: &'a Scene,
+    model: &'a Model,
+    path: &'a QuinticPath,
+    guard: Guard,
+    frame_out: FrameOut<'a>,
+    progress: &'a mut dyn FnMut(f64),
+    log: LogFile,
+    row: Vec<f64>,
+    series: Series,
+    stride: usize,
+    teach: Option<crate::teach::Recorder>,
+    ticks: usize,
+    period: f64,
+    dt: f64,
+    steps_per_tick: usize,
+    task_space: bool,
+    adapter: &'a CommandAdapter,
+    command_kind: CommandKind,
+    controller: Box<dyn Controller>,
+    replays: [Replay; 2],
+    /// The tick under way, whether an abnormal stop fired, the ticks stepped.
+    tick: usize,
+    stopped: bool,
+    ticks_taken: usize,
+    data: DynamicsData,
+    kin: Data,
+    ref_kin: Data,
+    replay_work: IntegratorWork,
+    residual: OneStepResidual<Model>,
+    engine_residual: EngineStepResidual,
+    energy: EnergyLedger<Model>,
+    energy_work: mechanics::energy::EnergyWork,
+    energy_now: f64,
+    reference: Reference,
+    /// True joint state at the start of the tick [rad, rad/s].
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// Scratch: the state after a physics step; a replay's driver input.
+    q_next: Vec<f64>,
+    qd_next: Vec<f64>,
+    command_scratch: Vec<f64>,
+    /// This tick's largest (relative, absolute) one-step residual and engine-exact residual.
+    tick_residual: (f64, f64),
+    tick_engine: f64,
+    books: Books,
+}
+
+impl JointSpaceLoop<'_> {
+    fn model_err(&self, source: ModelError) -> SceneError {
+        SceneError::Model { scene: self.scene.name.clone(), source }
+    }
+    fn sim_err(&self, source: sim::SimError) -> SceneError {
+        SceneError::Sim { scene: self.scene.name.clone(), source }
+    }
+
+    /// The frame of the state at the start of the tick (`world` at time `t`),
+    /// when one is due.
+    fn frame(&mut self, t: f64, world: &ArmWorld, hand_error: f64) -> Result<(), SceneError> {
+        let scene = self.scene;
+        let model = self.model;
+        let radius = scene.mechanism.link_radius;
+        let q_model = &self.replays[0].q;
+        let f = &mut self.frame_out;
+        // The ghost: the model's angles, its difference from the physics magnified `ghost_gain` times.
+        for i in 0..self.q.len() {
+            f.q_ghost[i] = self.q[i] + f.ghost_gain * (q_model[i] - self.q[i]);
+        }
+        let name = &scene.name;
+        let model_err = |source| SceneError::Model { scene: name.clone(), source };
+        let render_err = |source| SceneError::Render { scene: name.clone(), source };
+        fk_all(model, &mut self.kin, &f.q_ghost).map_err(model_err)?;
+        let ghost: Vec<Isometry3<f64>> = self.kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
+        let body: Vec<Isometry3<f64>> = world.link_poses();
+        let list = draw::arm_frame_with_legend(
+            &f.spec.base,
+            &body,
+            &ghost,
+            f.shapes,
+            &world.hand_pose(),
+            radius,
+            f.view.toward_viewer,
+            &draw::title_of(&scene.name, &scene.title),
+            draw::FrameTime { t, period: 1.0 / scene.output.frame_rate },
+            &f.legend,
+            draw::TextSizes::for_height(scene.output.height),
+        );
+        let camera = &f.view.camera;
+        let renderer = f.frames.get(scene.output.width, scene.output.height).map_err(render_err)?;
+        let mut img = renderer.render(&list, camera).map_err(render_err)?;
+        if let Some(magnification) = scene.output.error_inset {
+            // The hand magnified, the model at its true place.
+            fk_all(model, &mut self.kin, q_model).map_err(model_err)?;
+            let truth: Vec<Isometry3<f64>> = self.kin.frames[1..].iter().map(|f| f.to_isometry()).collect();
+            let hand = world.hand_pose();
+            let zoomed = draw::inset_list(&f.spec.base, &body, &truth, f.shapes, radius, f.view.toward_viewer);
+            // Centred on the edge of the hand end of the last link, where
+            // the body's and the model's outlines run side by side.
+            let hand_at = Point3::from(hand.translation.vector);
+            let at = match (body.last(), f.shapes.links.last()) {
+                (Some(pose), Some(s)) => {
+                    let (a, b) = (pose * s.a, pose * s.b);
+                    b + (b - a).try_normalize(1e-12).unwrap_or_else(Vector3::zeros) * radius
+                }
+                _ => hand_at,
+            };
+            let detail = renderer.render(&zoomed, &draw::inset_camera(camera, &at, magnification)).map_err(render_err)?;
+            draw::error_inset(magnification, hand_error, draw::TextSizes::for_height(scene.output.height)).paste(&mut img, &detail);
+        }
+        let p = f.dir.join(format!("{:06}.png", f.written));
+        renders::save_png_atomic(&img, &p).map_err(render_err)?;
+        f.written += 1;
+        Ok(())
+    }
+
+    /// Writes this tick's `log.csv` row: the start state, the torques
+    /// applied over the tick, the replays, `residual` and the energy books.
+    fn log_row(&mut self, t: f64, applied: &[f64], residual: [f64; 3]) -> Result<(), SceneError> {
+        let joints = [&self.q[..], &self.qd, applied, &self.reference.joint.q, &self.replays[0].q, &self.replays[1].q];
+        let books = [self.energy_now, self.energy.work(), self.energy.initial_energy()];
+        log_record(&mut self.row, t, joints, residual, books);
+        self.log.row(&self.row)
+    }
+}
+
+impl crate::loops::ClosedLoop for JointSpaceLoop<'_> {
+    type Plant = ArmWorld;
+    type Sample = ();
+    type Error = SceneError;
+
+    fn command_kind(&self) -> CommandKind {
+        self.command_kind
+    }
+
+    fn sense(&mut self, rig: &Rig, t: f64, sensed: &mut SensedState) -> Result<(), SceneError> {
+        crate::hardware::Chain::sense(rig, t, sensed);
+        sensed.wrench = Some(Vector6::zeros());
+        Ok(())
+    }
+
+    /// Guards, reference, the figures and frames of the start state; the
+    /// end state closes `log.csv`.
+    fn begin(&mut self, tick: usize, t: f64, _: &SensedState, rig: &Rig) -> Result<ControlFlow<()>, SceneError> {
+        self.tick = tick;
+        let (model, guard) = (self.model, &self.guard);
+        rig.world.joint_positions(&mut self.q);
+        rig.world.joint_velocities(&mut self.qd);
+        guard.finite(tick, "joint angles q", &self.q)?;
+        guard.speeds(tick, &self.qd)?;
+        guard.energy(tick, self.energy_now, self.energy.initial_energy(), self.energy.work())?;
+        self.path.sample_into(t, &mut self.reference.joint);
+        if self.task_space {
+            hand_reference(model, &mut self.ref_kin, &self.reference.joint, &mut self.reference.hand).map_err(|e| self.model_err(e))?;
+        }
+
+        // Figures of the state at the start of the tick (sim, reference, replays).
+        let (q, [model_replay, rk4_replay]) = (&self.q, &self.replays);
+        let (mut track, mut replay, mut rk4) = (0.0f64, 0.0f64, 0.0f64);
+        for i in 0..q.len() {
+            track = track.max((self.reference.joint.q[i] - q[i]).abs());
+            replay = replay.max((model_replay.q[i] - q[i]).abs());
+            rk4 = rk4.max((rk4_replay.q[i] - q[i]).abs());
+        }
+        let fk = |q: &[f64]| model.fkine(q).map(|p| p.pos).map_err(|e| self.model_err(e));
+        let (hand_sim, hand_model, hand_rk4) = (fk(q)?, fk(&model_replay.q)?, fk(&rk4_replay.q)?);
+        let b = &mut self.books;
+        b.track_sum2 += track * track;
+        b.track_max = b.track_max.max(track);
+        b.replay_sum2 += replay * replay;
+        b.replay_max = b.replay_max.max(replay);
+        b.rk4_max = b.rk4_max.max(rk4);
+        b.hand_max = b.hand_max.max((hand_sim - hand_model).norm());
+        b.rk4_hand_max = b.rk4_hand_max.max((hand_sim - hand_rk4).norm());
+        b.kinetic_max = b.kinetic_max.max(self.energy_now - model.potential_energy_at(&mut self.data, q));
+
+        if tick.is_multiple_of(self.stride) {
+            self.series.push(t, q, &model_replay.q, &self.reference.joint.q, track);
+            let e_model = mechanics::energy::total_energy(model, &mut self.data, &mut self.energy_work, &rk4_replay.q, &rk4_replay.qd)
+                .map_err(|e| self.model_err(e))?;
+            let e0 = self.energy.initial_energy();
+            self.series.push_energy(self.energy_now - e0, e_model - e0, self.energy.work());
+        }
+        if self.frame_out.every.is_some_and(|every| tick.is_multiple_of(every)) {
+            self.frame(t, &rig.world, (hand_sim - hand_model).norm())?;
+        }
+        if let Some(rec) = self.teach.as_mut() {
+            rec.record(tick, &rig.readings().q);
+        }
+        if tick == self.ticks || self.stopped {
+            // The end state at t = T closes log.csv: torques held at the last
+            // command (as the drivers do), no step follows (residuals NaN).
+            self.log_row(t, rig.world.applied_torques(), [f64::NAN; 3])?;
+            return Ok(ControlFlow::Break(()));
+        }
+        Ok(ControlFlow::Continue(()))
+    }
+
+    /// The law on the sensed state, and the two replays' laws on theirs.
+    fn control(&mut self, t: f64, sensed: &SensedState, _: &mut ArmWorld, u: &mut [f64]) -> Result<(), SceneError> {
+        let scene = self.scene;
+        let law_err = |e: mechanics::control::ControlError| {
+            scene.error(&format!("controller.{}", scene.controller.kind), format!("t = {t:.4} s"), e.to_string())
+        };
+        self.controller.update(self.period, sensed, &self.reference, u).map_err(law_err)?;
+        self.guard.finite(self.tick, "controller output u", u)?;
+        for r in &mut self.replays {
+            r.sensed.t = t;
+            r.sensed.q.copy_from_slice(&r.q);
+            r.sensed.qd.copy_from_slice(&r.qd);
+            r.controller.update(self.period, &r.sensed, &self.reference, &mut r.u).map_err(law_err)?;
+            self.adapter.adapt(self.command_kind, &r.u, &r.sensed, &mut self.command_scratch);
+            r.drivers.latch(&self.command_scratch);
+        }
+        (self.tick_residual, self.tick_engine) = ((0.0, 0.0), 0.0);
+        Ok(())
+    }
+
+    fn reference(&self) -> Option<&[f64]> {
+        Some(&self.reference.joint.q)
+    }
+
+    /// The one-step and engine-exact residuals and the energy books of one physics step.
+    fn step(&mut self, step: &PhysicsStep<'_, ArmWorld>) -> Result<(), SceneError> {
+        let (model, dt) = (self.model, self.dt);
+        step.world.joint_velocities(&mut self.qd_next);
+        step.world.joint_positions(&mut self.q_next);
+        let r = self.residual.sample(model, step.q, step.qd, step.tau, &self.qd_next, dt).map_err(|e| self.model_err(e))?;
+        let b = &mut self.books;
+        b.res_sum2 += r.relative * r.relative;
+        b.res_max = b.res_max.max(r.relative);
+        b.res_count += 1;
+        if r.relative >= self.tick_residual.0 {
+            self.tick_residual = (r.relative, r.absolute);
+        }
+        let engine = self
+            .engine_residual
+            .sample(model, step.q, step.qd, step.tau, &self.q_next, &self.qd_next, dt)
+            .map_err(|e| self.model_err(e))?;
+        self.tick_engine = self.tick_engine.max(engine.relative);
+        let drift = self.energy.record(model, step.tau, &self.q_next, &self.qd_next).map_err(|e| self.sim_err(e))?;
+        self.books.drift_max = self.books.drift_max.max(drift.abs());
+        self.energy_now = drift + self.energy.initial_energy() + self.energy.work();
+        Ok(())
+    }
+
+    /// The replays' steps over the tick and its `log.csv` row.
+    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], rig: &Rig, fired: Option<&sim::StopEvent>) -> Result<(), SceneError> {
+        let tick = self.tick;
+        self.guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
+        // Replays: the engine's scheme, and RK4, through the same drivers.
+        let (model, dt) = (self.model, self.dt);
+        for _ in 0..self.steps_per_tick {
+            for r in &mut self.replays {
+                r.drivers.drive(&r.q, &r.qd, dt, &mut r.tau);
+                r.scheme
+                    .step(model, &mut self.data, &mut self.replay_work, dt, &mut r.q, &mut r.qd, &r.tau)
+                    .map_err(|source| SceneError::Model { scene: self.scene.name.clone(), source })?;
+            }
+        }
+        self.ticks_taken += 1;
+        self.stopped = fired.is_some();
+        let residual = [self.tick_residual.0, self.tick_residual.1, self.tick_engine];
+        self.log_row(t, rig.world.applied_torques(), residual)?;
+        self.books.engine_res_max = self.books.engine_res_max.max(self.tick_engine);
+        if tick.is_multiple_of(self.stride) {
+            self.series.residual.push(self.tick_residual.0);
+        }
+        if tick.is_multiple_of(50) {
+            (self.progress)(tick as f64 / self.ticks as f64);
+        }
+        Ok(())
+    }
 }
 
 /// One `log.csv` record into `row` (the columns of [`run_scene`]'s header):

@@ -22,15 +22,15 @@
 //! engine's loop closure. The preload policy keeps the backlash joint's torque
 //! of one sign, so the teeth never separate.
 
-use mechanics::actuation::{plate_force_of_base_torques, RedundantActuation, Torques6};
 use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::Vector3;
 use sim::actuation::{Backlash, RedundantPlant};
 use sim::parallel::{ParallelOptions, ParallelWorld};
-use sim::SimError;
+use sim::{Rig, SimError, StopEvent};
 
 use super::parallel::CircleReference;
+use super::Laws;
 use crate::hardware::Chain;
 
 /// Internal-force policy of the redundant 3-RRR controller (§8.3).
@@ -53,14 +53,52 @@ pub enum InternalForce {
     },
 }
 
-/// Task-space gains of the redundant 3-RRR controller (§8.3 + §9 c).
+/// The redundant 3-RRR's law and its task-space gains (§8.3 + §9 c).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TaskGains {
     /// Kp [s⁻²] on (x, y, φ) errors.
     pub kp: f64,
     /// Kd [s⁻¹] on (ẋ, ẏ, φ̇) errors.
     pub kd: f64,
+    /// The law, a name in [`LAWS`] (`redundant_computed_torque`, the only one so far).
+    pub law: &'static str,
 }
+
+/// What a law of the redundant 3-RRR sees at one tick: the plate reference
+/// and the plate state the loop estimates from the sensed base joints.
+pub struct RedundantTarget<'a> {
+    /// The mechanism and the branches the run keeps.
+    pub model: &'a Parallel3Rrr,
+    pub branches: Branches,
+    /// Reference pose x_d [m, rad], velocity ẋ_d and acceleration ẍ_d, Σ0.
+    pub pose: PlanarPose,
+    pub velocity: Vector3<f64>,
+    pub acceleration: Vector3<f64>,
+    /// Sensed base angles θ \[rad\]; plate pose x̂ = FK(θ) and rate ẋ̂ = J θ̇.
+    pub theta: [f64; 3],
+    pub estimate: PlanarPose,
+    pub estimate_velocity: Vector3<f64>,
+}
+
+/// What a law of the redundant 3-RRR reports of its tick besides the torques.
+pub struct RedundantCommand {
+    /// The internal-force coordinate λ [N·m] of τ = W⁺w + N λ.
+    pub lambda: Vector3<f64>,
+    /// |W τ − w|∞, how well the six torques give the plate wrench asked for [N, N·m].
+    pub wrench_residual: f64,
+}
+
+/// A §8.3 law of the 3-RRR with actuated elbows: the six joint torques [N·m]
+/// (order θ₀, α₀, θ₁, α₁, θ₂, α₂) of one tick.
+pub trait RedundantLaw: Send {
+    /// The torques of this tick into `tau` (6 entries).
+    fn torques(&mut self, target: &RedundantTarget<'_>, tau: &mut [f64]) -> Result<RedundantCommand, SimError>;
+}
+
+/// The redundant 3-RRR's laws (`[controller] kind` of a
+/// `parallel_3rrr_redundant` scene), built from the task gains and the
+/// internal-force policy.
+pub static LAWS: Laws<dyn RedundantLaw, (TaskGains, InternalForce)> = Laws::new(&[super::laws::redundant_computed_torque::ENTRY]);
 
 /// One tick of [`run_circle_redundant`] (state at the end of the step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,8 +205,7 @@ pub fn run_circle_redundant_observed(
         model,
         reference,
         branches,
-        gains,
-        internal,
+        law: LAWS.build(gains.law, &(gains, internal))?,
         backlash,
         settle,
         dt: opts.dt,
@@ -188,11 +225,11 @@ pub fn run_circle_redundant_observed(
             ticks_apart: 0,
         },
     };
-    super::run(&mut lp, &mut rig, chain, opts.dt, n, observe)?;
+    super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     Ok(lp.run)
 }
 
-fn model_err(what: &'static str) -> impl Fn(String) -> SimError {
+pub(crate) fn model_err(what: &'static str) -> impl Fn(String) -> SimError {
     move |reason| SimError::Model { what, reason }
 }
 
@@ -201,8 +238,7 @@ struct RedundantLoop<'a> {
     model: &'a Parallel3Rrr,
     reference: &'a CircleReference,
     branches: Branches,
-    gains: TaskGains,
-    internal: InternalForce,
+    law: Box<dyn RedundantLaw>,
     backlash: Option<Backlash>,
     settle: f64,
     dt: f64,
@@ -222,9 +258,10 @@ struct RedundantLoop<'a> {
 impl super::ClosedLoop for RedundantLoop<'_> {
     type Plant = RedundantPlant;
     type Sample = RedundantSample;
+    type Error = SimError;
 
     fn control(&mut self, t: f64, sensed: &SensedState, _: &mut RedundantPlant, tau: &mut [f64]) -> Result<(), SimError> {
-        let (model, gains) = (self.model, self.gains);
+        let model = self.model;
         let (pd, vd, ad) = self.reference.at(t);
         let theta = [sensed.q[0], sensed.q[2], sensed.q[4]];
         let thd = [sensed.qd[0], sensed.qd[2], sensed.qd[4]];
@@ -238,29 +275,15 @@ impl super::ClosedLoop for RedundantLoop<'_> {
         self.xh = xh;
         let jac = model.jacobian(&theta, &xh).map_err(|e| model_err("3-RRR Jacobian")(e.to_string()))?;
         let xdh = jac * Vector3::from(thd);
-        // Control.
-        let mut err = pd.to_vector() - xh.to_vector();
-        err[2] = mechanics::parallel::wrap_angle(err[2]);
-        let a = ad + gains.kp * err + gains.kd * (vd - xdh);
-        let tau_a = model.inverse_dynamics(&xh, &xdh, &a, self.branches).map_err(|e| model_err("3-RRR inverse dynamics")(e.to_string()))?;
-        let map = RedundantActuation::new(model, &theta, &xh).map_err(|e| model_err("3-RRR actuation map")(e.to_string()))?;
-        let wrench = plate_force_of_base_torques(&map, &tau_a);
-        let tau_mn = map.min_norm(&wrench);
-        self.lambda = match self.internal {
-            InternalForce::None => Vector3::zeros(),
-            InternalForce::Constant(l) => l,
-            InternalForce::Preload { joint, sign, min_torque } => {
-                map.preload(&tau_mn, joint, sign, min_torque).map_err(|e| model_err("3-RRR preload")(e.to_string()))?
-            }
-        };
-        let total: Torques6 = tau_mn + map.internal(&self.lambda);
-        self.run.max_wrench_residual = self.run.max_wrench_residual.max((map.plate_wrench(&total) - wrench).abs().max());
-        let commanded: [f64; 6] = total.into();
-        tau.copy_from_slice(&commanded);
+        let target = RedundantTarget { model, branches: self.branches, pose: pd, velocity: vd, acceleration: ad, theta, estimate: xh, estimate_velocity: xdh };
+        let command = self.law.torques(&target, tau)?;
+        self.lambda = command.lambda;
+        self.run.max_wrench_residual = self.run.max_wrench_residual.max(command.wrench_residual);
         Ok(())
     }
 
-    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], plant: &RedundantPlant) -> Result<RedundantSample, SimError> {
+    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], rig: &Rig<RedundantPlant>, _: Option<&StopEvent>) -> Result<RedundantSample, SimError> {
+        let plant = &rig.world;
         let commanded: [f64; 6] = *tau.first_chunk::<6>().expect("six joint torques");
         // The drivers' torques, the backlash joint's through its transmission.
         let applied = *sim::Plant::applied_efforts(plant).first_chunk::<6>().expect("six joint torques");

@@ -21,8 +21,9 @@ use mechanics::parallel::{Branch, PlanarPose};
 use mechanics::trajectory::quintic_blend;
 use nalgebra::{Matrix2, Vector2, Vector3, Vector4};
 use sim::gripper::{nominal_grasp_round_tips, GripperOptions, GripperWorld};
-use sim::SimError;
+use sim::{Rig, SimError, StopEvent};
 
+use super::Laws;
 use crate::hardware::Chain;
 
 /// The grasp-and-lift plan of [`run_lift`] (§7.2): times \[s\], distances \[m\], forces \[N\].
@@ -181,7 +182,74 @@ pub struct GripperGains {
     pub contact_damping: f64,
     /// Integral gain of the internal-force loop on the measured internal force [1/s].
     pub internal_ki: f64,
+    /// The law, a name in [`LAWS`] (`grasp_force`, the only one so far).
+    pub law: &'static str,
 }
+
+/// What a gripper law is built from: the hand, its gains, and the
+/// fingertip set-points of the close phase (open and touching, Σ0 \[m\]),
+/// the object's start \[m\] and the fingers' rigid-body models (their
+/// link masses, for g(q), M(q), h).
+pub struct GraspSetup {
+    pub model: TwoFingerHand,
+    pub gains: GripperGains,
+    pub object_start: Vector2<f64>,
+    pub open_tips: [Vector2<f64>; 2],
+    pub touch_tips: [Vector2<f64>; 2],
+    pub finger_dynamics: [mechanics::arms::PlanarRr; 2],
+}
+
+/// What a gripper law sees at one tick.
+pub struct GraspTarget<'a> {
+    /// The hand (geometry, friction, object) and the plan.
+    pub model: &'a TwoFingerHand,
+    pub plan: &'a LiftPlan,
+    /// Time and control period \[s\], and the plan's phase at `t`.
+    pub t: f64,
+    pub dt: f64,
+    pub phase: GripperPhase,
+    /// Sensed finger joints (finger k's two) [rad, rad/s].
+    pub q: [[f64; 2]; 2],
+    pub qd: [[f64; 2]; 2],
+    /// The object's pose [m, rad] and velocity (ẋ, ẏ, φ̇) from its tracker, Σ0.
+    pub object: PlanarPose,
+    pub object_velocity: Vector3<f64>,
+    /// Contact forces the tip sensors measured after the last step \[N\], Σ0.
+    pub measured: [Vector2<f64>; 2],
+    /// The external load on the object the law knows of \[N\], Σ0.
+    pub known_load: Vector2<f64>,
+    /// Ask the solver why, if this tick's wrench is infeasible (one
+    /// allocation; the loop asks at the first infeasible tick only).
+    pub explain: bool,
+}
+
+/// What a gripper law decided at one tick, for the loop's record.
+pub struct GraspCommand {
+    /// Object reference position \[m\] and angle \[rad\]; where the lift started \[m\].
+    pub o_ref: Vector2<f64>,
+    pub phi_ref: f64,
+    pub lift_from: Vector2<f64>,
+    /// Predicted and commanded contact forces \[N\] (NaN / zero while closing).
+    pub predicted: [Vector2<f64>; 2],
+    pub commanded: [Vector2<f64>; 2],
+    /// Internal force: the solver's λ* and the measured f · e \[N\].
+    pub internal_desired: f64,
+    pub internal_measured: f64,
+    /// Whether the grasp-force problem was feasible, and the solver's error
+    /// when it was not and `explain` was asked.
+    pub feasible: bool,
+    pub infeasible: Option<HandError>,
+}
+
+/// A §7.2 law of the two-finger gripper: the four finger torques [N·m]
+/// (finger 1's two, then finger 2's) of one tick.
+pub trait GripperLaw: Send {
+    /// The torques of this tick into `tau` (4 entries).
+    fn torques(&mut self, target: &GraspTarget<'_>, tau: &mut [f64]) -> Result<GraspCommand, SimError>;
+}
+
+/// The gripper's laws (`[controller] kind` of a `hand_two_finger` scene).
+pub static LAWS: Laws<dyn GripperLaw, GraspSetup> = Laws::new(&[super::laws::grasp_force::ENTRY]);
 
 impl Default for GripperGains {
     /// Tips 400 N/m, 4 N·s/m; object 400/s², 40/s; rotation 400/s², 40/s;
@@ -196,6 +264,7 @@ impl Default for GripperGains {
             rotation_kd: 40.0,
             contact_damping: 2.0,
             internal_ki: 20.0,
+            law: "grasp_force",
         }
     }
 }
@@ -376,21 +445,22 @@ pub fn run_lift_observed(
     let dt = opts.dt;
     let n = (plan.duration() / dt).round() as usize;
     let nan2 = Vector2::new(f64::NAN, f64::NAN);
+    let setup = GraspSetup {
+        model: model.clone(),
+        gains,
+        object_start: o0,
+        open_tips,
+        touch_tips,
+        finger_dynamics: [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)],
+    };
     let mut lp = LiftLoop {
         model,
         plan,
-        gains,
+        law: LAWS.build(gains.law, &setup)?,
         load,
         dt,
-        o0,
-        open_tips,
-        touch_tips,
-        dyn_k: [opts.finger_dynamics(model, 0), opts.finger_dynamics(model, 1)],
-        ctl: model.clone(),
         lift_from: o0,
         phi_ref: 0.0,
-        lambda_i: 0.0,
-        squeezing: false,
         last_measured: [Vector2::zeros(); 2],
         slip_ref: None,
         slip_hold_ref: None,
@@ -424,13 +494,13 @@ pub fn run_lift_observed(
         },
     };
     let start = std::time::Instant::now();
-    super::run(&mut lp, &mut rig, chain, dt, n, observe)?;
+    super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     lp.run.lift = rig.world.object_pose().y - o0.y;
     lp.run.wall_s = start.elapsed().as_secs_f64();
     Ok(lp.run)
 }
 
-fn model_err(what: &'static str) -> impl Fn(HandError) -> SimError {
+pub(crate) fn model_err(what: &'static str) -> impl Fn(HandError) -> SimError {
     move |e| SimError::Model { what, reason: e.to_string() }
 }
 
@@ -450,19 +520,12 @@ struct LiftTick {
 struct LiftLoop<'a> {
     model: &'a TwoFingerHand,
     plan: &'a LiftPlan,
-    gains: GripperGains,
+    law: Box<dyn GripperLaw>,
     load: Option<ExternalLoad>,
     dt: f64,
-    o0: Vector2<f64>,
-    open_tips: [Vector2<f64>; 2],
-    touch_tips: [Vector2<f64>; 2],
-    dyn_k: [mechanics::arms::PlanarRr; 2],
-    /// The controller's grasp model (its minimum normal force ramps with the squeeze).
-    ctl: TwoFingerHand,
+    /// Where the lift started and the object angle the law holds (from its last command).
     lift_from: Vector2<f64>,
     phi_ref: f64,
-    lambda_i: f64,
-    squeezing: bool,
     last_measured: [Vector2<f64>; 2],
     // Slip bookkeeping: object-frame points at the contacts and tip centres at the lift (and hold) start.
     slip_ref: Option<SlipRef>,
@@ -477,121 +540,46 @@ struct LiftLoop<'a> {
 impl super::ClosedLoop for LiftLoop<'_> {
     type Plant = GripperWorld;
     type Sample = GripperSample;
+    type Error = SimError;
 
     fn control(&mut self, t: f64, sensed: &SensedState, w: &mut GripperWorld, tau_out: &mut [f64]) -> Result<(), SimError> {
-        let (model, plan, gains, dt) = (self.model, self.plan, self.gains, self.dt);
-        let (m, inertia) = (model.object.mass, model.object.inertia);
-        let nan2 = Vector2::new(f64::NAN, f64::NAN);
-        let phase = plan.phase(t);
-        // ---- sense: joints through the encoders, fingertips by FK of them;
-        // the object by its (ideal) tracker
-        let pose = w.object_pose();
-        let o = pose.position();
-        let vel = w.object_velocity();
-        let q = [[sensed.q[0], sensed.q[1]], [sensed.q[2], sensed.q[3]]];
-        let qd = [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]];
-        let tips = [model.fingers[0].fk(&q[0]), model.fingers[1].fk(&q[1])];
-        let grasp = model.grasp_from_tips(o, &tips, q);
-        if phase == GripperPhase::Squeeze && !self.squeezing {
-            // The object is held where the fingers found it; the lift starts from there.
-            self.squeezing = true;
-            self.lift_from = o;
-            self.phi_ref = pose.phi;
-        }
-        let (o_ref, v_ref, a_ref) = match phase {
-            GripperPhase::Close => (self.o0, Vector2::zeros(), Vector2::zeros()),
-            _ => plan.object_reference(t, &self.lift_from),
-        };
+        let phase = self.plan.phase(t);
+        // The object by its (ideal) tracker; the load the environment puts on it.
         let loaded = self.load.filter(|l| t >= l.start);
-        let f_load = loaded.map_or(Vector2::zeros(), |l| l.force);
-        let f_known = loaded.filter(|l| l.known).map_or(Vector2::zeros(), |l| l.force);
-        // ---- control
-        let mut tau = Vector4::zeros();
-        let mut predicted = [nan2; 2];
-        let mut commanded = [Vector2::zeros(); 2];
-        let mut internal_desired = f64::NAN;
-        let mut feasible = true;
-        let e_int = model.internal_force(&grasp);
-        let internal_measured = Vector4::new(self.last_measured[0].x, self.last_measured[0].y, self.last_measured[1].x, self.last_measured[1].y).dot(&e_int);
-        match phase {
-            GripperPhase::Close => {
-                let s = quintic_blend(t / plan.close_time);
-                for f in 0..2 {
-                    let pd = self.open_tips[f] + (self.touch_tips[f] - self.open_tips[f]) * s.0;
-                    let vd = (self.touch_tips[f] - self.open_tips[f]) * (s.1 / plan.close_time);
-                    let j = model.fingers[f].jacobian(&q[f]);
-                    let v = j * Vector2::new(qd[f][0], qd[f][1]);
-                    let force = gains.tip_kp * (pd - tips[f]) + gains.tip_kd * (vd - v);
-                    let tf = j.transpose() * force + self.dyn_k[f].gravity_torque(&q[f]);
-                    tau[2 * f] = tf.x;
-                    tau[2 * f + 1] = tf.y;
-                }
-            }
-            _ => {
-                // External wrench on the object the fingers must balance (G f + w = 0).
-                // Squeeze: f_min and the carried share s of the weight ramp up (the
-                // pedestal carries the rest); lift and hold: s = 1. The object pose
-                // loop runs in both (the force-controlled fingers alone leave the
-                // object's pose neutral).
-                let s = if phase == GripperPhase::Squeeze { quintic_blend((t - plan.close_time) / plan.squeeze_time).0 } else { 1.0 };
-                self.ctl.min_normal_force = plan.touch_force + s * (plan.squeeze_force - plan.touch_force);
-                let a_cmd = a_ref + gains.object_kp * (o_ref - o) + gains.object_kd * (v_ref - vel.xy());
-                let alpha_cmd = gains.rotation_kp * (self.phi_ref - pose.phi) - gains.rotation_kd * vel.z;
-                let g = model.gravity_wrench() * s;
-                let w_ext = Vector3::new(g.x + f_known.x - m * a_cmd.x, g.y + f_known.y - m * a_cmd.y, -inertia * alpha_cmd);
-                let (fp, e, lo, hi) = self.ctl.internal_force_interval(&grasp, &w_ext).map_err(model_err("grasp forces"))?;
-                let f_cmd = if lo <= hi + 1e-9 * (1.0 + lo.abs().min(hi.abs())) {
-                    let lambda_star = 0.0f64.max(lo).min(hi.max(lo));
-                    let f_pred = fp + lambda_star * e;
-                    predicted = [Vector2::new(f_pred[0], f_pred[1]), Vector2::new(f_pred[2], f_pred[3])];
-                    internal_desired = lambda_star;
-                    self.lambda_i = (self.lambda_i + gains.internal_ki * (lambda_star - internal_measured) * dt).clamp(-plan.squeeze_force, plan.squeeze_force);
-                    let lambda_cmd = (lambda_star + self.lambda_i).max(lo).min(hi.max(lo));
-                    fp + lambda_cmd * e
-                } else {
-                    feasible = false;
-                    self.run.infeasible_ticks += 1;
-                    if self.run.first_infeasible.is_none() {
-                        // One allocation, at the first infeasible tick only: the solver's verdict.
-                        if let Err(err) = self.ctl.grasp_forces_exact(&grasp, &w_ext) {
-                            self.run.first_infeasible = Some((t, err));
-                        }
-                    }
-                    self.ctl.grasp_forces_best_effort(&grasp, &w_ext).map_err(model_err("best-effort grasp forces"))?.forces
-                };
-                commanded = [Vector2::new(f_cmd[0], f_cmd[1]), Vector2::new(f_cmd[2], f_cmd[3])];
-                let tc = model.contact_torques(&grasp, &f_cmd);
-                for f in 0..2 {
-                    let j = model.fingers[f].jacobian(&q[f]);
-                    let qdv = Vector2::new(qd[f][0], qd[f][1]);
-                    let v_tip = j * qdv;
-                    let rel = tips[f] - o;
-                    let v_obj = vel.xy() + vel.z * Vector2::new(-rel.y, rel.x);
-                    let damping = j.transpose() * (-gains.contact_damping * (v_tip - v_obj));
-                    // Fingertip acceleration if it moved with the object's commanded motion.
-                    let a_tip = a_cmd + alpha_cmd * Vector2::new(-rel.y, rel.x) - vel.z * vel.z * rel;
-                    let qdd_ff = solve2(&j, &a_tip).unwrap_or_else(Vector2::zeros);
-                    let tf = Vector2::new(tc[2 * f], tc[2 * f + 1])
-                        + self.dyn_k[f].gravity_torque(&q[f])
-                        + self.dyn_k[f].mass_matrix(&q[f]) * qdd_ff
-                        + self.dyn_k[f].coriolis_centrifugal(&q[f], &qd[f])
-                        + damping;
-                    tau[2 * f] = tf.x;
-                    tau[2 * f + 1] = tf.y;
-                }
+        let target = GraspTarget {
+            model: self.model,
+            plan: self.plan,
+            t,
+            dt: self.dt,
+            phase,
+            q: [[sensed.q[0], sensed.q[1]], [sensed.q[2], sensed.q[3]]],
+            qd: [[sensed.qd[0], sensed.qd[1]], [sensed.qd[2], sensed.qd[3]]],
+            object: w.object_pose(),
+            object_velocity: w.object_velocity(),
+            measured: self.last_measured,
+            known_load: loaded.filter(|l| l.known).map_or(Vector2::zeros(), |l| l.force),
+            explain: self.run.first_infeasible.is_none(),
+        };
+        let c = self.law.torques(&target, tau_out)?;
+        if let Some(i) = tau_out.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau_out[i]) });
+        }
+        if !c.feasible {
+            self.run.infeasible_ticks += 1;
+            if let (None, Some(err)) = (&self.run.first_infeasible, c.infeasible) {
+                self.run.first_infeasible = Some((t, err));
             }
         }
-        // ---- the torques, and the load the environment puts on the object
-        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
-            return Err(SimError::Diverged { time: t, what: format!("finger torque τ[{}] = {} is not finite", i + 1, tau[i]) });
-        }
-        w.set_object_load(f_load);
-        tau_out.copy_from_slice(tau.as_slice());
-        self.tick = LiftTick { phase, o_ref, predicted, commanded, internal_desired, internal_measured, feasible, tau };
+        w.set_object_load(loaded.map_or(Vector2::zeros(), |l| l.force));
+        (self.lift_from, self.phi_ref) = (c.lift_from, c.phi_ref);
+        let tau = Vector4::new(tau_out[0], tau_out[1], tau_out[2], tau_out[3]);
+        let (o_ref, predicted, commanded, feasible) = (c.o_ref, c.predicted, c.commanded, c.feasible);
+        self.tick = LiftTick { phase, o_ref, predicted, commanded, internal_desired: c.internal_desired, internal_measured: c.internal_measured, feasible, tau };
         Ok(())
     }
 
-    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], w: &GripperWorld) -> Result<GripperSample, SimError> {
+    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], rig: &Rig<GripperWorld>, _: Option<&StopEvent>) -> Result<GripperSample, SimError> {
+        let w = &rig.world;
         let (model, plan, dt) = (self.model, self.plan, self.dt);
         let applied = *sim::Plant::applied_efforts(w).first_chunk::<4>().expect("four finger torques");
         // ---- log
@@ -692,13 +680,4 @@ type SlipRef = ([Vector2<f64>; 2], [Vector2<f64>; 2]);
 /// the tip centre now — relative sliding (or rolling) of object and fingertip.
 fn slip_measure(r: &SlipRef, o: &Vector2<f64>, rot: &Matrix2<f64>, tips: &[Vector2<f64>; 2]) -> f64 {
     (0..2).map(|k| ((o + rot * r.0[k] - tips[k]) - r.1[k]).norm()).fold(0.0, f64::max)
-}
-
-/// Solves the 2 × 2 system J x = b; None when J is singular.
-fn solve2(j: &Matrix2<f64>, b: &Vector2<f64>) -> Option<Vector2<f64>> {
-    let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
-    if det.abs() < 1e-12 {
-        return None;
-    }
-    Some(Vector2::new((j[(1, 1)] * b.x - j[(0, 1)] * b.y) / det, (-j[(1, 0)] * b.x + j[(0, 0)] * b.y) / det))
 }

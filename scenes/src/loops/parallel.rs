@@ -1,9 +1,11 @@
 //! §7.1 + §9 the 3-RRR's circle loop on its twin ([`sim::parallel::ParallelWorld`]):
 //! [`CircleReference`] gives the plate pose, velocity and acceleration; the
-//! controller computes θ_d = IK(pose_d) on fixed branches, θ̇_d = J⁻¹ ẋ_d and
-//! τ = \[feedforward\] + Kp (θ_d − θ) + Kd (θ̇_d − θ̇), with feedforward either
-//! none ([`Feedforward::None`], IK + PD) or the closed-chain inverse dynamics
-//! `mechanics::parallel::inverse_dynamics` (computed torque). One control tick
+//! loop maps it to the base joints, θ_d = IK(pose_d) on fixed branches and
+//! θ̇_d = J⁻¹ ẋ_d ([`PlateTarget`]), and a law of the registry [`LAWS`]
+//! ([`PlateLaw`]) gives the torques: `ik_joint_pd`, τ = Kp (θ_d − θ) +
+//! Kd (θ̇_d − θ̇), or `computed_torque`, the closed-chain inverse dynamics
+//! `mechanics::parallel::inverse_dynamics` along the reference plus the same
+//! PD (`scenes/src/loops/laws/`). One control tick
 //! per physics step: sense (the three active joints through the `[hardware]`
 //! encoders, [`crate::hardware::Chain`]) → control → actuate (D/A and driver
 //! amplifiers of the chain) → step → observe; actuate, step and sense are the
@@ -13,8 +15,9 @@ use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use sim::parallel::{ParallelOptions, ParallelWorld};
-use sim::SimError;
+use sim::{Rig, SimError, StopEvent};
 
+use super::Laws;
 use crate::hardware::Chain;
 
 /// Plate reference: a circle of radius `radius` \[m\] about `centre` (Σ0), at
@@ -45,25 +48,43 @@ impl CircleReference {
     }
 }
 
-/// Feedforward of the 3-RRR controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Feedforward {
-    /// IK + active-joint PD only.
-    None,
-    /// Computed torque: `inverse_dynamics` of the closed chain along the reference, plus PD.
-    InverseDynamics,
-}
-
-/// Active-joint PD gains and feedforward of the 3-RRR controller (§9 a/c).
+/// The 3-RRR's law and its active-joint PD gains (§9 a/c).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParallelGains {
     /// Proportional gain [N·m/rad].
     pub kp: f64,
     /// Derivative gain [N·m·s/rad].
     pub kd: f64,
-    /// Feedforward.
-    pub feedforward: Feedforward,
+    /// The law, a name in [`LAWS`].
+    pub law: &'static str,
 }
+
+/// What a 3-RRR law sees of its reference at one tick: the plate reference
+/// and its image in the base joints.
+pub struct PlateTarget<'a> {
+    /// The mechanism and the branches the run keeps.
+    pub model: &'a Parallel3Rrr,
+    pub branches: Branches,
+    /// Plate pose x_d [m, rad], velocity ẋ_d [m/s, rad/s] and acceleration
+    /// ẍ_d [m/s², rad/s²], Σ0.
+    pub pose: PlanarPose,
+    pub velocity: Vector3<f64>,
+    pub acceleration: Vector3<f64>,
+    /// Base-joint reference θ_d = IK(x_d), unwrapped onto the measured turn
+    /// \[rad\], and θ̇_d = B⁻¹ A ẋ_d [rad/s] (§7.1 velocity relation).
+    pub theta: [f64; 3],
+    pub theta_rate: Vector3<f64>,
+}
+
+/// A §7.1 law of the 3-RRR: the three base-joint torques [N·m] from the
+/// sensed base angles and rates (`sensed`) and the tick's [`PlateTarget`].
+pub trait PlateLaw: Send {
+    /// The torques of this tick into `tau` (3 entries).
+    fn torques(&mut self, target: &PlateTarget<'_>, sensed: &SensedState, tau: &mut [f64]) -> Result<(), SimError>;
+}
+
+/// The 3-RRR's laws (`[controller] kind` of a `parallel_3rrr` scene).
+pub static LAWS: Laws<dyn PlateLaw, ParallelGains> = Laws::new(&[super::laws::parallel_ik_joint_pd::ENTRY, super::laws::parallel_computed_torque::ENTRY]);
 
 /// One logged tick of [`run_circle`] (all at the end of the step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,7 +178,7 @@ pub fn run_circle_observed(
         model,
         reference,
         branches,
-        gains,
+        law: LAWS.build(gains.law, &gains)?,
         dt: opts.dt,
         fk_prev: p0,
         theta_prev: model.ik(&p0, branches).map_err(model_err("3-RRR IK"))?,
@@ -171,12 +192,12 @@ pub fn run_circle_observed(
             wall_s: 0.0,
         },
     };
-    super::run(&mut lp, &mut rig, chain, opts.dt, n, observe)?;
+    super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     lp.run.wall_s = start.elapsed().as_secs_f64();
     Ok(lp.run)
 }
 
-fn model_err(what: &'static str) -> impl Fn(mechanics::parallel::ParallelError) -> SimError {
+pub(crate) fn model_err(what: &'static str) -> impl Fn(mechanics::parallel::ParallelError) -> SimError {
     move |e| SimError::Model { what, reason: e.to_string() }
 }
 
@@ -185,7 +206,7 @@ struct CircleLoop<'a> {
     model: &'a Parallel3Rrr,
     reference: &'a CircleReference,
     branches: Branches,
-    gains: ParallelGains,
+    law: Box<dyn PlateLaw>,
     dt: f64,
     /// FK of the last measured angles (the seed of the next).
     fk_prev: PlanarPose,
@@ -197,9 +218,10 @@ struct CircleLoop<'a> {
 impl super::ClosedLoop for CircleLoop<'_> {
     type Plant = ParallelWorld;
     type Sample = ParallelSample;
+    type Error = SimError;
 
     fn control(&mut self, t: f64, sensed: &SensedState, _: &mut ParallelWorld, tau: &mut [f64]) -> Result<(), SimError> {
-        let (model, gains) = (self.model, self.gains);
+        let model = self.model;
         let (pd, vd, ad) = self.reference.at(t);
         let mut theta_d = model.ik(&pd, self.branches).map_err(model_err("3-RRR IK"))?;
         for i in 0..3 {
@@ -210,18 +232,12 @@ impl super::ClosedLoop for CircleLoop<'_> {
         let vr = model.velocity_relation(&theta_d, &pd);
         let b_inv = Matrix3::from_diagonal(&vr.b.diagonal().map(|d| 1.0 / d));
         let thd_d = b_inv * vr.a * vd;
-        let ff = match gains.feedforward {
-            Feedforward::None => Vector3::zeros(),
-            Feedforward::InverseDynamics => model.inverse_dynamics(&pd, &vd, &ad, self.branches).map_err(model_err("3-RRR inverse dynamics"))?,
-        };
-        let (th, thd) = (&sensed.q, &sensed.qd);
-        for i in 0..3 {
-            tau[i] = ff[i] + gains.kp * (theta_d[i] - th[i]) + gains.kd * (thd_d[i] - thd[i]);
-        }
-        Ok(())
+        let target = PlateTarget { model, branches: self.branches, pose: pd, velocity: vd, acceleration: ad, theta: theta_d, theta_rate: thd_d };
+        self.law.torques(&target, sensed, tau)
     }
 
-    fn record(&mut self, t: f64, sensed: &SensedState, tau: &[f64], w: &ParallelWorld) -> Result<ParallelSample, SimError> {
+    fn record(&mut self, t: f64, sensed: &SensedState, tau: &[f64], rig: &Rig<ParallelWorld>, _: Option<&StopEvent>) -> Result<ParallelSample, SimError> {
+        let w = &rig.world;
         let applied = *sim::Plant::applied_efforts(w).first_chunk::<3>().expect("three base torques");
         let (pr, _, _) = self.reference.at(t + self.dt);
         let plate = w.plate_pose();

@@ -21,8 +21,9 @@ use mechanics::wire::{TensionObjective, WireMechanism};
 use nalgebra::{Vector2, Vector3};
 use mechanics::control::SensedState;
 use sim::wire::WireWorld;
-use sim::SimError;
+use sim::{Rig, SimError, StopEvent};
 
+use super::Laws;
 use crate::hardware::Chain;
 
 /// Figure-eight (lemniscate of Gerono) reference of the body:
@@ -55,7 +56,7 @@ impl FigureEight {
     }
 }
 
-/// Pose PD gains and tension objective of the wire controller.
+/// The wire body's law, its pose PD gains and tension objective.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WireGains {
     /// Proportional gain on (x, y, φ) [s⁻²] (a commanded acceleration per unit error).
@@ -64,7 +65,34 @@ pub struct WireGains {
     pub kd: f64,
     /// Tension distribution objective.
     pub objective: TensionObjective,
+    /// The law, a name in [`LAWS`] (`tension_distribution`, the only one so far).
+    pub law: &'static str,
 }
+
+/// What a wire-body law sees at one tick: the reference and the body's
+/// state as the law estimates it from the sensed wire lengths and rates.
+pub struct BodyTarget<'a> {
+    /// The mechanism.
+    pub model: &'a WireMechanism,
+    /// Reference pose x_d = (x, y, φ) [m, rad], velocity ẋ_d and acceleration ẍ_d, Σ0.
+    pub pose: PlanarPose,
+    pub velocity: Vector3<f64>,
+    pub acceleration: Vector3<f64>,
+    /// The estimated pose (forward kinematics of the sensed lengths) and velocity.
+    pub estimate: PlanarPose,
+    pub estimate_velocity: Vector3<f64>,
+    /// Time \[s\] (for error messages).
+    pub t: f64,
+}
+
+/// A §7.3 law of the wire body: the four wire tensions \[N\] of one tick.
+pub trait WireLaw: Send {
+    /// The tensions of this tick into `tensions` (4 entries).
+    fn tensions(&mut self, target: &BodyTarget<'_>, tensions: &mut [f64]) -> Result<(), SimError>;
+}
+
+/// The wire body's laws (`[controller] kind` of a `wire_planar_4` scene).
+pub static LAWS: Laws<dyn WireLaw, WireGains> = Laws::new(&[super::laws::tension_distribution::ENTRY]);
 
 /// One logged tick of [`run_figure_eight`] (state at the end of the step).
 #[derive(Debug, Clone, PartialEq)]
@@ -119,7 +147,7 @@ pub fn check_reference(model: &WireMechanism, reference: &FigureEight, dt: f64, 
     Ok(())
 }
 
-fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64> {
+pub(crate) fn feedforward_wrench(model: &WireMechanism, acc: &Vector3<f64>) -> Vector3<f64> {
     let m = Vector3::new(model.mass(), model.mass(), model.inertia());
     model.gravity_wrench() - m.component_mul(acc)
 }
@@ -157,7 +185,7 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
     let mut lp = WireLoop {
         model,
         reference,
-        gains,
+        law: LAWS.build(gains.law, &gains)?,
         dt,
         estimate: p0,
         run: WireRun {
@@ -169,7 +197,7 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
             max_out_of_plane: (0.0, 0.0),
         },
     };
-    super::run(&mut lp, &mut rig, chain, dt, n, observe)?;
+    super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     Ok(lp.run)
 }
 
@@ -177,7 +205,7 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
 struct WireLoop<'a> {
     model: &'a WireMechanism,
     reference: &'a FigureEight,
-    gains: WireGains,
+    law: Box<dyn WireLaw>,
     dt: f64,
     /// The pose the law sees: FK of the sensed lengths, seeded by the last one.
     estimate: PlanarPose,
@@ -191,22 +219,20 @@ fn fk_err(t: f64) -> impl Fn(mechanics::wire::WireError) -> SimError {
 impl super::ClosedLoop for WireLoop<'_> {
     type Plant = WireWorld;
     type Sample = WireSample;
+    type Error = SimError;
 
     fn control(&mut self, t: f64, sensed: &SensedState, _: &mut WireWorld, tau: &mut [f64]) -> Result<(), SimError> {
-        let (model, gains) = (self.model, self.gains);
+        let model = self.model;
         let (pd, vd, ad) = self.reference.at(t);
         // The pose and velocity the law sees come from the sensed winches.
         self.estimate = model.forward_kinematics(&sensed.q, &self.estimate).map_err(fk_err(t))?;
         let vel = model.pose_rates(&self.estimate, &sensed.qd).map_err(fk_err(t))?;
-        let acc = ad + gains.kp * (pd.to_vector() - self.estimate.to_vector()) + gains.kd * (vd - vel);
-        let tens = model
-            .tensions(&self.estimate, &feedforward_wrench(model, &acc), gains.objective)
-            .map_err(|e| SimError::Model { what: "wire tension distribution during the run", reason: format!("at t = {t:.3} s: {e}") })?;
-        tau.copy_from_slice(&tens.t);
-        Ok(())
+        let target = BodyTarget { model, pose: pd, velocity: vd, acceleration: ad, estimate: self.estimate, estimate_velocity: vel, t };
+        self.law.tensions(&target, tau)
     }
 
-    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], w: &WireWorld) -> Result<WireSample, SimError> {
+    fn record(&mut self, t: f64, _: &SensedState, tau: &[f64], rig: &Rig<WireWorld>, _: Option<&StopEvent>) -> Result<WireSample, SimError> {
+        let w = &rig.world;
         let (pr, _, _) = self.reference.at(t + self.dt);
         let pose = w.pose();
         let oop = w.out_of_plane();
