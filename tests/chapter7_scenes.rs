@@ -174,6 +174,13 @@ fn the_3rrr_laws_are_named_and_compare_compares_them() {
     let Err(e) = scenes::catalog::AnyScene::parse(&text, &dir.join("parallel_3rrr_circle.toml")) else { panic!("a wire law on the 3-RRR is refused") };
     let e = e.to_string();
     assert!(e.contains("controller.kind") && e.contains("ik_joint_pd") && e.contains("computed_torque"), "{e}");
+    // A gain put under [controller] itself, or a table for no law of the 3-RRR, is refused naming it.
+    let circle = std::fs::read_to_string(dir.join("parallel_3rrr_circle.toml")).unwrap();
+    for (extra, field) in [("kp = 600.0", "controller.kp"), ("[controller.grasp_force]\nkp = 1.0", "controller.grasp_force"), ("[controller.computed_torque]\nkq = 1.0", "controller.computed_torque")] {
+        let text = circle.replace("kind = \"computed_torque\"", &format!("kind = \"computed_torque\"\n{extra}"));
+        let Err(e) = scenes::catalog::AnyScene::parse(&text, &dir.join("parallel_3rrr_circle.toml")) else { panic!("{extra:?} is refused") };
+        assert!(e.to_string().contains(field), "{extra:?}: {e}");
+    }
     // The gripper names its law too; a serial-arm law is refused there.
     let gripper = dir.join("hand_two_finger_lift.toml");
     let text = std::fs::read_to_string(&gripper).unwrap();

@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use scenes::catalog::AnyScene;
-use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures, VariantLoop};
+use scenes::redundancy::{run_redundancy, RedundancyScene, RedundancySummary, VariantFigures, VariantLaw};
 use scenes::runner::FrameRenderer;
 use scenes::SceneFile;
 use scenes::SceneError;
@@ -150,7 +150,7 @@ fn control_and_log_stage_allocates_nothing_per_tick() {
         for v in scene.variants() {
             let ticks = 500;
             let used = if model.dof() == 3 {
-                let mut lp = VariantLoop::<2, 3>::new(&scene, &model, [0, 1], v, ticks).unwrap();
+                let mut lp = VariantLaw::<2, 3>::new(&scene, &model, [0, 1], v, ticks).unwrap();
                 let mut q: [f64; 3] = scene.initial.q.clone().try_into().unwrap();
                 let qd = [0.1; 3];
                 let before = allocations();
@@ -160,7 +160,7 @@ fn control_and_log_stage_allocates_nothing_per_tick() {
                 }
                 allocations() - before
             } else {
-                let mut lp = VariantLoop::<6, 7>::new(&scene, &model, [0, 1, 2, 3, 4, 5], v, ticks).unwrap();
+                let mut lp = VariantLaw::<6, 7>::new(&scene, &model, [0, 1, 2, 3, 4, 5], v, ticks).unwrap();
                 let mut q: [f64; 7] = scene.initial.q.clone().try_into().unwrap();
                 let qd = [0.1; 7];
                 let before = allocations();

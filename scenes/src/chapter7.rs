@@ -210,17 +210,17 @@ pub struct Chapter7Controller {
     /// `computed_torque` on the 3-RRR, `redundant_computed_torque`,
     /// `tension_distribution` on the wire body).
     pub kind: String,
-    /// `[controller.<law>]`: `kp` / `kd` of the law `kind` names, over `[gains]`.
+    /// `[controller.<law>]`: `kp` / `kd` of the law `kind` names, over
+    /// `[gains]` (each read as a [`LawGains`] and checked at load).
     #[serde(flatten)]
     #[schemars(with = "LawTables")]
-    pub tables: std::collections::BTreeMap<String, LawGains>,
+    pub tables: std::collections::BTreeMap<String, toml::Value>,
 }
 
 /// The gain tables of the shipped §7 laws, for the scene format's JSON
 /// Schema (`[controller.<law>]`; a law added with `LAWS.register` takes the
 /// same `kp` / `kd`).
 #[derive(schemars::JsonSchema)]
-#[schemars(deny_unknown_fields)]
 #[allow(dead_code)] // a schema description only
 struct LawTables {
     /// `[controller.ik_joint_pd]` (3-RRR, §7.1 + §9 (a)).
@@ -325,12 +325,13 @@ impl Chapter7Scene {
     pub fn law(&self, own: &'static str) -> Result<&'static str, SceneError> {
         let kind = self.mechanism.kind.name();
         let named = self.controller.as_ref().map(|c| c.kind.as_str());
-        law_named(kind, named, own).ok_or_else(|| self.invalid("controller.kind", format!("{named:?}"), &format!("a {kind} scene takes one of {:?}", laws_of(kind))))
+        law_named(kind, named, own).ok_or_else(|| self.invalid("controller.kind", format!("{:?}", named.unwrap_or_default()), &format!("a {kind} scene takes one of {:?}", laws_of(kind))))
     }
 
     /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
     pub fn law_gains(&self) -> (f64, f64) {
-        let table = self.controller.as_ref().and_then(|c| c.tables.get(&c.kind).copied());
+        // Checked at load (`validate`).
+        let table = self.controller.as_ref().and_then(|c| c.tables.get(&c.kind)).and_then(|v| v.clone().try_into::<LawGains>().ok());
         let t = table.unwrap_or_default();
         (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
     }
@@ -369,13 +370,18 @@ impl Chapter7Scene {
             if !laws.contains(&c.kind.as_str()) {
                 return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
             }
-            for (law, g) in &c.tables {
+            for (law, table) in &c.tables {
+                let field = format!("controller.{law}");
+                if !table.is_table() {
+                    return Err(self.invalid(&field, table, "[controller] takes `kind` and one [controller.<law>] table of kp / kd"));
+                }
                 if !laws.contains(&law.as_str()) {
-                    return Err(self.invalid(&format!("controller.{law}"), "table", &format!("not a law of a {kind} scene (one of {laws:?})")));
+                    return Err(self.invalid(&field, "table", &format!("not a law of a {kind} scene (one of {laws:?})")));
                 }
                 if *law != c.kind {
-                    return Err(self.invalid(&format!("controller.{law}"), "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));
+                    return Err(self.invalid(&field, "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));
                 }
+                let g: LawGains = table.clone().try_into().map_err(|e: toml::de::Error| self.invalid(&field, "table", e.message()))?;
                 for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
                     if let Some(v) = v {
                         if !(v.is_finite() && v >= 0.0) {

@@ -748,7 +748,7 @@ impl ContactLoop<'_> {
 
     /// The `log.csv` row of the tick started at `t`: sensed joints, `tau`,
     /// the start state and the books.
-    fn log_row(&mut self, t: f64, sensed: &SensedState, tau: &[f64], force: [f64; 3], stopped: bool) -> Result<(), SceneError> {
+    fn write_row(&mut self, t: f64, sensed: &SensedState, tau: &[f64], force: [f64; 3], stopped: bool) -> Result<(), SceneError> {
         let Some(out) = self.log_csv.as_mut() else { return Ok(()) };
         let s = &self.start;
         log_row(&mut self.row, t, [&sensed.q, &sensed.qd, tau], &s.p_true, &s.w0, force, stopped, [s.energy, s.work.torque, s.work.contact]);
@@ -796,12 +796,12 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
                 (self.start.energy, self.start.work) = (self.true_energy(&rig.world)?, rig.work());
                 let g = self.geometry;
                 let force = [g.normal_force(&w0), g.normal_force(&self.reference.force), g.tangential_error(&self.reference.hand.position, &self.start.p_true)];
-                self.log_row(t, sensed, rig.world.applied_torques(), force, !rig.readings().drives_on)?;
+                self.write_row(t, sensed, rig.world.applied_torques(), force, !rig.readings().drives_on)?;
             }
             return Ok(ControlFlow::Break(()));
         }
         if tick == 0 {
-            self.warnings = start_overlaps(self.scene, &self.start.p_true, self.hand_radius);
+            self.warnings.extend(start_overlaps(self.scene, &self.start.p_true, self.hand_radius));
             for (link, id, depth) in rig.world.link_overlaps(LINK_OVERLAP_TOLERANCE) {
                 let i = self.box_ids.iter().position(|b| *b == id).expect("every fixed object is a scene box");
                 self.warnings.push(format!(
@@ -851,7 +851,7 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
             self.tail.pop_front();
         }
         self.t_last = t;
-        self.log_row(t, sensed, tau, [f_n, f_ref, tangential], stopped)?;
+        self.write_row(t, sensed, tau, [f_n, f_ref, tangential], stopped)?;
         let last_logged = tick + 1 == self.ticks || self.coast_until.is_some_and(|k| tick + 1 >= k);
         let (l, s) = (&mut self.log, &self.start);
         if tick.is_multiple_of(l.stride) || last_logged {

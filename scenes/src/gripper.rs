@@ -223,12 +223,7 @@ impl GripperScene {
             return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
         self.hardware.build(&self.path, 4)?;
-        if let Some(c) = &self.controller {
-            let laws = crate::chapter7::laws_of(STRUCTURE);
-            if !laws.contains(&c.kind.as_str()) {
-                return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {STRUCTURE} scene takes one of {laws:?}")));
-            }
-        }
+        self.law()?;
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.plan;
         pos("dt", self.dt)?;
@@ -361,11 +356,12 @@ impl GripperScene {
         }
     }
 
-    /// Controller gains of the scene.
-    pub fn gripper_gains(&self) -> GripperGains {
+    /// Controller gains and law of the scene (an unknown law is an error
+    /// naming `controller.kind`).
+    pub fn gripper_gains(&self) -> Result<GripperGains, SceneError> {
         let d = GripperGains::default();
         let g = &self.gains;
-        GripperGains {
+        Ok(GripperGains {
             tip_kp: g.tip_kp.unwrap_or(d.tip_kp),
             tip_kd: g.tip_kd.unwrap_or(d.tip_kd),
             object_kp: g.object_kp.unwrap_or(d.object_kp),
@@ -374,9 +370,18 @@ impl GripperScene {
             rotation_kd: g.rotation_kd.unwrap_or(d.rotation_kd),
             contact_damping: g.contact_damping.unwrap_or(d.contact_damping),
             internal_ki: g.internal_ki.unwrap_or(d.internal_ki),
-            // `[controller] kind`, checked against the registry at load.
-            law: crate::chapter7::law_named(STRUCTURE, self.controller.as_ref().map(|c| c.kind.as_str()), d.law).unwrap_or(d.law),
-        }
+            law: self.law()?,
+        })
+    }
+
+    /// The law the scene runs: its `[controller] kind`, else `grasp_force`
+    /// (named as the registry spells it).
+    pub fn law(&self) -> Result<&'static str, SceneError> {
+        let named = self.controller.as_ref().map(|c| c.kind.as_str());
+        crate::chapter7::law_named(STRUCTURE, named, GripperGains::default().law).ok_or_else(|| {
+            let laws = crate::chapter7::laws_of(STRUCTURE);
+            self.invalid("controller.kind", format!("{:?}", named.unwrap_or_default()), &format!("a {STRUCTURE} scene takes one of {laws:?}"))
+        })
     }
 }
 
@@ -612,7 +617,7 @@ fn run_gripper_staged(
         Ok(())
     });
     let chain = scene.hardware.build(&scene.path, 4)?;
-    let run = run_lift_observed(&model, opts, &plan, scene.gripper_gains(), load, &chain, &mut observe).map_err(sim_err)?;
+    let run = run_lift_observed(&model, opts, &plan, scene.gripper_gains()?, load, &chain, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
     log.finish()?;

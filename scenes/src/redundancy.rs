@@ -31,7 +31,7 @@
 //! stops, so an overrun shows as a negative margin), the task manipulability
 //! w = √det(J_t J_tᵀ) and the obstacle distance \[m\] (nearest link-skeleton
 //! point, as [`mechanics::redundancy::nearest_link_point`]). The per-tick
-//! control-and-log stage ([`VariantLoop::tick`]) allocates nothing (tested):
+//! control-and-log stage ([`VariantLaw::tick`]) allocates nothing (tested):
 //! series and the link poses of the frames to draw are reserved up front and
 //! frames are rendered after the simulation. (rapier's own multibody step does
 //! allocate a few small buffers per step.)
@@ -146,7 +146,7 @@ pub struct RedundancyScene {
     /// §1 driver amplifiers, D/A and encoders of the arm's joints
     /// ([`crate::hardware`]; absent: ideal parts). The law sees the encoder
     /// readings; guards, figures and `log.csv` use the true state
-    /// ([`VariantLoop::tick_sensed`]).
+    /// ([`VariantLaw::tick_sensed`]).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
     /// Frames and the strip.
@@ -755,9 +755,9 @@ pub struct VariantRun {
 /// The control-and-log stage of one variant's closed loop (M task rows, N
 /// joints): at each tick, from the sensed (q, q̇), the resolved-acceleration
 /// torque and one row of figures. Buffers are reserved for a given number of
-/// ticks at construction; [`VariantLoop::tick`] allocates nothing within them.
+/// ticks at construction; [`VariantLaw::tick`] allocates nothing within them.
 #[derive(Debug, Clone)]
-pub struct VariantLoop<const M: usize, const N: usize> {
+pub struct VariantLaw<const M: usize, const N: usize> {
     /// The variant.
     pub variant: Variant,
     /// The §8.2 law with the variant's secondary objectives.
@@ -770,7 +770,7 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     pub obstacle: Option<Vector3<f64>>,
     /// Series so far.
     pub log: VariantLog,
-    /// Figures so far (RMS hand error filled by [`VariantLoop::finish`]).
+    /// Figures so far (RMS hand error filled by [`VariantLaw::finish`]).
     pub figures: VariantFigures,
     /// The torque of the last tick [N·m].
     pub tau: [f64; N],
@@ -786,7 +786,7 @@ pub struct VariantLoop<const M: usize, const N: usize> {
     ticks_done: usize,
 }
 
-impl<const M: usize, const N: usize> VariantLoop<M, N> {
+impl<const M: usize, const N: usize> VariantLaw<M, N> {
     /// The loop of `variant` of `scene` on `model` (the engine's realisable
     /// parameters), hand task from FK(q₀), series reserved for `ticks` + 1
     /// rows (at most [`crate::guard::RESERVE_MAX`]).
@@ -828,7 +828,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         let reference = HandReference::default();
         let row = Vec::with_capacity(3 * N + 6);
         let truth = mechanics::chain::Data::new(model);
-        Ok(VariantLoop { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, truth, err_sum2: 0.0, ticks_done: 0 })
+        Ok(VariantLaw { variant, controller, path, rows, obstacle, log, figures, tau: [0.0; N], reference, row, margin: 0.0, truth, err_sum2: 0.0, ticks_done: 0 })
     }
 
     /// One tick at time `t` \[s\] from the exactly known state (q, q̇): the
@@ -839,7 +839,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
         self.tick_sensed(model, t, (q, qd), (q, qd))
     }
 
-    /// [`VariantLoop::tick`] with the law on the `sensed` state (q, q̇) (the
+    /// [`VariantLaw::tick`] with the law on the `sensed` state (q, q̇) (the
     /// encoder readings) and the figures and the log line of the `true` state:
     /// its hand error, joint margin and obstacle distance (the manipulability
     /// is the law's, of the sensed Jacobian). Allocation-free.
@@ -925,7 +925,7 @@ impl<const M: usize, const N: usize> VariantLoop<M, N> {
 /// through the one loop [`crate::loops::run`] ([`VariantRun`]'s loop):
 /// guard the true state (joint state finite, joint speeds bounded, energy
 /// within 100 × (work put in + initial energy), §6.3) → the law on the
-/// encoder readings and the log row ([`VariantLoop::tick_sensed`]) → record
+/// encoder readings and the log row ([`VariantLaw::tick_sensed`]) → record
 /// poses when due → actuate and step; `progress` gets the fraction done.
 #[allow(clippy::too_many_arguments)]
 fn simulate<const M: usize, const N: usize>(
@@ -954,7 +954,7 @@ fn simulate<const M: usize, const N: usize>(
     let mut lp = VariantRunLoop {
         scene,
         model,
-        law: VariantLoop::<M, N>::new(scene, model, rows, variant, ticks)?,
+        law: VariantLaw::<M, N>::new(scene, model, rows, variant, ticks)?,
         // A hand task of move_time s moves no joint faster than ~ its whole
         // range per move_time; the guard allows 100× that (floored at 100 rad/s).
         guard: crate::guard::Guard::new(&name, dt, dt).with_speed_scale(std::f64::consts::TAU / scene.task.move_time, "2π rad / task.move_time"),
@@ -982,12 +982,12 @@ fn simulate<const M: usize, const N: usize>(
 }
 
 /// One variant's run for [`crate::loops::run`]: the guards and energy books
-/// of the true state, the law on the encoders ([`VariantLoop`]), `log.csv`
+/// of the true state, the law on the encoders ([`VariantLaw`]), `log.csv`
 /// and the recorded link poses of the frames.
 struct VariantRunLoop<'a, const M: usize, const N: usize> {
     scene: &'a RedundancyScene,
     model: &'a Model,
-    law: VariantLoop<M, N>,
+    law: VariantLaw<M, N>,
     guard: crate::guard::Guard,
     log: &'a mut LogFile,
     progress: &'a mut dyn FnMut(f64),
@@ -1235,7 +1235,7 @@ fn run_redundancy_staged(
     Ok(summary)
 }
 
-/// Header of one variant's `log.csv` (rows: [`VariantLoop::tick`]): t \[s\];
+/// Header of one variant's `log.csv` (rows: [`VariantLaw::tick`]): t \[s\];
 /// q_1..q_n \[rad\]; qd_1..qd_n [rad/s]; tau_1..tau_n [N·m] (applied over
 /// [t, t+dt)); hand_error \[m\]; orientation_error \[rad\] (6-D tasks, `six`);
 /// min_joint_margin [fraction of range]; manipulability; obstacle_distance

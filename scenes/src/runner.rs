@@ -295,7 +295,6 @@ fn run_scene_staged(
             .map_err(|(field, value, rule)| scene.error(&field, value, rule))?;
         view.toward_viewer = if c.is_planar_top(view.planar) { Vector3::z() } else { Vector3::zeros() };
     }
-    let steps_per_tick = scene.steps_per_tick();
     let ticks = (scene.simulation.duration * scene.simulation.control_rate).round() as usize;
     let frame_every = want_frames.then(|| ((scene.simulation.control_rate / scene.output.frame_rate).round() as usize).max(1));
 
@@ -559,6 +558,7 @@ impl JointSpaceLoop<'_> {
         for i in 0..self.q.len() {
             f.q_ghost[i] = self.q[i] + f.ghost_gain * (q_model[i] - self.q[i]);
         }
+        // Closures, not the methods: the frame's buffers are borrowed from `self`.
         let name = &scene.name;
         let model_err = |source| SceneError::Model { scene: name.clone(), source };
         let render_err = |source| SceneError::Render { scene: name.clone(), source };

@@ -5,16 +5,14 @@
 //! 1. measured link-side joint angles θ, θ̇ (the joint coordinates of the
 //!    twin, read through the `[hardware]` encoders of the six joints,
 //!    [`crate::hardware::Chain`]; the law uses the three base joints); plate pose x̂ = FK(θ) (tracking mode), rate ẋ̂ = J θ̇ (J = A⁻¹B);
-//! 2. task-space computed torque: a = ẍ_d + Kp (x_d − x̂) + Kd (ẋ_d − ẋ̂), the
-//!    plate-space generalised force w = T_θᵀ τₐ with τₐ =
-//!    `Parallel3Rrr::inverse_dynamics(x̂, ẋ̂, a)`, then τ = W⁺ w + N λ
-//!    (`mechanics::actuation::RedundantActuation` at (θ, x̂)), λ from the
-//!    [`InternalForce`] policy;
+//! 2. the law, one of [`LAWS`] ([`RedundantLaw`], `scenes/src/loops/laws/`):
+//!    `redundant_computed_torque`, task-space computed torque with
+//!    τ = W⁺ w + N λ, λ from the [`InternalForce`] policy;
 //! 3. the six torques go through the chain's D/A and driver amplifiers to
 //!    the joints ([`sim::parallel::ParallelWorld::step_all_joints`]), except
 //!    that the joint with a backlash band receives the torque its
 //!    transmission ([`sim::actuation::Transmission`]) passes on from its
-//!    driver: the one tick function `sim::Rig::tick` on
+//!    driver: the one tick function `sim::Rig::tick_observed` on
 //!    [`sim::actuation::RedundantPlant`].
 //!
 //! Since W N = 0, the internal term changes no plate wrench: with the same

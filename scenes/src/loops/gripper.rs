@@ -4,16 +4,12 @@
 //! the `[hardware]` chain ([`crate::hardware::Chain`]): the law sees the
 //! encoders' angles and rates and the fingertips by forward kinematics of
 //! them; the object's pose and the fingertip contact forces are read as
-//! they are (a camera and tip force sensors, outside the §1 joint chain). In contact the fingers are force-controlled:
-//! τₖ = Jₖ(cₖ)ᵀ f_cmd,ₖ + g(qₖ) + M(qₖ) Jₖ⁻¹ a_cmd + h(qₖ, q̇ₖ) − Jₖᵀ B (ṗₖ − v_obj(pₖ)),
-//! with f_cmd = f_p + λ_cmd e from [`TwoFingerHand::internal_force_interval`]
-//! for the measured grasp and the external wrench w = m g + f_load − M a_cmd
-//! (gravity, known load, inertial term of the object's commanded
-//! acceleration a_cmd = a_ref + Kp (x_ref − x) + Kd (ẋ_ref − ẋ)); λ_cmd is the
-//! solver's internal force (squeeze at f_min) plus an integral correction on
-//! the **measured** internal force, clamped to the cone interval. The per-tick
-//! loop allocates nothing (except once, to keep the solver's error at the
-//! first infeasible tick).
+//! they are (a camera and tip force sensors, outside the §1 joint chain).
+//! The law is one of [`LAWS`] ([`GripperLaw`], `scenes/src/loops/laws/`):
+//! `grasp_force`, fingertip PD to touch, then force control of the contact
+//! forces for the object's commanded wrench. The per-tick loop allocates
+//! nothing (except once, to keep the solver's error at the first infeasible
+//! tick).
 
 use mechanics::control::SensedState;
 use mechanics::hand::{HandError, TwoFingerHand};

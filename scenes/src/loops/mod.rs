@@ -68,7 +68,8 @@ pub trait ClosedLoop {
     /// The state at the start of tick `tick` (time `t` \[s\]), before the
     /// law: guards, frames and the books kept of the start state. Called once
     /// more after the last tick (`tick` = the run's tick count, the end
-    /// state), with no law or step after it. `ControlFlow::Break` ends the
+    /// state), with no law or step after it, unless the run ended early
+    /// (`observe` broke it, or a hook failed). `ControlFlow::Break` ends the
     /// run here (e.g. the drivers were cut and the coast is over).
     fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig<Self::Plant>) -> Result<ControlFlow<()>, Self::Error> {
         let _ = (tick, t, sensed, rig);
@@ -82,8 +83,9 @@ pub trait ClosedLoop {
     /// tracker) and for loads it applies to its environment.
     fn control(&mut self, t: f64, sensed: &SensedState, plant: &mut Self::Plant, u: &mut [f64]) -> Result<(), Self::Error>;
 
-    /// The joint reference q_d [rad or m] of this tick, for the abnormal-stop
-    /// tracking-error limit (`None`: no such limit).
+    /// The joint reference q_d [rad or m] of this tick (one entry per
+    /// actuated joint), for the abnormal-stop tracking-error limit (`None`:
+    /// no such limit).
     fn reference(&self) -> Option<&[f64]> {
         None
     }
@@ -178,8 +180,8 @@ impl<L: ?Sized, G> Copy for LawEntry<L, G> {}
 /// A mechanism's §7 laws: the ones shipped with mechlab (one line each in
 /// the mechanism's `LAWS`) and any a program or test adds at run time
 /// ([`Laws::register`]). A law is one file in `scenes/src/loops/laws/`
-/// implementing the mechanism's law trait, plus its line in `LAWS`: no loop
-/// or runner edit.
+/// implementing the mechanism's law trait (with its `pub mod` line there),
+/// plus its line in `LAWS`: no loop or runner edit.
 pub struct Laws<L: ?Sized + 'static, G: 'static> {
     shipped: &'static [LawEntry<L, G>],
     extra: RwLock<Vec<LawEntry<L, G>>>,
@@ -191,8 +193,8 @@ impl<L: ?Sized, G> Laws<L, G> {
         Laws { shipped, extra: RwLock::new(Vec::new()) }
     }
 
-    /// Adds a law for this process (replacing a registered law of the same
-    /// name); scenes loaded afterwards may name it.
+    /// Adds a law for this process, replacing a registered or shipped law
+    /// of the same name; scenes loaded afterwards may name it.
     pub fn register(&self, entry: LawEntry<L, G>) {
         let mut extra = self.extra.write().unwrap_or_else(std::sync::PoisonError::into_inner);
         extra.retain(|e| e.name != entry.name);

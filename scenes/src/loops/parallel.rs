@@ -9,7 +9,7 @@
 //! per physics step: sense (the three active joints through the `[hardware]`
 //! encoders, [`crate::hardware::Chain`]) → control → actuate (D/A and driver
 //! amplifiers of the chain) → step → observe; actuate, step and sense are the
-//! one tick function `sim::Rig::tick` on the [`sim::Plant`] of the 3-RRR.
+//! one tick function `sim::Rig::tick_observed` on the [`sim::Plant`] of the 3-RRR.
 
 use mechanics::control::SensedState;
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};

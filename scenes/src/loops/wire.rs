@@ -5,13 +5,12 @@
 //! kinematics of the sensed lengths, its velocity from the sensed rates) →
 //! control → actuate (D/A and driver amplifiers: a winch's "torque" is its
 //! wire tension \[N\], the drum radius folded into the driver gain) → step,
-//! the last three the one tick function `sim::Rig::tick` on the
-//! [`sim::Plant`] of the wire body.
-//! Commanded body acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ)
-//! (x = (x, y, φ)); the wrench the wires must supply is M a − w_g with
-//! M = diag(m, m, I), and the tensions come from the model's tension
-//! distribution `tensions(pose, w_ext = w_g − M a, objective)` at the sensed
-//! pose (every tension in [t_min, t_max]). The reference is checked before the
+//! the last three the one tick function `sim::Rig::tick_observed` on the
+//! [`sim::Plant`] of the wire body. The law is one of [`LAWS`]
+//! ([`WireLaw`], `scenes/src/loops/laws/`): `tension_distribution`, the
+//! commanded body acceleration a = ẍ_d + Kp (x_d − x) + Kd (ẋ_d − ẋ) and the
+//! model's tension distribution at the sensed pose (every tension in
+//! [t_min, t_max]). The reference is checked before the
 //! run: every sampled pose with its feedforward wrench must be
 //! wrench-feasible, else the run is refused with the model's message naming
 //! the pose.

@@ -1,5 +1,5 @@
-//! The §7 laws, one file each, each registered by one line in its
-//! mechanism's `LAWS` ([`crate::loops::Laws`]):
+//! The §7 laws, one file each (and its `pub mod` line here), each
+//! registered by one line in its mechanism's `LAWS` ([`crate::loops::Laws`]):
 //!
 //! - 3-RRR ([`crate::loops::parallel::PlateLaw`]): [`parallel_ik_joint_pd`],
 //!   [`parallel_computed_torque`];
