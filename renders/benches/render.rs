@@ -1,6 +1,6 @@
 //! Criterion benches (issue 6): `frame/puma560_720p` = render + read-back of
 //! one 1280×720 4×MSAA frame of the demo Puma 560 (ghost, triads, arrow,
-//! 600-point trail, floor grid, labels; ≈ 20 k triangles); `png/720p` = PNG
+//! 600-point trail, floor grid, labels; ≈ 7 k triangles, the trail decimated to 15 points); `png/720p` = PNG
 //! encoding of one such frame (in memory); `frame/puma560_720p_shadow` = the
 //! same frame with the optional soft ground shadow. After them, the sustained rate of
 //! 100 frames through a [`FrameSink`] (rendering overlapped with read-back

@@ -40,6 +40,54 @@ impl Lod<'_> {
         let n = (2.0 * PI * r_px / 4.0).ceil();
         if n.is_finite() { (n as usize).clamp(8, 256) / 4 * 4 } else { 8 }
     }
+
+    /// The side of a pixel (m) at the depth of `p` (0 when not finite).
+    fn pixel_size(&self, p: &Point3<f64>) -> f64 {
+        let depth = self.camera.to_view(p).z;
+        let s = 2.0 * self.camera.half_height_at(depth) / self.height_px as f64;
+        if s.is_finite() { s.abs() } else { 0.0 }
+    }
+}
+
+/// How far (in px) a polyline's centre line may move when points are dropped
+/// from it ([`decimate`]).
+const POLYLINE_TOLERANCE_PX: f64 = 0.1;
+/// The most points [`decimate`] drops in a row (bounds its cost, which grows
+/// with the square of a run's length, at ~0.1 ms for 600 points).
+const POLYLINE_MAX_RUN: usize = 64;
+
+/// `pts` without the points that lie within `POLYLINE_TOLERANCE_PX` (on
+/// screen, at their own depth) of the segment joining the points kept on
+/// either side of them: a densely sampled smooth curve (a 600-point trail
+/// spans a few hundred pixels) keeps only as many segments as its curvature
+/// needs, while its drawing moves by at most a tenth of a pixel. (The demo
+/// Puma's 600-point trail keeps 15 points at 1280×720: 352 triangles
+/// instead of 9 712, which llvmpipe paid for with ~10 % of the frame.)
+fn decimate(pts: &[Point3<f64>], lod: &Lod) -> Vec<Point3<f64>> {
+    if pts.len() < 3 {
+        return pts.to_vec();
+    }
+    let tol: Vec<f64> = pts.iter().map(|p| POLYLINE_TOLERANCE_PX * lod.pixel_size(p)).collect();
+    let near = |a: &Point3<f64>, b: &Point3<f64>, p: &Point3<f64>, tol: f64| {
+        let ab = b - a;
+        let l2 = ab.norm_squared();
+        let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (a + ab * t - p).norm() <= tol
+    };
+    let mut out = vec![pts[0]];
+    let mut k = 0;
+    let mut j = 2;
+    while j < pts.len() {
+        if j - k <= POLYLINE_MAX_RUN && (k + 1..j).all(|i| near(&pts[k], &pts[j], &pts[i], tol[i])) {
+            j += 1;
+        } else {
+            k = j - 1;
+            out.push(pts[k]);
+            j = k + 2;
+        }
+    }
+    out.push(pts[pts.len() - 1]);
+    out
 }
 
 fn v3(v: &Vector3<f64>) -> [f32; 3] {
@@ -183,6 +231,7 @@ impl Mesh {
             self.capsule(&pts[0], &pts[0], r, color, lod);
             return;
         }
+        let pts = decimate(&pts, lod);
         let seg = lod.segments(&pts[0], r).max(8);
         let dirs: Vec<Vector3<f64>> = pts.windows(2).map(|w| (w[1] - w[0]).normalize()).collect();
         let mut start = 0; // first point of the current run
@@ -442,6 +491,42 @@ mod tests {
             let mut m = Mesh::default();
             m.add_shape(s, [1.0; 4], &lod);
             check_winding(&m);
+        }
+    }
+
+    /// Distance from `p` to the polyline `pts`.
+    fn distance_to(pts: &[Point3<f64>], p: &Point3<f64>) -> f64 {
+        pts.windows(2)
+            .map(|w| {
+                let ab = w[1] - w[0];
+                let t = ((p - w[0]).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+                (w[0] + ab * t - p).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn decimated_polylines_stay_within_a_tenth_of_a_pixel() {
+        let cam = Camera::perspective_z_up(Point3::new(2.0, -2.0, 1.5), Point3::origin(), 0.6);
+        let lod = Lod { camera: &cam, height_px: 720 };
+        // A straight run keeps its ends and one point per POLYLINE_MAX_RUN.
+        let line: Vec<Point3<f64>> = (0..600).map(|k| Point3::new(-0.5 + k as f64 / 599.0, 0.2, 0.1)).collect();
+        let kept = decimate(&line, &lod);
+        assert_eq!(kept.len(), 2 + 599 / POLYLINE_MAX_RUN);
+        assert_eq!((kept[0], kept[kept.len() - 1]), (line[0], line[599]));
+        // A densely sampled curve (a 3 s trail of a tool tip, say) keeps far
+        // fewer points, every original point stays within 0.1 px of the
+        // result, and the ends and a sharp corner are kept.
+        let mut curve: Vec<Point3<f64>> = (0..600).map(|k| {
+            let s = k as f64 / 599.0 * 3.0;
+            Point3::new(0.3 * (1.3 * s).cos(), 0.25 * (0.9 * s).sin(), 0.1 * (2.1 * s).sin())
+        }).collect();
+        curve.push(Point3::new(0.0, 0.0, 0.6));
+        let kept = decimate(&curve, &lod);
+        assert!(kept.len() < curve.len() / 4 && kept.len() > 8, "{} of {} points kept", kept.len(), curve.len());
+        assert_eq!((kept[0], kept[kept.len() - 1], kept[kept.len() - 2]), (curve[0], curve[600], curve[599]));
+        for p in &curve {
+            assert!(distance_to(&kept, p) <= POLYLINE_TOLERANCE_PX * lod.pixel_size(p) * (1.0 + 1e-9));
         }
     }
 }

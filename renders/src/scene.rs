@@ -218,7 +218,9 @@ pub enum Shape {
     },
     /// Polyline with width (trails, wires): a smooth tube of `radius` through
     /// `points` (world frame, m) with round ends. Fewer than two distinct
-    /// points draw nothing (one point: a ball).
+    /// points draw nothing (one point: a ball). Points within a tenth of a
+    /// pixel of the line through their neighbours are not tessellated (the
+    /// tube follows the drawn curve to 0.1 px with far fewer triangles).
     Polyline {
         /// Vertices in order, m.
         points: Vec<Point3<f64>>,
