@@ -12,7 +12,8 @@ struct Globals {
     key: vec4<f32>,
     // xyz: unit direction towards the fill light; w: fill intensity.
     fill: vec4<f32>,
-    // x: ambient, y: specular strength, z: shininess.
+    // x: ambient, y: specular strength, z: shininess (48: `shininess48`
+    // computes the power by multiplications and assumes it).
     params: vec4<f32>,
 };
 
@@ -59,13 +60,24 @@ fn vs_ghost(v: VsIn) -> VsOut {
     return o;
 }
 
+// x^48 by six multiplications (x^3, then four squarings): on a CPU
+// rasteriser `pow` is an exp2/log2 pair of polynomials per lane, several
+// times the cost.
+fn shininess48(x: f32) -> f32 {
+    let x3 = x * x * x;
+    let x6 = x3 * x3;
+    let x12 = x6 * x6;
+    let x24 = x12 * x12;
+    return x24 * x24;
+}
+
 fn shade(base: vec3<f32>, n: vec3<f32>, e: vec3<f32>) -> vec3<f32> {
     let dk = max(dot(n, g.key.xyz), 0.0);
     let df = max(dot(n, g.fill.xyz), 0.0);
     // Soft "hemisphere" ambient: slightly brighter for surfaces facing the camera.
     let amb = g.params.x * (0.75 + 0.25 * max(dot(n, e), 0.0));
     let h = normalize(g.key.xyz + e);
-    let spec = g.params.y * pow(max(dot(n, h), 0.0), g.params.z) * step(0.0, dot(n, g.key.xyz));
+    let spec = g.params.y * shininess48(max(dot(n, h), 0.0)) * step(0.0, dot(n, g.key.xyz));
     return base * (amb + g.key.w * dk + g.fill.w * df) + vec3<f32>(spec);
 }
 
@@ -93,7 +105,8 @@ fn fs_ghost(i: VsOut) -> @location(0) vec4<f32> {
     let n = normalize(i.normal);
     let e = to_eye(i.world);
     let ndv = clamp(abs(dot(n, e)), 0.0, 1.0);
-    let rim = pow(1.0 - ndv, 3.0);
+    let r1 = 1.0 - ndv;
+    let rim = r1 * r1 * r1;
     let lit = shade(i.color.rgb, n, e);
     let col = mix(lit, i.color.rgb * 0.35, rim);
     let a = mix(i.color.a, max(i.color.a, 0.8), rim);
