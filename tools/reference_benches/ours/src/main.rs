@@ -2,7 +2,8 @@
 //! `--bench kinematics` and `cargo bench -p sim --bench step` (same ids, same
 //! states), but like the reference benches: `reps` samples of many calls, wall
 //! clock and this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), median / min / max.
-//! usage: mechlab-ref-ours [reps] [filter]   (filter: only the ids containing it)
+//! usage: mechlab-ref-ours [reps] [filter]   (filter: only the ids containing it;
+//! a trailing `$` asks for the id itself, e.g. `step_ct/puma560_free$`)
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -56,12 +57,21 @@ fn med(v: &[f64]) -> f64 {
     if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }
 
+/// Whether the command line's filter selects `id` (no filter: every id).
+fn selected(id: &str) -> bool {
+    match std::env::args().nth(2) {
+        None => true,
+        Some(f) => match f.strip_suffix('$') {
+            Some(exact) => id == exact,
+            None => id.contains(f.as_str()),
+        },
+    }
+}
+
 /// `reps` samples of `iters` calls; prints ns per call (or µs for `us`).
 fn time(id: &str, iters: usize, reps: usize, us: bool, mut f: impl FnMut()) {
-    if let Some(filter) = std::env::args().nth(2) {
-        if !id.contains(filter.as_str()) {
-            return;
-        }
+    if !selected(id) {
+        return;
     }
     for _ in 0..iters / 4 + 1 {
         f();
@@ -139,6 +149,9 @@ fn main() {
         ("step_ct/puma560_free_midpoint", false, true),
         ("step_ct/puma560_wall_midpoint", true, true),
     ] {
+        if !selected(id) {
+            continue;
+        }
         let mut p = puma::puma_ct(wall);
         if midpoint {
             p.rig.world.set_integrator(sim::Integrator::Midpoint);
@@ -149,6 +162,9 @@ fn main() {
         time(id, 5000, reps, true, || p.tick());
     }
     for (id, wall) in [("step_engine/puma560_free", false), ("step_engine/puma560_wall", true)] {
+        if !selected(id) {
+            continue;
+        }
         let mut p = puma::puma_ct(wall);
         for _ in 0..300 {
             p.tick();
