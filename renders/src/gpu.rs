@@ -476,7 +476,7 @@ impl Renderer {
         let back = Some(wgpu::Face::Back);
         use wgpu::CompareFunction::{Always, Less, LessEqual};
         let solid_pipeline = make_pipeline("solid", "vs_solid", "fs_solid", back, true, Less, wgpu::BlendState::REPLACE);
-        let shadow_pipeline = make_pipeline("shadow", "vs_solid", "fs_shadow", None, false, LessEqual, darken);
+        let shadow_pipeline = make_pipeline("shadow", "vs_shadow", "fs_shadow", None, false, LessEqual, darken);
         let ghost_pipeline = make_pipeline("ghost", "vs_ghost", "fs_ghost", back, false, LessEqual, wgpu::BlendState::ALPHA_BLENDING);
         let overlay_pipeline = make_pipeline("overlay", "vs_solid", "fs_solid", back, false, Always, wgpu::BlendState::REPLACE);
 

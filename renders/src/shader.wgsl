@@ -29,7 +29,16 @@ struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) color: vec4<f32>,
+    // One colour per shape, so the same at a triangle's three vertices: not
+    // interpolated (four fewer varyings per triangle and fragment on a CPU
+    // rasteriser).
+    @location(2) @interpolate(flat, either) color: vec4<f32>,
+};
+
+// The shadow blobs' vertex colour varies across a triangle (see fs_shadow).
+struct ShadowOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec4<f32>,
 };
 
 fn to_eye(world: vec3<f32>) -> vec3<f32> {
@@ -45,6 +54,14 @@ fn vs_solid(v: VsIn) -> VsOut {
     o.clip = g.view_proj * vec4<f32>(v.pos, 1.0);
     o.world = v.pos;
     o.normal = v.normal;
+    o.color = v.color;
+    return o;
+}
+
+@vertex
+fn vs_shadow(v: VsIn) -> ShadowOut {
+    var o: ShadowOut;
+    o.clip = g.view_proj * vec4<f32>(v.pos, 1.0);
     o.color = v.color;
     return o;
 }
@@ -117,7 +134,7 @@ fn fs_ghost(i: VsOut) -> @location(0) vec4<f32> {
 // axis, 0 on the rim), colour.a the blob's opacity. The pipeline blends
 // dst * (1 - alpha): a multiplicative darkening of the floor.
 @fragment
-fn fs_shadow(i: VsOut) -> @location(0) vec4<f32> {
+fn fs_shadow(i: ShadowOut) -> @location(0) vec4<f32> {
     // Flat over the inner 25 % of the half-width, smooth fall-off outside.
     let t = clamp(i.color.r / 0.75, 0.0, 1.0);
     return vec4<f32>(0.0, 0.0, 0.0, i.color.a * t * t * (3.0 - 2.0 * t));
