@@ -3,8 +3,10 @@
 //! MSAA (`MECHLAB_AA=post`) for software rasterisers (llvmpipe / lavapipe),
 //! where a 1280×720 4× MSAA frame of the demo Puma 560 costs about twice a
 //! 1× one (8.1–8.6 vs 3.7–4.5 ms since frames render only their geometry's
-//! screen rectangle; `examples/aa_compare.rs`), while this pass costs about
-//! 3–6 ms on the CPU (and runs on the encoding thread with
+//! screen rectangle; `examples/aa_compare.rs`; since the polyline
+//! decimation and the `pow`-free shader, CPU time per frame 4× vs 1× 18.7 vs
+//! 6.9 ms on GL, 19.4 vs 7.5 ms on Vulkan, one loaded-machine run), while
+//! this pass costs about 3–6 ms on the CPU (and runs on the encoding thread with
 //! [`FrameSink`](crate::FrameSink)). It stays opt-in: against the 4× goldens
 //! it does not reach SSIM 0.98 on the Puma frames (0.966), whose sub-pixel
 //! grid lines a 1× render cannot rebuild.
