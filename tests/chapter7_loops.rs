@@ -62,7 +62,7 @@ fn circle_tracking_closed_loop() {
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     let opts = ParallelOptions { dt: 1e-3, substeps: 2 };
     for (law, name) in [("computed_torque", "computed torque"), ("ik_joint_pd", "IK + PD")] {
-        let gains = ParallelGains { kp: 150.0, kd: 3.0, law };
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, law, force_gain: 0.0, force_damping: 0.0 };
         let run = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 10.0).unwrap();
         println!(
             "3-RRR {name} (dt {} s, {} substeps, 10 s): closure max {:.3e} m, tracking max {:.3e} m / {:.3e} rad, \
@@ -101,7 +101,7 @@ fn hardware_chain_quantises_what_the_3rrr_law_sees_and_applies() {
     let model = parallel_3rrr();
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
-    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque", force_gain: 0.0, force_damping: 0.0 };
     let opts = ParallelOptions::default();
     let ideal = run_circle(&model, opts, &r, br, gains, &ideal_chain(), 2.0).unwrap();
     for s in &ideal.samples {
@@ -151,7 +151,7 @@ fn substep_study() {
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
     for substeps in [1, 2, 4] {
-        let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
+        let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque", force_gain: 0.0, force_damping: 0.0 };
         let run = run_circle(&model, ParallelOptions { dt: 1e-3, substeps }, &r, br, gains, &ideal_chain(), 2.0).unwrap();
         println!("substeps {substeps}: closure max {:.3e} m, tracking {:.3e} m, wall {:.3} s / 2 s", run.max_closure, run.max_tracking, run.wall_s);
     }
@@ -164,7 +164,7 @@ fn vertical_plane_computed_torque() {
     let model = mechanics::parallel::Parallel3RrrBuilder::new().gravity(Vector2::new(0.0, -9.81)).build().unwrap();
     let r = reference();
     let br = model.most_dexterous_branches(&r.at(0.0).0).unwrap();
-    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque" };
+    let gains = ParallelGains { kp: 150.0, kd: 3.0, law: "computed_torque", force_gain: 0.0, force_damping: 0.0 };
     let run = run_circle(&model, ParallelOptions::default(), &r, br, gains, &ideal_chain(), 4.0).unwrap();
     println!(
         "3-RRR vertical plane, computed torque (4 s): closure {:.3e} m, tracking {:.3e} m, FK gap {:.3e} m",

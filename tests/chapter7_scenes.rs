@@ -55,7 +55,7 @@ fn wire_scene_exports_the_wrench_feasible_workspace_as_data_and_image() {
     let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 91 * 91);
     let cell = |x: f64, y: f64| rows.iter().min_by(|a, b| ((a[0] - x).hypot(a[1] - y)).total_cmp(&(b[0] - x).hypot(b[1] - y))).unwrap();
-    let r = &scene.reference;
+    let r = scene.reference.as_ref().unwrap();
     let (c, a, b) = (r.centre, r.a.unwrap(), r.b.unwrap());
     for k in 0..16 {
         let u = k as f64 / 16.0 * std::f64::consts::TAU;
@@ -88,7 +88,7 @@ fn wire_scene_exports_the_wrench_feasible_workspace_as_data_and_image() {
 #[test]
 fn wire_scene_outside_the_workspace_is_refused_naming_the_pose() {
     let mut scene = catalog("wire_planar_4_figure_eight.toml");
-    scene.reference.centre = [0.40, 0.38];
+    scene.reference.as_mut().unwrap().centre = [0.40, 0.38];
     let out = tempfile::tempdir().unwrap();
     let err = run_chapter7(&scene, out.path(), false, &mut FrameRenderer::default(), &mut |_| {}).unwrap_err().to_string();
     assert!(err.contains("pose") && err.contains("outside"), "{err}");
@@ -244,4 +244,71 @@ fn a_3rrr_law_registered_in_a_test_runs_in_a_scene() {
     assert_eq!(ticks, 4000, "one call per 1 ms tick over 4 s");
     assert!(lagging > pd && pd > ct, "lagging {lagging:e}, ik_joint_pd {pd:e}, computed torque {ct:e}");
     assert!(stiff < lagging, "its [controller.lagging_pd] kp applies: {stiff:e} vs {lagging:e}");
+}
+
+/// A contact task for the 3-RRR plate (§7.1 + §9 (e)): the catalog's press
+/// reaches 5 N within 2 % steady error under the `hybrid` law; at rest the
+/// base torques are the statics of the closed chain, τ = Jᵀ w (virtual work,
+/// ẋ = J θ̇) with w the measured contact wrench of the tool on the wall; a
+/// position-only law never touches and fails `max_time_to_contact` (never a
+/// silent pass); combinations that do not make sense are refused naming the
+/// field.
+#[test]
+fn the_3rrr_plate_presses_a_wall_with_the_statics_of_the_closed_chain() {
+    let scene = catalog("parallel_3rrr_press_wall.toml");
+    let out = tempfile::tempdir().unwrap();
+    let s = run(&scene, out.path());
+    eprintln!("3-RRR press: {:?}", s.metrics);
+    assert!(s.passed, "{:?}", s.checks);
+    assert!(s.metrics["force_steady_error_n"] <= 0.02 * 5.0, "{:?}", s.metrics);
+    assert!((s.metrics["force_steady_mean_n"] - 5.0).abs() <= 0.02 * 5.0);
+    // The last row of log.csv: τ against Jᵀ w at the measured state.
+    let log = std::fs::read_to_string(out.path().join("parallel_3rrr_press_wall/log.csv")).unwrap();
+    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let last: Vec<f64> = log.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let col = |name: &str| last[header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("column {name}"))];
+    let model = mechanics::parallel::parallel_3rrr();
+    let theta = [col("theta_1"), col("theta_2"), col("theta_3")];
+    let pose = mechanics::parallel::PlanarPose::new(col("x"), col("y"), col("phi"));
+    let j = model.jacobian(&theta, &pose).unwrap();
+    let statics = j.transpose() * nalgebra::Vector3::new(col("f_x"), col("f_y"), col("m_z"));
+    let tau = nalgebra::Vector3::new(col("tau_1"), col("tau_2"), col("tau_3"));
+    eprintln!("τ = {tau:?}, Jᵀw = {statics:?}");
+    assert!((tau - statics).norm() <= 2e-3 * statics.norm(), "τ {tau:?} vs Jᵀ w {statics:?}");
+    // A position-only law holds the start pose and never touches: the run fails its contact check.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/parallel_3rrr_press_wall.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let pd = scenes::catalog::AnyScene::parse(&text.replace("kind = \"hybrid\"", "kind = \"ik_joint_pd\""), &path).unwrap();
+    let out2 = tempfile::tempdir().unwrap();
+    assert!(!pd.run(out2.path(), false, &mut FrameRenderer::default()).unwrap(), "a press that never touches fails");
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out2.path().join("parallel_3rrr_press_wall/summary.json")).unwrap()).unwrap();
+    let contact = summary["checks"].as_array().unwrap().iter().find(|c| c["name"] == "max_time_to_contact").unwrap().clone();
+    assert_eq!(contact["pass"], false, "{contact}");
+    // A 12-bit force sensor with noise is in the loop: the log changes, the force still settles.
+    let noisy = text.replace("[hand]", "[force_sensor]\nbits = 12\nrange = 20.0\nnoise_std = 0.02\nseed = 7\n\n[hand]");
+    let noisy = scenes::catalog::AnyScene::parse(&noisy, &path).unwrap();
+    let out3 = tempfile::tempdir().unwrap();
+    assert!(noisy.run(out3.path(), false, &mut FrameRenderer::default()).unwrap(), "the press passes through a 12-bit sensor");
+    let read = |d: &Path, f: &str| std::fs::read(d.join("parallel_3rrr_press_wall").join(f)).unwrap();
+    assert_ne!(read(out.path(), "log.csv"), read(out3.path(), "log.csv"), "the force sensor changed nothing");
+    let m: serde_json::Value = serde_json::from_slice(&read(out3.path(), "summary.json")).unwrap();
+    let steady = m["metrics"]["force_steady_error_n"].as_f64().unwrap();
+    eprintln!("3-RRR press through a 12-bit sensor with 0.02 N noise: steady error {steady:.3e} N");
+    assert!(steady <= 0.02 * 5.0, "{steady}");
+    // Refused at load, naming the field.
+    let circle = std::fs::read_to_string(path.with_file_name("parallel_3rrr_circle.toml")).unwrap();
+    let wire = std::fs::read_to_string(path.with_file_name("wire_planar_4_figure_eight.toml")).unwrap();
+    let task = text.split("[task]").nth(1).unwrap().split("[controller]").next().unwrap();
+    for (bad, field) in [
+        (text.replace("surface = \"wall\"", "surface = \"door\""), "task.surface"),
+        (text.replace("tool = [0.0, -0.08]", "tool = [0.0, -0.095]"), "task.start"),
+        (text.replace("kind = \"press\"", "kind = \"slide\""), "task.kind"),
+        (text.replace("[hand]\nradius = 0.01", "[spare]\nradius = 0.01"), "spare"),
+        (format!("{circle}\n[task]{task}"), "reference"),
+        (wire.replace("[reference]", &format!("[task]{task}\n[reference]")), "task"),
+        (format!("{circle}\n[force_sensor]\nbits = 12\nrange = 20.0\n"), "force_sensor"),
+    ] {
+        let Err(e) = scenes::catalog::AnyScene::parse(&bad, &path) else { panic!("refused: {field}") };
+        assert!(e.to_string().contains(field), "{field}: {e}");
+    }
 }

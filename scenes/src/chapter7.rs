@@ -19,7 +19,7 @@ use sim::actuation::Backlash;
 use sim::parallel::ParallelOptions;
 
 use crate::loops::actuation::{run_circle_redundant_observed, InternalForce, RedundantSample, TaskGains};
-use crate::loops::parallel::{run_circle_observed, CircleReference, ParallelGains, ParallelSample};
+use crate::loops::parallel::{run_circle_observed, run_press_observed, CircleReference, ParallelGains, ParallelSample, PressSample, PressTask};
 use crate::loops::wire::{check_reference, run_figure_eight_observed, FigureEight, WireGains, WireSample};
 
 use crate::error::{SceneError, SceneFile};
@@ -121,8 +121,25 @@ pub struct Chapter7Scene {
     /// Physics and control step \[s\].
     pub dt: f64,
     /// Plate/body reference: centre (x, y) \[m\], size \[m\] (circle radius, or
-    /// figure-eight half-widths a, b), frequency \[Hz\].
-    pub reference: PathSpec,
+    /// figure-eight half-widths a, b), frequency \[Hz\]. Absent in a contact
+    /// task (`[task]`).
+    #[serde(default)]
+    pub reference: Option<PathSpec>,
+    /// §9 contact task of the 3-RRR plate (`parallel_3rrr` only, instead of
+    /// `[reference]`): the plate's tool (`[hand]`) presses a surface of
+    /// `[[environment.box]]` under the law `hybrid` (or any 3-RRR law).
+    #[serde(default)]
+    pub task: Option<PlateTaskSpec>,
+    /// `[hand]`: the plate's tool, a ball at the plate centre (contact tasks).
+    #[serde(default)]
+    pub hand: Option<crate::scene::Hand>,
+    /// `[[environment.box]]`: fixed boxes the tool can touch (contact tasks).
+    #[serde(default)]
+    pub environment: crate::scene::Environment,
+    /// `[force_sensor]`: the tool's force sensor with its A/D (contact tasks;
+    /// absent: an ideal sensor).
+    #[serde(default)]
+    pub force_sensor: Option<crate::scene::ForceSensorSpec>,
     /// Feedback gains.
     pub gains: Gains,
     /// `[controller]`: the mechanism's §7 law by name ([`laws`]; absent: the
@@ -152,6 +169,31 @@ pub struct Chapter7Scene {
     /// The file it was read from.
     #[serde(skip)]
     pub path: PathBuf,
+}
+
+/// `[task]` of a 3-RRR scene (§9 contact task of the plate; keys as in a
+/// serial arm's `[task]`).
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlateTaskSpec {
+    /// `"press"`: push the surface with `force` along its inward normal.
+    pub kind: String,
+    /// Name of the `[[environment.box]]` to press; its face towards the plate's start is the surface.
+    pub surface: String,
+    /// Plate centre at the start (x, y) \[m\], Σ0 (plate angle 0); held across the normal.
+    pub start: [f64; 2],
+    /// Centre of the tool ball (`[hand]`) in the plate frame \[m\] (default
+    /// (0, 0), the plate centre; the plate's own links collide with nothing).
+    #[serde(default)]
+    pub tool: Option<[f64; 2]>,
+    /// Target normal force \[N\].
+    pub force: f64,
+    /// Time the force reference takes to ramp from 0 to `force` \[s\] (default 0.3).
+    #[serde(default)]
+    pub force_ramp: Option<f64>,
+    /// Window at the end of the run for the steady force error \[s\] (default 0.25).
+    #[serde(default)]
+    pub steady_window: Option<f64>,
 }
 
 /// `[reference]` of a chapter-7 scene.
@@ -259,6 +301,15 @@ pub struct Gains {
     /// 3-RRR: rapier substeps (closure accuracy; 2 by default).
     #[serde(default = "two")]
     pub substeps: usize,
+    /// 3-RRR contact task, `hybrid`: gain K_f on the force error (1; default
+    /// 0.5: on a stiff surface the error goes as (−K_f)ᵏ, so K_f < 1).
+    #[serde(default)]
+    pub force_gain: Option<f64>,
+    /// 3-RRR contact task, `hybrid`: damping of the plate's speed along the
+    /// push direction K_v [N·s/m] (default 200: the tool approaches the
+    /// surface at about F_d / K_v).
+    #[serde(default)]
+    pub force_damping: Option<f64>,
 }
 
 fn two() -> usize {
@@ -279,6 +330,14 @@ pub struct Chapter7Checks {
     pub min_tension: Option<f64>,
     /// Redundant 3-RRR: most allowed sign changes of the commanded torque at the backlash joint.
     pub max_backlash_sign_changes: Option<f64>,
+    /// 3-RRR contact task: max |F_n − F| over the steady window \[N\].
+    pub max_force_steady_error: Option<f64>,
+    /// 3-RRR contact task: latest allowed first contact \[s\] (always
+    /// checked in a contact task, against the run's duration when absent: a
+    /// surface the tool never touches fails it).
+    pub max_time_to_contact: Option<f64>,
+    /// 3-RRR contact task: max plate drift across the push direction \[m\].
+    pub max_tangential_error: Option<f64>,
 }
 
 /// Summary of a chapter-7 run (`summary.json`).
@@ -328,6 +387,128 @@ impl Chapter7Scene {
         law_named(kind, named, own).ok_or_else(|| self.invalid("controller.kind", format!("{:?}", named.unwrap_or_default()), &format!("a {kind} scene takes one of {:?}", laws_of(kind))))
     }
 
+    /// The 3-RRR's gains for law `law`: `[controller.<law>]` kp / kd over
+    /// `[gains]`, and the contact task's force gains.
+    pub fn parallel_gains(&self, law: &'static str) -> ParallelGains {
+        let (kp, kd) = self.law_gains();
+        ParallelGains { kp, kd, law, force_gain: self.gains.force_gain.unwrap_or(0.5), force_damping: self.gains.force_damping.unwrap_or(200.0) }
+    }
+
+    /// `[reference]` or `[task]` (exactly one; a task only on the 3-RRR),
+    /// `[hand]` and `[[environment.box]]` only with a task, and the task's keys.
+    fn validate_task(&self) -> Result<(), SceneError> {
+        let kind = self.mechanism.kind.name();
+        let Some(task) = &self.task else {
+            if self.reference.is_none() {
+                return Err(self.invalid("reference", "missing", "a chapter-7 scene needs [reference] (the path to track), or on parallel_3rrr a [task] (a contact task)"));
+            }
+            for (given, field) in [(self.hand.is_some(), "hand"), (!self.environment.boxes.is_empty(), "environment"), (self.force_sensor.is_some(), "force_sensor")] {
+                if given {
+                    return Err(self.invalid(field, "given", "only for a contact task ([task])"));
+                }
+            }
+            return Ok(());
+        };
+        if self.mechanism.kind != Structure::Parallel3rrr {
+            return Err(self.invalid("task", "[task]", &format!("a contact task is for [mechanism] kind = \"parallel_3rrr\", not {kind}")));
+        }
+        if self.reference.is_some() {
+            return Err(self.invalid("reference", "given", "a contact task ([task]) replaces [reference]: give one of them"));
+        }
+        if task.kind != "press" {
+            return Err(self.invalid("task.kind", format!("{:?}", task.kind), "the 3-RRR plate takes kind = \"press\""));
+        }
+        let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
+        pos("task.force", task.force)?;
+        pos("task.force_ramp", task.force_ramp.unwrap_or(PRESS_RAMP))?;
+        pos("task.steady_window", task.steady_window.unwrap_or(PRESS_WINDOW))?;
+        if !task.start.iter().all(|v| v.is_finite()) {
+            return Err(self.invalid("task.start", format!("{:?}", task.start), "must be finite"));
+        }
+        if !task.tool.unwrap_or_default().iter().all(|v| v.is_finite()) {
+            return Err(self.invalid("task.tool", format!("{:?}", task.tool), "must be finite"));
+        }
+        let Some(hand) = &self.hand else {
+            return Err(self.invalid("hand", "missing", "a contact task needs [hand] (the plate's tool: radius, friction)"));
+        };
+        if hand.shape != "ball" {
+            return Err(self.invalid("hand.shape", format!("{:?}", hand.shape), "supported: \"ball\""));
+        }
+        pos("hand.radius", hand.radius)?;
+        for (k, v) in [("hand.friction", hand.friction), ("hand.restitution", hand.restitution)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(self.invalid(k, v, "must be >= 0"));
+            }
+        }
+        for (i, b) in self.environment.boxes.iter().enumerate() {
+            if !b.size.iter().all(|v| v.is_finite() && *v > 0.0) {
+                return Err(self.invalid(&format!("environment.box[{i}].size"), format!("{:?}", b.size), "every side must be > 0"));
+            }
+            if !b.position.iter().chain(&b.rpy).all(|v| v.is_finite()) {
+                return Err(self.invalid(&format!("environment.box[{i}]"), "position / rpy", "must be finite"));
+            }
+        }
+        let names: Vec<&str> = self.environment.boxes.iter().map(|b| b.name.as_str()).collect();
+        if !names.contains(&task.surface.as_str()) {
+            return Err(self.invalid("task.surface", format!("{:?}", task.surface), &format!("must name an [[environment.box]] (boxes: {names:?})")));
+        }
+        for (k, v) in [("gains.force_gain", self.gains.force_gain), ("gains.force_damping", self.gains.force_damping)] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(self.invalid(k, v, "must be finite and >= 0"));
+                }
+            }
+        }
+        // The surface's face and the tool's clearance from it.
+        self.press_task(&PlanarPose::new(task.start[0], task.start[1], 0.0)).map(|_| ())
+    }
+
+    /// The 3-RRR press of `[task]` from the plate's `start` pose: the surface
+    /// is the face of the named box towards the start (its outward normal in
+    /// the plane), the push direction its inward normal; the tool must start
+    /// clear of it.
+    pub fn press_task(&self, start: &PlanarPose) -> Result<PressTask, SceneError> {
+        let (task, hand) = (self.task.as_ref().expect("a contact task"), self.hand.as_ref().expect("validated: [hand]"));
+        let boxes: Vec<(Isometry3<f64>, Vector3<f64>, sim::Material)> = self
+            .environment
+            .boxes
+            .iter()
+            .map(|b| {
+                let rot = nalgebra::UnitQuaternion::from_matrix(&crate::contact::box_rotation(&b.rpy));
+                let pose = Isometry3::from_parts(nalgebra::Translation3::from(Vector3::from(b.position)), rot);
+                (pose, Vector3::from(b.size) * 0.5, sim::Material { friction: b.friction, restitution: b.restitution })
+            })
+            .collect();
+        let i = self.environment.boxes.iter().position(|b| b.name == task.surface).expect("validated: the surface is a box");
+        let (pose, half, _) = &boxes[i];
+        let offset = Vector2::from(task.tool.unwrap_or([0.0; 2]));
+        let tool_at = start.position() + nalgebra::Rotation2::new(start.phi) * offset;
+        let local = pose.inverse() * Point3::new(tool_at.x, tool_at.y, 0.0);
+        let k = (0..3).max_by(|&a, &b| (local[a].abs() / half[a]).total_cmp(&(local[b].abs() / half[b]))).expect("three axes");
+        let mut outward = Vector3::zeros();
+        outward[k] = local[k].signum();
+        let outward = pose.rotation * outward;
+        if outward.z.abs() > 1e-6 {
+            return Err(self.invalid("task.surface", format!("{:?}", task.surface), "the face towards task.start must be upright (its normal in the x–y plane of the plate)"));
+        }
+        let clearance = local[k].abs() - half[k] - hand.radius;
+        if clearance <= 0.0 {
+            return Err(self.invalid("task.start", format!("{:?}", task.start), &format!("the tool (radius {} m) starts inside or touching {:?}: move the start {:.4} m away", hand.radius, task.surface, -clearance + 1e-3)));
+        }
+        Ok(PressTask {
+            start: *start,
+            normal: -Vector2::new(outward.x, outward.y).normalize(),
+            force: task.force,
+            force_ramp: task.force_ramp.unwrap_or(PRESS_RAMP),
+            tool_radius: hand.radius,
+            tool_offset: offset,
+            tool: sim::Material { friction: hand.friction, restitution: hand.restitution },
+            boxes,
+            steady_window: task.steady_window.unwrap_or(PRESS_WINDOW),
+            force_sensor: crate::hardware::force_sensor(self.force_sensor.as_ref()).map_err(|e| self.invalid("force_sensor", "table", &e.to_string()))?,
+        })
+    }
+
     /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
     pub fn law_gains(&self) -> (f64, f64) {
         // Checked at load (`validate`).
@@ -340,12 +521,15 @@ impl Chapter7Scene {
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         pos("duration", self.duration)?;
         pos("dt", self.dt)?;
-        pos("reference.frequency_hz", self.reference.frequency_hz)?;
-        match self.mechanism.kind {
-            Structure::Parallel3rrr | Structure::Parallel3rrrRedundant => pos("reference.radius", self.reference.radius.unwrap_or(f64::NAN))?,
-            Structure::WirePlanar4 => {
-                pos("reference.a", self.reference.a.unwrap_or(f64::NAN))?;
-                pos("reference.b", self.reference.b.unwrap_or(f64::NAN))?;
+        self.validate_task()?;
+        if let Some(r) = &self.reference {
+            pos("reference.frequency_hz", r.frequency_hz)?;
+            match self.mechanism.kind {
+                Structure::Parallel3rrr | Structure::Parallel3rrrRedundant => pos("reference.radius", r.radius.unwrap_or(f64::NAN))?,
+                Structure::WirePlanar4 => {
+                    pos("reference.a", r.a.unwrap_or(f64::NAN))?;
+                    pos("reference.b", r.b.unwrap_or(f64::NAN))?;
+                }
             }
         }
         if let Some(a) = &self.actuation {
@@ -448,6 +632,30 @@ fn parallel_frame(model: &Parallel3Rrr, theta: &[f64; 3], plate: &PlanarPose, fk
     list
 }
 
+/// A frame of the 3-RRR press: the mechanism, its tool ball, the boxes, and
+/// the measured contact force on the plate as an arrow from the ball's rim
+/// (pointing out of the surface, [`crate::contact::ARROW_M_PER_N`], drawn
+/// over everything).
+fn press_frame(model: &Parallel3Rrr, s: &PressSample, press: &PressTask) -> DrawList {
+    let mut list = parallel_frame(model, &s.theta, &s.plate, &s.plate, &[]);
+    for (pose, half, _) in &press.boxes {
+        list.cuboid(*pose, *half, Material::solid(Color::rgb(0.78, 0.74, 0.66)));
+    }
+    let centre = Point3::new(s.plate.x, s.plate.y, 0.0);
+    let r = nalgebra::Rotation2::new(s.plate.phi) * press.tool_offset;
+    let c = centre + Vector3::new(r.x, r.y, 0.0);
+    if r.norm() > press.tool_radius {
+        list.capsule(centre, c, 0.4 * press.tool_radius, Material::solid(Color::rgb(0.35, 0.35, 0.4)));
+    }
+    list.sphere(c, press.tool_radius, Material::solid(Color::rgb(0.35, 0.35, 0.4)));
+    let f = Vector3::new(s.wrench.x, s.wrench.y, 0.0);
+    if f.norm() > 0.2 {
+        let from = c - f.normalize() * press.tool_radius + Vector3::z() * 2.0 * press.tool_radius;
+        list.arrow(from, from - f * crate::contact::ARROW_M_PER_N, 0.004, Material { color: crate::contact::FORCE_COLOR, style: Style::Overlay });
+    }
+    list
+}
+
 /// The camera of the 3-RRR frames: an orthographic x–y view centred on the
 /// region the drawing sweeps — base blocks, and the sub-arms and plate at the
 /// IK of 48 reference poses over one period (duration, when shorter) on
@@ -541,11 +749,18 @@ fn wire_frame(model: &WireMechanism, pose: &PlanarPose, reference: &PlanarPose, 
 fn start_branches(scene: &Chapter7Scene, model: &Parallel3Rrr, p0: &PlanarPose) -> Result<Branches, SceneError> {
     model
         .most_dexterous_branches(p0)
-        .ok_or_else(|| scene.invalid("reference.centre", format!("{:?}", scene.reference.centre), "start pose is unreachable for every branch"))
+        .ok_or_else(|| {
+            let field = if scene.task.is_some() { "task.start" } else { "reference.centre" };
+            scene.invalid(field, format!("({:.4}, {:.4})", p0.x, p0.y), "start pose is unreachable for every branch")
+        })
 }
 
 /// Extent of the exported wire workspace grid, both axes \[m\] (inside the 1 m frame).
 const WORKSPACE_RANGE: (f64, f64) = (-0.45, 0.45);
+/// Default ramp time of a 3-RRR press's force reference \[s\].
+const PRESS_RAMP: f64 = 0.3;
+/// Default steady window of a 3-RRR press \[s\].
+const PRESS_WINDOW: f64 = 0.25;
 /// Cells per axis of the exported wire workspace grid.
 const WORKSPACE_CELLS: usize = 91;
 /// §7.3 the wrench-feasible workspace grid as a slide plot: feasible
@@ -624,12 +839,13 @@ fn run_chapter7_staged(
     let frame_period = 1.0 / scene.output.frame_rate;
     let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
     // Size of the reference path, floored at 1 cm: the divergence bound's scale.
-    let scale = [scene.reference.radius, scene.reference.a, scene.reference.b].into_iter().flatten().fold(0.01f64, f64::max);
+    let path = scene.reference.as_ref();
+    let scale = path.map_or([None; 3], |r| [r.radius, r.a, r.b]).into_iter().flatten().fold(0.01f64, f64::max);
     const SCALE_BASIS: &str = "max(1 cm, the reference's radius or half-axes)";
     let want_frames = with_frames && scene.output.frame_rate > 0.0;
     let staging = Staging::new(out, &name, want_frames)?.animated(&scene.output);
-    let omega = 2.0 * std::f64::consts::PI * scene.reference.frequency_hz;
-    let c = Vector2::from(scene.reference.centre);
+    let omega = 2.0 * std::f64::consts::PI * path.map_or(0.0, |r| r.frequency_hz);
+    let c = Vector2::from(path.map_or([0.0; 2], |r| r.centre));
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
     let mut metrics = std::collections::BTreeMap::new();
@@ -645,13 +861,80 @@ fn run_chapter7_staged(
     let mut failure = None;
 
     match scene.mechanism.kind {
+        Structure::Parallel3rrr if scene.task.is_some() => {
+            let task = scene.task.as_ref().expect("matched");
+            let model = parallel_3rrr();
+            let start = PlanarPose::new(task.start[0], task.start[1], 0.0);
+            let branches = start_branches(scene, &model, &start)?;
+            let press = scene.press_task(&start)?;
+            let gains = scene.parallel_gains(scene.law("hybrid")?);
+            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
+            let chain = scene.hardware.build(&scene.path, 3)?;
+            let mut log = LogFile::create(&log_path, &["t", "x", "y", "phi", "f_x", "f_y", "m_z", "f_n", "f_n_ref", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
+            let camera = parallel_camera(&model, &CircleReference { centre: start.position(), radius: 0.0, omega: 0.0, phi: 0.0 }, branches, scene.duration, w, h);
+            let (mut f_n, mut f_ref, mut clos) = (Vec::new(), Vec::new(), Vec::new());
+            let mut k = 0usize;
+            let run = run_press_observed(
+                &model,
+                opts,
+                &press,
+                branches,
+                gains,
+                &chain,
+                scene.duration,
+                &mut until_error(&mut failure, |s: &PressSample| {
+                    guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
+                    guard.deviation(k, "plate distance from its start", (s.plate.position() - start.position()).norm(), scale, SCALE_BASIS)?;
+                    guard.finite(k, "joint torques τ and contact force", &[s.tau[0], s.tau[1], s.tau[2], s.force])?;
+                    row.clear();
+                    row.extend([s.t, s.plate.x, s.plate.y, s.plate.phi, s.wrench.x, s.wrench.y, s.wrench.z, s.force, s.force_ref]);
+                    row.extend(s.theta);
+                    row.extend(s.tau);
+                    row.push(s.closure);
+                    log.row(&row)?;
+                    if k.is_multiple_of(stride) {
+                        t_axis.push(s.t);
+                        f_n.push(s.force);
+                        f_ref.push(s.force_ref);
+                        clos.push(s.closure.max(1e-16));
+                    }
+                    if want_frames && k.is_multiple_of(every) {
+                        let list = press_frame(&model, s, &press);
+                        save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
+                    }
+                    k += 1;
+                    if k.is_multiple_of(100) {
+                        progress(k as f64 / ticks.max(1) as f64);
+                    }
+                    Ok(())
+                }),
+            )
+            .map_err(sim_err)?;
+            failure.take().map_or(Ok(()), Err)?;
+            log.finish()?;
+            series.push(("loop-closure error [m]".into(), clos));
+            series.push(("F_n, measured [N]".into(), f_n));
+            series.push(("F_d, reference [N]".into(), f_ref));
+            let first = run.first_contact.unwrap_or(f64::INFINITY);
+            metrics.insert("force_steady_error_n".into(), run.force_steady_error);
+            metrics.insert("force_steady_mean_n".into(), run.force_steady_mean);
+            metrics.insert("time_to_contact_s".into(), first);
+            metrics.insert("max_closure_drift_m".into(), run.max_closure);
+            metrics.insert("max_tangential_error_m".into(), run.max_tangential);
+            metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
+            let c = &scene.checks;
+            checks.extend(CheckResult::if_set("max_force_steady_error", run.force_steady_error, c.max_force_steady_error, true).map(|c| c.with_unit("N")));
+            // Every contact task must touch its surface: never a silent pass.
+            checks.push(CheckResult::new("max_time_to_contact", first, c.max_time_to_contact.unwrap_or(scene.duration), true).with_unit("s"));
+            checks.extend(CheckResult::if_set("max_tangential_error", run.max_tangential, c.max_tangential_error, true).map(|c| c.with_unit("m")));
+            checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, c.max_closure_drift, true));
+        }
         Structure::Parallel3rrr => {
             let model = parallel_3rrr();
-            let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
+            let reference = CircleReference { centre: c, radius: path.and_then(|r| r.radius).unwrap_or(0.0), omega, phi: 0.0 };
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
             let own = if scene.gains.inverse_dynamics { "computed_torque" } else { "ik_joint_pd" };
-            let (kp, kd) = scene.law_gains();
-            let gains = ParallelGains { kp, kd, law: scene.law(own)? };
+            let gains = scene.parallel_gains(scene.law(own)?);
             let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
             let chain = scene.hardware.build(&scene.path, 3)?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
@@ -709,7 +992,7 @@ fn run_chapter7_staged(
         }
         Structure::Parallel3rrrRedundant => {
             let model = parallel_3rrr();
-            let reference = CircleReference { centre: c, radius: scene.reference.radius.unwrap_or(0.0), omega, phi: 0.0 };
+            let reference = CircleReference { centre: c, radius: path.and_then(|r| r.radius).unwrap_or(0.0), omega, phi: 0.0 };
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
             let spec = scene.actuation.clone().unwrap_or(ActuationSpec {
                 backlash_band: 0.0,
@@ -819,8 +1102,8 @@ fn run_chapter7_staged(
             let model = wire_planar_4();
             let reference = FigureEight {
                 centre: c,
-                a: scene.reference.a.unwrap_or(0.0),
-                b: scene.reference.b.unwrap_or(0.0),
+                a: path.and_then(|r| r.a).unwrap_or(0.0),
+                b: path.and_then(|r| r.b).unwrap_or(0.0),
                 omega,
                 phi: 0.0,
             };
@@ -916,7 +1199,9 @@ fn run_chapter7_staged(
     }
 
     progress(1.0);
-    write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series)?;
+    // The series in N: a press's normal force, or the wire tensions.
+    let newtons = if scene.task.is_some() { ("normal force", "F_n", "force_vs_time") } else { ("wire tensions", "tension", "tensions") };
+    write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series, newtons)?;
     let passed = checks.iter().all(|c| c.pass);
     let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
     let mut json_summary = summary.clone();
@@ -926,7 +1211,10 @@ fn run_chapter7_staged(
     Ok(summary)
 }
 
-fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], series: &[(String, Vec<f64>)]) -> Result<(), SceneError> {
+/// `plots/`: `errors` (the series in m, log scale) and, when there are
+/// series in N, a plot of them titled, labelled and named by `newtons`
+/// (title, y label, file).
+fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], series: &[(String, Vec<f64>)], newtons: (&str, &str, &str)) -> Result<(), SceneError> {
     use renders::plot::{LinePlot, Series};
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let plot_err = |plot: &str| {
@@ -942,12 +1230,13 @@ fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], series: &[(Strin
         p.save(&dir.join(format!("errors.{ext}"))).map_err(plot_err("errors"))?;
     }
     if !rest.is_empty() {
-        let mut p = LinePlot::new(format!("{title} — wire tensions"), ("time", "s"), ("tension", "N"));
+        let (what, label, file) = newtons;
+        let mut p = LinePlot::new(format!("{title} — {what}"), ("time", "s"), (label, "N"));
         for (i, (n, v)) in rest.iter().enumerate() {
             p = p.series(Series::new(n.as_str(), t.to_vec(), v.clone()).color(Color::palette(i)));
         }
         for ext in ["png", "svg"] {
-            p.save(&dir.join(format!("tensions.{ext}"))).map_err(plot_err("tensions"))?;
+            p.save(&dir.join(format!("{file}.{ext}"))).map_err(plot_err(file))?;
         }
     }
     Ok(())

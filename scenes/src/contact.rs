@@ -248,7 +248,7 @@ fn start_overlaps(scene: &Scene, p: &Vector3<f64>, r: f64) -> Vec<String> {
     out
 }
 
-fn box_rotation(rpy: &[f64; 3]) -> Matrix3<f64> {
+pub(crate) fn box_rotation(rpy: &[f64; 3]) -> Matrix3<f64> {
     rot_from_rpy(Rpy { roll: rpy[0], pitch: rpy[1], yaw: rpy[2] })
 }
 

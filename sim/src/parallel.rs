@@ -22,7 +22,8 @@
 //! proximal link). Plate: frame at its centre (= COM), coordinate relative to
 //! distal link 0. Mass properties are set exactly from the analytic model
 //! (m, lg, I about z; the out-of-plane moments, which do not act on planar
-//! motion, are positive placeholders), colliders none, multibody damping zero,
+//! motion, are positive placeholders), no colliders (but the plate's optional
+//! tool, [`ParallelWorld::set_plate_tool`]), multibody damping zero,
 //! no sleeping. Active torques are applied as pure torques on the proximal
 //! links (their parent is the fixed base).
 
@@ -30,9 +31,11 @@
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::{Vector2, Vector3};
 use rapier3d_f64::prelude::*;
+use rapier3d_f64::utils::OrthonormalBasis;
 
 use crate::convert::vec_to_glam;
 use crate::error::SimError;
+use crate::Material;
 
 /// Engine settings of the 3-RRR twin (§7.1). The closure drift falls about
 /// 4× per halving of the substep (notes/rapier-0.36.md §2, five-bar).
@@ -84,6 +87,8 @@ pub struct ParallelWorld {
     applied: [f64; 6],
     /// The base-joint torques of the last step (θ₀, θ₁, θ₂) [N·m].
     applied_base: [f64; 3],
+    /// The plate's tool collider ([`ParallelWorld::set_plate_tool`]), if any.
+    tool: Option<ColliderHandle>,
 }
 
 fn revolute_z(anchor1: Vector3<f64>, anchor2: Vector3<f64>) -> GenericJoint {
@@ -207,6 +212,7 @@ impl ParallelWorld {
             plate_phi: pose.phi,
             applied: [0.0; 6],
             applied_base: [0.0; 3],
+            tool: None,
         };
         // Joint coordinates and rates: θᵢ, αᵢ, and the plate's relative angle.
         let (q, qd) = (state.q, state.qd);
@@ -231,6 +237,73 @@ impl ParallelWorld {
         mb.forward_kinematics(&pw.world.bodies, false);
         mb.update_rigid_bodies(&mut pw.world.bodies, true);
         Ok(pw)
+    }
+
+    /// Gives the plate a tool: a massless ball of `radius` \[m\] at `offset`
+    /// \[m\] from the plate centre in the plate frame, in the plane, with
+    /// material `mat`, which touches the fixed boxes of
+    /// [`ParallelWorld::add_static_box`] (§9 contact tasks on the plate; the
+    /// plate's links themselves collide with nothing). Replaces an earlier
+    /// tool. Errors on a radius that is not > 0 or an offset not finite.
+    pub fn set_plate_tool(&mut self, radius: f64, offset: Vector2<f64>, mat: Material) -> Result<(), SimError> {
+        if !(offset.x.is_finite() && offset.y.is_finite()) {
+            return Err(SimError::InvalidOption { name: "plate tool offset", value: offset.norm(), rule: "must be finite" });
+        }
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(SimError::InvalidOption { name: "plate tool radius", value: radius, rule: "must be > 0" });
+        }
+        if let Some(old) = self.tool.take() {
+            self.world.remove_collider(old);
+        }
+        let ball = ColliderBuilder::ball(radius)
+            .translation(Vector::new(offset.x, offset.y, 0.0))
+            .density(0.0)
+            .friction(mat.friction)
+            .restitution(mat.restitution);
+        self.tool = Some(self.world.insert_collider(ball, Some(self.plate)));
+        Ok(())
+    }
+
+    /// Adds a fixed box of half extents `half` \[m\] at `pose` (Σ0) with
+    /// material `mat`, which the plate's tool touches.
+    pub fn add_static_box(&mut self, pose: &nalgebra::Isometry3<f64>, half: &Vector3<f64>, mat: Material) -> Result<(), SimError> {
+        if !(half.iter().all(|h| h.is_finite() && *h > 0.0)) {
+            return Err(SimError::InvalidOption { name: "box size", value: half.min() * 2.0, rule: "object dimensions must be > 0" });
+        }
+        let b = self.world.insert_body(RigidBodyBuilder::fixed().pose(crate::convert::pose_to_glam(pose)));
+        let c = ColliderBuilder::cuboid(half.x, half.y, half.z).friction(mat.friction).restitution(mat.restitution);
+        self.world.insert_collider(c, Some(b));
+        Ok(())
+    }
+
+    /// §5 planar contact wrench the plate's tool exerts **on the
+    /// environment** over the last step, summed over its contacts (normal +
+    /// friction impulses / dt): (f_x, f_y) \[N\] and the moment m_z \[N·m\]
+    /// about the plate centre, Σ0 axes. Zero without a tool or contact.
+    /// Allocation-free.
+    pub fn plate_contact_wrench(&self) -> Vector3<f64> {
+        let Some(tool) = self.tool else { return Vector3::zeros() };
+        let dt = self.dt();
+        let o = self.world.bodies[self.plate].translation();
+        let (mut f, mut m) = (Vector::ZERO, Vector::ZERO);
+        for pair in self.world.narrow_phase.contact_pairs_with(tool) {
+            let tool_is_1 = pair.collider1 == tool;
+            for man in pair.solver_manifolds() {
+                let d1 = -man.data.normal;
+                let t1 = d1.orthonormal_vector();
+                let t2 = d1.cross(t1);
+                for sc in man.data.solver_contacts.iter() {
+                    let c = &man.points[sc.contact_indices()[0] as usize].data;
+                    let imp1 = d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
+                    // Force ON the environment BY the tool = −(impulse on the tool)/dt.
+                    let on_env = if tool_is_1 { -imp1 } else { imp1 } / dt;
+                    let (p1, p2) = man.data.solver_contact_world_points(sc, &self.world.bodies);
+                    f += on_env;
+                    m += ((p1 + p2) * 0.5 - o).cross(on_env);
+                }
+            }
+        }
+        Vector3::new(f.x, f.y, m.z)
     }
 
     /// The analytic model this twin was built from.
@@ -426,5 +499,18 @@ impl crate::rig::Plant for ParallelWorld {
     }
     fn applied_efforts(&self) -> &[f64] {
         &self.applied_base
+    }
+    /// The plate frame (origin at the plate centre, z the plane normal), Σ0;
+    /// the end effector whose tool a contact task's force sensor reads.
+    fn end_effector_pose(&self) -> Option<nalgebra::Isometry3<f64>> {
+        let p = self.plate_pose();
+        Some(nalgebra::Isometry3::new(Vector3::new(p.x, p.y, 0.0), Vector3::new(0.0, 0.0, p.phi)))
+    }
+    /// [`ParallelWorld::plate_contact_wrench`] as [f; m] about the plate
+    /// centre in plate axes.
+    fn end_effector_wrench(&self) -> nalgebra::Vector6<f64> {
+        let (w, phi) = (self.plate_contact_wrench(), self.plate_pose().phi);
+        let (s, c) = phi.sin_cos();
+        nalgebra::Vector6::new(c * w.x + s * w.y, -s * w.x + c * w.y, 0.0, 0.0, 0.0, w.z)
     }
 }

@@ -17,7 +17,8 @@
 //! (`run_*_observed`), which the scene runners (`chapter7`, `gripper`) use
 //! to record and guard the run as it comes.
 //!
-//! - [`parallel`]: §7.1 3-RRR circle tracking (IK + PD or computed torque).
+//! - [`parallel`]: §7.1 3-RRR circle tracking (IK + PD or computed torque),
+//!   and the plate's tool pressing a wall (§9 hybrid position/force control).
 //! - [`actuation`]: §8.3 3-RRR with actuated elbows (minimum norm, internal
 //!   force, preload against a backlash band).
 //! - [`wire`]: §7.3 wire body on a figure eight (tension distribution).
