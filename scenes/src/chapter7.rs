@@ -788,6 +788,14 @@ fn workspace_map(grid: &mechanics::wire::WorkspaceGrid, path: &[Vector2<f64>], t
     }
 }
 
+/// One more tick `k` of `ticks` done; `progress` every 100 ticks.
+fn count_tick(k: &mut usize, ticks: usize, progress: &mut dyn FnMut(f64)) {
+    *k += 1;
+    if k.is_multiple_of(100) {
+        progress(*k as f64 / ticks.max(1) as f64);
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn save_frame(
     frames: &mut FrameRenderer,
@@ -902,10 +910,7 @@ fn run_chapter7_staged(
                         let list = press_frame(&model, s, &press);
                         save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
-                    k += 1;
-                    if k.is_multiple_of(100) {
-                        progress(k as f64 / ticks.max(1) as f64);
-                    }
+                    count_tick(&mut k, ticks, progress);
                     Ok(())
                 }),
             )
@@ -970,10 +975,7 @@ fn run_chapter7_staged(
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
                         save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
-                    k += 1;
-                    if k.is_multiple_of(100) {
-                        progress(k as f64 / ticks.max(1) as f64);
-                    }
+                    count_tick(&mut k, ticks, progress);
                     Ok(())
                 }),
             )
@@ -1077,10 +1079,7 @@ fn run_chapter7_staged(
                         let list = parallel_frame(&model, &s.theta, &s.plate, &s.fk, &trail);
                         save_frame(frames, list, &camera, (w, h), &title, crate::draw::FrameTime { t: s.t, period: frame_period }, &staging.dir, &mut n_frames).map_err(render_err)?;
                     }
-                    k += 1;
-                    if k.is_multiple_of(100) {
-                        progress(k as f64 / ticks.max(1) as f64);
-                    }
+                    count_tick(&mut k, ticks, progress);
                     Ok(())
                 }),
             )
@@ -1162,10 +1161,7 @@ fn run_chapter7_staged(
                     if want_frames && k.is_multiple_of(every) {
                         frame_states.push((s.clone(), trail.len()));
                     }
-                    k += 1;
-                    if k.is_multiple_of(100) {
-                        progress(k as f64 / ticks.max(1) as f64);
-                    }
+                    count_tick(&mut k, ticks, progress);
                     Ok(())
                 }),
             )

@@ -634,26 +634,7 @@ impl ArmWorld {
         let Some(hand) = self.hand else { return out };
         let dt = self.dt();
         let hand_pose = self.hand_pose();
-        let o = vec_to_glam(&hand_pose.translation.vector);
-        let (mut f, mut m) = (Vector::ZERO, Vector::ZERO);
-        for pair in self.world.narrow_phase.contact_pairs_with(hand) {
-            let hand_is_1 = pair.collider1 == hand;
-            for man in pair.solver_manifolds() {
-                let d1 = -man.data.normal;
-                let t1 = d1.orthonormal_vector();
-                let t2 = d1.cross(t1);
-                for sc in man.data.solver_contacts.iter() {
-                    let c = &man.points[sc.contact_indices()[0] as usize].data;
-                    let imp1 = d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
-                    // Force ON the environment BY the hand = −(impulse on the hand)/dt.
-                    let on_env = if hand_is_1 { -imp1 } else { imp1 } / dt;
-                    let (p1, p2) = man.data.solver_contact_world_points(sc, &self.world.bodies);
-                    let p = (p1 + p2) * 0.5;
-                    f += on_env;
-                    m += (p - o).cross(on_env);
-                }
-            }
-        }
+        let (f, m) = contact_wrench_on_environment(&self.world, hand, vec_to_glam(&hand_pose.translation.vector), dt);
         let r = hand_pose.rotation.inverse();
         let fl = r * vec_from_glam(f);
         let ml = r * vec_from_glam(m);
@@ -816,6 +797,32 @@ fn object_collider(shape: &Geometry, mat: Material) -> Result<ColliderBuilder, S
     }
     let builder = collider(&g, false).map_err(|reason| SimError::InvalidObject { reason })?;
     Ok(builder.friction(mat.friction).restitution(mat.restitution))
+}
+
+/// The force \[N\] and the moment about `o` [N·m] (world axes) that
+/// `collider` exerted **on the environment** over the last step of `dt` \[s\],
+/// summed over its contacts (normal + friction impulses / dt). Allocation-free.
+pub(crate) fn contact_wrench_on_environment(world: &PhysicsWorld, collider: ColliderHandle, o: Vector, dt: f64) -> (Vector, Vector) {
+    let (mut f, mut m) = (Vector::ZERO, Vector::ZERO);
+    for pair in world.narrow_phase.contact_pairs_with(collider) {
+        let is_1 = pair.collider1 == collider;
+        for man in pair.solver_manifolds() {
+            let d1 = -man.data.normal;
+            let t1 = d1.orthonormal_vector();
+            let t2 = d1.cross(t1);
+            for sc in man.data.solver_contacts.iter() {
+                let c = &man.points[sc.contact_indices()[0] as usize].data;
+                let imp1 = d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
+                // Force ON the environment BY the collider = −(impulse on it)/dt.
+                let on_env = if is_1 { -imp1 } else { imp1 } / dt;
+                let (p1, p2) = man.data.solver_contact_world_points(sc, &world.bodies);
+                let p = (p1 + p2) * 0.5;
+                f += on_env;
+                m += (p - o).cross(on_env);
+            }
+        }
+    }
+    (f, m)
 }
 
 /// The joint coordinate of a one-DOF rapier joint (unwrapped angle, or displacement).

@@ -31,7 +31,6 @@
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
 use nalgebra::{Vector2, Vector3};
 use rapier3d_f64::prelude::*;
-use rapier3d_f64::utils::OrthonormalBasis;
 
 use crate::convert::vec_to_glam;
 use crate::error::SimError;
@@ -283,26 +282,8 @@ impl ParallelWorld {
     /// Allocation-free.
     pub fn plate_contact_wrench(&self) -> Vector3<f64> {
         let Some(tool) = self.tool else { return Vector3::zeros() };
-        let dt = self.dt();
         let o = self.world.bodies[self.plate].translation();
-        let (mut f, mut m) = (Vector::ZERO, Vector::ZERO);
-        for pair in self.world.narrow_phase.contact_pairs_with(tool) {
-            let tool_is_1 = pair.collider1 == tool;
-            for man in pair.solver_manifolds() {
-                let d1 = -man.data.normal;
-                let t1 = d1.orthonormal_vector();
-                let t2 = d1.cross(t1);
-                for sc in man.data.solver_contacts.iter() {
-                    let c = &man.points[sc.contact_indices()[0] as usize].data;
-                    let imp1 = d1 * c.impulse + t1 * c.tangent_impulse.x + t2 * c.tangent_impulse.y;
-                    // Force ON the environment BY the tool = −(impulse on the tool)/dt.
-                    let on_env = if tool_is_1 { -imp1 } else { imp1 } / dt;
-                    let (p1, p2) = man.data.solver_contact_world_points(sc, &self.world.bodies);
-                    f += on_env;
-                    m += ((p1 + p2) * 0.5 - o).cross(on_env);
-                }
-            }
-        }
+        let (f, m) = crate::arm::contact_wrench_on_environment(&self.world, tool, o, self.dt());
         Vector3::new(f.x, f.y, m.z)
     }
 
