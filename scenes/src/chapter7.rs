@@ -234,14 +234,14 @@ pub fn laws_of(mechanism: &str) -> Vec<&'static str> {
     laws().into_iter().filter(|l| l.0 == mechanism).map(|l| l.1).collect()
 }
 
-/// Law `name` of `mechanism` as its registry spells it (`None`: not one of
-/// its [`laws`]); its `[controller] kind` when a scene names one, else
-/// `default`, the mechanism's own law.
-pub fn law_named(mechanism: &str, controller: Option<&str>, default: &'static str) -> Option<&'static str> {
-    match controller {
-        Some(name) => laws_of(mechanism).into_iter().find(|l| *l == name),
-        None => Some(default),
-    }
+/// The law a scene of `mechanism` (file `path`) runs, as its registry
+/// spells it: its `[controller] kind` when the scene names one, else
+/// `default`, the mechanism's own law. A name that is not one of its
+/// [`laws`] is an error naming `controller.kind` and the laws it takes.
+pub fn law_named(path: &Path, mechanism: &str, controller: Option<&str>, default: &'static str) -> Result<&'static str, SceneError> {
+    let Some(name) = controller else { return Ok(default) };
+    let laws = laws_of(mechanism);
+    laws.iter().copied().find(|l| *l == name).ok_or_else(|| SceneError::invalid(path, "controller.kind", format!("{name:?}"), format!("a {mechanism} scene takes one of {laws:?}")))
 }
 
 /// `[controller]` of a chapter-7 scene: `kind` names one of the mechanism's
@@ -382,9 +382,7 @@ impl Chapter7Scene {
     /// The law the scene runs: its `[controller] kind`, else `own`, the
     /// mechanism's own law (named as its registry spells it).
     pub fn law(&self, own: &'static str) -> Result<&'static str, SceneError> {
-        let kind = self.mechanism.kind.name();
-        let named = self.controller.as_ref().map(|c| c.kind.as_str());
-        law_named(kind, named, own).ok_or_else(|| self.invalid("controller.kind", format!("{:?}", named.unwrap_or_default()), &format!("a {kind} scene takes one of {:?}", laws_of(kind))))
+        law_named(&self.path, self.mechanism.kind.name(), self.controller.as_ref().map(|c| c.kind.as_str()), own)
     }
 
     /// The 3-RRR's gains for law `law`: `[controller.<law>]` kp / kd over
@@ -550,10 +548,8 @@ impl Chapter7Scene {
         }
         if let Some(c) = &self.controller {
             let kind = self.mechanism.kind.name();
+            law_named(&self.path, kind, Some(&c.kind), "")?;
             let laws = laws_of(kind);
-            if !laws.contains(&c.kind.as_str()) {
-                return Err(self.invalid("controller.kind", format!("{:?}", c.kind), &format!("a {kind} scene takes one of {laws:?}")));
-            }
             for (law, table) in &c.tables {
                 let field = format!("controller.{law}");
                 if !table.is_table() {

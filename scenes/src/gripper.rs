@@ -377,11 +377,7 @@ impl GripperScene {
     /// The law the scene runs: its `[controller] kind`, else `grasp_force`
     /// (named as the registry spells it).
     pub fn law(&self) -> Result<&'static str, SceneError> {
-        let named = self.controller.as_ref().map(|c| c.kind.as_str());
-        crate::chapter7::law_named(STRUCTURE, named, GripperGains::default().law).ok_or_else(|| {
-            let laws = crate::chapter7::laws_of(STRUCTURE);
-            self.invalid("controller.kind", format!("{:?}", named.unwrap_or_default()), &format!("a {STRUCTURE} scene takes one of {laws:?}"))
-        })
+        crate::chapter7::law_named(&self.path, STRUCTURE, self.controller.as_ref().map(|c| c.kind.as_str()), GripperGains::default().law)
     }
 }
 

@@ -481,17 +481,20 @@ impl crate::rig::Plant for ParallelWorld {
     fn applied_efforts(&self) -> &[f64] {
         &self.applied_base
     }
-    /// The plate frame (origin at the plate centre, z the plane normal), Σ0;
-    /// the end effector whose tool a contact task's force sensor reads.
+    /// The plate frame (origin at the plate centre, z the plane normal), Σ0,
+    /// when the plate has a tool ([`ParallelWorld::set_plate_tool`]): the end
+    /// effector whose contacts the force sensor and the Rig's contact-work
+    /// book read. `None` without a tool (nothing to touch, nothing to meter).
     fn end_effector_pose(&self) -> Option<nalgebra::Isometry3<f64>> {
+        self.tool?;
         let p = self.plate_pose();
         Some(nalgebra::Isometry3::new(Vector3::new(p.x, p.y, 0.0), Vector3::new(0.0, 0.0, p.phi)))
     }
     /// [`ParallelWorld::plate_contact_wrench`] as [f; m] about the plate
     /// centre in plate axes.
     fn end_effector_wrench(&self) -> nalgebra::Vector6<f64> {
-        let (w, phi) = (self.plate_contact_wrench(), self.plate_pose().phi);
-        let (s, c) = phi.sin_cos();
-        nalgebra::Vector6::new(c * w.x + s * w.y, -s * w.x + c * w.y, 0.0, 0.0, 0.0, w.z)
+        let w = self.plate_contact_wrench();
+        let f = nalgebra::Rotation2::new(self.plate_pose().phi).inverse() * w.xy();
+        nalgebra::Vector6::new(f.x, f.y, 0.0, 0.0, 0.0, w.z)
     }
 }

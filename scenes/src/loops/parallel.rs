@@ -432,12 +432,11 @@ impl super::ClosedLoop for PressLoop<'_> {
         self.fk_prev = estimate;
         let jacobian = model.jacobian(&theta, &estimate).map_err(model_err("3-RRR Jacobian"))?;
         let estimate_velocity = jacobian * Vector3::new(sensed.qd[0], sensed.qd[1], sensed.qd[2]);
-        // The sensed force in Σ0, rotated by the estimated plate angle.
-        let (sn, cs) = estimate.phi.sin_cos();
-        let f_e = self.wrench_sensed;
-        let measured = task.normal.dot(&Vector2::new(cs * f_e[0] - sn * f_e[1], sn * f_e[0] + cs * f_e[1]));
+        // The sensed force and the tool point in Σ0, by the estimated plate angle.
+        let rot = nalgebra::Rotation2::new(estimate.phi);
+        let measured = task.normal.dot(&(rot * Vector2::new(self.wrench_sensed[0], self.wrench_sensed[1])));
         self.force_ref = task.force * (t / task.force_ramp).min(1.0);
-        let tool = Vector2::new(cs * task.tool_offset.x - sn * task.tool_offset.y, sn * task.tool_offset.x + cs * task.tool_offset.y);
+        let tool = rot * task.tool_offset;
         let contact = PlateContact { normal: task.normal, force: self.force_ref, measured, estimate, estimate_velocity, jacobian, tool };
         let target = PlateTarget {
             model,
