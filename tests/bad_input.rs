@@ -218,7 +218,7 @@ fn crash_inputs_are_refused_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
     for (file, from, to, field) in [
         ("rr_press_wall.toml", "size = [0.1, 0.6, 0.3]", "size = [1e308, 0.6, 0.3]", "environment.box[0].size"),
-        ("hand_two_finger_lift.toml", "dt = 0.001", "dt = 1e-12", "dt"),
+        ("hand_two_finger_lift.toml", "dt = 0.001", "dt = 1e-12", "simulation.dt"),
         ("hand_two_finger_lift.toml", "squeeze_force = 1.5", "squeeze_force = 1e6", "plan.squeeze_force"),
         ("rr_press_wall.toml", "duration = 1.5", "duration = 1e6", "simulation.dt"),
         ("rr_computed_torque.toml", "width = 1920", "width = 4000000", "output.width"),
@@ -281,7 +281,7 @@ fn week_long_runs_of_every_kind_stay_small() {
         ("rr_press_wall", catalog("rr_press_wall.toml").replace("duration = 1.5", &format!("duration = 1e6\n{long}"))),
         ("rr_computed_torque", catalog("rr_computed_torque.toml").replace("duration = 4.0", &format!("duration = 1e6\n{long}"))),
         ("parallel_3rrr_circle", catalog("parallel_3rrr_circle.toml").replace("duration = 4.0", &format!("duration = 1e6\n{long}"))),
-        ("hand_two_finger_lift", catalog("hand_two_finger_lift.toml").replace("dt = 0.001", &format!("dt = 0.001\n{long}")).replace("hold_time = 5.5", "hold_time = 1e6")),
+        ("hand_two_finger_lift", catalog("hand_two_finger_lift.toml").replace("dt = 0.001", &format!("dt = 0.001\n{long}")).replace("duration = 8.1", "duration = 1e6")),
         ("planar_rrr_redundancy", catalog("planar_rrr_redundancy.toml").replace("duration = 2.5", &format!("duration = 1e6\n{long}"))),
     ];
     let mut children = Vec::new();

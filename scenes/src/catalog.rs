@@ -198,6 +198,35 @@ pub enum AnyScene {
     Gripper(crate::gripper::GripperScene),
 }
 
+/// Refuses the keys that moved into `[simulation]` (every mechanism's step
+/// settings live there, as in a serial arm's scene), naming the new place:
+/// the top-level `duration`, `dt`, `substeps` and `max_steps` of a §7 or
+/// gripper scene, the 3-RRR's `gains.substeps` and the gripper's
+/// `plan.hold_time` (the hold now lasts until `simulation.duration`).
+fn moved_keys(table: &toml::Table, kind: &str, path: &Path) -> Result<(), SceneError> {
+    if kind == "serial" {
+        return Ok(());
+    }
+    let sub = |t: &str, k: &str| table.get(t).and_then(|v| v.get(k)).is_some();
+    for key in ["duration", "dt", "substeps", "max_steps"] {
+        if table.contains_key(key) {
+            return Err(SceneError::invalid(path, key, "top level", format!("moved: write it as `{key}` under [simulation]")));
+        }
+    }
+    if sub("gains", "substeps") {
+        return Err(SceneError::invalid(path, "gains.substeps", "given", "moved: write it as `substeps` under [simulation]"));
+    }
+    if kind == crate::gripper::STRUCTURE && sub("plan", "hold_time") {
+        return Err(SceneError::invalid(
+            path,
+            "plan.hold_time",
+            "given",
+            "moved: the hold lasts until [simulation] duration (= close_time + squeeze_time + lift_time + the hold)",
+        ));
+    }
+    Ok(())
+}
+
 impl AnyScene {
     /// Reads and validates a scene file of any kind.
     pub fn load(path: &Path) -> Result<AnyScene, SceneError> {
@@ -238,6 +267,7 @@ impl AnyScene {
             ));
         }
         if let Some(k) = kind.and_then(|k| k.as_str()) {
+            moved_keys(&table, k, path)?;
             // Every missing required key at once, each where it belongs.
             let missing = crate::schema::missing_required(k, task_kind, &table, text);
             if let Some((first, _, _)) = missing.first() {

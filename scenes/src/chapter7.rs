@@ -26,7 +26,7 @@ use crate::error::{SceneError, SceneFile};
 use crate::guard::until_error;
 use crate::output::{io_err, write_atomic, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
-use crate::scene::Output;
+use crate::scene::{Output, Safety, StepSimulation};
 
 /// Which chapter-7 structure a scene runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, schemars::JsonSchema)]
@@ -116,10 +116,9 @@ pub struct Chapter7Scene {
     pub tags: Vec<String>,
     /// `[mechanism] kind`: the structure.
     pub mechanism: Chapter7Mechanism,
-    /// Simulated time \[s\].
-    pub duration: f64,
-    /// Physics and control step \[s\].
-    pub dt: f64,
+    /// `[simulation]`: duration, step and substeps (one control tick per
+    /// physics step; substeps default to 2 on the 3-RRR, 1 on the wire body).
+    pub simulation: StepSimulation,
     /// Plate/body reference: centre (x, y) \[m\], size \[m\] (circle radius, or
     /// figure-eight half-widths a, b), frequency \[Hz\]. Absent in a contact
     /// task (`[task]`).
@@ -156,10 +155,14 @@ pub struct Chapter7Scene {
     /// \[N\]) ([`crate::hardware`]; absent: ideal parts).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
-    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
-    /// deliberately long runs.
+    /// `[safety]`: §1 abnormal-stop limits of the actuated joints (`effort`
+    /// [N·m, or N of wire tension], `velocity` [rad/s, or m/s of wire],
+    /// and `hand_force` \[N\] on the plate's tool in a contact task); a stop
+    /// cuts the drivers and ends the run [`crate::loops::STOP_COAST`] later,
+    /// and `checks.max_abnormal_stops` (default 0) fails it. The §7
+    /// mechanisms' joints have no position limits: `joint_limit` is refused.
     #[serde(default)]
-    pub max_steps: Option<u64>,
+    pub safety: Option<Safety>,
     /// Frames.
     #[serde(default)]
     pub output: Output,
@@ -298,9 +301,6 @@ pub struct Gains {
     pub inverse_dynamics: bool,
     /// Wire: target pretension t₀ \[N\] of the tension distribution (none: minimum norm).
     pub pretension: Option<f64>,
-    /// 3-RRR: rapier substeps (closure accuracy; 2 by default).
-    #[serde(default = "two")]
-    pub substeps: usize,
     /// 3-RRR contact task, `hybrid`: gain K_f on the force error (1; default
     /// 0.5: on a stiff surface the error goes as (−K_f)ᵏ, so K_f < 1).
     #[serde(default)]
@@ -310,10 +310,6 @@ pub struct Gains {
     /// surface at about F_d / K_v).
     #[serde(default)]
     pub force_damping: Option<f64>,
-}
-
-fn two() -> usize {
-    2
 }
 
 /// `[checks]` of a chapter-7 scene: each present threshold is a pass/fail line.
@@ -338,6 +334,8 @@ pub struct Chapter7Checks {
     pub max_time_to_contact: Option<f64>,
     /// 3-RRR contact task: max plate drift across the push direction \[m\].
     pub max_tangential_error: Option<f64>,
+    /// With `[safety]`: most abnormal stops allowed (default 0: a stop fails the run).
+    pub max_abnormal_stops: Option<f64>,
 }
 
 /// Summary of a chapter-7 run (`summary.json`).
@@ -355,6 +353,10 @@ pub struct Chapter7Summary {
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
     pub passed: bool,
+    /// The abnormal stops of `[safety]`, with their time and cause (absent
+    /// from `summary.json` when there were none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stop_events: Vec<crate::contact::StopRecord>,
     /// Output folder (not serialised).
     #[serde(skip)]
     pub out_dir: PathBuf,
@@ -515,10 +517,53 @@ impl Chapter7Scene {
         (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
     }
 
+    /// The actuated joints the hardware chain and `[safety]` act on: the
+    /// three base joints of the 3-RRR, its six base and elbow joints with
+    /// actuated elbows, or the wire body's winches.
+    pub fn actuated_joints(&self) -> usize {
+        match self.mechanism.kind {
+            Structure::Parallel3rrr => 3,
+            Structure::Parallel3rrrRedundant => 6,
+            Structure::WirePlanar4 => wire_planar_4().num_wires(),
+        }
+    }
+
+    /// Names of the actuated joints in stop messages, in [`Chapter7Scene::chain`]'s order.
+    pub fn joint_names(&self) -> Vec<String> {
+        match self.mechanism.kind {
+            Structure::Parallel3rrr => (1..=3).map(|i| format!("base of arm {i}")).collect(),
+            Structure::Parallel3rrrRedundant => (1..=3).map(|i| format!("base of arm {i}")).chain((1..=3).map(|i| format!("elbow of arm {i}"))).collect(),
+            Structure::WirePlanar4 => (1..=self.actuated_joints()).map(|i| format!("winch {i}")).collect(),
+        }
+    }
+
+    /// rapier substeps per physics step (`simulation.substeps`; default 2 on the 3-RRR, 1 on the wire body).
+    pub fn substeps(&self) -> usize {
+        self.simulation.substeps.unwrap_or(if self.mechanism.kind == Structure::WirePlanar4 { 1 } else { 2 })
+    }
+
+    /// The §1 hardware chain of the run: `[hardware]` with the abnormal stop
+    /// of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
+    pub fn chain(&self) -> Result<crate::hardware::Chain, SceneError> {
+        let n = self.actuated_joints();
+        let chain = self.hardware.build(&self.path, n)?;
+        let Some(safety) = &self.safety else { return Ok(chain) };
+        let ranges = vec![(f64::NEG_INFINITY, f64::INFINITY); n];
+        let what = self.mechanism.kind.name();
+        safety.check(
+            &self.path,
+            &ranges,
+            &format!("the actuated joints of a {what} have no position limits; drop the key"),
+            self.task.is_none().then_some("hand_force watches the force sensor of the 3-RRR's tool: only in a contact task ([task] kind = \"press\")"),
+        )?;
+        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", &e.to_string()))?;
+        Ok(chain.with_safety(maintenance))
+    }
+
     fn validate(&self) -> Result<(), SceneError> {
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
-        pos("duration", self.duration)?;
-        pos("dt", self.dt)?;
+        let max_substeps = if self.mechanism.kind == Structure::WirePlanar4 { 1 } else { crate::error::MAX_SUBSTEPS };
+        self.simulation.check(&self.path, max_substeps)?;
         self.validate_task()?;
         if let Some(r) = &self.reference {
             pos("reference.frequency_hz", r.frequency_hz)?;
@@ -571,20 +616,11 @@ impl Chapter7Scene {
                 }
             }
         }
-        if !self.hardware.is_ideal() {
-            let joints = match self.mechanism.kind {
-                Structure::Parallel3rrr => 3,
-                Structure::Parallel3rrrRedundant => 6,
-                Structure::WirePlanar4 => wire_planar_4().num_wires(),
-            };
-            self.hardware.build(&self.path, joints)?;
+        self.chain()?;
+        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
+            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
         }
-        if self.gains.substeps == 0 || self.gains.substeps > crate::error::MAX_SUBSTEPS {
-            return Err(self.invalid("gains.substeps", self.gains.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
-        }
-        crate::error::check_dt(&self.path, "dt", self.dt)?;
-        crate::error::check_steps(&self.path, "dt", self.duration, self.dt, self.max_steps)?;
-        crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.duration)?;
+        crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.simulation.duration)?;
         self.output.refuse_joint_space_keys(&self.path, "a §7 mechanism")?;
         Ok(())
     }
@@ -841,7 +877,7 @@ fn run_chapter7_staged(
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let title = crate::draw::title_of(&scene.name, &scene.title);
     let frame_period = 1.0 / scene.output.frame_rate;
-    let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
+    let guard = crate::guard::Guard::new(&name, scene.simulation.dt, scene.simulation.dt);
     // Size of the reference path, floored at 1 cm: the divergence bound's scale.
     let path = scene.reference.as_ref();
     let scale = path.map_or([None; 3], |r| [r.radius, r.a, r.b]).into_iter().flatten().fold(0.01f64, f64::max);
@@ -850,7 +886,7 @@ fn run_chapter7_staged(
     let staging = Staging::new(out, &name, want_frames)?.animated(&scene.output);
     let omega = 2.0 * std::f64::consts::PI * path.map_or(0.0, |r| r.frequency_hz);
     let c = Vector2::from(path.map_or([0.0; 2], |r| r.centre));
-    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
+    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.simulation.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
     let mut metrics = std::collections::BTreeMap::new();
     let mut checks = Vec::new();
@@ -859,10 +895,11 @@ fn run_chapter7_staged(
     let mut series: Vec<(String, Vec<f64>)> = Vec::new();
     let mut t_axis = Vec::new();
     // The plotted series keep every `stride`-th tick, the trail every 20·stride-th.
-    let ticks = (scene.duration / scene.dt).round() as usize;
+    let ticks = (scene.simulation.duration / scene.simulation.dt).round() as usize;
     let stride = crate::guard::plot_stride(ticks);
     let log_path = staging.dir.join("log.csv");
     let mut failure = None;
+    let mut stops: Vec<sim::StopEvent> = Vec::new();
 
     match scene.mechanism.kind {
         Structure::Parallel3rrr if scene.task.is_some() => {
@@ -872,10 +909,10 @@ fn run_chapter7_staged(
             let branches = start_branches(scene, &model, &start)?;
             let press = scene.press_task(&start)?;
             let gains = scene.parallel_gains(scene.law("hybrid")?);
-            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
-            let chain = scene.hardware.build(&scene.path, 3)?;
+            let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
+            let chain = scene.chain()?;
             let mut log = LogFile::create(&log_path, &["t", "x", "y", "phi", "f_x", "f_y", "m_z", "f_n", "f_n_ref", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
-            let camera = parallel_camera(&model, &CircleReference { centre: start.position(), radius: 0.0, omega: 0.0, phi: 0.0 }, branches, scene.duration, w, h);
+            let camera = parallel_camera(&model, &CircleReference { centre: start.position(), radius: 0.0, omega: 0.0, phi: 0.0 }, branches, scene.simulation.duration, w, h);
             let (mut f_n, mut f_ref, mut clos) = (Vec::new(), Vec::new(), Vec::new());
             let mut k = 0usize;
             let run = run_press_observed(
@@ -885,7 +922,7 @@ fn run_chapter7_staged(
                 branches,
                 gains,
                 &chain,
-                scene.duration,
+                scene.simulation.duration,
                 &mut until_error(&mut failure, |s: &PressSample| {
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
                     guard.deviation(k, "plate distance from its start", (s.plate.position() - start.position()).norm(), scale, SCALE_BASIS)?;
@@ -912,6 +949,7 @@ fn run_chapter7_staged(
             )
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
+            stops.clone_from(&run.stops);
             log.finish()?;
             series.push(("loop-closure error [m]".into(), clos));
             series.push(("F_n, measured [N]".into(), f_n));
@@ -922,11 +960,11 @@ fn run_chapter7_staged(
             metrics.insert("time_to_contact_s".into(), first);
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_tangential_error_m".into(), run.max_tangential);
-            metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
+            metrics.insert("real_time_factor".into(), scene.simulation.duration / run.wall_s.max(1e-9));
             let c = &scene.checks;
             checks.extend(CheckResult::if_set("max_force_steady_error", run.force_steady_error, c.max_force_steady_error, true).map(|c| c.with_unit("N")));
             // Every contact task must touch its surface: never a silent pass.
-            checks.push(CheckResult::new("max_time_to_contact", first, c.max_time_to_contact.unwrap_or(scene.duration), true).with_unit("s"));
+            checks.push(CheckResult::new("max_time_to_contact", first, c.max_time_to_contact.unwrap_or(scene.simulation.duration), true).with_unit("s"));
             checks.extend(CheckResult::if_set("max_tangential_error", run.max_tangential, c.max_tangential_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, c.max_closure_drift, true));
         }
@@ -936,10 +974,10 @@ fn run_chapter7_staged(
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
             let own = if scene.gains.inverse_dynamics { "computed_torque" } else { "ik_joint_pd" };
             let gains = scene.parallel_gains(scene.law(own)?);
-            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
-            let chain = scene.hardware.build(&scene.path, 3)?;
+            let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
+            let chain = scene.chain()?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
-            let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
+            let camera = parallel_camera(&model, &reference, branches, scene.simulation.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             let mut k = 0usize;
@@ -950,7 +988,7 @@ fn run_chapter7_staged(
                 branches,
                 gains,
                 &chain,
-                scene.duration,
+                scene.simulation.duration,
                 &mut until_error(&mut failure, |s: &ParallelSample| {
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
                     guard.deviation(k, "plate distance from its reference", (s.plate.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
@@ -977,13 +1015,14 @@ fn run_chapter7_staged(
             )
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
+            stops.clone_from(&run.stops);
             log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("loop-closure error [m]".into(), clos));
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_fk_gap_m".into(), run.max_fk_gap);
-            metrics.insert("real_time_factor".into(), scene.duration / run.wall_s.max(1e-9));
+            metrics.insert("real_time_factor".into(), scene.simulation.duration / run.wall_s.max(1e-9));
             checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
             checks.extend(CheckResult::if_set("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
@@ -1012,8 +1051,8 @@ fn run_chapter7_staged(
             let internal = spec.preload_min_torque.map_or(InternalForce::None, |t| InternalForce::Preload { joint: JOINT, sign: 1.0, min_torque: t });
             let (kp, kd) = scene.law_gains();
             let gains = TaskGains { kp, kd, law: scene.law("redundant_computed_torque")? };
-            let opts = ParallelOptions { dt: scene.dt, substeps: scene.gains.substeps };
-            let settle = 1.0f64.min(0.25 * scene.duration);
+            let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
+            let settle = 1.0f64.min(0.25 * scene.simulation.duration);
             if spec.compare_without_preload {
                 let loose = run_circle_redundant_observed(
                     &model,
@@ -1023,8 +1062,8 @@ fn run_chapter7_staged(
                     gains,
                     InternalForce::None,
                     Some(backlash),
-                    &scene.hardware.build(&scene.path, 6)?,
-                    scene.duration,
+                    &scene.chain()?,
+                    scene.simulation.duration,
                     settle,
                     &mut |_| std::ops::ControlFlow::Continue(()),
                 )
@@ -1039,7 +1078,7 @@ fn run_chapter7_staged(
                     "tau_theta_2", "tau_alpha_2", "tau_theta_3", "tau_alpha_3", "tau_link_theta_1", "backlash_gap",
                 ],
             )?;
-            let camera = parallel_camera(&model, &reference, branches, scene.duration, w, h);
+            let camera = parallel_camera(&model, &reference, branches, scene.simulation.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
             let mut k = 0usize;
@@ -1051,8 +1090,8 @@ fn run_chapter7_staged(
                 gains,
                 internal,
                 Some(backlash),
-                &scene.hardware.build(&scene.path, 6)?,
-                scene.duration,
+                &scene.chain()?,
+                scene.simulation.duration,
                 settle,
                 &mut until_error(&mut failure, |s: &RedundantSample| {
                     guard.finite(k, "plate pose and joint angles", &[s.plate.x, s.plate.y, s.plate.phi, s.theta[0], s.theta[1], s.theta[2]])?;
@@ -1081,6 +1120,7 @@ fn run_chapter7_staged(
             )
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
+            stops.clone_from(&run.stops);
             log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("plate vs FK of measured angles [m]".into(), clos));
@@ -1102,7 +1142,7 @@ fn run_chapter7_staged(
                 omega,
                 phi: 0.0,
             };
-            check_reference(&model, &reference, scene.dt, scene.duration).map_err(sim_err)?;
+            check_reference(&model, &reference, scene.simulation.dt, scene.simulation.duration).map_err(sim_err)?;
             let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
             let (kp, kd) = scene.law_gains();
             let gains = WireGains { kp, kd, objective, law: scene.law("tension_distribution")? };
@@ -1127,9 +1167,9 @@ fn run_chapter7_staged(
                 &model,
                 &reference,
                 gains,
-                &scene.hardware.build(&scene.path, m)?,
-                scene.dt,
-                scene.duration,
+                &scene.chain()?,
+                scene.simulation.dt,
+                scene.simulation.duration,
                 &mut until_error(&mut failure, |s: &WireSample| {
                     guard.finite(k, "body pose", &[s.pose.x, s.pose.y, s.pose.phi])?;
                     guard.deviation(k, "body distance from its reference", (s.pose.position() - s.reference.position()).norm(), scale, SCALE_BASIS)?;
@@ -1163,6 +1203,7 @@ fn run_chapter7_staged(
             )
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
+            stops.clone_from(&run.stops);
             log.finish()?;
             let scale = TensionScale::fitting(t_lo, t_hi);
             for (s, trail_len) in &frame_states {
@@ -1190,17 +1231,39 @@ fn run_chapter7_staged(
         }
     }
 
+    let stop_events = stop_books(scene.safety.is_some(), &stops, &scene.joint_names(), scene.checks.max_abnormal_stops, &mut metrics, &mut checks);
     progress(1.0);
     // The series in N: a press's normal force, or the wire tensions.
     let newtons = if scene.task.is_some() { ("normal force", "F_n", "force_vs_time") } else { ("wire tensions", "tension", "tensions") };
     write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series, newtons)?;
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary = Chapter7Summary { scene: name, duration: scene.duration, frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
+    let mut summary =
+        Chapter7Summary { scene: name, duration: scene.simulation.duration, frames: n_frames, metrics, checks, passed, stop_events, out_dir: PathBuf::new() };
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");
     summary.out_dir = staging.finish(&crate::draw::title_of(&scene.name, &scene.title), &json_summary)?;
     Ok(summary)
+}
+
+/// The books of a run's abnormal stops (`stops`, joints named by `names`)
+/// when the scene has `[safety]`: the metric `abnormal_stops`, the check
+/// `max_abnormal_stops` (limit `allowed`, default 0: a stop fails the run)
+/// and the stop records of `summary.json`. Nothing without `[safety]`.
+pub(crate) fn stop_books(
+    safety: bool,
+    stops: &[sim::StopEvent],
+    names: &[String],
+    allowed: Option<f64>,
+    metrics: &mut std::collections::BTreeMap<String, f64>,
+    checks: &mut Vec<CheckResult>,
+) -> Vec<crate::contact::StopRecord> {
+    if !safety {
+        return Vec::new();
+    }
+    metrics.insert("abnormal_stops".into(), stops.len() as f64);
+    checks.push(CheckResult::new("max_abnormal_stops", stops.len() as f64, allowed.unwrap_or(0.0), true).with_unit("count"));
+    stops.iter().map(|e| crate::contact::StopRecord { time: e.time, cause: e.describe(names) }).collect()
 }
 
 /// `plots/`: `errors` (the series in m, log scale) and, when there are

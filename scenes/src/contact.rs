@@ -71,9 +71,6 @@ pub const RUN_COLORS: [Color; 7] = [
     Color { r: 0.50, g: 0.40, b: 0.20, a: 1.0 },
 ];
 
-/// Time logged after an abnormal stop before a run ends \[s\] (shows the cut drivers).
-pub const STOP_COAST: f64 = 0.05;
-
 /// Penetration of an arm link into an environment box at t = 0 above which
 /// the run warns \[m\] (below it: touching, e.g. a base resting on a table).
 const LINK_OVERLAP_TOLERANCE: f64 = 1e-6;
@@ -566,7 +563,7 @@ pub fn simulate(
     let steps_per_tick = scene.steps_per_tick();
     let hw_err = |source| SceneError::Sim { scene: name.clone(), source };
     let force_sensor = crate::hardware::force_sensor(scene.force_sensor.as_ref()).map_err(hw_err)?;
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &model).map_err(hw_err)?;
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &crate::hardware::joint_ranges(&model)).map_err(hw_err)?;
     let chain = scene.hardware.build(&scene.path, n)?;
     let adapter = chain.adapter;
     let mut rig =
@@ -839,7 +836,7 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
         if fired.is_some() {
             // Drivers cut: log a short coast (τ = 0), then end the run.
             self.ended_early = true;
-            self.coast_until = Some(tick + (STOP_COAST / self.period).round().max(1.0) as usize);
+            self.coast_until = Some(tick + (crate::loops::STOP_COAST / self.period).round().max(1.0) as usize);
         }
         let (g, s) = (self.geometry, &self.start);
         let (f_n, f_ref) = (g.normal_force(&s.w0), g.normal_force(&self.reference.force));

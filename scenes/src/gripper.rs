@@ -24,7 +24,7 @@ use crate::error::{SceneError, SceneFile};
 use crate::guard::until_error;
 use crate::output::{io_err, LogFile, Staging};
 use crate::runner::{CheckResult, FrameRenderer};
-use crate::scene::Output;
+use crate::scene::{Output, Safety, StepSimulation};
 
 /// The `[mechanism] kind` of a hand scene.
 pub const STRUCTURE: &str = "hand_two_finger";
@@ -57,15 +57,9 @@ pub struct GripperScene {
     pub tags: Vec<String>,
     /// `[mechanism] kind`, must be `"hand_two_finger"`.
     pub mechanism: GripperMechanism,
-    /// Physics and control step \[s\].
-    pub dt: f64,
-    /// rapier substeps per step.
-    #[serde(default = "four")]
-    pub substeps: usize,
-    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
-    /// deliberately long runs.
-    #[serde(default)]
-    pub max_steps: Option<u64>,
+    /// `[simulation]`: duration (close, squeeze and lift of `[plan]`, then
+    /// the hold until the end), step and substeps (default 4: contacts).
+    pub simulation: StepSimulation,
     /// The grasp-and-lift plan.
     pub plan: PlanSpec,
     /// `[controller]`: the gripper's §7.2 law by name
@@ -84,6 +78,14 @@ pub struct GripperScene {
     /// (finger 1's two, then finger 2's; [`crate::hardware`]; absent: ideal parts).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
+    /// `[safety]`: §1 abnormal-stop limits of the four finger joints
+    /// (`effort` [N·m], `velocity` [rad/s]); a stop cuts the drivers and
+    /// ends the run [`crate::loops::STOP_COAST`] later, and
+    /// `checks.max_abnormal_stops` (default 0) fails it. The finger joints
+    /// have no position limits and the gripper no wrist force sensor:
+    /// `joint_limit` and `hand_force` are refused.
+    #[serde(default)]
+    pub safety: Option<Safety>,
     /// Frames.
     #[serde(default)]
     pub output: Output,
@@ -95,9 +97,8 @@ pub struct GripperScene {
     pub path: PathBuf,
 }
 
-fn four() -> usize {
-    4
-}
+/// rapier substeps per physics step when `[simulation]` gives none (contacts).
+const DEFAULT_SUBSTEPS: usize = 4;
 
 /// `[controller]` of a gripper scene.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
@@ -125,10 +126,8 @@ pub struct PlanSpec {
     pub squeeze_force: f64,
     /// Lift height \[m\].
     pub lift_height: f64,
-    /// Lift duration \[s\].
+    /// Lift duration \[s\] (then the hold, until `simulation.duration`).
     pub lift_time: f64,
-    /// Hold duration \[s\].
-    pub hold_time: f64,
 }
 
 /// `[gains]`: any subset of [`GripperGains`] (names as its fields).
@@ -197,6 +196,8 @@ pub struct GripperChecks {
     pub max_prediction_error: Option<f64>,
     /// Lowest allowed lift \[m\].
     pub min_lift: Option<f64>,
+    /// With `[safety]`: most abnormal stops allowed (default 0: a stop fails the run).
+    pub max_abnormal_stops: Option<f64>,
 }
 
 impl SceneFile for GripperScene {
@@ -222,11 +223,14 @@ impl GripperScene {
         if self.mechanism.kind != STRUCTURE {
             return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
-        self.hardware.build(&self.path, 4)?;
+        self.chain()?;
+        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
+            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
+        }
         self.law()?;
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.plan;
-        pos("dt", self.dt)?;
+        self.simulation.check(&self.path, crate::error::MAX_SUBSTEPS)?;
         for (f, v) in [
             ("plan.open_gap", p.open_gap),
             ("plan.close_time", p.close_time),
@@ -235,16 +239,18 @@ impl GripperScene {
             ("plan.squeeze_force", p.squeeze_force),
             ("plan.lift_height", p.lift_height),
             ("plan.lift_time", p.lift_time),
-            ("plan.hold_time", p.hold_time),
         ] {
             pos(f, v)?;
         }
-        if self.substeps == 0 || self.substeps > crate::error::MAX_SUBSTEPS {
-            return Err(self.invalid("substeps", self.substeps, &format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
+        let duration = self.simulation.duration;
+        let hold_start = p.close_time + p.squeeze_time + p.lift_time;
+        if !(duration > hold_start) {
+            return Err(self.invalid(
+                "simulation.duration",
+                duration,
+                &format!("must be longer than plan.close_time + squeeze_time + lift_time = {hold_start} s (the rest of the run is the hold)"),
+            ));
         }
-        crate::error::check_dt(&self.path, "dt", self.dt)?;
-        let duration = p.close_time + p.squeeze_time + p.lift_time + p.hold_time;
-        crate::error::check_steps(&self.path, "dt", duration, self.dt, self.max_steps)?;
         for (k, v) in p.object_start.iter().enumerate() {
             if !(v.is_finite() && v.abs() <= 10.0) {
                 return Err(self.invalid(&format!("plan.object_start[{k}]"), v, "must be a finite position within ±10 m"));
@@ -333,11 +339,32 @@ impl GripperScene {
     pub fn options(&self) -> GripperOptions {
         let d = GripperOptions::default();
         GripperOptions {
-            dt: self.dt,
-            substeps: self.substeps,
+            dt: self.simulation.dt,
+            substeps: self.simulation.substeps.unwrap_or(DEFAULT_SUBSTEPS),
             tip_radius: self.gripper.tip_radius.unwrap_or(d.tip_radius),
             link_masses: self.gripper.link_masses.unwrap_or(d.link_masses),
         }
+    }
+
+    /// Names of the finger joints in stop messages (finger 1's two, then finger 2's).
+    pub fn joint_names() -> Vec<String> {
+        (1..=2).flat_map(|f| (1..=2).map(move |j| format!("finger {f} joint {j}"))).collect()
+    }
+
+    /// The §1 hardware chain of the four finger joints: `[hardware]` with
+    /// the abnormal stop of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
+    pub fn chain(&self) -> Result<crate::hardware::Chain, SceneError> {
+        let chain = self.hardware.build(&self.path, 4)?;
+        let Some(safety) = &self.safety else { return Ok(chain) };
+        let ranges = [(f64::NEG_INFINITY, f64::INFINITY); 4];
+        safety.check(
+            &self.path,
+            &ranges,
+            "the gripper's finger joints have no position limits; drop the key",
+            Some("the gripper has no wrist force sensor (its contact forces are read at the fingertips); drop the key"),
+        )?;
+        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", &e.to_string()))?;
+        Ok(chain.with_safety(maintenance))
     }
 
     /// The lift plan of the scene.
@@ -352,7 +379,7 @@ impl GripperScene {
             squeeze_force: p.squeeze_force,
             lift_height: p.lift_height,
             lift_time: p.lift_time,
-            hold_time: p.hold_time,
+            hold_time: self.simulation.duration - (p.close_time + p.squeeze_time + p.lift_time),
         }
     }
 
@@ -533,16 +560,16 @@ fn run_gripper_staged(
             "f_t_2_pred", "internal", "internal_desired", "slip", "sliding", "tau_1_1", "tau_1_2", "tau_2_1", "tau_2_2", "feasible",
         ],
     )?;
-    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.dt)).round() as usize).max(1) } else { usize::MAX };
+    let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.simulation.dt)).round() as usize).max(1) } else { usize::MAX };
     let (w, h) = (scene.output.width, scene.output.height);
     let camera = gripper_camera(&model, &opts, &plan, w, h);
     let mut n_frames = 0;
     // The plotted series keep every `stride`-th tick (log.csv has them all).
-    let ticks = (plan.duration() / scene.dt).round() as usize;
+    let ticks = (plan.duration() / scene.simulation.dt).round() as usize;
     let stride = crate::guard::plot_stride(ticks);
     let mut t_axis = Vec::new();
     let mut cols: Vec<Vec<f64>> = (0..11).map(|_| Vec::new()).collect();
-    let guard = crate::guard::Guard::new(&name, scene.dt, scene.dt);
+    let guard = crate::guard::Guard::new(&name, scene.simulation.dt, scene.simulation.dt);
     let scale = plan.lift_height.max(plan.open_gap).max(0.01);
     let (mut k, mut failure) = (0usize, None);
     let mut observe = until_error(&mut failure, |s: &GripperSample| {
@@ -612,7 +639,7 @@ fn run_gripper_staged(
         }
         Ok(())
     });
-    let chain = scene.hardware.build(&scene.path, 4)?;
+    let chain = scene.chain()?;
     let run = run_lift_observed(&model, opts, &plan, scene.gripper_gains()?, load, &chain, &mut observe).map_err(sim_err)?;
     drop(observe);
     failure.take().map_or(Ok(()), Err)?;
@@ -633,7 +660,7 @@ fn run_gripper_staged(
     metrics.insert("infeasible_ticks".to_string(), run.infeasible_ticks as f64);
     metrics.insert("real_time_factor".to_string(), plan.duration() / run.wall_s.max(1e-9));
     let c = &scene.checks;
-    let checks: Vec<CheckResult> = [
+    let mut checks: Vec<CheckResult> = [
         CheckResult::if_set("max_slip", run.max_slip_hold, c.max_slip, true),
         CheckResult::if_set("min_cone_margin", run.min_cone_margin, c.min_cone_margin, false),
         CheckResult::if_set("max_prediction_error", run.max_prediction_error, c.max_prediction_error, true),
@@ -642,8 +669,11 @@ fn run_gripper_staged(
     .into_iter()
     .flatten()
     .collect();
+
+    let stop_events = crate::chapter7::stop_books(scene.safety.is_some(), &run.stops, &GripperScene::joint_names(), c.max_abnormal_stops, &mut metrics, &mut checks);
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary = Chapter7Summary { scene: name, duration: plan.duration(), frames: n_frames, metrics, checks, passed, out_dir: PathBuf::new() };
+    let mut summary =
+        Chapter7Summary { scene: name, duration: scene.simulation.duration, frames: n_frames, metrics, checks, passed, stop_events, out_dir: PathBuf::new() };
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");

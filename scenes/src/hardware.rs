@@ -1,12 +1,11 @@
-//! `[hardware]`: the §1 controller hardware chain of a serial-arm scene —
+//! `[hardware]`: the §1 controller hardware chain of a scene (any mechanism) —
 //! driver amplifiers (torque / velocity / position type with their inner
 //! loops and effort limits), D/A converters and encoders with a pulse
 //! counter — and the [`CommandAdapter`] that hands a law's output to the
 //! drivers. Absent keys mean ideal parts: a torque driver of unit gain, no
 //! D/A, exact joint angles and the engine's joint velocities. The hand force
 //! sensor (`[force_sensor]`) and the abnormal-stop limits (`[safety]`) are
-//! built here too, so every serial-arm run has the same chain
-//! ([`sim::Rig`]).
+//! built here too, so every run has the same chain ([`sim::Rig`]).
 
 use mechanics::control::{CommandKind, SensedState};
 use serde::Deserialize;
@@ -138,14 +137,22 @@ pub struct Chain {
     pub sensors: JointSensors,
     /// How a law's output becomes the drivers' input.
     pub adapter: CommandAdapter,
+    /// The abnormal stop of `[safety]`, if the scene has one ([`Chain::with_safety`]).
+    pub maintenance: Option<Maintenance>,
 }
 
 impl Chain {
-    /// The §1 rig of `plant` with this chain's D/A, drivers and encoders (one
-    /// physics step per control tick, no force sensor, no abnormal stop): what
-    /// the loops of `crate::loops` tick through (`crate::loops::run`).
+    /// The chain with the abnormal stop `maintenance` ([`maintenance`]).
+    pub fn with_safety(mut self, maintenance: Option<Maintenance>) -> Chain {
+        self.maintenance = maintenance;
+        self
+    }
+
+    /// The §1 rig of `plant` with this chain's D/A, drivers, encoders and
+    /// abnormal stop (one physics step per control tick, no force sensor):
+    /// what the loops of `crate::loops` tick through (`crate::loops::run`).
     pub fn rig<P: Plant>(&self, plant: P) -> Result<Rig<P>, sim::SimError> {
-        Rig::new(plant, self.actuators.clone(), self.sensors.clone(), None, None, 1)
+        Rig::new(plant, self.actuators.clone(), self.sensors.clone(), None, self.maintenance.clone(), 1)
     }
 
     /// What a law sees at time `t` \[s\]: the rig's readings after the last
@@ -251,7 +258,7 @@ impl Hardware {
                 JointSensors::new(enc, velocity)
             }
         };
-        Ok(Chain { actuators: ActuatorBank::new(actuators), sensors, adapter: CommandAdapter { modes } })
+        Ok(Chain { actuators: ActuatorBank::new(actuators), sensors, adapter: CommandAdapter { modes }, maintenance: None })
     }
 
     /// Whether every part is ideal (nothing given).
@@ -276,17 +283,29 @@ pub fn force_sensor(spec: Option<&ForceSensorSpec>) -> Result<ForceSensor, sim::
     })
 }
 
-/// The §1 maintenance function of `[safety]` for the arm `model` (absent:
-/// none); `joint_limit` watches the model's finite position limits, shrunk
-/// by its margin.
-pub fn maintenance(spec: Option<&Safety>, model: &mechanics::chain::Model) -> Result<Option<Maintenance>, sim::SimError> {
+/// The position range [lower, upper] [rad or m] of each joint of the arm
+/// `model` (infinite where it has no finite limits): what
+/// `[safety] joint_limit` watches.
+pub fn joint_ranges(model: &mechanics::chain::Model) -> Vec<(f64, f64)> {
+    model
+        .joints()
+        .iter()
+        .map(|j| if j.limits.is_bounded() { (j.limits.lower, j.limits.upper) } else { (f64::NEG_INFINITY, f64::INFINITY) })
+        .collect()
+}
+
+/// The §1 maintenance function of `[safety]` for actuated joints with the
+/// position ranges `ranges` ([`joint_ranges`] of an arm; infinite for the
+/// joints of the §7 mechanisms) (absent: none); `joint_limit` watches the
+/// finite ranges, shrunk by its margin.
+pub fn maintenance(spec: Option<&Safety>, ranges: &[(f64, f64)]) -> Result<Option<Maintenance>, sim::SimError> {
     let Some(s) = spec else { return Ok(None) };
-    let n = model.dof();
+    let n = ranges.len();
     let mut lim = SafetyLimits::none(n);
     if let Some(m) = s.joint_limit.and_then(|j| j.margin()) {
-        for (i, j) in model.joints().iter().enumerate() {
-            if j.limits.is_bounded() {
-                lim.position[i] = (j.limits.lower + m, j.limits.upper - m);
+        for (i, &(lo, hi)) in ranges.iter().enumerate() {
+            if lo.is_finite() && hi.is_finite() {
+                lim.position[i] = (lo + m, hi - m);
             }
         }
     }

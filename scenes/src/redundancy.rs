@@ -142,13 +142,19 @@ pub struct RedundancyScene {
     /// The null-space resolutions to compare and their objective gains.
     pub redundancy: Resolution,
     /// Rates and duration.
-    pub simulation: RedundancySimulation,
+    pub simulation: crate::scene::StepSimulation,
     /// §1 driver amplifiers, D/A and encoders of the arm's joints
     /// ([`crate::hardware`]; absent: ideal parts). The law sees the encoder
     /// readings; guards, figures and `log.csv` use the true state
     /// ([`VariantLaw::tick_sensed`]).
     #[serde(default)]
     pub hardware: crate::hardware::Hardware,
+    /// `[safety]`: §1 abnormal-stop limits of the arm's joints (as in a
+    /// joint-space scene); a stop cuts the drivers and ends that variant's
+    /// run [`crate::loops::STOP_COAST`] later, and
+    /// `checks.max_abnormal_stops` (default 0) fails it.
+    #[serde(default)]
+    pub safety: Option<crate::scene::Safety>,
     /// Frames and the strip.
     #[serde(default)]
     pub output: RedundancyOutput,
@@ -258,27 +264,6 @@ fn default_max_damping() -> f64 {
     PinvOptions::default().max_damping
 }
 
-/// `[simulation]`: one control tick per physics step.
-#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RedundancySimulation {
-    /// Simulated time \[s\] (≥ the move time; the rest is a hold).
-    pub duration: f64,
-    /// Physics and control step \[s\].
-    pub dt: f64,
-    /// rapier substeps per step.
-    #[serde(default = "one")]
-    pub substeps: usize,
-    /// Override of the step-count limit ([`crate::error::MAX_STEPS`]) for
-    /// deliberately long runs.
-    #[serde(default)]
-    pub max_steps: Option<u64>,
-}
-
-fn one() -> usize {
-    1
-}
-
 /// `[output]`: per-variant frames and the strip.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -338,6 +323,9 @@ pub struct RedundancyChecks {
     pub min_manipulability_ratio: Option<f64>,
     /// Lower bound on the `obstacle` variant's min obstacle distance \[m\].
     pub min_obstacle_distance: Option<f64>,
+    /// With `[safety]`: most abnormal stops allowed in each variant's run
+    /// (default 0: a stop fails the run).
+    pub max_abnormal_stops: Option<f64>,
 }
 
 /// Figures of one variant's run (a row of `table.*`).
@@ -365,6 +353,10 @@ pub struct VariantFigures {
     pub min_obstacle_distance: Option<f64>,
     /// Effort ∫ τᵀτ dt \[N²m²s\].
     pub effort: f64,
+    /// The abnormal stops of `[safety]` in this variant's run (absent when
+    /// none); the run ends [`crate::loops::STOP_COAST`] after the first.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stop_events: Vec<crate::contact::StopRecord>,
 }
 
 /// `table.json`.
@@ -473,6 +465,17 @@ impl RedundancyScene {
         s
     }
 
+    /// The §1 hardware chain of the arm `model`'s joints: `[hardware]` with
+    /// the abnormal stop of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
+    pub fn chain(&self, model: &Model) -> Result<crate::hardware::Chain, SceneError> {
+        let chain = self.hardware.build(&self.path, model.dof())?;
+        let Some(safety) = &self.safety else { return Ok(chain) };
+        let ranges = crate::hardware::joint_ranges(model);
+        safety.check(&self.path, &ranges, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key", None)?;
+        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", e.to_string()))?;
+        Ok(chain.with_safety(maintenance))
+    }
+
     fn validate(&self) -> Result<(), SceneError> {
         let pos = |f: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -502,7 +505,10 @@ impl RedundancyScene {
         non_neg("mechanism.link_radius", self.mechanism.link_radius)?;
         let model = self.model()?;
         let n = model.dof();
-        self.hardware.build(&self.path, n)?;
+        self.chain(&model)?;
+        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
+            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
+        }
         let q0 = &self.initial.q;
         if q0.len() != n || q0.iter().any(|v| !v.is_finite()) {
             return Err(self.invalid("initial.q", format!("{q0:?}"), format!("{n} finite joint values [rad or m]")));
@@ -612,13 +618,7 @@ impl RedundancyScene {
             pos("redundancy.obstacle_gain", r.obstacle_gain)?;
         }
         // Simulation and output.
-        pos("simulation.duration", self.simulation.duration)?;
-        pos("simulation.dt", self.simulation.dt)?;
-        if self.simulation.substeps == 0 || self.simulation.substeps > crate::error::MAX_SUBSTEPS {
-            return Err(self.invalid("simulation.substeps", self.simulation.substeps, format!("must be in 1..={}", crate::error::MAX_SUBSTEPS)));
-        }
-        crate::error::check_dt(&self.path, "simulation.dt", self.simulation.dt)?;
-        crate::error::check_steps(&self.path, "simulation.dt", self.simulation.duration, self.simulation.dt, self.simulation.max_steps)?;
+        self.simulation.check(&self.path, crate::error::MAX_SUBSTEPS)?;
         if self.simulation.duration < t.move_time {
             return Err(self.invalid("simulation.duration", self.simulation.duration, format!("must cover task.move_time = {}", t.move_time)));
         }
@@ -824,6 +824,7 @@ impl<const M: usize, const N: usize> VariantLaw<M, N> {
             max_orientation_error: six.then_some(0.0),
             min_obstacle_distance: obstacle.map(|_| f64::INFINITY),
             effort: 0.0,
+            stop_events: Vec::new(),
         };
         let reference = HandReference::default();
         let row = Vec::with_capacity(3 * N + 6);
@@ -947,9 +948,9 @@ fn simulate<const M: usize, const N: usize>(
     if let Some(qd) = &scene.initial.qd {
         qd0.copy_from_slice(qd);
     }
-    let world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps }, &q0, &qd0)
+    let world = ArmWorld::new(&built.spec, StepOptions { dt, substeps: scene.simulation.substeps.unwrap_or(1) }, &q0, &qd0)
         .map_err(sim_err)?;
-    let chain = scene.hardware.build(&scene.path, N)?;
+    let chain = scene.chain(model)?;
     let mut rig = chain.rig(world).map_err(sim_err)?;
     let mut lp = VariantRunLoop {
         scene,
@@ -977,8 +978,12 @@ fn simulate<const M: usize, const N: usize>(
         q_prev: q0,
     };
     crate::loops::run(&mut lp, &mut rig, &chain.adapter, ticks, &sim_err, &mut |_| ControlFlow::Continue(()))?;
-    let (figures, log) = lp.law.finish();
-    Ok(VariantRun { variant, figures, log, recorded_ticks: record.to_vec(), recorded_margin: lp.margins, poses: lp.poses, hands: lp.hands })
+    let (mut figures, log) = lp.law.finish();
+    let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
+    figures.stop_events = rig.events().iter().map(|e| crate::contact::StopRecord { time: e.time, cause: e.describe(&names) }).collect();
+    // A run ended by an abnormal stop recorded only the ticks before its end.
+    let recorded_ticks = record[..lp.next_record].to_vec();
+    Ok(VariantRun { variant, figures, log, recorded_ticks, recorded_margin: lp.margins, poses: lp.poses, hands: lp.hands })
 }
 
 /// One variant's run for [`crate::loops::run`]: the guards and energy books
@@ -1042,6 +1047,9 @@ impl<const M: usize, const N: usize> crate::loops::ClosedLoop for VariantRunLoop
 
     /// Guards and energy books of the true start state; the end state's law and row.
     fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig) -> Result<ControlFlow<()>, SceneError> {
+        if crate::loops::coast_over(rig, t) {
+            return Ok(ControlFlow::Break(()));
+        }
         self.tick = tick;
         let world = &rig.world;
         world.joint_positions(&mut self.q);
@@ -1451,6 +1459,12 @@ pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> 
     }
     if let (Some(th), Some(r)) = (c.min_obstacle_distance, row(Variant::Obstacle)) {
         push("min_obstacle_distance[obstacle]".into(), r.min_obstacle_distance.unwrap_or(f64::NAN), th, false);
+    }
+    if scene.safety.is_some() {
+        for r in &t.rows {
+            let allowed = c.max_abnormal_stops.unwrap_or(0.0);
+            out.push(CheckResult::new(format!("max_abnormal_stops[{}]", r.variant), r.stop_events.len() as f64, allowed, true).with_unit("count"));
+        }
     }
     out
 }

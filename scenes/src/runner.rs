@@ -267,7 +267,7 @@ fn run_scene_staged(
     let adapter = chain.adapter.clone();
     // The replays drive the model through the same driver inner loops, without D/A or encoders.
     let replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &model).map_err(sim_err)?;
+    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &crate::hardware::joint_ranges(&model)).map_err(sim_err)?;
     let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, maintenance, steps_per_tick).map_err(sim_err)?;
     let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
     let build = || crate::controllers::build(scene, &scene.controller.kind, &model, planar, None, adapter.driver_kind());

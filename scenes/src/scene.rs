@@ -517,6 +517,54 @@ pub struct Safety {
     pub joint_limit: Option<JointLimitStop>,
 }
 
+impl Safety {
+    /// Checks the limits for the actuated joints whose position ranges are
+    /// `ranges` [rad or m] (infinite where a joint has none), one per
+    /// joint; errors name `safety.<key>`. `no_ranges` is the fix when
+    /// `joint_limit` is given but no joint has a finite range;
+    /// `no_hand_force`, when given, refuses `hand_force` with that reason
+    /// (a mechanism without a force sensor).
+    pub fn check(&self, path: &Path, ranges: &[(f64, f64)], no_ranges: &str, no_hand_force: Option<&str>) -> Result<(), SceneError> {
+        let n = ranges.len();
+        if let Some(f) = self.hand_force {
+            if let Some(why) = no_hand_force {
+                return Err(SceneError::invalid(path, "safety.hand_force", f, why));
+            }
+            if !(f.is_finite() && f > 0.0) {
+                return Err(SceneError::invalid(path, "safety.hand_force", f, "must be a finite number > 0"));
+            }
+        }
+        for (field, v) in [("safety.effort", &self.effort), ("safety.velocity", &self.velocity)] {
+            if let Some(v) = v {
+                if v.len() != n {
+                    return Err(SceneError::invalid(path, field, format!("{v:?}"), format!("needs {n} entries, one per joint")));
+                }
+                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                    return Err(SceneError::invalid(path, field, x, "entries must be finite numbers"));
+                }
+                if let Some(x) = v.iter().find(|x| **x <= 0.0) {
+                    return Err(SceneError::invalid(path, field, x, "limits must be > 0"));
+                }
+            }
+        }
+        if let Some(m) = self.joint_limit.and_then(|j| j.margin()) {
+            let field = "safety.joint_limit";
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(SceneError::invalid(path, field, m, "a margin inside the limits must be finite and >= 0 [rad or m]"));
+            }
+            let finite: Vec<(usize, f64)> =
+                ranges.iter().enumerate().filter(|(_, (lo, hi))| lo.is_finite() && hi.is_finite()).map(|(i, (lo, hi))| (i, hi - lo)).collect();
+            if finite.is_empty() {
+                return Err(SceneError::invalid(path, field, m, no_ranges));
+            }
+            if let Some((i, range)) = finite.iter().find(|(_, r)| 2.0 * m >= *r) {
+                return Err(SceneError::invalid(path, field, m, format!("the margin must be less than half of joint {}'s range {range} [rad or m]", i + 1)));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// `safety.joint_limit`: `true` / `false`, or a margin inside the limits [rad or m].
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
@@ -596,6 +644,59 @@ pub struct Task {
     pub threshold: Option<f64>,
     /// Window at the end of the run over which `force_steady_error` is taken \[s\]; default 0.25.
     pub steady_window: Option<f64>,
+}
+
+/// `[simulation]` of a loop that runs one control tick per physics step:
+/// the §8.1 redundancy variants, the §7 mechanisms (3-RRR, wire body) and
+/// the §7.2 gripper. The keys mean what they mean in a serial arm's
+/// [`Simulation`]; the control rate is 1/dt.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StepSimulation {
+    /// Simulated time \[s\] (redundancy: ≥ the move time, the rest is a
+    /// hold; gripper: longer than close + squeeze + lift, the rest is the
+    /// hold).
+    pub duration: f64,
+    /// Physics and control step \[s\].
+    pub dt: f64,
+    /// rapier substeps per physics step (default: 1 for a serial arm, 2 for
+    /// the 3-RRR (loop-closure accuracy), 4 for the gripper (contacts); the
+    /// wire body takes 1 only).
+    #[serde(default)]
+    pub substeps: Option<usize>,
+    /// Override of the physics-step limit ([`crate::error::MAX_STEPS`]) for
+    /// deliberately long runs.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
+}
+
+impl StepSimulation {
+    /// Checks every key (errors name `simulation.<key>`); `substeps` may be
+    /// at most `max_substeps` (the mechanism's twin's limit).
+    pub fn check(&self, path: &Path, max_substeps: usize) -> Result<(), SceneError> {
+        for (field, v) in [("simulation.duration", self.duration), ("simulation.dt", self.dt)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SceneError::invalid(path, field, v, "must be > 0"));
+            }
+        }
+        if let Some(n) = self.substeps {
+            if n == 0 || n > max_substeps {
+                let rule = if max_substeps == 1 {
+                    "this mechanism's twin takes one physics step per tick: 1 or absent".to_string()
+                } else {
+                    format!("must be in 1..={max_substeps}")
+                };
+                return Err(SceneError::invalid(path, "simulation.substeps", n, rule));
+            }
+        }
+        crate::error::check_dt(path, "simulation.dt", self.dt)?;
+        crate::error::check_steps(path, "simulation.dt", self.duration, self.dt, self.max_steps)
+    }
+
+    /// Control ticks of the run (one per physics step).
+    pub fn ticks(&self) -> usize {
+        (self.duration / self.dt).round() as usize
+    }
 }
 
 /// `[simulation]`: duration and rates.
@@ -1121,36 +1222,8 @@ impl Scene {
             self.check_vec("initial.qd", qd, n)?;
         }
         if let Some(sf) = &self.safety {
-            if let Some(f) = sf.hand_force {
-                self.check_positive("safety.hand_force", f)?;
-            }
-            for (field, v) in [("safety.effort", &sf.effort), ("safety.velocity", &sf.velocity)] {
-                if let Some(v) = v {
-                    self.check_vec(field, v, n)?;
-                    if let Some(x) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
-                        return Err(self.invalid(field, x, "limits must be > 0"));
-                    }
-                }
-            }
-            if let Some(m) = sf.joint_limit.and_then(|j| j.margin()) {
-                let field = "safety.joint_limit";
-                if !(m.is_finite() && m >= 0.0) {
-                    return Err(self.invalid(field, m, "a margin inside the limits must be finite and >= 0 [rad or m]"));
-                }
-                let finite: Vec<(usize, f64)> = engine
-                    .joints()
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, j)| j.limits.is_bounded())
-                    .map(|(i, j)| (i, j.limits.upper - j.limits.lower))
-                    .collect();
-                if finite.is_empty() {
-                    return Err(self.invalid(field, m, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key"));
-                }
-                if let Some((i, range)) = finite.iter().find(|(_, r)| 2.0 * m >= *r) {
-                    return Err(self.invalid(field, m, format!("the margin must be less than half of joint {}'s range {range} [rad or m]", i + 1)));
-                }
-            }
+            let ranges = crate::hardware::joint_ranges(&engine);
+            sf.check(&self.path, &ranges, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key", None)?;
         }
         self.mechanism.check_twin_options(&self.path, &engine)?;
         self.hardware.build(&self.path, n)?;

@@ -60,7 +60,8 @@ fn shorten(v: &mut Value) {
             match (k.as_str(), &x) {
                 ("duration", Value::Float(_)) => *x = Value::Float(0.06),
                 ("move_time", Value::Float(_)) => *x = Value::Float(0.05),
-                ("close_time" | "squeeze_time" | "lift_time" | "hold_time", Value::Float(_)) => *x = Value::Float(0.05),
+                // The gripper's hold is the rest of the 0.06 s run.
+                ("close_time" | "squeeze_time" | "lift_time", Value::Float(_)) => *x = Value::Float(0.015),
                 _ => shorten(x),
             }
         }

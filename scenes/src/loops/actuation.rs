@@ -125,6 +125,8 @@ pub struct RedundantSample {
 /// Summary of [`run_circle_redundant`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RedundantRun {
+    /// The abnormal stops of `[safety]` (the run ends [`super::STOP_COAST`] after the first).
+    pub stops: Vec<sim::StopEvent>,
     /// Every tick ([`run_circle_redundant`]; empty from [`run_circle_redundant_observed`]).
     pub samples: Vec<RedundantSample>,
     /// Max plate position tracking error |p − p_d| \[m\] after `settle` s.
@@ -221,9 +223,11 @@ pub fn run_circle_redundant_observed(
             max_wrench_residual: 0.0,
             sign_changes: 0,
             ticks_apart: 0,
+            stops: Vec::new(),
         },
     };
     super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
+    lp.run.stops = rig.events().to_vec();
     Ok(lp.run)
 }
 

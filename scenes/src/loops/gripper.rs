@@ -336,6 +336,8 @@ pub struct GripperSample {
 /// Result of a grasp-and-lift run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GripperRun {
+    /// The abnormal stops of `[safety]` (the run ends [`super::STOP_COAST`] after the first).
+    pub stops: Vec<sim::StopEvent>,
     /// Every tick ([`run_lift`]; empty from [`run_lift_observed`]).
     pub samples: Vec<GripperSample>,
     /// Object rise at the end relative to its start \[m\].
@@ -487,11 +489,13 @@ pub fn run_lift_observed(
             infeasible_ticks: 0,
             first_infeasible: None,
             wall_s: 0.0,
+            stops: Vec::new(),
         },
     };
     let start = std::time::Instant::now();
     super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     lp.run.lift = rig.world.object_pose().y - o0.y;
+    lp.run.stops = rig.events().to_vec();
     lp.run.wall_s = start.elapsed().as_secs_f64();
     Ok(lp.run)
 }

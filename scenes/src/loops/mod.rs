@@ -38,6 +38,17 @@ use sim::{Plant, PhysicsStep, Rig, SimError, StopEvent};
 
 use crate::hardware::{Chain, CommandAdapter};
 
+/// Time logged after an abnormal stop before a run ends \[s\] (shows the
+/// cut drivers): the contact task and every loop of this folder
+/// ([`ClosedLoop::begin`]'s default) coast this long.
+pub const STOP_COAST: f64 = 0.05;
+
+/// Whether the coast after `rig`'s first abnormal stop is over at time `t`
+/// \[s\] ([`STOP_COAST`] after the stop, to the nearest tick): the run ends there.
+pub fn coast_over<P: Plant>(rig: &Rig<P>, t: f64) -> bool {
+    rig.events().first().is_some_and(|stop| t + 0.5 * rig.tick_period() >= stop.time + STOP_COAST)
+}
+
 /// A mechanism's closed loop as the one loop [`run`] drives it: what it
 /// senses, its law on the sensed state, and its record of each tick. Only
 /// [`ClosedLoop::control`] and [`ClosedLoop::record`] are required; the
@@ -71,10 +82,11 @@ pub trait ClosedLoop {
     /// more after the last tick (`tick` = the run's tick count, the end
     /// state), with no law or step after it, unless the run ended early
     /// (`observe` broke it, or a hook failed). `ControlFlow::Break` ends the
-    /// run here (e.g. the drivers were cut and the coast is over).
+    /// run here (e.g. the drivers were cut and the coast is over). By
+    /// default the run ends [`STOP_COAST`] after the first abnormal stop.
     fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig<Self::Plant>) -> Result<ControlFlow<()>, Self::Error> {
-        let _ = (tick, t, sensed, rig);
-        Ok(ControlFlow::Continue(()))
+        let _ = (tick, sensed);
+        Ok(if coast_over(rig, t) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) })
     }
 
     /// The law at time `t` \[s\]: its output `u` (one entry per actuated

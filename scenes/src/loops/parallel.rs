@@ -142,6 +142,8 @@ pub struct ParallelSample {
 /// Summary of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParallelRun {
+    /// The abnormal stops of `[safety]` (the run ends [`super::STOP_COAST`] after the first).
+    pub stops: Vec<sim::StopEvent>,
     /// Every tick ([`run_circle`]; empty from [`run_circle_observed`]).
     pub samples: Vec<ParallelSample>,
     /// Max loop-closure error \[m\].
@@ -219,10 +221,12 @@ pub fn run_circle_observed(
             max_fk_gap: 0.0,
             max_out_of_plane: (0.0, 0.0),
             wall_s: 0.0,
+            stops: Vec::new(),
         },
     };
     super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     lp.run.wall_s = start.elapsed().as_secs_f64();
+    lp.run.stops = rig.events().to_vec();
     Ok(lp.run)
 }
 
@@ -332,11 +336,14 @@ pub struct PressSample {
 /// Figures of a press run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PressRun {
+    /// The abnormal stops of `[safety]` (the run ends [`super::STOP_COAST`] after the first).
+    pub stops: Vec<sim::StopEvent>,
     /// Max loop-closure error \[m\].
     pub max_closure: f64,
     /// First time the measured force along n exceeded 1 % of F \[s\] (`None`: never).
     pub first_contact: Option<f64>,
-    /// Max |F_n − F| and the mean F_n over the last `steady_window` \[N\].
+    /// Max |F_n − F| and the mean F_n over the last `steady_window` \[N\]
+    /// (∞ and 0 when the run ended before the window: an abnormal stop).
     pub force_steady_error: f64,
     pub force_steady_mean: f64,
     /// Max distance of the plate from its start across n, ‖(I − n nᵀ)(p − p₀)‖ \[m\].
@@ -368,7 +375,7 @@ pub fn run_press_observed(
     for (pose, half, mat) in &task.boxes {
         world.add_static_box(pose, half, *mat)?;
     }
-    let mut rig = Rig::new(world, chain.actuators.clone(), chain.sensors.clone(), Some(task.force_sensor.clone()), None, 1)?;
+    let mut rig = Rig::new(world, chain.actuators.clone(), chain.sensors.clone(), Some(task.force_sensor.clone()), chain.maintenance.clone(), 1)?;
     let n = (duration / opts.dt).round() as usize;
     let start = std::time::Instant::now();
     let mut lp = PressLoop {
@@ -383,12 +390,17 @@ pub fn run_press_observed(
         fk_prev: task.start,
         force_ref: 0.0,
         steady_sum: (0.0, 0),
-        run: PressRun { max_closure: 0.0, first_contact: None, force_steady_error: 0.0, force_steady_mean: 0.0, max_tangential: 0.0, wall_s: 0.0 },
+        run: PressRun { max_closure: 0.0, first_contact: None, force_steady_error: 0.0, force_steady_mean: 0.0, max_tangential: 0.0, wall_s: 0.0, stops: Vec::new() },
     };
     super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
     let (sum, count) = lp.steady_sum;
     lp.run.force_steady_mean = if count > 0 { sum / count as f64 } else { 0.0 };
+    if count == 0 {
+        // The run ended before its steady window (an abnormal stop): no steady force to pass.
+        lp.run.force_steady_error = f64::INFINITY;
+    }
     lp.run.wall_s = start.elapsed().as_secs_f64();
+    lp.run.stops = rig.events().to_vec();
     Ok(lp.run)
 }
 

@@ -115,6 +115,8 @@ pub struct WireSample {
 /// Summary of a wire closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WireRun {
+    /// The abnormal stops of `[safety]` (the run ends [`super::STOP_COAST`] after the first).
+    pub stops: Vec<sim::StopEvent>,
     /// Every tick ([`run_figure_eight`]; empty from [`run_figure_eight_observed`]).
     pub samples: Vec<WireSample>,
     /// Smallest commanded tension over the run \[N\].
@@ -194,9 +196,11 @@ pub fn run_figure_eight_observed(model: &WireMechanism, reference: &FigureEight,
             max_tracking: 0.0,
             max_tracking_phi: 0.0,
             max_out_of_plane: (0.0, 0.0),
+            stops: Vec::new(),
         },
     };
     super::run(&mut lp, &mut rig, &chain.adapter, n, &|e| e, observe)?;
+    lp.run.stops = rig.events().to_vec();
     Ok(lp.run)
 }
 
