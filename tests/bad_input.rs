@@ -219,7 +219,7 @@ fn crash_inputs_are_refused_naming_the_field() {
     for (file, from, to, field) in [
         ("rr_press_wall.toml", "size = [0.1, 0.6, 0.3]", "size = [1e308, 0.6, 0.3]", "environment.box[0].size"),
         ("hand_two_finger_lift.toml", "dt = 0.001", "dt = 1e-12", "simulation.dt"),
-        ("hand_two_finger_lift.toml", "squeeze_force = 1.5", "squeeze_force = 1e6", "plan.squeeze_force"),
+        ("hand_two_finger_lift.toml", "squeeze_force = 1.5", "squeeze_force = 1e6", "task.squeeze_force"),
         ("rr_press_wall.toml", "duration = 1.5", "duration = 1e6", "simulation.dt"),
         ("rr_computed_torque.toml", "width = 1920", "width = 4000000", "output.width"),
     ] {

@@ -168,7 +168,7 @@ fn hand_scene_with_a_bad_field_is_refused_naming_it_hand() {
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text).unwrap();
     let err = scenes::catalog::AnyScene::load(&bad).unwrap_err().to_string();
-    assert!(err.contains("plan.lift_time"), "{err}");
+    assert!(err.contains("task.lift_time"), "{err}");
 }
 
 /// The finger joints' chain is in the loop: ideal parts apply the law's

@@ -6,7 +6,8 @@
 //! its time and joint in `summary.json` and fails `max_abnormal_stops`;
 //! limits the run never reaches leave `log.csv` byte-identical to the run
 //! without `[safety]`. Keys a mechanism cannot have, and the step settings
-//! written where they used to be, are refused naming the field.
+//! and gripper sections written where they used to be, are refused naming
+//! the field and its new place.
 
 use std::path::{Path, PathBuf};
 
@@ -173,7 +174,12 @@ fn safety_and_simulation_keys_a_mechanism_cannot_take_are_refused_naming_the_fie
     // The step settings live in [simulation] for every mechanism.
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("[simulation]\nduration = 4.0\n", "duration = 4.0\n[simulation]\n")]), "duration", "under [simulation]");
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("substeps = 2\n", ""), ("kd = 3.0\n", "kd = 3.0\nsubsteps = 2\n")]), "gains.substeps", "under [simulation]");
-    refused("hand_two_finger_lift.toml", edited("hand_two_finger_lift.toml", &[("lift_time = 1.5\n", "lift_time = 1.5\nhold_time = 5.5\n")]), "plan.hold_time", "[simulation] duration");
+    refused("hand_two_finger_lift.toml", edited("hand_two_finger_lift.toml", &[("lift_time = 1.5\n", "lift_time = 1.5\nhold_time = 5.5\n")]), "task.hold_time", "[simulation] duration");
+    let old_plan = edited("hand_two_finger_lift.toml", &[("[task]\nkind = \"grasp_and_lift\"\n", "[plan]\n")]);
+    refused("hand_two_finger_lift.toml", old_plan, "plan", "the scene's [task] with kind = \"grasp_and_lift\"");
+    let old_parts = edited("hand_two_finger_lift.toml", &[("[task]", "[gripper]\nmu = 0.5\n\n[task]")]);
+    refused("hand_two_finger_lift.toml", old_parts, "gripper", "are [mechanism] keys");
+    refused("hand_two_finger_lift.toml", edited("hand_two_finger_lift.toml", &[("kind = \"grasp_and_lift\"", "kind = \"press\"")]), "task.kind", "\"grasp_and_lift\"");
     refused("hand_two_finger_lift.toml", edited("hand_two_finger_lift.toml", &[("duration = 8.1", "duration = 2.6")]), "simulation.duration", "= 2.6 s (the rest of the run is the hold)");
     refused("wire_planar_4_figure_eight.toml", edited("wire_planar_4_figure_eight.toml", &[("dt = 0.001\n", "dt = 0.001\nsubsteps = 2\n")]), "simulation.substeps", "one physics step per tick");
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("dt = 0.001\n", "dt = 0.001\ncontrol_rate = 500.0\n")]), "control_rate", "unknown field");

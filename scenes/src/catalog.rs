@@ -201,8 +201,9 @@ pub enum AnyScene {
 /// Refuses the keys that moved into `[simulation]` (every mechanism's step
 /// settings live there, as in a serial arm's scene), naming the new place:
 /// the top-level `duration`, `dt`, `substeps` and `max_steps` of a §7 or
-/// gripper scene, the 3-RRR's `gains.substeps` and the gripper's
-/// `plan.hold_time` (the hold now lasts until `simulation.duration`).
+/// gripper scene and the 3-RRR's `gains.substeps`; and the gripper's
+/// `[plan]` (now its `[task]`, without `hold_time`: the hold lasts until
+/// `simulation.duration`) and `[gripper]` (now `[mechanism]` keys).
 fn moved_keys(table: &toml::Table, kind: &str, path: &Path) -> Result<(), SceneError> {
     if kind == "serial" {
         return Ok(());
@@ -216,13 +217,24 @@ fn moved_keys(table: &toml::Table, kind: &str, path: &Path) -> Result<(), SceneE
     if sub("gains", "substeps") {
         return Err(SceneError::invalid(path, "gains.substeps", "given", "moved: write it as `substeps` under [simulation]"));
     }
-    if kind == crate::gripper::STRUCTURE && sub("plan", "hold_time") {
-        return Err(SceneError::invalid(
-            path,
-            "plan.hold_time",
-            "given",
-            "moved: the hold lasts until [simulation] duration (= close_time + squeeze_time + lift_time + the hold)",
-        ));
+    if kind == crate::gripper::STRUCTURE {
+        if table.contains_key("plan") {
+            let hold = if sub("plan", "hold_time") { "; `hold_time` is gone: the hold lasts until [simulation] duration" } else { "" };
+            return Err(SceneError::invalid(
+                path,
+                "plan",
+                "[plan]",
+                format!("moved: the plan is the scene's [task] with kind = \"{}\" (same keys){hold}", crate::gripper::TASK_KIND),
+            ));
+        }
+        if sub("task", "hold_time") {
+            return Err(SceneError::invalid(path, "task.hold_time", "given", "gone: the hold lasts until [simulation] duration"));
+        }
+        for old in ["gripper", "hand"] {
+            if table.contains_key(old) {
+                return Err(SceneError::invalid(path, old, format!("[{old}]"), "moved: tip_radius, link_masses, mu and max_normal_force are [mechanism] keys"));
+            }
+        }
     }
     Ok(())
 }

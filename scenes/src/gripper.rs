@@ -29,15 +29,29 @@ use crate::scene::{Output, Safety, StepSimulation};
 /// The `[mechanism] kind` of a hand scene.
 pub const STRUCTURE: &str = "hand_two_finger";
 
-/// `[mechanism]` of a hand scene: only its kind.
+/// `[mechanism]` of a gripper scene: its kind, the fingertip radius and
+/// link masses of the twin, and overrides of the builtin model's friction
+/// coefficient and finger strength (as a serial arm's `[mechanism]` carries
+/// its parameters).
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GripperMechanism {
     /// `"hand_two_finger"`.
     pub kind: String,
+    /// Fingertip ball radius \[m\] (default: [`GripperOptions`]'s).
+    pub tip_radius: Option<f64>,
+    /// Finger link masses \[kg\] (default: [`GripperOptions`]'s).
+    pub link_masses: Option<[f64; 2]>,
+    /// Coulomb μ (model and engine; default: the builtin's).
+    pub mu: Option<f64>,
+    /// Finger strength f_max \[N\] (default: the builtin's).
+    pub max_normal_force: Option<f64>,
 }
 
-/// A two-finger hand scene file (§7.2). Every table but `[plan]` is optional
+/// The `[task] kind` of a gripper scene.
+pub const TASK_KIND: &str = "grasp_and_lift";
+
+/// A two-finger hand scene file (§7.2). Every table but `[task]` and `[simulation]` is optional
 /// (defaults: [`LiftPlan`], [`GripperGains`], [`GripperOptions`] defaults and the
 /// builtin `two_finger_hand`).
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
@@ -57,21 +71,17 @@ pub struct GripperScene {
     pub tags: Vec<String>,
     /// `[mechanism] kind`, must be `"hand_two_finger"`.
     pub mechanism: GripperMechanism,
-    /// `[simulation]`: duration (close, squeeze and lift of `[plan]`, then
+    /// `[simulation]`: duration (close, squeeze and lift of `[task]`, then
     /// the hold until the end), step and substeps (default 4: contacts).
     pub simulation: StepSimulation,
-    /// The grasp-and-lift plan.
-    pub plan: PlanSpec,
+    /// `[task] kind = "grasp_and_lift"`: the grasp-and-lift plan.
+    pub task: GripperTask,
     /// `[controller]`: the gripper's §7.2 law by name
     /// ([`crate::chapter7::laws`]: `grasp_force`, the only one shipped).
     pub controller: Option<GripperController>,
     /// Controller gains.
     #[serde(default)]
     pub gains: GainsSpec,
-    /// `[gripper]` (also read as `[hand]`, its earlier name): physical parts
-    /// of the twin and model overrides.
-    #[serde(default, alias = "hand")]
-    pub gripper: GripperSpec,
     /// An optional external force on the object.
     pub load: Option<LoadSpec>,
     /// §1 driver amplifiers, D/A and encoders of the four finger joints
@@ -108,10 +118,12 @@ pub struct GripperController {
     pub kind: String,
 }
 
-/// `[plan]`: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
-#[derive(Debug, Clone, Copy, Deserialize, schemars::JsonSchema)]
+/// `[task]` of a gripper scene: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-pub struct PlanSpec {
+pub struct GripperTask {
+    /// `"grasp_and_lift"`: close on the object, squeeze, lift, then hold until the end of the run.
+    pub kind: String,
     /// Object centre on the pedestal at t = 0 \[m\].
     pub object_start: [f64; 2],
     /// Open fingertip gap to the object surface \[m\].
@@ -150,21 +162,6 @@ pub struct GainsSpec {
     pub contact_damping: Option<f64>,
     /// [1/s].
     pub internal_ki: Option<f64>,
-}
-
-/// `[gripper]`: fingertip radius and link masses of the twin, and overrides of the
-/// builtin model's friction coefficient and finger strength.
-#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct GripperSpec {
-    /// Fingertip ball radius \[m\].
-    pub tip_radius: Option<f64>,
-    /// Finger link masses \[kg\].
-    pub link_masses: Option<[f64; 2]>,
-    /// Coulomb μ (model and engine).
-    pub mu: Option<f64>,
-    /// Finger strength f_max \[N\].
-    pub max_normal_force: Option<f64>,
 }
 
 /// `[load]`: an external force on the object from `start` on.
@@ -223,22 +220,25 @@ impl GripperScene {
         if self.mechanism.kind != STRUCTURE {
             return Err(self.invalid("mechanism.kind", &self.mechanism.kind, "must be \"hand_two_finger\""));
         }
+        if self.task.kind != TASK_KIND {
+            return Err(self.invalid("task.kind", format!("{:?}", self.task.kind), &format!("the gripper's task is \"{TASK_KIND}\"")));
+        }
         self.chain()?;
         if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
             return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
         }
         self.law()?;
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
-        let p = &self.plan;
+        let p = &self.task;
         self.simulation.check(&self.path, crate::error::MAX_SUBSTEPS)?;
         for (f, v) in [
-            ("plan.open_gap", p.open_gap),
-            ("plan.close_time", p.close_time),
-            ("plan.touch_force", p.touch_force),
-            ("plan.squeeze_time", p.squeeze_time),
-            ("plan.squeeze_force", p.squeeze_force),
-            ("plan.lift_height", p.lift_height),
-            ("plan.lift_time", p.lift_time),
+            ("task.open_gap", p.open_gap),
+            ("task.close_time", p.close_time),
+            ("task.touch_force", p.touch_force),
+            ("task.squeeze_time", p.squeeze_time),
+            ("task.squeeze_force", p.squeeze_force),
+            ("task.lift_height", p.lift_height),
+            ("task.lift_time", p.lift_time),
         ] {
             pos(f, v)?;
         }
@@ -248,12 +248,12 @@ impl GripperScene {
             return Err(self.invalid(
                 "simulation.duration",
                 duration,
-                &format!("must be longer than plan.close_time + squeeze_time + lift_time = {hold_start} s (the rest of the run is the hold)"),
+                &format!("must be longer than task.close_time + squeeze_time + lift_time = {hold_start} s (the rest of the run is the hold)"),
             ));
         }
         for (k, v) in p.object_start.iter().enumerate() {
             if !(v.is_finite() && v.abs() <= 10.0) {
-                return Err(self.invalid(&format!("plan.object_start[{k}]"), v, "must be a finite position within ±10 m"));
+                return Err(self.invalid(&format!("task.object_start[{k}]"), v, "must be a finite position within ±10 m"));
             }
         }
         let g = &self.gains;
@@ -276,36 +276,36 @@ impl GripperScene {
         if g.tip_kp.is_some_and(|k| k <= 0.0) {
             return Err(self.invalid("gains.tip_kp", 0.0, "must be > 0 (the touch preload is touch_force / tip_kp)"));
         }
-        let h = &self.gripper;
+        let h = &self.mechanism;
         if let Some(r) = h.tip_radius {
             if !(r.is_finite() && r > 1e-4 && r < 0.05) {
-                return Err(self.invalid("gripper.tip_radius", r, "must be in (0.1 mm, 5 cm)"));
+                return Err(self.invalid("mechanism.tip_radius", r, "must be in (0.1 mm, 5 cm)"));
             }
         }
         if let Some(m) = h.link_masses {
             for (k, v) in m.iter().enumerate() {
                 if !(v.is_finite() && *v > 1e-6 && *v < 100.0) {
-                    return Err(self.invalid(&format!("gripper.link_masses[{k}]"), v, "must be in (1 mg, 100 kg)"));
+                    return Err(self.invalid(&format!("mechanism.link_masses[{k}]"), v, "must be in (1 mg, 100 kg)"));
                 }
             }
         }
         if let Some(mu) = h.mu {
             if !(mu.is_finite() && mu > 0.0 && mu <= 10.0) {
-                return Err(self.invalid("gripper.mu", mu, "must be in (0, 10]"));
+                return Err(self.invalid("mechanism.mu", mu, "must be in (0, 10]"));
             }
         }
         if let Some(f) = h.max_normal_force {
-            pos("gripper.max_normal_force", f)?;
+            pos("mechanism.max_normal_force", f)?;
         }
         let f_max = self.model().max_normal_force;
         if p.touch_force > p.squeeze_force {
-            return Err(self.invalid("plan.touch_force", p.touch_force, "must be <= plan.squeeze_force"));
+            return Err(self.invalid("task.touch_force", p.touch_force, "must be <= task.squeeze_force"));
         }
         if p.squeeze_force > f_max {
             return Err(self.invalid(
-                "plan.squeeze_force",
+                "task.squeeze_force",
                 p.squeeze_force,
-                &format!("must be <= the finger strength gripper.max_normal_force = {f_max} N (raise it or squeeze less)"),
+                &format!("must be <= the finger strength mechanism.max_normal_force = {f_max} N (raise it or squeeze less)"),
             ));
         }
         if let Some(l) = &self.load {
@@ -323,13 +323,13 @@ impl GripperScene {
         Ok(())
     }
 
-    /// The analytic model of the scene: the builtin with the `[gripper]` overrides.
+    /// The analytic model of the scene: the builtin with the `[mechanism]` overrides.
     pub fn model(&self) -> TwoFingerHand {
         let mut m = two_finger_hand();
-        if let Some(mu) = self.gripper.mu {
+        if let Some(mu) = self.mechanism.mu {
             m.mu = mu;
         }
-        if let Some(f) = self.gripper.max_normal_force {
+        if let Some(f) = self.mechanism.max_normal_force {
             m.max_normal_force = f;
         }
         m
@@ -341,8 +341,8 @@ impl GripperScene {
         GripperOptions {
             dt: self.simulation.dt,
             substeps: self.simulation.substeps.unwrap_or(DEFAULT_SUBSTEPS),
-            tip_radius: self.gripper.tip_radius.unwrap_or(d.tip_radius),
-            link_masses: self.gripper.link_masses.unwrap_or(d.link_masses),
+            tip_radius: self.mechanism.tip_radius.unwrap_or(d.tip_radius),
+            link_masses: self.mechanism.link_masses.unwrap_or(d.link_masses),
         }
     }
 
@@ -369,7 +369,7 @@ impl GripperScene {
 
     /// The lift plan of the scene.
     pub fn lift_plan(&self) -> LiftPlan {
-        let p = &self.plan;
+        let p = &self.task;
         LiftPlan {
             object_start: Vector2::from(p.object_start),
             open_gap: p.open_gap,
