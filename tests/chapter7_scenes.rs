@@ -151,7 +151,7 @@ fn hardware_section_drives_the_3rrr_and_the_winches() {
 /// picks one and `mechlab compare` compares them on the 3-RRR: computed
 /// torque (closed-chain inverse dynamics + PD) tracks the circle far better
 /// than IK + joint PD with the same gains; `[controller.<law>]` gains override
-/// `[gains]`; a law of another mechanism is refused naming the field and the
+/// the presets; a law of another mechanism is refused naming the field and the
 /// laws the scene takes (on the 3-RRR and on the gripper).
 #[test]
 fn the_3rrr_laws_are_named_and_compare_compares_them() {
@@ -176,7 +176,7 @@ fn the_3rrr_laws_are_named_and_compare_compares_them() {
     assert!(e.contains("controller.kind") && e.contains("ik_joint_pd") && e.contains("computed_torque"), "{e}");
     // A gain put under [controller] itself, or a table for no law of the 3-RRR, is refused naming it.
     let circle = std::fs::read_to_string(dir.join("parallel_3rrr_circle.toml")).unwrap();
-    for (extra, field) in [("kp = 600.0", "controller.kp"), ("[controller.grasp_force]\nkp = 1.0", "controller.grasp_force"), ("[controller.computed_torque]\nkq = 1.0", "controller.computed_torque")] {
+    for (extra, field) in [("kp = 600.0", "controller.kp"), ("[controller.grasp_force]\nkp = 1.0", "controller.grasp_force"), ("[controller.ik_joint_pd]\nkq = 1.0", "controller.ik_joint_pd")] {
         let text = circle.replace("kind = \"computed_torque\"", &format!("kind = \"computed_torque\"\n{extra}"));
         let Err(e) = scenes::catalog::AnyScene::parse(&text, &dir.join("parallel_3rrr_circle.toml")) else { panic!("{extra:?} is refused") };
         assert!(e.to_string().contains(field), "{extra:?}: {e}");
@@ -311,4 +311,58 @@ fn the_3rrr_plate_presses_a_wall_with_the_statics_of_the_closed_chain() {
         let Err(e) = scenes::catalog::AnyScene::parse(&bad, &path) else { panic!("refused: {field}") };
         assert!(e.to_string().contains(field), "{field}: {e}");
     }
+}
+
+/// A §7 law's gains are the keys of its `[controller.<law>]` table, over the
+/// mechanism's presets (`scenes/presets/<mechanism>.toml`) key by key: the
+/// circle without any `[controller]` runs the 3-RRR's own law, `ik_joint_pd`,
+/// on its presets, and logs byte for byte what the same law with the same
+/// gains written out logs; a changed key changes the run; a gain of another
+/// mechanism's law and the old `[gains]` table are refused naming the field.
+/// The gripper's law takes its gains the same way.
+#[test]
+fn gains_are_controller_tables_over_the_mechanism_presets() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog");
+    let path = dir.join("parallel_3rrr_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("max_tracking_error = 1e-3", "max_tracking_error = 1.0");
+    let start = text.find("[controller]").unwrap();
+    let end = text.find("[output]").unwrap();
+    let log_of = |controller: &str| {
+        let scene = format!("{}{controller}{}", &text[..start], &text[end..]);
+        let scene = scenes::catalog::AnyScene::parse(&scene, &path).unwrap_or_else(|e| panic!("{controller}: {e}"));
+        let out = tempfile::tempdir().unwrap();
+        assert!(scene.run(out.path(), false, &mut FrameRenderer::default()).unwrap(), "{controller}");
+        std::fs::read(out.path().join("parallel_3rrr_circle/log.csv")).unwrap()
+    };
+    let own = log_of("");
+    let written = log_of("[controller]\nkind = \"ik_joint_pd\"\n\n[controller.ik_joint_pd]\nkp = 150.0\nkd = 3.0\n\n");
+    let half = log_of("[controller]\nkind = \"ik_joint_pd\"\n\n[controller.ik_joint_pd]\nkd = 1.5\n\n");
+    assert_eq!(own, written, "presets = the gains written out");
+    assert_ne!(own, half, "a key of the table applies");
+    let refused = |file: &str, from: &str, to: &str, field: &str, words: &str| {
+        let path = dir.join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains(from), "{file}: {from}");
+        let Err(e) = scenes::catalog::AnyScene::parse(&text.replacen(from, to, 1), &path) else { panic!("{file}: {to:?} is refused") };
+        let e = e.to_string();
+        assert!(e.contains(field) && e.contains(words), "{file}: {field} / {words}: {e}");
+    };
+    refused("parallel_3rrr_circle.toml", "kd = 3.0", "kd = 3.0\npretension = 5.0", "controller.computed_torque.pretension", "not a gain of a parallel_3rrr law");
+    refused("wire_planar_4_figure_eight.toml", "pretension = 20.0", "pretension = 20.0\nforce_gain = 0.5", "controller.tension_distribution.force_gain", "(its keys: kp, kd, pretension)");
+    refused("parallel_3rrr_circle.toml", "[controller.computed_torque]", "[gains]", "gains", "keys of [controller.<law>]");
+    refused("hand_two_finger_lift.toml", "[output]", "[gains]\ntip_kp = 100.0\n\n[output]", "gains", "keys of [controller.<law>]");
+    refused("hand_two_finger_lift.toml", "[output]", "[controller.grasp_force]\ntip_kp = 0.0\n\n[output]", "controller.grasp_force.tip_kp", "must be > 0");
+    refused("hand_two_finger_lift.toml", "[output]", "[controller.computed_torque]\nkp = 1.0\n\n[output]", "controller.computed_torque", "not a law of a hand_two_finger scene");
+    // The gripper's table applies: no integral action on the internal force changes the run.
+    let gripper = dir.join("hand_two_finger_lift.toml");
+    let text = std::fs::read_to_string(&gripper).unwrap();
+    let run_log = |text: &str| {
+        let scene = scenes::catalog::AnyScene::parse(text, &gripper).unwrap();
+        let out = tempfile::tempdir().unwrap();
+        scene.run(out.path(), false, &mut FrameRenderer::default()).unwrap();
+        std::fs::read(out.path().join("hand_two_finger_lift/log.csv")).unwrap()
+    };
+    let base = run_log(&text);
+    assert_eq!(base, run_log(&text.replace("[output]", "[controller.grasp_force]\n\n[output]")), "an empty table is the defaults");
+    assert_ne!(base, run_log(&text.replace("[output]", "[controller.grasp_force]\ninternal_ki = 0.0\n\n[output]")), "internal_ki applies");
 }

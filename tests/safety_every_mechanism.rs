@@ -173,7 +173,7 @@ fn safety_and_simulation_keys_a_mechanism_cannot_take_are_refused_naming_the_fie
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("[checks]\n", "[checks]\nmax_abnormal_stops = 0\n")]), "checks.max_abnormal_stops", "add a [safety] table");
     // The step settings live in [simulation] for every mechanism.
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("[simulation]\nduration = 4.0\n", "duration = 4.0\n[simulation]\n")]), "duration", "under [simulation]");
-    refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("substeps = 2\n", ""), ("kd = 3.0\n", "kd = 3.0\nsubsteps = 2\n")]), "gains.substeps", "under [simulation]");
+    refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("substeps = 2\n", ""), ("[controller.computed_torque]", "[gains]\nsubsteps = 2\n\n[controller.computed_torque]")]), "gains.substeps", "under [simulation]");
     refused("hand_two_finger_lift.toml", edited("hand_two_finger_lift.toml", &[("lift_time = 1.5\n", "lift_time = 1.5\nhold_time = 5.5\n")]), "task.hold_time", "[simulation] duration");
     let old_plan = edited("hand_two_finger_lift.toml", &[("[task]\nkind = \"grasp_and_lift\"\n", "[plan]\n")]);
     refused("hand_two_finger_lift.toml", old_plan, "plan", "the scene's [task] with kind = \"grasp_and_lift\"");

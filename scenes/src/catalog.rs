@@ -201,7 +201,8 @@ pub enum AnyScene {
 /// Refuses the keys that moved into `[simulation]` (every mechanism's step
 /// settings live there, as in a serial arm's scene), naming the new place:
 /// the top-level `duration`, `dt`, `substeps` and `max_steps` of a §7 or
-/// gripper scene and the 3-RRR's `gains.substeps`; and the gripper's
+/// gripper scene and the 3-RRR's `gains.substeps`; `[gains]` (now the keys
+/// of `[controller.<law>]`); and the gripper's
 /// `[plan]` (now its `[task]`, without `hold_time`: the hold lasts until
 /// `simulation.duration`) and `[gripper]` (now `[mechanism]` keys).
 fn moved_keys(table: &toml::Table, kind: &str, path: &Path) -> Result<(), SceneError> {
@@ -216,6 +217,15 @@ fn moved_keys(table: &toml::Table, kind: &str, path: &Path) -> Result<(), SceneE
     }
     if sub("gains", "substeps") {
         return Err(SceneError::invalid(path, "gains.substeps", "given", "moved: write it as `substeps` under [simulation]"));
+    }
+    if table.contains_key("gains") {
+        let own = if sub("gains", "inverse_dynamics") { "; `inverse_dynamics = true` is [controller] kind = \"computed_torque\"" } else { "" };
+        return Err(SceneError::invalid(
+            path,
+            "gains",
+            "[gains]",
+            format!("moved: a law's gains are the keys of [controller.<law>] (over scenes/presets/{kind}.toml where it exists){own}"),
+        ));
     }
     if kind == crate::gripper::STRUCTURE {
         if table.contains_key("plan") {

@@ -139,11 +139,10 @@ pub struct Chapter7Scene {
     /// absent: an ideal sensor).
     #[serde(default)]
     pub force_sensor: Option<crate::scene::ForceSensorSpec>,
-    /// Feedback gains.
-    pub gains: Gains,
     /// `[controller]`: the mechanism's §7 law by name ([`laws`]; absent: the
-    /// mechanism's own law, for the 3-RRR chosen by `gains.inverse_dynamics`),
-    /// so `mechlab compare` can set it.
+    /// mechanism's own law, [`Chapter7Scene::own_law`]) and its gains in
+    /// `[controller.<law>]` over the mechanism's presets, so `mechlab
+    /// compare` can set both.
     pub controller: Option<Chapter7Controller>,
     /// §8.3 actuation redundancy settings (`parallel_3rrr_redundant` only).
     pub actuation: Option<ActuationSpec>,
@@ -248,15 +247,18 @@ pub fn law_named(path: &Path, mechanism: &str, controller: Option<&str>, default
 }
 
 /// `[controller]` of a chapter-7 scene: `kind` names one of the mechanism's
-/// [`laws`]; `[controller.<law>]` may override `[gains]` `kp` / `kd`.
+/// [`laws`]; `[controller.<law>]` gives a law's gains ([`LawGains`]): a
+/// scene may carry tables for several of its mechanism's laws (as a serial
+/// arm's scene does), the run uses the one of `kind`.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 pub struct Chapter7Controller {
-    /// The law (one of the mechanism's [`laws`], e.g. `ik_joint_pd` or
-    /// `computed_torque` on the 3-RRR, `redundant_computed_torque`,
-    /// `tension_distribution` on the wire body).
+    /// The law (one of the mechanism's [`laws`], e.g. `ik_joint_pd`,
+    /// `computed_torque` or `hybrid` on the 3-RRR,
+    /// `redundant_computed_torque`, `tension_distribution` on the wire body).
     pub kind: String,
-    /// `[controller.<law>]`: `kp` / `kd` of the law `kind` names, over
-    /// `[gains]` (each read as a [`LawGains`] and checked at load).
+    /// `[controller.<law>]`: the gains of the law `kind` names, over the
+    /// mechanism's presets key by key (each read as a [`LawGains`] and
+    /// checked at load).
     #[serde(flatten)]
     #[schemars(with = "LawTables")]
     pub tables: std::collections::BTreeMap<String, toml::Value>,
@@ -264,52 +266,80 @@ pub struct Chapter7Controller {
 
 /// The gain tables of the shipped §7 laws, for the scene format's JSON
 /// Schema (`[controller.<law>]`; a law added with `LAWS.register` takes the
-/// same `kp` / `kd`).
+/// same keys as the shipped laws of its mechanism).
 #[derive(schemars::JsonSchema)]
 #[allow(dead_code)] // a schema description only
 struct LawTables {
-    /// `[controller.ik_joint_pd]` (3-RRR, §7.1 + §9 (a)).
+    /// `[controller.ik_joint_pd]` (3-RRR, §7.1 + §9 (a)): `kp`, `kd`.
     ik_joint_pd: Option<LawGains>,
-    /// `[controller.computed_torque]` (3-RRR, §7.1 + §9 (c)).
+    /// `[controller.computed_torque]` (3-RRR, §7.1 + §9 (c)): `kp`, `kd`.
     computed_torque: Option<LawGains>,
-    /// `[controller.redundant_computed_torque]` (3-RRR with actuated elbows, §8.3 + §9 (c)).
+    /// `[controller.hybrid]` (3-RRR contact task, §7.1 + §9 (e)): `kp`, `kd`, `force_gain`, `force_damping`.
+    hybrid: Option<LawGains>,
+    /// `[controller.redundant_computed_torque]` (3-RRR with actuated elbows, §8.3 + §9 (c)): `kp`, `kd`.
     redundant_computed_torque: Option<LawGains>,
-    /// `[controller.tension_distribution]` (wire body, §7.3 + §9 (c)).
+    /// `[controller.tension_distribution]` (wire body, §7.3 + §9 (c)): `kp`, `kd`, `pretension`.
     tension_distribution: Option<LawGains>,
 }
 
-/// `[controller.<law>]` of a chapter-7 scene: gains over `[gains]` (same units).
-#[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
+/// `[controller.<law>]` of a chapter-7 scene: the law's gains. A key the
+/// scene leaves out comes from the mechanism's presets
+/// (`scenes/presets/<mechanism>.toml`: the law's table, else its
+/// `[default]` table, which also serves a law registered at run time).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LawGains {
-    /// Proportional gain (as `gains.kp`).
+    /// Proportional gain (3-RRR: active-joint PD [N·m/rad]; wire: pose [1/s²]).
     pub kp: Option<f64>,
-    /// Derivative gain (as `gains.kd`).
+    /// Derivative gain (3-RRR [N·m·s/rad]; wire [1/s]).
     pub kd: Option<f64>,
+    /// 3-RRR, `hybrid`: gain K_f on the force error (presets 0.5: on a
+    /// stiff surface the error goes as (−K_f)ᵏ, so K_f < 1).
+    pub force_gain: Option<f64>,
+    /// 3-RRR, `hybrid`: damping K_v of the plate's speed along the push
+    /// direction [N·s/m] (presets 200: the tool approaches the surface at
+    /// about F_d / K_v).
+    pub force_damping: Option<f64>,
+    /// Wire: target pretension t₀ \[N\] of the tension distribution (absent: minimum norm).
+    pub pretension: Option<f64>,
 }
 
-/// `[gains]` of a chapter-7 scene.
-#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Gains {
-    /// Proportional gain (3-RRR: active-joint PD [N·m/rad]; wire: pose [1/s²]).
-    pub kp: f64,
-    /// Derivative gain (3-RRR [N·m·s/rad]; wire [1/s]).
-    pub kd: f64,
-    /// 3-RRR: add the closed-chain inverse dynamics as feedforward (computed torque).
-    #[serde(default)]
-    pub inverse_dynamics: bool,
-    /// Wire: target pretension t₀ \[N\] of the tension distribution (none: minimum norm).
-    pub pretension: Option<f64>,
-    /// 3-RRR contact task, `hybrid`: gain K_f on the force error (1; default
-    /// 0.5: on a stiff surface the error goes as (−K_f)ᵏ, so K_f < 1).
-    #[serde(default)]
-    pub force_gain: Option<f64>,
-    /// 3-RRR contact task, `hybrid`: damping of the plate's speed along the
-    /// push direction K_v [N·s/m] (default 200: the tool approaches the
-    /// surface at about F_d / K_v).
-    #[serde(default)]
-    pub force_damping: Option<f64>,
+impl LawGains {
+    /// Each key with its value, in the order of the fields.
+    fn entries(&self) -> [(&'static str, Option<f64>); 5] {
+        [("kp", self.kp), ("kd", self.kd), ("force_gain", self.force_gain), ("force_damping", self.force_damping), ("pretension", self.pretension)]
+    }
+
+    /// These gains, with the keys they lack taken from `under`.
+    fn over(self, under: LawGains) -> LawGains {
+        LawGains {
+            kp: self.kp.or(under.kp),
+            kd: self.kd.or(under.kd),
+            force_gain: self.force_gain.or(under.force_gain),
+            force_damping: self.force_damping.or(under.force_damping),
+            pretension: self.pretension.or(under.pretension),
+        }
+    }
+}
+
+impl Structure {
+    /// The [`LawGains`] keys the laws of this mechanism take.
+    pub fn gain_keys(self) -> &'static [&'static str] {
+        match self {
+            Structure::Parallel3rrr => &["kp", "kd", "force_gain", "force_damping"],
+            Structure::Parallel3rrrRedundant => &["kp", "kd"],
+            Structure::WirePlanar4 => &["kp", "kd", "pretension"],
+        }
+    }
+
+    /// The presets of law `law` for this mechanism: its table in
+    /// `scenes/presets/<mechanism>.toml` over the file's `[default]` table.
+    pub fn preset_gains(self, law: &str) -> LawGains {
+        let read = |table: &str| -> LawGains {
+            crate::controllers::preset(self.name(), table).and_then(|t| toml::Value::Table(t).try_into().ok()).unwrap_or_default()
+        };
+        read(law).over(read("default"))
+    }
 }
 
 /// `[checks]` of a chapter-7 scene: each present threshold is a pass/fail line.
@@ -381,17 +411,47 @@ impl Chapter7Scene {
         SceneError::invalid(&self.path, field, value, rule)
     }
 
-    /// The law the scene runs: its `[controller] kind`, else `own`, the
-    /// mechanism's own law (named as its registry spells it).
-    pub fn law(&self, own: &'static str) -> Result<&'static str, SceneError> {
-        law_named(&self.path, self.mechanism.kind.name(), self.controller.as_ref().map(|c| c.kind.as_str()), own)
+    /// The mechanism's own law, which a scene without `[controller]` runs:
+    /// `ik_joint_pd` on the 3-RRR (`hybrid` in a contact task),
+    /// `redundant_computed_torque` with actuated elbows,
+    /// `tension_distribution` on the wire body.
+    pub fn own_law(&self) -> &'static str {
+        match self.mechanism.kind {
+            Structure::Parallel3rrr if self.task.is_some() => "hybrid",
+            Structure::Parallel3rrr => "ik_joint_pd",
+            Structure::Parallel3rrrRedundant => "redundant_computed_torque",
+            Structure::WirePlanar4 => "tension_distribution",
+        }
     }
 
-    /// The 3-RRR's gains for law `law`: `[controller.<law>]` kp / kd over
-    /// `[gains]`, and the contact task's force gains.
-    pub fn parallel_gains(&self, law: &'static str) -> ParallelGains {
-        let (kp, kd) = self.law_gains();
-        ParallelGains { kp, kd, law, force_gain: self.gains.force_gain.unwrap_or(0.5), force_damping: self.gains.force_damping.unwrap_or(200.0) }
+    /// The law the scene runs: its `[controller] kind`, else the
+    /// mechanism's own law (named as its registry spells it).
+    pub fn law(&self) -> Result<&'static str, SceneError> {
+        law_named(&self.path, self.mechanism.kind.name(), self.controller.as_ref().map(|c| c.kind.as_str()), self.own_law())
+    }
+
+    /// The gains of the law the scene runs: `[controller.<law>]` over the
+    /// mechanism's presets ([`Structure::preset_gains`]); `kp` and `kd`
+    /// must resolve (errors name `controller.<law>.<key>`).
+    pub fn law_gains(&self) -> Result<(&'static str, LawGains), SceneError> {
+        let law = self.law()?;
+        // The table was checked at load (`validate`).
+        let table = self.controller.as_ref().and_then(|c| c.tables.get(law)).and_then(|v| v.clone().try_into::<LawGains>().ok());
+        let g = table.unwrap_or_default().over(self.mechanism.kind.preset_gains(law));
+        for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
+            if v.is_none() {
+                let file = format!("scenes/presets/{}.toml", self.mechanism.kind.name());
+                return Err(self.invalid(&format!("controller.{law}.{key}"), "missing", &format!("the law needs {key}: give it in [controller.{law}] (no preset in {file})")));
+            }
+        }
+        Ok((law, g))
+    }
+
+    /// The 3-RRR's gains of the law the scene runs ([`Chapter7Scene::law_gains`]).
+    pub fn parallel_gains(&self) -> Result<ParallelGains, SceneError> {
+        let (law, g) = self.law_gains()?;
+        let (kp, kd) = (g.kp.unwrap_or_default(), g.kd.unwrap_or_default());
+        Ok(ParallelGains { kp, kd, law, force_gain: g.force_gain.unwrap_or(0.5), force_damping: g.force_damping.unwrap_or(200.0) })
     }
 
     /// `[reference]` or `[task]` (exactly one; a task only on the 3-RRR),
@@ -452,13 +512,6 @@ impl Chapter7Scene {
         if !names.contains(&task.surface.as_str()) {
             return Err(self.invalid("task.surface", format!("{:?}", task.surface), &format!("must name an [[environment.box]] (boxes: {names:?})")));
         }
-        for (k, v) in [("gains.force_gain", self.gains.force_gain), ("gains.force_damping", self.gains.force_damping)] {
-            if let Some(v) = v {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(self.invalid(k, v, "must be finite and >= 0"));
-                }
-            }
-        }
         // The surface's face and the tool's clearance from it.
         self.press_task(&PlanarPose::new(task.start[0], task.start[1], 0.0)).map(|_| ())
     }
@@ -507,14 +560,6 @@ impl Chapter7Scene {
             steady_window: task.steady_window.unwrap_or(PRESS_WINDOW),
             force_sensor: crate::hardware::force_sensor(self.force_sensor.as_ref()).map_err(|e| self.invalid("force_sensor", "table", &e.to_string()))?,
         })
-    }
-
-    /// (kp, kd) of the law: `[controller.<law>]` keys over `[gains]`.
-    pub fn law_gains(&self) -> (f64, f64) {
-        // Checked at load (`validate`).
-        let table = self.controller.as_ref().and_then(|c| c.tables.get(&c.kind)).and_then(|v| v.clone().try_into::<LawGains>().ok());
-        let t = table.unwrap_or_default();
-        (t.kp.unwrap_or(self.gains.kp), t.kd.unwrap_or(self.gains.kd))
     }
 
     /// The actuated joints the hardware chain and `[safety]` act on: the
@@ -595,27 +640,28 @@ impl Chapter7Scene {
             let kind = self.mechanism.kind.name();
             law_named(&self.path, kind, Some(&c.kind), "")?;
             let laws = laws_of(kind);
+            let keys = self.mechanism.kind.gain_keys();
             for (law, table) in &c.tables {
                 let field = format!("controller.{law}");
                 if !table.is_table() {
-                    return Err(self.invalid(&field, table, "[controller] takes `kind` and one [controller.<law>] table of kp / kd"));
+                    return Err(self.invalid(&field, table, &format!("[controller] takes `kind` and one [controller.<law>] table of the law's gains ({})", keys.join(", "))));
                 }
                 if !laws.contains(&law.as_str()) {
                     return Err(self.invalid(&field, "table", &format!("not a law of a {kind} scene (one of {laws:?})")));
                 }
-                if *law != c.kind {
-                    return Err(self.invalid(&field, "table", &format!("gains of a law the scene does not run (controller.kind = {:?})", c.kind)));
-                }
                 let g: LawGains = table.clone().try_into().map_err(|e: toml::de::Error| self.invalid(&field, "table", e.message()))?;
-                for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
-                    if let Some(v) = v {
-                        if !(v.is_finite() && v >= 0.0) {
-                            return Err(self.invalid(&format!("controller.{law}.{key}"), v, "must be finite and >= 0"));
-                        }
+                for (key, v) in g.entries() {
+                    let Some(v) = v else { continue };
+                    if !keys.contains(&key) {
+                        return Err(self.invalid(&format!("controller.{law}.{key}"), v, &format!("not a gain of a {kind} law (its keys: {})", keys.join(", "))));
+                    }
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(self.invalid(&format!("controller.{law}.{key}"), v, "must be finite and >= 0"));
                     }
                 }
             }
         }
+        self.law_gains()?;
         self.chain()?;
         if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
             return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
@@ -908,7 +954,7 @@ fn run_chapter7_staged(
             let start = PlanarPose::new(task.start[0], task.start[1], 0.0);
             let branches = start_branches(scene, &model, &start)?;
             let press = scene.press_task(&start)?;
-            let gains = scene.parallel_gains(scene.law("hybrid")?);
+            let gains = scene.parallel_gains()?;
             let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
             let chain = scene.chain()?;
             let mut log = LogFile::create(&log_path, &["t", "x", "y", "phi", "f_x", "f_y", "m_z", "f_n", "f_n_ref", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
@@ -972,8 +1018,7 @@ fn run_chapter7_staged(
             let model = parallel_3rrr();
             let reference = CircleReference { centre: c, radius: path.and_then(|r| r.radius).unwrap_or(0.0), omega, phi: 0.0 };
             let branches = start_branches(scene, &model, &reference.at(0.0).0)?;
-            let own = if scene.gains.inverse_dynamics { "computed_torque" } else { "ik_joint_pd" };
-            let gains = scene.parallel_gains(scene.law(own)?);
+            let gains = scene.parallel_gains()?;
             let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
             let chain = scene.chain()?;
             let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
@@ -1049,8 +1094,8 @@ fn run_chapter7_staged(
                 substeps: 10,
             };
             let internal = spec.preload_min_torque.map_or(InternalForce::None, |t| InternalForce::Preload { joint: JOINT, sign: 1.0, min_torque: t });
-            let (kp, kd) = scene.law_gains();
-            let gains = TaskGains { kp, kd, law: scene.law("redundant_computed_torque")? };
+            let (law, g) = scene.law_gains()?;
+            let gains = TaskGains { kp: g.kp.unwrap_or_default(), kd: g.kd.unwrap_or_default(), law };
             let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
             let settle = 1.0f64.min(0.25 * scene.simulation.duration);
             if spec.compare_without_preload {
@@ -1143,9 +1188,9 @@ fn run_chapter7_staged(
                 phi: 0.0,
             };
             check_reference(&model, &reference, scene.simulation.dt, scene.simulation.duration).map_err(sim_err)?;
-            let objective = scene.gains.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
-            let (kp, kd) = scene.law_gains();
-            let gains = WireGains { kp, kd, objective, law: scene.law("tension_distribution")? };
+            let (law, g) = scene.law_gains()?;
+            let objective = g.pretension.map_or(TensionObjective::MinNorm, TensionObjective::Pretension);
+            let gains = WireGains { kp: g.kp.unwrap_or_default(), kd: g.kd.unwrap_or_default(), objective, law };
             let m = model.num_wires();
             let columns: Vec<String> = ["t", "x_ref", "y_ref", "x", "y", "phi"]
                 .map(String::from)
@@ -1300,6 +1345,34 @@ fn write_plots(dir: &Path, scene: &str, title: &str, t: &[f64], series: &[(Strin
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every §7 presets file is gain tables of its mechanism's laws (and
+    /// `[default]`) with only the keys those laws take; every shipped law
+    /// has its table, and `[default]` gives kp and kd, so a law registered
+    /// at run time has gains too.
+    #[test]
+    fn presets_of_the_chapter7_mechanisms_are_gain_tables_of_their_laws() {
+        for kind in [Structure::Parallel3rrr, Structure::Parallel3rrrRedundant, Structure::WirePlanar4] {
+            let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("presets").join(format!("{}.toml", kind.name()));
+            let table: toml::Table = std::fs::read_to_string(&file).unwrap().parse().unwrap();
+            let laws = laws_of(kind.name());
+            for (law, t) in &table {
+                assert!(law == "default" || laws.contains(&law.as_str()), "{}: [{law}] is no law of it ({laws:?})", file.display());
+                let g: LawGains = t.clone().try_into().unwrap_or_else(|e| panic!("{}: [{law}]: {e}", file.display()));
+                for (key, v) in g.entries() {
+                    assert!(v.is_none() || kind.gain_keys().contains(&key), "{}: [{law}] {key}", file.display());
+                }
+            }
+            for law in laws.iter().copied().chain(["registered_later"]) {
+                let g = kind.preset_gains(law);
+                assert!(g.kp.is_some_and(|v| v > 0.0) && g.kd.is_some_and(|v| v > 0.0), "{}: {law}: {g:?}", kind.name());
+                assert!(law == "registered_later" || table.contains_key(law), "{}: no [{law}]", file.display());
+            }
+        }
+        // The hybrid law's force loop is in the 3-RRR's presets.
+        let h = Structure::Parallel3rrr.preset_gains("hybrid");
+        assert_eq!((h.force_gain, h.force_damping), (Some(0.5), Some(200.0)));
+    }
 
     /// The wire colour scale fits the run's tensions: 13.5–25.3 N reads
     /// 12–26 N with ticks every 2 N, and the two ends of the range get

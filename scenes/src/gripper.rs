@@ -37,6 +37,7 @@ pub const STRUCTURE: &str = "hand_two_finger";
 #[serde(deny_unknown_fields)]
 pub struct GripperMechanism {
     /// `"hand_two_finger"`.
+    #[schemars(with = "GripperKind")]
     pub kind: String,
     /// Fingertip ball radius \[m\] (default: [`GripperOptions`]'s).
     pub tip_radius: Option<f64>,
@@ -46,6 +47,15 @@ pub struct GripperMechanism {
     pub mu: Option<f64>,
     /// Finger strength f_max \[N\] (default: the builtin's).
     pub max_normal_force: Option<f64>,
+}
+
+/// `[mechanism] kind` of a gripper scene, for the scene format's JSON Schema.
+#[derive(schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+#[allow(dead_code)] // a schema description only
+enum GripperKind {
+    /// The §7.2 two-finger gripper.
+    HandTwoFinger,
 }
 
 /// The `[task] kind` of a gripper scene.
@@ -79,9 +89,6 @@ pub struct GripperScene {
     /// `[controller]`: the gripper's §7.2 law by name
     /// ([`crate::chapter7::laws`]: `grasp_force`, the only one shipped).
     pub controller: Option<GripperController>,
-    /// Controller gains.
-    #[serde(default)]
-    pub gains: GainsSpec,
     /// An optional external force on the object.
     pub load: Option<LoadSpec>,
     /// §1 driver amplifiers, D/A and encoders of the four finger joints
@@ -112,10 +119,23 @@ const DEFAULT_SUBSTEPS: usize = 4;
 
 /// `[controller]` of a gripper scene.
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
 pub struct GripperController {
     /// The law (one of [`crate::chapter7::laws`] for `hand_two_finger`).
     pub kind: String,
+    /// `[controller.<law>]`: the gains of the law `kind` names ([`GainsSpec`];
+    /// each key it lacks is [`GripperGains::default`]'s; checked at load).
+    #[serde(flatten)]
+    #[schemars(with = "GripperLawTables")]
+    pub tables: std::collections::BTreeMap<String, toml::Value>,
+}
+
+/// The gain table of the shipped gripper law, for the scene format's JSON
+/// Schema (a law added with `LAWS.register` takes the same keys).
+#[derive(schemars::JsonSchema)]
+#[allow(dead_code)] // a schema description only
+struct GripperLawTables {
+    /// `[controller.grasp_force]` (§7.2 + §9 (d)).
+    grasp_force: Option<GainsSpec>,
 }
 
 /// `[task]` of a gripper scene: see [`LiftPlan`] (times \[s\], lengths \[m\], forces \[N\]).
@@ -142,7 +162,7 @@ pub struct GripperTask {
     pub lift_time: f64,
 }
 
-/// `[gains]`: any subset of [`GripperGains`] (names as its fields).
+/// `[controller.<law>]` of a gripper scene: any subset of [`GripperGains`] (names as its fields).
 #[derive(Debug, Clone, Copy, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GainsSpec {
@@ -256,25 +276,26 @@ impl GripperScene {
                 return Err(self.invalid(&format!("task.object_start[{k}]"), v, "must be a finite position within ±10 m"));
             }
         }
-        let g = &self.gains;
+        let g = self.gain_table()?;
+        let law = self.law()?;
         for (f, v) in [
-            ("gains.tip_kp", g.tip_kp),
-            ("gains.tip_kd", g.tip_kd),
-            ("gains.object_kp", g.object_kp),
-            ("gains.object_kd", g.object_kd),
-            ("gains.rotation_kp", g.rotation_kp),
-            ("gains.rotation_kd", g.rotation_kd),
-            ("gains.contact_damping", g.contact_damping),
-            ("gains.internal_ki", g.internal_ki),
+            ("tip_kp", g.tip_kp),
+            ("tip_kd", g.tip_kd),
+            ("object_kp", g.object_kp),
+            ("object_kd", g.object_kd),
+            ("rotation_kp", g.rotation_kp),
+            ("rotation_kd", g.rotation_kd),
+            ("contact_damping", g.contact_damping),
+            ("internal_ki", g.internal_ki),
         ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(self.invalid(f, v, "gains must be finite and >= 0"));
+                    return Err(self.invalid(&format!("controller.{law}.{f}"), v, "gains must be finite and >= 0"));
                 }
             }
         }
         if g.tip_kp.is_some_and(|k| k <= 0.0) {
-            return Err(self.invalid("gains.tip_kp", 0.0, "must be > 0 (the touch preload is touch_force / tip_kp)"));
+            return Err(self.invalid(&format!("controller.{law}.tip_kp"), 0.0, "must be > 0 (the touch preload is touch_force / tip_kp)"));
         }
         let h = &self.mechanism;
         if let Some(r) = h.tip_radius {
@@ -387,7 +408,7 @@ impl GripperScene {
     /// naming `controller.kind`).
     pub fn gripper_gains(&self) -> Result<GripperGains, SceneError> {
         let d = GripperGains::default();
-        let g = &self.gains;
+        let g = self.gain_table()?;
         Ok(GripperGains {
             tip_kp: g.tip_kp.unwrap_or(d.tip_kp),
             tip_kd: g.tip_kd.unwrap_or(d.tip_kd),
@@ -399,6 +420,31 @@ impl GripperScene {
             internal_ki: g.internal_ki.unwrap_or(d.internal_ki),
             law: self.law()?,
         })
+    }
+
+    /// `[controller.<law>]` of the law the scene runs (empty when absent;
+    /// tables of the gripper's other laws may be there too): a table for no
+    /// gripper law, or a key that is not a gain, is an error naming
+    /// `controller.<key>`.
+    pub fn gain_table(&self) -> Result<GainsSpec, SceneError> {
+        let law = self.law()?;
+        let Some(c) = &self.controller else { return Ok(GainsSpec::default()) };
+        let laws = crate::chapter7::laws_of(STRUCTURE);
+        let mut out = GainsSpec::default();
+        for (name, table) in &c.tables {
+            let field = format!("controller.{name}");
+            if !table.is_table() {
+                return Err(self.invalid(&field, table, "[controller] takes `kind` and a [controller.<law>] table of a law's gains"));
+            }
+            if !laws.contains(&name.as_str()) {
+                return Err(self.invalid(&field, "table", &format!("not a law of a {STRUCTURE} scene (one of {laws:?})")));
+            }
+            let g: GainsSpec = table.clone().try_into().map_err(|e: toml::de::Error| self.invalid(&field, "table", e.message()))?;
+            if name == law {
+                out = g;
+            }
+        }
+        Ok(out)
     }
 
     /// The law the scene runs: its `[controller] kind`, else `grasp_force`

@@ -41,12 +41,13 @@ fn every_catalog_scene_satisfies_the_schema_and_a_broken_one_does_not() {
         let task = doc.get("task").and_then(|t| t.get("kind")).and_then(|k| k.as_str());
         assert!(scenes::schema::missing_required(&kind, task, &doc, &text).is_empty(), "{}", f.display());
         let json = serde_json::to_value(&doc).unwrap();
-        let matches = schema["oneOf"].as_array().unwrap().iter().filter(|sub| {
+        let of_kind = |sub: &serde_json::Value| sub["x-mechanism-kind"].as_str().is_some_and(|ks| ks.split(" | ").any(|x| x == kind));
+        let matches = schema["oneOf"].as_array().unwrap().iter().filter(|sub| of_kind(sub)).filter(|sub| {
             let mut one = (*sub).clone();
             one.as_object_mut().unwrap().insert("$defs".into(), schema["$defs"].clone());
             jsonschema_like_required(&one, &json)
         });
-        // oneOf: exactly one subschema fits (the serial ones are told apart by [task] kind).
+        // oneOf: exactly one subschema of its `[mechanism] kind` fits (the serial ones are told apart by [task] kind).
         assert_eq!(matches.count(), 1, "{}", f.display());
         n += 1;
     }
