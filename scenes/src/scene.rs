@@ -231,9 +231,17 @@ impl Mechanism {
     /// The analytic chain model of this `[mechanism]` of the scene file at
     /// `scene` (model files are found relative to it), with `limits`
     /// applied, and notes on its import (URDF/MJCF: warnings, and the locked
-    /// off-chain joints with their folded mass).
+    /// off-chain joints with their folded mass). Paths in the notes are
+    /// relative to the scene's folder (`../robots/…`), so `summary.json`
+    /// does not depend on where the scene was read from (the embedded
+    /// catalog is unpacked to a temporary folder).
     pub fn import(&self, scene: &Path) -> Result<(Model, Vec<String>), SceneError> {
         let (model, notes) = self.import_model(scene)?;
+        let folder = scene.parent().map(|d| format!("{}/", d.display())).filter(|d| d != "/");
+        let notes = match folder {
+            Some(d) => notes.into_iter().map(|n| n.replace(&d, "")).collect(),
+            None => notes,
+        };
         Ok((self.with_limits(scene, model)?, notes))
     }
 
