@@ -521,7 +521,8 @@ impl Chapter7Scene {
     /// the plane), the push direction its inward normal; the tool must start
     /// clear of it.
     pub fn press_task(&self, start: &PlanarPose) -> Result<PressTask, SceneError> {
-        let (task, hand) = (self.task.as_ref().expect("a contact task"), self.hand.as_ref().expect("validated: [hand]"));
+        let Some(task) = &self.task else { return Err(self.invalid("task", "missing", "a press needs [task] kind = \"press\"")) };
+        let Some(hand) = &self.hand else { return Err(self.invalid("hand", "missing", "a contact task needs [hand] (the plate's tool: radius, friction)")) };
         let boxes: Vec<(Isometry3<f64>, Vector3<f64>, sim::Material)> = self
             .environment
             .boxes
@@ -532,7 +533,9 @@ impl Chapter7Scene {
                 (pose, Vector3::from(b.size) * 0.5, sim::Material { friction: b.friction, restitution: b.restitution })
             })
             .collect();
-        let i = self.environment.boxes.iter().position(|b| b.name == task.surface).expect("validated: the surface is a box");
+        let Some(i) = self.environment.boxes.iter().position(|b| b.name == task.surface) else {
+            return Err(self.invalid("task.surface", format!("{:?}", task.surface), "must name an [[environment.box]]"));
+        };
         let (pose, half, _) = &boxes[i];
         let offset = Vector2::from(task.tool.unwrap_or([0.0; 2]));
         let tool_at = start.position() + nalgebra::Rotation2::new(start.phi) * offset;

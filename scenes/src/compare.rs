@@ -100,7 +100,7 @@ pub fn sweep(path: &Path, specs: &[String], set: &[Axis], metrics: &[String]) ->
             path,
             "controller",
             "(none)",
-            "compare varies `[controller] kind`, which serial-arm scenes and the §7 scenes have (`scenes::chapter7::laws`); this scene names no law: add `[controller] kind`, or vary its gains with `mechlab sweep --set gains.<key>=…`",
+            "compare varies `[controller] kind`, which serial-arm scenes and the §7 scenes have (`scenes::chapter7::laws`); this scene names no law: add `[controller] kind`, or vary its gains with `mechlab sweep --set controller.<law>.<key>=…`",
         ));
     }
     let at = sw.axes.iter().position(|a| a.path == "controller").expect("just added");
