@@ -5,7 +5,6 @@
 //! gains press a table with a Panda that has no presets, a law registered
 //! only here runs a scene, and a surface out of reach fails a named check.
 
-use std::path::{Path, PathBuf};
 
 use mechanics::chain::Model;
 use mechanics::control::{CommandKind, ControlError, Controller, Param, Reference, SensedState};
@@ -15,19 +14,9 @@ use scenes::controllers::{self, BuildContext, BuiltController, Entry};
 use scenes::runner::FrameRenderer;
 use scenes::{run_scene, RunOptions, Scene, SceneError, SceneFile, SceneSummary};
 
-fn catalog(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file)
-}
+mod common;
+use common::{catalog, edited_text};
 
-/// The catalog scene's text with `edits` (from, to) applied.
-fn edited_text(file: &str, edits: &[(&str, &str)]) -> String {
-    let mut text = std::fs::read_to_string(catalog(file)).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{file}: no {from:?}");
-        text = text.replacen(from, to, 1);
-    }
-    text
-}
 
 fn parse(text: &str, file: &str) -> Scene {
     Scene::parse(text, &catalog(file)).unwrap_or_else(|e| panic!("{file}: {e}"))

@@ -15,19 +15,9 @@ use scenes::catalog::AnyScene;
 use scenes::loops::STOP_COAST;
 use scenes::runner::FrameRenderer;
 
-fn catalog_path(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog").join(file)
-}
+mod common;
+use common::{catalog as catalog_path, edited_text as edited};
 
-/// The catalog scene `file` with each `(from, to)` replaced once (each `from` must be there).
-fn edited(file: &str, edits: &[(&str, &str)]) -> String {
-    let mut text = std::fs::read_to_string(catalog_path(file)).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{file}: {from:?} not in the catalog text");
-        text = text.replacen(from, to, 1);
-    }
-    text
-}
 
 /// Runs scene text (as the file `file` of the catalog) without frames into
 /// `out`: whether it passed, its `summary.json` and its folder.
