@@ -347,7 +347,7 @@ fn gains_are_controller_tables_over_the_mechanism_presets() {
         let e = e.to_string();
         assert!(e.contains(field) && e.contains(words), "{file}: {field} / {words}: {e}");
     };
-    refused("parallel_3rrr_circle.toml", "kd = 3.0", "kd = 3.0\npretension = 5.0", "controller.computed_torque.pretension", "not a gain of a parallel_3rrr law");
+    refused("parallel_3rrr_circle.toml", "kd = 3.0", "kd = 3.0\npretension = 5.0", "controller.computed_torque.pretension", "not a gain of the parallel_3rrr law computed_torque");
     refused("wire_planar_4_figure_eight.toml", "pretension = 20.0", "pretension = 20.0\nforce_gain = 0.5", "controller.tension_distribution.force_gain", "(its keys: kp, kd, pretension)");
     refused("parallel_3rrr_circle.toml", "[controller.computed_torque]", "[gains]", "gains", "keys of [controller.<law>]");
     refused("hand_two_finger_lift.toml", "[output]", "[gains]\ntip_kp = 100.0\n\n[output]", "gains", "keys of [controller.<law>]");
@@ -365,4 +365,25 @@ fn gains_are_controller_tables_over_the_mechanism_presets() {
     let base = run_log(&text);
     assert_eq!(base, run_log(&text.replace("[output]", "[controller.grasp_force]\n\n[output]")), "an empty table is the defaults");
     assert_ne!(base, run_log(&text.replace("[output]", "[controller.grasp_force]\ninternal_ki = 0.0\n\n[output]")), "internal_ki applies");
+}
+
+/// `mechlab compare` on the 3-RRR press compares the press's own checks
+/// (its summary has no serial-arm contact figures): the hybrid law reaches
+/// the force, the position-only law never touches.
+#[test]
+fn compare_on_the_3rrr_press_tabulates_its_checks() {
+    let out = tempfile::tempdir().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_mechlab"))
+        .args(["compare", "parallel_3rrr_press_wall", "--controllers", "hybrid,ik_joint_pd", "--no-frames", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "a point fails: {}", String::from_utf8_lossy(&run.stderr));
+    let table: serde_json::Value = serde_json::from_slice(&std::fs::read(out.path().join("parallel_3rrr_press_wall-compare/table.json")).unwrap()).unwrap();
+    let rows = table.as_array().unwrap();
+    let figure = |i: usize, m: &str| rows[i]["metrics"][m].as_f64().unwrap_or_else(|| panic!("row {i} {m}: {}", rows[i]));
+    assert!(figure(0, "max_force_steady_error") < 0.1, "{}", rows[0]);
+    assert!(figure(0, "max_time_to_contact") < 1.0, "{}", rows[0]);
+    // Never touched: no contact time (∞, null in JSON), and the full 5 N error.
+    assert!(rows[1]["metrics"]["max_time_to_contact"].is_null() && figure(1, "max_force_steady_error") == 5.0, "{}", rows[1]);
 }

@@ -323,12 +323,36 @@ impl LawGains {
 }
 
 impl Structure {
-    /// The [`LawGains`] keys the laws of this mechanism take.
+    /// The [`LawGains`] keys the laws of this mechanism take (a law
+    /// registered at run time gets the mechanism's whole gains struct).
     pub fn gain_keys(self) -> &'static [&'static str] {
         match self {
             Structure::Parallel3rrr => &["kp", "kd", "force_gain", "force_damping"],
             Structure::Parallel3rrrRedundant => &["kp", "kd"],
             Structure::WirePlanar4 => &["kp", "kd", "pretension"],
+        }
+    }
+
+    /// The keys law `law` of this mechanism reads: the shipped 3-RRR
+    /// position laws only kp and kd (the force keys are `hybrid`'s); any
+    /// other law the mechanism's [`Structure::gain_keys`].
+    pub fn law_keys(self, law: &str) -> &'static [&'static str] {
+        match (self, law) {
+            (Structure::Parallel3rrr, "ik_joint_pd" | "computed_torque") => &["kp", "kd"],
+            _ => self.gain_keys(),
+        }
+    }
+
+    /// The `[checks]` keys a scene of this mechanism can compute (`press`:
+    /// with a 3-RRR contact task).
+    pub fn check_keys(self, press: bool) -> &'static [&'static str] {
+        match (self, press) {
+            (Structure::Parallel3rrr, false) => &["max_tracking_error", "max_closure_drift", "max_fk_gap", "max_abnormal_stops"],
+            (Structure::Parallel3rrr, true) => {
+                &["max_closure_drift", "max_force_steady_error", "max_time_to_contact", "max_tangential_error", "max_abnormal_stops"]
+            }
+            (Structure::Parallel3rrrRedundant, _) => &["max_tracking_error", "max_closure_drift", "max_backlash_sign_changes", "max_abnormal_stops"],
+            (Structure::WirePlanar4, _) => &["max_tracking_error", "min_tension", "max_abnormal_stops"],
         }
     }
 
@@ -373,7 +397,7 @@ pub struct Chapter7Checks {
 pub struct Chapter7Summary {
     /// Scene name.
     pub scene: String,
-    /// Simulated time \[s\].
+    /// Time simulated \[s\] (`simulation.duration`, unless an abnormal stop ended the run).
     pub duration: f64,
     /// Frames written.
     pub frames: usize,
@@ -383,6 +407,11 @@ pub struct Chapter7Summary {
     pub checks: Vec<CheckResult>,
     /// True when every check passed.
     pub passed: bool,
+    /// Whether an abnormal stop ended the run before `simulation.duration`
+    /// (`duration` is then the time simulated; absent from `summary.json`
+    /// when false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub ended_early: bool,
     /// The abnormal stops of `[safety]`, with their time and cause (absent
     /// from `summary.json` when there were none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -431,15 +460,18 @@ impl Chapter7Scene {
     }
 
     /// The gains of the law the scene runs: `[controller.<law>]` over the
-    /// mechanism's presets ([`Structure::preset_gains`]); `kp` and `kd`
-    /// must resolve (errors name `controller.<law>.<key>`).
+    /// mechanism's presets ([`Structure::preset_gains`]); every key the law
+    /// reads ([`Structure::law_keys`]) but `pretension` must resolve (errors
+    /// name `controller.<law>.<key>`).
     pub fn law_gains(&self) -> Result<(&'static str, LawGains), SceneError> {
         let law = self.law()?;
         // The table was checked at load (`validate`).
         let table = self.controller.as_ref().and_then(|c| c.tables.get(law)).and_then(|v| v.clone().try_into::<LawGains>().ok());
         let g = table.unwrap_or_default().over(self.mechanism.kind.preset_gains(law));
-        for (key, v) in [("kp", g.kp), ("kd", g.kd)] {
-            if v.is_none() {
+        let needed = self.mechanism.kind.law_keys(law);
+        for (key, v) in g.entries() {
+            // Every key the law reads must resolve; `pretension` is optional (absent: minimum norm).
+            if v.is_none() && key != "pretension" && needed.contains(&key) {
                 let file = format!("scenes/presets/{}.toml", self.mechanism.kind.name());
                 return Err(self.invalid(&format!("controller.{law}.{key}"), "missing", &format!("the law needs {key}: give it in [controller.{law}] (no preset in {file})")));
             }
@@ -451,7 +483,9 @@ impl Chapter7Scene {
     pub fn parallel_gains(&self) -> Result<ParallelGains, SceneError> {
         let (law, g) = self.law_gains()?;
         let (kp, kd) = (g.kp.unwrap_or_default(), g.kd.unwrap_or_default());
-        Ok(ParallelGains { kp, kd, law, force_gain: g.force_gain.unwrap_or(0.5), force_damping: g.force_damping.unwrap_or(200.0) })
+        // A law that does not read the force keys gets the presets' [default] ones (it ignores them).
+        let (force_gain, force_damping) = (g.force_gain.unwrap_or_default(), g.force_damping.unwrap_or_default());
+        Ok(ParallelGains { kp, kd, law, force_gain, force_damping })
     }
 
     /// `[reference]` or `[task]` (exactly one; a task only on the 3-RRR),
@@ -593,19 +627,10 @@ impl Chapter7Scene {
     /// The §1 hardware chain of the run: `[hardware]` with the abnormal stop
     /// of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
     pub fn chain(&self) -> Result<crate::hardware::Chain, SceneError> {
-        let n = self.actuated_joints();
-        let chain = self.hardware.build(&self.path, n)?;
-        let Some(safety) = &self.safety else { return Ok(chain) };
-        let ranges = vec![(f64::NEG_INFINITY, f64::INFINITY); n];
-        let what = self.mechanism.kind.name();
-        safety.check(
-            &self.path,
-            &ranges,
-            &format!("the actuated joints of a {what} have no position limits; drop the key"),
-            self.task.is_none().then_some("hand_force watches the force sensor of the 3-RRR's tool: only in a contact task ([task] kind = \"press\")"),
-        )?;
-        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", &e.to_string()))?;
-        Ok(chain.with_safety(maintenance))
+        let ranges = vec![(f64::NEG_INFINITY, f64::INFINITY); self.actuated_joints()];
+        let no_ranges = format!("the actuated joints of a {} have no position limits; drop the key", self.mechanism.kind.name());
+        let no_hand_force = self.task.is_none().then_some("hand_force watches the force sensor of the 3-RRR's tool: only in a contact task ([task] kind = \"press\")");
+        self.hardware.chain(&self.path, self.safety.as_ref(), &crate::hardware::ActuatedJoints { ranges: &ranges, no_ranges: &no_ranges, no_hand_force })
     }
 
     fn validate(&self) -> Result<(), SceneError> {
@@ -643,8 +668,8 @@ impl Chapter7Scene {
             let kind = self.mechanism.kind.name();
             law_named(&self.path, kind, Some(&c.kind), "")?;
             let laws = laws_of(kind);
-            let keys = self.mechanism.kind.gain_keys();
             for (law, table) in &c.tables {
+                let keys = self.mechanism.kind.law_keys(law);
                 let field = format!("controller.{law}");
                 if !table.is_table() {
                     return Err(self.invalid(&field, table, &format!("[controller] takes `kind` and one [controller.<law>] table of the law's gains ({})", keys.join(", "))));
@@ -656,7 +681,7 @@ impl Chapter7Scene {
                 for (key, v) in g.entries() {
                     let Some(v) = v else { continue };
                     if !keys.contains(&key) {
-                        return Err(self.invalid(&format!("controller.{law}.{key}"), v, &format!("not a gain of a {kind} law (its keys: {})", keys.join(", "))));
+                        return Err(self.invalid(&format!("controller.{law}.{key}"), v, &format!("not a gain of the {kind} law {law} (its keys: {})", keys.join(", "))));
                     }
                     if !(v.is_finite() && v >= 0.0) {
                         return Err(self.invalid(&format!("controller.{law}.{key}"), v, "must be finite and >= 0"));
@@ -665,6 +690,31 @@ impl Chapter7Scene {
             }
         }
         self.law_gains()?;
+        if self.law()? == "hybrid" && self.task.is_none() {
+            return Err(self.invalid(
+                "controller.kind",
+                "\"hybrid\"",
+                "hybrid pushes the plate's tool against a surface: it needs a contact task ([task] kind = \"press\"), or name a tracking law",
+            ));
+        }
+        let c = &self.checks;
+        let allowed = self.mechanism.kind.check_keys(self.task.is_some());
+        for (key, v) in [
+            ("max_tracking_error", c.max_tracking_error),
+            ("max_closure_drift", c.max_closure_drift),
+            ("max_fk_gap", c.max_fk_gap),
+            ("min_tension", c.min_tension),
+            ("max_backlash_sign_changes", c.max_backlash_sign_changes),
+            ("max_force_steady_error", c.max_force_steady_error),
+            ("max_time_to_contact", c.max_time_to_contact),
+            ("max_tangential_error", c.max_tangential_error),
+            ("max_abnormal_stops", c.max_abnormal_stops),
+        ] {
+            if v.is_some() && !allowed.contains(&key) {
+                let what = if self.task.is_some() { "a 3-RRR contact task" } else { self.mechanism.kind.name() };
+                return Err(self.invalid(&format!("checks.{key}"), "set", &format!("not computed by {what} scene (its checks: {})", allowed.join(", "))));
+            }
+        }
         self.chain()?;
         if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
             return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
@@ -949,6 +999,10 @@ fn run_chapter7_staged(
     let log_path = staging.dir.join("log.csv");
     let mut failure = None;
     let mut stops: Vec<sim::StopEvent> = Vec::new();
+    // Stops of a second run that a scene asks for (the redundant 3-RRR without its preload).
+    let mut other_stops: Vec<crate::contact::StopRecord> = Vec::new();
+    // Ticks the run took (fewer than `ticks` when an abnormal stop ended it).
+    let ticks_run: usize;
 
     match scene.mechanism.kind {
         Structure::Parallel3rrr if scene.task.is_some() => {
@@ -960,7 +1014,7 @@ fn run_chapter7_staged(
             let gains = scene.parallel_gains()?;
             let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
             let chain = scene.chain()?;
-            let mut log = LogFile::create(&log_path, &["t", "x", "y", "phi", "f_x", "f_y", "m_z", "f_n", "f_n_ref", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
+            let mut log = LogFile::create(&log_path, &["t", "x", "y", "phi", "f_x", "f_y", "m_z", "f_n", "f_n_ref", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure", "drives_on"])?;
             let camera = parallel_camera(&model, &CircleReference { centre: start.position(), radius: 0.0, omega: 0.0, phi: 0.0 }, branches, scene.simulation.duration, w, h);
             let (mut f_n, mut f_ref, mut clos) = (Vec::new(), Vec::new(), Vec::new());
             let mut k = 0usize;
@@ -980,7 +1034,7 @@ fn run_chapter7_staged(
                     row.extend([s.t, s.plate.x, s.plate.y, s.plate.phi, s.wrench.x, s.wrench.y, s.wrench.z, s.force, s.force_ref]);
                     row.extend(s.theta);
                     row.extend(s.tau);
-                    row.push(s.closure);
+                    row.extend([s.closure, f64::from(u8::from(s.drives_on))]);
                     log.row(&row)?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
@@ -999,6 +1053,7 @@ fn run_chapter7_staged(
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
             stops.clone_from(&run.stops);
+            ticks_run = k;
             log.finish()?;
             series.push(("loop-closure error [m]".into(), clos));
             series.push(("F_n, measured [N]".into(), f_n));
@@ -1009,7 +1064,7 @@ fn run_chapter7_staged(
             metrics.insert("time_to_contact_s".into(), first);
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_tangential_error_m".into(), run.max_tangential);
-            metrics.insert("real_time_factor".into(), scene.simulation.duration / run.wall_s.max(1e-9));
+            metrics.insert("real_time_factor".into(), k as f64 * scene.simulation.dt / run.wall_s.max(1e-9));
             let c = &scene.checks;
             checks.extend(CheckResult::if_set("max_force_steady_error", run.force_steady_error, c.max_force_steady_error, true).map(|c| c.with_unit("N")));
             // Every contact task must touch its surface: never a silent pass.
@@ -1024,7 +1079,7 @@ fn run_chapter7_staged(
             let gains = scene.parallel_gains()?;
             let opts = ParallelOptions { dt: scene.simulation.dt, substeps: scene.substeps() };
             let chain = scene.chain()?;
-            let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure"])?;
+            let mut log = LogFile::create(&log_path, &["t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_1", "tau_2", "tau_3", "closure", "drives_on"])?;
             let camera = parallel_camera(&model, &reference, branches, scene.simulation.duration, w, h);
             let mut trail = Vec::new();
             let (mut err, mut clos) = (Vec::new(), Vec::new());
@@ -1043,7 +1098,7 @@ fn run_chapter7_staged(
                     guard.finite(k, "joint torques τ", &s.tau)?;
                     log.row(&[
                         s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi,
-                        s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure,
+                        s.theta[0], s.theta[1], s.theta[2], s.tau[0], s.tau[1], s.tau[2], s.closure, f64::from(u8::from(s.drives_on)),
                     ])?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
@@ -1064,13 +1119,14 @@ fn run_chapter7_staged(
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
             stops.clone_from(&run.stops);
+            ticks_run = k;
             log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("loop-closure error [m]".into(), clos));
             metrics.insert("max_tracking_error_m".into(), run.max_tracking);
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_fk_gap_m".into(), run.max_fk_gap);
-            metrics.insert("real_time_factor".into(), scene.simulation.duration / run.wall_s.max(1e-9));
+            metrics.insert("real_time_factor".into(), k as f64 * scene.simulation.dt / run.wall_s.max(1e-9));
             checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
             checks.extend(CheckResult::if_set("max_fk_gap", run.max_fk_gap, scene.checks.max_fk_gap, true));
@@ -1116,14 +1172,21 @@ fn run_chapter7_staged(
                     &mut |_| std::ops::ControlFlow::Continue(()),
                 )
                 .map_err(sim_err)?;
-                metrics.insert("max_tracking_error_no_preload_m".into(), loose.max_tracking);
-                metrics.insert("backlash_sign_changes_no_preload".into(), loose.sign_changes as f64);
+                // A comparison run that an abnormal stop cut short has no figures to compare.
+                let whole = loose.stops.is_empty();
+                metrics.insert("max_tracking_error_no_preload_m".into(), if whole { loose.max_tracking } else { f64::NAN });
+                metrics.insert("backlash_sign_changes_no_preload".into(), if whole { loose.sign_changes as f64 } else { f64::NAN });
+                let names = scene.joint_names();
+                other_stops.extend(loose.stops.iter().map(|e| {
+                    let r = crate::contact::StopRecord::of(e, &names);
+                    crate::contact::StopRecord { cause: format!("run without preload: {}", r.cause), ..r }
+                }));
             }
             let mut log = LogFile::create(
                 &log_path,
                 &[
                     "t", "x_ref", "y_ref", "x", "y", "phi", "x_fk", "y_fk", "phi_fk", "theta_1", "theta_2", "theta_3", "tau_theta_1", "tau_alpha_1",
-                    "tau_theta_2", "tau_alpha_2", "tau_theta_3", "tau_alpha_3", "tau_link_theta_1", "backlash_gap",
+                    "tau_theta_2", "tau_alpha_2", "tau_theta_3", "tau_alpha_3", "tau_link_theta_1", "backlash_gap", "drives_on",
                 ],
             )?;
             let camera = parallel_camera(&model, &reference, branches, scene.simulation.duration, w, h);
@@ -1148,7 +1211,7 @@ fn run_chapter7_staged(
                     row.clear();
                     row.extend([s.t, s.reference.x, s.reference.y, s.plate.x, s.plate.y, s.plate.phi, s.fk.x, s.fk.y, s.fk.phi, s.theta[0], s.theta[1], s.theta[2]]);
                     row.extend(s.commanded);
-                    row.extend([s.applied[JOINT], s.backlash_gap]);
+                    row.extend([s.applied[JOINT], s.backlash_gap, f64::from(u8::from(s.drives_on))]);
                     log.row(&row)?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
@@ -1169,17 +1232,21 @@ fn run_chapter7_staged(
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
             stops.clone_from(&run.stops);
+            ticks_run = k;
             log.finish()?;
             series.push(("plate position error [m]".into(), err));
             series.push(("plate vs FK of measured angles [m]".into(), clos));
-            metrics.insert("max_tracking_error_m".into(), run.max_tracking);
+            // The figures after `settle` s: none when an abnormal stop ended the run before.
+            let settled = |v: f64| if k as f64 * scene.simulation.dt > settle { v } else { f64::NAN };
+            let (tracking, sign_changes) = (settled(run.max_tracking), settled(run.sign_changes as f64));
+            metrics.insert("max_tracking_error_m".into(), tracking);
             metrics.insert("max_closure_drift_m".into(), run.max_closure);
             metrics.insert("max_internal_wrench_residual".into(), run.max_wrench_residual);
-            metrics.insert("backlash_sign_changes".into(), run.sign_changes as f64);
-            metrics.insert("backlash_ticks_teeth_apart".into(), run.ticks_apart as f64);
-            checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
+            metrics.insert("backlash_sign_changes".into(), sign_changes);
+            metrics.insert("backlash_ticks_teeth_apart".into(), settled(run.ticks_apart as f64));
+            checks.extend(CheckResult::if_set("max_tracking_error", tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
             checks.extend(CheckResult::if_set("max_closure_drift", run.max_closure, scene.checks.max_closure_drift, true));
-            checks.extend(CheckResult::if_set("max_backlash_sign_changes", run.sign_changes as f64, scene.checks.max_backlash_sign_changes, true));
+            checks.extend(CheckResult::if_set("max_backlash_sign_changes", sign_changes, scene.checks.max_backlash_sign_changes, true));
         }
         Structure::WirePlanar4 => {
             let model = wire_planar_4();
@@ -1199,6 +1266,7 @@ fn run_chapter7_staged(
                 .map(String::from)
                 .into_iter()
                 .chain((1..=m).flat_map(|i| [format!("tension_{i}"), format!("length_{i}")]))
+                .chain(["drives_on".to_string()])
                 .collect();
             let mut log = LogFile::create(&log_path, &columns)?;
             let camera = Camera::planar_xy(Point3::origin(), 0.6);
@@ -1227,6 +1295,7 @@ fn run_chapter7_staged(
                     for i in 0..m {
                         row.extend([s.applied[i], s.lengths[i]]);
                     }
+                    row.push(f64::from(u8::from(s.drives_on)));
                     log.row(&row)?;
                     if k.is_multiple_of(stride) {
                         t_axis.push(s.t);
@@ -1252,6 +1321,7 @@ fn run_chapter7_staged(
             .map_err(sim_err)?;
             failure.take().map_or(Ok(()), Err)?;
             stops.clone_from(&run.stops);
+            ticks_run = k;
             log.finish()?;
             let scale = TensionScale::fitting(t_lo, t_hi);
             for (s, trail_len) in &frame_states {
@@ -1279,14 +1349,23 @@ fn run_chapter7_staged(
         }
     }
 
-    let stop_events = stop_books(scene.safety.is_some(), &stops, &scene.joint_names(), scene.checks.max_abnormal_stops, &mut metrics, &mut checks);
+    let stop_events = stop_books(scene.safety.is_some(), &stops, &other_stops, &scene.joint_names(), scene.checks.max_abnormal_stops, &mut metrics, &mut checks);
     progress(1.0);
     // The series in N: a press's normal force, or the wire tensions.
     let newtons = if scene.task.is_some() { ("normal force", "F_n", "force_vs_time") } else { ("wire tensions", "tension", "tensions") };
     write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series, newtons)?;
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary =
-        Chapter7Summary { scene: name, duration: scene.simulation.duration, frames: n_frames, metrics, checks, passed, stop_events, out_dir: PathBuf::new() };
+    let mut summary = Chapter7Summary {
+        scene: name,
+        duration: if ticks_run < ticks { ticks_run as f64 * scene.simulation.dt } else { scene.simulation.duration },
+        ended_early: ticks_run < ticks,
+        frames: n_frames,
+        metrics,
+        checks,
+        passed,
+        stop_events,
+        out_dir: PathBuf::new(),
+    };
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");
@@ -1294,13 +1373,15 @@ fn run_chapter7_staged(
     Ok(summary)
 }
 
-/// The books of a run's abnormal stops (`stops`, joints named by `names`)
-/// when the scene has `[safety]`: the metric `abnormal_stops`, the check
+/// The books of a run's abnormal stops (`stops`, joints named by `names`,
+/// and `others`, the stops of a second run the scene asked for) when the
+/// scene has `[safety]`: the metric `abnormal_stops`, the check
 /// `max_abnormal_stops` (limit `allowed`, default 0: a stop fails the run)
 /// and the stop records of `summary.json`. Nothing without `[safety]`.
 pub(crate) fn stop_books(
     safety: bool,
     stops: &[sim::StopEvent],
+    others: &[crate::contact::StopRecord],
     names: &[String],
     allowed: Option<f64>,
     metrics: &mut std::collections::BTreeMap<String, f64>,
@@ -1309,9 +1390,10 @@ pub(crate) fn stop_books(
     if !safety {
         return Vec::new();
     }
-    metrics.insert("abnormal_stops".into(), stops.len() as f64);
-    checks.push(CheckResult::new("max_abnormal_stops", stops.len() as f64, allowed.unwrap_or(0.0), true).with_unit("count"));
-    stops.iter().map(|e| crate::contact::StopRecord { time: e.time, cause: e.describe(names) }).collect()
+    let records: Vec<crate::contact::StopRecord> = stops.iter().map(|e| crate::contact::StopRecord::of(e, names)).chain(others.iter().cloned()).collect();
+    metrics.insert("abnormal_stops".into(), records.len() as f64);
+    checks.push(CheckResult::new("max_abnormal_stops", records.len() as f64, allowed.unwrap_or(0.0), true).with_unit("count"));
+    records
 }
 
 /// `plots/`: `errors` (the series in m, log scale) and, when there are

@@ -112,10 +112,13 @@ pub fn sweep(path: &Path, specs: &[String], set: &[Axis], metrics: &[String]) ->
     Ok(sw)
 }
 
-/// A §9 contact scene: a serial arm with a `[task]` of kind press, slide or guarded.
+/// A §9 contact scene of a serial arm: `[mechanism] kind = "serial"` with
+/// a `[task]` of kind press, slide or guarded (the 3-RRR's press has its
+/// own figures, compared as checks).
 fn is_contact(doc: &Table) -> bool {
+    let serial = doc.get("mechanism").and_then(|m| m.get("kind")).and_then(Toml::as_str) == Some("serial");
     let kind = doc.get("task").and_then(|t| t.get("kind")).and_then(Toml::as_str);
-    matches!(kind, Some("press" | "slide" | "guarded"))
+    serial && matches!(kind, Some("press" | "slide" | "guarded"))
 }
 
 /// One signal overlaid across the points: its name, y label and unit, and

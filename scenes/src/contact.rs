@@ -306,6 +306,14 @@ pub struct StopRecord {
     pub cause: String,
 }
 
+impl StopRecord {
+    /// The record of `event`, its joint named from `names` (the actuated
+    /// joints' names, in order; [`sim::StopEvent::describe`]).
+    pub fn of(event: &sim::StopEvent, names: &[String]) -> StopRecord {
+        StopRecord { time: event.time, cause: event.describe(names) }
+    }
+}
+
 /// A controller parameter as written to `summary.json`.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ParamRecord {
@@ -563,11 +571,12 @@ pub fn simulate(
     let steps_per_tick = scene.steps_per_tick();
     let hw_err = |source| SceneError::Sim { scene: name.clone(), source };
     let force_sensor = crate::hardware::force_sensor(scene.force_sensor.as_ref()).map_err(hw_err)?;
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &crate::hardware::joint_ranges(&model)).map_err(hw_err)?;
-    let chain = scene.hardware.build(&scene.path, n)?;
+    let ranges = crate::hardware::joint_ranges(&model);
+    let joints = crate::hardware::ActuatedJoints { ranges: &ranges, no_ranges: crate::scene::NO_JOINT_LIMITS, no_hand_force: None };
+    let chain = scene.hardware.chain(&scene.path, scene.safety.as_ref(), &joints)?;
     let adapter = chain.adapter;
     let mut rig =
-        Rig::new(world, chain.actuators, chain.sensors, Some(force_sensor), maintenance, steps_per_tick).map_err(sim_err)?;
+        Rig::new(world, chain.actuators, chain.sensors, Some(force_sensor), chain.maintenance, steps_per_tick).map_err(sim_err)?;
     let period = rig.tick_period();
 
     let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
@@ -628,7 +637,6 @@ pub fn simulate(
         physics_steps: 0,
         ticks_taken: 0,
         ended_early: false,
-        coast_until: None,
         q_true: vec![0.0; n],
         qd_true: vec![0.0; n],
         energy_data: model.make_data(),
@@ -718,9 +726,8 @@ struct ContactLoop<'a> {
     t_last: f64,
     physics_steps: usize,
     ticks_taken: usize,
-    /// Whether an abnormal stop cut the drivers, and the tick the coast after it ends.
+    /// Whether an abnormal stop cut the drivers (the run ends after the coast, `loops::coast_over`).
     ended_early: bool,
-    coast_until: Option<usize>,
     q_true: Vec<f64>,
     qd_true: Vec<f64>,
     energy_data: DynamicsData,
@@ -786,7 +793,7 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
         }
         self.start.w0 = w0;
         self.start.p_true = (self.base_inv * rig.world.hand_pose()).translation.vector;
-        if tick == self.ticks || self.coast_until.is_some_and(|k| tick >= k) {
+        if tick == self.ticks || crate::loops::coast_over(rig, t) {
             // The end state at t = T closes log.csv (its torque columns hold
             // the last command, as the drivers do); the figures cover the ticks.
             if self.log_csv.is_some() {
@@ -834,9 +841,8 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
         self.physics_steps += self.steps_per_tick;
         self.ticks_taken += 1;
         if fired.is_some() {
-            // Drivers cut: log a short coast (τ = 0), then end the run.
+            // Drivers cut: a short coast (τ = 0) is logged, then the run ends (`loops::coast_over`).
             self.ended_early = true;
-            self.coast_until = Some(tick + (crate::loops::STOP_COAST / self.period).round().max(1.0) as usize);
         }
         let (g, s) = (self.geometry, &self.start);
         let (f_n, f_ref) = (g.normal_force(&s.w0), g.normal_force(&self.reference.force));
@@ -849,7 +855,7 @@ impl crate::loops::ClosedLoop for ContactLoop<'_> {
         }
         self.t_last = t;
         self.write_row(t, sensed, tau, [f_n, f_ref, tangential], stopped)?;
-        let last_logged = tick + 1 == self.ticks || self.coast_until.is_some_and(|k| tick + 1 >= k);
+        let last_logged = tick + 1 == self.ticks || crate::loops::coast_over(rig, t + self.period);
         let (l, s) = (&mut self.log, &self.start);
         if tick.is_multiple_of(l.stride) || last_logged {
             l.t.push(t);
@@ -909,7 +915,7 @@ fn figures(
         time_out_of_contact: m.time_out_of_contact,
         effort: m.effort,
         abnormal_stops: m.abnormal_stops,
-        stop_events: events.iter().map(|e| StopRecord { time: e.time, cause: e.describe(joint_names) }).collect(),
+        stop_events: events.iter().map(|e| StopRecord::of(e, joint_names)).collect(),
         ended_early,
         torque_work: 0.0,
         contact_work: 0.0,
@@ -1063,7 +1069,8 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
         ("max_tangential_rms", c.max_tangential_rms, f.tangential_rms),
         ("max_impact_peak", c.max_impact_peak, f.impact_peak.unwrap_or(0.0)),
         ("max_time_out_of_contact", c.max_time_out_of_contact, f.time_out_of_contact),
-        ("max_abnormal_stops", c.max_abnormal_stops, f.abnormal_stops as f64),
+        // With [safety], a stop fails the run unless the scene allows it (as in every scene kind).
+        ("max_abnormal_stops", c.max_abnormal_stops.or(scene.safety.is_some().then_some(0.0)), f.abnormal_stops as f64),
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))

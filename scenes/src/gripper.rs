@@ -61,9 +61,10 @@ enum GripperKind {
 /// The `[task] kind` of a gripper scene.
 pub const TASK_KIND: &str = "grasp_and_lift";
 
-/// A two-finger hand scene file (§7.2). Every table but `[task]` and `[simulation]` is optional
-/// (defaults: [`LiftPlan`], [`GripperGains`], [`GripperOptions`] defaults and the
-/// builtin `two_finger_hand`).
+/// A two-finger hand scene file (§7.2). `[mechanism]`, `[task]` and
+/// `[simulation]` are required (every `[task]` key); the other tables are
+/// optional (defaults: [`GripperGains`], [`GripperOptions`] and the builtin
+/// `two_finger_hand`).
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GripperScene {
@@ -264,11 +265,11 @@ impl GripperScene {
         }
         let duration = self.simulation.duration;
         let hold_start = p.close_time + p.squeeze_time + p.lift_time;
-        if !(duration > hold_start) {
+        if !(duration - hold_start >= self.simulation.dt) {
             return Err(self.invalid(
                 "simulation.duration",
                 duration,
-                &format!("must be longer than task.close_time + squeeze_time + lift_time = {hold_start} s (the rest of the run is the hold)"),
+                &format!("must be longer than task.close_time + squeeze_time + lift_time = {hold_start} s by at least one step (the rest of the run is the hold)"),
             ));
         }
         for (k, v) in p.object_start.iter().enumerate() {
@@ -375,17 +376,12 @@ impl GripperScene {
     /// The §1 hardware chain of the four finger joints: `[hardware]` with
     /// the abnormal stop of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
     pub fn chain(&self) -> Result<crate::hardware::Chain, SceneError> {
-        let chain = self.hardware.build(&self.path, 4)?;
-        let Some(safety) = &self.safety else { return Ok(chain) };
-        let ranges = [(f64::NEG_INFINITY, f64::INFINITY); 4];
-        safety.check(
-            &self.path,
-            &ranges,
-            "the gripper's finger joints have no position limits; drop the key",
-            Some("the gripper has no wrist force sensor (its contact forces are read at the fingertips); drop the key"),
-        )?;
-        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", &e.to_string()))?;
-        Ok(chain.with_safety(maintenance))
+        let joints = crate::hardware::ActuatedJoints {
+            ranges: &[(f64::NEG_INFINITY, f64::INFINITY); 4],
+            no_ranges: "the gripper's finger joints have no position limits; drop the key",
+            no_hand_force: Some("the gripper has no wrist force sensor (its contact forces are read at the fingertips); drop the key"),
+        };
+        self.hardware.chain(&self.path, self.safety.as_ref(), &joints)
     }
 
     /// The lift plan of the scene.
@@ -603,7 +599,7 @@ fn run_gripper_staged(
         &log_path,
         &[
             "t", "phase", "x_ref", "y_ref", "x", "y", "phi", "f_n_1", "f_t_1", "f_n_2", "f_t_2", "f_n_1_pred", "f_t_1_pred", "f_n_2_pred",
-            "f_t_2_pred", "internal", "internal_desired", "slip", "sliding", "tau_1_1", "tau_1_2", "tau_2_1", "tau_2_2", "feasible",
+            "f_t_2_pred", "internal", "internal_desired", "slip", "sliding", "tau_1_1", "tau_1_2", "tau_2_1", "tau_2_2", "feasible", "drives_on",
         ],
     )?;
     let every = if want_frames { ((1.0 / (scene.output.frame_rate * scene.simulation.dt)).round() as usize).max(1) } else { usize::MAX };
@@ -649,6 +645,7 @@ fn run_gripper_staged(
             s.tau[2],
             s.tau[3],
             f64::from(u8::from(s.feasible)),
+            f64::from(u8::from(s.drives_on)),
         ])?;
         if k % stride == 0 {
             t_axis.push(s.t);
@@ -693,33 +690,47 @@ fn run_gripper_staged(
     progress(1.0);
     write_plots(&staging.dir.join("plots"), &name, &title, &t_axis, &cols)?;
 
+    // Time simulated: the whole run, unless an abnormal stop ended it; the
+    // hold's figures are none when it ended before the hold.
+    let simulated = if k < ticks { k as f64 * scene.simulation.dt } else { scene.simulation.duration };
+    let held = |v: f64| if simulated > plan.hold_start() + 0.5 * scene.simulation.dt { v } else { f64::NAN };
+    let (slip_hold, cone_margin, prediction) = (held(run.max_slip_hold), held(run.min_cone_margin), held(run.max_prediction_error));
     let mut metrics = std::collections::BTreeMap::new();
     metrics.insert("lift_m".to_string(), run.lift);
-    metrics.insert("max_slip_hold_m".to_string(), run.max_slip_hold);
+    metrics.insert("max_slip_hold_m".to_string(), slip_hold);
     metrics.insert("max_slip_lift_and_hold_m".to_string(), run.max_slip);
-    metrics.insert("max_sliding_hold_m".to_string(), run.max_sliding_hold);
+    metrics.insert("max_sliding_hold_m".to_string(), held(run.max_sliding_hold));
     metrics.insert("max_sliding_lift_and_hold_m".to_string(), run.max_sliding);
-    metrics.insert("min_cone_margin_n".to_string(), run.min_cone_margin);
-    metrics.insert("min_normal_force_hold_n".to_string(), run.min_normal_hold);
-    metrics.insert("max_prediction_error".to_string(), run.max_prediction_error);
+    metrics.insert("min_cone_margin_n".to_string(), cone_margin);
+    metrics.insert("min_normal_force_hold_n".to_string(), held(run.min_normal_hold));
+    metrics.insert("max_prediction_error".to_string(), prediction);
     metrics.insert("max_tracking_error_m".to_string(), run.max_tracking);
     metrics.insert("infeasible_ticks".to_string(), run.infeasible_ticks as f64);
-    metrics.insert("real_time_factor".to_string(), plan.duration() / run.wall_s.max(1e-9));
+    metrics.insert("real_time_factor".to_string(), simulated / run.wall_s.max(1e-9));
     let c = &scene.checks;
     let mut checks: Vec<CheckResult> = [
-        CheckResult::if_set("max_slip", run.max_slip_hold, c.max_slip, true),
-        CheckResult::if_set("min_cone_margin", run.min_cone_margin, c.min_cone_margin, false),
-        CheckResult::if_set("max_prediction_error", run.max_prediction_error, c.max_prediction_error, true),
+        CheckResult::if_set("max_slip", slip_hold, c.max_slip, true),
+        CheckResult::if_set("min_cone_margin", cone_margin, c.min_cone_margin, false),
+        CheckResult::if_set("max_prediction_error", prediction, c.max_prediction_error, true),
         CheckResult::if_set("min_lift", run.lift, c.min_lift, false),
     ]
     .into_iter()
     .flatten()
     .collect();
 
-    let stop_events = crate::chapter7::stop_books(scene.safety.is_some(), &run.stops, &GripperScene::joint_names(), c.max_abnormal_stops, &mut metrics, &mut checks);
+    let stop_events = crate::chapter7::stop_books(scene.safety.is_some(), &run.stops, &[], &GripperScene::joint_names(), c.max_abnormal_stops, &mut metrics, &mut checks);
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary =
-        Chapter7Summary { scene: name, duration: scene.simulation.duration, frames: n_frames, metrics, checks, passed, stop_events, out_dir: PathBuf::new() };
+    let mut summary = Chapter7Summary {
+        scene: name,
+        duration: simulated,
+        ended_early: k < ticks,
+        frames: n_frames,
+        metrics,
+        checks,
+        passed,
+        stop_events,
+        out_dir: PathBuf::new(),
+    };
     let mut json_summary = summary.clone();
     // The real-time factor depends on the machine: keep summary.json deterministic.
     json_summary.metrics.remove("real_time_factor");

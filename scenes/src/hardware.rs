@@ -261,6 +261,18 @@ impl Hardware {
         Ok(Chain { actuators: ActuatorBank::new(actuators), sensors, adapter: CommandAdapter { modes }, maintenance: None })
     }
 
+    /// The chain for the actuated joints `joints` with the abnormal stop of
+    /// `safety` (checked against what those joints allow; errors name
+    /// `hardware.<key>` or `safety.<key>`): the one way every scene kind
+    /// builds its §1 chain.
+    pub fn chain(&self, path: &std::path::Path, safety: Option<&Safety>, joints: &ActuatedJoints<'_>) -> Result<Chain, SceneError> {
+        let chain = self.build(path, joints.ranges.len())?;
+        let Some(s) = safety else { return Ok(chain) };
+        s.check(path, joints.ranges, joints.no_ranges, joints.no_hand_force)?;
+        let m = maintenance(Some(s), joints.ranges).map_err(|e| SceneError::invalid(path, "safety", "table", e.to_string()))?;
+        Ok(chain.with_safety(m))
+    }
+
     /// Whether every part is ideal (nothing given).
     pub fn is_ideal(&self) -> bool {
         self.driver.is_none() && self.dac.is_none() && self.encoder.is_none()
@@ -281,6 +293,17 @@ pub fn force_sensor(spec: Option<&ForceSensorSpec>) -> Result<ForceSensor, sim::
             ForceSensor::new(adc(fs.range, fs.noise_std)?, adc(fs.moment_range, 0.0)?, fs.seed)
         }
     })
+}
+
+/// What `[safety]` may watch on a mechanism's actuated joints.
+#[derive(Debug, Clone, Copy)]
+pub struct ActuatedJoints<'a> {
+    /// Position range [lower, upper] of each joint [rad or m] (infinite where it has none).
+    pub ranges: &'a [(f64, f64)],
+    /// The fix when `joint_limit` is given but no joint has a finite range.
+    pub no_ranges: &'a str,
+    /// Why `hand_force` is refused, for a mechanism without a hand force sensor.
+    pub no_hand_force: Option<&'a str>,
 }
 
 /// The position range [lower, upper] [rad or m] of each joint of the arm

@@ -354,7 +354,8 @@ pub struct VariantFigures {
     /// Effort ∫ τᵀτ dt \[N²m²s\].
     pub effort: f64,
     /// The abnormal stops of `[safety]` in this variant's run (absent when
-    /// none); the run ends [`crate::loops::STOP_COAST`] after the first.
+    /// none); the run ends [`crate::loops::STOP_COAST`] after the first, and
+    /// the figures above are then NaN (the task was not finished).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stop_events: Vec<crate::contact::StopRecord>,
 }
@@ -468,12 +469,9 @@ impl RedundancyScene {
     /// The §1 hardware chain of the arm `model`'s joints: `[hardware]` with
     /// the abnormal stop of `[safety]` (errors name `hardware.<key>` or `safety.<key>`).
     pub fn chain(&self, model: &Model) -> Result<crate::hardware::Chain, SceneError> {
-        let chain = self.hardware.build(&self.path, model.dof())?;
-        let Some(safety) = &self.safety else { return Ok(chain) };
         let ranges = crate::hardware::joint_ranges(model);
-        safety.check(&self.path, &ranges, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key", None)?;
-        let maintenance = crate::hardware::maintenance(Some(safety), &ranges).map_err(|e| self.invalid("safety", "table", e.to_string()))?;
-        Ok(chain.with_safety(maintenance))
+        let joints = crate::hardware::ActuatedJoints { ranges: &ranges, no_ranges: crate::scene::NO_JOINT_LIMITS, no_hand_force: None };
+        self.hardware.chain(&self.path, self.safety.as_ref(), &joints)
     }
 
     fn validate(&self) -> Result<(), SceneError> {
@@ -980,7 +978,14 @@ fn simulate<const M: usize, const N: usize>(
     crate::loops::run(&mut lp, &mut rig, &chain.adapter, ticks, &sim_err, &mut |_| ControlFlow::Continue(()))?;
     let (mut figures, log) = lp.law.finish();
     let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
-    figures.stop_events = rig.events().iter().map(|e| crate::contact::StopRecord { time: e.time, cause: e.describe(&names) }).collect();
+    figures.stop_events = rig.events().iter().map(|e| crate::contact::StopRecord::of(e, &names)).collect();
+    if !figures.stop_events.is_empty() {
+        // The variant did not finish its task: no figures to rank it by (its checks fail).
+        let f = &mut figures;
+        (f.min_joint_margin, f.min_manipulability, f.max_hand_error, f.rms_hand_error, f.effort) = (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        f.max_orientation_error = f.max_orientation_error.map(|_| f64::NAN);
+        f.min_obstacle_distance = f.min_obstacle_distance.map(|_| f64::NAN);
+    }
     // A run ended by an abnormal stop recorded only the ticks before its end.
     let recorded_ticks = record[..lp.next_record].to_vec();
     Ok(VariantRun { variant, figures, log, recorded_ticks, recorded_margin: lp.margins, poses: lp.poses, hands: lp.hands })
@@ -1047,9 +1052,6 @@ impl<const M: usize, const N: usize> crate::loops::ClosedLoop for VariantRunLoop
 
     /// Guards and energy books of the true start state; the end state's law and row.
     fn begin(&mut self, tick: usize, t: f64, sensed: &SensedState, rig: &Rig) -> Result<ControlFlow<()>, SceneError> {
-        if crate::loops::coast_over(rig, t) {
-            return Ok(ControlFlow::Break(()));
-        }
         self.tick = tick;
         let world = &rig.world;
         world.joint_positions(&mut self.q);
@@ -1064,9 +1066,10 @@ impl<const M: usize, const N: usize> crate::loops::ClosedLoop for VariantRunLoop
         }
         self.q_prev = self.q;
         self.guard.energy(tick, energy, *self.energy0.get_or_insert(energy), self.work)?;
-        if tick == self.ticks {
-            // The end state: its row, no step after it.
+        if tick == self.ticks || crate::loops::coast_over(rig, t) {
+            // The end state (of the run, or of the coast after an abnormal stop): its row, no step after it.
             self.law_and_log(t, sensed, world)?;
+            return Ok(ControlFlow::Break(()));
         }
         Ok(ControlFlow::Continue(()))
     }

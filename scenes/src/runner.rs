@@ -263,12 +263,13 @@ fn run_scene_staged(
     let path = QuinticPath::new(waypoints, segment_time).map_err(model_err)?;
     // The hardware chain (ideal parts where the scene gives none) and the law from the registry.
     let steps_per_tick = scene.steps_per_tick();
-    let chain = scene.hardware.build(&scene.path, n)?;
+    let ranges = crate::hardware::joint_ranges(&model);
+    let joints = crate::hardware::ActuatedJoints { ranges: &ranges, no_ranges: crate::scene::NO_JOINT_LIMITS, no_hand_force: None };
+    let chain = scene.hardware.chain(&scene.path, scene.safety.as_ref(), &joints)?;
     let adapter = chain.adapter.clone();
     // The replays drive the model through the same driver inner loops, without D/A or encoders.
     let replay_drivers = ActuatorBank::new(chain.actuators.actuators.iter().map(|a| Actuator { dac: None, driver: a.driver }).collect());
-    let maintenance = crate::hardware::maintenance(scene.safety.as_ref(), &crate::hardware::joint_ranges(&model)).map_err(sim_err)?;
-    let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, maintenance, steps_per_tick).map_err(sim_err)?;
+    let mut rig = Rig::new(world, chain.actuators, chain.sensors, None, chain.maintenance, steps_per_tick).map_err(sim_err)?;
     let planar = crate::controllers::is_planar(&model, &q0).map_err(model_err)?;
     let build = || crate::controllers::build(scene, &scene.controller.kind, &model, planar, None, adapter.driver_kind());
     let (built, gain_notes) = build()?;
@@ -352,7 +353,6 @@ fn run_scene_staged(
         controller,
         replays,
         tick: 0,
-        stopped: false,
         ticks_taken: 0,
         data: model.make_data(),
         kin: Data::new(&model),
@@ -410,6 +410,10 @@ fn run_scene_staged(
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
+    .chain(scene.safety.is_some().then(|| {
+        // With [safety], a stop fails the run unless the scene allows it.
+        CheckResult::new("max_abnormal_stops", rig.events().len() as f64, c.max_abnormal_stops.unwrap_or(0.0), true).with_unit("count")
+    }))
     .collect();
     let mut summary = SceneSummary {
         scene: name.clone(),
@@ -511,9 +515,8 @@ struct JointSpaceLoop<'a> {
     command_kind: CommandKind,
     controller: Box<dyn Controller>,
     replays: [Replay; 2],
-    /// The tick under way, whether an abnormal stop fired, the ticks stepped.
+    /// The tick under way and the ticks stepped.
     tick: usize,
-    stopped: bool,
     ticks_taken: usize,
     data: DynamicsData,
     kin: Data,
@@ -679,7 +682,7 @@ impl crate::loops::ClosedLoop for JointSpaceLoop<'_> {
         if let Some(rec) = self.teach.as_mut() {
             rec.record(tick, &rig.readings().q);
         }
-        if tick == self.ticks || self.stopped {
+        if tick == self.ticks || crate::loops::coast_over(rig, t) {
             // The end state at t = T closes log.csv: torques held at the last
             // command (as the drivers do), no step follows (residuals NaN).
             self.log_row(t, rig.world.applied_torques(), [f64::NAN; 3])?;
@@ -737,7 +740,7 @@ impl crate::loops::ClosedLoop for JointSpaceLoop<'_> {
     }
 
     /// The replays' steps over the tick and its `log.csv` row.
-    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], rig: &Rig, fired: Option<&sim::StopEvent>) -> Result<(), SceneError> {
+    fn record(&mut self, t: f64, _: &SensedState, _: &[f64], rig: &Rig, _: Option<&sim::StopEvent>) -> Result<(), SceneError> {
         let tick = self.tick;
         self.guard.finite(tick, "applied torques τ", rig.world.applied_torques())?;
         // Replays: the engine's scheme, and RK4, through the same drivers.
@@ -751,7 +754,6 @@ impl crate::loops::ClosedLoop for JointSpaceLoop<'_> {
             }
         }
         self.ticks_taken += 1;
-        self.stopped = fired.is_some();
         let residual = [self.tick_residual.0, self.tick_residual.1, self.tick_engine];
         self.log_row(t, rig.world.applied_torques(), residual)?;
         self.books.engine_res_max = self.books.engine_res_max.max(self.tick_engine);

@@ -506,24 +506,32 @@ fn one_u64() -> u64 {
     1
 }
 
-/// `[safety]`: §1 abnormal-stop limits; exceeding one cuts the drivers and
-/// ends a contact run (the event is logged in `summary.json`).
+/// `[safety]`: §1 abnormal-stop limits of the actuated joints, in every
+/// scene kind; exceeding one cuts the drivers and ends the run
+/// [`crate::loops::STOP_COAST`] later (the event is in `summary.json`).
 #[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Safety {
-    /// Largest hand force ‖f‖ \[N\].
+    /// Largest force ‖f‖ on the hand's force sensor \[N\] (a serial arm, or
+    /// the 3-RRR's tool in a contact task; refused by mechanisms without one).
     pub hand_force: Option<f64>,
-    /// Largest |τ| demanded per joint [N·m] (one per joint).
+    /// Largest |τ| demanded per actuated joint, one per joint [N·m for a
+    /// revolute joint, N for a prismatic joint or a wire's tension].
     pub effort: Option<Vec<f64>>,
-    /// Largest |q̇| per joint [rad/s] (one per joint).
+    /// Largest |q̇| per actuated joint, one per joint [rad/s, or m/s for a
+    /// prismatic joint or a wire's length].
     pub velocity: Option<Vec<f64>>,
     /// Stop when a sensed joint position leaves the model's position limits
     /// (`mechanism.limits` or the model's own, e.g. URDF `<limit lower
     /// upper>`): `true` fires at the limits, a number m ≥ 0 [rad or m] fires
     /// m inside them (q < lower + m or q > upper − m). Joints without finite
-    /// limits are not watched; refused when no joint has them.
+    /// limits are not watched; refused when no joint has them (the §7
+    /// mechanisms and the gripper have none).
     pub joint_limit: Option<JointLimitStop>,
 }
+
+/// The fix when `[safety] joint_limit` is given for a serial arm without finite joint limits.
+pub const NO_JOINT_LIMITS: &str = "no joint of this model has finite position limits; give `mechanism.limits` or drop the key";
 
 impl Safety {
     /// Checks the limits for the actuated joints whose position ranges are
@@ -915,7 +923,9 @@ pub struct Checks {
     pub max_impact_peak: Option<f64>,
     /// Contact: upper bound on the time out of contact after first contact \[s\].
     pub max_time_out_of_contact: Option<f64>,
-    /// Contact: upper bound on the number of abnormal stops.
+    /// Upper bound on the number of abnormal stops (contact scenes; in a
+    /// joint-space scene with `[safety]`, where it defaults to 0: a stop
+    /// fails the run).
     pub max_abnormal_stops: Option<f64>,
 }
 
@@ -1115,11 +1125,13 @@ impl Scene {
             ("checks.max_tangential_rms", c.max_tangential_rms),
             ("checks.max_impact_peak", c.max_impact_peak),
             ("checks.max_time_out_of_contact", c.max_time_out_of_contact),
-            ("checks.max_abnormal_stops", c.max_abnormal_stops),
         ] {
             if v.is_some() {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to contact scenes only (add a [task])"));
             }
+        }
+        if self.safety.is_none() && c.max_abnormal_stops.is_some() {
+            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
         }
         let (waypoints, segment_time) = self.joint_path()?;
         if waypoints.is_empty() {
@@ -1231,7 +1243,7 @@ impl Scene {
         }
         if let Some(sf) = &self.safety {
             let ranges = crate::hardware::joint_ranges(&engine);
-            sf.check(&self.path, &ranges, "no joint of this model has finite position limits; give `mechanism.limits` or drop the key", None)?;
+            sf.check(&self.path, &ranges, NO_JOINT_LIMITS, None)?;
         }
         self.mechanism.check_twin_options(&self.path, &engine)?;
         self.hardware.build(&self.path, n)?;

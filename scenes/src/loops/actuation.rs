@@ -120,6 +120,10 @@ pub struct RedundantSample {
     /// Motor minus link angle e = θ_m − θ_l at the backlash joint after the step
     /// \[rad\] (teeth apart while |e| ≤ b; 0 without backlash).
     pub backlash_gap: f64,
+    /// Whether the drivers are on after the step (false from the step whose
+    /// check fired an abnormal stop of `[safety]` on: the law's output is no
+    /// longer applied).
+    pub drives_on: bool,
 }
 
 /// Summary of [`run_circle_redundant`].
@@ -323,6 +327,7 @@ impl super::ClosedLoop for RedundantLoop<'_> {
             applied,
             lambda: self.lambda.into(),
             backlash_gap: gap,
+            drives_on: rig.readings().drives_on,
         })
     }
 }

@@ -331,6 +331,10 @@ pub struct GripperSample {
     pub sliding: f64,
     /// Whether the grasp-force problem of the tick was feasible.
     pub feasible: bool,
+    /// Whether the drivers are on after the step (false from the step whose
+    /// check fired an abnormal stop of `[safety]` on: the law's output is no
+    /// longer applied).
+    pub drives_on: bool,
 }
 
 /// Result of a grasp-and-lift run.
@@ -668,6 +672,7 @@ impl super::ClosedLoop for LiftLoop<'_> {
             slip,
             sliding: self.sliding[0].abs().max(self.sliding[1].abs()),
             feasible: self.tick.feasible,
+            drives_on: rig.readings().drives_on,
         })
     }
 }

@@ -137,6 +137,10 @@ pub struct ParallelSample {
     pub sensed: [f64; 3],
     /// Loop-closure error \[m\].
     pub closure: f64,
+    /// Whether the drivers are on after the step (false from the step whose
+    /// check fired an abnormal stop of `[safety]` on: the law's output is no
+    /// longer applied).
+    pub drives_on: bool,
 }
 
 /// Summary of a closed-loop run.
@@ -287,7 +291,7 @@ impl super::ClosedLoop for CircleLoop<'_> {
         run.max_out_of_plane = (run.max_out_of_plane.0.max(oop.0), run.max_out_of_plane.1.max(oop.1));
         let tau = [tau[0], tau[1], tau[2]];
         let sensed = [sensed.q[0], sensed.q[1], sensed.q[2]];
-        Ok(ParallelSample { t: t + self.dt, reference: pr, plate, fk, theta, tau, applied, sensed, closure })
+        Ok(ParallelSample { t: t + self.dt, reference: pr, plate, fk, theta, tau, applied, sensed, closure, drives_on: rig.readings().drives_on })
     }
 }
 
@@ -331,6 +335,10 @@ pub struct PressSample {
     pub wrench: Vector3<f64>,
     /// Loop-closure error \[m\].
     pub closure: f64,
+    /// Whether the drivers are on after the step (false from the step whose
+    /// check fired an abnormal stop of `[safety]` on: the law's output is no
+    /// longer applied).
+    pub drives_on: bool,
 }
 
 /// Figures of a press run.
@@ -479,6 +487,6 @@ impl super::ClosedLoop for PressLoop<'_> {
         let d = plate.position() - task.start.position();
         run.max_tangential = run.max_tangential.max((d - task.normal * task.normal.dot(&d)).norm());
         run.max_closure = run.max_closure.max(closure);
-        Ok(PressSample { t: t_end, plate, theta: w.active_angles(), tau: [tau[0], tau[1], tau[2]], force_ref: self.force_ref, force, wrench, closure })
+        Ok(PressSample { t: t_end, plate, theta: w.active_angles(), tau: [tau[0], tau[1], tau[2]], force_ref: self.force_ref, force, wrench, closure, drives_on: rig.readings().drives_on })
     }
 }

@@ -110,6 +110,10 @@ pub struct WireSample {
     pub applied: Vec<f64>,
     /// Simulated wire lengths \[m\].
     pub lengths: Vec<f64>,
+    /// Whether the drivers are on after the step (false from the step whose
+    /// check fired an abnormal stop of `[safety]` on: the law's output is no
+    /// longer applied).
+    pub drives_on: bool,
 }
 
 /// Summary of a wire closed-loop run.
@@ -253,6 +257,7 @@ impl super::ClosedLoop for WireLoop<'_> {
             commanded: tau.to_vec(),
             applied: w.applied_tensions().to_vec(),
             lengths: w.wire_lengths(),
+            drives_on: rig.readings().drives_on,
         })
     }
 }
