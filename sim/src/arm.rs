@@ -263,6 +263,12 @@ pub struct ArmWorld {
     time: f64,
 }
 
+/// Collision groups of the arm's own colliders (links and hand) when
+/// self-collision is off: members of group 32 only, colliding with every group
+/// but 32, so pairs within the arm are never created by the broad phase.
+const ARM_GROUPS: InteractionGroups =
+    InteractionGroups::new(Group::GROUP_32, Group::ALL.difference(Group::GROUP_32), InteractionTestMode::And);
+
 impl ArmWorld {
     /// Builds the world: fixed base, links with exact mass properties
     /// (massless colliders), joint damping and limits as the spec says (none
@@ -295,6 +301,12 @@ impl ArmWorld {
         let mut world = physics_world(&(spec.base.rotation * spec.gravity), opts.dt, opts.substeps);
 
         let base = world.insert_body(RigidBodyBuilder::fixed().pose(pose_to_glam(&spec.base)));
+        // Without self-collision no two of the arm's colliders may ever touch
+        // (rapier filters such a pair in the narrow phase, every step). Put
+        // them in a group of their own that they do not collide with, so the
+        // broad phase never makes those pairs; environment objects (default
+        // groups) still collide with every link and the hand.
+        let groups = if spec.self_collision { InteractionGroups::all() } else { ARM_GROUPS };
         let mut links = Vec::with_capacity(n);
         let mut joints = Vec::with_capacity(n);
         let mut axes = Vec::with_capacity(n);
@@ -314,12 +326,13 @@ impl ArmWorld {
             if !l.geometry.is_empty() {
                 for g in &l.geometry {
                     let c = collider(g, true).map_err(|reason| SimError::Geometry { link: i + 1, reason })?;
-                    world.insert_collider(c, Some(body));
+                    world.insert_collider(c.collision_groups(groups), Some(body));
                 }
             } else if r > 0.0 {
                 world.insert_collider(
                     ColliderBuilder::capsule_from_endpoints(vec_to_glam(&a.coords), vec_to_glam(&b.coords), r)
-                        .density(0.0),
+                        .density(0.0)
+                        .collision_groups(groups),
                     Some(body),
                 );
             }
@@ -379,7 +392,8 @@ impl ArmWorld {
                 b.position(pose_to_glam(&spec.tool))
                     .density(0.0)
                     .friction(hs.material.friction)
-                    .restitution(hs.material.restitution),
+                    .restitution(hs.material.restitution)
+                    .collision_groups(groups),
                 Some(parent),
             )
         });
