@@ -250,6 +250,8 @@ pub struct ArmWorld {
     joints: Vec<MultibodyJointHandle>,
     /// Index of each joint's DoF in the multibody's generalised vectors.
     dof_index: Vec<usize>,
+    /// Each joint's child link id in the (one) multibody.
+    link_ids: Vec<usize>,
     /// Joint axes in the child link's frame (glam).
     axes: Vec<Vector>,
     /// Joint anchors in the child link's frame (glam).
@@ -404,6 +406,7 @@ impl ArmWorld {
             links,
             joints,
             dof_index: Vec::with_capacity(n),
+            link_ids: Vec::with_capacity(n),
             axes,
             anchors,
             tool: spec.tool,
@@ -436,6 +439,7 @@ impl ArmWorld {
         for &h in &self.joints {
             let (mb, id) = self.world.multibody_joints.get(h).expect("joint exists");
             self.dof_index.push(mb.link(id).expect("link exists").assembly_id());
+            self.link_ids.push(id);
         }
     }
 
@@ -501,8 +505,9 @@ impl ArmWorld {
 
     /// Writes the joint coordinates q (after the last step) into `q`.
     pub fn joint_positions(&self, q: &mut [f64]) {
-        for (i, &h) in self.joints.iter().enumerate() {
-            let (mb, id) = self.world.multibody_joints.get(h).expect("joint exists");
+        // All joints are in the multibody of joint 1 (one lookup, then by link id).
+        let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint 1 exists");
+        for (i, &id) in self.link_ids.iter().enumerate() {
             q[i] = coord(self.kinds[i], mb.link(id).expect("link exists").joint());
         }
     }
@@ -646,6 +651,16 @@ impl ArmWorld {
     pub fn hand_contact_wrench(&self) -> nalgebra::Vector6<f64> {
         let mut out = nalgebra::Vector6::zeros();
         let Some(hand) = self.hand else { return out };
+        // No solver contact: the sums below are exactly zero (and so is their
+        // rotation into Σe), so skip the hand pose.
+        let touching = self
+            .world
+            .narrow_phase
+            .contact_pairs_with(hand)
+            .any(|pair| pair.solver_manifolds().iter().any(|man| !man.data.solver_contacts.is_empty()));
+        if !touching {
+            return out;
+        }
         let dt = self.dt();
         let hand_pose = self.hand_pose();
         let (f, m) = contact_wrench_on_environment(&self.world, hand, vec_to_glam(&hand_pose.translation.vector), dt);

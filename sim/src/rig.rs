@@ -244,17 +244,21 @@ impl<P: Plant> Rig<P> {
         }
         self.actuators.latch(command);
         let dt = self.world.dt();
+        let mut wrench_after = None;
         for _ in 0..self.steps_per_tick {
             self.world.joint_positions(&mut self.q);
             self.world.joint_velocities(&mut self.qd);
             self.actuators.drive(&self.q, &self.qd, dt, &mut self.tau);
             let hand_before = self.world.end_effector_pose();
             self.world.step(&self.tau)?;
-            self.meter_work(hand_before.as_ref());
+            wrench_after = self.meter_work(hand_before.as_ref());
             observe(&PhysicsStep { q: &self.q, qd: &self.qd, tau: &self.tau, world: &self.world });
         }
         let period = self.tick_period();
-        self.sense(period);
+        // The world is as `meter_work` left it after the last step: its joint
+        // read-back (`q_after`) and hand wrench are this tick's true state.
+        self.q.copy_from_slice(&self.q_after);
+        self.sense_at(period, wrench_after);
         let mut fired = None;
         if let Some(m) = self.maintenance.as_mut() {
             let r = &self.readings;
@@ -281,25 +285,34 @@ impl<P: Plant> Rig<P> {
         self.work
     }
 
-    /// Adds the last physics step's torque and contact work.
-    fn meter_work(&mut self, hand_before: Option<&Isometry3<f64>>) {
+    /// Adds the last physics step's torque and contact work; returns the end
+    /// effector's wrench after the step when it read it.
+    fn meter_work(&mut self, hand_before: Option<&Isometry3<f64>>) -> Option<Vector6<f64>> {
         self.world.joint_positions(&mut self.q_after);
         let applied = self.world.applied_efforts();
         for i in 0..self.q.len() {
             self.work.torque += applied[i] * (self.q_after[i] - self.q[i]);
         }
-        let Some(hand_before) = hand_before else { return };
+        let hand_before = hand_before?;
         let w = self.world.end_effector_wrench();
         if w != Vector6::zeros() {
-            let Some(after) = self.world.end_effector_pose() else { return };
+            let Some(after) = self.world.end_effector_pose() else { return Some(w) };
             let dp = after.rotation.inverse() * (after.translation.vector - hand_before.translation.vector);
             let dtheta = (hand_before.rotation.inverse() * after.rotation).scaled_axis();
             self.work.contact -= w.fixed_rows::<3>(0).dot(&dp) + w.fixed_rows::<3>(3).dot(&dtheta);
         }
+        Some(w)
     }
 
     fn sense(&mut self, period: f64) {
         self.world.joint_positions(&mut self.q);
+        self.sense_at(period, None);
+    }
+
+    /// Reads the sensors on the world's current state, `self.q` already
+    /// holding its joint variables; `wrench`: the end effector's wrench in
+    /// this state when already read.
+    fn sense_at(&mut self, period: f64, wrench: Option<Vector6<f64>>) {
         self.world.joint_velocities(&mut self.qd);
         self.sensors.read(&self.q, &self.qd, period);
         let r = &mut self.readings;
@@ -308,7 +321,8 @@ impl<P: Plant> Rig<P> {
         r.qd.copy_from_slice(self.sensors.qd());
         r.counts.copy_from_slice(self.sensors.counts());
         if let Some(fs) = self.force_sensor.as_mut() {
-            r.wrench = *fs.read(&self.world.end_effector_wrench());
+            let w = wrench.unwrap_or_else(|| self.world.end_effector_wrench());
+            r.wrench = *fs.read(&w);
         }
         r.drives_on = self.actuators.enabled();
     }
