@@ -550,6 +550,26 @@ impl ArmWorld {
         if tau.len() != n {
             return Err(SimError::WrongLength { what: "tau", got: tau.len(), expected: n });
         }
+        if self.kinds.iter().all(|k| *k == JointKind::Revolute) {
+            // Each link body once: reset, + its own joint's torque, − the next
+            // joint's (the same operations on each body, in the same order, as
+            // the general loop below; one body access instead of three).
+            let world_axis = |arm: &ArmWorld, i: usize| arm.world.bodies[arm.links[i]].position().rotation * arm.axes[i];
+            let mut axis = world_axis(self, 0);
+            for i in 0..n {
+                let next = (i + 1 < n).then(|| world_axis(self, i + 1));
+                let b = &mut self.world.bodies[self.links[i]];
+                b.reset_forces(false);
+                b.reset_torques(false);
+                b.add_torque(axis * tau[i], true);
+                if let Some(next) = next {
+                    b.add_torque(-next * tau[i + 1], true);
+                    axis = next;
+                }
+            }
+            self.applied.copy_from_slice(tau);
+            return self.advance();
+        }
         for &h in &self.links {
             let b = &mut self.world.bodies[h];
             b.reset_forces(false);
@@ -577,6 +597,11 @@ impl ArmWorld {
             }
         }
         self.applied.copy_from_slice(tau);
+        self.advance()
+    }
+
+    /// The physics step itself, after the efforts are applied.
+    fn advance(&mut self) -> Result<(), SimError> {
         self.world.step();
         self.time += self.dt();
         let (mb, _) = self.world.multibody_joints.get(self.joints[0]).expect("joint 1 exists");
