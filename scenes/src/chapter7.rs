@@ -716,9 +716,7 @@ impl Chapter7Scene {
             }
         }
         self.chain()?;
-        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
-            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
-        }
+        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), self.checks.max_abnormal_stops)?;
         crate::error::check_output(&self.path, self.output.frame_rate, self.output.width, self.output.height, self.simulation.duration)?;
         self.output.refuse_joint_space_keys(&self.path, "a §7 mechanism")?;
         Ok(())

@@ -245,9 +245,7 @@ impl GripperScene {
             return Err(self.invalid("task.kind", format!("{:?}", self.task.kind), &format!("the gripper's task is \"{TASK_KIND}\"")));
         }
         self.chain()?;
-        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
-            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
-        }
+        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), self.checks.max_abnormal_stops)?;
         self.law()?;
         let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(self.invalid(f, v, "must be > 0")) };
         let p = &self.task;

@@ -295,6 +295,15 @@ pub fn force_sensor(spec: Option<&ForceSensorSpec>) -> Result<ForceSensor, sim::
     })
 }
 
+/// Refuses `checks.max_abnormal_stops` in a scene without `[safety]` (of
+/// the file `path`): it would count stops that can never happen.
+pub fn check_stop_limit(path: &std::path::Path, safety: Option<&Safety>, max_abnormal_stops: Option<f64>) -> Result<(), SceneError> {
+    if safety.is_none() && max_abnormal_stops.is_some() {
+        return Err(SceneError::invalid(path, "checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
+    }
+    Ok(())
+}
+
 /// What `[safety]` may watch on a mechanism's actuated joints.
 #[derive(Debug, Clone, Copy)]
 pub struct ActuatedJoints<'a> {

@@ -504,9 +504,7 @@ impl RedundancyScene {
         let model = self.model()?;
         let n = model.dof();
         self.chain(&model)?;
-        if self.safety.is_none() && self.checks.max_abnormal_stops.is_some() {
-            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
-        }
+        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), self.checks.max_abnormal_stops)?;
         let q0 = &self.initial.q;
         if q0.len() != n || q0.iter().any(|v| !v.is_finite()) {
             return Err(self.invalid("initial.q", format!("{q0:?}"), format!("{n} finite joint values [rad or m]")));

@@ -1130,9 +1130,7 @@ impl Scene {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to contact scenes only (add a [task])"));
             }
         }
-        if self.safety.is_none() && c.max_abnormal_stops.is_some() {
-            return Err(self.invalid("checks.max_abnormal_stops", "set", "counts the stops of [safety]: add a [safety] table or drop the check"));
-        }
+        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), c.max_abnormal_stops)?;
         let (waypoints, segment_time) = self.joint_path()?;
         if waypoints.is_empty() {
             return Err(self.invalid("reference.waypoints", "[]", "needs at least one waypoint"));
