@@ -141,8 +141,8 @@ pub fn load_selection(sel: &Selection) -> Result<Vec<AnyScene>> {
             bail!(
                 "two selected scenes are called `{}` ({} and {}): they would write the same folder; rename one",
                 s.name(),
-                other.display(),
-                s.path().display()
+                scenes::catalog::display_path(&other),
+                scenes::catalog::display_path(s.path())
             );
         }
     }
@@ -177,7 +177,7 @@ pub fn list(args: &ListArgs) -> Result<u8> {
             .map(|s| {
                 serde_json::json!({
                     "name": s.name(),
-                    "file": s.path().display().to_string(),
+                    "file": scenes::catalog::display_path(s.path()),
                     "kind": scenes::batch::kind(s),
                     "description": s.description(),
                     "tags": s.tags(),
@@ -365,7 +365,7 @@ impl Progress {
                     self.running.lock().expect("progress lock").insert(scene.name().to_string(), b);
                 }
                 None if !self.quiet => {
-                    eprintln!("[{number}/{total}] {} ({})", scene.name(), scene.path().display());
+                    eprintln!("[{number}/{total}] {} ({})", scene.name(), scenes::catalog::display_path(scene.path()));
                     self.lines.lock().expect("progress lock").insert(scene.name().to_string(), scenes::output::ProgressLine::new(scene.name()));
                 }
                 None => {}

@@ -90,6 +90,14 @@ fn results_json_matches_its_schema_and_junit_has_one_case_per_check() {
     let scenes = r["scenes"].as_array().unwrap();
     let names: Vec<&str> = scenes.iter().map(|s| s["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["tight", "rr_press_wall", "rr_guarded_hold", "wire_planar_4_figure_eight"]);
+    // A file as given; a scene of the embedded catalog by the repository file it was built from
+    // (not its extracted copy under the temp folder).
+    assert_eq!(scenes[0]["file"], "tight.toml");
+    for s in &scenes[1..] {
+        let file = s["file"].as_str().unwrap();
+        assert_eq!(file, format!("scenes/catalog/{}.toml", s["name"].as_str().unwrap()));
+        assert!(Path::new(ROOT).join(file).is_file(), "{file}");
+    }
     assert_eq!(scenes[0]["verdict"], "fail");
     assert_eq!(r["totals"]["failed"], 1);
     assert_eq!(r["totals"]["passed"], 3);

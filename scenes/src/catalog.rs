@@ -93,6 +93,21 @@ pub fn extract_embedded() -> Result<PathBuf, SceneError> {
     }
 }
 
+/// How results, listings and progress lines name a scene file: a file of the
+/// embedded catalog (extracted by [`extract_embedded`] under the temp folder)
+/// by the repository file it was built from, e.g.
+/// `scenes/catalog/rr_press_wall.toml` (relative to the repository root); any
+/// other file as it was given.
+pub fn display_path(path: &Path) -> String {
+    if let Ok(rest) = path.strip_prefix(std::env::temp_dir()) {
+        let mut parts = rest.components();
+        if parts.next().is_some_and(|root| root.as_os_str().to_string_lossy().starts_with("mechlab-catalog-")) {
+            return Path::new("scenes").join(parts.as_path()).display().to_string();
+        }
+    }
+    path.display().to_string()
+}
+
 /// The scene files `args` name, in order, each once: an existing file; an
 /// existing folder (its `*.toml`, sorted); a catalog scene name; or a glob
 /// (`*`, `?`, `[..]`) over catalog scene names. No `args`: the whole

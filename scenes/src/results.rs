@@ -66,7 +66,8 @@ impl From<&CheckResult> for CheckOutcome {
 pub struct SceneOutcome {
     /// Scene name (also its folder under the output root).
     pub name: String,
-    /// The scene file, as selected.
+    /// The scene file, as selected ([`crate::catalog::display_path`]: a scene of the
+    /// embedded catalog is named by its repository file, `scenes/catalog/<name>.toml`).
     pub file: String,
     /// Scene kind: `arm`, `contact`, `chapter7`, `hand` or `redundancy`.
     pub kind: String,
@@ -105,7 +106,7 @@ impl SceneOutcome {
         let rel = run.out_dir.strip_prefix(out_root).unwrap_or(&run.out_dir);
         SceneOutcome {
             name: name.into(),
-            file: file.display().to_string(),
+            file: crate::catalog::display_path(file),
             kind: kind.into(),
             position,
             verdict: if run.passed { Verdict::Pass } else { Verdict::Fail },
@@ -123,7 +124,7 @@ impl SceneOutcome {
     pub fn errored(name: &str, file: &Path, kind: &str, position: usize, error: String, wall_time_s: f64) -> SceneOutcome {
         SceneOutcome {
             name: name.into(),
-            file: file.display().to_string(),
+            file: crate::catalog::display_path(file),
             kind: kind.into(),
             position,
             verdict: Verdict::Error,
