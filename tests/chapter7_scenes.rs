@@ -147,6 +147,32 @@ fn hardware_section_drives_the_3rrr_and_the_winches() {
     assert!(err.contains("hardware.encoder"), "{err}");
 }
 
+/// The wire body's `min_tension` checks the tensions the winches apply, not the ones the law
+/// commands: through a 6-bit D/A (±100 N, LSB 3.125 N) the applied tensions are whole LSBs,
+/// the lowest one 12.5 N while the law never commands less than 13.9 N, so a 13 N bound fails
+/// on the applied tension alone.
+#[test]
+fn min_tension_checks_the_tension_the_winches_apply() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/catalog/wire_planar_4_figure_eight.toml"))
+        .unwrap()
+        .replace("max_tracking_error = 1e-3", "max_tracking_error = 0.1")
+        .replace("min_tension = 5.0", "min_tension = 13.0")
+        + "\n[hardware.dac]\nbits = 6\nrange = [100.0]\n";
+    let file = dir.path().join("wire_dac.toml");
+    std::fs::write(&file, text).unwrap();
+    let s = run(&Chapter7Scene::load(&file).unwrap(), dir.path());
+    let (applied, commanded) = (s.metrics["min_applied_tension_n"], s.metrics["min_commanded_tension_n"]);
+    eprintln!("6-bit D/A: min applied {applied} N, min commanded {commanded} N");
+    let lsb = 100.0 / 32.0;
+    assert_eq!((applied / lsb).fract(), 0.0, "applied tensions are whole D/A steps: {applied}");
+    assert!(applied < 13.0 && commanded > 13.0, "applied {applied}, commanded {commanded}");
+    let check = s.checks.iter().find(|c| c.name == "min_tension").expect("min_tension is checked");
+    assert_eq!(check.value, applied);
+    assert!(!check.pass && !s.passed, "{:?}", s.checks);
+    assert!(s.checks.iter().filter(|c| c.name != "min_tension").all(|c| c.pass), "{:?}", s.checks);
+}
+
 /// The §7 laws have names (`scenes::chapter7::laws`), so `[controller] kind`
 /// picks one and `mechlab compare` compares them on the 3-RRR: computed
 /// torque (closed-chain inverse dynamics + PD) tracks the circle far better

@@ -376,7 +376,9 @@ pub struct Chapter7Checks {
     pub max_closure_drift: Option<f64>,
     /// 3-RRR: max gap between the measured plate and the analytic FK of the measured angles \[m\].
     pub max_fk_gap: Option<f64>,
-    /// Wire: lowest allowed commanded tension \[N\] (usually t_min).
+    /// Wire: lowest allowed applied tension \[N\] (usually t_min): what the winches' drivers
+    /// deliver after the `[hardware]` chain (D/A, driver gain and saturation), the tension the
+    /// wires pull with.
     pub min_tension: Option<f64>,
     /// Redundant 3-RRR: most allowed sign changes of the commanded torque at the backlash joint.
     pub max_backlash_sign_changes: Option<f64>,
@@ -1335,7 +1337,7 @@ fn run_chapter7_staged(
             metrics.insert("min_commanded_tension_n".into(), run.min_commanded);
             metrics.insert("min_applied_tension_n".into(), run.min_applied);
             checks.extend(CheckResult::if_set("max_tracking_error", run.max_tracking, scene.checks.max_tracking_error, true).map(|c| c.with_unit("m")));
-            checks.extend(CheckResult::if_set("min_tension", run.min_commanded, scene.checks.min_tension, false));
+            checks.extend(CheckResult::if_set("min_tension", run.min_applied, scene.checks.min_tension, false));
             // §7.3 wrench-feasible workspace (φ = 0, gravity only) as data and image.
             let grid = model.workspace(WORKSPACE_RANGE, WORKSPACE_RANGE, WORKSPACE_CELLS, WORKSPACE_CELLS, 0.0, &model.gravity_wrench());
             write_atomic(&staging.dir.join("workspace.csv"), grid.to_csv().as_bytes())?;
