@@ -121,7 +121,7 @@ pub struct StopEvent {
 }
 
 impl fmt::Display for StopEvent {
-    /// e.g. `t = 0.123 s: abnormal stop, joint 2 velocity 3.2 > 3`.
+    /// e.g. `t = 0.1230 s: abnormal stop, joint 2 velocity -3.20000 outside ±3`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.describe(&[]))
     }
@@ -141,8 +141,9 @@ impl StopEvent {
             StopCause::Position { joint: j, value, lower, upper } => {
                 format!("{} position {value:.5} outside [{lower:.5}, {upper:.5}]", joint(j))
             }
-            StopCause::Velocity { joint: j, value, limit } => format!("{} velocity {value:.5} > {limit}", joint(j)),
-            StopCause::Effort { joint: j, value, limit } => format!("{} effort {value:.5} > {limit}", joint(j)),
+            // Signed values against a symmetric band: `-3.20000 outside ±3`, not `-3.2 > 3`.
+            StopCause::Velocity { joint: j, value, limit } => format!("{} velocity {value:.5} outside ±{limit}", joint(j)),
+            StopCause::Effort { joint: j, value, limit } => format!("{} effort {value:.5} outside ±{limit}", joint(j)),
             StopCause::HandForce { value, limit } => format!("hand force {value:.5} N > {limit} N"),
             StopCause::TrackingError { joint: j, value, limit } => format!("{} tracking error {value:.5} > {limit}", joint(j)),
         };

@@ -128,3 +128,21 @@ fn abnormal_stop_fires_on_each_limit() {
     l.tracking_error[0] = 0.1;
     assert!(matches!(stop_case(l, [0.0, 0.0], Some([0.7, -1.1]), [0.7, -1.1]), StopCause::TrackingError { joint: 1, .. }));
 }
+
+/// A stop's message reads right for a signed value against its symmetric band (`-3.2 > 3` was
+/// wrong): velocity and effort print the signed value `outside ±limit`, naming the joint.
+#[test]
+fn stop_messages_read_right_for_negative_values() {
+    let names = ["shoulder".to_string(), "elbow".to_string()];
+    let ev = sim::StopEvent { time: 0.123, cause: StopCause::Velocity { joint: 2, value: -3.2, limit: 3.0 } };
+    assert_eq!(ev.describe(&names), "t = 0.1230 s: abnormal stop, joint 2 (elbow) velocity -3.20000 outside ±3");
+    let ev = sim::StopEvent { time: 1.5, cause: StopCause::Effort { joint: 1, value: -25.00005, limit: 25.0 } };
+    assert_eq!(ev.to_string(), "t = 1.5000 s: abnormal stop, joint 1 effort -25.00005 outside ±25");
+    // From a real stop: a negative command beyond the effort limit.
+    let mut l = SafetyLimits::none(2);
+    l.effort[0] = 20.0;
+    let cause = stop_case(l, [-50.0, 0.0], None, [0.7, -1.1]);
+    let StopCause::Effort { joint: 1, value, limit } = cause else { panic!("{cause:?}") };
+    assert!(value < -limit, "{value} {limit}");
+    assert!(sim::StopEvent { time: 0.0, cause }.to_string().contains(&format!("effort {value:.5} outside ±20")));
+}
