@@ -140,7 +140,7 @@ fn each_redundancy_variant_has_its_own_abnormal_stop() {
         if variant == "obstacle" {
             let stops = row["stop_events"].as_array().unwrap();
             let (time, cause) = (stops[0]["time"].as_f64().unwrap(), stops[0]["cause"].as_str().unwrap());
-            assert!(cause.contains("velocity") && cause.contains("> 1"), "{cause}");
+            assert!(cause.contains("velocity") && cause.contains("outside ±1"), "{cause}");
             assert!(c["pass"] == false && c["value"] == 1.0, "{c}");
             assert!((last - (time + STOP_COAST)).abs() <= 0.5e-3, "obstacle: log ends at {last} s, stop at {time} s");
             // A variant that did not finish its task has no figures to rank it by.

@@ -699,18 +699,30 @@ impl Chapter7Scene {
                 "hybrid pushes the plate's tool against a surface: it needs a contact task ([task] kind = \"press\"), or name a tracking law",
             ));
         }
-        let c = &self.checks;
         let allowed = self.mechanism.kind.check_keys(self.task.is_some());
+        // Every field, by its `[checks]` name: the pattern names them all, so a new field does
+        // not compile until it is listed here.
+        let Chapter7Checks {
+            max_tracking_error,
+            max_closure_drift,
+            max_fk_gap,
+            min_tension,
+            max_backlash_sign_changes,
+            max_force_steady_error,
+            max_time_to_contact,
+            max_tangential_error,
+            max_abnormal_stops,
+        } = self.checks;
         for (key, v) in [
-            ("max_tracking_error", c.max_tracking_error),
-            ("max_closure_drift", c.max_closure_drift),
-            ("max_fk_gap", c.max_fk_gap),
-            ("min_tension", c.min_tension),
-            ("max_backlash_sign_changes", c.max_backlash_sign_changes),
-            ("max_force_steady_error", c.max_force_steady_error),
-            ("max_time_to_contact", c.max_time_to_contact),
-            ("max_tangential_error", c.max_tangential_error),
-            ("max_abnormal_stops", c.max_abnormal_stops),
+            ("max_tracking_error", max_tracking_error),
+            ("max_closure_drift", max_closure_drift),
+            ("max_fk_gap", max_fk_gap),
+            ("min_tension", min_tension),
+            ("max_backlash_sign_changes", max_backlash_sign_changes),
+            ("max_force_steady_error", max_force_steady_error),
+            ("max_time_to_contact", max_time_to_contact),
+            ("max_tangential_error", max_tangential_error),
+            ("max_abnormal_stops", max_abnormal_stops),
         ] {
             if v.is_some() && !allowed.contains(&key) {
                 let what = if self.task.is_some() { "a 3-RRR contact task" } else { self.mechanism.kind.name() };
