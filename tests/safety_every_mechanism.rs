@@ -172,6 +172,8 @@ fn safety_and_simulation_keys_a_mechanism_cannot_take_are_refused_naming_the_fie
     refused("hand_two_finger_lift.toml", with_safety(&edited("hand_two_finger_lift.toml", &[]), "hand_force = 5.0"), "safety.hand_force", "no wrist force sensor");
     refused("hand_two_finger_lift.toml", with_safety(&edited("hand_two_finger_lift.toml", &[]), "joint_limit = 0.1"), "safety.joint_limit", "no position limits");
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("[checks]\n", "[checks]\nmax_abnormal_stops = 0\n")]), "checks.max_abnormal_stops", "add a [safety] table");
+    // A serial contact task too: without [safety] no stop can happen, so the check could never fail.
+    refused("rr_press_wall.toml", edited("rr_press_wall.toml", &[("[checks]\n", "[checks]\nmax_abnormal_stops = 0\n")]), "checks.max_abnormal_stops", "add a [safety] table");
     // A check the mechanism does not compute, a gain its law does not read, and a force law without a surface.
     refused("parallel_3rrr_circle.toml", edited("parallel_3rrr_circle.toml", &[("[checks]\n", "[checks]\nmin_tension = 1.0\n")]), "checks.min_tension", "not computed by parallel_3rrr scene");
     refused("parallel_3rrr_press_wall.toml", edited("parallel_3rrr_press_wall.toml", &[("[checks]\n", "[checks]\nmax_tracking_error = 1.0\n")]), "checks.max_tracking_error", "a 3-RRR contact task");

@@ -1130,7 +1130,6 @@ impl Scene {
                 return Err(self.invalid(field, v.unwrap_or(0.0), "applies to contact scenes only (add a [task])"));
             }
         }
-        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), c.max_abnormal_stops)?;
         let (waypoints, segment_time) = self.joint_path()?;
         if waypoints.is_empty() {
             return Err(self.invalid("reference.waypoints", "[]", "needs at least one waypoint"));
@@ -1243,6 +1242,7 @@ impl Scene {
             let ranges = crate::hardware::joint_ranges(&engine);
             sf.check(&self.path, &ranges, NO_JOINT_LIMITS, None)?;
         }
+        crate::hardware::check_stop_limit(&self.path, self.safety.as_ref(), self.checks.max_abnormal_stops)?;
         self.mechanism.check_twin_options(&self.path, &engine)?;
         self.hardware.build(&self.path, n)?;
         crate::controllers::validate_tables(self)?;
