@@ -423,6 +423,18 @@ pub struct Chapter7Summary {
     pub out_dir: PathBuf,
 }
 
+impl Chapter7Summary {
+    /// Writes `summary.json` (without the machine-dependent `real_time_factor`, so that it is
+    /// deterministic) and moves the staged scene folder into place; returns the summary, the
+    /// factor kept, naming its folder.
+    pub(crate) fn finish(mut self, staging: Staging, title: &str) -> Result<Chapter7Summary, SceneError> {
+        let mut json = self.clone();
+        json.metrics.remove("real_time_factor");
+        self.out_dir = staging.finish(title, &json)?;
+        Ok(self)
+    }
+}
+
 impl SceneFile for Chapter7Scene {
     fn set_path(&mut self, path: &Path) {
         self.path = path.into();
@@ -1367,7 +1379,7 @@ fn run_chapter7_staged(
     let newtons = if scene.task.is_some() { ("normal force", "F_n", "force_vs_time") } else { ("wire tensions", "tension", "tensions") };
     write_plots(&staging.dir.join("plots"), &name, &crate::draw::title_of(&scene.name, &scene.title), &t_axis, &series, newtons)?;
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary = Chapter7Summary {
+    let summary = Chapter7Summary {
         scene: name,
         duration: if ticks_run < ticks { ticks_run as f64 * scene.simulation.dt } else { scene.simulation.duration },
         ended_early: ticks_run < ticks,
@@ -1378,11 +1390,7 @@ fn run_chapter7_staged(
         stop_events,
         out_dir: PathBuf::new(),
     };
-    let mut json_summary = summary.clone();
-    // The real-time factor depends on the machine: keep summary.json deterministic.
-    json_summary.metrics.remove("real_time_factor");
-    summary.out_dir = staging.finish(&crate::draw::title_of(&scene.name, &scene.title), &json_summary)?;
-    Ok(summary)
+    summary.finish(staging, &crate::draw::title_of(&scene.name, &scene.title))
 }
 
 /// The books of a run's abnormal stops (`stops`, joints named by `names`,
@@ -1404,7 +1412,7 @@ pub(crate) fn stop_books(
     }
     let records: Vec<crate::contact::StopRecord> = stops.iter().map(|e| crate::contact::StopRecord::of(e, names)).chain(others.iter().cloned()).collect();
     metrics.insert("abnormal_stops".into(), records.len() as f64);
-    checks.push(CheckResult::new("max_abnormal_stops", records.len() as f64, allowed.unwrap_or(0.0), true).with_unit("count"));
+    checks.extend(crate::hardware::stop_check("max_abnormal_stops", true, records.len(), allowed));
     records
 }
 

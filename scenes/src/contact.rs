@@ -1069,11 +1069,10 @@ pub fn checks(scene: &Scene, f: &ContactFigures) -> Vec<CheckResult> {
         ("max_tangential_rms", c.max_tangential_rms, f.tangential_rms),
         ("max_impact_peak", c.max_impact_peak, f.impact_peak.unwrap_or(0.0)),
         ("max_time_out_of_contact", c.max_time_out_of_contact, f.time_out_of_contact),
-        // With [safety], a stop fails the run unless the scene allows it (as in every scene kind).
-        ("max_abnormal_stops", c.max_abnormal_stops.or(scene.safety.is_some().then_some(0.0)), f.abnormal_stops as f64),
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
+    .chain(crate::hardware::stop_check("max_abnormal_stops", scene.safety.is_some(), f.abnormal_stops, c.max_abnormal_stops))
     // Every contact task must touch its surface: never a silent pass.
     .chain(std::iter::once(
         CheckResult::new("max_time_to_contact", f.first_contact.unwrap_or(f64::INFINITY), scene.simulation.duration, true)

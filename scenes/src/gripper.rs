@@ -718,7 +718,7 @@ fn run_gripper_staged(
 
     let stop_events = crate::chapter7::stop_books(scene.safety.is_some(), &run.stops, &[], &GripperScene::joint_names(), c.max_abnormal_stops, &mut metrics, &mut checks);
     let passed = checks.iter().all(|c| c.pass);
-    let mut summary = Chapter7Summary {
+    let summary = Chapter7Summary {
         scene: name,
         duration: simulated,
         ended_early: k < ticks,
@@ -729,11 +729,7 @@ fn run_gripper_staged(
         stop_events,
         out_dir: PathBuf::new(),
     };
-    let mut json_summary = summary.clone();
-    // The real-time factor depends on the machine: keep summary.json deterministic.
-    json_summary.metrics.remove("real_time_factor");
-    summary.out_dir = staging.finish(&crate::draw::title_of(&scene.name, &scene.title), &json_summary)?;
-    Ok(summary)
+    summary.finish(staging, &crate::draw::title_of(&scene.name, &scene.title))
 }
 
 /// `plots/contact_forces.{png,svg}` (measured solid, predicted dashed, per

@@ -304,6 +304,14 @@ pub fn check_stop_limit(path: &std::path::Path, safety: Option<&Safety>, max_abn
     Ok(())
 }
 
+/// The check `name` (`max_abnormal_stops`, or a §8 variant's `max_abnormal_stops[<variant>]`)
+/// on a run's `stops` abnormal stops, in a scene with `[safety]`: at most `allowed` (default
+/// 0, so a stop fails the run). `None` without `[safety]`: there is no monitor, so no stop
+/// can happen (and [`check_stop_limit`] refuses the key).
+pub fn stop_check(name: impl Into<String>, safety: bool, stops: usize, allowed: Option<f64>) -> Option<crate::runner::CheckResult> {
+    safety.then(|| crate::runner::CheckResult::new(name, stops as f64, allowed.unwrap_or(0.0), true).with_unit("count"))
+}
+
 /// What `[safety]` may watch on a mechanism's actuated joints.
 #[derive(Debug, Clone, Copy)]
 pub struct ActuatedJoints<'a> {

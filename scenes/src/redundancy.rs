@@ -1461,11 +1461,9 @@ pub fn checks(scene: &RedundancyScene, t: &RedundancyTable) -> Vec<CheckResult> 
     if let (Some(th), Some(r)) = (c.min_obstacle_distance, row(Variant::Obstacle)) {
         push("min_obstacle_distance[obstacle]".into(), r.min_obstacle_distance.unwrap_or(f64::NAN), th, false);
     }
-    if scene.safety.is_some() {
-        for r in &t.rows {
-            let allowed = c.max_abnormal_stops.unwrap_or(0.0);
-            out.push(CheckResult::new(format!("max_abnormal_stops[{}]", r.variant), r.stop_events.len() as f64, allowed, true).with_unit("count"));
-        }
+    for r in &t.rows {
+        let name = format!("max_abnormal_stops[{}]", r.variant);
+        out.extend(crate::hardware::stop_check(name, scene.safety.is_some(), r.stop_events.len(), c.max_abnormal_stops));
     }
     out
 }

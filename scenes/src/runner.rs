@@ -410,10 +410,7 @@ fn run_scene_staged(
     ]
     .into_iter()
     .filter_map(|(name, threshold, value)| CheckResult::if_set(name, value, threshold, true))
-    .chain(scene.safety.is_some().then(|| {
-        // With [safety], a stop fails the run unless the scene allows it.
-        CheckResult::new("max_abnormal_stops", rig.events().len() as f64, c.max_abnormal_stops.unwrap_or(0.0), true).with_unit("count")
-    }))
+    .chain(crate::hardware::stop_check("max_abnormal_stops", scene.safety.is_some(), rig.events().len(), c.max_abnormal_stops))
     .collect();
     let mut summary = SceneSummary {
         scene: name.clone(),

@@ -550,50 +550,29 @@ impl ArmWorld {
         if tau.len() != n {
             return Err(SimError::WrongLength { what: "tau", got: tau.len(), expected: n });
         }
-        if self.kinds.iter().all(|k| *k == JointKind::Revolute) {
-            // Each link body once: reset, + its own joint's torque, − the next
-            // joint's (the same operations on each body, in the same order, as
-            // the general loop below; one body access instead of three).
-            let world_axis = |arm: &ArmWorld, i: usize| arm.world.bodies[arm.links[i]].position().rotation * arm.axes[i];
-            let mut axis = world_axis(self, 0);
-            for i in 0..n {
-                let next = (i + 1 < n).then(|| world_axis(self, i + 1));
-                let b = &mut self.world.bodies[self.links[i]];
-                b.reset_forces(false);
-                b.reset_torques(false);
-                b.add_torque(axis * tau[i], true);
-                if let Some(next) = next {
-                    b.add_torque(-next * tau[i + 1], true);
-                    axis = next;
-                }
-            }
-            self.applied.copy_from_slice(tau);
-            return self.advance();
-        }
-        for &h in &self.links {
-            let b = &mut self.world.bodies[h];
+        // Each link body once: reset, + its own joint's effort, − the next joint's (its
+        // reaction); a joint's effort is a torque about its world axis (revolute) or a force
+        // along it at the joint's anchor, the same world point on both bodies (prismatic: a
+        // pure generalised force).
+        let joint_frame = |arm: &ArmWorld, j: usize| {
+            let pose = *arm.world.bodies[arm.links[j]].position();
+            let at = (arm.kinds[j] == JointKind::Prismatic).then(|| pose.transform_point(arm.anchors[j]));
+            (pose.rotation * arm.axes[j], at)
+        };
+        let apply = |b: &mut RigidBody, axis: Vector, at: Option<Vector>| match at {
+            None => b.add_torque(axis, true),
+            Some(at) => b.add_force_at_point(axis, at, true),
+        };
+        let mut frame = joint_frame(self, 0);
+        for i in 0..n {
+            let next = (i + 1 < n).then(|| joint_frame(self, i + 1));
+            let b = &mut self.world.bodies[self.links[i]];
             b.reset_forces(false);
             b.reset_torques(false);
-        }
-        for i in 0..n {
-            let child = self.links[i];
-            let pose = *self.world.bodies[child].position();
-            let axis = pose.rotation * self.axes[i];
-            match self.kinds[i] {
-                JointKind::Revolute => {
-                    self.world.bodies[child].add_torque(axis * tau[i], true);
-                    if i > 0 {
-                        self.world.bodies[self.links[i - 1]].add_torque(-axis * tau[i], true);
-                    }
-                }
-                JointKind::Prismatic => {
-                    // The same world point on both bodies: a pure generalised force.
-                    let at = pose.transform_point(self.anchors[i]);
-                    self.world.bodies[child].add_force_at_point(axis * tau[i], at, true);
-                    if i > 0 {
-                        self.world.bodies[self.links[i - 1]].add_force_at_point(-axis * tau[i], at, true);
-                    }
-                }
+            apply(b, frame.0 * tau[i], frame.1);
+            if let Some(next) = next {
+                apply(b, -next.0 * tau[i + 1], next.1);
+                frame = next;
             }
         }
         self.applied.copy_from_slice(tau);
