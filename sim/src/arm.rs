@@ -772,9 +772,24 @@ impl ArmWorld {
     }
 }
 
+/// The fastest approach \[m/s\] of two colliders that every twin's contacts
+/// catch before they touch. With CCD off, rapier's speculative contacts are
+/// the only guard against a step that moves a body into another: a pair
+/// closer than the prediction distance gets contact rows that limit its
+/// closing speed to distance / dt. The twins set that distance to
+/// `MAX_APPROACH_SPEED · dt` (5 mm at 1 kHz) instead of rapier's fixed 2 cm,
+/// which is tuned for 60 Hz games: at 1 kHz 2 cm gave rows to every link
+/// within 2 cm of a wall (eight idle rows beside the hand's one in the Puma
+/// wall push of `sim/tests/common/puma.rs`), each solved in every iteration
+/// with zero impulse. An approach faster than this penetrates for one step
+/// (by up to (v − 5 m/s)·dt) and is pushed out by the next
+/// (`sim/tests/environment.rs` drops a ball on both sides of the bound).
+pub const MAX_APPROACH_SPEED: f64 = 5.0;
+
 /// A rapier world with the integration settings every twin of this crate
 /// uses: gravity `gravity` [m/s², world frame], step `dt` [s] with `substeps`
-/// solver iterations, CCD off (`max_ccd_substeps = 0`), and, for contact
+/// solver iterations, CCD off (`max_ccd_substeps = 0`), speculative contacts
+/// within [`MAX_APPROACH_SPEED`]` · dt`, and, for contact
 /// forces read back from impulses, Coulomb friction (the simplified default
 /// model writes no per-contact tangent impulse) without contact recycling
 /// (recycled contacts keep frozen points and normals).
@@ -787,6 +802,7 @@ pub(crate) fn physics_world(gravity: &Vector3<f64>, dt: f64, substeps: usize) ->
     p.max_ccd_substeps = 0;
     p.contact_recycling = false;
     p.friction_model = FrictionModel::Coulomb;
+    p.normalized_prediction_distance = MAX_APPROACH_SPEED * dt / p.length_unit;
     world
 }
 

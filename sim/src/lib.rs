@@ -43,7 +43,7 @@ pub mod safety;
 pub mod sensors;
 
 pub use actuators::{Actuator, ActuatorBank, Dac, Driver, DriverMode};
-pub use arm::{ArmSpec, ArmWorld, HandShape, HandSpec, Integrator, JointKind, LinkSpec, Material, ObjectId, StepOptions};
+pub use arm::{ArmSpec, ArmWorld, HandShape, HandSpec, Integrator, JointKind, LinkSpec, Material, ObjectId, StepOptions, MAX_APPROACH_SPEED};
 pub use builder::{realisable_model, AdjustedField, Adjustment, BuildOptions, BuiltArm};
 pub use error::SimError;
 pub use replay::{EnergyLedger, Replay, ReplaySummary};

@@ -3,7 +3,13 @@
 //! Coulomb's law: objects dropped on a table settle at their half-heights,
 //! a box on a 30° slope sticks for μ > tan 30°, slides at g sin α without
 //! friction and with a = g (sin α − μ_eff cos α) otherwise, μ_eff within
-//! 10 % of μ (rapier's sliding friction measures 6.4 % low).
+//! 10 % of μ (rapier's sliding friction measures 6.4 % low). Speculative
+//! contacts catch every approach up to `sim::MAX_APPROACH_SPEED` and give
+//! rows to no pair farther apart than that speed allows in one step.
+
+#[path = "common/puma.rs"]
+#[allow(dead_code)]
+mod puma;
 
 use mechanics::chain::{builtins, Geometry};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -90,4 +96,66 @@ fn bad_objects_are_refused() {
     assert!(w.add_static(&id, &Geometry::Sphere { radius: 0.0 }, mat).unwrap_err().to_string().contains("radius"));
     let mesh = Geometry::Mesh { vertices: vec![nalgebra::Point3::origin(); 3], triangles: vec![[0, 1, 2]] };
     assert!(w.add_dynamic(&id, &mesh, 1.0, mat).unwrap_err().to_string().contains("solid shape"));
+}
+
+/// Deepest penetration \[m\] of a ball (radius 5 cm) dropped from `height`
+/// \[m\] (lowest point above the table top) onto a static table, over 1 s.
+fn deepest_penetration(height: f64) -> f64 {
+    let mut w = world();
+    let mat = Material { friction: 0.5, restitution: 0.0 };
+    w.add_static(&Isometry3::translation(3.0, 0.0, -0.05), &Geometry::Box { size: Vector3::new(1.0, 1.0, 0.1) }, mat).unwrap();
+    let id = w.add_dynamic(&Isometry3::translation(3.0, 0.0, 0.05 + height), &Geometry::Sphere { radius: 0.05 }, 1.0, mat).unwrap();
+    let mut deepest = 0.0f64;
+    for _ in 0..1000 {
+        w.step(&[0.0; 6]).unwrap();
+        deepest = deepest.max(0.05 - w.object_pose(id).translation.vector.z);
+    }
+    deepest
+}
+
+#[test]
+fn speculative_contacts_catch_approaches_up_to_the_bound() {
+    // Impact speed √(2 g h); eight drop heights per speed spread the ball's
+    // last contact-free step over one step's travel (v·dt).
+    let g = 9.81;
+    let deepest = |v: f64| -> f64 {
+        (0..8).map(|k| deepest_penetration(v * v / (2.0 * g) + k as f64 * v * 1e-3 / 8.0)).fold(0.0, f64::max)
+    };
+    let (slow, fast) = (0.9 * sim::MAX_APPROACH_SPEED, 1.6 * sim::MAX_APPROACH_SPEED);
+    let (d_slow, d_fast) = (deepest(slow), deepest(fast));
+    eprintln!("ball onto a table at {slow} m/s: deepest penetration {d_slow:.2e} m; at {fast} m/s: {d_fast:.2e} m (one step's overshoot ≤ {:.1e} m)", (fast - sim::MAX_APPROACH_SPEED) * 1e-3);
+    // Caught before touching: no deeper than a ball resting under its weight.
+    let resting = deepest_penetration(0.0);
+    assert!(d_slow <= resting + 1e-6, "{slow} m/s sank {d_slow} m (resting {resting} m)");
+    // Beyond the bound the ball is caught a step late at some phase.
+    assert!(d_fast > 1e-3, "{fast} m/s sank only {d_fast} m");
+}
+
+#[test]
+fn links_farther_than_one_steps_approach_get_no_contact_rows() {
+    // The Puma pushing a wall with its ball hand: three link capsules are 1 cm
+    // from the wall, farther than MAX_APPROACH_SPEED · dt = 5 mm.
+    let mut p = puma::puma_ct(true);
+    for _ in 0..400 {
+        p.tick();
+    }
+    let w = p.rig.world.physics();
+    let (mut gaps, mut rows) = (Vec::new(), 0);
+    for pair in w.narrow_phase.contact_pairs() {
+        let (c1, c2) = (&w.colliders[pair.collider1], &w.colliders[pair.collider2]);
+        gaps.push(rapier3d_f64::parry::query::distance(c1.position(), c1.shape(), c2.position(), c2.shape()).unwrap().distance);
+        for m in pair.manifolds() {
+            rows += m.data.solver_contacts.len();
+            for c in &m.data.solver_contacts {
+                assert!(c.dist < sim::MAX_APPROACH_SPEED * 1e-3, "solver contact at {} m", c.dist);
+            }
+        }
+    }
+    gaps.sort_by(f64::total_cmp);
+    eprintln!("wall push: {} contact pairs, gaps {gaps:.4?} m, {rows} solver contacts", gaps.len());
+    // The hand touches; the three links the broad phase pairs with the wall are
+    // between one step's approach and rapier's default 2 cm away.
+    assert!(gaps.len() == 4 && gaps[0] == 0.0, "gaps {gaps:?}");
+    assert!(gaps[1..].iter().all(|&d| d > sim::MAX_APPROACH_SPEED * 1e-3 && d < 0.02), "gaps {gaps:?}");
+    assert_eq!(rows, 1, "only the hand touches the wall");
 }
