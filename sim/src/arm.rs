@@ -778,10 +778,10 @@ impl ArmWorld {
 /// closer than the prediction distance gets contact rows that limit its
 /// closing speed to distance / dt. The twins set that distance to
 /// `MAX_APPROACH_SPEED · dt` (5 mm at 1 kHz) instead of rapier's fixed 2 cm,
-/// which is tuned for 60 Hz games: at 1 kHz 2 cm gave rows to every link
-/// within 2 cm of a wall (eight idle rows beside the hand's one in the Puma
-/// wall push of `sim/tests/common/puma.rs`), each solved in every iteration
-/// with zero impulse. An approach faster than this penetrates for one step
+/// which is tuned for 60 Hz games: at 1 kHz 2 cm gave contacts to every link
+/// within 2 cm of a wall (eight idle solver contacts beside the hand's one in
+/// the Puma wall push of `sim/tests/common/puma.rs`), each solved in every
+/// iteration with zero impulse. An approach faster than this penetrates for one step
 /// (by up to (v − 5 m/s)·dt) and is pushed out by the next
 /// (`sim/tests/environment.rs` drops a ball on both sides of the bound).
 pub const MAX_APPROACH_SPEED: f64 = 5.0;
