@@ -5,8 +5,10 @@ Reads $LOGDIR/ours_cputime.txt (ours, timed like the anchors) and
 $LOGDIR/pinocchio.txt, $LOGDIR/mujoco.txt (the anchors, same run, same
 machine) and, for every id of ours that an anchor also measured (an anchor
 row whose name starts with the id: Pinocchio's variants such as
-"crba/puma560 (upper tri, LOCAL)"), prints both thread-CPU minima and
-ours / anchor (< 1: ours is faster). Standard library only.
+"crba/puma560 (upper tri, LOCAL)"), prints both thread-CPU minima,
+ours / anchor time (< 1: ours is faster) and its inverse, our rate / the
+anchor's (the form of issue 19's tick target, e.g. step_ct ≥ 0.5).
+Standard library only.
 
     python3 tools/reference_benches/ratios.py LOGDIR
 """
@@ -38,12 +40,12 @@ def main():
     if not ours:
         sys.exit(f"{log}/ours_cputime.txt: no timed rows (run tools/reference_benches/run_all.sh first)")
     anchors = [(a, rows(log / f"{a.lower()}.txt")) for a in ("Pinocchio", "MuJoCo")]
-    print(f"{'id':28} {'ours':>10} {'anchor':>10}  ours/anchor  anchor row")
+    print(f"{'id':28} {'ours':>10} {'anchor':>10}  ours/anchor  rate ratio  anchor row")
     for name, t in ours:
         for anchor, table in anchors:
             for other, u in table:
                 if other == name or other.startswith(name + " "):
-                    print(f"{name:28} {t * 1e6:9.3f}µs {u * 1e6:9.3f}µs  {t / u:10.2f}   {anchor} {other}")
+                    print(f"{name:28} {t * 1e6:9.3f}µs {u * 1e6:9.3f}µs  {t / u:10.2f}  {u / t:10.2f}  {anchor} {other}")
 
 
 if __name__ == "__main__":
