@@ -781,8 +781,8 @@ impl ArmWorld {
 /// which is tuned for 60 Hz games: at 1 kHz 2 cm gave contacts to every link
 /// within 2 cm of a wall (eight idle solver contacts beside the hand's one in
 /// the Puma wall push of `sim/tests/common/puma.rs`), each solved in every
-/// iteration with zero impulse. An approach faster than this penetrates for one step
-/// (by up to (v − 5 m/s)·dt) and is pushed out by the next
+/// iteration with zero impulse. An approach faster than this penetrates for
+/// one step (by up to (v − 5 m/s)·dt) and is pushed out by the next
 /// (`sim/tests/environment.rs` drops a ball on both sides of the bound).
 pub const MAX_APPROACH_SPEED: f64 = 5.0;
 

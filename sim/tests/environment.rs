@@ -139,6 +139,7 @@ fn links_farther_than_one_steps_approach_get_no_contact_rows() {
     for _ in 0..400 {
         p.tick();
     }
+    let reach = sim::MAX_APPROACH_SPEED * p.rig.world.dt();
     let w = p.rig.world.physics();
     let (mut gaps, mut rows) = (Vec::new(), 0);
     for pair in w.narrow_phase.contact_pairs() {
@@ -147,7 +148,7 @@ fn links_farther_than_one_steps_approach_get_no_contact_rows() {
         for m in pair.manifolds() {
             rows += m.data.solver_contacts.len();
             for c in &m.data.solver_contacts {
-                assert!(c.dist < sim::MAX_APPROACH_SPEED * 1e-3, "solver contact at {} m", c.dist);
+                assert!(c.dist < reach, "solver contact at {} m", c.dist);
             }
         }
     }
@@ -156,6 +157,6 @@ fn links_farther_than_one_steps_approach_get_no_contact_rows() {
     // The hand touches; the three links the broad phase pairs with the wall are
     // between one step's approach and rapier's default 2 cm away.
     assert!(gaps.len() == 4 && gaps[0] == 0.0, "gaps {gaps:?}");
-    assert!(gaps[1..].iter().all(|&d| d > sim::MAX_APPROACH_SPEED * 1e-3 && d < 0.02), "gaps {gaps:?}");
+    assert!(gaps[1..].iter().all(|&d| d > reach && d < 0.02), "gaps {gaps:?}");
     assert_eq!(rows, 1, "only the hand touches the wall");
 }
