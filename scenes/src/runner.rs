@@ -104,7 +104,8 @@ pub struct Metrics {
     /// Largest relative one-step residual.
     pub residual_max: f64,
     /// Largest engine-exact residual (`sim::EngineStepResidual`: against a
-    /// model of the engine's midpoint step; round-off when `integrator = "midpoint"`).
+    /// model of the engine's step; round-off when `integrator` is `"euler"`
+    /// or `"midpoint"`).
     pub engine_residual_max: f64,
     /// RMS over ticks of max over joints |q_ref − q| \[rad\].
     pub tracking_error_rms: f64,
@@ -359,7 +360,7 @@ fn run_scene_staged(
         ref_kin: Data::new(&model),
         replay_work: IntegratorWork::new(n),
         residual: OneStepResidual::new(&model),
-        engine_residual: EngineStepResidual::new(&model),
+        engine_residual: EngineStepResidual::new(&model, scene.simulation.integrator.into()),
         energy_work: mechanics::energy::EnergyWork::new(n),
         energy_now: energy.initial_energy(),
         energy,

@@ -728,8 +728,10 @@ pub struct Simulation {
     /// rapier substeps per physics step (1 keeps model and engine consistent).
     #[serde(default = "one")]
     pub substeps: usize,
-    /// The engine's joint-space integrator: `"semi_implicit"` (rapier's own,
-    /// the default) or `"midpoint"` (energy-true at 1 ms; `sim::Integrator`).
+    /// The engine's joint-space integrator (`sim::Integrator`): `"euler"`
+    /// (semi-implicit Euler, all forces explicit: MuJoCo's scheme, the
+    /// default), `"midpoint"` (energy-true at 1 ms) or `"semi_implicit"`
+    /// (rapier's own, Coriolis terms linearly implicit).
     #[serde(default)]
     pub integrator: EngineIntegrator,
     /// Parameters of the *simulated* mechanism that differ from the analytic
@@ -747,8 +749,10 @@ pub struct Simulation {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum EngineIntegrator {
-    /// rapier's semi-implicit Euler with linearly implicit Coriolis terms.
+    /// Semi-implicit Euler with all forces explicit (MuJoCo's `Euler`).
     #[default]
+    Euler,
+    /// rapier's semi-implicit Euler with linearly implicit Coriolis terms.
     SemiImplicit,
     /// Explicit midpoint (RK2) in joint space.
     Midpoint,
@@ -759,7 +763,7 @@ impl EngineIntegrator {
     /// engine's step, `mechanics::integrate`).
     pub fn model_scheme(self) -> mechanics::integrate::Integrator {
         match self {
-            EngineIntegrator::SemiImplicit => mechanics::integrate::Integrator::SemiImplicitEuler,
+            EngineIntegrator::Euler | EngineIntegrator::SemiImplicit => mechanics::integrate::Integrator::SemiImplicitEuler,
             EngineIntegrator::Midpoint => mechanics::integrate::Integrator::Midpoint,
         }
     }
@@ -768,6 +772,7 @@ impl EngineIntegrator {
 impl From<EngineIntegrator> for sim::Integrator {
     fn from(i: EngineIntegrator) -> sim::Integrator {
         match i {
+            EngineIntegrator::Euler => sim::Integrator::Euler,
             EngineIntegrator::SemiImplicit => sim::Integrator::SemiImplicit,
             EngineIntegrator::Midpoint => sim::Integrator::Midpoint,
         }
@@ -900,7 +905,7 @@ pub struct Checks {
     /// Upper bound on the largest one-step residual (relative).
     pub max_residual: Option<f64>,
     /// Upper bound on the largest engine-exact residual (relative; against
-    /// a model of the engine's midpoint step, `sim::EngineStepResidual`).
+    /// a model of the engine's step, `sim::EngineStepResidual`).
     pub max_engine_residual: Option<f64>,
     /// Upper bound on max over time of max over joints |q_ref − q| \[rad\].
     pub max_tracking_error: Option<f64>,

@@ -2,7 +2,8 @@
 //! encoders, noisy force sensor and computed-torque controller
 //! (mechanics::control::JointComputedTorque), free and pressing a wall; plus the
 //! bare engine step in the same closed-loop state for the overhead ratio; the
-//! tick again with the engine's midpoint integrator (`*_midpoint`).
+//! tick again with the engine's midpoint integrator (`*_midpoint`) and with
+//! rapier's own implicit-Coriolis one (`*_semi_implicit`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -11,17 +12,18 @@ mod puma;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step_ct");
-    // `_midpoint`: the same tick with the engine's midpoint integrator (issue 19).
-    for (id, wall, midpoint) in [
-        ("puma560_free", false, false),
-        ("puma560_wall", true, false),
-        ("puma560_free_midpoint", false, true),
-        ("puma560_wall_midpoint", true, true),
+    // The twin's default integrator (Euler), then the same tick with the engine's midpoint and
+    // rapier's implicit-Coriolis integrators (issue 19).
+    for (id, wall, integrator) in [
+        ("puma560_free", false, sim::Integrator::default()),
+        ("puma560_wall", true, sim::Integrator::default()),
+        ("puma560_free_midpoint", false, sim::Integrator::Midpoint),
+        ("puma560_wall_midpoint", true, sim::Integrator::Midpoint),
+        ("puma560_free_semi_implicit", false, sim::Integrator::SemiImplicit),
+        ("puma560_wall_semi_implicit", true, sim::Integrator::SemiImplicit),
     ] {
         let mut p = puma::puma_ct(wall);
-        if midpoint {
-            p.rig.world.set_integrator(sim::Integrator::Midpoint);
-        }
+        p.rig.world.set_integrator(integrator);
         for _ in 0..300 {
             p.tick();
         }

@@ -193,11 +193,10 @@ impl Default for StepOptions {
 /// step (the patched rapier's `MultibodyIntegrator`, third_party/PATCHES.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
-    /// rapier's own scheme (the default, today's behaviour): semi-implicit
+    /// rapier's own scheme: semi-implicit
     /// Euler, q̇⁺ = q̇ + dt·q̈, q⁺ = q + dt·q̇⁺, with the Coriolis/centrifugal
     /// term linearly implicit ((M + dt·∂h/∂q̇) q̈ = τ − h − g). Dissipates
     /// energy at O(dt): a free RR swing loses 11.5 % in 5 s at 1 ms.
-    #[default]
     SemiImplicit,
     /// Explicit midpoint (second-order Runge–Kutta) in joint space, all
     /// forces explicit: q̈₀ = M⁻¹(τ − h − g) at (q, q̇), q̈₁ the same at
@@ -207,6 +206,24 @@ pub enum Integrator {
     /// τᵢ·(zᵢ(q)·zᵢ(q_m)). Energy drift O(dt²); twice the dynamics work.
     /// [`crate::EngineStepResidual`] reproduces it with `mechanics`.
     Midpoint,
+    /// Semi-implicit (symplectic) Euler with all forces explicit, MuJoCo's
+    /// default `Euler`: q̈ = M⁻¹(τ − h − g) at (q, q̇), q̇⁺ = q̇ + dt·q̈
+    /// (contact impulses added), q⁺ = q + dt·q̇⁺. One dynamics evaluation per
+    /// step and no Coriolis block (≈ 20 % less work than `SemiImplicit`); a
+    /// free RR swing loses 2.5 % in 5 s at 1 ms, as in MuJoCo. The one-step
+    /// residual ([`crate::OneStepResidual`]) is round-off. The default.
+    #[default]
+    Euler,
+}
+
+impl From<Integrator> for MultibodyIntegrator {
+    fn from(integrator: Integrator) -> MultibodyIntegrator {
+        match integrator {
+            Integrator::SemiImplicit => MultibodyIntegrator::SemiImplicitCoriolis,
+            Integrator::Midpoint => MultibodyIntegrator::ExplicitMidpoint,
+            Integrator::Euler => MultibodyIntegrator::ExplicitEuler,
+        }
+    }
 }
 
 /// Checks that an inertia tensor is a physical rigid body: symmetric, positive
@@ -482,20 +499,18 @@ impl ArmWorld {
         self.world.integration_parameters.dt
     }
 
-    /// The engine's joint-space integrator ([`Integrator::SemiImplicit`] unless set).
+    /// The engine's joint-space integrator ([`Integrator::Euler`] unless set).
     pub fn integrator(&self) -> Integrator {
         match self.world.integration_parameters.multibody_integrator {
             MultibodyIntegrator::SemiImplicitCoriolis => Integrator::SemiImplicit,
             MultibodyIntegrator::ExplicitMidpoint => Integrator::Midpoint,
+            MultibodyIntegrator::ExplicitEuler => Integrator::Euler,
         }
     }
 
     /// Selects the engine's joint-space integrator for the following steps.
     pub fn set_integrator(&mut self, integrator: Integrator) {
-        self.world.integration_parameters.multibody_integrator = match integrator {
-            Integrator::SemiImplicit => MultibodyIntegrator::SemiImplicitCoriolis,
-            Integrator::Midpoint => MultibodyIntegrator::ExplicitMidpoint,
-        };
+        self.world.integration_parameters.multibody_integrator = integrator.into();
     }
 
     /// Joint kinds, joint 1…n.
@@ -803,6 +818,7 @@ pub(crate) fn physics_world(gravity: &Vector3<f64>, dt: f64, substeps: usize) ->
     p.contact_recycling = false;
     p.friction_model = FrictionModel::Coulomb;
     p.normalized_prediction_distance = MAX_APPROACH_SPEED * dt / p.length_unit;
+    p.multibody_integrator = Integrator::default().into();
     world
 }
 

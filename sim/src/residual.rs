@@ -12,12 +12,14 @@
 //! holds the arm nearly still against gravity (q̈ ≈ 0, forces large).
 //!
 //! [`EngineStepResidual`] (issue 19) compares instead with a model of the
-//! engine's own step ([`crate::Integrator::Midpoint`]): round-off when model
-//! and engine agree, so it detects parameter errors of 1e-6.
+//! engine's own step ([`crate::Integrator::Euler`] or
+//! [`crate::Integrator::Midpoint`]): round-off when model and engine agree,
+//! so it detects parameter errors of 1e-6.
 
 use mechanics::chain::{Data, Model};
 use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
 use mechanics::kinematics::fk::fk_all;
+use crate::Integrator;
 use mechanics::ModelError;
 use nalgebra::Vector3;
 
@@ -85,9 +87,9 @@ impl<D: Dynamics> OneStepResidual<D> {
 }
 
 /// Issue 19's engine-exact residual: the engine's step against a model of
-/// that step, i.e. the [`crate::Integrator::Midpoint`] scheme computed with
-/// `mechanics` (M, h, g by the chain's algorithms, joint axes by §3.1 forward
-/// kinematics):
+/// that step, the engine's scheme computed with `mechanics` (M, h, g by the
+/// chain's algorithms, joint axes by §3.1 forward kinematics). For
+/// [`Integrator::Midpoint`]:
 ///
 ///   q̈₀ = M⁻¹(τ − h − g) at (q, q̇);  q_m = q + dt/2·q̇,  q̇_m = q̇ + dt/2·q̈₀;
 ///   q̈₁ = M⁻¹(τ_m − h − g) at (q_m, q̇_m), τ_m,i = τᵢ·(zᵢ(q)·zᵢ(q_m));
@@ -95,8 +97,12 @@ impl<D: Dynamics> OneStepResidual<D> {
 ///
 /// (τ_m: the engine holds each joint torque as a world-frame torque pair set
 /// at q, which joint i sees through its axis at q_m; exact for revolute
-/// joints.) The relative residual is the larger of the velocity and position
-/// mismatches expressed as accelerations,
+/// joints.) For [`Integrator::Euler`]: q̈₁ = q̈₀, q̇⁺ = q̇ + dt·q̈₀,
+/// q⁺ = q + dt·q̇⁺. [`Integrator::SemiImplicit`]'s implicit Coriolis block has
+/// no model here: it is compared with the Euler model, so its residual is the
+/// O(dt) difference of the two schemes, not round-off. The relative residual
+/// is the larger of the velocity and position mismatches expressed as
+/// accelerations,
 ///
 ///   r = max(‖q̇⁺_sim − q̇⁺_model‖/dt, ‖q⁺_sim − q⁺_model‖/(dt²/2)) / (‖q̈₁‖ + ‖M⁻¹ g(q)‖),
 ///
@@ -104,6 +110,7 @@ impl<D: Dynamics> OneStepResidual<D> {
 /// (≤ 1e-9) when the engine integrates the model exactly, so any parameter
 /// error of the engine's model shows.
 pub struct EngineStepResidual {
+    integrator: Integrator,
     data: <Model as Dynamics>::Data,
     kin: Data,
     work: ForwardDynamicsWork,
@@ -118,10 +125,11 @@ pub struct EngineStepResidual {
 }
 
 impl EngineStepResidual {
-    /// Workspace for `model`.
-    pub fn new(model: &Model) -> Self {
+    /// Workspace for `model` stepped by the engine's `integrator`.
+    pub fn new(model: &Model, integrator: Integrator) -> Self {
         let n = model.dof();
         EngineStepResidual {
+            integrator,
             data: model.make_data(),
             kin: Data::new(model),
             work: ForwardDynamicsWork::new(n),
@@ -154,6 +162,14 @@ impl EngineStepResidual {
         model.check_q("q_next", q_next)?;
         forward_dynamics(model, &mut self.data, &mut self.work, q, qd, tau, &mut self.qdd0)?;
         forward_dynamics(model, &mut self.data, &mut self.work, q, &self.zeros, &self.zeros, &mut self.qdd_gravity)?;
+        if self.integrator != Integrator::Midpoint {
+            // Euler: the step's velocity is q̇⁺ itself (q⁺ = q + dt·q̇_m below).
+            for i in 0..n {
+                self.qdd1[i] = self.qdd0[i];
+                self.qd_mid[i] = qd[i] + dt * self.qdd0[i];
+            }
+            return Ok(self.compare(q, qd, q_next, qd_next, dt));
+        }
         fk_all(model, &mut self.kin, q)?;
         self.axes0.copy_from_slice(&self.kin.joint_axes);
         for i in 0..n {
@@ -165,6 +181,13 @@ impl EngineStepResidual {
             self.tau_mid[i] = tau[i] * self.axes0[i].dot(&self.kin.joint_axes[i]);
         }
         forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_mid, &self.tau_mid, &mut self.qdd1)?;
+        Ok(self.compare(q, qd, q_next, qd_next, dt))
+    }
+
+    /// The residual of the engine's (`q_next`, `qd_next`) against the model's
+    /// q̇⁺ = q̇ + dt·q̈₁, q⁺ = q + dt·q̇_m.
+    fn compare(&self, q: &[f64], qd: &[f64], q_next: &[f64], qd_next: &[f64], dt: f64) -> ResidualSample {
+        let n = q.len();
         let (mut dv2, mut dq2, mut model2, mut grav2) = (0.0, 0.0, 0.0, 0.0);
         for i in 0..n {
             let qd_model = qd[i] + dt * self.qdd1[i];
@@ -177,6 +200,6 @@ impl EngineStepResidual {
         let absolute = dv2.sqrt().max(dq2.sqrt());
         let scale = model2.sqrt() + grav2.sqrt();
         let relative = if scale > 0.0 { absolute / scale } else { absolute };
-        Ok(ResidualSample { absolute, relative })
+        ResidualSample { absolute, relative }
     }
 }

@@ -1,8 +1,9 @@
 //! Issue 19: the engine's joint-space midpoint integrator (the patched rapier,
 //! third_party/PATCHES.md) keeps the energy of a free swing at a 1 ms step,
 //! its one-step residual against the analytic model still shrinks with dt,
-//! and the engine-exact residual (a model of the engine's own step) is
-//! round-off on every serial catalog arm while a 1e-6 mass error shows.
+//! and the engine-exact residual (a model of the engine's own step, midpoint
+//! or Euler) is round-off on every serial catalog arm while a 1e-6 mass error
+//! shows.
 
 mod common;
 
@@ -52,14 +53,25 @@ fn free_rr_swing_keeps_energy_at_1ms() {
     let q0 = [0.8, -0.4];
     let (last, worst) = swing("planar_rr", Integrator::Midpoint, &q0, 5.0, |e0, _| e0 - e_hang);
     let (old_last, _) = swing("planar_rr", Integrator::SemiImplicit, &q0, 5.0, |e0, _| e0 - e_hang);
+    let (euler_last, euler_worst) = swing("planar_rr", Integrator::Euler, &q0, 5.0, |e0, _| e0 - e_hang);
     eprintln!(
-        "RR free swing 5 s at 1 ms: midpoint E − E0 = {:+.4} % (largest |ΔE| {:.4} %); rapier's semi-implicit {:+.3} %",
+        "RR free swing 5 s at 1 ms: midpoint E − E0 = {:+.4} % (largest |ΔE| {:.4} %); Euler {:+.3} % (largest {:.3} %); rapier's semi-implicit {:+.3} %",
         100.0 * last,
         100.0 * worst,
+        100.0 * euler_last,
+        100.0 * euler_worst,
         100.0 * old_last
     );
     assert!(worst <= 5e-3, "midpoint: |ΔE| reached {:.3} % (bound 0.5 %)", 100.0 * worst);
-    assert!(old_last < -0.05, "the default scheme is expected to dissipate (got {:+.3} %)", 100.0 * old_last);
+    assert!(old_last < -0.05, "rapier's scheme is expected to dissipate (got {:+.3} %)", 100.0 * old_last);
+    // Euler (MuJoCo's scheme) drifts at O(dt) too, but without the implicit
+    // Coriolis block's damping. MuJoCo's Euler on this swing
+    // (tools/reference_benches/README.md): largest |E − E0| 5.31 % on the
+    // way; the same scheme here must match it to 1 % of it (its loss at 5 s
+    // is checked in model_vs_physics.rs).
+    assert!((euler_worst - 0.0531).abs() <= 0.01 * 0.0531, "Euler: largest |ΔE| {:.3} % (MuJoCo's Euler: 5.31 %)", 100.0 * euler_worst);
+    assert!(euler_last < 0.0, "Euler: E − E0 = {:+.3} %", 100.0 * euler_last);
+    assert!(euler_worst < 0.5 * old_last.abs(), "Euler's |ΔE| {:.3} % is not below half of rapier's {:.3} %", 100.0 * euler_worst, 100.0 * old_last);
 }
 
 #[test]
@@ -88,17 +100,17 @@ fn midpoint_residual_against_the_analytic_model_halves_with_dt() {
 }
 
 /// Largest engine-exact residual over 0.5 s of smooth torques at 1 ms, the
-/// engine built from `spec`, the model the arm's own.
-fn max_engine_residual(name: &str, spec: &sim::ArmSpec) -> f64 {
+/// engine built from `spec` stepping by `integrator`, the model the arm's own.
+fn max_engine_residual(name: &str, spec: &sim::ArmSpec, integrator: Integrator) -> f64 {
     let b = built(name);
     let m = &b.model;
     let (q0, qd0) = start_state(name);
     let n = q0.len();
     let dt = 1e-3;
     let mut w = ArmWorld::new(spec, StepOptions { dt, substeps: 1 }, &q0, &qd0).unwrap();
-    w.set_integrator(Integrator::Midpoint);
+    w.set_integrator(integrator);
     let torques = SmoothTorques::new(m, &q0, 7);
-    let mut res = EngineStepResidual::new(m);
+    let mut res = EngineStepResidual::new(m, integrator);
     let (mut q, mut qd, mut q1, mut qd1, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut worst = 0.0f64;
     for k in 0..500 {
@@ -115,17 +127,33 @@ fn max_engine_residual(name: &str, spec: &sim::ArmSpec) -> f64 {
 
 #[test]
 fn engine_exact_residual_is_round_off_and_sees_a_1e6_mass_error() {
-    for name in ["planar_rr", "spatial_rrr", "puma560", "panda"] {
-        let b = built(name);
-        let exact = max_engine_residual(name, &b.spec);
-        let k = (1..b.spec.links.len())
-            .max_by(|&i, &j| b.spec.links[i].mass.total_cmp(&b.spec.links[j].mass))
-            .unwrap();
-        let mut heavy = b.spec.clone();
-        heavy.links[k].mass *= 1.0 + 1e-6;
-        let off = max_engine_residual(name, &heavy);
-        eprintln!("{name}: max engine-exact residual at 1 ms {exact:.2e}; link {} mass +1e-6 in the engine: {off:.2e}", k + 1);
-        assert!(exact <= ENGINE_EXACT, "{name}: engine-exact residual {exact:.3e} > {ENGINE_EXACT:.0e}");
-        assert!(off > ENGINE_EXACT, "{name}: a 1e-6 mass error gave only {off:.3e}");
+    for integrator in [Integrator::Midpoint, Integrator::Euler] {
+        for name in ["planar_rr", "spatial_rrr", "puma560", "panda"] {
+            let b = built(name);
+            let exact = max_engine_residual(name, &b.spec, integrator);
+            let k = (1..b.spec.links.len())
+                .max_by(|&i, &j| b.spec.links[i].mass.total_cmp(&b.spec.links[j].mass))
+                .unwrap();
+            let mut heavy = b.spec.clone();
+            heavy.links[k].mass *= 1.0 + 1e-6;
+            let off = max_engine_residual(name, &heavy, integrator);
+            eprintln!(
+                "{name}, {integrator:?}: max engine-exact residual at 1 ms {exact:.2e}; link {} mass +1e-6 in the engine: {off:.2e}",
+                k + 1
+            );
+            assert!(exact <= ENGINE_EXACT, "{name}, {integrator:?}: engine-exact residual {exact:.3e} > {ENGINE_EXACT:.0e}");
+            assert!(off > ENGINE_EXACT, "{name}, {integrator:?}: a 1e-6 mass error gave only {off:.3e}");
+        }
     }
+}
+
+/// The Euler model is not rapier's implicit-Coriolis step: against it that
+/// scheme leaves an O(dt) residual, far above round-off (so the check above
+/// tells the schemes apart).
+#[test]
+fn engine_exact_residual_tells_rapiers_scheme_from_euler() {
+    let b = built("puma560");
+    let r = max_engine_residual("puma560", &b.spec, Integrator::SemiImplicit);
+    eprintln!("puma560: rapier's semi-implicit step against the Euler model: {r:.2e}");
+    assert!(r > 1e3 * ENGINE_EXACT, "{r:.3e}");
 }

@@ -7,7 +7,7 @@
 mod common;
 
 use common::{built, gravity, rms_residual, start_state};
-use sim::{ArmWorld, StepOptions};
+use sim::{ArmWorld, Integrator, StepOptions};
 
 const ARMS: [&str; 5] = ["planar_pp", "planar_rp", "planar_rr", "spatial_rrr", "puma560"];
 const DTS: [f64; 3] = [1e-3, 5e-4, 2.5e-4];
@@ -99,13 +99,14 @@ fn gravity_compensation_holds_every_arm_still() {
 }
 
 /// Energy lost (fraction of E0 − E_min) by the RR arm swinging freely for 5 s.
-fn rr_swing_loss(dt: f64, substeps: usize) -> f64 {
+fn rr_swing_loss(integrator: Integrator, dt: f64, substeps: usize) -> f64 {
     use mechanics::dynamics::Dynamics;
     use mechanics::energy::{total_energy, EnergyWork};
     let b = built("planar_rr");
     let m = &b.model;
     let (q0, qd0) = (vec![0.8, -0.4], vec![0.0, 0.0]);
     let mut w = ArmWorld::new(&b.spec, StepOptions { dt, substeps }, &q0, &qd0).unwrap();
+    w.set_integrator(integrator);
     let mut data = m.make_data();
     let mut ew = EnergyWork::new(2);
     let e0 = total_energy(m, &mut data, &mut ew, &q0, &qd0).unwrap();
@@ -127,21 +128,31 @@ fn rr_swing_loss(dt: f64, substeps: usize) -> f64 {
 /// O(physics step): the RR arm loses ≈ 11.5 % in 5 s at 1 ms with 1 substep
 /// (the model-vs-physics scenes), 2.1 % with 4, 0.54 % with 10 and 0.083 %
 /// with 50 substeps (20 µs physics step inside the 1 kHz tick, 0.44 s wall
-/// for 5 s) — the SPEC bound (≤ 0.1 %) needs the 20 µs physics step, which
-/// the catalog's `rr_computed_torque` uses (1 substep, 50 steps per 1 kHz
-/// tick; checked at the scene's settings in tests/closed_loop_rr.rs). MuJoCo's
+/// for 5 s) — with this scheme the SPEC bound (≤ 0.1 %) needs the 20 µs
+/// physics step; the catalog's `rr_computed_torque` meets it at 1 ms with the
+/// midpoint integrator instead (tests/closed_loop_rr.rs). MuJoCo's
 /// Euler loses 2.5 % on the same swing at 1 ms (RK4: 0 %;
-/// tools/reference_benches). The loss is printed and guarded.
+/// tools/reference_benches), and so does the engine's [`Integrator::Euler`]
+/// (the twins' default), which is the same scheme. The losses are printed and
+/// guarded.
 #[test]
 fn passive_swing_rr_keeps_energy() {
-    let loss: Vec<f64> = [1, 4, 50].iter().map(|&n| rr_swing_loss(1e-3, n)).collect();
+    let loss: Vec<f64> = [1, 4, 50].iter().map(|&n| rr_swing_loss(Integrator::SemiImplicit, 1e-3, n)).collect();
+    let euler = [rr_swing_loss(Integrator::Euler, 1e-3, 1), rr_swing_loss(Integrator::Euler, 1e-3, 50)];
     eprintln!(
-        "RR passive swing 5 s at a 1 ms step: energy loss {:.3} % (1 substep), {:.3} % (4), {:.4} % (50 substeps = 20 µs)",
+        "RR passive swing 5 s at a 1 ms step: rapier's scheme loses {:.3} % (1 substep), {:.3} % (4), {:.4} % (50 substeps = 20 µs); Euler {:.3} % (1), {:.4} % (50)",
         loss[0] * 100.0,
         loss[1] * 100.0,
-        loss[2] * 100.0
+        loss[2] * 100.0,
+        euler[0] * 100.0,
+        euler[1] * 100.0
     );
     assert!(loss[2].abs() <= 1e-3, "energy loss {:.3e} with 50 substeps", loss[2]);
     assert!(loss[0] > loss[1] && loss[1] > loss[2], "loss must fall with the physics step: {loss:?}");
     assert!(loss[0] > 0.0 && loss[0] < 0.15, "energy loss at 1 ms, 1 substep {:.3e} (known ≈ 0.115)", loss[0]);
+    // MuJoCo 4.0.1's Euler on the same swing (tools/reference_benches/README.md, energy_rr.py):
+    // 2.49 % at 1 ms, 0.170 % at 20 µs. The same scheme must lose the same, to 1 % of it.
+    for (ours, mujoco, step) in [(euler[0], 0.0249, "1 ms"), (euler[1], 0.00170, "20 µs")] {
+        assert!((ours - mujoco).abs() <= 0.01 * mujoco, "Euler's loss at {step}: {ours:.4e}, MuJoCo's {mujoco:.4e}");
+    }
 }

@@ -3,7 +3,7 @@
 //! shrinks at least linearly with dt, and a 1 % mass error leaves a floor.
 
 use mechanics::arms::PlanarRr;
-use sim::{ArmSpec, ArmWorld, OneStepResidual, StepOptions};
+use sim::{ArmSpec, ArmWorld, Integrator, OneStepResidual, StepOptions};
 
 /// Smooth, non-trivial torques exercising gravity, Coriolis and inertia terms.
 fn torque(t: f64, arm: &PlanarRr, q: &[f64; 2]) -> [f64; 2] {
@@ -13,9 +13,10 @@ fn torque(t: f64, arm: &PlanarRr, q: &[f64; 2]) -> [f64; 2] {
 
 /// RMS relative residual over `duration` seconds of a run at time step `dt`,
 /// with the engine built from `engine_arm` and the residual taken against `model`.
-fn rms_residual(model: &PlanarRr, engine_arm: &PlanarRr, dt: f64, duration: f64) -> f64 {
+fn rms_residual(model: &PlanarRr, engine_arm: &PlanarRr, integrator: Integrator, dt: f64, duration: f64) -> f64 {
     let spec = ArmSpec::planar_rr(engine_arm, 0.02);
     let mut w = ArmWorld::new(&spec, StepOptions { dt, substeps: 1 }, &[0.3, -0.5], &[1.0, -2.0]).unwrap();
+    w.set_integrator(integrator);
     let mut res = OneStepResidual::new(model);
     let (mut q, mut qd, mut qd1) = ([0.0; 2], [0.0; 2], [0.0; 2]);
     let steps = (duration / dt).round() as usize;
@@ -31,21 +32,27 @@ fn rms_residual(model: &PlanarRr, engine_arm: &PlanarRr, dt: f64, duration: f64)
     (sum / steps as f64).sqrt()
 }
 
+/// rapier's scheme (implicit Coriolis block) differs from the start-of-step
+/// model at O(dt); the default Euler step *is* that model, so its residual is
+/// round-off at every dt.
 #[test]
 fn one_step_residual_shrinks_linearly_with_dt_rr() {
     let arm = PlanarRr::default();
-    let r: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| rms_residual(&arm, &arm, dt, 0.5)).collect();
-    eprintln!("RR one-step RMS relative residual at dt = 1, 0.5, 0.25 ms: {r:?}");
+    let dts = [1e-3, 5e-4, 2.5e-4];
+    let r: Vec<f64> = dts.iter().map(|&dt| rms_residual(&arm, &arm, Integrator::SemiImplicit, dt, 0.5)).collect();
+    let euler: Vec<f64> = dts.iter().map(|&dt| rms_residual(&arm, &arm, Integrator::Euler, dt, 0.5)).collect();
+    eprintln!("RR one-step RMS relative residual at dt = 1, 0.5, 0.25 ms: rapier's scheme {r:?}; Euler {euler:?}");
     assert!(r[0] <= 1e-2, "residual at 1 ms = {:.3e} > 1e-2", r[0]);
     assert!(r[0] / r[1] >= 1.8 && r[1] / r[2] >= 1.8, "residual does not shrink linearly: {r:?}");
+    assert!(euler.iter().all(|&e| e <= 1e-12), "Euler is not the start-of-step model: {euler:?}");
 }
 
 #[test]
 fn one_step_residual_detects_one_percent_mass_error_rr() {
     let arm = PlanarRr::default();
     let heavier = PlanarRr { m2: arm.m2 * 1.01, ..arm };
-    let r: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| rms_residual(&arm, &heavier, dt, 0.5)).collect();
-    let exact = rms_residual(&arm, &arm, 2.5e-4, 0.5);
+    let r: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&dt| rms_residual(&arm, &heavier, Integrator::SemiImplicit, dt, 0.5)).collect();
+    let exact = rms_residual(&arm, &arm, Integrator::SemiImplicit, 2.5e-4, 0.5);
     eprintln!("RR residual with m2 +1 % on the engine side: {r:?} (exact model at 0.25 ms: {exact:.3e})");
     // A floor: halving dt no longer halves the residual, and it stays well above the exact one.
     assert!(r[1] / r[2] < 1.5, "perturbed residual kept shrinking: {r:?}");

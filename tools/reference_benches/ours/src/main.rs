@@ -143,19 +143,21 @@ fn main() {
             black_box(jacobian(black_box(m), &mut kd, black_box(qn)).unwrap());
         });
     }
-    for (id, wall, midpoint) in [
-        ("step_ct/puma560_free", false, false),
-        ("step_ct/puma560_wall", true, false),
-        ("step_ct/puma560_free_midpoint", false, true),
-        ("step_ct/puma560_wall_midpoint", true, true),
+    // The twin's default integrator (sim::Integrator::default(), Euler: MuJoCo's scheme), and the
+    // two others.
+    for (id, wall, integrator) in [
+        ("step_ct/puma560_free", false, sim::Integrator::default()),
+        ("step_ct/puma560_wall", true, sim::Integrator::default()),
+        ("step_ct/puma560_free_midpoint", false, sim::Integrator::Midpoint),
+        ("step_ct/puma560_wall_midpoint", true, sim::Integrator::Midpoint),
+        ("step_ct/puma560_free_semi_implicit", false, sim::Integrator::SemiImplicit),
+        ("step_ct/puma560_wall_semi_implicit", true, sim::Integrator::SemiImplicit),
     ] {
         if !selected(id) {
             continue;
         }
         let mut p = puma::puma_ct(wall);
-        if midpoint {
-            p.rig.world.set_integrator(sim::Integrator::Midpoint);
-        }
+        p.rig.world.set_integrator(integrator);
         for _ in 0..300 {
             p.tick();
         }
