@@ -201,9 +201,9 @@ pub enum Integrator {
     /// Explicit midpoint (second-order Runge–Kutta) in joint space, all
     /// forces explicit: q̈₀ = M⁻¹(τ − h − g) at (q, q̇), q̈₁ the same at
     /// q_m = q + dt/2·q̇, q̇_m = q̇ + dt/2·q̈₀; q̇⁺ = q̇ + dt·q̈₁,
-    /// q⁺ = q + dt·q̇_m (contact impulses added to both). Joint torques are
-    /// held as world-frame torque pairs, so at q_m joint i receives
-    /// τᵢ·(zᵢ(q)·zᵢ(q_m)). Energy drift O(dt²); twice the dynamics work.
+    /// q⁺ = q + dt·q̇_m (contact impulses added to both). Joint efforts are
+    /// held as generalised forces over the step. Energy drift O(dt²); twice
+    /// the dynamics work.
     /// [`crate::EngineStepResidual`] reproduces it with `mechanics`.
     Midpoint,
     /// Semi-implicit (symplectic) Euler with all forces explicit, MuJoCo's
@@ -269,10 +269,6 @@ pub struct ArmWorld {
     dof_index: Vec<usize>,
     /// Each joint's child link id in the (one) multibody.
     link_ids: Vec<usize>,
-    /// Joint axes in the child link's frame (glam).
-    axes: Vec<Vector>,
-    /// Joint anchors in the child link's frame (glam).
-    anchors: Vec<Vector>,
     /// Hand frame Σe in Σn.
     tool: Isometry3<f64>,
     /// The hand collider, if any.
@@ -328,8 +324,6 @@ impl ArmWorld {
         let groups = if spec.self_collision { InteractionGroups::all() } else { ARM_GROUPS };
         let mut links = Vec::with_capacity(n);
         let mut joints = Vec::with_capacity(n);
-        let mut axes = Vec::with_capacity(n);
-        let mut anchors = Vec::with_capacity(n);
         let mut parent = base;
         let mut parent_pose = spec.base;
         for (i, l) in spec.links.iter().enumerate() {
@@ -397,8 +391,6 @@ impl ArmWorld {
                 .ok_or(SimError::JointRejected { joint: i + 1, reason: "loop or second parent" })?;
             links.push(body);
             joints.push(h);
-            axes.push(vec_to_glam(&l.axis));
-            anchors.push(vec_to_glam(&l.anchor.coords));
             parent = body;
             parent_pose = pose;
         }
@@ -424,8 +416,6 @@ impl ArmWorld {
             joints,
             dof_index: Vec::with_capacity(n),
             link_ids: Vec::with_capacity(n),
-            axes,
-            anchors,
             tool: spec.tool,
             hand,
             applied: vec![0.0; n],
@@ -565,30 +555,13 @@ impl ArmWorld {
         if tau.len() != n {
             return Err(SimError::WrongLength { what: "tau", got: tau.len(), expected: n });
         }
-        // Each link body once: reset, + its own joint's effort, − the next joint's (its
-        // reaction); a joint's effort is a torque about its world axis (revolute) or a force
-        // along it at the joint's anchor, the same world point on both bodies (prismatic: a
-        // pure generalised force).
-        let joint_frame = |arm: &ArmWorld, j: usize| {
-            let pose = *arm.world.bodies[arm.links[j]].position();
-            let at = (arm.kinds[j] == JointKind::Prismatic).then(|| pose.transform_point(arm.anchors[j]));
-            (pose.rotation * arm.axes[j], at)
-        };
-        let apply = |b: &mut RigidBody, axis: Vector, at: Option<Vector>| match at {
-            None => b.add_torque(axis, true),
-            Some(at) => b.add_force_at_point(axis, at, true),
-        };
-        let mut frame = joint_frame(self, 0);
-        for i in 0..n {
-            let next = (i + 1 < n).then(|| joint_frame(self, i + 1));
-            let b = &mut self.world.bodies[self.links[i]];
-            b.reset_forces(false);
-            b.reset_torques(false);
-            apply(b, frame.0 * tau[i], frame.1);
-            if let Some(next) = next {
-                apply(b, -next.0 * tau[i + 1], next.1);
-                frame = next;
-            }
+        // The efforts are the joints' generalised forces (the patched rapier's
+        // `Multibody::joint_forces_mut`): a torque about a revolute joint's axis, a force along
+        // a prismatic one's, held in joint space over the step.
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0]).expect("joint 1 exists");
+        let forces = mb.joint_forces_mut();
+        for (&dof, &t) in self.dof_index.iter().zip(tau) {
+            forces[dof] = t;
         }
         self.applied.copy_from_slice(tau);
         self.advance()

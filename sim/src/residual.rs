@@ -16,12 +16,10 @@
 //! [`crate::Integrator::Midpoint`]): round-off when model and engine agree,
 //! so it detects parameter errors of 1e-6.
 
-use mechanics::chain::{Data, Model};
+use mechanics::chain::Model;
 use mechanics::dynamics::{forward_dynamics, Dynamics, ForwardDynamicsWork};
-use mechanics::kinematics::fk::fk_all;
 use crate::Integrator;
 use mechanics::ModelError;
-use nalgebra::Vector3;
 
 /// Workspace computing the one-step residual for one model (no allocation per call).
 pub struct OneStepResidual<D: Dynamics> {
@@ -88,16 +86,14 @@ impl<D: Dynamics> OneStepResidual<D> {
 
 /// Issue 19's engine-exact residual: the engine's step against a model of
 /// that step, the engine's scheme computed with `mechanics` (M, h, g by the
-/// chain's algorithms, joint axes by §3.1 forward kinematics). For
-/// [`Integrator::Midpoint`]:
+/// chain's algorithms), the joint efforts τ held as generalised forces over
+/// the step as the engine holds them. For [`Integrator::Midpoint`]:
 ///
 ///   q̈₀ = M⁻¹(τ − h − g) at (q, q̇);  q_m = q + dt/2·q̇,  q̇_m = q̇ + dt/2·q̈₀;
-///   q̈₁ = M⁻¹(τ_m − h − g) at (q_m, q̇_m), τ_m,i = τᵢ·(zᵢ(q)·zᵢ(q_m));
+///   q̈₁ = M⁻¹(τ − h − g) at (q_m, q̇_m);
 ///   q̇⁺ = q̇ + dt·q̈₁,  q⁺ = q + dt·q̇_m.
 ///
-/// (τ_m: the engine holds each joint torque as a world-frame torque pair set
-/// at q, which joint i sees through its axis at q_m; exact for revolute
-/// joints.) For [`Integrator::Euler`]: q̈₁ = q̈₀, q̇⁺ = q̇ + dt·q̈₀,
+/// For [`Integrator::Euler`]: q̈₁ = q̈₀, q̇⁺ = q̇ + dt·q̈₀,
 /// q⁺ = q + dt·q̇⁺. [`Integrator::SemiImplicit`]'s implicit Coriolis block has
 /// no model here: it is compared with the Euler model, so its residual is the
 /// O(dt) difference of the two schemes, not round-off. The relative residual
@@ -112,15 +108,12 @@ impl<D: Dynamics> OneStepResidual<D> {
 pub struct EngineStepResidual {
     integrator: Integrator,
     data: <Model as Dynamics>::Data,
-    kin: Data,
     work: ForwardDynamicsWork,
-    axes0: Vec<Vector3<f64>>,
     qdd0: Vec<f64>,
     qdd1: Vec<f64>,
     qdd_gravity: Vec<f64>,
     q_mid: Vec<f64>,
     qd_mid: Vec<f64>,
-    tau_mid: Vec<f64>,
     zeros: Vec<f64>,
 }
 
@@ -131,15 +124,12 @@ impl EngineStepResidual {
         EngineStepResidual {
             integrator,
             data: model.make_data(),
-            kin: Data::new(model),
             work: ForwardDynamicsWork::new(n),
-            axes0: vec![Vector3::zeros(); n],
             qdd0: vec![0.0; n],
             qdd1: vec![0.0; n],
             qdd_gravity: vec![0.0; n],
             q_mid: vec![0.0; n],
             qd_mid: vec![0.0; n],
-            tau_mid: vec![0.0; n],
             zeros: vec![0.0; n],
         }
     }
@@ -170,17 +160,11 @@ impl EngineStepResidual {
             }
             return Ok(self.compare(q, qd, q_next, qd_next, dt));
         }
-        fk_all(model, &mut self.kin, q)?;
-        self.axes0.copy_from_slice(&self.kin.joint_axes);
         for i in 0..n {
             self.q_mid[i] = q[i] + 0.5 * dt * qd[i];
             self.qd_mid[i] = qd[i] + 0.5 * dt * self.qdd0[i];
         }
-        fk_all(model, &mut self.kin, &self.q_mid)?;
-        for i in 0..n {
-            self.tau_mid[i] = tau[i] * self.axes0[i].dot(&self.kin.joint_axes[i]);
-        }
-        forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_mid, &self.tau_mid, &mut self.qdd1)?;
+        forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_mid, tau, &mut self.qdd1)?;
         Ok(self.compare(q, qd, q_next, qd_next, dt))
     }
 
