@@ -12,16 +12,7 @@ mod puma;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step_ct");
-    // The twin's default integrator (Euler), then the same tick with the engine's midpoint and
-    // rapier's implicit-Coriolis integrators (issue 19).
-    for (id, wall, integrator) in [
-        ("puma560_free", false, sim::Integrator::default()),
-        ("puma560_wall", true, sim::Integrator::default()),
-        ("puma560_free_midpoint", false, sim::Integrator::Midpoint),
-        ("puma560_wall_midpoint", true, sim::Integrator::Midpoint),
-        ("puma560_free_semi_implicit", false, sim::Integrator::SemiImplicit),
-        ("puma560_wall_semi_implicit", true, sim::Integrator::SemiImplicit),
-    ] {
+    for (id, wall, integrator) in puma::STEP_CT_CASES {
         let mut p = puma::puma_ct(wall);
         p.rig.world.set_integrator(integrator);
         for _ in 0..300 {

@@ -4,6 +4,7 @@
 
 mod common;
 #[path = "common/puma.rs"]
+#[allow(dead_code)]
 mod puma;
 
 use common::{built, start_state, SmoothTorques};

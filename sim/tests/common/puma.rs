@@ -13,6 +13,19 @@ use sim::{
     Material, Rig, StepOptions, VelocitySource,
 };
 
+/// The `step_ct` bench cases (criterion's `sim/benches/step.rs` and
+/// `tools/reference_benches/ours`): name, wall push, engine integrator — the
+/// twin's default (Euler, MuJoCo's scheme), then the midpoint and rapier's
+/// implicit-Coriolis ones (issue 19).
+pub const STEP_CT_CASES: [(&str, bool, sim::Integrator); 6] = [
+    ("puma560_free", false, sim::Integrator::Euler),
+    ("puma560_wall", true, sim::Integrator::Euler),
+    ("puma560_free_midpoint", false, sim::Integrator::Midpoint),
+    ("puma560_wall_midpoint", true, sim::Integrator::Midpoint),
+    ("puma560_free_semi_implicit", false, sim::Integrator::SemiImplicit),
+    ("puma560_wall_semi_implicit", true, sim::Integrator::SemiImplicit),
+];
+
 /// Everything one control tick needs (preallocated).
 pub struct PumaCt {
     pub rig: Rig,

@@ -143,17 +143,9 @@ fn main() {
             black_box(jacobian(black_box(m), &mut kd, black_box(qn)).unwrap());
         });
     }
-    // The twin's default integrator (sim::Integrator::default(), Euler: MuJoCo's scheme), and the
-    // two others.
-    for (id, wall, integrator) in [
-        ("step_ct/puma560_free", false, sim::Integrator::default()),
-        ("step_ct/puma560_wall", true, sim::Integrator::default()),
-        ("step_ct/puma560_free_midpoint", false, sim::Integrator::Midpoint),
-        ("step_ct/puma560_wall_midpoint", true, sim::Integrator::Midpoint),
-        ("step_ct/puma560_free_semi_implicit", false, sim::Integrator::SemiImplicit),
-        ("step_ct/puma560_wall_semi_implicit", true, sim::Integrator::SemiImplicit),
-    ] {
-        if !selected(id) {
+    for (name, wall, integrator) in puma::STEP_CT_CASES {
+        let id = format!("step_ct/{name}");
+        if !selected(&id) {
             continue;
         }
         let mut p = puma::puma_ct(wall);
@@ -161,7 +153,7 @@ fn main() {
         for _ in 0..300 {
             p.tick();
         }
-        time(id, 5000, reps, true, || p.tick());
+        time(&id, 5000, reps, true, || p.tick());
     }
     for (id, wall) in [("step_engine/puma560_free", false), ("step_engine/puma560_wall", true)] {
         if !selected(id) {
