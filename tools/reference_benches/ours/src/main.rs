@@ -70,18 +70,25 @@ fn selected(id: &str) -> bool {
 
 /// `reps` samples of `iters` calls; prints ns per call (or µs for `us`).
 fn time(id: &str, iters: usize, reps: usize, us: bool, mut f: impl FnMut()) {
+    time_from(id, iters, reps, us, || (), |_| f());
+}
+
+/// [`time`] with every sample (and the warm-up) starting from a fresh `start()` state, untimed.
+fn time_from<S>(id: &str, iters: usize, reps: usize, us: bool, mut start: impl FnMut() -> S, mut f: impl FnMut(&mut S)) {
     if !selected(id) {
         return;
     }
+    let mut state = start();
     for _ in 0..iters / 4 + 1 {
-        f();
+        f(&mut state);
     }
     let (mut w, mut c) = (Vec::new(), Vec::new());
     for _ in 0..reps {
+        let mut state = start();
         let c0 = thread_cpu_ns();
         let t0 = Instant::now();
         for _ in 0..iters {
-            f();
+            f(&mut state);
         }
         let dt = t0.elapsed().as_nanos() as f64;
         let dc = thread_cpu_ns() - c0;
@@ -155,15 +162,18 @@ fn main() {
         }
         time(&id, 5000, reps, true, || p.tick());
     }
+    // The bare engine step under the last tick's torque, held: each 1000-step sample starts again
+    // from the state after 300 ticks (as MuJoCo's mj_bench does), since with the torque held the
+    // arm drifts and speeds up until an explicit scheme diverges (after ≈ 7 s here).
     for (id, wall) in [("step_engine/puma560_free", false), ("step_engine/puma560_wall", true)] {
-        if !selected(id) {
-            continue;
-        }
-        let mut p = puma::puma_ct(wall);
-        for _ in 0..300 {
-            p.tick();
-        }
-        let tau = p.tau.clone();
-        time(id, 1000, reps, true, || p.rig.world.step(&tau).unwrap());
+        let start = || {
+            let mut p = puma::puma_ct(wall);
+            for _ in 0..300 {
+                p.tick();
+            }
+            let tau = p.tau.clone();
+            (p, tau)
+        };
+        time_from(id, 1000, reps, true, start, |(p, tau)| p.rig.world.step(tau).unwrap());
     }
 }
