@@ -128,7 +128,7 @@ impl Transmission {
 }
 
 /// §8.3 the 3-RRR with all six joints actuated as the hardware chain sees
-/// it: joint variables [rad] and torques [N·m] in the order (θ₀, α₀, θ₁, α₁,
+/// it: joint variables \[rad\] and torques \[N·m\] in the order (θ₀, α₀, θ₁, α₁,
 /// θ₂, α₂) of `mechanics::actuation::Torques6`, the drivers' torque on the
 /// `backlash` joint passed through its [`Transmission`] (engaged under the
 /// first command, module doc) before it reaches the link.

@@ -211,7 +211,11 @@ pub enum Integrator {
     /// (contact impulses added), q⁺ = q + dt·q̇⁺. One dynamics evaluation per
     /// step and no Coriolis block (≈ 20 % less work than `SemiImplicit`); a
     /// free RR swing loses 2.5 % in 5 s at 1 ms, as in MuJoCo. The one-step
-    /// residual ([`crate::OneStepResidual`]) is round-off. The default.
+    /// residual ([`crate::OneStepResidual`]) is round-off. The default. Like
+    /// MuJoCo's, it is explicit in the velocity-product terms: a link driven
+    /// to |q̇|·dt near 1 (a light wrist under a torque held for seconds) makes
+    /// the step diverge, reported as [`crate::SimError::Diverged`], where
+    /// `SemiImplicit` damps it.
     #[default]
     Euler,
 }
