@@ -193,10 +193,10 @@ impl Default for StepOptions {
 /// step (the patched rapier's `MultibodyIntegrator`, third_party/PATCHES.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Integrator {
-    /// rapier's own scheme: semi-implicit
-    /// Euler, q̇⁺ = q̇ + dt·q̈, q⁺ = q + dt·q̇⁺, with the Coriolis/centrifugal
-    /// term linearly implicit ((M + dt·∂h/∂q̇) q̈ = τ − h − g). Dissipates
-    /// energy at O(dt): a free RR swing loses 11.5 % in 5 s at 1 ms.
+    /// rapier's own scheme: semi-implicit Euler, q̇⁺ = q̇ + dt·q̈,
+    /// q⁺ = q + dt·q̇⁺, with the Coriolis/centrifugal term linearly implicit
+    /// ((M + dt·∂h/∂q̇) q̈ = τ − h − g). Dissipates energy at O(dt): a free RR
+    /// swing loses 11.5 % in 5 s at 1 ms.
     SemiImplicit,
     /// Explicit midpoint (second-order Runge–Kutta) in joint space, all
     /// forces explicit: q̈₀ = M⁻¹(τ − h − g) at (q, q̇), q̈₁ the same at
