@@ -13,9 +13,8 @@
 //!   rods of the masses in [`GripperOptions::link_masses`] (COM at l/2,
 //!   I = m l²/12; out-of-plane moments positive placeholders), set exactly as
 //!   additional mass properties; multibody damping zeroed, no sleeping, no self
-//!   contacts. Joint torques are applied as equal and opposite torque pairs
-//!   (+τ₂ on link 2, −τ₂ on link 1, +τ₁ on link 1; the base is fixed), cleared
-//!   and re-applied every step (notes/rapier-0.36.md §2).
+//!   contacts. Joint torques are the joints' generalised forces (the patched
+//!   rapier's `Multibody::joint_forces_mut`), set every step.
 //! - **Fingertips**: a ball collider of radius ρ = [`GripperOptions::tip_radius`]
 //!   (density 0) centred at the end of link 2, i.e. at the model's FK point
 //!   [`mechanics::hand::RrFinger::fk`]; it touches the object at tip + ρ n.
@@ -418,22 +417,16 @@ impl GripperWorld {
     }
 
     /// One physics step with finger joint torques `tau` = [finger 0 q1, q2,
-    /// finger 1 q1, q2] [N·m] (torque pairs, module doc) and an external force
+    /// finger 1 q1, q2] [N·m] (generalised forces, module doc) and an external force
     /// `load` \[N\] on the object at its centre, both held over the step and
     /// cleared before the next. Errors if the state becomes non-finite.
     pub fn step(&mut self, tau: &Vector4<f64>, load: &Vector2<f64>) -> Result<(), SimError> {
         self.applied = [tau[0], tau[1], tau[2], tau[3]];
         for k in 0..2 {
-            let [l1, l2] = self.links[k];
-            let (t1, t2) = (tau[2 * k], tau[2 * k + 1]);
-            let b = &mut self.world.bodies[l1];
-            b.reset_forces(false);
-            b.reset_torques(false);
-            b.add_torque(Vector::Z * (t1 - t2), true);
-            let b = &mut self.world.bodies[l2];
-            b.reset_forces(false);
-            b.reset_torques(false);
-            b.add_torque(Vector::Z * t2, true);
+            for j in 0..2 {
+                let (mb, _) = self.world.multibody_joints.get_mut(self.joints[k][j]).expect("joint exists");
+                mb.joint_forces_mut()[self.dof[k][j]] = tau[2 * k + j];
+            }
         }
         let b = &mut self.world.bodies[self.object];
         b.reset_forces(false);

@@ -24,8 +24,8 @@
 //! (m, lg, I about z; the out-of-plane moments, which do not act on planar
 //! motion, are positive placeholders), no colliders (but the plate's optional
 //! tool, [`ParallelWorld::set_plate_tool`]), multibody damping zero,
-//! no sleeping. Active torques are applied as pure torques on the proximal
-//! links (their parent is the fixed base).
+//! no sleeping. Joint torques are the joints' generalised forces (the patched
+//! rapier's `Multibody::joint_forces_mut`).
 
 
 use mechanics::parallel::{Branches, Parallel3Rrr, PlanarPose};
@@ -74,7 +74,6 @@ pub struct ParallelDrawState {
 pub struct ParallelWorld {
     model: Parallel3Rrr,
     world: PhysicsWorld,
-    proximal: [RigidBodyHandle; 3],
     distal: [RigidBodyHandle; 3],
     plate: RigidBodyHandle,
     /// Joint handles: proximal, distal (per arm), then the plate joint.
@@ -202,7 +201,6 @@ impl ParallelWorld {
         let mut pw = ParallelWorld {
             model: model.clone(),
             world,
-            proximal,
             distal,
             plate,
             joints,
@@ -375,17 +373,12 @@ impl ParallelWorld {
     }
 
     /// One physics step with active torques τ [N·m] about +z on the three base
-    /// joints (pure torques on the proximal links; the base is fixed). Errors
-    /// if the state becomes non-finite.
+    /// joints (their generalised forces; the elbows get none). Errors if the
+    /// state becomes non-finite.
     pub fn step(&mut self, tau: &[f64; 3]) -> Result<(), SimError> {
-        for (i, &h) in self.proximal.iter().enumerate() {
-            let b = &mut self.world.bodies[h];
-            b.reset_forces(false);
-            b.reset_torques(false);
-            b.add_torque(Vector::Z * tau[i], true);
-        }
         self.applied = [tau[0], 0.0, tau[1], 0.0, tau[2], 0.0];
         self.applied_base = *tau;
+        self.set_joint_forces();
         self.world.step();
         self.time += self.dt();
         self.plate_phi = self.plate_pose().phi;
@@ -403,23 +396,13 @@ impl ParallelWorld {
 
     /// §8.3 one physics step with all six joints actuated: torques τ [N·m] about
     /// +z in the order (θ₀, α₀, θ₁, α₁, θ₂, α₂) of
-    /// `mechanics::actuation::Torques6`. Base joint i: a pure torque on proximal
-    /// link i (the base is fixed); elbow joint i: +τ on distal link i and −τ on
-    /// proximal link i (an exact generalised force on αᵢ alone,
-    /// notes/rapier-0.36.md §2). The plate joints stay passive. Errors if the
-    /// state becomes non-finite.
+    /// `mechanics::actuation::Torques6`, each the generalised force of its
+    /// joint. The plate joints stay passive. Errors if the state becomes
+    /// non-finite.
     pub fn step_all_joints(&mut self, tau: &[f64; 6]) -> Result<(), SimError> {
-        for i in 0..3 {
-            for h in [self.proximal[i], self.distal[i]] {
-                let b = &mut self.world.bodies[h];
-                b.reset_forces(false);
-                b.reset_torques(false);
-            }
-            self.world.bodies[self.proximal[i]].add_torque(Vector::Z * (tau[2 * i] - tau[2 * i + 1]), true);
-            self.world.bodies[self.distal[i]].add_torque(Vector::Z * tau[2 * i + 1], true);
-        }
         self.applied = *tau;
         self.applied_base = [tau[0], tau[2], tau[4]];
+        self.set_joint_forces();
         self.world.step();
         self.time += self.dt();
         self.plate_phi = self.plate_pose().phi;
@@ -428,6 +411,15 @@ impl ParallelWorld {
             return Err(SimError::Diverged { time: self.time, what: "3-RRR joint velocity is not finite".into() });
         }
         Ok(())
+    }
+
+    /// `applied` (θ₀, α₀, θ₁, α₁, θ₂, α₂) as the six joints' generalised forces
+    /// (the patched rapier's `Multibody::joint_forces_mut`), held over the step.
+    fn set_joint_forces(&mut self) {
+        for (k, &t) in self.applied.iter().enumerate() {
+            let (mb, _) = self.world.multibody_joints.get_mut(self.joints[k]).expect("joint exists");
+            mb.joint_forces_mut()[self.dof[k]] = t;
+        }
     }
 
     /// Measured angle \[rad\] and rate [rad/s] of joint `joint` in the order
