@@ -728,7 +728,7 @@ impl crate::loops::ClosedLoop for JointSpaceLoop<'_> {
         }
         let engine = self
             .engine_residual
-            .sample(model, step.q, step.qd, step.tau, &self.q_next, &self.qd_next, dt)
+            .sample_after(&self.residual, model, step.q, step.qd, step.tau, &self.q_next, &self.qd_next, dt)
             .map_err(|e| self.model_err(e))?;
         self.tick_engine = self.tick_engine.max(engine.relative);
         let drift = self.energy.record(model, step.tau, &self.q_next, &self.qd_next).map_err(|e| self.sim_err(e))?;

@@ -113,7 +113,8 @@ pub struct EngineStepResidual {
     qdd1: Vec<f64>,
     qdd_gravity: Vec<f64>,
     q_mid: Vec<f64>,
-    qd_mid: Vec<f64>,
+    /// The velocity the position update integrates: q̇_m (midpoint) or q̇⁺ (Euler).
+    qd_pos: Vec<f64>,
     zeros: Vec<f64>,
 }
 
@@ -129,7 +130,7 @@ impl EngineStepResidual {
             qdd1: vec![0.0; n],
             qdd_gravity: vec![0.0; n],
             q_mid: vec![0.0; n],
-            qd_mid: vec![0.0; n],
+            qd_pos: vec![0.0; n],
             zeros: vec![0.0; n],
         }
     }
@@ -147,35 +148,73 @@ impl EngineStepResidual {
         qd_next: &[f64],
         dt: f64,
     ) -> Result<ResidualSample, ModelError> {
-        let n = q.len();
         model.check_q("qd_next", qd_next)?;
         model.check_q("q_next", q_next)?;
         forward_dynamics(model, &mut self.data, &mut self.work, q, qd, tau, &mut self.qdd0)?;
         forward_dynamics(model, &mut self.data, &mut self.work, q, &self.zeros, &self.zeros, &mut self.qdd_gravity)?;
+        self.finish(model, q, qd, tau, q_next, qd_next, dt)
+    }
+
+    /// [`EngineStepResidual::sample`] for the step `start` has just sampled
+    /// (the same model, state, τ and dt): reuses its start-of-step q̈₀ and
+    /// gravity acceleration instead of solving them again. Bit-identical.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_after(
+        &mut self,
+        start: &OneStepResidual<Model>,
+        model: &Model,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        q_next: &[f64],
+        qd_next: &[f64],
+        dt: f64,
+    ) -> Result<ResidualSample, ModelError> {
+        model.check_q("qd_next", qd_next)?;
+        model.check_q("q_next", q_next)?;
+        model.check_q("q", q)?;
+        self.qdd0.copy_from_slice(&start.qdd_model);
+        self.qdd_gravity.copy_from_slice(&start.qdd_gravity);
+        self.finish(model, q, qd, tau, q_next, qd_next, dt)
+    }
+
+    /// The rest of the step's model from q̈₀ and the gravity acceleration, and the comparison.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        q_next: &[f64],
+        qd_next: &[f64],
+        dt: f64,
+    ) -> Result<ResidualSample, ModelError> {
+        let n = q.len();
         if self.integrator != Integrator::Midpoint {
-            // Euler: the step's velocity is q̇⁺ itself (q⁺ = q + dt·q̇_m below).
+            // Euler: the position update integrates q̇⁺ itself.
             for i in 0..n {
                 self.qdd1[i] = self.qdd0[i];
-                self.qd_mid[i] = qd[i] + dt * self.qdd0[i];
+                self.qd_pos[i] = qd[i] + dt * self.qdd0[i];
             }
             return Ok(self.compare(q, qd, q_next, qd_next, dt));
         }
         for i in 0..n {
             self.q_mid[i] = q[i] + 0.5 * dt * qd[i];
-            self.qd_mid[i] = qd[i] + 0.5 * dt * self.qdd0[i];
+            self.qd_pos[i] = qd[i] + 0.5 * dt * self.qdd0[i];
         }
-        forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_mid, tau, &mut self.qdd1)?;
+        forward_dynamics(model, &mut self.data, &mut self.work, &self.q_mid, &self.qd_pos, tau, &mut self.qdd1)?;
         Ok(self.compare(q, qd, q_next, qd_next, dt))
     }
 
     /// The residual of the engine's (`q_next`, `qd_next`) against the model's
-    /// q̇⁺ = q̇ + dt·q̈₁, q⁺ = q + dt·q̇_m.
+    /// q̇⁺ = q̇ + dt·q̈₁, q⁺ = q + dt·q̇_pos.
     fn compare(&self, q: &[f64], qd: &[f64], q_next: &[f64], qd_next: &[f64], dt: f64) -> ResidualSample {
         let n = q.len();
         let (mut dv2, mut dq2, mut model2, mut grav2) = (0.0, 0.0, 0.0, 0.0);
         for i in 0..n {
             let qd_model = qd[i] + dt * self.qdd1[i];
-            let q_model = q[i] + dt * self.qd_mid[i];
+            let q_model = q[i] + dt * self.qd_pos[i];
             dv2 += ((qd_next[i] - qd_model) / dt).powi(2);
             dq2 += ((q_next[i] - q_model) / (0.5 * dt * dt)).powi(2);
             model2 += self.qdd1[i].powi(2);

@@ -10,7 +10,7 @@ mod common;
 use common::{built, rms_residual_with, start_state, SmoothTorques};
 use mechanics::dynamics::Dynamics;
 use mechanics::energy::{total_energy, EnergyWork};
-use sim::{ArmWorld, EngineStepResidual, Integrator, StepOptions};
+use sim::{ArmWorld, EngineStepResidual, Integrator, OneStepResidual, StepOptions};
 
 /// Engine-exact residual bound at 1 ms (round-off).
 const ENGINE_EXACT: f64 = 1e-9;
@@ -111,6 +111,8 @@ fn max_engine_residual(name: &str, spec: &sim::ArmSpec, integrator: Integrator) 
     w.set_integrator(integrator);
     let torques = SmoothTorques::new(m, &q0, 7);
     let mut res = EngineStepResidual::new(m, integrator);
+    // The runner's path: the same residual after the one-step one, reusing its q̈₀.
+    let (mut start, mut after) = (OneStepResidual::new(m), EngineStepResidual::new(m, integrator));
     let (mut q, mut qd, mut q1, mut qd1, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut worst = 0.0f64;
     for k in 0..500 {
@@ -120,7 +122,11 @@ fn max_engine_residual(name: &str, spec: &sim::ArmSpec, integrator: Integrator) 
         w.step(&tau).unwrap();
         w.joint_positions(&mut q1);
         w.joint_velocities(&mut qd1);
-        worst = worst.max(res.sample(m, &q, &qd, &tau, &q1, &qd1, dt).unwrap().relative);
+        let r = res.sample(m, &q, &qd, &tau, &q1, &qd1, dt).unwrap();
+        start.sample(m, &q, &qd, &tau, &qd1, dt).unwrap();
+        let reused = after.sample_after(&start, m, &q, &qd, &tau, &q1, &qd1, dt).unwrap();
+        assert_eq!(r, reused, "{name}, {integrator:?}, step {k}: sample_after differs from sample");
+        worst = worst.max(r.relative);
     }
     worst
 }
