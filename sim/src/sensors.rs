@@ -56,7 +56,15 @@ impl Encoder {
 
     /// The floor-quantised joint variable ⌊q / Δ⌋ · Δ [rad or m].
     pub fn quantise(&self, q: f64) -> f64 {
-        self.angle(self.counts(q))
+        self.read(q).1
+    }
+
+    /// [`Encoder::counts`] and [`Encoder::angle`] of joint variable `q` in one
+    /// go (Δ computed once; the same values bit for bit).
+    pub fn read(&self, q: f64) -> (i64, f64) {
+        let delta = self.resolution();
+        let counts = (q / delta).floor() as i64;
+        (counts, counts as f64 * delta)
     }
 }
 
@@ -99,10 +107,7 @@ impl JointSensors {
     pub fn read(&mut self, q_true: &[f64], qd_true: &[f64], dt: f64) {
         for i in 0..self.encoders.len() {
             let (c, q) = match self.encoders[i] {
-                Some(e) => {
-                    let c = e.counts(q_true[i]);
-                    (c, e.angle(c))
-                }
+                Some(e) => e.read(q_true[i]),
                 None => (0, q_true[i]),
             };
             self.qd[i] = match self.velocity {
