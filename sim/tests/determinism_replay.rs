@@ -44,6 +44,17 @@ fn two_identical_runs_are_bit_identical() {
     assert!(f > 1.0);
 }
 
+/// `step_ct/puma560_{free,wall}` (issue 19's tick) time the twin's default
+/// engine scheme, whatever that default is.
+#[test]
+fn the_plain_step_ct_cases_are_the_default_integrator() {
+    let plain: Vec<_> = puma::STEP_CT_CASES.iter().filter(|(name, ..)| !name.contains("_midpoint") && !name.contains("_semi")).collect();
+    assert_eq!(plain.len(), 2);
+    for (name, _, integrator) in plain {
+        assert_eq!(*integrator, sim::Integrator::default(), "{name}");
+    }
+}
+
 #[test]
 fn replay_on_the_analytic_model_tracks_the_engine() {
     for name in ["planar_rr", "puma560"] {
