@@ -7,7 +7,9 @@ machine) and, for every id of ours that an anchor also measured (an anchor
 row whose name starts with the id: Pinocchio's variants such as
 "crba/puma560 (upper tri, LOCAL)"), prints both thread-CPU minima,
 ours / anchor time (< 1: ours is faster) and its inverse, our rate / the
-anchor's (the form of issue 19's tick target, e.g. step_ct ≥ 0.5).
+anchor's (the form of issue 19's tick target, e.g. step_ct ≥ 0.5); then,
+for each of our step_ct/X with a step_engine/X, our own part of the tick,
+(step_ct − step_engine) / step_engine (issue 19: ≤ 10 % of the engine step).
 Standard library only.
 
     python3 tools/reference_benches/ratios.py LOGDIR
@@ -46,6 +48,11 @@ def main():
             for other, u in table:
                 if other == name or other.startswith(name + " "):
                     print(f"{name:28} {t * 1e6:9.3f}µs {u * 1e6:9.3f}µs  {t / u:10.2f}  {u / t:10.2f}  {anchor} {other}")
+    ours_by_name = dict(ours)
+    for name, t in ours:
+        engine = ours_by_name.get(name.replace("step_ct/", "step_engine/", 1))
+        if name.startswith("step_ct/") and engine:
+            print(f"our part of {name}: {(t - engine) * 1e6:.3f} µs = {(t - engine) / engine * 100:.0f} % of step_engine ({engine * 1e6:.3f} µs)")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """MuJoCo offscreen frame time: the anchor of `frame/puma560_720p` (issue 19 item 5).
 
-The benchmark Puma XML (gen_models.py) has no link geoms, so each link is
+The benchmark Puma XML (gen_models.py) has no drawn link geoms (its 2 cm
+collision capsules are in geom group 3, which MuJoCo does not draw), so each link is
 drawn as a 4 cm capsule from its origin to its child's, over a 3 m floor;
 1280x720, the offscreen 4x MSAA, shadows off, an iso-like free camera; 16
 poses, 4 warm-up frames, then N samples of 16 frames (render + read-back).
@@ -22,7 +23,7 @@ def setup(xml):
     """The benchmark's model, renderer and camera: returns (frame, poses, model),
     frame(q) rendering and reading back one frame at joint angles q."""
     spec = mujoco.MjSpec.from_file(xml)
-    # Draw each link as a capsule from its origin to its child's (the model has no link geoms).
+    # Draw each link as a capsule from its origin to its child's (the model's own are not drawn).
     def walk(body):
         for child in body.bodies:
             p = np.array(child.pos)

@@ -6,8 +6,16 @@
                          (link 1 mass 0 -> 1e-3 kg and its principal moments
                          (0, 0.35, 0) -> (0.175, 0.35, 0.175) kg·m²; link 3 Izz
                          0.0125 -> 0.02 kg·m² for the triangle inequality);
-                         ball hand r = 0.03 m at Σ6 (massless), no link colliders,
-                         no joint damping / armature / friction loss, Euler, dt 1 ms.
+                         ball hand r = 0.03 m at Σ6 (massless), and the rig's
+                         collision geometry (sim::BuildOptions' default 2 cm link
+                         capsules, from joint i's point to joint i+1's, a ball
+                         where the two coincide; sim/tests/common/puma.rs), massless
+                         and in geom group 3 (not drawn: frame_bench.py draws its
+                         own); arm geoms never collide with each other (contype 1,
+                         conaffinity 0, as the rig's arm collision group), the
+                         environment does (contype 0, conaffinity 1);
+                         no joint damping / armature / friction loss, Euler, dt 1 ms,
+                         no energy flag (our tick computes no energy).
   puma560_wall.xml       the same + the step bench's wall: a static box of half
                          extents (0.05, 0.3, 0.3) m whose face is 1 mm in front of
                          the hand ball at qn (as sim/tests/common/puma.rs).
@@ -79,6 +87,19 @@ def quat_x(al):
     return (math.cos(al / 2), math.sin(al / 2), 0.0, 0.0)
 
 
+LINK_RADIUS = 0.02  # sim::BuildOptions::default().link_radius
+ARM = 'contype="1" conaffinity="0"'  # arm geoms: never with each other, with the environment
+ENV = 'contype="0" conaffinity="1"'
+
+
+def link_geom(i, p_i, sp):
+    """Link i+1's collision geometry in its body frame: the capsule from joint
+    i+1's point (the body origin) to joint i+2's (the child's origin, F_i's
+    position; the hand for link 6), a ball where they coincide (sim::builder)."""
+    kind = f'type="capsule" fromto="0 0 0 {vec(p_i)}"' if np.linalg.norm(p_i) > 0 else 'type="sphere"'
+    return f'{sp}  <geom name="link{i+1}" {kind} size="{f(LINK_RADIUS)}" {ARM} group="3" mass="0"/>\n'
+
+
 def puma_body(i, indent):
     p_prev, al_prev = F(i - 1) if i > 0 else (np.zeros(3), 0.0)
     p_i, al_i = F(i)
@@ -88,10 +109,11 @@ def puma_body(i, indent):
     s = f'{sp}<body name="link{i+1}" pos="{vec(p_prev)}" quat="{vec(quat_x(al_prev))}">\n'
     s += f'{sp}  <joint name="q{i+1}" type="hinge" axis="0 0 1" range="{f(LIMITS[i][0])} {f(LIMITS[i][1])}"/>\n'
     s += f'{sp}  <inertial pos="{vec(ipos)}" quat="{vec(quat_x(al_i))}" mass="{f(m)}" diaginertia="{vec(ii)}"/>\n'
+    s += link_geom(i, p_i, sp)
     if i == 5:
         # hand Σe = Σ6 = body 6 frame · F_6 (F_6 = identity, tool = identity)
         s += f'{sp}  <site name="hand" pos="{vec(p_i)}"/>\n'
-        s += f'{sp}  <geom name="hand" type="sphere" size="0.03" pos="{vec(p_i)}" friction="0.5 0.005 0.0001" mass="0"/>\n'
+        s += f'{sp}  <geom name="hand" type="sphere" size="0.03" pos="{vec(p_i)}" friction="0.5 0.005 0.0001" {ARM} mass="0"/>\n'
     else:
         s += puma_body(i + 1, indent + 2)
     s += f"{sp}</body>\n"
@@ -101,14 +123,13 @@ def puma_body(i, indent):
 def puma_xml(wall=None):
     s = '<mujoco model="puma560">\n'
     s += '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>\n'
-    s += '  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81">\n'
-    s += '    <flag energy="enable"/>\n  </option>\n'
+    s += '  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81"/>\n'
     s += '  <default><joint damping="0" armature="0" frictionloss="0" limited="false"/></default>\n'
     s += "  <worldbody>\n"
     s += puma_body(0, 4)
     if wall is not None:
         c, h = wall
-        s += f'    <geom name="wall" type="box" pos="{vec(c)}" size="{vec(h)}" friction="0.5 0.005 0.0001"/>\n'
+        s += f'    <geom name="wall" type="box" pos="{vec(c)}" size="{vec(h)}" friction="0.5 0.005 0.0001" {ENV}/>\n'
     s += "  </worldbody>\n</mujoco>\n"
     return s
 

@@ -11,7 +11,9 @@
 //                          the hand ball pressing the box wall (puma560_wall.xml).
 //   step_engine/...        plain mj_step with the torque of the last CT tick held.
 // Not modelled here (they are in our step_ct): encoders, the noisy force sensor,
-// the actuator bank. Euler integrator, dt = 1 ms, 1 step per tick.
+// the actuator bank. Euler integrator, dt = 1 ms, 1 step per tick; the models
+// (gen_models.py) carry the rig's collision geometry: 2 cm link capsules, the
+// hand ball, the wall.
 //
 // usage: mj_bench MODEL_DIR [samples] [steps_per_sample]
 #include <math.h>
