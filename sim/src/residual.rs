@@ -173,6 +173,11 @@ impl EngineStepResidual {
         model.check_q("qd_next", qd_next)?;
         model.check_q("q_next", q_next)?;
         model.check_q("q", q)?;
+        model.check_q("qd", qd)?;
+        model.check_q("tau", tau)?;
+        // Both workspaces must have been made for a model of this size.
+        model.check_q("the one-step residual's q̈ (made for another model)", &start.qdd_model)?;
+        model.check_q("the engine residual's q̈₀ (made for another model)", &self.qdd0)?;
         self.qdd0.copy_from_slice(&start.qdd_model);
         self.qdd_gravity.copy_from_slice(&start.qdd_gravity);
         self.finish(model, q, qd, tau, q_next, qd_next, dt)

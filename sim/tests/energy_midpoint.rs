@@ -163,3 +163,20 @@ fn engine_exact_residual_tells_rapiers_scheme_from_euler() {
     eprintln!("puma560: rapier's semi-implicit step against the Euler model: {r:.2e}");
     assert!(r > 1e3 * ENGINE_EXACT, "{r:.3e}");
 }
+
+/// `sample_after` with a one-step residual made for another model, or wrong
+/// lengths, is an error naming what is wrong, not a panic.
+#[test]
+fn sample_after_refuses_a_workspace_of_another_model() {
+    let (rr, puma) = (built("planar_rr").model, built("puma560").model);
+    let mut start = OneStepResidual::new(&rr);
+    let (q, z) = ([0.1, 0.2], [0.0; 2]);
+    start.sample(&rr, &q, &z, &z, &z, 1e-3).unwrap();
+    let mut res = EngineStepResidual::new(&puma, Integrator::Euler);
+    let q6 = [0.0; 6];
+    let e = res.sample_after(&start, &puma, &q6, &q6, &q6, &q6, &q6, 1e-3).unwrap_err().to_string();
+    assert!(e.contains("one-step residual"), "{e}");
+    let mut res = EngineStepResidual::new(&rr, Integrator::Euler);
+    let e = res.sample_after(&start, &rr, &q, &q6, &q, &q, &q, 1e-3).unwrap_err().to_string();
+    assert!(e.contains("qd"), "{e}");
+}
