@@ -148,11 +148,7 @@ impl EngineStepResidual {
         qd_next: &[f64],
         dt: f64,
     ) -> Result<ResidualSample, ModelError> {
-        model.check_q("qd_next", qd_next)?;
-        model.check_q("q_next", q_next)?;
-        forward_dynamics(model, &mut self.data, &mut self.work, q, qd, tau, &mut self.qdd0)?;
-        forward_dynamics(model, &mut self.data, &mut self.work, q, &self.zeros, &self.zeros, &mut self.qdd_gravity)?;
-        self.finish(model, q, qd, tau, q_next, qd_next, dt)
+        self.sample_with(None, model, q, qd, tau, q_next, qd_next, dt)
     }
 
     /// [`EngineStepResidual::sample`] for the step `start` has just sampled
@@ -170,23 +166,14 @@ impl EngineStepResidual {
         qd_next: &[f64],
         dt: f64,
     ) -> Result<ResidualSample, ModelError> {
-        model.check_q("qd_next", qd_next)?;
-        model.check_q("q_next", q_next)?;
-        model.check_q("q", q)?;
-        model.check_q("qd", qd)?;
-        model.check_q("tau", tau)?;
-        // Both workspaces must have been made for a model of this size.
-        model.check_q("the one-step residual's q̈ (made for another model)", &start.qdd_model)?;
-        model.check_q("the engine residual's q̈₀ (made for another model)", &self.qdd0)?;
-        self.qdd0.copy_from_slice(&start.qdd_model);
-        self.qdd_gravity.copy_from_slice(&start.qdd_gravity);
-        self.finish(model, q, qd, tau, q_next, qd_next, dt)
+        self.sample_with(Some(start), model, q, qd, tau, q_next, qd_next, dt)
     }
 
-    /// The rest of the step's model from q̈₀ and the gravity acceleration, and the comparison.
+    /// Both samples: q̈₀ and the gravity acceleration solved here, or taken from `start`.
     #[allow(clippy::too_many_arguments)]
-    fn finish(
+    fn sample_with(
         &mut self,
+        start: Option<&OneStepResidual<Model>>,
         model: &Model,
         q: &[f64],
         qd: &[f64],
@@ -195,6 +182,19 @@ impl EngineStepResidual {
         qd_next: &[f64],
         dt: f64,
     ) -> Result<ResidualSample, ModelError> {
+        for (what, x) in [("q", q), ("qd", qd), ("tau", tau), ("q_next", q_next), ("qd_next", qd_next)] {
+            model.check_q(what, x)?;
+        }
+        // The workspaces must have been made for a model of this size.
+        model.check_q("the engine residual's q̈₀ (made for another model)", &self.qdd0)?;
+        if let Some(start) = start {
+            model.check_q("the one-step residual's q̈ (made for another model)", &start.qdd_model)?;
+            self.qdd0.copy_from_slice(&start.qdd_model);
+            self.qdd_gravity.copy_from_slice(&start.qdd_gravity);
+        } else {
+            forward_dynamics(model, &mut self.data, &mut self.work, q, qd, tau, &mut self.qdd0)?;
+            forward_dynamics(model, &mut self.data, &mut self.work, q, &self.zeros, &self.zeros, &mut self.qdd_gravity)?;
+        }
         let n = q.len();
         if self.integrator != Integrator::Midpoint {
             // Euler: the position update integrates q̇⁺ itself.
