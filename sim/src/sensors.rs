@@ -137,18 +137,17 @@ impl JointSensors {
     }
 }
 
-/// A small seeded PRNG (SplitMix64) with Box–Muller Gaussian samples, so that
-/// sensor noise is reproducible bit for bit.
+/// A small seeded PRNG (SplitMix64) with Gaussian samples by `rand_distr`'s
+/// ziggurat sampler, so that sensor noise is reproducible bit for bit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rng {
     state: u64,
-    spare: Option<f64>,
 }
 
 impl Rng {
     /// A generator from a seed.
     pub fn new(seed: u64) -> Rng {
-        Rng { state: seed, spare: None }
+        Rng { state: seed }
     }
 
     /// Next 64 random bits.
@@ -165,16 +164,31 @@ impl Rng {
         ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
     }
 
-    /// Standard normal sample.
+    /// Standard normal sample (`rand_distr::StandardNormal`, the ziggurat
+    /// method: one 64-bit draw and no transcendental function for ≈ 99 % of
+    /// the samples; Box–Muller took a logarithm, a square root and a sine and
+    /// cosine per pair).
     pub fn gaussian(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
-        }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+        use rand_distr::Distribution;
+        rand_distr::StandardNormal.sample(self)
+    }
+}
+
+/// The bit source `rand_distr`'s samplers draw from: the same SplitMix64
+/// stream as [`Rng::next_u64`] (a 32-bit draw is its upper half); infallible.
+impl rand_core::TryRng for Rng {
+    type Error = std::convert::Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+        Ok((self.next_u64() >> 32) as u32)
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+        Ok(self.next_u64())
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Self::Error> {
+        rand_core::utils::fill_bytes_via_next_word(dst, || Ok(self.next_u64()))
     }
 }
 

@@ -146,3 +146,43 @@ fn stop_messages_read_right_for_negative_values() {
     assert!(value < -limit, "{value} {limit}");
     assert!(sim::StopEvent { time: 0.0, cause }.to_string().contains(&format!("effort {value:.5} outside ±20")));
 }
+
+/// §1 A/D noise: `sim::Rng::gaussian` is standard normal (moments and tail
+/// frequencies of 200 000 samples within 5σ of their sampling error), seeded
+/// (the same seed, the same bits), and an A/D channel with noise σ reads a
+/// constant with mean error ≈ 0 and spread √(σ² + LSB²/12).
+#[test]
+fn adc_noise_is_seeded_standard_normal() {
+    let n = 200_000;
+    let draw = |seed| {
+        let mut rng = sim::Rng::new(seed);
+        (0..n).map(|_| rng.gaussian()).collect::<Vec<f64>>()
+    };
+    let x = draw(42);
+    let nf = n as f64;
+    let mean = x.iter().sum::<f64>() / nf;
+    let m2 = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / nf;
+    let m4 = x.iter().map(|v| (v - mean).powi(4)).sum::<f64>() / nf;
+    let tail = |k: f64| x.iter().filter(|v| v.abs() > k).count() as f64 / nf;
+    eprintln!("N(0,1) by ziggurat, {n} samples: mean {mean:.2e}, variance {m2:.4}, E x⁴ {m4:.3}, P(|x|>1,2,3) {:.4} {:.4} {:.5}", tail(1.0), tail(2.0), tail(3.0));
+    assert!(mean.abs() < 5.0 / nf.sqrt(), "mean {mean}");
+    assert!((m2 - 1.0).abs() < 5.0 * (2.0 / nf).sqrt(), "variance {m2}");
+    assert!((m4 - 3.0).abs() < 5.0 * (96.0 / nf).sqrt(), "fourth moment {m4}");
+    // Two-sided normal tails: 0.317311, 0.045500, 0.002700.
+    for (k, p) in [(1.0, 0.317_310_5), (2.0, 0.045_500_3), (3.0, 0.002_699_8)] {
+        assert!((tail(k) - p).abs() < 5.0 * (p * (1.0 - p) / nf).sqrt(), "P(|x| > {k}) = {} (normal {p})", tail(k));
+    }
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+    assert_eq!(bits(&x), bits(&draw(42)), "the same seed gave other samples");
+    assert_ne!(bits(&x[..100]), bits(&draw(43)[..100]), "another seed gave the same samples");
+    // Through a 16-bit ±200 N channel with σ = 0.05 N.
+    let adc = sim::Adc::new(16, 200.0, 0.05).unwrap();
+    let mut rng = sim::Rng::new(7);
+    let reads: Vec<f64> = (0..n).map(|_| adc.convert(12.3, &mut rng)).collect();
+    let mean = reads.iter().sum::<f64>() / nf;
+    let sd = (reads.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / nf).sqrt();
+    let expected = (0.05f64.powi(2) + adc.lsb().powi(2) / 12.0).sqrt();
+    eprintln!("16-bit ±200 N channel, σ = 0.05 N, at 12.3 N: mean error {:.2e} N, spread {sd:.5} N (expected {expected:.5})", mean - 12.3);
+    assert!((mean - 12.3).abs() < 5.0 * expected / nf.sqrt() + 1e-12, "mean {mean}");
+    assert!((sd / expected - 1.0).abs() < 0.02, "spread {sd} vs {expected}");
+}
