@@ -13,11 +13,7 @@ mod puma;
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("step_ct");
     for (id, wall, integrator) in puma::STEP_CT_CASES {
-        let mut p = puma::puma_ct(wall);
-        p.rig.world.set_integrator(integrator);
-        for _ in 0..300 {
-            p.tick();
-        }
+        let mut p = puma::puma_ct_warm(wall, integrator);
         g.bench_function(id, |b| b.iter(|| p.tick()));
     }
     g.finish();
@@ -28,10 +24,7 @@ fn bench(c: &mut Criterion) {
     // whole measurement lets the arm drift off the wall, which is cheaper.)
     let mut g = c.benchmark_group("step_engine");
     for (id, wall) in [("puma560_free", false), ("puma560_wall", true)] {
-        let mut p = puma::puma_ct(wall);
-        for _ in 0..300 {
-            p.tick();
-        }
+        let mut p = puma::puma_ct_warm(wall, sim::Integrator::default());
         g.bench_function(id, |b| {
             b.iter_custom(|iters| {
                 let mut timed = std::time::Duration::ZERO;

@@ -552,8 +552,8 @@ impl ArmWorld {
     }
 
     /// Applies joint torques/forces `tau` (N·m for revolute, N for prismatic)
-    /// as equal and opposite pairs on each joint's two bodies, held constant
-    /// over one physics step, and advances the world by dt. Allocation-free.
+    /// as the joints' generalised forces, held constant over one physics
+    /// step, and advances the world by dt. Allocation-free.
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         let n = self.dof();
         if tau.len() != n {

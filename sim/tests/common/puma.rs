@@ -69,6 +69,18 @@ pub fn puma_ct(wall: bool) -> PumaCt {
     }
 }
 
+/// The bench state: [`puma_ct`] stepped by `integrator`, after 300 ticks (0.3 s;
+/// with the wall, the hand pressing it). Every `step_ct` / `step_engine` bench
+/// starts here.
+pub fn puma_ct_warm(wall: bool, integrator: sim::Integrator) -> PumaCt {
+    let mut p = puma_ct(wall);
+    p.rig.world.set_integrator(integrator);
+    for _ in 0..300 {
+        p.tick();
+    }
+    p
+}
+
 impl PumaCt {
     /// One 1 kHz tick: reference, CT torque (+ Jᵀ f push toward the wall), rig tick.
     pub fn tick(&mut self) {

@@ -155,11 +155,7 @@ fn main() {
         if !selected(&id) {
             continue;
         }
-        let mut p = puma::puma_ct(wall);
-        p.rig.world.set_integrator(integrator);
-        for _ in 0..300 {
-            p.tick();
-        }
+        let mut p = puma::puma_ct_warm(wall, integrator);
         time(&id, 5000, reps, true, || p.tick());
     }
     // The bare engine step under the last tick's torque, held: each 1000-step sample starts again
@@ -167,10 +163,7 @@ fn main() {
     // arm drifts and speeds up until an explicit scheme diverges (after ≈ 7 s here).
     for (id, wall) in [("step_engine/puma560_free", false), ("step_engine/puma560_wall", true)] {
         let start = || {
-            let mut p = puma::puma_ct(wall);
-            for _ in 0..300 {
-                p.tick();
-            }
+            let p = puma::puma_ct_warm(wall, sim::Integrator::default());
             let tau = p.tau.clone();
             (p, tau)
         };
